@@ -1,0 +1,209 @@
+"""The execution model M = (R, F) of paper Definition 2: learning (Alg. 1, lines 10-14), JSON I/O, checks.
+
+``learn_model`` grounds the experiences (r(E), g(E)), learns R per mode by the entropy rule and
+fits F; an :class:`ExecutionModel` verifies parameters with clingo, samples by Algorithm 2 and
+round-trips through JSON (never pickle) with a schema version.
+"""
+from __future__ import annotations
+
+import threading
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from rules.asp import CHECKER_VERSION, model_program
+from rules.errors import InputError, ModeNotLearnedError, ModelFormatError
+from rules.experiences import parse_context, parse_experiences, parse_parameters
+from rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, RelationStatistics, learn_preconditions
+from rules.relations import environment, features, ground, ground_mode, quantities
+from rules.spec import ActionSpec, spec_from_dict
+from rules.words import describe_preconditions
+
+from .success import DEFAULT_NOISE, SuccessModel, fit_success_model
+from .verify import Checker, Verdict
+
+__all__ = ["ExecutionModel", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION"]
+
+MODEL_SCHEMA_VERSION = 1
+MODEL_FORMAT = "execplain.model"
+
+
+@dataclass(frozen=True)
+class Grounding:
+    """One context with n parameter vectors, grounded: env, quantities (n, k), states (n, k), mode."""
+
+    env: dict[str, np.ndarray]
+    quantities: np.ndarray
+    states: np.ndarray
+    mode: int
+    features: np.ndarray
+    mode_quantity: float | None
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """clingo's verdict for one (context, parameters)."""
+
+    accepted: bool
+    mode: str
+    verdict: Verdict
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "accepted": self.accepted,
+            "mode": self.mode,
+            "violated": [{"relation": r, "expected": _json_value(e), "actual": _json_value(a)} for r, e, a in self.verdict.violated],
+        }
+
+
+def _json_value(asp: str) -> bool | str:
+    return {"true": True, "false": False}.get(asp, asp)
+
+
+class ExecutionModel:
+    """M = (R, F) for one action (and optionally one object), with its clingo program."""
+
+    def __init__(self, spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], success_model: SuccessModel, *,
+                 object_name: str | None = None, entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD,
+                 metadata: Mapping[str, Any] | None = None) -> None:
+        self.spec = spec
+        self.preconditions = dict(preconditions)
+        self.success_model = success_model
+        self.object_name = object_name
+        self.entropy_threshold = float(entropy_threshold)
+        self.metadata = dict(metadata or {})
+        self._local = threading.local()
+
+    # ---- the symbolic side ---------------------------------------------------------------
+    @cached_property
+    def program(self) -> str:
+        """The ASP program (model facts + checker encoding) that clingo verifies against."""
+        return model_program(self.spec, self.preconditions, object_name=self.object_name, entropy_threshold=self.entropy_threshold)
+
+    def checker(self) -> Checker:
+        """This thread's grounded clingo checker (clingo Controls are not shared between threads)."""
+        checker = getattr(self._local, "checker", None)
+        if checker is None:
+            checker = self._local.checker = Checker(self.spec, self.program)
+        return checker
+
+    def describe(self) -> str:
+        """The learned preconditions per mode in words."""
+        return describe_preconditions(self.spec, self.preconditions, self.object_name)
+
+    def literals(self, mode: str) -> tuple[Literal, ...]:
+        return self.preconditions[mode].preconditions
+
+    # ---- grounding and checking --------------------------------------------------------------
+    def ground(self, context: Mapping[str, Any] | dict[str, np.ndarray], parameters: np.ndarray) -> Grounding:
+        """Ground one context with parameter rows (n, p); ``context`` raw JSON or parsed arrays."""
+        ctx = context if all(isinstance(v, np.ndarray) for v in context.values()) and context else parse_context(self.spec, context)
+        params = np.atleast_2d(np.asarray(parameters, dtype=float))
+        env = environment(self.spec, ctx, params)  # type: ignore[arg-type]
+        q = quantities(self.spec, env)
+        mode = int(ground_mode(self.spec, env)[0])
+        mq = None
+        if self.spec.mode is not None:
+            mq = float(np.broadcast_to(self.spec.mode.expr(env), (params.shape[0],))[0])
+        return Grounding(env, q, ground(self.spec, env, q), mode, features(self.spec, env), mq)
+
+    def require_learned(self, mode: int) -> str:
+        name = self.spec.modes[mode]
+        mp = self.preconditions.get(name)
+        if mp is None or not mp.learned:
+            raise ModeNotLearnedError(f"the context is in mode {name!r} of action {self.spec.name!r}, for which no successful experience was seen", field="context")
+        return name
+
+    def check(self, context: Mapping[str, Any], parameters: Mapping[str, Any]) -> CheckResult:
+        """Verify one parameterisation in one context by clingo."""
+        vector = parse_parameters(self.spec, parameters)
+        g = self.ground(context, vector[None, :])
+        name = self.require_learned(g.mode)
+        verdict = self.checker().check_one(g.states[0], g.mode)
+        return CheckResult(verdict.accepted, name, verdict)
+
+    def predict(self, context: Mapping[str, Any], parameters: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
+        """F's mean and std for parameter sets in one context."""
+        if not parameters:
+            raise InputError("expected at least one parameter set", field="parameters")
+        rows = np.stack([parse_parameters(self.spec, p, f"parameters[{i}]") for i, p in enumerate(parameters)])
+        g = self.ground(context, rows)
+        return self.success_model.predict(g.features)
+
+    def sample(self, context: Mapping[str, Any], count: int = 1, **kwargs: Any) -> list[Any]:
+        """Algorithm 2; see :func:`reasoning.sample.sample_parameters` for the options."""
+        from .sample import sample_parameters
+
+        return sample_parameters(self, context, count=count, **kwargs).samples
+
+    # ---- JSON ----------------------------------------------------------------------------------
+    def to_json(self) -> dict[str, Any]:
+        modes = {}
+        for mode in self.spec.modes:
+            mp = self.preconditions.get(mode) or ModePreconditions(mode, 0, 0, (), ())
+            modes[mode] = {
+                "learned": mp.learned,
+                "n_experiences": mp.n_experiences,
+                "n_successes": mp.n_successes,
+                "preconditions": [
+                    {"relation": l.relation, "value": l.value, "probability": l.probability, "entropy": l.entropy, "support": l.support}
+                    for l in mp.preconditions
+                ],
+                "statistics": [{"relation": s.relation, "distribution": s.distribution, "entropy": s.entropy} for s in mp.statistics],
+            }
+        return {
+            "format": MODEL_FORMAT,
+            "schema_version": MODEL_SCHEMA_VERSION,
+            "checker_version": CHECKER_VERSION,
+            "action": self.spec.name,
+            "object": self.object_name,
+            "entropy_threshold": self.entropy_threshold,
+            "n_experiences": int(self.success_model.X.shape[0]),
+            "feature_names": list(self.spec.feature_names),
+            "modes": modes,
+            "success_model": self.success_model.to_json(),
+            "metadata": self.metadata,
+            "spec": self.spec.to_dict(),
+        }
+
+    @classmethod
+    def from_json(cls, doc: Mapping[str, Any]) -> "ExecutionModel":
+        """Rebuild a model exactly as saved (no refitting); raises ModelFormatError on bad documents."""
+        if not isinstance(doc, Mapping) or doc.get("format") != MODEL_FORMAT:
+            raise ModelFormatError(f"not an execplain model (format must be {MODEL_FORMAT!r})", field="format")
+        if doc.get("schema_version") != MODEL_SCHEMA_VERSION:
+            raise ModelFormatError(f"unsupported schema_version {doc.get('schema_version')!r}; this execplain reads {MODEL_SCHEMA_VERSION}", field="schema_version")
+        try:
+            spec = spec_from_dict(doc["spec"])
+            pre: dict[str, ModePreconditions] = {}
+            for mode in spec.modes:
+                m = doc["modes"][mode]
+                lits = tuple(Literal(p["relation"], p["value"], float(p["probability"]), float(p["entropy"]), int(p.get("support", 0))) for p in m["preconditions"])
+                for lit in lits:
+                    spec.relations[spec.relation_index(lit.relation)].code_of(lit.value)
+                stats = tuple(RelationStatistics(s["relation"], dict(s["distribution"]), float(s["entropy"])) for s in m.get("statistics", []))
+                pre[mode] = ModePreconditions(mode, int(m["n_experiences"]), int(m["n_successes"]), lits, stats)
+            success = SuccessModel.from_json(doc["success_model"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelFormatError(f"invalid model document: missing or bad {exc}") from None
+        if success.X.shape[1] != len(spec.features):
+            raise ModelFormatError("success_model dimension does not match the spec's features", field="success_model.X")
+        return cls(spec, pre, success, object_name=doc.get("object"), entropy_threshold=float(doc.get("entropy_threshold", DEFAULT_ENTROPY_THRESHOLD)),
+                   metadata=doc.get("metadata") or {})
+
+
+def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], object_name: str | None = None, *,
+                entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD, noise: float = DEFAULT_NOISE, ard: bool = True,
+                metadata: Mapping[str, Any] | None = None) -> ExecutionModel:
+    """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y)."""
+    data = parse_experiences(spec, experiences, object_name=object_name)
+    env = environment(spec, data.context, data.parameters)
+    states = ground(spec, env)
+    modes = ground_mode(spec, env)
+    pre = learn_preconditions(spec, states, modes, data.success, entropy_threshold)
+    X = features(spec, env)
+    success = fit_success_model(X, data.success.astype(float), noise=noise, ard=ard)
+    return ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, metadata=metadata)

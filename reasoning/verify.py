@@ -1,0 +1,174 @@
+"""Precondition verification by clingo on one long-lived grounded program (paper Alg. 2, line 10).
+
+The model program (facts + checker encoding, :mod:`rules.asp`) is grounded once together with a
+query candidate ``cand(0)`` whose state is left open by choice atoms; each distinct qualitative
+state is then answered by one ``solve(assumptions=...)`` call and cached, so a batch of candidates
+costs one solve per *new* state plus vectorised numpy bookkeeping. A Checker is not thread-safe:
+use one per thread (:func:`reasoning.model.ExecutionModel.checker` does).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import clingo
+import numpy as np
+
+from rules.asp import asp_value
+from rules.spec import ActionSpec
+
+__all__ = ["Verdict", "BatchVerdict", "Checker"]
+
+_QUERY = """
+cand(0).
+{ obs(0,R,V) } :- value(R,V).
+{ in_mode(0,M) } :- mode(M).
+"""
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """clingo's answer for one qualitative state; values are ASP constants (``true``, ``short``)."""
+
+    accepted: bool
+    mode: str
+    observed: dict[str, str]
+    violated: tuple[tuple[str, str, str], ...]  # (relation, expected, actual)
+    satisfied: tuple[tuple[str, str], ...]
+    unlearned: bool = False
+    malformed: bool = False
+    inconsistent: tuple[int, ...] = ()
+    atoms: tuple[str, ...] = field(default=())  # the violated/3 atoms clingo derived, as text
+
+    @property
+    def reasons(self) -> tuple[str, ...]:
+        """Short literal keys of why the state was rejected (``not above``, ``duration=short``)."""
+        out = []
+        for rel, expected, _ in self.violated:
+            out.append(literal_key(rel, expected))
+        if self.unlearned:
+            out.append(f"mode {self.mode} not learned")
+        if self.malformed:
+            out.append("malformed state")
+        out += [f"axiom {g}" for g in self.inconsistent]
+        return tuple(out)
+
+
+def literal_key(relation: str, asp_value: str) -> str:
+    """Human key of a literal: ``above``, ``not above``, ``duration=short``."""
+    if asp_value == "true":
+        return relation
+    if asp_value == "false":
+        return f"not {relation}"
+    return f"{relation}={asp_value}"
+
+
+@dataclass(frozen=True)
+class BatchVerdict:
+    """Verdicts for n candidates: ``accepted`` (n,), and ``index`` (n,) into ``verdicts``."""
+
+    accepted: np.ndarray
+    index: np.ndarray
+    verdicts: tuple[Verdict, ...]
+
+    def verdict(self, i: int) -> Verdict:
+        return self.verdicts[int(self.index[i])]
+
+
+class Checker:
+    """A grounded clingo program for one model, answering qualitative states by assumptions."""
+
+    def __init__(self, spec: ActionSpec, program: str) -> None:
+        self.spec = spec
+        self.solves = 0
+        self._ctl = clingo.Control(["--warn=none"])
+        self._ctl.add("base", [], program + _QUERY)
+        self._ctl.ground([("base", [])])
+        atoms = self._ctl.symbolic_atoms
+        zero = clingo.Number(0)
+
+        def literal(sym: clingo.Symbol) -> int:
+            atom = atoms[sym]
+            if atom is None:
+                raise RuntimeError(f"checker program lacks atom {sym}")
+            return atom.literal
+
+        # obs_lits[j][c]: program literal of obs(0, relation_j, value_c)
+        self._obs_lits = [
+            [literal(clingo.Function("obs", [zero, clingo.Function(r.name), clingo.Function(asp_value(r, c))])) for c in range(len(r.values))]
+            for r in spec.relations
+        ]
+        self._mode_lits = [literal(clingo.Function("in_mode", [zero, clingo.Function(m)])) for m in spec.modes]
+        radix = [len(r.values) for r in spec.relations]
+        self._weights = np.concatenate([[int(np.prod(radix))], np.cumprod([1] + radix[:-1])]).astype(np.int64)
+        self._cache: dict[int, Verdict] = {}
+
+    # ---- keys ---------------------------------------------------------------------------
+    def keys(self, states: np.ndarray, modes: np.ndarray) -> np.ndarray:
+        """One int64 per qualitative (mode, state) pair, mixed radix."""
+        return modes.astype(np.int64) * self._weights[0] + states.astype(np.int64) @ self._weights[1:]
+
+    # ---- solving ------------------------------------------------------------------------
+    def _solve(self, state: np.ndarray, mode: int) -> Verdict:
+        assumptions = []
+        for j, lits in enumerate(self._obs_lits):
+            code = int(state[j])
+            assumptions += [lit if c == code else -lit for c, lit in enumerate(lits)]
+        assumptions += [lit if m == mode else -lit for m, lit in enumerate(self._mode_lits)]
+        shown: list[clingo.Symbol] = []
+        result = self._ctl.solve(assumptions=assumptions, on_model=lambda m: shown.extend(m.symbols(shown=True)))
+        self.solves += 1
+        if not result.satisfiable:
+            raise RuntimeError("checker program unsatisfiable under a complete state assignment")
+        return self._verdict(shown)
+
+    def _verdict(self, shown: list[clingo.Symbol]) -> Verdict:
+        observed: dict[str, str] = {}
+        violated, actual, satisfied, inconsistent, atoms = [], {}, [], [], []
+        accepted = unlearned = malformed = False
+        mode = ""
+        for s in shown:
+            name, args = s.name, s.arguments
+            if name == "obs":
+                observed[args[1].name] = args[2].name
+            elif name == "violated":
+                violated.append((args[1].name, args[2].name))
+                atoms.append(str(s))
+            elif name == "actual":
+                actual[args[1].name] = args[2].name
+            elif name == "satisfied":
+                satisfied.append((args[1].name, args[2].name))
+            elif name == "accepted":
+                accepted = True
+            elif name == "in_mode":
+                mode = args[1].name
+            elif name == "unlearned":
+                unlearned = True
+            elif name == "malformed":
+                malformed = True
+            elif name == "inconsistent":
+                inconsistent.append(args[1].number)
+        order = {r: j for j, r in enumerate(self.spec.relation_names)}
+        violated.sort(key=lambda rv: order[rv[0]])
+        satisfied.sort(key=lambda rv: order[rv[0]])
+        return Verdict(accepted, mode, observed, tuple((r, v, actual[r]) for r, v in violated), tuple(satisfied),
+                       unlearned, malformed, tuple(sorted(inconsistent)), tuple(sorted(atoms, key=lambda a: a)))
+
+    def check(self, states: np.ndarray, modes: np.ndarray) -> BatchVerdict:
+        """Verify n grounded states (n, k) with mode indices (n,); one solve per uncached state."""
+        keys = self.keys(states, modes)
+        uniq, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+        verdicts = []
+        for key, i in zip(uniq.tolist(), first.tolist()):  # one iteration per distinct state
+            v = self._cache.get(key)
+            if v is None:
+                v = self._cache[key] = self._solve(states[i], int(modes[i]))
+            verdicts.append(v)
+        ok = np.fromiter((v.accepted for v in verdicts), dtype=bool, count=len(verdicts))
+        return BatchVerdict(ok[inverse], inverse.reshape(-1), tuple(verdicts))
+
+    def check_one(self, state: np.ndarray, mode: int) -> Verdict:
+        """Verify a single grounded state."""
+        return self.check(np.asarray(state, dtype=np.int8)[None, :], np.asarray([mode])).verdicts[0]
+
+    def clear_cache(self) -> None:
+        self._cache.clear()

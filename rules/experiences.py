@@ -1,0 +1,162 @@
+"""Experience records (the JSONL format of the CLI and the REST API), validated into arrays.
+
+A record is ``{"action", "object", "context", "parameters", "success", "severity"}`` plus optional
+provenance (``source``, ``robot_id``, ``seed``, ``model_id``, ``time``). Validation names the
+field (``experiences[3].context.handle_min``) and never silently drops data.
+"""
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ExperienceError, InputError
+from .spec import ActionSpec
+
+__all__ = ["ExperienceSet", "SEVERITIES", "parse_context", "parse_parameters", "parse_experiences", "read_jsonl"]
+
+SEVERITIES = ("none", "failure", "severe")
+_OPTIONAL = {"object", "source", "robot_id", "seed", "model_id", "time", "severity", "id", "diagnostics"}
+
+
+@dataclass(frozen=True)
+class ExperienceSet:
+    """n validated experiences of one action as arrays: context fields, parameters (n, p), labels."""
+
+    spec: ActionSpec
+    context: dict[str, np.ndarray]
+    parameters: np.ndarray
+    success: np.ndarray
+    severity: tuple[str, ...]
+    objects: tuple[str | None, ...]
+
+    def __len__(self) -> int:
+        return int(self.success.shape[0])
+
+
+def _finite_vector(value: Any, size: int, where: str, error: type[Exception]) -> list[float]:
+    if size == 1 and isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = [value]
+    if not isinstance(value, (list, tuple)):
+        raise error(f"expected a list of {size} numbers, got {type(value).__name__}", field=where)  # type: ignore[call-arg]
+    if len(value) != size:
+        raise error(f"expected {size} numbers, got {len(value)}", field=where)  # type: ignore[call-arg]
+    out = []
+    for i, v in enumerate(value):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise error(f"expected a number, got {v!r}", field=f"{where}[{i}]")  # type: ignore[call-arg]
+        if not math.isfinite(v):
+            raise error(f"must be finite, got {v!r}", field=f"{where}[{i}]")  # type: ignore[call-arg]
+        out.append(float(v))
+    return out
+
+
+def parse_context(spec: ActionSpec, context: Any, where: str = "context", error: type[Exception] = InputError) -> dict[str, np.ndarray]:
+    """One context object -> arrays with a leading row dimension of 1 (broadcastable)."""
+    if not isinstance(context, Mapping):
+        raise error("expected an object", field=where)  # type: ignore[call-arg]
+    names = {f.name for f in spec.context}
+    unknown = sorted(set(context) - names)
+    if unknown:
+        raise error(f"unknown context field(s) {unknown} for action {spec.name!r}; expected {sorted(names)}", field=where)  # type: ignore[call-arg]
+    out = {}
+    for f in spec.context:
+        if f.name not in context:
+            raise error(f"missing context field (action {spec.name!r} needs {sorted(names)})", field=f"{where}.{f.name}")  # type: ignore[call-arg]
+        vec = _finite_vector(context[f.name], f.size, f"{where}.{f.name}", error)
+        out[f.name] = np.asarray([vec[0]] if f.size == 1 else [vec])
+    return out
+
+
+def parse_parameters(spec: ActionSpec, parameters: Any, where: str = "parameters", error: type[Exception] = InputError) -> np.ndarray:
+    """One parameter object -> a (p,) vector in the spec's parameter order."""
+    if not isinstance(parameters, Mapping):
+        raise error("expected an object", field=where)  # type: ignore[call-arg]
+    names = spec.parameter_names
+    unknown = sorted(set(parameters) - set(names))
+    missing = [n for n in names if n not in parameters]
+    if unknown or missing:
+        raise error(f"expected parameters {list(names)}; unknown {unknown}, missing {missing}", field=where)  # type: ignore[call-arg]
+    values = []
+    for n in names:
+        v = parameters[n]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise error(f"expected a number, got {v!r}", field=f"{where}.{n}")  # type: ignore[call-arg]
+        if not math.isfinite(v):
+            raise error(f"must be finite, got {v!r}", field=f"{where}.{n}")  # type: ignore[call-arg]
+        values.append(float(v))
+    return np.asarray(values)
+
+
+def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *, object_name: str | None = None,
+                      where: str = "experiences") -> ExperienceSet:
+    """Validate records of ``spec``'s action (optionally only those of ``object_name``) into arrays."""
+    ctx_rows: dict[str, list[np.ndarray]] = {f.name: [] for f in spec.context}
+    params, success, severity, objects = [], [], [], []
+    for i, rec in enumerate(records):
+        w = f"{where}[{i}]"
+        if not isinstance(rec, Mapping):
+            raise ExperienceError("expected an object", field=w)
+        for key in ("action", "context", "parameters", "success"):
+            if key not in rec:
+                raise ExperienceError("missing field", field=f"{w}.{key}")
+        unknown = sorted(set(rec) - _OPTIONAL - {"action", "context", "parameters", "success"})
+        if unknown:
+            raise ExperienceError(f"unknown field(s) {unknown}", field=w)
+        if rec["action"] != spec.name:
+            raise ExperienceError(f"action {rec['action']!r} does not match {spec.name!r}", field=f"{w}.action")
+        obj = rec.get("object")
+        if obj is not None and not isinstance(obj, str):
+            raise ExperienceError("expected a string", field=f"{w}.object")
+        if object_name is not None and obj != object_name:
+            continue
+        if not isinstance(rec["success"], bool):
+            raise ExperienceError(f"expected true or false, got {rec['success']!r}", field=f"{w}.success")
+        sev = rec.get("severity", "none" if rec["success"] else "failure")
+        if sev not in SEVERITIES:
+            raise ExperienceError(f"expected one of {list(SEVERITIES)}, got {sev!r}", field=f"{w}.severity")
+        if rec["success"] and sev != "none":
+            raise ExperienceError("a successful experience has severity 'none'", field=f"{w}.severity")
+        ctx = parse_context(spec, rec["context"], f"{w}.context", ExperienceError)
+        for name, arr in ctx.items():
+            ctx_rows[name].append(arr)
+        params.append(parse_parameters(spec, rec["parameters"], f"{w}.parameters", ExperienceError))
+        success.append(rec["success"])
+        severity.append(sev)
+        objects.append(obj)
+    context = {name: (np.concatenate(rows) if rows else np.zeros((0,) if f.size == 1 else (0, f.size)))
+               for f, (name, rows) in zip(spec.context, ctx_rows.items())}
+    matrix = np.asarray(params, dtype=float).reshape(len(params), len(spec.parameters))
+    return ExperienceSet(spec, context, matrix, np.asarray(success, dtype=bool), tuple(severity), tuple(objects))
+
+
+def read_jsonl(path: str | Path) -> list[dict[str, Any]]:
+    """Read a JSONL file; a malformed line raises ExperienceError with its line number."""
+    records: list[dict[str, Any]] = []
+    with open(path, encoding="utf-8") as fh:
+        for lineno, line in enumerate(fh, start=1):
+            if not line.strip():
+                continue
+            try:
+                rec = json.loads(line, parse_constant=_reject_constant)
+            except (json.JSONDecodeError, ValueError) as exc:
+                raise ExperienceError(f"{path}:{lineno}: malformed JSON: {exc}") from None
+            if not isinstance(rec, dict):
+                raise ExperienceError(f"{path}:{lineno}: expected a JSON object")
+            records.append(rec)
+    return records
+
+
+def _reject_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a finite number")
+
+
+def iter_jsonl_lines(records: Iterable[Mapping[str, Any]]) -> Iterable[str]:
+    """Records as JSONL lines (sorted keys, so files diff well)."""
+    for rec in records:
+        yield json.dumps(rec, sort_keys=True)

@@ -1,0 +1,103 @@
+"""The entropy precondition learner of the paper, eq. (1)-(3), run once per qualitative mode.
+
+For the successful experiences S+ of a mode, each relation column j gets the distribution of its
+values (eq. 1) and its entropy H(S_j+) in bits (eq. 2); the column is a precondition iff
+H < delta, with value r* = argmax_q P(S_j+ = P_q) (eq. 3).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import LearningError
+from .spec import ActionSpec
+
+__all__ = ["Literal", "RelationStatistics", "ModePreconditions", "learn_preconditions", "DEFAULT_ENTROPY_THRESHOLD"]
+
+DEFAULT_ENTROPY_THRESHOLD = 0.1
+
+
+@dataclass(frozen=True)
+class Literal:
+    """A precondition: ``relation`` must take ``value`` (a bool, or an ordinal value name)."""
+
+    relation: str
+    value: bool | str
+    probability: float
+    entropy: float
+    support: int
+
+    def asp_value(self) -> str:
+        return str(self.value).lower() if isinstance(self.value, bool) else self.value
+
+
+@dataclass(frozen=True)
+class RelationStatistics:
+    """Eq. (1)-(2) for one relation in one mode: value distribution and entropy over S+."""
+
+    relation: str
+    distribution: dict[str, float]
+    entropy: float
+
+
+@dataclass(frozen=True)
+class ModePreconditions:
+    """R_i of one mode: the learned literals plus the statistics of every relation."""
+
+    mode: str
+    n_experiences: int
+    n_successes: int
+    preconditions: tuple[Literal, ...]
+    statistics: tuple[RelationStatistics, ...]
+
+    @property
+    def learned(self) -> bool:
+        return self.n_successes > 0
+
+
+def _entropy(p: np.ndarray) -> np.ndarray:
+    """Entropy in bits along the last axis, with 0 log 0 = 0."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        terms = np.where(p > 0, -p * np.log2(np.where(p > 0, p, 1.0)), 0.0)
+    return terms.sum(axis=-1) + 0.0
+
+
+def learn_preconditions(spec: ActionSpec, states: np.ndarray, modes: np.ndarray, success: np.ndarray,
+                        entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD) -> dict[str, ModePreconditions]:
+    """Learn R = {R_1..R_m} from grounded states S (n, k), mode indices (n,) and labels (n,).
+
+    Raises LearningError when there are no experiences, no successes at all, or a mode that was
+    tried but never succeeded; modes never tried are kept with ``learned == False``.
+    """
+    if not (0.0 < entropy_threshold):
+        raise LearningError(f"entropy_threshold must be positive, got {entropy_threshold!r}", field="entropy_threshold")
+    n = states.shape[0]
+    if n == 0:
+        raise LearningError(f"no experiences of action {spec.name!r} to learn from")
+    if not success.any():
+        raise LearningError(f"all {n} experiences of action {spec.name!r} are failures; preconditions are learned from successes")
+    n_values = max(len(r.values) for r in spec.relations)
+    out: dict[str, ModePreconditions] = {}
+    for m, mode in enumerate(spec.modes):
+        in_mode = modes == m
+        pos = states[in_mode & success]
+        l = pos.shape[0]
+        if in_mode.any() and l == 0:
+            raise LearningError(f"mode {mode!r} of action {spec.name!r} has {int(in_mode.sum())} experiences and no success", field=f"modes.{mode}")
+        if l == 0:
+            out[mode] = ModePreconditions(mode, 0, 0, (), ())
+            continue
+        # eq. (1) for all relations at once: counts (k, n_values) by one-hot summation
+        counts = (pos[:, :, None] == np.arange(n_values)[None, None, :]).sum(axis=0)
+        prob = counts / l
+        entropy = _entropy(prob)  # eq. (2)
+        best = prob.argmax(axis=1)  # eq. (3)
+        literals, stats = [], []
+        for j, rel in enumerate(spec.relations):
+            dist = {str(rel.json_value(v)).lower(): float(prob[j, v]) for v in range(len(rel.values))}
+            stats.append(RelationStatistics(rel.name, dist, float(entropy[j])))
+            if entropy[j] < entropy_threshold:
+                literals.append(Literal(rel.name, rel.json_value(int(best[j])), float(prob[j, best[j]]), float(entropy[j]), int(counts[j, best[j]])))
+        out[mode] = ModePreconditions(mode, int(in_mode.sum()), l, tuple(literals), tuple(stats))
+    return out

@@ -1,0 +1,37 @@
+% ---- execplain checker encoding, version 1 ----
+% Input: the model facts above (mode/1, learned/1, relation/1, value/2, pre/3, axiom_group/2,
+% axiom/3) and, per candidate C, cand(C), in_mode(C,M) and one obs(C,R,V) per relation R.
+% A candidate is accepted iff its mode was learned, its state is well formed, consistent with
+% the domain axioms, and every precondition pre(M,R,V) of its mode is observed.
+checker_version(1).
+
+violated(C,R,V)  :- cand(C), in_mode(C,M), pre(M,R,V), not obs(C,R,V).
+satisfied(C,R,V) :- cand(C), in_mode(C,M), pre(M,R,V), obs(C,R,V).
+actual(C,R,W)    :- violated(C,R,_), obs(C,R,W).
+unlearned(C,M)   :- cand(C), in_mode(C,M), not learned(M).
+
+% well-formedness: one value per relation, one mode, only declared values
+malformed(C) :- cand(C), relation(R), #count{ V : obs(C,R,V) } != 1.
+malformed(C) :- cand(C), #count{ M : in_mode(C,M) } != 1.
+malformed(C) :- obs(C,R,V), not value(R,V).
+
+% domain axioms
+inconsistent(C,G) :- cand(C), axiom_group(G,at_most_one),  #count{ R,V : axiom(G,R,V), obs(C,R,V) } > 1.
+inconsistent(C,G) :- cand(C), axiom_group(G,at_least_one), #count{ R,V : axiom(G,R,V), obs(C,R,V) } < 1.
+
+rejected(C) :- violated(C,_,_).
+rejected(C) :- unlearned(C,_).
+rejected(C) :- malformed(C).
+rejected(C) :- inconsistent(C,_).
+accepted(C) :- cand(C), not rejected(C).
+
+#show accepted/1.
+#show rejected/1.
+#show violated/3.
+#show satisfied/3.
+#show actual/3.
+#show unlearned/2.
+#show malformed/1.
+#show inconsistent/2.
+#show obs/3.
+#show in_mode/2.

@@ -1,0 +1,42 @@
+"""Learned preconditions in words, one line per literal, for people reading a model."""
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from .learn import Literal, ModePreconditions
+from .spec import ActionSpec
+
+__all__ = ["literal_text", "describe_preconditions"]
+
+
+def literal_text(spec: ActionSpec, relation: str, value: bool | str) -> str:
+    """The spec's sentence for ``relation = value``, or a generic one."""
+    rel = spec.relations[spec.relation_index(relation)]
+    key = str(value).lower() if isinstance(value, bool) else value
+    if key in rel.text:
+        return rel.text[key]
+    if isinstance(value, bool):
+        return f"{relation} holds" if value else f"{relation} does not hold"
+    return f"{relation} is {value}"
+
+
+def _literal_line(spec: ActionSpec, lit: Literal, n: int) -> str:
+    sign = lit.relation if lit.value is True else (f"not {lit.relation}" if lit.value is False else f"{lit.relation} = {lit.value}")
+    return f"  - {sign:<22} {literal_text(spec, lit.relation, lit.value)} (P={lit.probability:.2f}, H={lit.entropy:.3f}, support {lit.support}/{n})"
+
+
+def describe_preconditions(spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], object_name: str | None = None) -> str:
+    """A readable summary: per mode, the learned literals with probability, entropy and support."""
+    head = f"Preconditions of {spec.name}" + (f" on {object_name}" if object_name else "")
+    lines = [head + ":"]
+    for mode in spec.modes:
+        mp = preconditions.get(mode)
+        label = f"mode {mode}" if spec.mode else "single mode"
+        if spec.mode:
+            label += f" ({spec.mode.name} = {mode})"
+        if mp is None or not mp.learned:
+            lines.append(f"{label}: not learned (no successful experience)")
+            continue
+        lines.append(f"{label}: {len(mp.preconditions)} literals from {mp.n_successes} successes of {mp.n_experiences} experiences")
+        lines += [_literal_line(spec, lit, mp.n_successes) for lit in mp.preconditions]
+    return "\n".join(lines)
