@@ -1,0 +1,1 @@
+"""The edges of execplain: the command line, the REST service and its store."""

@@ -1,0 +1,61 @@
+"""The ``execplain`` command line. Subcommands live in :mod:`service.commands` (one module per
+area, each with ``register(subparsers)``); heavy imports happen inside the commands so start-up
+stays lean. Every user error exits with status 2 and one line on stderr."""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import pkgutil
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from rules.errors import ExecplainError
+
+__all__ = ["main", "build_parser", "json_argument", "CliError"]
+
+
+class CliError(ExecplainError):
+    """A bad command-line argument."""
+
+
+def json_argument(text: str, name: str) -> Any:
+    """Parse a JSON command-line argument, rejecting NaN/Infinity, with a clear error."""
+    def reject(const: str) -> float:
+        raise ValueError(f"{const} is not a finite number")
+    try:
+        return json.loads(text, parse_constant=reject)
+    except (json.JSONDecodeError, ValueError) as exc:
+        raise CliError(f"invalid JSON: {exc}", field=name) from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="execplain", description="Explainable execution models for robot actions (Mitrevski et al., IROS 2020).")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    import service.commands as commands
+
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        module = importlib.import_module(f"service.commands.{info.name}")
+        if hasattr(module, "register"):
+            module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ExecplainError as exc:
+        print(f"execplain: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"execplain: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Subcommands of the ``execplain`` CLI; each module exposes ``register(subparsers)``."""

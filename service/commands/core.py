@@ -1,0 +1,102 @@
+"""Core commands: ``learn``, ``rules``, ``sample``, ``check`` (public contract, issue 2)."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from rules.errors import ModelFormatError
+
+from ..cli import CliError, json_argument
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("learn", help="learn an execution model from a JSONL file of experiences")
+    p.add_argument("experiences", help="JSONL file, one experience per line")
+    p.add_argument("--action", required=True, help="action name (shipped or in $EXECPLAIN_ACTIONS_PATH)")
+    p.add_argument("--object", default=None, help="learn only from experiences with this object")
+    p.add_argument("--out", required=True, help="where to write MODEL.json")
+    p.add_argument("--entropy-threshold", type=float, default=0.1, help="delta of eq. (2) (default 0.1)")
+    p.add_argument("--noise", type=float, default=None, help="GP noise term added to the kernel diagonal (default 0.02)")
+    p.set_defaults(func=cmd_learn)
+
+    p = sub.add_parser("rules", help="print a model's ASP program (facts + checker encoding)")
+    p.add_argument("model")
+    p.set_defaults(func=cmd_rules)
+
+    p = sub.add_parser("sample", help="sample execution parameters by Algorithm 2")
+    p.add_argument("model")
+    p.add_argument("--context", required=True, help="context JSON object")
+    p.add_argument("--count", type=int, default=1)
+    p.add_argument("--tau", type=float, default=0.5, help="minimum predicted success of x_hat (default 0.5)")
+    p.add_argument("--no-verify", action="store_true", help="the paper's R- variant: accept without checking preconditions")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_sample)
+
+    p = sub.add_parser("check", help="check parameters against a model's preconditions with clingo")
+    p.add_argument("model")
+    p.add_argument("--context", required=True)
+    p.add_argument("--parameters", required=True)
+    p.set_defaults(func=cmd_check)
+
+
+def load_model(path: str) -> Any:
+    """Read MODEL.json into an ExecutionModel with one clear error on failure."""
+    from reasoning.model import ExecutionModel
+
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ModelFormatError(f"{path}: invalid JSON at line {exc.lineno}: {exc.msg}") from None
+    return ExecutionModel.from_json(doc)
+
+
+def _finite(value: float, name: str) -> float:
+    if not math.isfinite(value):
+        raise CliError("must be finite", field=name)
+    return value
+
+
+def cmd_learn(args: argparse.Namespace) -> int:
+    from reasoning.model import learn_model
+    from reasoning.success import DEFAULT_NOISE
+    from rules.experiences import read_jsonl
+    from rules.spec import load_action
+
+    spec = load_action(args.action)
+    records = read_jsonl(args.experiences)
+    noise = DEFAULT_NOISE if args.noise is None else _finite(args.noise, "--noise")
+    if noise <= 0:
+        raise CliError("must be positive", field="--noise")
+    model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), noise=noise,
+                        metadata={"source_file": str(args.experiences)})
+    Path(args.out).write_text(json.dumps(model.to_json(), indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    print(model.describe())
+    print(f"model written to {args.out} ({model.success_model.X.shape[0]} experiences)")
+    return 0
+
+
+def cmd_rules(args: argparse.Namespace) -> int:
+    sys.stdout.write(load_model(args.model).program)
+    return 0
+
+
+def cmd_sample(args: argparse.Namespace) -> int:
+    from reasoning.sample import sample_parameters
+
+    model = load_model(args.model)
+    context = json_argument(args.context, "--context")
+    result = sample_parameters(model, context, count=args.count, tau=_finite(args.tau, "--tau"), verify=not args.no_verify, seed=args.seed)
+    for s in result.samples:
+        print(json.dumps({"parameters": s.parameters, "mode": s.mode, "success_mean": s.success_mean, "success_std": s.success_std}))
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    model = load_model(args.model)
+    result = model.check(json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"))
+    print(json.dumps(result.to_json()))
+    return 0
