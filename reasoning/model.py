@@ -68,8 +68,12 @@ class ExecutionModel:
 
     def __init__(self, spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], success_model: SuccessModel, *,
                  object_name: str | None = None, entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD,
-                 metadata: Mapping[str, Any] | None = None) -> None:
+                 train_modes: np.ndarray | None = None, metadata: Mapping[str, Any] | None = None) -> None:
         self.spec = spec
+        n = success_model.X.shape[0]
+        self.train_modes = np.zeros(n, dtype=np.int8) if train_modes is None else np.asarray(train_modes, dtype=np.int8)
+        if self.train_modes.shape != (n,) or (self.train_modes < 0).any() or (self.train_modes >= len(spec.modes)).any():
+            raise ModelFormatError("train_modes must give one valid mode index per training point", field="train_modes")
         self.preconditions = dict(preconditions)
         self.success_model = success_model
         self.object_name = object_name
@@ -119,8 +123,9 @@ class ExecutionModel:
 
     def check(self, context: Mapping[str, Any], parameters: Mapping[str, Any]) -> CheckResult:
         """Verify one parameterisation in one context by clingo."""
+        ctx = parse_context(self.spec, context)
         vector = parse_parameters(self.spec, parameters)
-        g = self.ground(context, vector[None, :])
+        g = self.ground(ctx, vector[None, :])
         name = self.require_learned(g.mode)
         verdict = self.checker().check_one(g.states[0], g.mode)
         return CheckResult(verdict.accepted, name, verdict)
@@ -129,8 +134,9 @@ class ExecutionModel:
         """F's mean and std for parameter sets in one context."""
         if not parameters:
             raise InputError("expected at least one parameter set", field="parameters")
+        ctx = parse_context(self.spec, context)
         rows = np.stack([parse_parameters(self.spec, p, f"parameters[{i}]") for i, p in enumerate(parameters)])
-        g = self.ground(context, rows)
+        g = self.ground(ctx, rows)
         return self.success_model.predict(g.features)
 
     def sample(self, context: Mapping[str, Any], count: int = 1, **kwargs: Any) -> list[Any]:
@@ -165,6 +171,7 @@ class ExecutionModel:
             "feature_names": list(self.spec.feature_names),
             "modes": modes,
             "success_model": self.success_model.to_json(),
+            "train_modes": self.train_modes.tolist(),
             "metadata": self.metadata,
             "spec": self.spec.to_dict(),
         }
@@ -191,8 +198,12 @@ class ExecutionModel:
             raise ModelFormatError(f"invalid model document: missing or bad {exc}") from None
         if success.X.shape[1] != len(spec.features):
             raise ModelFormatError("success_model dimension does not match the spec's features", field="success_model.X")
+        try:
+            train_modes = np.asarray(doc["train_modes"], dtype=np.int64)
+        except (KeyError, TypeError, ValueError):
+            raise ModelFormatError("missing or bad train_modes", field="train_modes") from None
         return cls(spec, pre, success, object_name=doc.get("object"), entropy_threshold=float(doc.get("entropy_threshold", DEFAULT_ENTROPY_THRESHOLD)),
-                   metadata=doc.get("metadata") or {})
+                   train_modes=train_modes, metadata=doc.get("metadata") or {})
 
 
 def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], object_name: str | None = None, *,
@@ -206,4 +217,5 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
     pre = learn_preconditions(spec, states, modes, data.success, entropy_threshold)
     X = features(spec, env)
     success = fit_success_model(X, data.success.astype(float), noise=noise, ard=ard)
-    return ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, metadata=metadata)
+    return ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes,
+                          metadata=metadata)

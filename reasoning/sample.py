@@ -67,12 +67,16 @@ class SampleResult:
     verified: bool = True
 
 
-def candidate_centres(model: "ExecutionModel", constraint: np.ndarray | None, tau: float, k: int | None) -> np.ndarray:
-    """Indices of the training points Algorithm 2 may pick as x_hat (F > tau, kNN to c if constrained)."""
+def candidate_centres(model: "ExecutionModel", mode: int, constraint: np.ndarray | None, tau: float, k: int | None) -> np.ndarray:
+    """Indices of the training points Algorithm 2 may pick as x_hat: F > tau, preferably of the
+    context's mode (points across a mode boundary follow the other mode's rules), and the k
+    nearest to c in constraint space for a constrained action."""
     sm = model.success_model
-    eligible = np.flatnonzero(sm.train_mean > tau)
-    if eligible.size == 0:
+    good = sm.train_mean > tau
+    if not good.any():
         raise SamplingError(f"no training point has predicted success above tau={tau:g} (highest is {sm.train_mean.max():.3f}); lower tau")
+    same_mode = good & (model.train_modes == mode)
+    eligible = np.flatnonzero(same_mode if same_mode.any() else good)
     dims = list(model.spec.constraint_dims)
     if constraint is None or not dims:
         return eligible
@@ -104,7 +108,7 @@ def sample_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, co
     cdims = list(spec.constraint_dims)
     pdims = list(spec.parameter_dims)
     c = features(spec, env0)[0, cdims] if cdims else None
-    centres = candidate_centres(model, c, float(tau), k)
+    centres = candidate_centres(model, mode, c, float(tau), k)
     sm = model.success_model
     X_hat, std_hat = sm.X[centres], sm.train_std[centres]
     low = np.asarray([q.low for q in spec.parameters])

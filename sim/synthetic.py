@@ -53,7 +53,7 @@ def pull_experiences(n: int, *, seed: int = 0, speed: float = 0.1) -> list[dict[
     """Pulls of an object along x towards a goal; success iff the duration matches distance/speed.
 
     The object sits behind the goal along the pull line (same y and z, known as in the paper),
-    30% of short-distance trials start at the goal. Success iff |t - d/speed| <= 0.3 s and the
+    30% of short-distance trials start at the goal. Success iff |t - d/speed| <= 0.3 s on the same side of t_tau = 1.5 s as d of d_tau = 0.15 m; the
     pull does not exceed the edge distance (then it is severe).
     """
     rng = np.random.default_rng(seed)
@@ -65,7 +65,8 @@ def pull_experiences(n: int, *, seed: int = 0, speed: float = 0.1) -> list[dict[
     t = np.clip(t_opt + rng.normal(0, 0.45, n), 0.05, None)
     t = np.where(rng.random(n) < 0.5, t_opt + rng.uniform(-0.25, 0.25, n).clip(-t_opt, None), t)
     t = np.maximum(t, 0.0)
-    success = np.abs(t - t_opt) <= 0.3
+    # the goal tolerates +-0.3 s of pulling, but never across the 1.5 s / 15 cm mode boundary
+    success = (np.abs(t - t_opt) <= 0.3) & ((t < 1.5) == (rx < 0.15))
     severe = t * speed > edge
     out = []
     for i in range(n):

@@ -1,0 +1,51 @@
+"""Shared fixtures: models learned from the analytic teacher (seeded, session-scoped)."""
+from __future__ import annotations
+
+import pytest
+
+from reasoning.model import ExecutionModel, learn_model
+from rules.spec import load_action
+from sim.synthetic import grasp_experiences, pull_experiences
+
+
+@pytest.fixture(scope="session")
+def grasp_spec():
+    return load_action("grasp_handle")
+
+
+@pytest.fixture(scope="session")
+def pull_spec():
+    return load_action("pull")
+
+
+@pytest.fixture(scope="session")
+def drawer_experiences():
+    return grasp_experiences(120, seed=11)
+
+
+@pytest.fixture(scope="session")
+def drawer_model(grasp_spec, drawer_experiences) -> ExecutionModel:
+    return learn_model(grasp_spec, drawer_experiences, "drawer_handle")
+
+
+@pytest.fixture(scope="session")
+def fridge_model(grasp_spec) -> ExecutionModel:
+    return learn_model(grasp_spec, grasp_experiences(120, vertical=True, seed=12), "fridge_handle")
+
+
+@pytest.fixture(scope="session")
+def pull_experiences_set():
+    return pull_experiences(160, seed=13)
+
+
+@pytest.fixture(scope="session")
+def pull_model(pull_spec, pull_experiences_set) -> ExecutionModel:
+    return learn_model(pull_spec, pull_experiences_set, "cup")
+
+
+def drawer_context() -> dict:
+    return {"handle_min": [0.70, -0.15, 0.69], "handle_max": [0.72, 0.15, 0.71]}
+
+
+def pull_context(rx: float, edge: float = 0.6) -> dict:
+    return {"object_position": [0.45 + rx, 0.0, 0.78], "goal_position": [0.45, 0.0, 0.78], "edge_distance": edge}
