@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -56,15 +57,28 @@ class Rejection:
 
 @dataclass(frozen=True)
 class SampleResult:
-    """Samples plus the rejection summary (literal -> count) over all candidates examined."""
+    """Accepted parameters (count, p) with F's mean and std (None when not predicted), plus the
+    rejection summary (literal -> count) over all candidates examined and, on request, the trace."""
 
-    samples: list[Sample]
+    parameter_names: tuple[str, ...]
+    parameters: np.ndarray
+    success_mean: np.ndarray | None
+    success_std: np.ndarray | None
     mode: str
     candidates: int
     rejected: int
     by_literal: dict[str, int]
     rejections: list[Rejection] = field(default_factory=list)
     verified: bool = True
+
+    @cached_property
+    def samples(self) -> list[Sample]:
+        """The accepted samples as objects (built on first access, at the I/O edge)."""
+        nan = np.full(self.parameters.shape[0], np.nan)
+        mean = nan if self.success_mean is None else self.success_mean
+        std = nan if self.success_std is None else self.success_std
+        return [Sample(i, dict(zip(self.parameter_names, row)), self.mode, m, s)
+                for i, (row, m, s) in enumerate(zip(self.parameters.tolist(), mean.tolist(), std.tolist()))]
 
 
 def candidate_centres(model: "ExecutionModel", mode: int, constraint: np.ndarray | None, tau: float, k: int | None) -> np.ndarray:
@@ -89,9 +103,10 @@ def candidate_centres(model: "ExecutionModel", mode: int, constraint: np.ndarray
 
 def sample_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, count: int = 1, tau: float = 0.5,
                       verify: bool = True, seed: int | None = 0, k: int | None = None, batch_size: int | None = None,
-                      max_rounds: int = 50, trace: bool = False) -> SampleResult:
+                      max_rounds: int = 50, trace: bool = False, predict: bool = True) -> SampleResult:
     """Algorithm 2 (R+ with ``verify``, the paper's R- without): ``count`` samples for ``context``.
 
+    ``predict`` evaluates F (mean and std) at every accepted sample, one batched GP prediction.
     Raises SamplingError after ``max_rounds`` batches without enough accepted candidates; its
     message and ``by_literal`` say which literals rejected most candidates.
     """
@@ -158,11 +173,8 @@ def sample_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, co
             f"only {n_accepted} of {count} samples accepted after {examined} candidates in {max_rounds} rounds "
             f"(mode {mode_name}); most rejections by: {top}", by_literal=dict(by_literal), candidates=examined)
     X = np.concatenate(accepted_rows)[:count]
-    mean, std = sm.predict(X)
-    names = spec.parameter_names
-    samples = [Sample(i, {n: float(v) for n, v in zip(names, row)}, mode_name, float(m), float(s))
-               for i, (row, m, s) in enumerate(zip(X[:, pdims], mean, std))]
-    return SampleResult(samples, mode_name, examined, examined - count, dict(by_literal), rejections, verify)
+    mean, std = sm.predict(X) if predict else (None, None)
+    return SampleResult(spec.parameter_names, X[:, pdims], mean, std, mode_name, examined, examined - count, dict(by_literal), rejections, verify)
 
 
 def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, out_high: np.ndarray, verdict: Any,

@@ -1,0 +1,112 @@
+"""Benchmark of the execution-model core (issue 2): sampler throughput against the paper's
+one-candidate-per-iteration loop on the same model, verification cost per candidate, learn
+time, CLI start-up. Prints its figures; run with ``python bench/bench_core.py``."""
+from __future__ import annotations
+
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from reasoning.model import learn_model  # noqa: E402
+from reasoning.sample import candidate_centres, sample_parameters  # noqa: E402
+from reasoning.verify import Checker  # noqa: E402
+from rules.experiences import parse_context  # noqa: E402
+from rules.relations import environment, ground  # noqa: E402
+from rules.spec import load_action  # noqa: E402
+from sim.synthetic import grasp_experiences  # noqa: E402
+
+CONTEXT = {"handle_min": [0.70, -0.15, 0.69], "handle_max": [0.72, 0.15, 0.71]}
+
+
+def paper_loop(model, context, count, tau=0.5, seed=0):
+    """The paper's Algorithm 2 as published: per draw one sklearn GP predict at x_hat and one check."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel
+
+    sm = model.success_model
+    gpr = GaussianProcessRegressor(ConstantKernel(sm.constant, "fixed") * RBF(sm.length_scale, "fixed"), alpha=sm.noise, optimizer=None).fit(sm.X, sm.y)
+    spec = model.spec
+    ctx = parse_context(spec, context)
+    centres = candidate_centres(model, 0, None, tau, None)
+    checker = model.checker()
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        x_hat = sm.X[centres[rng.integers(centres.size)]]
+        _, std = gpr.predict(x_hat[None, :], return_std=True)  # one GP predict per draw
+        x = rng.normal(x_hat, std[0])
+        states = ground(spec, environment(spec, ctx, x[None, :]))
+        if checker.check_one(states[0], 0).accepted:  # one check per draw
+            out.append(x)
+    return out
+
+
+def rate(fn, count):
+    t = time.perf_counter()
+    fn(count)
+    return count / (time.perf_counter() - t)
+
+
+def main() -> None:
+    spec = load_action("grasp_handle")
+    print("execplain core benchmark (drawer-handle model, analytic teacher; 1 process)")
+    print(f"{'n':>6} {'learn s':>8} {'paper loop /s':>14} {'ours /s':>10} {'ratio':>7} {'ours + F(x) per sample /s':>25}")
+    models = {}
+    for n in (50, 1000):
+        exps = grasp_experiences(n, seed=7)
+        t = time.perf_counter()
+        model = learn_model(spec, exps)
+        learn_s = time.perf_counter() - t
+        models[n] = model
+        sample_parameters(model, CONTEXT, count=100, seed=1)  # warm the verdict cache and the clingo program
+        paper_loop(model, CONTEXT, 20)
+        base = rate(lambda c: paper_loop(model, CONTEXT, c, seed=2), 300 if n == 1000 else 1000)
+        ours = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3, predict=False), 100_000)
+        with_f = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3), 20_000)
+        print(f"{n:>6} {learn_s:>8.3f} {base:>14,.0f} {ours:>10,.0f} {ours / base:>6.0f}x {with_f:>25,.0f}")
+
+    print("\nverification cost per candidate (grounding of eq. 8 + clingo check), drawer model n=50")
+    model = models[50]
+    ctx = parse_context(spec, CONTEXT)
+    rng = np.random.default_rng(0)
+    for batch in (1_000, 10_000):
+        P = rng.normal([-0.12, 0, 0], 0.08, (batch, 3))
+        cold = Checker(spec, model.program)
+        t = time.perf_counter()
+        states = ground(spec, environment(spec, ctx, P))
+        cold.check(states, np.zeros(batch, np.int8))
+        cold_us = (time.perf_counter() - t) / batch * 1e6
+        reps = 20
+        t = time.perf_counter()
+        for _ in range(reps):
+            states = ground(spec, environment(spec, ctx, P))
+            cold.check(states, np.zeros(batch, np.int8))
+        warm_us = (time.perf_counter() - t) / reps / batch * 1e6
+        print(f"  batch {batch:>6}: {cold_us:6.2f} us/candidate cold (new Control, {cold.solves} distinct states solved), {warm_us:6.2f} us warm")
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "m.json"
+        path.write_text(json.dumps(models[50].to_json()))
+        exe = [sys.executable, "-m", "service.cli"]
+        times = {}
+        for label, args in [("--help", ["--help"]), ("check", ["check", str(path), "--context", json.dumps(CONTEXT), "--parameters", '{"dx":-0.12,"dy":0,"dz":0}'])]:
+            runs = []
+            for _ in range(5):
+                t = time.perf_counter()
+                subprocess.run(exe + args, check=True, capture_output=True, cwd=ROOT)
+                runs.append(time.perf_counter() - t)
+            times[label] = statistics.median(runs)
+        print(f"\nCLI start-up (median of 5): execplain --help {times['--help']:.2f} s, execplain check {times['check']:.2f} s")
+
+
+if __name__ == "__main__":
+    main()
