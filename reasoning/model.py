@@ -145,6 +145,18 @@ class ExecutionModel:
 
         return sample_parameters(self, context, count=count, **kwargs).samples
 
+    def explain(self, context: Mapping[str, Any], parameters: Mapping[str, Any]) -> Any:
+        """Why clingo accepts or rejects these parameters; see :func:`reasoning.explain.explain`."""
+        from .explain import explain
+
+        return explain(self, context, parameters)
+
+    def diagnose(self, context: Mapping[str, Any], parameters: Mapping[str, Any], **kwargs: Any) -> Any:
+        """Diagnose a failed execution; see :func:`reasoning.diagnose.diagnose`."""
+        from .diagnose import diagnose
+
+        return diagnose(self, context, parameters, **kwargs)
+
     # ---- JSON ----------------------------------------------------------------------------------
     def to_json(self) -> dict[str, Any]:
         modes = {}

@@ -1,0 +1,250 @@
+"""Failure diagnosis of an executed, failed attempt, and a correction.
+
+- By violation (consistency-based diagnosis): the executed state violates preconditions; the
+  diagnoses are the minimal repairs clingo's optimisation finds under the domain axioms.
+- By falsification (Mitrevski et al., ICRA 2021): the state satisfies the model, so the failure
+  is blamed on the literals nearest to failing: each parameter is perturbed with a spread that
+  grows until preconditions start to fail, over several seeded repetitions; literals seen in
+  more than a confidence fraction of repetitions are the likely diagnoses.
+- Correction: parameters moved away from the failure along the diagnosed parameters, accepted
+  by clingo, with the highest success predicted by F.
+"""
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from rules.experiences import parse_context, parse_parameters
+from rules.relations import environment, features, ground
+from rules.words import literal_text
+
+from .counterfactual import parameter_regions
+from .explain import format_quantity
+from .repair import Repairer, facts_for
+from .verify import literal_key
+
+if TYPE_CHECKING:
+    from .model import ExecutionModel
+
+__all__ = ["Diagnosis", "Correction", "DiagnosisReport", "diagnose"]
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    literals: tuple[dict[str, Any], ...]  # [{"relation", "value"}]: what should have held
+    confidence: float
+    parameter: str | None
+    parameters: tuple[str, ...]
+    text: str
+    direction: float = 0.0  # falsification: sign of the parameter change that breaks the literal
+
+    def to_json(self) -> dict[str, Any]:
+        return {"literals": list(self.literals), "confidence": self.confidence, "parameter": self.parameter,
+                "parameters": list(self.parameters), "text": self.text}
+
+
+@dataclass(frozen=True)
+class Correction:
+    parameters: dict[str, float]
+    success_mean: float
+    success_std: float
+    changed: dict[str, float]
+    verified: bool
+
+    def to_json(self) -> dict[str, Any]:
+        return {"parameters": self.parameters, "success_mean": self.success_mean, "success_std": self.success_std,
+                "changed": self.changed, "verified": self.verified}
+
+
+@dataclass(frozen=True)
+class DiagnosisReport:
+    method: str  # "violation" | "falsification"
+    mode: str
+    diagnoses: tuple[Diagnosis, ...]
+    correction: Correction | None
+    text: str
+    seconds: float
+
+    def to_json(self) -> dict[str, Any]:
+        return {"method": self.method, "mode": self.mode, "diagnoses": [d.to_json() for d in self.diagnoses],
+                "correction": self.correction.to_json() if self.correction else None, "text": self.text, "seconds": self.seconds}
+
+
+def _json(asp: str) -> bool | str:
+    return {"true": True, "false": False}.get(asp, asp)
+
+
+def _repairer(model: "ExecutionModel") -> Repairer:
+    local = model._local  # one clingo Control per thread, like the checker
+    rep = getattr(local, "repairer", None)
+    if rep is None:
+        rep = local.repairer = Repairer(model.spec, facts_for(model))
+    return rep
+
+
+def diagnose(model: "ExecutionModel", context: Mapping[str, Any], parameters: Mapping[str, Any], *,
+             outcome: Mapping[str, Any] | None = None, seed: int = 0, repetitions: int = 20, confidence: float = 0.5,
+             draws: int = 16, growth: float = 1.5, time_budget_s: float = 1.0) -> DiagnosisReport:
+    """Diagnose a failed execution of ``parameters`` in ``context`` and propose a correction."""
+    t0 = time.perf_counter()
+    spec = model.spec
+    ctx = parse_context(spec, context)
+    vector = parse_parameters(spec, parameters)
+    g = model.ground(ctx, vector[None, :])
+    mode = model.require_learned(g.mode)
+    verdict = model.checker().check_one(g.states[0], g.mode)
+    rng = np.random.default_rng(seed)
+    if not verdict.accepted and verdict.violated:
+        diagnoses = _by_violation(model, g.states[0], g.mode)
+        method = "violation"
+    else:
+        diagnoses = _by_falsification(model, ctx, vector, g.mode, rng, repetitions, confidence, draws, growth, t0 + time_budget_s)
+        method = "falsification"
+    correction = _correct(model, ctx, vector, g, mode, diagnoses, rng)
+    text = _text(spec, method, mode, verdict, diagnoses, correction, outcome)
+    return DiagnosisReport(method, mode, tuple(diagnoses), correction, text, time.perf_counter() - t0)
+
+
+def _drivers(spec: Any, relations: list[str]) -> tuple[str, ...]:
+    out: list[str] = []
+    for r in relations:
+        for p in spec.relations[spec.relation_index(r)].parameters:
+            if p not in out:
+                out.append(p)
+    return tuple(out)
+
+
+def _by_violation(model: "ExecutionModel", state: np.ndarray, mode: int) -> list[Diagnosis]:
+    spec = model.spec
+    repairs = _repairer(model).repairs(state, mode)
+    out = []
+    for rep in repairs:
+        lits = tuple({"relation": r, "value": _json(v)} for r, v in rep)
+        params = _drivers(spec, [r for r, _ in rep])
+        words = "; ".join(literal_text(spec, r, _json(v)) for r, v in rep)
+        out.append(Diagnosis(lits, 1.0 / len(repairs), params[0] if params else None, params,
+                             f"should have held: {words}" + (f" (driven by {', '.join(params)})" if params else " (set by the context)")))
+    return out
+
+
+def _by_falsification(model: "ExecutionModel", ctx: dict[str, np.ndarray], vector: np.ndarray, mode: int, rng: np.random.Generator,
+                      repetitions: int, confidence: float, draws: int, growth: float, deadline: float) -> list[Diagnosis]:
+    spec = model.spec
+    p = vector.size
+    ranges = np.asarray([q.high - q.low for q in spec.parameters])
+    spread = 0.005 * ranges
+    # found[r, j]: (literal keys, signed delta) of repetition r, parameter j, at the first failing spread
+    found: dict[tuple[int, int], tuple[tuple[str, ...], float]] = {}
+    checker = model.checker()
+    while (spread <= ranges).any() and len(found) < repetitions * p and time.perf_counter() < deadline:
+        noise = rng.standard_normal((repetitions, p, draws)) * spread[None, :, None]
+        rows = np.repeat(vector[None, None, None, :], repetitions, axis=0).repeat(p, axis=1).repeat(draws, axis=2)
+        idx = np.arange(p)
+        rows[:, idx, :, idx] += noise.transpose(1, 0, 2)  # perturb parameter j only in block j
+        flat = rows.reshape(-1, p)
+        states = ground(spec, environment(spec, ctx, flat))
+        bv = checker.check(states, np.full(flat.shape[0], mode, dtype=np.int8))
+        rejected = ~bv.accepted.reshape(repetitions, p, draws)
+        delta = noise
+        for r, j in zip(*np.nonzero(rejected.any(axis=2))):
+            if (r, j) in found:
+                continue
+            cand = np.flatnonzero(rejected[r, j])
+            best = cand[np.argmin(np.abs(delta[r, j, cand]))]
+            v = bv.verdict((r * p + j) * draws + best)
+            found[(int(r), int(j))] = (v.reasons, float(delta[r, j, best]))
+        spread = spread * growth
+    counts: Counter[tuple[str, int, float]] = Counter()
+    for (r, j), (reasons, d) in found.items():
+        for reason in reasons:
+            counts[(reason, j, float(np.sign(d)))] += 1
+    out = []
+    for (reason, j, sign), n in counts.most_common():
+        conf = n / repetitions
+        if conf <= confidence:
+            continue
+        rel, value = _parse_key(reason)
+        pname = spec.parameter_names[j]
+        change = "increasing" if sign > 0 else "decreasing"
+        out.append(Diagnosis(({"relation": rel, "value": value},), conf, pname, (pname,),
+                             f"{literal_text(spec, rel, value)} was close to failing: {change} {pname} breaks it "
+                             f"(seen in {n} of {repetitions} repetitions)", sign))
+    return out
+
+
+def _parse_key(key: str) -> tuple[str, bool | str]:
+    if key.startswith("not "):
+        return key[4:], False
+    if "=" in key:
+        rel, value = key.split("=", 1)
+        return rel, value
+    return key, True
+
+
+def _correct(model: "ExecutionModel", ctx: dict[str, np.ndarray], vector: np.ndarray, g: Any, mode: str,
+             diagnoses: list[Diagnosis], rng: np.random.Generator, n: int = 256) -> Correction | None:
+    """Move the diagnosed parameters away from the failure; keep clingo-accepted, highest F."""
+    spec = model.spec
+    names = {p for d in diagnoses for p in d.parameters}
+    if not names:
+        return None
+    idx = [spec.parameter_names.index(p) for p in spec.parameter_names if p in names]
+    regions, impossible = parameter_regions(model, g, vector, mode, only=names)
+    if impossible:
+        return None
+    cand = np.repeat(vector[None, :], n, axis=0)
+    for pi in idx:
+        ints = regions.get(pi, [(spec.parameters[pi].low, spec.parameters[pi].high)])
+        away = [d.direction for d in diagnoses if d.parameter == spec.parameter_names[pi] and d.direction]
+        if away:  # falsification: stay on the side away from the literal that nearly broke
+            sign = -np.sign(sum(away))
+            ints = [(max(lo, vector[pi]), hi) if sign > 0 else (lo, min(hi, vector[pi])) for lo, hi in ints]
+            ints = [(lo, hi) for lo, hi in ints if lo <= hi]
+        if not ints:
+            return None
+        widths = np.asarray([hi - lo for lo, hi in ints])
+        which = rng.choice(len(ints), size=n, p=widths / widths.sum() if widths.sum() > 0 else None)
+        lo = np.asarray([ints[w][0] for w in which])
+        hi = np.asarray([ints[w][1] for w in which])
+        cand[:, pi] = lo + rng.random(n) * (hi - lo)
+    env = environment(spec, ctx, cand)
+    bv = model.checker().check(ground(spec, env), np.full(n, g.mode, dtype=np.int8))
+    ok = np.flatnonzero(bv.accepted & ~np.all(cand == vector[None, :], axis=1))
+    if ok.size == 0:
+        return None
+    X = features(spec, env)[ok]
+    mean, std = model.success_model.predict(X)
+    move = np.abs(cand[ok] - vector[None, :]).sum(axis=1)
+    best = int(np.lexsort((move, -mean.round(6)))[0])
+    row = cand[ok[best]]
+    changed = {spec.parameter_names[i]: float(row[i] - vector[i]) for i in range(vector.size) if row[i] != vector[i]}
+    return Correction({n_: float(v) for n_, v in zip(spec.parameter_names, row)}, float(mean[best]), float(std[best]), changed, True)
+
+
+def _text(spec: Any, method: str, mode: str, verdict: Any, diagnoses: list[Diagnosis], correction: Correction | None,
+          outcome: Mapping[str, Any] | None) -> str:
+    lines = []
+    if outcome and outcome.get("severity"):
+        lines.append(f"Outcome: {outcome.get('severity')}.")
+    if method == "violation":
+        lines.append(f"The executed parameters violated {len(verdict.violated)} precondition(s) of mode {mode}: "
+                     + ", ".join(literal_key(r, e) for r, e, _ in verdict.violated) + ".")
+        if len(diagnoses) > 1:
+            lines.append(f"{len(diagnoses)} minimal repairs are consistent with the domain axioms:")
+    elif diagnoses:
+        lines.append(f"The executed parameters satisfied every precondition of mode {mode}; falsification blames the literals nearest to failing:")
+    else:
+        lines.append(f"The executed parameters satisfied every precondition of mode {mode} and no literal was found near failing; "
+                     "the failure is outside what the relational model represents.")
+    lines += [f"- {d.text} (confidence {d.confidence:.2f})" for d in diagnoses]
+    if correction is not None:
+        change = ", ".join(f"{k} {format_quantity(v, spec.parameters[spec.parameter_names.index(k)].unit)}" for k, v in correction.changed.items())
+        lines.append(f"Correction: change {change}; F predicts success {correction.success_mean:.2f} ± {correction.success_std:.2f} (accepted by clingo).")
+    else:
+        lines.append("No correction found along the diagnosed parameters.")
+    return "\n".join(lines)

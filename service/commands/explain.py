@@ -1,0 +1,56 @@
+"""Explanation commands: ``explain``, ``diagnose``, ``export`` (public contract, issue 3)."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from ..cli import json_argument
+from .core import load_model
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("explain", help="why a parameterisation is accepted or rejected, with a verified fix")
+    p.add_argument("model")
+    p.add_argument("--context", required=True)
+    p.add_argument("--parameters", required=True)
+    p.add_argument("--json", action="store_true", help="print the explanation object as JSON")
+    p.set_defaults(func=cmd_explain)
+
+    p = sub.add_parser("diagnose", help="diagnose a failed execution and propose a correction")
+    p.add_argument("model")
+    p.add_argument("--context", required=True)
+    p.add_argument("--parameters", required=True)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_diagnose)
+
+    p = sub.add_parser("export", help="export the learned rules as ASP, PDDL or text")
+    p.add_argument("model")
+    p.add_argument("--format", choices=["asp", "pddl", "text"], default="text")
+    p.set_defaults(func=cmd_export)
+
+
+def cmd_explain(args: argparse.Namespace) -> int:
+    from reasoning.explain import explain
+
+    model = load_model(args.model)
+    e = explain(model, json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"))
+    print(json.dumps(e.to_json()) if args.json else e.text)
+    return 0
+
+
+def cmd_diagnose(args: argparse.Namespace) -> int:
+    from reasoning.diagnose import diagnose
+
+    model = load_model(args.model)
+    r = diagnose(model, json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"), seed=args.seed)
+    print(json.dumps(r.to_json()) if args.json else r.text)
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from reasoning.export import export
+
+    sys.stdout.write(export(load_model(args.model), args.format))
+    return 0
