@@ -71,6 +71,13 @@ class SampleResult:
     rejections: list[Rejection] = field(default_factory=list)
     verified: bool = True
 
+    def rejection(self, candidate_id: int) -> Rejection:
+        """The traced rejection of candidate ``candidate_id`` (ids count every candidate drawn)."""
+        for r in self.rejections:
+            if r.id == candidate_id:
+                return r
+        raise KeyError(f"candidate {candidate_id} was not rejected or not traced")
+
     @cached_property
     def samples(self) -> list[Sample]:
         """The accepted samples as objects (built on first access, at the I/O edge)."""

@@ -4,6 +4,8 @@
 % A candidate is accepted iff its mode was learned, its state is well formed, consistent with
 % the domain axioms, and every precondition pre(M,R,V) of its mode is observed.
 checker_version(1).
+#defined cand/1. #defined obs/3. #defined in_mode/2. #defined pre/3. #defined learned/1.
+#defined axiom_group/2. #defined axiom/3.
 
 violated(C,R,V)  :- cand(C), in_mode(C,M), pre(M,R,V), not obs(C,R,V).
 satisfied(C,R,V) :- cand(C), in_mode(C,M), pre(M,R,V), obs(C,R,V).
