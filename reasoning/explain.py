@@ -106,8 +106,8 @@ def explain(model: "ExecutionModel", context: Mapping[str, Any], parameters: Map
         literals.append(LiteralExplanation(rel.name, lit.value, actual, holds,
                                            {"name": rel.quantity, "value": q, "unit": rel.unit}, margin,
                                            _sentence(spec, rel, lit.value, actual, q, holds, margin)))
-    violated = tuple({"relation": r, "expected": _json(e), "actual": _json(a), "atom": f"violated(0,{r},{e})"}
-                     for r, e, a in verdict.violated)
+    violated = tuple({"relation": r, "expected": _json(e), "actual": _json(a), "atom": atom}
+                     for (r, e, a), atom in zip(verdict.violated, verdict.atoms))
     cf = counterfactual(model, g, vector, mode) if (with_counterfactual and not verdict.accepted) else None
     mq = None
     if spec.mode is not None and g.mode_quantity is not None:

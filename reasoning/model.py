@@ -102,11 +102,10 @@ class ExecutionModel:
         return self.preconditions[mode].preconditions
 
     # ---- grounding and checking --------------------------------------------------------------
-    def ground(self, context: Mapping[str, Any] | dict[str, np.ndarray], parameters: np.ndarray) -> Grounding:
-        """Ground one context with parameter rows (n, p); ``context`` raw JSON or parsed arrays."""
-        ctx = context if all(isinstance(v, np.ndarray) for v in context.values()) and context else parse_context(self.spec, context)
+    def ground(self, context: Mapping[str, np.ndarray], parameters: np.ndarray) -> Grounding:
+        """Ground one parsed context (:func:`rules.experiences.parse_context`) with parameter rows (n, p)."""
         params = np.atleast_2d(np.asarray(parameters, dtype=float))
-        env = environment(self.spec, ctx, params)  # type: ignore[arg-type]
+        env = environment(self.spec, context, params)
         q = quantities(self.spec, env)
         mode = int(ground_mode(self.spec, env)[0])
         mq = None

@@ -37,7 +37,7 @@ class Verdict:
     unlearned: bool = False
     malformed: bool = False
     inconsistent: tuple[int, ...] = ()
-    atoms: tuple[str, ...] = field(default=())  # the violated/3 atoms clingo derived, as text
+    atoms: tuple[str, ...] = field(default=())  # the violated/3 atoms clingo derived, aligned with ``violated``
 
     @property
     def reasons(self) -> tuple[str, ...]:
@@ -123,7 +123,7 @@ class Checker:
 
     def _verdict(self, shown: list[clingo.Symbol]) -> Verdict:
         observed: dict[str, str] = {}
-        violated, actual, satisfied, inconsistent, atoms = [], {}, [], [], []
+        violated, actual, satisfied, inconsistent = [], {}, [], []
         accepted = unlearned = malformed = False
         mode = ""
         for s in shown:
@@ -131,8 +131,7 @@ class Checker:
             if name == "obs":
                 observed[args[1].name] = args[2].name
             elif name == "violated":
-                violated.append((args[1].name, args[2].name))
-                atoms.append(str(s))
+                violated.append((args[1].name, args[2].name, str(s)))
             elif name == "actual":
                 actual[args[1].name] = args[2].name
             elif name == "satisfied":
@@ -148,10 +147,10 @@ class Checker:
             elif name == "inconsistent":
                 inconsistent.append(args[1].number)
         order = {r: j for j, r in enumerate(self.spec.relation_names)}
-        violated.sort(key=lambda rv: order[rv[0]])
+        violated.sort(key=lambda rva: order[rva[0]])
         satisfied.sort(key=lambda rv: order[rv[0]])
-        return Verdict(accepted, mode, observed, tuple((r, v, actual[r]) for r, v in violated), tuple(satisfied),
-                       unlearned, malformed, tuple(sorted(inconsistent)), tuple(sorted(atoms, key=lambda a: a)))
+        return Verdict(accepted, mode, observed, tuple((r, v, actual[r]) for r, v, _ in violated), tuple(satisfied),
+                       unlearned, malformed, tuple(sorted(inconsistent)), tuple(a for _, _, a in violated))
 
     def check(self, states: np.ndarray, modes: np.ndarray) -> BatchVerdict:
         """Verify n grounded states (n, k) with mode indices (n,); one solve per uncached state."""

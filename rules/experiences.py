@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -154,9 +154,3 @@ def read_jsonl(path: str | Path) -> list[dict[str, Any]]:
 
 def _reject_constant(name: str) -> float:
     raise ValueError(f"{name} is not a finite number")
-
-
-def iter_jsonl_lines(records: Iterable[Mapping[str, Any]]) -> Iterable[str]:
-    """Records as JSONL lines (sorted keys, so files diff well)."""
-    for rec in records:
-        yield json.dumps(rec, sort_keys=True)
