@@ -25,7 +25,6 @@ from rules.words import literal_text
 
 from .counterfactual import parameter_regions
 from .explain import format_quantity
-from .repair import Repairer, facts_for
 from .verify import literal_key
 
 if TYPE_CHECKING:
@@ -79,14 +78,6 @@ def _json(asp: str) -> bool | str:
     return {"true": True, "false": False}.get(asp, asp)
 
 
-def _repairer(model: "ExecutionModel") -> Repairer:
-    local = model._local  # one clingo Control per thread, like the checker
-    rep = getattr(local, "repairer", None)
-    if rep is None:
-        rep = local.repairer = Repairer(model.spec, facts_for(model))
-    return rep
-
-
 def diagnose(model: "ExecutionModel", context: Mapping[str, Any], parameters: Mapping[str, Any], *,
              outcome: Mapping[str, Any] | None = None, seed: int = 0, repetitions: int = 20, confidence: float = 0.5,
              draws: int = 16, growth: float = 1.5, time_budget_s: float = 1.0) -> DiagnosisReport:
@@ -121,7 +112,7 @@ def _drivers(spec: Any, relations: list[str]) -> tuple[str, ...]:
 
 def _by_violation(model: "ExecutionModel", state: np.ndarray, mode: int) -> list[Diagnosis]:
     spec = model.spec
-    repairs = _repairer(model).repairs(state, mode)
+    repairs = model.repairer().repairs(state, mode)
     out = []
     for rep in repairs:
         lits = tuple({"relation": r, "value": _json(v)} for r, v in rep)

@@ -10,11 +10,11 @@ import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rules.asp import CHECKER_VERSION, model_program
+from rules.asp import CHECKER_VERSION, model_facts, model_program
 from rules.errors import InputError, ModeNotLearnedError, ModelFormatError
 from rules.experiences import parse_context, parse_experiences, parse_parameters
 from rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, RelationStatistics, learn_preconditions
@@ -24,6 +24,9 @@ from rules.words import describe_preconditions
 
 from .success import DEFAULT_NOISE, SuccessModel, fit_success_model
 from .verify import Checker, Verdict
+
+if TYPE_CHECKING:
+    from .repair import Repairer
 
 __all__ = ["ExecutionModel", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION"]
 
@@ -93,6 +96,16 @@ class ExecutionModel:
         if checker is None:
             checker = self._local.checker = Checker(self.spec, self.program)
         return checker
+
+    def repairer(self) -> "Repairer":
+        """This thread's grounded clingo repair program (minimal repairs for diagnosis)."""
+        from .repair import Repairer
+
+        repairer = getattr(self._local, "repairer", None)
+        if repairer is None:
+            repairer = self._local.repairer = Repairer(self.spec, model_facts(self.spec, self.preconditions, object_name=self.object_name,
+                                                                                  entropy_threshold=self.entropy_threshold))
+        return repairer
 
     def describe(self) -> str:
         """The learned preconditions per mode in words."""

@@ -12,7 +12,7 @@ from importlib import resources
 import clingo
 import numpy as np
 
-from rules.asp import asp_value, model_facts
+from rules.asp import asp_value
 from rules.spec import ActionSpec
 
 __all__ = ["Repairer", "repair_encoding"]
@@ -61,7 +61,3 @@ class Repairer:
         result = tuple(sorted(set(found), key=lambda rep: (len(rep), [order[r] for r, _ in rep])))
         self._cache[key] = result
         return result
-
-
-def facts_for(model) -> str:  # type: ignore[no-untyped-def]
-    return model_facts(model.spec, model.preconditions, object_name=model.object_name, entropy_threshold=model.entropy_threshold)
