@@ -34,6 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--tau", type=float, default=0.5, help="minimum predicted success of x_hat (default 0.5)")
     p.add_argument("--no-verify", action="store_true", help="the paper's R- variant: accept without checking preconditions")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--trace", metavar="FILE", default=None,
+                   help="write the rejected candidates (id, parameters, rejecting literals) and a summary to FILE as JSONL")
     p.set_defaults(func=cmd_sample)
 
     p = sub.add_parser("check", help="check parameters against a model's preconditions with clingo")
@@ -89,7 +91,14 @@ def cmd_sample(args: argparse.Namespace) -> int:
 
     model = load_model(args.model)
     context = json_argument(args.context, "--context")
-    result = sample_parameters(model, context, count=args.count, tau=_finite(args.tau, "--tau"), verify=not args.no_verify, seed=args.seed)
+    result = sample_parameters(model, context, count=args.count, tau=_finite(args.tau, "--tau"), verify=not args.no_verify, seed=args.seed,
+                               trace=args.trace is not None)
+    if args.trace is not None:
+        with open(args.trace, "w", encoding="utf-8") as fh:
+            for r in result.rejections:
+                fh.write(json.dumps({"id": r.id, "parameters": r.parameters, "reasons": list(r.reasons),
+                                     "violated": [{"relation": a, "expected": e, "actual": o} for a, e, o in r.violated]}) + "\n")
+            fh.write(json.dumps({"summary": {"candidates": result.candidates, "rejected": result.rejected, "by_literal": result.by_literal}}) + "\n")
     for s in result.samples:
         print(json.dumps({"parameters": s.parameters, "mode": s.mode, "success_mean": s.success_mean, "success_std": s.success_std}))
     return 0

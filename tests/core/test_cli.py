@@ -54,6 +54,15 @@ def test_sample_prints_json_lines(drawer_file, capsys):
     assert main(["sample", drawer_file, "--context", json.dumps(drawer_context()), "--count", "4", "--seed", "2", "--no-verify"]) == 0
 
 
+def test_sample_trace_file_lists_rejections(drawer_file, tmp_path, capsys):
+    trace = tmp_path / "trace.jsonl"
+    assert main(["sample", drawer_file, "--context", json.dumps(drawer_context()), "--count", "20", "--trace", str(trace)]) == 0
+    rows = [json.loads(l) for l in trace.read_text().splitlines()]
+    summary = rows[-1]["summary"]
+    assert summary["rejected"] == len(rows) - 1 > 0 and summary["candidates"] == 20 + summary["rejected"]
+    assert all(r["reasons"] for r in rows[:-1])
+
+
 def test_check_reports_violations(drawer_file, capsys):
     assert main(["check", drawer_file, "--context", json.dumps(drawer_context()), "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0.04}']) == 0
     out = json.loads(capsys.readouterr().out)
