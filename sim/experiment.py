@@ -1,0 +1,231 @@
+"""The paper's experiments end to end with the simulated teacher (Sec. IV, Tables I and II).
+
+Algorithm 1 collects `n_train` experiences with the training sampler, learns M = (R, F), then
+`n_eval` fresh randomised scenes are each executed three times: with the training sampler
+(*before learning*), with Algorithm 2 without verification (*R- opt*) and with it (*R+ opt*).
+Episodes run in worker processes, one PyBullet DIRECT client each; every episode is seeded by
+(seed, phase, index), so results do not depend on the number of workers.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from sim.executors import Episode
+from sim.protocol import ACTIONS, OBJECTS, Trial, episode_seed, make_trial, run_trial
+from sim.scenes import SCENARIOS
+
+__all__ = ["ExperimentResult", "run_experiment", "run_trials", "format_table", "METHODS", "GP_NOISE"]
+
+METHODS: tuple[str, ...] = ("before", "r_minus", "r_plus")
+# GP noise term used for learning here: the simulated teacher's labels are repeatable, so F may
+# follow the training points more closely than the core's default (which suits human labels);
+# a smaller posterior std at good points narrows sampleGP's spread in Algorithm 2.
+GP_NOISE = 1e-4
+METHOD_TITLES = {"before": "Before learning", "r_minus": "R- opt", "r_plus": "R+ opt"}
+
+
+@dataclass
+class ExperimentResult:
+    """Counts per method, the learned model and every episode, as written to `results.json`."""
+
+    scenario: str
+    seed: int
+    counts: dict[str, dict[str, int]]
+    preconditions: dict[str, list[dict[str, Any]]]
+    description: str
+    seconds: float
+    train: list[Episode] = field(default_factory=list)
+    evaluation: dict[str, list[Episode]] = field(default_factory=dict)
+    model_json: dict[str, Any] = field(default_factory=dict)
+    fallbacks: dict[str, int] = field(default_factory=dict)
+    workers: int = 1
+
+    def to_json(self) -> dict[str, Any]:
+        episodes = len(self.train) + sum(len(v) for v in self.evaluation.values())
+        doc: dict[str, Any] = {"scenario": self.scenario, "seed": self.seed}
+        doc.update({m: self.counts[m] for m in METHODS})
+        doc["train"] = self.counts["train"]
+        doc["preconditions"] = self.preconditions
+        doc["seconds"] = round(self.seconds, 3)
+        doc["workers"] = self.workers
+        doc["episodes"] = episodes
+        doc["sampling_fallbacks"] = self.fallbacks
+        return doc
+
+
+def _init_worker() -> None:
+    from sim.world import process_client
+
+    process_client()
+
+
+def _start_pool(workers: int) -> ProcessPoolExecutor:
+    """Worker processes, started now (before any thread of ours exists, so forking is safe).
+
+    fork where the platform has it: spawn would re-import the caller's main module, which
+    breaks scripts without a ``__main__`` guard."""
+    method = "fork" if "fork" in multiprocessing.get_all_start_methods() and sys.platform != "darwin" else "spawn"
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=_init_worker)
+    pool.submit(int).result()  # launches all workers
+    return pool
+
+
+def run_trials(
+    trials: Sequence[Trial], pool: ProcessPoolExecutor | None = None, progress: Callable[[int], None] | None = None
+) -> list[Episode]:
+    """Execute trials in order (in `pool` if given); `progress(n)` after each finished one."""
+    results: list[Episode] = []
+    iterator: Iterable[Episode] = pool.map(run_trial, trials, chunksize=2) if pool is not None else map(run_trial, trials)
+    for episode in iterator:
+        results.append(episode)
+        if progress is not None:
+            progress(1)
+    return results
+
+
+def _count(episodes: Sequence[Episode]) -> dict[str, int]:
+    return {
+        "trials": len(episodes),
+        "successes": sum(e.success for e in episodes),
+        "severe": sum(e.severity == "severe" for e in episodes),
+    }
+
+
+def _model_trials(model: Any, scenario: str, seed: int, n_eval: int, method: str, tau: float) -> tuple[list[Trial], int]:
+    """Algorithm 2 parameters for every evaluation scene; falls back to the training sampler
+    where sampling fails (e.g. no success was seen in that mode) and counts the fallbacks."""
+    from rules.errors import ExecplainError
+
+    trials, fallbacks = [], 0
+    for i in range(n_eval):
+        base = make_trial(scenario, seed, method, i, scene_phase="eval", parameters={})
+        try:
+            sample = model.sample(base.context, count=1, tau=tau, verify=(method == "r_plus"), seed=episode_seed(seed, "sample", i))[0]
+            params = {k: round(float(v), 6) for k, v in sample.parameters.items()}
+        except ExecplainError:
+            fallbacks += 1
+            params = make_trial(scenario, seed, method, i, scene_phase="eval").parameters
+        trials.append(make_trial(scenario, seed, method, i, scene_phase="eval", parameters=params))
+    return trials, fallbacks
+
+
+def run_experiment(
+    scenario: str,
+    n_train: int = 50,
+    n_eval: int = 50,
+    seed: int = 0,
+    workers: int = 1,
+    out: str | Path | None = None,
+    progress: bool = False,
+    snapshots: bool = True,
+    noise: float = GP_NOISE,
+    tau: float = 0.5,
+) -> ExperimentResult:
+    """Algorithm 1 with the simulated teacher, then the three evaluations; see the module doc."""
+    from reasoning.model import learn_model
+    from rules.spec import load_action
+
+    if scenario not in SCENARIOS:
+        raise ValueError(f"run_experiment: unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
+    if n_train < 1 or n_eval < 0 or workers < 1:
+        raise ValueError(f"run_experiment: need n_train >= 1, n_eval >= 0, workers >= 1 (got {n_train}, {n_eval}, {workers})")
+    started = time.perf_counter()
+    out_dir = Path(out) if out is not None else None
+    snap_dir = out_dir / "snapshots" if (out_dir is not None and snapshots) else None
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+
+    def snap(phase: str, i: int) -> Path | None:
+        return snap_dir / f"{phase}-{i:03d}.png" if snap_dir is not None and i == 0 else None
+
+    pool = _start_pool(workers) if workers > 1 else None
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n_train + len(METHODS) * n_eval, desc=scenario, unit="episode", leave=False)
+    try:
+        tick = bar.update if bar is not None else None
+        train_trials = [make_trial(scenario, seed, "train", i, snapshot=snap("train", i)) for i in range(n_train)]
+        train = run_trials(train_trials, pool, tick)
+        experiences = [e.experience for e in train]
+        spec = load_action(ACTIONS[scenario])
+        model = learn_model(spec, experiences, object_name=OBJECTS[scenario], noise=noise)
+        planned: dict[str, list[Trial]] = {
+            "before": [make_trial(scenario, seed, "before", i, scene_phase="eval", snapshot=snap("before", i)) for i in range(n_eval)]
+        }
+        fallbacks = {}
+        for method in ("r_minus", "r_plus"):
+            trials, fallbacks[method] = _model_trials(model, scenario, seed, n_eval, method, tau)
+            if snap_dir is not None and trials:
+                trials[0] = replace(trials[0], snapshot=str(snap(method, 0)))
+            planned[method] = trials
+        flat = [t for m in METHODS for t in planned[m]]
+        done = run_trials(flat, pool, tick)
+    finally:
+        if pool is not None:
+            pool.shutdown()
+        if bar is not None:
+            bar.close()
+    evaluation = {m: done[k * n_eval:(k + 1) * n_eval] for k, m in enumerate(METHODS)}
+    counts = {"train": _count(train), **{m: _count(evaluation[m]) for m in METHODS}}
+    preconditions = {
+        mode: [{"relation": lit.relation, "value": lit.value} for lit in mp.preconditions]
+        for mode, mp in model.preconditions.items()
+    }
+    result = ExperimentResult(
+        scenario=scenario, seed=seed, counts=counts, preconditions=preconditions, description=model.describe(),
+        seconds=time.perf_counter() - started, train=train, evaluation=evaluation, model_json=model.to_json(),
+        fallbacks=fallbacks, workers=workers,
+    )
+    if out_dir is not None:
+        write_outputs(result, out_dir)
+    return result
+
+
+def write_outputs(result: ExperimentResult, out_dir: Path) -> None:
+    """results.json, model.json, experiences.jsonl (training), evaluation.jsonl, episodes.jsonl
+    (diagnostics) and the training plot (Fig. 3 or Fig. 4)."""
+    from sim.plots import plot_training
+
+    (out_dir / "results.json").write_text(json.dumps(result.to_json(), indent=2) + "\n")
+    (out_dir / "model.json").write_text(json.dumps(result.model_json) + "\n")
+    with open(out_dir / "experiences.jsonl", "w") as fh:
+        for ep in result.train:
+            fh.write(json.dumps(ep.experience) + "\n")
+    with open(out_dir / "evaluation.jsonl", "w") as fh:
+        for method in METHODS:
+            for ep in result.evaluation[method]:
+                fh.write(json.dumps(ep.experience) + "\n")
+    with open(out_dir / "episodes.jsonl", "w") as fh:
+        rows = [("train", ep) for ep in result.train] + [(m, ep) for m in METHODS for ep in result.evaluation[m]]
+        for phase, ep in rows:
+            fh.write(json.dumps({"phase": phase, "experience": ep.experience, "diagnostics": ep.diagnostics}) + "\n")
+    fig = "fig4_pull.png" if result.scenario == "pull_cup" else "fig3_grasp.png"
+    plot_training(result.scenario, [ep.experience for ep in result.train], out_dir / fig)
+
+
+def format_table(result: ExperimentResult) -> str:
+    """The paper's Table I / II layout: successes (and severe failures) out of n per method."""
+    n = result.counts["before"]["trials"]
+    what = "object pulls" if result.scenario == "pull_cup" else f"{result.scenario.split('_')[0]} handle grasps"
+    cols = [METHOD_TITLES[m] for m in METHODS]
+    width = max(len(c) for c in cols) + 2
+    lines = [f"Successful {what} (out of {n}), seed {result.seed}", " " * 18 + "".join(c.rjust(width) for c in cols)]
+    lines.append("successes".ljust(18) + "".join(str(result.counts[m]["successes"]).rjust(width) for m in METHODS))
+    lines.append("severe failures".ljust(18) + "".join(str(result.counts[m]["severe"]).rjust(width) for m in METHODS))
+    t = result.counts["train"]
+    lines.append(f"training: {t['successes']}/{t['trials']} successful, {t['severe']} severe; {result.seconds:.1f} s")
+    lines.append("")
+    lines.append("Learned preconditions:")
+    lines.append(result.description)
+    return "\n".join(lines)

@@ -1,0 +1,21 @@
+"""Shared cases for the simulation tests."""
+from __future__ import annotations
+
+import numpy as np
+
+from sim.perception import estimate_handle
+from sim.scenes import HandleScene, sample_handle_scene
+
+
+def handle_case(kind: str, seed: int = 3) -> tuple[HandleScene, dict]:
+    rng = np.random.default_rng(seed)
+    scene = sample_handle_scene(kind, rng)
+    return scene, estimate_handle(scene, rng)
+
+
+def offset_parameters(scene: HandleScene, context: dict, true_offset: tuple[float, float, float]) -> dict[str, float]:
+    """Parameters (relative to the estimated box centre) that put the gripper at the true handle
+    centre plus `true_offset` (along the bar = y for the drawer, z for the fridge)."""
+    est = (np.asarray(context["handle_min"]) + np.asarray(context["handle_max"])) / 2
+    target = np.asarray(scene.handle_center) + np.asarray(true_offset)
+    return dict(zip(("dx", "dy", "dz"), (target - est).tolist()))
