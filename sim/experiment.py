@@ -129,8 +129,11 @@ def run_experiment(
     snapshots: bool = True,
     noise: float = GP_NOISE,
     tau: float = 0.5,
+    on_progress: Callable[[int, int], None] | None = None,
 ) -> ExperimentResult:
-    """Algorithm 1 with the simulated teacher, then the three evaluations; see the module doc."""
+    """Algorithm 1 with the simulated teacher, then the three evaluations; see the module doc.
+
+    ``on_progress(done, total)`` is called after every episode (e.g. to update a job record)."""
     from reasoning.model import learn_model
     from rules.spec import load_action
 
@@ -153,8 +156,18 @@ def run_experiment(
         from tqdm import tqdm
 
         bar = tqdm(total=n_train + len(METHODS) * n_eval, desc=scenario, unit="episode", leave=False)
+    total = n_train + len(METHODS) * n_eval
+    done_count = 0
+
+    def tick(n: int) -> None:
+        nonlocal done_count
+        done_count += n
+        if bar is not None:
+            bar.update(n)
+        if on_progress is not None:
+            on_progress(done_count, total)
+
     try:
-        tick = bar.update if bar is not None else None
         train_trials = [make_trial(scenario, seed, "train", i, snapshot=snap("train", i)) for i in range(n_train)]
         train = run_trials(train_trials, pool, tick)
         experiences = [e.experience for e in train]

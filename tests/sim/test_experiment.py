@@ -83,3 +83,11 @@ def test_the_default_seed_shows_the_papers_ordering(scenario: str) -> None:
                   "behind_y": False, "above": False, "below": False}
         assert learned["short"] == {**common, "duration": "short"}
         assert learned["long"] == {**common, "duration": "long", "behind_x": True, "centered_x": False}
+
+
+def test_progress_callback_counts_every_episode():
+    from sim.experiment import run_experiment
+
+    seen = []
+    run_experiment("drawer_handle", n_train=6, n_eval=2, seed=5, snapshots=False, on_progress=lambda d, t: seen.append((d, t)))
+    assert seen[-1] == (12, 12) and [d for d, _ in seen] == list(range(1, 13))
