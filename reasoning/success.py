@@ -92,29 +92,34 @@ class SuccessModel:
 
 
 def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float = DEFAULT_NOISE, ard: bool = True,
-                      random_state: int = 0) -> SuccessModel:
+                      random_state: int = 0, min_length_scale: float = 0.05, restarts: int | None = None) -> SuccessModel:
     """Optimise C and the RBF length scales on (X, y) with scikit-learn and cache the factors.
 
     ``ard`` gives one length scale per feature (eq. 5 with a vector alpha), which suits mixed
-    units such as metres and seconds; ``ard=False`` is the paper's scalar alpha.
+    units such as metres and seconds; ``ard=False`` is the paper's scalar alpha. Inputs are
+    standardised for the fit and length scales are bounded below by ``min_length_scale``
+    feature standard deviations, so that sharp 0/1 data cannot collapse F into spikes at the
+    training points; the returned length scales are in the features' own units. ``restarts``
+    (default 2 up to 500 points, else 0) reruns the optimiser from seeded random starts.
     """
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
     X = np.asarray(X, dtype=float)
     y = np.asarray(y, dtype=float)
-    spread = X.std(axis=0)
-    init = np.where(spread > 0, spread, 1.0)
-    if not ard:
-        init = np.asarray([float(init.mean())])
-    kernel = ConstantKernel(1.0, (1e-2, 1e2)) * RBF(length_scale=init, length_scale_bounds=(1e-3, 1e3))
-    gpr = GaussianProcessRegressor(kernel=kernel, alpha=noise, normalize_y=False, n_restarts_optimizer=0,
-                                   random_state=random_state, copy_X_train=True)
+    scale = X.std(axis=0)
+    scale = np.where(scale > 0, scale, 1.0)
+    Z = X / scale
+    init = np.ones(X.shape[1]) if ard else 1.0
+    kernel = ConstantKernel(1.0, (1e-2, 1e2)) * RBF(length_scale=init, length_scale_bounds=(min_length_scale, 1e3))
+    n_restarts = (2 if X.shape[0] <= 500 else 0) if restarts is None else restarts
+    gpr = GaussianProcessRegressor(kernel=kernel, alpha=noise, normalize_y=False, n_restarts_optimizer=n_restarts,
+                                   random_state=random_state, copy_X_train=False)
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # bound warnings for degenerate dimensions (e.g. constant rel_y)
-        gpr.fit(X, y)
+        gpr.fit(Z, y)
     k = gpr.kernel_
-    ls = np.broadcast_to(np.atleast_1d(k.k2.length_scale).astype(float), (X.shape[1],)).copy()
+    ls = np.broadcast_to(np.atleast_1d(k.k2.length_scale).astype(float), (X.shape[1],)) * scale
     return SuccessModel(X, y, float(k.k1.constant_value), ls, float(noise), float(gpr.log_marginal_likelihood_value_))

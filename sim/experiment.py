@@ -207,8 +207,8 @@ def run_experiment(
 
 def write_outputs(result: ExperimentResult, out_dir: Path) -> None:
     """results.json, model.json, experiences.jsonl (training), evaluation.jsonl, episodes.jsonl
-    (diagnostics) and the training plot (Fig. 3 or Fig. 4)."""
-    from sim.plots import plot_training
+    (diagnostics), the training plot (Fig. 3 or Fig. 4) and the GP success map with R's region."""
+    from sim.plots import plot_success_map, plot_training
 
     (out_dir / "results.json").write_text(json.dumps(result.to_json(), indent=2) + "\n")
     (out_dir / "model.json").write_text(json.dumps(result.model_json) + "\n")
@@ -224,7 +224,11 @@ def write_outputs(result: ExperimentResult, out_dir: Path) -> None:
         for phase, ep in rows:
             fh.write(json.dumps({"phase": phase, "experience": ep.experience, "diagnostics": ep.diagnostics}) + "\n")
     fig = "fig4_pull.png" if result.scenario == "pull_cup" else "fig3_grasp.png"
-    plot_training(result.scenario, [ep.experience for ep in result.train], out_dir / fig)
+    training = [ep.experience for ep in result.train]
+    plot_training(result.scenario, training, out_dir / fig)
+    from reasoning.model import ExecutionModel
+
+    plot_success_map(ExecutionModel.from_json(result.model_json), training, out_dir / "success_map.png", f"{result.scenario}: F and R")
 
 
 def format_table(result: ExperimentResult) -> str:
