@@ -1,0 +1,1 @@
+"""The HTTP layer: routers per area (``routes/``), dependencies, errors and middleware."""

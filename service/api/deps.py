@@ -1,0 +1,84 @@
+"""Dependencies as named aliases: the services, a read session, the API key guards."""
+from __future__ import annotations
+
+import hmac
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Annotated
+
+from fastapi import Depends, HTTPException, Request, Security
+from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBearer
+from sqlalchemy.orm import Session
+
+from ..jobs import JobManager
+from ..settings import Settings
+from ..store.cache import ModelCache, SpecResolver
+from ..store.db import Database
+from ..store.writer import SampleWriter
+
+__all__ = ["Services", "ServicesDep", "SessionDep", "SettingsDep", "WriteAccess", "ReadAccess", "get_services", "get_session"]
+
+api_key_header = APIKeyHeader(name="X-API-Key", auto_error=False, description="the server's EXECPLAIN_API_KEY")
+bearer = HTTPBearer(auto_error=False, description="the server's EXECPLAIN_API_KEY as a bearer token")
+
+
+@dataclass
+class Services:
+    """What the routes use, built once per app: settings, database, caches and the job runner."""
+
+    settings: Settings
+    db: Database
+    models: ModelCache
+    specs: SpecResolver
+    jobs: JobManager
+    writer: SampleWriter
+
+
+def get_services(request: Request) -> Services:
+    return request.app.state.services  # type: ignore[no-any-return]
+
+
+ServicesDep = Annotated[Services, Depends(get_services)]
+
+
+def get_settings_dep(request: Request) -> Settings:
+    return request.app.state.services.settings  # type: ignore[no-any-return]
+
+
+SettingsDep = Annotated[Settings, Depends(get_settings_dep)]
+
+
+def get_session(request: Request) -> Iterator[Session]:
+    with request.app.state.services.db.session() as session:
+        yield session
+
+
+SessionDep = Annotated[Session, Depends(get_session)]
+
+
+def _check_key(settings: Settings, key: str | None, creds: HTTPAuthorizationCredentials | None) -> None:
+    expected = settings.api_key.get_secret_value() if settings.api_key is not None else ""
+    if not expected:
+        return
+    given = key if key is not None else (creds.credentials if creds is not None else None)
+    # compare_digest on bytes: constant time whatever the content
+    if given is None or not hmac.compare_digest(given.encode("utf-8", "surrogatepass"), expected.encode("utf-8")):
+        raise HTTPException(401, detail={"message": "missing or wrong API key (header X-API-Key)", "field": "X-API-Key"},
+                            headers={"WWW-Authenticate": "Bearer"})
+
+
+def require_write_key(settings: SettingsDep, key: Annotated[str | None, Security(api_key_header)] = None,
+                      creds: Annotated[HTTPAuthorizationCredentials | None, Security(bearer)] = None) -> None:
+    """Writes need the API key when EXECPLAIN_API_KEY is set."""
+    _check_key(settings, key, creds)
+
+
+def require_read_key(settings: SettingsDep, key: Annotated[str | None, Security(api_key_header)] = None,
+                     creds: Annotated[HTTPAuthorizationCredentials | None, Security(bearer)] = None) -> None:
+    """Reads need the API key only when EXECPLAIN_READ_KEY_REQUIRED is true."""
+    if settings.read_key_required:
+        _check_key(settings, key, creds)
+
+
+WriteAccess = Depends(require_write_key)
+ReadAccess = Depends(require_read_key)

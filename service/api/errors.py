@@ -1,0 +1,95 @@
+"""Every error answers JSON ``{"detail": {"field", "message", "code", ...}}``; no bad input gives a 500.
+
+Core errors map by class: invalid input (spec, experiences, context, parameters, model document,
+unknown action) -> 422; learning impossible, context in an unlearned mode, sampling failed -> 409.
+"""
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from rules.errors import ExecplainError, LearningError, ModeNotLearnedError, SamplingError
+
+__all__ = ["install_error_handlers", "error_body", "field_of", "NotFound", "Conflict"]
+
+log = logging.getLogger("execplain.api")
+
+_CODES = {400: "bad_request", 401: "unauthorized", 403: "forbidden", 404: "not_found", 405: "method_not_allowed",
+          409: "conflict", 413: "too_large", 415: "unsupported_media_type", 422: "invalid", 500: "internal"}
+
+
+class NotFound(ExecplainError):
+    """An unknown id (404)."""
+
+
+class Conflict(ExecplainError):
+    """The request conflicts with stored state (409)."""
+
+
+def error_body(message: str, field: str | None = None, code: str = "invalid", **extra: Any) -> dict[str, Any]:
+    detail: dict[str, Any] = {"field": field, "message": message, "code": code}
+    detail.update({k: v for k, v in extra.items() if v is not None})
+    return {"detail": detail}
+
+
+def field_of(loc: tuple[Any, ...] | list[Any]) -> str:
+    """A pydantic location as a JSON path: ('body', 'experiences', 3, 'context') -> experiences[3].context."""
+    parts = list(loc)
+    if parts and parts[0] in ("body", "query", "path", "header"):
+        parts = parts[1:]
+    out = ""
+    for p in parts:
+        if isinstance(p, int):
+            out += f"[{p}]"
+        else:
+            out += ("." if out else "") + str(p)
+    return out or "body"
+
+
+def _status_of(exc: ExecplainError) -> tuple[int, str]:
+    if isinstance(exc, NotFound):
+        return 404, "not_found"
+    if isinstance(exc, SamplingError):
+        return 409, "sampling_failed"
+    if isinstance(exc, ModeNotLearnedError):
+        return 409, "mode_not_learned"
+    if isinstance(exc, (LearningError, Conflict)):
+        return 409, "conflict"
+    return 422, "invalid"
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    @app.exception_handler(ExecplainError)
+    async def execplain_error(_: Request, exc: ExecplainError) -> JSONResponse:
+        status, code = _status_of(exc)
+        extra: dict[str, Any] = {}
+        if isinstance(exc, SamplingError):
+            extra = {"by_literal": exc.by_literal, "candidates": exc.candidates}
+        return JSONResponse(error_body(exc.message, exc.field, code, **extra), status_code=status)
+
+    @app.exception_handler(RequestValidationError)
+    async def validation_error(_: Request, exc: RequestValidationError) -> JSONResponse:
+        errors = [{"field": field_of(e.get("loc", ())), "message": str(e.get("msg", "invalid")), "type": str(e.get("type", ""))}
+                  for e in exc.errors()]
+        first = errors[0] if errors else {"field": "body", "message": "invalid request"}
+        return JSONResponse(error_body(first["message"], first["field"], "invalid", errors=errors if len(errors) > 1 else None),
+                            status_code=422)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def http_error(_: Request, exc: StarletteHTTPException) -> JSONResponse:
+        detail = exc.detail
+        if isinstance(detail, dict) and "message" in detail:
+            body = {"detail": {"field": None, "code": _CODES.get(exc.status_code, "error"), **detail}}
+        else:
+            body = error_body(str(detail), None, _CODES.get(exc.status_code, "error"))
+        return JSONResponse(body, status_code=exc.status_code, headers=getattr(exc, "headers", None))
+
+    @app.exception_handler(Exception)
+    async def internal_error(request: Request, exc: Exception) -> JSONResponse:
+        log.exception("unhandled error on %s %s", request.method, request.url.path)
+        return JSONResponse(error_body("internal server error", None, "internal"), status_code=500)

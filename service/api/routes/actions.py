@@ -1,0 +1,45 @@
+"""Action specs: the shipped ones and those registered through the API."""
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body, Path
+
+from ...schemas import ActionPublic, ActionsPublic
+from ...schemas.common import ERRORS, ErrorResponse
+from .. import operations as ops
+from ..deps import ServicesDep, WriteAccess
+
+router = APIRouter(prefix="/v1/actions", tags=["actions"])
+
+ActionName = Annotated[str, Path(max_length=128, description="action name")]
+
+
+@router.get("", response_model=ActionsPublic)
+def list_actions(services: ServicesDep) -> Any:
+    """All actions: shipped specs first, then registered ones."""
+    out = []
+    for name in services.specs.names():
+        spec = services.specs.get(name)
+        out.append(ops.action_public(spec, "shipped" if services.specs.shipped(name) is not None else "registered"))
+    return {"actions": out}
+
+
+@router.get("/{name}", response_model=ActionPublic, responses=ERRORS)
+def get_action(name: ActionName, services: ServicesDep) -> Any:
+    """One action's spec: parameters, context fields, modes and the full declaration."""
+    from rules.errors import UnknownActionError
+
+    try:
+        spec = services.specs.get(name, field="name")
+    except UnknownActionError as exc:
+        raise ops.NotFound(exc.message, field="name") from None
+    return ops.action_public(spec, "shipped" if services.specs.shipped(name) is not None else "registered")
+
+
+@router.post("", response_model=ActionPublic, status_code=201, dependencies=[WriteAccess],
+             responses={**ERRORS, 409: {"model": ErrorResponse, "description": "name taken"}})
+def register_action(services: ServicesDep,
+                    spec: Annotated[dict[str, Any], Body(description="an action spec (schema execplain.action/1), as in rules/specs/*.json")]) -> Any:
+    """Register a declared action spec; its name must be new."""
+    return ops.register_action(services, spec)

@@ -1,0 +1,67 @@
+"""Model versions: learn, list, read, rules and exports."""
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Path, Query
+from fastapi.responses import PlainTextResponse
+
+from ...schemas import ModelCreate, ModelPublic, ModelsPublic
+from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
+from ...store import crud
+from .. import operations as ops
+from ..deps import ServicesDep, SessionDep, WriteAccess
+
+router = APIRouter(prefix="/v1/models", tags=["models"])
+
+ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
+
+
+@router.post("", response_model=ModelPublic, status_code=201, dependencies=[WriteAccess],
+             responses={**ERRORS, 409: {"model": ErrorResponse, "description": "learning impossible (no experiences, a mode without successes)"}})
+def learn_model(body: ModelCreate, services: ServicesDep) -> Any:
+    """Learn a new model version from the stored experiences of the action (and object)."""
+    return ops.model_public(ops.learn(services, body.action, body.object, body.entropy_threshold), with_ids=True)
+
+
+@router.get("", response_model=ModelsPublic, responses=ERRORS)
+def list_models(session: SessionDep, action: Annotated[str | None, Query(max_length=128)] = None,
+                object: Annotated[str | None, Query(max_length=256)] = None,
+                limit: Annotated[int, Query(ge=1, le=1000)] = 100, offset: Annotated[int, Query(ge=0, le=2**62)] = 0) -> Any:
+    """Model versions in id order, optionally of one action and object."""
+    rows, total = crud.list_models(session, action, object, limit, offset)
+    return {"models": [ops.model_public(r) for r in rows], "total": total}
+
+
+@router.get("/{model_id}", response_model=ModelPublic, responses=ERRORS)
+def get_model(model_id: ModelId, session: SessionDep) -> Any:
+    """One model version with its preconditions per mode and the experiences it was learned from."""
+    row = crud.get_model(session, model_id)
+    if row is None:
+        raise ops.NotFound(f"model {model_id} not found", field="model_id")
+    return ops.model_public(row, with_ids=True)
+
+
+@router.get("/{model_id}/document", responses=ERRORS)
+def get_model_document(model_id: ModelId, session: SessionDep) -> Any:
+    """The full MODEL.json document (usable with the CLI: execplain rules/sample/check)."""
+    row = crud.get_model(session, model_id)
+    if row is None:
+        raise ops.NotFound(f"model {model_id} not found", field="model_id")
+    return row.document
+
+
+@router.get("/{model_id}/rules", response_class=PlainTextResponse, responses=ERRORS)
+def get_rules(model_id: ModelId, services: ServicesDep) -> str:
+    """The model's ASP program (facts + checker encoding), as `execplain rules` prints it."""
+    _, model = ops.model_entry(services, model_id)
+    return model.program  # type: ignore[no-any-return]
+
+
+@router.get("/{model_id}/export", response_class=PlainTextResponse, responses=ERRORS)
+def export_model(model_id: ModelId, services: ServicesDep, format: Literal["pddl", "asp", "text"] = "pddl") -> str:
+    """The learned rules as a PDDL domain, the ASP program, or words."""
+    from reasoning.export import export
+
+    _, model = ops.model_entry(services, model_id)
+    return export(model, format)

@@ -1,0 +1,76 @@
+"""Simulation: one PyBullet episode, or the paper's experiment as a background job."""
+from __future__ import annotations
+
+import asyncio
+from typing import Any
+
+from fastapi import APIRouter
+from rules.errors import InputError
+from starlette.concurrency import run_in_threadpool
+
+from ...schemas import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated
+from ...schemas.common import ERRORS
+from ...schemas.reasoning import SampleRequest
+from ...store import crud
+from .. import operations as ops
+from ..deps import Services, ServicesDep, WriteAccess
+
+router = APIRouter(prefix="/v1/sim", tags=["simulation"])
+
+
+def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float] | None, int | None]:
+    """The episode's parameters: given (checked against the spec), sampled from the model, or
+    None for the training sampler; plus the stored sample id when sampled."""
+    from rules.spec import load_action
+    from sim.protocol import ACTIONS, prepare_scene
+
+    action = ACTIONS[body.scenario]
+    model = None
+    if body.model_id is not None:
+        _, model = ops.model_entry(services, body.model_id)
+        if model.spec.name != action:
+            raise InputError(f"model {body.model_id} is for action {model.spec.name!r}; scenario {body.scenario!r} needs {action!r}", field="model_id")
+    if body.parameters is not None:
+        spec = model.spec if model is not None else load_action(action)
+        ops.check_parameters(spec, body.parameters, bounded=True)
+        return {k: float(v) for k, v in body.parameters.items()}, None
+    if model is None:
+        return None, None
+    _, context = prepare_scene(body.scenario, body.seed, "eval", 0)
+    out = ops.sample(services, body.model_id, SampleRequest(context=context, count=1, seed=body.seed))  # type: ignore[arg-type]
+    s = out["samples"][0]
+    return {k: float(v) for k, v in s["parameters"].items()}, s["id"]
+
+
+@router.post("/execute", response_model=ExecuteResponse, dependencies=[WriteAccess], responses=ERRORS)
+async def execute(body: ExecuteRequest, services: ServicesDep) -> Any:
+    """Run one PyBullet episode (in a worker process) on the scene drawn from the seed."""
+    parameters, sample_id = await run_in_threadpool(_prepare, services, body)
+    out = await asyncio.wrap_future(services.jobs.submit_episode(body.scenario, body.seed, parameters, body.snapshot))
+    experience = out["experience"]
+    if body.model_id is not None and parameters is not None:
+        experience["model_id"] = body.model_id
+    experience_id = None
+    if body.record:
+        experience_id = (await run_in_threadpool(ops.store_experiences, services, [experience]))[0]
+    return {"success": experience["success"], "severity": experience["severity"], "experience": experience,
+            "experience_id": experience_id, "sample_id": sample_id, "snapshot_png_base64": out["snapshot_png_base64"],
+            "diagnostics": out["diagnostics"]}
+
+
+@router.post("/experiments", response_model=JobCreated, status_code=202, dependencies=[WriteAccess], responses=ERRORS)
+def start_experiment(body: ExperimentRequest, services: ServicesDep) -> Any:
+    """Start the paper's experiment (Algorithm 1, then before / R- / R+) as a job; poll /v1/jobs/{id}."""
+    request = body.model_dump()
+
+    def on_done(result: dict[str, Any]) -> dict[str, Any]:
+        out = {"summary": result["summary"], "table": result["table"]}
+        if body.record:
+            with services.db.write() as session:
+                ids = crud.add_experiences(session, result["experiences"])
+            doc = result["model"]
+            row = crud.add_model(services.db, doc["action"], doc.get("object"), doc, ids)
+            out.update({"model_id": row.id, "experience_ids": ids})
+        return out
+
+    return {"job_id": services.jobs.start_experiment(request, on_done)}

@@ -1,0 +1,71 @@
+"""The FastAPI application: ``create_app(settings)`` wires the store, caches, job runner,
+middleware, error handlers and routers. Started by ``execplain serve``."""
+from __future__ import annotations
+
+import logging
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+
+from .api.deps import Services
+from .api.errors import install_error_handlers
+from .api.main import api_router, health_router
+from .api.middleware import AccessLog, BodyGuard
+from .jobs import JobManager
+from .settings import Settings, get_settings
+from .store.cache import ModelCache, SpecResolver
+from .store.db import Database
+from .store.seed import load_seed_data
+from .store.writer import SampleWriter
+
+__all__ = ["create_app", "build_services"]
+
+log = logging.getLogger("execplain.app")
+
+DESCRIPTION = """Explainable execution models of robot actions (Mitrevski et al., IROS 2020):
+relational preconditions learned as ASP rules and verified by clingo, plus a Gaussian-process
+success model. Post experiences, learn model versions, sample parameters and ask why.
+
+Errors are JSON: `{"detail": {"field": "<JSON path or null>", "message": "...", "code": "..."}}`;
+422 invalid input, 404 unknown id, 409 learning or sampling impossible, 413 body too large,
+401 missing API key (writes, when `EXECPLAIN_API_KEY` is set)."""
+
+
+def build_services(settings: Settings) -> Services:
+    db = Database(settings.database_url)
+    return Services(settings=settings, db=db, models=ModelCache(db, settings.model_cache_size), specs=SpecResolver(db),
+                    jobs=JobManager(db, settings.sim_workers), writer=SampleWriter(db))
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or get_settings()
+    services = build_services(settings)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        services.db.create_all()
+        interrupted = services.jobs.fail_interrupted()
+        if interrupted:
+            log.info("marked %d interrupted job(s) as failed", interrupted)
+        if settings.seed_on_start:
+            load_seed_data(services.db, settings.seed_dir)
+        try:
+            yield
+        finally:
+            services.writer.stop()
+            services.jobs.shutdown()
+            services.db.dispose()
+
+    app = FastAPI(title="execplain", version="0.1.0", description=DESCRIPTION, lifespan=lifespan)
+    app.state.services = services
+    install_error_handlers(app)
+    app.include_router(health_router)
+    app.include_router(api_router)
+    if settings.cors_origins:
+        from fastapi.middleware.cors import CORSMiddleware
+
+        app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["*"], allow_headers=["*"])
+    app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes)
+    app.add_middleware(AccessLog)
+    return app

@@ -1,0 +1,103 @@
+"""``execplain serve`` (the REST service under uvicorn) and ``execplain seed`` (re-create the
+shipped seed models and experiences from simulation). FastAPI and uvicorn are imported inside."""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import sys
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("serve", help="run the REST service (FastAPI under uvicorn); settings from EXECPLAIN_* variables")
+    p.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.add_argument("--workers", type=int, default=1, help="uvicorn worker processes (default 1)")
+    p.add_argument("--database-url", default=None, help="overrides EXECPLAIN_DATABASE_URL")
+    p.add_argument("--log-level", default=None, help="overrides EXECPLAIN_LOG_LEVEL (debug, info, warning)")
+    p.set_defaults(func=cmd_serve)
+
+    p = sub.add_parser("seed", help="re-create the seed models and experiences (service/seed_data) from the simulated experiments")
+    p.add_argument("--out", default=None, help="folder to write (default: the packaged service/seed_data)")
+    p.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+    p.add_argument("--train", type=int, default=50, help="training episodes per scenario (default 50)")
+    p.add_argument("--eval", type=int, default=50, help="evaluation episodes per method (default 50)")
+    p.add_argument("--workers", type=int, default=1, help="simulation worker processes (default 1)")
+    p.set_defaults(func=cmd_seed)
+
+
+def configure_logging(level: str) -> None:
+    """execplain's loggers to stderr, one line each (access lines are JSON objects)."""
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s %(message)s"))
+    root = logging.getLogger("execplain")
+    root.handlers[:] = [handler]
+    root.setLevel(level.upper())
+    root.propagate = False
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from ..cli import CliError
+
+    if not 0 <= args.port <= 65535:
+        raise CliError(f"must be in [0, 65535], got {args.port}", field="--port")
+    if args.workers < 1:
+        raise CliError(f"must be at least 1, got {args.workers}", field="--workers")
+    if args.database_url:
+        os.environ["EXECPLAIN_DATABASE_URL"] = args.database_url
+    if args.log_level:
+        os.environ["EXECPLAIN_LOG_LEVEL"] = args.log_level
+    import uvicorn
+    from pydantic import ValidationError
+
+    from ..settings import Settings
+
+    try:
+        settings = Settings()
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise CliError(str(err.get("msg")), field="EXECPLAIN_" + str(err.get("loc", ("?",))[0]).upper()) from None
+    configure_logging(settings.log_level)
+    logging.getLogger("execplain.app").info("serving on http://%s:%d (database %s)", args.host, args.port, _redact(settings.database_url))
+    config = {"host": args.host, "port": args.port, "access_log": False, "log_level": "warning", "lifespan": "on"}
+    if args.workers > 1:
+        uvicorn.run("service.commands.serve:worker_app", factory=True, workers=args.workers, **config)  # type: ignore[arg-type]
+    else:
+        from ..app import create_app
+
+        uvicorn.run(create_app(settings), **config)  # type: ignore[arg-type]
+    return 0
+
+
+def worker_app() -> object:
+    """The app factory of each uvicorn worker process (``--workers N``)."""
+    from ..app import create_app
+    from ..settings import Settings
+
+    settings = Settings()
+    configure_logging(settings.log_level)
+    return create_app(settings)
+
+
+def _redact(url: str) -> str:
+    """A database URL without its password, for the log."""
+    if "@" in url and "://" in url:
+        scheme, rest = url.split("://", 1)
+        creds, host = rest.rsplit("@", 1)
+        return f"{scheme}://{creds.split(':', 1)[0]}:***@{host}"
+    return url
+
+
+def cmd_seed(args: argparse.Namespace) -> int:
+    from ..cli import CliError
+
+    if args.train < 1 or args.eval < 0 or args.workers < 1:
+        raise CliError("need --train >= 1, --eval >= 0, --workers >= 1", field="--train")
+    from ..store.seed import default_seed_dir, generate_seed_data
+
+    summary = generate_seed_data(args.out, seed=args.seed, n_train=args.train, n_eval=args.eval, workers=args.workers)
+    for scenario, doc in summary.items():
+        print(json.dumps({"scenario": scenario, "train": doc["train"], "r_plus": doc["r_plus"]}))
+    print(f"seed data written to {args.out or default_seed_dir()}")
+    return 0

@@ -1,0 +1,127 @@
+"""Simulation off the event loop: PyBullet episodes and experiments run in worker processes.
+
+Workers are started by ``forkserver`` (``spawn`` where there is none): forking the server, whose
+threads hold locks and clingo Controls, is unsafe. Each worker keeps one PyBullet DIRECT client.
+Experiments report coarse progress (0 when started, 1 when done) because
+``sim.experiment.run_experiment`` exposes no progress callback.
+"""
+from __future__ import annotations
+
+import base64
+import logging
+import multiprocessing
+import os
+import tempfile
+import threading
+import uuid
+from concurrent.futures import Future, ProcessPoolExecutor
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .store.db import Database
+
+__all__ = ["JobManager", "run_episode", "run_experiment_job"]
+
+log = logging.getLogger("execplain.jobs")
+
+
+def _init_worker() -> None:
+    from sim.world import process_client
+
+    process_client()
+
+
+def run_episode(scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool) -> dict[str, Any]:
+    """One PyBullet episode on the evaluation scene of (seed, index 0); worker-process entry point."""
+    from sim.protocol import make_trial, run_trial
+
+    png = None
+    with tempfile.TemporaryDirectory(prefix="execplain-snap-") as tmp:
+        path = os.path.join(tmp, "snapshot.png") if snapshot else None
+        episode = run_trial(make_trial(scenario, seed, "eval", 0, parameters=parameters, snapshot=path))
+        if path is not None and os.path.exists(path):
+            with open(path, "rb") as fh:
+                png = base64.b64encode(fh.read()).decode("ascii")
+    return {"experience": episode.experience, "diagnostics": _jsonable(episode.diagnostics), "snapshot_png_base64": png}
+
+
+def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int) -> dict[str, Any]:
+    """The paper's experiment (Algorithm 1 + evaluation) in this worker; returns JSON only."""
+    from sim.experiment import format_table, run_experiment
+
+    result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=1, out=None, progress=False, snapshots=False)
+    return {"summary": result.to_json(), "table": format_table(result), "model": result.model_json,
+            "experiences": [e.experience for e in result.train]}
+
+
+def _jsonable(value: Any) -> Any:
+    import json
+
+    return json.loads(json.dumps(value, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o)))
+
+
+class JobManager:
+    """A lazily started process pool plus job bookkeeping in the ``jobs`` table."""
+
+    def __init__(self, db: "Database", workers: int = 1) -> None:
+        self.db = db
+        self.workers = workers
+        self._pool: ProcessPoolExecutor | None = None
+        self._lock = threading.Lock()
+
+    @property
+    def pool(self) -> ProcessPoolExecutor:
+        with self._lock:
+            if self._pool is None:
+                methods = multiprocessing.get_all_start_methods()
+                ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+                self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_init_worker)
+            return self._pool
+
+    def submit_episode(self, scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool) -> "Future[dict[str, Any]]":
+        return self.pool.submit(run_episode, scenario, seed, parameters, snapshot)
+
+    def start_experiment(self, request: dict[str, Any], on_done: Any) -> str:
+        """Create a job row, run the experiment in a worker; ``on_done(result) -> dict`` stores
+        what the job should keep (e.g. the recorded model) and returns the job's result."""
+        from .store import crud
+
+        job_id = uuid.uuid4().hex
+        with self.db.write() as session:
+            crud.add_job(session, job_id, "experiment", request)
+        future = self.pool.submit(run_experiment_job, request["scenario"], request["n_train"], request["n_eval"], request["seed"])
+        with self.db.write() as session:
+            crud.update_job(session, job_id, status="running", progress=0.0)
+
+        def finished(fut: "Future[dict[str, Any]]") -> None:
+            try:
+                result = on_done(fut.result())
+                values: dict[str, Any] = {"status": "succeeded", "progress": 1.0, "result": result}
+            except Exception as exc:  # the job fails, the server does not
+                log.warning("job %s failed: %s", job_id, exc)
+                values = {"status": "failed", "progress": 1.0, "error": f"{type(exc).__name__}: {exc}"[:2000]}
+            try:
+                with self.db.write() as session:
+                    crud.update_job(session, job_id, **values)
+            except Exception:  # pragma: no cover - database gone at shutdown
+                log.exception("job %s: could not record the result", job_id)
+
+        future.add_done_callback(finished)
+        return job_id
+
+    def fail_interrupted(self) -> int:
+        """Mark jobs left queued or running by a previous process as failed (on start-up)."""
+        from sqlalchemy import update
+
+        from .store.tables import JobRow, utcnow
+
+        with self.db.write() as session:
+            res = session.execute(update(JobRow).where(JobRow.status.in_(("queued", "running")))
+                                  .values(status="failed", error="interrupted by a server restart", updated_at=utcnow()))
+            return int(res.rowcount or 0)  # type: ignore[attr-defined]
+
+    def shutdown(self) -> None:
+        with self._lock:
+            if self._pool is not None:
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = None

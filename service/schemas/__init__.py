@@ -1,0 +1,19 @@
+"""Request and response bodies of the REST API (pydantic), one module per area.
+
+Error bodies are always ``{"detail": {"field": str | null, "message": str, "code": str, ...}}``;
+see :class:`service.schemas.common.ErrorResponse`.
+"""
+from .actions import ActionPublic, ActionsPublic
+from .common import ErrorDetail, ErrorResponse, Health
+from .experiences import ExperienceIds, ExperienceRecord, ExperiencesCreate, ExperiencesPublic
+from .models import ModelCreate, ModelPublic, ModelsPublic
+from .reasoning import (DiagnoseRequest, ExplainRequest, PredictRequest, PredictResponse, SampleRequest, SampleResponse,
+                        StoredSample)
+from .sim import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, JobPublic
+
+__all__ = [
+    "ActionPublic", "ActionsPublic", "ErrorDetail", "ErrorResponse", "Health", "ExperienceIds", "ExperienceRecord",
+    "ExperiencesCreate", "ExperiencesPublic", "ModelCreate", "ModelPublic", "ModelsPublic", "DiagnoseRequest",
+    "ExplainRequest", "PredictRequest", "PredictResponse", "SampleRequest", "SampleResponse", "StoredSample",
+    "ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic",
+]

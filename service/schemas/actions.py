@@ -1,0 +1,23 @@
+"""Action specs as the API shows them."""
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, Field
+
+__all__ = ["ActionPublic", "ActionsPublic"]
+
+
+class ActionPublic(BaseModel):
+    name: str
+    kind: Literal["free", "constrained"]
+    description: str
+    origin: Literal["shipped", "registered"]
+    parameters: list[str]
+    context: dict[str, int] = Field(description="context field -> number of values")
+    modes: list[str]
+    spec: dict[str, Any] = Field(description="the declared spec document (schema execplain.action/1)")
+
+
+class ActionsPublic(BaseModel):
+    actions: list[ActionPublic]

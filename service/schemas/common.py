@@ -1,0 +1,48 @@
+"""Shared pieces: the error body, finite numbers, context and parameter objects."""
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = ["ErrorDetail", "ErrorResponse", "Health", "Context", "Parameters", "Finite", "Id", "MAX_ID", "Strict", "ERRORS"]
+
+MAX_ID = 2**63 - 1
+Id = Annotated[int, Field(ge=1, le=MAX_ID)]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Context = Annotated[dict[str, Any], Field(description="the context fields of the action, e.g. {\"handle_min\": [x, y, z], \"handle_max\": [x, y, z]}",
+                                          examples=[{"handle_min": [0.78, -0.12, 0.55], "handle_max": [0.80, 0.12, 0.57]}])]
+Parameters = Annotated[dict[str, Any], Field(description="one value per action parameter, e.g. {\"dx\": -0.12, \"dy\": 0.0, \"dz\": 0.0}",
+                                             examples=[{"dx": -0.12, "dy": 0.0, "dz": 0.0}])]
+
+
+class Strict(BaseModel):
+    """Request bodies: unknown keys are errors, numbers are not parsed from strings."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+
+class ErrorDetail(BaseModel):
+    field: str | None = Field(None, description="JSON path of the offending input, e.g. experiences[3].context.handle_min[1]")
+    message: str
+    code: str = Field(description="invalid | not_found | conflict | unauthorized | too_large | sampling_failed | ...")
+    errors: list[dict[str, Any]] | None = Field(None, description="all validation errors, when there are several")
+    by_literal: dict[str, int] | None = Field(None, description="sampling failures: rejections per literal")
+
+
+class ErrorResponse(BaseModel):
+    detail: ErrorDetail
+
+
+class Health(BaseModel):
+    status: str = "ok"
+    version: str
+    database: str
+    models: int
+    experiences: int
+
+
+ERRORS: dict[int | str, dict[str, Any]] = {
+    404: {"model": ErrorResponse, "description": "unknown id"},
+    422: {"model": ErrorResponse, "description": "invalid input; detail.field names it"},
+}

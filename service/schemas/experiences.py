@@ -1,0 +1,41 @@
+"""Experience records (the core's JSONL format) in and out."""
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, Field
+
+from .common import Context, Parameters, Strict
+
+__all__ = ["ExperienceRecord", "ExperiencesCreate", "ExperienceIds", "ExperiencePublic", "ExperiencesPublic"]
+
+
+class ExperienceRecord(Strict):
+    """One experience; context and parameters are checked against the action's spec."""
+
+    action: str
+    object: str | None = None
+    context: Context
+    parameters: Parameters
+    success: bool
+    severity: Literal["none", "failure", "severe"] | None = Field(None, description="default: none for a success, failure otherwise")
+    source: str | None = Field(None, description="robot | sim | human")
+    robot_id: str | None = None
+    seed: int | None = None
+    model_id: int | str | None = None
+    time: float | str | None = None
+    id: Any = Field(None, description="ignored: the server assigns ids")
+    diagnostics: dict[str, Any] | None = None
+
+
+class ExperiencesCreate(Strict):
+    experiences: Annotated[list[ExperienceRecord], Field(min_length=1)]
+
+
+class ExperienceIds(BaseModel):
+    ids: list[int]
+
+
+class ExperiencesPublic(BaseModel):
+    experiences: list[dict[str, Any]] = Field(description="records as posted, each with its server-assigned id")
+    total: int

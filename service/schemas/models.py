@@ -1,0 +1,50 @@
+"""Model versions: learn requests and the model as the API shows it."""
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated, Any
+
+from pydantic import BaseModel, Field
+
+from .common import Strict
+
+__all__ = ["ModelCreate", "PreconditionPublic", "ModePublic", "ModelPublic", "ModelsPublic"]
+
+
+class ModelCreate(Strict):
+    action: str
+    object: str | None = Field(None, description="learn only from experiences of this object (default: all)")
+    entropy_threshold: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False)] = 0.1
+
+
+class PreconditionPublic(BaseModel):
+    relation: str
+    value: bool | str
+    probability: float
+    entropy: float
+    support: int
+
+
+class ModePublic(BaseModel):
+    learned: bool
+    n_experiences: int
+    n_successes: int
+    preconditions: list[PreconditionPublic]
+
+
+class ModelPublic(BaseModel):
+    id: int
+    action: str
+    object: str | None
+    version: int
+    n_experiences: int
+    entropy_threshold: float
+    modes: dict[str, ModePublic]
+    created_at: datetime
+    experience_ids: list[int] | None = Field(None, description="the experiences it was learned from (single-model reads only)")
+    metadata: dict[str, Any] = Field(default_factory=dict)
+
+
+class ModelsPublic(BaseModel):
+    models: list[ModelPublic]
+    total: int

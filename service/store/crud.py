@@ -1,0 +1,142 @@
+"""Queries and writes on the tables; plain functions taking a Session (no HTTP here)."""
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from sqlalchemy import func, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from .db import Database
+from .tables import ActionRow, ExperienceRow, JobRow, ModelRow, SampleRow, utcnow
+
+__all__ = [
+    "add_experiences", "list_experiences", "experience_records", "add_action", "get_action", "list_action_rows",
+    "add_model", "get_model", "list_models", "add_samples", "get_sample", "add_job", "get_job", "update_job",
+    "count_rows",
+]
+
+_VERSION_RETRIES = 5
+
+
+def add_experiences(session: Session, records: Sequence[Mapping[str, Any]]) -> list[int]:
+    """Insert validated records (in one transaction, so all or none) and return their ids."""
+    rows = []
+    for rec in records:
+        doc = {k: v for k, v in rec.items() if k != "id"}
+        rows.append(ExperienceRow(action=doc["action"], object=doc.get("object"), success=bool(doc["success"]),
+                                  severity=str(doc.get("severity") or ("none" if doc["success"] else "failure")),
+                                  source=doc.get("source") if isinstance(doc.get("source"), str) else None, record=doc))
+    session.add_all(rows)
+    session.flush()
+    return [r.id for r in rows]
+
+
+def _experience_filter(stmt: Any, action: str | None, object_name: str | None) -> Any:
+    if action is not None:
+        stmt = stmt.where(ExperienceRow.action == action)
+    if object_name is not None:
+        stmt = stmt.where(ExperienceRow.object == object_name)
+    return stmt
+
+
+def list_experiences(session: Session, action: str | None, object_name: str | None, limit: int, offset: int) -> tuple[list[ExperienceRow], int]:
+    total = session.scalar(_experience_filter(select(func.count(ExperienceRow.id)), action, object_name)) or 0
+    stmt = _experience_filter(select(ExperienceRow), action, object_name).order_by(ExperienceRow.id).limit(limit).offset(offset)
+    return list(session.scalars(stmt)), int(total)
+
+
+def experience_records(session: Session, action: str, object_name: str | None) -> tuple[list[int], list[dict[str, Any]]]:
+    """Ids and records of every stored experience of ``action`` (and ``object_name``), in id order."""
+    stmt = _experience_filter(select(ExperienceRow.id, ExperienceRow.record), action, object_name).order_by(ExperienceRow.id)
+    ids, records = [], []
+    for eid, rec in session.execute(stmt):
+        ids.append(int(eid))
+        records.append(rec)
+    return ids, records
+
+
+def add_action(session: Session, name: str, spec: Mapping[str, Any]) -> ActionRow:
+    row = ActionRow(name=name, spec=dict(spec))
+    session.add(row)
+    session.flush()
+    return row
+
+
+def get_action(session: Session, name: str) -> ActionRow | None:
+    return session.get(ActionRow, name)
+
+
+def list_action_rows(session: Session) -> list[ActionRow]:
+    return list(session.scalars(select(ActionRow).order_by(ActionRow.name)))
+
+
+def add_model(db: Database, action: str, object_name: str | None, document: Mapping[str, Any], experience_ids: Sequence[int]) -> ModelRow:
+    """Store a new immutable version: max(version) + 1 of (action, object), retried if another
+    writer took the number first (the unique constraint decides)."""
+    key = object_name or ""
+    for attempt in range(_VERSION_RETRIES):
+        try:
+            with db.write() as session:
+                current = session.scalar(select(func.max(ModelRow.version)).where(ModelRow.action == action, ModelRow.object_key == key))
+                row = ModelRow(action=action, object=object_name, object_key=key, version=int(current or 0) + 1,
+                               n_experiences=int(document.get("n_experiences", len(experience_ids))),
+                               entropy_threshold=float(document.get("entropy_threshold", 0.1)), document=dict(document),
+                               experience_ids=list(experience_ids))
+                session.add(row)
+                session.flush()
+            return row
+        except IntegrityError:
+            if attempt == _VERSION_RETRIES - 1:
+                raise
+    raise AssertionError("unreachable")
+
+
+def get_model(session: Session, model_id: int) -> ModelRow | None:
+    return session.get(ModelRow, model_id)
+
+
+def list_models(session: Session, action: str | None, object_name: str | None, limit: int, offset: int) -> tuple[list[ModelRow], int]:
+    def where(stmt: Any) -> Any:
+        if action is not None:
+            stmt = stmt.where(ModelRow.action == action)
+        if object_name is not None:
+            stmt = stmt.where(ModelRow.object == object_name)
+        return stmt
+    total = session.scalar(where(select(func.count(ModelRow.id)))) or 0
+    rows = session.scalars(where(select(ModelRow)).order_by(ModelRow.id).limit(limit).offset(offset))
+    return list(rows), int(total)
+
+
+def add_samples(session: Session, rows: Sequence[SampleRow]) -> list[int]:
+    session.add_all(rows)
+    session.flush()
+    return [r.id for r in rows]
+
+
+def get_sample(session: Session, sample_id: int) -> SampleRow | None:
+    return session.get(SampleRow, sample_id)
+
+
+def add_job(session: Session, job_id: str, kind: str, request: Mapping[str, Any]) -> JobRow:
+    row = JobRow(id=job_id, kind=kind, status="queued", progress=0.0, request=dict(request))
+    session.add(row)
+    session.flush()
+    return row
+
+
+def get_job(session: Session, job_id: str) -> JobRow | None:
+    return session.get(JobRow, job_id)
+
+
+def update_job(session: Session, job_id: str, **values: Any) -> None:
+    row = session.get(JobRow, job_id)
+    if row is not None:
+        for k, v in values.items():
+            setattr(row, k, v)
+        row.updated_at = utcnow()
+
+
+def count_rows(session: Session, table: type) -> int:
+    return int(session.scalar(select(func.count()).select_from(table)) or 0)

@@ -1,0 +1,63 @@
+"""The API key: writes need it when configured, reads stay open unless asked; CORS off by default."""
+from __future__ import annotations
+
+import pytest
+
+from .conftest import make_client, make_settings
+
+KEY = "s3cret-key"
+
+
+@pytest.fixture
+def keyed(tmp_path):
+    with make_client(make_settings(tmp_path, api_key=KEY)) as c:
+        yield c
+
+
+def test_writes_without_the_key_are_401(keyed):
+    r = keyed.post("/v1/models", json={"action": "pull", "object": "cup"})
+    assert r.status_code == 401 and r.json()["detail"]["code"] == "unauthorized"
+
+
+def test_a_wrong_key_is_401(keyed):
+    r = keyed.post("/v1/models", json={"action": "pull", "object": "cup"}, headers={"X-API-Key": "nope"})
+    assert r.status_code == 401
+
+
+def test_the_key_in_a_header_or_as_bearer_allows_writes(keyed):
+    assert keyed.post("/v1/models", json={"action": "pull", "object": "cup"}, headers={"X-API-Key": KEY}).status_code == 201
+    assert keyed.post("/v1/models", json={"action": "pull", "object": "cup"}, headers={"Authorization": f"Bearer {KEY}"}).status_code == 201
+
+
+def test_reads_stay_open(keyed):
+    assert keyed.get("/v1/models").status_code == 200
+    assert keyed.post("/v1/models/1/predict", json={"context": {"handle_min": [0.7, 0, 0.5], "handle_max": [0.8, 0.1, 0.6]},
+                                                    "parameters": [{"dx": 0, "dy": 0, "dz": 0}]}).status_code == 200
+
+
+def test_reads_can_require_the_key(tmp_path):
+    with make_client(make_settings(tmp_path, api_key=KEY, read_key_required=True)) as c:
+        assert c.get("/v1/models").status_code == 401
+        assert c.get("/v1/models", headers={"X-API-Key": KEY}).status_code == 200
+        assert c.get("/health").status_code == 200
+
+
+def test_the_key_never_reaches_the_log(tmp_path, caplog):
+    with make_client(make_settings(tmp_path, api_key=KEY)) as c, caplog.at_level("INFO", logger="execplain"):
+        c.post("/v1/models", json={"action": "pull"}, headers={"X-API-Key": KEY})
+        c.post("/v1/models", json={"action": "pull"}, headers={"X-API-Key": KEY + "x"})
+    assert caplog.records and KEY not in caplog.text
+
+
+def test_one_access_line_per_request_with_latency(client, caplog):
+    import json
+
+    with caplog.at_level("INFO", logger="execplain.access"):
+        client.get("/health")
+    lines = [json.loads(r.getMessage()) for r in caplog.records if r.name == "execplain.access"]
+    assert len(lines) == 1 and lines[0]["path"] == "/health" and lines[0]["ms"] >= 0
+
+
+def test_cors_is_off_by_default(client):
+    r = client.options("/v1/models", headers={"Origin": "http://evil.example", "Access-Control-Request-Method": "GET"})
+    assert "access-control-allow-origin" not in r.headers

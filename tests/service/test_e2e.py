@@ -1,0 +1,90 @@
+"""End to end: the real ``execplain serve`` on a free loopback port with a temporary SQLite file,
+through a restart."""
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import httpx
+import pytest
+
+from .conftest import BAD_GRASP, DRAWER_CONTEXT
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@contextmanager
+def server(db: Path, port: int, log: Path) -> Iterator[str]:
+    env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", PYTHONPATH=str(ROOT))
+    env.pop("EXECPLAIN_API_KEY", None)
+    with open(log, "a") as out:
+        proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port)], cwd=db.parent, env=env,
+                                stdout=out, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                if httpx.get(f"{url}/health", timeout=1).status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            if proc.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f"server did not start:\n{log.read_text()}")
+            time.sleep(0.1)
+        yield url
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+@pytest.mark.slow
+def test_serve_learn_sample_why_diagnose_simulate_and_restart(tmp_path, drawer_records):
+    db, port, log = tmp_path / "e2e.db", free_port(), tmp_path / "server.log"
+    with server(db, port, log) as url, httpx.Client(base_url=url, timeout=60) as c:
+        assert c.get("/health").json()["models"] == 3  # seeded on first start
+        ids = c.post("/v1/experiences", json={"experiences": drawer_records}).json()["ids"]
+        assert len(ids) == len(drawer_records)
+        model = c.post("/v1/models", json={"action": "grasp_handle", "object": "drawer_handle"}).json()
+        assert model["version"] == 2
+        mid = model["id"]
+        for seed in range(50):
+            sampled = c.post(f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 5, "seed": seed,
+                                                               "include_rejected": True}).json()
+            if sampled["rejected"]:
+                break
+        rejected = sampled["rejected"][0]
+        why = c.get(f"/v1/samples/{rejected['id']}/why").json()
+        assert why["status"] == "rejected" and why["explanation"]["violated"]
+        diagnosis = c.post(f"/v1/models/{mid}/diagnose", json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP,
+                                                             "outcome": {"success": False, "severity": "severe"}}).json()
+        assert diagnosis["method"] == "violation" and diagnosis["diagnoses"]
+        episode = c.post("/v1/sim/execute", json={"scenario": "drawer_handle", "model_id": mid, "seed": 2, "record": True}).json()
+        assert episode["experience_id"] and episode["severity"] in ("none", "failure", "severe")
+        total = c.get("/v1/experiences", params={"limit": 1}).json()["total"]
+    # kill and restart on the same database
+    with server(db, free_port(), log) as url, httpx.Client(base_url=url, timeout=60) as c:
+        assert c.get("/v1/experiences", params={"limit": 1}).json()["total"] == total
+        assert c.get(f"/v1/models/{mid}").json()["experience_ids"] == model["experience_ids"]
+        assert c.get(f"/v1/samples/{rejected['id']}/why").json() == why
+        assert c.get(f"/v1/samples/{sampled['samples'][0]['id']}").json()["accepted"] is True
+        stored = c.get("/v1/experiences", params={"limit": 1, "offset": episode["experience_id"] - 1}).json()["experiences"][0]
+        assert stored["parameters"] == episode["experience"]["parameters"]
+    assert "Traceback" not in log.read_text()

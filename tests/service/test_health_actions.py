@@ -1,0 +1,70 @@
+"""GET /health and /v1/actions: listing, reading, registering declared specs."""
+from __future__ import annotations
+
+import json
+from importlib import resources
+
+
+def _custom_spec(name: str = "poke") -> dict:
+    spec = json.loads((resources.files("rules") / "specs" / "grasp_handle.json").read_text())
+    spec["name"] = name
+    return spec
+
+
+def test_health_reports_ok_and_the_seeded_contents(client):
+    body = client.get("/health").json()
+    assert body["status"] == "ok"
+    assert body["database"] == "sqlite"
+    assert body["models"] == 3 and body["experiences"] == 150
+
+
+def test_shipped_actions_are_listed(client):
+    names = {a["name"]: a for a in client.get("/v1/actions").json()["actions"]}
+    assert {"grasp_handle", "pull"} <= set(names)
+    assert names["grasp_handle"]["parameters"] == ["dx", "dy", "dz"]
+    assert names["pull"]["modes"] == ["short", "long"]
+
+
+def test_one_action_is_read_by_name(client):
+    body = client.get("/v1/actions/pull").json()
+    assert body["kind"] == "constrained" and body["origin"] == "shipped"
+
+
+def test_unknown_action_is_404_json(client):
+    r = client.get("/v1/actions/no_such_action")
+    assert r.status_code == 404
+    assert r.json()["detail"]["code"] == "not_found"
+
+
+def test_a_declared_spec_is_registered_and_usable(client):
+    r = client.post("/v1/actions", json=_custom_spec())
+    assert r.status_code == 201, r.text
+    assert r.json()["origin"] == "registered"
+    assert client.get("/v1/actions/poke").json()["name"] == "poke"
+    rec = {"action": "poke", "context": {"handle_min": [0, 0, 0], "handle_max": [0.1, 0.1, 0.1]},
+           "parameters": {"dx": 0.0, "dy": 0.0, "dz": 0.0}, "success": True}
+    assert client.post("/v1/experiences", json={"experiences": [rec]}).status_code == 201
+
+
+def test_registering_a_name_twice_is_409(client):
+    assert client.post("/v1/actions", json=_custom_spec("twice")).status_code == 201
+    r = client.post("/v1/actions", json=_custom_spec("twice"))
+    assert r.status_code == 409 and r.json()["detail"]["field"] == "name"
+
+
+def test_redefining_a_shipped_action_is_409(client):
+    assert client.post("/v1/actions", json=_custom_spec("grasp_handle")).status_code == 409
+
+
+def test_an_invalid_spec_is_422_naming_the_field(client):
+    spec = _custom_spec("broken")
+    spec["parameters"][0]["low"] = 1.0
+    r = client.post("/v1/actions", json=spec)
+    assert r.status_code == 422
+    assert r.json()["detail"]["field"] == "parameters[0]"
+
+
+def test_openapi_and_docs_are_served(client):
+    doc = client.get("/openapi.json").json()
+    assert "/v1/models/{model_id}/sample" in doc["paths"]
+    assert client.get("/docs").status_code == 200

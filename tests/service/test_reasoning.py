@@ -1,0 +1,142 @@
+"""Sample, predict, explain, diagnose, and the stored samples' why."""
+from __future__ import annotations
+
+from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP, seeded_model_id
+
+
+def _sample(client, mid, **body):
+    return client.post(f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, **body})
+
+
+def test_samples_come_with_explanations_and_stored_ids(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    r = _sample(shared_client, mid, count=3, seed=1, include_rejected=True)
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert len(body["samples"]) == 3
+    for s in body["samples"]:
+        assert set(s["parameters"]) == {"dx", "dy", "dz"}
+        assert s["explanation"]["accepted"] is True
+        stored = shared_client.get(f"/v1/samples/{s['id']}").json()
+        assert stored["accepted"] and stored["parameters"] == s["parameters"]
+    summary = body["summary"]
+    assert summary["candidates"] == 3 + summary["rejected"]
+    assert summary["stored_rejected"] == len(body["rejected"]) == summary["rejected"]
+    assert sum(summary["by_literal"].values()) >= summary["rejected"]
+
+
+def test_the_same_seed_gives_the_same_samples(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    a, b = (_sample(shared_client, mid, seed=7).json()["samples"][0] for _ in range(2))
+    assert a["parameters"] == b["parameters"] and a["id"] != b["id"]
+
+
+def _with_rejections(client, mid, include_rejected=True):
+    for seed in range(50):
+        body = _sample(client, mid, count=10, seed=seed, include_rejected=include_rejected).json()
+        if body["summary"]["rejected"]:
+            return body
+    raise AssertionError("no seed gave a rejection")
+
+
+def test_why_a_rejected_candidate_was_rejected(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    body = _with_rejections(shared_client, mid)
+    rej = body["rejected"][0]
+    why = shared_client.get(f"/v1/samples/{rej['id']}/why").json()
+    assert why["status"] == "rejected" and why["reasons"] == rej["reasons"]
+    assert why["explanation"]["accepted"] is False
+    assert why["explanation"]["violated"]
+    accepted = shared_client.get(f"/v1/samples/{body['samples'][0]['id']}/why").json()
+    assert accepted["status"] == "accepted" and accepted["explanation"]["accepted"] is True
+
+
+def test_rejected_candidates_are_stored_even_when_not_listed(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    body = _with_rejections(shared_client, mid, include_rejected=False)
+    assert body["rejected"] == [] and body["summary"]["stored_rejected"] == body["summary"]["rejected"]
+    first = body["samples"][0]["id"]
+    # rejected rows follow the accepted ones of the same request
+    assert shared_client.get(f"/v1/samples/{first + 10}").json()["accepted"] is False
+
+
+def test_unverified_sampling_is_the_r_minus_variant(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    body = _sample(shared_client, mid, verify=False, seed=2).json()
+    assert body["summary"]["verified"] is False and body["samples"][0]["explanation"] is None
+
+
+def test_unknown_sample_is_404(shared_client):
+    assert shared_client.get("/v1/samples/999999").status_code == 404
+    assert shared_client.get("/v1/samples/999999/why").status_code == 404
+
+
+def test_sampling_an_unknown_model_is_404(shared_client):
+    assert _sample(shared_client, 4242).status_code == 404
+
+
+def test_a_missing_context_field_is_422_naming_it(shared_client):
+    r = shared_client.post("/v1/models/1/sample", json={"context": {"handle_min": [0.7, 0.0, 0.5]}})
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "context.handle_max"
+
+
+def test_bad_sample_options_are_422(shared_client):
+    for body in ({"count": 0}, {"count": 10**6}, {"tau": 2}, {"seed": -1}, {"count": "3"}, {"colour": 1}):
+        assert _sample(shared_client, 1, **body).status_code == 422, body
+
+
+def test_sampling_that_cannot_succeed_is_409_with_by_literal(shared_client):
+    huge = {"handle_min": [0.0, -5.0, 0.0], "handle_max": [1.0, 5.0, 5.0]}  # the gripper can never be in front of it
+    r = shared_client.post("/v1/models/1/sample", json={"context": huge})
+    assert r.status_code == 409
+    assert r.json()["detail"]["code"] == "sampling_failed" and "by_literal" in r.json()["detail"]
+
+
+def test_predict_gives_mean_and_std_per_parameter_set(shared_client):
+    r = shared_client.post("/v1/models/1/predict", json={"context": DRAWER_CONTEXT, "parameters": [GOOD_GRASP, BAD_GRASP]})
+    assert r.status_code == 200
+    good, bad = r.json()["predictions"]
+    assert good["success_mean"] > bad["success_mean"] and good["success_std"] >= 0
+
+
+def test_predict_with_wrong_parameter_names_is_422(shared_client):
+    r = shared_client.post("/v1/models/1/predict", json={"context": DRAWER_CONTEXT, "parameters": [{"dx": 0, "dq": 0, "dz": 0}]})
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "parameters[0]"
+
+
+def test_explain_accepted_and_rejected_parameters(shared_client):
+    ok = shared_client.post("/v1/models/1/explain", json={"context": DRAWER_CONTEXT, "parameters": GOOD_GRASP}).json()
+    assert ok["accepted"] is True and ok["literals"]
+    bad = shared_client.post("/v1/models/1/explain", json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP}).json()
+    assert bad["accepted"] is False and bad["violated"] and bad["text"]
+    assert bad["counterfactual"] is not None
+
+
+def test_explain_with_a_wrong_dimension_is_422(shared_client):
+    ctx = {"handle_min": [0.7, 0.0], "handle_max": [0.8, 0.1, 0.6]}
+    r = shared_client.post("/v1/models/1/explain", json={"context": ctx, "parameters": GOOD_GRASP})
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "context.handle_min"
+
+
+def test_diagnose_a_failure_by_violation(shared_client):
+    r = shared_client.post("/v1/models/1/diagnose", json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP,
+                                                          "outcome": {"success": False, "severity": "severe"}})
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["method"] == "violation" and body["diagnoses"]
+    assert body["correction"] is None or body["correction"]["verified"] in (True, False)
+
+
+def test_diagnose_a_failure_that_satisfies_the_model_by_falsification(shared_client):
+    body = shared_client.post("/v1/models/1/diagnose", json={"context": DRAWER_CONTEXT, "parameters": GOOD_GRASP}).json()
+    assert body["method"] == "falsification"
+
+
+def test_a_context_in_an_unlearned_mode_is_409(client, pull_records):
+    short_only = [r for r in pull_records if r["context"]["object_position"][0] - r["context"]["goal_position"][0] < 0.15]
+    short_only = [dict(r, object="mug") for r in short_only]
+    assert client.post("/v1/experiences", json={"experiences": short_only}).status_code == 201
+    mid = client.post("/v1/models", json={"action": "pull", "object": "mug"}).json()["id"]
+    far = {"object_position": [0.8, 0.0, 0.78], "goal_position": [0.45, 0.0, 0.78], "edge_distance": 0.7}
+    r = client.post(f"/v1/models/{mid}/sample", json={"context": far})
+    assert r.status_code == 409 and r.json()["detail"]["code"] == "mode_not_learned"

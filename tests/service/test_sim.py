@@ -1,0 +1,69 @@
+"""POST /v1/sim/execute (one PyBullet episode in a worker process) and experiments as jobs."""
+from __future__ import annotations
+
+import base64
+import time
+
+import pytest
+
+from .conftest import seeded_model_id
+
+
+def test_an_episode_with_given_parameters(shared_client):
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "pull_cup", "parameters": {"duration": 0.4}, "seed": 1})
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["experience"]["action"] == "pull" and body["experience"]["parameters"] == {"duration": 0.4}
+    assert body["success"] == body["experience"]["success"] and body["experience_id"] is None
+
+
+def test_an_episode_sampled_from_a_model_is_recorded_with_a_snapshot(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "drawer_handle", "model_id": mid, "seed": 4, "record": True, "snapshot": True})
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert base64.b64decode(body["snapshot_png_base64"]).startswith(b"\x89PNG")
+    stored = shared_client.get("/v1/experiences", params={"limit": 1, "offset": body["experience_id"] - 1}).json()["experiences"][0]
+    assert stored["id"] == body["experience_id"] and stored["model_id"] == mid
+    sampled = shared_client.get(f"/v1/samples/{body['sample_id']}").json()["parameters"]
+    assert sampled == pytest.approx(body["experience"]["parameters"], abs=1e-5)  # the executor logs 5 decimals
+
+
+def test_an_episode_with_the_training_sampler(shared_client):
+    body = shared_client.post("/v1/sim/execute", json={"scenario": "fridge_handle"}).json()
+    assert body["experience"]["object"] == "fridge_handle"
+
+
+def test_a_model_of_another_action_is_422(shared_client):
+    mid = seeded_model_id(shared_client, "cup")
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "drawer_handle", "model_id": mid})
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "model_id"
+
+
+def test_parameters_are_checked_before_execution(shared_client):
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "pull_cup", "parameters": {"dx": 0.1}})
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "parameters"
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "pull_cup", "parameters": {"duration": 1e6}})
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "parameters.duration"
+    assert shared_client.post("/v1/sim/execute", json={"scenario": "moon_landing"}).status_code == 422
+
+
+def test_an_experiment_runs_as_a_job_and_records_its_model(shared_client):
+    r = shared_client.post("/v1/sim/experiments", json={"scenario": "pull_cup", "n_train": 24, "n_eval": 2, "seed": 5, "record": True})
+    assert r.status_code == 202
+    job_id = r.json()["job_id"]
+    deadline = time.monotonic() + 60
+    while True:
+        job = shared_client.get(f"/v1/jobs/{job_id}").json()
+        if job["status"] in ("succeeded", "failed") or time.monotonic() > deadline:
+            break
+        assert 0.0 <= job["progress"] <= 1.0
+        time.sleep(0.2)
+    assert job["status"] == "succeeded", job
+    assert job["progress"] == 1.0 and job["result"]["summary"]["train"]["trials"] == 24
+    model = shared_client.get(f"/v1/models/{job['result']['model_id']}").json()
+    assert model["object"] == "cup" and model["version"] >= 2 and len(model["experience_ids"]) == 24
+
+
+def test_an_unknown_job_is_404(shared_client):
+    assert shared_client.get("/v1/jobs/nope").status_code == 404
