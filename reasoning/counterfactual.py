@@ -59,14 +59,16 @@ def _slopes(model: "ExecutionModel", g: "Grounding", vector: np.ndarray) -> np.n
 
 
 def parameter_regions(model: "ExecutionModel", g: "Grounding", vector: np.ndarray, mode: str,
-                      only: set[str] | None = None) -> tuple[dict[int, Intervals], list[str]]:
-    """For each parameter, where all the mode's literals it drives hold (with margins), intersected
-    with its bounds; plus the literal keys that no parameter drives and that are violated now."""
+                      only: set[str] | None = None) -> tuple[dict[int, Intervals], list[str], set[int]]:
+    """For each parameter, where all the mode's literals it drives hold, intersected with its
+    bounds (exact, no margin); the literal keys that no parameter drives and that are violated
+    now; and the parameters that drive a violated literal."""
     spec = model.spec
     slopes = _slopes(model, g, vector)
     q0 = g.quantities[0]
     regions: dict[int, Intervals] = {}
     impossible: list[str] = []
+    to_move: set[int] = set()
     for lit in model.literals(mode):
         j = spec.relation_index(lit.relation)
         rel = spec.relations[j]
@@ -75,11 +77,13 @@ def parameter_regions(model: "ExecutionModel", g: "Grounding", vector: np.ndarra
         if int(g.states[0, j]) != code and not drivers:
             impossible.append(literal_key(rel.name, ("false", "true")[code] if rel.is_boolean else rel.values[code]))
             continue
+        if int(g.states[0, j]) != code:
+            to_move.update(drivers)
         for pi in drivers:
             a = slopes[j, pi]
             if a == 0:
                 continue
-            q_regions = quantity_intervals(rel, code, default_margin(rel))
+            q_regions = quantity_intervals(rel, code)
             p_regions = []
             for lo, hi in q_regions:  # q = q0 + a (p - p0)
                 plo, phi = vector[pi] + (lo - q0[j]) / a, vector[pi] + (hi - q0[j]) / a
@@ -87,19 +91,30 @@ def parameter_regions(model: "ExecutionModel", g: "Grounding", vector: np.ndarra
             par = spec.parameters[pi]
             base = regions.get(pi, [(par.low, par.high)])
             regions[pi] = intersect(base, sorted(p_regions))
-    return regions, impossible
+    return regions, impossible, to_move
+
+
+def shrink(intervals: Intervals, margin: float) -> Intervals:
+    """Keep a safety margin inside each interval: min(margin, a quarter of its width) per end,
+    so strict boundaries (p_x < min(B_x)) are never proposed and thin regions stay non-empty."""
+    out = []
+    for lo, hi in intervals:
+        m = min(margin, (hi - lo) / 4) if np.isfinite(hi - lo) else margin
+        out.append((lo + m if np.isfinite(lo) else lo, hi - m if np.isfinite(hi) else hi))
+    return out
 
 
 def counterfactual(model: "ExecutionModel", g: "Grounding", vector: np.ndarray, mode: str) -> Counterfactual:
     """The smallest change of the free parameters making the mode's preconditions hold, verified."""
     spec = model.spec
-    regions, impossible = parameter_regions(model, g, vector, mode)
+    regions, impossible, to_move = parameter_regions(model, g, vector, mode)
     if impossible:
         return Counterfactual(None, False, None, None, {}, tuple(impossible),
                               "no change of the parameters can satisfy " + ", ".join(impossible)
                               + ": it depends on the context only")
     new = vector.copy()
-    for pi, ints in regions.items():
+    for pi in sorted(to_move):  # parameters whose literals all hold stay as they are
+        ints = shrink(regions.get(pi, []), default_margin(spec.parameters[pi].unit))
         point = nearest_point(ints, float(vector[pi]))
         if point is None:
             return Counterfactual(None, False, None, None, {}, (), f"no value of {spec.parameter_names[pi]} within its bounds satisfies every literal it drives")

@@ -23,7 +23,8 @@ from rules.experiences import parse_context, parse_parameters
 from rules.relations import environment, features, ground
 from rules.words import literal_text
 
-from .counterfactual import parameter_regions
+from .counterfactual import parameter_regions, shrink
+from .feasible import default_margin
 from .explain import format_quantity
 from .verify import literal_key
 
@@ -185,12 +186,13 @@ def _correct(model: "ExecutionModel", ctx: dict[str, np.ndarray], vector: np.nda
     if not names:
         return None
     idx = [spec.parameter_names.index(p) for p in spec.parameter_names if p in names]
-    regions, impossible = parameter_regions(model, g, vector, mode, only=names)
+    regions, impossible, _ = parameter_regions(model, g, vector, mode, only=names)
     if impossible:
         return None
     cand = np.repeat(vector[None, :], n, axis=0)
     for pi in idx:
-        ints = regions.get(pi, [(spec.parameters[pi].low, spec.parameters[pi].high)])
+        par = spec.parameters[pi]
+        ints = shrink(regions.get(pi, [(par.low, par.high)]), default_margin(par.unit))
         away = [d.direction for d in diagnoses if d.parameter == spec.parameter_names[pi] and d.direction]
         if away:  # falsification: stay on the side away from the literal that nearly broke
             sign = -np.sign(sum(away))

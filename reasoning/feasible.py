@@ -19,9 +19,9 @@ INF = math.inf
 _UNIT_MARGIN = {"m": 0.01, "s": 0.05, "rad": 0.02}
 
 
-def default_margin(relation: Relation) -> float:
-    """The safety margin kept inside a literal's region by counterfactuals (1 cm, 0.05 s, ...)."""
-    return _UNIT_MARGIN.get(relation.unit, 1e-3)
+def default_margin(unit: str) -> float:
+    """The safety margin counterfactuals keep inside a region, by the parameter's unit (1 cm, 0.05 s, ...)."""
+    return _UNIT_MARGIN.get(unit, 1e-3)
 
 
 def quantity_intervals(relation: Relation, code: int, margin: float = 0.0) -> Intervals:

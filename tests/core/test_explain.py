@@ -137,3 +137,13 @@ def test_cli_explain_json_contract(tmp_path, capsys, drawer_model):
     for fmt in ("asp", "pddl", "text"):
         assert main(["export", str(path), "--format", fmt]) == 0
         assert capsys.readouterr().out
+
+
+def test_thin_handle_box_still_gets_a_fix_and_untouched_parameters_stay(drawer_model):
+    # a 2 cm tall box: "not above and not below" leaves a 2 cm band, narrower than twice the margin
+    ctx = {"handle_min": [0.70, -0.15, 0.69], "handle_max": [0.72, 0.15, 0.71]}
+    e = explain(drawer_model, ctx, {"dx": 0.0, "dy": 0.0, "dz": 0.0})
+    cf = e.counterfactual
+    assert not e.accepted and cf.verified and set(cf.changed) == {"dx"}
+    e = explain(drawer_model, ctx, {"dx": -0.12, "dy": 0.0, "dz": 0.02})
+    assert e.counterfactual.verified and 0.69 < 0.70 + e.counterfactual.parameters["dz"] < 0.71
