@@ -2,8 +2,8 @@
 
 Workers are started by ``forkserver`` (``spawn`` where there is none): forking the server, whose
 threads hold locks and clingo Controls, is unsafe. Each worker keeps one PyBullet DIRECT client.
-Experiments report coarse progress (0 when started, 1 when done) because
-``sim.experiment.run_experiment`` exposes no progress callback.
+An experiment's worker reports its progress (episodes done / total) into a small file per job,
+which :meth:`JobManager.progress` reads while the job runs.
 """
 from __future__ import annotations
 
@@ -45,11 +45,26 @@ def run_episode(scenario: str, seed: int, parameters: dict[str, float] | None, s
     return {"experience": episode.experience, "diagnostics": _jsonable(episode.diagnostics), "snapshot_png_base64": png}
 
 
-def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int) -> dict[str, Any]:
+def _progress_path(job_id: str) -> str:
+    folder = os.path.join(tempfile.gettempdir(), "execplain-jobs")
+    os.makedirs(folder, exist_ok=True)
+    return os.path.join(folder, f"{job_id}.progress")
+
+
+def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int, job_id: str | None = None) -> dict[str, Any]:
     """The paper's experiment (Algorithm 1 + evaluation) in this worker; returns JSON only."""
     from sim.experiment import format_table, run_experiment
 
-    result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=1, out=None, progress=False, snapshots=False)
+    def report(done: int, total: int) -> None:
+        if job_id is None:
+            return
+        path = _progress_path(job_id)
+        with open(path + ".tmp", "w") as fh:
+            fh.write(f"{done / total:.4f}")
+        os.replace(path + ".tmp", path)  # readers never see a half-written file
+
+    result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=1, out=None, progress=False, snapshots=False,
+                            on_progress=report)
     return {"summary": result.to_json(), "table": format_table(result), "model": result.model_json,
             "experiences": [e.experience for e in result.train]}
 
@@ -89,7 +104,7 @@ class JobManager:
         job_id = uuid.uuid4().hex
         with self.db.write() as session:
             crud.add_job(session, job_id, "experiment", request)
-        future = self.pool.submit(run_experiment_job, request["scenario"], request["n_train"], request["n_eval"], request["seed"])
+        future = self.pool.submit(run_experiment_job, request["scenario"], request["n_train"], request["n_eval"], request["seed"], job_id)
         with self.db.write() as session:
             crud.update_job(session, job_id, status="running", progress=0.0)
 
@@ -105,9 +120,22 @@ class JobManager:
                     crud.update_job(session, job_id, **values)
             except Exception:  # pragma: no cover - database gone at shutdown
                 log.exception("job %s: could not record the result", job_id)
+            try:
+                os.remove(_progress_path(job_id))
+            except OSError:
+                pass
 
         future.add_done_callback(finished)
         return job_id
+
+    @staticmethod
+    def progress(job_id: str) -> float | None:
+        """The running experiment's progress (0 to 1) as its worker last reported it, if any."""
+        try:
+            with open(_progress_path(job_id)) as fh:
+                return min(1.0, max(0.0, float(fh.read())))
+        except (OSError, ValueError):
+            return None
 
     def fail_interrupted(self) -> int:
         """Mark jobs left queued or running by a previous process as failed (on start-up)."""

@@ -53,13 +53,16 @@ def test_an_experiment_runs_as_a_job_and_records_its_model(shared_client):
     assert r.status_code == 202
     job_id = r.json()["job_id"]
     deadline = time.monotonic() + 60
+    seen = []
     while True:
         job = shared_client.get(f"/v1/jobs/{job_id}").json()
         if job["status"] in ("succeeded", "failed") or time.monotonic() > deadline:
             break
         assert 0.0 <= job["progress"] <= 1.0
-        time.sleep(0.2)
+        seen.append(job["progress"])
+        time.sleep(0.05)
     assert job["status"] == "succeeded", job
+    assert seen == sorted(seen) and any(0.0 < p < 1.0 for p in seen), seen  # progress is reported while it runs
     assert job["progress"] == 1.0 and job["result"]["summary"]["train"]["trials"] == 24
     model = shared_client.get(f"/v1/models/{job['result']['model_id']}").json()
     assert model["object"] == "cup" and model["version"] >= 2 and len(model["experience_ids"]) == 24
