@@ -34,14 +34,14 @@ class Services:
     writer: SampleWriter
 
 
-def get_services(request: Request) -> Services:
+async def get_services(request: Request) -> Services:  # async: no threadpool hop per request
     return request.app.state.services  # type: ignore[no-any-return]
 
 
 ServicesDep = Annotated[Services, Depends(get_services)]
 
 
-def get_settings_dep(request: Request) -> Settings:
+async def get_settings_dep(request: Request) -> Settings:
     return request.app.state.services.settings  # type: ignore[no-any-return]
 
 
@@ -67,13 +67,13 @@ def _check_key(settings: Settings, key: str | None, creds: HTTPAuthorizationCred
                             headers={"WWW-Authenticate": "Bearer"})
 
 
-def require_write_key(settings: SettingsDep, key: Annotated[str | None, Security(api_key_header)] = None,
+async def require_write_key(settings: SettingsDep, key: Annotated[str | None, Security(api_key_header)] = None,
                       creds: Annotated[HTTPAuthorizationCredentials | None, Security(bearer)] = None) -> None:
     """Writes need the API key when EXECPLAIN_API_KEY is set."""
     _check_key(settings, key, creds)
 
 
-def require_read_key(settings: SettingsDep, key: Annotated[str | None, Security(api_key_header)] = None,
+async def require_read_key(settings: SettingsDep, key: Annotated[str | None, Security(api_key_header)] = None,
                      creds: Annotated[HTTPAuthorizationCredentials | None, Security(bearer)] = None) -> None:
     """Reads need the API key only when EXECPLAIN_READ_KEY_REQUIRED is true."""
     if settings.read_key_required:

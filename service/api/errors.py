@@ -74,7 +74,10 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(RequestValidationError)
     async def validation_error(_: Request, exc: RequestValidationError) -> JSONResponse:
-        errors = [{"field": field_of(e.get("loc", ())), "message": str(e.get("msg", "invalid")), "type": str(e.get("type", ""))}
+        errors = [{"field": "body" if e.get("type") == "json_invalid" else field_of(e.get("loc", ())),
+                   "message": (f"malformed JSON at character {e['loc'][-1]}: {e.get('ctx', {}).get('error', e.get('msg'))}"
+                               if e.get("type") == "json_invalid" else str(e.get("msg", "invalid"))),
+                   "type": str(e.get("type", ""))}
                   for e in exc.errors()]
         first = errors[0] if errors else {"field": "body", "message": "invalid request"}
         return JSONResponse(error_body(first["message"], first["field"], "invalid", errors=errors if len(errors) > 1 else None),

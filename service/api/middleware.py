@@ -5,12 +5,16 @@ from __future__ import annotations
 import json
 import logging
 import math
+import re
 import time
 from typing import Any
 
 __all__ = ["BodyGuard", "AccessLog", "find_non_finite"]
 
 access_log = logging.getLogger("execplain.access")
+# a body none of whose tokens can be non-finite skips the second parse: no NaN/Infinity literal,
+# no exponent of three digits or more, no run of 300+ digits (the only ways to overflow a float)
+_MAYBE_NON_FINITE = re.compile(rb"NaN|Infinity|[0-9][eE][+-]?[0-9]{3}|[0-9]{300}")
 Scope = dict[str, Any]
 
 
@@ -78,7 +82,7 @@ class BodyGuard:
                 break
         body = b"".join(chunks)
         ctype = headers.get(b"content-type", b"").split(b";")[0].strip().lower()
-        if body and (not ctype or ctype == b"application/json" or ctype.endswith(b"+json")):
+        if body and (not ctype or ctype == b"application/json" or ctype.endswith(b"+json")) and _MAYBE_NON_FINITE.search(body):
             try:
                 doc = json.loads(body)
             except (ValueError, RecursionError) as exc:
