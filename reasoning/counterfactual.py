@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rules.relations import quantities
+from rules.relations import environment, quantities
 
 from .feasible import Intervals, default_margin, intersect, nearest_point, quantity_intervals
 from .verify import literal_key
@@ -47,13 +47,9 @@ def _slopes(model: "ExecutionModel", g: "Grounding", vector: np.ndarray) -> np.n
     """dq/dp (k, p) by unit finite differences around ``vector`` (exact for affine quantities)."""
     spec = model.spec
     p = vector.size
-    env = dict(g.env)
     rows = np.repeat(vector[None, :], p + 1, axis=0)
     rows[1:] += np.eye(p)
-    for j, name in enumerate(spec.parameter_names):
-        env[name] = rows[:, j]
-    for name, expr in spec.definitions:
-        env[name] = expr(env)
+    env = environment(spec, {f.name: g.env[f.name] for f in spec.context}, rows)
     q = quantities(spec, env)
     return (q[1:] - q[:1]).T
 

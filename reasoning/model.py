@@ -19,6 +19,7 @@ from rules.errors import InputError, ModeNotLearnedError, ModelFormatError
 from rules.experiences import parse_context, parse_experiences, parse_parameters
 from rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, RelationStatistics, learn_preconditions
 from rules.relations import environment, features, ground, ground_mode, quantities
+from rules.relations import mode_quantity as relations_mode_quantity
 from rules.spec import ActionSpec, spec_from_dict
 from rules.words import describe_preconditions
 
@@ -121,10 +122,8 @@ class ExecutionModel:
         env = environment(self.spec, context, params)
         q = quantities(self.spec, env)
         mode = int(ground_mode(self.spec, env)[0])
-        mq = None
-        if self.spec.mode is not None:
-            mq = float(np.broadcast_to(self.spec.mode.expr(env), (params.shape[0],))[0])
-        return Grounding(env, q, ground(self.spec, env, q), mode, features(self.spec, env), mq)
+        mq = relations_mode_quantity(self.spec, env)
+        return Grounding(env, q, ground(self.spec, env, q), mode, features(self.spec, env), None if mq is None else float(mq[0]))
 
     def require_learned(self, mode: int) -> str:
         name = self.spec.modes[mode]

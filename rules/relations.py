@@ -11,7 +11,7 @@ import numpy as np
 
 from .spec import ActionSpec, Relation
 
-__all__ = ["environment", "quantities", "ground", "ground_mode", "features", "relation_codes"]
+__all__ = ["environment", "quantities", "ground", "ground_mode", "mode_quantity", "features", "relation_codes"]
 
 Env = dict[str, np.ndarray]
 
@@ -23,6 +23,8 @@ def environment(spec: ActionSpec, context: Mapping[str, np.ndarray], parameters:
     """
     env: Env = {f.name: np.asarray(context[f.name], dtype=float) for f in spec.context}
     params = np.asarray(parameters, dtype=float)
+    # the row count, under a key no spec name can take (names start with a lower-case letter)
+    env[_N] = np.asarray(max([params.shape[0]] + [np.shape(v)[0] for v in env.values() if np.ndim(v) >= 1]))
     for j, name in enumerate(spec.parameter_names):
         env[name] = params[:, j]
     for name, expr in spec.definitions:
@@ -30,14 +32,22 @@ def environment(spec: ActionSpec, context: Mapping[str, np.ndarray], parameters:
     return env
 
 
+_N = "_rows"
+
+
 def _rows(env: Env) -> int:
-    return max((np.shape(v)[0] for v in env.values() if np.ndim(v) >= 1), default=1)
+    return int(env[_N])
+
+
+def _column(value: np.ndarray, n: int) -> np.ndarray:
+    value = np.asarray(value)
+    return value if value.shape == (n,) else np.broadcast_to(value, (n,))
 
 
 def quantities(spec: ActionSpec, env: Env) -> np.ndarray:
     """The numeric quantity behind each relation, (n, k), in the relation's unit."""
     n = _rows(env)
-    return np.stack([np.broadcast_to(r.expr(env), (n,)) for r in spec.relations], axis=1)
+    return np.stack([_column(r.expr(env), n) for r in spec.relations], axis=1)
 
 
 def relation_codes(relation: Relation, q: np.ndarray) -> np.ndarray:
@@ -75,7 +85,7 @@ def ground_mode(spec: ActionSpec, env: Env) -> np.ndarray:
     n = _rows(env)
     if spec.mode is None:
         return np.zeros(n, dtype=np.int8)
-    q = np.broadcast_to(spec.mode.expr(env), (n,))
+    q = _column(spec.mode.expr(env), n)
     return np.searchsorted(np.asarray(spec.mode.cuts), q, side="right").astype(np.int8)
 
 
@@ -83,11 +93,11 @@ def mode_quantity(spec: ActionSpec, env: Env) -> np.ndarray | None:
     """The numeric quantity behind the mode relation (e.g. the object-goal distance)."""
     if spec.mode is None:
         return None
-    return np.broadcast_to(spec.mode.expr(env), (_rows(env),))
+    return _column(spec.mode.expr(env), _rows(env))
 
 
 def features(spec: ActionSpec, env: Env) -> np.ndarray:
     """X = g(E): (n, w) GP inputs; constraint dimensions from the context, the rest the parameters."""
     n = _rows(env)
-    cols = [np.broadcast_to(env[f.parameter] if f.parameter else f.expr(env), (n,)) for f in spec.features]  # type: ignore[misc]
+    cols = [_column(env[f.parameter] if f.parameter else f.expr(env), n) for f in spec.features]  # type: ignore[misc]
     return np.stack(cols, axis=1).astype(float)

@@ -13,7 +13,7 @@ import os
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
@@ -151,36 +151,40 @@ class ActionSpec:
     mode: ModeRelation | None
     source: Mapping[str, Any] = field(repr=False, compare=False, hash=False)
 
-    @property
+    @cached_property
     def modes(self) -> tuple[str, ...]:
         return self.mode.values if self.mode else (DEFAULT_MODE,)
 
-    @property
+    @cached_property
     def parameter_names(self) -> tuple[str, ...]:
         return tuple(p.name for p in self.parameters)
 
-    @property
+    @cached_property
     def relation_names(self) -> tuple[str, ...]:
         return tuple(r.name for r in self.relations)
 
-    @property
+    @cached_property
     def feature_names(self) -> tuple[str, ...]:
         return tuple(f.name for f in self.features)
 
-    @property
+    @cached_property
     def constraint_dims(self) -> tuple[int, ...]:
         return tuple(i for i, f in enumerate(self.features) if f.is_constraint)
 
-    @property
+    @cached_property
     def parameter_dims(self) -> tuple[int, ...]:
         """Feature index of each parameter, in parameter order."""
         where = {f.parameter: i for i, f in enumerate(self.features) if f.parameter}
         return tuple(where[p] for p in self.parameter_names)
 
+    @cached_property
+    def _relation_positions(self) -> dict[str, int]:
+        return {r.name: j for j, r in enumerate(self.relations)}
+
     def relation_index(self, name: str) -> int:
         try:
-            return self.relation_names.index(name)
-        except ValueError:
+            return self._relation_positions[name]
+        except KeyError:
             raise SpecError(f"action {self.name!r} has no relation {name!r}", field="relation") from None
 
     def to_dict(self) -> dict[str, Any]:
