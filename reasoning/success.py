@@ -40,7 +40,7 @@ class SuccessModel:
         L = cholesky(K, lower=True)
         object.__setattr__(self, "_L", L)
         object.__setattr__(self, "_alpha", cho_solve((L, True), self.y))
-        mean, std = self.predict(self.X)
+        mean, std = self.predict(self.X, clip=False)
         object.__setattr__(self, "train_mean", mean)  # F at every training point (Alg. 2, `sample`)
         object.__setattr__(self, "train_std", std)  # std_GP(x_hat), computed once per model
 
@@ -49,11 +49,17 @@ class SuccessModel:
         sq = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * a @ b.T
         return self.constant * np.exp(-0.5 * np.maximum(sq, 0.0))
 
-    def predict(self, Xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Posterior mean (eq. 6) and standard deviation (sqrt of diag eq. 7) at Xs (m, w)."""
+    def predict(self, Xs: np.ndarray, *, clip: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Posterior mean (eq. 6) and standard deviation (sqrt of diag eq. 7) at Xs (m, w).
+
+        With ``clip`` the mean is clipped to [0, 1], F's range in Definition 2 (a GP regression
+        on 0/1 labels overshoots slightly near dense successes); ``clip=False`` gives eq. (6) as is.
+        """
         Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
         Ks = self._kernel(Xs, self.X)
         mean = Ks @ self._alpha  # type: ignore[attr-defined]
+        if clip:
+            mean = np.clip(mean, 0.0, 1.0)
         v = solve_triangular(self._L, Ks.T, lower=True, check_finite=False)  # type: ignore[attr-defined]
         var = self.constant - np.einsum("ij,ij->j", v, v)
         return mean, np.sqrt(np.maximum(var, 0.0))

@@ -20,9 +20,17 @@ def test_numpy_prediction_equals_scikit_learn(drawer_model):
     gpr = GaussianProcessRegressor(ConstantKernel(sm.constant, "fixed") * RBF(sm.length_scale, "fixed"), alpha=sm.noise, optimizer=None)
     gpr.fit(sm.X, sm.y)
     Xs = np.random.default_rng(0).uniform(-0.3, 0.3, (64, 3))
-    mean, std = sm.predict(Xs)
+    mean, std = sm.predict(Xs, clip=False)
     ref_mean, ref_std = gpr.predict(Xs, return_std=True)
     assert np.allclose(mean, ref_mean, atol=1e-9) and np.allclose(std, ref_std, atol=1e-9)
+
+
+def test_reported_success_stays_in_the_unit_interval(drawer_model):
+    sm = drawer_model.success_model
+    raw, _ = sm.predict(sm.X, clip=False)
+    mean, _ = sm.predict(sm.X)
+    assert raw.max() > 1.0 and 0.0 <= mean.min() and mean.max() <= 1.0  # the overshoot exists and is clipped
+    assert np.array_equal(mean, np.clip(raw, 0, 1))
 
 
 def test_hyperparameters_are_optimised(drawer_model):
