@@ -19,7 +19,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rules.experiences import parse_context, parse_parameters
 from rules.relations import environment, features, ground
 from rules.words import literal_text
 
@@ -85,11 +84,8 @@ def diagnose(model: "ExecutionModel", context: Mapping[str, Any], parameters: Ma
     """Diagnose a failed execution of ``parameters`` in ``context`` and propose a correction."""
     t0 = time.perf_counter()
     spec = model.spec
-    ctx = parse_context(spec, context)
-    vector = parse_parameters(spec, parameters)
-    g = model.ground(ctx, vector[None, :])
-    mode = model.require_learned(g.mode)
-    verdict = model.checker().check_one(g.states[0], g.mode)
+    ev = model.evaluate(context, parameters)
+    ctx, vector, g, mode, verdict = ev.context, ev.vector, ev.grounding, ev.mode, ev.verdict
     rng = np.random.default_rng(seed)
     if not verdict.accepted and verdict.violated:
         diagnoses = _by_violation(model, g.states[0], g.mode)

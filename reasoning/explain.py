@@ -9,7 +9,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rules.experiences import parse_context, parse_parameters
 from rules.words import literal_text
 
 from .counterfactual import Counterfactual, counterfactual
@@ -88,11 +87,8 @@ def explain(model: "ExecutionModel", context: Mapping[str, Any], parameters: Map
             with_counterfactual: bool = True) -> Explanation:
     """Explain clingo's verdict on one (context, parameters) under ``model``."""
     spec = model.spec
-    ctx = parse_context(spec, context)
-    vector = parse_parameters(spec, parameters)
-    g = model.ground(ctx, vector[None, :])
-    mode = model.require_learned(g.mode)
-    verdict = model.checker().check_one(g.states[0], g.mode)
+    ev = model.evaluate(context, parameters)
+    vector, g, mode, verdict = ev.vector, ev.grounding, ev.mode, ev.verdict
     mean, std = model.success_model.predict(g.features)
     satisfied = {r for r, _ in verdict.satisfied}
     literals = []

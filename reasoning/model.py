@@ -29,7 +29,7 @@ from .verify import Checker, Verdict
 if TYPE_CHECKING:
     from .repair import Repairer
 
-__all__ = ["ExecutionModel", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION"]
+__all__ = ["ExecutionModel", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION"]
 
 MODEL_SCHEMA_VERSION = 1
 MODEL_FORMAT = "execplain.model"
@@ -45,6 +45,17 @@ class Grounding:
     mode: int
     features: np.ndarray
     mode_quantity: float | None
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One (context, parameters) parsed, grounded and verified by clingo."""
+
+    context: dict[str, np.ndarray]
+    vector: np.ndarray
+    grounding: Grounding
+    mode: str
+    verdict: Verdict
 
 
 @dataclass(frozen=True)
@@ -132,14 +143,18 @@ class ExecutionModel:
             raise ModeNotLearnedError(f"the context is in mode {name!r} of action {self.spec.name!r}, for which no successful experience was seen", field="context")
         return name
 
-    def check(self, context: Mapping[str, Any], parameters: Mapping[str, Any]) -> CheckResult:
-        """Verify one parameterisation in one context by clingo."""
+    def evaluate(self, context: Mapping[str, Any], parameters: Mapping[str, Any]) -> Evaluation:
+        """Parse and ground one (context, parameters) and verify it by clingo (check, explain, diagnose)."""
         ctx = parse_context(self.spec, context)
         vector = parse_parameters(self.spec, parameters)
         g = self.ground(ctx, vector[None, :])
         name = self.require_learned(g.mode)
-        verdict = self.checker().check_one(g.states[0], g.mode)
-        return CheckResult(verdict.accepted, name, verdict)
+        return Evaluation(ctx, vector, g, name, self.checker().check_one(g.states[0], g.mode))
+
+    def check(self, context: Mapping[str, Any], parameters: Mapping[str, Any]) -> CheckResult:
+        """Verify one parameterisation in one context by clingo."""
+        ev = self.evaluate(context, parameters)
+        return CheckResult(ev.verdict.accepted, ev.mode, ev.verdict)
 
     def predict(self, context: Mapping[str, Any], parameters: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
         """F's mean and std for parameter sets in one context."""

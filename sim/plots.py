@@ -37,42 +37,33 @@ def _scatter(ax: Any, points: np.ndarray, success: np.ndarray, severe: np.ndarra
     ax.legend(loc="upper left", fontsize=7)
 
 
-def plot_grasp_offsets(experiences: Sequence[dict[str, Any]], path: str | Path, title: str) -> None:
-    """Fig. 3: gripper offsets (dx, dy, dz) from the estimated handle centre, metres."""
-    pts = np.array([[e["parameters"][k] for k in ("dx", "dy", "dz")] for e in experiences], dtype=float)
+def _plot_points(experiences: Sequence[dict[str, Any]], pts: np.ndarray, path: str | Path, title: str, labels: tuple[str, str, str]) -> None:
     success = np.array([e["success"] for e in experiences], dtype=bool)
     severe = np.array([e["severity"] == "severe" for e in experiences], dtype=bool)
     fig, ax = _axes3d(title)
     _scatter(ax, pts, success, severe)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    ax.set_zlabel(labels[2])
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+def plot_grasp_offsets(experiences: Sequence[dict[str, Any]], path: str | Path, title: str) -> None:
+    """Fig. 3: gripper offsets (dx, dy, dz) from the estimated handle centre, metres."""
+    pts = np.array([[e["parameters"][k] for k in ("dx", "dy", "dz")] for e in experiences], dtype=float)
+    _plot_points(experiences, pts, path, title, ("x [m]", "y [m]", "z [m]"))
 
 
 def plot_pull_points(experiences: Sequence[dict[str, Any]], path: str | Path, title: str) -> None:
     """Fig. 4: object-goal relative x, y (m) and pull duration (s)."""
-    rows = []
-    for e in experiences:
-        o, g = e["context"]["object_position"], e["context"]["goal_position"]
-        rows.append([o[0] - g[0], o[1] - g[1], e["parameters"]["duration"]])
-    pts = np.array(rows, dtype=float)
-    success = np.array([e["success"] for e in experiences], dtype=bool)
-    severe = np.array([e["severity"] == "severe" for e in experiences], dtype=bool)
-    fig, ax = _axes3d(title)
-    _scatter(ax, pts, success, severe)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
+    pts = np.array([[e["context"]["object_position"][0] - e["context"]["goal_position"][0],
+                     e["context"]["object_position"][1] - e["context"]["goal_position"][1],
+                     e["parameters"]["duration"]] for e in experiences], dtype=float)
+    _plot_points(experiences, pts, path, title, ("x [m]", "y [m]", "t [s]"))
 
 
 def plot_training(scenario: str, experiences: Sequence[dict[str, Any]], path: str | Path) -> None:
