@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rules.asp import CHECKER_VERSION, model_facts, model_program
-from rules.errors import InputError, ModeNotLearnedError, ModelFormatError
+from rules.errors import InputError, LearningError, ModeNotLearnedError, ModelFormatError
 from rules.experiences import parse_context, parse_experiences, parse_parameters
 from rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, RelationStatistics, learn_preconditions
 from rules.relations import environment, features, ground, ground_mode, quantities
@@ -65,12 +65,14 @@ class CheckResult:
     accepted: bool
     mode: str
     verdict: Verdict
+    out_of_bounds: tuple[str, ...] = ()  # parameters outside the spec's bounds (not a precondition; the sampler never proposes them)
 
     def to_json(self) -> dict[str, Any]:
         return {
             "accepted": self.accepted,
             "mode": self.mode,
             "violated": [{"relation": r, "expected": _json_value(e), "actual": _json_value(a)} for r, e, a in self.verdict.violated],
+            "out_of_bounds": list(self.out_of_bounds),
         }
 
 
@@ -154,7 +156,8 @@ class ExecutionModel:
     def check(self, context: Mapping[str, Any], parameters: Mapping[str, Any]) -> CheckResult:
         """Verify one parameterisation in one context by clingo."""
         ev = self.evaluate(context, parameters)
-        return CheckResult(ev.verdict.accepted, ev.mode, ev.verdict)
+        outside = tuple(p.name for p, v in zip(self.spec.parameters, ev.vector.tolist()) if not p.low <= v <= p.high)
+        return CheckResult(ev.verdict.accepted, ev.mode, ev.verdict, outside)
 
     def predict(self, context: Mapping[str, Any], parameters: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
         """F's mean and std for parameter sets in one context."""
@@ -249,6 +252,8 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
                 metadata: Mapping[str, Any] | None = None) -> ExecutionModel:
     """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y)."""
     data = parse_experiences(spec, experiences, object_name=object_name)
+    if len(data) == 0 and object_name is not None and len(experiences):
+        raise LearningError(f"none of the {len(experiences)} experiences of action {spec.name!r} is of object {object_name!r}", field="object")
     env = environment(spec, data.context, data.parameters)
     states = ground(spec, env)
     modes = ground_mode(spec, env)

@@ -18,7 +18,7 @@ import numpy as np
 from .errors import ExperienceError, InputError
 from .spec import ActionSpec
 
-__all__ = ["ExperienceSet", "SEVERITIES", "parse_context", "parse_parameters", "parse_experiences", "read_jsonl"]
+__all__ = ["ExperienceSet", "SEVERITIES", "parse_context", "parse_parameters", "parse_experiences", "read_jsonl", "read_jsonl_lines"]
 
 SEVERITIES = ("none", "failure", "severe")
 _OPTIONAL = {"object", "source", "robot_id", "seed", "model_id", "time", "severity", "id", "diagnostics"}
@@ -39,6 +39,14 @@ class ExperienceSet:
         return int(self.success.shape[0])
 
 
+def _json_text(value: Any) -> str:
+    """A value as JSON spells it (true, null, "x"), for error messages about JSON input."""
+    try:
+        return json.dumps(value)[:60]
+    except (TypeError, ValueError):
+        return repr(value)[:60]
+
+
 def _finite_vector(value: Any, size: int, where: str, error: type[Exception]) -> list[float]:
     if size == 1 and isinstance(value, (int, float)) and not isinstance(value, bool):
         value = [value]
@@ -49,7 +57,7 @@ def _finite_vector(value: Any, size: int, where: str, error: type[Exception]) ->
     out = []
     for i, v in enumerate(value):
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise error(f"expected a number, got {v!r}", field=f"{where}[{i}]")  # type: ignore[call-arg]
+            raise error(f"expected a number, got {_json_text(v)}", field=f"{where}[{i}]")  # type: ignore[call-arg]
         if not math.isfinite(v):
             raise error(f"must be finite, got {v!r}", field=f"{where}[{i}]")  # type: ignore[call-arg]
         out.append(float(v))
@@ -86,7 +94,7 @@ def parse_parameters(spec: ActionSpec, parameters: Any, where: str = "parameters
     for n in names:
         v = parameters[n]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise error(f"expected a number, got {v!r}", field=f"{where}.{n}")  # type: ignore[call-arg]
+            raise error(f"expected a number, got {_json_text(v)}", field=f"{where}.{n}")  # type: ignore[call-arg]
         if not math.isfinite(v):
             raise error(f"must be finite, got {v!r}", field=f"{where}.{n}")  # type: ignore[call-arg]
         values.append(float(v))
@@ -116,10 +124,10 @@ def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *,
         if object_name is not None and obj != object_name:
             continue
         if not isinstance(rec["success"], bool):
-            raise ExperienceError(f"expected true or false, got {rec['success']!r}", field=f"{w}.success")
+            raise ExperienceError(f"expected true or false, got {_json_text(rec['success'])}", field=f"{w}.success")
         sev = rec.get("severity", "none" if rec["success"] else "failure")
         if sev not in SEVERITIES:
-            raise ExperienceError(f"expected one of {list(SEVERITIES)}, got {sev!r}", field=f"{w}.severity")
+            raise ExperienceError(f"expected one of {list(SEVERITIES)}, got {_json_text(sev)}", field=f"{w}.severity")
         if rec["success"] and sev != "none":
             raise ExperienceError("a successful experience has severity 'none'", field=f"{w}.severity")
         ctx = parse_context(spec, rec["context"], f"{w}.context", ExperienceError)
@@ -137,18 +145,27 @@ def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *,
 
 def read_jsonl(path: str | Path) -> list[dict[str, Any]]:
     """Read a JSONL file; a malformed line raises ExperienceError with its line number."""
-    records: list[dict[str, Any]] = []
-    with open(path, encoding="utf-8") as fh:
-        for lineno, line in enumerate(fh, start=1):
+    return [rec for _, rec in read_jsonl_lines(path)]
+
+
+def read_jsonl_lines(path: str | Path) -> list[tuple[int, dict[str, Any]]]:
+    """(line number, record) for every non-blank line, so later errors can name the line."""
+    records: list[tuple[int, dict[str, Any]]] = []
+    with open(path, "rb") as fh:
+        for lineno, raw in enumerate(fh, start=1):
+            try:
+                line = raw.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise ExperienceError(f"{path}:{lineno}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
             if not line.strip():
                 continue
             try:
                 rec = json.loads(line, parse_constant=_reject_constant)
-            except (json.JSONDecodeError, ValueError) as exc:
+            except (json.JSONDecodeError, ValueError, RecursionError) as exc:
                 raise ExperienceError(f"{path}:{lineno}: malformed JSON: {exc}") from None
             if not isinstance(rec, dict):
                 raise ExperienceError(f"{path}:{lineno}: expected a JSON object")
-            records.append(rec)
+            records.append((lineno, rec))
     return records
 
 

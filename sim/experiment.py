@@ -74,6 +74,8 @@ def _start_pool(workers: int) -> ProcessPoolExecutor:
     fork where the platform has it: spawn would re-import the caller's main module, which
     breaks scripts without a ``__main__`` guard."""
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() and sys.platform != "darwin" else "spawn"
+    sys.stdout.flush()  # forked children would otherwise flush the parent's buffered output again
+    sys.stderr.flush()
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=_init_worker)
     pool.submit(int).result()  # launches all workers
     return pool

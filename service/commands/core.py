@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -65,16 +66,25 @@ def _finite(value: float, name: str) -> float:
 def cmd_learn(args: argparse.Namespace) -> int:
     from reasoning.model import learn_model
     from reasoning.success import DEFAULT_NOISE
-    from rules.experiences import read_jsonl
+    from rules.errors import ExperienceError
+    from rules.experiences import read_jsonl_lines
     from rules.spec import load_action
 
     spec = load_action(args.action)
-    records = read_jsonl(args.experiences)
+    numbered = read_jsonl_lines(args.experiences)
+    records = [rec for _, rec in numbered]
     noise = DEFAULT_NOISE if args.noise is None else _finite(args.noise, "--noise")
     if noise <= 0:
         raise CliError("must be positive", field="--noise")
-    model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), noise=noise,
-                        metadata={"source_file": str(args.experiences)})
+    try:
+        model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), noise=noise,
+                            metadata={"source_file": str(args.experiences)})
+    except ExperienceError as exc:  # name the file's line, not the record's index
+        m = re.match(r"experiences\[(\d+)\]\.?", exc.field or "")
+        if m is None:
+            raise
+        rest = exc.field[m.end():]  # type: ignore[index]
+        raise ExperienceError(exc.message, field=f"{args.experiences}:{numbered[int(m.group(1))][0]}" + (f": {rest}" if rest else "")) from None
     Path(args.out).write_text(json.dumps(model.to_json(), indent=1, sort_keys=True) + "\n", encoding="utf-8")
     print(model.describe())
     print(f"model written to {args.out} ({model.success_model.X.shape[0]} experiences)")

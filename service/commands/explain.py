@@ -5,7 +5,7 @@ import argparse
 import json
 import sys
 
-from ..cli import json_argument
+from ..cli import CliError, json_argument
 from .core import load_model
 
 
@@ -21,6 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("model")
     p.add_argument("--context", required=True)
     p.add_argument("--parameters", required=True)
+    p.add_argument("--outcome", default=None, help='what the teacher saw, e.g. \'{"success": false, "severity": "severe"}\'')
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_diagnose)
@@ -44,7 +45,11 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     from reasoning.diagnose import diagnose
 
     model = load_model(args.model)
-    r = diagnose(model, json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"), seed=args.seed)
+    outcome = None if args.outcome is None else json_argument(args.outcome, "--outcome")
+    if outcome is not None and not isinstance(outcome, dict):
+        raise CliError("expected a JSON object", field="--outcome")
+    r = diagnose(model, json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"), seed=args.seed,
+                 outcome=outcome)
     print(json.dumps(r.to_json()) if args.json else r.text)
     return 0
 

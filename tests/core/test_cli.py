@@ -69,7 +69,9 @@ def test_check_reports_violations(drawer_file, capsys):
     assert out["accepted"] is False and out["mode"] == "default"
     assert {"relation": "above", "expected": False, "actual": True} in out["violated"]
     assert main(["check", drawer_file, "--context", json.dumps(drawer_context()), "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0}']) == 0
-    assert json.loads(capsys.readouterr().out) == {"accepted": True, "mode": "default", "violated": []}
+    assert json.loads(capsys.readouterr().out) == {"accepted": True, "mode": "default", "violated": [], "out_of_bounds": []}
+    assert main(["check", drawer_file, "--context", json.dumps(drawer_context()), "--parameters", '{"dx": -5, "dy": 0, "dz": 0}']) == 0
+    assert json.loads(capsys.readouterr().out)["out_of_bounds"] == ["dx"]
 
 
 @pytest.mark.parametrize("argv_tail,message", [
@@ -77,6 +79,7 @@ def test_check_reports_violations(drawer_file, capsys):
     (["check", "--context", json.dumps(drawer_context()), "--parameters", '{"dx": 0, "dy": 0}'], "missing ['dz']"),
     (["check", "--context", '{"handle_min": [0, 0], "handle_max": [1, 1, 1]}', "--parameters", '{"dx": 0, "dy": 0, "dz": 0}'], "expected 3 numbers"),
     (["check", "--context", json.dumps(drawer_context()), "--parameters", '{"dx": NaN, "dy": 0, "dz": 0}'], "NaN is not a finite number"),
+    (["check", "--context", json.dumps(drawer_context()), "--parameters", '{"dx": true, "dy": 0, "dz": 0}'], "parameters.dx: expected a number, got true"),
     (["sample", "--context", "{not json"], "--context: invalid JSON"),
 ])
 def test_bad_input_exits_nonzero_with_one_line(drawer_file, capsys, argv_tail, message):
@@ -93,8 +96,16 @@ def test_learn_errors(tmp_path, capsys):
     bad.write_text(json.dumps(grasp_experiences(1)[0]) + "\n{oops\n")
     nan = tmp_path / "nan.jsonl"
     nan.write_text(json.dumps(grasp_experiences(1)[0]).replace('"dx": ', '"dx": NaN, "_": ') + "\n")
+    binary = tmp_path / "bin.jsonl"
+    binary.write_bytes(b"\xff\xfe garbage\n")
+    lines = tmp_path / "lines.jsonl"
+    good = grasp_experiences(3, seed=1)
+    lines.write_text("\n\n" + "".join(json.dumps(r) + "\n" for r in good[:2]) + json.dumps({**good[2], "severity": "awful"}) + "\n")
     out = str(tmp_path / "m.json")
     cases = [
+        (["learn", str(binary), "--action", "grasp_handle", "--out", out], "bin.jsonl:1: not UTF-8"),
+        (["learn", str(lines), "--action", "grasp_handle", "--out", out], "lines.jsonl:5: severity: expected one of"),
+        (["learn", str(lines), "--action", "grasp_handle", "--object", "nothing", "--out", out], "is of object 'nothing'"),
         (["learn", empty, "--action", "grasp_handle", "--out", out], "no experiences"),
         (["learn", failures, "--action", "grasp_handle", "--out", out], "failures"),
         (["learn", str(bad), "--action", "grasp_handle", "--out", out], "bad.jsonl:2: malformed JSON"),

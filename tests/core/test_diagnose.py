@@ -74,3 +74,6 @@ def test_cli_diagnose_json_contract(tmp_path, capsys, drawer_model):
     doc = json.loads(capsys.readouterr().out)
     assert doc["method"] == "violation" and {"literals", "confidence", "parameter"} <= set(doc["diagnoses"][0])
     assert set(doc["correction"]) >= {"parameters", "success_mean"} and doc["text"]
+    assert main(["diagnose", str(path), "--context", json.dumps(drawer_context()), "--parameters", '{"dx": 0.0, "dy": 0, "dz": 0}',
+                 "--outcome", '{"success": false, "severity": "severe"}']) == 0
+    assert capsys.readouterr().out.startswith("Outcome: severe.")

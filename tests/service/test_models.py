@@ -102,3 +102,9 @@ def test_the_model_document_round_trips(shared_client):
 def test_ids_out_of_range_are_422_not_500(shared_client):
     assert shared_client.get(f"/v1/models/{2**70}").status_code == 422
     assert shared_client.get("/v1/models/0").status_code == 422
+
+
+def test_timestamps_keep_their_timezone_after_a_round_trip(shared_client):
+    listed = shared_client.get("/v1/models").json()["models"][0]["created_at"]
+    one = shared_client.get("/v1/models/1").json()["created_at"]
+    assert listed == one and (one.endswith("Z") or one.endswith("+00:00"))
