@@ -243,7 +243,7 @@ def format_table(result: ExperimentResult) -> str:
     lines.append("successes".ljust(18) + "".join(str(result.counts[m]["successes"]).rjust(width) for m in METHODS))
     lines.append("severe failures".ljust(18) + "".join(str(result.counts[m]["severe"]).rjust(width) for m in METHODS))
     t = result.counts["train"]
-    lines.append(f"training: {t['successes']}/{t['trials']} successful, {t['severe']} severe; {result.seconds:.1f} s")
+    lines.append(f"training: {t['successes']}/{t['trials']} successful, {t['severe']} severe; whole experiment {result.seconds:.1f} s")
     lines.append("")
     lines.append("Learned preconditions:")
     lines.append(result.description)
