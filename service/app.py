@@ -10,7 +10,7 @@ from fastapi import FastAPI
 
 from .api.deps import Services
 from .api.errors import install_error_handlers
-from .api.main import api_router, health_router
+from .api.main import include_routers
 from .api.middleware import AccessLog, BodyGuard
 from .jobs import JobManager
 from .settings import Settings, get_settings
@@ -60,8 +60,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app = FastAPI(title="execplain", version="0.1.0", description=DESCRIPTION, lifespan=lifespan)
     app.state.services = services
     install_error_handlers(app)
-    app.include_router(health_router)
-    app.include_router(api_router)
+    include_routers(app)
     if settings.cors_origins:
         from fastapi.middleware.cors import CORSMiddleware
 
