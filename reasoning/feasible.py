@@ -26,12 +26,13 @@ def default_margin(unit: str) -> float:
 
 def quantity_intervals(relation: Relation, code: int, margin: float = 0.0) -> Intervals:
     """The set of quantity values q for which ``relation`` takes value ``code``, shrunk by ``margin``."""
-    t = relation.threshold
     if relation.op is None:
         edges = [-INF, *relation.cuts, INF]
         lo, hi = edges[code], edges[code + 1]
         out = [(lo + margin if lo > -INF else lo, hi - margin if hi < INF else hi)]
-    elif relation.op in ("<", "<="):
+        return [(a, b) for a, b in out if a <= b]
+    t = float(relation.threshold)  # type: ignore[arg-type]  # boolean relations always have one
+    if relation.op in ("<", "<="):
         out = [(-INF, t - margin)] if code else [(t + margin, INF)]
     elif relation.op in (">", ">="):
         out = [(t + margin, INF)] if code else [(-INF, t - margin)]

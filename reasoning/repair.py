@@ -39,9 +39,16 @@ class Repairer:
         self._ctl.ground([("base", [])])
         atoms = self._ctl.symbolic_atoms
         zero = clingo.Number(0)
-        self._obs = [[atoms[clingo.Function("obs", [zero, clingo.Function(r.name), clingo.Function(asp_value(r, c))])].literal
+
+        def literal(sym: clingo.Symbol) -> int:
+            atom = atoms[sym]
+            if atom is None:
+                raise RuntimeError(f"repair program lacks atom {sym}")
+            return atom.literal
+
+        self._obs = [[literal(clingo.Function("obs", [zero, clingo.Function(r.name), clingo.Function(asp_value(r, c))]))
                       for c in range(len(r.values))] for r in spec.relations]
-        self._mode = [atoms[clingo.Function("in_mode", [zero, clingo.Function(m)])].literal for m in spec.modes]
+        self._mode = [literal(clingo.Function("in_mode", [zero, clingo.Function(m)])) for m in spec.modes]
         self._cache: dict[bytes, tuple[tuple[tuple[str, str], ...], ...]] = {}
 
     def repairs(self, state: np.ndarray, mode: int) -> tuple[tuple[tuple[str, str], ...], ...]:

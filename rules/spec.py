@@ -310,6 +310,8 @@ def spec_from_dict(raw: Mapping[str, Any]) -> ActionSpec:
         w = f"relations[{i}]"
         rname = _asp_name(_require(r, "name", w), f"{w}.name")
         expr = compiled(_require(r, "expr", w), f"{w}.expr")
+        cuts: tuple[float, ...]
+        values: tuple[str, ...]
         if "op" in r:
             if r["op"] not in _OPS:
                 raise SpecError(f"op must be one of {_OPS}", field=f"{w}.op")
@@ -351,8 +353,8 @@ def spec_from_dict(raw: Mapping[str, Any]) -> ActionSpec:
         expr = compiled(_require(m, "expr", "mode"), "mode.expr")
         if roots(expr) & param_names:
             raise SpecError("the mode relation may depend on the context only", field="mode.expr")
-        cuts, values = _cuts(m.get("cuts"), m.get("values"), "mode")
-        mode = ModeRelation(mname, expr, cuts, values, str(m.get("quantity", expr.source)), str(m.get("unit", "")))
+        mode_cuts, mode_values = _cuts(m.get("cuts"), m.get("values"), "mode")
+        mode = ModeRelation(mname, expr, mode_cuts, mode_values, str(m.get("quantity", expr.source)), str(m.get("unit", "")))
 
     return ActionSpec(name, kind, str(raw.get("description", "")), tuple(context), tuple(parameters), tuple(definitions),
                       tuple(features), tuple(relations), tuple(axioms), mode, json.loads(json.dumps(raw)))
