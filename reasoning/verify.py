@@ -16,7 +16,7 @@ import numpy as np
 from rules.asp import asp_value
 from rules.spec import ActionSpec
 
-__all__ = ["Verdict", "BatchVerdict", "Checker"]
+__all__ = ["Verdict", "BatchVerdict", "Checker", "GroundedQuery", "literal_key"]
 
 _QUERY = """
 cand(0).
@@ -74,30 +74,42 @@ class BatchVerdict:
         return self.verdicts[int(self.index[i])]
 
 
+class GroundedQuery:
+    """A clingo Control grounded once with a program and an open query candidate 0, whose state
+    (one value per relation, one mode) is fixed per solve by assumptions. Shared by the checker
+    and the repairer; not thread-safe."""
+
+    def __init__(self, spec: ActionSpec, program: str, arguments: list[str]) -> None:
+        self.ctl = clingo.Control(["--warn=none", *arguments])
+        self.ctl.add("base", [], program + _QUERY)
+        self.ctl.ground([("base", [])])
+        atoms = self.ctl.symbolic_atoms
+        zero = clingo.Number(0)
+
+        def literal(sym: clingo.Symbol) -> int:
+            atom = atoms[sym]
+            if atom is None:
+                raise RuntimeError(f"program lacks atom {sym}")
+            return atom.literal
+
+        # obs[j][c]: program literal of obs(0, relation_j, value_c); mode[m]: of in_mode(0, mode_m)
+        self._obs = [[literal(clingo.Function("obs", [zero, clingo.Function(r.name), clingo.Function(asp_value(r, c))]))
+                      for c in range(len(r.values))] for r in spec.relations]
+        self._mode = [literal(clingo.Function("in_mode", [zero, clingo.Function(m)])) for m in spec.modes]
+
+    def assumptions(self, state: np.ndarray, mode: int) -> list[int]:
+        """Every query atom assumed true or false: the complete qualitative state."""
+        out = [lit if c == int(state[j]) else -lit for j, lits in enumerate(self._obs) for c, lit in enumerate(lits)]
+        return out + [lit if m == mode else -lit for m, lit in enumerate(self._mode)]
+
+
 class Checker:
     """A grounded clingo program for one model, answering qualitative states by assumptions."""
 
     def __init__(self, spec: ActionSpec, program: str) -> None:
         self.spec = spec
         self.solves = 0
-        self._ctl = clingo.Control(["--warn=none"])
-        self._ctl.add("base", [], program + _QUERY)
-        self._ctl.ground([("base", [])])
-        atoms = self._ctl.symbolic_atoms
-        zero = clingo.Number(0)
-
-        def literal(sym: clingo.Symbol) -> int:
-            atom = atoms[sym]
-            if atom is None:
-                raise RuntimeError(f"checker program lacks atom {sym}")
-            return atom.literal
-
-        # obs_lits[j][c]: program literal of obs(0, relation_j, value_c)
-        self._obs_lits = [
-            [literal(clingo.Function("obs", [zero, clingo.Function(r.name), clingo.Function(asp_value(r, c))])) for c in range(len(r.values))]
-            for r in spec.relations
-        ]
-        self._mode_lits = [literal(clingo.Function("in_mode", [zero, clingo.Function(m)])) for m in spec.modes]
+        self._query = GroundedQuery(spec, program, [])
         radix = [len(r.values) for r in spec.relations]
         self._weights = np.concatenate([[int(np.prod(radix))], np.cumprod([1] + radix[:-1])]).astype(np.int64)
         self._cache: dict[int, Verdict] = {}
@@ -109,13 +121,8 @@ class Checker:
 
     # ---- solving ------------------------------------------------------------------------
     def _solve(self, state: np.ndarray, mode: int) -> Verdict:
-        assumptions = []
-        for j, lits in enumerate(self._obs_lits):
-            code = int(state[j])
-            assumptions += [lit if c == code else -lit for c, lit in enumerate(lits)]
-        assumptions += [lit if m == mode else -lit for m, lit in enumerate(self._mode_lits)]
         shown: list[clingo.Symbol] = []
-        result = self._ctl.solve(assumptions=assumptions, on_model=lambda m: shown.extend(m.symbols(shown=True)))
+        result = self._query.ctl.solve(assumptions=self._query.assumptions(state, mode), on_model=lambda m: shown.extend(m.symbols(shown=True)))
         self.solves += 1
         if not result.satisfiable:
             raise RuntimeError("checker program unsatisfiable under a complete state assignment")
