@@ -87,3 +87,37 @@ def test_clingo_command_line_accepts_the_program(drawer_model, tmp_path):
                          capture_output=True, text=True, timeout=60)
     assert "SATISFIABLE" in out.stdout, out.stdout + out.stderr
     assert "violated(7,above,false)" in out.stdout and "accepted(7)" not in out.stdout
+
+
+@settings(max_examples=40, deadline=None)
+@given(rel=st.lists(st.tuples(st.floats(-0.5, 0.5), st.floats(-0.2, 0.2), st.floats(-0.1, 0.1), st.floats(0, 5)), min_size=1, max_size=30))
+def test_pull_axioms_hold_for_every_geometric_state(pull_model, rel):
+    """The spec's axioms (at most one of in front / behind, at least one of in front / behind /
+    level) are facts of the geometry: clingo never finds a grounded state inconsistent."""
+    spec = pull_model.spec
+    r = np.asarray(rel)
+    goal = np.array([0.45, 0.0, 0.78])
+    ctx = {"object_position": goal[None, :] + r[:, :3], "goal_position": np.repeat(goal[None, :], len(r), axis=0),
+           "edge_distance": np.full(len(r), 0.5)}
+    env = environment(spec, ctx, r[:, 3:4])
+    from rules.relations import ground_mode
+
+    verdict = pull_model.checker().check(ground(spec, env), ground_mode(spec, env))
+    assert all(not v.inconsistent and not v.malformed for v in verdict.verdicts)
+
+
+def test_threads_get_their_own_clingo_control_and_agree(drawer_model):
+    """Concurrent sampling from 8 threads gives exactly the sequential results (one Control per thread)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from reasoning.sample import sample_parameters
+    from tests.conftest import drawer_context
+
+    def run(seed):
+        res = sample_parameters(drawer_model, drawer_context(), count=50, seed=seed, trace=True)
+        return res.parameters.tolist(), res.by_literal
+
+    sequential = [run(s) for s in range(16)]
+    with ThreadPoolExecutor(8) as pool:
+        concurrent = list(pool.map(run, range(16)))
+    assert concurrent == sequential
