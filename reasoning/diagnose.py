@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rules.relations import environment, features, ground
+from rules.asp import json_value
 from rules.words import literal_text
 
 from .counterfactual import parameter_regions, shrink
@@ -74,10 +75,6 @@ class DiagnosisReport:
                 "correction": self.correction.to_json() if self.correction else None, "text": self.text, "seconds": self.seconds}
 
 
-def _json(asp: str) -> bool | str:
-    return {"true": True, "false": False}.get(asp, asp)
-
-
 def diagnose(model: "ExecutionModel", context: Mapping[str, Any], parameters: Mapping[str, Any], *,
              outcome: Mapping[str, Any] | None = None, seed: int = 0, repetitions: int = 20, confidence: float = 0.5,
              draws: int = 16, growth: float = 1.5, time_budget_s: float = 1.0) -> DiagnosisReport:
@@ -112,9 +109,9 @@ def _by_violation(model: "ExecutionModel", state: np.ndarray, mode: int) -> list
     repairs = model.repairer().repairs(state, mode)
     out = []
     for rep in repairs:
-        lits = tuple({"relation": r, "value": _json(v)} for r, v in rep)
+        lits = tuple({"relation": r, "value": json_value(v)} for r, v in rep)
         params = _drivers(spec, [r for r, _ in rep])
-        words = "; ".join(literal_text(spec, r, _json(v)) for r, v in rep)
+        words = "; ".join(literal_text(spec, r, json_value(v)) for r, v in rep)
         out.append(Diagnosis(lits, 1.0 / len(repairs), params[0] if params else None, params,
                              f"should have held: {words}" + (f" (driven by {', '.join(params)})" if params else " (set by the context)")))
     return out
@@ -126,8 +123,8 @@ def _by_falsification(model: "ExecutionModel", ctx: dict[str, np.ndarray], vecto
     p = vector.size
     ranges = np.asarray([q.high - q.low for q in spec.parameters])
     spread = 0.005 * ranges
-    # found[r, j]: (literal keys, signed delta) of repetition r, parameter j, at the first failing spread
-    found: dict[tuple[int, int], tuple[tuple[str, ...], float]] = {}
+    # found[r, j]: (violated (relation, value) literals, signed delta) of repetition r, parameter j, at the first failing spread
+    found: dict[tuple[int, int], tuple[tuple[tuple[str, str], ...], float]] = {}
     checker = model.checker()
     while (spread <= ranges).any() and len(found) < repetitions * p and time.perf_counter() < deadline:
         noise = rng.standard_normal((repetitions, p, draws)) * spread[None, :, None]
@@ -145,33 +142,24 @@ def _by_falsification(model: "ExecutionModel", ctx: dict[str, np.ndarray], vecto
             cand = np.flatnonzero(rejected[r, j])
             best = cand[np.argmin(np.abs(delta[r, j, cand]))]
             v = bv.verdict((r * p + j) * draws + best)
-            found[(int(r), int(j))] = (v.reasons, float(delta[r, j, best]))
+            found[(int(r), int(j))] = (tuple((rel, want) for rel, want, _ in v.violated), float(delta[r, j, best]))
         spread = spread * growth
-    counts: Counter[tuple[str, int, float]] = Counter()
-    for (r, j), (reasons, d) in found.items():
-        for reason in reasons:
-            counts[(reason, j, float(np.sign(d)))] += 1
+    counts: Counter[tuple[tuple[str, str], int, float]] = Counter()
+    for (r, j), (literals, d) in found.items():
+        for lit in literals:
+            counts[(lit, j, float(np.sign(d)))] += 1
     out = []
-    for (reason, j, sign), n in counts.most_common():
+    for ((rel, asp), j, sign), n in counts.most_common():
         conf = n / repetitions
         if conf <= confidence:
             continue
-        rel, value = _parse_key(reason)
+        value = json_value(asp)
         pname = spec.parameter_names[j]
         change = "increasing" if sign > 0 else "decreasing"
         out.append(Diagnosis(({"relation": rel, "value": value},), conf, pname, (pname,),
                              f"{literal_text(spec, rel, value)} was close to failing: {change} {pname} breaks it "
                              f"(seen in {n} of {repetitions} repetitions)", sign))
     return out
-
-
-def _parse_key(key: str) -> tuple[str, bool | str]:
-    if key.startswith("not "):
-        return key[4:], False
-    if "=" in key:
-        rel, value = key.split("=", 1)
-        return rel, value
-    return key, True
 
 
 def _correct(model: "ExecutionModel", ctx: dict[str, np.ndarray], vector: np.ndarray, g: Any, mode: str,

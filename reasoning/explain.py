@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rules.asp import json_value
 from rules.words import literal_text
 
 from .counterfactual import Counterfactual, counterfactual
@@ -71,10 +72,6 @@ class Explanation:
         }
 
 
-def _json(asp: str) -> bool | str:
-    return {"true": True, "false": False}.get(asp, asp)
-
-
 def _sentence(spec: Any, rel: Any, expected: bool | str, actual: bool | str, q: float, holds: bool, margin: float) -> str:
     observed = literal_text(spec, rel.name, actual)
     qty = f"{rel.quantity} = {format_quantity(q, rel.unit)}"
@@ -95,14 +92,14 @@ def explain(model: "ExecutionModel", context: Mapping[str, Any], parameters: Map
     for lit in model.literals(mode):
         j = spec.relation_index(lit.relation)
         rel = spec.relations[j]
-        actual = _json(verdict.observed[rel.name])  # the observed value as clingo's model has it
+        actual = json_value(verdict.observed[rel.name])  # the observed value as clingo's model has it
         holds = rel.name in satisfied
         q = float(g.quantities[0, j])
         margin = margin_of(rel, rel.code_of(lit.value), q)
         literals.append(LiteralExplanation(rel.name, lit.value, actual, holds,
                                            {"name": rel.quantity, "value": q, "unit": rel.unit}, margin,
                                            _sentence(spec, rel, lit.value, actual, q, holds, margin)))
-    violated = tuple({"relation": r, "expected": _json(e), "actual": _json(a), "atom": atom}
+    violated = tuple({"relation": r, "expected": json_value(e), "actual": json_value(a), "atom": atom}
                      for (r, e, a), atom in zip(verdict.violated, verdict.atoms))
     cf = counterfactual(model, g, vector, mode) if (with_counterfactual and not verdict.accepted) else None
     mq = None

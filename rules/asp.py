@@ -14,7 +14,7 @@ import numpy as np
 from .learn import ModePreconditions
 from .spec import ActionSpec, Relation
 
-__all__ = ["CHECKER_VERSION", "checker_encoding", "model_facts", "model_program", "state_facts", "asp_value"]
+__all__ = ["CHECKER_VERSION", "checker_encoding", "model_facts", "model_program", "state_facts", "asp_value", "json_value"]
 
 CHECKER_VERSION = 1
 
@@ -22,6 +22,11 @@ CHECKER_VERSION = 1
 def asp_value(relation: Relation, code: int) -> str:
     """The ASP constant for a value code: ``true``/``false`` or the ordinal value name."""
     return ("false", "true")[code] if relation.is_boolean else relation.values[code]
+
+
+def json_value(constant: str) -> bool | str:
+    """The JSON value of an ASP value constant (inverse of :func:`asp_value`): true/false become bools."""
+    return {"true": True, "false": False}.get(constant, constant)
 
 
 @cache

@@ -7,6 +7,7 @@ import secrets
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from rules.asp import json_value
 from rules.errors import ExperienceError, InputError
 
 from ..store import crud
@@ -15,13 +16,9 @@ from .deps import Services
 from .errors import Conflict, NotFound
 
 __all__ = ["validate_experiences", "store_experiences", "learn", "model_entry", "draw", "sample_response", "sample", "why", "model_public",
-           "json_value", "action_public", "register_action"]
+           "action_public", "register_action"]
 
 _INDEX = re.compile(r"^experiences\[(\d+)\]")
-
-
-def json_value(asp: str) -> bool | str:
-    return {"true": True, "false": False}.get(asp, asp)
 
 
 def action_public(spec: Any, origin: str) -> dict[str, Any]:
