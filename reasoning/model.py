@@ -165,7 +165,7 @@ class ExecutionModel:
         return self.success_model.predict(g.features)
 
     def sample(self, context: Mapping[str, Any], count: int = 1, **kwargs: Any) -> list[Any]:
-        """Algorithm 2; see :func:`reasoning.sample.sample_parameters` for the options."""
+        """Samples (default method ``guided``); see :func:`reasoning.sample.sample_parameters` for the options."""
         from .sample import sample_parameters
 
         return sample_parameters(self, context, count=count, **kwargs).samples
@@ -244,9 +244,12 @@ class ExecutionModel:
 
 
 def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], object_name: str | None = None, *,
-                entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD, noise: float = DEFAULT_NOISE, ard: bool = True,
-                metadata: Mapping[str, Any] | None = None) -> ExecutionModel:
-    """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y)."""
+                entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD, noise: float | None = DEFAULT_NOISE, ard: bool = True,
+                random_state: int = 0, metadata: Mapping[str, Any] | None = None) -> ExecutionModel:
+    """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y).
+
+    ``noise`` None (the default) learns F's noise term from the data; a number fixes it.
+    ``random_state`` seeds the GP optimiser's restarts (same inputs, same model)."""
     data = parse_experiences(spec, experiences, object_name=object_name)
     if len(data) == 0 and object_name is not None and len(experiences):
         raise LearningError(f"none of the {len(experiences)} experiences of action {spec.name!r} is of object {object_name!r}", field="object")
@@ -255,6 +258,6 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
     modes = ground_mode(spec, env)
     pre = learn_preconditions(spec, states, modes, data.success, entropy_threshold)
     X = features(spec, env)
-    success = fit_success_model(X, data.success.astype(float), noise=noise, ard=ard)
+    success = fit_success_model(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state)
     return ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes,
                           metadata=metadata)

@@ -1,11 +1,19 @@
-"""Algorithm 2 of the paper: sampling execution parameters from F, verified against R by clingo.
+"""Sampling execution parameters: the paper's Algorithm 2 (``r_plus``, ``r_minus``) and ``guided``.
 
-Free action: pick a training point x_hat whose predicted success exceeds tau, draw
-x ~ N(x_hat, std_GP(x_hat)), accept iff the preconditions of the context's mode hold.
-Constrained action: x_hat is restricted to the k nearest training points to the constraint c and
-the constrained dimensions of x are fixed to c. Candidates are drawn and verified in batches;
-the result is the same as the one-at-a-time loop drawing from the same random stream would give
-(the first ``count`` accepted candidates in draw order), with exact rejection statistics.
+Algorithm 2 (free action): pick a training point x_hat whose predicted success exceeds tau, draw
+x ~ N(x_hat, std_GP(x_hat)), accept iff the preconditions of the context's mode hold (``r_plus``)
+or without checking (``r_minus``). Constrained action: x_hat is restricted to the k nearest
+training points to the constraint c and the constrained dimensions of x are fixed to c.
+
+``guided`` (the default) asks F at the candidate itself: each sample is the best, by F's mean, of
+a group of candidates that clingo verifies and whose F reaches tau. The proposal spread is in the
+parameters' own units (:func:`proposal_spread`); for a constrained action part of every group
+searches the free parameters directly given c (uniform within their bounds).
+
+Candidates are drawn and verified in batches from independent random streams (centre picks,
+normal draws, uniform draws), each consumed in candidate order, so the result does not depend on
+the batch size and equals the one-at-a-time loop: the first ``count`` accepted candidates (or
+groups) in draw order, with exact rejection statistics.
 """
 from __future__ import annotations
 
@@ -13,7 +21,7 @@ from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -23,11 +31,20 @@ from rules.relations import environment, features, ground, ground_mode
 
 if TYPE_CHECKING:
     from .model import ExecutionModel
+    from .success import SuccessModel
 
-__all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "candidate_centres"]
+__all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "candidate_centres", "proposal_spread",
+           "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "f_rejection_reason"]
 
 MAX_COUNT = 100_000
 MAX_TRACE = 10_000
+Method = Literal["guided", "r_plus", "r_minus"]
+METHODS: tuple[str, ...] = ("guided", "r_plus", "r_minus")
+DEFAULT_METHOD: Method = "guided"
+GROUP_SIZE = 16  # guided: candidates per returned sample (best of GROUP_SIZE by F)
+F_BELOW_TAU = "F below tau"
+OUTRANKED = "outranked by a candidate with higher F"
+SPREAD_MIN, SPREAD_MAX = 0.25, 1.0  # guided spread in length scales: certain F -> 1/4, uncertain F -> 1
 
 
 @dataclass(frozen=True)
@@ -47,12 +64,18 @@ class Sample:
 
 @dataclass(frozen=True)
 class Rejection:
-    """A rejected candidate: its id in draw order, parameters and the literals that rejected it."""
+    """A rejected candidate: its id in draw order, parameters and why (literals, bounds or F).
+
+    For a rejection by F, ``success_mean``/``success_std`` are F at the candidate and
+    ``f_drivers`` the parameters that move F most per length scale, with the sign that raises it."""
 
     id: int
     parameters: dict[str, float]
     reasons: tuple[str, ...]
     violated: tuple[tuple[str, str, str], ...] = ()
+    success_mean: float | None = None
+    success_std: float | None = None
+    f_drivers: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -70,6 +93,8 @@ class SampleResult:
     by_literal: dict[str, int]
     rejections: list[Rejection] = field(default_factory=list)
     verified: bool = True
+    method: str = DEFAULT_METHOD
+    tau: float = 0.5
 
     def rejection(self, candidate_id: int) -> Rejection:
         """The traced rejection of candidate ``candidate_id`` (ids count every candidate drawn)."""
@@ -108,84 +133,171 @@ def candidate_centres(model: "ExecutionModel", mode: int, constraint: np.ndarray
     return eligible[nearest]
 
 
-def sample_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, count: int = 1, tau: float = 0.5,
-                      verify: bool = True, seed: int | None = 0, k: int | None = None, batch_size: int | None = None,
-                      max_rounds: int = 50, trace: bool = False, predict: bool = True) -> SampleResult:
-    """Algorithm 2 (R+ with ``verify``, the paper's R- without): ``count`` samples for ``context``.
+def proposal_spread(sm: "SuccessModel", centres: np.ndarray, width: np.ndarray, dims: list[int]) -> np.ndarray:
+    """``guided``'s proposal standard deviation (len(centres), len(dims)) in the features' own units.
 
-    ``predict`` evaluates F (mean and std) at every accepted sample, one batched GP prediction.
-    Raises SamplingError after ``max_rounds`` batches without enough accepted candidates; its
-    message and ``by_literal`` say which literals rejected most candidates.
-    """
+    sigma_j(x_hat) = l_j * clip(std_GP(x_hat) / sqrt(C), 1/4, 1): a quarter of F's length scale
+    l_j where F is certain (F barely changes there), up to one length scale where it is not;
+    capped at a quarter of the parameter's range (a flat dimension has a huge length scale).
+    The paper's rule, std_GP(x_hat) itself, is a standard deviation of success probability."""
+    rel = np.clip(sm.train_std[centres] / np.sqrt(sm.constant), SPREAD_MIN, SPREAD_MAX)
+    return np.minimum(rel[:, None] * sm.length_scale[dims][None, :], width[None, :] / 4.0)
+
+
+def _check_arguments(count: Any, tau: Any, method: Any) -> None:
     if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_COUNT:
         raise InputError(f"count must be an integer in [1, {MAX_COUNT}], got {count!r}", field="count")
     if isinstance(tau, bool) or not isinstance(tau, (int, float)) or not np.isfinite(tau):
         raise InputError(f"tau must be a finite number, got {tau!r}", field="tau")
+    if method not in METHODS:
+        raise InputError(f"method must be one of {', '.join(METHODS)}, got {method!r}", field="method")
+
+
+class _Streams:
+    """Independent random streams, each consumed in candidate order (batch-size invariant)."""
+
+    def __init__(self, seed: int | None) -> None:
+        pick, normal, uniform = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
+        self.pick, self.normal, self.uniform = pick, normal, uniform
+
+    def centres(self, n: int, size: int) -> np.ndarray:
+        # floor(u * n) from doubles: bounded integers buffer 32-bit halves per call, doubles do not
+        return np.minimum((self.pick.random(size) * n).astype(np.intp), n - 1)
+
+
+def sample_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, count: int = 1, method: Method | None = None,
+                      tau: float = 0.5, verify: bool | None = None, seed: int | None = 0, k: int | None = None,
+                      batch_size: int | None = None, max_rounds: int = 50, trace: bool = False, predict: bool = True,
+                      group_size: int = GROUP_SIZE) -> SampleResult:
+    """``count`` parameter samples for ``context`` by ``method`` (default ``guided``).
+
+    ``r_plus``/``r_minus`` are the paper's Algorithm 2 with and without verification (``verify``
+    is the older spelling: True means ``r_plus``, False ``r_minus``). ``guided`` returns, per
+    sample, the verified candidate with the highest F among ``group_size`` and guarantees
+    F >= tau there. ``predict`` evaluates F (mean and std) at every returned sample. Raises
+    SamplingError after ``max_rounds`` batches without enough samples; its message and
+    ``by_literal`` say which literals (or F) rejected most candidates.
+    """
+    if method is None:
+        method = DEFAULT_METHOD if verify is None else ("r_plus" if verify else "r_minus")
+    _check_arguments(count, tau, method)
+    if isinstance(group_size, bool) or not isinstance(group_size, int) or not 1 <= group_size <= 1024:
+        raise InputError(f"group_size must be an integer in [1, 1024], got {group_size!r}", field="group_size")
+    tau = float(tau)
+    verifying = method != "r_minus"
     spec = model.spec
     ctx = parse_context(spec, context)
     p = len(spec.parameters)
     env0 = environment(spec, ctx, np.zeros((1, p)))
     mode = int(ground_mode(spec, env0)[0])
-    mode_name = model.require_learned(mode) if verify else spec.modes[mode]
-    cdims = list(spec.constraint_dims)
-    pdims = list(spec.parameter_dims)
+    mode_name = model.require_learned(mode) if verifying else spec.modes[mode]
+    cdims, pdims = list(spec.constraint_dims), list(spec.parameter_dims)
     c = features(spec, env0)[0, cdims] if cdims else None
-    centres = candidate_centres(model, mode, c, float(tau), k)
+    centres = candidate_centres(model, mode, c, tau, k)
     sm = model.success_model
-    X_hat, std_hat = sm.X[centres], sm.train_std[centres]
+    X_hat = sm.X[centres]
     low = np.asarray([q.low for q in spec.parameters])
     high = np.asarray([q.high for q in spec.parameters])
-    rng = np.random.default_rng(seed)
-    batch = batch_size or int(min(16_384, max(256, 2 * count)))
-    checker = model.checker() if verify else None
+    if method == "guided":
+        spread = np.zeros_like(X_hat)
+        spread[:, pdims] = proposal_spread(sm, centres, high - low, pdims)
+        n_uniform = group_size // 2 if cdims else 0  # search the free parameters directly given c
+        group = group_size
+    else:
+        spread = np.repeat(sm.train_std[centres, None], X_hat.shape[1], axis=1)  # sampleGP(F, x_hat) as published
+        n_uniform, group = 0, 1
+    streams = _Streams(seed)
+    per_round = max(1, (batch_size or int(min(16_384, max(256, 2 * count * group)))) // group)  # groups per batch
+    checker = model.checker() if verifying else None
+    w = X_hat.shape[1]
 
     accepted_rows: list[np.ndarray] = []
-    n_accepted = 0
-    examined = 0
+    n_accepted = examined = 0
     by_literal: Counter[str] = Counter()
     rejections: list[Rejection] = []
     for _ in range(max_rounds):
-        pick = rng.integers(0, centres.size, size=batch)
-        x = X_hat[pick] + rng.standard_normal((batch, X_hat.shape[1])) * std_hat[pick, None]  # sampleGP(F, x_hat)
+        n = per_round * group
+        n_local = per_round * (group - n_uniform)
+        pick = streams.centres(centres.size, n_local)
+        local = X_hat[pick] + streams.normal.standard_normal((n_local, w)) * spread[pick]
+        x = local.reshape(per_round, group - n_uniform, w)
+        if n_uniform:
+            uni = np.empty((per_round, n_uniform, w))
+            uni[..., pdims] = low + streams.uniform.random((per_round, n_uniform, p)) * (high - low)
+            x = np.concatenate([x, uni], axis=1)
+        x = x.reshape(n, w)
         if cdims:
             x[:, cdims] = c
         params = x[:, pdims]
         out_low, out_high = params < low, params > high
         ok = ~(out_low | out_high).any(axis=1)
         verdict = None
-        if verify:
+        if verifying:
             env = environment(spec, ctx, params)
-            states = ground(spec, env)
-            verdict = checker.check(states, np.full(batch, mode, dtype=np.int8))  # type: ignore[union-attr]
+            verdict = checker.check(ground(spec, env), np.full(n, mode, dtype=np.int8))  # type: ignore[union-attr]
             ok &= verdict.accepted
-        # examine candidates in draw order only up to the count-th accepted one
+        f_low = np.zeros(n, dtype=bool)
+        outranked = np.zeros(n, dtype=bool)
+        if method == "guided":
+            chosen, f_low, outranked = _best_of_groups(sm, x, ok, tau, per_round, group)
+            ok = chosen
+        # examine candidates in draw order (groups for guided) only up to the count-th accepted one
         pos = np.flatnonzero(ok)
         need = count - n_accepted
-        stop = batch if pos.size < need else int(pos[need - 1]) + 1
+        stop = n if pos.size < need else (int(pos[need - 1]) // group + 1) * group
         take = pos[:need]
         accepted_rows.append(x[take])
         n_accepted += take.size
         rej = np.flatnonzero(~ok[:stop])
-        _count_reasons(by_literal, rej, out_low, out_high, verdict, spec.parameter_names)
+        _count_reasons(by_literal, rej, out_low, out_high, verdict, f_low, outranked, spec.parameter_names)
         if trace and len(rejections) < MAX_TRACE:
-            for i in rej[: MAX_TRACE - len(rejections)].tolist():
-                v = verdict.verdict(i) if verdict is not None else None
-                rejections.append(_rejection(examined + i, params[i], out_low[i], out_high[i], v, spec.parameter_names))
+            rejections += _trace(sm, examined, rej[: MAX_TRACE - len(rejections)], x, params, out_low, out_high, verdict,
+                                 f_low, outranked, tau, spec.parameter_names, pdims)
         examined += stop
         if n_accepted >= count:
             break
     if n_accepted < count:
         top = ", ".join(f"{lit} ({n})" for lit, n in by_literal.most_common(5))
         raise SamplingError(
-            f"only {n_accepted} of {count} samples accepted after {examined} candidates in {max_rounds} rounds "
+            f"{method}: only {n_accepted} of {count} samples accepted after {examined} candidates in {max_rounds} rounds "
             f"(mode {mode_name}); most rejections by: {top}", by_literal=dict(by_literal), candidates=examined)
     X = np.concatenate(accepted_rows)[:count]
     mean, std = sm.predict(X) if predict else (None, None)
-    return SampleResult(spec.parameter_names, X[:, pdims], mean, std, mode_name, examined, examined - count, dict(by_literal), rejections, verify)
+    return SampleResult(spec.parameter_names, X[:, pdims], mean, std, mode_name, examined, examined - count, dict(by_literal),
+                        rejections, verifying, method, tau)
+
+
+def _best_of_groups(sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: float, groups: int,
+                    size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """guided: per group the candidate R accepts that F rates best, if F's mean there reaches tau.
+
+    F is screened on R-accepted candidates only (float32 mean, an upper bound of the std): the
+    score is the pessimistic min(mean, 1) - std_ub, so F's overshoot where it extrapolates does
+    not win; the chosen candidate's mean is then computed exactly (float64) and must reach tau.
+    Returns (chosen, below_tau, outranked)."""
+    n = x.shape[0]
+    f = np.full(n, -np.inf)
+    score = np.full(n, -np.inf)
+    idx = np.flatnonzero(ok)
+    if idx.size:
+        mean, std_ub = sm.screen(x[idx])
+        f[idx] = mean
+        score[idx] = np.where(mean >= tau, np.minimum(mean, 1.0) - std_ub, -1e9 + mean)
+    best = np.argmax(score.reshape(groups, size), axis=1)
+    rows = np.arange(groups) * size + best
+    cand = rows[np.isfinite(f[rows])]
+    chosen = np.zeros(n, dtype=bool)
+    if cand.size:
+        exact = np.clip(sm.predict_mean(x[cand]), 0.0, 1.0)
+        f[cand] = exact
+        chosen[cand[exact >= tau]] = True
+    below = ok & ~chosen & (f < tau)
+    outranked = ok & ~chosen & ~below
+    return chosen, below, outranked
 
 
 def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, out_high: np.ndarray, verdict: Any,
-                   names: tuple[str, ...]) -> None:
+                   f_low: np.ndarray, outranked: np.ndarray, names: tuple[str, ...]) -> None:
     """Add per-literal rejection counts for the rejected rows ``rej`` (vectorised per distinct state)."""
     if rej.size == 0:
         return
@@ -195,8 +307,13 @@ def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, 
             counter[f"{n} below its lower bound"] += cnt
         if (cnt := int(high[:, j].sum())):
             counter[f"{n} above its upper bound"] += cnt
+    if (cnt := int(f_low[rej].sum())):
+        counter[F_BELOW_TAU] += cnt
+    if (cnt := int(outranked[rej].sum())):
+        counter[OUTRANKED] += cnt
     if verdict is not None:
         in_bounds = rej[~(low | high).any(axis=1)]
+        in_bounds = in_bounds[~verdict.accepted[in_bounds]]
         per_state = np.bincount(verdict.index[in_bounds], minlength=len(verdict.verdicts))
         for v, cnt in zip(verdict.verdicts, per_state.tolist()):
             if cnt:
@@ -204,11 +321,38 @@ def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, 
                     counter[reason] += cnt
 
 
-def _rejection(i: int, params: np.ndarray, low: np.ndarray, high: np.ndarray, v: Any, names: tuple[str, ...]) -> Rejection:
-    reasons = [f"{n} below its lower bound" for n, b in zip(names, low) if b]
-    reasons += [f"{n} above its upper bound" for n, b in zip(names, high) if b]
-    violated: tuple[tuple[str, str, str], ...] = ()
-    if v is not None and not reasons:
-        reasons += list(v.reasons)
-        violated = v.violated
-    return Rejection(i, {n: float(x) for n, x in zip(names, params)}, tuple(reasons), violated)
+def f_rejection_reason(mean: float, std: float, tau: float, drivers: tuple[tuple[str, float], ...]) -> str:
+    """One line for a candidate F doubts: its mean and std, tau, and what would raise F."""
+    move = ", ".join(f"{'increase' if g > 0 else 'decrease'} {name}" for name, g in drivers[:2])
+    return f"{F_BELOW_TAU}: F = {mean:.2f} ± {std:.2f} < {tau:g}" + (f" (F rises if you {move})" if move else "")
+
+
+def _trace(sm: "SuccessModel", offset: int, rej: np.ndarray, x: np.ndarray, params: np.ndarray, out_low: np.ndarray,
+           out_high: np.ndarray, verdict: Any, f_low: np.ndarray, outranked: np.ndarray, tau: float,
+           names: tuple[str, ...], pdims: list[int]) -> list[Rejection]:
+    """Rejection records for the traced rows; F's mean, std and drivers batched over F's rejections."""
+    fi = rej[f_low[rej] | outranked[rej]]
+    f_info: dict[int, tuple[float, float, tuple[tuple[str, float], ...]]] = {}
+    if fi.size:
+        mean, std = sm.predict(x[fi])
+        grad = sm.mean_gradient(x[fi])[:, pdims] * sm.length_scale[pdims][None, :]  # dF per length scale
+        order = np.argsort(-np.abs(grad), axis=1, kind="stable")
+        for r, i in enumerate(fi.tolist()):
+            drivers = tuple((names[j], float(grad[r, j])) for j in order[r].tolist() if abs(grad[r, j]) > 1e-6)
+            f_info[i] = (float(mean[r]), float(std[r]), drivers)
+    out = []
+    for i in rej.tolist():
+        reasons = [f"{n} below its lower bound" for n, b in zip(names, out_low[i]) if b]
+        reasons += [f"{n} above its upper bound" for n, b in zip(names, out_high[i]) if b]
+        violated: tuple[tuple[str, str, str], ...] = ()
+        m = s = None
+        drivers: tuple[tuple[str, float], ...] = ()
+        if not reasons and verdict is not None and not verdict.accepted[i]:
+            v = verdict.verdict(i)
+            reasons += list(v.reasons)
+            violated = v.violated
+        elif i in f_info:
+            m, s, drivers = f_info[i]
+            reasons.append(f_rejection_reason(m, s, tau, drivers) if f_low[i] else f"{OUTRANKED} (F = {m:.2f} ± {s:.2f})")
+        out.append(Rejection(offset + i, {n: float(v) for n, v in zip(names, params[i])}, tuple(reasons), violated, m, s, drivers))
+    return out

@@ -3,8 +3,10 @@
 Hyperparameters (C and the length scales alpha of eq. 5) are optimised by scikit-learn's
 GaussianProcessRegressor; prediction runs in numpy on the cached Cholesky factor, so a loaded
 model predicts without importing scikit-learn and without refitting anything. A noise term
-``noise`` (added to the kernel diagonal, sklearn's ``alpha``) keeps the GP from interpolating the
-0/1 labels exactly: without it std_GP at training points is ~1e-5 and Algorithm 2 never explores.
+``noise`` (added to the kernel diagonal) keeps the GP from interpolating the 0/1 labels exactly:
+without it std_GP at training points is ~1e-5 and Algorithm 2 never explores. By default the
+noise is learned with the other hyperparameters (a WhiteKernel, bounded by NOISE_BOUNDS, by
+marginal likelihood); a given ``noise`` is used as a fixed constant instead.
 """
 from __future__ import annotations
 
@@ -16,9 +18,13 @@ from scipy.linalg import cho_solve, cholesky, solve_triangular
 
 from rules.errors import ModelFormatError
 
-__all__ = ["SuccessModel", "fit_success_model", "DEFAULT_NOISE"]
+__all__ = ["SuccessModel", "fit_success_model", "DEFAULT_NOISE", "NOISE_BOUNDS"]
 
-DEFAULT_NOISE = 0.02
+DEFAULT_NOISE: float | None = None  # None: learn the noise term from the data
+# Bounds of the learned noise variance: a repeatable teacher's 0/1 labels drive the optimum to the
+# lower bound (1e-4 keeps std_GP at good training points near 0.01, so Algorithm 2 still explores);
+# 0.25 is the largest variance of a 0/1 label.
+NOISE_BOUNDS = (1e-4, 0.25)
 
 
 @dataclass(frozen=True)
@@ -31,6 +37,7 @@ class SuccessModel:
     length_scale: np.ndarray
     noise: float
     log_marginal_likelihood: float
+    noise_learned: bool = False
     train_mean: np.ndarray = field(init=False, repr=False, compare=False)
     train_std: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -40,6 +47,10 @@ class SuccessModel:
         L = cholesky(K, lower=True)
         object.__setattr__(self, "_L", L)
         object.__setattr__(self, "_alpha", cho_solve((L, True), self.y))
+        inv_ls = 1.0 / self.length_scale
+        Z32 = (self.X * inv_ls).astype(np.float32)
+        object.__setattr__(self, "_screen", (inv_ls.astype(np.float32), Z32, (Z32 * Z32).sum(1),
+                                              (self.constant * self._alpha).astype(np.float32)))  # type: ignore[attr-defined]
         mean, std = self.predict(self.X, clip=False)
         object.__setattr__(self, "train_mean", mean)  # F at every training point (Alg. 2, `sample`)
         object.__setattr__(self, "train_std", std)  # std_GP(x_hat), computed once per model
@@ -68,12 +79,33 @@ class SuccessModel:
         """Posterior mean only (no triangular solve): cheap for large batches."""
         return self._kernel(np.atleast_2d(np.asarray(Xs, dtype=float)), self.X) @ self._alpha  # type: ignore[attr-defined]
 
+    def screen(self, Xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For ranking many candidates cheaply: the posterior mean in float32 (about 1e-5 from the
+        exact value) and an upper bound of the posterior std from the most similar training point
+        alone, sqrt(C - k_max^2 / (C + noise)) (conditioning on more points only lowers it)."""
+        inv_ls, Z, zz, calpha = self._screen  # type: ignore[attr-defined]
+        a = np.asarray(Xs, dtype=np.float32) * inv_ls
+        sq = (a * a).sum(1)[:, None] + zz[None, :] - 2.0 * (a @ Z.T)
+        np.maximum(sq, 0.0, out=sq)
+        sq *= -0.5
+        np.exp(sq, out=sq)
+        kmax = self.constant * sq.max(axis=1).astype(float)
+        std_ub = np.sqrt(np.maximum(self.constant - kmax * kmax / (self.constant + self.noise), 0.0))
+        return (sq @ calpha).astype(float), std_ub
+
+    def mean_gradient(self, Xs: np.ndarray) -> np.ndarray:
+        """d mean / d x at Xs (m, w): sum_i alpha_i k(x, X_i) (X_i - x) / l^2 (which way F rises)."""
+        Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
+        Ka = self._kernel(Xs, self.X) * self._alpha[None, :]  # type: ignore[attr-defined]
+        return (Ka @ self.X - Ka.sum(1)[:, None] * Xs) / self.length_scale[None, :] ** 2
+
     def to_json(self) -> dict[str, Any]:
         return {
             "kernel": "constant*rbf",
             "constant": float(self.constant),
             "length_scale": [float(v) for v in self.length_scale],
             "noise": float(self.noise),
+            "noise_learned": bool(self.noise_learned),
             "log_marginal_likelihood": float(self.log_marginal_likelihood),
             "X": self.X.tolist(),
             "y": self.y.tolist(),
@@ -86,7 +118,8 @@ class SuccessModel:
             X = np.asarray(d["X"], dtype=float)
             y = np.asarray(d["y"], dtype=float)
             ls = np.asarray(d["length_scale"], dtype=float)
-            model = cls(X, y, float(d["constant"]), ls, float(d["noise"]), float(d.get("log_marginal_likelihood", float("nan"))))
+            model = cls(X, y, float(d["constant"]), ls, float(d["noise"]), float(d.get("log_marginal_likelihood", float("nan"))),
+                        bool(d.get("noise_learned", False)))
         except (KeyError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
             raise ModelFormatError(f"invalid success_model: {exc}", field="success_model") from None
         if X.ndim != 2 or y.shape != (X.shape[0],) or ls.shape != (X.shape[1],) or not np.isfinite(X).all():
@@ -97,35 +130,42 @@ class SuccessModel:
         return model
 
 
-def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float = DEFAULT_NOISE, ard: bool = True,
+def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEFAULT_NOISE, ard: bool = True,
                       random_state: int = 0, min_length_scale: float = 0.05, restarts: int | None = None) -> SuccessModel:
-    """Optimise C and the RBF length scales on (X, y) with scikit-learn and cache the factors.
+    """Optimise C, the RBF length scales and (``noise=None``) the noise on (X, y) with scikit-learn.
 
     ``ard`` gives one length scale per feature (eq. 5 with a vector alpha), which suits mixed
     units such as metres and seconds; ``ard=False`` is the paper's scalar alpha. Inputs are
     standardised for the fit and length scales are bounded below by ``min_length_scale``
     feature standard deviations, so that sharp 0/1 data cannot collapse F into spikes at the
-    training points; the returned length scales are in the features' own units. ``restarts``
-    (default 2 up to 500 points, else 0) reruns the optimiser from seeded random starts.
+    training points; the returned length scales are in the features' own units. The noise
+    variance is learned within NOISE_BOUNDS unless ``noise`` fixes it. ``restarts`` (default 2
+    up to 500 points, else 0) reruns the optimiser from starts drawn with ``random_state``.
     """
     from sklearn.gaussian_process import GaussianProcessRegressor
-    from sklearn.gaussian_process.kernels import RBF, ConstantKernel
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
+    if noise is not None and not (np.isfinite(noise) and noise > 0):
+        raise ValueError(f"fit_success_model: noise must be a positive finite number or None (learned), got {noise!r}")
     X = np.asarray(X, dtype=float)
     y = np.asarray(y, dtype=float)
     scale = X.std(axis=0)
     scale = np.where(scale > 0, scale, 1.0)
     Z = X / scale
     init = np.ones(X.shape[1]) if ard else 1.0
-    kernel = ConstantKernel(1.0, (1e-2, 1e2)) * RBF(length_scale=init, length_scale_bounds=(min_length_scale, 1e3))
+    kernel: Any = ConstantKernel(1.0, (1e-2, 1e2)) * RBF(length_scale=init, length_scale_bounds=(min_length_scale, 1e3))
+    if noise is None:
+        kernel = kernel + WhiteKernel(1e-2, NOISE_BOUNDS)
     n_restarts = (2 if X.shape[0] <= 500 else 0) if restarts is None else restarts
-    gpr = GaussianProcessRegressor(kernel=kernel, alpha=noise, normalize_y=False, n_restarts_optimizer=n_restarts,
-                                   random_state=random_state, copy_X_train=False)
+    gpr = GaussianProcessRegressor(kernel=kernel, alpha=1e-10 if noise is None else noise, normalize_y=False,
+                                   n_restarts_optimizer=n_restarts, random_state=random_state, copy_X_train=False)
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # bound warnings for degenerate dimensions (e.g. constant rel_y)
         gpr.fit(Z, y)
     k = gpr.kernel_
-    ls = np.broadcast_to(np.atleast_1d(k.k2.length_scale).astype(float), (X.shape[1],)) * scale
-    return SuccessModel(X, y, float(k.k1.constant_value), ls, float(noise), float(gpr.log_marginal_likelihood_value_))
+    signal = k.k1 if noise is None else k
+    level = float(k.k2.noise_level) if noise is None else float(noise)
+    ls = np.broadcast_to(np.atleast_1d(signal.k2.length_scale).astype(float), (X.shape[1],)) * scale
+    return SuccessModel(X, y, float(signal.k1.constant_value), ls, level, float(gpr.log_marginal_likelihood_value_), noise is None)

@@ -5,7 +5,7 @@ PyBullet is imported lazily: importing this package does not start a physics cli
 """
 
 from sim.executors import PULL_SPEED, Episode, GraspSettings, PullSettings, execute_grasp, execute_pull
-from sim.experiment import GP_NOISE, METHODS, ExperimentResult, format_table, run_experiment, run_trials
+from sim.experiment import METHODS, MODEL_METHODS, ExperimentResult, format_table, run_experiment, run_trials
 from sim.perception import HandlePerception, PullPerception, estimate_handle, estimate_pull
 from sim.protocol import Trial, episode_seed, make_trial, prepare_scene, run_trial, training_parameters
 from sim.scenes import SCENARIOS, HandleScene, PullScene, sample_scene
@@ -19,7 +19,7 @@ __all__ = [
     "PullSettings",
     "execute_grasp",
     "execute_pull",
-    "GP_NOISE",
+    "MODEL_METHODS",
     "METHODS",
     "ExperimentResult",
     "format_table",

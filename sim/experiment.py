@@ -1,8 +1,9 @@
 """The paper's experiments end to end with the simulated teacher (Sec. IV, Tables I and II).
 
 Algorithm 1 collects `n_train` experiences with the training sampler, learns M = (R, F), then
-`n_eval` fresh randomised scenes are each executed three times: with the training sampler
-(*before learning*), with Algorithm 2 without verification (*R- opt*) and with it (*R+ opt*).
+`n_eval` fresh randomised scenes are each executed four times: with the training sampler
+(*before learning*), with Algorithm 2 without verification (*R- opt*), with it (*R+ opt*), and
+with execplain's default ``guided`` sampler (verified, F >= tau at the sample, best of a group).
 Episodes run in worker processes, one PyBullet DIRECT client each; every episode is seeded by
 (seed, phase, index), so results do not depend on the number of workers.
 """
@@ -23,14 +24,11 @@ from sim.executors import Episode
 from sim.protocol import ACTIONS, OBJECTS, Trial, episode_seed, make_trial, run_trial
 from sim.scenes import SCENARIOS
 
-__all__ = ["ExperimentResult", "run_experiment", "run_trials", "format_table", "METHODS", "GP_NOISE"]
+__all__ = ["ExperimentResult", "run_experiment", "run_trials", "format_table", "METHODS", "MODEL_METHODS"]
 
-METHODS: tuple[str, ...] = ("before", "r_minus", "r_plus")
-# GP noise term used for learning here: the simulated teacher's labels are repeatable, so F may
-# follow the training points more closely than the core's default (which suits human labels);
-# a smaller posterior std at good points narrows sampleGP's spread in Algorithm 2.
-GP_NOISE = 1e-4
-METHOD_TITLES = {"before": "Before learning", "r_minus": "R- opt", "r_plus": "R+ opt"}
+METHODS: tuple[str, ...] = ("before", "r_minus", "r_plus", "guided")
+MODEL_METHODS: tuple[str, ...] = ("r_minus", "r_plus", "guided")  # the sampling methods of reasoning.sample
+METHOD_TITLES = {"before": "Before learning", "r_minus": "R- opt", "r_plus": "R+ opt", "guided": "guided"}
 
 
 @dataclass
@@ -111,7 +109,7 @@ def _model_trials(model: Any, scenario: str, seed: int, n_eval: int, method: str
     for i in range(n_eval):
         base = make_trial(scenario, seed, method, i, scene_phase="eval", parameters={})
         try:
-            sample = model.sample(base.context, count=1, tau=tau, verify=(method == "r_plus"), seed=episode_seed(seed, "sample", i))[0]
+            sample = model.sample(base.context, count=1, tau=tau, method=method, seed=episode_seed(seed, "sample", i))[0]
             params = {k: round(float(v), 6) for k, v in sample.parameters.items()}
         except ExecplainError:
             fallbacks += 1
@@ -129,13 +127,14 @@ def run_experiment(
     out: str | Path | None = None,
     progress: bool = False,
     snapshots: bool = True,
-    noise: float = GP_NOISE,
+    noise: float | None = None,
     tau: float = 0.5,
     on_progress: Callable[[int, int], None] | None = None,
 ) -> ExperimentResult:
     """Algorithm 1 with the simulated teacher, then the three evaluations; see the module doc.
 
-    ``on_progress(done, total)`` is called after every episode (e.g. to update a job record)."""
+    ``on_progress(done, total)`` is called after every episode (e.g. to update a job record);
+    ``noise`` None learns F's noise term from the data (the library default), a number fixes it."""
     from reasoning.model import learn_model
     from rules.spec import load_action
 
@@ -179,7 +178,7 @@ def run_experiment(
             "before": [make_trial(scenario, seed, "before", i, scene_phase="eval", snapshot=snap("before", i)) for i in range(n_eval)]
         }
         fallbacks = {}
-        for method in ("r_minus", "r_plus"):
+        for method in MODEL_METHODS:
             trials, fallbacks[method] = _model_trials(model, scenario, seed, n_eval, method, tau)
             if snap_dir is not None and trials:
                 trials[0] = replace(trials[0], snapshot=str(snap(method, 0)))
@@ -244,6 +243,9 @@ def format_table(result: ExperimentResult) -> str:
     lines.append("severe failures".ljust(18) + "".join(str(result.counts[m]["severe"]).rjust(width) for m in METHODS))
     t = result.counts["train"]
     lines.append(f"training: {t['successes']}/{t['trials']} successful, {t['severe']} severe; whole experiment {result.seconds:.1f} s")
+    if any(result.fallbacks.values()):
+        lines.append("sampling fallbacks (no sample in that scene; the training sampler was used): "
+                     + ", ".join(f"{METHOD_TITLES[m]} {n}" for m, n in result.fallbacks.items() if n))
     lines.append("")
     lines.append("Learned preconditions:")
     lines.append(result.description)

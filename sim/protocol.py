@@ -35,7 +35,7 @@ OBJECTS: dict[str, str] = {"drawer_handle": "drawer_handle", "fridge_handle": "f
 # Stable ids: scenes of the training and evaluation phases, then one parameter stream per method.
 # "sample" seeds Algorithm 2 in both R- and R+ (common random numbers): the two variants then
 # differ only where verification rejected a candidate.
-PHASES: dict[str, int] = {"train": 0, "eval": 1, "before": 2, "r_minus": 3, "r_plus": 4, "sample": 5}
+PHASES: dict[str, int] = {"train": 0, "eval": 1, "before": 2, "r_minus": 3, "r_plus": 4, "sample": 5, "guided": 6}
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--object", default=None, help="learn only from experiences with this object")
     p.add_argument("--out", required=True, help="where to write MODEL.json")
     p.add_argument("--entropy-threshold", type=float, default=0.1, help="delta of eq. (2) (default 0.1)")
-    p.add_argument("--noise", type=float, default=None, help="GP noise term added to the kernel diagonal (default 0.02)")
+    p.add_argument("--noise", type=float, default=None,
+                   help="fix F's noise term (variance added to the kernel diagonal); default: learned from the data")
     p.set_defaults(func=cmd_learn)
 
     p = sub.add_parser("rules", help="print a model's ASP program (facts + checker encoding)")
@@ -32,8 +33,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("model")
     p.add_argument("--context", required=True, help="context JSON object")
     p.add_argument("--count", type=int, default=1)
-    p.add_argument("--tau", type=float, default=0.5, help="minimum predicted success of x_hat (default 0.5)")
-    p.add_argument("--no-verify", action="store_true", help="the paper's R- variant: accept without checking preconditions")
+    p.add_argument("--method", default=None, metavar="guided|r_plus|r_minus",
+                   help="guided (default: verified by clingo and F >= tau at the sample itself), r_plus (the paper's Algorithm 2) "
+                        "or r_minus (Algorithm 2 without verification)")
+    p.add_argument("--tau", type=float, default=0.5, help="minimum predicted success of x_hat and, for guided, of the sample (default 0.5)")
+    p.add_argument("--no-verify", action="store_true", help="the same as --method r_minus (the paper's R- variant)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--trace", metavar="FILE", default=None,
                    help="write the rejected candidates (id, parameters, rejecting literals) and a summary to FILE as JSONL")
@@ -65,7 +69,6 @@ def _finite(value: float, name: str) -> float:
 
 def cmd_learn(args: argparse.Namespace) -> int:
     from reasoning.model import learn_model
-    from reasoning.success import DEFAULT_NOISE
     from rules.errors import ExperienceError
     from rules.experiences import read_jsonl_lines
     from rules.spec import load_action
@@ -73,8 +76,8 @@ def cmd_learn(args: argparse.Namespace) -> int:
     spec = load_action(args.action)
     numbered = read_jsonl_lines(args.experiences)
     records = [rec for _, rec in numbered]
-    noise = DEFAULT_NOISE if args.noise is None else _finite(args.noise, "--noise")
-    if noise <= 0:
+    noise = None if args.noise is None else _finite(args.noise, "--noise")
+    if noise is not None and noise <= 0:
         raise CliError("must be positive", field="--noise")
     try:
         model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), noise=noise,
@@ -97,20 +100,30 @@ def cmd_rules(args: argparse.Namespace) -> int:
 
 
 def cmd_sample(args: argparse.Namespace) -> int:
-    from reasoning.sample import sample_parameters
+    from reasoning.sample import DEFAULT_METHOD, sample_parameters
+    from rules.asp import json_value
 
     model = load_model(args.model)
     context = json_argument(args.context, "--context")
-    result = sample_parameters(model, context, count=args.count, tau=_finite(args.tau, "--tau"), verify=not args.no_verify, seed=args.seed,
+    if args.no_verify and args.method not in (None, "r_minus"):
+        raise CliError(f"contradicts --method {args.method}", field="--no-verify")
+    method = "r_minus" if args.no_verify else (args.method or DEFAULT_METHOD)
+    result = sample_parameters(model, context, count=args.count, method=method, tau=_finite(args.tau, "--tau"), seed=args.seed,
                                trace=args.trace is not None)
     if args.trace is not None:
         with open(args.trace, "w", encoding="utf-8") as fh:
             for r in result.rejections:
-                fh.write(json.dumps({"id": r.id, "parameters": r.parameters, "reasons": list(r.reasons),
-                                     "violated": [{"relation": a, "expected": e, "actual": o} for a, e, o in r.violated]}) + "\n")
-            fh.write(json.dumps({"summary": {"candidates": result.candidates, "rejected": result.rejected, "by_literal": result.by_literal}}) + "\n")
+                row = {"id": r.id, "parameters": r.parameters, "reasons": list(r.reasons),
+                       "violated": [{"relation": a, "expected": json_value(e), "actual": json_value(o)} for a, e, o in r.violated]}
+                if r.success_mean is not None:
+                    row["success"] = {"mean": r.success_mean, "std": r.success_std, "tau": result.tau,
+                                      "drivers": [{"parameter": n, "gradient_per_length_scale": g} for n, g in r.f_drivers]}
+                fh.write(json.dumps(row) + "\n")
+            fh.write(json.dumps({"summary": {"method": result.method, "candidates": result.candidates, "rejected": result.rejected,
+                                             "by_literal": result.by_literal}}) + "\n")
     for s in result.samples:
-        print(json.dumps({"parameters": s.parameters, "mode": s.mode, "success_mean": s.success_mean, "success_std": s.success_std}))
+        print(json.dumps({"parameters": s.parameters, "mode": s.mode, "success_mean": s.success_mean, "success_std": s.success_std,
+                          "method": result.method}))
     return 0
 
 

@@ -12,7 +12,7 @@ SCENARIOS = ("drawer_handle", "fridge_handle", "pull_cup")
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser(
         "experiment",
-        help="reproduce the paper's experiment in simulation (Algorithm 1, then before / R- / R+ evaluation)",
+        help="reproduce the paper's experiment in simulation (Algorithm 1, then before / R- / R+ / guided evaluation)",
     )
     p.add_argument("scenario", choices=SCENARIOS)
     p.add_argument("--train", type=int, default=50, help="training episodes (default 50)")
@@ -20,7 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=1, help="worker processes, one PyBullet client each (default 1)")
     p.add_argument("--out", default=None, help="output folder (default runs/<scenario>-<seed>)")
-    p.add_argument("--noise", type=float, default=None, help="GP noise term for learning (default: the simulation's)")
+    p.add_argument("--noise", type=float, default=None, help="fix F's noise term (default: learned from the data)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 

@@ -49,7 +49,7 @@ def test_rules_prints_the_asp_program(drawer_file, capsys):
 def test_sample_prints_json_lines(drawer_file, capsys):
     assert main(["sample", drawer_file, "--context", json.dumps(drawer_context()), "--count", "4", "--seed", "2"]) == 0
     lines = [json.loads(l) for l in capsys.readouterr().out.splitlines()]
-    assert len(lines) == 4 and set(lines[0]) == {"parameters", "mode", "success_mean", "success_std"}
+    assert len(lines) == 4 and set(lines[0]) == {"parameters", "mode", "success_mean", "success_std", "method"} and lines[0]["method"] == "guided"
     assert set(lines[0]["parameters"]) == {"dx", "dy", "dz"} and lines[0]["mode"] == "default"
     assert main(["sample", drawer_file, "--context", json.dumps(drawer_context()), "--count", "4", "--seed", "2", "--no-verify"]) == 0
 

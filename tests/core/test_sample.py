@@ -25,7 +25,7 @@ def grounded(model, context, samples):
 @given(cx=st.floats(0.5, 1.0), cy=st.floats(-0.3, 0.3), cz=st.floats(0.3, 1.1), length=st.floats(0.2, 0.4), seed=st.integers(0, 2**31))
 def test_every_r_plus_grasp_sample_satisfies_the_preconditions(drawer_model, cx, cy, cz, length, seed):
     ctx = {"handle_min": [cx - 0.01, cy - length / 2, cz - 0.01], "handle_max": [cx + 0.01, cy + length / 2, cz + 0.01]}
-    samples = drawer_model.sample(ctx, count=20, seed=seed)
+    samples = drawer_model.sample(ctx, count=20, seed=seed, method="r_plus")
     states, _ = grounded(drawer_model, ctx, samples)
     assert len(samples) == 20 and oracle_accepts(drawer_model.spec, drawer_model.literals("default"), states).all()
 
@@ -34,7 +34,7 @@ def test_every_r_plus_grasp_sample_satisfies_the_preconditions(drawer_model, cx,
 @given(rx=st.one_of(st.just(0.0), st.floats(0.0, 0.4)), edge=st.floats(0.3, 0.8), seed=st.integers(0, 2**31))
 def test_every_r_plus_pull_sample_satisfies_its_mode_and_keeps_the_constraints(pull_model, rx, edge, seed):
     ctx = pull_context(rx, edge)
-    result = sample_parameters(pull_model, ctx, count=10, seed=seed)
+    result = sample_parameters(pull_model, ctx, count=10, seed=seed, method="r_plus")
     states, X = grounded(pull_model, ctx, result.samples)
     assert oracle_accepts(pull_model.spec, pull_model.literals(result.mode), states).all()
     c = features(pull_model.spec, environment(pull_model.spec, parse_context(pull_model.spec, ctx), np.zeros((1, 1))))[0, :4]

@@ -60,7 +60,7 @@ def test_json_round_trip_predicts_exactly_what_was_saved(request, name):
     assert all(np.array_equal(a, b) for a, b in zip(model.success_model.predict(X), again.success_model.predict(X)))
     assert again.program == model.program
     assert again.to_json() == doc
-    ctx = drawer_context() if name == "drawer_model" else pull_context(0.05)
+    ctx = drawer_context() if name == "drawer_model" else pull_context(0.05, 0.42)  # edge = 0.37 + rx, as in the data
     assert [s.parameters for s in again.sample(ctx, count=5, seed=3)] == [s.parameters for s in model.sample(ctx, count=5, seed=3)]
 
 

@@ -1,4 +1,4 @@
-"""The experiment runner end to end (Algorithm 1 + the three evaluations)."""
+"""The experiment runner end to end (Algorithm 1 + the four evaluations)."""
 from __future__ import annotations
 
 import json
@@ -13,7 +13,7 @@ def _comparable(result):  # type: ignore[no-untyped-def]
     doc = result.to_json()
     doc.pop("seconds")
     doc.pop("workers")
-    episodes = [e.experience for e in result.train] + [e.experience for m in ("before", "r_minus", "r_plus") for e in result.evaluation[m]]
+    episodes = [e.experience for e in result.train] + [e.experience for m in ("before", "r_minus", "r_plus", "guided") for e in result.evaluation[m]]
     return doc, episodes
 
 
@@ -32,10 +32,12 @@ def test_the_cli_writes_the_public_results_contract(tmp_path: Path, capsys: pyte
     rc = main(["experiment", "pull_cup", "--train", "30", "--eval", "10", "--seed", "2", "--out", str(out), "--no-progress"])
     assert rc == 0
     printed = capsys.readouterr().out
-    assert "Before learning" in printed and "R+ opt" in printed and "Learned preconditions" in printed
+    assert "Before learning" in printed and "R+ opt" in printed and "guided" in printed and "Learned preconditions" in printed
     doc = json.loads((out / "results.json").read_text())
     assert doc["scenario"] == "pull_cup" and doc["seed"] == 2
-    for method in ("before", "r_minus", "r_plus"):
+    assert set(doc["sampling_fallbacks"]) == {"r_minus", "r_plus", "guided"}
+    assert all(0 <= n <= 10 for n in doc["sampling_fallbacks"].values())
+    for method in ("before", "r_minus", "r_plus", "guided"):
         assert set(doc[method]) >= {"trials", "successes", "severe"}
         assert doc[method]["trials"] == 10
         assert 0 <= doc[method]["severe"] <= 10 - doc[method]["successes"]
@@ -73,7 +75,8 @@ PAPER_PRECONDITIONS = {
 def test_the_default_seed_shows_the_papers_ordering(scenario: str) -> None:
     result = run_experiment(scenario, seed=0, workers=2, snapshots=False)
     c = result.counts
-    assert c["r_plus"]["successes"] >= c["r_minus"]["successes"] > c["before"]["successes"]
+    assert c["guided"]["successes"] >= c["r_plus"]["successes"] >= c["r_minus"]["successes"] > c["before"]["successes"]
+    assert c["guided"]["severe"] <= 2
     assert c["r_plus"]["severe"] < c["before"]["severe"] and c["r_minus"]["severe"] < c["before"]["severe"]
     learned = {mode: {lit["relation"]: lit["value"] for lit in lits} for mode, lits in result.preconditions.items()}
     if scenario in PAPER_PRECONDITIONS:
@@ -90,4 +93,4 @@ def test_progress_callback_counts_every_episode():
 
     seen = []
     run_experiment("drawer_handle", n_train=6, n_eval=2, seed=5, snapshots=False, on_progress=lambda d, t: seen.append((d, t)))
-    assert seen[-1] == (12, 12) and [d for d, _ in seen] == list(range(1, 13))
+    assert seen[-1] == (14, 14) and [d for d, _ in seen] == list(range(1, 15))  # 6 training + 4 methods x 2
