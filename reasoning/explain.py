@@ -14,11 +14,12 @@ from rules.words import literal_text
 
 from .counterfactual import Counterfactual, counterfactual
 from .feasible import margin_of
+from .sample import f_drivers, f_rejection_reason
 
 if TYPE_CHECKING:
     from .model import ExecutionModel
 
-__all__ = ["LiteralExplanation", "Explanation", "explain", "format_quantity"]
+__all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity"]
 
 
 def format_quantity(value: float, unit: str) -> str:
@@ -46,6 +47,25 @@ class LiteralExplanation:
 
 
 @dataclass(frozen=True)
+class SuccessCheck:
+    """F's verdict beside R's: its mean and std at the parameters against tau, and the
+    parameters that move F most per length scale (with the sign that raises it)."""
+
+    mean: float
+    std: float
+    tau: float
+    drivers: tuple[tuple[str, float], ...]
+
+    @property
+    def meets_tau(self) -> bool:
+        return self.mean >= self.tau
+
+    def to_json(self) -> dict[str, Any]:
+        return {"mean": self.mean, "std": self.std, "tau": self.tau, "meets_tau": self.meets_tau,
+                "drivers": [{"parameter": n, "gradient_per_length_scale": g} for n, g in self.drivers]}
+
+
+@dataclass(frozen=True)
 class Explanation:
     accepted: bool
     mode: str
@@ -56,6 +76,12 @@ class Explanation:
     success_std: float
     text: str
     mode_quantity: dict[str, Any] | None = None
+    success: SuccessCheck | None = None
+
+    @property
+    def f_doubts(self) -> bool:
+        """R accepts but F's mean is below tau: ``guided`` would not return these parameters."""
+        return self.accepted and self.success is not None and not self.success.meets_tau
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -68,6 +94,8 @@ class Explanation:
             "counterfactual_note": (self.counterfactual.reason if self.counterfactual else ""),
             "success_mean": self.success_mean,
             "success_std": self.success_std,
+            "success_check": self.success.to_json() if self.success else None,
+            "f_doubts": self.f_doubts,
             "text": self.text,
         }
 
@@ -80,13 +108,22 @@ def _sentence(spec: Any, rel: Any, expected: bool | str, actual: bool | str, q: 
     return f"{observed} ({qty}); the model requires that {literal_text(spec, rel.name, expected)}"
 
 
+def success_check(model: "ExecutionModel", features: np.ndarray, tau: float) -> SuccessCheck:
+    """F's mean, std and drivers at one feature vector (1, w), against tau."""
+    sm, spec = model.success_model, model.spec
+    mean, std = sm.predict(features)
+    drivers = f_drivers(sm, features, list(spec.parameter_dims), spec.parameter_names)[0]
+    return SuccessCheck(float(mean[0]), float(std[0]), float(tau), drivers)
+
+
 def explain(model: "ExecutionModel", context: Mapping[str, Any], parameters: Mapping[str, Any], *,
-            with_counterfactual: bool = True) -> Explanation:
-    """Explain clingo's verdict on one (context, parameters) under ``model``."""
+            with_counterfactual: bool = True, tau: float = 0.5) -> Explanation:
+    """Explain clingo's verdict on one (context, parameters) under ``model``, and F's beside it
+    (``tau``: the success F must predict for ``guided`` to return these parameters)."""
     spec = model.spec
     ev = model.evaluate(context, parameters)
     vector, g, mode, verdict = ev.vector, ev.grounding, ev.mode, ev.verdict
-    mean, std = model.success_model.predict(g.features)
+    check = success_check(model, g.features, tau)
     satisfied = {r for r, _ in verdict.satisfied}
     literals = []
     for lit in model.literals(mode):
@@ -105,12 +142,13 @@ def explain(model: "ExecutionModel", context: Mapping[str, Any], parameters: Map
     mq = None
     if spec.mode is not None and g.mode_quantity is not None:
         mq = {"name": spec.mode.quantity, "value": g.mode_quantity, "unit": spec.mode.unit}
-    text = _summary(spec, verdict.accepted, mode, literals, cf, float(mean[0]), float(std[0]), mq)
-    return Explanation(verdict.accepted, mode, tuple(literals), violated, cf, float(mean[0]), float(std[0]), text, mq)
+    text = _summary(spec, verdict.accepted, mode, literals, cf, check, mq)
+    return Explanation(verdict.accepted, mode, tuple(literals), violated, cf, check.mean, check.std, text, mq, check)
 
 
 def _summary(spec: Any, accepted: bool, mode: str, literals: list[LiteralExplanation], cf: Counterfactual | None,
-             mean: float, std: float, mq: dict[str, Any] | None) -> str:
+             check: SuccessCheck, mq: dict[str, Any] | None) -> str:
+    mean, std = check.mean, check.std
     where = f"mode {mode}" + (f" ({spec.mode.name} {format_quantity(mq['value'], mq['unit']).lstrip('+')})" if mq else "")
     lines = []
     if accepted:
@@ -118,6 +156,9 @@ def _summary(spec: Any, accepted: bool, mode: str, literals: list[LiteralExplana
         tight = min(literals, key=lambda l: l.margin, default=None)
         if tight is not None and np.isfinite(tight.margin):
             lines.append(f"Closest to failing: {tight.relation} ({tight.text}).")
+        if not check.meets_tau:
+            lines.append(f"But F doubts it: {f_rejection_reason(mean, std, check.tau, check.drivers)}; "
+                         "the guided sampler would not return these parameters.")
     else:
         bad = [l for l in literals if not l.holds]
         lines.append(f"Rejected in {where}: {len(bad)} of {len(literals)} preconditions violated; F predicts success {mean:.2f} ± {std:.2f}.")

@@ -34,7 +34,7 @@ if TYPE_CHECKING:
     from .success import SuccessModel
 
 __all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "candidate_centres", "proposal_spread",
-           "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "f_rejection_reason"]
+           "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "f_drivers", "f_rejection_reason"]
 
 MAX_COUNT = 100_000
 MAX_TRACE = 10_000
@@ -321,6 +321,14 @@ def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, 
                     counter[reason] += cnt
 
 
+def f_drivers(sm: "SuccessModel", x: np.ndarray, pdims: list[int], names: tuple[str, ...]) -> list[tuple[tuple[str, float], ...]]:
+    """Per row of x (m, w): the parameters by how much F's mean changes per length scale, largest
+    first, with the signed gradient (positive: increasing the parameter raises F)."""
+    grad = sm.mean_gradient(x)[:, pdims] * sm.length_scale[pdims][None, :]
+    order = np.argsort(-np.abs(grad), axis=1, kind="stable")
+    return [tuple((names[j], float(g[j])) for j in o.tolist() if abs(g[j]) > 1e-6) for g, o in zip(grad, order)]
+
+
 def f_rejection_reason(mean: float, std: float, tau: float, drivers: tuple[tuple[str, float], ...]) -> str:
     """One line for a candidate F doubts: its mean and std, tau, and what would raise F."""
     move = ", ".join(f"{'increase' if g > 0 else 'decrease'} {name}" for name, g in drivers[:2])
@@ -335,11 +343,8 @@ def _trace(sm: "SuccessModel", offset: int, rej: np.ndarray, x: np.ndarray, para
     f_info: dict[int, tuple[float, float, tuple[tuple[str, float], ...]]] = {}
     if fi.size:
         mean, std = sm.predict(x[fi])
-        grad = sm.mean_gradient(x[fi])[:, pdims] * sm.length_scale[pdims][None, :]  # dF per length scale
-        order = np.argsort(-np.abs(grad), axis=1, kind="stable")
-        for r, i in enumerate(fi.tolist()):
-            drivers = tuple((names[j], float(grad[r, j])) for j in order[r].tolist() if abs(grad[r, j]) > 1e-6)
-            f_info[i] = (float(mean[r]), float(std[r]), drivers)
+        for i, m_, s_, d in zip(fi.tolist(), mean.tolist(), std.tolist(), f_drivers(sm, x[fi], pdims, names)):
+            f_info[i] = (m_, s_, d)
     out = []
     for i in rej.tolist():
         reasons = [f"{n} below its lower bound" for n, b in zip(names, out_low[i]) if b]

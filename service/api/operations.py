@@ -112,6 +112,17 @@ class Drawn:
         self.body, self.seed, self.result, self.rejections, self.explanations, self.rows = body, seed, result, rejections, explanations, rows
 
 
+def sample_method(body: Any) -> str:
+    """The sampling method a request asks for: ``method``, else the older ``verify`` flag, else guided."""
+    from reasoning.sample import DEFAULT_METHOD
+
+    if body.method is not None:
+        if body.verify is not None and body.verify != (body.method != "r_minus"):
+            raise InputError(f"verify={str(body.verify).lower()} contradicts method {body.method!r}", field="verify")
+        return str(body.method)
+    return DEFAULT_METHOD if body.verify is None else ("r_plus" if body.verify else "r_minus")
+
+
 def draw(services: Services, model_id: int, body: Any) -> Drawn:
     """Algorithm 2 plus an explanation per accepted sample; rejected candidates up to the cap."""
     from reasoning.explain import explain
@@ -122,16 +133,20 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     cap = services.settings.max_stored_rejections
     # small batches for small counts: fewer candidates grounded per request (same seeded stream)
     batch = 64 if body.count <= 16 else None
-    result = sample_parameters(model, body.context, count=body.count, tau=body.tau, verify=body.verify, seed=seed, trace=cap > 0,
+    method = sample_method(body)
+    result = sample_parameters(model, body.context, count=body.count, method=method, tau=body.tau, seed=seed, trace=cap > 0,
                                batch_size=batch)
     rejections = result.rejections[:cap]
-    explanations = [explain(model, body.context, s.parameters).to_json() if body.verify else None for s in result.samples]
-    common = {"model_id": model_id, "context": body.context, "verified": body.verify, "seed": seed}
+    explanations = [explain(model, body.context, s.parameters, tau=body.tau).to_json() if result.verified else None
+                    for s in result.samples]
+    accepted_by = {"guided": [f"guided: clingo verified mode {result.mode} and F >= tau {body.tau:g} at the sample, the best of its group"],
+                   "r_plus": [], "r_minus": []}[method]
+    common = {"model_id": model_id, "context": body.context, "verified": result.verified, "seed": seed}
     rows = [dict(common, candidate=s.id, parameters=s.parameters, accepted=True, mode=s.mode, success_mean=_finite(s.success_mean),
-                 success_std=_finite(s.success_std), reasons=[], violated=[], explanation=e)
+                 success_std=_finite(s.success_std), reasons=accepted_by, violated=[], explanation=e)
             for s, e in zip(result.samples, explanations)]
-    rows += [dict(common, candidate=r.id, parameters=r.parameters, accepted=False, mode=result.mode, success_mean=None, success_std=None,
-                  reasons=list(r.reasons), violated=_violated(r.violated), explanation=None) for r in rejections]
+    rows += [dict(common, candidate=r.id, parameters=r.parameters, accepted=False, mode=result.mode, success_mean=r.success_mean,
+                  success_std=r.success_std, reasons=list(r.reasons), violated=_violated(r.violated), explanation=None) for r in rejections]
     return Drawn(body, seed, result, rejections, explanations, rows)
 
 
@@ -146,7 +161,7 @@ def sample_response(drawn: Drawn, ids: Sequence[int]) -> dict[str, Any]:
         rejected = [{"id": i, "parameters": r.parameters, "reasons": list(r.reasons), "violated": _violated(r.violated)}
                     for i, r in zip(ids[n:], drawn.rejections)]
     summary = {"candidates": result.candidates, "rejected": result.rejected, "stored_rejected": len(drawn.rejections),
-               "by_literal": result.by_literal, "seed": drawn.seed, "mode": result.mode, "verified": body.verify}
+               "by_literal": result.by_literal, "seed": drawn.seed, "mode": result.mode, "verified": result.verified, "method": result.method}
     return {"samples": samples, "rejected": rejected, "summary": summary}
 
 
@@ -179,7 +194,10 @@ def why(services: Services, sample_id: int) -> dict[str, Any]:
     if explanation is None:
         _, model = model_entry(services, row.model_id)
         explanation = explain(model, row.context, row.parameters).to_json()
-    reasons = list(row.reasons) if not row.accepted else ["all preconditions of mode " + row.mode + " hold"] if row.verified else ["accepted without verification (R-)"]
+    if not row.accepted or row.reasons:
+        reasons = list(row.reasons)  # rejections, and guided acceptances (which name F's check)
+    else:
+        reasons = ["all preconditions of mode " + row.mode + " hold"] if row.verified else ["accepted without verification (R-)"]
     return {"id": row.id, "accepted": row.accepted, "status": "accepted" if row.accepted else "rejected", "reasons": reasons,
             "explanation": explanation}
 

@@ -14,6 +14,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("model")
     p.add_argument("--context", required=True)
     p.add_argument("--parameters", required=True)
+    p.add_argument("--tau", type=float, default=0.5, help="the success F must predict for guided sampling (default 0.5)")
     p.add_argument("--json", action="store_true", help="print the explanation object as JSON")
     p.set_defaults(func=cmd_explain)
 
@@ -36,7 +37,9 @@ def cmd_explain(args: argparse.Namespace) -> int:
     from reasoning.explain import explain
 
     model = load_model(args.model)
-    e = explain(model, json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"))
+    if not 0.0 <= args.tau <= 1.0:
+        raise CliError("must be within [0, 1]", field="--tau")
+    e = explain(model, json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"), tau=args.tau)
     print(json.dumps(e.to_json()) if args.json else e.text)
     return 0
 

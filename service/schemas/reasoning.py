@@ -17,8 +17,12 @@ MAX_SAMPLE_COUNT = 1000
 class SampleRequest(Strict):
     context: Context
     count: Annotated[int, Field(ge=1, le=MAX_SAMPLE_COUNT)] = 1
-    tau: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False, description="minimum predicted success of x_hat")] = 0.5
-    verify: bool = Field(True, description="check candidates against the preconditions (R+); false is the paper's R-")
+    method: Literal["guided", "r_plus", "r_minus"] | None = Field(
+        None, description="guided (default: clingo-verified and F >= tau at the sample itself, best of a group), "
+                          "r_plus (the paper's Algorithm 2) or r_minus (Algorithm 2 without verification)")
+    tau: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False,
+                                description="minimum predicted success of x_hat and, for guided, of the sample")] = 0.5
+    verify: bool | None = Field(None, description="older spelling: true is r_plus, false r_minus (use method)")
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] | None = Field(None, description="default: a fresh random seed, returned in the summary")
     include_rejected: bool = Field(False, description="list the rejected candidates in the response (they are stored either way)")
 
@@ -53,6 +57,7 @@ class SampleSummary(BaseModel):
     seed: int
     mode: str
     verified: bool
+    method: Literal["guided", "r_plus", "r_minus"]
 
 
 class SampleResponse(BaseModel):
@@ -79,6 +84,8 @@ class PredictResponse(BaseModel):
 class ExplainRequest(Strict):
     context: Context
     parameters: Parameters
+    tau: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False,
+                                description="the success F must predict for guided sampling to return these parameters")] = 0.5
 
 
 class Outcome(Strict):

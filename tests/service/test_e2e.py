@@ -68,11 +68,16 @@ def test_serve_learn_sample_why_diagnose_simulate_and_restart(tmp_path, drawer_r
         for seed in range(50):
             sampled = c.post(f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 5, "seed": seed,
                                                                "include_rejected": True}).json()
-            if sampled["rejected"]:
+            if any(r["violated"] for r in sampled["rejected"]):
                 break
-        rejected = sampled["rejected"][0]
+        assert sampled["summary"]["method"] == "guided"
+        rejected = next(r for r in sampled["rejected"] if r["violated"])  # rejected by a literal
         why = c.get(f"/v1/samples/{rejected['id']}/why").json()
         assert why["status"] == "rejected" and why["explanation"]["violated"]
+        by_f = [r for r in sampled["rejected"] if not r["violated"] and r["reasons"][0].startswith(("F below tau", "outranked"))]
+        if by_f:  # rejected by F: the reasons say so, and the explanation shows R accepting
+            why_f = c.get(f"/v1/samples/{by_f[0]['id']}/why").json()
+            assert why_f["status"] == "rejected" and "F = " in why_f["reasons"][0] and why_f["explanation"]["accepted"]
         diagnosis = c.post(f"/v1/models/{mid}/diagnose", json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP,
                                                              "outcome": {"success": False, "severity": "severe"}}).json()
         assert diagnosis["method"] == "violation" and diagnosis["diagnoses"]

@@ -57,7 +57,7 @@ def _explain(services: Any, model_id: int, body: ExplainRequest) -> dict[str, An
     from reasoning.explain import explain as explain_
 
     _, model = ops.model_entry(services, model_id)
-    return explain_(model, body.context, body.parameters).to_json()  # type: ignore[no-any-return]
+    return explain_(model, body.context, body.parameters, tau=body.tau).to_json()  # type: ignore[no-any-return]
 
 
 @router.post("/explain", responses={**ERRORS, **CONFLICT})
