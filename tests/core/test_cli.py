@@ -61,6 +61,21 @@ def test_sample_trace_file_lists_rejections(drawer_file, tmp_path, capsys):
     summary = rows[-1]["summary"]
     assert summary["rejected"] == len(rows) - 1 > 0 and summary["candidates"] == 20 + summary["rejected"]
     assert all(r["reasons"] for r in rows[:-1])
+    assert summary["method"] == "guided"
+    by_literal = [r for r in rows[:-1] if r["violated"]]
+    assert by_literal and all(isinstance(v["expected"], bool) for r in by_literal for v in r["violated"])
+    by_f = [r for r in rows[:-1] if "success" in r]
+    assert by_f and all(r["success"]["tau"] == 0.5 and r["success"]["drivers"] for r in by_f)
+
+
+def test_sample_method_flag_and_its_contradictions(drawer_file, capsys):
+    ctx = json.dumps(drawer_context())
+    assert main(["sample", drawer_file, "--context", ctx, "--method", "r_plus", "--count", "2"]) == 0
+    assert all(json.loads(l)["method"] == "r_plus" for l in capsys.readouterr().out.splitlines())
+    assert main(["sample", drawer_file, "--context", ctx, "--method", "guided", "--no-verify"]) == 2
+    assert "--no-verify" in capsys.readouterr().err
+    assert main(["sample", drawer_file, "--context", ctx, "--method", "best"]) == 2
+    assert "method" in capsys.readouterr().err
 
 
 def test_check_reports_violations(drawer_file, capsys):

@@ -42,7 +42,7 @@ def _with_rejections(client, mid, include_rejected=True):
 def test_why_a_rejected_candidate_was_rejected(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     body = _with_rejections(shared_client, mid)
-    rej = body["rejected"][0]
+    rej = next(r for r in body["rejected"] if r["violated"])  # rejected by literals (guided also rejects by F)
     why = shared_client.get(f"/v1/samples/{rej['id']}/why").json()
     assert why["status"] == "rejected" and why["reasons"] == rej["reasons"]
     assert why["explanation"]["accepted"] is False
@@ -64,6 +64,38 @@ def test_unverified_sampling_is_the_r_minus_variant(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     body = _sample(shared_client, mid, verify=False, seed=2).json()
     assert body["summary"]["verified"] is False and body["samples"][0]["explanation"] is None
+    assert body["summary"]["method"] == "r_minus"
+
+
+def test_the_method_is_named_and_guided_is_the_default(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    for method in ("guided", "r_plus", "r_minus"):
+        body = _sample(shared_client, mid, method=method, seed=3, count=4).json()
+        assert body["summary"]["method"] == method and len(body["samples"]) == 4
+    default = _sample(shared_client, mid, seed=3, count=4).json()
+    assert default["summary"]["method"] == "guided"
+    assert all(s["success_mean"] >= 0.5 for s in default["samples"])
+    why = shared_client.get(f"/v1/samples/{default['samples'][0]['id']}/why").json()
+    assert why["status"] == "accepted" and "guided" in why["reasons"][0] and "F >= tau" in why["reasons"][0]
+
+
+def test_rejections_by_f_are_named_in_the_summary_and_why(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    body = _sample(shared_client, mid, count=10, seed=4, include_rejected=True).json()
+    assert any(k.startswith(("F below tau", "outranked")) for k in body["summary"]["by_literal"])
+    by_f = next(r for r in body["rejected"] if not r["violated"] and not any("bound" in x for x in r["reasons"]))
+    stored = shared_client.get(f"/v1/samples/{by_f['id']}").json()
+    assert stored["success_mean"] is not None and stored["success_std"] is not None
+    why = shared_client.get(f"/v1/samples/{by_f['id']}/why").json()
+    assert why["status"] == "rejected" and "F = " in why["reasons"][0] and why["explanation"]["success_check"]["tau"] == 0.5
+
+
+def test_contradicting_method_and_verify_is_422(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    r = _sample(shared_client, mid, method="guided", verify=False)
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "verify"
+    r = _sample(shared_client, mid, method="best")
+    assert r.status_code == 422 and "method" in r.text
 
 
 def test_unknown_sample_is_404(shared_client):
