@@ -1,6 +1,7 @@
-"""Benchmark of the execution-model core (issue 2): sampler throughput against the paper's
-one-candidate-per-iteration loop on the same model, verification cost per candidate, learn
-time, CLI start-up. Prints its figures; run with ``python bench/bench_core.py``."""
+"""Benchmark of the execution-model core (issues 2, 8): sampler throughput (r_plus and guided)
+against the paper's one-candidate-per-iteration loop on the same model in the same run,
+verification cost per candidate, learn time, CLI start-up. Prints its figures; run with
+``python bench/bench_core.py``."""
 from __future__ import annotations
 
 import json
@@ -59,7 +60,8 @@ def rate(fn, count):
 def main() -> None:
     spec = load_action("grasp_handle")
     print("execplain core benchmark (drawer-handle model, analytic teacher; 1 process)")
-    print(f"{'n':>6} {'learn s':>8} {'paper loop /s':>14} {'ours /s':>10} {'ratio':>7} {'ours + F(x) per sample /s':>25}")
+    print(f"{'n':>6} {'learn s':>8} {'paper loop /s':>14} {'r_plus /s':>10} {'ratio':>7} {'guided /s':>10} {'ratio':>7} "
+          f"{'guided + F std /s':>18}")
     models = {}
     for n in (50, 1000):
         exps = grasp_experiences(n, seed=7)
@@ -67,12 +69,15 @@ def main() -> None:
         model = learn_model(spec, exps)
         learn_s = time.perf_counter() - t
         models[n] = model
-        sample_parameters(model, CONTEXT, count=100, seed=1)  # warm the verdict cache and the clingo program
+        for method in ("r_plus", "guided"):  # warm the verdict cache and the clingo program
+            sample_parameters(model, CONTEXT, count=1000, seed=1, method=method)
         paper_loop(model, CONTEXT, 20)
         base = rate(lambda c: paper_loop(model, CONTEXT, c, seed=2), 300 if n == 1000 else 1000)
-        ours = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3, predict=False), 100_000)
+        ours = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3, method="r_plus", predict=False), 100_000)
+        guided = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3, predict=False), 50_000)
         with_f = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3), 20_000)
-        print(f"{n:>6} {learn_s:>8.3f} {base:>14,.0f} {ours:>10,.0f} {ours / base:>6.0f}x {with_f:>25,.0f}")
+        print(f"{n:>6} {learn_s:>8.3f} {base:>14,.0f} {ours:>10,.0f} {ours / base:>6.0f}x {guided:>10,.0f} {guided / base:>6.0f}x "
+              f"{with_f:>18,.0f}")
 
     print("\nverification cost per candidate (grounding of eq. 8 + clingo check), drawer model n=50")
     model = models[50]

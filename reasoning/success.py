@@ -25,6 +25,7 @@ DEFAULT_NOISE: float | None = None  # None: learn the noise term from the data
 # lower bound (1e-4 keeps std_GP at good training points near 0.01, so Algorithm 2 still explores);
 # 0.25 is the largest variance of a 0/1 label.
 NOISE_BOUNDS = (1e-4, 0.25)
+SCREEN_BLOCK = 512  # candidate rows per block in ``screen`` (block x n float32 stays in cache)
 
 
 @dataclass(frozen=True)
@@ -42,23 +43,34 @@ class SuccessModel:
     train_std: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        K = self._kernel(self.X, self.X)
+        # centred, length-scaled training inputs as [-2 z, 1, |z|^2]: one matrix product with
+        # [a, |a|^2, 1] gives squared distances (float64 for F, float32 for screening)
+        centre = self.X.mean(axis=0)
+        Z = (self.X - centre) / self.length_scale
+        aug = np.ascontiguousarray(np.concatenate([-2.0 * Z, np.ones((Z.shape[0], 1)), (Z * Z).sum(1)[:, None]], axis=1).T)
+        object.__setattr__(self, "_rows", (centre, 1.0 / self.length_scale, aug))
+        object.__setattr__(self, "_rows32", tuple(v.astype(np.float32) for v in (centre, 1.0 / self.length_scale, aug)))
+        K = self._kernel(self.X)
         K[np.diag_indices_from(K)] += self.noise
         L = cholesky(K, lower=True)
         object.__setattr__(self, "_L", L)
         object.__setattr__(self, "_alpha", cho_solve((L, True), self.y))
-        inv_ls = 1.0 / self.length_scale
-        Z32 = (self.X * inv_ls).astype(np.float32)
-        object.__setattr__(self, "_screen", (inv_ls.astype(np.float32), Z32, (Z32 * Z32).sum(1),
-                                              (self.constant * self._alpha).astype(np.float32)))  # type: ignore[attr-defined]
+        object.__setattr__(self, "_calpha32", (self.constant * self._alpha).astype(np.float32))  # type: ignore[attr-defined]
         mean, std = self.predict(self.X, clip=False)
         object.__setattr__(self, "train_mean", mean)  # F at every training point (Alg. 2, `sample`)
         object.__setattr__(self, "train_std", std)  # std_GP(x_hat), computed once per model
 
-    def _kernel(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        a, b = A / self.length_scale, B / self.length_scale
-        sq = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * a @ b.T
-        return self.constant * np.exp(-0.5 * np.maximum(sq, 0.0))
+    def _kernel(self, Xs: np.ndarray, single: bool = False) -> np.ndarray:
+        """k(Xs, X) (m, n): C exp(-|(x - X_i) / l|^2 / 2), in float32 with ``single``."""
+        centre, inv_ls, aug = self._rows32 if single else self._rows  # type: ignore[attr-defined]
+        a = (np.asarray(Xs, dtype=aug.dtype) - centre) * inv_ls
+        sq = np.concatenate([a, (a * a).sum(1)[:, None], np.ones((a.shape[0], 1), aug.dtype)], axis=1) @ aug
+        np.maximum(sq, 0.0, out=sq)
+        sq *= -0.5
+        np.exp(sq, out=sq)
+        if not single:
+            sq *= self.constant
+        return sq
 
     def predict(self, Xs: np.ndarray, *, clip: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Posterior mean (eq. 6) and standard deviation (sqrt of diag eq. 7) at Xs (m, w).
@@ -67,7 +79,7 @@ class SuccessModel:
         on 0/1 labels overshoots slightly near dense successes); ``clip=False`` gives eq. (6) as is.
         """
         Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
-        Ks = self._kernel(Xs, self.X)
+        Ks = self._kernel(Xs)
         mean = Ks @ self._alpha  # type: ignore[attr-defined]
         if clip:
             mean = np.clip(mean, 0.0, 1.0)
@@ -77,26 +89,31 @@ class SuccessModel:
 
     def predict_mean(self, Xs: np.ndarray) -> np.ndarray:
         """Posterior mean only (no triangular solve): cheap for large batches."""
-        return self._kernel(np.atleast_2d(np.asarray(Xs, dtype=float)), self.X) @ self._alpha  # type: ignore[attr-defined]
+        Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
+        out = np.empty(Xs.shape[0])
+        for s in range(0, Xs.shape[0], SCREEN_BLOCK):  # blocks that stay in cache
+            out[s:s + SCREEN_BLOCK] = self._kernel(Xs[s:s + SCREEN_BLOCK]) @ self._alpha  # type: ignore[attr-defined]
+        return out
 
     def screen(self, Xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """For ranking many candidates cheaply: the posterior mean in float32 (about 1e-5 from the
         exact value) and an upper bound of the posterior std from the most similar training point
         alone, sqrt(C - k_max^2 / (C + noise)) (conditioning on more points only lowers it)."""
-        inv_ls, Z, zz, calpha = self._screen  # type: ignore[attr-defined]
-        a = np.asarray(Xs, dtype=np.float32) * inv_ls
-        sq = (a * a).sum(1)[:, None] + zz[None, :] - 2.0 * (a @ Z.T)
-        np.maximum(sq, 0.0, out=sq)
-        sq *= -0.5
-        np.exp(sq, out=sq)
-        kmax = self.constant * sq.max(axis=1).astype(float)
+        Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
+        m = Xs.shape[0]
+        mean, kmax = np.empty(m), np.empty(m)
+        for s in range(0, m, SCREEN_BLOCK):  # blocks that stay in cache
+            k = self._kernel(Xs[s:s + SCREEN_BLOCK], single=True)  # without C
+            kmax[s:s + SCREEN_BLOCK] = k.max(axis=1)
+            mean[s:s + SCREEN_BLOCK] = k @ self._calpha32  # type: ignore[attr-defined]
+        kmax *= self.constant
         std_ub = np.sqrt(np.maximum(self.constant - kmax * kmax / (self.constant + self.noise), 0.0))
-        return (sq @ calpha).astype(float), std_ub
+        return mean, std_ub
 
     def mean_gradient(self, Xs: np.ndarray) -> np.ndarray:
         """d mean / d x at Xs (m, w): sum_i alpha_i k(x, X_i) (X_i - x) / l^2 (which way F rises)."""
         Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
-        Ka = self._kernel(Xs, self.X) * self._alpha[None, :]  # type: ignore[attr-defined]
+        Ka = self._kernel(Xs) * self._alpha[None, :]  # type: ignore[attr-defined]
         return (Ka @ self.X - Ka.sum(1)[:, None] * Xs) / self.length_scale[None, :] ** 2
 
     def to_json(self) -> dict[str, Any]:
