@@ -1,0 +1,75 @@
+"""The paper's experiments over several seeds with all four methods (issue 8): before learning,
+R- opt, R+ opt (the paper's Algorithm 2) and guided (execplain's default), median and range of
+successes and severe failures per method, the paper's Tables I-II beside them, and how often a
+method could not sample in a scene (``sampling_fallbacks``). Prints a Markdown table.
+
+    python bench/bench_methods.py [--seeds 0-4] [--scenarios drawer_handle,fridge_handle,pull_cup] [--workers 2]
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from sim.experiment import METHODS, MODEL_METHODS, run_experiment  # noqa: E402
+
+PAPER = {  # Tables I and II of the paper (successes out of 50); the paper has no guided column
+    "drawer_handle": {"before": 15, "r_minus": 34, "r_plus": 41},
+    "fridge_handle": {"before": 14, "r_minus": 33, "r_plus": 44},
+    "pull_cup": {"before": 7, "r_minus": 24, "r_plus": 38},
+}
+
+
+def seeds_of(text: str) -> list[int]:
+    if "-" in text:
+        a, b = text.split("-")
+        return list(range(int(a), int(b) + 1))
+    return [int(s) for s in text.split(",")]
+
+
+def spread(values: list[int]) -> str:
+    return f"{statistics.median(values):g} [{min(values)}-{max(values)}]"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", default="0-4")
+    ap.add_argument("--scenarios", default="drawer_handle,fridge_handle,pull_cup")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    seeds = seeds_of(args.seeds)
+    from tqdm import tqdm
+
+    rows = []
+    started = time.perf_counter()
+    jobs = [(sc, s) for sc in args.scenarios.split(",") for s in seeds]
+    results: dict[str, list] = {}
+    for scenario, seed in tqdm(jobs, desc="experiments", unit="run"):
+        results.setdefault(scenario, []).append(run_experiment(scenario, seed=seed, workers=args.workers, snapshots=False))
+    print(f"\nseeds {seeds[0]}-{seeds[-1]}, median [range] of successes / severe failures out of 50; "
+          f"{time.perf_counter() - started:.0f} s in all\n")
+    print("| scenario | " + " | ".join(f"{m} successes" for m in METHODS) + " | " + " | ".join(f"{m} severe" for m in METHODS)
+          + " | fallbacks (" + ", ".join(MODEL_METHODS) + ") | paper (before, R-, R+) |")
+    print("|---" * (2 * len(METHODS) + 3) + "|")
+    for scenario, runs in results.items():
+        succ = [spread([r.counts[m]["successes"] for r in runs]) for m in METHODS]
+        sev = [spread([r.counts[m]["severe"] for r in runs]) for m in METHODS]
+        fb = ", ".join(str(sum(r.fallbacks.get(m, 0) for r in runs)) for m in MODEL_METHODS)
+        paper = ", ".join(str(PAPER[scenario][m]) for m in ("before", "r_minus", "r_plus"))
+        rows.append(f"| {scenario} | " + " | ".join(succ) + " | " + " | ".join(sev) + f" | {fb} | {paper} |")
+    print("\n".join(rows))
+    print("\nper seed (successes before / R- / R+ / guided; learned noise):")
+    for scenario, runs in results.items():
+        for r in runs:
+            noise = r.model_json["success_model"]["noise"]
+            print(f"  {scenario} seed {r.seed}: " + " / ".join(str(r.counts[m]["successes"]) for m in METHODS)
+                  + f"; noise {noise:.2g}; fallbacks {r.fallbacks}")
+
+
+if __name__ == "__main__":
+    main()
