@@ -72,7 +72,7 @@ def _insert(session: Any, records: list[dict[str, Any]], docs: list[dict[str, An
 
 def generate_seed_data(out_dir: str | Path | None = None, seed: int = 0, n_train: int = 50, n_eval: int = 50, workers: int = 1) -> dict[str, Any]:
     """Run the experiment of every scenario and write experiences.jsonl and models/<scenario>.json."""
-    from sim.experiment import run_experiment
+    from sim.experiment import METHODS, run_experiment
 
     folder = Path(out_dir) if out_dir else default_seed_dir()
     (folder / "models").mkdir(parents=True, exist_ok=True)
@@ -81,7 +81,7 @@ def generate_seed_data(out_dir: str | Path | None = None, seed: int = 0, n_train
         result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=workers, out=None, progress=False, snapshots=False)
         model = dict(result.model_json)
         model["metadata"] = {**model.get("metadata", {}), "source": "execplain seed", "scenario": scenario, "seed": seed,
-                             "evaluation": {k: result.counts[k] for k in ("before", "r_minus", "r_plus")}}
+                             "evaluation": {k: result.counts[k] for k in METHODS}}
         (folder / "models" / f"{scenario}.json").write_text(json.dumps(model, sort_keys=True) + "\n", encoding="utf-8")
         lines += [json.dumps(ep.experience, sort_keys=True) for ep in result.train]
         summary[scenario] = result.to_json()
