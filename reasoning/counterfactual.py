@@ -71,7 +71,7 @@ def parameter_regions(model: "ExecutionModel", g: "Grounding", vector: np.ndarra
         code = rel.code_of(lit.value)
         drivers = [spec.parameter_names.index(d) for d in rel.parameters if only is None or d in only]
         if int(g.states[0, j]) != code and not drivers:
-            impossible.append(literal_key(rel.name, ("false", "true")[code] if rel.is_boolean else rel.values[code]))
+            impossible.append(literal_key(rel.name, rel.json_value(code)))
             continue
         if int(g.states[0, j]) != code:
             to_move.update(drivers)

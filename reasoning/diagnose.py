@@ -20,13 +20,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rules.relations import environment, features, ground
-from rules.asp import json_value
+from rules.vocabulary import Condition
 from rules.words import literal_text
 
 from .counterfactual import parameter_regions, shrink
 from .feasible import default_margin
 from .explain import format_quantity
-from .verify import literal_key
 
 if TYPE_CHECKING:
     from .model import ExecutionModel
@@ -36,7 +35,7 @@ __all__ = ["Diagnosis", "Correction", "DiagnosisReport", "diagnose"]
 
 @dataclass(frozen=True)
 class Diagnosis:
-    literals: tuple[dict[str, Any], ...]  # [{"relation", "value"}]: what should have held
+    literals: tuple[Condition, ...]  # what should have held
     confidence: float
     parameter: str | None
     parameters: tuple[str, ...]
@@ -44,7 +43,7 @@ class Diagnosis:
     direction: float = 0.0  # falsification: sign of the parameter change that breaks the literal
 
     def to_json(self) -> dict[str, Any]:
-        return {"literals": list(self.literals), "confidence": self.confidence, "parameter": self.parameter,
+        return {"literals": [c.to_json() for c in self.literals], "confidence": self.confidence, "parameter": self.parameter,
                 "parameters": list(self.parameters), "text": self.text}
 
 
@@ -109,10 +108,9 @@ def _by_violation(model: "ExecutionModel", state: np.ndarray, mode: int) -> list
     repairs = model.repairer().repairs(state, mode)
     out = []
     for rep in repairs:
-        lits = tuple({"relation": r, "value": json_value(v)} for r, v in rep)
         params = _drivers(spec, [r for r, _ in rep])
-        words = "; ".join(literal_text(spec, r, json_value(v)) for r, v in rep)
-        out.append(Diagnosis(lits, 1.0 / len(repairs), params[0] if params else None, params,
+        words = "; ".join(literal_text(spec, r, v) for r, v in rep)
+        out.append(Diagnosis(rep, 1.0 / len(repairs), params[0] if params else None, params,
                              f"should have held: {words}" + (f" (driven by {', '.join(params)})" if params else " (set by the context)")))
     return out
 
@@ -123,8 +121,8 @@ def _by_falsification(model: "ExecutionModel", ctx: dict[str, np.ndarray], vecto
     p = vector.size
     ranges = np.asarray([q.high - q.low for q in spec.parameters])
     spread = 0.005 * ranges
-    # found[r, j]: (violated (relation, value) literals, signed delta) of repetition r, parameter j, at the first failing spread
-    found: dict[tuple[int, int], tuple[tuple[tuple[str, str], ...], float]] = {}
+    # found[r, j]: (violated literals, signed delta) of repetition r, parameter j, at the first failing spread
+    found: dict[tuple[int, int], tuple[tuple[Condition, ...], float]] = {}
     checker = model.checker()
     while (spread <= ranges).any() and len(found) < repetitions * p and time.perf_counter() < deadline:
         noise = rng.standard_normal((repetitions, p, draws)) * spread[None, :, None]
@@ -142,21 +140,21 @@ def _by_falsification(model: "ExecutionModel", ctx: dict[str, np.ndarray], vecto
             cand = np.flatnonzero(rejected[r, j])
             best = cand[np.argmin(np.abs(delta[r, j, cand]))]
             v = bv.verdict((r * p + j) * draws + best)
-            found[(int(r), int(j))] = (tuple((rel, want) for rel, want, _ in v.violated), float(delta[r, j, best]))
+            found[(int(r), int(j))] = (tuple(x.condition for x in v.violated), float(delta[r, j, best]))
         spread = spread * growth
-    counts: Counter[tuple[tuple[str, str], int, float]] = Counter()
+    counts: Counter[tuple[Condition, int, float]] = Counter()
     for (r, j), (literals, d) in found.items():
         for lit in literals:
             counts[(lit, j, float(np.sign(d)))] += 1
     out = []
-    for ((rel, asp), j, sign), n in counts.most_common():
+    for (lit, j, sign), n in counts.most_common():
         conf = n / repetitions
         if conf <= confidence:
             continue
-        value = json_value(asp)
+        rel, value = lit
         pname = spec.parameter_names[j]
         change = "increasing" if sign > 0 else "decreasing"
-        out.append(Diagnosis(({"relation": rel, "value": value},), conf, pname, (pname,),
+        out.append(Diagnosis((lit,), conf, pname, (pname,),
                              f"{literal_text(spec, rel, value)} was close to failing: {change} {pname} breaks it "
                              f"(seen in {n} of {repetitions} repetitions)", sign))
     return out
@@ -210,7 +208,7 @@ def _text(spec: Any, method: str, mode: str, verdict: Any, diagnoses: list[Diagn
         lines.append(f"Outcome: {outcome.get('severity')}.")
     if method == "violation":
         lines.append(f"The executed parameters violated {len(verdict.violated)} precondition(s) of mode {mode}: "
-                     + ", ".join(literal_key(r, e) for r, e, _ in verdict.violated) + ".")
+                     + ", ".join(v.key for v in verdict.violated) + ".")
         if len(diagnoses) > 1:
             lines.append(f"{len(diagnoses)} minimal repairs are consistent with the domain axioms:")
     elif diagnoses:

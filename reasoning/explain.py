@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rules.asp import json_value
+from rules.vocabulary import Value, Violation
 from rules.words import literal_text
 
 from .counterfactual import Counterfactual, counterfactual
@@ -33,8 +33,8 @@ def format_quantity(value: float, unit: str) -> str:
 @dataclass(frozen=True)
 class LiteralExplanation:
     relation: str
-    expected: bool | str
-    actual: bool | str
+    expected: Value
+    actual: Value
     holds: bool
     quantity: dict[str, Any]
     margin: float
@@ -50,7 +50,7 @@ class Explanation:
     accepted: bool
     mode: str
     literals: tuple[LiteralExplanation, ...]
-    violated: tuple[dict[str, Any], ...]
+    violated: tuple[Violation, ...]
     counterfactual: Counterfactual | None
     success_mean: float
     success_std: float
@@ -63,7 +63,7 @@ class Explanation:
             "mode": self.mode,
             "mode_quantity": self.mode_quantity,
             "literals": [l.to_json() for l in self.literals],
-            "violated": list(self.violated),
+            "violated": [{**v.to_json(), "atom": v.to_asp()} for v in self.violated],
             "counterfactual": self.counterfactual.to_json() if self.counterfactual else None,
             "counterfactual_note": (self.counterfactual.reason if self.counterfactual else ""),
             "success_mean": self.success_mean,
@@ -92,15 +92,14 @@ def explain(model: "ExecutionModel", context: Mapping[str, Any], parameters: Map
     for lit in model.literals(mode):
         j = spec.relation_index(lit.relation)
         rel = spec.relations[j]
-        actual = json_value(verdict.observed[rel.name])  # the observed value as clingo's model has it
+        actual = verdict.observed[rel.name]  # the observed value as clingo's model has it
         holds = rel.name in satisfied
         q = float(g.quantities[0, j])
         margin = margin_of(rel, rel.code_of(lit.value), q)
         literals.append(LiteralExplanation(rel.name, lit.value, actual, holds,
                                            {"name": rel.quantity, "value": q, "unit": rel.unit}, margin,
                                            _sentence(spec, rel, lit.value, actual, q, holds, margin)))
-    violated = tuple({"relation": r, "expected": json_value(e), "actual": json_value(a), "atom": atom}
-                     for (r, e, a), atom in zip(verdict.violated, verdict.atoms))
+    violated = verdict.violated
     cf = counterfactual(model, g, vector, mode) if (with_counterfactual and not verdict.accepted) else None
     mq = None
     if spec.mode is not None and g.mode_quantity is not None:

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rules.asp import CHECKER_VERSION, json_value, model_facts, model_program
+from rules.asp import CHECKER_VERSION, model_facts, model_program
 from rules.errors import InputError, LearningError, ModeNotLearnedError, ModelFormatError
 from rules.experiences import parse_context, parse_experiences, parse_parameters
 from rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, RelationStatistics, learn_preconditions
@@ -71,7 +71,7 @@ class CheckResult:
         return {
             "accepted": self.accepted,
             "mode": self.mode,
-            "violated": [{"relation": r, "expected": json_value(e), "actual": json_value(a)} for r, e, a in self.verdict.violated],
+            "violated": [v.to_json() for v in self.verdict.violated],
             "out_of_bounds": list(self.out_of_bounds),
         }
 

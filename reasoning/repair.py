@@ -13,6 +13,7 @@ import clingo
 import numpy as np
 
 from rules.spec import ActionSpec
+from rules.vocabulary import Condition
 
 from .verify import GroundedQuery
 
@@ -25,22 +26,22 @@ def repair_encoding(version: int = 1) -> str:
 
 
 class Repairer:
-    """All cardinality-minimal repairs of a state, as tuples of (relation, new ASP value)."""
+    """All cardinality-minimal repairs of a state, each a tuple of conditions (relation, new value)."""
 
     def __init__(self, spec: ActionSpec, facts: str) -> None:
         self.spec = spec
         self._query = GroundedQuery(spec, facts + repair_encoding(), ["--opt-mode=optN", "--models=0"])
-        self._cache: dict[bytes, tuple[tuple[tuple[str, str], ...], ...]] = {}
+        self._cache: dict[bytes, tuple[tuple[Condition, ...], ...]] = {}
 
-    def repairs(self, state: np.ndarray, mode: int) -> tuple[tuple[tuple[str, str], ...], ...]:
+    def repairs(self, state: np.ndarray, mode: int) -> tuple[tuple[Condition, ...], ...]:
         key = bytes([mode]) + np.asarray(state, dtype=np.int8).tobytes()
         if key in self._cache:
             return self._cache[key]
-        found: list[tuple[tuple[str, str], ...]] = []
+        found: list[tuple[Condition, ...]] = []
 
         def on_model(m: clingo.Model) -> None:
             if m.optimality_proven:
-                found.append(tuple(sorted((s.arguments[0].name, s.arguments[1].name) for s in m.symbols(shown=True))))
+                found.append(tuple(sorted(Condition.from_asp(s.arguments[0].name, s.arguments[1].name) for s in m.symbols(shown=True))))
 
         self._query.ctl.solve(assumptions=self._query.assumptions(state, mode), on_model=on_model)
         order = {r: j for j, r in enumerate(self.spec.relation_names)}

@@ -20,6 +20,7 @@ import numpy as np
 from rules.errors import InputError, SamplingError
 from rules.experiences import parse_context
 from rules.relations import environment, features, ground, ground_mode
+from rules.vocabulary import Violation
 
 if TYPE_CHECKING:
     from .model import ExecutionModel
@@ -52,7 +53,10 @@ class Rejection:
     id: int
     parameters: dict[str, float]
     reasons: tuple[str, ...]
-    violated: tuple[tuple[str, str, str], ...] = ()
+    violated: tuple[Violation, ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        return {"id": self.id, "parameters": self.parameters, "reasons": list(self.reasons), "violated": [v.to_json() for v in self.violated]}
 
 
 @dataclass(frozen=True)
@@ -207,7 +211,7 @@ def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, 
 def _rejection(i: int, params: np.ndarray, low: np.ndarray, high: np.ndarray, v: Any, names: tuple[str, ...]) -> Rejection:
     reasons = [f"{n} below its lower bound" for n, b in zip(names, low) if b]
     reasons += [f"{n} above its upper bound" for n, b in zip(names, high) if b]
-    violated: tuple[tuple[str, str, str], ...] = ()
+    violated: tuple[Violation, ...] = ()
     if v is not None and not reasons:
         reasons += list(v.reasons)
         violated = v.violated

@@ -8,13 +8,14 @@ use one per thread (:func:`reasoning.model.ExecutionModel.checker` does).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import clingo
 import numpy as np
 
 from rules.asp import asp_value
 from rules.spec import ActionSpec
+from rules.vocabulary import Condition, Verdict, Violation, literal_key
 
 __all__ = ["Verdict", "BatchVerdict", "Checker", "GroundedQuery", "literal_key"]
 
@@ -23,43 +24,6 @@ cand(0).
 { obs(0,R,V) } :- value(R,V).
 { in_mode(0,M) } :- mode(M).
 """
-
-
-@dataclass(frozen=True)
-class Verdict:
-    """clingo's answer for one qualitative state; values are ASP constants (``true``, ``short``)."""
-
-    accepted: bool
-    mode: str
-    observed: dict[str, str]
-    violated: tuple[tuple[str, str, str], ...]  # (relation, expected, actual)
-    satisfied: tuple[tuple[str, str], ...]
-    unlearned: bool = False
-    malformed: bool = False
-    inconsistent: tuple[int, ...] = ()
-    atoms: tuple[str, ...] = field(default=())  # the violated/3 atoms clingo derived, aligned with ``violated``
-
-    @property
-    def reasons(self) -> tuple[str, ...]:
-        """Short literal keys of why the state was rejected (``not above``, ``duration=short``)."""
-        out = []
-        for rel, expected, _ in self.violated:
-            out.append(literal_key(rel, expected))
-        if self.unlearned:
-            out.append(f"mode {self.mode} not learned")
-        if self.malformed:
-            out.append("malformed state")
-        out += [f"axiom {g}" for g in self.inconsistent]
-        return tuple(out)
-
-
-def literal_key(relation: str, asp_value: str) -> str:
-    """Human key of a literal: ``above``, ``not above``, ``duration=short``."""
-    if asp_value == "true":
-        return relation
-    if asp_value == "false":
-        return f"not {relation}"
-    return f"{relation}={asp_value}"
 
 
 @dataclass(frozen=True)
@@ -130,7 +94,10 @@ class Checker:
 
     def _verdict(self, shown: list[clingo.Symbol]) -> Verdict:
         observed: dict[str, str] = {}
-        violated, actual, satisfied, inconsistent = [], {}, [], []
+        actual: dict[str, str] = {}
+        violated: list[tuple[str, str]] = []
+        satisfied: list[tuple[str, str]] = []
+        inconsistent: list[int] = []
         accepted = unlearned = malformed = False
         mode = ""
         for s in shown:
@@ -138,7 +105,7 @@ class Checker:
             if name == "obs":
                 observed[args[1].name] = args[2].name
             elif name == "violated":
-                violated.append((args[1].name, args[2].name, str(s)))
+                violated.append((args[1].name, args[2].name))
             elif name == "actual":
                 actual[args[1].name] = args[2].name
             elif name == "satisfied":
@@ -154,10 +121,10 @@ class Checker:
             elif name == "inconsistent":
                 inconsistent.append(args[1].number)
         order = {r: j for j, r in enumerate(self.spec.relation_names)}
-        violated.sort(key=lambda rva: order[rva[0]])
+        violated.sort(key=lambda rv: order[rv[0]])
         satisfied.sort(key=lambda rv: order[rv[0]])
-        return Verdict(accepted, mode, observed, tuple((r, v, actual[r]) for r, v, _ in violated), tuple(satisfied),
-                       unlearned, malformed, tuple(sorted(inconsistent)), tuple(a for _, _, a in violated))
+        return Verdict(accepted, mode, observed, tuple(Violation.from_asp(r, v, actual[r]) for r, v in violated),
+                       tuple(Condition.from_asp(r, v) for r, v in satisfied), unlearned, malformed, tuple(sorted(inconsistent)))
 
     def check(self, states: np.ndarray, modes: np.ndarray) -> BatchVerdict:
         """Verify n grounded states (n, k) with mode indices (n,); one solve per uncached state."""
@@ -175,6 +142,3 @@ class Checker:
     def check_one(self, state: np.ndarray, mode: int) -> Verdict:
         """Verify a single grounded state."""
         return self.check(np.asarray(state, dtype=np.int8)[None, :], np.asarray([mode])).verdicts[0]
-
-    def clear_cache(self) -> None:
-        self._cache.clear()

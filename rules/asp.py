@@ -13,6 +13,7 @@ import numpy as np
 
 from .learn import ModePreconditions
 from .spec import ActionSpec, Relation
+from .vocabulary import Value, value_from_asp, value_to_asp
 
 __all__ = ["CHECKER_VERSION", "checker_encoding", "model_facts", "model_program", "state_facts", "asp_value", "json_value"]
 
@@ -21,12 +22,12 @@ CHECKER_VERSION = 1
 
 def asp_value(relation: Relation, code: int) -> str:
     """The ASP constant for a value code: ``true``/``false`` or the ordinal value name."""
-    return ("false", "true")[code] if relation.is_boolean else relation.values[code]
+    return value_to_asp(relation.json_value(code))
 
 
-def json_value(constant: str) -> bool | str:
+def json_value(constant: str) -> Value:
     """The JSON value of an ASP value constant (inverse of :func:`asp_value`): true/false become bools."""
-    return {"true": True, "false": False}.get(constant, constant)
+    return value_from_asp(constant)
 
 
 @cache

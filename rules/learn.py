@@ -7,11 +7,13 @@ H < delta, with value r* = argmax_q P(S_j+ = P_q) (eq. 3).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from .errors import LearningError
 from .spec import ActionSpec
+from .vocabulary import Condition, value_to_asp
 
 __all__ = ["Literal", "RelationStatistics", "ModePreconditions", "learn_preconditions", "DEFAULT_ENTROPY_THRESHOLD"]
 
@@ -28,8 +30,17 @@ class Literal:
     entropy: float
     support: int
 
+    @property
+    def condition(self) -> Condition:
+        """The literal without its statistics."""
+        return Condition(self.relation, self.value)
+
     def asp_value(self) -> str:
-        return str(self.value).lower() if isinstance(self.value, bool) else self.value
+        return value_to_asp(self.value)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"relation": self.relation, "value": self.value, "probability": self.probability, "entropy": self.entropy,
+                "support": self.support}
 
 
 @dataclass(frozen=True)

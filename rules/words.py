@@ -5,14 +5,15 @@ from collections.abc import Mapping
 
 from .learn import Literal, ModePreconditions
 from .spec import ActionSpec
+from .vocabulary import Value, literal_key, value_to_asp
 
 __all__ = ["literal_text", "describe_preconditions"]
 
 
-def literal_text(spec: ActionSpec, relation: str, value: bool | str) -> str:
+def literal_text(spec: ActionSpec, relation: str, value: Value) -> str:
     """The spec's sentence for ``relation = value``, or a generic one."""
     rel = spec.relations[spec.relation_index(relation)]
-    key = str(value).lower() if isinstance(value, bool) else value
+    key = value_to_asp(value)
     if key in rel.text:
         return rel.text[key]
     if isinstance(value, bool):
@@ -21,7 +22,7 @@ def literal_text(spec: ActionSpec, relation: str, value: bool | str) -> str:
 
 
 def _literal_line(spec: ActionSpec, lit: Literal, n: int) -> str:
-    sign = lit.relation if lit.value is True else (f"not {lit.relation}" if lit.value is False else f"{lit.relation} = {lit.value}")
+    sign = literal_key(lit.relation, lit.value).replace("=", " = ")
     return f"  - {sign:<22} {literal_text(spec, lit.relation, lit.value)} (P={lit.probability:.2f}, H={lit.entropy:.3f}, support {lit.support}/{n})"
 
 

@@ -7,8 +7,8 @@ import secrets
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from rules.asp import json_value
 from rules.errors import ExperienceError, InputError
+from rules.vocabulary import Violation
 
 from ..store import crud
 from ..store.tables import ModelRow, SampleRow
@@ -101,8 +101,8 @@ def model_entry(services: Services, model_id: int) -> tuple[ModelRow, Any]:
     return entry
 
 
-def _violated(v: Sequence[Sequence[str]]) -> list[dict[str, Any]]:
-    return [{"relation": r, "expected": json_value(e), "actual": json_value(a)} for r, e, a in v]
+def _violated(v: Sequence[Violation]) -> list[dict[str, Any]]:
+    return [x.to_json() for x in v]
 
 
 class Drawn:

@@ -106,8 +106,7 @@ def cmd_sample(args: argparse.Namespace) -> int:
     if args.trace is not None:
         with open(args.trace, "w", encoding="utf-8") as fh:
             for r in result.rejections:
-                fh.write(json.dumps({"id": r.id, "parameters": r.parameters, "reasons": list(r.reasons),
-                                     "violated": [{"relation": a, "expected": e, "actual": o} for a, e, o in r.violated]}) + "\n")
+                fh.write(json.dumps(r.to_json()) + "\n")
             fh.write(json.dumps({"summary": {"candidates": result.candidates, "rejected": result.rejected, "by_literal": result.by_literal}}) + "\n")
     for s in result.samples:
         print(json.dumps({"parameters": s.parameters, "mode": s.mode, "success_mean": s.success_mean, "success_std": s.success_std}))

@@ -16,7 +16,7 @@ from tests.conftest import drawer_context, pull_context
 def test_offset_along_x_is_diagnosed_on_x_and_corrected_along_x_only(drawer_model):
     r = diagnose(drawer_model, drawer_context(), {"dx": 0.0, "dy": 0.02, "dz": 0.0})
     assert r.method == "violation"
-    rels = {l["relation"] for d in r.diagnoses for l in d.literals}
+    rels = {l.relation for d in r.diagnoses for l in d.literals}
     assert rels <= {"in_front_of_x", "centered_x", "behind_x"} and rels
     assert all(d.parameters == ("dx",) for d in r.diagnoses)
     assert set(r.correction.changed) == {"dx"}
@@ -28,7 +28,7 @@ def test_axioms_give_several_minimal_repairs(pull_model):
     # "one of in_front_of_x, behind_x, centered_x" leaves two ways to repair it
     r = diagnose(pull_model, pull_context(-0.1), {"duration": 1.0})
     assert r.method == "violation" and len(r.diagnoses) == 2
-    repairs = [{(l["relation"], l["value"]) for l in d.literals} for d in r.diagnoses]
+    repairs = [{(l.relation, l.value) for l in d.literals} for d in r.diagnoses]
     assert {("in_front_of_x", False), ("behind_x", True)} in repairs and {("in_front_of_x", False), ("centered_x", True)} in repairs
     assert all(d.confidence == pytest.approx(0.5) and d.parameter is None for d in r.diagnoses)
     assert r.correction is None
@@ -39,7 +39,7 @@ def test_consistent_failure_goes_through_falsification(drawer_model):
     assert r.method == "falsification" and r.diagnoses
     top = r.diagnoses[0]
     assert 0.5 < top.confidence <= 1.0 and top.parameter == "dx"
-    assert top.literals[0]["relation"] in {"centered_x", "in_front_of_x"}
+    assert top.literals[0].relation in {"centered_x", "in_front_of_x"}
     assert r.correction is not None and r.correction.changed.get("dx", 0) < 0  # moved away from the x boundary
     assert drawer_model.check(drawer_context(), r.correction.parameters).accepted
 

@@ -19,8 +19,8 @@ from tests.conftest import drawer_context, pull_context
 
 def test_gripper_above_the_handle_is_rejected_and_lowered(drawer_model):
     e = explain(drawer_model, drawer_context(), {"dx": -0.12, "dy": 0.0, "dz": 0.042})
-    assert not e.accepted and [v["relation"] for v in e.violated] == ["above"]
-    assert e.violated[0]["atom"] == "violated(0,above,false)"
+    assert not e.accepted and [v.relation for v in e.violated] == ["above"]
+    assert e.violated[0].to_asp() == "violated(0,above,false)" == e.to_json()["violated"][0]["atom"]
     above = next(l for l in e.literals if l.relation == "above")
     assert above.expected is False and above.actual is True and not above.holds
     assert above.quantity["value"] == pytest.approx(0.032) and above.quantity["unit"] == "m"
@@ -41,7 +41,7 @@ def test_accepted_explanation_lists_every_literal_with_its_margin(drawer_model):
 def test_long_duration_in_short_mode_is_fixed_by_shortening(pull_model):
     e = explain(pull_model, pull_context(0.1), {"duration": 2.1})
     assert not e.accepted and e.mode == "short"
-    assert e.violated[0]["relation"] == "duration" and e.violated[0]["expected"] == "short" and e.violated[0]["actual"] == "long"
+    assert e.violated[0] == ("duration", "short", "long")
     dur = next(l for l in e.literals if l.relation == "duration")
     assert dur.quantity == {"name": "duration", "value": 2.1, "unit": "s"} and dur.margin == pytest.approx(-0.6)
     assert e.counterfactual.verified and e.counterfactual.parameters["duration"] < 1.5
@@ -96,7 +96,7 @@ def test_rejection_trace_answers_why_candidate_k(drawer_model):
     assert result.rejection(rej.id) is rej and rej.reasons
     e = explain(drawer_model, drawer_context(), rej.parameters)
     if not any("bound" in r for r in rej.reasons):
-        assert not e.accepted and {v["relation"] for v in e.violated} == {r for r, _, _ in rej.violated}
+        assert not e.accepted and {v.relation for v in e.violated} == {r for r, _, _ in rej.violated}
     assert sum(result.by_literal.values()) >= len(result.rejections)
     with pytest.raises(KeyError):
         result.rejection(10**9)

@@ -34,10 +34,12 @@ def test_clingo_verdict_equals_numpy_oracle(pull_model, data):
     for i in range(len(rows)):
         v = verdict.verdict(i)
         assert {r for r, _, _ in v.violated} == oracle_violations(spec, pull_model.literals(spec.modes[modes[i]]), states[i])
+        required = {l.relation: l.value for l in pull_model.literals(spec.modes[modes[i]])}
         for rel, expected_value, actual in v.violated:
             j = spec.relation_index(rel)
+            assert expected_value == required[rel]
             assert actual == v.observed[rel] != expected_value
-            assert actual == ("false", "true")[states[i, j]] if spec.relations[j].is_boolean else spec.relations[j].values[states[i, j]]
+            assert actual == spec.relations[j].json_value(int(states[i, j]))  # booleans as bools, ordinals by name
 
 
 @settings(max_examples=40, deadline=None)
