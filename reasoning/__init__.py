@@ -1,11 +1,24 @@
-"""The execution model M = (R, F): GP success model, clingo verification, Algorithm 2 sampling,
-explanations and diagnosis, JSON serialisation."""
-from .model import MODEL_SCHEMA_VERSION, CheckResult, ExecutionModel, learn_model
-from .sample import Sample, SampleResult, sample_parameters
-from .success import SuccessModel, fit_success_model
-from .verify import Checker, Verdict
+"""The execution model M = (R, F) as a library: learn it from experiences, sample parameters by
+Algorithm 2, explain clingo's verdicts, diagnose failures, export the rules.
+
+    from reasoning import ExecutionModel, learn_model, sample_parameters, explain, diagnose, export
+
+The verbs are functions over an :class:`ExecutionModel` (the names the CLI uses); see the
+README's "Python API" section for a session.
+"""
+from .diagnose import Cause, Correction, Diagnosis, diagnose
+from .explain import Explanation, LiteralExplanation, explain
+from .export import FORMATS, export
+from .grounding import Evaluation, Grounding, ModelView
+from .model import MODEL_FORMAT, MODEL_SCHEMA_VERSION, CheckResult, ExecutionModel, learn_model
+from .sample import Rejection, Sample, SampleResult, sample_parameters
+from .counterfactual import Counterfactual
+from .success import DEFAULT_NOISE, SuccessModel, fit_success_model
+from .verify import BatchVerdict, Checker, Verdict
 
 __all__ = [
-    "CheckResult", "Checker", "ExecutionModel", "MODEL_SCHEMA_VERSION", "Sample", "SampleResult", "SuccessModel", "Verdict",
-    "fit_success_model", "learn_model", "sample_parameters",
+    "BatchVerdict", "Cause", "CheckResult", "Checker", "Correction", "Counterfactual", "DEFAULT_NOISE", "Diagnosis", "Evaluation",
+    "ExecutionModel", "Explanation", "FORMATS", "Grounding", "LiteralExplanation", "MODEL_FORMAT", "MODEL_SCHEMA_VERSION", "ModelView",
+    "Rejection", "Sample", "SampleResult", "SuccessModel", "Verdict", "diagnose", "explain", "export", "fit_success_model", "learn_model",
+    "sample_parameters",
 ]

@@ -9,17 +9,15 @@ margin. Every proposal is re-verified by clingo before it is returned.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from rules.relations import environment, quantities
 
 from .feasible import Intervals, default_margin, intersect, nearest_point, quantity_intervals
+from .grounding import Grounding, ModelView
 from .verify import literal_key
-
-if TYPE_CHECKING:
-    from .model import ExecutionModel, Grounding
 
 __all__ = ["Counterfactual", "counterfactual", "parameter_regions"]
 
@@ -43,7 +41,7 @@ class Counterfactual:
                 "success_std": self.success_std, "changed": self.changed}
 
 
-def _slopes(model: "ExecutionModel", g: "Grounding", vector: np.ndarray) -> np.ndarray:
+def _slopes(model: ModelView, g: Grounding, vector: np.ndarray) -> np.ndarray:
     """dq/dp (k, p) by unit finite differences around ``vector`` (exact for affine quantities)."""
     spec = model.spec
     p = vector.size
@@ -54,7 +52,7 @@ def _slopes(model: "ExecutionModel", g: "Grounding", vector: np.ndarray) -> np.n
     return (q[1:] - q[:1]).T
 
 
-def parameter_regions(model: "ExecutionModel", g: "Grounding", vector: np.ndarray, mode: str,
+def parameter_regions(model: ModelView, g: Grounding, vector: np.ndarray, mode: str,
                       only: set[str] | None = None) -> tuple[dict[int, Intervals], list[str], set[int]]:
     """For each parameter, where all the mode's literals it drives hold, intersected with its
     bounds (exact, no margin); the literal keys that no parameter drives and that are violated
@@ -100,7 +98,7 @@ def shrink(intervals: Intervals, margin: float) -> Intervals:
     return out
 
 
-def counterfactual(model: "ExecutionModel", g: "Grounding", vector: np.ndarray, mode: str) -> Counterfactual:
+def counterfactual(model: ModelView, g: Grounding, vector: np.ndarray, mode: str) -> Counterfactual:
     """The smallest change of the free parameters making the mode's preconditions hold, verified."""
     spec = model.spec
     regions, impossible, to_move = parameter_regions(model, g, vector, mode)

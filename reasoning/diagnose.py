@@ -15,7 +15,7 @@ import time
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -26,15 +26,16 @@ from rules.words import literal_text
 from .counterfactual import parameter_regions, shrink
 from .feasible import default_margin
 from .explain import format_quantity
+from .grounding import ModelView
 
-if TYPE_CHECKING:
-    from .model import ExecutionModel
-
-__all__ = ["Diagnosis", "Correction", "DiagnosisReport", "diagnose"]
+__all__ = ["Diagnosis", "Cause", "Correction", "DiagnosisReport", "diagnose"]
 
 
 @dataclass(frozen=True)
-class Diagnosis:
+class Cause:
+    """A candidate cause of the failure: the literals that should have held, how confident the
+    diagnosis is, and the parameters that drive them."""
+
     literals: tuple[Condition, ...]  # what should have held
     confidence: float
     parameter: str | None
@@ -61,10 +62,13 @@ class Correction:
 
 
 @dataclass(frozen=True)
-class DiagnosisReport:
+class Diagnosis:
+    """The answer of :func:`diagnose`: the method used, the causes, a correction (or None), the
+    text, and the elapsed time (reported, never used to stop the search)."""
+
     method: str  # "violation" | "falsification"
     mode: str
-    diagnoses: tuple[Diagnosis, ...]
+    diagnoses: tuple[Cause, ...]
     correction: Correction | None
     text: str
     seconds: float
@@ -74,9 +78,12 @@ class DiagnosisReport:
                 "correction": self.correction.to_json() if self.correction else None, "text": self.text, "seconds": self.seconds}
 
 
-def diagnose(model: "ExecutionModel", context: Mapping[str, Any], parameters: Mapping[str, Any], *,
+DiagnosisReport = Diagnosis  # the name before the Python API (issue 9)
+
+
+def diagnose(model: ModelView, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
              outcome: Mapping[str, Any] | None = None, seed: int = 0, repetitions: int = 20, confidence: float = 0.5,
-             draws: int = 16, growth: float = 1.5, time_budget_s: float = 1.0) -> DiagnosisReport:
+             draws: int = 16, growth: float = 1.5, time_budget_s: float = 1.0) -> Diagnosis:
     """Diagnose a failed execution of ``parameters`` in ``context`` and propose a correction."""
     t0 = time.perf_counter()
     spec = model.spec
@@ -91,7 +98,7 @@ def diagnose(model: "ExecutionModel", context: Mapping[str, Any], parameters: Ma
         method = "falsification"
     correction = _correct(model, ctx, vector, g, mode, diagnoses, rng)
     text = _text(spec, method, mode, verdict, diagnoses, correction, outcome)
-    return DiagnosisReport(method, mode, tuple(diagnoses), correction, text, time.perf_counter() - t0)
+    return Diagnosis(method, mode, tuple(diagnoses), correction, text, time.perf_counter() - t0)
 
 
 def _drivers(spec: Any, relations: list[str]) -> tuple[str, ...]:
@@ -103,20 +110,20 @@ def _drivers(spec: Any, relations: list[str]) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _by_violation(model: "ExecutionModel", state: np.ndarray, mode: int) -> list[Diagnosis]:
+def _by_violation(model: ModelView, state: np.ndarray, mode: int) -> list[Cause]:
     spec = model.spec
     repairs = model.repairer().repairs(state, mode)
     out = []
     for rep in repairs:
         params = _drivers(spec, [r for r, _ in rep])
         words = "; ".join(literal_text(spec, r, v) for r, v in rep)
-        out.append(Diagnosis(rep, 1.0 / len(repairs), params[0] if params else None, params,
+        out.append(Cause(rep, 1.0 / len(repairs), params[0] if params else None, params,
                              f"should have held: {words}" + (f" (driven by {', '.join(params)})" if params else " (set by the context)")))
     return out
 
 
-def _by_falsification(model: "ExecutionModel", ctx: dict[str, np.ndarray], vector: np.ndarray, mode: int, rng: np.random.Generator,
-                      repetitions: int, confidence: float, draws: int, growth: float, deadline: float) -> list[Diagnosis]:
+def _by_falsification(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, mode: int, rng: np.random.Generator,
+                      repetitions: int, confidence: float, draws: int, growth: float, deadline: float) -> list[Cause]:
     spec = model.spec
     p = vector.size
     ranges = np.asarray([q.high - q.low for q in spec.parameters])
@@ -154,14 +161,14 @@ def _by_falsification(model: "ExecutionModel", ctx: dict[str, np.ndarray], vecto
         rel, value = lit
         pname = spec.parameter_names[j]
         change = "increasing" if sign > 0 else "decreasing"
-        out.append(Diagnosis((lit,), conf, pname, (pname,),
+        out.append(Cause((lit,), conf, pname, (pname,),
                              f"{literal_text(spec, rel, value)} was close to failing: {change} {pname} breaks it "
                              f"(seen in {n} of {repetitions} repetitions)", sign))
     return out
 
 
-def _correct(model: "ExecutionModel", ctx: dict[str, np.ndarray], vector: np.ndarray, g: Any, mode: str,
-             diagnoses: list[Diagnosis], rng: np.random.Generator, n: int = 256) -> Correction | None:
+def _correct(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, g: Any, mode: str,
+             diagnoses: list[Cause], rng: np.random.Generator, n: int = 256) -> Correction | None:
     """Move the diagnosed parameters away from the failure; keep clingo-accepted, highest F."""
     spec = model.spec
     names = {p for d in diagnoses for p in d.parameters}
@@ -201,7 +208,7 @@ def _correct(model: "ExecutionModel", ctx: dict[str, np.ndarray], vector: np.nda
     return Correction({n_: float(v) for n_, v in zip(spec.parameter_names, row)}, float(mean[best]), float(std[best]), changed, True)
 
 
-def _text(spec: Any, method: str, mode: str, verdict: Any, diagnoses: list[Diagnosis], correction: Correction | None,
+def _text(spec: Any, method: str, mode: str, verdict: Any, diagnoses: list[Cause], correction: Correction | None,
           outcome: Mapping[str, Any] | None) -> str:
     lines = []
     if outcome and outcome.get("severity"):

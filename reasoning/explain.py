@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -14,9 +14,7 @@ from rules.words import literal_text
 
 from .counterfactual import Counterfactual, counterfactual
 from .feasible import margin_of
-
-if TYPE_CHECKING:
-    from .model import ExecutionModel
+from .grounding import ModelView
 
 __all__ = ["LiteralExplanation", "Explanation", "explain", "format_quantity"]
 
@@ -80,7 +78,7 @@ def _sentence(spec: Any, rel: Any, expected: bool | str, actual: bool | str, q: 
     return f"{observed} ({qty}); the model requires that {literal_text(spec, rel.name, expected)}"
 
 
-def explain(model: "ExecutionModel", context: Mapping[str, Any], parameters: Mapping[str, Any], *,
+def explain(model: ModelView, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
             with_counterfactual: bool = True) -> Explanation:
     """Explain clingo's verdict on one (context, parameters) under ``model``."""
     spec = model.spec

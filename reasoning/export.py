@@ -1,20 +1,17 @@
 """A model's learned rules in three forms: words (with support and entropy), ASP, PDDL."""
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from rules.errors import InputError
 from rules.pddl import pddl_domain
 
-if TYPE_CHECKING:
-    from .model import ExecutionModel
+from .grounding import ModelView
 
 __all__ = ["export", "FORMATS"]
 
 FORMATS = ("asp", "pddl", "text")
 
 
-def export(model: "ExecutionModel", fmt: str) -> str:
+def export(model: ModelView, fmt: str) -> str:
     """The model as ``asp`` (the verified program), ``pddl`` (a domain) or ``text``."""
     if fmt == "asp":
         return model.program

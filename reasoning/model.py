@@ -1,8 +1,10 @@
-"""The execution model M = (R, F) of paper Definition 2: learning (Alg. 1, lines 10-14), JSON I/O, checks.
+"""The execution model M = (R, F) of paper Definition 2: learning (Alg. 1, lines 10-14) and the model.
 
 ``learn_model`` grounds the experiences (r(E), g(E)), learns R per mode by the entropy rule and
-fits F; an :class:`ExecutionModel` verifies parameters with clingo, samples by Algorithm 2 and
-round-trips through JSON (never pickle) with a schema version.
+fits F. An :class:`ExecutionModel` is data (spec, R, F) plus its ASP program and a per-thread
+clingo checker; the verbs (:func:`reasoning.sample_parameters`, :func:`reasoning.explain`,
+:func:`reasoning.diagnose`, :func:`reasoning.export`) are functions over it, with thin methods
+of the same names; its JSON document and files are :mod:`reasoning.io`'s (never pickle).
 """
 from __future__ import annotations
 
@@ -10,52 +12,33 @@ import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from rules.asp import CHECKER_VERSION, model_facts, model_program
 from rules.errors import InputError, LearningError, ModeNotLearnedError, ModelFormatError
 from rules.experiences import parse_context, parse_experiences, parse_parameters
-from rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, RelationStatistics, learn_preconditions
+from rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, learn_preconditions
 from rules.relations import environment, features, ground, ground_mode, quantities
 from rules.relations import mode_quantity as relations_mode_quantity
 from rules.spec import ActionSpec, spec_from_dict
+from rules.vocabulary import Verdict
 from rules.words import describe_preconditions
 
+from . import io
+from .diagnose import Diagnosis, diagnose
+from .explain import Explanation, explain
+from .export import export
+from .grounding import Evaluation, Grounding
+from .io import MODEL_FORMAT, MODEL_SCHEMA_VERSION
+from .repair import Repairer
+from .sample import Sample, sample_parameters
 from .success import DEFAULT_NOISE, SuccessModel, fit_success_model
-from .verify import Checker, Verdict
+from .verify import Checker
 
-if TYPE_CHECKING:
-    from .repair import Repairer
-
-__all__ = ["ExecutionModel", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION"]
-
-MODEL_SCHEMA_VERSION = 1
-MODEL_FORMAT = "execplain.model"
-
-
-@dataclass(frozen=True)
-class Grounding:
-    """One context with n parameter vectors, grounded: env, quantities (n, k), states (n, k), mode."""
-
-    env: dict[str, np.ndarray]
-    quantities: np.ndarray
-    states: np.ndarray
-    mode: int
-    features: np.ndarray
-    mode_quantity: float | None
-
-
-@dataclass(frozen=True)
-class Evaluation:
-    """One (context, parameters) parsed, grounded and verified by clingo."""
-
-    context: dict[str, np.ndarray]
-    vector: np.ndarray
-    grounding: Grounding
-    mode: str
-    verdict: Verdict
+__all__ = ["ExecutionModel", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION", "MODEL_FORMAT"]
 
 
 @dataclass(frozen=True)
@@ -107,10 +90,8 @@ class ExecutionModel:
             checker = self._local.checker = Checker(self.spec, self.program)
         return checker
 
-    def repairer(self) -> "Repairer":
+    def repairer(self) -> Repairer:
         """This thread's grounded clingo repair program (minimal repairs for diagnosis)."""
-        from .repair import Repairer
-
         repairer = getattr(self._local, "repairer", None)
         if repairer is None:
             repairer = self._local.repairer = Repairer(self.spec, model_facts(self.spec, self.preconditions, object_name=self.object_name,
@@ -164,39 +145,26 @@ class ExecutionModel:
         g = self.ground(ctx, rows)
         return self.success_model.predict(g.features)
 
-    def sample(self, context: Mapping[str, Any], count: int = 1, **kwargs: Any) -> list[Any]:
-        """Algorithm 2; see :func:`reasoning.sample.sample_parameters` for the options."""
-        from .sample import sample_parameters
-
+    # ---- the verbs, as methods (see the functions for the options) ----------------------------
+    def sample(self, context: Mapping[str, Any], count: int = 1, **kwargs: Any) -> list[Sample]:
+        """Algorithm 2's accepted samples; :func:`reasoning.sample_parameters` also gives the rejections."""
         return sample_parameters(self, context, count=count, **kwargs).samples
 
-    def explain(self, context: Mapping[str, Any], parameters: Mapping[str, Any]) -> Any:
-        """Why clingo accepts or rejects these parameters; see :func:`reasoning.explain.explain`."""
-        from .explain import explain
+    def explain(self, context: Mapping[str, Any], parameters: Mapping[str, Any], **kwargs: Any) -> Explanation:
+        """Why clingo accepts or rejects these parameters; see :func:`reasoning.explain`."""
+        return explain(self, context, parameters, **kwargs)
 
-        return explain(self, context, parameters)
-
-    def diagnose(self, context: Mapping[str, Any], parameters: Mapping[str, Any], **kwargs: Any) -> Any:
-        """Diagnose a failed execution; see :func:`reasoning.diagnose.diagnose`."""
-        from .diagnose import diagnose
-
+    def diagnose(self, context: Mapping[str, Any], parameters: Mapping[str, Any], **kwargs: Any) -> Diagnosis:
+        """Diagnose a failed execution; see :func:`reasoning.diagnose`."""
         return diagnose(self, context, parameters, **kwargs)
+
+    def export(self, fmt: str) -> str:
+        """The learned rules as ``asp``, ``pddl`` or ``text``; see :func:`reasoning.export`."""
+        return export(self, fmt)
 
     # ---- JSON ----------------------------------------------------------------------------------
     def to_json(self) -> dict[str, Any]:
-        modes = {}
-        for mode in self.spec.modes:
-            mp = self.preconditions.get(mode) or ModePreconditions(mode, 0, 0, (), ())
-            modes[mode] = {
-                "learned": mp.learned,
-                "n_experiences": mp.n_experiences,
-                "n_successes": mp.n_successes,
-                "preconditions": [
-                    {"relation": l.relation, "value": l.value, "probability": l.probability, "entropy": l.entropy, "support": l.support}
-                    for l in mp.preconditions
-                ],
-                "statistics": [{"relation": s.relation, "distribution": s.distribution, "entropy": s.entropy} for s in mp.statistics],
-            }
+        """The model document (:mod:`reasoning.io`)."""
         return {
             "format": MODEL_FORMAT,
             "schema_version": MODEL_SCHEMA_VERSION,
@@ -206,7 +174,7 @@ class ExecutionModel:
             "entropy_threshold": self.entropy_threshold,
             "n_experiences": int(self.success_model.X.shape[0]),
             "feature_names": list(self.spec.feature_names),
-            "modes": modes,
+            "modes": io.preconditions_to_json(self.spec, self.preconditions),
             "success_model": self.success_model.to_json(),
             "train_modes": self.train_modes.tolist(),
             "metadata": self.metadata,
@@ -214,22 +182,12 @@ class ExecutionModel:
         }
 
     @classmethod
-    def from_json(cls, doc: Mapping[str, Any]) -> "ExecutionModel":
+    def from_json(cls, doc: Mapping[str, Any]) -> ExecutionModel:
         """Rebuild a model exactly as saved (no refitting); raises ModelFormatError on bad documents."""
-        if not isinstance(doc, Mapping) or doc.get("format") != MODEL_FORMAT:
-            raise ModelFormatError(f"not an execplain model (format must be {MODEL_FORMAT!r})", field="format")
-        if doc.get("schema_version") != MODEL_SCHEMA_VERSION:
-            raise ModelFormatError(f"unsupported schema_version {doc.get('schema_version')!r}; this execplain reads {MODEL_SCHEMA_VERSION}", field="schema_version")
+        io.check_header(doc)
         try:
             spec = spec_from_dict(doc["spec"])
-            pre: dict[str, ModePreconditions] = {}
-            for mode in spec.modes:
-                m = doc["modes"][mode]
-                lits = tuple(Literal(p["relation"], p["value"], float(p["probability"]), float(p["entropy"]), int(p.get("support", 0))) for p in m["preconditions"])
-                for lit in lits:
-                    spec.relations[spec.relation_index(lit.relation)].code_of(lit.value)
-                stats = tuple(RelationStatistics(s["relation"], dict(s["distribution"]), float(s["entropy"])) for s in m.get("statistics", []))
-                pre[mode] = ModePreconditions(mode, int(m["n_experiences"]), int(m["n_successes"]), lits, stats)
+            pre = io.preconditions_from_json(spec, doc["modes"])
             success = SuccessModel.from_json(doc["success_model"])
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFormatError(f"invalid model document: missing or bad {exc}") from None
@@ -242,11 +200,24 @@ class ExecutionModel:
         return cls(spec, pre, success, object_name=doc.get("object"), entropy_threshold=float(doc.get("entropy_threshold", DEFAULT_ENTROPY_THRESHOLD)),
                    train_modes=train_modes, metadata=doc.get("metadata") or {})
 
+    @classmethod
+    def load(cls, path: str | Path) -> ExecutionModel:
+        """Read a MODEL.json file; bad JSON or a bad document raises ModelFormatError."""
+        return cls.from_json(io.read_document(path))
+
+    def save(self, path: str | Path) -> None:
+        """Write the model document to ``path`` (deterministic JSON)."""
+        io.write_document(path, self.to_json())
+
 
 def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], object_name: str | None = None, *,
                 entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD, noise: float = DEFAULT_NOISE, ard: bool = True,
-                metadata: Mapping[str, Any] | None = None) -> ExecutionModel:
-    """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y)."""
+                metadata: Mapping[str, Any] | None = None, random_state: int = 0) -> ExecutionModel:
+    """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y).
+
+    ``random_state`` seeds the GP optimiser's restarts: the same experiences and seed give the
+    same model.
+    """
     data = parse_experiences(spec, experiences, object_name=object_name)
     if len(data) == 0 and object_name is not None and len(experiences):
         raise LearningError(f"none of the {len(experiences)} experiences of action {spec.name!r} is of object {object_name!r}", field="object")
@@ -255,6 +226,6 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
     modes = ground_mode(spec, env)
     pre = learn_preconditions(spec, states, modes, data.success, entropy_threshold)
     X = features(spec, env)
-    success = fit_success_model(X, data.success.astype(float), noise=noise, ard=ard)
+    success = fit_success_model(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state)
     return ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes,
                           metadata=metadata)

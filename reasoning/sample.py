@@ -13,7 +13,7 @@ from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -22,8 +22,7 @@ from rules.experiences import parse_context
 from rules.relations import environment, features, ground, ground_mode
 from rules.vocabulary import Violation
 
-if TYPE_CHECKING:
-    from .model import ExecutionModel
+from .grounding import ModelView
 
 __all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "candidate_centres"]
 
@@ -92,7 +91,7 @@ class SampleResult:
                 for i, (row, m, s) in enumerate(zip(self.parameters.tolist(), mean.tolist(), std.tolist()))]
 
 
-def candidate_centres(model: "ExecutionModel", mode: int, constraint: np.ndarray | None, tau: float, k: int | None) -> np.ndarray:
+def candidate_centres(model: ModelView, mode: int, constraint: np.ndarray | None, tau: float, k: int | None) -> np.ndarray:
     """Indices of the training points Algorithm 2 may pick as x_hat: F > tau, preferably of the
     context's mode (points across a mode boundary follow the other mode's rules), and the k
     nearest to c in constraint space for a constrained action."""
@@ -112,7 +111,7 @@ def candidate_centres(model: "ExecutionModel", mode: int, constraint: np.ndarray
     return eligible[nearest]
 
 
-def sample_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, count: int = 1, tau: float = 0.5,
+def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: int = 1, tau: float = 0.5,
                       verify: bool = True, seed: int | None = 0, k: int | None = None, batch_size: int | None = None,
                       max_rounds: int = 50, trace: bool = False, predict: bool = True) -> SampleResult:
     """Algorithm 2 (R+ with ``verify``, the paper's R- without): ``count`` samples for ``context``.

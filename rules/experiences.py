@@ -18,7 +18,7 @@ import numpy as np
 from .errors import ExperienceError, InputError
 from .spec import ActionSpec
 
-__all__ = ["ExperienceSet", "SEVERITIES", "parse_context", "parse_parameters", "parse_experiences", "read_jsonl", "read_jsonl_lines"]
+__all__ = ["ExperienceSet", "SEVERITIES", "parse_context", "parse_parameters", "parse_experiences", "read_experiences", "read_jsonl_lines"]
 
 SEVERITIES = ("none", "failure", "severe")
 _OPTIONAL = {"object", "source", "robot_id", "seed", "model_id", "time", "severity", "id", "diagnostics"}
@@ -143,8 +143,10 @@ def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *,
     return ExperienceSet(spec, context, matrix, np.asarray(success, dtype=bool), tuple(severity), tuple(objects))
 
 
-def read_jsonl(path: str | Path) -> list[dict[str, Any]]:
-    """Read a JSONL file; a malformed line raises ExperienceError with its line number."""
+def read_experiences(path: str | Path) -> list[dict[str, Any]]:
+    """The experience records of a JSONL file (one JSON object a line, blank lines skipped), as
+    :func:`reasoning.learn_model` takes them; a malformed line raises ExperienceError naming it.
+    Records are validated against a spec when learning (:func:`parse_experiences`)."""
     return [rec for _, rec in read_jsonl_lines(path)]
 
 

@@ -6,6 +6,7 @@ H < delta, with value r* = argmax_q P(S_j+ = P_q) (eq. 3).
 """
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,7 +16,7 @@ from .errors import LearningError
 from .spec import ActionSpec
 from .vocabulary import Condition, value_to_asp
 
-__all__ = ["Literal", "RelationStatistics", "ModePreconditions", "learn_preconditions", "DEFAULT_ENTROPY_THRESHOLD"]
+__all__ = ["Literal", "RelationStatistics", "ModePreconditions", "learn_preconditions", "each_mode", "DEFAULT_ENTROPY_THRESHOLD"]
 
 DEFAULT_ENTROPY_THRESHOLD = 0.1
 
@@ -65,6 +66,15 @@ class ModePreconditions:
     @property
     def learned(self) -> bool:
         return self.n_successes > 0
+
+
+def each_mode(spec: ActionSpec, preconditions: Mapping[str, ModePreconditions]) -> Iterator[ModePreconditions]:
+    """R_i for every mode of the spec, in the spec's order; a mode without an entry comes as
+    an empty, unlearned one (check ``.learned``). The one loop the ASP, PDDL, text and JSON
+    writers share."""
+    for mode in spec.modes:
+        mp = preconditions.get(mode)
+        yield mp if mp is not None else ModePreconditions(mode, 0, 0, (), ())
 
 
 def _entropy(p: np.ndarray) -> np.ndarray:

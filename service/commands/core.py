@@ -6,12 +6,12 @@ import json
 import math
 import re
 import sys
-from pathlib import Path
-from typing import Any
-
-from rules.errors import ModelFormatError
+from typing import TYPE_CHECKING
 
 from ..cli import CliError, json_argument
+
+if TYPE_CHECKING:
+    from reasoning.model import ExecutionModel
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -46,15 +46,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.set_defaults(func=cmd_check)
 
 
-def load_model(path: str) -> Any:
+def load_model(path: str) -> ExecutionModel:
     """Read MODEL.json into an ExecutionModel with one clear error on failure."""
     from reasoning.model import ExecutionModel
 
-    try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise ModelFormatError(f"{path}: invalid JSON at line {exc.lineno}: {exc.msg}") from None
-    return ExecutionModel.from_json(doc)
+    return ExecutionModel.load(path)
 
 
 def _finite(value: float, name: str) -> float:
@@ -85,7 +81,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
             raise
         rest = exc.field[m.end():]  # type: ignore[index]
         raise ExperienceError(exc.message, field=f"{args.experiences}:{numbered[int(m.group(1))][0]}" + (f": {rest}" if rest else "")) from None
-    Path(args.out).write_text(json.dumps(model.to_json(), indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    model.save(args.out)
     print(model.describe())
     print(f"model written to {args.out} ({model.success_model.X.shape[0]} experiences)")
     return 0
