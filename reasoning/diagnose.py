@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from rules.relations import environment, features, ground
+from rules.errors import InputError
 from rules.vocabulary import Condition
 from rules.words import literal_text
 
@@ -28,7 +29,10 @@ from .feasible import default_margin
 from .explain import format_quantity
 from .grounding import ModelView
 
-__all__ = ["Diagnosis", "Cause", "Correction", "DiagnosisReport", "diagnose"]
+__all__ = ["Diagnosis", "Cause", "Correction", "DiagnosisReport", "diagnose", "MAX_ROUNDS"]
+
+# spreads grow from 0.5 % of a parameter's range by ``growth`` until they cover it: 14 rounds at 1.5
+MAX_ROUNDS = 20
 
 
 @dataclass(frozen=True)
@@ -83,8 +87,15 @@ DiagnosisReport = Diagnosis  # the name before the Python API (issue 9)
 
 def diagnose(model: ModelView, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
              outcome: Mapping[str, Any] | None = None, seed: int = 0, repetitions: int = 20, confidence: float = 0.5,
-             draws: int = 16, growth: float = 1.5, time_budget_s: float = 1.0) -> Diagnosis:
-    """Diagnose a failed execution of ``parameters`` in ``context`` and propose a correction."""
+             draws: int = 16, growth: float = 1.5, max_rounds: int = MAX_ROUNDS) -> Diagnosis:
+    """Diagnose a failed execution of ``parameters`` in ``context`` and propose a correction.
+
+    The falsification search is bounded by counts (``max_rounds`` spreads of ``repetitions`` x
+    ``draws`` perturbations per parameter), never by a clock, so the same input and ``seed``
+    give the same diagnosis on any machine; ``Diagnosis.seconds`` reports the time taken.
+    """
+    if isinstance(max_rounds, bool) or not isinstance(max_rounds, int) or max_rounds < 1:
+        raise InputError(f"max_rounds must be a positive integer, got {max_rounds!r}", field="max_rounds")
     t0 = time.perf_counter()
     spec = model.spec
     ev = model.evaluate(context, parameters)
@@ -94,7 +105,7 @@ def diagnose(model: ModelView, context: Mapping[str, Any], parameters: Mapping[s
         diagnoses = _by_violation(model, g.states[0], g.mode)
         method = "violation"
     else:
-        diagnoses = _by_falsification(model, ctx, vector, g.mode, rng, repetitions, confidence, draws, growth, t0 + time_budget_s)
+        diagnoses = _by_falsification(model, ctx, vector, g.mode, rng, repetitions, confidence, draws, growth, max_rounds)
         method = "falsification"
     correction = _correct(model, ctx, vector, g, mode, diagnoses, rng)
     text = _text(spec, method, mode, verdict, diagnoses, correction, outcome)
@@ -118,12 +129,12 @@ def _by_violation(model: ModelView, state: np.ndarray, mode: int) -> list[Cause]
         params = _drivers(spec, [r for r, _ in rep])
         words = "; ".join(literal_text(spec, r, v) for r, v in rep)
         out.append(Cause(rep, 1.0 / len(repairs), params[0] if params else None, params,
-                             f"should have held: {words}" + (f" (driven by {', '.join(params)})" if params else " (set by the context)")))
+                         f"should have held: {words}" + (f" (driven by {', '.join(params)})" if params else " (set by the context)")))
     return out
 
 
 def _by_falsification(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, mode: int, rng: np.random.Generator,
-                      repetitions: int, confidence: float, draws: int, growth: float, deadline: float) -> list[Cause]:
+                      repetitions: int, confidence: float, draws: int, growth: float, max_rounds: int) -> list[Cause]:
     spec = model.spec
     p = vector.size
     ranges = np.asarray([q.high - q.low for q in spec.parameters])
@@ -131,7 +142,9 @@ def _by_falsification(model: ModelView, ctx: dict[str, np.ndarray], vector: np.n
     # found[r, j]: (violated literals, signed delta) of repetition r, parameter j, at the first failing spread
     found: dict[tuple[int, int], tuple[tuple[Condition, ...], float]] = {}
     checker = model.checker()
-    while (spread <= ranges).any() and len(found) < repetitions * p and time.perf_counter() < deadline:
+    for _ in range(max_rounds):
+        if not (spread <= ranges).any() or len(found) >= repetitions * p:
+            break
         noise = rng.standard_normal((repetitions, p, draws)) * spread[None, :, None]
         rows = np.repeat(vector[None, None, None, :], repetitions, axis=0).repeat(p, axis=1).repeat(draws, axis=2)
         idx = np.arange(p)

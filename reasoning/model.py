@@ -218,6 +218,8 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
     ``random_state`` seeds the GP optimiser's restarts: the same experiences and seed give the
     same model.
     """
+    if isinstance(random_state, bool) or not isinstance(random_state, int) or not 0 <= random_state < 2**32:
+        raise InputError(f"random_state must be an integer in [0, 2**32), got {random_state!r}", field="random_state")
     data = parse_experiences(spec, experiences, object_name=object_name)
     if len(data) == 0 and object_name is not None and len(experiences):
         raise LearningError(f"none of the {len(experiences)} experiences of action {spec.name!r} is of object {object_name!r}", field="object")

@@ -138,7 +138,9 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     X_hat, std_hat = sm.X[centres], sm.train_std[centres]
     low = np.asarray([q.low for q in spec.parameters])
     high = np.asarray([q.high for q in spec.parameters])
-    rng = np.random.default_rng(seed)
+    # x_hat picks and proposal noise from two streams of the seed: either stream cut into any batch
+    # sizes gives the same draws, so the batch size never changes the samples
+    rng_pick, rng_noise = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     batch = batch_size or int(min(16_384, max(256, 2 * count)))
     checker = model.checker() if verify else None
 
@@ -148,8 +150,8 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     by_literal: Counter[str] = Counter()
     rejections: list[Rejection] = []
     for _ in range(max_rounds):
-        pick = rng.integers(0, centres.size, size=batch)
-        x = X_hat[pick] + rng.standard_normal((batch, X_hat.shape[1])) * std_hat[pick, None]  # sampleGP(F, x_hat)
+        pick = rng_pick.integers(0, centres.size, size=batch)
+        x = X_hat[pick] + rng_noise.standard_normal((batch, X_hat.shape[1])) * std_hat[pick, None]  # sampleGP(F, x_hat)
         if cdims:
             x[:, cdims] = c
         params = x[:, pdims]

@@ -8,6 +8,8 @@ import re
 import sys
 from typing import TYPE_CHECKING
 
+from rules.learn import DEFAULT_ENTROPY_THRESHOLD
+
 from ..cli import CliError, json_argument
 
 if TYPE_CHECKING:
@@ -20,8 +22,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--action", required=True, help="action name (shipped or in $EXECPLAIN_ACTIONS_PATH)")
     p.add_argument("--object", default=None, help="learn only from experiences with this object")
     p.add_argument("--out", required=True, help="where to write MODEL.json")
-    p.add_argument("--entropy-threshold", type=float, default=0.1, help="delta of eq. (2) (default 0.1)")
-    p.add_argument("--noise", type=float, default=None, help="GP noise term added to the kernel diagonal (default 0.02)")
+    p.add_argument("--entropy-threshold", type=float, default=DEFAULT_ENTROPY_THRESHOLD, help="delta of eq. (2) (default %(default)s)")
+    p.add_argument("--noise", type=float, default=None,
+                   help="GP noise term added to the kernel diagonal (default: reasoning.success.DEFAULT_NOISE)")
+    p.add_argument("--seed", type=int, default=0, help="random_state of the GP fit: same experiences and seed, same model (default 0)")
     p.set_defaults(func=cmd_learn)
 
     p = sub.add_parser("rules", help="print a model's ASP program (facts + checker encoding)")
@@ -72,9 +76,11 @@ def cmd_learn(args: argparse.Namespace) -> int:
     noise = DEFAULT_NOISE if args.noise is None else _finite(args.noise, "--noise")
     if noise <= 0:
         raise CliError("must be positive", field="--noise")
+    if not 0 <= args.seed < 2**32:
+        raise CliError("must be in [0, 2**32)", field="--seed")
     try:
         model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), noise=noise,
-                            metadata={"source_file": str(args.experiences)})
+                            metadata={"source_file": str(args.experiences)}, random_state=args.seed)
     except ExperienceError as exc:  # name the file's line, not the record's index
         m = re.match(r"experiences\[(\d+)\]\.?", exc.field or "")
         if m is None:

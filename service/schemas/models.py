@@ -6,6 +6,8 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, Field
 
+from rules.learn import DEFAULT_ENTROPY_THRESHOLD
+
 from .common import Strict
 
 __all__ = ["ModelCreate", "PreconditionPublic", "ModePublic", "ModelPublic", "ModelsPublic"]
@@ -14,7 +16,7 @@ __all__ = ["ModelCreate", "PreconditionPublic", "ModePublic", "ModelPublic", "Mo
 class ModelCreate(Strict):
     action: str
     object: str | None = Field(None, description="learn only from experiences of this object (default: all)")
-    entropy_threshold: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False)] = 0.1
+    entropy_threshold: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False)] = DEFAULT_ENTROPY_THRESHOLD
 
 
 class PreconditionPublic(BaseModel):

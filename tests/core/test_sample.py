@@ -49,11 +49,14 @@ def test_same_seed_same_samples(drawer_model):
     assert [s.parameters for s in a] == [s.parameters for s in b] != [s.parameters for s in c]
 
 
-def test_batch_size_does_not_change_the_samples(drawer_model):
-    a = sample_parameters(drawer_model, drawer_context(), count=40, seed=3, batch_size=64)
-    b = sample_parameters(drawer_model, drawer_context(), count=40, seed=3, batch_size=64)
-    assert [s.parameters for s in a.samples] == [s.parameters for s in b.samples]
+@settings(max_examples=10, deadline=None)
+@given(small=st.integers(1, 80), large=st.integers(81, 2000), seed=st.integers(0, 2**31))
+def test_batch_size_does_not_change_the_samples(drawer_model, small, large, seed):
+    a = sample_parameters(drawer_model, drawer_context(), count=40, seed=seed, batch_size=small, max_rounds=200, trace=True)
+    b = sample_parameters(drawer_model, drawer_context(), count=40, seed=seed, batch_size=large, trace=True)
+    assert a.parameters.tolist() == b.parameters.tolist()
     assert a.candidates == b.candidates and a.by_literal == b.by_literal
+    assert [r.to_json() for r in a.rejections] == [r.to_json() for r in b.rejections]
 
 
 def test_samples_spread_instead_of_replaying_training_points(drawer_model):

@@ -2,7 +2,7 @@
 
 Small requests (a few samples, one explanation, a few predictions: sub-millisecond work) run on
 the event loop, which saves the thread hop and GIL hand-offs under load; large ones and
-diagnosis (a falsification search of up to a second) run in the threadpool. Samples are stored
+diagnosis (a falsification search, bounded by counts) run in the threadpool. Samples are stored
 through the group-commit writer; the loop never waits on the database lock.
 """
 from __future__ import annotations
