@@ -1,0 +1,150 @@
+"""The Python API: the README's session runs as written, the public names exist and are typed
+(mypy), reasoning/ has no import cycle, and results are functions of their inputs and seeds."""
+from __future__ import annotations
+
+import ast
+import json
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import reasoning
+import rules
+from reasoning import ExecutionModel, diagnose, explain, export, learn_model, sample_parameters
+from service.cli import main
+from tests.conftest import drawer_context
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def readme_python_blocks() -> list[str]:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"```python\n(.*?)```", section, flags=re.S)
+
+
+def test_readme_session_runs_as_written(tmp_path, monkeypatch, capsys):
+    (block,) = readme_python_blocks()
+    data = tmp_path / "service" / "seed_data"
+    data.mkdir(parents=True)
+    shutil.copy(ROOT / "service" / "seed_data" / "experiences.jsonl", data)
+    monkeypatch.chdir(tmp_path)
+    scope: dict[str, object] = {"__name__": "__readme__"}
+    exec(compile(block, "README.md", "exec"), scope)
+    out = capsys.readouterr().out
+    assert (tmp_path / "drawer_handle.json").is_file()
+    assert "Preconditions of grasp_handle on drawer_handle" in out and "Rejected in mode default" in out
+    assert scope["report"].method == "violation" and not scope["why"].accepted  # type: ignore[attr-defined]
+
+
+def test_public_names():
+    for name in ("learn_model", "sample_parameters", "explain", "diagnose", "export"):
+        assert callable(getattr(reasoning, name)) and not isinstance(getattr(reasoning, name), type(reasoning))
+    for name in ("ExecutionModel", "SampleResult", "Explanation", "Diagnosis"):
+        assert isinstance(getattr(reasoning, name), type)
+    assert set(reasoning.__all__) <= set(dir(reasoning)) and set(rules.__all__) <= set(dir(rules))
+    assert callable(rules.load_action) and callable(rules.read_experiences)
+
+
+def test_verbs_and_methods_agree(drawer_model, tmp_path):
+    ctx, params = drawer_context(), {"dx": -0.12, "dy": 0.0, "dz": 0.05}
+    path = tmp_path / "m.json"
+    drawer_model.save(path)
+    loaded = ExecutionModel.load(path)
+    assert loaded.to_json() == drawer_model.to_json() and loaded.program == drawer_model.program
+    assert loaded.explain(ctx, params).to_json() == explain(drawer_model, ctx, params).to_json()
+    a, b = loaded.diagnose(ctx, params).to_json(), diagnose(drawer_model, ctx, params).to_json()
+    assert {k: v for k, v in a.items() if k != "seconds"} == {k: v for k, v in b.items() if k != "seconds"}
+    assert [s.parameters for s in loaded.sample(ctx, count=5, seed=2)] == [s.parameters for s in sample_parameters(drawer_model, ctx, count=5, seed=2).samples]
+    assert loaded.export("pddl") == export(drawer_model, "pddl")
+
+
+def test_saved_file_is_deterministic_json(drawer_model, tmp_path):
+    drawer_model.save(tmp_path / "a.json")
+    ExecutionModel.load(tmp_path / "a.json").save(tmp_path / "b.json")
+    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+
+
+def test_load_names_the_file_and_line_of_bad_json(tmp_path):
+    bad = tmp_path / "m.json"
+    bad.write_text('{"format": "execplain.model",\n oops}')
+    with pytest.raises(rules.ModelFormatError, match=r"m\.json: invalid JSON at line 2"):
+        ExecutionModel.load(bad)
+
+
+def test_learning_is_a_function_of_experiences_and_random_state(grasp_spec, drawer_experiences):
+    a = learn_model(grasp_spec, drawer_experiences, "drawer_handle", random_state=7)
+    b = learn_model(grasp_spec, drawer_experiences, "drawer_handle", random_state=7)
+    assert json.dumps(a.to_json(), sort_keys=True) == json.dumps(b.to_json(), sort_keys=True)
+    with pytest.raises(rules.InputError, match="random_state"):
+        learn_model(grasp_spec, drawer_experiences, "drawer_handle", random_state=-1)
+
+
+def test_cli_learn_seed_gives_the_same_model(tmp_path, drawer_experiences):
+    exps = tmp_path / "e.jsonl"
+    exps.write_text("".join(json.dumps(r) + "\n" for r in drawer_experiences[:60]))
+    for out in ("a.json", "b.json"):
+        assert main(["learn", str(exps), "--action", "grasp_handle", "--object", "drawer_handle", "--seed", "5", "--out", str(tmp_path / out)]) == 0
+    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+    assert main(["learn", str(exps), "--action", "grasp_handle", "--seed", "-3", "--out", str(tmp_path / "c.json")]) == 2
+
+
+def test_diagnosis_does_not_depend_on_the_clock(drawer_model, monkeypatch):
+    """Budgets are counts: a machine a hundred seconds slower per call gives the same diagnosis."""
+    ctx, params = drawer_context(), {"dx": -0.07, "dy": 0.0, "dz": 0.0}  # accepted: falsification
+    normal = diagnose(drawer_model, ctx, params, seed=3).to_json()
+    clock = iter(range(0, 10**9, 100))
+    monkeypatch.setattr(time, "perf_counter", lambda: float(next(clock)))
+    slow = diagnose(drawer_model, ctx, params, seed=3).to_json()
+    assert normal["method"] == "falsification" and slow.pop("seconds") > 0
+    normal.pop("seconds")
+    assert slow == normal
+
+
+def _imports(path: Path, package: str) -> set[str]:
+    """Modules of ``package`` that ``path`` imports anywhere (module level, functions, TYPE_CHECKING)."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                names = [f"{package}.{base}" if base else f"{package}.{a.name}" for a in node.names]
+            elif base == package:
+                names = [f"{package}.{a.name}" for a in node.names]
+            else:
+                names = [base] if base.startswith(package + ".") else []
+            out.update(names)
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names if a.name.startswith(package + "."))
+    return out
+
+
+@pytest.mark.parametrize("package", ["rules", "reasoning"])
+def test_no_import_cycles(package):
+    modules = {f"{package}.{p.stem}": p for p in (ROOT / package).glob("*.py") if p.stem != "__init__"}
+    graph = {m: _imports(p, package) & set(modules) for m, p in modules.items()}
+    state: dict[str, int] = {}
+
+    def visit(m: str, stack: list[str]) -> None:
+        state[m] = 1
+        for n in sorted(graph[m]):
+            assert state.get(n) != 1, "import cycle: " + " -> ".join(stack + [m, n])
+            if n not in state:
+                visit(n, stack + [m])
+        state[m] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [])
+
+
+def test_mypy_is_clean_on_rules_and_reasoning():
+    pytest.importorskip("mypy")
+    out = subprocess.run([sys.executable, "-m", "mypy", "--cache-dir", str(ROOT / ".mypy_cache"), "rules", "reasoning"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stdout + out.stderr
