@@ -6,14 +6,16 @@ see :class:`service.schemas.common.ErrorResponse`.
 from .actions import ActionPublic, ActionsPublic
 from .common import ErrorDetail, ErrorResponse, Health
 from .experiences import ExperienceIds, ExperienceRecord, ExperiencesCreate, ExperiencesPublic
+from .explanations import DiagnosisPublic, ExplanationPublic
 from .models import ModelCreate, ModelPublic, ModelsPublic
-from .reasoning import (DiagnoseRequest, ExplainRequest, PredictRequest, PredictResponse, SampleRequest, SampleResponse,
+from .reasoning import (DiagnoseRequest, ExplainRequest, PredictRequest, PredictResponse, SampleRequest, SampleResponse, SampleWhy,
                         StoredSample)
 from .sim import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, JobPublic
 
 __all__ = [
     "ActionPublic", "ActionsPublic", "ErrorDetail", "ErrorResponse", "Health", "ExperienceIds", "ExperienceRecord",
     "ExperiencesCreate", "ExperiencesPublic", "ModelCreate", "ModelPublic", "ModelsPublic", "DiagnoseRequest",
-    "ExplainRequest", "PredictRequest", "PredictResponse", "SampleRequest", "SampleResponse", "StoredSample",
+    "ExplainRequest", "PredictRequest", "PredictResponse", "SampleRequest", "SampleResponse", "SampleWhy", "StoredSample",
+    "DiagnosisPublic", "ExplanationPublic",
     "ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic",
 ]

@@ -7,9 +7,11 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, Field
 
 from .common import Context, Parameters, Strict
+from .explanations import DiagnosisPublic, ExplanationPublic, Violation
 
 __all__ = ["SampleRequest", "SamplePublic", "RejectedPublic", "SampleSummary", "SampleResponse", "PredictRequest",
-           "PredictResponse", "ExplainRequest", "DiagnoseRequest", "Outcome", "StoredSample", "Violation"]
+           "PredictResponse", "ExplainRequest", "DiagnoseRequest", "Outcome", "StoredSample", "Violation", "SampleWhy",
+           "ExplanationPublic", "DiagnosisPublic"]
 
 MAX_SAMPLE_COUNT = 1000
 
@@ -23,19 +25,13 @@ class SampleRequest(Strict):
     include_rejected: bool = Field(False, description="list the rejected candidates in the response (they are stored either way)")
 
 
-class Violation(BaseModel):
-    relation: str
-    expected: bool | str
-    actual: bool | str
-
-
 class SamplePublic(BaseModel):
     id: int
     parameters: dict[str, float]
     mode: str
     success_mean: float | None
     success_std: float | None
-    explanation: dict[str, Any] | None = Field(description="why it was accepted (see POST /v1/models/{id}/explain)")
+    explanation: ExplanationPublic | None = Field(description="why it was accepted (see POST /v1/models/{id}/explain); null for R-")
 
 
 class RejectedPublic(BaseModel):
@@ -115,4 +111,4 @@ class SampleWhy(BaseModel):
     accepted: bool
     status: Literal["accepted", "rejected"]
     reasons: list[str]
-    explanation: dict[str, Any]
+    explanation: ExplanationPublic

@@ -14,7 +14,8 @@ from fastapi import APIRouter, Path
 from fastapi.responses import JSONResponse
 from starlette.concurrency import run_in_threadpool
 
-from ...schemas import DiagnoseRequest, ExplainRequest, PredictRequest, PredictResponse, SampleRequest, SampleResponse
+from ...schemas import (DiagnoseRequest, DiagnosisPublic, ExplainRequest, ExplanationPublic, PredictRequest, PredictResponse, SampleRequest,
+                        SampleResponse)
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from .. import operations as ops
 from ..deps import ServicesDep, WriteAccess
@@ -39,38 +40,20 @@ async def sample(model_id: ModelId, body: SampleRequest, services: ServicesDep) 
     return JSONResponse(ops.sample_response(drawn, ids))
 
 
-def _predict(services: Any, model_id: int, body: PredictRequest) -> dict[str, Any]:
-    _, model = ops.model_entry(services, model_id)
-    mean, std = model.predict(body.context, body.parameters)
-    return {"predictions": [{"parameters": p, "success_mean": float(m), "success_std": float(s)}
-                            for p, m, s in zip(body.parameters, mean.tolist(), std.tolist())]}
-
-
 @router.post("/predict", response_model=PredictResponse, responses={**ERRORS, **CONFLICT})
 async def predict(model_id: ModelId, body: PredictRequest, services: ServicesDep) -> Any:
     """F's predicted success (mean and std) for each parameter set in the context."""
     inline = len(body.parameters) <= INLINE_PREDICTIONS and services.models.cached(model_id)
-    return JSONResponse(await _run(inline, _predict, services, model_id, body))
+    return JSONResponse(await _run(inline, ops.predict, services, model_id, body))
 
 
-def _explain(services: Any, model_id: int, body: ExplainRequest) -> dict[str, Any]:
-    from reasoning.explain import explain as explain_
-
-    _, model = ops.model_entry(services, model_id)
-    return explain_(model, body.context, body.parameters).to_json()  # type: ignore[no-any-return]
-
-
-@router.post("/explain", responses={**ERRORS, **CONFLICT})
+@router.post("/explain", response_model=ExplanationPublic, responses={**ERRORS, **CONFLICT})
 async def explain(model_id: ModelId, body: ExplainRequest, services: ServicesDep) -> Any:
     """Why the preconditions accept or reject these parameters: literals, margins, counterfactual."""
-    return JSONResponse(await _run(services.models.cached(model_id), _explain, services, model_id, body))
+    return JSONResponse(await _run(services.models.cached(model_id), ops.explain, services, model_id, body))
 
 
-@router.post("/diagnose", responses={**ERRORS, **CONFLICT})
-def diagnose(model_id: ModelId, body: DiagnoseRequest, services: ServicesDep) -> dict[str, Any]:
+@router.post("/diagnose", response_model=DiagnosisPublic, responses={**ERRORS, **CONFLICT})
+def diagnose(model_id: ModelId, body: DiagnoseRequest, services: ServicesDep) -> Any:
     """Diagnose a failed execution (violated preconditions, or falsification) and suggest a correction."""
-    from reasoning.diagnose import diagnose as diagnose_
-
-    _, model = ops.model_entry(services, model_id)
-    outcome = body.outcome.model_dump(exclude_none=True) if body.outcome else None
-    return diagnose_(model, body.context, body.parameters, outcome=outcome, seed=body.seed).to_json()  # type: ignore[no-any-return]
+    return JSONResponse(ops.diagnose(services, model_id, body))

@@ -1,0 +1,45 @@
+"""Model versions: learning one from the stored experiences, the public form, the loaded model."""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from ...store import crud
+from ...store.tables import ModelRow
+from ..deps import Services
+from ..errors import NotFound
+
+if TYPE_CHECKING:
+    from reasoning.model import ExecutionModel
+
+__all__ = ["model_public", "learn", "model_entry"]
+
+
+def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
+    doc = row.document
+    modes = {name: {k: m.get(k) for k in ("learned", "n_experiences", "n_successes", "preconditions")} for name, m in doc["modes"].items()}
+    return {"id": row.id, "action": row.action, "object": row.object, "version": row.version, "n_experiences": row.n_experiences,
+            "entropy_threshold": row.entropy_threshold, "modes": modes, "created_at": row.created_at,
+            "experience_ids": list(row.experience_ids) if with_ids else None, "metadata": doc.get("metadata") or {}}
+
+
+def learn(services: Services, action: str, object_name: str | None, entropy_threshold: float) -> ModelRow:
+    """Learn a new model version from every stored experience of (action, object)."""
+    from reasoning.model import learn_model
+    from rules.errors import LearningError
+
+    spec = services.specs.get(action)
+    with services.db.session() as session:
+        ids, records = crud.experience_records(session, action, object_name)
+    if not ids:
+        what = f"action {action!r}" + (f" and object {object_name!r}" if object_name else "")
+        raise LearningError(f"no stored experiences of {what}; POST /v1/experiences first", field="action")
+    model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold,
+                        metadata={"source": "api", "experience_count": len(ids)})
+    return crud.add_model(services.db, action, object_name, model.to_json(), ids)
+
+
+def model_entry(services: Services, model_id: int) -> "tuple[ModelRow, ExecutionModel]":
+    entry = services.models.get(model_id)
+    if entry is None:
+        raise NotFound(f"model {model_id} not found", field="model_id")
+    return entry

@@ -1,0 +1,96 @@
+"""Sampling with storage (Algorithm 2 plus an explanation per accepted sample) and stored samples' why."""
+from __future__ import annotations
+
+import secrets
+from collections.abc import Sequence
+from typing import Any
+
+from ...store import crud
+from ...store.tables import SampleRow
+from ..deps import Services
+from ..errors import NotFound
+from .models import model_entry
+
+__all__ = ["Drawn", "draw", "sample_response", "sample", "get_sample", "why"]
+
+
+class Drawn:
+    """Sampled candidates before storage: the sample rows and what the response needs."""
+
+    def __init__(self, body: Any, seed: int, result: Any, rejections: list[Any], explanations: list[Any], rows: list[dict[str, Any]]) -> None:
+        self.body, self.seed, self.result, self.rejections, self.explanations, self.rows = body, seed, result, rejections, explanations, rows
+
+
+def _finite(doc: dict[str, Any]) -> dict[str, Any]:
+    """A sample's JSON with NaN (F not evaluated) as null."""
+    for key in ("success_mean", "success_std"):
+        x = doc[key]
+        doc[key] = None if x != x else float(x)
+    return doc
+
+
+def draw(services: Services, model_id: int, body: Any) -> Drawn:
+    """Algorithm 2 plus an explanation per accepted sample; rejected candidates up to the cap."""
+    from reasoning.explain import explain
+    from reasoning.sample import sample_parameters
+
+    _, model = model_entry(services, model_id)
+    seed = body.seed if body.seed is not None else secrets.randbits(32)
+    cap = services.settings.max_stored_rejections
+    # small batches for small counts: fewer candidates grounded per request (same samples whatever the batch)
+    batch = 64 if body.count <= 16 else None
+    result = sample_parameters(model, body.context, count=body.count, tau=body.tau, verify=body.verify, seed=seed, trace=cap > 0,
+                               batch_size=batch)
+    rejections = result.rejections[:cap]
+    explanations = [explain(model, body.context, s.parameters).to_json() if body.verify else None for s in result.samples]
+    common = {"model_id": model_id, "context": body.context, "verified": body.verify, "seed": seed}
+    rows = []
+    for s, e in zip(result.samples, explanations):
+        doc = _finite(s.to_json())
+        rows.append(dict(common, candidate=doc.pop("id"), **doc, accepted=True, reasons=[], violated=[], explanation=e))
+    for r in rejections:
+        doc = r.to_json()
+        rows.append(dict(common, candidate=doc.pop("id"), **doc, accepted=False, mode=result.mode, success_mean=None, success_std=None,
+                         explanation=None))
+    return Drawn(body, seed, result, rejections, explanations, rows)
+
+
+def sample_response(drawn: Drawn, ids: Sequence[int]) -> dict[str, Any]:
+    """The response of POST /v1/models/{id}/sample, with the stored ids."""
+    body, result = drawn.body, drawn.result
+    n = len(result.samples)
+    samples = [dict(_finite(s.to_json()), id=i, explanation=e) for i, s, e in zip(ids, result.samples, drawn.explanations)]
+    rejected = [dict(r.to_json(), id=i) for i, r in zip(ids[n:], drawn.rejections)] if body.include_rejected else []
+    summary = {"candidates": result.candidates, "rejected": result.rejected, "stored_rejected": len(drawn.rejections),
+               "by_literal": result.by_literal, "seed": drawn.seed, "mode": result.mode, "verified": body.verify}
+    return {"samples": samples, "rejected": rejected, "summary": summary}
+
+
+def sample(services: Services, model_id: int, body: Any) -> dict[str, Any]:
+    """Algorithm 2 with storage (blocking): every accepted and (up to the cap) rejected candidate
+    becomes a sample row, so its id answers /v1/samples/{id}/why later."""
+    drawn = draw(services, model_id, body)
+    return sample_response(drawn, services.writer.submit(drawn.rows).result())
+
+
+def get_sample(services: Services, sample_id: int) -> SampleRow:
+    with services.db.session() as session:
+        row = crud.get_sample(session, sample_id)
+    if row is None:
+        raise NotFound(f"sample {sample_id} not found", field="sample_id")
+    return row
+
+
+def why(services: Services, sample_id: int) -> dict[str, Any]:
+    """Why a stored candidate was accepted or rejected: the stored reasons plus the explanation
+    (literals, margins and, for a rejection, the verified counterfactual fix)."""
+    from reasoning.explain import explain
+
+    row = get_sample(services, sample_id)
+    explanation = row.explanation
+    if explanation is None:
+        _, model = model_entry(services, row.model_id)
+        explanation = explain(model, row.context, row.parameters).to_json()
+    reasons = list(row.reasons) if not row.accepted else ["all preconditions of mode " + row.mode + " hold"] if row.verified else ["accepted without verification (R-)"]
+    return {"id": row.id, "accepted": row.accepted, "status": "accepted" if row.accepted else "rejected", "reasons": reasons,
+            "explanation": explanation}

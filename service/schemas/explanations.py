@@ -1,0 +1,111 @@
+"""Response bodies mirroring the core's types (:mod:`rules.vocabulary`, :class:`reasoning.Explanation`,
+:class:`reasoning.Diagnosis`): what ``to_json`` writes, field by field, so /openapi.json documents
+every literal, margin and fix. A value is a JSON boolean for a boolean relation and the value's
+name for an ordinal one."""
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, Field
+
+__all__ = ["Value", "Violation", "ViolationAtom", "ConditionPublic", "Quantity", "LiteralExplanationPublic", "CounterfactualPublic",
+           "ExplanationPublic", "CausePublic", "CorrectionPublic", "DiagnosisPublic"]
+
+Value = Annotated[bool | str, Field(description="true/false for a boolean relation, the value's name (e.g. \"short\") for an ordinal one")]
+
+
+class Violation(BaseModel):
+    """A precondition that does not hold (rules.vocabulary.Violation)."""
+
+    relation: str
+    expected: Value
+    actual: Value
+
+
+class ViolationAtom(Violation):
+    """A violation with the atom clingo derived."""
+
+    atom: str = Field(description="the checker's atom, e.g. violated(0,above,false)")
+
+
+class ConditionPublic(BaseModel):
+    """A literal relation = value (rules.vocabulary.Condition)."""
+
+    relation: str
+    value: Value
+
+
+class Quantity(BaseModel):
+    """The number behind a relation, in the relation's unit."""
+
+    name: str = Field(description="the quantity, e.g. p_x - min(B_x)")
+    value: float
+    unit: str
+
+
+class LiteralExplanationPublic(BaseModel):
+    """One precondition of the mode: required and observed value, quantity, margin, sentence."""
+
+    relation: str
+    expected: Value
+    actual: Value = Field(description="the value in clingo's model of the grounded state")
+    holds: bool
+    quantity: Quantity
+    margin: float = Field(description="signed distance of the quantity to the literal's region: positive inside")
+    text: str
+
+
+class CounterfactualPublic(BaseModel):
+    """The smallest parameter change making every precondition hold, re-verified by clingo."""
+
+    parameters: dict[str, float]
+    verified: bool
+    success_mean: float | None
+    success_std: float | None
+    changed: dict[str, float] = Field(description="parameter -> change")
+
+
+class ExplanationPublic(BaseModel):
+    """Why clingo accepts or rejects a parameterisation (reasoning.Explanation)."""
+
+    accepted: bool
+    mode: str
+    mode_quantity: Quantity | None = Field(description="the quantity that selected the mode (constrained actions)")
+    literals: list[LiteralExplanationPublic]
+    violated: list[ViolationAtom]
+    counterfactual: CounterfactualPublic | None
+    counterfactual_note: str = Field(description="why there is no (verified) fix, when there is none")
+    success_mean: float
+    success_std: float
+    text: str
+
+
+class CausePublic(BaseModel):
+    """A candidate cause of a failure (reasoning.Cause)."""
+
+    literals: list[ConditionPublic] = Field(description="what should have held")
+    confidence: float
+    parameter: str | None = Field(description="the parameter to change first (null: set by the context)")
+    parameters: list[str]
+    text: str
+
+
+class CorrectionPublic(BaseModel):
+    """Parameters moved away from the failure, accepted by clingo, with the highest F."""
+
+    parameters: dict[str, float]
+    success_mean: float
+    success_std: float
+    changed: dict[str, float]
+    verified: bool
+
+
+class DiagnosisPublic(BaseModel):
+    """What went wrong in a failed execution (reasoning.Diagnosis)."""
+
+    method: Literal["violation", "falsification"]
+    mode: str
+    diagnoses: list[CausePublic]
+    correction: CorrectionPublic | None
+    text: str
+    seconds: float = Field(description="time taken (reported only: the search is bounded by counts)")

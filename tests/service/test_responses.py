@@ -1,0 +1,69 @@
+"""Typed responses: every answer of sample, why, explain, diagnose and predict is exactly its
+response model (nothing missing, nothing extra), and /openapi.json documents the literal fields."""
+from __future__ import annotations
+
+from service.schemas import DiagnosisPublic, ExplanationPublic, PredictResponse, SampleResponse, SampleWhy
+
+from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP, seeded_model_id
+
+PULL_CONTEXT = {"object_position": [0.75, 0.0, 0.78], "goal_position": [0.45, 0.0, 0.78], "edge_distance": 0.6}
+
+
+def exactly(model, doc):
+    """The document read as the model and written back is the same document."""
+    assert model.model_validate(doc).model_dump(mode="json") == doc
+    return doc
+
+
+def test_sample_and_why_answers_are_their_models(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    body = None
+    for seed in range(30):
+        body = shared_client.post(f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 5, "seed": seed, "include_rejected": True}).json()
+        if body["rejected"]:
+            break
+    assert body and body["rejected"] and body["rejected"][0]["reasons"]
+    exactly(SampleResponse, body)
+    for sid in (body["samples"][0]["id"], body["rejected"][0]["id"]):
+        exactly(SampleWhy, shared_client.get(f"/v1/samples/{sid}/why").json())
+    r_minus = shared_client.post(f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 2, "seed": 1, "verify": False}).json()
+    assert exactly(SampleResponse, r_minus)["samples"][0]["explanation"] is None
+
+
+def test_explain_answers_are_their_model(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    for params in (GOOD_GRASP, BAD_GRASP):
+        doc = shared_client.post(f"/v1/models/{mid}/explain", json={"context": DRAWER_CONTEXT, "parameters": params}).json()
+        exactly(ExplanationPublic, doc)
+    assert doc["violated"] and isinstance(doc["violated"][0]["expected"], bool) and doc["counterfactual"]["verified"]
+    pull = seeded_model_id(shared_client, "cup")
+    doc = exactly(ExplanationPublic, shared_client.post(f"/v1/models/{pull}/explain", json={"context": PULL_CONTEXT, "parameters": {"duration": 0.5}}).json())
+    assert doc["mode_quantity"]["unit"] == "m" and any(isinstance(l["expected"], str) for l in doc["literals"])
+
+
+def test_diagnose_and_predict_answers_are_their_models(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    methods = set()
+    for params in (BAD_GRASP, GOOD_GRASP):
+        doc = shared_client.post(f"/v1/models/{mid}/diagnose", json={"context": DRAWER_CONTEXT, "parameters": params, "outcome": {"severity": "failure"}}).json()
+        methods.add(exactly(DiagnosisPublic, doc)["method"])
+    assert methods == {"violation", "falsification"}
+    doc = shared_client.post(f"/v1/models/{mid}/predict", json={"context": DRAWER_CONTEXT, "parameters": [GOOD_GRASP, BAD_GRASP]}).json()
+    exactly(PredictResponse, doc)
+
+
+def test_openapi_documents_every_literal_field(shared_client):
+    spec = shared_client.get("/openapi.json").json()
+    schemas = spec["components"]["schemas"]
+
+    def response_schema(path):
+        return spec["paths"][path]["post"]["responses"]["200"]["content"]["application/json"]["schema"]["$ref"].rsplit("/", 1)[1]
+
+    assert response_schema("/v1/models/{model_id}/explain") == "ExplanationPublic"
+    assert response_schema("/v1/models/{model_id}/diagnose") == "DiagnosisPublic"
+    literal = schemas["LiteralExplanationPublic"]["properties"]
+    assert {"relation", "expected", "actual", "holds", "quantity", "margin", "text"} <= set(literal)
+    assert {t["type"] for t in literal["expected"]["anyOf"]} == {"boolean", "string"}
+    assert set(schemas["ViolationAtom"]["properties"]) == {"relation", "expected", "actual", "atom"}
+    assert set(schemas["ConditionPublic"]["properties"]) == {"relation", "value"}
+    assert "$ref" in str(schemas["SamplePublic"]["properties"]["explanation"]) and "$ref" in str(schemas["SampleWhy"]["properties"]["explanation"])
