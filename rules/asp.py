@@ -2,6 +2,7 @@
 
 The text is deterministic (fixed order, stable names) and is exactly what ``execplain rules``
 prints, what the plain ``clingo`` command accepts, and what :mod:`reasoning.verify` grounds.
+:class:`AspWriter` writes it; the module functions are the writer's one-call forms.
 """
 from __future__ import annotations
 
@@ -11,13 +12,17 @@ from importlib import resources
 
 import numpy as np
 
-from .learn import ModePreconditions
+from .errors import ExportError
+from .learn import ModePreconditions, each_mode
 from .spec import ActionSpec, Relation
-from .vocabulary import Value, value_from_asp, value_to_asp
+from .vocabulary import Condition, Value, value_from_asp, value_to_asp
 
-__all__ = ["CHECKER_VERSION", "checker_encoding", "model_facts", "model_program", "state_facts", "asp_value", "json_value"]
+__all__ = ["CHECKER_VERSION", "ASP_KEYWORDS", "AspWriter", "checker_encoding", "model_facts", "model_program", "state_facts", "asp_value",
+           "json_value"]
 
 CHECKER_VERSION = 1
+# identifiers gringo reads as keywords, not constants (directives start with '#', so cannot clash)
+ASP_KEYWORDS = frozenset({"not"})
 
 
 def asp_value(relation: Relation, code: int) -> str:
@@ -36,43 +41,79 @@ def checker_encoding(version: int = CHECKER_VERSION) -> str:
     return (resources.files("rules") / "lp" / f"checker_v{version}.lp").read_text()
 
 
+class AspWriter:
+    """Writes one learned model (spec + R) as ASP facts, the whole program, or a state's facts.
+
+    Spec names are already ASP constants (validated by :mod:`rules.spec`); the writer refuses a
+    name gringo would read as a keyword (ExportError naming it) rather than emit a program that
+    does not parse.
+    """
+
+    def __init__(self, spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], *, object_name: str | None = None,
+                 entropy_threshold: float | None = None) -> None:
+        self.spec = spec
+        self.preconditions = preconditions
+        self.object_name = object_name
+        self.entropy_threshold = entropy_threshold
+        names = [("action", spec.name), *(("mode", m) for m in spec.modes), *(("relation", r.name) for r in spec.relations),
+                 *((f"value of {r.name}", v) for r in spec.relations if not r.is_boolean for v in r.values)]
+        for what, name in names:
+            if name in ASP_KEYWORDS:
+                raise ExportError(f"{what} {name!r} is an ASP keyword and cannot be written as a constant", field=what.split()[0])
+
+    def facts(self) -> str:
+        """Facts for the vocabulary, the learned literals per mode and the domain axioms."""
+        spec = self.spec
+        lines = [
+            "% ---- execplain model facts ----",
+            f"% action {spec.name}" + (f", object {self.object_name}" if self.object_name else "")
+            + (f", entropy threshold {self.entropy_threshold:g}" if self.entropy_threshold is not None else ""),
+            f"action({spec.name}).",
+        ]
+        lines += [f"mode({mode})." for mode in spec.modes]
+        for rel in spec.relations:
+            values = " ".join(f"value({rel.name},{asp_value(rel, c)})." for c in range(len(rel.values)))
+            lines.append(f"relation({rel.name}). {values}")
+        for mp in each_mode(spec, self.preconditions):
+            if not mp.learned:
+                lines.append(f"% mode {mp.mode}: no successful experience, nothing learned")
+                continue
+            lines.append(f"% mode {mp.mode}: {len(mp.preconditions)} preconditions from {mp.n_successes} successes of {mp.n_experiences} experiences")
+            lines.append(f"learned({mp.mode}).")
+            lines += [f"pre({mp.mode},{lit.condition.to_asp()}).  % P={lit.probability:.3f} H={lit.entropy:.3f} support={lit.support}/{mp.n_successes}"
+                      for lit in mp.preconditions]
+        for g, axiom in enumerate(spec.axioms, start=1):
+            lits = " ".join(f"axiom({g},{self._condition(r, v).to_asp()})." for r, v in axiom.literals)
+            lines.append(f"axiom_group({g},{axiom.kind}). {lits}")
+        return "\n".join(lines) + "\n"
+
+    def program(self) -> str:
+        """The whole program: model facts followed by the checker encoding."""
+        return self.facts() + "\n" + checker_encoding()
+
+    def state(self, candidate: int, state: np.ndarray, mode: int) -> str:
+        """A grounded state as facts for candidate id ``candidate`` (for the clingo command line)."""
+        return state_facts(self.spec, candidate, state, mode)
+
+    def _condition(self, relation: int, code: int) -> Condition:
+        rel = self.spec.relations[relation]
+        return Condition(rel.name, rel.json_value(code))
+
+
 def model_facts(spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], *, object_name: str | None = None,
                 entropy_threshold: float | None = None) -> str:
     """Facts for the vocabulary, the learned literals per mode and the domain axioms."""
-    lines = [
-        "% ---- execplain model facts ----",
-        f"% action {spec.name}" + (f", object {object_name}" if object_name else "")
-        + (f", entropy threshold {entropy_threshold:g}" if entropy_threshold is not None else ""),
-        f"action({spec.name}).",
-    ]
-    for mode in spec.modes:
-        lines.append(f"mode({mode}).")
-    for rel in spec.relations:
-        values = " ".join(f"value({rel.name},{asp_value(rel, c)})." for c in range(len(rel.values)))
-        lines.append(f"relation({rel.name}). {values}")
-    for mode in spec.modes:
-        mp = preconditions.get(mode)
-        if mp is None or not mp.learned:
-            lines.append(f"% mode {mode}: no successful experience, nothing learned")
-            continue
-        lines.append(f"% mode {mode}: {len(mp.preconditions)} preconditions from {mp.n_successes} successes of {mp.n_experiences} experiences")
-        lines.append(f"learned({mode}).")
-        for lit in mp.preconditions:
-            lines.append(f"pre({mode},{lit.relation},{lit.asp_value()}).  % P={lit.probability:.3f} H={lit.entropy:.3f} support={lit.support}/{mp.n_successes}")
-    for g, axiom in enumerate(spec.axioms, start=1):
-        lits = " ".join(f"axiom({g},{spec.relations[r].name},{asp_value(spec.relations[r], v)})." for r, v in axiom.literals)
-        lines.append(f"axiom_group({g},{axiom.kind}). {lits}")
-    return "\n".join(lines) + "\n"
+    return AspWriter(spec, preconditions, object_name=object_name, entropy_threshold=entropy_threshold).facts()
 
 
 def model_program(spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], *, object_name: str | None = None,
                   entropy_threshold: float | None = None) -> str:
     """The whole program: model facts followed by the checker encoding."""
-    return model_facts(spec, preconditions, object_name=object_name, entropy_threshold=entropy_threshold) + "\n" + checker_encoding()
+    return AspWriter(spec, preconditions, object_name=object_name, entropy_threshold=entropy_threshold).program()
 
 
 def state_facts(spec: ActionSpec, candidate: int, state: np.ndarray, mode: int) -> str:
     """A grounded state as facts for candidate id ``candidate`` (for the clingo command line)."""
     parts = [f"cand({candidate}).", f"in_mode({candidate},{spec.modes[int(mode)]})."]
-    parts += [f"obs({candidate},{r.name},{asp_value(r, int(c))})." for r, c in zip(spec.relations, state)]
+    parts += [f"obs({candidate},{Condition(r.name, r.json_value(int(c))).to_asp()})." for r, c in zip(spec.relations, state)]
     return " ".join(parts) + "\n"

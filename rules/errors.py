@@ -15,6 +15,7 @@ __all__ = [
     "InputError",
     "SamplingError",
     "ModeNotLearnedError",
+    "ExportError",
 ]
 
 
@@ -65,3 +66,7 @@ class SamplingError(ExecplainError):
         super().__init__(message)
         self.by_literal = dict(by_literal or {})
         self.candidates = candidates
+
+
+class ExportError(ExecplainError):
+    """A model cannot be written in the requested format (an unwritable name, nothing learned)."""

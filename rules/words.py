@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from .learn import Literal, ModePreconditions
+from .learn import Literal, ModePreconditions, each_mode
 from .spec import ActionSpec
 from .vocabulary import Value, literal_key, value_to_asp
 
@@ -30,12 +30,11 @@ def describe_preconditions(spec: ActionSpec, preconditions: Mapping[str, ModePre
     """A readable summary: per mode, the learned literals with probability, entropy and support."""
     head = f"Preconditions of {spec.name}" + (f" on {object_name}" if object_name else "")
     lines = [head + ":"]
-    for mode in spec.modes:
-        mp = preconditions.get(mode)
-        label = f"mode {mode}" if spec.mode else "single mode"
+    for mp in each_mode(spec, preconditions):
+        label = f"mode {mp.mode}" if spec.mode else "single mode"
         if spec.mode:
-            label += f" ({spec.mode.name} = {mode})"
-        if mp is None or not mp.learned:
+            label += f" ({spec.mode.name} = {mp.mode})"
+        if not mp.learned:
             lines.append(f"{label}: not learned (no successful experience)")
             continue
         lines.append(f"{label}: {len(mp.preconditions)} literals from {mp.n_successes} successes of {mp.n_experiences} experiences")
