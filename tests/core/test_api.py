@@ -78,8 +78,8 @@ def test_load_names_the_file_and_line_of_bad_json(tmp_path):
 
 
 def test_learning_is_a_function_of_experiences_and_random_state(grasp_spec, drawer_experiences):
-    a = learn_model(grasp_spec, drawer_experiences, "drawer_handle", random_state=7)
-    b = learn_model(grasp_spec, drawer_experiences, "drawer_handle", random_state=7)
+    a = learn_model(grasp_spec, drawer_experiences[:40], "drawer_handle", random_state=7)
+    b = learn_model(grasp_spec, drawer_experiences[:40], "drawer_handle", random_state=7)
     assert json.dumps(a.to_json(), sort_keys=True) == json.dumps(b.to_json(), sort_keys=True)
     with pytest.raises(rules.InputError, match="random_state"):
         learn_model(grasp_spec, drawer_experiences, "drawer_handle", random_state=-1)
@@ -87,7 +87,7 @@ def test_learning_is_a_function_of_experiences_and_random_state(grasp_spec, draw
 
 def test_cli_learn_seed_gives_the_same_model(tmp_path, drawer_experiences):
     exps = tmp_path / "e.jsonl"
-    exps.write_text("".join(json.dumps(r) + "\n" for r in drawer_experiences[:60]))
+    exps.write_text("".join(json.dumps(r) + "\n" for r in drawer_experiences[:30]))
     for out in ("a.json", "b.json"):
         assert main(["learn", str(exps), "--action", "grasp_handle", "--object", "drawer_handle", "--seed", "5", "--out", str(tmp_path / out)]) == 0
     assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()

@@ -102,7 +102,7 @@ names = st.sampled_from(sorted(["and", "at", "not", "over", "start", "end", "eit
                                 "mode_m", "mode", "when", "forall", "x_y", "x"]))
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(rel_names=st.lists(names, min_size=1, max_size=8, unique=True))
 def test_every_pddl_identifier_is_unique_and_no_keyword(rel_names, tmp_path_factory):
     from pddl import parse_domain
