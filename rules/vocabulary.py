@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from types import MappingProxyType
 from typing import Any, NamedTuple
 
@@ -114,12 +115,12 @@ class Verdict:
         object.__setattr__(self, "satisfied", tuple(Condition(r, value_from_asp(v)) for r, v in self.satisfied))
         object.__setattr__(self, "inconsistent", tuple(self.inconsistent))
 
-    @property
+    @cached_property
     def atoms(self) -> tuple[str, ...]:
         """The ``violated/3`` atoms clingo derived, aligned with ``violated``."""
         return tuple(v.to_asp() for v in self.violated)
 
-    @property
+    @cached_property  # read for every rejected candidate of a batch: built once per distinct state
     def reasons(self) -> tuple[str, ...]:
         """Short keys of why the state was rejected (``not above``, ``duration=short``, ``axiom 2``)."""
         out = [v.key for v in self.violated]

@@ -67,3 +67,28 @@ def test_openapi_documents_every_literal_field(shared_client):
     assert set(schemas["ViolationAtom"]["properties"]) == {"relation", "expected", "actual", "atom"}
     assert set(schemas["ConditionPublic"]["properties"]) == {"relation", "value"}
     assert "$ref" in str(schemas["SamplePublic"]["properties"]["explanation"]) and "$ref" in str(schemas["SampleWhy"]["properties"]["explanation"])
+
+
+def test_cli_python_and_rest_write_the_same_json(shared_client, tmp_path, capsys):
+    import json
+
+    from reasoning import ExecutionModel, diagnose, explain
+    from service.cli import main
+
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    doc = shared_client.get(f"/v1/models/{mid}/document").json()
+    model = ExecutionModel.from_json(doc)
+    path = tmp_path / "m.json"
+    model.save(path)
+    args = ["--context", json.dumps(DRAWER_CONTEXT), "--parameters", json.dumps(BAD_GRASP), "--json"]
+    rest = shared_client.post(f"/v1/models/{mid}/explain", json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP}).json()
+    assert main(["explain", str(path), *args]) == 0
+    assert rest == explain(model, DRAWER_CONTEXT, BAD_GRASP).to_json() == json.loads(capsys.readouterr().out)
+    rest = shared_client.post(f"/v1/models/{mid}/diagnose", json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP}).json()
+    assert main(["diagnose", str(path), *args]) == 0
+    cli, python = json.loads(capsys.readouterr().out), diagnose(model, DRAWER_CONTEXT, BAD_GRASP).to_json()
+    assert rest.pop("seconds") >= 0 and cli.pop("seconds") >= 0 and python.pop("seconds") >= 0
+    assert rest == python == cli
+    assert main(["check", str(path), *args[:-1]]) == 0
+    violated = json.loads(capsys.readouterr().out)["violated"]
+    assert violated == [{k: v[k] for k in ("relation", "expected", "actual")} for v in explain(model, DRAWER_CONTEXT, BAD_GRASP).to_json()["violated"]]

@@ -5,11 +5,11 @@ or, for sub-millisecond work, the event loop); no HTTP types here. Every name is
 from ..errors import Conflict, NotFound
 from .actions import action_public, register_action
 from .experiences import store_experiences, validate_experiences
-from .models import learn, model_entry, model_public
+from .models import export, learn, model_entry, model_public
 from .parameters import check_parameters
 from .reasoning import diagnose, explain, predict
 from .samples import Drawn, draw, get_sample, sample, sample_response, why
 
-__all__ = ["Conflict", "Drawn", "NotFound", "action_public", "check_parameters", "diagnose", "draw", "explain", "get_sample", "learn",
+__all__ = ["Conflict", "Drawn", "NotFound", "action_public", "check_parameters", "diagnose", "draw", "explain", "export", "get_sample", "learn",
            "model_entry", "model_public", "predict", "register_action", "sample", "sample_response", "store_experiences",
            "validate_experiences", "why"]

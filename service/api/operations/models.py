@@ -11,7 +11,7 @@ from ..errors import NotFound
 if TYPE_CHECKING:
     from reasoning.model import ExecutionModel
 
-__all__ = ["model_public", "learn", "model_entry"]
+__all__ = ["model_public", "learn", "model_entry", "export"]
 
 
 def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
@@ -43,3 +43,11 @@ def model_entry(services: Services, model_id: int) -> "tuple[ModelRow, Execution
     if entry is None:
         raise NotFound(f"model {model_id} not found", field="model_id")
     return entry
+
+
+def export(services: Services, model_id: int, fmt: str) -> str:
+    """The model's rules as ``asp`` (the verified program), ``pddl`` or ``text`` (reasoning.export)."""
+    from reasoning.export import export as export_
+
+    _, model = model_entry(services, model_id)
+    return export_(model, fmt)

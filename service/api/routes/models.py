@@ -54,14 +54,10 @@ def get_model_document(model_id: ModelId, session: SessionDep) -> Any:
 @router.get("/{model_id}/rules", response_class=PlainTextResponse, responses=ERRORS)
 def get_rules(model_id: ModelId, services: ServicesDep) -> str:
     """The model's ASP program (facts + checker encoding), as `execplain rules` prints it."""
-    _, model = ops.model_entry(services, model_id)
-    return model.program  # type: ignore[no-any-return]
+    return ops.export(services, model_id, "asp")
 
 
 @router.get("/{model_id}/export", response_class=PlainTextResponse, responses=ERRORS)
 def export_model(model_id: ModelId, services: ServicesDep, format: Literal["pddl", "asp", "text"] = "pddl") -> str:
     """The learned rules as a PDDL domain, the ASP program, or words."""
-    from reasoning.export import export
-
-    _, model = ops.model_entry(services, model_id)
-    return export(model, format)
+    return ops.export(services, model_id, format)
