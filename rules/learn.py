@@ -116,7 +116,7 @@ def learn_preconditions(spec: ActionSpec, states: np.ndarray, modes: np.ndarray,
         best = prob.argmax(axis=1)  # eq. (3)
         literals, stats = [], []
         for j, rel in enumerate(spec.relations):
-            dist = {str(rel.json_value(v)).lower(): float(prob[j, v]) for v in range(len(rel.values))}
+            dist = {value_to_asp(rel.json_value(v)): float(prob[j, v]) for v in range(len(rel.values))}
             stats.append(RelationStatistics(rel.name, dist, float(entropy[j])))
             if entropy[j] < entropy_threshold:
                 literals.append(Literal(rel.name, rel.json_value(int(best[j])), float(prob[j, best[j]]), float(entropy[j]), int(counts[j, best[j]])))
