@@ -6,13 +6,13 @@ Algorithm 2, explain clingo's verdicts, diagnose failures, export the rules.
 The verbs are functions over an :class:`ExecutionModel` (the names the CLI uses); see the
 README's "Python API" section for a session.
 """
+from .counterfactual import Counterfactual
 from .diagnose import Cause, Correction, Diagnosis, diagnose
 from .explain import Explanation, LiteralExplanation, explain
 from .export import FORMATS, export
 from .grounding import Evaluation, Grounding, ModelView
 from .model import MODEL_FORMAT, MODEL_SCHEMA_VERSION, CheckResult, ExecutionModel, learn_model
 from .sample import Rejection, Sample, SampleResult, sample_parameters
-from .counterfactual import Counterfactual
 from .success import DEFAULT_NOISE, SuccessModel, fit_success_model
 from .verify import BatchVerdict, Checker, Verdict
 
