@@ -15,28 +15,32 @@ import time
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from rules.relations import environment, features, ground
-from rules.asp import json_value
+from rules.errors import InputError
+from rules.vocabulary import Condition
 from rules.words import literal_text
 
 from .counterfactual import parameter_regions, shrink
 from .feasible import default_margin
 from .explain import format_quantity
-from .verify import literal_key
+from .grounding import ModelView
 
-if TYPE_CHECKING:
-    from .model import ExecutionModel
+__all__ = ["Diagnosis", "Cause", "Correction", "DiagnosisReport", "diagnose", "MAX_ROUNDS"]
 
-__all__ = ["Diagnosis", "Correction", "DiagnosisReport", "diagnose"]
+# spreads grow from 0.5 % of a parameter's range by ``growth`` until they cover it: 14 rounds at 1.5
+MAX_ROUNDS = 20
 
 
 @dataclass(frozen=True)
-class Diagnosis:
-    literals: tuple[dict[str, Any], ...]  # [{"relation", "value"}]: what should have held
+class Cause:
+    """A candidate cause of the failure: the literals that should have held, how confident the
+    diagnosis is, and the parameters that drive them."""
+
+    literals: tuple[Condition, ...]  # what should have held
     confidence: float
     parameter: str | None
     parameters: tuple[str, ...]
@@ -44,7 +48,7 @@ class Diagnosis:
     direction: float = 0.0  # falsification: sign of the parameter change that breaks the literal
 
     def to_json(self) -> dict[str, Any]:
-        return {"literals": list(self.literals), "confidence": self.confidence, "parameter": self.parameter,
+        return {"literals": [c.to_json() for c in self.literals], "confidence": self.confidence, "parameter": self.parameter,
                 "parameters": list(self.parameters), "text": self.text}
 
 
@@ -62,10 +66,13 @@ class Correction:
 
 
 @dataclass(frozen=True)
-class DiagnosisReport:
+class Diagnosis:
+    """The answer of :func:`diagnose`: the method used, the causes, a correction (or None), the
+    text, and the elapsed time (reported, never used to stop the search)."""
+
     method: str  # "violation" | "falsification"
     mode: str
-    diagnoses: tuple[Diagnosis, ...]
+    diagnoses: tuple[Cause, ...]
     correction: Correction | None
     text: str
     seconds: float
@@ -75,10 +82,20 @@ class DiagnosisReport:
                 "correction": self.correction.to_json() if self.correction else None, "text": self.text, "seconds": self.seconds}
 
 
-def diagnose(model: "ExecutionModel", context: Mapping[str, Any], parameters: Mapping[str, Any], *,
+DiagnosisReport = Diagnosis  # the name before the Python API (issue 9)
+
+
+def diagnose(model: ModelView, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
              outcome: Mapping[str, Any] | None = None, seed: int = 0, repetitions: int = 20, confidence: float = 0.5,
-             draws: int = 16, growth: float = 1.5, time_budget_s: float = 1.0) -> DiagnosisReport:
-    """Diagnose a failed execution of ``parameters`` in ``context`` and propose a correction."""
+             draws: int = 16, growth: float = 1.5, max_rounds: int = MAX_ROUNDS) -> Diagnosis:
+    """Diagnose a failed execution of ``parameters`` in ``context`` and propose a correction.
+
+    The falsification search is bounded by counts (``max_rounds`` spreads of ``repetitions`` x
+    ``draws`` perturbations per parameter), never by a clock, so the same input and ``seed``
+    give the same diagnosis on any machine; ``Diagnosis.seconds`` reports the time taken.
+    """
+    if isinstance(max_rounds, bool) or not isinstance(max_rounds, int) or max_rounds < 1:
+        raise InputError(f"max_rounds must be a positive integer, got {max_rounds!r}", field="max_rounds")
     t0 = time.perf_counter()
     spec = model.spec
     ev = model.evaluate(context, parameters)
@@ -88,11 +105,11 @@ def diagnose(model: "ExecutionModel", context: Mapping[str, Any], parameters: Ma
         diagnoses = _by_violation(model, g.states[0], g.mode)
         method = "violation"
     else:
-        diagnoses = _by_falsification(model, ctx, vector, g.mode, rng, repetitions, confidence, draws, growth, t0 + time_budget_s)
+        diagnoses = _by_falsification(model, ctx, vector, g.mode, rng, repetitions, confidence, draws, growth, max_rounds)
         method = "falsification"
     correction = _correct(model, ctx, vector, g, mode, diagnoses, rng)
     text = _text(spec, method, mode, verdict, diagnoses, correction, outcome)
-    return DiagnosisReport(method, mode, tuple(diagnoses), correction, text, time.perf_counter() - t0)
+    return Diagnosis(method, mode, tuple(diagnoses), correction, text, time.perf_counter() - t0)
 
 
 def _drivers(spec: Any, relations: list[str]) -> tuple[str, ...]:
@@ -104,29 +121,30 @@ def _drivers(spec: Any, relations: list[str]) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _by_violation(model: "ExecutionModel", state: np.ndarray, mode: int) -> list[Diagnosis]:
+def _by_violation(model: ModelView, state: np.ndarray, mode: int) -> list[Cause]:
     spec = model.spec
     repairs = model.repairer().repairs(state, mode)
     out = []
     for rep in repairs:
-        lits = tuple({"relation": r, "value": json_value(v)} for r, v in rep)
         params = _drivers(spec, [r for r, _ in rep])
-        words = "; ".join(literal_text(spec, r, json_value(v)) for r, v in rep)
-        out.append(Diagnosis(lits, 1.0 / len(repairs), params[0] if params else None, params,
-                             f"should have held: {words}" + (f" (driven by {', '.join(params)})" if params else " (set by the context)")))
+        words = "; ".join(literal_text(spec, r, v) for r, v in rep)
+        out.append(Cause(rep, 1.0 / len(repairs), params[0] if params else None, params,
+                         f"should have held: {words}" + (f" (driven by {', '.join(params)})" if params else " (set by the context)")))
     return out
 
 
-def _by_falsification(model: "ExecutionModel", ctx: dict[str, np.ndarray], vector: np.ndarray, mode: int, rng: np.random.Generator,
-                      repetitions: int, confidence: float, draws: int, growth: float, deadline: float) -> list[Diagnosis]:
+def _by_falsification(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, mode: int, rng: np.random.Generator,
+                      repetitions: int, confidence: float, draws: int, growth: float, max_rounds: int) -> list[Cause]:
     spec = model.spec
     p = vector.size
     ranges = np.asarray([q.high - q.low for q in spec.parameters])
     spread = 0.005 * ranges
-    # found[r, j]: (violated (relation, value) literals, signed delta) of repetition r, parameter j, at the first failing spread
-    found: dict[tuple[int, int], tuple[tuple[tuple[str, str], ...], float]] = {}
+    # found[r, j]: (violated literals, signed delta) of repetition r, parameter j, at the first failing spread
+    found: dict[tuple[int, int], tuple[tuple[Condition, ...], float]] = {}
     checker = model.checker()
-    while (spread <= ranges).any() and len(found) < repetitions * p and time.perf_counter() < deadline:
+    for _ in range(max_rounds):
+        if not (spread <= ranges).any() or len(found) >= repetitions * p:
+            break
         noise = rng.standard_normal((repetitions, p, draws)) * spread[None, :, None]
         rows = np.repeat(vector[None, None, None, :], repetitions, axis=0).repeat(p, axis=1).repeat(draws, axis=2)
         idx = np.arange(p)
@@ -142,28 +160,28 @@ def _by_falsification(model: "ExecutionModel", ctx: dict[str, np.ndarray], vecto
             cand = np.flatnonzero(rejected[r, j])
             best = cand[np.argmin(np.abs(delta[r, j, cand]))]
             v = bv.verdict((r * p + j) * draws + best)
-            found[(int(r), int(j))] = (tuple((rel, want) for rel, want, _ in v.violated), float(delta[r, j, best]))
+            found[(int(r), int(j))] = (tuple(x.condition for x in v.violated), float(delta[r, j, best]))
         spread = spread * growth
-    counts: Counter[tuple[tuple[str, str], int, float]] = Counter()
+    counts: Counter[tuple[Condition, int, float]] = Counter()
     for (r, j), (literals, d) in found.items():
         for lit in literals:
             counts[(lit, j, float(np.sign(d)))] += 1
     out = []
-    for ((rel, asp), j, sign), n in counts.most_common():
+    for (lit, j, sign), n in counts.most_common():
         conf = n / repetitions
         if conf <= confidence:
             continue
-        value = json_value(asp)
+        rel, value = lit
         pname = spec.parameter_names[j]
         change = "increasing" if sign > 0 else "decreasing"
-        out.append(Diagnosis(({"relation": rel, "value": value},), conf, pname, (pname,),
+        out.append(Cause((lit,), conf, pname, (pname,),
                              f"{literal_text(spec, rel, value)} was close to failing: {change} {pname} breaks it "
                              f"(seen in {n} of {repetitions} repetitions)", sign))
     return out
 
 
-def _correct(model: "ExecutionModel", ctx: dict[str, np.ndarray], vector: np.ndarray, g: Any, mode: str,
-             diagnoses: list[Diagnosis], rng: np.random.Generator, n: int = 256) -> Correction | None:
+def _correct(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, g: Any, mode: str,
+             diagnoses: list[Cause], rng: np.random.Generator, n: int = 256) -> Correction | None:
     """Move the diagnosed parameters away from the failure; keep clingo-accepted, highest F."""
     spec = model.spec
     names = {p for d in diagnoses for p in d.parameters}
@@ -203,14 +221,14 @@ def _correct(model: "ExecutionModel", ctx: dict[str, np.ndarray], vector: np.nda
     return Correction({n_: float(v) for n_, v in zip(spec.parameter_names, row)}, float(mean[best]), float(std[best]), changed, True)
 
 
-def _text(spec: Any, method: str, mode: str, verdict: Any, diagnoses: list[Diagnosis], correction: Correction | None,
+def _text(spec: Any, method: str, mode: str, verdict: Any, diagnoses: list[Cause], correction: Correction | None,
           outcome: Mapping[str, Any] | None) -> str:
     lines = []
     if outcome and outcome.get("severity"):
         lines.append(f"Outcome: {outcome.get('severity')}.")
     if method == "violation":
         lines.append(f"The executed parameters violated {len(verdict.violated)} precondition(s) of mode {mode}: "
-                     + ", ".join(literal_key(r, e) for r, e, _ in verdict.violated) + ".")
+                     + ", ".join(v.key for v in verdict.violated) + ".")
         if len(diagnoses) > 1:
             lines.append(f"{len(diagnoses)} minimal repairs are consistent with the domain axioms:")
     elif diagnoses:

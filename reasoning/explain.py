@@ -5,19 +5,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from rules.asp import json_value
+from rules.vocabulary import Value, Violation
 from rules.words import literal_text
 
 from .counterfactual import Counterfactual, counterfactual
 from .feasible import margin_of
+from .grounding import ModelView
 from .sample import f_drivers, f_rejection_reason
-
-if TYPE_CHECKING:
-    from .model import ExecutionModel
 
 __all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity"]
 
@@ -34,8 +32,8 @@ def format_quantity(value: float, unit: str) -> str:
 @dataclass(frozen=True)
 class LiteralExplanation:
     relation: str
-    expected: bool | str
-    actual: bool | str
+    expected: Value
+    actual: Value
     holds: bool
     quantity: dict[str, Any]
     margin: float
@@ -70,7 +68,7 @@ class Explanation:
     accepted: bool
     mode: str
     literals: tuple[LiteralExplanation, ...]
-    violated: tuple[dict[str, Any], ...]
+    violated: tuple[Violation, ...]
     counterfactual: Counterfactual | None
     success_mean: float
     success_std: float
@@ -89,7 +87,7 @@ class Explanation:
             "mode": self.mode,
             "mode_quantity": self.mode_quantity,
             "literals": [l.to_json() for l in self.literals],
-            "violated": list(self.violated),
+            "violated": [{**v.to_json(), "atom": v.to_asp()} for v in self.violated],
             "counterfactual": self.counterfactual.to_json() if self.counterfactual else None,
             "counterfactual_note": (self.counterfactual.reason if self.counterfactual else ""),
             "success_mean": self.success_mean,
@@ -108,7 +106,7 @@ def _sentence(spec: Any, rel: Any, expected: bool | str, actual: bool | str, q: 
     return f"{observed} ({qty}); the model requires that {literal_text(spec, rel.name, expected)}"
 
 
-def success_check(model: "ExecutionModel", features: np.ndarray, tau: float) -> SuccessCheck:
+def success_check(model: ModelView, features: np.ndarray, tau: float) -> SuccessCheck:
     """F's mean, std and drivers at one feature vector (1, w), against tau."""
     sm, spec = model.success_model, model.spec
     mean, std = sm.predict(features)
@@ -116,7 +114,7 @@ def success_check(model: "ExecutionModel", features: np.ndarray, tau: float) -> 
     return SuccessCheck(float(mean[0]), float(std[0]), float(tau), drivers)
 
 
-def explain(model: "ExecutionModel", context: Mapping[str, Any], parameters: Mapping[str, Any], *,
+def explain(model: ModelView, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
             with_counterfactual: bool = True, tau: float = 0.5) -> Explanation:
     """Explain clingo's verdict on one (context, parameters) under ``model``, and F's beside it
     (``tau``: the success F must predict for ``guided`` to return these parameters)."""
@@ -129,15 +127,14 @@ def explain(model: "ExecutionModel", context: Mapping[str, Any], parameters: Map
     for lit in model.literals(mode):
         j = spec.relation_index(lit.relation)
         rel = spec.relations[j]
-        actual = json_value(verdict.observed[rel.name])  # the observed value as clingo's model has it
+        actual = verdict.observed[rel.name]  # the observed value as clingo's model has it
         holds = rel.name in satisfied
         q = float(g.quantities[0, j])
         margin = margin_of(rel, rel.code_of(lit.value), q)
         literals.append(LiteralExplanation(rel.name, lit.value, actual, holds,
                                            {"name": rel.quantity, "value": q, "unit": rel.unit}, margin,
                                            _sentence(spec, rel, lit.value, actual, q, holds, margin)))
-    violated = tuple({"relation": r, "expected": json_value(e), "actual": json_value(a), "atom": atom}
-                     for (r, e, a), atom in zip(verdict.violated, verdict.atoms))
+    violated = verdict.violated
     cf = counterfactual(model, g, vector, mode) if (with_counterfactual and not verdict.accepted) else None
     mq = None
     if spec.mode is not None and g.mode_quantity is not None:

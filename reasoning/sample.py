@@ -28,9 +28,11 @@ import numpy as np
 from rules.errors import InputError, SamplingError
 from rules.experiences import parse_context
 from rules.relations import environment, features, ground, ground_mode
+from rules.vocabulary import Violation
+
+from .grounding import ModelView
 
 if TYPE_CHECKING:
-    from .model import ExecutionModel
     from .success import SuccessModel
 
 __all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "candidate_centres", "proposal_spread",
@@ -73,10 +75,17 @@ class Rejection:
     id: int
     parameters: dict[str, float]
     reasons: tuple[str, ...]
-    violated: tuple[tuple[str, str, str], ...] = ()
+    violated: tuple[Violation, ...] = ()
     success_mean: float | None = None
     success_std: float | None = None
     f_drivers: tuple[tuple[str, float], ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        success = None if self.success_mean is None else {  # rejected by F: its mean, std and what would raise it
+            "mean": self.success_mean, "std": self.success_std,
+            "drivers": [{"parameter": n, "gradient_per_length_scale": g} for n, g in self.f_drivers]}
+        return {"id": self.id, "parameters": self.parameters, "reasons": list(self.reasons),
+                "violated": [v.to_json() for v in self.violated], "success": success}
 
 
 @dataclass(frozen=True)
@@ -114,7 +123,7 @@ class SampleResult:
                 for i, (row, m, s) in enumerate(zip(self.parameters.tolist(), mean.tolist(), std.tolist()))]
 
 
-def candidate_centres(model: "ExecutionModel", mode: int, constraint: np.ndarray | None, tau: float, k: int | None) -> np.ndarray:
+def candidate_centres(model: ModelView, mode: int, constraint: np.ndarray | None, tau: float, k: int | None) -> np.ndarray:
     """Indices of the training points Algorithm 2 may pick as x_hat: F > tau, preferably of the
     context's mode (points across a mode boundary follow the other mode's rules), and the k
     nearest to c in constraint space for a constrained action."""
@@ -166,7 +175,7 @@ class _Streams:
         return np.minimum((self.pick.random(size) * n).astype(np.intp), n - 1)
 
 
-def sample_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, count: int = 1, method: Method | None = None,
+def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: int = 1, method: Method | None = None,
                       tau: float = 0.5, verify: bool | None = None, seed: int | None = 0, k: int | None = None,
                       batch_size: int | None = None, max_rounds: int = 50, trace: bool = False, predict: bool = True,
                       group_size: int | None = None) -> SampleResult:
@@ -353,7 +362,7 @@ def _trace(sm: "SuccessModel", offset: int, rej: np.ndarray, x: np.ndarray, para
     for i in rej.tolist():
         reasons = [f"{n} below its lower bound" for n, b in zip(names, out_low[i]) if b]
         reasons += [f"{n} above its upper bound" for n, b in zip(names, out_high[i]) if b]
-        violated: tuple[tuple[str, str, str], ...] = ()
+        violated: tuple[Violation, ...] = ()
         m = s = None
         drivers: tuple[tuple[str, float], ...] = ()
         if not reasons and verdict is not None and not verdict.accepted[i]:

@@ -6,14 +6,17 @@ H < delta, with value r* = argmax_q P(S_j+ = P_q) (eq. 3).
 """
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from .errors import LearningError
 from .spec import ActionSpec
+from .vocabulary import Condition, value_to_asp
 
-__all__ = ["Literal", "RelationStatistics", "ModePreconditions", "learn_preconditions", "DEFAULT_ENTROPY_THRESHOLD"]
+__all__ = ["Literal", "RelationStatistics", "ModePreconditions", "learn_preconditions", "each_mode", "DEFAULT_ENTROPY_THRESHOLD"]
 
 DEFAULT_ENTROPY_THRESHOLD = 0.1
 
@@ -28,8 +31,17 @@ class Literal:
     entropy: float
     support: int
 
+    @property
+    def condition(self) -> Condition:
+        """The literal without its statistics."""
+        return Condition(self.relation, self.value)
+
     def asp_value(self) -> str:
-        return str(self.value).lower() if isinstance(self.value, bool) else self.value
+        return value_to_asp(self.value)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"relation": self.relation, "value": self.value, "probability": self.probability, "entropy": self.entropy,
+                "support": self.support}
 
 
 @dataclass(frozen=True)
@@ -54,6 +66,15 @@ class ModePreconditions:
     @property
     def learned(self) -> bool:
         return self.n_successes > 0
+
+
+def each_mode(spec: ActionSpec, preconditions: Mapping[str, ModePreconditions]) -> Iterator[ModePreconditions]:
+    """R_i for every mode of the spec, in the spec's order; a mode without an entry comes as
+    an empty, unlearned one (check ``.learned``). The one loop the ASP, PDDL, text and JSON
+    writers share."""
+    for mode in spec.modes:
+        mp = preconditions.get(mode)
+        yield mp if mp is not None else ModePreconditions(mode, 0, 0, (), ())
 
 
 def _entropy(p: np.ndarray) -> np.ndarray:
@@ -95,7 +116,7 @@ def learn_preconditions(spec: ActionSpec, states: np.ndarray, modes: np.ndarray,
         best = prob.argmax(axis=1)  # eq. (3)
         literals, stats = [], []
         for j, rel in enumerate(spec.relations):
-            dist = {str(rel.json_value(v)).lower(): float(prob[j, v]) for v in range(len(rel.values))}
+            dist = {value_to_asp(rel.json_value(v)): float(prob[j, v]) for v in range(len(rel.values))}
             stats.append(RelationStatistics(rel.name, dist, float(entropy[j])))
             if entropy[j] < entropy_threshold:
                 literals.append(Literal(rel.name, rel.json_value(int(best[j])), float(prob[j, best[j]]), float(entropy[j]), int(counts[j, best[j]])))

@@ -3,16 +3,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from .learn import Literal, ModePreconditions
+from .learn import Literal, ModePreconditions, each_mode
 from .spec import ActionSpec
+from .vocabulary import Value, literal_key, value_to_asp
 
 __all__ = ["literal_text", "describe_preconditions"]
 
 
-def literal_text(spec: ActionSpec, relation: str, value: bool | str) -> str:
+def literal_text(spec: ActionSpec, relation: str, value: Value) -> str:
     """The spec's sentence for ``relation = value``, or a generic one."""
     rel = spec.relations[spec.relation_index(relation)]
-    key = str(value).lower() if isinstance(value, bool) else value
+    key = value_to_asp(value)
     if key in rel.text:
         return rel.text[key]
     if isinstance(value, bool):
@@ -21,7 +22,7 @@ def literal_text(spec: ActionSpec, relation: str, value: bool | str) -> str:
 
 
 def _literal_line(spec: ActionSpec, lit: Literal, n: int) -> str:
-    sign = lit.relation if lit.value is True else (f"not {lit.relation}" if lit.value is False else f"{lit.relation} = {lit.value}")
+    sign = literal_key(lit.relation, lit.value).replace("=", " = ")
     return f"  - {sign:<22} {literal_text(spec, lit.relation, lit.value)} (P={lit.probability:.2f}, H={lit.entropy:.3f}, support {lit.support}/{n})"
 
 
@@ -29,12 +30,11 @@ def describe_preconditions(spec: ActionSpec, preconditions: Mapping[str, ModePre
     """A readable summary: per mode, the learned literals with probability, entropy and support."""
     head = f"Preconditions of {spec.name}" + (f" on {object_name}" if object_name else "")
     lines = [head + ":"]
-    for mode in spec.modes:
-        mp = preconditions.get(mode)
-        label = f"mode {mode}" if spec.mode else "single mode"
+    for mp in each_mode(spec, preconditions):
+        label = f"mode {mp.mode}" if spec.mode else "single mode"
         if spec.mode:
-            label += f" ({spec.mode.name} = {mode})"
-        if mp is None or not mp.learned:
+            label += f" ({spec.mode.name} = {mp.mode})"
+        if not mp.learned:
             lines.append(f"{label}: not learned (no successful experience)")
             continue
         lines.append(f"{label}: {len(mp.preconditions)} literals from {mp.n_successes} successes of {mp.n_experiences} experiences")

@@ -6,12 +6,14 @@ import json
 import math
 import re
 import sys
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
-from rules.errors import ModelFormatError
+from rules.learn import DEFAULT_ENTROPY_THRESHOLD
 
 from ..cli import CliError, json_argument
+
+if TYPE_CHECKING:
+    from reasoning.model import ExecutionModel
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -20,9 +22,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--action", required=True, help="action name (shipped or in $EXECPLAIN_ACTIONS_PATH)")
     p.add_argument("--object", default=None, help="learn only from experiences with this object")
     p.add_argument("--out", required=True, help="where to write MODEL.json")
-    p.add_argument("--entropy-threshold", type=float, default=0.1, help="delta of eq. (2) (default 0.1)")
+    p.add_argument("--entropy-threshold", type=float, default=DEFAULT_ENTROPY_THRESHOLD, help="delta of eq. (2) (default %(default)s)")
     p.add_argument("--noise", type=float, default=None,
                    help="fix F's noise term (variance added to the kernel diagonal); default: learned from the data")
+    p.add_argument("--seed", type=int, default=0, help="random_state of the GP fit: same experiences and seed, same model (default 0)")
     p.set_defaults(func=cmd_learn)
 
     p = sub.add_parser("rules", help="print a model's ASP program (facts + checker encoding)")
@@ -50,15 +53,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.set_defaults(func=cmd_check)
 
 
-def load_model(path: str) -> Any:
+def load_model(path: str) -> ExecutionModel:
     """Read MODEL.json into an ExecutionModel with one clear error on failure."""
     from reasoning.model import ExecutionModel
 
-    try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise ModelFormatError(f"{path}: invalid JSON at line {exc.lineno}: {exc.msg}") from None
-    return ExecutionModel.from_json(doc)
+    return ExecutionModel.load(path)
 
 
 def _finite(value: float, name: str) -> float:
@@ -79,16 +78,18 @@ def cmd_learn(args: argparse.Namespace) -> int:
     noise = None if args.noise is None else _finite(args.noise, "--noise")
     if noise is not None and noise <= 0:
         raise CliError("must be positive", field="--noise")
+    if not 0 <= args.seed < 2**32:
+        raise CliError("must be in [0, 2**32)", field="--seed")
     try:
         model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), noise=noise,
-                            metadata={"source_file": str(args.experiences)})
+                            metadata={"source_file": str(args.experiences)}, random_state=args.seed)
     except ExperienceError as exc:  # name the file's line, not the record's index
         m = re.match(r"experiences\[(\d+)\]\.?", exc.field or "")
         if m is None:
             raise
         rest = exc.field[m.end():]  # type: ignore[index]
         raise ExperienceError(exc.message, field=f"{args.experiences}:{numbered[int(m.group(1))][0]}" + (f": {rest}" if rest else "")) from None
-    Path(args.out).write_text(json.dumps(model.to_json(), indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    model.save(args.out)
     print(model.describe())
     print(f"model written to {args.out} ({model.success_model.X.shape[0]} experiences)")
     return 0
@@ -113,11 +114,9 @@ def cmd_sample(args: argparse.Namespace) -> int:
     if args.trace is not None:
         with open(args.trace, "w", encoding="utf-8") as fh:
             for r in result.rejections:
-                row = {"id": r.id, "parameters": r.parameters, "reasons": list(r.reasons),
-                       "violated": [{"relation": a, "expected": json_value(e), "actual": json_value(o)} for a, e, o in r.violated]}
-                if r.success_mean is not None:
-                    row["success"] = {"mean": r.success_mean, "std": r.success_std, "tau": result.tau,
-                                      "drivers": [{"parameter": n, "gradient_per_length_scale": g} for n, g in r.f_drivers]}
+                row = r.to_json()
+                if row["success"] is not None:
+                    row["success"]["tau"] = result.tau
                 fh.write(json.dumps(row) + "\n")
             fh.write(json.dumps({"summary": {"method": result.method, "candidates": result.candidates, "rejected": result.rejected,
                                              "by_literal": result.by_literal}}) + "\n")

@@ -7,9 +7,11 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, Field
 
 from .common import Context, Parameters, Strict
+from .explanations import DiagnosisPublic, DriverPublic, ExplanationPublic, Violation
 
 __all__ = ["SampleRequest", "SamplePublic", "RejectedPublic", "SampleSummary", "SampleResponse", "PredictRequest",
-           "PredictResponse", "ExplainRequest", "DiagnoseRequest", "Outcome", "StoredSample", "Violation"]
+           "PredictResponse", "ExplainRequest", "DiagnoseRequest", "Outcome", "StoredSample", "Violation", "SampleWhy",
+           "ExplanationPublic", "DiagnosisPublic"]
 
 MAX_SAMPLE_COUNT = 1000
 
@@ -27,19 +29,21 @@ class SampleRequest(Strict):
     include_rejected: bool = Field(False, description="list the rejected candidates in the response (they are stored either way)")
 
 
-class Violation(BaseModel):
-    relation: str
-    expected: bool | str
-    actual: bool | str
-
-
 class SamplePublic(BaseModel):
     id: int
     parameters: dict[str, float]
     mode: str
     success_mean: float | None
     success_std: float | None
-    explanation: dict[str, Any] | None = Field(description="why it was accepted (see POST /v1/models/{id}/explain)")
+    explanation: ExplanationPublic | None = Field(description="why it was accepted (see POST /v1/models/{id}/explain); null for R-")
+
+
+class RejectionSuccess(BaseModel):
+    """F at a candidate that F rejected (below tau, or outranked within its group)."""
+
+    mean: float
+    std: float
+    drivers: list[DriverPublic]
 
 
 class RejectedPublic(BaseModel):
@@ -47,6 +51,7 @@ class RejectedPublic(BaseModel):
     parameters: dict[str, float]
     reasons: list[str]
     violated: list[Violation]
+    success: RejectionSuccess | None = Field(description="F's mean, std and drivers when F rejected the candidate (null otherwise)")
 
 
 class SampleSummary(BaseModel):
@@ -122,4 +127,4 @@ class SampleWhy(BaseModel):
     accepted: bool
     status: Literal["accepted", "rejected"]
     reasons: list[str]
-    explanation: dict[str, Any]
+    explanation: ExplanationPublic

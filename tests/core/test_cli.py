@@ -64,7 +64,7 @@ def test_sample_trace_file_lists_rejections(drawer_file, tmp_path, capsys):
     assert summary["method"] == "guided"
     by_literal = [r for r in rows[:-1] if r["violated"]]
     assert by_literal and all(isinstance(v["expected"], bool) for r in by_literal for v in r["violated"])
-    by_f = [r for r in rows[:-1] if "success" in r]
+    by_f = [r for r in rows[:-1] if r["success"]]
     assert by_f and all(r["success"]["tau"] == 0.5 and r["success"]["drivers"] for r in by_f)
 
 

@@ -49,11 +49,19 @@ def test_same_seed_same_samples(drawer_model):
     assert [s.parameters for s in a] == [s.parameters for s in b] != [s.parameters for s in c]
 
 
-def test_batch_size_does_not_change_the_samples(drawer_model):
-    a = sample_parameters(drawer_model, drawer_context(), count=40, seed=3, batch_size=64)
-    b = sample_parameters(drawer_model, drawer_context(), count=40, seed=3, batch_size=64)
-    assert [s.parameters for s in a.samples] == [s.parameters for s in b.samples]
+@settings(max_examples=10, deadline=None)
+@given(small=st.integers(1, 80), large=st.integers(81, 2000), seed=st.integers(0, 2**31),
+       method=st.sampled_from(["guided", "r_plus", "r_minus"]))
+def test_batch_size_does_not_change_the_samples(drawer_model, small, large, seed, method):
+    a = sample_parameters(drawer_model, drawer_context(), count=40, seed=seed, method=method, batch_size=small, max_rounds=800, trace=True)
+    b = sample_parameters(drawer_model, drawer_context(), count=40, seed=seed, method=method, batch_size=large, trace=True)
+    assert a.parameters.tolist() == b.parameters.tolist()
     assert a.candidates == b.candidates and a.by_literal == b.by_literal
+    assert [(r.id, r.parameters, r.reasons, r.violated) for r in a.rejections] == [(r.id, r.parameters, r.reasons, r.violated) for r in b.rejections]
+    # F's traced mean and std come from BLAS products over differently sized subsets: equal to rounding
+    fa = np.array([(r.success_mean, r.success_std) for r in a.rejections if r.success_mean is not None])
+    fb = np.array([(r.success_mean, r.success_std) for r in b.rejections if r.success_mean is not None])
+    assert fa.shape == fb.shape and np.allclose(fa, fb, rtol=0, atol=1e-9)
 
 
 def test_samples_spread_instead_of_replaying_training_points(drawer_model):
