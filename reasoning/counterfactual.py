@@ -1,10 +1,12 @@
 """Counterfactual fixes: the smallest parameter change that makes every precondition of the mode
 hold, through the spec's relation-to-parameter causes, never touching constrained dimensions.
 
-Each literal's quantity is mapped to an interval set on its driving parameter (exact for the
-affine quantities of the shipped specs: the slope is measured by finite differences), the sets
-of one parameter are intersected with its bounds and the nearest point is taken with a safety
-margin. Every proposal is re-verified by clingo before it is returned.
+For each parameter that drives a violated literal, the sub-intervals of its bounds where all the
+literals it drives hold are searched (:func:`reasoning.feasible.holding_intervals`: a grid over
+the vectorised grounding, edges refined by bisection), so any expression works (``min``, ``abs``,
+products), not only monotone ones; the nearest point is taken with a safety margin. Relations
+driven by several parameters are settled in a few rounds, one parameter at a time. A proposal is
+returned only if clingo accepts it.
 """
 from __future__ import annotations
 
@@ -13,15 +15,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rules.relations import environment, quantities
-
-from .feasible import Intervals, default_margin, intersect, nearest_point, quantity_intervals
+from .feasible import Intervals, default_margin, holding_intervals, nearest_point, shrink
 from .verify import literal_key
 
 if TYPE_CHECKING:
     from .model import ExecutionModel, Grounding
 
-__all__ = ["Counterfactual", "counterfactual", "parameter_regions"]
+__all__ = ["Counterfactual", "counterfactual", "parameter_regions", "shrink"]
 
 
 @dataclass(frozen=True)
@@ -43,83 +43,97 @@ class Counterfactual:
                 "success_std": self.success_std, "changed": self.changed}
 
 
-def _slopes(model: "ExecutionModel", g: "Grounding", vector: np.ndarray) -> np.ndarray:
-    """dq/dp (k, p) by unit finite differences around ``vector`` (exact for affine quantities)."""
+def _context(model: "ExecutionModel", g: "Grounding") -> dict[str, np.ndarray]:
+    return {f.name: g.env[f.name] for f in model.spec.context}
+
+
+def _mode_literals(model: "ExecutionModel", mode: str) -> list[tuple[int, int]]:
+    """The mode's preconditions as (relation index, value code) pairs."""
     spec = model.spec
-    p = vector.size
-    rows = np.repeat(vector[None, :], p + 1, axis=0)
-    rows[1:] += np.eye(p)
-    env = environment(spec, {f.name: g.env[f.name] for f in spec.context}, rows)
-    q = quantities(spec, env)
-    return (q[1:] - q[:1]).T
+    out = []
+    for lit in model.literals(mode):
+        j = spec.relation_index(lit.relation)
+        out.append((j, spec.relations[j].code_of(lit.value)))
+    return out
+
+
+def _driven_by(model: "ExecutionModel", literals: list[tuple[int, int]], index: int) -> list[tuple[int, int]]:
+    name = model.spec.parameter_names[index]
+    return [(j, c) for j, c in literals if name in model.spec.relations[j].parameters]
 
 
 def parameter_regions(model: "ExecutionModel", g: "Grounding", vector: np.ndarray, mode: str,
                       only: set[str] | None = None) -> tuple[dict[int, Intervals], list[str], set[int]]:
-    """For each parameter, where all the mode's literals it drives hold, intersected with its
-    bounds (exact, no margin); the literal keys that no parameter drives and that are violated
-    now; and the parameters that drive a violated literal."""
+    """Where all the mode's literals a parameter drives hold (the others fixed at ``vector``),
+    within its bounds, exact to the bisection (no margin), for the parameters in ``only`` (default:
+    those driving a violated literal); the violated literal keys no allowed parameter drives; and
+    the parameters that drive a violated literal."""
     spec = model.spec
-    slopes = _slopes(model, g, vector)
-    q0 = g.quantities[0]
-    regions: dict[int, Intervals] = {}
-    impossible: list[str] = []
-    to_move: set[int] = set()
-    for lit in model.literals(mode):
-        j = spec.relation_index(lit.relation)
-        rel = spec.relations[j]
-        code = rel.code_of(lit.value)
-        drivers = [spec.parameter_names.index(d) for d in rel.parameters if only is None or d in only]
-        if int(g.states[0, j]) != code and not drivers:
-            impossible.append(literal_key(rel.name, ("false", "true")[code] if rel.is_boolean else rel.values[code]))
-            continue
-        if int(g.states[0, j]) != code:
-            to_move.update(drivers)
-        for pi in drivers:
-            a = slopes[j, pi]
-            if a == 0:
-                continue
-            q_regions = quantity_intervals(rel, code)
-            p_regions = []
-            for lo, hi in q_regions:  # q = q0 + a (p - p0)
-                plo, phi = vector[pi] + (lo - q0[j]) / a, vector[pi] + (hi - q0[j]) / a
-                p_regions.append((min(plo, phi), max(plo, phi)))
-            par = spec.parameters[pi]
-            base = regions.get(pi, [(par.low, par.high)])
-            regions[pi] = intersect(base, sorted(p_regions))
+    literals = _mode_literals(model, mode)
+    impossible, to_move = _violations(model, g, literals, only)
+    wanted = to_move if only is None else {spec.parameter_names.index(n) for n in only}
+    ctx = _context(model, g)
+    regions = {pi: holding_intervals(spec, ctx, vector, pi, _driven_by(model, literals, pi)) for pi in sorted(wanted)}
     return regions, impossible, to_move
 
 
-def shrink(intervals: Intervals, margin: float) -> Intervals:
-    """Keep a safety margin inside each interval: min(margin, a quarter of its width) per end,
-    so strict boundaries (p_x < min(B_x)) are never proposed and thin regions stay non-empty."""
-    out = []
-    for lo, hi in intervals:
-        m = min(margin, (hi - lo) / 4) if np.isfinite(hi - lo) else margin
-        out.append((lo + m if np.isfinite(lo) else lo, hi - m if np.isfinite(hi) else hi))
-    return out
+def _violations(model: "ExecutionModel", g: "Grounding", literals: list[tuple[int, int]],
+                only: set[str] | None) -> tuple[list[str], set[int]]:
+    """The violated literal keys no allowed parameter drives, and the parameters driving a violated literal."""
+    spec = model.spec
+    impossible: list[str] = []
+    to_move: set[int] = set()
+    for j, code in literals:
+        rel = spec.relations[j]
+        if int(g.states[0, j]) == code:
+            continue
+        drivers = [spec.parameter_names.index(d) for d in rel.parameters if only is None or d in only]
+        if not drivers:
+            impossible.append(literal_key(rel.name, json_value_name(rel, code)))
+        to_move.update(drivers)
+    return impossible, to_move
+
+
+def json_value_name(rel: Any, code: int) -> str:
+    """The ASP value name of a code (``true``/``false`` or the ordinal value)."""
+    return ("false", "true")[code] if rel.is_boolean else rel.values[code]
+
+
+MAX_ROUNDS = 4  # rounds of moving one parameter at a time (relations driven by several parameters)
 
 
 def counterfactual(model: "ExecutionModel", g: "Grounding", vector: np.ndarray, mode: str) -> Counterfactual:
-    """The smallest change of the free parameters making the mode's preconditions hold, verified."""
+    """The nearest change of the free parameters (per parameter, with a margin) making the mode's
+    preconditions hold; proposed only when clingo accepts it."""
     spec = model.spec
-    regions, impossible, to_move = parameter_regions(model, g, vector, mode)
+    literals = _mode_literals(model, mode)
+    impossible, _ = _violations(model, g, literals, None)
     if impossible:
         return Counterfactual(None, False, None, None, {}, tuple(impossible),
                               "no change of the parameters can satisfy " + ", ".join(impossible)
                               + ": it depends on the context only")
-    new = vector.copy()
-    for pi in sorted(to_move):  # parameters whose literals all hold stay as they are
-        ints = shrink(regions.get(pi, []), default_margin(spec.parameters[pi].unit))
-        point = nearest_point(ints, float(vector[pi]))
-        if point is None:
-            return Counterfactual(None, False, None, None, {}, (), f"no value of {spec.parameter_names[pi]} within its bounds satisfies every literal it drives")
-        new[pi] = point
-    ctx = {f.name: g.env[f.name] for f in spec.context}
+    ctx = _context(model, g)
+    new = np.asarray(vector, dtype=float).copy()
+    for _ in range(MAX_ROUNDS):
+        state = model.ground(ctx, new[None, :]).states[0]
+        broken = [(j, c) for j, c in literals if int(state[j]) != c]
+        if not broken:
+            break
+        movers = sorted({spec.parameter_names.index(d) for j, _ in broken for d in spec.relations[j].parameters})
+        for pi in movers:  # parameters whose literals all hold stay as they are
+            ints = shrink(holding_intervals(spec, ctx, new, pi, _driven_by(model, literals, pi)), default_margin(spec.parameters[pi].unit))
+            point = nearest_point(ints, float(vector[pi]))
+            if point is None:
+                return Counterfactual(None, False, None, None, {}, (),
+                                      f"no value of {spec.parameter_names[pi]} within its bounds satisfies every literal it drives")
+            new[pi] = point
     g2 = model.ground(ctx, new[None, :])
     verdict = model.checker().check_one(g2.states[0], g2.mode)
-    mean, std = model.success_model.predict(g2.features)
     changed = {n: float(new[i] - vector[i]) for i, n in enumerate(spec.parameter_names) if new[i] != vector[i]}
+    if not verdict.accepted:  # never propose what clingo rejects
+        moved = ", ".join(f"{k} = {new[spec.parameter_names.index(k)]:.4g}" for k in changed) or "no change"
+        return Counterfactual(None, False, None, None, {}, (),
+                              f"the nearest candidate found ({moved}) is rejected by clingo: " + ", ".join(verdict.reasons))
+    mean, std = model.success_model.predict(g2.features)
     params = {n: float(v) for n, v in zip(spec.parameter_names, new)}
-    reason = "" if verdict.accepted else "the proposal was rejected by clingo: " + ", ".join(verdict.reasons)
-    return Counterfactual(params, verdict.accepted, float(mean[0]), float(std[0]), changed, (), reason)
+    return Counterfactual(params, True, float(mean[0]), float(std[0]), changed, (), "")

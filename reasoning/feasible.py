@@ -1,21 +1,30 @@
-"""Where a literal holds, as intervals: on a relation's quantity, and mapped onto one parameter.
+"""Where literals hold, as intervals: on a relation's quantity, and on one driving parameter.
 
-Quantities of the shipped specs are affine in a single driving parameter, so "which values of dx
-make `not centered_x` hold" is a union of intervals computed exactly; counterfactuals and
-corrections use these sets and clingo then re-verifies every proposal.
+A quantity may be any expression the spec language allows (``min``, ``max``, ``abs``, products),
+so "which values of dy make ``inside_y`` and ``not centered_y`` hold" is found by search, not by
+assuming a slope: the vectorised grounding is evaluated on a fine grid over the parameter's
+bounds (one numpy pass), the edges of each run of grid points where every literal holds are
+refined by bisection (all edges at once), and the union of sub-intervals is returned.
+Counterfactuals and corrections choose points inside with a margin; clingo verifies each.
 """
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from rules.spec import Relation
+from rules.relations import environment, relation_codes
+from rules.spec import ActionSpec, Relation
 
-__all__ = ["Intervals", "quantity_intervals", "margin_of", "intersect", "nearest_point", "default_margin"]
+__all__ = ["Intervals", "quantity_intervals", "margin_of", "intersect", "nearest_point", "default_margin", "shrink",
+           "literals_hold", "holding_intervals", "GRID_POINTS", "BISECTION_STEPS"]
 
 Intervals = list[tuple[float, float]]
 INF = math.inf
+GRID_POINTS = 2049  # grid over a parameter's bounds: 0.4 mm spacing on the shipped 0.8 m ranges
+BISECTION_STEPS = 30  # edge refinement: spacing / 2**30
+LiteralCodes = Sequence[tuple[int, int]]  # (relation index, value code) pairs
 _UNIT_MARGIN = {"m": 0.01, "s": 0.05, "rad": 0.02}
 
 
@@ -71,3 +80,65 @@ def nearest_point(intervals: Intervals, x: float) -> float | None:
         if abs(p - x) < dist:
             best, dist = p, abs(p - x)
     return best
+
+
+def shrink(intervals: Intervals, margin: float) -> Intervals:
+    """Keep a safety margin inside each interval: min(margin, a quarter of its width) per end,
+    so strict boundaries (p_x < min(B_x)) are never proposed and thin regions stay non-empty."""
+    out = []
+    for lo, hi in intervals:
+        m = min(margin, (hi - lo) / 4) if np.isfinite(hi - lo) else margin
+        out.append((lo + m if np.isfinite(lo) else lo, hi - m if np.isfinite(hi) else hi))
+    return out
+
+
+def literals_hold(spec: ActionSpec, context: Mapping[str, np.ndarray], rows: np.ndarray, literals: LiteralCodes) -> np.ndarray:
+    """(n,) bool: whether every literal holds at each parameter row (n, p), one vectorised grounding."""
+    n = rows.shape[0]
+    ok = np.ones(n, dtype=bool)
+    if not literals:
+        return ok
+    env = environment(spec, context, rows)
+    with np.errstate(all="ignore"):  # sqrt of a negative quantity is NaN: the literal fails there
+        for j, code in literals:
+            rel = spec.relations[j]
+            q = np.broadcast_to(np.asarray(rel.expr(env), dtype=float), (n,))
+            ok &= np.asarray(relation_codes(rel, q)) == code
+    return ok
+
+
+def holding_intervals(spec: ActionSpec, context: Mapping[str, np.ndarray], vector: np.ndarray, index: int, literals: LiteralCodes, *,
+                      points: int = GRID_POINTS, steps: int = BISECTION_STEPS) -> Intervals:
+    """The sub-intervals of parameter ``index``'s bounds where every literal holds, the other
+    parameters fixed at ``vector``: grid search, then bisection of each edge to ``steps`` halvings.
+
+    Regions narrower than the grid spacing may be missed; every end returned is on the side
+    where the literals hold."""
+    par = spec.parameters[index]
+    grid = np.linspace(par.low, par.high, points)
+    rows = np.repeat(np.asarray(vector, dtype=float)[None, :], points, axis=0)
+    rows[:, index] = grid
+    ok = literals_hold(spec, context, rows, literals)
+    if ok.all():
+        return [(par.low, par.high)]
+    if not ok.any():
+        return []
+    step = np.diff(ok.astype(np.int8))
+    starts = np.flatnonzero(step == 1) + 1  # first good point of a run (after a bad one)
+    ends = np.flatnonzero(step == -1)  # last good point of a run (before a bad one)
+    # bisect every interior edge at once: ``good`` keeps the side where the literals hold
+    good = np.concatenate([grid[starts], grid[ends]])
+    bad = np.concatenate([grid[starts - 1], grid[ends + 1]])
+    probe = np.repeat(np.asarray(vector, dtype=float)[None, :], good.size, axis=0)
+    for _ in range(steps):
+        mid = (good + bad) / 2
+        probe[:, index] = mid
+        holds = literals_hold(spec, context, probe, literals)
+        good, bad = np.where(holds, mid, good), np.where(holds, bad, mid)
+    lo_edges = list(good[:starts.size])
+    hi_edges = list(good[starts.size:])
+    if ok[0]:
+        lo_edges.insert(0, par.low)
+    if ok[-1]:
+        hi_edges.append(par.high)
+    return [(float(lo), float(hi)) for lo, hi in zip(lo_edges, hi_edges)]

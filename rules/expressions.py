@@ -7,14 +7,15 @@ allowed) and evaluated on numpy arrays, one numpy operation per syntax node over
 from __future__ import annotations
 
 import ast
+import functools
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .errors import SpecError
 
-__all__ = ["Expression", "compile_expression"]
+__all__ = ["Expression", "compile_expression", "FUNCTIONS", "OPERATORS"]
 
 _BINOPS: dict[type, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
     ast.Add: np.add,
@@ -23,13 +24,21 @@ _BINOPS: dict[type, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
     ast.Div: np.divide,
     ast.Pow: np.power,
 }
-_FUNCS: dict[str, Callable[..., np.ndarray]] = {
-    "abs": np.abs,
-    "sqrt": np.sqrt,
-    "min": np.minimum,
-    "max": np.maximum,
-    "hypot": np.hypot,
+
+def _fold(op: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> Callable[..., np.ndarray]:
+    return lambda *args: functools.reduce(op, args)
+
+
+# name -> (function, least and most arguments); min/max take two or more (folded pairwise)
+_FUNCS: dict[str, tuple[Callable[..., np.ndarray], int, int]] = {
+    "abs": (np.abs, 1, 1),
+    "sqrt": (np.sqrt, 1, 1),
+    "min": (_fold(np.minimum), 2, 99),
+    "max": (_fold(np.maximum), 2, 99),
+    "hypot": (np.hypot, 2, 2),
 }
+FUNCTIONS: tuple[str, ...] = tuple(_FUNCS)
+OPERATORS: tuple[str, ...] = ("+", "-", "*", "/", "**", "unary -", "name[i]")
 
 Env = Mapping[str, np.ndarray]
 _Eval = Callable[[Env], np.ndarray]
@@ -42,6 +51,7 @@ class Expression:
     source: str
     names: frozenset[str]
     _fn: _Eval
+    subscripts: frozenset[tuple[str, int]] = field(default=frozenset())  # (name, index) pairs read as name[index]
 
     def __call__(self, env: Env) -> np.ndarray:
         """Evaluate on an environment of arrays (scalars shaped (n,), vectors (n, d))."""
@@ -55,11 +65,12 @@ def compile_expression(source: str, where: str) -> Expression:
     except SyntaxError as exc:
         raise SpecError(f"cannot parse expression {source!r}: {exc.msg}", field=where) from None
     names: set[str] = set()
-    fn = _compile(tree.body, names, source, where)
-    return Expression(source, frozenset(names), fn)
+    subscripts: set[tuple[str, int]] = set()
+    fn = _compile(tree.body, names, subscripts, source, where)
+    return Expression(source, frozenset(names), fn, frozenset(subscripts))
 
 
-def _compile(node: ast.AST, names: set[str], source: str, where: str) -> _Eval:
+def _compile(node: ast.AST, names: set[str], subs: set[tuple[str, int]], source: str, where: str) -> _Eval:
     if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
         value = float(node.value)
         return lambda env: value  # type: ignore[return-value]
@@ -69,22 +80,29 @@ def _compile(node: ast.AST, names: set[str], source: str, where: str) -> _Eval:
         return lambda env: env[name]
     if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name):
         index = node.slice
-        if not (isinstance(index, ast.Constant) and isinstance(index.value, int)):
-            raise SpecError(f"only integer subscripts are allowed in {source!r}", field=where)
+        if not (isinstance(index, ast.Constant) and isinstance(index.value, int) and not isinstance(index.value, bool)
+                and index.value >= 0):
+            raise SpecError(f"only non-negative integer subscripts are allowed in {source!r}", field=where)
         name, i = node.value.id, int(index.value)
         names.add(name)
+        subs.add((name, i))
         return lambda env: env[name][..., i]
     if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
         op = _BINOPS[type(node.op)]
-        left, right = _compile(node.left, names, source, where), _compile(node.right, names, source, where)
+        left, right = _compile(node.left, names, subs, source, where), _compile(node.right, names, subs, source, where)
         return lambda env: op(left(env), right(env))
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-        inner = _compile(node.operand, names, source, where)
+        inner = _compile(node.operand, names, subs, source, where)
         if isinstance(node.op, ast.USub):
             return lambda env: np.negative(inner(env))
         return inner
     if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCS and not node.keywords:
-        func = _FUNCS[node.func.id]
-        args = [_compile(a, names, source, where) for a in node.args]
+        func, least, most = _FUNCS[node.func.id]
+        if not least <= len(node.args) <= most:
+            count = f"{least}" if least == most else f"at least {least}"
+            raise SpecError(f"{node.func.id}() takes {count} argument(s), got {len(node.args)} in {source!r}", field=where)
+        args = [_compile(a, names, subs, source, where) for a in node.args]
         return lambda env: func(*(a(env) for a in args))
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+        raise SpecError(f"unknown function {node.func.id!r} in {source!r}; allowed: {', '.join(FUNCTIONS)}", field=where)
     raise SpecError(f"unsupported syntax {ast.dump(node)[:40]}... in {source!r}", field=where)
