@@ -245,7 +245,7 @@ class ExecutionModel:
 
 def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], object_name: str | None = None, *,
                 entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD, noise: float = DEFAULT_NOISE, ard: bool = True,
-                metadata: Mapping[str, Any] | None = None) -> ExecutionModel:
+                metadata: Mapping[str, Any] | None = None, random_state: int = 0) -> ExecutionModel:
     """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y)."""
     data = parse_experiences(spec, experiences, object_name=object_name)
     if len(data) == 0 and object_name is not None and len(experiences):
@@ -255,6 +255,6 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
     modes = ground_mode(spec, env)
     pre = learn_preconditions(spec, states, modes, data.success, entropy_threshold)
     X = features(spec, env)
-    success = fit_success_model(X, data.success.astype(float), noise=noise, ard=ard)
+    success = fit_success_model(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state)
     return ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes,
                           metadata=metadata)

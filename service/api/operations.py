@@ -27,22 +27,30 @@ def action_public(spec: Any, origin: str) -> dict[str, Any]:
             "modes": list(spec.modes), "spec": spec.to_dict()}
 
 
-def register_action(services: Services, doc: Mapping[str, Any]) -> dict[str, Any]:
-    from rules.spec import spec_from_dict
+def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool = False, name: str | None = None) -> tuple[dict[str, Any], bool]:
+    """Store a declared spec (``replace``: a new definition of a registered or user action);
+    returns the action as shown and whether it was created. Models keep the spec they embed."""
+    from rules.spec import action_origin, spec_from_dict
 
     spec = spec_from_dict(doc)
-    if services.specs.shipped(spec.name) is not None:
+    if name is not None and spec.name != name:
+        raise InputError(f"the spec is named {spec.name!r} but the path names {name!r}", field="name")
+    if action_origin(spec.name) == "shipped":
         raise Conflict(f"action {spec.name!r} is shipped with execplain and cannot be redefined", field="name")
     from sqlalchemy.exc import IntegrityError
 
     try:
         with services.db.write() as session:
-            if crud.get_action(session, spec.name) is not None:
-                raise Conflict(f"action {spec.name!r} is already registered", field="name")
-            crud.add_action(session, spec.name, spec.to_dict())
+            existing = crud.get_action(session, spec.name)
+            if existing is not None and not replace:
+                raise Conflict(f"action {spec.name!r} is already registered; PUT /v1/actions/{spec.name} replaces its definition", field="name")
+            if existing is not None:
+                crud.replace_action(session, spec.name, spec.to_dict())
+            else:
+                crud.add_action(session, spec.name, spec.to_dict())
     except IntegrityError:
         raise Conflict(f"action {spec.name!r} is already registered", field="name") from None
-    return action_public(spec, "registered")
+    return action_public(spec, "registered"), existing is None
 
 
 def validate_experiences(services: Services, records: Sequence[Mapping[str, Any]]) -> None:
@@ -78,8 +86,10 @@ def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
             "experience_ids": list(row.experience_ids) if with_ids else None, "metadata": doc.get("metadata") or {}}
 
 
-def learn(services: Services, action: str, object_name: str | None, entropy_threshold: float) -> ModelRow:
-    """Learn a new model version from every stored experience of (action, object)."""
+def learn(services: Services, action: str, object_name: str | None, entropy_threshold: float, *,
+          noise: float | None = None, seed: int | None = None) -> ModelRow:
+    """Learn a new model version from every stored experience of (action, object); ``noise`` and
+    ``seed`` (the GP fit's random state) reach the learner only when given (the CLI's settings)."""
     from reasoning.model import learn_model
     from rules.errors import LearningError
 
@@ -89,7 +99,12 @@ def learn(services: Services, action: str, object_name: str | None, entropy_thre
     if not ids:
         what = f"action {action!r}" + (f" and object {object_name!r}" if object_name else "")
         raise LearningError(f"no stored experiences of {what}; POST /v1/experiences first", field="action")
-    model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold,
+    settings: dict[str, Any] = {}
+    if noise is not None:
+        settings["noise"] = noise
+    if seed is not None:
+        settings["random_state"] = seed
+    model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold, **settings,
                         metadata={"source": "api", "experience_count": len(ids)})
     return crud.add_model(services.db, action, object_name, model.to_json(), ids)
 

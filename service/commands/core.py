@@ -21,7 +21,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--object", default=None, help="learn only from experiences with this object")
     p.add_argument("--out", required=True, help="where to write MODEL.json")
     p.add_argument("--entropy-threshold", type=float, default=0.1, help="delta of eq. (2) (default 0.1)")
-    p.add_argument("--noise", type=float, default=None, help="GP noise term added to the kernel diagonal (default 0.02)")
+    p.add_argument("--noise", type=float, default=None, help="GP noise term added to the kernel diagonal (default: the library's)")
+    p.add_argument("--seed", type=int, default=None, help="random state of the GP fit's optimiser restarts (default 0)")
     p.set_defaults(func=cmd_learn)
 
     p = sub.add_parser("rules", help="print a model's ASP program (facts + checker encoding)")
@@ -65,7 +66,6 @@ def _finite(value: float, name: str) -> float:
 
 def cmd_learn(args: argparse.Namespace) -> int:
     from reasoning.model import learn_model
-    from reasoning.success import DEFAULT_NOISE
     from rules.errors import ExperienceError
     from rules.experiences import read_jsonl_lines
     from rules.spec import load_action
@@ -73,11 +73,15 @@ def cmd_learn(args: argparse.Namespace) -> int:
     spec = load_action(args.action)
     numbered = read_jsonl_lines(args.experiences)
     records = [rec for _, rec in numbered]
-    noise = DEFAULT_NOISE if args.noise is None else _finite(args.noise, "--noise")
-    if noise <= 0:
-        raise CliError("must be positive", field="--noise")
+    settings: dict[str, Any] = {}  # only what was given: the library keeps its own defaults
+    if args.noise is not None:
+        if _finite(args.noise, "--noise") <= 0:
+            raise CliError("must be positive", field="--noise")
+        settings["noise"] = args.noise
+    if args.seed is not None:
+        settings["random_state"] = args.seed
     try:
-        model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), noise=noise,
+        model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), **settings,
                             metadata={"source_file": str(args.experiences)})
     except ExperienceError as exc:  # name the file's line, not the record's index
         m = re.match(r"experiences\[(\d+)\]\.?", exc.field or "")

@@ -12,7 +12,8 @@ class ActionPublic(BaseModel):
     name: str
     kind: Literal["free", "constrained"]
     description: str
-    origin: Literal["shipped", "registered"]
+    origin: Literal["shipped", "user", "registered"] = Field(
+        description="shipped with execplain, a user's file in $EXECPLAIN_ACTIONS_PATH, or registered through the API")
     parameters: list[str]
     context: dict[str, int] = Field(description="context field -> number of values")
     modes: list[str]

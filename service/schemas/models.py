@@ -14,7 +14,10 @@ __all__ = ["ModelCreate", "PreconditionPublic", "ModePublic", "ModelPublic", "Mo
 class ModelCreate(Strict):
     action: str
     object: str | None = Field(None, description="learn only from experiences of this object (default: all)")
-    entropy_threshold: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False)] = 0.1
+    entropy_threshold: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False, description="delta of eq. (2)")] = 0.1
+    noise: Annotated[float | None, Field(gt=0.0, le=10.0, allow_inf_nan=False,
+                                         description="GP noise added to the kernel diagonal (default: the library's)")] = None
+    seed: Annotated[int | None, Field(ge=0, le=2**32 - 1, description="random state of the GP fit (default 0)")] = None
 
 
 class PreconditionPublic(BaseModel):

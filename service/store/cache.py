@@ -1,6 +1,7 @@
 """In-memory caches: loaded ExecutionModels by id (LRU) and parsed action specs by name.
 
-Model versions and registered specs are immutable, so entries never go stale.
+Model versions are immutable, so model entries never go stale; a registered spec may be
+replaced, so its entry is checked against the stored document.
 """
 from __future__ import annotations
 
@@ -56,39 +57,61 @@ class ModelCache:
 
 
 class SpecResolver:
-    """Action specs: the shipped ones (and $EXECPLAIN_ACTIONS_PATH) first, then those registered
-    through the API."""
+    """Action specs: the shipped ones first, then those registered through the API, then the
+    user's own from ``$EXECPLAIN_ACTIONS_PATH`` (which a registered definition replaces).
+
+    A registered definition can be replaced at run time, by this worker or another, so its row
+    is read on each lookup (a primary-key read) and the parsed spec is reused while the row's
+    document is unchanged."""
 
     def __init__(self, db: Database) -> None:
         self.db = db
-        self._registered: dict[str, ActionSpec] = {}
+        self._registered: dict[str, tuple[dict[str, Any], ActionSpec]] = {}
         self._lock = threading.Lock()
 
     def shipped(self, name: str) -> "ActionSpec | None":
-        from rules.spec import list_actions, load_action
+        """The spec shipped in ``rules/specs`` (not shadowed by a user's file), else None."""
+        from rules.spec import action_origin, load_action
 
-        return load_action(name) if name in list_actions() else None
+        return load_action(name) if action_origin(name) == "shipped" else None
+
+    def origin(self, name: str) -> str | None:
+        """"shipped", "registered" (through the API), "user" ($EXECPLAIN_ACTIONS_PATH) or None."""
+        from rules.spec import action_origin
+
+        found = action_origin(name)
+        if found == "shipped":
+            return found
+        with self.db.session() as session:
+            if crud.get_action(session, name) is not None:
+                return "registered"
+        return found
 
     def get(self, name: Any, field: str = "action") -> "ActionSpec":
         if not isinstance(name, str):
             raise UnknownActionError(f"expected an action name, got {name!r}", field=field)
-        spec = self.shipped(name)
-        if spec is not None:
-            return spec
-        with self._lock:
-            if name in self._registered:
-                return self._registered[name]
+        from rules.spec import action_origin, load_action
+
+        found = action_origin(name)
+        if found == "shipped":
+            return load_action(name)
         with self.db.session() as session:
             row = crud.get_action(session, name)
         if row is None:
+            if found == "user":
+                return load_action(name)
             from rules.spec import list_actions
 
             raise UnknownActionError(f"unknown action {name!r}; known: {', '.join(self.names(list_actions()))}", field=field)
+        with self._lock:
+            hit = self._registered.get(name)
+        if hit is not None and hit[0] == row.spec:
+            return hit[1]
         from rules.spec import spec_from_dict
 
         spec = spec_from_dict(row.spec)
         with self._lock:
-            self._registered[name] = spec
+            self._registered[name] = (row.spec, spec)
         return spec
 
     def names(self, shipped: list[str] | None = None) -> list[str]:

@@ -12,7 +12,7 @@ from .db import Database
 from .tables import ActionRow, ExperienceRow, JobRow, ModelRow, SampleRow, utcnow
 
 __all__ = [
-    "add_experiences", "list_experiences", "experience_records", "add_action", "get_action", "list_action_rows",
+    "add_experiences", "list_experiences", "experience_records", "add_action", "replace_action", "get_action", "list_action_rows",
     "add_model", "get_model", "list_models", "add_samples", "get_sample", "add_job", "get_job", "update_job",
     "count_rows",
 ]
@@ -60,6 +60,16 @@ def experience_records(session: Session, action: str, object_name: str | None) -
 def add_action(session: Session, name: str, spec: Mapping[str, Any]) -> ActionRow:
     row = ActionRow(name=name, spec=dict(spec))
     session.add(row)
+    session.flush()
+    return row
+
+
+def replace_action(session: Session, name: str, spec: Mapping[str, Any]) -> ActionRow:
+    """Store a new definition of a registered action (models keep the spec they embed)."""
+    row = session.get(ActionRow, name)
+    if row is None:
+        return add_action(session, name, spec)
+    row.spec = dict(spec)
     session.flush()
     return row
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, Path
+from fastapi import APIRouter, Body, Path, Response
 
 from ...schemas import ActionPublic, ActionsPublic
 from ...schemas.common import ERRORS, ErrorResponse
@@ -20,8 +20,7 @@ def list_actions(services: ServicesDep) -> Any:
     """All actions: shipped specs first, then registered ones."""
     out = []
     for name in services.specs.names():
-        spec = services.specs.get(name)
-        out.append(ops.action_public(spec, "shipped" if services.specs.shipped(name) is not None else "registered"))
+        out.append(ops.action_public(services.specs.get(name), services.specs.origin(name)))
     return {"actions": out}
 
 
@@ -34,12 +33,25 @@ def get_action(name: ActionName, services: ServicesDep) -> Any:
         spec = services.specs.get(name, field="name")
     except UnknownActionError as exc:
         raise ops.NotFound(exc.message, field="name") from None
-    return ops.action_public(spec, "shipped" if services.specs.shipped(name) is not None else "registered")
+    return ops.action_public(spec, services.specs.origin(name))
 
 
 @router.post("", response_model=ActionPublic, status_code=201, dependencies=[WriteAccess],
              responses={**ERRORS, 409: {"model": ErrorResponse, "description": "name taken"}})
 def register_action(services: ServicesDep,
                     spec: Annotated[dict[str, Any], Body(description="an action spec (schema execplain.action/1), as in rules/specs/*.json")]) -> Any:
-    """Register a declared action spec; its name must be new."""
-    return ops.register_action(services, spec)
+    """Register a declared action spec; its name must not be shipped or registered (a user's file
+    in $EXECPLAIN_ACTIONS_PATH is replaced by it)."""
+    return ops.register_action(services, spec)[0]
+
+
+@router.put("/{name}", response_model=ActionPublic, dependencies=[WriteAccess],
+            responses={**ERRORS, 201: {"model": ActionPublic, "description": "registered (the name was new)"},
+                       409: {"model": ErrorResponse, "description": "a shipped action"}})
+def replace_action(name: ActionName, services: ServicesDep, response: Response,
+                   spec: Annotated[dict[str, Any], Body(description="the new definition (schema execplain.action/1) named as in the path")]) -> Any:
+    """Define or replace a user action's spec; models learned before keep the spec they were learned with."""
+    public, created = ops.register_action(services, spec, replace=True, name=name)
+    if created:
+        response.status_code = 201
+    return public

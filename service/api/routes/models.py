@@ -21,7 +21,8 @@ ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
              responses={**ERRORS, 409: {"model": ErrorResponse, "description": "learning impossible (no experiences, a mode without successes)"}})
 def learn_model(body: ModelCreate, services: ServicesDep) -> Any:
     """Learn a new model version from the stored experiences of the action (and object)."""
-    return ops.model_public(ops.learn(services, body.action, body.object, body.entropy_threshold), with_ids=True)
+    return ops.model_public(ops.learn(services, body.action, body.object, body.entropy_threshold, noise=body.noise, seed=body.seed),
+                            with_ids=True)
 
 
 @router.get("", response_model=ModelsPublic, responses=ERRORS)
