@@ -22,7 +22,6 @@ from .spec_keys import RELATION_OPERATORS, check_entry, entry_type_error, sugges
 __all__ = ["validate_spec", "definition_order"]
 
 _ASP_NAME = re.compile(r"^[a-z][a-zA-Z0-9_]*$")
-_PROBE_ROWS = 2
 
 
 def _asp_name(value: Any, where: str) -> str:
@@ -71,7 +70,7 @@ def definition_order(exprs: Mapping[str, Expression]) -> list[str]:
             cycle = path[path.index(name):] + [name]
             raise SpecError(f"cycle {' -> '.join(cycle)}", field="definitions")
         state[name] = 1
-        for dep in exprs[name].names:
+        for dep in sorted(exprs[name].names):  # sorted: the same cycle is reported whatever the hash seed
             if dep in exprs:
                 visit(dep, path + [name])
         state[name] = 2
@@ -90,10 +89,12 @@ class _Scope:
         self.params = frozenset(p.name for p in parameters)
         self.depends: dict[str, frozenset[str]] = {n: frozenset([n]) for n in self.sizes}
         self.probe: dict[str, np.ndarray] = {}
-        for c in context:  # positive values: no sqrt/log warnings while probing shapes
-            self.probe[c.name] = np.full((_PROBE_ROWS,) if c.size == 1 else (_PROBE_ROWS, c.size), 0.5)
+        # a row count unlike any vector size, so numpy cannot broadcast a vector against a column
+        self.rows = max([c.size for c in context] + [1]) + 2
+        for c in context:  # positive values: no sqrt warnings while probing shapes
+            self.probe[c.name] = np.full((self.rows,) if c.size == 1 else (self.rows, c.size), 0.5)
         for p in parameters:
-            self.probe[p.name] = np.full(_PROBE_ROWS, 0.25)
+            self.probe[p.name] = np.full(self.rows, 0.25)
 
     def compile(self, src: Any, where: str, scalar: bool = True) -> Expression:
         """Compile ``src``, check its names and indices, and its shape by evaluating it once."""
@@ -118,11 +119,12 @@ class _Scope:
         try:
             with np.errstate(all="ignore"):
                 value = np.asarray(expr(self.probe))
-        except (ValueError, TypeError) as exc:  # numpy broadcasting: vectors of different sizes
-            raise SpecError(f"cannot evaluate {expr.source!r}: {exc}", field=where) from None
-        if value.ndim == 0 or value.shape == (_PROBE_ROWS,):
+        except (ValueError, TypeError):  # numpy broadcasting: vectors of different sizes, or a vector with a number per row
+            raise SpecError(f"cannot evaluate {expr.source!r}: it combines vectors of different sizes, or a vector with a number "
+                            "per experience (index the vector: name[i])", field=where) from None
+        if value.ndim == 0 or value.shape == (self.rows,):
             return 1
-        if value.ndim == 2 and value.shape[0] == _PROBE_ROWS:
+        if value.ndim == 2 and value.shape[0] == self.rows:
             return int(value.shape[1])
         raise SpecError(f"cannot evaluate {expr.source!r} to one number or vector per experience", field=where)
 

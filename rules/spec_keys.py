@@ -45,7 +45,7 @@ SPEC_KEYS: dict[str, dict[str, Key]] = {
         "description": Key("string", default='""', doc="what the action does, for people"),
         "context": Key("list", True, doc="the context fields the robot observes (entries below)"),
         "parameters": Key("list", True, doc="the action parameters x (entries below), at least one"),
-        "definitions": Key("object", default="{}", doc="named expressions usable by later expressions, in any order"),
+        "definitions": Key("object", default="{}", doc="name -> expression, usable by every other expression; any order (resolved by name, cycles are errors)"),
         "features": Key("list", True, doc="the GP input g(E): each parameter once, plus constraint features"),
         "relations": Key("list", True, doc="the relation vocabulary r(E), at least one (entries below)"),
         "axioms": Key("list", default="[]", doc="domain axioms over literals (entries below)"),
