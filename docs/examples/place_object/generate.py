@@ -1,7 +1,7 @@
 """Experiences of place_object from a teacher rule, as JSONL (an example of bringing your own data).
 
 Each experience draws a target region (half-widths 5-10 cm) and offsets (dx, dy) uniformly within
-the spec's bounds, adds placement noise (3 mm), and labels it with this example's teacher: the
+the spec's bounds, adds placement noise (2 mm), and labels it with this example's teacher: the
 placement succeeds when the object's footprint (2.5 cm radius) lies inside the region; it is a
 severe failure when the object lands more than 5 cm outside (it falls off the table).
 
@@ -16,7 +16,7 @@ import sys
 import numpy as np
 
 FOOTPRINT_M = 0.025
-NOISE_M = 0.003
+NOISE_M = 0.002
 DRAW_M = 0.10  # offsets drawn within +-10 cm (the spec allows +-15 cm)
 
 
