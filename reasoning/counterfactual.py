@@ -114,8 +114,8 @@ def counterfactual(model: "ExecutionModel", g: "Grounding", vector: np.ndarray, 
                               + ": it depends on the context only")
     ctx = _context(model, g)
     new = np.asarray(vector, dtype=float).copy()
-    for _ in range(MAX_ROUNDS):
-        state = model.ground(ctx, new[None, :]).states[0]
+    for round_ in range(MAX_ROUNDS):
+        state = g.states[0] if round_ == 0 else model.ground(ctx, new[None, :]).states[0]
         broken = [(j, c) for j, c in literals if int(state[j]) != c]
         if not broken:
             break

@@ -18,12 +18,13 @@ from rules.relations import environment, relation_codes
 from rules.spec import ActionSpec, Relation
 
 __all__ = ["Intervals", "quantity_intervals", "margin_of", "intersect", "nearest_point", "default_margin", "shrink",
-           "literals_hold", "holding_intervals", "GRID_POINTS", "BISECTION_STEPS"]
+           "literals_hold", "holding_intervals", "GRID_POINTS", "REFINE_POINTS", "REFINE_ROUNDS"]
 
 Intervals = list[tuple[float, float]]
 INF = math.inf
 GRID_POINTS = 2049  # grid over a parameter's bounds: 0.4 mm spacing on the shipped 0.8 m ranges
-BISECTION_STEPS = 30  # edge refinement: spacing / 2**30
+REFINE_POINTS = 32  # edge refinement: each round splits every edge's bracket in 32 (five bisection steps at once)
+REFINE_ROUNDS = 3  # 32**3 = 32768: edges to spacing / 32768 (12 nm on 0.8 m) in three vectorised groundings
 LiteralCodes = Sequence[tuple[int, int]]  # (relation index, value code) pairs
 _UNIT_MARGIN = {"m": 0.01, "s": 0.05, "rad": 0.02}
 
@@ -108,9 +109,10 @@ def literals_hold(spec: ActionSpec, context: Mapping[str, np.ndarray], rows: np.
 
 
 def holding_intervals(spec: ActionSpec, context: Mapping[str, np.ndarray], vector: np.ndarray, index: int, literals: LiteralCodes, *,
-                      points: int = GRID_POINTS, steps: int = BISECTION_STEPS) -> Intervals:
+                      points: int = GRID_POINTS, rounds: int = REFINE_ROUNDS) -> Intervals:
     """The sub-intervals of parameter ``index``'s bounds where every literal holds, the other
-    parameters fixed at ``vector``: grid search, then bisection of each edge to ``steps`` halvings.
+    parameters fixed at ``vector``: grid search, then each edge's bracket refined by ``rounds``
+    of 32-way section (bisection, five halvings per grounding).
 
     Regions narrower than the grid spacing may be missed; every end returned is on the side
     where the literals hold."""
@@ -126,15 +128,20 @@ def holding_intervals(spec: ActionSpec, context: Mapping[str, np.ndarray], vecto
     step = np.diff(ok.astype(np.int8))
     starts = np.flatnonzero(step == 1) + 1  # first good point of a run (after a bad one)
     ends = np.flatnonzero(step == -1)  # last good point of a run (before a bad one)
-    # bisect every interior edge at once: ``good`` keeps the side where the literals hold
+    # refine every interior edge at once: ``good`` keeps the side where the literals hold
     good = np.concatenate([grid[starts], grid[ends]])
     bad = np.concatenate([grid[starts - 1], grid[ends + 1]])
-    probe = np.repeat(np.asarray(vector, dtype=float)[None, :], good.size, axis=0)
-    for _ in range(steps):
-        mid = (good + bad) / 2
-        probe[:, index] = mid
-        holds = literals_hold(spec, context, probe, literals)
-        good, bad = np.where(holds, mid, good), np.where(holds, bad, mid)
+    frac = np.linspace(0.0, 1.0, REFINE_POINTS + 1)  # 0: the good end, 1: the bad end
+    probe = np.repeat(np.asarray(vector, dtype=float)[None, :], good.size * (REFINE_POINTS - 1), axis=0)
+    rows_of = np.arange(good.size)
+    for _ in range(rounds):
+        pts = good[:, None] + (bad - good)[:, None] * frac[None, :]  # (edges, REFINE_POINTS + 1)
+        probe[:, index] = pts[:, 1:-1].ravel()
+        holds = np.ones(pts.shape, dtype=bool)
+        holds[:, -1] = False
+        holds[:, 1:-1] = literals_hold(spec, context, probe, literals).reshape(good.size, REFINE_POINTS - 1)
+        first_bad = np.argmax(~holds, axis=1)  # the first failing point seen from the good end
+        good, bad = pts[rows_of, first_bad - 1], pts[rows_of, first_bad]
     lo_edges = list(good[:starts.size])
     hi_edges = list(good[starts.size:])
     if ok[0]:

@@ -113,3 +113,18 @@ def test_a_closed_pipe_ends_the_cli_quietly_with_status_0(place_model):
     proc.stdout.close()  # the reader is gone before anything is written (as `| head` after its lines)
     err = proc.stderr.read()
     assert proc.wait(timeout=120) == 0 and err == b""
+
+
+def test_learn_settings_reach_the_fit(tmp_path, monkeypatch):
+    from reasoning.model import learn_model
+    from rules.spec import load_action
+
+    monkeypatch.setenv("EXECPLAIN_ACTIONS_PATH", str(EXAMPLE))
+    data = _run_generator(tmp_path / "p.jsonl", n=60, seed=2)
+    out = tmp_path / "m.json"
+    assert main(["learn", str(data), "--action", "place_object", "--out", str(out), "--noise", "0.05", "--seed", "9",
+                 "--entropy-threshold", "0.2"]) == 0
+    records = [json.loads(line) for line in data.read_text().splitlines()]
+    same = learn_model(load_action("place_object"), records, entropy_threshold=0.2, noise=0.05, random_state=9)
+    assert json.loads(out.read_text())["success_model"] == json.loads(json.dumps(same.success_model.to_json()))
+    assert main(["learn", str(data), "--action", "place_object", "--out", str(out), "--noise", "0"]) == 2
