@@ -15,11 +15,14 @@ def precondition_matrix(spec: ActionSpec, literals) -> tuple[np.ndarray, np.ndar
 
 
 def oracle_accepts(spec: ActionSpec, literals, states: np.ndarray) -> np.ndarray:
-    """True where every literal of the mode holds in the (n, k) grounded states."""
+    """True where every literal of the mode holds in the (n, k) grounded states and the state is
+    consistent with the spec's axioms (the checker rejects inconsistent states)."""
     idx, codes = precondition_matrix(spec, literals)
-    if idx.size == 0:
-        return np.ones(states.shape[0], dtype=bool)
-    return (states[:, idx] == codes[None, :]).all(axis=1)
+    ok = np.ones(states.shape[0], dtype=bool) if idx.size == 0 else (states[:, idx] == codes[None, :]).all(axis=1)
+    for axiom in spec.axioms:
+        count = sum((states[:, j] == c).astype(int) for j, c in axiom.literals)
+        ok &= (count <= 1) if axiom.kind == "at_most_one" else (count >= 1)
+    return ok
 
 
 def oracle_violations(spec: ActionSpec, literals, state: np.ndarray) -> set[str]:
