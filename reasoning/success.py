@@ -3,8 +3,10 @@
 Hyperparameters (C and the length scales alpha of eq. 5) are optimised by scikit-learn's
 GaussianProcessRegressor; prediction runs in numpy on the cached Cholesky factor, so a loaded
 model predicts without importing scikit-learn and without refitting anything. A noise term
-``noise`` (added to the kernel diagonal, sklearn's ``alpha``) keeps the GP from interpolating the
-0/1 labels exactly: without it std_GP at training points is ~1e-5 and Algorithm 2 never explores.
+``noise`` (added to the kernel diagonal) keeps the GP from interpolating the 0/1 labels exactly:
+without it std_GP at training points is ~1e-5 and Algorithm 2 never explores. By default the
+noise is learned with the other hyperparameters (a WhiteKernel, bounded by NOISE_BOUNDS, by
+marginal likelihood); a given ``noise`` is used as a fixed constant instead.
 """
 from __future__ import annotations
 
@@ -16,9 +18,14 @@ from scipy.linalg import cho_solve, cholesky, solve_triangular
 
 from rules.errors import ModelFormatError
 
-__all__ = ["SuccessModel", "fit_success_model", "DEFAULT_NOISE"]
+__all__ = ["SuccessModel", "fit_success_model", "DEFAULT_NOISE", "NOISE_BOUNDS"]
 
-DEFAULT_NOISE = 0.02
+DEFAULT_NOISE: float | None = None  # None: learn the noise term from the data
+# Bounds of the learned noise variance: a repeatable teacher's 0/1 labels drive the optimum to the
+# lower bound (1e-4 keeps std_GP at good training points near 0.01, so Algorithm 2 still explores);
+# 0.25 is the largest variance of a 0/1 label.
+NOISE_BOUNDS = (1e-4, 0.25)
+SCREEN_BLOCK = 512  # candidate rows per block in ``screen`` (block x n float32 stays in cache)
 
 
 @dataclass(frozen=True)
@@ -31,23 +38,39 @@ class SuccessModel:
     length_scale: np.ndarray
     noise: float
     log_marginal_likelihood: float
+    noise_learned: bool = False
     train_mean: np.ndarray = field(init=False, repr=False, compare=False)
     train_std: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        K = self._kernel(self.X, self.X)
+        # centred, length-scaled training inputs as [-2 z, 1, |z|^2]: one matrix product with
+        # [a, |a|^2, 1] gives squared distances (float64 for F, float32 for screening)
+        centre = self.X.mean(axis=0)
+        Z = (self.X - centre) / self.length_scale
+        aug = np.ascontiguousarray(np.concatenate([-2.0 * Z, np.ones((Z.shape[0], 1)), (Z * Z).sum(1)[:, None]], axis=1).T)
+        object.__setattr__(self, "_rows", (centre, 1.0 / self.length_scale, aug))
+        object.__setattr__(self, "_rows32", tuple(v.astype(np.float32) for v in (centre, 1.0 / self.length_scale, aug)))
+        K = self._kernel(self.X)
         K[np.diag_indices_from(K)] += self.noise
         L = cholesky(K, lower=True)
         object.__setattr__(self, "_L", L)
         object.__setattr__(self, "_alpha", cho_solve((L, True), self.y))
+        object.__setattr__(self, "_calpha32", (self.constant * self._alpha).astype(np.float32))  # type: ignore[attr-defined]
         mean, std = self.predict(self.X, clip=False)
         object.__setattr__(self, "train_mean", mean)  # F at every training point (Alg. 2, `sample`)
         object.__setattr__(self, "train_std", std)  # std_GP(x_hat), computed once per model
 
-    def _kernel(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        a, b = A / self.length_scale, B / self.length_scale
-        sq = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * a @ b.T
-        return self.constant * np.exp(-0.5 * np.maximum(sq, 0.0))
+    def _kernel(self, Xs: np.ndarray, single: bool = False) -> np.ndarray:
+        """k(Xs, X) (m, n): C exp(-|(x - X_i) / l|^2 / 2), in float32 with ``single``."""
+        centre, inv_ls, aug = self._rows32 if single else self._rows  # type: ignore[attr-defined]
+        a = (np.asarray(Xs, dtype=aug.dtype) - centre) * inv_ls
+        sq = np.concatenate([a, (a * a).sum(1)[:, None], np.ones((a.shape[0], 1), aug.dtype)], axis=1) @ aug
+        np.maximum(sq, 0.0, out=sq)
+        sq *= -0.5
+        np.exp(sq, out=sq)
+        if not single:
+            sq *= self.constant
+        return sq
 
     def predict(self, Xs: np.ndarray, *, clip: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Posterior mean (eq. 6) and standard deviation (sqrt of diag eq. 7) at Xs (m, w).
@@ -56,7 +79,7 @@ class SuccessModel:
         on 0/1 labels overshoots slightly near dense successes); ``clip=False`` gives eq. (6) as is.
         """
         Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
-        Ks = self._kernel(Xs, self.X)
+        Ks = self._kernel(Xs)
         mean = Ks @ self._alpha  # type: ignore[attr-defined]
         if clip:
             mean = np.clip(mean, 0.0, 1.0)
@@ -66,7 +89,32 @@ class SuccessModel:
 
     def predict_mean(self, Xs: np.ndarray) -> np.ndarray:
         """Posterior mean only (no triangular solve): cheap for large batches."""
-        return self._kernel(np.atleast_2d(np.asarray(Xs, dtype=float)), self.X) @ self._alpha  # type: ignore[attr-defined]
+        Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
+        out = np.empty(Xs.shape[0])
+        for s in range(0, Xs.shape[0], SCREEN_BLOCK):  # blocks that stay in cache
+            out[s:s + SCREEN_BLOCK] = self._kernel(Xs[s:s + SCREEN_BLOCK]) @ self._alpha  # type: ignore[attr-defined]
+        return out
+
+    def screen(self, Xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For ranking many candidates cheaply: the posterior mean in float32 (about 1e-5 from the
+        exact value) and an upper bound of the posterior std from the most similar training point
+        alone, sqrt(C - k_max^2 / (C + noise)) (conditioning on more points only lowers it)."""
+        Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
+        m = Xs.shape[0]
+        mean, kmax = np.empty(m), np.empty(m)
+        for s in range(0, m, SCREEN_BLOCK):  # blocks that stay in cache
+            k = self._kernel(Xs[s:s + SCREEN_BLOCK], single=True)  # without C
+            kmax[s:s + SCREEN_BLOCK] = k.max(axis=1)
+            mean[s:s + SCREEN_BLOCK] = k @ self._calpha32  # type: ignore[attr-defined]
+        kmax *= self.constant
+        std_ub = np.sqrt(np.maximum(self.constant - kmax * kmax / (self.constant + self.noise), 0.0))
+        return mean, std_ub
+
+    def mean_gradient(self, Xs: np.ndarray) -> np.ndarray:
+        """d mean / d x at Xs (m, w): sum_i alpha_i k(x, X_i) (X_i - x) / l^2 (which way F rises)."""
+        Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
+        Ka = self._kernel(Xs) * self._alpha[None, :]  # type: ignore[attr-defined]
+        return (Ka @ self.X - Ka.sum(1)[:, None] * Xs) / self.length_scale[None, :] ** 2
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -74,6 +122,7 @@ class SuccessModel:
             "constant": float(self.constant),
             "length_scale": [float(v) for v in self.length_scale],
             "noise": float(self.noise),
+            "noise_learned": bool(self.noise_learned),
             "log_marginal_likelihood": float(self.log_marginal_likelihood),
             "X": self.X.tolist(),
             "y": self.y.tolist(),
@@ -86,7 +135,8 @@ class SuccessModel:
             X = np.asarray(d["X"], dtype=float)
             y = np.asarray(d["y"], dtype=float)
             ls = np.asarray(d["length_scale"], dtype=float)
-            model = cls(X, y, float(d["constant"]), ls, float(d["noise"]), float(d.get("log_marginal_likelihood", float("nan"))))
+            model = cls(X, y, float(d["constant"]), ls, float(d["noise"]), float(d.get("log_marginal_likelihood", float("nan"))),
+                        bool(d.get("noise_learned", False)))
         except (KeyError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
             raise ModelFormatError(f"invalid success_model: {exc}", field="success_model") from None
         if X.ndim != 2 or y.shape != (X.shape[0],) or ls.shape != (X.shape[1],) or not np.isfinite(X).all():
@@ -97,35 +147,42 @@ class SuccessModel:
         return model
 
 
-def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float = DEFAULT_NOISE, ard: bool = True,
+def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEFAULT_NOISE, ard: bool = True,
                       random_state: int = 0, min_length_scale: float = 0.05, restarts: int | None = None) -> SuccessModel:
-    """Optimise C and the RBF length scales on (X, y) with scikit-learn and cache the factors.
+    """Optimise C, the RBF length scales and (``noise=None``) the noise on (X, y) with scikit-learn.
 
     ``ard`` gives one length scale per feature (eq. 5 with a vector alpha), which suits mixed
     units such as metres and seconds; ``ard=False`` is the paper's scalar alpha. Inputs are
     standardised for the fit and length scales are bounded below by ``min_length_scale``
     feature standard deviations, so that sharp 0/1 data cannot collapse F into spikes at the
-    training points; the returned length scales are in the features' own units. ``restarts``
-    (default 2 up to 500 points, else 0) reruns the optimiser from seeded random starts.
+    training points; the returned length scales are in the features' own units. The noise
+    variance is learned within NOISE_BOUNDS unless ``noise`` fixes it. ``restarts`` (default 2
+    up to 500 points, else 0) reruns the optimiser from starts drawn with ``random_state``.
     """
     from sklearn.gaussian_process import GaussianProcessRegressor
-    from sklearn.gaussian_process.kernels import RBF, ConstantKernel
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
+    if noise is not None and not (np.isfinite(noise) and noise > 0):
+        raise ValueError(f"fit_success_model: noise must be a positive finite number or None (learned), got {noise!r}")
     X = np.asarray(X, dtype=float)
     y = np.asarray(y, dtype=float)
     scale = X.std(axis=0)
     scale = np.where(scale > 0, scale, 1.0)
     Z = X / scale
     init = np.ones(X.shape[1]) if ard else 1.0
-    kernel = ConstantKernel(1.0, (1e-2, 1e2)) * RBF(length_scale=init, length_scale_bounds=(min_length_scale, 1e3))
+    kernel: Any = ConstantKernel(1.0, (1e-2, 1e2)) * RBF(length_scale=init, length_scale_bounds=(min_length_scale, 1e3))
+    if noise is None:
+        kernel = kernel + WhiteKernel(1e-2, NOISE_BOUNDS)
     n_restarts = (2 if X.shape[0] <= 500 else 0) if restarts is None else restarts
-    gpr = GaussianProcessRegressor(kernel=kernel, alpha=noise, normalize_y=False, n_restarts_optimizer=n_restarts,
-                                   random_state=random_state, copy_X_train=False)
+    gpr = GaussianProcessRegressor(kernel=kernel, alpha=1e-10 if noise is None else noise, normalize_y=False,
+                                   n_restarts_optimizer=n_restarts, random_state=random_state, copy_X_train=False)
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # bound warnings for degenerate dimensions (e.g. constant rel_y)
         gpr.fit(Z, y)
     k = gpr.kernel_
-    ls = np.broadcast_to(np.atleast_1d(k.k2.length_scale).astype(float), (X.shape[1],)) * scale
-    return SuccessModel(X, y, float(k.k1.constant_value), ls, float(noise), float(gpr.log_marginal_likelihood_value_))
+    signal = k.k1 if noise is None else k
+    level = float(k.k2.noise_level) if noise is None else float(noise)
+    ls = np.broadcast_to(np.atleast_1d(signal.k2.length_scale).astype(float), (X.shape[1],)) * scale
+    return SuccessModel(X, y, float(signal.k1.constant_value), ls, level, float(gpr.log_marginal_likelihood_value_), noise is None)
