@@ -38,6 +38,8 @@ _FUNCS: dict[str, tuple[Callable[..., np.ndarray], int, int]] = {
     "hypot": (np.hypot, 2, 2),
 }
 FUNCTIONS: tuple[str, ...] = tuple(_FUNCS)
+MAX_DEPTH = 64  # syntax-tree depth of one expression
+MAX_SOURCE = 4000  # characters of one expression
 OPERATORS: tuple[str, ...] = ("+", "-", "*", "/", "**", "unary -", "name[i]")
 
 Env = Mapping[str, np.ndarray]
@@ -60,17 +62,24 @@ class Expression:
 
 def compile_expression(source: str, where: str) -> Expression:
     """Parse ``source``; ``where`` names the spec field for error messages."""
+    if len(source) > MAX_SOURCE:
+        raise SpecError(f"expression longer than {MAX_SOURCE} characters", field=where)
     try:
         tree = ast.parse(source, mode="eval")
     except SyntaxError as exc:
-        raise SpecError(f"cannot parse expression {source!r}: {exc.msg}", field=where) from None
+        raise SpecError(f"cannot parse expression {source[:60]!r}: {exc.msg}", field=where) from None
+    except (RecursionError, MemoryError):
+        raise SpecError(f"expression nested deeper than {MAX_DEPTH} levels", field=where) from None
     names: set[str] = set()
     subscripts: set[tuple[str, int]] = set()
     fn = _compile(tree.body, names, subscripts, source, where)
     return Expression(source, frozenset(names), fn, frozenset(subscripts))
 
 
-def _compile(node: ast.AST, names: set[str], subs: set[tuple[str, int]], source: str, where: str) -> _Eval:
+def _compile(node: ast.AST, names: set[str], subs: set[tuple[str, int]], source: str, where: str, depth: int = 0) -> _Eval:
+    if depth > MAX_DEPTH:  # evaluation recurses once per level: keep it far from Python's limit
+        raise SpecError(f"expression nested deeper than {MAX_DEPTH} levels", field=where)
+    depth += 1
     if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
         value = float(node.value)
         return lambda env: value  # type: ignore[return-value]
@@ -89,10 +98,10 @@ def _compile(node: ast.AST, names: set[str], subs: set[tuple[str, int]], source:
         return lambda env: env[name][..., i]
     if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
         op = _BINOPS[type(node.op)]
-        left, right = _compile(node.left, names, subs, source, where), _compile(node.right, names, subs, source, where)
+        left, right = _compile(node.left, names, subs, source, where, depth), _compile(node.right, names, subs, source, where, depth)
         return lambda env: op(left(env), right(env))
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-        inner = _compile(node.operand, names, subs, source, where)
+        inner = _compile(node.operand, names, subs, source, where, depth)
         if isinstance(node.op, ast.USub):
             return lambda env: np.negative(inner(env))
         return inner
@@ -101,7 +110,7 @@ def _compile(node: ast.AST, names: set[str], subs: set[tuple[str, int]], source:
         if not least <= len(node.args) <= most:
             count = f"{least}" if least == most else f"at least {least}"
             raise SpecError(f"{node.func.id}() takes {count} argument(s), got {len(node.args)} in {source!r}", field=where)
-        args = [_compile(a, names, subs, source, where) for a in node.args]
+        args = [_compile(a, names, subs, source, where, depth) for a in node.args]
         return lambda env: func(*(a(env) for a in args))
     if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
         raise SpecError(f"unknown function {node.func.id!r} in {source!r}; allowed: {', '.join(FUNCTIONS)}", field=where)

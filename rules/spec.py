@@ -213,7 +213,12 @@ def _load_file(path: str) -> ActionSpec:
         raw = json.loads(Path(path).read_text())
     except json.JSONDecodeError as exc:
         raise SpecError(f"{path}: invalid JSON at line {exc.lineno}: {exc.msg}") from None
-    return spec_from_dict(raw)
+    except UnicodeDecodeError:
+        raise SpecError(f"{path}: not UTF-8 text") from None
+    try:
+        return spec_from_dict(raw)
+    except SpecError as exc:  # name the file as well as the entry
+        raise SpecError(exc.message, field=f"{path}: {exc.field}" if exc.field else path) from None
 
 
 def action_origin(name: str) -> Literal["user", "shipped"] | None:

@@ -22,6 +22,7 @@ from .spec_keys import RELATION_OPERATORS, check_entry, entry_type_error, sugges
 __all__ = ["validate_spec", "definition_order"]
 
 _ASP_NAME = re.compile(r"^[a-z][a-zA-Z0-9_]*$")
+MAX_CONTEXT_SIZE = 1024  # numbers in one context vector
 
 
 def _asp_name(value: Any, where: str) -> str:
@@ -90,7 +91,8 @@ class _Scope:
         self.depends: dict[str, frozenset[str]] = {n: frozenset([n]) for n in self.sizes}
         self.probe: dict[str, np.ndarray] = {}
         # a row count unlike any vector size, so numpy cannot broadcast a vector against a column
-        self.rows = max([c.size for c in context] + [1]) + 2
+        sizes = {c.size for c in context}
+        self.rows = next(n for n in range(2, len(sizes) + 3) if n not in sizes)
         for c in context:  # positive values: no sqrt warnings while probing shapes
             self.probe[c.name] = np.full((self.rows,) if c.size == 1 else (self.rows, c.size), 0.5)
         for p in parameters:
@@ -119,6 +121,8 @@ class _Scope:
         try:
             with np.errstate(all="ignore"):
                 value = np.asarray(expr(self.probe))
+        except RecursionError:
+            raise SpecError(f"cannot evaluate {expr.source[:60]!r}: nested too deeply", field=where) from None
         except (ValueError, TypeError):  # numpy broadcasting: vectors of different sizes, or a vector with a number per row
             raise SpecError(f"cannot evaluate {expr.source!r}: it combines vectors of different sizes, or a vector with a number "
                             "per experience (index the vector: name[i])", field=where) from None
@@ -146,8 +150,8 @@ def _context(raw: Any) -> list[ContextField]:
         w = f"context[{i}]"
         c = check_entry(c, "context", w)
         size = c.get("size", 1)
-        if size < 1:
-            raise SpecError("size must be a positive integer", field=f"{w}.size")
+        if not 1 <= size <= MAX_CONTEXT_SIZE:
+            raise SpecError(f"size must be an integer from 1 to {MAX_CONTEXT_SIZE}", field=f"{w}.size")
         out.append(ContextField(_asp_name(c["name"], f"{w}.name"), size, c.get("unit", ""), c.get("description", "")))
     return out
 

@@ -53,7 +53,7 @@ SPEC_KEYS: dict[str, dict[str, Key]] = {
     },
     "context": {
         "name": Key("name", True, doc="field name, used in expressions"),
-        "size": Key("integer", default="1", doc="how many numbers (1: a number, use it bare; k: a vector, index it name[0] .. name[k-1])"),
+        "size": Key("integer", default="1", doc="how many numbers, at most 1024 (1: a number, use it bare; k: a vector, index it name[0] .. name[k-1])"),
         "unit": Key("string", default='""', doc="unit, e.g. m"),
         "description": Key("string", default='""', doc="meaning, for people"),
     },
@@ -129,7 +129,12 @@ def _type_ok(value: Any, type_name: str) -> bool:
         case "integer":
             return isinstance(value, int) and not isinstance(value, bool)
         case "number":
-            return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                return False
+            try:
+                return math.isfinite(float(value))
+            except OverflowError:  # an integer beyond float range
+                return False
         case "numbers" | "names" | "literals" | "list":
             return isinstance(value, list)
         case "object":

@@ -146,3 +146,26 @@ def test_reference_page_documents_exactly_the_validators_keys_types_and_defaults
     for fn in FUNCTIONS:
         assert f"`{fn}`" in page
     assert "docs/spec.md" in (ROOT / "README.md").read_text()
+
+
+def test_a_bad_user_spec_file_is_one_cli_line_naming_file_and_entry(tmp_path, monkeypatch, capsys):
+    from service.cli import main
+
+    doc = place_doc()
+    doc["definitions"]["cx"] = "(region_min[2] + region_max[0]) / 2"  # the out-of-range index
+    (tmp_path / "place_object.json").write_text(json.dumps(doc))
+    (tmp_path / "e.jsonl").write_text("")
+    monkeypatch.setenv("EXECPLAIN_ACTIONS_PATH", str(tmp_path))
+    assert main(["learn", str(tmp_path / "e.jsonl"), "--action", "place_object", "--out", str(tmp_path / "m.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "place_object.json: definitions.cx: index 2 out of range" in err
+
+
+@pytest.mark.parametrize("expr", ["+".join(["dx"] * 3000), "(" * 300 + "dx" + ")" * 300, "-" * 200 + "dx", "2 ** 5000 * dx"])
+def test_pathological_expressions_are_spec_errors(expr):
+    doc = place_doc()
+    doc["relations"][0]["expr"] = expr
+    try:
+        spec_from_dict(doc)
+    except SpecError as exc:
+        assert str(exc).startswith("relations[0].expr")
