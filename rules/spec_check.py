@@ -236,6 +236,7 @@ def _relation(r: Any, i: int, scope: _Scope) -> Relation:
     rname = _asp_name(r["name"], f"{w}.name")
     expr = scope.compile(r["expr"], f"{w}.expr")
     cuts: tuple[float, ...]
+    values: tuple[str, ...]
     if "op" in r or "threshold" in r:
         if "cuts" in r or "values" in r:
             raise SpecError("a relation has op and threshold (boolean), or cuts and values (ordinal), not both", field=w)
@@ -305,7 +306,7 @@ def _axioms(raw: Any, relations: list[Relation]) -> list[Axiom]:
                 parsed.append((names.index(lit[0]), rel.code_of(lit[1])))
             except SpecError as exc:
                 raise SpecError(exc.message, field=lw) from None
-        out.append(Axiom(akind, tuple(parsed)))
+        out.append(Axiom("at_most_one" if akind == "at_most_one" else "at_least_one", tuple(parsed)))
     return out
 
 

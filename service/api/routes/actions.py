@@ -20,7 +20,7 @@ def list_actions(services: ServicesDep) -> Any:
     """All actions: shipped specs first, then registered ones."""
     out = []
     for name in services.specs.names():
-        out.append(ops.action_public(services.specs.get(name), services.specs.origin(name)))
+        out.append(ops.action_public(services.specs.get(name), services.specs.origin(name) or "registered"))
     return {"actions": out}
 
 
@@ -33,7 +33,7 @@ def get_action(name: ActionName, services: ServicesDep) -> Any:
         spec = services.specs.get(name, field="name")
     except UnknownActionError as exc:
         raise ops.NotFound(exc.message, field="name") from None
-    return ops.action_public(spec, services.specs.origin(name))
+    return ops.action_public(spec, services.specs.origin(name) or "registered")
 
 
 @router.post("", response_model=ActionPublic, status_code=201, dependencies=[WriteAccess],
