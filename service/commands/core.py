@@ -6,7 +6,7 @@ import json
 import math
 import re
 import sys
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from rules.learn import DEFAULT_ENTROPY_THRESHOLD
 
@@ -75,13 +75,15 @@ def cmd_learn(args: argparse.Namespace) -> int:
     spec = load_action(args.action)
     numbered = read_jsonl_lines(args.experiences)
     records = [rec for _, rec in numbered]
-    noise = None if args.noise is None else _finite(args.noise, "--noise")
-    if noise is not None and noise <= 0:
-        raise CliError("must be positive", field="--noise")
+    settings: dict[str, Any] = {}  # only what was given: the library keeps its own defaults
+    if args.noise is not None:
+        if _finite(args.noise, "--noise") <= 0:
+            raise CliError("must be positive", field="--noise")
+        settings["noise"] = args.noise
     if not 0 <= args.seed < 2**32:
         raise CliError("must be in [0, 2**32)", field="--seed")
     try:
-        model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), noise=noise,
+        model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), **settings,
                             metadata={"source_file": str(args.experiences)}, random_state=args.seed)
     except ExperienceError as exc:  # name the file's line, not the record's index
         m = re.match(r"experiences\[(\d+)\]\.?", exc.field or "")

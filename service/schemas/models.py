@@ -16,7 +16,10 @@ __all__ = ["ModelCreate", "PreconditionPublic", "ModePublic", "ModelPublic", "Mo
 class ModelCreate(Strict):
     action: str
     object: str | None = Field(None, description="learn only from experiences of this object (default: all)")
-    entropy_threshold: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False)] = DEFAULT_ENTROPY_THRESHOLD
+    entropy_threshold: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False, description="delta of eq. (2)")] = DEFAULT_ENTROPY_THRESHOLD
+    noise: Annotated[float | None, Field(gt=0.0, le=10.0, allow_inf_nan=False,
+                                         description="fix F's noise term (default: learned from the data)")] = None
+    seed: Annotated[int | None, Field(ge=0, le=2**32 - 1, description="random state of the GP fit (default 0)")] = None
 
 
 class PreconditionPublic(BaseModel):

@@ -6,6 +6,8 @@ from typing import Any
 
 from ...store import crud
 from ..deps import Services
+from rules.errors import InputError
+
 from ..errors import Conflict
 
 __all__ = ["action_public", "register_action"]
@@ -17,19 +19,27 @@ def action_public(spec: Any, origin: str) -> dict[str, Any]:
             "modes": list(spec.modes), "spec": spec.to_dict()}
 
 
-def register_action(services: Services, doc: Mapping[str, Any]) -> dict[str, Any]:
-    from rules.spec import spec_from_dict
+def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool = False, name: str | None = None) -> tuple[dict[str, Any], bool]:
+    """Store a declared spec (``replace``: a new definition of a registered or user action);
+    returns the action as shown and whether it was created. Models keep the spec they embed."""
+    from rules.spec import action_origin, spec_from_dict
 
     spec = spec_from_dict(doc)
-    if services.specs.shipped(spec.name) is not None:
+    if name is not None and spec.name != name:
+        raise InputError(f"the spec is named {spec.name!r} but the path names {name!r}", field="name")
+    if action_origin(spec.name) == "shipped":
         raise Conflict(f"action {spec.name!r} is shipped with execplain and cannot be redefined", field="name")
     from sqlalchemy.exc import IntegrityError
 
     try:
         with services.db.write() as session:
-            if crud.get_action(session, spec.name) is not None:
-                raise Conflict(f"action {spec.name!r} is already registered", field="name")
-            crud.add_action(session, spec.name, spec.to_dict())
+            existing = crud.get_action(session, spec.name)
+            if existing is not None and not replace:
+                raise Conflict(f"action {spec.name!r} is already registered; PUT /v1/actions/{spec.name} replaces its definition", field="name")
+            if existing is not None:
+                crud.replace_action(session, spec.name, spec.to_dict())
+            else:
+                crud.add_action(session, spec.name, spec.to_dict())
     except IntegrityError:
         raise Conflict(f"action {spec.name!r} is already registered", field="name") from None
-    return action_public(spec, "registered")
+    return action_public(spec, "registered"), existing is None

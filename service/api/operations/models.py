@@ -22,8 +22,10 @@ def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
             "experience_ids": list(row.experience_ids) if with_ids else None, "metadata": doc.get("metadata") or {}}
 
 
-def learn(services: Services, action: str, object_name: str | None, entropy_threshold: float) -> ModelRow:
-    """Learn a new model version from every stored experience of (action, object)."""
+def learn(services: Services, action: str, object_name: str | None, entropy_threshold: float, *,
+          noise: float | None = None, seed: int | None = None) -> ModelRow:
+    """Learn a new model version from every stored experience of (action, object); ``noise`` and
+    ``seed`` (the GP fit's random state) reach the learner only when given (the CLI's settings)."""
     from reasoning.model import learn_model
     from rules.errors import LearningError
 
@@ -33,7 +35,12 @@ def learn(services: Services, action: str, object_name: str | None, entropy_thre
     if not ids:
         what = f"action {action!r}" + (f" and object {object_name!r}" if object_name else "")
         raise LearningError(f"no stored experiences of {what}; POST /v1/experiences first", field="action")
-    model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold,
+    settings: dict[str, Any] = {}
+    if noise is not None:
+        settings["noise"] = noise
+    if seed is not None:
+        settings["random_state"] = seed
+    model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold, **settings,
                         metadata={"source": "api", "experience_count": len(ids)})
     return crud.add_model(services.db, action, object_name, model.to_json(), ids)
 
