@@ -1,31 +1,44 @@
-"""Load test of the REST service (issue 5): the real ``execplain serve`` on a loopback port with a
-temporary SQLite file, bounded load from httpx async clients; requests per second and p50/p99
-latency of ``sample`` (count 1, verified; every candidate stored) and ``explain`` at
-concurrency 1 and 16. Targets: p50 under 10 ms, p99 under 50 ms at concurrency 16.
+"""Load test of the REST service (issue 12): wrk (one thread, 16 connections, 6 s per cell) against
+the real ``execplain serve`` on loopback with a temporary SQLite file, and, in the same run, a bare
+FastAPI echo app served with the same uvicorn settings and worker count (bench/echo_app.py).
 
-    python bench/bench_service.py [--requests 2000] [--seconds 10] [--concurrency 1 16]
+Cells: echo (GET and POST of the sample body), ``POST /v1/models/1/sample`` (count 1, the default
+method; every candidate stored), ``POST /v1/models/1/explain``, ``GET /health``. Printed per cell:
+requests/s, p50, p99, non-2xx answers and socket errors, and the ratio to the echo of the same HTTP
+method. Targets: sample >= 0.35x, explain >= 0.5x, /health >= 0.8x, p99 < 50 ms, no non-2xx.
+
+    python bench/bench_service.py [--seconds 6] [--connections 16] [--workers N] [--log-level info]
+
+Needs ``wrk`` (Debian: ``apt-get install wrk``).
 """
 from __future__ import annotations
 
 import argparse
-import asyncio
 import json
 import os
+import re
+import shutil
 import socket
 import subprocess
 import sys
 import tempfile
 import time
+import urllib.request
 from pathlib import Path
-
 from typing import Any
 
-import httpx
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from service.commands.serve import available_cores  # noqa: E402
+
 CONTEXT = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}
 PARAMETERS = {"dx": -0.12, "dy": 0.0, "dz": 0.0}
+SAMPLE = {"context": CONTEXT, "count": 1}
+EXPLAIN = {"context": CONTEXT, "parameters": PARAMETERS}
+TARGETS = {"sample": 0.35, "explain": 0.5, "health": 0.8}
+P99_TARGET_MS = 50.0
+_UNITS = {"us": 1e-3, "ms": 1.0, "s": 1e3, "m": 60e3}
 
 
 def free_port() -> int:
@@ -34,125 +47,107 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def start_server(db: Path, port: int, workers: int) -> subprocess.Popen:
-    env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", EXECPLAIN_LOG_LEVEL="warning", PYTHONPATH=str(ROOT))
-    env.pop("EXECPLAIN_API_KEY", None)
-    proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", str(workers)],
-                            cwd=db.parent, env=env, stdout=subprocess.DEVNULL, stderr=open(db.parent / "server.log", "w"))
-    deadline = time.monotonic() + 30
+def wait_up(url: str, proc: subprocess.Popen[bytes], log: Path) -> None:
+    deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         try:
-            if httpx.get(f"http://127.0.0.1:{port}/health", timeout=1).status_code == 200:
-                return proc
-        except httpx.TransportError:
-            time.sleep(0.05)
-    proc.kill()
-    raise RuntimeError("the server did not start")
+            with urllib.request.urlopen(url, timeout=1) as r:
+                if r.status == 200:
+                    return
+        except OSError:
+            time.sleep(0.1)
+        if proc.poll() is not None:
+            break
+    raise RuntimeError(f"server at {url} did not start:\n{log.read_text()}")
 
 
-class RawConnection:
-    """A keep-alive HTTP/1.1 connection that sends one pre-encoded POST and reads the answer.
-
-    httpx's async client costs ~1.6 ms of CPU per request here, which on 2 cores takes one core
-    from the server and would measure the client; this costs a few tens of microseconds."""
-
-    def __init__(self, host: str, port: int, path: str, body: dict) -> None:
-        data = json.dumps(body).encode()
-        self.request = (f"POST {path} HTTP/1.1\r\nHost: {host}:{port}\r\nContent-Type: application/json\r\n"
-                        f"Content-Length: {len(data)}\r\n\r\n").encode() + data
-        self.host, self.port = host, port
-
-    async def open(self) -> None:
-        self.reader, self.writer = await asyncio.open_connection(self.host, self.port)
-
-    async def post(self) -> int:
-        self.writer.write(self.request)
-        head = await self.reader.readuntil(b"\r\n\r\n")
-        status = int(head[9:12])
-        length = 0
-        for line in head.split(b"\r\n")[1:]:
-            if line[:15].lower() == b"content-length:":
-                length = int(line[15:])
-        await self.reader.readexactly(length)
-        return status
-
-    def close(self) -> None:
-        self.writer.close()
+def start(cmd: list[str], env: dict[str, str], cwd: Path, log: Path, probe: str) -> subprocess.Popen[bytes]:
+    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=open(log, "w"), start_new_session=True)
+    wait_up(probe, proc, log)
+    return proc
 
 
-async def run_cell(url: str, path: str, body: dict, concurrency: int, requests: int, seconds: float, client: str = "raw") -> dict:
-    """``requests`` POSTs (or until ``seconds`` pass) from ``concurrency`` clients; latencies in ms."""
-    latencies: list[float] = []
-    errors = 0
-    left = requests
-    host, port = url.removeprefix("http://").split(":")
-    if client == "httpx":
-        limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
-        hx = httpx.AsyncClient(base_url=url, limits=limits, timeout=30)
+def stop(proc: subprocess.Popen[bytes]) -> None:
+    try:
+        os.killpg(proc.pid, 15)
+        proc.wait(20)
+    except (ProcessLookupError, subprocess.TimeoutExpired):
+        os.killpg(proc.pid, 9)
 
-        async def make() -> Any:
-            async def post() -> int:
-                return (await hx.post(path, json=body)).status_code
-            return post
-    else:
-        async def make() -> Any:
-            conn = RawConnection(host, int(port), path, body)
-            await conn.open()
-            conns.append(conn)
-            return conn.post
-    conns: list[RawConnection] = []
-    posts = [await make() for _ in range(concurrency)]
-    for _ in range(20):  # warm: model loaded, clingo grounded
-        await posts[0]()
-    stop_at = time.perf_counter() + seconds
 
-    async def worker(post: Any) -> None:
-        nonlocal left, errors
-        while left > 0 and time.perf_counter() < stop_at:
-            left -= 1
-            t0 = time.perf_counter()
-            status = await post()
-            latencies.append((time.perf_counter() - t0) * 1000)
-            errors += status != 200
+def lua_post(folder: Path, name: str, body: dict[str, Any]) -> Path:
+    path = folder / f"{name}.lua"
+    path.write_text('wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\n'
+                    f"wrk.body = {json.dumps(json.dumps(body))}\n")
+    return path
 
-    start = time.perf_counter()
-    await asyncio.gather(*(worker(p) for p in posts))
-    wall = time.perf_counter() - start
-    for conn in conns:
-        conn.close()
-    if client == "httpx":
-        await hx.aclose()
-    lat = np.asarray(latencies)
-    return {"n": lat.size, "rps": lat.size / wall, "p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99)), "errors": errors}
+
+def _ms(text: str) -> float:
+    m = re.fullmatch(r"([\d.]+)(us|ms|s|m)", text)
+    if m is None:
+        raise ValueError(f"unexpected wrk latency {text!r}")
+    return float(m.group(1)) * _UNITS[m.group(2)]
+
+
+def run_wrk(url: str, script: Path | None, seconds: float, connections: int) -> dict[str, Any]:
+    cmd = ["wrk", "-t1", f"-c{connections}", f"-d{seconds:g}s", "--latency", "--timeout", "5s"]
+    if script is not None:
+        cmd += ["-s", str(script)]
+    out = subprocess.run([*cmd, url], capture_output=True, text=True, check=True).stdout
+    pct = dict(re.findall(r"^\s+(50|99)(?:\.000)?%\s+(\S+)", out, flags=re.M))
+    rps = float(re.search(r"Requests/sec:\s+([\d.]+)", out).group(1))  # type: ignore[union-attr]
+    non2xx = re.search(r"Non-2xx or 3xx responses:\s+(\d+)", out)
+    sock = re.search(r"Socket errors: connect (\d+), read (\d+), write (\d+), timeout (\d+)", out)
+    return {"rps": rps, "p50": _ms(pct["50"]), "p99": _ms(pct["99"]), "non2xx": int(non2xx.group(1)) if non2xx else 0,
+            "socket_errors": sum(int(x) for x in sock.groups()) if sock else 0}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--requests", type=int, default=2000, help="requests per cell (default 2000)")
-    parser.add_argument("--seconds", type=float, default=10.0, help="time limit per cell (default 10 s)")
-    parser.add_argument("--concurrency", type=int, nargs="+", default=[1, 16])
-    parser.add_argument("--workers", type=int, default=1, help="uvicorn worker processes of the server (default 1)")
-    parser.add_argument("--client", choices=("raw", "httpx"), default="raw",
-                        help="load generator: raw keep-alive HTTP/1.1 over asyncio (default) or httpx.AsyncClient")
+    parser.add_argument("--seconds", type=float, default=6.0, help="wrk duration per cell (default 6)")
+    parser.add_argument("--connections", type=int, default=16, help="wrk connections (default 16)")
+    parser.add_argument("--workers", type=int, default=None, help=f"uvicorn workers of both servers (default: execplain serve's, {available_cores()})")
+    parser.add_argument("--log-level", default="info", help="EXECPLAIN_LOG_LEVEL of the server (default info: the access log is on)")
     args = parser.parse_args()
+    if shutil.which("wrk") is None:
+        sys.exit("bench_service.py needs wrk (Debian: apt-get install wrk)")
+    workers = args.workers or available_cores()
     with tempfile.TemporaryDirectory(prefix="execplain-bench-") as tmp:
-        port = free_port()
-        t0 = time.perf_counter()
-        proc = start_server(Path(tmp) / "bench.db", port, args.workers)
-        print(f"server up in {time.perf_counter() - t0:.2f} s (port {port}, {args.workers} worker(s), {os.cpu_count()} CPUs)")
-        url = f"http://127.0.0.1:{port}"
+        folder = Path(tmp)
+        env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{folder / 'bench.db'}", EXECPLAIN_LOG_LEVEL=args.log_level,
+                   PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+        env.pop("EXECPLAIN_API_KEY", None)
+        echo_port, port = free_port(), free_port()
+        echo_cmd = [sys.executable, "-c", "import sys; from service.commands.serve import run_uvicorn; "
+                    f"run_uvicorn('bench.echo_app:create_echo_app', '127.0.0.1', {echo_port}, {workers})"]
+        serve_cmd = [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", str(workers)]
+        echo = start(echo_cmd, env, ROOT, folder / "echo.log", f"http://127.0.0.1:{echo_port}/echo")
+        server = start(serve_cmd, env, folder, folder / "server.log", f"http://127.0.0.1:{port}/health")
+        print(f"{workers} uvicorn worker(s) each, {os.cpu_count()} CPUs, wrk -t1 -c{args.connections} -d{args.seconds:g}s, "
+              f"access log {'on' if args.log_level.lower() in ('debug', 'info') else 'off'}")
+        base = f"http://127.0.0.1:{port}"
+        cells = [("echo GET", f"http://127.0.0.1:{echo_port}/echo", None, None),
+                 ("echo POST", f"http://127.0.0.1:{echo_port}/echo", lua_post(folder, "echo", SAMPLE), None),
+                 ("sample", f"{base}/v1/models/1/sample", lua_post(folder, "sample", SAMPLE), "echo POST"),
+                 ("explain", f"{base}/v1/models/1/explain", lua_post(folder, "explain", EXPLAIN), "echo POST"),
+                 ("health", f"{base}/health", None, "echo GET")]
+        results: dict[str, dict[str, Any]] = {}
         try:
-            mid = httpx.get(f"{url}/v1/models", params={"object": "drawer_handle"}).json()["models"][0]["id"]
-            cells = [("sample", f"/v1/models/{mid}/sample", {"context": CONTEXT, "count": 1, "verify": True, "seed": 1}),
-                     ("explain", f"/v1/models/{mid}/explain", {"context": CONTEXT, "parameters": PARAMETERS})]
-            print(f"{'endpoint':<10}{'clients':>8}{'requests':>10}{'req/s':>9}{'p50 ms':>9}{'p99 ms':>9}{'errors':>8}")
-            for name, path, body in cells:
-                for c in args.concurrency:
-                    r = asyncio.run(run_cell(url, path, body, c, args.requests, args.seconds, args.client))
-                    print(f"{name:<10}{c:>8}{r['n']:>10}{r['rps']:>9.0f}{r['p50']:>9.2f}{r['p99']:>9.2f}{r['errors']:>8}", flush=True)
+            for name, url, script, _ in cells:  # warm: models loaded, clingo grounded in every worker
+                run_wrk(url, script, 1, args.connections)
+            print(f"{'endpoint':<11}{'req/s':>9}{'p50 ms':>9}{'p99 ms':>9}{'non-2xx':>9}{'sock err':>9}{'x echo':>8}{'target':>8}  met")
+            for name, url, script, ref in cells:
+                r = results[name] = run_wrk(url, script, args.seconds, args.connections)
+                ratio = r["rps"] / results[ref]["rps"] if ref else None
+                goal = TARGETS.get(name)
+                met = "" if goal is None else ("yes" if ratio >= goal and r["p99"] < P99_TARGET_MS and not r["non2xx"] + r["socket_errors"] else "NO")
+                print(f"{name:<11}{r['rps']:>9.0f}{r['p50']:>9.2f}{r['p99']:>9.2f}{r['non2xx']:>9}{r['socket_errors']:>9}"
+                      f"{'' if ratio is None else f'{ratio:.2f}':>8}{'' if goal is None else f'>={goal}':>8}  {met}", flush=True)
         finally:
-            proc.terminate()
-            proc.wait(15)
+            stop(server)
+            stop(echo)
+        if "Traceback" in (folder / "server.log").read_text():
+            print((folder / "server.log").read_text()[-3000:])
 
 
 if __name__ == "__main__":

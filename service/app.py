@@ -6,20 +6,25 @@ import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI
+from typing import Any
 
-from .api.deps import Services
+from fastapi import FastAPI
+from fastapi.openapi.utils import get_openapi
+
+from .api.deps import Services, require_read_key, require_write_key, security_schemes
+from .api.docs import install_docs
 from .api.errors import install_error_handlers
 from .api.main import include_routers
 from .api.middleware import AccessLog, BodyGuard
 from .jobs import JobManager
 from .settings import Settings, get_settings
 from .store.cache import ModelCache, SpecResolver
+from .store.counts import RowCounts
 from .store.db import Database
 from .store.seed import load_seed_data
 from .store.writer import SampleWriter
 
-__all__ = ["create_app", "build_services"]
+__all__ = ["create_app", "build_services", "prepare_database"]
 
 log = logging.getLogger("execplain.app")
 
@@ -35,7 +40,26 @@ Errors are JSON: `{"detail": {"field": "<JSON path or null>", "message": "...", 
 def build_services(settings: Settings) -> Services:
     db = Database(settings.database_url)
     return Services(settings=settings, db=db, models=ModelCache(db, settings.model_cache_size), specs=SpecResolver(db),
-                    jobs=JobManager(db, settings.sim_workers), writer=SampleWriter(db))
+                    jobs=JobManager(db, settings.sim_workers), writer=SampleWriter(db), counts=RowCounts(db, settings.health_ttl_s))
+
+
+def _prepare(db: Database, jobs: JobManager, settings: Settings) -> None:
+    db.create_all()
+    interrupted = jobs.fail_interrupted()
+    if interrupted:
+        log.info("marked %d interrupted job(s) as failed", interrupted)
+    if settings.seed_on_start:
+        load_seed_data(db, settings.seed_dir)
+
+
+def prepare_database(settings: Settings) -> None:
+    """Once per server, before its workers start: create the tables, mark jobs a previous server
+    left running as failed, load the seed data into an empty database."""
+    db = Database(settings.database_url)
+    try:
+        _prepare(db, JobManager(db, 1), settings)
+    finally:
+        db.dispose()
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -44,12 +68,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        services.db.create_all()
-        interrupted = services.jobs.fail_interrupted()
-        if interrupted:
-            log.info("marked %d interrupted job(s) as failed", interrupted)
-        if settings.seed_on_start:
-            load_seed_data(services.db, settings.seed_dir)
+        if settings.prepare_on_start:
+            _prepare(services.db, services.jobs, settings)
         try:
             yield
         finally:
@@ -57,10 +77,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             services.jobs.shutdown()
             services.db.dispose()
 
-    app = FastAPI(title="execplain", version="0.1.0", description=DESCRIPTION, lifespan=lifespan)
+    app = FastAPI(title="execplain", version="0.1.0", description=DESCRIPTION, lifespan=lifespan, docs_url=None, redoc_url=None)
     app.state.services = services
     install_error_handlers(app)
-    include_routers(app)
+    include_routers(app, read_guard=settings.read_key_required)
+    install_docs(app)
+    app.openapi = lambda: _openapi(app, settings)  # type: ignore[method-assign]
     if settings.cors_origins:
         from fastapi.middleware.cors import CORSMiddleware
 
@@ -68,3 +90,31 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes)
     app.add_middleware(AccessLog)
     return app
+
+
+def _guards(route: Any) -> set[Any]:
+    calls, stack = set(), list(getattr(route, "dependant", None) and route.dependant.dependencies or [])
+    while stack:
+        d = stack.pop()
+        calls.add(d.call)
+        stack.extend(d.dependencies)
+    return calls & {require_read_key, require_write_key}
+
+
+def _openapi(app: FastAPI, settings: Settings) -> dict[str, Any]:
+    """The OpenAPI document, with the key's security schemes on the operations that need it."""
+    if app.openapi_schema is not None:
+        return app.openapi_schema
+    doc = get_openapi(title=app.title, version=app.version, description=app.description, routes=app.routes)
+    if settings.api_key is not None and settings.api_key.get_secret_value():
+        doc.setdefault("components", {})["securitySchemes"] = security_schemes()
+        needs = [{"APIKeyHeader": []}, {"HTTPBearer": []}]
+        for route in app.routes:
+            guards = _guards(route)
+            if require_write_key in guards or (require_read_key in guards and settings.read_key_required):
+                for method in getattr(route, "methods", ()):
+                    op = doc.get("paths", {}).get(route.path_format, {}).get(method.lower())  # type: ignore[attr-defined]
+                    if op is not None:
+                        op["security"] = needs
+    app.openapi_schema = doc
+    return doc

@@ -22,6 +22,8 @@ class Settings(BaseSettings):
     model_cache_size: int = Field(32, ge=1, description="loaded models kept in memory (LRU)")
     max_stored_rejections: int = Field(1000, ge=0, description="rejected candidates stored per sample request")
     seed_on_start: bool = Field(True, description="load the shipped seed models and experiences into an empty database")
+    prepare_on_start: bool = Field(True, description="create tables, fail interrupted jobs and seed at app start-up (execplain serve does it once, before starting its workers, and sets this false for them)")
+    health_ttl_s: float = Field(1.0, ge=0.0, description="GET /health recounts models and experiences at most this often (at once after this process writes)")
     seed_dir: str | None = Field(None, description="folder with experiences.jsonl and models/*.json (default: the packaged service/seed_data)")
     cors_origins: list[str] = Field(default_factory=list, description="allowed CORS origins (JSON list); empty = CORS off")
     log_level: str = Field("info", description="log level of the execplain loggers")

@@ -10,10 +10,11 @@ from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from rules.errors import ExecplainError, LearningError, ModeNotLearnedError, SamplingError
+
+from .responses import OrjsonResponse as JSONResponse
 
 __all__ = ["install_error_handlers", "error_body", "field_of", "NotFound", "Conflict"]
 

@@ -11,8 +11,9 @@ API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (actions, experienc
 health_router = health.router
 
 
-def include_routers(app: FastAPI) -> None:
-    """/health open to all; every /v1 route behind the read-key guard."""
+def include_routers(app: FastAPI, read_guard: bool = True) -> None:
+    """/health open to all; every /v1 route behind the read-key guard when reads need the key
+    (an unused guard would still cost a dependency per request)."""
     app.include_router(health_router)
     for router in API_ROUTERS:
-        app.include_router(router, dependencies=[ReadAccess])
+        app.include_router(router, dependencies=[ReadAccess] if read_guard else [])

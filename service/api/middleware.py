@@ -9,7 +9,9 @@ import re
 import time
 from typing import Any
 
-__all__ = ["BodyGuard", "AccessLog", "find_non_finite"]
+import orjson
+
+__all__ = ["BodyGuard", "AccessLog", "AccessLine", "find_non_finite"]
 
 access_log = logging.getLogger("execplain.access")
 # a body none of whose tokens can be non-finite skips the second parse: no NaN/Infinity literal,
@@ -34,7 +36,7 @@ def find_non_finite(value: Any, path: str = "") -> str | None:
 
 
 async def _send_json(send: Any, status: int, body: dict[str, Any]) -> None:
-    data = json.dumps(body).encode()
+    data = orjson.dumps(body)
     await send({"type": "http.response.start", "status": status,
                 "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(data)).encode())]})
     await send({"type": "http.response.body", "body": data})
@@ -105,6 +107,20 @@ class BodyGuard:
         await self.app(scope, replay, send)
 
 
+class AccessLine:
+    """One access-log line, turned into JSON only when a handler formats it (with ``execplain
+    serve``, in the log's listener thread: the event loop only queues the record)."""
+
+    __slots__ = ("method", "path", "status", "ms", "client")
+
+    def __init__(self, method: str, path: str, status: int, ms: float, client: str | None) -> None:
+        self.method, self.path, self.status, self.ms, self.client = method, path, status, ms, client
+
+    def __str__(self) -> str:
+        return orjson.dumps({"method": self.method, "path": self.path, "status": self.status, "ms": round(self.ms, 2),
+                             "client": self.client}).decode()
+
+
 class AccessLog:
     """``method path status ms`` as one JSON line per request (logger ``execplain.access``); never
     logs headers, so the API key never appears."""
@@ -130,6 +146,5 @@ class AccessLog:
         finally:
             if access_log.isEnabledFor(logging.INFO):
                 client = scope.get("client")
-                access_log.info(json.dumps({"method": scope["method"], "path": scope["path"], "status": status,
-                                            "ms": round((time.perf_counter() - start) * 1000, 2),
-                                            "client": client[0] if client else None}))
+                access_log.info("%s", AccessLine(scope["method"], scope["path"], status, (time.perf_counter() - start) * 1000,
+                                                 client[0] if client else None))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 import secrets
 from collections.abc import Mapping, Sequence
+from concurrent.futures import Future
 from typing import Any
 
 from rules.asp import json_value
@@ -15,7 +16,7 @@ from ..store.tables import ModelRow, SampleRow
 from .deps import Services
 from .errors import Conflict, NotFound
 
-__all__ = ["validate_experiences", "store_experiences", "learn", "model_entry", "draw", "sample_response", "sample", "why", "model_public",
+__all__ = ["validate_experiences", "store_experiences", "learn", "model_entry", "draw", "sample_response", "store_drawn", "sample", "why", "model_public",
            "action_public", "register_action"]
 
 _INDEX = re.compile(r"^experiences\[(\d+)\]")
@@ -67,7 +68,9 @@ def validate_experiences(services: Services, records: Sequence[Mapping[str, Any]
 def store_experiences(services: Services, records: Sequence[Mapping[str, Any]]) -> list[int]:
     validate_experiences(services, records)
     with services.db.write() as session:
-        return crud.add_experiences(session, records)
+        ids = crud.add_experiences(session, records)
+    services.counts.invalidate()
+    return ids
 
 
 def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
@@ -91,7 +94,9 @@ def learn(services: Services, action: str, object_name: str | None, entropy_thre
         raise LearningError(f"no stored experiences of {what}; POST /v1/experiences first", field="action")
     model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold,
                         metadata={"source": "api", "experience_count": len(ids)})
-    return crud.add_model(services.db, action, object_name, model.to_json(), ids)
+    row = crud.add_model(services.db, action, object_name, model.to_json(), ids)
+    services.counts.invalidate()
+    return row
 
 
 def model_entry(services: Services, model_id: int) -> tuple[ModelRow, Any]:
@@ -106,14 +111,18 @@ def _violated(v: Sequence[Sequence[str]]) -> list[dict[str, Any]]:
 
 
 class Drawn:
-    """Sampled candidates before storage: the sample rows and what the response needs."""
+    """Sampled candidates before storage: the rows of the accepted and of the stored rejected
+    candidates, and what the response needs."""
 
-    def __init__(self, body: Any, seed: int, result: Any, rejections: list[Any], explanations: list[Any], rows: list[dict[str, Any]]) -> None:
-        self.body, self.seed, self.result, self.rejections, self.explanations, self.rows = body, seed, result, rejections, explanations, rows
+    def __init__(self, body: Any, seed: int, result: Any, rejections: list[Any], explanations: list[Any],
+                 accepted_rows: list[dict[str, Any]], rejected_rows: list[dict[str, Any]]) -> None:
+        self.body, self.seed, self.result, self.rejections, self.explanations = body, seed, result, rejections, explanations
+        self.accepted_rows, self.rejected_rows = accepted_rows, rejected_rows
 
 
 def draw(services: Services, model_id: int, body: Any) -> Drawn:
-    """Algorithm 2 plus an explanation per accepted sample; rejected candidates up to the cap."""
+    """Algorithm 2, rejected candidates up to the cap, and an explanation per accepted sample
+    when asked (``explain``: about as costly as the sampling itself; /why computes it later)."""
     from reasoning.explain import explain
     from reasoning.sample import sample_parameters
 
@@ -125,36 +134,48 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     result = sample_parameters(model, body.context, count=body.count, tau=body.tau, verify=body.verify, seed=seed, trace=cap > 0,
                                batch_size=batch)
     rejections = result.rejections[:cap]
-    explanations = [explain(model, body.context, s.parameters).to_json() if body.verify else None for s in result.samples]
+    samples = result.samples
+    wanted = body.verify and getattr(body, "explain", False)
+    explanations = [explain(model, body.context, s.parameters).to_json() if wanted else None for s in samples]
     common = {"model_id": model_id, "context": body.context, "verified": body.verify, "seed": seed}
-    rows = [dict(common, candidate=s.id, parameters=s.parameters, accepted=True, mode=s.mode, success_mean=_finite(s.success_mean),
-                 success_std=_finite(s.success_std), reasons=[], violated=[], explanation=e)
-            for s, e in zip(result.samples, explanations)]
-    rows += [dict(common, candidate=r.id, parameters=r.parameters, accepted=False, mode=result.mode, success_mean=None, success_std=None,
-                  reasons=list(r.reasons), violated=_violated(r.violated), explanation=None) for r in rejections]
-    return Drawn(body, seed, result, rejections, explanations, rows)
+    accepted = [dict(common, candidate=s.id, parameters=s.parameters, accepted=True, mode=s.mode, success_mean=_finite(s.success_mean),
+                     success_std=_finite(s.success_std), reasons=[], violated=[], explanation=e)
+                for s, e in zip(samples, explanations)]
+    rejected = [dict(common, candidate=r.id, parameters=r.parameters, accepted=False, mode=result.mode, success_mean=None,
+                     success_std=None, reasons=list(r.reasons), violated=_violated(r.violated), explanation=None) for r in rejections]
+    return Drawn(body, seed, result, rejections, explanations, accepted, rejected)
 
 
-def sample_response(drawn: Drawn, ids: Sequence[int]) -> dict[str, Any]:
-    """The response of POST /v1/models/{id}/sample, with the stored ids."""
+def sample_response(drawn: Drawn, ids: Sequence[int], rejected_ids: Sequence[int] = ()) -> dict[str, Any]:
+    """The response of POST /v1/models/{id}/sample, with the stored ids (of the rejected
+    candidates only when the request lists them)."""
     body, result = drawn.body, drawn.result
-    n = len(result.samples)
     samples = [{"id": i, "parameters": s.parameters, "mode": s.mode, "success_mean": _finite(s.success_mean),
                 "success_std": _finite(s.success_std), "explanation": e} for i, s, e in zip(ids, result.samples, drawn.explanations)]
     rejected = []
     if body.include_rejected:
         rejected = [{"id": i, "parameters": r.parameters, "reasons": list(r.reasons), "violated": _violated(r.violated)}
-                    for i, r in zip(ids[n:], drawn.rejections)]
+                    for i, r in zip(rejected_ids, drawn.rejections)]
     summary = {"candidates": result.candidates, "rejected": result.rejected, "stored_rejected": len(drawn.rejections),
                "by_literal": result.by_literal, "seed": drawn.seed, "mode": result.mode, "verified": body.verify}
     return {"samples": samples, "rejected": rejected, "summary": summary}
+
+
+def store_drawn(services: Services, drawn: Drawn) -> "tuple[Future[list[int]], Future[list[int]] | None]":
+    """Queue the rows with the group-commit writer: the accepted samples' future, and the
+    rejected candidates' future when the response lists them (otherwise they are stored after
+    the answer, off the request path; None)."""
+    accepted = services.writer.submit(drawn.accepted_rows)
+    rejected = services.writer.submit(drawn.rejected_rows)
+    return accepted, rejected if drawn.body.include_rejected else None
 
 
 def sample(services: Services, model_id: int, body: Any) -> dict[str, Any]:
     """Algorithm 2 with storage (blocking): every accepted and (up to the cap) rejected candidate
     becomes a sample row, so its id answers /v1/samples/{id}/why later."""
     drawn = draw(services, model_id, body)
-    return sample_response(drawn, services.writer.submit(drawn.rows).result())
+    accepted, rejected = store_drawn(services, drawn)
+    return sample_response(drawn, accepted.result(), rejected.result() if rejected is not None else ())
 
 
 def _finite(x: float) -> float | None:

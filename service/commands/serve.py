@@ -5,15 +5,19 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import logging.handlers
 import os
+import queue
 import sys
+from typing import Any
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser("serve", help="run the REST service (FastAPI under uvicorn); settings from EXECPLAIN_* variables")
     p.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
-    p.add_argument("--workers", type=int, default=1, help="uvicorn worker processes (default 1)")
+    p.add_argument("--workers", type=int, default=None,
+                   help=f"uvicorn worker processes (default: the cores this process may use, here {available_cores()})")
     p.add_argument("--database-url", default=None, help="overrides EXECPLAIN_DATABASE_URL")
     p.add_argument("--log-level", default=None, help="overrides EXECPLAIN_LOG_LEVEL (debug, info, warning)")
     p.set_defaults(func=cmd_serve)
@@ -27,14 +31,52 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.set_defaults(func=cmd_seed)
 
 
+def available_cores() -> int:
+    """The CPU cores this process may run on (its affinity mask; os.cpu_count() where there is none)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class _QueueHandler(logging.handlers.QueueHandler):
+    """Hands the record over as it is: formatting (and the access line's JSON) happens in the
+    listener thread, not on the event loop."""
+
+    def prepare(self, record: logging.LogRecord) -> logging.LogRecord:
+        return record
+
+
+_listener: logging.handlers.QueueListener | None = None
+
+
 def configure_logging(level: str) -> None:
-    """execplain's loggers to stderr, one line each (access lines are JSON objects)."""
+    """execplain's loggers to stderr, one line each (access lines are JSON objects), written by a
+    listener thread: a request only puts its record on a queue."""
+    global _listener
+    if _listener is not None:
+        _listener.stop()
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s %(message)s"))
+    records: queue.SimpleQueue[Any] = queue.SimpleQueue()
+    _listener = logging.handlers.QueueListener(records, handler)
+    _listener.start()
     root = logging.getLogger("execplain")
-    root.handlers[:] = [handler]
+    root.handlers[:] = [_QueueHandler(records)]
     root.setLevel(level.upper())
     root.propagate = False
+
+
+def uvicorn_options(host: str, port: int) -> dict[str, Any]:
+    """The uvicorn settings of ``execplain serve`` (bench/bench_service.py serves its echo baseline with the same)."""
+    return {"host": host, "port": port, "access_log": False, "log_level": "warning", "lifespan": "on"}
+
+
+def run_uvicorn(factory: str, host: str, port: int, workers: int) -> None:
+    """Serve the app made by ``factory`` ("module:function") in ``workers`` processes."""
+    import uvicorn
+
+    uvicorn.run(factory, factory=True, workers=workers, **uvicorn_options(host, port))  # type: ignore[arg-type]
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
@@ -42,13 +84,13 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
     if not 0 <= args.port <= 65535:
         raise CliError(f"must be in [0, 65535], got {args.port}", field="--port")
-    if args.workers < 1:
-        raise CliError(f"must be at least 1, got {args.workers}", field="--workers")
+    workers = available_cores() if args.workers is None else args.workers
+    if workers < 1:
+        raise CliError(f"must be at least 1, got {workers}", field="--workers")
     if args.database_url:
         os.environ["EXECPLAIN_DATABASE_URL"] = args.database_url
     if args.log_level:
         os.environ["EXECPLAIN_LOG_LEVEL"] = args.log_level
-    import uvicorn
     from pydantic import ValidationError
 
     from ..settings import Settings
@@ -59,14 +101,21 @@ def cmd_serve(args: argparse.Namespace) -> int:
         err = exc.errors()[0]
         raise CliError(str(err.get("msg")), field="EXECPLAIN_" + str(err.get("loc", ("?",))[0]).upper()) from None
     configure_logging(settings.log_level)
-    logging.getLogger("execplain.app").info("serving on http://%s:%d (database %s)", args.host, args.port, _redact(settings.database_url))
-    config = {"host": args.host, "port": args.port, "access_log": False, "log_level": "warning", "lifespan": "on"}
-    if args.workers > 1:
-        uvicorn.run("service.commands.serve:worker_app", factory=True, workers=args.workers, **config)  # type: ignore[arg-type]
+    log = logging.getLogger("execplain.app")
+    log.info("serving on http://%s:%d with %d worker(s) (database %s)", args.host, args.port, workers, _redact(settings.database_url))
+    # tables, interrupted jobs and seed data once, here: workers (and restarted workers) skip it
+    from ..app import prepare_database
+
+    prepare_database(settings)
+    os.environ["EXECPLAIN_PREPARE_ON_START"] = "false"
+    if workers > 1:
+        run_uvicorn("service.commands.serve:worker_app", args.host, args.port, workers)
     else:
+        import uvicorn
+
         from ..app import create_app
 
-        uvicorn.run(create_app(settings), **config)  # type: ignore[arg-type]
+        uvicorn.run(create_app(settings.model_copy(update={"prepare_on_start": False})), **uvicorn_options(args.host, args.port))  # type: ignore[arg-type]
     return 0
 
 

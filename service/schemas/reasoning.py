@@ -21,6 +21,7 @@ class SampleRequest(Strict):
     verify: bool = Field(True, description="check candidates against the preconditions (R+); false is the paper's R-")
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] | None = Field(None, description="default: a fresh random seed, returned in the summary")
     include_rejected: bool = Field(False, description="list the rejected candidates in the response (they are stored either way)")
+    explain: bool = Field(False, description="include each accepted sample's explanation; otherwise null here, and GET /v1/samples/{id}/why gives it")
 
 
 class Violation(BaseModel):
@@ -35,7 +36,7 @@ class SamplePublic(BaseModel):
     mode: str
     success_mean: float | None
     success_std: float | None
-    explanation: dict[str, Any] | None = Field(description="why it was accepted (see POST /v1/models/{id}/explain)")
+    explanation: dict[str, Any] | None = Field(description="why it was accepted (see POST /v1/models/{id}/explain); null unless the request asked \"explain\": true")
 
 
 class RejectedPublic(BaseModel):

@@ -49,6 +49,14 @@ class SampleWriter:
         self._queue.put((list(rows), fut))
         return fut
 
+    def flush(self, timeout_s: float = 30.0) -> None:
+        """Wait until every row queued before this call is committed (or failed)."""
+        if self._thread is None:
+            return
+        fut: Future[list[int]] = Future()
+        self._queue.put(([], fut))
+        fut.result(timeout_s)
+
     def stop(self) -> None:
         """Commit what is queued, then end the thread."""
         with self._lock:
@@ -81,6 +89,10 @@ class SampleWriter:
 
     def _commit(self, batch: list[tuple[list[dict[str, Any]], "Future[list[int]]"]]) -> None:
         rows = [r for rs, _ in batch for r in rs]
+        if not rows:  # only flush markers
+            for _, fut in batch:
+                fut.set_result([])
+            return
         try:
             # Core on one connection, no ORM unit of work: this is the hot write path
             with self.db.gate(), self.db.engine.begin() as conn:

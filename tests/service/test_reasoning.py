@@ -8,9 +8,9 @@ def _sample(client, mid, **body):
     return client.post(f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, **body})
 
 
-def test_samples_come_with_explanations_and_stored_ids(shared_client):
+def test_samples_come_with_explanations_on_request_and_stored_ids(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
-    r = _sample(shared_client, mid, count=3, seed=1, include_rejected=True)
+    r = _sample(shared_client, mid, count=3, seed=1, include_rejected=True, explain=True)
     assert r.status_code == 200, r.text
     body = r.json()
     assert len(body["samples"]) == 3
@@ -23,6 +23,14 @@ def test_samples_come_with_explanations_and_stored_ids(shared_client):
     assert summary["candidates"] == 3 + summary["rejected"]
     assert summary["stored_rejected"] == len(body["rejected"]) == summary["rejected"]
     assert sum(summary["by_literal"].values()) >= summary["rejected"]
+
+
+def test_without_explain_the_explanation_is_null_and_why_gives_it(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    lazy = _sample(shared_client, mid, seed=4).json()["samples"][0]
+    eager = _sample(shared_client, mid, seed=4, explain=True).json()["samples"][0]
+    assert lazy["explanation"] is None and lazy["parameters"] == eager["parameters"]
+    assert shared_client.get(f"/v1/samples/{lazy['id']}/why").json()["explanation"] == eager["explanation"]
 
 
 def test_the_same_seed_gives_the_same_samples(shared_client):
@@ -55,6 +63,7 @@ def test_rejected_candidates_are_stored_even_when_not_listed(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     body = _with_rejections(shared_client, mid, include_rejected=False)
     assert body["rejected"] == [] and body["summary"]["stored_rejected"] == body["summary"]["rejected"]
+    shared_client.app.state.services.writer.flush()  # not listed: stored after the answer
     first = body["samples"][0]["id"]
     # rejected rows follow the accepted ones of the same request
     assert shared_client.get(f"/v1/samples/{first + 10}").json()["accepted"] is False

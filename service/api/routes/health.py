@@ -1,24 +1,33 @@
 """Liveness and what the database holds."""
 from __future__ import annotations
 
+from functools import lru_cache
+
 from fastapi import APIRouter
+from starlette.concurrency import run_in_threadpool
 
 from ...schemas import Health
-from ...store import crud
-from ...store.tables import ExperienceRow, ModelRow
-from ..deps import ServicesDep, SessionDep
+from ..deps import ServicesDep
+from ..responses import OrjsonResponse
 
 router = APIRouter(tags=["health"])
 
 
-@router.get("/health", response_model=Health)
-def health(services: ServicesDep, session: SessionDep) -> Health:
-    """Liveness: status ok, the version, the database backend and what it holds."""
+@lru_cache(maxsize=1)
+def package_version() -> str:
+    """execplain's installed version (read once: importlib.metadata reads files)."""
     from importlib.metadata import PackageNotFoundError, version
 
     try:
-        ver = version("execplain")
+        return version("execplain")
     except PackageNotFoundError:  # pragma: no cover - running from a bare checkout
-        ver = "unknown"
-    return Health(status="ok", version=ver, database=services.db.engine.dialect.name,
-                  models=crud.count_rows(session, ModelRow), experiences=crud.count_rows(session, ExperienceRow))
+        return "unknown"
+
+
+@router.get("/health", response_model=Health)
+async def health(services: ServicesDep) -> OrjsonResponse:
+    """Liveness: status ok, the version, the database backend and what it holds (counts at most
+    EXECPLAIN_HEALTH_TTL_S old; at once after this worker's own writes)."""
+    counts = services.counts.fresh() or await run_in_threadpool(services.counts.get)
+    return OrjsonResponse({"status": "ok", "version": package_version(), "database": services.db.engine.dialect.name,
+                           "models": counts[0], "experiences": counts[1]})

@@ -11,13 +11,13 @@ import asyncio
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Path
-from fastapi.responses import JSONResponse
 from starlette.concurrency import run_in_threadpool
 
 from ...schemas import DiagnoseRequest, ExplainRequest, PredictRequest, PredictResponse, SampleRequest, SampleResponse
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from .. import operations as ops
 from ..deps import ServicesDep, WriteAccess
+from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models/{model_id}", tags=["reasoning"])
 
@@ -33,10 +33,13 @@ async def _run(inline: bool, fn: Any, *args: Any) -> Any:
 
 @router.post("/sample", response_model=SampleResponse, dependencies=[WriteAccess], responses={**ERRORS, **CONFLICT})
 async def sample(model_id: ModelId, body: SampleRequest, services: ServicesDep) -> Any:
-    """Sample execution parameters by Algorithm 2; every candidate is stored (see /v1/samples/{id}/why)."""
+    """Sample execution parameters by Algorithm 2; every candidate is stored (see /v1/samples/{id}/why).
+    The response waits for the accepted samples' commit (and the rejected ones' when it lists them)."""
     drawn = await _run(body.count <= INLINE_SAMPLES and services.models.cached(model_id), ops.draw, services, model_id, body)
-    ids = await asyncio.wrap_future(services.writer.submit(drawn.rows))
-    return JSONResponse(ops.sample_response(drawn, ids))
+    accepted, rejected = ops.store_drawn(services, drawn)
+    ids = await asyncio.wrap_future(accepted)
+    rejected_ids = await asyncio.wrap_future(rejected) if rejected is not None else []
+    return OrjsonResponse(ops.sample_response(drawn, ids, rejected_ids))
 
 
 def _predict(services: Any, model_id: int, body: PredictRequest) -> dict[str, Any]:
@@ -50,7 +53,7 @@ def _predict(services: Any, model_id: int, body: PredictRequest) -> dict[str, An
 async def predict(model_id: ModelId, body: PredictRequest, services: ServicesDep) -> Any:
     """F's predicted success (mean and std) for each parameter set in the context."""
     inline = len(body.parameters) <= INLINE_PREDICTIONS and services.models.cached(model_id)
-    return JSONResponse(await _run(inline, _predict, services, model_id, body))
+    return OrjsonResponse(await _run(inline, _predict, services, model_id, body))
 
 
 def _explain(services: Any, model_id: int, body: ExplainRequest) -> dict[str, Any]:
@@ -63,7 +66,7 @@ def _explain(services: Any, model_id: int, body: ExplainRequest) -> dict[str, An
 @router.post("/explain", responses={**ERRORS, **CONFLICT})
 async def explain(model_id: ModelId, body: ExplainRequest, services: ServicesDep) -> Any:
     """Why the preconditions accept or reject these parameters: literals, margins, counterfactual."""
-    return JSONResponse(await _run(services.models.cached(model_id), _explain, services, model_id, body))
+    return OrjsonResponse(await _run(services.models.cached(model_id), _explain, services, model_id, body))
 
 
 @router.post("/diagnose", responses={**ERRORS, **CONFLICT})

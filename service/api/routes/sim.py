@@ -70,6 +70,7 @@ def start_experiment(body: ExperimentRequest, services: ServicesDep) -> Any:
                 ids = crud.add_experiences(session, result["experiences"])
             doc = result["model"]
             row = crud.add_model(services.db, doc["action"], doc.get("object"), doc, ids)
+            services.counts.invalidate()
             out.update({"model_id": row.id, "experience_ids": ids})
         return out
 
