@@ -14,6 +14,8 @@ from fastapi.openapi.utils import get_openapi
 from .api.deps import Services, require_read_key, require_write_key, security_schemes
 from .api.docs import install_docs
 from .api.errors import install_error_handlers
+from .api.idempotency import HEADER as IDEMPOTENCY_HEADER
+from .api.idempotency import idempotency_key, install_idempotency
 from .api.main import include_routers
 from .api.middleware import AccessLog, BodyGuard
 from .jobs import JobManager
@@ -80,6 +82,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app = FastAPI(title="execplain", version="0.1.0", description=DESCRIPTION, lifespan=lifespan, docs_url=None, redoc_url=None)
     app.state.services = services
     install_error_handlers(app)
+    install_idempotency(app)
     include_routers(app, read_guard=settings.read_key_required)
     install_docs(app)
     app.openapi = lambda: _openapi(app, settings)  # type: ignore[method-assign]
@@ -92,29 +95,46 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     return app
 
 
-def _guards(route: Any) -> set[Any]:
+def _dependencies(route: Any) -> set[Any]:
+    """Every dependency callable of a route, however deep."""
     calls, stack = set(), list(getattr(route, "dependant", None) and route.dependant.dependencies or [])
     while stack:
         d = stack.pop()
         calls.add(d.call)
         stack.extend(d.dependencies)
-    return calls & {require_read_key, require_write_key}
+    return calls
+
+
+IDEMPOTENCY_PARAMETER = {"name": IDEMPOTENCY_HEADER, "in": "header", "required": False,
+                         "schema": {"type": "string", "minLength": 1, "maxLength": 255, "pattern": "^[\\x21-\\x7e]+$"},
+                         "description": "a client-chosen unique key (e.g. a UUID): a retry with the same key and body answers the "
+                                        "first result (header Idempotent-Replayed: true) and writes nothing again; the same key "
+                                        "with another body is 422"}
 
 
 def _openapi(app: FastAPI, settings: Settings) -> dict[str, Any]:
-    """The OpenAPI document, with the key's security schemes on the operations that need it."""
+    """The OpenAPI document, with the key's security schemes on the operations that need it and
+    the Idempotency-Key header on the writes (the dependencies read headers themselves)."""
     if app.openapi_schema is not None:
         return app.openapi_schema
     doc = get_openapi(title=app.title, version=app.version, description=app.description, routes=app.routes)
-    if settings.api_key is not None and settings.api_key.get_secret_value():
+    keyed = settings.api_key is not None and bool(settings.api_key.get_secret_value())
+    if keyed:
         doc.setdefault("components", {})["securitySchemes"] = security_schemes()
-        needs = [{"APIKeyHeader": []}, {"HTTPBearer": []}]
-        for route in app.routes:
-            guards = _guards(route)
-            if require_write_key in guards or (require_read_key in guards and settings.read_key_required):
-                for method in getattr(route, "methods", ()):
-                    op = doc.get("paths", {}).get(route.path_format, {}).get(method.lower())  # type: ignore[attr-defined]
-                    if op is not None:
-                        op["security"] = needs
+    from fastapi.routing import APIRoute, iter_route_contexts
+
+    for route in iter_route_contexts(app.routes):  # included routers' routes with their effective dependencies
+        if not isinstance(route.original_route, APIRoute):
+            continue
+        calls = _dependencies(route)
+        guarded = keyed and (require_write_key in calls or (require_read_key in calls and settings.read_key_required))
+        for method in getattr(route, "methods", None) or ():
+            op = doc.get("paths", {}).get(getattr(route, "path_format", ""), {}).get(method.lower())
+            if op is None:
+                continue
+            if guarded:
+                op["security"] = [{"APIKeyHeader": []}, {"HTTPBearer": []}]
+            if idempotency_key in calls:
+                op.setdefault("parameters", []).append(IDEMPOTENCY_PARAMETER)
     app.openapi_schema = doc
     return doc

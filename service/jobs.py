@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from .store.db import Database
+    from .store.idempotency import IdempotentRequest
 
 __all__ = ["JobManager", "run_episode", "run_experiment_job"]
 
@@ -96,14 +97,18 @@ class JobManager:
     def submit_episode(self, scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool) -> "Future[dict[str, Any]]":
         return self.pool.submit(run_episode, scenario, seed, parameters, snapshot)
 
-    def start_experiment(self, request: dict[str, Any], on_done: Any) -> str:
+    def start_experiment(self, request: dict[str, Any], on_done: Any, idem: "IdempotentRequest | None" = None) -> str:
         """Create a job row, run the experiment in a worker; ``on_done(result) -> dict`` stores
-        what the job should keep (e.g. the recorded model) and returns the job's result."""
+        what the job should keep (e.g. the recorded model) and returns the job's result. With
+        ``idem``, the answer {"job_id"} is stored with the job row (a retry gets the same job)."""
         from .store import crud
+        from .store.idempotency import idempotent_write, save
 
         job_id = uuid.uuid4().hex
-        with self.db.write() as session:
+        with idempotent_write(self.db, idem) as session:
             crud.add_job(session, job_id, "experiment", request)
+            if idem is not None:
+                save(session.connection(), idem, 202, {"job_id": job_id})
         future = self.pool.submit(run_experiment_job, request["scenario"], request["n_train"], request["n_eval"], request["seed"], job_id)
         with self.db.write() as session:
             crud.update_job(session, job_id, status="running", progress=0.0)

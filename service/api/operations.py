@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 import secrets
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Future
 from typing import Any
 
@@ -12,6 +12,7 @@ from rules.asp import json_value
 from rules.errors import ExperienceError, InputError
 
 from ..store import crud
+from ..store.idempotency import IdempotentRequest, KeyTaken, find, idempotent_write, save
 from ..store.tables import ModelRow, SampleRow
 from .deps import Services
 from .errors import Conflict, NotFound
@@ -28,7 +29,9 @@ def action_public(spec: Any, origin: str) -> dict[str, Any]:
             "modes": list(spec.modes), "spec": spec.to_dict()}
 
 
-def register_action(services: Services, doc: Mapping[str, Any]) -> dict[str, Any]:
+def register_action(services: Services, doc: Mapping[str, Any], idem: IdempotentRequest | None = None,
+                    answer: Callable[[dict[str, Any]], Any] = lambda body: body) -> Any:
+    """Store a declared spec; ``answer(action_public)`` is the response (kept with ``idem``'s key)."""
     from rules.spec import spec_from_dict
 
     spec = spec_from_dict(doc)
@@ -36,14 +39,17 @@ def register_action(services: Services, doc: Mapping[str, Any]) -> dict[str, Any
         raise Conflict(f"action {spec.name!r} is shipped with execplain and cannot be redefined", field="name")
     from sqlalchemy.exc import IntegrityError
 
+    body = answer(action_public(spec, "registered"))
     try:
-        with services.db.write() as session:
+        with idempotent_write(services.db, idem) as session:
             if crud.get_action(session, spec.name) is not None:
                 raise Conflict(f"action {spec.name!r} is already registered", field="name")
             crud.add_action(session, spec.name, spec.to_dict())
+            if idem is not None:
+                save(session.connection(), idem, 201, body)
     except IntegrityError:
         raise Conflict(f"action {spec.name!r} is already registered", field="name") from None
-    return action_public(spec, "registered")
+    return body
 
 
 def validate_experiences(services: Services, records: Sequence[Mapping[str, Any]]) -> None:
@@ -65,12 +71,24 @@ def validate_experiences(services: Services, records: Sequence[Mapping[str, Any]
             raise ExperienceError(exc.message, field=field) from None
 
 
-def store_experiences(services: Services, records: Sequence[Mapping[str, Any]]) -> list[int]:
+def store_experiences(services: Services, records: Sequence[Mapping[str, Any]], idem: IdempotentRequest | None = None,
+                      answer: Callable[[list[int]], tuple[int, Any]] | None = None) -> list[int]:
+    """Validate and insert the records in one transaction; with ``idem``, the answer
+    (``answer(ids)`` as (status, body); default 201 {"ids": ids}) is stored in it too."""
     validate_experiences(services, records)
-    with services.db.write() as session:
+    with idempotent_write(services.db, idem) as session:
         ids = crud.add_experiences(session, records)
+        if idem is not None:
+            status, body = answer(ids) if answer is not None else (201, {"ids": ids})
+            save(session.connection(), idem, status, body)
     services.counts.invalidate()
     return ids
+
+
+def remember(services: Services, idem: IdempotentRequest, status: int, body: Any) -> None:
+    """Store the answer to a request that wrote nothing else (e.g. an unrecorded episode)."""
+    with idempotent_write(services.db, idem) as session:
+        save(session.connection(), idem, status, body)
 
 
 def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
@@ -81,8 +99,10 @@ def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
             "experience_ids": list(row.experience_ids) if with_ids else None, "metadata": doc.get("metadata") or {}}
 
 
-def learn(services: Services, action: str, object_name: str | None, entropy_threshold: float) -> ModelRow:
-    """Learn a new model version from every stored experience of (action, object)."""
+def learn(services: Services, action: str, object_name: str | None, entropy_threshold: float,
+          idem: IdempotentRequest | None = None, answer: Callable[[ModelRow], Any] | None = None) -> ModelRow:
+    """Learn a new model version from every stored experience of (action, object); with ``idem``,
+    ``answer(row)`` is stored under its key in the transaction that stores the version."""
     from reasoning.model import learn_model
     from rules.errors import LearningError
 
@@ -94,7 +114,14 @@ def learn(services: Services, action: str, object_name: str | None, entropy_thre
         raise LearningError(f"no stored experiences of {what}; POST /v1/experiences first", field="action")
     model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold,
                         metadata={"source": "api", "experience_count": len(ids)})
-    row = crud.add_model(services.db, action, object_name, model.to_json(), ids)
+    def keep_answer(session: Any, row: ModelRow) -> None:
+        conn = session.connection()
+        stored = find(conn, idem)  # type: ignore[arg-type]
+        if stored is not None:  # a duplicate committed while this one was learning
+            raise KeyTaken(idem, stored)  # type: ignore[arg-type]
+        save(conn, idem, 201, answer(row) if answer is not None else {"id": row.id})  # type: ignore[arg-type]
+
+    row = crud.add_model(services.db, action, object_name, model.to_json(), ids, within=keep_answer if idem is not None else None)
     services.counts.invalidate()
     return row
 
@@ -161,21 +188,33 @@ def sample_response(drawn: Drawn, ids: Sequence[int], rejected_ids: Sequence[int
     return {"samples": samples, "rejected": rejected, "summary": summary}
 
 
-def store_drawn(services: Services, drawn: Drawn) -> "tuple[Future[list[int]], Future[list[int]] | None]":
-    """Queue the rows with the group-commit writer: the accepted samples' future, and the
-    rejected candidates' future when the response lists them (otherwise they are stored after
-    the answer, off the request path; None)."""
-    accepted = services.writer.submit(drawn.accepted_rows)
-    rejected = services.writer.submit(drawn.rejected_rows)
-    return accepted, rejected if drawn.body.include_rejected else None
+def store_drawn(services: Services, drawn: Drawn, idem: IdempotentRequest | None = None) -> "Future[dict[str, Any]]":
+    """Queue the rows with the group-commit writer; the future gives the response once the rows
+    it names are committed. Rejected candidates the response does not list are stored after the
+    answer, off the request path, unless ``idem`` asks for one transaction with the stored answer."""
+    n = len(drawn.accepted_rows)
+    together = drawn.body.include_rejected or idem is not None
+    rows = drawn.accepted_rows + drawn.rejected_rows if together else drawn.accepted_rows
+    answer = lambda ids: sample_response(drawn, ids[:n], ids[n:])  # noqa: E731
+    ids = services.writer.submit(rows, idem, answer)
+    if not together:
+        services.writer.submit(drawn.rejected_rows)
+    out: Future[dict[str, Any]] = Future()
+
+    def done(f: "Future[list[int]]") -> None:
+        try:
+            out.set_result(answer(f.result()))
+        except BaseException as exc:
+            out.set_exception(exc)
+
+    ids.add_done_callback(done)
+    return out
 
 
-def sample(services: Services, model_id: int, body: Any) -> dict[str, Any]:
+def sample(services: Services, model_id: int, body: Any, idem: IdempotentRequest | None = None) -> dict[str, Any]:
     """Algorithm 2 with storage (blocking): every accepted and (up to the cap) rejected candidate
     becomes a sample row, so its id answers /v1/samples/{id}/why later."""
-    drawn = draw(services, model_id, body)
-    accepted, rejected = store_drawn(services, drawn)
-    return sample_response(drawn, accepted.result(), rejected.result() if rejected is not None else ())
+    return store_drawn(services, draw(services, model_id, body), idem).result()
 
 
 def _finite(x: float) -> float | None:

@@ -3,12 +3,15 @@ shipped seed models and experiences from simulation). FastAPI and uvicorn are im
 from __future__ import annotations
 
 import argparse
+import atexit
+import collections
 import json
 import logging
 import logging.handlers
 import os
 import queue
 import sys
+import time
 from typing import Any
 
 
@@ -47,6 +50,35 @@ class _QueueHandler(logging.handlers.QueueHandler):
         return record
 
 
+class _PolledQueue:
+    """A queue whose put is a deque append (no lock hand-off, no thread wake-up per request); the
+    listener thread polls it every ``poll_s`` seconds and writes what arrived."""
+
+    def __init__(self, poll_s: float = 0.05) -> None:
+        self._items: collections.deque[Any] = collections.deque()
+        self.poll_s = poll_s
+
+    def put_nowait(self, item: Any) -> None:
+        self._items.append(item)
+
+    put = put_nowait
+
+    def get(self, block: bool = True) -> Any:
+        while True:
+            try:
+                return self._items.popleft()
+            except IndexError:
+                if not block:
+                    raise queue.Empty from None
+                time.sleep(self.poll_s)
+
+    def get_nowait(self) -> Any:
+        return self.get(False)
+
+    def task_done(self) -> None:
+        pass
+
+
 _listener: logging.handlers.QueueListener | None = None
 
 
@@ -58,11 +90,12 @@ def configure_logging(level: str) -> None:
         _listener.stop()
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s %(message)s"))
-    records: queue.SimpleQueue[Any] = queue.SimpleQueue()
-    _listener = logging.handlers.QueueListener(records, handler)
+    records = _PolledQueue()
+    _listener = logging.handlers.QueueListener(records, handler)  # type: ignore[arg-type]
     _listener.start()
+    atexit.register(_listener.stop)  # write what is queued before the process ends
     root = logging.getLogger("execplain")
-    root.handlers[:] = [_QueueHandler(records)]
+    root.handlers[:] = [_QueueHandler(records)]  # type: ignore[arg-type]
     root.setLevel(level.upper())
     root.propagate = False
 

@@ -1,7 +1,7 @@
 """Queries and writes on the tables; plain functions taking a Session (no HTTP here)."""
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from sqlalchemy import func, select
@@ -72,9 +72,11 @@ def list_action_rows(session: Session) -> list[ActionRow]:
     return list(session.scalars(select(ActionRow).order_by(ActionRow.name)))
 
 
-def add_model(db: Database, action: str, object_name: str | None, document: Mapping[str, Any], experience_ids: Sequence[int]) -> ModelRow:
+def add_model(db: Database, action: str, object_name: str | None, document: Mapping[str, Any], experience_ids: Sequence[int],
+              within: Callable[[Session, ModelRow], None] | None = None) -> ModelRow:
     """Store a new immutable version: max(version) + 1 of (action, object), retried if another
-    writer took the number first (the unique constraint decides)."""
+    writer took the number first (the unique constraint decides); ``within(session, row)`` runs
+    in the same transaction after the row is flushed (e.g. to store the answer to the request)."""
     key = object_name or ""
     for attempt in range(_VERSION_RETRIES):
         try:
@@ -86,6 +88,8 @@ def add_model(db: Database, action: str, object_name: str | None, document: Mapp
                                experience_ids=list(experience_ids))
                 session.add(row)
                 session.flush()
+                if within is not None:
+                    within(session, row)
             return row
         except IntegrityError:
             if attempt == _VERSION_RETRIES - 1:

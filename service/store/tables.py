@@ -1,5 +1,6 @@
 """The tables: actions (user-registered specs), experiences, models (immutable versions),
-samples (every returned or rejected candidate) and jobs."""
+samples (every returned or rejected candidate), jobs, and the answers to writes sent with an
+Idempotency-Key."""
 from __future__ import annotations
 
 from datetime import datetime, timezone
@@ -9,7 +10,7 @@ from sqlalchemy import JSON, Boolean, DateTime, Float, ForeignKey, Index, Intege
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 from sqlalchemy.types import TypeDecorator
 
-__all__ = ["Base", "ActionRow", "ExperienceRow", "ModelRow", "SampleRow", "JobRow", "utcnow"]
+__all__ = ["Base", "ActionRow", "ExperienceRow", "ModelRow", "SampleRow", "JobRow", "IdempotencyRow", "utcnow"]
 
 
 def utcnow() -> datetime:
@@ -113,3 +114,20 @@ class JobRow(Base):
     error: Mapped[str | None] = mapped_column(String(2000), nullable=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+
+
+class IdempotencyRow(Base):
+    """The first answer to a write sent with an ``Idempotency-Key``, committed in the same
+    transaction as the write itself; (endpoint, key) is unique, so a retry or a concurrent
+    duplicate finds it instead of writing again. ``fingerprint`` (SHA-256 of the query and body)
+    tells a retry from a different request reusing the key."""
+
+    __tablename__ = "idempotency_keys"
+    __table_args__ = (UniqueConstraint("endpoint", "key", name="uq_idempotency_endpoint_key"),)
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    endpoint: Mapped[str] = mapped_column(String(512))
+    key: Mapped[str] = mapped_column(String(255))
+    fingerprint: Mapped[str] = mapped_column(String(64))
+    status_code: Mapped[int] = mapped_column(Integer)
+    response: Mapped[Any] = mapped_column(JSON)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)

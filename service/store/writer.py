@@ -9,13 +9,16 @@ from __future__ import annotations
 import logging
 import queue
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import Future
+from dataclasses import dataclass
 from typing import Any
 
 from sqlalchemy import insert
+from sqlalchemy.exc import IntegrityError
 
 from .db import Database
+from .idempotency import IdempotentRequest, KeyTaken, find, lookup, save
 from .tables import SampleRow
 
 __all__ = ["SampleWriter"]
@@ -23,6 +26,14 @@ __all__ = ["SampleWriter"]
 log = logging.getLogger("execplain.store")
 _STOP = object()
 MAX_BATCH_ROWS = 5000
+
+
+@dataclass
+class _Item:
+    rows: list[dict[str, Any]]
+    future: "Future[list[int]]"
+    idem: IdempotentRequest | None = None
+    answer: Callable[[list[int]], Any] | None = None  # ids -> the response body stored with the key
 
 
 class SampleWriter:
@@ -39,14 +50,17 @@ class SampleWriter:
                 self._thread = threading.Thread(target=self._run, name="execplain-sample-writer", daemon=True)
                 self._thread.start()
 
-    def submit(self, rows: Sequence[dict[str, Any]]) -> "Future[list[int]]":
-        """Queue rows of the samples table; the future gives their ids in order after the commit."""
+    def submit(self, rows: Sequence[dict[str, Any]], idem: IdempotentRequest | None = None,
+               answer: Callable[[list[int]], Any] | None = None) -> "Future[list[int]]":
+        """Queue rows of the samples table; the future gives their ids in order after the commit.
+        With ``idem``, ``answer(ids)`` (status 200) is stored under its key in the same
+        transaction, and the future fails with KeyTaken if the key was answered already."""
         fut: Future[list[int]] = Future()
-        if not rows:
+        if not rows and idem is None:
             fut.set_result([])
             return fut
         self.start()
-        self._queue.put((list(rows), fut))
+        self._queue.put(_Item(list(rows), fut, idem, answer))
         return fut
 
     def flush(self, timeout_s: float = 30.0) -> None:
@@ -54,7 +68,7 @@ class SampleWriter:
         if self._thread is None:
             return
         fut: Future[list[int]] = Future()
-        self._queue.put(([], fut))
+        self._queue.put(_Item([], fut))
         fut.result(timeout_s)
 
     def stop(self) -> None:
@@ -71,7 +85,7 @@ class SampleWriter:
             if item is _STOP:
                 return
             batch = [item]
-            size = len(item[0])
+            size = len(item.rows)
             stop = False
             while size < MAX_BATCH_ROWS:
                 try:
@@ -82,28 +96,49 @@ class SampleWriter:
                     stop = True
                     break
                 batch.append(nxt)
-                size += len(nxt[0])
+                size += len(nxt.rows)
             self._commit(batch)
             if stop:
                 return
 
-    def _commit(self, batch: list[tuple[list[dict[str, Any]], "Future[list[int]]"]]) -> None:
-        rows = [r for rs, _ in batch for r in rs]
-        if not rows:  # only flush markers
-            for _, fut in batch:
-                fut.set_result([])
+    def _commit(self, batch: list[_Item]) -> None:
+        if not any(item.rows or item.idem for item in batch):  # only flush markers
+            for item in batch:
+                item.future.set_result([])
             return
         try:
             # Core on one connection, no ORM unit of work: this is the hot write path
             with self.db.gate(), self.db.engine.begin() as conn:
-                result = conn.execute(self._insert, rows)
-                ids = [int(i) for i in result.scalars()]
-        except Exception as exc:
-            log.exception("storing %d samples failed", len(rows))
-            for _, fut in batch:
-                fut.set_exception(exc)
+                taken = {}
+                for i, item in enumerate(batch):
+                    answer = find(conn, item.idem) if item.idem is not None else None
+                    if answer is not None:
+                        taken[i] = KeyTaken(item.idem, answer)  # type: ignore[arg-type]
+                live = [item for i, item in enumerate(batch) if i not in taken]
+                rows = [r for item in live for r in item.rows]
+                ids = [int(i) for i in conn.execute(self._insert, rows).scalars()] if rows else []
+                split, start = [], 0
+                for item in live:
+                    split.append(ids[start:start + len(item.rows)])
+                    start += len(item.rows)
+                    if item.idem is not None:
+                        save(conn, item.idem, 200, item.answer(split[-1]) if item.answer else {"ids": split[-1]})
+        except IntegrityError:
+            if len(batch) > 1:  # a key answered by another process meanwhile: settle each request alone
+                for item in batch:
+                    self._commit([item])
+                return
+            answer = lookup(self.db, batch[0].idem) if batch[0].idem is not None else None
+            exc: Exception = KeyTaken(batch[0].idem, answer) if answer is not None else RuntimeError("storing samples failed")  # type: ignore[arg-type]
+            batch[0].future.set_exception(exc)
             return
-        start = 0
-        for rs, fut in batch:
-            fut.set_result(ids[start:start + len(rs)])
-            start += len(rs)
+        except Exception as exc:
+            log.exception("storing %d samples failed", sum(len(item.rows) for item in batch))
+            for item in batch:
+                item.future.set_exception(exc)
+            return
+        for i, item in enumerate(batch):
+            if i in taken:
+                item.future.set_exception(taken[i])
+        for item, its_ids in zip(live, split):
+            item.future.set_result(its_ids)

@@ -9,6 +9,8 @@ from ...schemas import ActionPublic, ActionsPublic
 from ...schemas.common import ERRORS, ErrorResponse
 from .. import operations as ops
 from ..deps import ServicesDep, WriteAccess
+from ..idempotency import IdempotencyDep, public
+from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/actions", tags=["actions"])
 
@@ -39,7 +41,7 @@ def get_action(name: ActionName, services: ServicesDep) -> Any:
 
 @router.post("", response_model=ActionPublic, status_code=201, dependencies=[WriteAccess],
              responses={**ERRORS, 409: {"model": ErrorResponse, "description": "name taken"}})
-def register_action(services: ServicesDep,
+def register_action(services: ServicesDep, idem: IdempotencyDep,
                     spec: Annotated[dict[str, Any], Body(description="an action spec (schema execplain.action/1), as in rules/specs/*.json")]) -> Any:
     """Register a declared action spec; its name must be new."""
-    return ops.register_action(services, spec)
+    return OrjsonResponse(ops.register_action(services, spec, idem, lambda body: public(ActionPublic, body)), status_code=201)

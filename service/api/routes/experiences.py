@@ -10,15 +10,17 @@ from ...schemas.common import ERRORS
 from ...store import crud
 from .. import operations as ops
 from ..deps import ServicesDep, SessionDep, WriteAccess
+from ..idempotency import IdempotencyDep
 
 router = APIRouter(prefix="/v1/experiences", tags=["experiences"])
 
 
 @router.post("", response_model=ExperienceIds, status_code=201, dependencies=[WriteAccess], responses=ERRORS)
-def post_experiences(body: ExperiencesCreate, services: ServicesDep) -> Any:
-    """Store experience records (all or none); each is checked against its action's spec."""
+def post_experiences(body: ExperiencesCreate, services: ServicesDep, idem: IdempotencyDep) -> Any:
+    """Store experience records (all or none); each is checked against its action's spec. With an
+    Idempotency-Key, a retry answers the first result and stores nothing again."""
     records = [r.model_dump(exclude_unset=True) for r in body.experiences]
-    return {"ids": ops.store_experiences(services, records)}
+    return {"ids": ops.store_experiences(services, records, idem)}
 
 
 @router.get("", response_model=ExperiencesPublic, responses=ERRORS)

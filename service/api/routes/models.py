@@ -11,6 +11,8 @@ from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from ...store import crud
 from .. import operations as ops
 from ..deps import ServicesDep, SessionDep, WriteAccess
+from ..idempotency import IdempotencyDep, public
+from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models", tags=["models"])
 
@@ -19,9 +21,13 @@ ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
 
 @router.post("", response_model=ModelPublic, status_code=201, dependencies=[WriteAccess],
              responses={**ERRORS, 409: {"model": ErrorResponse, "description": "learning impossible (no experiences, a mode without successes)"}})
-def learn_model(body: ModelCreate, services: ServicesDep) -> Any:
-    """Learn a new model version from the stored experiences of the action (and object)."""
-    return ops.model_public(ops.learn(services, body.action, body.object, body.entropy_threshold), with_ids=True)
+def learn_model(body: ModelCreate, services: ServicesDep, idem: IdempotencyDep) -> Any:
+    """Learn a new model version from the stored experiences of the action (and object). With an
+    Idempotency-Key, a retry answers the first version instead of learning another."""
+    def answer(row: Any) -> Any:
+        return public(ModelPublic, ops.model_public(row, with_ids=True))
+
+    return OrjsonResponse(answer(ops.learn(services, body.action, body.object, body.entropy_threshold, idem, answer)), status_code=201)
 
 
 @router.get("", response_model=ModelsPublic, responses=ERRORS)

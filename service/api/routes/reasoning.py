@@ -17,6 +17,7 @@ from ...schemas import DiagnoseRequest, ExplainRequest, PredictRequest, PredictR
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from .. import operations as ops
 from ..deps import ServicesDep, WriteAccess
+from ..idempotency import IdempotencyDep
 from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models/{model_id}", tags=["reasoning"])
@@ -32,14 +33,12 @@ async def _run(inline: bool, fn: Any, *args: Any) -> Any:
 
 
 @router.post("/sample", response_model=SampleResponse, dependencies=[WriteAccess], responses={**ERRORS, **CONFLICT})
-async def sample(model_id: ModelId, body: SampleRequest, services: ServicesDep) -> Any:
+async def sample(model_id: ModelId, body: SampleRequest, services: ServicesDep, idem: IdempotencyDep) -> Any:
     """Sample execution parameters by Algorithm 2; every candidate is stored (see /v1/samples/{id}/why).
-    The response waits for the accepted samples' commit (and the rejected ones' when it lists them)."""
+    The response waits for the accepted samples' commit (and the rejected ones' when it lists them,
+    or with an Idempotency-Key, whose answer is stored in the same transaction)."""
     drawn = await _run(body.count <= INLINE_SAMPLES and services.models.cached(model_id), ops.draw, services, model_id, body)
-    accepted, rejected = ops.store_drawn(services, drawn)
-    ids = await asyncio.wrap_future(accepted)
-    rejected_ids = await asyncio.wrap_future(rejected) if rejected is not None else []
-    return OrjsonResponse(ops.sample_response(drawn, ids, rejected_ids))
+    return OrjsonResponse(await asyncio.wrap_future(ops.store_drawn(services, drawn, idem)))
 
 
 def _predict(services: Any, model_id: int, body: PredictRequest) -> dict[str, Any]:

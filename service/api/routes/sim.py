@@ -14,6 +14,8 @@ from ...schemas.reasoning import SampleRequest
 from ...store import crud
 from .. import operations as ops
 from ..deps import Services, ServicesDep, WriteAccess
+from ..idempotency import IdempotencyDep, public
+from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/sim", tags=["simulation"])
 
@@ -43,23 +45,29 @@ def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float]
 
 
 @router.post("/execute", response_model=ExecuteResponse, dependencies=[WriteAccess], responses=ERRORS)
-async def execute(body: ExecuteRequest, services: ServicesDep) -> Any:
+async def execute(body: ExecuteRequest, services: ServicesDep, idem: IdempotencyDep) -> Any:
     """Run one PyBullet episode (in a worker process) on the scene drawn from the seed."""
     parameters, sample_id = await run_in_threadpool(_prepare, services, body)
     out = await asyncio.wrap_future(services.jobs.submit_episode(body.scenario, body.seed, parameters, body.snapshot))
     experience = out["experience"]
     if body.model_id is not None and parameters is not None:
         experience["model_id"] = body.model_id
-    experience_id = None
-    if body.record:
-        experience_id = (await run_in_threadpool(ops.store_experiences, services, [experience]))[0]
-    return {"success": experience["success"], "severity": experience["severity"], "experience": experience,
-            "experience_id": experience_id, "sample_id": sample_id, "snapshot_png_base64": out["snapshot_png_base64"],
-            "diagnostics": out["diagnostics"]}
+
+    def answer(experience_id: int | None) -> Any:
+        return public(ExecuteResponse, {"success": experience["success"], "severity": experience["severity"], "experience": experience,
+                                        "experience_id": experience_id, "sample_id": sample_id,
+                                        "snapshot_png_base64": out["snapshot_png_base64"], "diagnostics": out["diagnostics"]})
+
+    if body.record:  # the answer is stored (with a key) in the experience's transaction
+        ids = await run_in_threadpool(ops.store_experiences, services, [experience], idem, lambda ids: (200, answer(ids[0])))
+        return OrjsonResponse(answer(ids[0]))
+    if idem is not None:
+        await run_in_threadpool(ops.remember, services, idem, 200, answer(None))
+    return OrjsonResponse(answer(None))
 
 
 @router.post("/experiments", response_model=JobCreated, status_code=202, dependencies=[WriteAccess], responses=ERRORS)
-def start_experiment(body: ExperimentRequest, services: ServicesDep) -> Any:
+def start_experiment(body: ExperimentRequest, services: ServicesDep, idem: IdempotencyDep) -> Any:
     """Start the paper's experiment (Algorithm 1, then before / R- / R+) as a job; poll /v1/jobs/{id}."""
     request = body.model_dump()
 
@@ -74,4 +82,4 @@ def start_experiment(body: ExperimentRequest, services: ServicesDep) -> Any:
             out.update({"model_id": row.id, "experience_ids": ids})
         return out
 
-    return {"job_id": services.jobs.start_experiment(request, on_done)}
+    return {"job_id": services.jobs.start_experiment(request, on_done, idem)}

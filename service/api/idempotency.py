@@ -1,0 +1,56 @@
+"""The ``Idempotency-Key`` header on writes: a request carrying a key already answered gets the
+stored answer again (header ``Idempotent-Replayed: true``) and writes nothing; the same key with
+a different query or body is refused (422). Answers are kept in the database
+(:mod:`service.store.idempotency`), committed with the write they answer."""
+from __future__ import annotations
+
+import re
+from typing import Annotated, Any
+
+from fastapi import Depends, FastAPI, Request
+from rules.errors import InputError
+from starlette.concurrency import run_in_threadpool
+
+from ..store.idempotency import IdempotentRequest, KeyTaken, fingerprint, lookup
+from .errors import error_body
+from .responses import OrjsonResponse
+
+__all__ = ["HEADER", "IdempotencyDep", "idempotency_key", "install_idempotency", "public"]
+
+HEADER = "Idempotency-Key"
+_VALID = re.compile(r"[\x21-\x7e]{1,255}")
+
+
+async def idempotency_key(request: Request) -> IdempotentRequest | None:
+    """The request's key with its fingerprint (None without the header); raises KeyTaken when
+    the key was answered already, so the endpoint does no work."""
+    key = request.headers.get("idempotency-key")
+    if key is None:
+        return None
+    if not _VALID.fullmatch(key):
+        raise InputError("must be 1 to 255 visible ASCII characters (e.g. a UUID)", field=HEADER)
+    body = await request.body()
+    idem = IdempotentRequest(f"{request.method} {request.scope['path']}", key, fingerprint(request.scope.get("query_string", b""), body))
+    answer = await run_in_threadpool(lookup, request.app.state.services.db, idem)
+    if answer is not None:
+        raise KeyTaken(idem, answer)
+    return idem
+
+
+IdempotencyDep = Annotated[IdempotentRequest | None, Depends(idempotency_key)]
+
+
+def public(schema: Any, data: Any) -> Any:
+    """``data`` as the JSON the response model gives: what is stored with a key and answered."""
+    return schema.model_validate(data).model_dump(mode="json", by_alias=True)
+
+
+def install_idempotency(app: FastAPI) -> None:
+    """Answer KeyTaken: the stored answer again, or 422 when the key came with another request."""
+
+    @app.exception_handler(KeyTaken)
+    async def key_taken(_: Request, exc: KeyTaken) -> OrjsonResponse:
+        if exc.answer.fingerprint != exc.request.fingerprint:
+            return OrjsonResponse(error_body(f"this {HEADER} was used before with a different request to {exc.request.endpoint}; "
+                                             "use a new key for a new request", HEADER, "idempotency_key_reused"), status_code=422)
+        return OrjsonResponse(exc.answer.body, status_code=exc.answer.status_code, headers={"Idempotent-Replayed": "true"})
