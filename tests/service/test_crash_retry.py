@@ -1,0 +1,136 @@
+"""Retry-safe writes through a crash: the real ``execplain serve`` (two uvicorn workers on one
+SQLite file) is killed with SIGKILL while several threads post experience batches and samples with
+Idempotency-Keys; after a restart every unanswered request is retried with its key. Nothing
+acknowledged is lost and nothing is stored twice."""
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+from sim.synthetic import grasp_experiences
+
+from .conftest import DRAWER_CONTEXT
+from .test_e2e import ROOT, free_port
+
+BATCH = 50
+WRITERS = 4
+
+
+def start_server(db: Path, port: int, log: Path) -> subprocess.Popen[bytes]:
+    """``execplain serve --workers 2`` in its own process group (SIGKILL reaches every worker)."""
+    env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", EXECPLAIN_LOG_LEVEL="warning", PYTHONPATH=str(ROOT))
+    env.pop("EXECPLAIN_API_KEY", None)
+    with open(log, "a") as out:
+        proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", "2"], cwd=db.parent,
+                                env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            if httpx.get(f"http://127.0.0.1:{port}/health", timeout=1).status_code == 200:
+                return proc
+        except httpx.TransportError:
+            time.sleep(0.1)
+        if proc.poll() is not None:
+            break
+    os.killpg(proc.pid, signal.SIGKILL)
+    raise RuntimeError(f"server did not start:\n{log.read_text()}")
+
+
+def batch(key: str) -> dict:
+    records = grasp_experiences(BATCH, seed=abs(hash(key)) % 2**31)
+    for i, r in enumerate(records):
+        r["robot_id"], r["seed"] = key, i  # each stored record names its request and place
+    return {"experiences": records}
+
+
+def sample_body(key: str) -> dict:
+    return {"context": DRAWER_CONTEXT, "count": 2, "include_rejected": True}  # unseeded: a second draw would differ
+
+
+class Writer(threading.Thread):
+    """Posts keyed requests until the server stops answering; remembers what was acknowledged
+    and the one request left without an answer."""
+
+    def __init__(self, url: str, name: str, path: str, make) -> None:
+        super().__init__(daemon=True)
+        self.url, self.prefix, self.path, self.make = url, name, path, make
+        self.acked: dict[str, dict] = {}
+        self.unanswered: list[str] = []
+
+    def run(self) -> None:
+        with httpx.Client(base_url=self.url, timeout=10) as c:
+            for n in range(10_000):
+                key = f"{self.prefix}-{n}"
+                try:
+                    r = c.post(self.path, json=self.make(key), headers={"Idempotency-Key": key})
+                except httpx.TransportError:
+                    self.unanswered.append(key)
+                    return
+                assert r.status_code in (200, 201), r.text
+                self.acked[key] = r.json()
+
+
+@pytest.mark.slow
+def test_sigkill_mid_write_then_retries_lose_nothing_and_store_nothing_twice(tmp_path):
+    db, log = tmp_path / "crash.db", tmp_path / "server.log"
+    port = free_port()
+    proc = start_server(db, port, log)
+    url = f"http://127.0.0.1:{port}"
+    writers = [Writer(url, f"exp{i}", "/v1/experiences", batch) for i in range(WRITERS)]
+    writers.append(Writer(url, "smp", "/v1/models/1/sample", sample_body))
+    for w in writers:
+        w.start()
+    time.sleep(2.5)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    for w in writers:
+        w.join(30)
+    acked = {k: v for w in writers for k, v in w.acked.items()}
+    unanswered = [(w, k) for w in writers for k in w.unanswered]
+    assert sum(k.startswith("exp") for k in acked) >= WRITERS  # the writes were under way when it died
+
+    port = free_port()
+    proc = start_server(db, port, log)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        with httpx.Client(base_url=url, timeout=30) as c:
+            for w, key in unanswered:  # the robot retries what it never heard back about
+                r = c.post(w.path, json=w.make(key), headers={"Idempotency-Key": key})
+                assert r.status_code in (200, 201), r.text
+                acked[key] = r.json()
+            for key in list(acked)[:: max(1, len(acked) // 10)]:  # and a retry of an answered one replays it
+                w = next(w for w in writers if key.startswith(w.prefix + "-"))
+                r = c.post(w.path, json=w.make(key), headers={"Idempotency-Key": key})
+                assert r.headers.get("idempotent-replayed") == "true" and r.json() == acked[key]
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(20)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+
+    with sqlite3.connect(db) as conn:
+        stored: dict[str, list[int]] = {}
+        for eid, key, place in conn.execute("SELECT id, json_extract(record, '$.robot_id'), json_extract(record, '$.seed') "
+                                            "FROM experiences WHERE json_extract(record, '$.robot_id') IS NOT NULL ORDER BY id"):
+            stored.setdefault(key, []).append(eid)
+        sample_rows = conn.execute("SELECT id FROM samples ORDER BY id").fetchall()
+    exp_keys = {k for k in acked if k.startswith("exp")}
+    assert set(stored) == exp_keys  # every acknowledged or retried batch is there, no other
+    for key in exp_keys:
+        assert stored[key] == acked[key]["ids"]  # once: exactly the answered ids, BATCH of them
+        assert len(stored[key]) == BATCH
+    answered_samples = sorted(s["id"] for k, a in acked.items() if k.startswith("smp") for s in a["samples"] + a["rejected"])
+    assert len(answered_samples) == len(set(answered_samples))
+    # rows of answered sample requests all exist; rows beyond them could only be a lost answer stored twice
+    assert {i for (i,) in sample_rows} == set(answered_samples)
+    assert "Traceback" not in log.read_text()
