@@ -25,7 +25,9 @@ def install_docs(app: FastAPI) -> None:
                                    swagger_js_url=f"{root}{SWAGGER_PREFIX}/swagger-ui-bundle.js",
                                    swagger_css_url=f"{root}{SWAGGER_PREFIX}/swagger-ui.css",
                                    swagger_favicon_url=f"{root}{SWAGGER_PREFIX}/favicon-32x32.png",
-                                   oauth2_redirect_url=f"{root}/docs/oauth2-redirect")
+                                   oauth2_redirect_url=f"{root}/docs/oauth2-redirect",
+                                   # no badge fetched from validator.swagger.io
+                                   swagger_ui_parameters={"validatorUrl": None})
 
     @app.get("/docs/oauth2-redirect", include_in_schema=False)
     async def swagger_ui_redirect() -> HTMLResponse:

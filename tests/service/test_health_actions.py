@@ -68,3 +68,29 @@ def test_openapi_and_docs_are_served(client):
     doc = client.get("/openapi.json").json()
     assert "/v1/models/{model_id}/sample" in doc["paths"]
     assert client.get("/docs").status_code == 200
+
+
+def test_docs_work_offline_every_asset_from_the_app(client):
+    import re
+
+    html = client.get("/docs").text
+    refs = re.findall(r"""(?:src|href)=["']([^"']+)["']""", html) + re.findall(r"""url:\s*['"]([^'"]+)['"]""", html)
+    assert refs and not [r for r in refs if re.match(r"^(?:[a-z]+:)?//", r)]  # no scheme://host, no //host
+    assert '"validatorUrl": null' in html  # Swagger UI fetches no validator badge either
+    for ref in refs:
+        r = client.get(ref)
+        assert r.status_code == 200, ref
+    assert client.get("/docs-assets/swagger-ui-bundle.js").headers["content-type"].startswith(("application/javascript", "text/javascript"))
+    assert client.get("/docs-assets/swagger-ui.css").headers["content-type"].startswith("text/css")
+
+
+def test_health_counts_are_cached_and_a_workers_own_writes_show_at_once(tmp_path, drawer_records):
+    from .conftest import make_client, make_settings
+
+    with make_client(make_settings(tmp_path, health_ttl_s=3600)) as a, make_client(make_settings(tmp_path, health_ttl_s=0)) as b:
+        assert a.get("/health").json()["experiences"] == b.get("/health").json()["experiences"] == 150
+        b.post("/v1/experiences", json={"experiences": drawer_records[:3]})
+        assert b.get("/health").json()["experiences"] == 153  # its own write: recounted at once
+        assert a.get("/health").json()["experiences"] == 150  # another worker's: within health_ttl_s
+        a.post("/v1/experiences", json={"experiences": drawer_records[3:4]})
+        assert a.get("/health").json()["experiences"] == 154 == b.get("/health").json()["experiences"]
