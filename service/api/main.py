@@ -1,5 +1,5 @@
-"""All routers of the API, included one by one into the app (a flat route table: nested
-routers cost a matching pass per level on every request)."""
+"""All routers of the API in one flat route table on the app: FastAPI (0.12x+) keeps an included
+router as a branch whose routes it re-derives and matches on every request, a cost per router."""
 from __future__ import annotations
 
 from fastapi import APIRouter, FastAPI
@@ -13,7 +13,14 @@ health_router = health.router
 
 def include_routers(app: FastAPI, read_guard: bool = True) -> None:
     """/health open to all; every /v1 route behind the read-key guard when reads need the key
-    (an unused guard would still cost a dependency per request)."""
-    app.include_router(health_router)
-    for router in API_ROUTERS:
-        app.include_router(router, dependencies=[ReadAccess] if read_guard else [])
+    (an unused guard would still cost a dependency per request). Without the guard, the routes
+    (their prefixes, tags and dependencies already set by their routers) join the app's table."""
+    if read_guard:
+        app.include_router(health_router)
+        for router in API_ROUTERS:
+            app.include_router(router, dependencies=[ReadAccess])
+        return
+    for router in (health_router, *API_ROUTERS):
+        app.router.routes.extend(router.routes)
+    if hasattr(app.router, "_routes_version"):  # FastAPI's cache of the route table (OpenAPI)
+        app.router._routes_version += 1
