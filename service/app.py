@@ -14,8 +14,7 @@ from fastapi.openapi.utils import get_openapi
 from .api.deps import Services, require_read_key, require_write_key, security_schemes
 from .api.docs import install_docs
 from .api.errors import install_error_handlers
-from .api.idempotency import HEADER as IDEMPOTENCY_HEADER
-from .api.idempotency import idempotency_key, install_idempotency
+from .api.idempotency import install_idempotency
 from .api.main import include_routers
 from .api.middleware import AccessLog, BodyGuard
 from .jobs import JobManager
@@ -105,36 +104,28 @@ def _dependencies(route: Any) -> set[Any]:
     return calls
 
 
-IDEMPOTENCY_PARAMETER = {"name": IDEMPOTENCY_HEADER, "in": "header", "required": False,
-                         "schema": {"type": "string", "minLength": 1, "maxLength": 255, "pattern": "^[\\x21-\\x7e]+$"},
-                         "description": "a client-chosen unique key (e.g. a UUID): a retry with the same key and body answers the "
-                                        "first result (header Idempotent-Replayed: true) and writes nothing again; the same key "
-                                        "with another body is 422"}
-
-
 def _openapi(app: FastAPI, settings: Settings) -> dict[str, Any]:
-    """The OpenAPI document, with the key's security schemes on the operations that need it and
-    the Idempotency-Key header on the writes (the dependencies read headers themselves)."""
+    """The OpenAPI document, with the key's security schemes on the operations that need it (the
+    guards read the headers themselves)."""
     if app.openapi_schema is not None:
         return app.openapi_schema
     doc = get_openapi(title=app.title, version=app.version, description=app.description, routes=app.routes)
     keyed = settings.api_key is not None and bool(settings.api_key.get_secret_value())
-    if keyed:
-        doc.setdefault("components", {})["securitySchemes"] = security_schemes()
+    if not keyed:
+        app.openapi_schema = doc
+        return doc
+    doc.setdefault("components", {})["securitySchemes"] = security_schemes()
     from fastapi.routing import APIRoute, iter_route_contexts
 
     for route in iter_route_contexts(app.routes):  # included routers' routes with their effective dependencies
         if not isinstance(route.original_route, APIRoute):
             continue
         calls = _dependencies(route)
-        guarded = keyed and (require_write_key in calls or (require_read_key in calls and settings.read_key_required))
+        if not (require_write_key in calls or (require_read_key in calls and settings.read_key_required)):
+            continue
         for method in getattr(route, "methods", None) or ():
             op = doc.get("paths", {}).get(getattr(route, "path_format", ""), {}).get(method.lower())
-            if op is None:
-                continue
-            if guarded:
+            if op is not None:
                 op["security"] = [{"APIKeyHeader": []}, {"HTTPBearer": []}]
-            if idempotency_key in calls:
-                op.setdefault("parameters", []).append(IDEMPOTENCY_PARAMETER)
     app.openapi_schema = doc
     return doc

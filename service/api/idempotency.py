@@ -15,10 +15,17 @@ from ..store.idempotency import IdempotentRequest, KeyTaken, fingerprint, lookup
 from .errors import error_body
 from .responses import OrjsonResponse
 
-__all__ = ["HEADER", "IdempotencyDep", "idempotency_key", "install_idempotency", "public"]
+__all__ = ["HEADER", "IDEMPOTENT", "IdempotencyDep", "idempotency_key", "install_idempotency", "public"]
 
 HEADER = "Idempotency-Key"
 _VALID = re.compile(r"[\x21-\x7e]{1,255}")
+# the header in the OpenAPI document of every write (openapi_extra lists are appended); the
+# endpoints read it themselves, so it costs no parameter parsing per request
+IDEMPOTENT: dict[str, Any] = {"parameters": [{
+    "name": HEADER, "in": "header", "required": False,
+    "schema": {"type": "string", "minLength": 1, "maxLength": 255, "pattern": "^[\\x21-\\x7e]+$"},
+    "description": "a client-chosen unique key (e.g. a UUID): a retry with the same key and body answers the first result "
+                   "(header Idempotent-Replayed: true) and writes nothing again; the same key with another body is 422"}]}
 
 
 async def idempotency_key(request: Request) -> IdempotentRequest | None:

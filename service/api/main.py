@@ -7,7 +7,8 @@ from fastapi import APIRouter, FastAPI
 from .deps import ReadAccess
 from .routes import actions, experiences, health, jobs, models, reasoning, samples, sim
 
-API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (actions, experiences, models, reasoning, samples, sim, jobs))
+# the hot routes first: a request is matched against the table in order (no two paths overlap)
+API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (reasoning, experiences, models, samples, actions, sim, jobs))
 health_router = health.router
 
 

@@ -9,7 +9,7 @@ from ...schemas import ActionPublic, ActionsPublic
 from ...schemas.common import ERRORS, ErrorResponse
 from .. import operations as ops
 from ..deps import ServicesDep, WriteAccess
-from ..idempotency import IdempotencyDep, public
+from ..idempotency import IDEMPOTENT, IdempotencyDep, public
 from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/actions", tags=["actions"])
@@ -39,7 +39,7 @@ def get_action(name: ActionName, services: ServicesDep) -> Any:
     return ops.action_public(spec, "shipped" if services.specs.shipped(name) is not None else "registered")
 
 
-@router.post("", response_model=ActionPublic, status_code=201, dependencies=[WriteAccess],
+@router.post("", response_model=ActionPublic, status_code=201, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT,
              responses={**ERRORS, 409: {"model": ErrorResponse, "description": "name taken"}})
 def register_action(services: ServicesDep, idem: IdempotencyDep,
                     spec: Annotated[dict[str, Any], Body(description="an action spec (schema execplain.action/1), as in rules/specs/*.json")]) -> Any:

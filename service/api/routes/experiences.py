@@ -10,12 +10,12 @@ from ...schemas.common import ERRORS
 from ...store import crud
 from .. import operations as ops
 from ..deps import ServicesDep, SessionDep, WriteAccess
-from ..idempotency import IdempotencyDep
+from ..idempotency import IDEMPOTENT, IdempotencyDep
 
 router = APIRouter(prefix="/v1/experiences", tags=["experiences"])
 
 
-@router.post("", response_model=ExperienceIds, status_code=201, dependencies=[WriteAccess], responses=ERRORS)
+@router.post("", response_model=ExperienceIds, status_code=201, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT, responses=ERRORS)
 def post_experiences(body: ExperiencesCreate, services: ServicesDep, idem: IdempotencyDep) -> Any:
     """Store experience records (all or none); each is checked against its action's spec. With an
     Idempotency-Key, a retry answers the first result and stores nothing again."""

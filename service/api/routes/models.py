@@ -11,7 +11,7 @@ from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from ...store import crud
 from .. import operations as ops
 from ..deps import ServicesDep, SessionDep, WriteAccess
-from ..idempotency import IdempotencyDep, public
+from ..idempotency import IDEMPOTENT, IdempotencyDep, public
 from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models", tags=["models"])
@@ -19,7 +19,7 @@ router = APIRouter(prefix="/v1/models", tags=["models"])
 ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
 
 
-@router.post("", response_model=ModelPublic, status_code=201, dependencies=[WriteAccess],
+@router.post("", response_model=ModelPublic, status_code=201, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT,
              responses={**ERRORS, 409: {"model": ErrorResponse, "description": "learning impossible (no experiences, a mode without successes)"}})
 def learn_model(body: ModelCreate, services: ServicesDep, idem: IdempotencyDep) -> Any:
     """Learn a new model version from the stored experiences of the action (and object). With an

@@ -10,14 +10,14 @@ from __future__ import annotations
 import asyncio
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Path
+from fastapi import APIRouter, Path, Request
 from starlette.concurrency import run_in_threadpool
 
 from ...schemas import DiagnoseRequest, ExplainRequest, PredictRequest, PredictResponse, SampleRequest, SampleResponse
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from .. import operations as ops
 from ..deps import ServicesDep, WriteAccess
-from ..idempotency import IdempotencyDep
+from ..idempotency import IDEMPOTENT, idempotency_key
 from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models/{model_id}", tags=["reasoning"])
@@ -32,11 +32,12 @@ async def _run(inline: bool, fn: Any, *args: Any) -> Any:
     return fn(*args) if inline else await run_in_threadpool(fn, *args)
 
 
-@router.post("/sample", response_model=SampleResponse, dependencies=[WriteAccess], responses={**ERRORS, **CONFLICT})
-async def sample(model_id: ModelId, body: SampleRequest, services: ServicesDep, idem: IdempotencyDep) -> Any:
+@router.post("/sample", response_model=SampleResponse, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT, responses={**ERRORS, **CONFLICT})
+async def sample(model_id: ModelId, body: SampleRequest, request: Request) -> Any:
     """Sample execution parameters by Algorithm 2; every candidate is stored (see /v1/samples/{id}/why).
     The response waits for the accepted samples' commit (and the rejected ones' when it lists them,
     or with an Idempotency-Key, whose answer is stored in the same transaction)."""
+    services, idem = request.app.state.services, await idempotency_key(request)
     drawn = await _run(body.count <= INLINE_SAMPLES and services.models.cached(model_id), ops.draw, services, model_id, body)
     return OrjsonResponse(await asyncio.wrap_future(ops.store_drawn(services, drawn, idem)))
 
@@ -49,8 +50,9 @@ def _predict(services: Any, model_id: int, body: PredictRequest) -> dict[str, An
 
 
 @router.post("/predict", response_model=PredictResponse, responses={**ERRORS, **CONFLICT})
-async def predict(model_id: ModelId, body: PredictRequest, services: ServicesDep) -> Any:
+async def predict(model_id: ModelId, body: PredictRequest, request: Request) -> Any:
     """F's predicted success (mean and std) for each parameter set in the context."""
+    services = request.app.state.services
     inline = len(body.parameters) <= INLINE_PREDICTIONS and services.models.cached(model_id)
     return OrjsonResponse(await _run(inline, _predict, services, model_id, body))
 
@@ -63,8 +65,9 @@ def _explain(services: Any, model_id: int, body: ExplainRequest) -> dict[str, An
 
 
 @router.post("/explain", responses={**ERRORS, **CONFLICT})
-async def explain(model_id: ModelId, body: ExplainRequest, services: ServicesDep) -> Any:
+async def explain(model_id: ModelId, body: ExplainRequest, request: Request) -> Any:
     """Why the preconditions accept or reject these parameters: literals, margins, counterfactual."""
+    services = request.app.state.services
     return OrjsonResponse(await _run(services.models.cached(model_id), _explain, services, model_id, body))
 
 

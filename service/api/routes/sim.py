@@ -14,7 +14,7 @@ from ...schemas.reasoning import SampleRequest
 from ...store import crud
 from .. import operations as ops
 from ..deps import Services, ServicesDep, WriteAccess
-from ..idempotency import IdempotencyDep, public
+from ..idempotency import IDEMPOTENT, IdempotencyDep, public
 from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/sim", tags=["simulation"])
@@ -44,7 +44,7 @@ def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float]
     return {k: float(v) for k, v in s["parameters"].items()}, s["id"]
 
 
-@router.post("/execute", response_model=ExecuteResponse, dependencies=[WriteAccess], responses=ERRORS)
+@router.post("/execute", response_model=ExecuteResponse, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT, responses=ERRORS)
 async def execute(body: ExecuteRequest, services: ServicesDep, idem: IdempotencyDep) -> Any:
     """Run one PyBullet episode (in a worker process) on the scene drawn from the seed."""
     parameters, sample_id = await run_in_threadpool(_prepare, services, body)
@@ -66,7 +66,7 @@ async def execute(body: ExecuteRequest, services: ServicesDep, idem: Idempotency
     return OrjsonResponse(answer(None))
 
 
-@router.post("/experiments", response_model=JobCreated, status_code=202, dependencies=[WriteAccess], responses=ERRORS)
+@router.post("/experiments", response_model=JobCreated, status_code=202, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT, responses=ERRORS)
 def start_experiment(body: ExperimentRequest, services: ServicesDep, idem: IdempotencyDep) -> Any:
     """Start the paper's experiment (Algorithm 1, then before / R- / R+) as a job; poll /v1/jobs/{id}."""
     request = body.model_dump()
