@@ -4,10 +4,12 @@ FastAPI echo app served with the same uvicorn settings and worker count (bench/e
 
 Cells: echo (GET and POST of the sample body), ``POST /v1/models/1/sample`` (count 1, the default
 method; every candidate stored), ``POST /v1/models/1/explain``, ``GET /health``. Printed per cell:
-requests/s, p50, p99, non-2xx answers and socket errors, and the ratio to the echo of the same HTTP
-method. Targets: sample >= 0.35x, explain >= 0.5x, /health >= 0.8x, p99 < 50 ms, no non-2xx.
+requests/s, p50, p99, non-2xx answers and socket errors, the server's CPU time per request (all its
+processes, user + system: steadier than throughput on a shared machine), and the ratio to the echo
+of the same HTTP method. Targets: sample >= 0.35x, explain >= 0.5x, /health >= 0.8x, p99 < 50 ms,
+no non-2xx.
 
-    python bench/bench_service.py [--seconds 6] [--connections 16] [--workers N] [--log-level info]
+    python bench/bench_service.py [--seconds 6] [--connections 16] [--workers N] [--rounds 1] [--log-level info]
 
 Needs ``wrk`` (Debian: ``apt-get install wrk``).
 """
@@ -75,6 +77,19 @@ def stop(proc: subprocess.Popen[bytes]) -> None:
         os.killpg(proc.pid, 9)
 
 
+def group_cpu_s(pgid: int) -> float:
+    """CPU seconds (user + system) of every live process in the group (the server and its workers)."""
+    total = 0
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid:  # fields after the name: state, ppid, pgrp, ..., utime (12), stime (13)
+            total += int(fields[11]) + int(fields[12])
+    return total / os.sysconf("SC_CLK_TCK")
+
+
 def lua_post(folder: Path, name: str, body: dict[str, Any]) -> Path:
     path = folder / f"{name}.lua"
     path.write_text('wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\n'
@@ -89,17 +104,29 @@ def _ms(text: str) -> float:
     return float(m.group(1)) * _UNITS[m.group(2)]
 
 
-def run_wrk(url: str, script: Path | None, seconds: float, connections: int) -> dict[str, Any]:
+def run_wrk(url: str, script: Path | None, seconds: float, connections: int, pgid: int | None = None) -> dict[str, Any]:
     cmd = ["wrk", "-t1", f"-c{connections}", f"-d{seconds:g}s", "--latency", "--timeout", "5s"]
     if script is not None:
         cmd += ["-s", str(script)]
+    cpu0 = group_cpu_s(pgid) if pgid else 0.0
     out = subprocess.run([*cmd, url], capture_output=True, text=True, check=True).stdout
+    cpu = group_cpu_s(pgid) - cpu0 if pgid else 0.0
+    done = int(re.search(r"(\d+) requests in", out).group(1))  # type: ignore[union-attr]
     pct = dict(re.findall(r"^\s+(50|99)(?:\.000)?%\s+(\S+)", out, flags=re.M))
     rps = float(re.search(r"Requests/sec:\s+([\d.]+)", out).group(1))  # type: ignore[union-attr]
     non2xx = re.search(r"Non-2xx or 3xx responses:\s+(\d+)", out)
     sock = re.search(r"Socket errors: connect (\d+), read (\d+), write (\d+), timeout (\d+)", out)
     return {"rps": rps, "p50": _ms(pct["50"]), "p99": _ms(pct["99"]), "non2xx": int(non2xx.group(1)) if non2xx else 0,
-            "socket_errors": sum(int(x) for x in sock.groups()) if sock else 0}
+            "socket_errors": sum(int(x) for x in sock.groups()) if sock else 0, "cpu_us": cpu / max(done, 1) * 1e6}
+
+
+def median_cell(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per figure, the median over rounds (the error counts summed)."""
+    import statistics
+
+    out = {k: statistics.median(r[k] for r in runs) for k in ("rps", "p50", "p99", "cpu_us")}
+    out.update({k: sum(r[k] for r in runs) for k in ("non2xx", "socket_errors")})
+    return out
 
 
 def main() -> None:
@@ -108,6 +135,7 @@ def main() -> None:
     parser.add_argument("--connections", type=int, default=16, help="wrk connections (default 16)")
     parser.add_argument("--workers", type=int, default=None, help=f"uvicorn workers of both servers (default: execplain serve's, {available_cores()})")
     parser.add_argument("--log-level", default="info", help="EXECPLAIN_LOG_LEVEL of the server (default info: the access log is on)")
+    parser.add_argument("--rounds", type=int, default=1, help="run every cell this many times, interleaved, and print medians (default 1)")
     args = parser.parse_args()
     if shutil.which("wrk") is None:
         sys.exit("bench_service.py needs wrk (Debian: apt-get install wrk)")
@@ -126,22 +154,29 @@ def main() -> None:
         print(f"{workers} uvicorn worker(s) each, {os.cpu_count()} CPUs, wrk -t1 -c{args.connections} -d{args.seconds:g}s, "
               f"access log {'on' if args.log_level.lower() in ('debug', 'info') else 'off'}")
         base = f"http://127.0.0.1:{port}"
-        cells = [("echo GET", f"http://127.0.0.1:{echo_port}/echo", None, None),
-                 ("echo POST", f"http://127.0.0.1:{echo_port}/echo", lua_post(folder, "echo", SAMPLE), None),
-                 ("sample", f"{base}/v1/models/1/sample", lua_post(folder, "sample", SAMPLE), "echo POST"),
-                 ("explain", f"{base}/v1/models/1/explain", lua_post(folder, "explain", EXPLAIN), "echo POST"),
-                 ("health", f"{base}/health", None, "echo GET")]
-        results: dict[str, dict[str, Any]] = {}
+        cells = [("echo GET", f"http://127.0.0.1:{echo_port}/echo", None, None, echo.pid),
+                 ("echo POST", f"http://127.0.0.1:{echo_port}/echo", lua_post(folder, "echo", SAMPLE), None, echo.pid),
+                 ("sample", f"{base}/v1/models/1/sample", lua_post(folder, "sample", SAMPLE), "echo POST", server.pid),
+                 ("explain", f"{base}/v1/models/1/explain", lua_post(folder, "explain", EXPLAIN), "echo POST", server.pid),
+                 ("health", f"{base}/health", None, "echo GET", server.pid)]
+        runs: dict[str, list[dict[str, Any]]] = {name: [] for name, *_ in cells}
         try:
-            for name, url, script, _ in cells:  # warm: models loaded, clingo grounded in every worker
+            for name, url, script, _, _ in cells:  # warm: models loaded, clingo grounded in every worker
                 run_wrk(url, script, 1, args.connections)
-            print(f"{'endpoint':<11}{'req/s':>9}{'p50 ms':>9}{'p99 ms':>9}{'non-2xx':>9}{'sock err':>9}{'x echo':>8}{'target':>8}  met")
-            for name, url, script, ref in cells:
-                r = results[name] = run_wrk(url, script, args.seconds, args.connections)
+            for _ in range(args.rounds):
+                for name, url, script, _, pgid in cells:
+                    runs[name].append(run_wrk(url, script, args.seconds, args.connections, pgid))
+            results = {name: median_cell(rs) for name, rs in runs.items()}
+            if args.rounds > 1:
+                print(f"medians of {args.rounds} interleaved rounds")
+            print(f"{'endpoint':<11}{'req/s':>9}{'p50 ms':>9}{'p99 ms':>9}{'non-2xx':>9}{'sock err':>9}{'CPU us/req':>11}"
+                  f"{'x echo':>8}{'target':>8}  met")
+            for name, _, _, ref, _ in cells:
+                r = results[name]
                 ratio = r["rps"] / results[ref]["rps"] if ref else None
                 goal = TARGETS.get(name)
                 met = "" if goal is None else ("yes" if ratio >= goal and r["p99"] < P99_TARGET_MS and not r["non2xx"] + r["socket_errors"] else "NO")
-                print(f"{name:<11}{r['rps']:>9.0f}{r['p50']:>9.2f}{r['p99']:>9.2f}{r['non2xx']:>9}{r['socket_errors']:>9}"
+                print(f"{name:<11}{r['rps']:>9.0f}{r['p50']:>9.2f}{r['p99']:>9.2f}{r['non2xx']:>9}{r['socket_errors']:>9}{r['cpu_us']:>11.0f}"
                       f"{'' if ratio is None else f'{ratio:.2f}':>8}{'' if goal is None else f'>={goal}':>8}  {met}", flush=True)
         finally:
             stop(server)

@@ -3,15 +3,9 @@ shipped seed models and experiences from simulation). FastAPI and uvicorn are im
 from __future__ import annotations
 
 import argparse
-import atexit
-import collections
 import json
 import logging
-import logging.handlers
 import os
-import queue
-import sys
-import time
 from typing import Any
 
 
@@ -42,62 +36,11 @@ def available_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-class _QueueHandler(logging.handlers.QueueHandler):
-    """Hands the record over as it is: formatting (and the access line's JSON) happens in the
-    listener thread, not on the event loop."""
-
-    def prepare(self, record: logging.LogRecord) -> logging.LogRecord:
-        return record
-
-
-class _PolledQueue:
-    """A queue whose put is a deque append (no lock hand-off, no thread wake-up per request); the
-    listener thread polls it every ``poll_s`` seconds and writes what arrived."""
-
-    def __init__(self, poll_s: float = 0.05) -> None:
-        self._items: collections.deque[Any] = collections.deque()
-        self.poll_s = poll_s
-
-    def put_nowait(self, item: Any) -> None:
-        self._items.append(item)
-
-    put = put_nowait
-
-    def get(self, block: bool = True) -> Any:
-        while True:
-            try:
-                return self._items.popleft()
-            except IndexError:
-                if not block:
-                    raise queue.Empty from None
-                time.sleep(self.poll_s)
-
-    def get_nowait(self) -> Any:
-        return self.get(False)
-
-    def task_done(self) -> None:
-        pass
-
-
-_listener: logging.handlers.QueueListener | None = None
-
-
 def configure_logging(level: str) -> None:
-    """execplain's loggers to stderr, one line each (access lines are JSON objects), written by a
-    listener thread: a request only puts its record on a queue."""
-    global _listener
-    if _listener is not None:
-        _listener.stop()
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s %(message)s"))
-    records = _PolledQueue()
-    _listener = logging.handlers.QueueListener(records, handler)  # type: ignore[arg-type]
-    _listener.start()
-    atexit.register(_listener.stop)  # write what is queued before the process ends
-    root = logging.getLogger("execplain")
-    root.handlers[:] = [_QueueHandler(records)]  # type: ignore[arg-type]
-    root.setLevel(level.upper())
-    root.propagate = False
+    """execplain's loggers to stderr through the buffered writer of :mod:`service.logs`."""
+    from ..logs import configure_logging as configure
+
+    configure(level)
 
 
 def uvicorn_options(host: str, port: int) -> dict[str, Any]:
