@@ -11,7 +11,7 @@ from typing import Any
 from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
 
-from .api.deps import Services, require_read_key, require_write_key, security_schemes
+from .api.deps import INLINE_WRITE_GUARD, Services, require_read_key, require_write_key, security_schemes
 from .api.docs import install_docs
 from .api.errors import install_error_handlers
 from .api.idempotency import install_idempotency
@@ -121,6 +121,8 @@ def _openapi(app: FastAPI, settings: Settings) -> dict[str, Any]:
         if not isinstance(route.original_route, APIRoute):
             continue
         calls = _dependencies(route)
+        if route.original_route.endpoint in INLINE_WRITE_GUARD:
+            calls.add(require_write_key)
         if not (require_write_key in calls or (require_read_key in calls and settings.read_key_required)):
             continue
         for method in getattr(route, "methods", None) or ():

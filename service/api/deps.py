@@ -18,7 +18,7 @@ from ..store.db import Database
 from ..store.writer import SampleWriter
 
 __all__ = ["Services", "ServicesDep", "SessionDep", "SettingsDep", "WriteAccess", "ReadAccess", "get_services", "get_session", "security_schemes",
-           "require_write_key", "require_read_key"]
+           "require_write_key", "require_read_key", "INLINE_WRITE_GUARD", "guards_writes_inline"]
 
 api_key_header = APIKeyHeader(name="X-API-Key", auto_error=False, description="the server's EXECPLAIN_API_KEY")
 bearer = HTTPBearer(auto_error=False, description="the server's EXECPLAIN_API_KEY as a bearer token")
@@ -90,6 +90,15 @@ async def require_read_key(request: Request) -> None:
 
 WriteAccess = Depends(require_write_key)
 ReadAccess = Depends(require_read_key)
+# endpoints that call require_write_key themselves (the hottest write: a sub-dependency costs
+# FastAPI a parameter pass of its own per request); the OpenAPI document marks them as guarded
+INLINE_WRITE_GUARD: set[Any] = set()
+
+
+def guards_writes_inline(endpoint: Any) -> Any:
+    """Register an endpoint that awaits ``require_write_key(request)`` first thing."""
+    INLINE_WRITE_GUARD.add(endpoint)
+    return endpoint
 
 
 def security_schemes() -> dict[str, Any]:

@@ -61,3 +61,10 @@ def test_one_access_line_per_request_with_latency(client, caplog):
 def test_cors_is_off_by_default(client):
     r = client.options("/v1/models", headers={"Origin": "http://evil.example", "Access-Control-Request-Method": "GET"})
     assert "access-control-allow-origin" not in r.headers
+
+
+def test_sampling_is_a_write_and_needs_the_key(keyed):
+    body = {"context": {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}, "seed": 1}
+    assert keyed.post("/v1/models/1/sample", json=body).status_code == 401
+    assert keyed.post("/v1/models/1/sample", json=body, headers={"X-API-Key": KEY}).status_code == 200
+    assert keyed.get("/openapi.json").json()["paths"]["/v1/models/{model_id}/sample"]["post"]["security"]

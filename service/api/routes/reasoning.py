@@ -16,7 +16,7 @@ from starlette.concurrency import run_in_threadpool
 from ...schemas import DiagnoseRequest, ExplainRequest, PredictRequest, PredictResponse, SampleRequest, SampleResponse
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from .. import operations as ops
-from ..deps import ServicesDep, WriteAccess
+from ..deps import ServicesDep, guards_writes_inline, require_write_key
 from ..idempotency import IDEMPOTENT, idempotency_key
 from ..responses import OrjsonResponse
 
@@ -32,11 +32,13 @@ async def _run(inline: bool, fn: Any, *args: Any) -> Any:
     return fn(*args) if inline else await run_in_threadpool(fn, *args)
 
 
-@router.post("/sample", response_model=SampleResponse, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT, responses={**ERRORS, **CONFLICT})
+@router.post("/sample", response_model=SampleResponse, openapi_extra=IDEMPOTENT, responses={**ERRORS, **CONFLICT})
+@guards_writes_inline
 async def sample(model_id: ModelId, body: SampleRequest, request: Request) -> Any:
     """Sample execution parameters by Algorithm 2; every candidate is stored (see /v1/samples/{id}/why).
     The response waits for the accepted samples' commit (and the rejected ones' when it lists them,
     or with an Idempotency-Key, whose answer is stored in the same transaction)."""
+    await require_write_key(request)
     services, idem = request.app.state.services, await idempotency_key(request)
     drawn = await _run(body.count <= INLINE_SAMPLES and services.models.cached(model_id), ops.draw, services, model_id, body)
     return OrjsonResponse(await asyncio.wrap_future(ops.store_drawn(services, drawn, idem)))
