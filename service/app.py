@@ -6,17 +6,15 @@ import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
-from typing import Any
-
 from fastapi import FastAPI
-from fastapi.openapi.utils import get_openapi
 
-from .api.deps import INLINE_WRITE_GUARD, Services, require_read_key, require_write_key, security_schemes
+from .api.deps import Services
 from .api.docs import install_docs
 from .api.errors import install_error_handlers
 from .api.idempotency import install_idempotency
 from .api.main import include_routers
 from .api.middleware import AccessLog, BodyGuard
+from .api.openapi import custom_openapi
 from .jobs import JobManager
 from .settings import Settings, get_settings
 from .store.cache import ModelCache, SpecResolver
@@ -35,7 +33,10 @@ success model. Post experiences, learn model versions, sample parameters and ask
 
 Errors are JSON: `{"detail": {"field": "<JSON path or null>", "message": "...", "code": "..."}}`;
 422 invalid input, 404 unknown id, 409 learning or sampling impossible, 413 body too large,
-401 missing API key (writes, when `EXECPLAIN_API_KEY` is set)."""
+401 missing API key (writes, when `EXECPLAIN_API_KEY` is set).
+
+Writes take an optional `Idempotency-Key` header: a retry with the same key and body answers the
+first result (`Idempotent-Replayed: true`) and stores nothing twice."""
 
 
 def build_services(settings: Settings) -> Services:
@@ -84,7 +85,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_idempotency(app)
     include_routers(app, read_guard=settings.read_key_required)
     install_docs(app)
-    app.openapi = lambda: _openapi(app, settings)  # type: ignore[method-assign]
+    app.openapi = lambda: custom_openapi(app, settings)  # type: ignore[method-assign]
     if settings.cors_origins:
         from fastapi.middleware.cors import CORSMiddleware
 
@@ -93,41 +94,3 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(AccessLog)
     return app
 
-
-def _dependencies(route: Any) -> set[Any]:
-    """Every dependency callable of a route, however deep."""
-    calls, stack = set(), list(getattr(route, "dependant", None) and route.dependant.dependencies or [])
-    while stack:
-        d = stack.pop()
-        calls.add(d.call)
-        stack.extend(d.dependencies)
-    return calls
-
-
-def _openapi(app: FastAPI, settings: Settings) -> dict[str, Any]:
-    """The OpenAPI document, with the key's security schemes on the operations that need it (the
-    guards read the headers themselves)."""
-    if app.openapi_schema is not None:
-        return app.openapi_schema
-    doc = get_openapi(title=app.title, version=app.version, description=app.description, routes=app.routes)
-    keyed = settings.api_key is not None and bool(settings.api_key.get_secret_value())
-    if not keyed:
-        app.openapi_schema = doc
-        return doc
-    doc.setdefault("components", {})["securitySchemes"] = security_schemes()
-    from fastapi.routing import APIRoute, iter_route_contexts
-
-    for route in iter_route_contexts(app.routes):  # included routers' routes with their effective dependencies
-        if not isinstance(route.original_route, APIRoute):
-            continue
-        calls = _dependencies(route)
-        if route.original_route.endpoint in INLINE_WRITE_GUARD:
-            calls.add(require_write_key)
-        if not (require_write_key in calls or (require_read_key in calls and settings.read_key_required)):
-            continue
-        for method in getattr(route, "methods", None) or ():
-            op = doc.get("paths", {}).get(getattr(route, "path_format", ""), {}).get(method.lower())
-            if op is not None:
-                op["security"] = [{"APIKeyHeader": []}, {"HTTPBearer": []}]
-    app.openapi_schema = doc
-    return doc
