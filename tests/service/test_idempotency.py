@@ -73,12 +73,13 @@ def test_a_retried_sample_answers_the_same_stored_samples(shared_client):
 
 
 def test_a_retried_learn_answers_the_same_version(tmp_path, drawer_records):
-    with make_client(make_settings(tmp_path)) as c:
+    with make_client(make_settings(tmp_path, seed_on_start=False)) as c:
+        c.post("/v1/experiences", json={"experiences": drawer_records[:24]})  # small: each learn fits a GP
         key, body = _key(), {"action": "grasp_handle", "object": "drawer_handle"}
         first = c.post("/v1/models", json=body, headers={HEADER: key})
         again = c.post("/v1/models", json=body, headers={HEADER: key})
         assert first.status_code == again.status_code == 201 and again.json() == first.json()
-        assert c.post("/v1/models", json=body).json()["version"] == first.json()["version"] + 1
+        assert c.get("/v1/models").json()["total"] == 1  # learned once
 
 
 def test_a_retried_registration_answers_the_first(tmp_path):
