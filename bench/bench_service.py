@@ -136,6 +136,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=None, help=f"uvicorn workers of both servers (default: execplain serve's, {available_cores()})")
     parser.add_argument("--log-level", default="info", help="EXECPLAIN_LOG_LEVEL of the server (default info: the access log is on)")
     parser.add_argument("--rounds", type=int, default=1, help="run every cell this many times, interleaved, and print medians (default 1)")
+    parser.add_argument("--compare", type=Path, default=None,
+                        help="also serve another checkout of execplain (e.g. `git archive <commit> | tar -x -C DIR`) and measure it in the same run")
     args = parser.parse_args()
     if shutil.which("wrk") is None:
         sys.exit("bench_service.py needs wrk (Debian: apt-get install wrk)")
@@ -151,6 +153,14 @@ def main() -> None:
         serve_cmd = [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", str(workers)]
         echo = start(echo_cmd, env, ROOT, folder / "echo.log", f"http://127.0.0.1:{echo_port}/echo")
         server = start(serve_cmd, env, folder, folder / "server.log", f"http://127.0.0.1:{port}/health")
+        other = None
+        if args.compare is not None:
+            (folder / "other").mkdir()
+            other_port = free_port()
+            other_env = dict(env, EXECPLAIN_DATABASE_URL=f"sqlite:///{folder / 'other' / 'bench.db'}",
+                             PYTHONPATH=os.pathsep.join([str(args.compare.resolve()), os.environ.get("PYTHONPATH", "")]))
+            other = start([sys.executable, "-m", "service.cli", "serve", "--port", str(other_port), "--workers", str(workers)],
+                          other_env, folder / "other", folder / "other.log", f"http://127.0.0.1:{other_port}/health")
         print(f"{workers} uvicorn worker(s) each, {os.cpu_count()} CPUs, wrk -t1 -c{args.connections} -d{args.seconds:g}s, "
               f"access log {'on' if args.log_level.lower() in ('debug', 'info') else 'off'}")
         base = f"http://127.0.0.1:{port}"
@@ -159,6 +169,11 @@ def main() -> None:
                  ("sample", f"{base}/v1/models/1/sample", lua_post(folder, "sample", SAMPLE), "echo POST", server.pid),
                  ("explain", f"{base}/v1/models/1/explain", lua_post(folder, "explain", EXPLAIN), "echo POST", server.pid),
                  ("health", f"{base}/health", None, "echo GET", server.pid)]
+        if other is not None:
+            ob, tag = f"http://127.0.0.1:{other_port}", args.compare.name[:5]
+            cells += [(f"sample {tag}", f"{ob}/v1/models/1/sample", lua_post(folder, "sample", SAMPLE), "echo POST", other.pid),
+                      (f"explain {tag}", f"{ob}/v1/models/1/explain", lua_post(folder, "explain", EXPLAIN), "echo POST", other.pid),
+                      (f"health {tag}", f"{ob}/health", None, "echo GET", other.pid)]
         runs: dict[str, list[dict[str, Any]]] = {name: [] for name, *_ in cells}
         try:
             for name, url, script, _, _ in cells:  # warm: models loaded, clingo grounded in every worker
@@ -169,18 +184,20 @@ def main() -> None:
             results = {name: median_cell(rs) for name, rs in runs.items()}
             if args.rounds > 1:
                 print(f"medians of {args.rounds} interleaved rounds")
-            print(f"{'endpoint':<11}{'req/s':>9}{'p50 ms':>9}{'p99 ms':>9}{'non-2xx':>9}{'sock err':>9}{'CPU us/req':>11}"
+            print(f"{'endpoint':<14}{'req/s':>9}{'p50 ms':>9}{'p99 ms':>9}{'non-2xx':>9}{'sock err':>9}{'CPU us/req':>11}"
                   f"{'x echo':>8}{'target':>8}  met")
             for name, _, _, ref, _ in cells:
                 r = results[name]
                 ratio = r["rps"] / results[ref]["rps"] if ref else None
                 goal = TARGETS.get(name)
                 met = "" if goal is None else ("yes" if ratio >= goal and r["p99"] < P99_TARGET_MS and not r["non2xx"] + r["socket_errors"] else "NO")
-                print(f"{name:<11}{r['rps']:>9.0f}{r['p50']:>9.2f}{r['p99']:>9.2f}{r['non2xx']:>9}{r['socket_errors']:>9}{r['cpu_us']:>11.0f}"
+                print(f"{name:<14}{r['rps']:>9.0f}{r['p50']:>9.2f}{r['p99']:>9.2f}{r['non2xx']:>9}{r['socket_errors']:>9}{r['cpu_us']:>11.0f}"
                       f"{'' if ratio is None else f'{ratio:.2f}':>8}{'' if goal is None else f'>={goal}':>8}  {met}", flush=True)
         finally:
             stop(server)
             stop(echo)
+            if other is not None:
+                stop(other)
         if "Traceback" in (folder / "server.log").read_text():
             print((folder / "server.log").read_text()[-3000:])
 
