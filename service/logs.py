@@ -72,6 +72,8 @@ def configure_logging(level: str, stream: IO[str] | None = None) -> Any:
     _handler = BufferedHandler(stream or sys.stderr)
     _handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s %(message)s"))
     atexit.register(_handler.close)  # write what is queued before the process ends
+    # the format names none of these: skip looking them up for every record
+    logging.logThreads, logging.logProcesses, logging.logMultiprocessing = False, False, False
     root = logging.getLogger("execplain")
     root.handlers[:] = [_handler]
     root.setLevel(level.upper())
