@@ -77,13 +77,19 @@ def cmd_serve(args: argparse.Namespace) -> int:
         err = exc.errors()[0]
         raise CliError(str(err.get("msg")), field="EXECPLAIN_" + str(err.get("loc", ("?",))[0]).upper()) from None
     configure_logging(settings.log_level)
-    log = logging.getLogger("execplain.app")
-    log.info("serving on http://%s:%d with %d worker(s) (database %s)", args.host, args.port, workers, _redact(settings.database_url))
     # tables, interrupted jobs and seed data once, here: workers (and restarted workers) skip it
+    from sqlalchemy.exc import SQLAlchemyError
+
     from ..app import prepare_database
 
-    prepare_database(settings)
+    try:
+        prepare_database(settings)
+    except (SQLAlchemyError, ModuleNotFoundError) as exc:  # a bad URL, an unknown driver, a database that refuses us
+        raise CliError(f"cannot use the database {_redact(settings.database_url)}: {str(exc).splitlines()[0]}",
+                       field="EXECPLAIN_DATABASE_URL") from None
     os.environ["EXECPLAIN_PREPARE_ON_START"] = "false"
+    logging.getLogger("execplain.app").info("serving on http://%s:%d with %d worker(s) (database %s)", args.host, args.port, workers,
+                                            _redact(settings.database_url))
     if workers > 1:
         run_uvicorn("service.commands.serve:worker_app", args.host, args.port, workers)
     else:

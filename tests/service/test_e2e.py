@@ -88,3 +88,11 @@ def test_serve_learn_sample_why_diagnose_simulate_and_restart(tmp_path, drawer_r
         stored = c.get("/v1/experiences", params={"limit": 1, "offset": episode["experience_id"] - 1}).json()["experiences"][0]
         assert stored["parameters"] == episode["experience"]["parameters"]
     assert "Traceback" not in log.read_text()
+
+
+def test_serve_with_an_unusable_database_exits_2_naming_the_setting(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-m", "service.cli", "serve", "--port", str(free_port()), "--database-url",
+                          f"sqlite:///{tmp_path / 'missing' / 'x.db'}"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2
+    assert "EXECPLAIN_DATABASE_URL" in out.stderr and "Traceback" not in out.stderr
