@@ -9,17 +9,21 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 
 from .api.deps import Services
+from .api.docs import install_docs
 from .api.errors import install_error_handlers
+from .api.idempotency import install_idempotency
 from .api.main import include_routers
 from .api.middleware import AccessLog, BodyGuard
+from .api.openapi import custom_openapi
 from .jobs import JobManager
 from .settings import Settings, get_settings
 from .store.cache import ModelCache, SpecResolver
+from .store.counts import RowCounts
 from .store.db import Database
 from .store.seed import load_seed_data
 from .store.writer import SampleWriter
 
-__all__ = ["create_app", "build_services"]
+__all__ = ["create_app", "build_services", "prepare_database"]
 
 log = logging.getLogger("execplain.app")
 
@@ -29,13 +33,35 @@ success model. Post experiences, learn model versions, sample parameters and ask
 
 Errors are JSON: `{"detail": {"field": "<JSON path or null>", "message": "...", "code": "..."}}`;
 422 invalid input, 404 unknown id, 409 learning or sampling impossible, 413 body too large,
-401 missing API key (writes, when `EXECPLAIN_API_KEY` is set)."""
+401 missing API key (writes, when `EXECPLAIN_API_KEY` is set).
+
+Writes take an optional `Idempotency-Key` header: a retry with the same key and body answers the
+first result (`Idempotent-Replayed: true`) and stores nothing twice."""
 
 
 def build_services(settings: Settings) -> Services:
     db = Database(settings.database_url)
     return Services(settings=settings, db=db, models=ModelCache(db, settings.model_cache_size), specs=SpecResolver(db),
-                    jobs=JobManager(db, settings.sim_workers), writer=SampleWriter(db))
+                    jobs=JobManager(db, settings.sim_workers), writer=SampleWriter(db), counts=RowCounts(db, settings.health_ttl_s))
+
+
+def _prepare(db: Database, jobs: JobManager, settings: Settings) -> None:
+    db.create_all()
+    interrupted = jobs.fail_interrupted()
+    if interrupted:
+        log.info("marked %d interrupted job(s) as failed", interrupted)
+    if settings.seed_on_start:
+        load_seed_data(db, settings.seed_dir)
+
+
+def prepare_database(settings: Settings) -> None:
+    """Once per server, before its workers start: create the tables, mark jobs a previous server
+    left running as failed, load the seed data into an empty database."""
+    db = Database(settings.database_url)
+    try:
+        _prepare(db, JobManager(db, 1), settings)
+    finally:
+        db.dispose()
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -44,12 +70,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        services.db.create_all()
-        interrupted = services.jobs.fail_interrupted()
-        if interrupted:
-            log.info("marked %d interrupted job(s) as failed", interrupted)
-        if settings.seed_on_start:
-            load_seed_data(services.db, settings.seed_dir)
+        if settings.prepare_on_start:
+            _prepare(services.db, services.jobs, settings)
         try:
             yield
         finally:
@@ -57,10 +79,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             services.jobs.shutdown()
             services.db.dispose()
 
-    app = FastAPI(title="execplain", version="0.1.0", description=DESCRIPTION, lifespan=lifespan)
+    app = FastAPI(title="execplain", version="0.1.0", description=DESCRIPTION, lifespan=lifespan, docs_url=None, redoc_url=None)
     app.state.services = services
     install_error_handlers(app)
-    include_routers(app)
+    install_idempotency(app)
+    include_routers(app, read_guard=settings.read_key_required)
+    install_docs(app)
+    app.openapi = lambda: custom_openapi(app, settings)  # type: ignore[method-assign]
     if settings.cors_origins:
         from fastapi.middleware.cors import CORSMiddleware
 
@@ -68,3 +93,4 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes)
     app.add_middleware(AccessLog)
     return app
+

@@ -1,10 +1,11 @@
 """Action specs: the public form, and registering a new one."""
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from ...store import crud
+from ...store.idempotency import IdempotentRequest, idempotent_write, save
 from ..deps import Services
 from rules.errors import InputError
 
@@ -19,9 +20,12 @@ def action_public(spec: Any, origin: str) -> dict[str, Any]:
             "modes": list(spec.modes), "spec": spec.to_dict()}
 
 
-def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool = False, name: str | None = None) -> tuple[dict[str, Any], bool]:
+def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool = False, name: str | None = None,
+                    idem: IdempotentRequest | None = None,
+                    answer: Callable[[dict[str, Any]], Any] = lambda body: body) -> tuple[Any, bool]:
     """Store a declared spec (``replace``: a new definition of a registered or user action);
-    returns the action as shown and whether it was created. Models keep the spec they embed."""
+    returns ``answer(action as shown)`` (kept with ``idem``'s key) and whether it was created.
+    Models keep the spec they embed."""
     from rules.spec import action_origin, spec_from_dict
 
     spec = spec_from_dict(doc)
@@ -31,8 +35,9 @@ def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool
         raise Conflict(f"action {spec.name!r} is shipped with execplain and cannot be redefined", field="name")
     from sqlalchemy.exc import IntegrityError
 
+    body = answer(action_public(spec, "registered"))
     try:
-        with services.db.write() as session:
+        with idempotent_write(services.db, idem) as session:
             existing = crud.get_action(session, spec.name)
             if existing is not None and not replace:
                 raise Conflict(f"action {spec.name!r} is already registered; PUT /v1/actions/{spec.name} replaces its definition", field="name")
@@ -40,6 +45,8 @@ def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool
                 crud.replace_action(session, spec.name, spec.to_dict())
             else:
                 crud.add_action(session, spec.name, spec.to_dict())
+            if idem is not None:
+                save(session.connection(), idem, 201, body)
     except IntegrityError:
         raise Conflict(f"action {spec.name!r} is already registered", field="name") from None
-    return action_public(spec, "registered"), existing is None
+    return body, existing is None

@@ -2,15 +2,16 @@
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from rules.errors import ExperienceError
 
 from ...store import crud
+from ...store.idempotency import IdempotentRequest, idempotent_write, save
 from ..deps import Services
 
-__all__ = ["validate_experiences", "store_experiences"]
+__all__ = ["validate_experiences", "store_experiences", "remember"]
 
 _INDEX = re.compile(r"^experiences\[(\d+)\]")
 
@@ -34,7 +35,21 @@ def validate_experiences(services: Services, records: Sequence[Mapping[str, Any]
             raise ExperienceError(exc.message, field=field) from None
 
 
-def store_experiences(services: Services, records: Sequence[Mapping[str, Any]]) -> list[int]:
+def store_experiences(services: Services, records: Sequence[Mapping[str, Any]], idem: IdempotentRequest | None = None,
+                      answer: Callable[[list[int]], tuple[int, Any]] | None = None) -> list[int]:
+    """Validate and insert the records in one transaction; with ``idem``, the answer
+    (``answer(ids)`` as (status, body); default 201 {"ids": ids}) is stored in it too."""
     validate_experiences(services, records)
-    with services.db.write() as session:
-        return crud.add_experiences(session, records)
+    with idempotent_write(services.db, idem) as session:
+        ids = crud.add_experiences(session, records)
+        if idem is not None:
+            status, body = answer(ids) if answer is not None else (201, {"ids": ids})
+            save(session.connection(), idem, status, body)
+    services.counts.invalidate()
+    return ids
+
+
+def remember(services: Services, idem: IdempotentRequest, status: int, body: Any) -> None:
+    """Store the answer to a request that wrote nothing else (e.g. an unrecorded episode)."""
+    with idempotent_write(services.db, idem) as session:
+        save(session.connection(), idem, status, body)

@@ -1,9 +1,11 @@
 """Model versions: learning one from the stored experiences, the public form, the loaded model."""
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from ...store import crud
+from ...store.idempotency import IdempotentRequest, KeyTaken, find, save
 from ...store.tables import ModelRow
 from ..deps import Services
 from ..errors import NotFound
@@ -22,10 +24,12 @@ def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
             "experience_ids": list(row.experience_ids) if with_ids else None, "metadata": doc.get("metadata") or {}}
 
 
-def learn(services: Services, action: str, object_name: str | None, entropy_threshold: float, *,
+def learn(services: Services, action: str, object_name: str | None, entropy_threshold: float,
+          idem: IdempotentRequest | None = None, answer: Callable[[ModelRow], Any] | None = None, *,
           noise: float | None = None, seed: int | None = None) -> ModelRow:
     """Learn a new model version from every stored experience of (action, object); ``noise`` and
-    ``seed`` (the GP fit's random state) reach the learner only when given (the CLI's settings)."""
+    ``seed`` (the GP fit's random state) reach the learner only when given (the CLI's settings).
+    With ``idem``, ``answer(row)`` is stored under its key in the transaction that stores the version."""
     from reasoning.model import learn_model
     from rules.errors import LearningError
 
@@ -42,7 +46,17 @@ def learn(services: Services, action: str, object_name: str | None, entropy_thre
         settings["random_state"] = seed
     model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold, **settings,
                         metadata={"source": "api", "experience_count": len(ids)})
-    return crud.add_model(services.db, action, object_name, model.to_json(), ids)
+
+    def keep_answer(session: Any, row: ModelRow) -> None:
+        conn = session.connection()
+        stored = find(conn, idem)  # type: ignore[arg-type]
+        if stored is not None:  # a duplicate committed while this one was learning
+            raise KeyTaken(idem, stored)  # type: ignore[arg-type]
+        save(conn, idem, 201, answer(row) if answer is not None else {"id": row.id})  # type: ignore[arg-type]
+
+    row = crud.add_model(services.db, action, object_name, model.to_json(), ids, within=keep_answer if idem is not None else None)
+    services.counts.invalidate()
+    return row
 
 
 def model_entry(services: Services, model_id: int) -> "tuple[ModelRow, ExecutionModel]":

@@ -3,9 +3,11 @@ from __future__ import annotations
 
 import secrets
 from collections.abc import Sequence
+from concurrent.futures import Future
 from typing import Any
 
 from ...store import crud
+from ...store.idempotency import IdempotentRequest
 from ...store.tables import SampleRow
 from ..deps import Services
 from rules.errors import InputError
@@ -13,14 +15,17 @@ from rules.errors import InputError
 from ..errors import NotFound
 from .models import model_entry
 
-__all__ = ["Drawn", "sample_method", "draw", "sample_response", "sample", "get_sample", "why"]
+__all__ = ["Drawn", "sample_method", "draw", "sample_response", "store_drawn", "sample", "get_sample", "why"]
 
 
 class Drawn:
-    """Sampled candidates before storage: the sample rows and what the response needs."""
+    """Sampled candidates before storage: the rows of the accepted and of the stored rejected
+    candidates, and what the response needs."""
 
-    def __init__(self, body: Any, seed: int, result: Any, rejections: list[Any], explanations: list[Any], rows: list[dict[str, Any]]) -> None:
-        self.body, self.seed, self.result, self.rejections, self.explanations, self.rows = body, seed, result, rejections, explanations, rows
+    def __init__(self, body: Any, seed: int, result: Any, rejections: list[Any], explanations: list[Any],
+                 accepted_rows: list[dict[str, Any]], rejected_rows: list[dict[str, Any]]) -> None:
+        self.body, self.seed, self.result, self.rejections, self.explanations = body, seed, result, rejections, explanations
+        self.accepted_rows, self.rejected_rows = accepted_rows, rejected_rows
 
 
 def _finite(doc: dict[str, Any]) -> dict[str, Any]:
@@ -43,7 +48,8 @@ def sample_method(body: Any) -> str:
 
 
 def draw(services: Services, model_id: int, body: Any) -> Drawn:
-    """Algorithm 2 plus an explanation per accepted sample; rejected candidates up to the cap."""
+    """Sampling (``method``), rejected candidates up to the cap, and an explanation per accepted
+    sample when asked (``explain``: about as costly as the sampling itself; /why computes it later)."""
     from reasoning.explain import explain
     from reasoning.sample import sample_parameters
 
@@ -56,40 +62,63 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     result = sample_parameters(model, body.context, count=body.count, method=method, tau=body.tau, seed=seed, trace=cap > 0,
                                batch_size=batch)
     rejections = result.rejections[:cap]
-    explanations = [explain(model, body.context, s.parameters, tau=body.tau).to_json() if result.verified else None
+    wanted = result.verified and getattr(body, "explain", False)
+    explanations = [explain(model, body.context, s.parameters, tau=body.tau).to_json() if wanted else None
                     for s in result.samples]
     accepted_by = [f"guided: clingo verified mode {result.mode} and F >= tau {body.tau:g} at the sample, the best of its group"] \
         if method == "guided" else []
     common = {"model_id": model_id, "context": body.context, "verified": result.verified, "seed": seed}
-    rows = []
+    accepted, rejected = [], []
     for s, e in zip(result.samples, explanations):
         doc = _finite(s.to_json())
-        rows.append(dict(common, candidate=doc.pop("id"), **doc, accepted=True, reasons=accepted_by, violated=[], explanation=e))
+        accepted.append(dict(common, candidate=doc.pop("id"), **doc, accepted=True, reasons=accepted_by, violated=[], explanation=e))
     for r in rejections:
         doc = r.to_json()
         doc.pop("success", None)  # F's mean and std are stored in their columns
-        rows.append(dict(common, candidate=doc.pop("id"), **doc, accepted=False, mode=result.mode, success_mean=r.success_mean,
-                         success_std=r.success_std, explanation=None))
-    return Drawn(body, seed, result, rejections, explanations, rows)
+        rejected.append(dict(common, candidate=doc.pop("id"), **doc, accepted=False, mode=result.mode, success_mean=r.success_mean,
+                             success_std=r.success_std, explanation=None))
+    return Drawn(body, seed, result, rejections, explanations, accepted, rejected)
 
 
-def sample_response(drawn: Drawn, ids: Sequence[int]) -> dict[str, Any]:
-    """The response of POST /v1/models/{id}/sample, with the stored ids."""
+def sample_response(drawn: Drawn, ids: Sequence[int], rejected_ids: Sequence[int] = ()) -> dict[str, Any]:
+    """The response of POST /v1/models/{id}/sample, with the stored ids (of the rejected
+    candidates only when the request lists them)."""
     body, result = drawn.body, drawn.result
-    n = len(result.samples)
     samples = [dict(_finite(s.to_json()), id=i, explanation=e) for i, s, e in zip(ids, result.samples, drawn.explanations)]
-    rejected = [dict(r.to_json(), id=i) for i, r in zip(ids[n:], drawn.rejections)] if body.include_rejected else []
+    rejected = [dict(r.to_json(), id=i) for i, r in zip(rejected_ids, drawn.rejections)] if body.include_rejected else []
     summary = {"candidates": result.candidates, "rejected": result.rejected, "stored_rejected": len(drawn.rejections),
                "by_literal": result.by_literal, "seed": drawn.seed, "mode": result.mode, "verified": result.verified,
                "method": result.method}
     return {"samples": samples, "rejected": rejected, "summary": summary}
 
 
-def sample(services: Services, model_id: int, body: Any) -> dict[str, Any]:
-    """Algorithm 2 with storage (blocking): every accepted and (up to the cap) rejected candidate
+def store_drawn(services: Services, drawn: Drawn, idem: IdempotentRequest | None = None) -> "Future[dict[str, Any]]":
+    """Queue the rows with the group-commit writer; the future gives the response once the rows
+    it names are committed. Rejected candidates the response does not list are stored after the
+    answer, off the request path, unless ``idem`` asks for one transaction with the stored answer."""
+    n = len(drawn.accepted_rows)
+    together = drawn.body.include_rejected or idem is not None
+    rows = drawn.accepted_rows + drawn.rejected_rows if together else drawn.accepted_rows
+    answer = lambda ids: sample_response(drawn, ids[:n], ids[n:])  # noqa: E731
+    ids = services.writer.submit(rows, idem, answer)
+    if not together:
+        services.writer.submit(drawn.rejected_rows)
+    out: Future[dict[str, Any]] = Future()
+
+    def done(f: "Future[list[int]]") -> None:
+        try:
+            out.set_result(answer(f.result()))
+        except BaseException as exc:
+            out.set_exception(exc)
+
+    ids.add_done_callback(done)
+    return out
+
+
+def sample(services: Services, model_id: int, body: Any, idem: IdempotentRequest | None = None) -> dict[str, Any]:
+    """Sampling with storage (blocking): every accepted and (up to the cap) rejected candidate
     becomes a sample row, so its id answers /v1/samples/{id}/why later."""
-    drawn = draw(services, model_id, body)
-    return sample_response(drawn, services.writer.submit(drawn.rows).result())
+    return store_drawn(services, draw(services, model_id, body), idem).result()
 
 
 def get_sample(services: Services, sample_id: int) -> SampleRow:
@@ -109,7 +138,7 @@ def why(services: Services, sample_id: int) -> dict[str, Any]:
     explanation = row.explanation
     if explanation is None:
         _, model = model_entry(services, row.model_id)
-        explanation = explain(model, row.context, row.parameters).to_json()
+        explanation = explain(model, row.context, row.parameters).to_json()  # tau: the default 0.5
     if not row.accepted or row.reasons:
         reasons = list(row.reasons)  # rejections, and guided acceptances (which name F's check)
     else:

@@ -9,6 +9,8 @@ from ...schemas import ActionPublic, ActionsPublic
 from ...schemas.common import ERRORS, ErrorResponse
 from .. import operations as ops
 from ..deps import ServicesDep, WriteAccess
+from ..idempotency import IDEMPOTENT, IdempotencyDep, public
+from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/actions", tags=["actions"])
 
@@ -36,13 +38,14 @@ def get_action(name: ActionName, services: ServicesDep) -> Any:
     return ops.action_public(spec, services.specs.origin(name) or "registered")
 
 
-@router.post("", response_model=ActionPublic, status_code=201, dependencies=[WriteAccess],
+@router.post("", response_model=ActionPublic, status_code=201, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT,
              responses={**ERRORS, 409: {"model": ErrorResponse, "description": "name taken"}})
-def register_action(services: ServicesDep,
+def register_action(services: ServicesDep, idem: IdempotencyDep,
                     spec: Annotated[dict[str, Any], Body(description="an action spec (schema execplain.action/1), as in rules/specs/*.json")]) -> Any:
     """Register a declared action spec; its name must not be shipped or registered (a user's file
     in $EXECPLAIN_ACTIONS_PATH is replaced by it)."""
-    return ops.register_action(services, spec)[0]
+    body, _ = ops.register_action(services, spec, idem=idem, answer=lambda body: public(ActionPublic, body))
+    return OrjsonResponse(body, status_code=201)
 
 
 @router.put("/{name}", response_model=ActionPublic, dependencies=[WriteAccess],
@@ -51,7 +54,7 @@ def register_action(services: ServicesDep,
 def replace_action(name: ActionName, services: ServicesDep, response: Response,
                    spec: Annotated[dict[str, Any], Body(description="the new definition (schema execplain.action/1) named as in the path")]) -> Any:
     """Define or replace a user action's spec; models learned before keep the spec they were learned with."""
-    public, created = ops.register_action(services, spec, replace=True, name=name)
+    public_, created = ops.register_action(services, spec, replace=True, name=name)
     if created:
         response.status_code = 201
-    return public
+    return public_

@@ -11,18 +11,24 @@ from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from ...store import crud
 from .. import operations as ops
 from ..deps import ServicesDep, SessionDep, WriteAccess
+from ..idempotency import IDEMPOTENT, IdempotencyDep, public
+from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models", tags=["models"])
 
 ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
 
 
-@router.post("", response_model=ModelPublic, status_code=201, dependencies=[WriteAccess],
+@router.post("", response_model=ModelPublic, status_code=201, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT,
              responses={**ERRORS, 409: {"model": ErrorResponse, "description": "learning impossible (no experiences, a mode without successes)"}})
-def learn_model(body: ModelCreate, services: ServicesDep) -> Any:
-    """Learn a new model version from the stored experiences of the action (and object)."""
-    return ops.model_public(ops.learn(services, body.action, body.object, body.entropy_threshold, noise=body.noise, seed=body.seed),
-                            with_ids=True)
+def learn_model(body: ModelCreate, services: ServicesDep, idem: IdempotencyDep) -> Any:
+    """Learn a new model version from the stored experiences of the action (and object). With an
+    Idempotency-Key, a retry answers the first version instead of learning another."""
+    def answer(row: Any) -> Any:
+        return public(ModelPublic, ops.model_public(row, with_ids=True))
+
+    row = ops.learn(services, body.action, body.object, body.entropy_threshold, idem, answer, noise=body.noise, seed=body.seed)
+    return OrjsonResponse(answer(row), status_code=201)
 
 
 @router.get("", response_model=ModelsPublic, responses=ERRORS)

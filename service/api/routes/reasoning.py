@@ -10,15 +10,16 @@ from __future__ import annotations
 import asyncio
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Path
-from fastapi.responses import JSONResponse
+from fastapi import APIRouter, Path, Request
 from starlette.concurrency import run_in_threadpool
 
 from ...schemas import (DiagnoseRequest, DiagnosisPublic, ExplainRequest, ExplanationPublic, PredictRequest, PredictResponse, SampleRequest,
                         SampleResponse)
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from .. import operations as ops
-from ..deps import ServicesDep, WriteAccess
+from ..deps import ServicesDep, guards_writes_inline, require_write_key
+from ..idempotency import IDEMPOTENT, idempotency_key
+from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models/{model_id}", tags=["reasoning"])
 
@@ -32,28 +33,34 @@ async def _run(inline: bool, fn: Any, *args: Any) -> Any:
     return fn(*args) if inline else await run_in_threadpool(fn, *args)
 
 
-@router.post("/sample", response_model=SampleResponse, dependencies=[WriteAccess], responses={**ERRORS, **CONFLICT})
-async def sample(model_id: ModelId, body: SampleRequest, services: ServicesDep) -> Any:
-    """Sample execution parameters by Algorithm 2; every candidate is stored (see /v1/samples/{id}/why)."""
+@router.post("/sample", response_model=SampleResponse, openapi_extra=IDEMPOTENT, responses={**ERRORS, **CONFLICT})
+@guards_writes_inline
+async def sample(model_id: ModelId, body: SampleRequest, request: Request) -> Any:
+    """Sample execution parameters by Algorithm 2; every candidate is stored (see /v1/samples/{id}/why).
+    The response waits for the accepted samples' commit (and the rejected ones' when it lists them,
+    or with an Idempotency-Key, whose answer is stored in the same transaction)."""
+    await require_write_key(request)
+    services, idem = request.app.state.services, await idempotency_key(request)
     drawn = await _run(body.count <= INLINE_SAMPLES and services.models.cached(model_id), ops.draw, services, model_id, body)
-    ids = await asyncio.wrap_future(services.writer.submit(drawn.rows))
-    return JSONResponse(ops.sample_response(drawn, ids))
+    return OrjsonResponse(await asyncio.wrap_future(ops.store_drawn(services, drawn, idem)))
 
 
 @router.post("/predict", response_model=PredictResponse, responses={**ERRORS, **CONFLICT})
-async def predict(model_id: ModelId, body: PredictRequest, services: ServicesDep) -> Any:
+async def predict(model_id: ModelId, body: PredictRequest, request: Request) -> Any:
     """F's predicted success (mean and std) for each parameter set in the context."""
+    services = request.app.state.services
     inline = len(body.parameters) <= INLINE_PREDICTIONS and services.models.cached(model_id)
-    return JSONResponse(await _run(inline, ops.predict, services, model_id, body))
+    return OrjsonResponse(await _run(inline, ops.predict, services, model_id, body))
 
 
 @router.post("/explain", response_model=ExplanationPublic, responses={**ERRORS, **CONFLICT})
-async def explain(model_id: ModelId, body: ExplainRequest, services: ServicesDep) -> Any:
+async def explain(model_id: ModelId, body: ExplainRequest, request: Request) -> Any:
     """Why the preconditions accept or reject these parameters: literals, margins, counterfactual."""
-    return JSONResponse(await _run(services.models.cached(model_id), ops.explain, services, model_id, body))
+    services = request.app.state.services
+    return OrjsonResponse(await _run(services.models.cached(model_id), ops.explain, services, model_id, body))
 
 
 @router.post("/diagnose", response_model=DiagnosisPublic, responses={**ERRORS, **CONFLICT})
 def diagnose(model_id: ModelId, body: DiagnoseRequest, services: ServicesDep) -> Any:
     """Diagnose a failed execution (violated preconditions, or falsification) and suggest a correction."""
-    return JSONResponse(ops.diagnose(services, model_id, body))
+    return OrjsonResponse(ops.diagnose(services, model_id, body))
