@@ -5,14 +5,16 @@ from __future__ import annotations
 from fastapi import APIRouter, FastAPI
 
 from .deps import ReadAccess
-from .routes import actions, experiences, health, jobs, models, reasoning, samples, sim
+from .routes import actions, experiences, health, jobs, models, plots, reasoning, samples, sim, ui
 
-API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (actions, experiences, models, reasoning, samples, sim, jobs))
+API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (actions, experiences, models, plots, reasoning, samples, sim, jobs))
 health_router = health.router
+ui_router = ui.router
 
 
 def include_routers(app: FastAPI) -> None:
-    """/health open to all; every /v1 route behind the read-key guard."""
+    """/health and the dashboard's page open to all; every /v1 route behind the read-key guard."""
     app.include_router(health_router)
+    app.include_router(ui_router)
     for router in API_ROUTERS:
         app.include_router(router, dependencies=[ReadAccess])

@@ -14,7 +14,7 @@ from .tables import ActionRow, ExperienceRow, JobRow, ModelRow, SampleRow, utcno
 __all__ = [
     "add_experiences", "list_experiences", "experience_records", "add_action", "get_action", "list_action_rows",
     "add_model", "get_model", "list_models", "add_samples", "get_sample", "add_job", "get_job", "update_job",
-    "count_rows",
+    "count_rows", "experiences_by_ids",
 ]
 
 _VERSION_RETRIES = 5
@@ -140,3 +140,13 @@ def update_job(session: Session, job_id: str, **values: Any) -> None:
 
 def count_rows(session: Session, table: type) -> int:
     return int(session.scalar(select(func.count()).select_from(table)) or 0)
+
+
+def experiences_by_ids(session: Session, ids: Sequence[int], chunk: int = 900) -> list[dict[str, Any]]:
+    """The records of the given experience ids, in id order (queried in chunks: SQLite caps bound variables)."""
+    out: list[tuple[int, dict[str, Any]]] = []
+    unique = sorted(set(int(i) for i in ids))
+    for start in range(0, len(unique), chunk):
+        stmt = select(ExperienceRow.id, ExperienceRow.record).where(ExperienceRow.id.in_(unique[start:start + chunk]))
+        out.extend((int(eid), rec) for eid, rec in session.execute(stmt))
+    return [rec for _, rec in sorted(out, key=lambda t: t[0])]

@@ -1,0 +1,105 @@
+// Simulate: one PyBullet episode of a scenario with this model's sampled parameters (the
+// snapshot and the automatic teacher's outcome, optionally recorded), and the paper's
+// experiment as a job with a live progress bar and its table.
+import { action, api, units } from "./api.js";
+import { busy, card, errorBox, h, number, params, replace } from "./dom.js";
+
+const SCENARIOS = { drawer_handle: "grasp_handle", fridge_handle: "grasp_handle", pull_cup: "pull" };
+const BY_OBJECT = { drawer_handle: "drawer_handle", fridge_handle: "fridge_handle", cup: "pull_cup" };
+const METHODS = [["before", "Before learning"], ["r_minus", "R- opt"], ["r_plus", "R+ opt"]];
+
+function scenariosFor(m) {
+  const all = Object.keys(SCENARIOS).filter((s) => SCENARIOS[s] === m.action);
+  const own = BY_OBJECT[m.object];
+  return own && all.includes(own) ? [own, ...all.filter((s) => s !== own)] : all;
+}
+
+function outcomeWords(success, severity) {
+  if (success) return "success";
+  return severity === "severe" ? "severe failure" : "failure";
+}
+
+function select(name, options) {
+  return h("select", { name, "aria-label": name }, options.map((o) => h("option", { value: o }, o)));
+}
+
+function number_(name, value, min, max) {
+  return h("input", { type: "number", name, value, min, max, "aria-label": name });
+}
+
+function episodeCard(m, scenarios, u) {
+  const scenario = select("scenario", scenarios);
+  const seed = number_("seed", 2, 0, 4294967295);
+  const record = h("input", { type: "checkbox", name: "record" });
+  const snapshot = h("img", { testid: "sim-snapshot", alt: "the final scene", hidden: true });
+  const outcome = h("div", { testid: "sim-outcome", class: "result" });
+  const run = h("button", { type: "button", testid: "sim-run", class: "primary" }, "Run episode");
+  run.addEventListener("click", async () => {
+    const body = { scenario: scenario.value, model_id: m.id, seed: Number(seed.value), record: record.checked, snapshot: true };
+    replace(outcome, h("span", { class: "muted" }, "running one PyBullet episode…"));
+    try {
+      const r = await busy(run, api("/v1/sim/execute", { method: "POST", body }));
+      if (r.snapshot_png_base64) { snapshot.src = `data:image/png;base64,${r.snapshot_png_base64}`; snapshot.hidden = false; }
+      replace(outcome,
+        h("p", { class: "headline" }, "Teacher's outcome: ", h("span", { class: r.success ? "verdict accepted" : "verdict rejected" }, outcomeWords(r.success, r.severity))),
+        h("p", {}, `parameters sampled from model #${m.id}: ${params(r.experience.parameters, u)}`),
+        h("p", { class: "muted" }, r.sample_id ? `sample #${r.sample_id}` : "", r.experience_id ? ` · recorded as experience #${r.experience_id}` : " · not recorded"));
+    } catch (err) { replace(outcome, errorBox(err)); }
+  });
+  return card("One episode",
+    h("div", { class: "inline" }, h("label", {}, "scenario ", scenario), h("label", {}, "seed ", seed), h("label", {}, record, " record the experience"), run),
+    h("div", { class: "columns episode" }, h("figure", {}, snapshot), outcome));
+}
+
+function resultTable(result) {
+  const s = result.summary;
+  return h("div", {},
+    h("table", { class: "grid compact", testid: "experiment-table" },
+      h("thead", {}, h("tr", {}, h("th", {}, ""), METHODS.map(([, t]) => h("th", {}, t)))),
+      h("tbody", {},
+        h("tr", {}, h("td", {}, "successes"), METHODS.map(([k]) => h("td", { class: "num" }, `${s[k].successes} / ${s[k].trials}`))),
+        h("tr", {}, h("td", {}, "severe failures"), METHODS.map(([k]) => h("td", { class: "num" }, s[k].severe))))),
+    h("p", { class: "muted" }, `training: ${s.train.successes}/${s.train.trials} successful, ${s.train.severe} severe; ${number(s.seconds, 1)} s`,
+      result.model_id ? " · learned model " : "", result.model_id ? h("a", { href: `#/models/${result.model_id}` }, `#${result.model_id}`) : ""),
+    h("pre", { class: "code small" }, result.table));
+}
+
+function experimentCard(scenarios) {
+  const scenario = select("scenario", scenarios);
+  const train = number_("n_train", 24, 1, 500);
+  const evalN = number_("n_eval", 10, 0, 500);
+  const seed = number_("seed", 0, 0, 4294967295);
+  const record = h("input", { type: "checkbox", name: "record" });
+  const bar = h("progress", { max: 1, value: 0, testid: "experiment-progress" });
+  const status = h("span", { class: "muted", testid: "experiment-status" }, "not started");
+  const out = h("div", { testid: "experiment-result", class: "result" });
+  const start = h("button", { type: "button", testid: "experiment-start", class: "primary" }, "Start experiment");
+  start.addEventListener("click", async () => {
+    const body = { scenario: scenario.value, n_train: Number(train.value), n_eval: Number(evalN.value), seed: Number(seed.value), record: record.checked };
+    replace(out);
+    start.disabled = true;
+    try {
+      const { job_id: id } = await api("/v1/sim/experiments", { method: "POST", body });
+      for (;;) {
+        const job = await api(`/v1/jobs/${id}`);
+        bar.value = job.progress;
+        replace(status, `job ${id.slice(0, 8)}: ${job.status}, ${Math.round(job.progress * 100)}%`);
+        if (job.status === "succeeded") { status.dataset.status = "done"; replace(out, resultTable(job.result)); break; }
+        if (job.status === "failed") { status.dataset.status = "failed"; replace(out, errorBox({ detail: { message: job.error } })); break; }
+        await new Promise((r) => setTimeout(r, 400));
+      }
+    } catch (err) { replace(out, errorBox(err)); }
+    start.disabled = false;
+  });
+  return card("Experiment (Algorithm 1, then before / R- / R+ as in Tables I-II)",
+    h("div", { class: "inline" }, h("label", {}, "scenario ", scenario), h("label", {}, "training episodes ", train), h("label", {}, "evaluation episodes per method ", evalN),
+      h("label", {}, "seed ", seed), h("label", {}, record, " record experiences and model"), start),
+    h("div", { class: "progress" }, bar, status), out);
+}
+
+export async function renderSimulate(el, m) {
+  const scenarios = scenariosFor(m);
+  if (!scenarios.length) { el.append(card("Simulate", h("p", { class: "muted" }, `No simulated scenario runs action ${m.action}.`))); return; }
+  const u = units(await action(m.action));
+  el.append(episodeCard(m, scenarios, u), experimentCard(scenarios));
+}

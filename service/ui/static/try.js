@@ -1,0 +1,203 @@
+// Try it: a context and parameters form (prefilled from a training experience of the model);
+// explain (literals, quantities, margins, the verified fix and a control to apply it), sample
+// (accepted and rejected candidates, each rejection with its reasons and why) and diagnose.
+import { action, api, schema, units } from "./api.js";
+import { busy, card, errorBox, h, literal, number, params, quantity, replace } from "./dom.js";
+
+async function trainingExperiences(m) {
+  const q = new URLSearchParams({ action: m.action, limit: "1000" });
+  if (m.object) q.set("object", m.object);
+  const { experiences } = await api(`/v1/experiences?${q}`);
+  const ids = new Set(m.experience_ids || []);
+  const own = experiences.filter((e) => ids.has(e.id));
+  return own.length ? own : experiences;
+}
+
+function contextInputs(spec) {
+  return Object.entries(spec.context).map(([name, size]) => h("div", { class: "field" },
+    h("label", {}, name),
+    h("div", { class: "vector" }, Array.from({ length: size }, (_, i) =>
+      h("input", { type: "number", step: "any", required: true, name: size === 1 ? `context.${name}` : `context.${name}.${i}`, "data-context": name, "data-index": i, "data-size": size, "aria-label": `${name}[${i}]` })))));
+}
+
+function parameterInputs(spec) {
+  return spec.spec.parameters.map((p) => h("div", { class: "field" },
+    h("label", { for: `param-${p.name}` }, p.name, h("span", { class: "muted" }, ` [${p.unit}] ${p.low} … ${p.high}`)),
+    h("input", { id: `param-${p.name}`, type: "number", step: "any", required: true, name: p.name, "data-parameter": p.name, title: p.description || "" })));
+}
+
+function readForm(form) {
+  const context = {};
+  for (const input of form.querySelectorAll("[data-context]")) {
+    const { context: name, index, size } = input.dataset;
+    const v = Number(input.value);
+    if (Number(size) === 1) context[name] = v;
+    else (context[name] ||= [])[Number(index)] = v;
+  }
+  const parameters = {};
+  for (const input of form.querySelectorAll("[data-parameter]")) parameters[input.dataset.parameter] = Number(input.value);
+  return { context, parameters };
+}
+
+function fill(form, experience) {
+  for (const input of form.querySelectorAll("[data-context]")) {
+    const v = experience.context[input.dataset.context];
+    input.value = Array.isArray(v) ? v[Number(input.dataset.index)] : v;
+  }
+  setParameters(form, experience.parameters);
+}
+
+function setParameters(form, p) {
+  for (const [k, v] of Object.entries(p)) {
+    const input = form.querySelector(`[data-parameter="${k}"]`);
+    if (input) input.value = Number(v.toFixed(5));
+  }
+}
+
+function verdict(accepted) {
+  return h("span", { class: accepted ? "verdict accepted" : "verdict rejected", testid: "verdict" }, accepted ? "accepted" : "rejected");
+}
+
+function literalRows(explanation) {
+  return explanation.literals.map((l) => h("tr", { class: l.holds ? "" : "bad" },
+    h("td", {}, h("code", {}, literal(l.relation, l.expected))),
+    h("td", {}, h("code", {}, literal(l.relation, l.actual))),
+    h("td", { class: "num" }, h("span", { class: "muted" }, `${l.quantity.name} = `), quantity(l.quantity.value, l.quantity.unit)),
+    h("td", { class: "num" }, quantity(l.margin, l.quantity.unit)),
+    h("td", {}, l.holds ? h("span", { class: "ok" }, "✓ holds") : h("span", { class: "no" }, "✗ violated")),
+    h("td", { class: "text" }, l.text)));
+}
+
+function fixLine(cf, u) {
+  const changes = Object.entries(cf.changed).map(([k, d]) => `${k} ${quantity(d, u[k])}`).join(", ");
+  return `change ${changes || "nothing"} → ${params(cf.parameters, u)} (${cf.verified ? "verified by clingo" : "not verified"}; F predicts ${number(cf.success_mean, 2)} ± ${number(cf.success_std, 2)})`;
+}
+
+function explanationView(e, u, onApply) {
+  const violated = e.violated.map((v) => v.relation);
+  const summary = e.accepted
+    ? `all ${e.literals.length} preconditions hold`
+    : `${violated.length} of ${e.literals.length} preconditions violated: ${violated.join(", ")}`;
+  const fix = e.counterfactual
+    ? h("div", { class: "fix" }, h("strong", {}, "Counterfactual fix: "), fixLine(e.counterfactual, u), " ",
+        onApply ? h("button", { type: "button", testid: "apply-fix", class: "primary", onclick: (ev) => onApply(ev.target, e.counterfactual.parameters) }, "Apply fix and explain again") : null)
+    : (e.accepted ? null : h("div", { class: "fix muted" }, e.counterfactual_note || "no parameter change satisfies every literal"));
+  return h("div", {},
+    h("p", { class: "headline" }, verdict(e.accepted), ` in mode ${e.mode}: ${summary}. F predicts success ${number(e.success_mean, 2)} ± ${number(e.success_std, 2)}.`),
+    e.accepted ? null : h("ul", { class: "violations", testid: "violated" }, e.violated.map((v) =>
+      h("li", {}, h("code", {}, v.relation), ` should be ${v.expected}, is ${v.actual}`, h("span", { class: "muted" }, ` (${v.atom})`)))),
+    fix,
+    h("table", { class: "grid compact literals" },
+      h("thead", {}, h("tr", {}, ["precondition", "observed", "quantity", "margin", "verdict", "in words"].map((c) => h("th", {}, c)))),
+      h("tbody", {}, literalRows(e))));
+}
+
+async function sampleMethods() {
+  const s = (await schema()).components?.schemas?.SampleRequest?.properties?.method;
+  const options = s?.enum || s?.anyOf?.flatMap((a) => a.enum || []) || [];
+  return { options, fallback: s?.default };
+}
+
+export async function renderTry(el, m) {
+  const [spec, experiences, methods] = await Promise.all([action(m.action), trainingExperiences(m), sampleMethods()]);
+  const u = units(spec);
+  const explainOut = h("div", { testid: "explain-result", class: "result", "aria-live": "polite" });
+  const sampleOut = h("div", { testid: "sample-result", class: "result" });
+  const diagnoseOut = h("div", { testid: "diagnose-result", class: "result" });
+  const pick = h("select", { name: "experience", "aria-label": "prefill from a training experience" },
+    experiences.slice(0, 200).map((e) => h("option", { value: e.id }, `#${e.id} ${e.success ? "success" : e.severity === "severe" ? "severe failure" : "failure"}`)));
+  const count = h("input", { type: "number", name: "count", min: 1, max: 1000, value: 5, "aria-label": "count" });
+  const seed = h("input", { type: "number", name: "seed", min: 0, value: 1, "aria-label": "seed" });
+  const verify = h("input", { type: "checkbox", name: "verify", checked: true });
+  const method = methods.options.length ? h("select", { name: "method" }, methods.options.map((o) => h("option", { value: o, selected: o === methods.fallback }, o))) : null;
+  const outcome = h("select", { name: "outcome", "aria-label": "outcome" }, h("option", { value: "failure" }, "failure"), h("option", { value: "severe" }, "severe failure"), h("option", { value: "success" }, "success"));
+
+  const form = h("form", { testid: "explain-form", class: "form", novalidate: true },
+    h("div", { class: "field" }, h("label", {}, "prefill from a training experience"), pick),
+    h("fieldset", {}, h("legend", {}, "context (what the robot estimated)"), contextInputs(spec)),
+    h("fieldset", {}, h("legend", {}, "parameters"), parameterInputs(spec)),
+    h("div", { class: "buttons" }, h("button", { type: "submit", testid: "explain-submit", class: "primary" }, "Explain")),
+    h("fieldset", {}, h("legend", {}, "sample (Algorithm 2)"),
+      h("div", { class: "inline" }, h("label", {}, "count ", count), h("label", {}, "seed ", seed), h("label", {}, verify, " verify with R (R+)"), method ? h("label", {}, "method ", method) : null),
+      h("button", { type: "button", testid: "sample-submit" }, "Sample")),
+    h("fieldset", {}, h("legend", {}, "diagnose an execution of these parameters"),
+      h("div", { class: "inline" }, h("label", {}, "outcome ", outcome)),
+      h("button", { type: "button", testid: "diagnose-submit" }, "Diagnose")));
+
+  const byId = new Map(experiences.map((e) => [String(e.id), e]));
+  const first = experiences.find((e) => e.success) || experiences[0];
+  if (first) { pick.value = String(first.id); fill(form, first); }
+  pick.addEventListener("change", () => fill(form, byId.get(pick.value)));
+
+  async function explain(button) {
+    const body = readForm(form);
+    try {
+      const e = await busy(button, api(`/v1/models/${m.id}/explain`, { method: "POST", body }));
+      replace(explainOut, explanationView(e, u, (b, p) => { setParameters(form, p); return explain(b); }));
+    } catch (err) { replace(explainOut, errorBox(err)); }
+  }
+  form.addEventListener("submit", (ev) => { ev.preventDefault(); explain(form.querySelector("[data-testid=explain-submit]")); });
+
+  form.querySelector("[data-testid=sample-submit]").addEventListener("click", async (ev) => {
+    const { context } = readForm(form);
+    const body = { context, count: Number(count.value), seed: Number(seed.value), verify: verify.checked, include_rejected: true };
+    if (method) body.method = method.value;
+    try {
+      const out = await busy(ev.target, api(`/v1/models/${m.id}/sample`, { method: "POST", body }));
+      replace(sampleOut, sampleView(out, u, form, m));
+    } catch (err) { replace(sampleOut, errorBox(err)); }
+  });
+
+  form.querySelector("[data-testid=diagnose-submit]").addEventListener("click", async (ev) => {
+    const body = readForm(form);
+    const o = outcome.value;
+    body.outcome = { success: o === "success", severity: o === "success" ? "none" : o };
+    try {
+      const d = await busy(ev.target, api(`/v1/models/${m.id}/diagnose`, { method: "POST", body }));
+      replace(diagnoseOut, diagnosisView(d, u, form, (b) => explain(b)));
+    } catch (err) { replace(diagnoseOut, errorBox(err)); }
+  });
+
+  el.append(h("div", { class: "columns try" },
+    card("Context and parameters", form),
+    h("div", {}, card("Explanation", explainOut, h("p", { class: "muted hint" }, "Explain asks clingo whether the preconditions of the context's mode hold after applying the parameters.")),
+      card("Samples", sampleOut), card("Diagnosis", diagnoseOut))));
+}
+
+function sampleView(out, u, form, m) {
+  const s = out.summary;
+  const byLiteral = Object.entries(s.by_literal || {}).map(([k, n]) => `${k} ×${n}`).join(", ");
+  const accepted = out.samples.map((x) => h("tr", { testid: "sample-accepted" },
+    h("td", { class: "num" }, `#${x.id}`), h("td", {}, params(x.parameters, u)),
+    h("td", { class: "num" }, `${number(x.success_mean, 2)} ± ${number(x.success_std, 2)}`),
+    h("td", {}, h("button", { type: "button", class: "small", onclick: () => setParameters(form, x.parameters) }, "use"))));
+  const rejected = out.rejected.map((r) => {
+    const why = h("div", { class: "why" });
+    return h("tr", { testid: "sample-rejected" },
+      h("td", { class: "num" }, r.id ? `#${r.id}` : "–"), h("td", {}, params(r.parameters, u)),
+      h("td", {}, h("ul", { class: "reasons" }, r.reasons.map((t) => h("li", {}, t))), why),
+      h("td", {}, r.id ? h("button", { type: "button", class: "small", testid: "why", onclick: async (ev) => {
+        try {
+          const w = await busy(ev.target, api(`/v1/samples/${r.id}/why`));
+          replace(why, w.explanation.counterfactual ? h("div", { class: "fix" }, "fix: ", fixLine(w.explanation.counterfactual, u)) : h("div", { class: "muted" }, w.explanation.counterfactual_note || "no fix"));
+        } catch (err) { replace(why, errorBox(err)); }
+      } }, "why?") : null));
+  });
+  return h("div", {},
+    h("p", { class: "headline" }, `${out.samples.length} accepted of ${s.candidates} candidates in mode ${s.mode}; ${s.rejected} rejected${s.verified ? " by R" : ""}`, byLiteral ? ` (by literal: ${byLiteral})` : "", `; seed ${s.seed}.`),
+    h("h3", {}, "accepted"),
+    h("table", { class: "grid compact" }, h("thead", {}, h("tr", {}, ["id", "parameters", "F success", ""].map((c) => h("th", {}, c)))), h("tbody", {}, accepted)),
+    h("h3", {}, `rejected (${out.rejected.length} shown)`),
+    out.rejected.length ? h("table", { class: "grid compact" }, h("thead", {}, h("tr", {}, ["id", "parameters", "why rejected", ""].map((c) => h("th", {}, c)))), h("tbody", {}, rejected))
+      : h("p", { class: "muted" }, s.verified ? "no candidate was rejected" : "R- accepts without verification"));
+}
+
+function diagnosisView(d, u, form, explain) {
+  const c = d.correction;
+  return h("div", {},
+    h("p", { class: "headline" }, h("span", { class: "pill" }, d.method), ` mode ${d.mode}, ${(d.seconds * 1000).toFixed(0)} ms`),
+    h("ul", {}, d.diagnoses.map((x) => h("li", {}, x.text, h("span", { class: "muted" }, ` (confidence ${number(x.confidence, 2)})`)))),
+    c ? h("div", { class: "fix" }, h("strong", {}, "Correction: "), `change ${Object.entries(c.changed).map(([k, v]) => `${k} ${quantity(v, u[k])}`).join(", ")} → ${params(c.parameters, u)}; F predicts ${number(c.success_mean, 2)} ± ${number(c.success_std, 2)}${c.verified ? " (accepted by clingo)" : ""} `,
+      h("button", { type: "button", class: "small", testid: "apply-correction", onclick: (ev) => { setParameters(form, c.parameters); explain(ev.target); } }, "apply and explain")) : null,
+    h("pre", { class: "code small" }, d.text));
+}
