@@ -53,10 +53,11 @@ export async function renderModel(el, m) {
       card("Preconditions R (eq. 1-3: kept when the entropy is below the threshold)",
         h("div", { testid: "preconditions" }, Object.entries(m.modes).map(([name, mode]) => preconditionTable(name, mode))),
         h("p", { class: "muted" }, `entropy threshold ${m.entropy_threshold}; learned from ${m.n_experiences} experiences`)),
-      card("Success model F and R's accepted region",
-        figure("success-map", `/v1/models/${m.id}/plots/success_map.png`, "F's predicted success; black outline: where clingo accepts (median training context)"),
-        figure("training-points", `/v1/models/${m.id}/plots/training_points.png`, "Training experiences (Fig. 3 / Fig. 4): green success, red failure, x severe"))),
+      card("Training experiences (as in Fig. 3 / Fig. 4)",
+        figure("training-points", `/v1/models/${m.id}/plots/training_points.png`, "green: success, red: failure, x: severe failure"))),
+    card("Success model F and R's accepted region",
+      figure("success-map", `/v1/models/${m.id}/plots/success_map.png`, "F's predicted success over two parameters at the median training context; black outline: where clingo accepts the preconditions")),
     h("div", { class: "columns" },
       card("ASP program (what clingo verifies against)", h("pre", { testid: "asp-program", class: "code" }, program)),
-      card("PDDL export", h("pre", { testid: "pddl-export", class: "code" }, pddl))));
+      card("PDDL export", h("pre", { testid: "pddl-export", class: "code wrap" }, pddl))));
 }
