@@ -6,6 +6,8 @@ import re
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from reasoning.plots import training_points
 from rules.spec import load_action
@@ -81,3 +83,37 @@ def test_training_points_are_fig3_offsets_and_fig4_object_goal_and_time():
     assert labels == ("x [m]", "y [m]", "t [s]")
     assert pts[:, 0].tolist() == [x["object_position"][0] - x["goal_position"][0] for x in c]
     assert pts[:, 2].tolist() == [e["parameters"]["duration"] for e in pulls]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(0, 6), max_size=40), st.integers(1, 4))
+def test_the_png_cache_renders_a_key_once_while_it_is_held(keys, size):
+    from collections import OrderedDict
+
+    from service.api.routes.plots import PngCache
+
+    cache, held, renders = PngCache(size), OrderedDict(), []
+    for k in keys:
+        png = cache.get((k, "p"), lambda k=k: renders.append(k) or f"png{k}".encode())
+        assert png == f"png{k}".encode()
+        if k in held:  # the oracle: an LRU of `size` keys
+            held.move_to_end(k)
+        else:
+            held[k] = None
+            if len(held) > size:
+                held.popitem(last=False)
+    assert len(renders) == len(keys) - sum(1 for i, k in enumerate(keys) if _was_held(keys[:i], k, size))
+    assert list(cache._items) == [(k, "p") for k in held]
+
+
+def _was_held(history, key, size):
+    """Whether an LRU of `size` still holds `key` after the accesses in `history`."""
+    from collections import OrderedDict
+
+    lru = OrderedDict()
+    for k in history:
+        lru.pop(k, None)
+        lru[k] = None
+        while len(lru) > size:
+            lru.popitem(last=False)
+    return key in lru

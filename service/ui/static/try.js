@@ -92,10 +92,14 @@ function explanationView(e, u, onApply) {
       h("tbody", {}, literalRows(e))));
 }
 
+// The sampling methods this server offers, if its SampleRequest has a `method` (enum, $ref or anyOf).
 async function sampleMethods() {
-  const s = (await schema()).components?.schemas?.SampleRequest?.properties?.method;
-  const options = s?.enum || s?.anyOf?.flatMap((a) => a.enum || []) || [];
-  return { options, fallback: s?.default };
+  const doc = await schema();
+  const resolve = (x) => (x && x.$ref ? doc.components?.schemas?.[x.$ref.split("/").pop()] : x);
+  const s = resolve(doc.components?.schemas?.SampleRequest?.properties?.method);
+  const parts = [s, ...(s?.anyOf || []), ...(s?.allOf || [])].map(resolve).filter(Boolean);
+  const options = [...new Set(parts.flatMap((p) => p.enum || (p.const !== undefined ? [p.const] : [])))];
+  return { options, fallback: s?.default ?? parts.find((p) => p.default !== undefined)?.default };
 }
 
 export async function renderTry(el, m) {
