@@ -147,9 +147,11 @@ def success_map_figure(model: Any, experiences: Sequence[Mapping[str, Any]], tit
         ax.contour(gx, gy, accepted.reshape(gx.shape).astype(float), levels=[0.5], colors="k", linewidths=1.2)
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
-        fig.colorbar(im, ax=ax, label="F: predicted success")
     fig.suptitle(title + " (black: R's accepted region)")
-    fig.subplots_adjust(left=0.15 / len(panels), right=0.97, bottom=0.12, top=0.89, wspace=0.3)
+    right = 1.0 - 0.22 / len(panels)
+    fig.subplots_adjust(left=0.15 / len(panels), right=right, bottom=0.12, top=0.89, wspace=0.25)
+    # one colour bar on an axes placed by hand: matplotlib's automatic placement costs more than the map
+    fig.colorbar(im, cax=fig.add_axes((right + 0.03 / len(panels), 0.12, 0.03 / len(panels), 0.77)), label="F: predicted success")
     return fig
 
 
