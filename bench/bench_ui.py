@@ -84,7 +84,8 @@ def seed_with_rejections(base: str, page: Any) -> int:
 
 def screenshots(browser: Any, base: str, out: Path) -> list[Path]:
     """One screenshot per page, each after a flow: the list, model 1, try it (a rejected
-    explanation with its fix, and a sample), simulate (one episode)."""
+    explanation with its fix, and a sample with a rejection and why), simulate (model 3: one
+    episode and an experiment job)."""
     out.mkdir(parents=True, exist_ok=True)
     context = browser.new_context(viewport={"width": 1360, "height": 900}, device_scale_factor=1)
     page = context.new_page()
@@ -114,10 +115,17 @@ def screenshots(browser: Any, base: str, out: Path) -> list[Path]:
     page.fill("input[name=seed]", str(seed))
     page.click("[data-testid=sample-submit]")
     page.wait_for_selector("[data-testid=sample-result] table")
+    page.locator("[data-testid=sample-rejected] [data-testid=why]").first.click()
+    page.wait_for_selector("[data-testid=sample-rejected] .why > *")
     shot("try")
-    page.goto(f"{base}/ui#/models/1/simulate")
+    page.goto(f"{base}/ui#/models/3/simulate")  # the cup: an episode, and a small experiment (24 training, 2 per method)
     page.click("[data-testid=sim-run]")
     page.wait_for_function("() => document.querySelector('[data-testid=sim-snapshot]').naturalWidth > 0")
+    page.fill("input[name=n_train]", "24")
+    page.fill("input[name=n_eval]", "2")
+    page.locator("[data-testid=experiment-start]").locator("xpath=..").locator("input[name=seed]").fill("5")
+    page.click("[data-testid=experiment-start]")
+    page.wait_for_selector("[data-testid=experiment-status][data-status]", timeout=180_000)
     shot("simulate")
     context.close()
     return shots

@@ -111,10 +111,12 @@ def test_sample_lists_rejected_candidates_with_their_reasons(page, api):
         for reason in rejected["reasons"]:
             assert reason in rows.nth(i).text_content()
     rows.nth(0).locator("[data-testid=why]").click()
-    page.wait_for_selector("[data-testid=sample-rejected] .why > div")
+    page.wait_for_selector("[data-testid=sample-rejected] .why > *")
     why = api.get(f"/v1/samples/{page.locator('[data-testid=sample-rejected] td').first.text_content().lstrip('#')}/why").json()
     assert why["status"] == "rejected"
     assert ("fix:" in rows.nth(0).text_content()) == (why["explanation"]["counterfactual"] is not None)
+    for lit in why["explanation"]["literals"]:  # the violated literals in words
+        assert (lit["text"] in rows.nth(0).text_content()) == (not lit["holds"])
 
 
 def test_diagnose_takes_an_outcome(page, api):

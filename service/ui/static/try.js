@@ -179,11 +179,16 @@ function sampleView(out, u, form, m) {
     const why = h("div", { class: "why" });
     return h("tr", { testid: "sample-rejected" },
       h("td", { class: "num" }, r.id ? `#${r.id}` : "–"), h("td", {}, params(r.parameters, u)),
-      h("td", {}, h("ul", { class: "reasons" }, r.reasons.map((t) => h("li", {}, t))), why),
+      h("td", {}, h("ul", { class: "reasons" }, r.reasons.map((t) => {
+        const v = r.violated.find((x) => x.relation === t);
+        return h("li", {}, h("code", {}, t), v ? ` should be ${v.expected}, is ${v.actual}` : null);
+      })), why),
       h("td", {}, r.id ? h("button", { type: "button", class: "small", testid: "why", onclick: async (ev) => {
         try {
           const w = await busy(ev.target, api(`/v1/samples/${r.id}/why`));
-          replace(why, w.explanation.counterfactual ? h("div", { class: "fix" }, "fix: ", fixLine(w.explanation.counterfactual, u)) : h("div", { class: "muted" }, w.explanation.counterfactual_note || "no fix"));
+          const e = w.explanation;
+          replace(why, h("ul", { class: "reasons muted" }, e.literals.filter((l) => !l.holds).map((l) => h("li", {}, l.text))),
+            e.counterfactual ? h("div", { class: "fix" }, "fix: ", fixLine(e.counterfactual, u)) : h("div", { class: "muted" }, e.counterfactual_note || "no fix"));
         } catch (err) { replace(why, errorBox(err)); }
       } }, "why?") : null));
   });
