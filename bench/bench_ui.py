@@ -14,6 +14,7 @@ load < 1 s.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import tempfile
@@ -141,6 +142,7 @@ def main() -> int:
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
+    load0 = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         port = free_port()
         proc = start_server(Path(tmp) / "ui.db", port, 1)
@@ -166,6 +168,7 @@ def main() -> int:
     def row(name: str, xs: list[float], target: str) -> str:
         return f"| {name} | {len(xs)} | {ms(statistics.median(xs))} | {ms(max(xs))} | {target} |"
 
+    print(f"load average before / after: {load0[0]:.1f} / {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print("| what (loopback, 1 uvicorn worker) | n | median | max | target |")
     print("|---|---:|---:|---:|---|")
     print(row("success map PNG, grasp model, cold (renders)", plots["cold_grasp"], "< 300 ms"))
