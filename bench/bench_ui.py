@@ -37,11 +37,18 @@ def ms(seconds: float) -> str:
     return f"{seconds * 1000:.0f} ms"
 
 
+CPU_MS: list[float] = []  # the server's own CPU time per render (Server-Timing), independent of other load
+
+
 def timed_get(c: httpx.Client, path: str) -> float:
     t = time.perf_counter()
     r = c.get(path)
     r.raise_for_status()
-    return time.perf_counter() - t
+    elapsed = time.perf_counter() - t
+    for part in r.headers.get("server-timing", "").split(","):
+        if part.strip().startswith("cpu;dur="):
+            CPU_MS.append(float(part.strip()[8:]) / 1e3)
+    return elapsed
 
 
 def bench_plots(c: httpx.Client, versions: int) -> dict[str, Any]:
@@ -51,11 +58,15 @@ def bench_plots(c: httpx.Client, versions: int) -> dict[str, Any]:
     timed_get(c, "/v1/models/2/plots/success_map.png")  # warm the process: imports (done already if screenshots ran)
     ids = [c.post("/v1/models", json={"action": "grasp_handle", "object": "drawer_handle"}).json()["id"] for _ in range(versions)]
     ids += [c.post("/v1/models", json={"action": "pull", "object": "cup"}).json()["id"] for _ in range(versions)]
+    CPU_MS.clear()
     cold_grasp = [timed_get(c, f"/v1/models/{i}/plots/success_map.png") for i in ids[:versions]]
+    cpu_grasp = CPU_MS[:]
+    CPU_MS.clear()
     cold_pull = [timed_get(c, f"/v1/models/{i}/plots/success_map.png") for i in ids[versions:]]
+    cpu_pull = CPU_MS[:]
     cold_points = [timed_get(c, f"/v1/models/{i}/plots/training_points.png") for i in ids]
     cached = [timed_get(c, f"/v1/models/{ids[0]}/plots/success_map.png") for _ in range(20)]
-    return {"cold_grasp": cold_grasp, "cold_pull": cold_pull, "cold_points": cold_points, "cached": cached}
+    return {"cold_grasp": cold_grasp, "cpu_grasp": cpu_grasp, "cpu_pull": cpu_pull, "cold_pull": cold_pull, "cold_points": cold_points, "cached": cached}
 
 
 def page_load(browser: Any, base: str, fragment: str, ready: str) -> float:
@@ -172,7 +183,9 @@ def main() -> int:
     print("| what (loopback, 1 uvicorn worker) | n | median | max | target |")
     print("|---|---:|---:|---:|---|")
     print(row("success map PNG, grasp model, cold (renders)", plots["cold_grasp"], "< 300 ms"))
+    print(row("  the server's CPU time for that render (Server-Timing)", plots["cpu_grasp"], ""))
     print(row("success map PNG, pull model, cold (renders)", plots["cold_pull"], "< 300 ms"))
+    print(row("  the server's CPU time for that render (Server-Timing)", plots["cpu_pull"], ""))
     print(row("training points PNG, cold (renders)", plots["cold_points"], ""))
     print(row("success map PNG, cached", plots["cached"], "< 300 ms"))
     print(row("first page load /ui (fresh context, to the model list drawn)", lists, "< 1 s"))

@@ -62,10 +62,11 @@ def test_plots_are_png_and_rendered_once_per_model_version(shared_client, pictur
     mid = seeded_model_id(shared_client, object_name)
     first = shared_client.get(f"/v1/models/{mid}/plots/{picture}.png")
     assert first.status_code == 200 and first.headers["content-type"] == "image/png"
-    assert first.content.startswith(b"\x89PNG\r\n\x1a\n")
+    assert first.content.startswith(b"\x89PNG\r\n\x1a\n") and first.headers["server-timing"].startswith("render;dur=")
     cache = shared_client.app.state.png_cache
     assert (mid, picture) in cache._items
-    assert shared_client.get(f"/v1/models/{mid}/plots/{picture}.png").content is cache._items[(mid, picture)]
+    again = shared_client.get(f"/v1/models/{mid}/plots/{picture}.png")
+    assert again.content == first.content and again.headers["server-timing"] == "cache;desc=hit"
 
 
 def test_plots_of_an_unknown_model_are_404(shared_client):

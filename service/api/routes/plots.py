@@ -4,6 +4,7 @@ once per app and served from memory afterwards."""
 from __future__ import annotations
 
 import threading
+import time
 from collections import OrderedDict
 from collections.abc import Callable
 from typing import Annotated, Any
@@ -74,17 +75,24 @@ def _png(request: Request, services: Services, model_id: int, picture: str) -> R
 
     row, model = ops.model_entry(services, model_id)
 
+    timing: list[str] = []
+
     def render() -> bytes:
+        wall, cpu = time.perf_counter(), time.thread_time()
         experiences = _training(services, row)
         if picture == "success_map":
-            return success_map_png(model, experiences, _title(row))
-        return training_points_png(model.spec, experiences, f"model {row.id} v{row.version}: training experiences")
+            png = success_map_png(model, experiences, _title(row))
+        else:
+            png = training_points_png(model.spec, experiences, f"model {row.id} v{row.version}: training experiences")
+        timing.append(f"render;dur={(time.perf_counter() - wall) * 1e3:.1f}, cpu;dur={(time.thread_time() - cpu) * 1e3:.1f}")
+        return png
 
     try:
         png = _cache(request).get((model_id, picture), render)
     except SuccessMapUnavailable as exc:
         raise Conflict(str(exc), field="model_id") from None
-    return Response(png, media_type="image/png", headers=CACHE_HEADERS)
+    # Server-Timing: how long this request rendered (wall and this thread's CPU), or a cache hit
+    return Response(png, media_type="image/png", headers={**CACHE_HEADERS, "Server-Timing": timing[0] if timing else "cache;desc=hit"})
 
 
 @router.get("/success_map.png", response_class=Response, responses=PNG)
