@@ -54,8 +54,8 @@ function episodeCard(m, scenarios, u) {
 function resultTable(result) {
   const s = result.summary;
   return h("div", {},
-    h("table", { class: "grid compact", testid: "experiment-table" },
-      h("thead", {}, h("tr", {}, h("th", {}, ""), METHODS.map(([, t]) => h("th", {}, t)))),
+    h("table", { class: "grid compact fit", testid: "experiment-table" },
+      h("thead", {}, h("tr", {}, h("th", {}, `${s.scenario}, seed ${s.seed}`), METHODS.map(([, t]) => h("th", { class: "num" }, t)))),
       h("tbody", {},
         h("tr", {}, h("td", {}, "successes"), METHODS.map(([k]) => h("td", { class: "num" }, `${s[k].successes} / ${s[k].trials}`))),
         h("tr", {}, h("td", {}, "severe failures"), METHODS.map(([k]) => h("td", { class: "num" }, s[k].severe))))),
