@@ -5,23 +5,26 @@ from __future__ import annotations
 from fastapi import APIRouter, FastAPI
 
 from .deps import ReadAccess
-from .routes import actions, experiences, health, jobs, models, reasoning, samples, sim
+from .routes import actions, experiences, health, jobs, models, plots, reasoning, samples, sim, ui
 
 # the hot routes first: a request is matched against the table in order (no two paths overlap)
-API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (reasoning, experiences, models, samples, actions, sim, jobs))
+API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (reasoning, experiences, models, samples, plots, actions, sim, jobs))
 health_router = health.router
+ui_router = ui.router
 
 
 def include_routers(app: FastAPI, read_guard: bool = True) -> None:
-    """/health open to all; every /v1 route behind the read-key guard when reads need the key
-    (an unused guard would still cost a dependency per request). Without the guard, the routes
-    (their prefixes, tags and dependencies already set by their routers) join the app's table."""
+    """/health and the dashboard's page open to all; every /v1 route behind the read-key guard when
+    reads need the key (an unused guard would still cost a dependency per request). Without the
+    guard, the routes (their prefixes, tags and dependencies already set by their routers) join
+    the app's table."""
     if read_guard:
         app.include_router(health_router)
+        app.include_router(ui_router)
         for router in API_ROUTERS:
             app.include_router(router, dependencies=[ReadAccess])
         return
-    for router in (health_router, *API_ROUTERS):
+    for router in (health_router, *API_ROUTERS, ui_router):
         app.router.routes.extend(router.routes)
     if hasattr(app.router, "_routes_version"):  # FastAPI's cache of the route table (OpenAPI)
         app.router._routes_version += 1
