@@ -49,28 +49,38 @@ class SuccessModel:
         Z = (self.X - centre) / self.length_scale
         aug = np.ascontiguousarray(np.concatenate([-2.0 * Z, np.ones((Z.shape[0], 1)), (Z * Z).sum(1)[:, None]], axis=1).T)
         object.__setattr__(self, "_rows", (centre, 1.0 / self.length_scale, aug))
-        object.__setattr__(self, "_rows32", tuple(v.astype(np.float32) for v in (centre, 1.0 / self.length_scale, aug)))
+        object.__setattr__(self, "_rows32", tuple(v.astype(np.float32) for v in (centre, 1.0 / self.length_scale, -0.5 * aug)))
+
         K = self._kernel(self.X)
         K[np.diag_indices_from(K)] += self.noise
         L = cholesky(K, lower=True)
         object.__setattr__(self, "_L", L)
         object.__setattr__(self, "_alpha", cho_solve((L, True), self.y))
         object.__setattr__(self, "_calpha32", (self.constant * self._alpha).astype(np.float32))  # type: ignore[attr-defined]
+
         mean, std = self.predict(self.X, clip=False)
         object.__setattr__(self, "train_mean", mean)  # F at every training point (Alg. 2, `sample`)
         object.__setattr__(self, "train_std", std)  # std_GP(x_hat), computed once per model
 
-    def _kernel(self, Xs: np.ndarray, single: bool = False) -> np.ndarray:
-        """k(Xs, X) (m, n): C exp(-|(x - X_i) / l|^2 / 2), in float32 with ``single``."""
-        centre, inv_ls, aug = self._rows32 if single else self._rows  # type: ignore[attr-defined]
-        a = (np.asarray(Xs, dtype=aug.dtype) - centre) * inv_ls
-        sq = np.concatenate([a, (a * a).sum(1)[:, None], np.ones((a.shape[0], 1), aug.dtype)], axis=1) @ aug
+    def _kernel(self, Xs: np.ndarray) -> np.ndarray:
+        """k(Xs, X) (m, n): C exp(-|(x - X_i) / l|^2 / 2)."""
+        centre, inv_ls, aug = self._rows  # type: ignore[attr-defined]
+        a = (np.asarray(Xs, dtype=float) - centre) * inv_ls
+        sq = np.concatenate([a, (a * a).sum(1)[:, None], np.ones((a.shape[0], 1))], axis=1) @ aug
         np.maximum(sq, 0.0, out=sq)
         sq *= -0.5
         np.exp(sq, out=sq)
-        if not single:
-            sq *= self.constant
+        sq *= self.constant
         return sq
+
+    def _kernel32(self, Xs: np.ndarray) -> np.ndarray:
+        """exp(-|(x - X_i) / l|^2 / 2) (m, n) in float32 (without C; -1/2 folded into the product)."""
+        centre, inv_ls, aug_h = self._rows32  # type: ignore[attr-defined]
+        a = (np.asarray(Xs, dtype=np.float32) - centre) * inv_ls
+        k = np.concatenate([a, (a * a).sum(1)[:, None], np.ones((a.shape[0], 1), np.float32)], axis=1) @ aug_h
+        np.minimum(k, 0.0, out=k)
+        np.exp(k, out=k)
+        return k
 
     def predict(self, Xs: np.ndarray, *, clip: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Posterior mean (eq. 6) and standard deviation (sqrt of diag eq. 7) at Xs (m, w).
@@ -96,14 +106,15 @@ class SuccessModel:
         return out
 
     def screen(self, Xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """For ranking many candidates cheaply: the posterior mean in float32 (about 1e-5 from the
-        exact value) and an upper bound of the posterior std from the most similar training point
-        alone, sqrt(C - k_max^2 / (C + noise)) (conditioning on more points only lowers it)."""
+        """For ranking many candidates cheaply: the posterior mean in float32 (centred inputs: about
+        1e-5 from the exact value) and an upper bound of the posterior std from the most similar
+        training point alone, sqrt(C - k_max^2 / (C + noise)) (conditioning on more points only
+        lowers it)."""
         Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
         m = Xs.shape[0]
         mean, kmax = np.empty(m), np.empty(m)
         for s in range(0, m, SCREEN_BLOCK):  # blocks that stay in cache
-            k = self._kernel(Xs[s:s + SCREEN_BLOCK], single=True)  # without C
+            k = self._kernel32(Xs[s:s + SCREEN_BLOCK])
             kmax[s:s + SCREEN_BLOCK] = k.max(axis=1)
             mean[s:s + SCREEN_BLOCK] = k @ self._calpha32  # type: ignore[attr-defined]
         kmax *= self.constant
