@@ -53,13 +53,17 @@ class ContextField:
 
 @dataclass(frozen=True)
 class Parameter:
-    """A free action parameter with its unit and hard bounds [low, high]."""
+    """A free action parameter with its unit and hard bounds [low, high].
+
+    ``relative_to`` (min field, max field, axis): the value is in units of that context box's half
+    extent along the axis (metres = value * (max[axis] - min[axis]) / 2), so it moves across sizes."""
 
     name: str
     unit: str
     low: float
     high: float
     description: str = ""
+    relative_to: tuple[str, str, int] | None = None
 
 
 @dataclass(frozen=True)
@@ -223,6 +227,22 @@ def _cuts(raw: Any, values: Any, where: str) -> tuple[tuple[float, ...], tuple[s
     return cuts, names
 
 
+def _relative_to(raw: Any, context: list[ContextField], where: str) -> tuple[str, str, int] | None:
+    """Validate a parameter's optional ``relative_to``: {"min": field, "max": field, "axis": i}."""
+    if raw is None:
+        return None
+    if not isinstance(raw, Mapping) or set(raw) != {"min", "max", "axis"}:
+        raise SpecError('relative_to must be {"min": field, "max": field, "axis": index}', field=where)
+    sizes = {c.name: c.size for c in context}
+    for key in ("min", "max"):
+        if raw[key] not in sizes:
+            raise SpecError(f"{raw[key]!r} is not a context field", field=f"{where}.{key}")
+    axis = raw["axis"]
+    if sizes[raw["min"]] != sizes[raw["max"]] or isinstance(axis, bool) or not isinstance(axis, int) or not 0 <= axis < sizes[raw["min"]]:
+        raise SpecError("min and max must have the same size and axis must index them", field=f"{where}.axis")
+    return (str(raw["min"]), str(raw["max"]), int(axis))
+
+
 def spec_from_dict(raw: Mapping[str, Any]) -> ActionSpec:
     """Validate a spec document; every problem raises SpecError naming the field."""
     if not isinstance(raw, Mapping):
@@ -248,7 +268,8 @@ def spec_from_dict(raw: Mapping[str, Any]) -> ActionSpec:
         low, high = _number(_require(p, "low", w), f"{w}.low"), _number(_require(p, "high", w), f"{w}.high")
         if not low < high:
             raise SpecError("low must be below high", field=w)
-        parameters.append(Parameter(_asp_name(_require(p, "name", w), f"{w}.name"), str(p.get("unit", "")), low, high, str(p.get("description", ""))))
+        parameters.append(Parameter(_asp_name(_require(p, "name", w), f"{w}.name"), str(p.get("unit", "")), low, high, str(p.get("description", "")),
+                                    _relative_to(p.get("relative_to"), context, f"{w}.relative_to")))
     if not parameters:
         raise SpecError("an action needs at least one parameter", field="parameters")
 

@@ -86,8 +86,8 @@ class PullSettings:
 
 def object_name(scene: HandleScene | PullScene) -> str:
     if isinstance(scene, PullScene):
-        return "cup"
-    return "fridge_handle" if scene.vertical else "drawer_handle"
+        return scene.object
+    return scene.kind
 
 
 def _experience(action: str, obj: str, context: dict[str, Any], parameters: dict[str, float], label: Any, seed: int) -> dict[str, Any]:
@@ -238,5 +238,5 @@ def execute_pull(
         "steps": steps,
         "cpu_s": round(time.process_time() - started, 4),
     }
-    exp = _experience("pull", "cup", context, {"duration": duration}, label, seed)
+    exp = _experience("pull", object_name(scene), context, {"duration": duration}, label, seed)
     return Episode(exp, diagnostics)

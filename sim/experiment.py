@@ -224,7 +224,7 @@ def write_outputs(result: ExperimentResult, out_dir: Path) -> None:
         rows = [("train", ep) for ep in result.train] + [(m, ep) for m in METHODS for ep in result.evaluation[m]]
         for phase, ep in rows:
             fh.write(json.dumps({"phase": phase, "experience": ep.experience, "diagnostics": ep.diagnostics}) + "\n")
-    fig = "fig4_pull.png" if result.scenario == "pull_cup" else "fig3_grasp.png"
+    fig = "fig4_pull.png" if ACTIONS[result.scenario] == "pull" else "fig3_grasp.png"
     training = [ep.experience for ep in result.train]
     plot_training(result.scenario, training, out_dir / fig)
     from reasoning.model import ExecutionModel
@@ -235,7 +235,7 @@ def write_outputs(result: ExperimentResult, out_dir: Path) -> None:
 def format_table(result: ExperimentResult) -> str:
     """The paper's Table I / II layout: successes (and severe failures) out of n per method."""
     n = result.counts["before"]["trials"]
-    what = "object pulls" if result.scenario == "pull_cup" else f"{result.scenario.split('_')[0]} handle grasps"
+    what = "object pulls" if ACTIONS[result.scenario] == "pull" else f"{result.scenario.removesuffix('_handle').replace('_', ' ')} handle grasps"
     cols = [METHOD_TITLES[m] for m in METHODS]
     width = max(len(c) for c in cols) + 2
     lines = [f"Successful {what} (out of {n}), seed {result.seed}", " " * 18 + "".join(c.rjust(width) for c in cols)]

@@ -68,10 +68,10 @@ def plot_pull_points(experiences: Sequence[dict[str, Any]], path: str | Path, ti
 
 def plot_training(scenario: str, experiences: Sequence[dict[str, Any]], path: str | Path) -> None:
     """The training-set plot for `scenario` (Fig. 3 for handles, Fig. 4 for pulling)."""
-    if scenario == "pull_cup":
-        plot_pull_points(experiences, path, "Object pulling: training experiences")
+    if scenario.startswith("pull_"):
+        plot_pull_points(experiences, path, f"Object pulling ({scenario[5:]}): training experiences")
     else:
-        name = "Drawer" if scenario == "drawer_handle" else "Fridge"
+        name = scenario.removesuffix("_handle").replace("_", " ").capitalize()
         plot_grasp_offsets(experiences, path, f"{name} handle: gripper offsets from the estimate")
 
 

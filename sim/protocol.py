@@ -30,12 +30,14 @@ __all__ = [
     "run_trial",
 ]
 
-ACTIONS: dict[str, str] = {"drawer_handle": "grasp_handle", "fridge_handle": "grasp_handle", "pull_cup": "pull"}
-OBJECTS: dict[str, str] = {"drawer_handle": "drawer_handle", "fridge_handle": "fridge_handle", "pull_cup": "cup"}
+ACTIONS: dict[str, str] = {"drawer_handle": "grasp_handle", "fridge_handle": "grasp_handle", "pull_cup": "pull",
+                           "oven_handle": "grasp_handle", "cabinet_door_handle": "grasp_handle", "pull_mug": "pull", "pull_bowl": "pull"}
+OBJECTS: dict[str, str] = {"drawer_handle": "drawer_handle", "fridge_handle": "fridge_handle", "pull_cup": "cup",
+                           "oven_handle": "oven_handle", "cabinet_door_handle": "cabinet_door_handle", "pull_mug": "mug", "pull_bowl": "bowl"}
 # Stable ids: scenes of the training and evaluation phases, then one parameter stream per method.
 # "sample" seeds Algorithm 2 in both R- and R+ (common random numbers): the two variants then
 # differ only where verification rejected a candidate.
-PHASES: dict[str, int] = {"train": 0, "eval": 1, "before": 2, "r_minus": 3, "r_plus": 4, "sample": 5, "guided": 6}
+PHASES: dict[str, int] = {"train": 0, "eval": 1, "before": 2, "r_minus": 3, "r_plus": 4, "sample": 5, "guided": 6, "transfer": 7}
 
 
 @dataclass(frozen=True)
@@ -88,7 +90,7 @@ PULL_DURATION_SPREAD = 1.0
 def training_parameters(scenario: str, context: dict[str, Any], rng: np.random.Generator) -> dict[str, float]:
     """selectExecutionParameters() of Algorithm 1 before any learning; uses the context only."""
     _check_scenario(scenario)
-    if scenario == "pull_cup":
+    if ACTIONS[scenario] == "pull":
         rel_x = context["object_position"][0] - context["goal_position"][0]
         optimal = max(0.0, rel_x) / PULL_SPEED
         return {"duration": round(float(max(0.0, optimal + rng.uniform(-PULL_DURATION_SPREAD, PULL_DURATION_SPREAD))), 4)}

@@ -19,6 +19,7 @@ __all__ = [
     "GripperGeometry",
     "cabinet_urdf",
     "fridge_urdf",
+    "oven_urdf",
     "gripper_urdf",
     "write_urdf",
 ]
@@ -150,6 +151,36 @@ def fridge_urdf(handle: HandleGeometry) -> str:
         + '<joint name="door_hinge" type="revolute"><parent link="body"/><child link="door"/>'
         f'<origin xyz="{hinge[0]:.5f} {hinge[1]:.5f} {hinge[2]:.5f}"/><axis xyz="0 0 1"/>'
         '<limit lower="0" upper="1.6" effort="200" velocity="2"/></joint>'
+        '<joint name="handle_fix" type="fixed"><parent link="door"/><child link="handle"/>'
+        f'<origin xyz="{-hinge[0]:.5f} {-hinge[1]:.5f} {-hinge[2]:.5f}"/></joint>'
+        "</robot>"
+    )
+
+
+OVEN_DOOR_HEIGHT = 0.45
+OVEN_HANDLE_TOP = 0.06  # handle axis below the top edge of the door
+
+
+def oven_urdf(handle: HandleGeometry) -> str:
+    """An oven whose door turns on a revolute joint along its bottom edge (y axis) with a
+    horizontal bar handle near its top. The model origin is the bar centre with the door shut.
+
+    Links: 0 = door, 1 = handle. Positive joint angles tip the door's top towards the robot.
+    """
+    fx = handle.front_x
+    thick = 0.03
+    drop = OVEN_DOOR_HEIGHT - OVEN_HANDLE_TOP
+    hinge = (fx + thick, 0.0, -drop)
+    panel = Box((-thick / 2, 0.0, OVEN_DOOR_HEIGHT / 2), (thick, 0.60, OVEN_DOOR_HEIGHT))  # in the hinge frame
+    body = Box((fx + thick + 0.28, 0.0, -drop + 0.20), (0.56, 0.62, 0.80))
+    return (
+        '<?xml version="1.0"?><robot name="oven">'
+        + _link("body", [body], 0.0, "0.25 0.25 0.27 1")
+        + _link("door", [panel], 3.0, "0.15 0.15 0.17 1")
+        + _link("handle", _handle_boxes(handle, vertical=False), 0.2, "0.75 0.75 0.75 1")
+        + '<joint name="door_hinge" type="revolute"><parent link="body"/><child link="door"/>'
+        f'<origin xyz="{hinge[0]:.5f} {hinge[1]:.5f} {hinge[2]:.5f}"/><axis xyz="0 -1 0"/>'
+        '<limit lower="0" upper="1.5" effort="200" velocity="2"/></joint>'
         '<joint name="handle_fix" type="fixed"><parent link="door"/><child link="handle"/>'
         f'<origin xyz="{-hinge[0]:.5f} {-hinge[1]:.5f} {-hinge[2]:.5f}"/></joint>'
         "</robot>"
