@@ -3,9 +3,11 @@ explanations and diagnosis, JSON serialisation."""
 from .model import MODEL_SCHEMA_VERSION, CheckResult, ExecutionModel, learn_model
 from .sample import Sample, SampleResult, sample_parameters
 from .success import SuccessModel, fit_success_model
+from .transfer import TransferError, score_candidates, transfer_model
 from .verify import Checker, Verdict
 
 __all__ = [
     "CheckResult", "Checker", "ExecutionModel", "MODEL_SCHEMA_VERSION", "Sample", "SampleResult", "SuccessModel", "Verdict",
     "fit_success_model", "learn_model", "sample_parameters",
+    "TransferError", "score_candidates", "transfer_model",
 ]
