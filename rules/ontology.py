@@ -137,8 +137,12 @@ def _parse(path: Path) -> tuple[dict[str, set[str]], dict[str, str]]:
     try:
         graph.parse(str(path), format="turtle")
     except Exception as exc:  # rdflib raises parser-specific types (BadSyntax, ParserError, ...)
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise OntologyError(f"{path}: not valid Turtle: {first}", field="ontology") from None
+        why, line = getattr(exc, "_why", None), getattr(exc, "lines", None)
+        if why is not None and line is not None:  # rdflib's BadSyntax: say where and why, not the raw buffer
+            detail = f"line {int(line) + 1}: {why}"
+        else:
+            detail = " ".join(str(exc).split()) or type(exc).__name__
+        raise OntologyError(f"{path}: not valid Turtle: {detail}", field="ontology") from None
 
     def local(node: object) -> str:
         text = str(node)

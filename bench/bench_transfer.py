@@ -1,0 +1,88 @@
+"""Transfer to objects never seen (issue 13), over several seeds: before learning, guided with
+the object's own 50-experience model, and the model transferred from the paper's scenarios
+(learned in the same run, same seed), median [range] of successes out of 50; the ratios the
+targets ask for (transferred / own >= 0.8, transferred / before >= 2); and, where two source
+models exist, which one is better for the new object (each forced on the same 50 scenes) and
+after how many executions the suitability updates settled on it (target: within 20).
+
+    python bench/bench_transfer.py [--seeds 0-4] [--scenarios oven_handle,cabinet_door_handle,pull_mug,pull_bowl]
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from sim.experiment import run_experiment  # noqa: E402
+from sim.scenes import NEW_SCENARIOS  # noqa: E402
+from sim.transfer_experiment import SOURCES, learn_sources, run_transfer_trials  # noqa: E402
+from sim.protocol import OBJECTS  # noqa: E402
+
+
+def seeds_of(text: str) -> list[int]:
+    if "-" in text:
+        a, b = text.split("-")
+        return list(range(int(a), int(b) + 1))
+    return [int(s) for s in text.split(",")]
+
+
+def spread(values: list[float], fmt: str = "g") -> str:
+    return f"{statistics.median(values):{fmt}} [{min(values):{fmt}}-{max(values):{fmt}}]"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", default="0-4")
+    ap.add_argument("--scenarios", default=",".join(NEW_SCENARIOS))
+    args = ap.parse_args()
+    seeds = seeds_of(args.seeds)
+    started = time.perf_counter()
+    rows: dict[str, list[dict]] = {}
+    for scenario in args.scenarios.split(","):
+        for seed in seeds:
+            t0 = time.perf_counter()
+            own = run_experiment(scenario, seed=seed, snapshots=False)
+            models, _ = learn_sources(scenario, seed)
+            transfer = run_transfer_trials(scenario, models, seed)
+            row = {"seed": seed, "before": own.counts["before"]["successes"], "own": own.counts["guided"]["successes"],
+                   "transfer": transfer.counts["successes"], "severe": transfer.counts["severe"],
+                   "own_severe": own.counts["guided"]["severe"], "source": transfer.counts["source"],
+                   "fallbacks": transfer.fallbacks, "own_fallbacks": own.fallbacks.get("guided", 0)}
+            if len(SOURCES[scenario]) > 1:
+                forced = {OBJECTS[s]: run_transfer_trials(scenario, models, seed, force=OBJECTS[s]).counts["successes"]
+                          for s in SOURCES[scenario]}
+                better = max(sorted(forced), key=lambda o: forced[o])
+                row.update(forced=forced, better=better, settled=transfer.settled_after(better))
+            row["seconds"] = time.perf_counter() - t0
+            rows.setdefault(scenario, []).append(row)
+            print(f"{scenario} seed {seed}: " + ", ".join(f"{k}={v}" for k, v in row.items() if k != "seconds")
+                  + f" ({row['seconds']:.0f} s)", flush=True)
+    print(f"\nseeds {seeds[0]}-{seeds[-1]}, median [range] of successes out of 50; {time.perf_counter() - started:.0f} s in all\n")
+    print("| scenario | before learning | own model (guided) | transferred | transferred / own | transferred / before | severe (transferred) | source |")
+    print("|---|---:|---:|---:|---:|---:|---:|---|")
+    for scenario, runs in rows.items():
+        t = [r["transfer"] for r in runs]
+        ratio_own = statistics.median(t) / max(statistics.median([r["own"] for r in runs]), 1)
+        ratio_before = statistics.median(t) / max(statistics.median([r["before"] for r in runs]), 1)
+        sources = sorted({r["source"] for r in runs})
+        print(f"| {scenario} | {spread([r['before'] for r in runs])} | {spread([r['own'] for r in runs])} | {spread(t)} |"
+              f" {ratio_own:.2f} | {ratio_before:.2f} | {spread([r['severe'] for r in runs])} | {', '.join(sources)} |")
+    two = {s: runs for s, runs in rows.items() if "forced" in runs[0]}
+    if two:
+        print("\nChoosing between two source models (each forced on the same 50 scenes; settled = executions after which"
+              " every choice was the better one):\n")
+        print("| scenario | seed | forced successes | better | settled after |")
+        print("|---|---:|---|---|---:|")
+        for scenario, runs in two.items():
+            for r in runs:
+                forced = ", ".join(f"{o} {n}" for o, n in r["forced"].items())
+                print(f"| {scenario} | {r['seed']} | {forced} | {r['better']} | {r['settled']} |")
+
+
+if __name__ == "__main__":
+    main()
