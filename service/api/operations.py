@@ -65,9 +65,13 @@ def validate_experiences(services: Services, records: Sequence[Mapping[str, Any]
 
 
 def store_experiences(services: Services, records: Sequence[Mapping[str, Any]]) -> list[int]:
+    from ..store.transfer import record_outcomes
+
     validate_experiences(services, records)
     with services.db.write() as session:
-        return crud.add_experiences(session, records)
+        ids = crud.add_experiences(session, records)
+        record_outcomes(session, records)  # outcomes of transferred models update their Beta counts
+        return ids
 
 
 def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
