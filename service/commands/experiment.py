@@ -6,7 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-SCENARIOS = ("drawer_handle", "fridge_handle", "pull_cup")
+SCENARIOS = ("drawer_handle", "fridge_handle", "pull_cup", "oven_handle", "cabinet_door_handle", "pull_mug", "pull_bowl")
+NEW_OBJECTS = ("oven_handle", "cabinet_door_handle", "pull_mug", "pull_bowl")  # sim.scenes.NEW_SCENARIOS, without importing sim
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -22,6 +23,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--out", default=None, help="output folder (default runs/<scenario>-<seed>)")
     p.add_argument("--noise", type=float, default=None, help="fix F's noise term (default: learned from the data)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--transfer", action="store_true",
+                   help="new objects only: also evaluate the model transferred from the paper's scenarios (learned in this run)")
     p.set_defaults(func=run)
 
 
@@ -38,6 +41,19 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.out) if args.out else Path("runs") / f"{args.scenario}-{args.seed}"
     kwargs = {} if args.noise is None else {"noise": args.noise}
+    if args.transfer:
+        if args.scenario not in NEW_OBJECTS:
+            raise CliError(f"transfer needs a new object ({', '.join(NEW_OBJECTS)}); {args.scenario} is a source", field="--transfer")
+        from sim.transfer_experiment import format_transfer, run_transfer_experiment
+
+        result, transferred = run_transfer_experiment(args.scenario, n_train=args.train, n_eval=args.eval, seed=args.seed,
+                                                      workers=args.workers, out=out, progress=not args.no_progress, **kwargs)
+        print(format_table(result))
+        print()
+        print(format_transfer(result, transferred))
+        print(f"\nwrote {out}/results.json (with \"transfer\"), model.json, transfer_model.json, transfer.jsonl and the others")
+        sys.stdout.flush()
+        return 0
     result = run_experiment(
         args.scenario, n_train=args.train, n_eval=args.eval, seed=args.seed, workers=args.workers, out=out,
         progress=not args.no_progress, **kwargs,
