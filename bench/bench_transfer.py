@@ -24,6 +24,9 @@ from sim.transfer_experiment import SOURCES, learn_sources, run_transfer_trials 
 from sim.protocol import OBJECTS  # noqa: E402
 
 
+TIE = 5
+
+
 def seeds_of(text: str) -> list[int]:
     if "-" in text:
         a, b = text.split("-")
@@ -56,8 +59,11 @@ def main() -> None:
             if len(SOURCES[scenario]) > 1:
                 forced = {OBJECTS[s]: run_transfer_trials(scenario, models, seed, force=OBJECTS[s]).counts["successes"]
                           for s in SOURCES[scenario]}
-                better = max(sorted(forced), key=lambda o: forced[o])
-                row.update(forced=forced, better=better, settled=transfer.settled_after(better))
+                ranked = sorted(forced, key=lambda o: -forced[o])
+                # a difference under TIE successes of 50 is within the scenes' noise: either source is right
+                better = ranked[0] if forced[ranked[0]] - forced[ranked[1]] >= TIE else None
+                row.update(forced=forced, better=better or "either (tie)",
+                           settled=transfer.settled_after(better) if better else 0)
             row["seconds"] = time.perf_counter() - t0
             rows.setdefault(scenario, []).append(row)
             print(f"{scenario} seed {seed}: " + ", ".join(f"{k}={v}" for k, v in row.items() if k != "seconds")
@@ -75,7 +81,7 @@ def main() -> None:
     two = {s: runs for s, runs in rows.items() if "forced" in runs[0]}
     if two:
         print("\nChoosing between two source models (each forced on the same 50 scenes; settled = executions after which"
-              " every choice was the better one):\n")
+              f" every choice was the better one; a tie: the forced counts differ by less than {TIE}, either choice is right):\n")
         print("| scenario | seed | forced successes | better | settled after |")
         print("|---|---:|---|---|---:|")
         for scenario, runs in two.items():

@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -179,7 +179,22 @@ def load_ontology(paths: Sequence[str | Path] | None = None, *, include_default:
     ``$EXECPLAIN_ONTOLOGY``; ``paths`` adds more. Raises OntologyError naming the file and problem."""
     files: list[Path] = default_ontology_paths() if include_default else []
     files += [Path(p) for p in (paths or [])]
-    return _load(tuple(str(f) for f in files))
+    stamps = tuple((str(f), *_stamp(f)) for f in files)
+    return _load_cached(stamps)
+
+
+def _stamp(path: Path) -> tuple[int, int]:
+    """(mtime_ns, size): a file edited in place is read again, an unchanged one comes from the cache."""
+    try:
+        st = path.stat()
+    except OSError:
+        return (-1, -1)
+    return (st.st_mtime_ns, st.st_size)
+
+
+@lru_cache(maxsize=16)
+def _load_cached(stamps: tuple[tuple[str, int, int], ...]) -> Ontology:
+    return _load(tuple(s[0] for s in stamps))
 
 
 def _load(files: Iterable[str]) -> Ontology:
