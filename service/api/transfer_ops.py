@@ -8,7 +8,7 @@ from sqlalchemy import func, select
 
 from ..store import crud
 from ..store.tables import ExperienceRow, ModelRow
-from ..store.transfer import _transfer_source, outcome_counts
+from ..store.transfer import transfer_source, outcome_counts
 from .deps import Services
 from .errors import Conflict
 
@@ -19,7 +19,7 @@ def _latest_sources(session: Any, action: str, target: str) -> dict[str, ModelRo
     """The latest version per object of ``action``, learned from that object's own experiences."""
     latest: dict[str, ModelRow] = {}
     for row in session.scalars(select(ModelRow).where(ModelRow.action == action, ModelRow.object.is_not(None)).order_by(ModelRow.id)):
-        if row.object != target and _transfer_source(row) is None:
+        if row.object != target and transfer_source(row) is None:
             latest[row.object] = row
     return latest
 

@@ -11,7 +11,7 @@ from sqlalchemy.orm import Mapped, Session, mapped_column
 
 from .tables import Base, ModelRow, UTCDateTime, utcnow
 
-__all__ = ["TransferOutcomeRow", "record_outcomes", "outcome_counts"]
+__all__ = ["TransferOutcomeRow", "record_outcomes", "outcome_counts", "transfer_source"]
 
 
 class TransferOutcomeRow(Base):
@@ -28,7 +28,7 @@ class TransferOutcomeRow(Base):
     updated_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow, onupdate=utcnow)
 
 
-def _transfer_source(row: ModelRow | None) -> str | None:
+def transfer_source(row: ModelRow | None) -> str | None:
     """The source object of a transferred model version (None for a model learned from its own object)."""
     if row is None:
         return None
@@ -46,7 +46,7 @@ def record_outcomes(session: Session, records: Sequence[Mapping[str, Any]]) -> i
     ids = sorted(i for i in model_ids if isinstance(i, int) and not isinstance(i, bool))
     if not ids:
         return 0
-    sources = {row.id: (row.action, row.object, _transfer_source(row)) for row in session.scalars(select(ModelRow).where(ModelRow.id.in_(ids)))}
+    sources = {row.id: (row.action, row.object, transfer_source(row)) for row in session.scalars(select(ModelRow).where(ModelRow.id.in_(ids)))}
     tally: dict[tuple[str, str, str], list[int]] = {}
     for r in records:
         action, target, source = sources.get(r.get("model_id"), (None, None, None))  # type: ignore[arg-type]

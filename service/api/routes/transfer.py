@@ -3,14 +3,13 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
+from fastapi import APIRouter
 from pydantic import BaseModel, Field
 
 from ...schemas.common import ERRORS, ErrorResponse, Strict
 from ...schemas.models import ModelPublic
 from ..deps import ServicesDep, WriteAccess
 from ..transfer_ops import transfer
-
-from fastapi import APIRouter
 
 router = APIRouter(prefix="/v1/models", tags=["models"])
 
