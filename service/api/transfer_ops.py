@@ -8,7 +8,7 @@ from sqlalchemy import func, select
 
 from ..store import crud
 from ..store.tables import ExperienceRow, ModelRow
-from ..store.transfer import transfer_source, outcome_counts
+from ..store.transfer import outcome_counts, transfer_source
 from .deps import Services
 from .errors import Conflict
 
