@@ -14,11 +14,12 @@ from .grounding import Evaluation, Grounding, ModelView
 from .model import MODEL_FORMAT, MODEL_SCHEMA_VERSION, CheckResult, ExecutionModel, learn_model
 from .sample import Rejection, Sample, SampleResult, sample_parameters
 from .success import DEFAULT_NOISE, SuccessModel, fit_success_model
+from .transfer import TransferError, score_candidates, transfer_model
 from .verify import BatchVerdict, Checker, Verdict
 
 __all__ = [
     "BatchVerdict", "Cause", "CheckResult", "Checker", "Correction", "Counterfactual", "DEFAULT_NOISE", "Diagnosis", "Evaluation",
     "ExecutionModel", "Explanation", "FORMATS", "Grounding", "LiteralExplanation", "MODEL_FORMAT", "MODEL_SCHEMA_VERSION", "ModelView",
     "Rejection", "Sample", "SampleResult", "SuccessModel", "Verdict", "diagnose", "explain", "export", "fit_success_model", "learn_model",
-    "sample_parameters",
+    "sample_parameters", "TransferError", "score_candidates", "transfer_model",
 ]

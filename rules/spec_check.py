@@ -155,7 +155,23 @@ def _context(raw: Any) -> list[ContextField]:
     return out
 
 
-def _parameters(raw: Any) -> list[Parameter]:
+def _relative_to(raw: Any, context: list[ContextField], where: str) -> tuple[str, str, int] | None:
+    """A parameter's optional ``relative_to``: {"min": field, "max": field, "axis": i}."""
+    if raw is None:
+        return None
+    if set(raw) != {"min", "max", "axis"}:
+        raise SpecError('relative_to must be {"min": field, "max": field, "axis": index}', field=where)
+    sizes = {c.name: c.size for c in context}
+    for key in ("min", "max"):
+        if raw[key] not in sizes:
+            raise SpecError(f"{raw[key]!r} is not a context field{suggest(str(raw[key]), sizes)}", field=f"{where}.{key}")
+    axis = raw["axis"]
+    if sizes[raw["min"]] != sizes[raw["max"]] or isinstance(axis, bool) or not isinstance(axis, int) or not 0 <= axis < sizes[raw["min"]]:
+        raise SpecError("min and max must have the same size and axis must index them", field=f"{where}.axis")
+    return (str(raw["min"]), str(raw["max"]), int(axis))
+
+
+def _parameters(raw: Any, context: list[ContextField]) -> list[Parameter]:
     if not isinstance(raw, list) or not raw:
         raise SpecError("an action needs at least one parameter", field="parameters")
     out = []
@@ -165,7 +181,8 @@ def _parameters(raw: Any) -> list[Parameter]:
         low, high = float(p["low"]), float(p["high"])
         if not low < high:
             raise SpecError(f"low ({low:g}) must be below high ({high:g})", field=w)
-        out.append(Parameter(_asp_name(p["name"], f"{w}.name"), p.get("unit", ""), low, high, p.get("description", "")))
+        out.append(Parameter(_asp_name(p["name"], f"{w}.name"), p.get("unit", ""), low, high, p.get("description", ""),
+                             _relative_to(p.get("relative_to"), context, f"{w}.relative_to")))
     return out
 
 
@@ -334,7 +351,7 @@ def validate_spec(raw: Any) -> ActionSpec:
     if kind not in ("free", "constrained"):
         raise SpecError(f"kind must be 'free' or 'constrained', got {kind!r}", field="kind")
     context = _context(raw["context"])
-    parameters = _parameters(raw["parameters"])
+    parameters = _parameters(raw["parameters"], context)
     for section, entries in (("context", context), ("parameters", parameters)):
         dup = _duplicate([e.name for e in entries])
         if dup:

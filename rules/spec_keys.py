@@ -63,6 +63,7 @@ SPEC_KEYS: dict[str, dict[str, Key]] = {
         "high": Key("number", True, doc="upper bound, above low"),
         "unit": Key("string", default='""', doc="unit (m, s, rad set the margin fixes keep: 1 cm, 0.05 s, 0.02 rad)"),
         "description": Key("string", default='""', doc="meaning, for people"),
+        "relative_to": Key("object_or_null", default="null (metres)", doc='{"min": field, "max": field, "axis": i}: the value is in half extents of that context box along the axis (metres = value x (max[axis] - min[axis]) / 2), so samples and relations move across object sizes (rules/relative.py)'),
     },
     "features": {
         "name": Key("name", True, doc="feature name"),

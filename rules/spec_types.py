@@ -32,13 +32,17 @@ class ContextField:
 
 @dataclass(frozen=True)
 class Parameter:
-    """A free action parameter with its unit and hard bounds [low, high]."""
+    """A free action parameter with its unit and hard bounds [low, high].
+
+    ``relative_to`` (min field, max field, axis): the value is in units of that context box's half
+    extent along the axis (metres = value * (max[axis] - min[axis]) / 2), so it moves across sizes."""
 
     name: str
     unit: str
     low: float
     high: float
     description: str = ""
+    relative_to: tuple[str, str, int] | None = None
 
 
 @dataclass(frozen=True)

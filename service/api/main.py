@@ -5,10 +5,10 @@ from __future__ import annotations
 from fastapi import APIRouter, FastAPI
 
 from .deps import ReadAccess
-from .routes import actions, experiences, health, jobs, models, plots, reasoning, samples, sim, ui
+from .routes import actions, experiences, health, jobs, models, plots, reasoning, samples, sim, transfer, ui
 
 # the hot routes first: a request is matched against the table in order (no two paths overlap)
-API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (reasoning, experiences, models, samples, plots, actions, sim, jobs))
+API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (reasoning, experiences, transfer, models, samples, plots, actions, sim, jobs))
 health_router = health.router
 ui_router = ui.router
 

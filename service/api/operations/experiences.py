@@ -40,8 +40,11 @@ def store_experiences(services: Services, records: Sequence[Mapping[str, Any]], 
     """Validate and insert the records in one transaction; with ``idem``, the answer
     (``answer(ids)`` as (status, body); default 201 {"ids": ids}) is stored in it too."""
     validate_experiences(services, records)
+    from ...store.transfer import record_outcomes
+
     with idempotent_write(services.db, idem) as session:
         ids = crud.add_experiences(session, records)
+        record_outcomes(session, records)  # outcomes of transferred models update their Beta counts
         if idem is not None:
             status, body = answer(ids) if answer is not None else (201, {"ids": ids})
             save(session.connection(), idem, status, body)
