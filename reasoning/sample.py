@@ -44,7 +44,7 @@ Method = Literal["guided", "r_plus", "r_minus"]
 METHODS: tuple[str, ...] = ("guided", "r_plus", "r_minus")
 DEFAULT_METHOD: Method = "guided"
 GROUP_SIZE = 16  # guided: candidates per returned sample (best of GROUP_SIZE by F) ...
-GROUP_KERNEL_BUDGET = 4_000  # ... at most this many kernel terms per sample: best of 16 up to 250 training points, of 4 at 1,000
+GROUP_KERNEL_BUDGET = 3_000  # ... at most this many kernel terms per sample: best of 16 up to 187 training points, of 3 at 1,000
 F_BELOW_TAU = "F below tau"
 OUTRANKED = "outranked by a candidate with higher F"
 SPREAD_MIN, SPREAD_MAX = 0.25, 1.0  # guided spread in length scales: certain F -> 1/4, uncertain F -> 1
@@ -184,16 +184,16 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     ``r_plus``/``r_minus`` are the paper's Algorithm 2 with and without verification (``verify``
     is the older spelling: True means ``r_plus``, False ``r_minus``). ``guided`` returns, per
     sample, the verified candidate F rates best among ``group_size`` and guarantees F >= tau
-    there; by default the group holds 16 candidates, fewer (down to 4) where F has so many
-    training points that evaluating it dominates (GROUP_KERNEL_BUDGET kernel terms per sample). ``predict`` evaluates F (mean and std) at every returned sample. Raises
-    SamplingError after ``max_rounds`` batches without enough samples; its message and
+    there; by default the group holds 16 candidates, fewer (down to 3) where F has so many
+    training points that evaluating it dominates (GROUP_KERNEL_BUDGET kernel terms per sample).
+    ``predict`` evaluates F (mean and std) at every returned sample. Raises SamplingError after ``max_rounds`` batches without enough samples; its message and
     ``by_literal`` say which literals (or F) rejected most candidates.
     """
     if method is None:
         method = DEFAULT_METHOD if verify is None else ("r_plus" if verify else "r_minus")
     _check_arguments(count, tau, method)
     if group_size is None:
-        group_size = int(np.clip(GROUP_KERNEL_BUDGET // max(model.success_model.X.shape[0], 1), 4, GROUP_SIZE))
+        group_size = int(np.clip(GROUP_KERNEL_BUDGET // max(model.success_model.X.shape[0], 1), 3, GROUP_SIZE))
     if isinstance(group_size, bool) or not isinstance(group_size, int) or not 1 <= group_size <= 1024:
         raise InputError(f"group_size must be an integer in [1, 1024], got {group_size!r}", field="group_size")
     tau = float(tau)
