@@ -46,6 +46,8 @@ class ExperimentResult:
     model_json: dict[str, Any] = field(default_factory=dict)
     fallbacks: dict[str, int] = field(default_factory=dict)
     workers: int = 1
+    acquisition: str = "random"
+    learning_curve: list[dict[str, int]] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
         episodes = len(self.train) + sum(len(v) for v in self.evaluation.values())
@@ -57,6 +59,8 @@ class ExperimentResult:
         doc["workers"] = self.workers
         doc["episodes"] = episodes
         doc["sampling_fallbacks"] = self.fallbacks
+        doc["acquisition"] = self.acquisition
+        doc["learning_curve"] = self.learning_curve
         return doc
 
 
@@ -130,16 +134,25 @@ def run_experiment(
     noise: float | None = None,
     tau: float = 0.5,
     on_progress: Callable[[int, int], None] | None = None,
+    acquisition: str = "random",
+    curve_block: int | None = None,
+    curve_eval: int | None = None,
+    acquisition_settings: Any = None,
 ) -> ExperimentResult:
     """Algorithm 1 with the simulated teacher, then the three evaluations; see the module doc.
 
     ``on_progress(done, total)`` is called after every episode (e.g. to update a job record);
-    ``noise`` None learns F's noise term from the data (the library default), a number fixes it."""
+    ``noise`` None learns F's noise term from the data (the library default), a number fixes it.
+    ``acquisition`` picks the training executions: ``random`` (the paper's) or ``active``
+    (:mod:`sim.active`, tuned by ``acquisition_settings``); ``curve_block`` adds the learning curve (guided after every block of
+    training episodes, on the first ``curve_eval`` evaluation scenes, default all)."""
     from reasoning.model import learn_model
     from rules.spec import load_action
 
     if scenario not in SCENARIOS:
         raise ValueError(f"run_experiment: unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
+    if acquisition not in ("random", "active"):
+        raise ValueError(f"run_experiment: acquisition must be random or active, got {acquisition!r}")
     if n_train < 1 or n_eval < 0 or workers < 1:
         raise ValueError(f"run_experiment: need n_train >= 1, n_eval >= 0, workers >= 1 (got {n_train}, {n_eval}, {workers})")
     started = time.perf_counter()
@@ -170,7 +183,12 @@ def run_experiment(
 
     try:
         train_trials = [make_trial(scenario, seed, "train", i, snapshot=snap("train", i)) for i in range(n_train)]
-        train = run_trials(train_trials, pool, tick)
+        if acquisition == "random":
+            train = run_trials(train_trials, pool, tick)
+        else:
+            from sim.active import run_active_training
+
+            train = run_active_training(scenario, seed, n_train, pool, tick, snap, acquisition_settings)
         experiences = [e.experience for e in train]
         spec = load_action(ACTIONS[scenario])
         model = learn_model(spec, experiences, object_name=OBJECTS[scenario], noise=noise)
@@ -185,6 +203,12 @@ def run_experiment(
             planned[method] = trials
         flat = [t for m in METHODS for t in planned[m]]
         done = run_trials(flat, pool, tick)
+        curve = []
+        if curve_block:
+            from sim.active import learning_curve
+
+            curve = learning_curve(scenario, seed, experiences, curve_block, min(n_eval, curve_eval or n_eval), tau=tau, noise=noise,
+                                   pool=pool, final=done[METHODS.index("guided") * n_eval:(METHODS.index("guided") + 1) * n_eval])
     finally:
         if pool is not None:
             pool.shutdown()
@@ -199,7 +223,7 @@ def run_experiment(
     result = ExperimentResult(
         scenario=scenario, seed=seed, counts=counts, preconditions=preconditions, description=model.describe(),
         seconds=time.perf_counter() - started, train=train, evaluation=evaluation, model_json=model.to_json(),
-        fallbacks=fallbacks, workers=workers,
+        fallbacks=fallbacks, workers=workers, acquisition=acquisition, learning_curve=curve,
     )
     if out_dir is not None:
         write_outputs(result, out_dir)
@@ -230,6 +254,11 @@ def write_outputs(result: ExperimentResult, out_dir: Path) -> None:
     from reasoning.model import ExecutionModel
 
     plot_success_map(ExecutionModel.from_json(result.model_json), training, out_dir / "success_map.png", f"{result.scenario}: F and R")
+    if result.learning_curve:
+        from sim.curve_plot import plot_learning_curves
+
+        plot_learning_curves({result.scenario: {result.acquisition: [result.learning_curve]}}, out_dir / "learning_curve.png",
+                             f"seed {result.seed}: guided successes after n training episodes")
 
 
 def format_table(result: ExperimentResult) -> str:

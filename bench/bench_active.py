@@ -1,0 +1,115 @@
+"""Active against random acquisition of training episodes (issue 14): for each scenario and seed,
+Algorithm 1 with 50 training episodes by each strategy, the learning curve of ``guided`` (after
+every 10 episodes, on the same 50 evaluation scenes) and the severe failures during training.
+Prints Markdown tables and the targets' verdicts; writes the plot learning_curves.png and one
+JSON per run (re-used by a second call unless --fresh).
+
+    python bench/bench_active.py [--seeds 0-4] [--scenarios drawer_handle,fridge_handle,pull_cup] [--workers 2]
+        [--criterion ucb|straddle|std] [--out runs/bench_active] [--fresh]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from reasoning.acquire import AcquisitionSettings  # noqa: E402
+from sim.curve_plot import plot_learning_curves  # noqa: E402
+
+ACQUISITIONS = ("random", "active")
+
+
+def seeds_of(text: str) -> list[int]:
+    if "-" in text:
+        a, b = text.split("-")
+        return list(range(int(a), int(b) + 1))
+    return [int(s) for s in text.split(",")]
+
+
+def spread(values: list[float]) -> str:
+    return f"{statistics.median(values):g} [{min(values):g}-{max(values):g}]"
+
+
+def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dict:
+    """One experiment's curve and per-episode training labels, cached as JSON."""
+    path = Path(args.out) / f"{scenario}-{acq}-{args.criterion}-{seed}.json" if acq == "active" else Path(args.out) / f"{scenario}-{acq}-{seed}.json"
+    if path.exists() and not args.fresh:
+        return json.loads(path.read_text())
+    from sim.experiment import run_experiment
+
+    started = time.perf_counter()
+    r = run_experiment(scenario, n_train=args.train, n_eval=args.eval, seed=seed, workers=args.workers, snapshots=False,
+                       acquisition=acq, curve_block=args.block, acquisition_settings=AcquisitionSettings(criterion=args.criterion))
+    doc = {"scenario": scenario, "acquisition": acq, "seed": seed, "criterion": args.criterion if acq == "active" else None,
+           "curve": r.learning_curve, "train_success": [e.success for e in r.train],
+           "train_severe": [e.severity == "severe" for e in r.train], "seconds": time.perf_counter() - started}
+    path.write_text(json.dumps(doc) + "\n")
+    return doc
+
+
+def at(doc: dict, episodes: int) -> int:
+    return next(p["successes"] for p in doc["curve"] if p["episodes"] == episodes)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", default="0-4")
+    ap.add_argument("--scenarios", default="drawer_handle,fridge_handle,pull_cup")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--train", type=int, default=50)
+    ap.add_argument("--eval", type=int, default=50)
+    ap.add_argument("--block", type=int, default=10)
+    ap.add_argument("--criterion", default="ucb")
+    ap.add_argument("--active-at", type=int, default=20, help="episodes of active compared with all of random's")
+    ap.add_argument("--out", default=str(ROOT / "runs" / "bench_active"))
+    ap.add_argument("--fresh", action="store_true")
+    args = ap.parse_args()
+    Path(args.out).mkdir(parents=True, exist_ok=True)
+    seeds = seeds_of(args.seeds)
+    scenarios = args.scenarios.split(",")
+    started = time.perf_counter()
+    runs = {sc: {acq: [run_one(sc, acq, s, args) for s in seeds] for acq in ACQUISITIONS} for sc in scenarios}
+    n, k = args.train, args.active_at
+    print(f"\nseeds {seeds[0]}-{seeds[-1]} (criterion {args.criterion}), median [range]; guided successes of {args.eval} "
+          f"evaluation scenes; {time.perf_counter() - started:.0f} s in all\n")
+    points = [p["episodes"] for p in runs[scenarios[0]]["random"][0]["curve"]]
+    print("| scenario | acquisition | " + " | ".join(f"guided after {e}" for e in points) + " | training successes | training severe |")
+    print("|---" * (len(points) + 4) + "|")
+    for sc in scenarios:
+        for acq in ACQUISITIONS:
+            docs = runs[sc][acq]
+            cells = [spread([at(d, e) for d in docs]) for e in points]
+            print(f"| {sc} | {acq} | " + " | ".join(cells) + f" | {spread([sum(d['train_success']) for d in docs])} | "
+                  f"{spread([sum(d['train_severe']) for d in docs])} |")
+    print(f"\ntargets: active with {k} episodes >= random with {n} (median guided successes); "
+          f"severe in training at most half of random's\n")
+    print(f"| scenario | random@{n} guided | active@{k} guided | met | random@{n} severe | active@{k} severe | active@{n} severe | met |")
+    print("|---" * 8 + "|")
+    for sc in scenarios:
+        rnd, act = runs[sc]["random"], runs[sc]["active"]
+        g_r, g_a = statistics.median(at(d, n) for d in rnd), statistics.median(at(d, k) for d in act)
+        s_r = statistics.median(sum(d["train_severe"]) for d in rnd)
+        s_ak = statistics.median(sum(d["train_severe"][:k]) for d in act)
+        s_an = statistics.median(sum(d["train_severe"]) for d in act)
+        print(f"| {sc} | {g_r:g} | {g_a:g} | {'yes' if g_a >= g_r else 'NO'} | {s_r:g} | {s_ak:g} | {s_an:g} | "
+              f"{'yes' if s_an <= s_r / 2 else 'NO'} |")
+    print("\nper seed (guided successes along the curve; training severe):")
+    for sc in scenarios:
+        for acq in ACQUISITIONS:
+            for d in runs[sc][acq]:
+                print(f"  {sc} {acq} seed {d['seed']}: " + "/".join(str(p["successes"]) for p in d["curve"])
+                      + f"; severe {sum(d['train_severe'])}; {d['seconds']:.0f} s")
+    plot = Path(args.out) / "learning_curves.png"
+    plot_learning_curves({sc: {acq: [d["curve"] for d in runs[sc][acq]] for acq in ACQUISITIONS} for sc in scenarios}, plot,
+                         f"guided successes after n training episodes (seeds {seeds[0]}-{seeds[-1]}; band: range)")
+    print(f"\nwrote {plot}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,155 @@
+"""Algorithm 1 with active acquisition of the teacher's episodes, and the learning curve.
+
+``random`` (the paper's protocol) draws every training execution from the training sampler.
+``active`` draws the first episodes so (the bootstrap), then, per episode, ``settings.candidates``
+candidates from the same training sampler's distribution (vectorised) and executes the one that
+:mod:`reasoning.acquire` ranks best among those its severity GP predicts safe. The scenes are
+the training scenes of the random protocol (seeded by (seed, "train", i)); only the parameters
+differ. The learning curve is the ``guided`` success on fixed evaluation scenes after each block
+of training episodes.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from reasoning.acquire import AcquisitionModels, AcquisitionSettings, fit_acquisition_models, score_candidates, select
+from sim.executors import Episode
+from sim.protocol import (ACTIONS, GRASP_FRONT_REACH, GRASP_SPREAD, OBJECTS, PHASES, PULL_DURATION_SPREAD, make_trial,
+                          prepare_scene, training_parameters)
+
+__all__ = ["training_candidates", "experience_arrays", "ActiveSampler", "active_parameters", "run_active_training",
+           "learning_curve"]
+
+
+def training_candidates(scenario: str, context: Mapping[str, Any], rng: np.random.Generator, n: int) -> np.ndarray:
+    """n draws (n, p) of :func:`sim.protocol.training_parameters`' distribution for one context, at once."""
+    from sim.executors import PULL_SPEED
+
+    if scenario == "pull_cup":
+        rel_x = context["object_position"][0] - context["goal_position"][0]
+        optimal = max(0.0, rel_x) / PULL_SPEED
+        return np.maximum(0.0, optimal + rng.uniform(-PULL_DURATION_SPREAD, PULL_DURATION_SPREAD, n))[:, None]
+    half = (np.asarray(context["handle_max"], dtype=float) - np.asarray(context["handle_min"], dtype=float)) / 2
+    dx = rng.uniform(-half[0] - GRASP_FRONT_REACH, 0.0, n)
+    dyz = np.clip(rng.normal(0.0, 1.0, (n, 2)) * (GRASP_SPREAD * half[1:]), -(half[1:] + 0.05), half[1:] + 0.05)
+    return np.column_stack([dx, dyz])
+
+
+def _spec(scenario: str) -> Any:
+    from rules.spec import load_action
+
+    return load_action(ACTIONS[scenario])
+
+
+def experience_arrays(spec: Any, experiences: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Features X = g(E) (n, w), success (n,) and severe (n,) labels of validated experiences."""
+    from rules.experiences import parse_experiences
+    from rules.relations import environment, features
+
+    data = parse_experiences(spec, experiences)
+    X = features(spec, environment(spec, data.context, data.parameters))
+    severe = np.asarray([s == "severe" for s in data.severity], dtype=float)
+    return X, data.success.astype(float), severe
+
+
+def _candidate_features(spec: Any, context: Mapping[str, Any], params: np.ndarray) -> np.ndarray:
+    from rules.experiences import parse_context
+    from rules.relations import environment, features
+
+    return features(spec, environment(spec, parse_context(spec, context), params))
+
+
+class ActiveSampler:
+    """The ``active`` training sampler with its GPs kept between calls (hyperparameters are
+    re-optimised every ``settings.refit_every`` episodes, otherwise reused)."""
+
+    def __init__(self, scenario: str, settings: AcquisitionSettings | None = None) -> None:
+        self.scenario = scenario
+        self.settings = settings or AcquisitionSettings()
+        self.spec = _spec(scenario)
+        self._models: AcquisitionModels | None = None
+        self._fitted_at = 0
+
+    def models(self, experiences: Sequence[Mapping[str, Any]]) -> AcquisitionModels:
+        """F and the severity GP on the experiences so far."""
+        X, y, severe = experience_arrays(self.spec, experiences)
+        n = X.shape[0]
+        refit = self._models is None or n - self._fitted_at >= self.settings.refit_every
+        self._models = fit_acquisition_models(X, y, severe, previous=self._models, refit=refit)
+        if refit:
+            self._fitted_at = n
+        return self._models
+
+    def __call__(self, experiences: Sequence[Mapping[str, Any]], context: Mapping[str, Any],
+                 rng: np.random.Generator) -> dict[str, float]:
+        """The next execution's parameters for ``context`` given the experiences so far."""
+        if len(experiences) < self.settings.bootstrap:
+            return training_parameters(self.scenario, dict(context), rng)
+        models = self.models(experiences)
+        params = training_candidates(self.scenario, context, rng, self.settings.candidates)
+        scores = score_candidates(models, _candidate_features(self.spec, context, params), self.settings)
+        best = int(select(scores, 1, self.settings.risk_kappa)[0])
+        return {q.name: round(float(v), 5) for q, v in zip(self.spec.parameters, params[best])}
+
+
+def active_parameters(experiences: Sequence[Mapping[str, Any]], scenario: str, context: Mapping[str, Any],
+                      rng: np.random.Generator, settings: AcquisitionSettings | None = None) -> dict[str, float]:
+    """The ``active`` choice for one episode from scratch (the sampler signature of ``collect``)."""
+    return ActiveSampler(scenario, settings)(experiences, context, rng)
+
+
+def run_active_training(scenario: str, seed: int, n_train: int, pool: ProcessPoolExecutor | None = None,
+                        tick: Callable[[int], None] | None = None, snapshot: Callable[[str, int], Path | None] | None = None,
+                        settings: AcquisitionSettings | None = None) -> list[Episode]:
+    """Algorithm 1's training loop with ``active`` acquisition: one episode at a time, each chosen
+    from the experiences before it, on the random protocol's training scenes."""
+    from sim.experiment import run_trials
+
+    sampler = ActiveSampler(scenario, settings)
+    episodes: list[Episode] = []
+    for i in range(n_train):
+        _, context = prepare_scene(scenario, seed, "train", i)
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed), PHASES["train"], int(i), 1]))
+        params = sampler([e.experience for e in episodes], context, rng)
+        trial = make_trial(scenario, seed, "train", i, parameters=params, snapshot=snapshot("train", i) if snapshot else None)
+        episodes += run_trials([trial], pool, tick)
+    return episodes
+
+
+def learning_curve(scenario: str, seed: int, experiences: Sequence[Mapping[str, Any]], block: int, n_eval: int, *,
+                   tau: float = 0.5, noise: float | None = None, pool: ProcessPoolExecutor | None = None,
+                   final: Sequence[Episode] | None = None) -> list[dict[str, int]]:
+    """``guided`` on the first ``n_eval`` evaluation scenes after every ``block`` training episodes.
+
+    A point whose model cannot be learned (no success yet) or sampled counts the training
+    sampler's episodes instead (``fallbacks``). ``final``: the main evaluation's guided episodes,
+    reused for the last point (the same scenes and seeds)."""
+    from reasoning.model import learn_model
+    from rules.errors import ExecplainError
+    from sim.experiment import _count, _model_trials, run_trials
+
+    spec = _spec(scenario)
+    n = len(experiences)
+    sizes = list(range(block, n, block)) + [n]
+    curve = []
+    for k in sizes:
+        if k == n and final is not None:
+            episodes, fallbacks = list(final)[:n_eval], None
+        else:
+            try:
+                model = learn_model(spec, experiences[:k], object_name=OBJECTS[scenario], noise=noise)
+                trials, fallbacks = _model_trials(model, scenario, seed, n_eval, "guided", tau)
+            except ExecplainError:
+                trials = [make_trial(scenario, seed, "guided", i, scene_phase="eval") for i in range(n_eval)]
+                fallbacks = n_eval
+            episodes = run_trials(trials, pool)
+        point = {"episodes": k, **_count(episodes)}
+        if fallbacks is not None:
+            point["fallbacks"] = fallbacks
+        curve.append(point)
+    return curve
