@@ -20,7 +20,7 @@ from rules.errors import InputError
 
 from .success import SuccessModel, fit_success_model
 
-__all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models",
+__all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition",
            "score_candidates", "select", "why"]
 
 Criterion = Literal["ucb", "straddle", "std"]
@@ -78,14 +78,14 @@ class Scores:
     score: np.ndarray
 
 
-def _condition(previous: SuccessModel, X: np.ndarray, y: np.ndarray) -> SuccessModel:
+def condition(previous: SuccessModel, X: np.ndarray, y: np.ndarray) -> SuccessModel:
     """The GP with ``previous``'s hyperparameters conditioned on (X, y): no optimisation."""
     return SuccessModel(X, y, previous.constant, previous.length_scale, previous.noise, float("nan"), previous.noise_learned)
 
 
 def _gp(X: np.ndarray, y: np.ndarray, previous: SuccessModel | None, refit: bool, seed: int) -> SuccessModel:
     if previous is not None and not refit:
-        return _condition(previous, X, y)
+        return condition(previous, X, y)
     return fit_success_model(X, y, random_state=seed, restarts=0)
 
 

@@ -271,7 +271,11 @@ def format_table(result: ExperimentResult) -> str:
     lines.append("successes".ljust(18) + "".join(str(result.counts[m]["successes"]).rjust(width) for m in METHODS))
     lines.append("severe failures".ljust(18) + "".join(str(result.counts[m]["severe"]).rjust(width) for m in METHODS))
     t = result.counts["train"]
-    lines.append(f"training: {t['successes']}/{t['trials']} successful, {t['severe']} severe; whole experiment {result.seconds:.1f} s")
+    lines.append(f"training ({result.acquisition}): {t['successes']}/{t['trials']} successful, {t['severe']} severe; "
+                 f"whole experiment {result.seconds:.1f} s")
+    if result.learning_curve:
+        lines.append("learning curve (guided successes after n training episodes): "
+                     + ", ".join(f"{p['episodes']}: {p['successes']}/{p['trials']}" for p in result.learning_curve))
     if any(result.fallbacks.values()):
         lines.append("sampling fallbacks (no sample in that scene; the training sampler was used): "
                      + ", ".join(f"{METHOD_TITLES[m]} {n}" for m, n in result.fallbacks.items() if n))

@@ -5,9 +5,9 @@ from __future__ import annotations
 from fastapi import APIRouter, FastAPI
 
 from .deps import ReadAccess
-from .routes import actions, experiences, health, jobs, models, reasoning, samples, sim
+from .routes import actions, experiences, health, jobs, models, reasoning, samples, sim, suggest
 
-API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (actions, experiences, models, reasoning, samples, sim, jobs))
+API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (actions, experiences, models, reasoning, samples, sim, jobs, suggest))
 health_router = health.router
 
 

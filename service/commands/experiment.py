@@ -21,6 +21,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--workers", type=int, default=1, help="worker processes, one PyBullet client each (default 1)")
     p.add_argument("--out", default=None, help="output folder (default runs/<scenario>-<seed>)")
     p.add_argument("--noise", type=float, default=None, help="fix F's noise term (default: learned from the data)")
+    p.add_argument("--acquisition", choices=("random", "active"), default="random",
+                   help="how training executions are chosen: random (the paper's, default) or active (safe GP-UCB, sim/active.py)")
+    p.add_argument("--curve-every", type=int, default=10,
+                   help="learning curve: guided after every N training episodes (default 10; 0: none)")
+    p.add_argument("--curve-eval", type=int, default=20,
+                   help="evaluation scenes per learning-curve point (default 20, the first of the --eval scenes)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -34,13 +40,18 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"must be at least 0, got {args.eval}", field="--eval")
     if args.workers < 1:
         raise CliError(f"must be at least 1, got {args.workers}", field="--workers")
+    if args.curve_every < 0:
+        raise CliError(f"must be at least 0, got {args.curve_every}", field="--curve-every")
+    if args.curve_eval < 1:
+        raise CliError(f"must be at least 1, got {args.curve_eval}", field="--curve-eval")
     from sim.experiment import format_table, run_experiment
 
     out = Path(args.out) if args.out else Path("runs") / f"{args.scenario}-{args.seed}"
     kwargs = {} if args.noise is None else {"noise": args.noise}
     result = run_experiment(
         args.scenario, n_train=args.train, n_eval=args.eval, seed=args.seed, workers=args.workers, out=out,
-        progress=not args.no_progress, **kwargs,
+        progress=not args.no_progress, acquisition=args.acquisition, curve_block=args.curve_every or None,
+        curve_eval=args.curve_eval, **kwargs,
     )
     print(format_table(result))
     print(f"\nwrote {out}/results.json, model.json, experiences.jsonl, evaluation.jsonl, episodes.jsonl and plots")

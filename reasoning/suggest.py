@@ -1,0 +1,123 @@
+"""The next parameters a robot should try to learn most, safely: active acquisition on a model.
+
+Candidates are drawn around the model's experiences (F's training points, spread by a half of
+F's length scale, capped at a quarter of the parameter's range) and a quarter uniformly within
+the bounds; the constrained dimensions are fixed to the context's constraints. They are ranked
+by :mod:`reasoning.acquire` (default GP-UCB) among those the severity GP predicts safe; the
+severity GP shares F's kernel hyperparameters and is conditioned on the severe labels of the
+model's experiences. Each suggestion says why in words, with R's verdict beside it.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from rules.errors import InputError
+from rules.experiences import parse_context
+from rules.relations import environment, features
+
+from .acquire import AcquisitionModels, AcquisitionSettings, condition, score_candidates, select, why
+
+if TYPE_CHECKING:
+    from .model import ExecutionModel
+
+__all__ = ["Suggestion", "SuggestResult", "suggest_parameters", "local_candidates", "MAX_SUGGESTIONS"]
+
+MAX_SUGGESTIONS = 100
+UNIFORM_SHARE = 0.25
+
+
+@dataclass(frozen=True)
+class Suggestion:
+    """One parameterisation to execute next, F and the severe risk there, R's verdict and why."""
+
+    parameters: dict[str, float]
+    mode: str
+    success_mean: float
+    success_std: float
+    severe_risk: float
+    severe_risk_std: float
+    safe: bool
+    accepted: bool | None
+    violated: tuple[str, ...]
+    reason: str
+
+    def to_json(self) -> dict[str, Any]:
+        return {"parameters": self.parameters, "mode": self.mode, "success_mean": self.success_mean,
+                "success_std": self.success_std, "severe_risk": self.severe_risk, "severe_risk_std": self.severe_risk_std,
+                "safe": self.safe, "accepted": self.accepted, "violated": list(self.violated), "reason": self.reason}
+
+
+@dataclass(frozen=True)
+class SuggestResult:
+    """The suggestions, best first, and what they were chosen from."""
+
+    suggestions: list[Suggestion]
+    candidates: int
+    safe_candidates: int
+    severe_labels: int
+    settings: AcquisitionSettings
+
+
+def local_candidates(X: np.ndarray, length_scale: np.ndarray, low: np.ndarray, high: np.ndarray, pdims: list[int],
+                     rng: np.random.Generator, n: int) -> np.ndarray:
+    """n parameter vectors (n, p): around random rows of X (features, (m, w)) by N(0, l/2) in the
+    parameter dimensions pdims (capped at a quarter of the range), a share uniform in [low, high]."""
+    n_uniform = int(round(UNIFORM_SHARE * n))
+    n_local = n - n_uniform
+    width = high - low
+    sd = np.minimum(length_scale[pdims] / 2.0, width / 4.0)
+    centres = X[rng.integers(0, X.shape[0], n_local)][:, pdims]
+    local = centres + rng.standard_normal((n_local, len(pdims))) * sd
+    uniform = low + rng.random((n_uniform, len(pdims))) * width
+    return np.clip(np.concatenate([local, uniform]), low, high)
+
+
+def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, count: int = 1, severe: np.ndarray | None = None,
+                       settings: AcquisitionSettings | None = None, seed: int | None = 0) -> SuggestResult:
+    """The ``count`` next parameterisations for ``context`` by active acquisition, best first.
+
+    ``severe`` (n,) marks which of the model's training points were severe failures (None: no
+    labels, so no candidate is avoided)."""
+    settings = settings or AcquisitionSettings()
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_SUGGESTIONS:
+        raise InputError(f"count must be an integer in [1, {MAX_SUGGESTIONS}], got {count!r}", field="count")
+    spec = model.spec
+    sm = model.success_model
+    if severe is not None:
+        severe = np.asarray(severe, dtype=float)
+        if severe.shape != sm.y.shape:
+            raise InputError(f"severe must give one label per training point ({sm.y.shape[0]}), got {severe.shape}", field="severe")
+    ctx = parse_context(spec, context)
+    pdims = list(spec.parameter_dims)
+    low = np.asarray([q.low for q in spec.parameters])
+    high = np.asarray([q.high for q in spec.parameters])
+    rng = np.random.default_rng(seed)
+    n = max(4 * settings.candidates, count)
+    params = local_candidates(sm.X, sm.length_scale, low, high, pdims, rng, n)
+    Xc = features(spec, environment(spec, ctx, params))
+    risk = condition(sm, sm.X, severe) if severe is not None and severe.any() else None
+    scores = score_candidates(AcquisitionModels(sm, risk), Xc, settings)
+    best = select(scores, count, settings.risk_kappa)
+    g = model.ground(ctx, params[best])
+    mode_name = spec.modes[g.mode]
+    mp = model.preconditions.get(mode_name)
+    verdict = model.checker().check(g.states, np.full(best.size, g.mode, dtype=np.int8)) if mp is not None and mp.learned else None
+    out = []
+    for j, i in enumerate(best.tolist()):
+        text = why(scores, i, settings)
+        if verdict is None:
+            accepted, violated = None, ()
+            text += f"; R has not learned mode {mode_name} yet"
+        else:
+            v = verdict.verdict(j)
+            accepted, violated = bool(v.accepted), tuple(v.reasons)
+            text += "; R accepts" if accepted else f"; R rejects it ({', '.join(violated)}): executing it tests R"
+        out.append(Suggestion({q.name: float(x) for q, x in zip(spec.parameters, params[i])}, mode_name,
+                              float(scores.f_mean[i]), float(scores.f_std[i]), float(scores.risk_mean[i]),
+                              float(scores.risk_std[i]), bool(scores.safe[i]), accepted, violated, text))
+    n_severe = 0 if severe is None else int(severe.sum())
+    return SuggestResult(out, n, int(scores.safe.sum()), n_severe, settings)

@@ -1,0 +1,100 @@
+"""Active acquisition (reasoning/acquire.py): the choice is the best safe candidate by the
+criterion, unsafe candidates only when nothing is safe; severity is learned from severe labels;
+settings are validated with the field named; conditioning reuses hyperparameters exactly."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from reasoning.acquire import (AcquisitionSettings, Scores, condition, fit_acquisition_models, score_candidates, select,
+                               why)
+from reasoning.success import fit_success_model
+from rules.errors import InputError
+
+
+def _toy(seed: int = 0, n: int = 40) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """1-D: success in [0.3, 0.6], severe above 0.8 (like a grasp pushed into the furniture)."""
+    x = np.random.default_rng(seed).uniform(0, 1, (n, 1))
+    return x, ((x[:, 0] > 0.3) & (x[:, 0] < 0.6)).astype(float), (x[:, 0] > 0.8).astype(float)
+
+
+finite = st.floats(-1, 2, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(score=arrays(float, 12, elements=finite), risk=arrays(float, 12, elements=st.floats(0, 1)),
+       std=arrays(float, 12, elements=st.floats(0, 0.5)), count=st.integers(1, 12))
+def test_select_takes_the_best_safe_candidates_then_the_least_risky(score, risk, std, count):
+    safe = risk + std <= 0.4
+    s = Scores(score, std, risk, std, safe, score)
+    chosen = select(s, count)
+    assert len(set(chosen.tolist())) == count
+    n_safe = int(safe.sum())
+    head, tail = chosen[: min(count, n_safe)], chosen[min(count, n_safe):]
+    assert safe[head].all() and not safe[tail].any()
+    if n_safe and head.size:  # no safe candidate left out scores above a chosen one
+        left = np.setdiff1d(np.flatnonzero(safe), head)
+        assert left.size == 0 or score[left].max() <= score[head].min()
+    if tail.size:
+        others = np.setdiff1d(np.flatnonzero(~safe), tail)
+        assert others.size == 0 or (risk + std)[others].min() >= (risk + std)[tail].max()
+
+
+def test_the_severity_model_keeps_the_choice_away_from_severe_failures():
+    X, y, severe = _toy()
+    models = fit_acquisition_models(X, y, severe)
+    grid = np.linspace(0, 1, 201)[:, None]
+    s = score_candidates(models, grid, AcquisitionSettings())
+    assert models.severity is not None
+    assert not s.safe[grid[:, 0] > 0.85].any()  # where severe failures were seen
+    assert s.safe[(grid[:, 0] > 0.35) & (grid[:, 0] < 0.55)].all()
+    best = grid[select(s, 1)[0], 0]
+    assert best < 0.8
+
+
+def test_without_severe_labels_nothing_is_avoided():
+    X, y, _ = _toy()
+    models = fit_acquisition_models(X, y, np.zeros(len(y)))
+    s = score_candidates(models, np.linspace(0, 1, 11)[:, None], AcquisitionSettings())
+    assert models.severity is None and s.safe.all() and not s.risk_mean.any()
+
+
+@pytest.mark.parametrize("criterion", ["ucb", "straddle", "std"])
+def test_each_criterion_is_its_formula(criterion):
+    X, y, severe = _toy(1)
+    models = fit_acquisition_models(X, y, severe)
+    grid = np.linspace(0, 1, 51)[:, None]
+    st_ = AcquisitionSettings(criterion=criterion, kappa=2.0)
+    s = score_candidates(models, grid, st_)
+    m, sd = models.success.predict(grid)
+    expected = {"ucb": m + 2 * sd, "straddle": 2 * sd - np.abs(m - 0.5), "std": sd}[criterion]
+    np.testing.assert_allclose(s.score, expected)
+    assert why(s, 0, st_).count("predicted severe risk") == 1
+
+
+def test_conditioning_reuses_hyperparameters_and_equals_a_fresh_factorisation():
+    X, y, severe = _toy(2)
+    first = fit_acquisition_models(X[:30], y[:30], severe[:30])
+    again = fit_acquisition_models(X, y, severe, previous=first, refit=False)
+    assert again.success.constant == first.success.constant
+    np.testing.assert_array_equal(again.success.length_scale, first.success.length_scale)
+    direct = condition(first.success, X, y)
+    np.testing.assert_allclose(again.success.predict(X)[0], direct.predict(X)[0])
+    refit = fit_success_model(X, y, restarts=0)
+    np.testing.assert_allclose(fit_acquisition_models(X, y, severe).success.predict(X)[0], refit.predict(X)[0])
+
+
+@pytest.mark.parametrize("field,value", [("criterion", "greedy"), ("kappa", -1.0), ("max_risk", float("nan")),
+                                         ("bootstrap", 0), ("candidates", 1.5)])
+def test_bad_settings_name_the_field(field, value):
+    with pytest.raises(InputError) as err:
+        AcquisitionSettings(**{field: value})
+    assert err.value.field == field
+
+
+def test_mismatched_labels_are_refused():
+    with pytest.raises(InputError):
+        fit_acquisition_models(np.zeros((3, 1)), np.zeros(2), np.zeros(3))

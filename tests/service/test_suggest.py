@@ -1,0 +1,48 @@
+"""POST /v1/models/{id}/suggest: the next parameters to try, safe by the severe labels, and why."""
+from __future__ import annotations
+
+from .conftest import DRAWER_CONTEXT, seeded_model_id
+
+
+def _suggest(client, mid, **body):
+    return client.post(f"/v1/models/{mid}/suggest", json={"context": DRAWER_CONTEXT, **body})
+
+
+def test_suggestions_are_safe_ranked_and_explained(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    r = _suggest(shared_client, mid, count=3, seed=4)
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert len(body["suggestions"]) == 3
+    assert body["summary"]["severe_labels"] > 0  # the seeded drawer experiences include severe grasps
+    assert 0 < body["summary"]["safe_candidates"] <= body["summary"]["candidates"]
+    optimistic = [s["success_mean"] + s["success_std"] for s in body["suggestions"]]
+    assert optimistic == sorted(optimistic, reverse=True)
+    for s in body["suggestions"]:
+        assert set(s["parameters"]) == {"dx", "dy", "dz"}
+        assert s["safe"] and s["severe_risk"] + s["severe_risk_std"] <= 0.25
+        assert f"predicted severe risk {s['severe_risk']:.2f}" in s["reason"]
+        assert ("R accepts" in s["reason"]) == s["accepted"]
+
+
+def test_suggestions_follow_the_seed(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    a, b = (_suggest(shared_client, mid, seed=9).json()["suggestions"] for _ in range(2))
+    assert a == b
+
+
+def test_the_uncertainty_criterion_reports_the_std(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    s = _suggest(shared_client, mid, criterion="std").json()["suggestions"][0]
+    assert s["reason"].startswith(f"F is uncertain here: std {s['success_std']:.2f}")
+
+
+def test_bad_suggest_requests_name_the_field(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    r = _suggest(shared_client, mid, count=0)
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "count"
+    r = _suggest(shared_client, mid, criterion="greedy")
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "criterion"
+    r = shared_client.post(f"/v1/models/{mid}/suggest", json={"context": {"handle_min": [0, 0, 0]}})
+    assert r.status_code == 422 and r.json()["detail"]["field"].startswith("context")
+    assert shared_client.post("/v1/models/999/suggest", json={"context": DRAWER_CONTEXT}).status_code == 404

@@ -1,0 +1,76 @@
+"""Active acquisition in the simulated protocol: candidates follow the training sampler's
+distribution, the bootstrap is the paper's random sampler, the experiment records the
+acquisition and the learning curve, and the CLI exposes both."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from reasoning.acquire import AcquisitionSettings
+from sim.active import ActiveSampler, active_parameters, training_candidates
+from sim.experiment import run_experiment
+from sim.protocol import prepare_scene, training_parameters
+
+
+@pytest.mark.parametrize("scenario", ["drawer_handle", "fridge_handle", "pull_cup"])
+def test_candidates_have_the_training_samplers_support_and_moments(scenario):
+    _, context = prepare_scene(scenario, 0, "train", 3)
+    cand = training_candidates(scenario, context, np.random.default_rng(1), 4000)
+    rng = np.random.default_rng(2)
+    ref = np.asarray([list(training_parameters(scenario, context, rng).values()) for _ in range(4000)])
+    assert cand.shape == ref.shape
+    assert (cand.min(0) >= ref.min(0) - 0.02).all() and (cand.max(0) <= ref.max(0) + 0.02).all()
+    np.testing.assert_allclose(cand.mean(0), ref.mean(0), atol=0.05 * np.ptp(ref, axis=0).max())
+
+
+def test_the_bootstrap_is_the_papers_random_sampler():
+    _, context = prepare_scene("drawer_handle", 0, "train", 0)
+    sampler = ActiveSampler("drawer_handle", AcquisitionSettings(bootstrap=3))
+    got = sampler([{}] * 2, context, np.random.default_rng(5))  # fewer than the bootstrap: never parsed
+    assert got == training_parameters("drawer_handle", context, np.random.default_rng(5))
+
+
+def test_active_parameters_avoid_the_severe_region_seen_so_far():
+    """Synthetic drawer experiences: offsets at or behind the box centre were severe."""
+    rng = np.random.default_rng(0)
+    _, context = prepare_scene("drawer_handle", 0, "train", 7)
+    records = []
+    for dx in np.linspace(-0.3, 0.05, 24):
+        params = {"dx": float(dx), "dy": float(rng.normal(0, 0.03)), "dz": float(rng.normal(0, 0.005))}
+        ok, severe = -0.22 < dx < -0.1, dx > -0.05
+        records.append({"action": "grasp_handle", "object": "drawer_handle", "context": context, "parameters": params,
+                        "success": bool(ok), "severity": "severe" if severe else ("none" if ok else "failure")})
+    picks = [active_parameters(records, "drawer_handle", context, np.random.default_rng(s))["dx"] for s in range(5)]
+    assert max(picks) < -0.05
+
+
+@pytest.mark.slow
+def test_an_active_experiment_records_acquisition_and_curve(tmp_path: Path):
+    out = tmp_path / "run"
+    r = run_experiment("drawer_handle", n_train=12, n_eval=4, seed=1, snapshots=False, acquisition="active", curve_block=6,
+                       out=out, acquisition_settings=AcquisitionSettings(bootstrap=4))
+    rnd = run_experiment("drawer_handle", n_train=12, n_eval=4, seed=1, snapshots=False)
+    doc = json.loads((out / "results.json").read_text())
+    assert doc["acquisition"] == "active" and doc["train"]["trials"] == 12
+    assert [p["episodes"] for p in doc["learning_curve"]] == [6, 12]
+    assert doc["learning_curve"][-1]["successes"] == doc["guided"]["successes"]
+    assert all(p["trials"] == 4 for p in doc["learning_curve"])
+    assert (out / "learning_curve.png").stat().st_size > 1000
+    # the same training scenes as the random protocol, the same first (bootstrap) parameters
+    assert [e.experience["context"] for e in r.train] == [e.experience["context"] for e in rnd.train]
+    assert [e.experience["parameters"] for e in r.train[:4]] == [e.experience["parameters"] for e in rnd.train[:4]]
+    assert rnd.to_json()["acquisition"] == "random" and rnd.learning_curve == []
+
+
+def test_the_cli_rejects_a_bad_acquisition(capsys: pytest.CaptureFixture[str]) -> None:
+    from service.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["experiment", "drawer_handle", "--acquisition", "greedy"])
+    assert exc.value.code == 2
+    assert "--acquisition" in capsys.readouterr().err
+    assert main(["experiment", "drawer_handle", "--curve-eval", "0"]) == 2
+    assert "--curve-eval" in capsys.readouterr().err
