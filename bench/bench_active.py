@@ -44,7 +44,7 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
     from sim.experiment import run_experiment
 
     started = time.perf_counter()
-    r = run_experiment(scenario, n_train=args.train, n_eval=args.eval, seed=seed, workers=args.workers, snapshots=False,
+    r = run_experiment(scenario, n_train=args.active_train if acq == "active" else args.train, n_eval=args.eval, seed=seed, workers=args.workers, snapshots=False,
                        acquisition=acq, curve_block=args.block, acquisition_settings=AcquisitionSettings(criterion=args.criterion))
     doc = {"scenario": scenario, "acquisition": acq, "seed": seed, "criterion": args.criterion if acq == "active" else None,
            "curve": r.learning_curve, "train_success": [e.success for e in r.train],
@@ -53,8 +53,13 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
     return doc
 
 
-def at(doc: dict, episodes: int) -> int:
-    return next(p["successes"] for p in doc["curve"] if p["episodes"] == episodes)
+def at(doc: dict, episodes: int) -> int | None:
+    return next((p["successes"] for p in doc["curve"] if p["episodes"] == episodes), None)
+
+
+def cell(docs: list[dict], episodes: int) -> str:
+    values = [at(d, episodes) for d in docs]
+    return "-" if None in values else spread(values)  # type: ignore[arg-type]
 
 
 def main() -> None:
@@ -62,18 +67,25 @@ def main() -> None:
     ap.add_argument("--seeds", default="0-4")
     ap.add_argument("--scenarios", default="drawer_handle,fridge_handle,pull_cup")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--train", type=int, default=50)
+    ap.add_argument("--train", type=int, default=50, help="training episodes of random")
+    ap.add_argument("--active-train", type=int, default=30, help="training episodes of active (the curve stops there)")
     ap.add_argument("--eval", type=int, default=50)
     ap.add_argument("--block", type=int, default=10)
-    ap.add_argument("--criterion", default="ucb")
+    ap.add_argument("--criterion", default="straddle")
     ap.add_argument("--active-at", type=int, default=20, help="episodes of active compared with all of random's")
     ap.add_argument("--out", default=str(ROOT / "runs" / "bench_active"))
     ap.add_argument("--fresh", action="store_true")
+    ap.add_argument("--only", choices=ACQUISITIONS, default=None, help="run one strategy (fill the cache), print nothing")
     args = ap.parse_args()
     Path(args.out).mkdir(parents=True, exist_ok=True)
     seeds = seeds_of(args.seeds)
     scenarios = args.scenarios.split(",")
     started = time.perf_counter()
+    if args.only:
+        for sc in scenarios:
+            for s in seeds:
+                run_one(sc, args.only, s, args)
+        return
     runs = {sc: {acq: [run_one(sc, acq, s, args) for s in seeds] for acq in ACQUISITIONS} for sc in scenarios}
     n, k = args.train, args.active_at
     print(f"\nseeds {seeds[0]}-{seeds[-1]} (criterion {args.criterion}), median [range]; guided successes of {args.eval} "
@@ -84,21 +96,22 @@ def main() -> None:
     for sc in scenarios:
         for acq in ACQUISITIONS:
             docs = runs[sc][acq]
-            cells = [spread([at(d, e) for d in docs]) for e in points]
+            cells = [cell(docs, e) for e in points]
             print(f"| {sc} | {acq} | " + " | ".join(cells) + f" | {spread([sum(d['train_success']) for d in docs])} | "
                   f"{spread([sum(d['train_severe']) for d in docs])} |")
-    print(f"\ntargets: active with {k} episodes >= random with {n} (median guided successes); "
-          f"severe in training at most half of random's\n")
-    print(f"| scenario | random@{n} guided | active@{k} guided | met | random@{n} severe | active@{k} severe | active@{n} severe | met |")
-    print("|---" * 8 + "|")
+    m = args.active_train
+    print(f"\ntargets: active with {k} episodes >= random with {n} (median guided successes); severe failures in training "
+          f"at most half of random's (the same number of episodes)\n")
+    print(f"| scenario | random@{n} guided | active@{k} guided | met | random severe in {k} / {m} / {n} | active severe in {k} / {m} | met |")
+    print("|---" * 7 + "|")
     for sc in scenarios:
         rnd, act = runs[sc]["random"], runs[sc]["active"]
         g_r, g_a = statistics.median(at(d, n) for d in rnd), statistics.median(at(d, k) for d in act)
-        s_r = statistics.median(sum(d["train_severe"]) for d in rnd)
-        s_ak = statistics.median(sum(d["train_severe"][:k]) for d in act)
-        s_an = statistics.median(sum(d["train_severe"]) for d in act)
-        print(f"| {sc} | {g_r:g} | {g_a:g} | {'yes' if g_a >= g_r else 'NO'} | {s_r:g} | {s_ak:g} | {s_an:g} | "
-              f"{'yes' if s_an <= s_r / 2 else 'NO'} |")
+        sev_r = [statistics.median(sum(d["train_severe"][:e]) for d in rnd) for e in (k, m, n)]
+        sev_a = [statistics.median(sum(d["train_severe"][:e]) for d in act) for e in (k, m)]
+        met = sev_a[0] <= sev_r[0] / 2 and sev_a[1] <= sev_r[1] / 2
+        print(f"| {sc} | {g_r:g} | {g_a:g} | {'yes' if g_a >= g_r else 'NO'} | " + " / ".join(f"{v:g}" for v in sev_r)
+              + " | " + " / ".join(f"{v:g}" for v in sev_a) + f" | {'yes' if met else 'NO'} |")
     print("\nper seed (guided successes along the curve; training severe):")
     for sc in scenarios:
         for acq in ACQUISITIONS:

@@ -20,7 +20,7 @@ from rules.errors import InputError
 
 from .success import SuccessModel, fit_success_model
 
-__all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition",
+__all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition", "cap_length_scales",
            "score_candidates", "select", "why"]
 
 Criterion = Literal["ucb", "straddle", "std"]
@@ -35,20 +35,24 @@ class AcquisitionSettings:
     ``criterion``: ``ucb`` (mean + kappa std: likely successes where F is unsure), ``straddle``
     (kappa std - |mean - 1/2|: F's boundary) or ``std`` (F's uncertainty alone). A candidate is
     safe when risk_mean + risk_kappa * risk_std <= max_risk. The first ``bootstrap`` episodes are
-    random; hyperparameters are re-optimised every ``refit_every`` episodes."""
+    random; hyperparameters are re-optimised every ``refit_every`` episodes. For ranking, F's
+    length scales are capped at ``length_scale_cap`` times the candidates' range per dimension
+    (0: no cap), so that a dimension F has not yet seen matter (a huge length scale: F flat)
+    still counts as unexplored (:func:`cap_length_scales`)."""
 
-    criterion: Criterion = "ucb"
+    criterion: Criterion = "straddle"
     kappa: float = 1.0
     max_risk: float = 0.25
     risk_kappa: float = 1.0
     bootstrap: int = 5
     refit_every: int = 5
     candidates: int = 512
+    length_scale_cap: float = 0.25
 
     def __post_init__(self) -> None:
         if self.criterion not in CRITERIA:
             raise InputError(f"criterion must be one of {', '.join(CRITERIA)}, got {self.criterion!r}", field="criterion")
-        for name in ("kappa", "max_risk", "risk_kappa"):
+        for name in ("kappa", "max_risk", "risk_kappa", "length_scale_cap"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
                 raise InputError(f"{name} must be a finite number >= 0, got {v!r}", field=name)
@@ -107,10 +111,24 @@ def fit_acquisition_models(X: np.ndarray, success: np.ndarray, severe: np.ndarra
     return AcquisitionModels(f, s)
 
 
+def cap_length_scales(model: SuccessModel, cap: np.ndarray) -> SuccessModel:
+    """F with length scales min(l, cap) per dimension (cap 0 or inf: unchanged), conditioned on
+    the same data: where F never saw a dimension matter, its std then grows away from the data."""
+    cap = np.asarray(cap, dtype=float)
+    ls = np.where((cap > 0) & np.isfinite(cap), np.minimum(model.length_scale, cap), model.length_scale)
+    if np.array_equal(ls, model.length_scale):
+        return model
+    return SuccessModel(model.X, model.y, model.constant, ls, model.noise, float("nan"), model.noise_learned)
+
+
 def score_candidates(models: AcquisitionModels, Xc: np.ndarray, settings: AcquisitionSettings) -> Scores:
-    """The acquisition criterion and the safety verdict at candidate features Xc (m, w), batched."""
+    """The acquisition criterion and the safety verdict at candidate features Xc (m, w), batched
+    (F's length scales capped by the candidates' range, see AcquisitionSettings)."""
     Xc = np.atleast_2d(np.asarray(Xc, dtype=float))
-    f_mean, f_std = models.success.predict(Xc)
+    f = models.success
+    if settings.length_scale_cap > 0 and Xc.shape[0] > 1:
+        f = cap_length_scales(f, settings.length_scale_cap * np.ptp(Xc, axis=0))
+    f_mean, f_std = f.predict(Xc)
     if models.severity is None:  # no severe failure seen: nothing to avoid yet
         r_mean = r_std = np.zeros(Xc.shape[0])
     else:

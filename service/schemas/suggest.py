@@ -14,7 +14,7 @@ class SuggestRequest(Strict):
     context: Context
     count: Annotated[int, Field(ge=1, le=100, description="how many parameterisations to suggest, best first")] = 1
     criterion: Literal["ucb", "straddle", "std"] = Field(
-        "ucb", description="ucb: F's mean + kappa std (likely successes F is unsure of); straddle: F's boundary; std: F's uncertainty")
+        "straddle", description="ucb: F's mean + kappa std (likely successes F is unsure of); straddle: F's boundary; std: F's uncertainty")
     kappa: Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, description="weight of F's std")] = 1.0
     max_risk: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False,
                                      description="largest upper confidence bound (mean + std) of severe-failure risk allowed")] = 0.25

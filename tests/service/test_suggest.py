@@ -16,8 +16,8 @@ def test_suggestions_are_safe_ranked_and_explained(shared_client):
     assert len(body["suggestions"]) == 3
     assert body["summary"]["severe_labels"] > 0  # the seeded drawer experiences include severe grasps
     assert 0 < body["summary"]["safe_candidates"] <= body["summary"]["candidates"]
-    optimistic = [s["success_mean"] + s["success_std"] for s in body["suggestions"]]
-    assert optimistic == sorted(optimistic, reverse=True)
+    straddle = [s["success_std"] - abs(s["success_mean"] - 0.5) for s in body["suggestions"]]  # the default criterion
+    assert straddle == sorted(straddle, reverse=True)
     for s in body["suggestions"]:
         assert set(s["parameters"]) == {"dx", "dy", "dz"}
         assert s["safe"] and s["severe_risk"] + s["severe_risk_std"] <= 0.25
@@ -25,10 +25,27 @@ def test_suggestions_are_safe_ranked_and_explained(shared_client):
         assert ("R accepts" in s["reason"]) == s["accepted"]
 
 
+def test_suggestions_report_the_models_own_f(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    s = _suggest(shared_client, mid, count=2, seed=3).json()["suggestions"]
+    pred = shared_client.post(f"/v1/models/{mid}/predict", json={"context": DRAWER_CONTEXT,
+                                                                  "parameters": [x["parameters"] for x in s]}).json()["predictions"]
+    for x, p in zip(s, pred):
+        assert abs(x["success_mean"] - p["success_mean"]) < 1e-9 and abs(x["success_std"] - p["success_std"]) < 1e-9
+
+
 def test_suggestions_follow_the_seed(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     a, b = (_suggest(shared_client, mid, seed=9).json()["suggestions"] for _ in range(2))
     assert a == b
+
+
+def test_ucb_ranks_by_optimistic_success(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    body = _suggest(shared_client, mid, count=4, criterion="ucb", kappa=2.0).json()
+    optimistic = [s["success_mean"] + 2 * s["success_std"] for s in body["suggestions"]]
+    assert optimistic == sorted(optimistic, reverse=True)
+    assert body["suggestions"][0]["reason"].startswith("F may succeed here")
 
 
 def test_the_uncertainty_criterion_reports_the_std(shared_client):

@@ -38,7 +38,8 @@ def _suggest(services: Any, model_id: int, body: SuggestRequest) -> dict[str, An
 
     row, model = ops.model_entry(services, model_id)
     severe = severe_labels(services, row, int(model.success_model.X.shape[0]))
-    settings = AcquisitionSettings(criterion=body.criterion, kappa=body.kappa, max_risk=body.max_risk)
+    # the model's own F (no length-scale cap), so that F's numbers here are those of /predict
+    settings = AcquisitionSettings(criterion=body.criterion, kappa=body.kappa, max_risk=body.max_risk, length_scale_cap=0.0)
     result = suggest_parameters(model, body.context, count=body.count, severe=severe, settings=settings, seed=body.seed)
     return {"suggestions": [s.to_json() for s in result.suggestions],
             "summary": {"candidates": result.candidates, "safe_candidates": result.safe_candidates,
