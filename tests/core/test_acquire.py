@@ -98,3 +98,25 @@ def test_bad_settings_name_the_field(field, value):
 def test_mismatched_labels_are_refused():
     with pytest.raises(InputError):
         fit_acquisition_models(np.zeros((3, 1)), np.zeros(2), np.zeros(3))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(4, 300), ls=st.floats(1e-3, 100.0))
+def test_local_candidates_stay_within_the_bounds(seed, n, ls):
+    from reasoning.suggest import local_candidates
+
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1, 1, (7, 3))
+    low, high = np.array([-0.4, -0.2]), np.array([0.4, 0.3])
+    c = local_candidates(X, np.full(3, ls), low, high, [0, 2], rng, n)
+    assert c.shape == (n, 2) and (c >= low).all() and (c <= high).all()
+
+
+def test_capping_length_scales_only_shortens_them():
+    from reasoning.acquire import cap_length_scales
+
+    X, y, _ = _toy(3)
+    f = fit_success_model(np.column_stack([X, np.zeros(len(y))]), y, restarts=0)
+    capped = cap_length_scales(f, np.array([0.01, 0.0]))
+    assert capped.length_scale[0] == min(f.length_scale[0], 0.01) and capped.length_scale[1] == f.length_scale[1]
+    assert cap_length_scales(f, np.array([np.inf, 0.0])) is f
