@@ -19,7 +19,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from reasoning.acquire import AcquisitionSettings  # noqa: E402
+from reasoning.acquire import DEFAULT_CRITERION, AcquisitionSettings  # noqa: E402
 from sim.curve_plot import plot_learning_curves  # noqa: E402
 
 ACQUISITIONS = ("random", "active")
@@ -36,17 +36,28 @@ def spread(values: list[float]) -> str:
     return f"{statistics.median(values):g} [{min(values):g}-{max(values):g}]"
 
 
+def criterion_of(scenario: str, args: argparse.Namespace) -> str:
+    if args.criterion != "auto":
+        return str(args.criterion)
+    from sim.protocol import ACTIONS
+    from rules.spec import load_action
+
+    return DEFAULT_CRITERION[load_action(ACTIONS[scenario]).kind]
+
+
 def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dict:
     """One experiment's curve and per-episode training labels, cached as JSON."""
-    path = Path(args.out) / f"{scenario}-{acq}-{args.criterion}-{seed}.json" if acq == "active" else Path(args.out) / f"{scenario}-{acq}-{seed}.json"
+    criterion = criterion_of(scenario, args)
+    name = f"{scenario}-{acq}-{criterion}-{seed}.json" if acq == "active" else f"{scenario}-{acq}-{seed}.json"
+    path = Path(args.out) / name
     if path.exists() and not args.fresh:
         return json.loads(path.read_text())
     from sim.experiment import run_experiment
 
     started = time.perf_counter()
     r = run_experiment(scenario, n_train=args.active_train if acq == "active" else args.train, n_eval=args.eval, seed=seed, workers=args.workers, snapshots=False,
-                       acquisition=acq, curve_block=args.block, acquisition_settings=AcquisitionSettings(criterion=args.criterion))
-    doc = {"scenario": scenario, "acquisition": acq, "seed": seed, "criterion": args.criterion if acq == "active" else None,
+                       acquisition=acq, curve_block=args.block, acquisition_settings=AcquisitionSettings(criterion=criterion))
+    doc = {"scenario": scenario, "acquisition": acq, "seed": seed, "criterion": criterion if acq == "active" else None,
            "curve": r.learning_curve, "train_success": [e.success for e in r.train],
            "train_severe": [e.severity == "severe" for e in r.train], "seconds": time.perf_counter() - started}
     path.write_text(json.dumps(doc) + "\n")
@@ -71,7 +82,7 @@ def main() -> None:
     ap.add_argument("--active-train", type=int, default=30, help="training episodes of active (the curve stops there)")
     ap.add_argument("--eval", type=int, default=50)
     ap.add_argument("--block", type=int, default=10)
-    ap.add_argument("--criterion", default="straddle")
+    ap.add_argument("--criterion", default="auto", help="auto: the default per action kind (straddle free, ucb constrained)")
     ap.add_argument("--active-at", type=int, default=20, help="episodes of active compared with all of random's")
     ap.add_argument("--out", default=str(ROOT / "runs" / "bench_active"))
     ap.add_argument("--fresh", action="store_true")

@@ -21,16 +21,22 @@ from rules.errors import InputError
 from .success import SuccessModel, fit_success_model
 
 __all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition", "cap_length_scales",
+           "DEFAULT_CRITERION", "default_settings",
            "score_candidates", "select", "why"]
 
 Criterion = Literal["ucb", "straddle", "std"]
 CRITERIA: tuple[str, ...] = ("ucb", "straddle", "std")
 ACQUISITIONS: tuple[str, ...] = ("random", "active")
+# Measured (README, bench_active.py): for a free action the same parameters serve every context,
+# so learning F's boundary pays (straddle); for a constrained action each episode must find a
+# success for its own constraint, and straddle's F ~ 1/2 points leave F below tau (ucb).
+DEFAULT_CRITERION: dict[str, str] = {"free": "straddle", "constrained": "ucb"}
 
 
 @dataclass(frozen=True)
 class AcquisitionSettings:
     """How ``active`` picks the next execution; validated on construction (errors name the field).
+    :func:`default_settings` gives the measured default per action kind.
 
     ``criterion``: ``ucb`` (mean + kappa std: likely successes where F is unsure), ``straddle``
     (kappa std - |mean - 1/2|: F's boundary) or ``std`` (F's uncertainty alone). A candidate is
@@ -60,6 +66,11 @@ class AcquisitionSettings:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise InputError(f"{name} must be an integer >= 1, got {v!r}", field=name)
+
+
+def default_settings(kind: str) -> AcquisitionSettings:
+    """The default settings for an action of ``kind`` (``free`` or ``constrained``)."""
+    return AcquisitionSettings(criterion=DEFAULT_CRITERION.get(kind, "straddle"))  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from reasoning.acquire import AcquisitionModels, AcquisitionSettings, fit_acquisition_models, score_candidates, select
+from reasoning.acquire import (AcquisitionModels, AcquisitionSettings, default_settings, fit_acquisition_models, score_candidates,
+                               select)
 from sim.executors import Episode
 from sim.protocol import (ACTIONS, GRASP_FRONT_REACH, GRASP_SPREAD, OBJECTS, PHASES, PULL_DURATION_SPREAD, make_trial,
                           prepare_scene, training_parameters)
@@ -66,12 +67,14 @@ def _candidate_features(spec: Any, context: Mapping[str, Any], params: np.ndarra
 
 class ActiveSampler:
     """The ``active`` training sampler with its GPs kept between calls (hyperparameters are
-    re-optimised every ``settings.refit_every`` episodes, otherwise reused)."""
+    re-optimised every ``settings.refit_every`` episodes, otherwise reused). Default settings:
+    :func:`reasoning.acquire.default_settings` of the action's kind (straddle for the handle
+    grasps, ucb for pulling)."""
 
     def __init__(self, scenario: str, settings: AcquisitionSettings | None = None) -> None:
         self.scenario = scenario
-        self.settings = settings or AcquisitionSettings()
         self.spec = _spec(scenario)
+        self.settings = settings or default_settings(self.spec.kind)
         self._models: AcquisitionModels | None = None
         self._fitted_at = 0
 

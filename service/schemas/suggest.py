@@ -13,8 +13,9 @@ __all__ = ["SuggestRequest", "SuggestionPublic", "SuggestSummary", "SuggestRespo
 class SuggestRequest(Strict):
     context: Context
     count: Annotated[int, Field(ge=1, le=100, description="how many parameterisations to suggest, best first")] = 1
-    criterion: Literal["ucb", "straddle", "std"] = Field(
-        "straddle", description="ucb: F's mean + kappa std (likely successes F is unsure of); straddle: F's boundary; std: F's uncertainty")
+    criterion: Literal["ucb", "straddle", "std"] | None = Field(
+        None, description="ucb: F's mean + kappa std (likely successes F is unsure of); straddle: kappa std - |mean - 1/2| "
+                          "(F's boundary); std: F's uncertainty. Default: straddle for a free action, ucb for a constrained one")
     kappa: Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, description="weight of F's std")] = 1.0
     max_risk: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False,
                                      description="largest upper confidence bound (mean + std) of severe-failure risk allowed")] = 0.25

@@ -120,3 +120,10 @@ def test_capping_length_scales_only_shortens_them():
     capped = cap_length_scales(f, np.array([0.01, 0.0]))
     assert capped.length_scale[0] == min(f.length_scale[0], 0.01) and capped.length_scale[1] == f.length_scale[1]
     assert cap_length_scales(f, np.array([np.inf, 0.0])) is f
+
+
+def test_default_settings_follow_the_action_kind():
+    from reasoning.acquire import default_settings
+
+    assert default_settings("free").criterion == "straddle"
+    assert default_settings("constrained").criterion == "ucb"

@@ -54,6 +54,15 @@ def test_the_uncertainty_criterion_reports_the_std(shared_client):
     assert s["reason"].startswith(f"F is uncertain here: std {s['success_std']:.2f}")
 
 
+def test_pulling_suggests_durations_by_ucb_given_the_constraints(shared_client):
+    mid = seeded_model_id(shared_client, "cup")
+    ctx = {"object_position": [0.95, 0.0, 0.75], "goal_position": [0.75, 0.0, 0.75], "edge_distance": 0.3}
+    body = shared_client.post(f"/v1/models/{mid}/suggest", json={"context": ctx, "count": 2}).json()
+    assert body["summary"]["criterion"] == "ucb"
+    assert [set(s["parameters"]) for s in body["suggestions"]] == [{"duration"}] * 2
+    assert all(0.0 <= s["parameters"]["duration"] <= 10.0 and s["mode"] == "long" for s in body["suggestions"])
+
+
 def test_bad_suggest_requests_name_the_field(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     r = _suggest(shared_client, mid, count=0)

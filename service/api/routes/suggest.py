@@ -33,17 +33,18 @@ def severe_labels(services: Any, row: Any, n: int) -> np.ndarray | None:
 
 
 def _suggest(services: Any, model_id: int, body: SuggestRequest) -> dict[str, Any]:
-    from reasoning.acquire import AcquisitionSettings
+    from reasoning.acquire import DEFAULT_CRITERION, AcquisitionSettings
     from reasoning.suggest import suggest_parameters
 
     row, model = ops.model_entry(services, model_id)
     severe = severe_labels(services, row, int(model.success_model.X.shape[0]))
     # the model's own F (no length-scale cap), so that F's numbers here are those of /predict
-    settings = AcquisitionSettings(criterion=body.criterion, kappa=body.kappa, max_risk=body.max_risk, length_scale_cap=0.0)
+    criterion = body.criterion or DEFAULT_CRITERION[model.spec.kind]
+    settings = AcquisitionSettings(criterion=criterion, kappa=body.kappa, max_risk=body.max_risk, length_scale_cap=0.0)  # type: ignore[arg-type]
     result = suggest_parameters(model, body.context, count=body.count, severe=severe, settings=settings, seed=body.seed)
     return {"suggestions": [s.to_json() for s in result.suggestions],
             "summary": {"candidates": result.candidates, "safe_candidates": result.safe_candidates,
-                        "severe_labels": result.severe_labels, "criterion": body.criterion, "max_risk": body.max_risk,
+                        "severe_labels": result.severe_labels, "criterion": criterion, "max_risk": body.max_risk,
                         "seed": body.seed}}
 
 
