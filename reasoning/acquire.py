@@ -21,11 +21,11 @@ from rules.errors import InputError
 from .success import SuccessModel, fit_success_model
 
 __all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition", "cap_length_scales",
-           "DEFAULT_CRITERION", "default_settings",
+           "DEFAULT_CRITERION", "default_settings", "criterion_at",
            "score_candidates", "select", "why"]
 
-Criterion = Literal["ucb", "straddle", "std"]
-CRITERIA: tuple[str, ...] = ("ucb", "straddle", "std")
+Criterion = Literal["ucb", "straddle", "std", "alternate"]
+CRITERIA: tuple[str, ...] = ("ucb", "straddle", "std", "alternate")
 ACQUISITIONS: tuple[str, ...] = ("random", "active")
 # Measured (README, bench_active.py): for a free action the same parameters serve every context,
 # so learning F's boundary pays (straddle); for a constrained action each episode must find a
@@ -132,7 +132,14 @@ def cap_length_scales(model: SuccessModel, cap: np.ndarray) -> SuccessModel:
     return SuccessModel(model.X, model.y, model.constant, ls, model.noise, float("nan"), model.noise_learned)
 
 
-def score_candidates(models: AcquisitionModels, Xc: np.ndarray, settings: AcquisitionSettings) -> Scores:
+def criterion_at(settings: AcquisitionSettings, episode: int) -> str:
+    """The criterion for the ``episode``-th execution: ``alternate`` is ucb on even, straddle on odd ones."""
+    if settings.criterion == "alternate":
+        return "ucb" if episode % 2 == 0 else "straddle"
+    return settings.criterion
+
+
+def score_candidates(models: AcquisitionModels, Xc: np.ndarray, settings: AcquisitionSettings, episode: int = 0) -> Scores:
     """The acquisition criterion and the safety verdict at candidate features Xc (m, w), batched
     (F's length scales capped by the candidates' range, see AcquisitionSettings)."""
     Xc = np.atleast_2d(np.asarray(Xc, dtype=float))
@@ -145,9 +152,10 @@ def score_candidates(models: AcquisitionModels, Xc: np.ndarray, settings: Acquis
     else:
         r_mean, r_std = models.severity.predict(Xc)
     safe = r_mean + settings.risk_kappa * r_std <= settings.max_risk
-    if settings.criterion == "ucb":
+    criterion = criterion_at(settings, episode)
+    if criterion == "ucb":
         score = f_mean + settings.kappa * f_std
-    elif settings.criterion == "straddle":
+    elif criterion == "straddle":
         score = settings.kappa * f_std - np.abs(f_mean - 0.5)
     else:
         score = f_std
@@ -169,13 +177,13 @@ def select(scores: Scores, count: int = 1, risk_kappa: float = 1.0) -> np.ndarra
     return best
 
 
-def why(scores: Scores, i: int, settings: AcquisitionSettings) -> str:
+def why(scores: Scores, i: int, settings: AcquisitionSettings, episode: int = 0) -> str:
     """One line saying why candidate ``i`` is worth executing next (criterion, F, severe risk)."""
     m, s = float(scores.f_mean[i]), float(scores.f_std[i])
     rm, rs = float(scores.risk_mean[i]), float(scores.risk_std[i])
     head = {"ucb": f"F may succeed here: {m:.2f} ± {s:.2f} (optimistic {m + settings.kappa * s:.2f})",
             "straddle": f"F's boundary: F = {m:.2f} ± {s:.2f}",
-            "std": f"F is uncertain here: std {s:.2f} (mean {m:.2f})"}[settings.criterion]
+            "std": f"F is uncertain here: std {s:.2f} (mean {m:.2f})"}[criterion_at(settings, episode)]
     risk = f"predicted severe risk {rm:.2f} ± {rs:.2f}"
     if bool(scores.safe[i]):
         return f"{head}; {risk} (safe: at most {settings.max_risk:g})"

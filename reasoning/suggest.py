@@ -100,7 +100,8 @@ def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, c
     params = local_candidates(sm.X, sm.length_scale, low, high, pdims, rng, n)
     Xc = features(spec, environment(spec, ctx, params))
     risk = condition(sm, sm.X, severe) if severe is not None and severe.any() else None
-    scores = score_candidates(AcquisitionModels(sm, risk), Xc, settings)
+    episode = int(sm.X.shape[0])  # the next execution's index (``alternate`` takes turns by it)
+    scores = score_candidates(AcquisitionModels(sm, risk), Xc, settings, episode)
     best = select(scores, count, settings.risk_kappa)
     g = model.ground(ctx, params[best])
     mode_name = spec.modes[g.mode]
@@ -108,7 +109,7 @@ def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, c
     verdict = model.checker().check(g.states, np.full(best.size, g.mode, dtype=np.int8)) if mp is not None and mp.learned else None
     out = []
     for j, i in enumerate(best.tolist()):
-        text = why(scores, i, settings)
+        text = why(scores, i, settings, episode)
         if verdict is None:
             accepted, violated = None, ()
             text += f"; R has not learned mode {mode_name} yet"

@@ -95,7 +95,7 @@ class ActiveSampler:
             return training_parameters(self.scenario, dict(context), rng)
         models = self.models(experiences)
         params = training_candidates(self.scenario, context, rng, self.settings.candidates)
-        scores = score_candidates(models, _candidate_features(self.spec, context, params), self.settings)
+        scores = score_candidates(models, _candidate_features(self.spec, context, params), self.settings, len(experiences))
         best = int(select(scores, 1, self.settings.risk_kappa)[0])
         return {q.name: round(float(v), 5) for q, v in zip(self.spec.parameters, params[best])}
 

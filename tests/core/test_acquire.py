@@ -62,16 +62,19 @@ def test_without_severe_labels_nothing_is_avoided():
     assert models.severity is None and s.safe.all() and not s.risk_mean.any()
 
 
-@pytest.mark.parametrize("criterion", ["ucb", "straddle", "std"])
+@pytest.mark.parametrize("criterion", ["ucb", "straddle", "std", "alternate"])
 def test_each_criterion_is_its_formula(criterion):
     X, y, severe = _toy(1)
     models = fit_acquisition_models(X, y, severe)
     grid = np.linspace(0, 1, 51)[:, None]
-    st_ = AcquisitionSettings(criterion=criterion, kappa=2.0)
-    s = score_candidates(models, grid, st_)
+    st_ = AcquisitionSettings(criterion=criterion, kappa=2.0, length_scale_cap=0.0)
+    s = score_candidates(models, grid, st_, episode=3)
     m, sd = models.success.predict(grid)
-    expected = {"ucb": m + 2 * sd, "straddle": 2 * sd - np.abs(m - 0.5), "std": sd}[criterion]
+    formula = {"ucb": m + 2 * sd, "straddle": 2 * sd - np.abs(m - 0.5), "std": sd}
+    expected = formula["straddle" if criterion == "alternate" else criterion]  # alternate: odd episodes straddle
     np.testing.assert_allclose(s.score, expected)
+    if criterion == "alternate":
+        np.testing.assert_allclose(score_candidates(models, grid, st_, episode=4).score, formula["ucb"])
     assert why(s, 0, st_).count("predicted severe risk") == 1
 
 

@@ -10,13 +10,13 @@ def _suggest(client, mid, **body):
 
 def test_suggestions_are_safe_ranked_and_explained(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
-    r = _suggest(shared_client, mid, count=3, seed=4)
+    r = _suggest(shared_client, mid, count=3, seed=4, criterion="straddle")
     assert r.status_code == 200, r.text
     body = r.json()
     assert len(body["suggestions"]) == 3
     assert body["summary"]["severe_labels"] > 0  # the seeded drawer experiences include severe grasps
     assert 0 < body["summary"]["safe_candidates"] <= body["summary"]["candidates"]
-    straddle = [s["success_std"] - abs(s["success_mean"] - 0.5) for s in body["suggestions"]]  # the default criterion
+    straddle = [s["success_std"] - abs(s["success_mean"] - 0.5) for s in body["suggestions"]]  
     assert straddle == sorted(straddle, reverse=True)
     for s in body["suggestions"]:
         assert set(s["parameters"]) == {"dx", "dy", "dz"}
