@@ -129,6 +129,17 @@ def main() -> None:
             for d in runs[sc][acq]:
                 print(f"  {sc} {acq} seed {d['seed']}: " + "/".join(str(p["successes"]) for p in d["curve"])
                       + f"; severe {sum(d['train_severe'])}; {d['seconds']:.0f} s")
+    print("\ncriteria measured (every cached active run; the default is the auto one above):\n")
+    print("| scenario | criterion | seeds | guided after 10 | 20 | 30 | training severe in 20 | training successes in 20 |")
+    print("|---" * 8 + "|")
+    for sc in scenarios:
+        for crit in ("ucb", "straddle", "alternate", "std"):
+            docs = [json.loads(f.read_text()) for f in sorted(Path(args.out).glob(f"{sc}-active-{crit}-*.json"))]
+            docs = [d for d in docs if d["seed"] in seeds]
+            if docs:
+                print(f"| {sc} | {crit} | {','.join(str(d['seed']) for d in docs)} | {cell(docs, 10)} | {cell(docs, 20)} | "
+                      f"{cell(docs, 30)} | {spread([sum(d['train_severe'][:20]) for d in docs])} | "
+                      f"{spread([sum(d['train_success'][:20]) for d in docs])} |")
     plot = Path(args.out) / "learning_curves.png"
     plot_learning_curves({sc: {acq: [d["curve"] for d in runs[sc][acq]] for acq in ACQUISITIONS} for sc in scenarios}, plot,
                          f"guided successes after n training episodes (seeds {seeds[0]}-{seeds[-1]}; band: range)")
