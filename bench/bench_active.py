@@ -19,7 +19,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from reasoning.acquire import DEFAULT_CRITERION, AcquisitionSettings  # noqa: E402
+from reasoning.acquire import AcquisitionSettings, default_settings  # noqa: E402
 from sim.curve_plot import plot_learning_curves  # noqa: E402
 
 ACQUISITIONS = ("random", "active")
@@ -36,18 +36,24 @@ def spread(values: list[float]) -> str:
     return f"{statistics.median(values):g} [{min(values):g}-{max(values):g}]"
 
 
-def criterion_of(scenario: str, args: argparse.Namespace) -> str:
+def settings_of(scenario: str, args: argparse.Namespace) -> AcquisitionSettings:
+    """--criterion/--kappa, or with auto the measured default of the scenario's action kind."""
     if args.criterion != "auto":
-        return str(args.criterion)
-    from sim.protocol import ACTIONS
+        return AcquisitionSettings(criterion=args.criterion, kappa=args.kappa)
     from rules.spec import load_action
+    from sim.protocol import ACTIONS
 
-    return DEFAULT_CRITERION[load_action(ACTIONS[scenario]).kind]
+    return default_settings(load_action(ACTIONS[scenario]).kind)
+
+
+def label_of(settings: AcquisitionSettings) -> str:
+    return settings.criterion + ("" if settings.kappa == 1.0 else f"-k{settings.kappa:g}")
 
 
 def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dict:
     """One experiment's curve and per-episode training labels, cached as JSON."""
-    criterion = criterion_of(scenario, args)
+    settings = settings_of(scenario, args)
+    criterion = label_of(settings)
     name = f"{scenario}-{acq}-{criterion}-{seed}.json" if acq == "active" else f"{scenario}-{acq}-{seed}.json"
     path = Path(args.out) / name
     if path.exists() and not args.fresh:
@@ -56,7 +62,7 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
 
     started = time.perf_counter()
     r = run_experiment(scenario, n_train=args.active_train if acq == "active" else args.train, n_eval=args.eval, seed=seed, workers=args.workers, snapshots=False,
-                       acquisition=acq, curve_block=args.block, acquisition_settings=AcquisitionSettings(criterion=criterion))
+                       acquisition=acq, curve_block=args.block, acquisition_settings=settings)
     doc = {"scenario": scenario, "acquisition": acq, "seed": seed, "criterion": criterion if acq == "active" else None,
            "curve": r.learning_curve, "train_success": [e.success for e in r.train],
            "train_severe": [e.severity == "severe" for e in r.train], "seconds": time.perf_counter() - started}
@@ -83,6 +89,7 @@ def main() -> None:
     ap.add_argument("--eval", type=int, default=50)
     ap.add_argument("--block", type=int, default=10)
     ap.add_argument("--criterion", default="auto", help="auto: the default per action kind (straddle free, ucb constrained)")
+    ap.add_argument("--kappa", type=float, default=1.0, help="the criterion's weight of F's std (with --criterion)")
     ap.add_argument("--active-at", type=int, default=20, help="episodes of active compared with all of random's")
     ap.add_argument("--out", default=str(ROOT / "runs" / "bench_active"))
     ap.add_argument("--fresh", action="store_true")
@@ -133,8 +140,9 @@ def main() -> None:
     print("| scenario | criterion | seeds | guided after 10 | 20 | 30 | training severe in 20 | training successes in 20 |")
     print("|---" * 8 + "|")
     for sc in scenarios:
-        for crit in ("ucb", "straddle", "alternate", "std"):
-            docs = [json.loads(f.read_text()) for f in sorted(Path(args.out).glob(f"{sc}-active-{crit}-*.json"))]
+        found = sorted({f.name[len(sc) + 8:].rsplit("-", 1)[0] for f in Path(args.out).glob(f"{sc}-active-*.json")})
+        for crit in found:
+            docs = [json.loads(f.read_text()) for f in sorted(Path(args.out).glob(f"{sc}-active-{crit}-[0-9]*.json"))]
             docs = [d for d in docs if d["seed"] in seeds]
             if docs:
                 print(f"| {sc} | {crit} | {','.join(str(d['seed']) for d in docs)} | {cell(docs, 10)} | {cell(docs, 20)} | "

@@ -21,7 +21,7 @@ from rules.errors import InputError
 from .success import SuccessModel, fit_success_model
 
 __all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition", "cap_length_scales",
-           "DEFAULT_CRITERION", "default_settings", "criterion_at",
+           "DEFAULT_CRITERION", "DEFAULT_KAPPA", "default_settings", "criterion_at",
            "score_candidates", "select", "why"]
 
 Criterion = Literal["ucb", "straddle", "std", "alternate"]
@@ -31,6 +31,7 @@ ACQUISITIONS: tuple[str, ...] = ("random", "active")
 # so learning F's boundary pays (straddle); for a constrained action each episode must find a
 # success for its own constraint, and straddle's F ~ 1/2 points leave F below tau (ucb).
 DEFAULT_CRITERION: dict[str, str] = {"free": "straddle", "constrained": "ucb"}
+DEFAULT_KAPPA: dict[str, float] = {"free": 2.0, "constrained": 1.0}  # straddle's usual 1.96 ~ 2: measured better on the fridge
 
 
 @dataclass(frozen=True)
@@ -70,7 +71,7 @@ class AcquisitionSettings:
 
 def default_settings(kind: str) -> AcquisitionSettings:
     """The default settings for an action of ``kind`` (``free`` or ``constrained``)."""
-    return AcquisitionSettings(criterion=DEFAULT_CRITERION.get(kind, "straddle"))  # type: ignore[arg-type]
+    return AcquisitionSettings(criterion=DEFAULT_CRITERION.get(kind, "straddle"), kappa=DEFAULT_KAPPA.get(kind, 1.0))  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
