@@ -1,0 +1,158 @@
+"""Active against random acquisition of training episodes (issue 14): for each scenario and seed,
+Algorithm 1 with 50 training episodes by each strategy, the learning curve of ``guided`` (after
+every 10 episodes, on the same 50 evaluation scenes) and the severe failures during training.
+Prints Markdown tables and the targets' verdicts; writes the plot learning_curves.png and one
+JSON per run (re-used by a second call unless --fresh).
+
+    python bench/bench_active.py [--seeds 0-4] [--scenarios drawer_handle,fridge_handle,pull_cup] [--workers 2]
+        [--criterion ucb|straddle|std] [--out runs/bench_active] [--fresh]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from reasoning.acquire import AcquisitionSettings, default_settings  # noqa: E402
+from sim.curve_plot import plot_learning_curves  # noqa: E402
+
+ACQUISITIONS = ("random", "active")
+
+
+def seeds_of(text: str) -> list[int]:
+    if "-" in text:
+        a, b = text.split("-")
+        return list(range(int(a), int(b) + 1))
+    return [int(s) for s in text.split(",")]
+
+
+def spread(values: list[float]) -> str:
+    return f"{statistics.median(values):g} [{min(values):g}-{max(values):g}]"
+
+
+def settings_of(scenario: str, args: argparse.Namespace) -> AcquisitionSettings:
+    """--criterion/--kappa, or with auto the measured default of the scenario's action kind."""
+    if args.criterion != "auto":
+        return AcquisitionSettings(criterion=args.criterion, kappa=args.kappa)
+    from rules.spec import load_action
+    from sim.protocol import ACTIONS
+
+    return default_settings(load_action(ACTIONS[scenario]).kind)
+
+
+def label_of(settings: AcquisitionSettings) -> str:
+    return settings.criterion + ("" if settings.kappa == 1.0 else f"-k{settings.kappa:g}")
+
+
+def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dict:
+    """One experiment's curve and per-episode training labels, cached as JSON."""
+    settings = settings_of(scenario, args)
+    criterion = label_of(settings)
+    name = f"{scenario}-{acq}-{criterion}-{seed}.json" if acq == "active" else f"{scenario}-{acq}-{seed}.json"
+    path = Path(args.out) / name
+    if path.exists() and not args.fresh:
+        return json.loads(path.read_text())
+    from sim.experiment import run_experiment
+
+    started = time.perf_counter()
+    r = run_experiment(scenario, n_train=args.active_train if acq == "active" else args.train, n_eval=args.eval, seed=seed, workers=args.workers, snapshots=False,
+                       acquisition=acq, curve_block=args.block, acquisition_settings=settings)
+    doc = {"scenario": scenario, "acquisition": acq, "seed": seed, "criterion": criterion if acq == "active" else None,
+           "curve": r.learning_curve, "train_success": [e.success for e in r.train],
+           "train_severe": [e.severity == "severe" for e in r.train], "seconds": time.perf_counter() - started}
+    path.write_text(json.dumps(doc) + "\n")
+    return doc
+
+
+def at(doc: dict, episodes: int) -> int | None:
+    return next((p["successes"] for p in doc["curve"] if p["episodes"] == episodes), None)
+
+
+def cell(docs: list[dict], episodes: int) -> str:
+    values = [at(d, episodes) for d in docs]
+    return "-" if None in values else spread(values)  # type: ignore[arg-type]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", default="0-4")
+    ap.add_argument("--scenarios", default="drawer_handle,fridge_handle,pull_cup")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--train", type=int, default=50, help="training episodes of random")
+    ap.add_argument("--active-train", type=int, default=30, help="training episodes of active (the curve stops there)")
+    ap.add_argument("--eval", type=int, default=50)
+    ap.add_argument("--block", type=int, default=10)
+    ap.add_argument("--criterion", default="auto", help="auto: the default per action kind (straddle free, ucb constrained)")
+    ap.add_argument("--kappa", type=float, default=1.0, help="the criterion's weight of F's std (with --criterion)")
+    ap.add_argument("--active-at", type=int, default=20, help="episodes of active compared with all of random's")
+    ap.add_argument("--out", default=str(ROOT / "runs" / "bench_active"))
+    ap.add_argument("--fresh", action="store_true")
+    ap.add_argument("--only", choices=ACQUISITIONS, default=None, help="run one strategy (fill the cache), print nothing")
+    args = ap.parse_args()
+    Path(args.out).mkdir(parents=True, exist_ok=True)
+    seeds = seeds_of(args.seeds)
+    scenarios = args.scenarios.split(",")
+    started = time.perf_counter()
+    if args.only:
+        for sc in scenarios:
+            for s in seeds:
+                run_one(sc, args.only, s, args)
+        return
+    runs = {sc: {acq: [run_one(sc, acq, s, args) for s in seeds] for acq in ACQUISITIONS} for sc in scenarios}
+    n, k = args.train, args.active_at
+    print(f"\nseeds {seeds[0]}-{seeds[-1]} (criterion {args.criterion}), median [range]; guided successes of {args.eval} "
+          f"evaluation scenes; {time.perf_counter() - started:.0f} s in all\n")
+    points = [p["episodes"] for p in runs[scenarios[0]]["random"][0]["curve"]]
+    print("| scenario | acquisition | " + " | ".join(f"guided after {e}" for e in points) + " | training successes | training severe |")
+    print("|---" * (len(points) + 4) + "|")
+    for sc in scenarios:
+        for acq in ACQUISITIONS:
+            docs = runs[sc][acq]
+            cells = [cell(docs, e) for e in points]
+            print(f"| {sc} | {acq} | " + " | ".join(cells) + f" | {spread([sum(d['train_success']) for d in docs])} | "
+                  f"{spread([sum(d['train_severe']) for d in docs])} |")
+    m = args.active_train
+    print(f"\ntargets: active with {k} episodes >= random with {n} (median guided successes); severe failures in training "
+          f"at most half of random's (the same number of episodes)\n")
+    print(f"| scenario | random@{n} guided | active@{k} guided | met | random severe in {k} / {m} / {n} | active severe in {k} / {m} | met |")
+    print("|---" * 7 + "|")
+    for sc in scenarios:
+        rnd, act = runs[sc]["random"], runs[sc]["active"]
+        g_r, g_a = statistics.median(at(d, n) for d in rnd), statistics.median(at(d, k) for d in act)
+        sev_r = [statistics.median(sum(d["train_severe"][:e]) for d in rnd) for e in (k, m, n)]
+        sev_a = [statistics.median(sum(d["train_severe"][:e]) for d in act) for e in (k, m)]
+        met = sev_a[0] <= sev_r[0] / 2 and sev_a[1] <= sev_r[1] / 2
+        print(f"| {sc} | {g_r:g} | {g_a:g} | {'yes' if g_a >= g_r else 'NO'} | " + " / ".join(f"{v:g}" for v in sev_r)
+              + " | " + " / ".join(f"{v:g}" for v in sev_a) + f" | {'yes' if met else 'NO'} |")
+    print("\nper seed (guided successes along the curve; training severe):")
+    for sc in scenarios:
+        for acq in ACQUISITIONS:
+            for d in runs[sc][acq]:
+                print(f"  {sc} {acq} seed {d['seed']}: " + "/".join(str(p["successes"]) for p in d["curve"])
+                      + f"; severe {sum(d['train_severe'])}; {d['seconds']:.0f} s")
+    print("\ncriteria measured (every cached active run; the default is the auto one above):\n")
+    print("| scenario | criterion | seeds | guided after 10 | 20 | 30 | training severe in 20 | training successes in 20 |")
+    print("|---" * 8 + "|")
+    for sc in scenarios:
+        found = sorted({f.name[len(sc) + 8:].rsplit("-", 1)[0] for f in Path(args.out).glob(f"{sc}-active-*.json")})
+        for crit in found:
+            docs = [json.loads(f.read_text()) for f in sorted(Path(args.out).glob(f"{sc}-active-{crit}-[0-9]*.json"))]
+            docs = [d for d in docs if d["seed"] in seeds]
+            if docs:
+                print(f"| {sc} | {crit} | {','.join(str(d['seed']) for d in docs)} | {cell(docs, 10)} | {cell(docs, 20)} | "
+                      f"{cell(docs, 30)} | {spread([sum(d['train_severe'][:20]) for d in docs])} | "
+                      f"{spread([sum(d['train_success'][:20]) for d in docs])} |")
+    plot = Path(args.out) / "learning_curves.png"
+    plot_learning_curves({sc: {acq: [d["curve"] for d in runs[sc][acq]] for acq in ACQUISITIONS} for sc in scenarios}, plot,
+                         f"guided successes after n training episodes (seeds {seeds[0]}-{seeds[-1]}; band: range)")
+    print(f"\nwrote {plot}")
+
+
+if __name__ == "__main__":
+    main()
