@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rules.counts import RelationCounts
 from rules.asp import CHECKER_VERSION, json_value, model_facts, model_program
 from rules.errors import InputError, LearningError, ModeNotLearnedError, ModelFormatError
 from rules.experiences import parse_context, parse_experiences, parse_parameters
@@ -23,7 +24,8 @@ from rules.relations import mode_quantity as relations_mode_quantity
 from rules.spec import ActionSpec, spec_from_dict
 from rules.words import describe_preconditions
 
-from .success import DEFAULT_NOISE, SuccessModel, fit_success_model
+from .sparse import EXACT_MAX, SparseSuccessModel, fit_success, success_model_from_json
+from .success import DEFAULT_NOISE, SuccessModel
 from .verify import Checker, Verdict
 
 if TYPE_CHECKING:
@@ -79,9 +81,10 @@ class CheckResult:
 class ExecutionModel:
     """M = (R, F) for one action (and optionally one object), with its clingo program."""
 
-    def __init__(self, spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], success_model: SuccessModel, *,
+    def __init__(self, spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], success_model: SuccessModel | SparseSuccessModel, *,
                  object_name: str | None = None, entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD,
-                 train_modes: np.ndarray | None = None, metadata: Mapping[str, Any] | None = None) -> None:
+                 train_modes: np.ndarray | None = None, metadata: Mapping[str, Any] | None = None,
+                 relation_counts: RelationCounts | None = None) -> None:
         self.spec = spec
         n = success_model.X.shape[0]
         self.train_modes = np.zeros(n, dtype=np.int8) if train_modes is None else np.asarray(train_modes, dtype=np.int8)
@@ -92,6 +95,8 @@ class ExecutionModel:
         self.object_name = object_name
         self.entropy_threshold = float(entropy_threshold)
         self.metadata = dict(metadata or {})
+        # R's sufficient statistics (rules.counts); recovered exactly from the statistics when absent
+        self.relation_counts = relation_counts or RelationCounts.from_preconditions(spec, self.preconditions)
         self._local = threading.local()
 
     # ---- the symbolic side ---------------------------------------------------------------
@@ -204,11 +209,12 @@ class ExecutionModel:
             "action": self.spec.name,
             "object": self.object_name,
             "entropy_threshold": self.entropy_threshold,
-            "n_experiences": int(self.success_model.X.shape[0]),
+            "n_experiences": int(self.success_model.n_train),
             "feature_names": list(self.spec.feature_names),
             "modes": modes,
             "success_model": self.success_model.to_json(),
             "train_modes": self.train_modes.tolist(),
+            "relation_counts": self.relation_counts.to_json(self.spec),
             "metadata": self.metadata,
             "spec": self.spec.to_dict(),
         }
@@ -230,7 +236,8 @@ class ExecutionModel:
                     spec.relations[spec.relation_index(lit.relation)].code_of(lit.value)
                 stats = tuple(RelationStatistics(s["relation"], dict(s["distribution"]), float(s["entropy"])) for s in m.get("statistics", []))
                 pre[mode] = ModePreconditions(mode, int(m["n_experiences"]), int(m["n_successes"]), lits, stats)
-            success = SuccessModel.from_json(doc["success_model"])
+            success = success_model_from_json(doc["success_model"])
+            counts = RelationCounts.from_json(spec, doc["relation_counts"]) if doc.get("relation_counts") is not None else None
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFormatError(f"invalid model document: missing or bad {exc}") from None
         if success.X.shape[1] != len(spec.features):
@@ -240,16 +247,18 @@ class ExecutionModel:
         except (KeyError, TypeError, ValueError):
             raise ModelFormatError("missing or bad train_modes", field="train_modes") from None
         return cls(spec, pre, success, object_name=doc.get("object"), entropy_threshold=float(doc.get("entropy_threshold", DEFAULT_ENTROPY_THRESHOLD)),
-                   train_modes=train_modes, metadata=doc.get("metadata") or {})
+                   train_modes=train_modes, metadata=doc.get("metadata") or {}, relation_counts=counts)
 
 
 def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], object_name: str | None = None, *,
                 entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD, noise: float | None = DEFAULT_NOISE, ard: bool = True,
-                random_state: int = 0, metadata: Mapping[str, Any] | None = None) -> ExecutionModel:
+                random_state: int = 0, metadata: Mapping[str, Any] | None = None, max_exact: int = EXACT_MAX) -> ExecutionModel:
     """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y).
 
     ``noise`` None (the default) learns F's noise term from the data; a number fixes it.
-    ``random_state`` seeds the GP optimiser's restarts (same inputs, same model)."""
+    ``random_state`` seeds the GP optimiser's restarts (same inputs, same model). F is the exact
+    GP up to ``max_exact`` experiences and a sparse GP (reasoning.sparse) above; R comes from
+    per-mode counts (rules.counts), kept in the model for incremental updates."""
     data = parse_experiences(spec, experiences, object_name=object_name)
     if len(data) == 0 and object_name is not None and len(experiences):
         raise LearningError(f"none of the {len(experiences)} experiences of action {spec.name!r} is of object {object_name!r}", field="object")
@@ -257,7 +266,8 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
     states = ground(spec, env)
     modes = ground_mode(spec, env)
     pre = learn_preconditions(spec, states, modes, data.success, entropy_threshold)
+    counts = RelationCounts.of(spec, states, modes, data.success)
     X = features(spec, env)
-    success = fit_success_model(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state)
-    return ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes,
-                          metadata=metadata)
+    success, centres = fit_success(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state, max_exact=max_exact)
+    return ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes[centres],
+                          metadata=metadata, relation_counts=counts)

@@ -42,6 +42,18 @@ class SuccessModel:
     train_mean: np.ndarray = field(init=False, repr=False, compare=False)
     train_std: np.ndarray = field(init=False, repr=False, compare=False)
 
+    kind = "exact"
+
+    @property
+    def n_train(self) -> int:
+        """Experiences F was learned from (all of them are its training points)."""
+        return int(self.X.shape[0])
+
+    def add(self, X: np.ndarray, y: np.ndarray) -> "SuccessModel":
+        """A new model with (X, y) appended, at the same hyperparameters (no optimisation)."""
+        return SuccessModel(np.concatenate([self.X, np.asarray(X, dtype=float)]), np.concatenate([self.y, np.asarray(y, dtype=float)]),
+                            self.constant, self.length_scale, self.noise, self.log_marginal_likelihood, self.noise_learned)
+
     def __post_init__(self) -> None:
         # centred, length-scaled training inputs as [-2 z, 1, |z|^2]: one matrix product with
         # [a, |a|^2, 1] gives squared distances (float64 for F, float32 for screening)
@@ -118,6 +130,7 @@ class SuccessModel:
 
     def to_json(self) -> dict[str, Any]:
         return {
+            "kind": "exact",
             "kernel": "constant*rbf",
             "constant": float(self.constant),
             "length_scale": [float(v) for v in self.length_scale],

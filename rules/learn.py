@@ -13,7 +13,8 @@ import numpy as np
 from .errors import LearningError
 from .spec import ActionSpec
 
-__all__ = ["Literal", "RelationStatistics", "ModePreconditions", "learn_preconditions", "DEFAULT_ENTROPY_THRESHOLD"]
+__all__ = ["Literal", "RelationStatistics", "ModePreconditions", "learn_preconditions", "relation_counts", "preconditions_from_counts",
+           "DEFAULT_ENTROPY_THRESHOLD"]
 
 DEFAULT_ENTROPY_THRESHOLD = 0.1
 
@@ -63,6 +64,53 @@ def _entropy(p: np.ndarray) -> np.ndarray:
     return terms.sum(axis=-1) + 0.0
 
 
+def relation_counts(spec: ActionSpec, states: np.ndarray, modes: np.ndarray, success: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The sufficient statistics of eq. (1) per mode: success counts (modes, k, values) of each
+    relation value, experiences (modes,) and successes (modes,). Counts add over batches."""
+    n_modes, k = len(spec.modes), len(spec.relations)
+    n_values = max(len(r.values) for r in spec.relations)
+    modes = np.asarray(modes, dtype=np.int64)
+    success = np.asarray(success, dtype=bool)
+    pos = np.asarray(states, dtype=np.int64)[success]
+    flat = (modes[success][:, None] * k + np.arange(k)[None, :]) * n_values + pos
+    counts = np.bincount(flat.ravel(), minlength=n_modes * k * n_values).reshape(n_modes, k, n_values)
+    return counts, np.bincount(modes, minlength=n_modes), np.bincount(modes[success], minlength=n_modes)
+
+
+def preconditions_from_counts(spec: ActionSpec, counts: np.ndarray, n_experiences: np.ndarray, n_successes: np.ndarray,
+                              entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD) -> dict[str, ModePreconditions]:
+    """Eq. (1)-(3) per mode from :func:`relation_counts` (the same R as from the states themselves).
+
+    Raises LearningError when there are no experiences, no successes at all, or a mode that was
+    tried but never succeeded; modes never tried are kept with ``learned == False``."""
+    if not (0.0 < entropy_threshold):
+        raise LearningError(f"entropy_threshold must be positive, got {entropy_threshold!r}", field="entropy_threshold")
+    n = int(np.sum(n_experiences))
+    if n == 0:
+        raise LearningError(f"no experiences of action {spec.name!r} to learn from")
+    if not int(np.sum(n_successes)):
+        raise LearningError(f"all {n} experiences of action {spec.name!r} are failures; preconditions are learned from successes")
+    out: dict[str, ModePreconditions] = {}
+    for m, mode in enumerate(spec.modes):
+        l, tried = int(n_successes[m]), int(n_experiences[m])
+        if tried and l == 0:
+            raise LearningError(f"mode {mode!r} of action {spec.name!r} has {tried} experiences and no success", field=f"modes.{mode}")
+        if l == 0:
+            out[mode] = ModePreconditions(mode, 0, 0, (), ())
+            continue
+        prob = counts[m] / l  # eq. (1) for all relations at once
+        entropy = _entropy(prob)  # eq. (2)
+        best = prob.argmax(axis=1)  # eq. (3)
+        literals, stats = [], []
+        for j, rel in enumerate(spec.relations):
+            dist = {str(rel.json_value(v)).lower(): float(prob[j, v]) for v in range(len(rel.values))}
+            stats.append(RelationStatistics(rel.name, dist, float(entropy[j])))
+            if entropy[j] < entropy_threshold:
+                literals.append(Literal(rel.name, rel.json_value(int(best[j])), float(prob[j, best[j]]), float(entropy[j]), int(counts[m, j, best[j]])))
+        out[mode] = ModePreconditions(mode, tried, l, tuple(literals), tuple(stats))
+    return out
+
+
 def learn_preconditions(spec: ActionSpec, states: np.ndarray, modes: np.ndarray, success: np.ndarray,
                         entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD) -> dict[str, ModePreconditions]:
     """Learn R = {R_1..R_m} from grounded states S (n, k), mode indices (n,) and labels (n,).
@@ -72,32 +120,6 @@ def learn_preconditions(spec: ActionSpec, states: np.ndarray, modes: np.ndarray,
     """
     if not (0.0 < entropy_threshold):
         raise LearningError(f"entropy_threshold must be positive, got {entropy_threshold!r}", field="entropy_threshold")
-    n = states.shape[0]
-    if n == 0:
+    if states.shape[0] == 0:
         raise LearningError(f"no experiences of action {spec.name!r} to learn from")
-    if not success.any():
-        raise LearningError(f"all {n} experiences of action {spec.name!r} are failures; preconditions are learned from successes")
-    n_values = max(len(r.values) for r in spec.relations)
-    out: dict[str, ModePreconditions] = {}
-    for m, mode in enumerate(spec.modes):
-        in_mode = modes == m
-        pos = states[in_mode & success]
-        l = pos.shape[0]
-        if in_mode.any() and l == 0:
-            raise LearningError(f"mode {mode!r} of action {spec.name!r} has {int(in_mode.sum())} experiences and no success", field=f"modes.{mode}")
-        if l == 0:
-            out[mode] = ModePreconditions(mode, 0, 0, (), ())
-            continue
-        # eq. (1) for all relations at once: counts (k, n_values) by one-hot summation
-        counts = (pos[:, :, None] == np.arange(n_values)[None, None, :]).sum(axis=0)
-        prob = counts / l
-        entropy = _entropy(prob)  # eq. (2)
-        best = prob.argmax(axis=1)  # eq. (3)
-        literals, stats = [], []
-        for j, rel in enumerate(spec.relations):
-            dist = {str(rel.json_value(v)).lower(): float(prob[j, v]) for v in range(len(rel.values))}
-            stats.append(RelationStatistics(rel.name, dist, float(entropy[j])))
-            if entropy[j] < entropy_threshold:
-                literals.append(Literal(rel.name, rel.json_value(int(best[j])), float(prob[j, best[j]]), float(entropy[j]), int(counts[j, best[j]])))
-        out[mode] = ModePreconditions(mode, int(in_mode.sum()), l, tuple(literals), tuple(stats))
-    return out
+    return preconditions_from_counts(spec, *relation_counts(spec, states, modes, success), entropy_threshold)

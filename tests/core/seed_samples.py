@@ -1,0 +1,34 @@
+"""The samples of the shipped seed models, as bytes: the regression pin of issue 11 (no change at the paper's scale).
+
+``python -m tests.core.seed_samples OUT.json`` writes them; the file in tests/core/data was
+written by the code before sparse F and incremental updates existed (commit 232b5da)."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[2]
+MODELS = ROOT / "service" / "seed_data" / "models"
+EXPERIENCES = ROOT / "service" / "seed_data" / "experiences.jsonl"
+METHODS = ("guided", "r_plus", "r_minus")
+
+
+def seed_samples() -> dict[str, Any]:
+    """Per shipped model and method: 25 samples (seed 0) in the first seed context of its object, as hex float64."""
+    from reasoning.model import ExecutionModel
+
+    records = [json.loads(line) for line in EXPERIENCES.read_text().splitlines() if line.strip()]
+    out: dict[str, Any] = {}
+    for path in sorted(MODELS.glob("*.json")):
+        model = ExecutionModel.from_json(json.loads(path.read_text()))
+        context = next(r["context"] for r in records if r["object"] == model.object_name)
+        for method in METHODS:
+            result = model.sample(context, count=25, method=method, seed=0)
+            out[f"{path.stem}/{method}"] = [bytes.hex(json.dumps([s.parameters, s.success_mean, s.success_std]).encode()) for s in result]
+    return out
+
+
+if __name__ == "__main__":
+    Path(sys.argv[1]).write_text(json.dumps(seed_samples(), indent=1, sort_keys=True) + "\n")
