@@ -80,9 +80,9 @@ def _start_pool(workers: int) -> ProcessPoolExecutor:
 
 
 def run_trials(
-    trials: Sequence[Trial], pool: ProcessPoolExecutor | None = None, progress: Callable[[int], None] | None = None
+    trials: Sequence[Trial], pool: Any = None, progress: Callable[[int], None] | None = None
 ) -> list[Episode]:
-    """Execute trials in order (in `pool` if given); `progress(n)` after each finished one."""
+    """Execute trials in order (in `pool` if given: a process pool or a sim.runners runner); `progress(n)` after each."""
     results: list[Episode] = []
     iterator: Iterable[Episode] = pool.map(run_trial, trials, chunksize=2) if pool is not None else map(run_trial, trials)
     for episode in iterator:
@@ -130,11 +130,17 @@ def run_experiment(
     noise: float | None = None,
     tau: float = 0.5,
     on_progress: Callable[[int, int], None] | None = None,
+    executor: str = "local",
+    address: str | None = None,
 ) -> ExperimentResult:
     """Algorithm 1 with the simulated teacher, then the three evaluations; see the module doc.
 
     ``on_progress(done, total)`` is called after every episode (e.g. to update a job record);
-    ``noise`` None learns F's noise term from the data (the library default), a number fixes it."""
+    ``noise`` None learns F's noise term from the data (the library default), a number fixes it.
+    ``executor`` ``ray`` runs the episodes as Ray tasks (at ``address``, or on a local Ray with
+    ``workers`` CPUs); the results are the same as with the local pool."""
+    from sim.runners import start_runner
+
     from reasoning.model import learn_model
     from rules.spec import load_action
 
@@ -151,7 +157,7 @@ def run_experiment(
     def snap(phase: str, i: int) -> Path | None:
         return snap_dir / f"{phase}-{i:03d}.png" if snap_dir is not None and i == 0 else None
 
-    pool = _start_pool(workers) if workers > 1 else None
+    pool = start_runner(executor, workers, address)
     bar = None
     if progress:
         from tqdm import tqdm

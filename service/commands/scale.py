@@ -1,0 +1,91 @@
+"""Lifelong learning at scale: ``execplain update`` (a new model version from new experiences)
+and ``execplain collect`` (simulated experiences, locally or on Ray), issue 11."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ..cli import CliError
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("update", help="a new model version from MODEL plus new experiences (no full refit unless F drifted)")
+    p.add_argument("model", help="MODEL.json to update (left unchanged)")
+    p.add_argument("experiences", help="JSONL file of new experiences")
+    p.add_argument("--out", required=True, help="where to write the new MODEL.json")
+    p.add_argument("--refit", default="auto", choices=("auto", "never", "always"),
+                   help="refit F's hyperparameters: auto (on drift, where the model holds its data), never, always")
+    p.add_argument("--seed", type=int, default=0, help="seed of any refit or new inducing points")
+    p.set_defaults(func=cmd_update)
+
+    from sim.collect import SAMPLERS
+    from sim.runners import EXECUTORS
+    from sim.scenes import SCENARIOS
+
+    p = sub.add_parser("collect", help="collect experiences in simulation (local processes or Ray tasks) into a JSONL file")
+    p.add_argument("scenario", choices=SCENARIOS)
+    p.add_argument("--episodes", type=int, required=True)
+    p.add_argument("--sampler", default="random", metavar="|".join(sorted(SAMPLERS)),
+                   help="random (Algorithm 1's training sampler, default) or model (guided samples of --model)")
+    p.add_argument("--model", default=None, help="MODEL.json for --sampler model")
+    p.add_argument("--executor", default="local", choices=EXECUTORS, help="local processes (default) or Ray tasks")
+    p.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes, or CPUs of a local Ray (default 1)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, help="JSONL file to write")
+    p.set_defaults(func=cmd_collect)
+
+
+def cmd_update(args: argparse.Namespace) -> int:
+    from reasoning.update import update_model
+    from rules.experiences import read_jsonl_lines
+
+    from .core import load_model
+
+    model = load_model(args.model)
+    records = [rec for _, rec in read_jsonl_lines(args.experiences)]
+    new = update_model(model, records, refit=args.refit, parent=str(args.model), random_state=args.seed,
+                       source={"file": str(args.experiences), "experiences": len(records)})
+    Path(args.out).write_text(json.dumps(new.to_json(), sort_keys=True) + "\n", encoding="utf-8")
+    u = new.metadata["update"]
+    print(f"model written to {args.out} ({u['n_experiences']} experiences, +{u['new_experiences']}, F {u['kind']}"
+          f"{', hyperparameters refitted' if u['refit'] else ''})")
+    print(f"drift check: Brier {u['batch_brier']:.4f} on the new batch against {u['reference_brier']:.4f} ({u['reference']}), "
+          f"threshold {u['threshold']:.4f}: {'DRIFT' if u['drift'] else 'no drift'}")
+    if u["refit_needed"]:
+        print("execplain: warning: F's hyperparameters drifted and this model does not hold its experiences; "
+              "learn a new model from all of them (execplain learn)", file=sys.stderr)
+    elif u["refit_due"]:
+        print(f"note: the data grew to {u['n_experiences']} from {u['n_at_hyperparameter_fit']} at the last hyperparameter fit; "
+              "a refit is due", file=sys.stderr)
+    return 0
+
+
+def cmd_collect(args: argparse.Namespace) -> int:
+    if args.episodes < 1:
+        raise CliError(f"must be at least 1, got {args.episodes}", field="--episodes")
+    if args.workers < 1:
+        raise CliError(f"must be at least 1, got {args.workers}", field="--workers")
+    if args.sampler == "model" and args.model is None:
+        raise CliError("--sampler model needs --model MODEL.json", field="--model")
+    if args.address is not None and args.executor != "ray":
+        raise CliError("needs --executor ray", field="--address")
+    from sim.collect import SAMPLERS, collect
+
+    if args.sampler not in SAMPLERS:
+        raise CliError(f"must be one of {', '.join(sorted(SAMPLERS))}, got {args.sampler!r}", field="--sampler")
+    model = None
+    if args.model is not None:
+        from .core import load_model
+
+        model = load_model(args.model)
+    experiences = collect(args.scenario, args.episodes, sampler=args.sampler, model=model, seed=args.seed, executor=args.executor,
+                          workers=args.workers, address=args.address)
+    with open(args.out, "w", encoding="utf-8") as fh:
+        for e in experiences:
+            fh.write(json.dumps(e) + "\n")
+    ok = sum(bool(e["success"]) for e in experiences)
+    print(f"wrote {len(experiences)} experiences to {args.out} ({ok} successful)")
+    return 0

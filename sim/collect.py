@@ -1,0 +1,67 @@
+"""Collecting experiences at scale: ``execplain collect`` (issue 11).
+
+A sampler turns (scenario, seed, episodes, model) into trials; SAMPLERS maps names to them so new
+acquisition strategies plug in by name (``random``: the training sampler of Algorithm 1, the
+same episodes as ``experiment``'s training phase for the same seed; ``model``: one ``guided``
+sample of a learned model per scene). Trials run on any sim.runners runner; episodes are seeded
+by (seed, phase, index), so the local pool and Ray give the same experiences.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from sim.experiment import run_trials
+from sim.protocol import Trial, episode_seed, make_trial
+from sim.runners import start_runner
+from sim.scenes import SCENARIOS
+
+__all__ = ["collect", "SAMPLERS", "Sampler", "random_trials", "model_trials"]
+
+Sampler = Callable[[str, int, int, Any], list[Trial]]
+
+
+def random_trials(scenario: str, seed: int, episodes: int, model: Any = None) -> list[Trial]:
+    """Algorithm 1's training sampler on the training scenes (no model needed)."""
+    return [make_trial(scenario, seed, "train", i) for i in range(episodes)]
+
+
+def model_trials(scenario: str, seed: int, episodes: int, model: Any = None) -> list[Trial]:
+    """One ``guided`` sample of ``model`` per training scene; the training sampler where it finds none."""
+    from rules.errors import ExecplainError, InputError
+
+    if model is None:
+        raise InputError("the model sampler needs a model", field="model")
+    trials = []
+    for i in range(episodes):
+        base = make_trial(scenario, seed, "train", i, parameters={})
+        try:
+            s = model.sample(base.context, count=1, seed=episode_seed(seed, "guided", i))[0]
+            params = {k: round(float(v), 6) for k, v in s.parameters.items()}
+        except ExecplainError:
+            params = None  # no sample in this scene: fall back to the training sampler
+        trials.append(make_trial(scenario, seed, "train", i, parameters=params))
+    return trials
+
+
+SAMPLERS: dict[str, Sampler] = {"random": random_trials, "model": model_trials}
+
+
+def collect(scenario: str, episodes: int, *, sampler: str = "random", model: Any = None, seed: int = 0, executor: str = "local",
+            workers: int = 1, address: str | None = None, progress: Callable[[int], None] | None = None) -> list[dict[str, Any]]:
+    """``episodes`` experiences of ``scenario`` in simulation, in episode order."""
+    from rules.errors import InputError
+
+    if scenario not in SCENARIOS:
+        raise InputError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}", field="scenario")
+    if sampler not in SAMPLERS:
+        raise InputError(f"sampler must be one of {', '.join(sorted(SAMPLERS))}, got {sampler!r}", field="sampler")
+    if episodes < 1:
+        raise InputError(f"episodes must be at least 1, got {episodes}", field="episodes")
+    trials = SAMPLERS[sampler](scenario, seed, episodes, model)
+    runner = start_runner(executor, workers, address)
+    try:
+        return [e.experience for e in run_trials(trials, runner, progress)]
+    finally:
+        if runner is not None:
+            runner.shutdown()

@@ -1,0 +1,47 @@
+"""Collection and experiments on Ray give the local pool's results for the same seed (issue 11)."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sim.collect import SAMPLERS, collect
+
+ray = pytest.importorskip("ray")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def local_ray():
+    """One local Ray for the module (its start takes seconds and some hundred MB)."""
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def test_ray_collection_equals_the_local_pool():
+    local = collect("pull_cup", 6, seed=3, workers=2)
+    on_ray = collect("pull_cup", 6, seed=3, executor="ray")
+    assert json.dumps(on_ray) == json.dumps(local)
+    assert len(local) == 6 and all(e["action"] == "pull" for e in local)
+
+
+def test_model_sampler_on_ray_equals_in_process():
+    from reasoning import learn_model
+    from rules.spec import load_action
+    from sim.synthetic import grasp_experiences
+
+    model = learn_model(load_action("grasp_handle"), grasp_experiences(80, seed=4), "drawer_handle")
+    local = collect("drawer_handle", 4, sampler="model", model=model, seed=1)
+    on_ray = collect("drawer_handle", 4, sampler="model", model=model, seed=1, executor="ray")
+    assert json.dumps(on_ray) == json.dumps(local)
+    assert set(SAMPLERS) >= {"random", "model"}
+
+
+@pytest.mark.slow
+def test_experiment_on_ray_equals_the_local_pool():
+    from sim.experiment import run_experiment
+
+    a = run_experiment("pull_cup", n_train=20, n_eval=3, seed=0, workers=2, snapshots=False)
+    b = run_experiment("pull_cup", n_train=20, n_eval=3, seed=0, executor="ray", snapshots=False)
+    assert a.counts == b.counts and a.preconditions == b.preconditions
+    assert [e.experience for e in a.train] == [e.experience for e in b.train]
