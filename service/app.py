@@ -13,6 +13,7 @@ from .api.errors import install_error_handlers
 from .api.main import include_routers
 from .api.middleware import AccessLog, BodyGuard
 from .jobs import JobManager
+from .learner import BackgroundLearner, LearnPolicy
 from .settings import Settings, get_settings
 from .store.cache import ModelCache, SpecResolver
 from .store.db import Database
@@ -50,9 +51,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             log.info("marked %d interrupted job(s) as failed", interrupted)
         if settings.seed_on_start:
             load_seed_data(services.db, settings.seed_dir)
+        learner = BackgroundLearner(services.db, LearnPolicy(settings.learn_every_n, settings.learn_every_s, settings.refit_growth),
+                                    settings.learn_poll_s)
+        learner.start()
+        app.state.learner = learner
         try:
             yield
         finally:
+            learner.stop()
             services.writer.stop()
             services.jobs.shutdown()
             services.db.dispose()

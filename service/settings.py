@@ -25,6 +25,10 @@ class Settings(BaseSettings):
     seed_dir: str | None = Field(None, description="folder with experiences.jsonl and models/*.json (default: the packaged service/seed_data)")
     cors_origins: list[str] = Field(default_factory=list, description="allowed CORS origins (JSON list); empty = CORS off")
     log_level: str = Field("info", description="log level of the execplain loggers")
+    learn_every_n: int = Field(0, ge=0, description="background learning: a new model version every N experiences stored since a version (0 = off)")
+    learn_every_s: float = Field(0.0, ge=0, description="background learning: a new version T seconds after the last if experiences arrived (0 = off)")
+    learn_poll_s: float = Field(5.0, gt=0, description="how often the background learner looks for new experiences")
+    refit_growth: float = Field(2.0, gt=1, description="relearn F's hyperparameters from all experiences once the data grew by this factor")
 
 
 @lru_cache

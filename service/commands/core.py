@@ -23,6 +23,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--entropy-threshold", type=float, default=0.1, help="delta of eq. (2) (default 0.1)")
     p.add_argument("--noise", type=float, default=None,
                    help="fix F's noise term (variance added to the kernel diagonal); default: learned from the data")
+    p.add_argument("--max-exact", type=int, default=None,
+                   help="F is the exact GP up to this many experiences, a sparse GP above (default 2000)")
     p.set_defaults(func=cmd_learn)
 
     p = sub.add_parser("rules", help="print a model's ASP program (facts + checker encoding)")
@@ -79,9 +81,14 @@ def cmd_learn(args: argparse.Namespace) -> int:
     noise = None if args.noise is None else _finite(args.noise, "--noise")
     if noise is not None and noise <= 0:
         raise CliError("must be positive", field="--noise")
+    extra = {}
+    if args.max_exact is not None:
+        if args.max_exact < 1:
+            raise CliError("must be at least 1", field="--max-exact")
+        extra["max_exact"] = args.max_exact
     try:
         model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), noise=noise,
-                            metadata={"source_file": str(args.experiences)})
+                            metadata={"source_file": str(args.experiences)}, **extra)
     except ExperienceError as exc:  # name the file's line, not the record's index
         m = re.match(r"experiences\[(\d+)\]\.?", exc.field or "")
         if m is None:
@@ -90,7 +97,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
         raise ExperienceError(exc.message, field=f"{args.experiences}:{numbered[int(m.group(1))][0]}" + (f": {rest}" if rest else "")) from None
     Path(args.out).write_text(json.dumps(model.to_json(), indent=1, sort_keys=True) + "\n", encoding="utf-8")
     print(model.describe())
-    print(f"model written to {args.out} ({model.success_model.X.shape[0]} experiences)")
+    print(f"model written to {args.out} ({model.success_model.n_train} experiences, F {model.success_model.kind})")
     return 0
 
 
