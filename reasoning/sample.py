@@ -211,7 +211,11 @@ def sample_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, co
         spread = np.repeat(sm.train_std[centres, None], X_hat.shape[1], axis=1)  # sampleGP(F, x_hat) as published
         n_uniform, group = 0, 1
     streams = _Streams(seed)
-    per_round = max(1, (batch_size or int(min(16_384, max(256, 2 * count * group)))) // group)  # groups per batch
+    # the first batch shrinks where F is large (a sparse F's 800 inducing points) and later batches
+    # double: the result does not depend on batch sizes, and one sample stays cheap at every size
+    floor = 256 if sm.X.shape[0] <= 256 else max(4 * group, 65_536 // sm.X.shape[0])
+    per_round = max(1, (batch_size or int(min(16_384, max(floor, 2 * count * group)))) // group)  # groups per batch
+    grow = batch_size is None and floor < 256
     checker = model.checker() if verifying else None
     w = X_hat.shape[1]
 
@@ -260,6 +264,8 @@ def sample_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, co
         examined += stop
         if n_accepted >= count:
             break
+        if grow:
+            per_round = min(2 * per_round, max(1, 16_384 // group))
     if n_accepted < count:
         top = ", ".join(f"{lit} ({n})" for lit, n in by_literal.most_common(5))
         raise SamplingError(

@@ -33,7 +33,7 @@ __all__ = ["SparseSuccessModel", "fit_sparse_success_model", "fit_success", "suc
 
 EXACT_MAX = 2_000  # experiences up to which F is the exact GP (the paper's 50 and far beyond)
 N_INDUCING = 800  # inducing points of the sparse F (a probe: Brier 0.0165 at 100k against 0.0206 for exact on 2k)
-HYPER_SUBSET = 1_000  # points scikit-learn optimises the hyperparameters on (about 5 s)
+HYPER_SUBSET = 600  # points scikit-learn optimises the hyperparameters on (a few seconds on 2 cores)
 BLOCK = 4_096  # rows of K_nm per accumulation block (BLOCK x m float64 = 26 MB at m = 800)
 JITTER = 1e-8  # relative diagonal jitter of K_mm (inducing points may nearly coincide)
 
@@ -97,12 +97,12 @@ class SparseSuccessModel:
         object.__setattr__(self, "_rows32", tuple(v.astype(np.float32) for v in (centre, inv_ls, aug)))
         Kmm = _rbf(self.Z, self.Z, inv_ls, self.constant)
         Kmm[np.diag_indices(m)] += JITTER * self.constant
-        Lm = cholesky(Kmm, lower=True, check_finite=False)
         A = self.noise * Kmm + self.S
         A[np.diag_indices(m)] += JITTER * self.constant * max(self.noise, 1.0)
         La = cholesky(A, lower=True, check_finite=False)
         w = cho_solve((La, True), self.b, check_finite=False)
-        object.__setattr__(self, "_Lm", Lm)
+        object.__setattr__(self, "_Kmm", Kmm)
+        object.__setattr__(self, "_Lm_cache", None)
         object.__setattr__(self, "_La", La)
         object.__setattr__(self, "_alpha", w)
         object.__setattr__(self, "_calpha32", (self.constant * w).astype(np.float32))
@@ -115,6 +115,13 @@ class SparseSuccessModel:
         if self._std is None:  # type: ignore[attr-defined]
             object.__setattr__(self, "_std", self.predict(self.Z, clip=False)[1])
         return self._std  # type: ignore[attr-defined]
+
+    @property
+    def _Lm(self) -> np.ndarray:
+        """Cholesky factor of K_mm, for the variance only (loading and the mean need just A's)."""
+        if self._Lm_cache is None:  # type: ignore[attr-defined]
+            object.__setattr__(self, "_Lm_cache", cholesky(self._Kmm, lower=True, check_finite=False))  # type: ignore[attr-defined]
+        return self._Lm_cache  # type: ignore[attr-defined]
 
     @property
     def X(self) -> np.ndarray:
@@ -140,7 +147,7 @@ class SparseSuccessModel:
         mean = Ks @ self._alpha  # type: ignore[attr-defined]
         if clip:
             mean = np.clip(mean, 0.0, 1.0)
-        v1 = solve_triangular(self._Lm, Ks.T, lower=True, check_finite=False)  # type: ignore[attr-defined]
+        v1 = solve_triangular(self._Lm, Ks.T, lower=True, check_finite=False)
         v2 = solve_triangular(self._La, Ks.T, lower=True, check_finite=False)  # type: ignore[attr-defined]
         var = self.constant - np.einsum("ij,ij->j", v1, v1) + self.noise * np.einsum("ij,ij->j", v2, v2)
         return mean, np.sqrt(np.clip(var, 0.0, self.constant))
