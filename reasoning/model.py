@@ -242,6 +242,13 @@ class ExecutionModel:
             raise ModelFormatError(f"invalid model document: missing or bad {exc}") from None
         if success.X.shape[1] != len(spec.features):
             raise ModelFormatError("success_model dimension does not match the spec's features", field="success_model.X")
+        if counts is not None:  # the counts must give the saved preconditions (else updates would drift from them)
+            try:
+                again = counts.preconditions(spec, float(doc.get("entropy_threshold", DEFAULT_ENTROPY_THRESHOLD)))
+            except LearningError as exc:
+                raise ModelFormatError(f"relation_counts are not learnable: {exc}", field="relation_counts") from None
+            if any(again[m].preconditions != pre[m].preconditions for m in spec.modes):
+                raise ModelFormatError("relation_counts do not give the saved preconditions (corrupted data?)", field="relation_counts")
         try:
             train_modes = np.asarray(doc["train_modes"], dtype=np.int64)
         except (KeyError, TypeError, ValueError):

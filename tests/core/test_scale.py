@@ -167,6 +167,18 @@ def test_relation_counts_round_trip_and_reject_bad_sums():
     assert err.value.field == "relation_counts"
 
 
+def test_counts_that_contradict_the_saved_preconditions_are_refused():
+    spec = load_action("pull")
+    doc = learn_model(spec, pull_experiences(60, seed=1)).to_json()
+    row = doc["relation_counts"]["short"]
+    rel = next(r for r in spec.relations if r.name == doc["modes"]["short"]["preconditions"][0]["relation"])
+    counts = row["success_counts"][rel.name]
+    row["success_counts"][rel.name] = counts[::-1]  # same sum, the literal's value flipped
+    with pytest.raises(ModelFormatError) as err:
+        ExecutionModel.from_json(doc)
+    assert err.value.field == "relation_counts"
+
+
 def test_update_of_an_exact_model_equals_learning_at_fixed_hyperparameters(grasp):
     old_records, new_records = grasp_experiences(80, seed=5), grasp_experiences(30, seed=6)
     old = learn_model(grasp, old_records, "drawer_handle")
