@@ -13,13 +13,15 @@ from .export import FORMATS, export
 from .grounding import Evaluation, Grounding, ModelView
 from .model import MODEL_FORMAT, MODEL_SCHEMA_VERSION, CheckResult, ExecutionModel, learn_model
 from .sample import Rejection, Sample, SampleResult, sample_parameters
+from .sparse import SparseSuccessModel
 from .success import DEFAULT_NOISE, SuccessModel, fit_success_model
 from .transfer import TransferError, score_candidates, transfer_model
+from .update import update_model
 from .verify import BatchVerdict, Checker, Verdict
 
 __all__ = [
     "BatchVerdict", "Cause", "CheckResult", "Checker", "Correction", "Counterfactual", "DEFAULT_NOISE", "Diagnosis", "Evaluation",
     "ExecutionModel", "Explanation", "FORMATS", "Grounding", "LiteralExplanation", "MODEL_FORMAT", "MODEL_SCHEMA_VERSION", "ModelView",
     "Rejection", "Sample", "SampleResult", "SuccessModel", "Verdict", "diagnose", "explain", "export", "fit_success_model", "learn_model",
-    "sample_parameters", "TransferError", "score_candidates", "transfer_model",
+    "sample_parameters", "TransferError", "score_candidates", "transfer_model", "SparseSuccessModel", "update_model",
 ]

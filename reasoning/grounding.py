@@ -14,6 +14,7 @@ from rules.spec import ActionSpec
 from rules.vocabulary import Verdict
 
 from .repair import Repairer
+from .sparse import SparseSuccessModel
 from .success import SuccessModel
 from .verify import Checker
 
@@ -48,7 +49,7 @@ class ModelView(Protocol):
 
     spec: ActionSpec
     preconditions: dict[str, ModePreconditions]
-    success_model: SuccessModel
+    success_model: SuccessModel | SparseSuccessModel
     train_modes: np.ndarray
     object_name: str | None
 

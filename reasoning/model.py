@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from rules.asp import CHECKER_VERSION, model_facts, model_program
+from rules.counts import RelationCounts
 from rules.errors import InputError, LearningError, ModeNotLearnedError, ModelFormatError
 from rules.experiences import parse_context, parse_experiences, parse_parameters
 from rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, learn_preconditions
@@ -35,7 +36,8 @@ from .grounding import Evaluation, Grounding
 from .io import MODEL_FORMAT, MODEL_SCHEMA_VERSION
 from .repair import Repairer
 from .sample import Sample, sample_parameters
-from .success import DEFAULT_NOISE, SuccessModel, fit_success_model
+from .sparse import EXACT_MAX, SparseSuccessModel, fit_success, success_model_from_json
+from .success import DEFAULT_NOISE, SuccessModel
 from .verify import Checker
 
 __all__ = ["ExecutionModel", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION", "MODEL_FORMAT"]
@@ -62,9 +64,10 @@ class CheckResult:
 class ExecutionModel:
     """M = (R, F) for one action (and optionally one object), with its clingo program."""
 
-    def __init__(self, spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], success_model: SuccessModel, *,
+    def __init__(self, spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], success_model: SuccessModel | SparseSuccessModel, *,
                  object_name: str | None = None, entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD,
-                 train_modes: np.ndarray | None = None, metadata: Mapping[str, Any] | None = None) -> None:
+                 train_modes: np.ndarray | None = None, metadata: Mapping[str, Any] | None = None,
+                 relation_counts: RelationCounts | None = None) -> None:
         self.spec = spec
         n = success_model.X.shape[0]
         self.train_modes = np.zeros(n, dtype=np.int8) if train_modes is None else np.asarray(train_modes, dtype=np.int8)
@@ -75,6 +78,8 @@ class ExecutionModel:
         self.object_name = object_name
         self.entropy_threshold = float(entropy_threshold)
         self.metadata = dict(metadata or {})
+        # R's sufficient statistics (rules.counts); recovered exactly from the statistics when absent
+        self.relation_counts = relation_counts or RelationCounts.from_preconditions(spec, self.preconditions)
         self._local = threading.local()
 
     # ---- the symbolic side ---------------------------------------------------------------
@@ -172,11 +177,12 @@ class ExecutionModel:
             "action": self.spec.name,
             "object": self.object_name,
             "entropy_threshold": self.entropy_threshold,
-            "n_experiences": int(self.success_model.X.shape[0]),
+            "n_experiences": int(self.success_model.n_train),
             "feature_names": list(self.spec.feature_names),
             "modes": io.preconditions_to_json(self.spec, self.preconditions),
             "success_model": self.success_model.to_json(),
             "train_modes": self.train_modes.tolist(),
+            "relation_counts": self.relation_counts.to_json(self.spec),
             "metadata": self.metadata,
             "spec": self.spec.to_dict(),
         }
@@ -188,17 +194,25 @@ class ExecutionModel:
         try:
             spec = spec_from_dict(doc["spec"])
             pre = io.preconditions_from_json(spec, doc["modes"])
-            success = SuccessModel.from_json(doc["success_model"])
+            success = success_model_from_json(doc["success_model"])
+            counts = RelationCounts.from_json(spec, doc["relation_counts"]) if doc.get("relation_counts") is not None else None
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFormatError(f"invalid model document: missing or bad {exc}") from None
         if success.X.shape[1] != len(spec.features):
             raise ModelFormatError("success_model dimension does not match the spec's features", field="success_model.X")
+        if counts is not None:  # the counts must give the saved preconditions (else updates would drift from them)
+            try:
+                again = counts.preconditions(spec, float(doc.get("entropy_threshold", DEFAULT_ENTROPY_THRESHOLD)))
+            except LearningError as exc:
+                raise ModelFormatError(f"relation_counts are not learnable: {exc}", field="relation_counts") from None
+            if any(again[m].preconditions != pre[m].preconditions for m in spec.modes):
+                raise ModelFormatError("relation_counts do not give the saved preconditions (corrupted data?)", field="relation_counts")
         try:
             train_modes = np.asarray(doc["train_modes"], dtype=np.int64)
         except (KeyError, TypeError, ValueError):
             raise ModelFormatError("missing or bad train_modes", field="train_modes") from None
         return cls(spec, pre, success, object_name=doc.get("object"), entropy_threshold=float(doc.get("entropy_threshold", DEFAULT_ENTROPY_THRESHOLD)),
-                   train_modes=train_modes, metadata=doc.get("metadata") or {})
+                   train_modes=train_modes, metadata=doc.get("metadata") or {}, relation_counts=counts)
 
     @classmethod
     def load(cls, path: str | Path) -> ExecutionModel:
@@ -212,12 +226,14 @@ class ExecutionModel:
 
 def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], object_name: str | None = None, *,
                 entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD, noise: float | None = DEFAULT_NOISE, ard: bool = True,
-                metadata: Mapping[str, Any] | None = None, random_state: int = 0) -> ExecutionModel:
+                metadata: Mapping[str, Any] | None = None, random_state: int = 0, max_exact: int = EXACT_MAX) -> ExecutionModel:
     """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y).
 
     ``noise`` None (the default) learns F's noise term from the data; a number fixes it.
     ``random_state`` seeds the GP optimiser's restarts: the same experiences and seed give the
-    same model.
+    same model. F is the exact GP up to ``max_exact`` experiences and a sparse GP
+    (reasoning.sparse) above; R comes from per-mode counts (rules.counts), kept in the model for
+    incremental updates.
     """
     if isinstance(random_state, bool) or not isinstance(random_state, int) or not 0 <= random_state < 2**32:
         raise InputError(f"random_state must be an integer in [0, 2**32), got {random_state!r}", field="random_state")
@@ -228,7 +244,8 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
     states = ground(spec, env)
     modes = ground_mode(spec, env)
     pre = learn_preconditions(spec, states, modes, data.success, entropy_threshold)
+    counts = RelationCounts.of(spec, states, modes, data.success)
     X = features(spec, env)
-    success = fit_success_model(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state)
-    return ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes,
-                          metadata=metadata)
+    success, centres = fit_success(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state, max_exact=max_exact)
+    return ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes[centres],
+                          metadata=metadata, relation_counts=counts)

@@ -33,7 +33,7 @@ from rules.vocabulary import Violation
 from .grounding import ModelView
 
 if TYPE_CHECKING:
-    from .success import SuccessModel
+    from .sparse import AnySuccessModel as SuccessModel
 
 __all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "candidate_centres", "proposal_spread",
            "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "f_drivers", "f_rejection_reason"]
@@ -220,7 +220,11 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         spread = np.repeat(sm.train_std[centres, None], X_hat.shape[1], axis=1)  # sampleGP(F, x_hat) as published
         n_uniform, group = 0, 1
     streams = _Streams(seed)
-    per_round = max(1, (batch_size or int(min(16_384, max(256, 2 * count * group)))) // group)  # groups per batch
+    # the first batch shrinks where F is large (a sparse F's 800 inducing points) and later batches
+    # double: the result does not depend on batch sizes, and one sample stays cheap at every size
+    floor = 256 if sm.X.shape[0] <= 256 else max(4 * group, 65_536 // sm.X.shape[0])
+    per_round = max(1, (batch_size or int(min(16_384, max(floor, 2 * count * group)))) // group)  # groups per batch
+    grow = batch_size is None and floor < 256
     checker = model.checker() if verifying else None
     w = X_hat.shape[1]
 
@@ -269,6 +273,8 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         examined += stop
         if n_accepted >= count:
             break
+        if grow:
+            per_round = min(2 * per_round, max(1, 16_384 // group))
     if n_accepted < count:
         top = ", ".join(f"{lit} ({n})" for lit, n in by_literal.most_common(5))
         raise SamplingError(

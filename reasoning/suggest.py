@@ -20,6 +20,7 @@ from rules.experiences import parse_context
 from rules.relations import environment, features
 
 from .acquire import AcquisitionModels, AcquisitionSettings, condition, score_candidates, select, why
+from .success import SuccessModel
 
 if TYPE_CHECKING:
     from .model import ExecutionModel
@@ -87,6 +88,9 @@ def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, c
         raise InputError(f"count must be an integer in [1, {MAX_SUGGESTIONS}], got {count!r}", field="count")
     spec = model.spec
     sm = model.success_model
+    if not isinstance(sm, SuccessModel):
+        raise InputError(f"suggest needs the exact GP; this model's F is sparse ({sm.n_train} experiences): "
+                         "learn with a larger max_exact or from fewer experiences", field="model_id")
     if severe is not None:
         severe = np.asarray(severe, dtype=float)
         if severe.shape != sm.y.shape:

@@ -16,6 +16,7 @@ from .api.main import include_routers
 from .api.middleware import AccessLog, BodyGuard
 from .api.openapi import custom_openapi
 from .jobs import JobManager
+from .learner import BackgroundLearner, LearnPolicy
 from .settings import Settings, get_settings
 from .store.cache import ModelCache, SpecResolver
 from .store.counts import RowCounts
@@ -72,9 +73,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         if settings.prepare_on_start:
             _prepare(services.db, services.jobs, settings)
+        learner = BackgroundLearner(services.db, LearnPolicy(settings.learn_every_n, settings.learn_every_s, settings.refit_growth),
+                                    settings.learn_poll_s)
+        learner.start()
+        app.state.learner = learner
         try:
             yield
         finally:
+            learner.stop()
             services.writer.stop()
             services.jobs.shutdown()
             services.db.dispose()

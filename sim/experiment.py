@@ -84,9 +84,9 @@ def _start_pool(workers: int) -> ProcessPoolExecutor:
 
 
 def run_trials(
-    trials: Sequence[Trial], pool: ProcessPoolExecutor | None = None, progress: Callable[[int], None] | None = None
+    trials: Sequence[Trial], pool: Any = None, progress: Callable[[int], None] | None = None
 ) -> list[Episode]:
-    """Execute trials in order (in `pool` if given); `progress(n)` after each finished one."""
+    """Execute trials in order (in `pool` if given: a process pool or a sim.runners runner); `progress(n)` after each."""
     results: list[Episode] = []
     iterator: Iterable[Episode] = pool.map(run_trial, trials, chunksize=2) if pool is not None else map(run_trial, trials)
     for episode in iterator:
@@ -138,6 +138,8 @@ def run_experiment(
     curve_block: int | None = None,
     curve_eval: int | None = None,
     acquisition_settings: Any = None,
+    executor: str = "local",
+    address: str | None = None,
 ) -> ExperimentResult:
     """Algorithm 1 with the simulated teacher, then the three evaluations; see the module doc.
 
@@ -145,7 +147,11 @@ def run_experiment(
     ``noise`` None learns F's noise term from the data (the library default), a number fixes it.
     ``acquisition`` picks the training executions: ``random`` (the paper's) or ``active``
     (:mod:`sim.active`, tuned by ``acquisition_settings``); ``curve_block`` adds the learning curve (guided after every block of
-    training episodes, on the first ``curve_eval`` evaluation scenes, default all)."""
+    training episodes, on the first ``curve_eval`` evaluation scenes, default all).
+    ``executor`` ``ray`` runs the episodes as Ray tasks (at ``address``, or on a local Ray with
+    ``workers`` CPUs); the results are the same as with the local pool."""
+    from sim.runners import start_runner
+
     from reasoning.model import learn_model
     from rules.spec import load_action
 
@@ -164,7 +170,7 @@ def run_experiment(
     def snap(phase: str, i: int) -> Path | None:
         return snap_dir / f"{phase}-{i:03d}.png" if snap_dir is not None and i == 0 else None
 
-    pool = _start_pool(workers) if workers > 1 else None
+    pool = start_runner(executor, workers, address)
     bar = None
     if progress:
         from tqdm import tqdm

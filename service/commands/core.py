@@ -26,6 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--noise", type=float, default=None,
                    help="fix F's noise term (variance added to the kernel diagonal); default: learned from the data")
     p.add_argument("--seed", type=int, default=0, help="random_state of the GP fit: same experiences and seed, same model (default 0)")
+    p.add_argument("--max-exact", type=int, default=None,
+                   help="F is the exact GP up to this many experiences, a sparse GP above (default 2000)")
     p.set_defaults(func=cmd_learn)
 
     p = sub.add_parser("rules", help="print a model's ASP program (facts + checker encoding)")
@@ -82,6 +84,10 @@ def cmd_learn(args: argparse.Namespace) -> int:
         settings["noise"] = args.noise
     if not 0 <= args.seed < 2**32:
         raise CliError("must be in [0, 2**32)", field="--seed")
+    if args.max_exact is not None:
+        if args.max_exact < 1:
+            raise CliError("must be at least 1", field="--max-exact")
+        settings["max_exact"] = args.max_exact
     try:
         model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), **settings,
                             metadata={"source_file": str(args.experiences)}, random_state=args.seed)
@@ -93,7 +99,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
         raise ExperienceError(exc.message, field=f"{args.experiences}:{numbered[int(m.group(1))][0]}" + (f": {rest}" if rest else "")) from None
     model.save(args.out)
     print(model.describe())
-    print(f"model written to {args.out} ({model.success_model.X.shape[0]} experiences)")
+    print(f"model written to {args.out} ({model.success_model.n_train} experiences, F {model.success_model.kind})")
     return 0
 
 
