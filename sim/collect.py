@@ -3,7 +3,8 @@
 A sampler turns (scenario, seed, episodes, model) into trials; SAMPLERS maps names to them so new
 acquisition strategies plug in by name (``random``: the training sampler of Algorithm 1, the
 same episodes as ``experiment``'s training phase for the same seed; ``model``: one ``guided``
-sample of a learned model per scene). Trials run on any sim.runners runner; episodes are seeded
+sample of a learned model per scene). Sequential samplers choose each episode from the ones
+before it (``active``: :mod:`sim.active`, issue 14), so their episodes run one at a time. Trials run on any sim.runners runner; episodes are seeded
 by (seed, phase, index), so the local pool and Ray give the same experiences.
 """
 from __future__ import annotations
@@ -16,7 +17,7 @@ from sim.protocol import Trial, episode_seed, make_trial
 from sim.runners import start_runner
 from sim.scenes import SCENARIOS
 
-__all__ = ["collect", "SAMPLERS", "Sampler", "random_trials", "model_trials"]
+__all__ = ["collect", "SAMPLERS", "SEQUENTIAL_SAMPLERS", "SAMPLER_NAMES", "Sampler", "random_trials", "model_trials"]
 
 Sampler = Callable[[str, int, int, Any], list[Trial]]
 
@@ -47,6 +48,16 @@ def model_trials(scenario: str, seed: int, episodes: int, model: Any = None) -> 
 SAMPLERS: dict[str, Sampler] = {"random": random_trials, "model": model_trials}
 
 
+def _active(scenario: str, seed: int, episodes: int, runner: Any, progress: Callable[[int], None] | None) -> list[Any]:
+    from sim.active import run_active_training
+
+    return run_active_training(scenario, seed, episodes, runner, progress)
+
+
+SEQUENTIAL_SAMPLERS: dict[str, Callable[[str, int, int, Any, Callable[[int], None] | None], list[Any]]] = {"active": _active}
+SAMPLER_NAMES: tuple[str, ...] = tuple(sorted({*SAMPLERS, *SEQUENTIAL_SAMPLERS}))
+
+
 def collect(scenario: str, episodes: int, *, sampler: str = "random", model: Any = None, seed: int = 0, executor: str = "local",
             workers: int = 1, address: str | None = None, progress: Callable[[int], None] | None = None) -> list[dict[str, Any]]:
     """``episodes`` experiences of ``scenario`` in simulation, in episode order."""
@@ -54,14 +65,15 @@ def collect(scenario: str, episodes: int, *, sampler: str = "random", model: Any
 
     if scenario not in SCENARIOS:
         raise InputError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}", field="scenario")
-    if sampler not in SAMPLERS:
-        raise InputError(f"sampler must be one of {', '.join(sorted(SAMPLERS))}, got {sampler!r}", field="sampler")
+    if sampler not in SAMPLER_NAMES:
+        raise InputError(f"sampler must be one of {', '.join(SAMPLER_NAMES)}, got {sampler!r}", field="sampler")
     if episodes < 1:
         raise InputError(f"episodes must be at least 1, got {episodes}", field="episodes")
-    trials = SAMPLERS[sampler](scenario, seed, episodes, model)
     runner = start_runner(executor, workers, address)
     try:
-        return [e.experience for e in run_trials(trials, runner, progress)]
+        if sampler in SEQUENTIAL_SAMPLERS:
+            return [e.experience for e in SEQUENTIAL_SAMPLERS[sampler](scenario, seed, episodes, runner, progress)]
+        return [e.experience for e in run_trials(SAMPLERS[sampler](scenario, seed, episodes, model), runner, progress)]
     finally:
         if runner is not None:
             runner.shutdown()

@@ -20,15 +20,16 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--seed", type=int, default=0, help="seed of any refit or new inducing points")
     p.set_defaults(func=cmd_update)
 
-    from sim.collect import SAMPLERS
+    from sim.collect import SAMPLER_NAMES
     from sim.runners import EXECUTORS
     from sim.scenes import SCENARIOS
 
     p = sub.add_parser("collect", help="collect experiences in simulation (local processes or Ray tasks) into a JSONL file")
     p.add_argument("scenario", choices=SCENARIOS)
     p.add_argument("--episodes", type=int, required=True)
-    p.add_argument("--sampler", default="random", metavar="|".join(sorted(SAMPLERS)),
-                   help="random (Algorithm 1's training sampler, default) or model (guided samples of --model)")
+    p.add_argument("--sampler", default="random", metavar="|".join(SAMPLER_NAMES),
+                   help="random (Algorithm 1's training sampler, default), model (guided samples of --model) or "
+                        "active (issue 14: each episode chosen from the ones before it, safe exploration)")
     p.add_argument("--model", default=None, help="MODEL.json for --sampler model")
     p.add_argument("--executor", default="local", choices=EXECUTORS, help="local processes (default) or Ray tasks")
     p.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray)")
@@ -72,10 +73,10 @@ def cmd_collect(args: argparse.Namespace) -> int:
         raise CliError("--sampler model needs --model MODEL.json", field="--model")
     if args.address is not None and args.executor != "ray":
         raise CliError("needs --executor ray", field="--address")
-    from sim.collect import SAMPLERS, collect
+    from sim.collect import SAMPLER_NAMES, collect
 
-    if args.sampler not in SAMPLERS:
-        raise CliError(f"must be one of {', '.join(sorted(SAMPLERS))}, got {args.sampler!r}", field="--sampler")
+    if args.sampler not in SAMPLER_NAMES:
+        raise CliError(f"must be one of {', '.join(SAMPLER_NAMES)}, got {args.sampler!r}", field="--sampler")
     model = None
     if args.model is not None:
         from .core import load_model

@@ -74,3 +74,17 @@ def test_the_cli_rejects_a_bad_acquisition(capsys: pytest.CaptureFixture[str]) -
     assert "--acquisition" in capsys.readouterr().err
     assert main(["experiment", "drawer_handle", "--curve-eval", "0"]) == 2
     assert "--curve-eval" in capsys.readouterr().err
+
+
+def test_collect_with_the_active_sampler_is_the_active_training_loop(tmp_path):
+    """``execplain collect --sampler active`` runs Algorithm 1's episodes chosen one by one (issue 14)."""
+    from service.cli import main
+    from sim.active import run_active_training
+    from sim.collect import SAMPLER_NAMES, collect
+
+    assert "active" in SAMPLER_NAMES
+    got = collect("drawer_handle", 8, sampler="active", seed=2)
+    assert got == [e.experience for e in run_active_training("drawer_handle", 2, 8)]
+    out = tmp_path / "active.jsonl"
+    assert main(["collect", "drawer_handle", "--episodes", "8", "--sampler", "active", "--seed", "2", "--out", str(out)]) == 0
+    assert [json.loads(line) for line in out.read_text().splitlines()] == got
