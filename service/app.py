@@ -67,6 +67,12 @@ def prepare_database(settings: Settings) -> None:
 
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
+    # one BLAS thread per server process: requests do small triangular solves and matrix products,
+    # which multithreaded BLAS makes slower (thread hand-offs, workers contending for the cores)
+    import scipy.linalg  # noqa: F401  (load scipy's BLAS too, so that the limit reaches it)
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
     services = build_services(settings)
 
     @asynccontextmanager

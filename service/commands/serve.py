@@ -67,6 +67,11 @@ def cmd_serve(args: argparse.Namespace) -> int:
         os.environ["EXECPLAIN_DATABASE_URL"] = args.database_url
     if args.log_level:
         os.environ["EXECPLAIN_LOG_LEVEL"] = args.log_level
+    # one BLAS thread per worker process, read by each BLAS library as it loads (the workers are
+    # fresh processes): multithreaded BLAS spins on the tiny solves of a request (measured: a
+    # triangular solve of F's std took 40% of a sampling worker's CPU with two workers)
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
     from pydantic import ValidationError
 
     from ..settings import Settings

@@ -1,6 +1,7 @@
 """Sampling with storage (Algorithm 2 plus an explanation per accepted sample) and stored samples' why."""
 from __future__ import annotations
 
+import random
 import secrets
 from collections.abc import Sequence
 from concurrent.futures import Future
@@ -16,6 +17,11 @@ from ..errors import NotFound
 from .models import model_entry
 
 __all__ = ["Drawn", "sample_method", "draw", "sample_response", "store_drawn", "sample", "get_sample", "why"]
+
+
+# fresh seeds for requests without one: a process-local generator seeded once from the OS (an OS
+# entropy read per request is a system call, which costs ~0.3 ms in a sandboxed server)
+_SEEDS = random.Random(secrets.randbits(128))
 
 
 class Drawn:
@@ -54,7 +60,7 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     from reasoning.sample import sample_parameters
 
     _, model = model_entry(services, model_id)
-    seed = body.seed if body.seed is not None else secrets.randbits(32)
+    seed = body.seed if body.seed is not None else _SEEDS.getrandbits(32)
     cap = services.settings.max_stored_rejections
     # small batches for small counts: fewer candidates grounded per request (same samples whatever the batch)
     batch = 64 if body.count <= 16 else None
