@@ -32,9 +32,9 @@ __all__ = ["SparseSuccessModel", "fit_sparse_success_model", "fit_success", "suc
            "brier_score", "sparse_at", "accumulate", "EXACT_MAX", "N_INDUCING", "HYPER_SUBSET"]
 
 EXACT_MAX = 2_000  # experiences up to which F is the exact GP (the paper's 50 and far beyond)
-N_INDUCING = 800  # inducing points of the sparse F (a probe: Brier 0.0165 at 100k against 0.0206 for exact on 2k)
+N_INDUCING = 500  # inducing points of the sparse F (held-out Brier 0.0021 at 100k, as with 800; sample, explain within 2x of n = 50)
 HYPER_SUBSET = 600  # points scikit-learn optimises the hyperparameters on (a few seconds on 2 cores)
-BLOCK = 4_096  # rows of K_nm per accumulation block (BLOCK x m float64 = 26 MB at m = 800)
+BLOCK = 4_096  # rows of K_nm per accumulation block (BLOCK x m float64 = 16 MB at m = 500)
 JITTER = 1e-8  # relative diagonal jitter of K_mm (inducing points may nearly coincide)
 
 

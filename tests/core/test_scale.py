@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reasoning import ExecutionModel, learn_model, update_model
-from reasoning.sparse import SparseSuccessModel, accumulate, fit_sparse_success_model, success_model_from_json
+from reasoning.sparse import N_INDUCING, SparseSuccessModel, accumulate, fit_sparse_success_model, success_model_from_json
 from reasoning.success import SuccessModel
 from rules.counts import RelationCounts
 from rules.errors import ModelFormatError
@@ -80,7 +80,7 @@ def test_sparse_kind_is_chosen_by_size_and_reported(sparse_model, grasp):
     doc = sparse_model.to_json()
     assert doc["success_model"]["kind"] == "sparse"
     assert doc["n_experiences"] == 1200
-    assert "X" not in doc["success_model"] and len(doc["success_model"]["inducing"]) == 800
+    assert "X" not in doc["success_model"] and len(doc["success_model"]["inducing"]) == N_INDUCING
     assert doc["success_model"]["fit"]["check_brier"] < doc["success_model"]["fit"]["check_baseline_brier"]
     small = learn_model(grasp, grasp_experiences(60, seed=3), "drawer_handle", max_exact=600)
     assert small.to_json()["success_model"]["kind"] == "exact"
