@@ -220,9 +220,10 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         spread = np.repeat(sm.train_std[centres, None], X_hat.shape[1], axis=1)  # sampleGP(F, x_hat) as published
         n_uniform, group = 0, 1
     streams = _Streams(seed)
-    # the first batch shrinks where F is large (a sparse F's 500 inducing points) and later batches
+    # the first batch shrinks where F is large (a sparse F's 500 inducing points: about 16k kernel
+    # terms, a few groups; most groups yield a sample) and later batches
     # double: the result does not depend on batch sizes, and one sample stays cheap at every size
-    floor = 256 if sm.X.shape[0] <= 256 else max(4 * group, 65_536 // sm.X.shape[0])
+    floor = 256 if sm.X.shape[0] <= 256 else max(4 * group, 16_384 // sm.X.shape[0])
     per_round = max(1, (batch_size or int(min(16_384, max(floor, 2 * count * group)))) // group)  # groups per batch
     grow = batch_size is None and floor < 256
     checker = model.checker() if verifying else None

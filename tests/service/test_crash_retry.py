@@ -19,7 +19,7 @@ import pytest
 from sim.synthetic import grasp_experiences
 
 from .conftest import DRAWER_CONTEXT
-from .test_e2e import ROOT, free_port
+from tests.serving import ROOT, free_port
 
 BATCH = 50
 WRITERS = 4

@@ -3,62 +3,21 @@ through a restart."""
 from __future__ import annotations
 
 import os
-import signal
-import socket
 import subprocess
 import sys
-import time
-from collections.abc import Iterator
-from contextlib import contextmanager
-from pathlib import Path
 
 import httpx
 import pytest
 
+from tests.serving import ROOT, free_port, running_server
+
 from .conftest import BAD_GRASP, DRAWER_CONTEXT
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@contextmanager
-def server(db: Path, port: int, log: Path) -> Iterator[str]:
-    env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", PYTHONPATH=str(ROOT))
-    env.pop("EXECPLAIN_API_KEY", None)
-    with open(log, "a") as out:
-        proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port)], cwd=db.parent, env=env,
-                                stdout=out, stderr=subprocess.STDOUT)
-    url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                if httpx.get(f"{url}/health", timeout=1).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            if proc.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError(f"server did not start:\n{log.read_text()}")
-            time.sleep(0.1)
-        yield url
-    finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
 
 
 @pytest.mark.slow
 def test_serve_learn_sample_why_diagnose_simulate_and_restart(tmp_path, drawer_records):
     db, port, log = tmp_path / "e2e.db", free_port(), tmp_path / "server.log"
-    with server(db, port, log) as url, httpx.Client(base_url=url, timeout=60) as c:
+    with running_server(db, log, port) as url, httpx.Client(base_url=url, timeout=60) as c:
         assert c.get("/health").json()["models"] == 3  # seeded on first start
         ids = c.post("/v1/experiences", json={"experiences": drawer_records}).json()["ids"]
         assert len(ids) == len(drawer_records)
@@ -85,7 +44,7 @@ def test_serve_learn_sample_why_diagnose_simulate_and_restart(tmp_path, drawer_r
         assert episode["experience_id"] and episode["severity"] in ("none", "failure", "severe")
         total = c.get("/v1/experiences", params={"limit": 1}).json()["total"]
     # kill and restart on the same database
-    with server(db, free_port(), log) as url, httpx.Client(base_url=url, timeout=60) as c:
+    with running_server(db, log) as url, httpx.Client(base_url=url, timeout=60) as c:
         assert c.get("/v1/experiences", params={"limit": 1}).json()["total"] == total
         assert c.get(f"/v1/models/{mid}").json()["experience_ids"] == model["experience_ids"]
         assert c.get(f"/v1/samples/{rejected['id']}/why").json() == why

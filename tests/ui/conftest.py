@@ -5,11 +5,6 @@ uncaught exception or a request to anything but the server fails the test."""
 from __future__ import annotations
 
 import os
-import signal
-import socket
-import subprocess
-import sys
-import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -19,48 +14,17 @@ from typing import Any
 import httpx
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+from tests.serving import running_server
 CHROMIUM = os.environ.get("EXECPLAIN_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run"]
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 @contextmanager
 def serve(folder: Path, **env: str) -> Iterator[str]:
     """``execplain serve`` on a free loopback port over ``folder/ui.db``; yields its base URL."""
-    port, log = free_port(), folder / "server.log"
-    environ = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{folder / 'ui.db'}", PYTHONPATH=str(ROOT), **env)
-    if "EXECPLAIN_API_KEY" not in env:
-        environ.pop("EXECPLAIN_API_KEY", None)
-    with open(log, "a") as out:
-        proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port)], cwd=folder, env=environ,
-                                stdout=out, stderr=subprocess.STDOUT)
-    url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                if httpx.get(f"{url}/health", timeout=1).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            if proc.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError(f"server did not start:\n{log.read_text()}")
-            time.sleep(0.1)
+    with running_server(folder / "ui.db", folder / "server.log", **env) as url:
         yield url
-    finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
 
 
 def chromium_or_skip() -> str:
