@@ -26,7 +26,7 @@ from scipy.linalg.blas import dsyrk
 
 from rules.errors import ModelFormatError
 
-from .success import SCREEN_BLOCK, SuccessModel, fit_success_model
+from .success import SCREEN_BLOCK, SuccessModel, fit_success_model, kernel_rows, rbf_mean_gradient, rbf_rows, screen_rows
 
 __all__ = ["AnySuccessModel", "SparseSuccessModel", "fit_sparse_success_model", "fit_success", "success_model_from_json",
            "brier_score", "sparse_at", "accumulate", "EXACT_MAX", "N_INDUCING", "HYPER_SUBSET"]
@@ -90,11 +90,9 @@ class SparseSuccessModel:
     def __post_init__(self) -> None:
         m = self.Z.shape[0]
         inv_ls = 1.0 / self.length_scale
-        centre = self.Z.mean(axis=0)
-        Zc = (self.Z - centre) * inv_ls
-        aug = np.ascontiguousarray(np.concatenate([-2.0 * Zc, np.ones((m, 1)), (Zc * Zc).sum(1)[:, None]], axis=1).T)
-        object.__setattr__(self, "_rows", (centre, inv_ls, aug))
-        object.__setattr__(self, "_rows32", tuple(v.astype(np.float32) for v in (centre, inv_ls, aug)))
+        rows, rows32 = kernel_rows(self.Z, self.length_scale)
+        object.__setattr__(self, "_rows", rows)
+        object.__setattr__(self, "_rows32", rows32)
         Kmm = _rbf(self.Z, self.Z, inv_ls, self.constant)
         Kmm[np.diag_indices(m)] += JITTER * self.constant
         A = self.noise * Kmm + self.S
@@ -128,17 +126,9 @@ class SparseSuccessModel:
         """The points Algorithm 2 and ``guided`` centre proposals on: the inducing points."""
         return self.Z
 
-    def _kernel(self, Xs: np.ndarray, single: bool = False) -> np.ndarray:
-        """k(Xs, Z) (p, m), in float32 without C with ``single`` (as SuccessModel._kernel)."""
-        centre, inv_ls, aug = self._rows32 if single else self._rows  # type: ignore[attr-defined]
-        a = (np.asarray(Xs, dtype=aug.dtype) - centre) * inv_ls
-        sq = np.concatenate([a, (a * a).sum(1)[:, None], np.ones((a.shape[0], 1), aug.dtype)], axis=1) @ aug
-        np.maximum(sq, 0.0, out=sq)
-        sq *= -0.5
-        np.exp(sq, out=sq)
-        if not single:
-            sq *= self.constant
-        return sq
+    def _kernel(self, Xs: np.ndarray) -> np.ndarray:
+        """k(Xs, Z) (p, m) (as SuccessModel._kernel)."""
+        return rbf_rows(self._rows, Xs, self.constant)  # type: ignore[attr-defined]
 
     def predict(self, Xs: np.ndarray, *, clip: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """DTC posterior mean and (latent) standard deviation at Xs (p, w); ``clip`` as SuccessModel."""
@@ -164,21 +154,12 @@ class SparseSuccessModel:
         """Float32 mean and a cheap std for ranking: the exact GP's single-point bound at the most
         similar inducing point (a heuristic here: DTC's variance is not bounded by it in general;
         the sampler recomputes the chosen candidate's mean exactly)."""
-        Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
-        p = Xs.shape[0]
-        mean, kmax = np.empty(p), np.empty(p)
-        for s in range(0, p, SCREEN_BLOCK):
-            k = self._kernel(Xs[s:s + SCREEN_BLOCK], single=True)
-            kmax[s:s + SCREEN_BLOCK] = k.max(axis=1)
-            mean[s:s + SCREEN_BLOCK] = k @ self._calpha32  # type: ignore[attr-defined]
-        kmax *= self.constant
-        return mean, np.sqrt(np.maximum(self.constant - kmax * kmax / (self.constant + self.noise), 0.0))
+        return screen_rows(self._rows32, self._calpha32, Xs, self.constant, self.noise)  # type: ignore[attr-defined]
 
     def mean_gradient(self, Xs: np.ndarray) -> np.ndarray:
         """d mean / d x at Xs (p, w): sum_j w_j k(x, Z_j) (Z_j - x) / l^2."""
         Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
-        Ka = self._kernel(Xs) * self._alpha[None, :]  # type: ignore[attr-defined]
-        return (Ka @ self.Z - Ka.sum(1)[:, None] * Xs) / self.length_scale[None, :] ** 2
+        return rbf_mean_gradient(self._kernel(Xs) * self._alpha[None, :], self.Z, Xs, self.length_scale)  # type: ignore[attr-defined]
 
     def add(self, X: np.ndarray, y: np.ndarray) -> "SparseSuccessModel":
         """A new model with (X, y) added to the statistics (same Z and hyperparameters): O(len(X) m^2)."""

@@ -28,6 +28,59 @@ NOISE_BOUNDS = (1e-4, 0.25)
 SCREEN_BLOCK = 512  # candidate rows per block in ``screen`` (block x n float32 stays in cache)
 
 
+def kernel_rows(points: np.ndarray, length_scale: np.ndarray) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """Cached right-hand sides for RBF kernel rows against ``points`` (n, w): centred,
+    length-scaled inputs as [-2 z, 1, |z|^2] (float64) and -1/2 of it (float32), so that one
+    matrix product with [a, |a|^2, 1] gives squared distances (``rbf_rows``, ``rbf_rows32``)."""
+    centre = points.mean(axis=0)
+    inv_ls = 1.0 / length_scale
+    Z = (points - centre) / length_scale
+    aug = np.ascontiguousarray(np.concatenate([-2.0 * Z, np.ones((Z.shape[0], 1)), (Z * Z).sum(1)[:, None]], axis=1).T)
+    return (centre, inv_ls, aug), tuple(v.astype(np.float32) for v in (centre, inv_ls, -0.5 * aug))
+
+
+def rbf_rows(rows: tuple[np.ndarray, ...], Xs: np.ndarray, constant: float) -> np.ndarray:
+    """C exp(-|(x - X_i) / l|^2 / 2) (m, n) from ``kernel_rows``' float64 side."""
+    centre, inv_ls, aug = rows
+    a = (np.asarray(Xs, dtype=float) - centre) * inv_ls
+    sq = np.concatenate([a, (a * a).sum(1)[:, None], np.ones((a.shape[0], 1))], axis=1) @ aug
+    np.maximum(sq, 0.0, out=sq)
+    sq *= -0.5
+    np.exp(sq, out=sq)
+    sq *= constant
+    return sq
+
+
+def rbf_rows32(rows32: tuple[np.ndarray, ...], Xs: np.ndarray) -> np.ndarray:
+    """exp(-|(x - X_i) / l|^2 / 2) (m, n) in float32, without C (screening), from ``kernel_rows``."""
+    centre, inv_ls, aug_h = rows32
+    a = (np.asarray(Xs, dtype=np.float32) - centre) * inv_ls
+    k = np.concatenate([a, (a * a).sum(1)[:, None], np.ones((a.shape[0], 1), np.float32)], axis=1) @ aug_h
+    np.minimum(k, 0.0, out=k)
+    np.exp(k, out=k)
+    return k
+
+
+def screen_rows(rows32: tuple[np.ndarray, ...], calpha32: np.ndarray, Xs: np.ndarray, constant: float,
+                noise: float) -> tuple[np.ndarray, np.ndarray]:
+    """The float32 mean sum_i C alpha_i k_i at Xs and sqrt(C - k_max^2 / (C + noise)), the std
+    given only the most similar point, in cache-sized blocks (``screen`` of both F models)."""
+    Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
+    m = Xs.shape[0]
+    mean, kmax = np.empty(m), np.empty(m)
+    for s in range(0, m, SCREEN_BLOCK):
+        k = rbf_rows32(rows32, Xs[s:s + SCREEN_BLOCK])
+        kmax[s:s + SCREEN_BLOCK] = k.max(axis=1)
+        mean[s:s + SCREEN_BLOCK] = k @ calpha32
+    kmax *= constant
+    return mean, np.sqrt(np.maximum(constant - kmax * kmax / (constant + noise), 0.0))
+
+
+def rbf_mean_gradient(K_alpha: np.ndarray, points: np.ndarray, Xs: np.ndarray, length_scale: np.ndarray) -> np.ndarray:
+    """d mean / d x (m, w) from K * alpha (m, n): sum_i alpha_i k(x, X_i) (X_i - x) / l^2."""
+    return (K_alpha @ points - K_alpha.sum(1)[:, None] * Xs) / length_scale[None, :] ** 2
+
+
 @dataclass(frozen=True)
 class SuccessModel:
     """A fitted GP: training inputs X (n, w), labels y (n,), kernel C * RBF(length_scale), noise."""
@@ -55,13 +108,9 @@ class SuccessModel:
                             self.constant, self.length_scale, self.noise, self.log_marginal_likelihood, self.noise_learned)
 
     def __post_init__(self) -> None:
-        # centred, length-scaled training inputs as [-2 z, 1, |z|^2]: one matrix product with
-        # [a, |a|^2, 1] gives squared distances (float64 for F, float32 for screening)
-        centre = self.X.mean(axis=0)
-        Z = (self.X - centre) / self.length_scale
-        aug = np.ascontiguousarray(np.concatenate([-2.0 * Z, np.ones((Z.shape[0], 1)), (Z * Z).sum(1)[:, None]], axis=1).T)
-        object.__setattr__(self, "_rows", (centre, 1.0 / self.length_scale, aug))
-        object.__setattr__(self, "_rows32", tuple(v.astype(np.float32) for v in (centre, 1.0 / self.length_scale, -0.5 * aug)))
+        rows, rows32 = kernel_rows(self.X, self.length_scale)
+        object.__setattr__(self, "_rows", rows)
+        object.__setattr__(self, "_rows32", rows32)
 
         K = self._kernel(self.X)
         K[np.diag_indices_from(K)] += self.noise
@@ -76,23 +125,7 @@ class SuccessModel:
 
     def _kernel(self, Xs: np.ndarray) -> np.ndarray:
         """k(Xs, X) (m, n): C exp(-|(x - X_i) / l|^2 / 2)."""
-        centre, inv_ls, aug = self._rows  # type: ignore[attr-defined]
-        a = (np.asarray(Xs, dtype=float) - centre) * inv_ls
-        sq = np.concatenate([a, (a * a).sum(1)[:, None], np.ones((a.shape[0], 1))], axis=1) @ aug
-        np.maximum(sq, 0.0, out=sq)
-        sq *= -0.5
-        np.exp(sq, out=sq)
-        sq *= self.constant
-        return sq
-
-    def _kernel32(self, Xs: np.ndarray) -> np.ndarray:
-        """exp(-|(x - X_i) / l|^2 / 2) (m, n) in float32 (without C; -1/2 folded into the product)."""
-        centre, inv_ls, aug_h = self._rows32  # type: ignore[attr-defined]
-        a = (np.asarray(Xs, dtype=np.float32) - centre) * inv_ls
-        k = np.concatenate([a, (a * a).sum(1)[:, None], np.ones((a.shape[0], 1), np.float32)], axis=1) @ aug_h
-        np.minimum(k, 0.0, out=k)
-        np.exp(k, out=k)
-        return k
+        return rbf_rows(self._rows, Xs, self.constant)  # type: ignore[attr-defined]
 
     def predict(self, Xs: np.ndarray, *, clip: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Posterior mean (eq. 6) and standard deviation (sqrt of diag eq. 7) at Xs (m, w).
@@ -122,22 +155,12 @@ class SuccessModel:
         1e-5 from the exact value) and an upper bound of the posterior std from the most similar
         training point alone, sqrt(C - k_max^2 / (C + noise)) (conditioning on more points only
         lowers it)."""
-        Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
-        m = Xs.shape[0]
-        mean, kmax = np.empty(m), np.empty(m)
-        for s in range(0, m, SCREEN_BLOCK):  # blocks that stay in cache
-            k = self._kernel32(Xs[s:s + SCREEN_BLOCK])
-            kmax[s:s + SCREEN_BLOCK] = k.max(axis=1)
-            mean[s:s + SCREEN_BLOCK] = k @ self._calpha32  # type: ignore[attr-defined]
-        kmax *= self.constant
-        std_ub = np.sqrt(np.maximum(self.constant - kmax * kmax / (self.constant + self.noise), 0.0))
-        return mean, std_ub
+        return screen_rows(self._rows32, self._calpha32, Xs, self.constant, self.noise)  # type: ignore[attr-defined]
 
     def mean_gradient(self, Xs: np.ndarray) -> np.ndarray:
         """d mean / d x at Xs (m, w): sum_i alpha_i k(x, X_i) (X_i - x) / l^2 (which way F rises)."""
         Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
-        Ka = self._kernel(Xs) * self._alpha[None, :]  # type: ignore[attr-defined]
-        return (Ka @ self.X - Ka.sum(1)[:, None] * Xs) / self.length_scale[None, :] ** 2
+        return rbf_mean_gradient(self._kernel(Xs) * self._alpha[None, :], self.X, Xs, self.length_scale)  # type: ignore[attr-defined]
 
     def to_json(self) -> dict[str, Any]:
         return {
