@@ -16,6 +16,7 @@ import numpy as np
 from .errors import ModelFormatError
 from .learn import DEFAULT_ENTROPY_THRESHOLD, ModePreconditions, preconditions_from_counts, relation_counts
 from .spec import ActionSpec
+from .vocabulary import value_to_asp
 
 __all__ = ["RelationCounts"]
 
@@ -44,10 +45,7 @@ class RelationCounts:
     @classmethod
     def from_preconditions(cls, spec: ActionSpec, pre: Mapping[str, ModePreconditions]) -> "RelationCounts":
         """Recover the counts of a document that predates them: distribution x successes, rounded (exact)."""
-        n_values = max(len(r.values) for r in spec.relations)
-        counts = np.zeros((len(spec.modes), len(spec.relations), n_values), dtype=np.int64)
-        n_exp = np.zeros(len(spec.modes), dtype=np.int64)
-        n_suc = np.zeros(len(spec.modes), dtype=np.int64)
+        counts, n_exp, n_suc = _zeros(spec)
         for m, mode in enumerate(spec.modes):
             mp = pre.get(mode)
             if mp is None:
@@ -56,7 +54,7 @@ class RelationCounts:
             for st in mp.statistics:
                 rel = spec.relations[spec.relation_index(st.relation)]
                 for v in range(len(rel.values)):
-                    counts[m, spec.relation_index(st.relation), v] = int(round(st.distribution.get(str(rel.json_value(v)).lower(), 0.0) * mp.n_successes))
+                    counts[m, spec.relation_index(st.relation), v] = int(round(st.distribution.get(value_to_asp(rel.json_value(v)), 0.0) * mp.n_successes))
         return cls(counts, n_exp, n_suc)
 
     def to_json(self, spec: ActionSpec) -> dict[str, Any]:
@@ -66,10 +64,7 @@ class RelationCounts:
 
     @classmethod
     def from_json(cls, spec: ActionSpec, d: Mapping[str, Any]) -> "RelationCounts":
-        n_values = max(len(r.values) for r in spec.relations)
-        counts = np.zeros((len(spec.modes), len(spec.relations), n_values), dtype=np.int64)
-        n_exp = np.zeros(len(spec.modes), dtype=np.int64)
-        n_suc = np.zeros(len(spec.modes), dtype=np.int64)
+        counts, n_exp, n_suc = _zeros(spec)
         try:
             for m, mode in enumerate(spec.modes):
                 row = d[mode]
@@ -84,3 +79,10 @@ class RelationCounts:
         if (n_suc > n_exp).any():
             raise ModelFormatError("relation_counts: a mode has more successes than experiences", field="relation_counts")
         return cls(counts, n_exp, n_suc)
+
+
+def _zeros(spec: ActionSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Empty counts (modes, relations, values), experiences (modes,) and successes (modes,)."""
+    n_values = max(len(r.values) for r in spec.relations)
+    shape = (len(spec.modes), len(spec.relations), n_values)
+    return np.zeros(shape, dtype=np.int64), np.zeros(len(spec.modes), dtype=np.int64), np.zeros(len(spec.modes), dtype=np.int64)

@@ -148,13 +148,19 @@ def fridge_urdf(handle: HandleGeometry) -> str:
         + _link("body", [body], 0.0, "0.9 0.9 0.92 1")
         + _link("door", [panel], 3.0, "0.85 0.87 0.9 1")
         + _link("handle", _handle_boxes(handle, vertical=True), 0.2, "0.5 0.5 0.5 1")
-        + '<joint name="door_hinge" type="revolute"><parent link="body"/><child link="door"/>'
-        f'<origin xyz="{hinge[0]:.5f} {hinge[1]:.5f} {hinge[2]:.5f}"/><axis xyz="0 0 1"/>'
-        '<limit lower="0" upper="1.6" effort="200" velocity="2"/></joint>'
-        '<joint name="handle_fix" type="fixed"><parent link="door"/><child link="handle"/>'
-        f'<origin xyz="{-hinge[0]:.5f} {-hinge[1]:.5f} {-hinge[2]:.5f}"/></joint>'
-        "</robot>"
+        + _door_joints(hinge, "0 0 1", 1.6)
     )
+
+
+def _door_joints(hinge: tuple[float, float, float], axis: str, upper: float) -> str:
+    """A door on a revolute hinge at ``hinge`` (body frame) about ``axis``, opening to ``upper``
+    rad, and the handle fixed to it where the shut door puts it (the model origin)."""
+    return ('<joint name="door_hinge" type="revolute"><parent link="body"/><child link="door"/>'
+            f'<origin xyz="{hinge[0]:.5f} {hinge[1]:.5f} {hinge[2]:.5f}"/><axis xyz="{axis}"/>'
+            f'<limit lower="0" upper="{upper}" effort="200" velocity="2"/></joint>'
+            '<joint name="handle_fix" type="fixed"><parent link="door"/><child link="handle"/>'
+            f'<origin xyz="{-hinge[0]:.5f} {-hinge[1]:.5f} {-hinge[2]:.5f}"/></joint>'
+            "</robot>")
 
 
 OVEN_DOOR_HEIGHT = 0.45
@@ -178,12 +184,7 @@ def oven_urdf(handle: HandleGeometry) -> str:
         + _link("body", [body], 0.0, "0.25 0.25 0.27 1")
         + _link("door", [panel], 3.0, "0.15 0.15 0.17 1")
         + _link("handle", _handle_boxes(handle, vertical=False), 0.2, "0.75 0.75 0.75 1")
-        + '<joint name="door_hinge" type="revolute"><parent link="body"/><child link="door"/>'
-        f'<origin xyz="{hinge[0]:.5f} {hinge[1]:.5f} {hinge[2]:.5f}"/><axis xyz="0 -1 0"/>'
-        '<limit lower="0" upper="1.5" effort="200" velocity="2"/></joint>'
-        '<joint name="handle_fix" type="fixed"><parent link="door"/><child link="handle"/>'
-        f'<origin xyz="{-hinge[0]:.5f} {-hinge[1]:.5f} {-hinge[2]:.5f}"/></joint>'
-        "</robot>"
+        + _door_joints(hinge, "0 -1 0", 1.5)
     )
 
 
