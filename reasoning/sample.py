@@ -178,7 +178,7 @@ class _Streams:
 def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: int = 1, method: Method | None = None,
                       tau: float = 0.5, verify: bool | None = None, seed: int | None = 0, k: int | None = None,
                       batch_size: int | None = None, max_rounds: int = 50, trace: bool = False, predict: bool = True,
-                      group_size: int | None = None) -> SampleResult:
+                      group_size: int | None = None, trace_drivers: bool = True) -> SampleResult:
     """``count`` parameter samples for ``context`` by ``method`` (default ``guided``).
 
     ``r_plus``/``r_minus`` are the paper's Algorithm 2 with and without verification (``verify``
@@ -186,7 +186,10 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     sample, the verified candidate F rates best among ``group_size`` and guarantees F >= tau
     there; by default the group holds 16 candidates, fewer (down to 3) where F has so many
     training points that evaluating it dominates (GROUP_KERNEL_BUDGET kernel terms per sample).
-    ``predict`` evaluates F (mean and std) at every returned sample. Raises SamplingError after ``max_rounds`` batches without enough samples; its message and
+    ``predict`` evaluates F (mean and std) at every returned sample. ``trace`` records the rejected
+    candidates (up to MAX_TRACE), with F's mean, std and drivers where F rejected them;
+    ``trace_drivers`` False skips the drivers of outranked candidates (which no reason names:
+    the service's stored rows keep only F's mean and std), a third of the trace's cost. Raises SamplingError after ``max_rounds`` batches without enough samples; its message and
     ``by_literal`` say which literals (or F) rejected most candidates.
     """
     if method is None:
@@ -270,7 +273,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         _count_reasons(by_literal, rej, out_low, out_high, verdict, f_low, outranked, spec.parameter_names)
         if trace and len(rejections) < MAX_TRACE:
             rejections += _trace(sm, examined, rej[: MAX_TRACE - len(rejections)], x, params, out_low, out_high, verdict,
-                                 f_low, outranked, tau, spec.parameter_names, pdims)
+                                 f_low, outranked, tau, spec.parameter_names, pdims, trace_drivers)
         examined += stop
         if n_accepted >= count:
             break
@@ -357,13 +360,19 @@ def f_rejection_reason(mean: float, std: float, tau: float, drivers: tuple[tuple
 
 def _trace(sm: "SuccessModel", offset: int, rej: np.ndarray, x: np.ndarray, params: np.ndarray, out_low: np.ndarray,
            out_high: np.ndarray, verdict: Any, f_low: np.ndarray, outranked: np.ndarray, tau: float,
-           names: tuple[str, ...], pdims: list[int]) -> list[Rejection]:
-    """Rejection records for the traced rows; F's mean, std and drivers batched over F's rejections."""
+           names: tuple[str, ...], pdims: list[int], all_drivers: bool = True) -> list[Rejection]:
+    """Rejection records for the traced rows; F's mean, std and drivers batched over F's rejections
+    (drivers of outranked candidates only with ``all_drivers``)."""
     fi = rej[f_low[rej] | outranked[rej]]
     f_info: dict[int, tuple[float, float, tuple[tuple[str, float], ...]]] = {}
     if fi.size:
         mean, std = sm.predict(x[fi])
-        for i, m_, s_, d in zip(fi.tolist(), mean.tolist(), std.tolist(), f_drivers(sm, x[fi], pdims, names)):
+        wanted = np.ones(fi.size, dtype=bool) if all_drivers else f_low[fi]
+        moves: list[tuple[tuple[str, float], ...]] = [()] * fi.size
+        if wanted.any():
+            for j, d in zip(np.flatnonzero(wanted).tolist(), f_drivers(sm, x[fi[wanted]], pdims, names)):
+                moves[j] = d
+        for i, m_, s_, d in zip(fi.tolist(), mean.tolist(), std.tolist(), moves):
             f_info[i] = (m_, s_, d)
     out = []
     for i in rej.tolist():

@@ -1,8 +1,11 @@
-"""The engine and sessions: SQLite (WAL, busy timeout, one in-process write gate) or PostgreSQL."""
+"""The engine and sessions: SQLite (WAL, busy timeout, one write gate across threads and worker
+processes) or PostgreSQL."""
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import json
+import os
 import threading
 from collections.abc import Iterator
 from typing import Any
@@ -21,8 +24,11 @@ __all__ = ["Database"]
 class Database:
     """One engine with a session factory; ``write()`` is a committed transaction.
 
-    SQLite allows one writer at a time and its busy handler sleeps in milliseconds, so writers
-    of this process queue on a lock instead (the busy timeout still covers other processes).
+    SQLite allows one writer at a time and its busy handler sleeps in growing steps (1 ms up to
+    100 ms), so a writer that keeps losing the race waits for seconds. Writers therefore queue
+    on a gate instead: a thread lock in the process and, for a database file, an exclusive
+    ``flock`` on ``<file>-writelock`` shared by every worker process (the kernel wakes the next
+    waiter as soon as the lock is released). The busy timeout still covers other programs.
     """
 
     def __init__(self, url: str) -> None:
@@ -39,7 +45,10 @@ class Database:
         if self.is_sqlite:
             event.listen(self.engine, "connect", _sqlite_pragmas)
         self.sessions = sessionmaker(self.engine, expire_on_commit=False)
-        self._gate: contextlib.AbstractContextManager[Any] = threading.Lock() if self.is_sqlite else contextlib.nullcontext()
+        self._gate: contextlib.AbstractContextManager[Any] = contextlib.nullcontext()
+        if self.is_sqlite:
+            path = self.engine.url.database
+            self._gate = WriteGate(None if not path or path == ":memory:" or path.startswith("file:") else path + "-writelock")
 
     def create_all(self) -> None:
         """Create missing tables; tolerates another worker process creating them at the same time."""
@@ -57,7 +66,7 @@ class Database:
         return self.sessions()
 
     def gate(self) -> contextlib.AbstractContextManager[Any]:
-        """The in-process write lock (a no-op for PostgreSQL)."""
+        """The write gate (a no-op for PostgreSQL, whose writers do not wait on one lock)."""
         return self._gate
 
     @contextlib.contextmanager
@@ -68,6 +77,44 @@ class Database:
 
     def dispose(self) -> None:
         self.engine.dispose()
+
+
+class WriteGate:
+    """One writer at a time: a thread lock, then (for a file) an exclusive flock on ``lock_path``.
+
+    The file is opened once per process (a forked worker opens its own: flock belongs to an open
+    file description, so sharing the parent's would let both in)."""
+
+    def __init__(self, lock_path: str | None) -> None:
+        self.lock_path = lock_path
+        self._lock = threading.Lock()
+        self._fd: int | None = None
+        self._pid = 0
+
+    def _file(self) -> int | None:
+        if self.lock_path is None:
+            return None
+        if self._fd is None or self._pid != os.getpid():
+            self._fd, self._pid = os.open(self.lock_path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644), os.getpid()
+        return self._fd
+
+    def __enter__(self) -> "WriteGate":
+        self._lock.acquire()
+        try:
+            fd = self._file()
+            if fd is not None:
+                fcntl.flock(fd, fcntl.LOCK_EX)
+        except BaseException:
+            self._lock.release()
+            raise
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        try:
+            if self._fd is not None and self._pid == os.getpid():
+                fcntl.flock(self._fd, fcntl.LOCK_UN)
+        finally:
+            self._lock.release()
 
 
 def json_dumps(value: Any) -> str:

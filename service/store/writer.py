@@ -3,6 +3,12 @@ transaction, and hands each request its ids once committed (so responses only na
 
 Requests wait on a future (``asyncio.wrap_future`` in async endpoints), never on the write lock,
 so the event loop is not blocked while another thread writes.
+
+On SQLite the rows go in by the driver's ``executemany`` with the JSON columns encoded by orjson
+(SQLAlchemy's per-row parameter processing cost ~60 us a row, most of a sample request); their
+ids follow from ``last_insert_rowid()``: inside one write transaction SQLite gives each new row
+of a rowid table the largest rowid plus one, so a batch's ids are consecutive. Other databases
+use SQLAlchemy Core's INSERT ... RETURNING.
 """
 from __future__ import annotations
 
@@ -14,18 +20,59 @@ from concurrent.futures import Future
 from dataclasses import dataclass
 from typing import Any
 
+import orjson
 from sqlalchemy import insert
+from sqlalchemy.engine import Connection
 from sqlalchemy.exc import IntegrityError
 
-from .db import Database
+from .db import Database, json_dumps
 from .idempotency import IdempotentRequest, KeyTaken, find, lookup, save
-from .tables import SampleRow
+from .tables import SampleRow, utcnow
 
 __all__ = ["SampleWriter"]
 
 log = logging.getLogger("execplain.store")
 _STOP = object()
 MAX_BATCH_ROWS = 5000
+_JSON_COLUMNS = frozenset(("context", "parameters", "reasons", "violated", "explanation"))
+
+
+def _json(value: Any) -> str:
+    """A JSON column's text, as SQLAlchemy's JSON type writes it (None as JSON null)."""
+    try:
+        return orjson.dumps(value, option=orjson.OPT_SERIALIZE_NUMPY).decode()
+    except TypeError:
+        return json_dumps(value)
+
+
+def insert_sqlite(conn: Connection, rows: Sequence[dict[str, Any]]) -> list[int]:
+    """Insert sample rows on SQLite by the driver's executemany; their ids, in order."""
+    table = SampleRow.__table__
+    columns = [c for c in table.columns if c.name != "id"]
+    to_db = table.c.created_at.type.bind_processor(conn.dialect)  # UTCDateTime then SQLite's text format
+    stamp = to_db(utcnow()) if to_db is not None else utcnow()
+    contexts: dict[int, str] = {}  # one request's rows share its context object
+
+    def value(row: dict[str, Any], name: str) -> Any:
+        if name == "created_at":
+            return stamp
+        v = row.get(name)
+        if name == "context":
+            key = id(v)
+            if key not in contexts:
+                contexts[key] = _json(v)
+            return contexts[key]
+        return _json(v) if name in _JSON_COLUMNS else v
+
+    names = [c.name for c in columns]
+    sql = f"INSERT INTO {table.name} ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})"
+    cursor = conn.connection.driver_connection.cursor()  # type: ignore[union-attr]
+    try:
+        cursor.executemany(sql, [tuple(value(r, n) for n in names) for r in rows])
+        last = int(cursor.execute("SELECT last_insert_rowid()").fetchone()[0])
+    finally:
+        cursor.close()
+    return list(range(last - len(rows) + 1, last + 1))
 
 
 @dataclass
@@ -101,6 +148,11 @@ class SampleWriter:
             if stop:
                 return
 
+    def _insert_rows(self, conn: Connection, rows: list[dict[str, Any]]) -> list[int]:
+        if self.db.is_sqlite:
+            return insert_sqlite(conn, rows)
+        return [int(i) for i in conn.execute(self._insert, rows).scalars()]
+
     def _commit(self, batch: list[_Item]) -> None:
         if not any(item.rows or item.idem for item in batch):  # only flush markers
             for item in batch:
@@ -116,7 +168,7 @@ class SampleWriter:
                         taken[i] = KeyTaken(item.idem, answer)  # type: ignore[arg-type]
                 live = [item for i, item in enumerate(batch) if i not in taken]
                 rows = [r for item in live for r in item.rows]
-                ids = [int(i) for i in conn.execute(self._insert, rows).scalars()] if rows else []
+                ids = self._insert_rows(conn, rows) if rows else []
                 split, start = [], 0
                 for item in live:
                     split.append(ids[start:start + len(item.rows)])

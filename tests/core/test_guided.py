@@ -101,6 +101,26 @@ def test_rejections_by_f_are_traced_with_mean_std_and_drivers(drawer_model):
         assert 0 <= r.success_std < 1
 
 
+@pytest.mark.parametrize("tau", [0.5, 0.95])
+def test_a_trace_without_outranked_drivers_differs_only_in_those_drivers(drawer_model, tau):
+    full = sample_parameters(drawer_model, drawer_context(), count=8, seed=3, tau=tau, trace=True)
+    lean = sample_parameters(drawer_model, drawer_context(), count=8, seed=3, tau=tau, trace=True, trace_drivers=False)
+    assert lean.parameters.tolist() == full.parameters.tolist() and lean.by_literal == full.by_literal
+    assert len(lean.rejections) == len(full.rejections) > 0
+    outranked = 0
+    for a, b in zip(full.rejections, lean.rejections):
+        assert (a.id, a.parameters, a.reasons, a.violated) == (b.id, b.parameters, b.reasons, b.violated)
+        assert (a.success_mean, a.success_std) == (b.success_mean, b.success_std)
+        if a.reasons[0].startswith(OUTRANKED):
+            outranked += 1
+            assert b.f_drivers == () and a.f_drivers
+        else:
+            # F below tau: the reason names the drivers, so they stay (to BLAS rounding over another subset)
+            assert [n for n, _ in a.f_drivers] == [n for n, _ in b.f_drivers]
+            assert np.allclose([g for _, g in a.f_drivers], [g for _, g in b.f_drivers], rtol=1e-9, atol=1e-12)
+    assert outranked > 0
+
+
 def test_sampling_fails_naming_f_when_nothing_reaches_tau(drawer_model):
     with pytest.raises(SamplingError) as err:
         sample_parameters(drawer_model, drawer_context(), count=5, tau=float(drawer_model.success_model.train_mean.max()) * 0.999 + 0.2,

@@ -66,7 +66,7 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     batch = 64 if body.count <= 16 else None
     method = sample_method(body)
     result = sample_parameters(model, body.context, count=body.count, method=method, tau=body.tau, seed=seed, trace=cap > 0,
-                               batch_size=batch)
+                               batch_size=batch, trace_drivers=bool(body.include_rejected))  # stored rows keep no drivers
     rejections = result.rejections[:cap]
     wanted = result.verified and getattr(body, "explain", False)
     explanations = [explain(model, body.context, s.parameters, tau=body.tau).to_json() if wanted else None
