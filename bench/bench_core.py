@@ -1,9 +1,10 @@
 """Benchmark of the execution-model core (issues 2, 8): sampler throughput (r_plus and guided)
 against the paper's one-candidate-per-iteration loop on the same model in the same run,
 verification cost per candidate, learn time, CLI start-up. Prints its figures; run with
-``python bench/bench_core.py``."""
+``python bench/bench_core.py [--sizes 50,1000]``."""
 from __future__ import annotations
 
+import argparse
 import json
 import statistics
 import subprocess
@@ -58,12 +59,15 @@ def rate(fn, count):
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="50,1000", help="training-set sizes of the models, comma-separated; the first also times verification (default 50,1000)")
+    sizes = [int(n) for n in ap.parse_args().sizes.split(",")]
     spec = load_action("grasp_handle")
     print("execplain core benchmark (drawer-handle model, analytic teacher; 1 process)")
     print(f"{'n':>6} {'learn s':>8} {'paper loop /s':>14} {'r_plus /s':>10} {'ratio':>7} {'guided /s':>10} {'ratio':>7} "
           f"{'guided + F std /s':>18}")
     models = {}
-    for n in (50, 1000):
+    for n in sizes:
         exps = grasp_experiences(n, seed=7)
         t = time.perf_counter()
         model = learn_model(spec, exps)
@@ -79,8 +83,8 @@ def main() -> None:
         print(f"{n:>6} {learn_s:>8.3f} {base:>14,.0f} {ours:>10,.0f} {ours / base:>6.0f}x {guided:>10,.0f} {guided / base:>6.0f}x "
               f"{with_f:>18,.0f}")
 
-    print("\nverification cost per candidate (grounding of eq. 8 + clingo check), drawer model n=50")
-    model = models[50]
+    print(f"\nverification cost per candidate (grounding of eq. 8 + clingo check), drawer model n={sizes[0]}")
+    model = models[sizes[0]]
     ctx = parse_context(spec, CONTEXT)
     rng = np.random.default_rng(0)
     for batch in (1_000, 10_000):
@@ -100,7 +104,7 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "m.json"
-        path.write_text(json.dumps(models[50].to_json()))
+        path.write_text(json.dumps(models[sizes[0]].to_json()))
         exe = [sys.executable, "-m", "service.cli"]
         times = {}
         for label, args in [("--help", ["--help"]), ("check", ["check", str(path), "--context", json.dumps(CONTEXT), "--parameters", '{"dx":-0.12,"dy":0,"dz":0}'])]:

@@ -90,6 +90,15 @@ def group_cpu_s(pgid: int) -> float:
     return total / os.sysconf("SC_CLK_TCK")
 
 
+def start_server(db: Path, port: int, workers: int, log_level: str = "info", checkout: Path = ROOT) -> subprocess.Popen[bytes]:
+    """``execplain serve`` (from ``checkout``) over the SQLite file ``db`` on loopback; returns once /health answers."""
+    env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", EXECPLAIN_LOG_LEVEL=log_level,
+               PYTHONPATH=os.pathsep.join([str(checkout.resolve()), os.environ.get("PYTHONPATH", "")]))
+    env.pop("EXECPLAIN_API_KEY", None)
+    cmd = [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", str(workers)]
+    return start(cmd, env, db.parent, db.parent / f"{db.stem}.log", f"http://127.0.0.1:{port}/health")
+
+
 def lua_post(folder: Path, name: str, body: dict[str, Any]) -> Path:
     path = folder / f"{name}.lua"
     path.write_text('wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\n'
@@ -150,17 +159,13 @@ def main() -> None:
         echo_port, port = free_port(), free_port()
         echo_cmd = [sys.executable, "-c", "import sys; from service.commands.serve import run_uvicorn; "
                     f"run_uvicorn('bench.echo_app:create_echo_app', '127.0.0.1', {echo_port}, {workers})"]
-        serve_cmd = [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", str(workers)]
         echo = start(echo_cmd, env, ROOT, folder / "echo.log", f"http://127.0.0.1:{echo_port}/echo")
-        server = start(serve_cmd, env, folder, folder / "server.log", f"http://127.0.0.1:{port}/health")
+        server = start_server(folder / "bench.db", port, workers, args.log_level)
         other = None
         if args.compare is not None:
             (folder / "other").mkdir()
             other_port = free_port()
-            other_env = dict(env, EXECPLAIN_DATABASE_URL=f"sqlite:///{folder / 'other' / 'bench.db'}",
-                             PYTHONPATH=os.pathsep.join([str(args.compare.resolve()), os.environ.get("PYTHONPATH", "")]))
-            other = start([sys.executable, "-m", "service.cli", "serve", "--port", str(other_port), "--workers", str(workers)],
-                          other_env, folder / "other", folder / "other.log", f"http://127.0.0.1:{other_port}/health")
+            other = start_server(folder / "other" / "bench.db", other_port, workers, args.log_level, args.compare)
         print(f"{workers} uvicorn worker(s) each, {os.cpu_count()} CPUs, wrk -t1 -c{args.connections} -d{args.seconds:g}s, "
               f"access log {'on' if args.log_level.lower() in ('debug', 'info') else 'off'}")
         base = f"http://127.0.0.1:{port}"
@@ -198,8 +203,8 @@ def main() -> None:
             stop(echo)
             if other is not None:
                 stop(other)
-        if "Traceback" in (folder / "server.log").read_text():
-            print((folder / "server.log").read_text()[-3000:])
+        if "Traceback" in (folder / "bench.log").read_text():
+            print((folder / "bench.log").read_text()[-3000:])
 
 
 if __name__ == "__main__":
