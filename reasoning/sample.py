@@ -196,7 +196,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         method = DEFAULT_METHOD if verify is None else ("r_plus" if verify else "r_minus")
     _check_arguments(count, tau, method)
     if group_size is None:
-        group_size = int(np.clip(GROUP_KERNEL_BUDGET // max(model.success_model.X.shape[0], 1), 3, GROUP_SIZE))
+        group_size = min(max(GROUP_KERNEL_BUDGET // max(model.success_model.X.shape[0], 1), 3), GROUP_SIZE)  # np.clip: 10 us on scalars
     if isinstance(group_size, bool) or not isinstance(group_size, int) or not 1 <= group_size <= 1024:
         raise InputError(f"group_size must be an integer in [1, 1024], got {group_size!r}", field="group_size")
     tau = float(tau)
@@ -375,9 +375,12 @@ def _trace(sm: "SuccessModel", offset: int, rej: np.ndarray, x: np.ndarray, para
         for i, m_, s_, d in zip(fi.tolist(), mean.tolist(), std.tolist(), moves):
             f_info[i] = (m_, s_, d)
     out = []
-    for i in rej.tolist():
-        reasons = [f"{n} below its lower bound" for n, b in zip(names, out_low[i]) if b]
-        reasons += [f"{n} above its upper bound" for n, b in zip(names, out_high[i]) if b]
+    bounded = (out_low[rej] | out_high[rej]).any(axis=1).tolist()
+    for i, rows, off in zip(rej.tolist(), params[rej].tolist(), bounded):
+        reasons: list[str] = []
+        if off:
+            reasons = [f"{n} below its lower bound" for n, b in zip(names, out_low[i]) if b]
+            reasons += [f"{n} above its upper bound" for n, b in zip(names, out_high[i]) if b]
         violated: tuple[Violation, ...] = ()
         m = s = None
         drivers: tuple[tuple[str, float], ...] = ()
@@ -388,5 +391,5 @@ def _trace(sm: "SuccessModel", offset: int, rej: np.ndarray, x: np.ndarray, para
         elif i in f_info:
             m, s, drivers = f_info[i]
             reasons.append(f_rejection_reason(m, s, tau, drivers) if f_low[i] else f"{OUTRANKED} (F = {m:.2f} ± {s:.2f})")
-        out.append(Rejection(offset + i, {n: float(v) for n, v in zip(names, params[i])}, tuple(reasons), violated, m, s, drivers))
+        out.append(Rejection(offset + i, dict(zip(names, rows)), tuple(reasons), violated, m, s, drivers))
     return out

@@ -21,12 +21,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.linalg import cho_solve, cholesky, solve_triangular
+from scipy.linalg import cho_solve, cholesky
 from scipy.linalg.blas import dsyrk
 
 from rules.errors import ModelFormatError
 
-from .success import SCREEN_BLOCK, SuccessModel, fit_success_model, kernel_rows, rbf_mean_gradient, rbf_rows, screen_rows
+from .success import (SCREEN_BLOCK, SuccessModel, fit_success_model, kernel_rows, lower_solve, rbf_mean_gradient, rbf_rows,
+                      screen_rows)
 
 __all__ = ["AnySuccessModel", "SparseSuccessModel", "fit_sparse_success_model", "fit_success", "success_model_from_json",
            "brier_score", "sparse_at", "accumulate", "EXACT_MAX", "N_INDUCING", "HYPER_SUBSET"]
@@ -101,7 +102,7 @@ class SparseSuccessModel:
         w = cho_solve((La, True), self.b, check_finite=False)
         object.__setattr__(self, "_Kmm", Kmm)
         object.__setattr__(self, "_Lm_cache", None)
-        object.__setattr__(self, "_La", La)
+        object.__setattr__(self, "_La", np.asfortranarray(La))
         object.__setattr__(self, "_alpha", w)
         object.__setattr__(self, "_calpha32", (self.constant * w).astype(np.float32))
         object.__setattr__(self, "train_mean", self.predict_mean(self.Z))  # F at the inducing points: Algorithm 2's x_hat
@@ -118,7 +119,7 @@ class SparseSuccessModel:
     def _Lm(self) -> np.ndarray:
         """Cholesky factor of K_mm, for the variance only (loading and the mean need just A's)."""
         if self._Lm_cache is None:  # type: ignore[attr-defined]
-            object.__setattr__(self, "_Lm_cache", cholesky(self._Kmm, lower=True, check_finite=False))  # type: ignore[attr-defined]
+            object.__setattr__(self, "_Lm_cache", np.asfortranarray(cholesky(self._Kmm, lower=True, check_finite=False)))  # type: ignore[attr-defined]
         return self._Lm_cache  # type: ignore[attr-defined]
 
     @property
@@ -137,8 +138,8 @@ class SparseSuccessModel:
         mean = Ks @ self._alpha  # type: ignore[attr-defined]
         if clip:
             mean = np.clip(mean, 0.0, 1.0)
-        v1 = solve_triangular(self._Lm, Ks.T, lower=True, check_finite=False)
-        v2 = solve_triangular(self._La, Ks.T, lower=True, check_finite=False)  # type: ignore[attr-defined]
+        v1 = lower_solve(self._Lm, Ks.T)
+        v2 = lower_solve(self._La, Ks.T)  # type: ignore[attr-defined]
         var = self.constant - np.einsum("ij,ij->j", v1, v1) + self.noise * np.einsum("ij,ij->j", v2, v2)
         return mean, np.sqrt(np.clip(var, 0.0, self.constant))
 

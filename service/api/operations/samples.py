@@ -78,11 +78,10 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     for s, e in zip(result.samples, explanations):
         doc = _finite(s.to_json())
         accepted.append(dict(common, candidate=doc.pop("id"), **doc, accepted=True, reasons=accepted_by, violated=[], explanation=e))
-    for r in rejections:
-        doc = r.to_json()
-        doc.pop("success", None)  # F's mean and std are stored in their columns
-        rejected.append(dict(common, candidate=doc.pop("id"), **doc, accepted=False, mode=result.mode, success_mean=r.success_mean,
-                             success_std=r.success_std, explanation=None))
+    for r in rejections:  # the rows' columns directly (F's mean and std in their own; drivers are not stored)
+        rejected.append(dict(common, candidate=r.id, parameters=r.parameters, reasons=list(r.reasons),
+                             violated=[v.to_json() for v in r.violated], accepted=False, mode=result.mode,
+                             success_mean=r.success_mean, success_std=r.success_std, explanation=None))
     return Drawn(body, seed, result, rejections, explanations, accepted, rejected)
 
 
