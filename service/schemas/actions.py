@@ -5,7 +5,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, Field
 
-__all__ = ["ActionPublic", "ActionsPublic"]
+__all__ = ["ActionPublic", "ActionsPublic", "InvalidAction"]
 
 
 class ActionPublic(BaseModel):
@@ -20,5 +20,15 @@ class ActionPublic(BaseModel):
     spec: dict[str, Any] = Field(description="the declared spec document (schema execplain.action/1)")
 
 
+class InvalidAction(BaseModel):
+    """A spec file in $EXECPLAIN_ACTIONS_PATH that does not load, and why (the rest are listed)."""
+
+    name: str
+    field: str | None = Field(description="the file and the entry at fault")
+    message: str
+
+
 class ActionsPublic(BaseModel):
     actions: list[ActionPublic]
+    invalid: list[InvalidAction] = Field(default_factory=list,
+                                         description="user spec files that fail validation; using them answers 422 with the same message")

@@ -45,6 +45,29 @@ def test_a_spec_from_the_actions_path_is_origin_user(user_client):
     assert user_client.get("/v1/actions/place_object").json()["origin"] == "user"
 
 
+def test_a_broken_user_spec_file_is_reported_and_the_others_still_listed(tmp_path, monkeypatch):
+    folder = tmp_path / "specs"
+    folder.mkdir()
+    (folder / "place_object.json").write_text((EXAMPLE / "place_object.json").read_text())
+    broken = _spec()
+    broken["name"] = "broken_place"
+    broken["relations"][0]["parameters"] = ["dq"]
+    (folder / "broken_place.json").write_text(json.dumps(broken))
+    (folder / "not_json.json").write_text("{")
+    monkeypatch.setenv("EXECPLAIN_ACTIONS_PATH", str(folder))
+    with make_client(make_settings(tmp_path)) as c:
+        r = c.get("/v1/actions")
+        assert r.status_code == 200, r.text
+        listed = {a["name"] for a in r.json()["actions"]}
+        assert {"place_object", "grasp_handle", "pull"} <= listed and not {"broken_place", "not_json"} & listed
+        invalid = {i["name"]: i for i in r.json()["invalid"]}
+        assert set(invalid) == {"broken_place", "not_json"}
+        assert "dq" in invalid["broken_place"]["message"] and "broken_place.json" in invalid["broken_place"]["field"]
+        assert "invalid JSON" in invalid["not_json"]["message"]
+        one = c.get("/v1/actions/broken_place")  # using it still names the problem
+        assert one.status_code == 422 and "dq" in one.json()["detail"]["message"]
+
+
 def test_a_user_spec_is_replaced_at_run_time_and_old_models_keep_theirs(user_client, place_records):
     assert user_client.post("/v1/experiences", json={"experiences": place_records}).status_code == 201
     first = user_client.post("/v1/models", json={"action": "place_object"})

@@ -19,11 +19,19 @@ ActionName = Annotated[str, Path(max_length=128, description="action name")]
 
 @router.get("", response_model=ActionsPublic)
 def list_actions(services: ServicesDep) -> Any:
-    """All actions: shipped specs first, then registered ones."""
-    out = []
+    """All actions: shipped specs first, then registered ones; a user's spec file that does not
+    validate is listed under ``invalid`` with its error instead of failing the whole list."""
+    from rules.errors import SpecError
+
+    out, invalid = [], []
     for name in services.specs.names():
-        out.append(ops.action_public(services.specs.get(name), services.specs.origin(name) or "registered"))
-    return {"actions": out}
+        try:
+            spec = services.specs.get(name)
+        except SpecError as exc:
+            invalid.append({"name": name, "field": exc.field, "message": exc.message})
+            continue
+        out.append(ops.action_public(spec, services.specs.origin(name) or "registered"))
+    return {"actions": out, "invalid": invalid}
 
 
 @router.get("/{name}", response_model=ActionPublic, responses=ERRORS)
