@@ -24,7 +24,7 @@ class BufferedHandler(logging.Handler):
         self._thread = threading.Thread(target=self._run, name="execplain-log", daemon=True)
         self._thread.start()
 
-    def handle(self, record: logging.LogRecord) -> bool:  # type: ignore[override]
+    def handle(self, record: logging.LogRecord) -> bool:
         self._records.append(record)  # deque.append is atomic: no handler lock on the request path
         return True
 

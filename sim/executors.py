@@ -131,14 +131,15 @@ def execute_grasp(
         client, target - np.array([settings.pre_grasp, 0.0, 0.0]), orientation, settings.open_half_gap, settings.max_force,
         stiffness=settings.stiffness,
     )
-    peak = {"force": 0.0, "links": set()}
+    peak_force = [0.0]  # the largest total contact force seen, and the furniture links touched
+    peak_links: set[int] = set()
 
     def monitor() -> None:
         total = 0.0
         for c in p.getContactPoints(grip.body, built.furniture, physicsClientId=client):
             total += c[9]
-            peak["links"].add(int(c[4]))
-        peak["force"] = max(peak["force"], total)
+            peak_links.add(int(c[4]))
+        peak_force[0] = max(peak_force[0], total)
 
     # fast to the last few cm, then slowly, as a careful arm would: an impact at full speed
     # would read as a severe hit whatever the final pose
@@ -149,7 +150,7 @@ def execute_grasp(
     steps += dwell
     handle_before = np.asarray(p.getLinkState(built.furniture, built.handle_link, physicsClientId=client)[0])
     travel = 0.0
-    if peak["force"] <= teacher.severe_force_n:
+    if peak_force[0] <= teacher.severe_force_n:
         grip.set_fingers(0.0, settings.grip_force)
         close = int(settings.close_s * SIM_HZ)
         grip.hold(close)
@@ -159,13 +160,14 @@ def execute_grasp(
         )
         handle_after = np.asarray(p.getLinkState(built.furniture, built.handle_link, physicsClientId=client)[0])
         travel = float(handle_before[0] - handle_after[0])
-    label = teacher.label_grasp(peak["force"], travel, settings.pull_distance)
+    label = teacher.label_grasp(peak_force[0], travel, settings.pull_distance)
     if snapshot_path is not None:
-        save_snapshot(client, snapshot_path, tuple(map(float, scene.handle_center)))
+        cx, cy, cz = map(float, scene.handle_center)
+        save_snapshot(client, snapshot_path, (cx, cy, cz))
     diagnostics = {
         "reason": label.reason,
-        "max_contact_force": round(peak["force"], 3),
-        "contact_links": sorted(peak["links"]),
+        "max_contact_force": round(peak_force[0], 3),
+        "contact_links": sorted(peak_links),
         "handle_travel": round(travel, 5),
         "gripper_target": [round(float(v), 5) for v in target],
         "gripper_final": [round(float(v), 5) for v in grip.actual_position()],
@@ -224,7 +226,8 @@ def execute_pull(
     settle = int(settings.settle_s * SIM_HZ)
     grip.hold(settle)
     steps += settle
-    final = tuple(float(v) for v in p.getBasePositionAndOrientation(built.cup, physicsClientId=client)[0])
+    fx, fy, fz = (float(v) for v in p.getBasePositionAndOrientation(built.cup, physicsClientId=client)[0])
+    final = (fx, fy, fz)
     label = teacher.label_pull(final, scene.goal_xy, scene.goal_half_size, scene.edge_x, scene.object_position[2])
     if snapshot_path is not None:
         save_snapshot(client, snapshot_path, (scene.edge_x + 0.15, scene.goal_xy[1], scene.table_top))

@@ -134,9 +134,8 @@ def run_transfer_experiment(scenario: str, n_train: int = 50, n_eval: int = 50, 
         raise ValueError(f"run_transfer_experiment: {scenario!r} is not a new object; expected one of {', '.join(NEW_SCENARIOS)}"
                          f" (the paper's scenarios {', '.join(s for s in SCENARIOS if s not in NEW_SCENARIOS)} are the sources)")
     started = time.perf_counter()
-    kwargs = {} if noise is None else {"noise": noise}
     result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=workers, out=None, progress=progress,
-                            tau=tau, **kwargs)
+                            snapshots=snapshots, noise=noise, tau=tau)
     models, training = learn_sources(scenario, seed, n_train, noise)
     transfer = run_transfer_trials(scenario, models, seed, n_eval, tau)
     transfer.source_training = training

@@ -38,14 +38,14 @@ class Services:
 
 
 async def get_services(request: Request) -> Services:  # async: no threadpool hop per request
-    return request.app.state.services  # type: ignore[no-any-return]
+    return request.app.state.services
 
 
 ServicesDep = Annotated[Services, Depends(get_services)]
 
 
 async def get_settings_dep(request: Request) -> Settings:
-    return request.app.state.services.settings  # type: ignore[no-any-return]
+    return request.app.state.services.settings
 
 
 SettingsDep = Annotated[Settings, Depends(get_settings_dep)]

@@ -16,7 +16,7 @@ if TYPE_CHECKING:
     from reasoning.model import ExecutionModel
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("learn", help="learn an execution model from a JSONL file of experiences")
     p.add_argument("experiences", help="JSONL file, one experience per line")
     p.add_argument("--action", required=True, help="action name (shipped or in $EXECPLAIN_ACTIONS_PATH)")

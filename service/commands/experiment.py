@@ -10,7 +10,7 @@ SCENARIOS = ("drawer_handle", "fridge_handle", "pull_cup", "oven_handle", "cabin
 NEW_OBJECTS = ("oven_handle", "cabinet_door_handle", "pull_mug", "pull_bowl")  # sim.scenes.NEW_SCENARIOS, without importing sim
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "experiment",
         help="reproduce the paper's experiment in simulation (Algorithm 1, then before / R- / R+ / guided evaluation)",

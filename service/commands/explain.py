@@ -9,7 +9,7 @@ from ..cli import CliError, json_argument
 from .core import load_model
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("explain", help="why a parameterisation is accepted or rejected, with a verified fix")
     p.add_argument("model")
     p.add_argument("--context", required=True)

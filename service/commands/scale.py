@@ -10,7 +10,7 @@ from pathlib import Path
 from ..cli import CliError
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("update", help="a new model version from MODEL plus new experiences (no full refit unless F drifted)")
     p.add_argument("model", help="MODEL.json to update (left unchanged)")
     p.add_argument("experiences", help="JSONL file of new experiences")

@@ -9,7 +9,7 @@ import os
 from typing import Any
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("serve", help="run the REST service (FastAPI under uvicorn); settings from EXECPLAIN_* variables")
     p.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
@@ -52,7 +52,7 @@ def run_uvicorn(factory: str, host: str, port: int, workers: int) -> None:
     """Serve the app made by ``factory`` ("module:function") in ``workers`` processes."""
     import uvicorn
 
-    uvicorn.run(factory, factory=True, workers=workers, **uvicorn_options(host, port))  # type: ignore[arg-type]
+    uvicorn.run(factory, factory=True, workers=workers, **uvicorn_options(host, port))
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
@@ -102,7 +102,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
         from ..app import create_app
 
-        uvicorn.run(create_app(settings.model_copy(update={"prepare_on_start": False})), **uvicorn_options(args.host, args.port))  # type: ignore[arg-type]
+        uvicorn.run(create_app(settings.model_copy(update={"prepare_on_start": False})), **uvicorn_options(args.host, args.port))
     return 0
 
 

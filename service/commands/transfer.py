@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("transfer", help="transfer the model of the most suitable related object to an object without one")
     p.add_argument("--action", required=True, help="action name")
     p.add_argument("--object", required=True, help="the new object, e.g. oven_handle (its class: OvenHandle, or an rdfs:label)")

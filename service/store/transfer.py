@@ -52,7 +52,7 @@ def record_outcomes(session: Session, records: Sequence[Mapping[str, Any]]) -> i
         action, target, source = sources.get(r.get("model_id"), (None, None, None))  # type: ignore[arg-type]
         if source is None or target is None or r.get("object") != target:
             continue
-        tally.setdefault((action, target, source), [0, 0])[0 if r.get("success") else 1] += 1  # type: ignore[index]
+        tally.setdefault((action, target, source), [0, 0])[0 if r.get("success") else 1] += 1
     for (action, target, source), (s, f) in tally.items():
         row = session.scalar(select(TransferOutcomeRow).where(TransferOutcomeRow.action == action, TransferOutcomeRow.target == target,
                                                               TransferOutcomeRow.source == source))

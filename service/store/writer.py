@@ -47,7 +47,7 @@ def _json(value: Any) -> str:
 
 def insert_sqlite(conn: Connection, rows: Sequence[dict[str, Any]]) -> list[int]:
     """Insert sample rows on SQLite by the driver's executemany; their ids, in order."""
-    table = SampleRow.__table__
+    table = SampleRow.metadata.tables[SampleRow.__tablename__]
     columns = [c for c in table.columns if c.name != "id"]
     to_db = table.c.created_at.type.bind_processor(conn.dialect)  # UTCDateTime then SQLite's text format
     stamp = to_db(utcnow()) if to_db is not None else utcnow()

@@ -5,7 +5,7 @@ import random
 import secrets
 from collections.abc import Sequence
 from concurrent.futures import Future
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ...store import crud
 from ...store.idempotency import IdempotentRequest
@@ -15,6 +15,9 @@ from rules.errors import InputError
 
 from ..errors import NotFound
 from .models import model_entry
+
+if TYPE_CHECKING:
+    from reasoning.sample import Method
 
 __all__ = ["Drawn", "sample_method", "draw", "sample_response", "store_drawn", "sample", "get_sample", "why"]
 
@@ -42,14 +45,14 @@ def _finite(doc: dict[str, Any]) -> dict[str, Any]:
     return doc
 
 
-def sample_method(body: Any) -> str:
+def sample_method(body: Any) -> "Method":
     """The sampling method a request asks for: ``method``, else the older ``verify`` flag, else guided."""
     from reasoning.sample import DEFAULT_METHOD
 
-    if body.method is not None:
+    if body.method is not None:  # the request schema admits only the three names
         if body.verify is not None and body.verify != (body.method != "r_minus"):
             raise InputError(f"verify={str(body.verify).lower()} contradicts method {body.method!r}", field="verify")
-        return str(body.method)
+        return body.method
     return DEFAULT_METHOD if body.verify is None else ("r_plus" if body.verify else "r_minus")
 
 

@@ -21,7 +21,7 @@ from ..errors import Conflict
 router = APIRouter(prefix="/v1/models/{model_id}/plots", tags=["models"])
 
 ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
-PNG = {200: {"content": {"image/png": {}}, "description": "a PNG image"},
+PNG: dict[int | str, dict[str, Any]] = {200: {"content": {"image/png": {}}, "description": "a PNG image"},
        409: {"model": ErrorResponse, "description": "no such picture for this action"}, **ERRORS}
 CACHE_HEADERS = {"Cache-Control": "private, max-age=3600"}
 
@@ -58,7 +58,7 @@ def _cache(request: Request) -> PngCache:
     cache = getattr(state, "png_cache", None)
     if cache is None:  # first use; a race only builds a second empty cache
         cache = state.png_cache = PngCache(request.app.state.services.settings.model_cache_size * 2)
-    return cache  # type: ignore[no-any-return]
+    return cache
 
 
 def _training(services: Services, row: Any) -> list[dict[str, Any]]:

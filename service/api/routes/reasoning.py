@@ -24,7 +24,7 @@ from ..responses import OrjsonResponse
 router = APIRouter(prefix="/v1/models/{model_id}", tags=["reasoning"])
 
 ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
-CONFLICT = {409: {"model": ErrorResponse, "description": "the context is in a mode the model has not learned, or sampling failed (detail.by_literal)"}}
+CONFLICT: dict[int | str, dict[str, Any]] = {409: {"model": ErrorResponse, "description": "the context is in a mode the model has not learned, or sampling failed (detail.by_literal)"}}
 INLINE_SAMPLES = 16
 INLINE_PREDICTIONS = 256
 

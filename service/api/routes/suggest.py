@@ -16,7 +16,7 @@ from ..deps import ServicesDep
 router = APIRouter(prefix="/v1/models/{model_id}", tags=["reasoning"])
 
 ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
-CONFLICT = {409: {"model": ErrorResponse, "description": "the context is in a mode the model has not learned"}}
+CONFLICT: dict[int | str, dict[str, Any]] = {409: {"model": ErrorResponse, "description": "the context is in a mode the model has not learned"}}
 
 
 def severe_labels(services: Any, row: Any, n: int) -> np.ndarray | None:
