@@ -99,11 +99,32 @@ def start_server(db: Path, port: int, workers: int, log_level: str = "info", che
     return start(cmd, env, db.parent, db.parent / f"{db.stem}.log", f"http://127.0.0.1:{port}/health")
 
 
-def lua_post(folder: Path, name: str, body: dict[str, Any]) -> Path:
+def lua_post(folder: Path, name: str, body: dict[str, Any] | list[dict[str, Any]]) -> Path:
+    """A wrk script POSTing ``body`` (a list: one body after another, round robin per connection)."""
+    bodies = body if isinstance(body, list) else [body]
     path = folder / f"{name}.lua"
+    table = ", ".join(json.dumps(json.dumps(b)) for b in bodies)
     path.write_text('wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\n'
-                    f"wrk.body = {json.dumps(json.dumps(body))}\n")
+                    f"local bodies = {{{table}}}\nlocal i = 0\n"
+                    "request = function()\n  i = i % #bodies + 1\n  return wrk.format(nil, nil, nil, bodies[i])\nend\n")
     return path
+
+
+def varied(n: int, seed: int = 0) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """``n`` sample and explain bodies over different handle boxes and grasp offsets (seeded): the
+    same work per request as a robot's stream of scenes, not one request repeated."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    samples, explains = [], []
+    for _ in range(n):
+        lo = np.array(CONTEXT["handle_min"]) + rng.uniform(-0.05, 0.05, 3)
+        size = np.array(CONTEXT["handle_max"]) - np.array(CONTEXT["handle_min"])
+        ctx = {"handle_min": lo.round(4).tolist(), "handle_max": (lo + size * rng.uniform(0.8, 1.2, 3)).round(4).tolist()}
+        samples.append({"context": ctx, "count": 1})
+        offset = dict(zip(("dx", "dy", "dz"), (np.array([-0.12, 0.0, 0.0]) + rng.normal(0, 0.04, 3)).round(4).tolist()))
+        explains.append({"context": ctx, "parameters": offset})
+    return samples, explains
 
 
 def _ms(text: str) -> float:
@@ -145,6 +166,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=None, help=f"uvicorn workers of both servers (default: execplain serve's, {available_cores()})")
     parser.add_argument("--log-level", default="info", help="EXECPLAIN_LOG_LEVEL of the server (default info: the access log is on)")
     parser.add_argument("--rounds", type=int, default=1, help="run every cell this many times, interleaved, and print medians (default 1)")
+    parser.add_argument("--vary", type=int, default=0,
+                        help="cycle through this many different contexts/parameters (seeded) instead of one body repeated (default 0: one body)")
     parser.add_argument("--compare", type=Path, default=None,
                         help="also serve another checkout of execplain (e.g. `git archive <commit> | tar -x -C DIR`) and measure it in the same run")
     args = parser.parse_args()
@@ -166,18 +189,19 @@ def main() -> None:
             (folder / "other").mkdir()
             other_port = free_port()
             other = start_server(folder / "other" / "bench.db", other_port, workers, args.log_level, args.compare)
-        print(f"{workers} uvicorn worker(s) each, {os.cpu_count()} CPUs, wrk -t1 -c{args.connections} -d{args.seconds:g}s, "
+        print(f"{'one body repeated' if not args.vary else f'{args.vary} different bodies in turn'}; {workers} uvicorn worker(s) each, {os.cpu_count()} CPUs, wrk -t1 -c{args.connections} -d{args.seconds:g}s, "
               f"access log {'on' if args.log_level.lower() in ('debug', 'info') else 'off'}")
         base = f"http://127.0.0.1:{port}"
+        sample_body, explain_body = varied(args.vary) if args.vary else (SAMPLE, EXPLAIN)
         cells = [("echo GET", f"http://127.0.0.1:{echo_port}/echo", None, None, echo.pid),
-                 ("echo POST", f"http://127.0.0.1:{echo_port}/echo", lua_post(folder, "echo", SAMPLE), None, echo.pid),
-                 ("sample", f"{base}/v1/models/1/sample", lua_post(folder, "sample", SAMPLE), "echo POST", server.pid),
-                 ("explain", f"{base}/v1/models/1/explain", lua_post(folder, "explain", EXPLAIN), "echo POST", server.pid),
+                 ("echo POST", f"http://127.0.0.1:{echo_port}/echo", lua_post(folder, "echo", sample_body), None, echo.pid),
+                 ("sample", f"{base}/v1/models/1/sample", lua_post(folder, "sample", sample_body), "echo POST", server.pid),
+                 ("explain", f"{base}/v1/models/1/explain", lua_post(folder, "explain", explain_body), "echo POST", server.pid),
                  ("health", f"{base}/health", None, "echo GET", server.pid)]
         if other is not None:
             ob, tag = f"http://127.0.0.1:{other_port}", args.compare.name[:5]
-            cells += [(f"sample {tag}", f"{ob}/v1/models/1/sample", lua_post(folder, "sample", SAMPLE), "echo POST", other.pid),
-                      (f"explain {tag}", f"{ob}/v1/models/1/explain", lua_post(folder, "explain", EXPLAIN), "echo POST", other.pid),
+            cells += [(f"sample {tag}", f"{ob}/v1/models/1/sample", lua_post(folder, "sample", sample_body), "echo POST", other.pid),
+                      (f"explain {tag}", f"{ob}/v1/models/1/explain", lua_post(folder, "explain", explain_body), "echo POST", other.pid),
                       (f"health {tag}", f"{ob}/health", None, "echo GET", other.pid)]
         runs: dict[str, list[dict[str, Any]]] = {name: [] for name, *_ in cells}
         try:
