@@ -11,6 +11,7 @@ import base64
 import logging
 import multiprocessing
 import os
+import socket
 import tempfile
 import threading
 import uuid
@@ -70,6 +71,26 @@ def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int, job_
             "experiences": [e.experience for e in result.train]}
 
 
+def process_started(pid: int) -> str | None:
+    """An identity of the live process ``pid``: its start time in clock ticks since boot (Linux),
+    or "alive" where /proc is absent; None if no such process runs."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[19]  # field 22: starttime
+    except FileNotFoundError:
+        if os.path.isdir("/proc/self"):
+            return None
+    except (OSError, IndexError):
+        return None
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return None
+    except PermissionError:
+        pass
+    return "alive"
+
+
 def _jsonable(value: Any) -> Any:
     import json
 
@@ -104,9 +125,12 @@ class JobManager:
         from .store import crud
         from .store.idempotency import idempotent_write, save
 
+        from .store.tables import JobOwnerRow
+
         job_id = uuid.uuid4().hex
         with idempotent_write(self.db, idem) as session:
             crud.add_job(session, job_id, "experiment", request)
+            session.add(JobOwnerRow(job_id=job_id, host=socket.gethostname(), pid=os.getpid(), started=process_started(os.getpid()) or ""))
             if idem is not None:
                 save(session.connection(), idem, 202, {"job_id": job_id})
         future = self.pool.submit(run_experiment_job, request["scenario"], request["n_train"], request["n_eval"], request["seed"], job_id)
@@ -143,18 +167,53 @@ class JobManager:
             return None
 
     def fail_interrupted(self) -> int:
-        """Mark jobs left queued or running by a previous process as failed (on start-up)."""
-        from sqlalchemy import update
+        """Mark jobs left queued or running by a process that is gone as failed (on start-up).
 
-        from .store.tables import JobRow, utcnow
+        A job whose process still runs (another server on the same database) is left alone, and
+        so is one owned by another host, which this server cannot see (it says how many)."""
+        from sqlalchemy import select, update
 
+        from .store.tables import JobOwnerRow, JobRow, utcnow
+
+        host = socket.gethostname()
         with self.db.write() as session:
-            res = session.execute(update(JobRow).where(JobRow.status.in_(("queued", "running")))
-                                  .values(status="failed", error="interrupted by a server restart", updated_at=utcnow()))
+            open_jobs = session.execute(select(JobRow.id, JobOwnerRow.host, JobOwnerRow.pid, JobOwnerRow.started)
+                                        .outerjoin(JobOwnerRow, JobOwnerRow.job_id == JobRow.id)
+                                        .where(JobRow.status.in_(("queued", "running")))).all()
+            gone = [job for job, h, pid, started in open_jobs
+                    if h is None or (h == host and process_started(int(pid)) not in (started, "alive"))]
+            elsewhere = sum(1 for _, h, _, _ in open_jobs if h is not None and h != host)
+            if elsewhere:
+                log.info("%d open job(s) belong to servers on other hosts; left as they are", elsewhere)
+            if not gone:
+                return 0
+            res = session.execute(update(JobRow).where(JobRow.id.in_(gone), JobRow.status.in_(("queued", "running")))
+                                  .values(status="failed", error="interrupted: the server running it stopped", updated_at=utcnow()))
             return int(res.rowcount or 0)  # type: ignore[attr-defined]
 
     def shutdown(self) -> None:
+        """Stop the workers: running episodes and experiments end with the server (their jobs are
+        failed by the next start-up, as their process is gone)."""
         with self._lock:
-            if self._pool is not None:
-                self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = None
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            processes = list(getattr(pool, "_processes", {}).values())  # no public way to stop busy workers before Python 3.14
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in processes:
+                if proc.is_alive():
+                    proc.terminate()
+            self._fail_own("interrupted: the server running it was stopped")
+
+    def _fail_own(self, error: str) -> None:
+        """Fail this process's open jobs (at shutdown: nothing will finish them)."""
+        from sqlalchemy import select, update
+
+        from .store.tables import JobOwnerRow, JobRow, utcnow
+
+        try:
+            with self.db.write() as session:
+                mine = select(JobOwnerRow.job_id).where(JobOwnerRow.host == socket.gethostname(), JobOwnerRow.pid == os.getpid())
+                session.execute(update(JobRow).where(JobRow.id.in_(mine), JobRow.status.in_(("queued", "running")))
+                                .values(status="failed", error=error, updated_at=utcnow()))
+        except Exception:  # pragma: no cover - the database is gone already
+            log.exception("could not mark this server's open jobs as failed")

@@ -82,6 +82,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         err = exc.errors()[0]
         raise CliError(str(err.get("msg")), field="EXECPLAIN_" + str(err.get("loc", ("?",))[0]).upper()) from None
     configure_logging(settings.log_level)
+    _check_port_free(args.host, args.port)  # before preparing: a server that cannot serve must not touch the database
     # tables, interrupted jobs and seed data once, here: workers (and restarted workers) skip it
     from sqlalchemy.exc import SQLAlchemyError
 
@@ -104,6 +105,23 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
         uvicorn.run(create_app(settings.model_copy(update={"prepare_on_start": False})), **uvicorn_options(args.host, args.port))
     return 0
+
+
+def _check_port_free(host: str, port: int) -> None:
+    """Exit 2 naming --port when (host, port) cannot be bound (another server has it)."""
+    import socket
+
+    from ..cli import CliError
+
+    if port == 0:
+        return
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn binds: a port in TIME_WAIT is free
+        try:
+            s.bind((host, port))
+        except OSError as exc:
+            raise CliError(f"cannot listen on {host}:{port}: {exc.strerror or exc}", field="--port") from None
 
 
 def worker_app() -> object:

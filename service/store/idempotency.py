@@ -10,6 +10,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
+import orjson
 from sqlalchemy import insert, select
 from sqlalchemy.engine import Connection
 from sqlalchemy.exc import IntegrityError
@@ -48,8 +49,17 @@ class KeyTaken(Exception):
 
 
 def fingerprint(query: bytes, body: bytes) -> str:
-    """SHA-256 of the query string and the raw body: a retry sends the same bytes."""
-    return hashlib.sha256(query + b"\n" + body).hexdigest()
+    """SHA-256 of the query (parameters sorted) and the body as canonical JSON (keys sorted, no
+    spacing): a retry that rebuilds the same request, with its keys in another order or other
+    whitespace, is the same request. A body that is not JSON is taken byte for byte."""
+    from urllib.parse import parse_qsl, urlencode
+
+    try:
+        query = urlencode(sorted(parse_qsl(query.decode("latin-1"), keep_blank_values=True))).encode()
+        canonical = orjson.dumps(orjson.loads(body), option=orjson.OPT_SORT_KEYS) if body else b""
+    except (orjson.JSONDecodeError, orjson.JSONEncodeError, UnicodeDecodeError):
+        canonical = b"raw:" + body
+    return hashlib.sha256(query + b"\n" + canonical).hexdigest()
 
 
 def find(conn: Connection, request: IdempotentRequest) -> StoredAnswer | None:

@@ -10,7 +10,7 @@ from sqlalchemy import JSON, Boolean, DateTime, Float, ForeignKey, Index, Intege
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 from sqlalchemy.types import TypeDecorator
 
-__all__ = ["Base", "ActionRow", "ExperienceRow", "ModelRow", "SampleRow", "JobRow", "IdempotencyRow", "utcnow"]
+__all__ = ["Base", "ActionRow", "ExperienceRow", "ModelRow", "SampleRow", "JobRow", "JobOwnerRow", "IdempotencyRow", "utcnow"]
 
 
 def utcnow() -> datetime:
@@ -114,6 +114,18 @@ class JobRow(Base):
     error: Mapped[str | None] = mapped_column(String(2000), nullable=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+
+
+class JobOwnerRow(Base):
+    """The process running a job (host, pid and the process's start time, so a reused pid is not
+    taken for it): at start-up a server fails only the jobs whose process is gone, not those of
+    another server on the same database. A table of its own, so older databases gain it."""
+
+    __tablename__ = "job_owners"
+    job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id"), primary_key=True)
+    host: Mapped[str] = mapped_column(String(255))
+    pid: Mapped[int] = mapped_column(Integer)
+    started: Mapped[str] = mapped_column(String(64))
 
 
 class IdempotencyRow(Base):

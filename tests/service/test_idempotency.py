@@ -72,6 +72,30 @@ def test_a_retried_sample_answers_the_same_stored_samples(shared_client):
     assert nxt == max(s["id"] for s in first["samples"] + first["rejected"]) + 1  # the retry stored no rows
 
 
+def test_a_retry_that_rebuilds_the_body_is_the_same_request(shared_client):
+    import json
+
+    key = _key()
+    body = {"context": DRAWER_CONTEXT, "count": 2, "include_rejected": True}
+    first = shared_client.post("/v1/models/1/sample", content=json.dumps(body), headers={HEADER: key, "content-type": "application/json"})
+    rebuilt = json.dumps(dict(reversed(list(body.items()))), indent=2)  # keys in another order, other whitespace
+    again = shared_client.post("/v1/models/1/sample", content=rebuilt, headers={HEADER: key, "content-type": "application/json"})
+    assert again.status_code == 200 and again.headers.get("idempotent-replayed") == "true" and again.json() == first.json()
+    other = dict(body, count=3)  # a different request under the same key is still refused
+    r = shared_client.post("/v1/models/1/sample", json=other, headers={HEADER: key})
+    assert r.status_code == 422 and r.json()["detail"]["code"] == "idempotency_key_reused"
+
+
+def test_fingerprints_ignore_json_layout_and_query_order_but_not_values():
+    from service.store.idempotency import fingerprint
+
+    assert fingerprint(b"b=2&a=1", b'{"x": [1, 2], "y": {"b": 1, "a": 2}}') == fingerprint(b"a=1&b=2", b'{"y":{"a":2,"b":1},"x":[1,2]}')
+    assert fingerprint(b"", b'{"x": 1}') != fingerprint(b"", b'{"x": 2}')
+    assert fingerprint(b"", b'{"x": [1, 2]}') != fingerprint(b"", b'{"x": [2, 1]}')
+    assert fingerprint(b"a=1", b"") != fingerprint(b"a=2", b"")
+    assert fingerprint(b"", b"not json") == fingerprint(b"", b"not json") != fingerprint(b"", b"not  json")
+
+
 def test_a_retried_learn_answers_the_same_version(tmp_path, drawer_records):
     with make_client(make_settings(tmp_path, seed_on_start=False)) as c:
         c.post("/v1/experiences", json={"experiences": drawer_records[:24]})  # small: each learn fits a GP
