@@ -71,5 +71,8 @@ def read_document(path: str | Path) -> dict[str, Any]:
 
 
 def write_document(path: str | Path, doc: Mapping[str, Any]) -> None:
-    """Write a JSON document deterministically (sorted keys, one-space indent, trailing newline)."""
-    Path(path).write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    """Write a JSON document deterministically (sorted keys, one-space indent, trailing newline),
+    creating missing parent folders."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n", encoding="utf-8")

@@ -25,7 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=None, help="output folder (default runs/<scenario>-<seed>)")
     p.add_argument("--noise", type=float, default=None, help="fix F's noise term (default: learned from the data)")
     p.add_argument("--acquisition", choices=("random", "active"), default="random",
-                   help="how training executions are chosen: random (the paper's, default) or active (safe GP-UCB, sim/active.py)")
+                   help="how training executions are chosen: random (the paper's, default) or active (safe exploration where F is least sure: its boundary for free actions, mean + std for constrained ones; sim/active.py)")
     p.add_argument("--curve-every", type=int, default=10,
                    help="learning curve: guided after every N training episodes (default 10; 0: none)")
     p.add_argument("--curve-eval", type=int, default=20,

@@ -37,7 +37,7 @@ def test_readme_session_runs_as_written(tmp_path, monkeypatch, capsys):
     scope: dict[str, object] = {"__name__": "__readme__"}
     exec(compile(block, "README.md", "exec"), scope)
     out = capsys.readouterr().out
-    assert (tmp_path / "drawer_handle.json").is_file()
+    assert (tmp_path / "out" / "drawer_handle.json").is_file()
     assert "Preconditions of grasp_handle on drawer_handle" in out and "Rejected in mode default" in out
     assert scope["report"].method == "violation" and not scope["why"].accepted  # type: ignore[attr-defined]
 
