@@ -18,7 +18,7 @@ import numpy as np
 from .errors import ExperienceError, InputError
 from .spec import ActionSpec
 
-__all__ = ["ExperienceSet", "SEVERITIES", "parse_context", "parse_parameters", "parse_experiences", "read_experiences", "read_jsonl_lines"]
+__all__ = ["ExperienceSet", "SEVERITIES", "box_fields", "parse_context", "parse_parameters", "parse_experiences", "read_experiences", "read_jsonl_lines"]
 
 SEVERITIES = ("none", "failure", "severe")
 _OPTIONAL = {"object", "source", "robot_id", "seed", "model_id", "time", "severity", "id", "diagnostics"}
@@ -78,7 +78,25 @@ def parse_context(spec: ActionSpec, context: Any, where: str = "context", error:
             raise error(f"missing context field (action {spec.name!r} needs {sorted(names)})", field=f"{where}.{f.name}")  # type: ignore[call-arg]
         vec = _finite_vector(context[f.name], f.size, f"{where}.{f.name}", error)
         out[f.name] = np.asarray([vec[0]] if f.size == 1 else [vec])
+    _check_boxes(spec, out, where, error)
     return out
+
+
+def box_fields(spec: ActionSpec) -> list[tuple[str, str]]:
+    """The (X_min, X_max) context field pairs of equal size: by convention the corners of a box."""
+    sizes = {f.name: f.size for f in spec.context}
+    return [(n, n[:-4] + "_max") for n in sizes if n.endswith("_min") and sizes.get(n[:-4] + "_max") == sizes[n]]
+
+
+def _check_boxes(spec: ActionSpec, ctx: Mapping[str, np.ndarray], where: str, error: type[Exception]) -> None:
+    """A box's minimum corner is nowhere above its maximum (a swapped box describes no object)."""
+    for lo_name, hi_name in box_fields(spec):
+        lo, hi = np.atleast_1d(ctx[lo_name][0]), np.atleast_1d(ctx[hi_name][0])
+        bad = np.flatnonzero(lo > hi)
+        if bad.size:
+            i = int(bad[0])
+            index = f"[{i}]" if np.ndim(ctx[lo_name][0]) else ""
+            raise error(f"{float(hi[i])!r} is below {lo_name}{index} = {float(lo[i])!r}", field=f"{where}.{hi_name}{index}")  # type: ignore[call-arg]
 
 
 def parse_parameters(spec: ActionSpec, parameters: Any, where: str = "parameters", error: type[Exception] = InputError) -> np.ndarray:
