@@ -11,6 +11,7 @@
 """
 from __future__ import annotations
 
+import json
 import time
 from collections import Counter
 from collections.abc import Mapping
@@ -21,6 +22,7 @@ import numpy as np
 
 from rules.relations import environment, features, ground
 from rules.errors import InputError
+from rules.experiences import SEVERITIES
 from rules.vocabulary import Condition
 from rules.words import literal_text
 
@@ -29,7 +31,7 @@ from .feasible import default_margin
 from .explain import format_quantity
 from .grounding import ModelView
 
-__all__ = ["Diagnosis", "Cause", "Correction", "DiagnosisReport", "diagnose", "MAX_ROUNDS"]
+__all__ = ["Diagnosis", "Cause", "Correction", "DiagnosisReport", "diagnose", "check_outcome", "MAX_ROUNDS"]
 
 # spreads grow from 0.5 % of a parameter's range by ``growth`` until they cover it: 14 rounds at 1.5
 MAX_ROUNDS = 20
@@ -84,6 +86,36 @@ class Diagnosis:
 
 DiagnosisReport = Diagnosis  # the name before the Python API (issue 9)
 
+OUTCOME_KEYS = ("success", "severity")
+
+
+def check_outcome(outcome: Any) -> dict[str, Any] | None:
+    """What the teacher saw of the failed execution, validated: ``{"success": false, "severity":
+    "none"|"failure"|"severe"}``, both optional; a success is refused (nothing to diagnose)."""
+    if outcome is None:
+        return None
+    if not isinstance(outcome, Mapping):
+        raise InputError("expected an object", field="outcome")
+    for key in outcome:
+        if key not in OUTCOME_KEYS:
+            raise InputError(f"unknown field; expected {' or '.join(OUTCOME_KEYS)}", field=f"outcome.{key}")
+    success, severity = outcome.get("success"), outcome.get("severity")
+    if success is not None and not isinstance(success, bool):
+        raise InputError(f"expected true or false, got {_json_text(success)}", field="outcome.success")
+    if severity is not None and severity not in SEVERITIES:
+        raise InputError(f"expected one of {', '.join(SEVERITIES)}, got {_json_text(severity)}", field="outcome.severity")
+    if success:
+        raise InputError("true — diagnosis explains failed executions (use check or explain for a successful one)", field="outcome.success")
+    return dict(outcome)
+
+
+def _json_text(value: Any) -> str:
+    """A value as JSON spells it ("bad", 1, null), as the user wrote it."""
+    try:
+        return json.dumps(value)[:60]
+    except (TypeError, ValueError):
+        return repr(value)[:60]
+
 
 def diagnose(model: ModelView, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
              outcome: Mapping[str, Any] | None = None, seed: int = 0, repetitions: int = 20, confidence: float = 0.5,
@@ -96,6 +128,7 @@ def diagnose(model: ModelView, context: Mapping[str, Any], parameters: Mapping[s
     """
     if isinstance(max_rounds, bool) or not isinstance(max_rounds, int) or max_rounds < 1:
         raise InputError(f"max_rounds must be a positive integer, got {max_rounds!r}", field="max_rounds")
+    outcome = check_outcome(outcome)
     t0 = time.perf_counter()
     spec = model.spec
     ev = model.evaluate(context, parameters)

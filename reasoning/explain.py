@@ -15,7 +15,7 @@ from rules.words import literal_text
 from .counterfactual import Counterfactual, counterfactual
 from .feasible import margin_of
 from .grounding import ModelView
-from .sample import f_drivers, f_rejection_reason
+from .sample import check_tau, f_drivers, f_rejection_reason
 
 __all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity"]
 
@@ -118,6 +118,7 @@ def explain(model: ModelView, context: Mapping[str, Any], parameters: Mapping[st
             with_counterfactual: bool = True, tau: float = 0.5) -> Explanation:
     """Explain clingo's verdict on one (context, parameters) under ``model``, and F's beside it
     (``tau``: the success F must predict for ``guided`` to return these parameters)."""
+    tau = check_tau(tau)
     spec = model.spec
     ev = model.evaluate(context, parameters)
     vector, g, mode, verdict = ev.vector, ev.grounding, ev.mode, ev.verdict

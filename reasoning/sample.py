@@ -35,7 +35,7 @@ from .grounding import ModelView
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
 
-__all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "candidate_centres", "proposal_spread",
+__all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "check_tau", "candidate_centres", "proposal_spread",
            "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "f_drivers", "f_rejection_reason"]
 
 MAX_COUNT = 100_000
@@ -154,11 +154,17 @@ def proposal_spread(sm: "SuccessModel", centres: np.ndarray, width: np.ndarray, 
     return np.minimum(rel[:, None] * sm.length_scale[dims][None, :], width[None, :] / 4.0)
 
 
+def check_tau(tau: Any) -> float:
+    """tau, a success probability F must reach, as a float in [0, 1] (an InputError naming tau otherwise)."""
+    if isinstance(tau, bool) or not isinstance(tau, (int, float, np.floating, np.integer)) or not 0.0 <= float(tau) <= 1.0:
+        raise InputError(f"must be a number within [0, 1], got {tau!r}", field="tau")
+    return float(tau)
+
+
 def _check_arguments(count: Any, tau: Any, method: Any) -> None:
     if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_COUNT:
         raise InputError(f"count must be an integer in [1, {MAX_COUNT}], got {count!r}", field="count")
-    if isinstance(tau, bool) or not isinstance(tau, (int, float)) or not np.isfinite(tau):
-        raise InputError(f"tau must be a finite number, got {tau!r}", field="tau")
+    check_tau(tau)
     if method not in METHODS:
         raise InputError(f"method must be one of {', '.join(METHODS)}, got {method!r}", field="method")
 

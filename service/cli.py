@@ -9,12 +9,13 @@ import json
 import os
 import pkgutil
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 from rules.errors import ExecplainError
 
-__all__ = ["main", "build_parser", "json_argument", "CliError"]
+__all__ = ["main", "build_parser", "json_argument", "flag_names", "CliError"]
 
 
 class CliError(ExecplainError):
@@ -29,6 +30,17 @@ def json_argument(text: str, name: str) -> Any:
         return json.loads(text, parse_constant=reject)
     except (json.JSONDecodeError, ValueError) as exc:
         raise CliError(f"invalid JSON: {exc}", field=name) from None
+
+
+@contextmanager
+def flag_names(**flags: str) -> Iterator[None]:
+    """Core errors name the argument (``tau``); on the command line the error names its flag (``--tau``)."""
+    try:
+        yield
+    except ExecplainError as exc:
+        if exc.field in flags:
+            exc.field = flags[exc.field]
+        raise
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 from rules.learn import DEFAULT_ENTROPY_THRESHOLD
 
-from ..cli import CliError, json_argument
+from ..cli import CliError, flag_names, json_argument
 
 if TYPE_CHECKING:
     from reasoning.model import ExecutionModel
@@ -19,7 +19,8 @@ if TYPE_CHECKING:
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("learn", help="learn an execution model from a JSONL file of experiences")
     p.add_argument("experiences", help="JSONL file, one experience per line")
-    p.add_argument("--action", required=True, help="action name (shipped or in $EXECPLAIN_ACTIONS_PATH)")
+    p.add_argument("--action", required=True,
+                   help="action name (shipped or in $EXECPLAIN_ACTIONS_PATH); learn only from the file's experiences of this action")
     p.add_argument("--object", default=None, help="learn only from experiences with this object")
     p.add_argument("--out", required=True, help="where to write MODEL.json")
     p.add_argument("--entropy-threshold", type=float, default=DEFAULT_ENTROPY_THRESHOLD, help="delta of eq. (2) (default %(default)s)")
@@ -75,7 +76,12 @@ def cmd_learn(args: argparse.Namespace) -> int:
     from rules.spec import load_action
 
     spec = load_action(args.action)
-    numbered = read_jsonl_lines(args.experiences)
+    # a file may hold several actions (the seed data does): keep this one's, and records without a valid action name,
+    # so that learning names their line
+    numbered = [(n, rec) for n, rec in read_jsonl_lines(args.experiences)
+                if not isinstance(rec.get("action"), str) or rec["action"] == args.action]
+    if not numbered:
+        raise CliError(f"no experience of action {args.action!r} in {args.experiences}", field="--action")
     records = [rec for _, rec in numbered]
     settings: dict[str, Any] = {}  # only what was given: the library keeps its own defaults
     if args.noise is not None:
@@ -117,8 +123,9 @@ def cmd_sample(args: argparse.Namespace) -> int:
     if args.no_verify and args.method not in (None, "r_minus"):
         raise CliError(f"contradicts --method {args.method}", field="--no-verify")
     method = "r_minus" if args.no_verify else (args.method or DEFAULT_METHOD)
-    result = sample_parameters(model, context, count=args.count, method=method, tau=_finite(args.tau, "--tau"), seed=args.seed,
-                               trace=args.trace is not None)
+    with flag_names(tau="--tau", count="--count", method="--method"):
+        result = sample_parameters(model, context, count=args.count, method=method, tau=args.tau, seed=args.seed,
+                                   trace=args.trace is not None)
     if args.trace is not None:
         with open(args.trace, "w", encoding="utf-8") as fh:
             for r in result.rejections:

@@ -5,7 +5,7 @@ import argparse
 import json
 import sys
 
-from ..cli import CliError, json_argument
+from ..cli import CliError, flag_names, json_argument
 from .core import load_model
 
 
@@ -22,7 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("model")
     p.add_argument("--context", required=True)
     p.add_argument("--parameters", required=True)
-    p.add_argument("--outcome", default=None, help='what the teacher saw, e.g. \'{"success": false, "severity": "severe"}\'')
+    p.add_argument("--outcome", default=None,
+                   help='what the teacher saw of the failure, e.g. \'{"success": false, "severity": "severe"}\' (keys success: false, severity: none|failure|severe)')
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_diagnose)
@@ -37,9 +38,8 @@ def cmd_explain(args: argparse.Namespace) -> int:
     from reasoning.explain import explain
 
     model = load_model(args.model)
-    if not 0.0 <= args.tau <= 1.0:
-        raise CliError("must be within [0, 1]", field="--tau")
-    e = explain(model, json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"), tau=args.tau)
+    with flag_names(tau="--tau"):
+        e = explain(model, json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"), tau=args.tau)
     print(json.dumps(e.to_json()) if args.json else e.text)
     return 0
 
