@@ -78,9 +78,9 @@ def cmd_learn(args: argparse.Namespace) -> int:
     spec = load_action(args.action)
     # a file may hold several actions (the seed data does): keep this one's, and records without a valid action name,
     # so that learning names their line
-    numbered = [(n, rec) for n, rec in read_jsonl_lines(args.experiences)
-                if not isinstance(rec.get("action"), str) or rec["action"] == args.action]
-    if not numbered:
+    lines = read_jsonl_lines(args.experiences)
+    numbered = [(n, rec) for n, rec in lines if not isinstance(rec.get("action"), str) or rec["action"] == args.action]
+    if lines and not numbered:  # an empty file is the learner's "no experiences"
         raise CliError(f"no experience of action {args.action!r} in {args.experiences}", field="--action")
     records = [rec for _, rec in numbered]
     settings: dict[str, Any] = {}  # only what was given: the library keeps its own defaults

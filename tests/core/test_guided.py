@@ -121,11 +121,14 @@ def test_a_trace_without_outranked_drivers_differs_only_in_those_drivers(drawer_
     assert outranked > 0
 
 
-def test_sampling_fails_naming_f_when_nothing_reaches_tau(drawer_model):
-    with pytest.raises(SamplingError) as err:
-        sample_parameters(drawer_model, drawer_context(), count=5, tau=float(drawer_model.success_model.train_mean.max()) * 0.999 + 0.2,
-                          max_rounds=2)
-    assert "no training point" in str(err.value) or F_BELOW_TAU in err.value.by_literal
+def test_sampling_fails_naming_f_when_nothing_reaches_tau(grasp_spec):
+    from reasoning.model import learn_model
+    from sim.synthetic import grasp_experiences
+
+    model = learn_model(grasp_spec, grasp_experiences(40, seed=11), "drawer_handle", noise=1.0)  # a noisy F stays below 1
+    with pytest.raises(SamplingError) as err:  # tau within [0, 1] that only the best training points reach
+        sample_parameters(model, drawer_context(), count=5, tau=float(model.success_model.train_mean.max()) * 0.999, max_rounds=2)
+    assert F_BELOW_TAU in err.value.by_literal
 
 
 def test_unknown_method_and_bad_group_size_are_input_errors(drawer_model):

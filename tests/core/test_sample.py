@@ -39,7 +39,8 @@ def test_every_r_plus_pull_sample_satisfies_its_mode_and_keeps_the_constraints(p
     assert oracle_accepts(pull_model.spec, pull_model.literals(result.mode), states).all()
     c = features(pull_model.spec, environment(pull_model.spec, parse_context(pull_model.spec, ctx), np.zeros((1, 1))))[0, :4]
     assert (X[:, :4] == c[None, :]).all()  # constrained dimensions fixed exactly to c
-    assert result.mode == ("short" if np.hypot(rx, 0) < 0.15 else "long")
+    distance = np.hypot(ctx["object_position"][0] - ctx["goal_position"][0], 0)  # as the context holds it: 0.6 - 0.45 < 0.15
+    assert result.mode == ("short" if distance < 0.15 else "long")
 
 
 def test_same_seed_same_samples(drawer_model):
@@ -106,9 +107,15 @@ def test_impossible_sampling_names_the_rejecting_literal(drawer_model):
     assert "in_front_of_x" in str(err.value) and err.value.by_literal
 
 
-def test_tau_above_all_predictions_is_a_clear_error(drawer_model):
-    with pytest.raises(SamplingError, match="tau"):
-        sample_parameters(drawer_model, drawer_context(), tau=5.0)
+def test_tau_above_all_predictions_is_a_clear_error(grasp_spec):
+    from reasoning.model import learn_model
+    from sim.synthetic import grasp_experiences
+
+    model = learn_model(grasp_spec, grasp_experiences(40, seed=11), "drawer_handle", noise=1.0)  # a noisy F stays below 1
+    top = float(model.success_model.train_mean.max())
+    assert top < 0.99
+    with pytest.raises(SamplingError, match=f"above tau=0.99 .highest is {top:.3f}"):
+        sample_parameters(model, drawer_context(), tau=0.99)
 
 
 def test_bad_count_and_context(drawer_model):
