@@ -114,7 +114,7 @@ export async function renderTry(el, m) {
   const seed = h("input", { type: "number", name: "seed", min: 0, value: 1, "aria-label": "seed" });
   const verify = h("input", { type: "checkbox", name: "verify", checked: true });
   const method = methods.options.length ? h("select", { name: "method" }, methods.options.map((o) => h("option", { value: o, selected: o === methods.fallback }, o))) : null;
-  const outcome = h("select", { name: "outcome", "aria-label": "outcome" }, h("option", { value: "failure" }, "failure"), h("option", { value: "severe" }, "severe failure"), h("option", { value: "success" }, "success"));
+  const outcome = h("select", { name: "outcome", "aria-label": "outcome" }, h("option", { value: "failure" }, "failure"), h("option", { value: "severe" }, "severe failure"));  // diagnosis explains failures
 
   const form = h("form", { testid: "explain-form", class: "form", novalidate: true },
     h("div", { class: "field" }, h("label", {}, "prefill from a training experience"), pick),
@@ -155,7 +155,7 @@ export async function renderTry(el, m) {
   form.querySelector("[data-testid=diagnose-submit]").addEventListener("click", async (ev) => {
     const body = readForm(form);
     const o = outcome.value;
-    body.outcome = { success: o === "success", severity: o === "success" ? "none" : o };
+    body.outcome = { success: false, severity: o };
     try {
       const d = await busy(ev.target, api(`/v1/models/${m.id}/diagnose`, { method: "POST", body }));
       replace(diagnoseOut, diagnosisView(d, u, form, (b) => explain(b)));
