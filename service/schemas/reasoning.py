@@ -95,7 +95,9 @@ class ExplainRequest(Strict):
 
 
 class Outcome(Strict):
-    success: bool | None = None
+    """What the teacher saw of the failed execution being diagnosed."""
+
+    success: bool | None = Field(None, description="false, or omitted: diagnosis explains failed executions (true is 422)")
     severity: Literal["none", "failure", "severe"] | None = None
 
 
