@@ -5,7 +5,7 @@ Requests wait on a future (``asyncio.wrap_future`` in async endpoints), never on
 so the event loop is not blocked while another thread writes.
 
 On SQLite the rows go in by the driver's ``executemany`` with the JSON columns encoded by orjson
-(SQLAlchemy's per-row parameter processing cost ~60 us a row, most of a sample request); their
+(SQLAlchemy Core inserted a request's 16 rows in ~285 us, the driver in ~128 us); their
 ids follow from ``last_insert_rowid()``: inside one write transaction SQLite gives each new row
 of a rowid table the largest rowid plus one, so a batch's ids are consecutive. Other databases
 use SQLAlchemy Core's INSERT ... RETURNING.
