@@ -72,8 +72,10 @@ def configure_logging(level: str, stream: IO[str] | None = None) -> Any:
     _handler = BufferedHandler(stream or sys.stderr)
     _handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s %(message)s"))
     atexit.register(_handler.close)  # write what is queued before the process ends
-    # the format names none of these: skip looking them up for every record
+    # the format names none of these: skip looking them up for every record (and the caller's
+    # file and line, a walk up the stack per record)
     logging.logThreads, logging.logProcesses, logging.logMultiprocessing = False, False, False
+    logging._srcfile = None
     root = logging.getLogger("execplain")
     root.handlers[:] = [_handler]
     root.setLevel(level.upper())

@@ -18,6 +18,7 @@ def include_routers(app: FastAPI, read_guard: bool = True) -> None:
     reads need the key (an unused guard would still cost a dependency per request). Without the
     guard, the routes (their prefixes, tags and dependencies already set by their routers) join
     the app's table."""
+    app.router.routes.append(health.serving_route())
     if read_guard:
         app.include_router(health_router)
         app.include_router(ui_router)
