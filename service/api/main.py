@@ -5,6 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, FastAPI
 
 from .deps import ReadAccess
+from .fast_routes import install_fast_routes
 from .routes import actions, experiences, health, jobs, models, plots, reasoning, samples, sim, suggest, transfer, ui
 
 # the hot routes first: a request is matched against the table in order (no two paths overlap)
@@ -27,5 +28,6 @@ def include_routers(app: FastAPI, read_guard: bool = True) -> None:
         return
     for router in (health_router, *API_ROUTERS, ui_router):
         app.router.routes.extend(router.routes)
+    install_fast_routes(app)  # in front of sample, explain, predict (no guard to skip here)
     if hasattr(app.router, "_routes_version"):  # FastAPI's cache of the route table (OpenAPI)
         app.router._routes_version += 1
