@@ -52,8 +52,9 @@ def _progress_path(job_id: str) -> str:
     return os.path.join(folder, f"{job_id}.progress")
 
 
-def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int, job_id: str | None = None) -> dict[str, Any]:
-    """The paper's experiment (Algorithm 1 + evaluation) in this worker; returns JSON only."""
+def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int, job_id: str | None = None,
+                       acquisition: str = "random") -> dict[str, Any]:
+    """The paper's experiment (Algorithm 1 + evaluation, training by ``acquisition``) in this worker; returns JSON only."""
     from sim.experiment import format_table, run_experiment
 
     def report(done: int, total: int) -> None:
@@ -65,7 +66,7 @@ def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int, job_
         os.replace(path + ".tmp", path)  # readers never see a half-written file
 
     result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=1, out=None, progress=False, snapshots=False,
-                            on_progress=report)
+                            on_progress=report, acquisition=acquisition)
     return {"summary": result.to_json(), "table": format_table(result), "model": result.model_json,
             "experiences": [e.experience for e in result.train]}
 
@@ -109,7 +110,8 @@ class JobManager:
             crud.add_job(session, job_id, "experiment", request)
             if idem is not None:
                 save(session.connection(), idem, 202, {"job_id": job_id})
-        future = self.pool.submit(run_experiment_job, request["scenario"], request["n_train"], request["n_eval"], request["seed"], job_id)
+        future = self.pool.submit(run_experiment_job, request["scenario"], request["n_train"], request["n_eval"], request["seed"], job_id,
+                                  request.get("acquisition", "random"))
         with self.db.write() as session:
             crud.update_job(session, job_id, status="running", progress=0.0)
 

@@ -38,6 +38,9 @@ class ExperimentRequest(Strict):
     n_eval: Annotated[int, Field(ge=0, le=500)] = 50
     seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
     record: bool = Field(False, description="store the training experiences and the learned model")
+    acquisition: Literal["random", "active"] = Field(
+        "random", description="how the training executions are chosen: random (the paper's Algorithm 1) or active "
+                              "(safe active acquisition, sim/active.py; the README's 'Fewer teacher episodes')")
 
 
 class JobCreated(BaseModel):
