@@ -22,10 +22,11 @@ from .success import SuccessModel, fit_success_model
 
 __all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition", "cap_length_scales",
            "DEFAULT_CRITERION", "DEFAULT_KAPPA", "default_settings", "criterion_at",
-           "score_candidates", "select", "why"]
+           "score_candidates", "select", "why", "expected_improvement",
+           "ranking_model", "resolved_criterion", "criterion_score", "Batch", "select_batch"]
 
-Criterion = Literal["ucb", "straddle", "std", "alternate"]
-CRITERIA: tuple[str, ...] = ("ucb", "straddle", "std", "alternate")
+Criterion = Literal["ucb", "straddle", "std", "alternate", "ei", "staged"]
+CRITERIA: tuple[str, ...] = ("ucb", "straddle", "std", "alternate", "ei", "staged")
 ACQUISITIONS: tuple[str, ...] = ("random", "active")
 # Measured (README, bench_active.py): for a free action the same parameters serve every context,
 # so learning F's boundary pays (straddle); for a constrained action each episode must find a
@@ -45,7 +46,12 @@ class AcquisitionSettings:
     random; hyperparameters are re-optimised every ``refit_every`` episodes. For ranking, F's
     length scales are capped at ``length_scale_cap`` times the candidates' range per dimension
     (0: no cap), so that a dimension F has not yet seen matter (a huge length scale: F flat)
-    still counts as unexplored (:func:`cap_length_scales`)."""
+    still counts as unexplored (:func:`cap_length_scales`); ``context_cap`` (0: off) caps the
+    dimensions the candidates share (a constrained action's context) at that fraction of the
+    experiences' range instead. ``ei`` is the expected improvement over F's best mean among the
+    candidates (for a constrained action: at the best duration for this context); ``staged`` is
+    ucb until F's best mean here reaches ``staged_tau``, then straddle. ``shared_risk`` conditions
+    the severe labels on F's (capped) kernel instead of the severity GP's own hyperparameters."""
 
     criterion: Criterion = "straddle"
     kappa: float = 1.0
@@ -55,11 +61,14 @@ class AcquisitionSettings:
     refit_every: int = 5
     candidates: int = 512
     length_scale_cap: float = 0.25
+    context_cap: float = 0.0
+    staged_tau: float = 0.5
+    shared_risk: bool = False
 
     def __post_init__(self) -> None:
         if self.criterion not in CRITERIA:
             raise InputError(f"criterion must be one of {', '.join(CRITERIA)}, got {self.criterion!r}", field="criterion")
-        for name in ("kappa", "max_risk", "risk_kappa", "length_scale_cap"):
+        for name in ("kappa", "max_risk", "risk_kappa", "length_scale_cap", "context_cap"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
                 raise InputError(f"{name} must be a finite number >= 0, got {v!r}", field=name)
@@ -84,7 +93,8 @@ class AcquisitionModels:
 
 @dataclass(frozen=True)
 class Scores:
-    """Per candidate (m,): F's mean and std, the severe risk's mean and std, safety, criterion."""
+    """Per candidate (m,): F's mean and std, the severe risk's mean and std, safety, criterion
+    value; ``criterion``: the single-point criterion that gave it (``alternate``/``staged`` resolved)."""
 
     f_mean: np.ndarray
     f_std: np.ndarray
@@ -92,6 +102,7 @@ class Scores:
     risk_std: np.ndarray
     safe: np.ndarray
     score: np.ndarray
+    criterion: str = ""
 
 
 def condition(previous: SuccessModel, X: np.ndarray, y: np.ndarray) -> SuccessModel:
@@ -140,35 +151,75 @@ def criterion_at(settings: AcquisitionSettings, episode: int) -> str:
     return settings.criterion
 
 
+def ranking_model(success: SuccessModel, Xc: np.ndarray, settings: AcquisitionSettings) -> SuccessModel:
+    """F as the criterion sees it at candidates Xc (m, w): length scales capped by the candidates'
+    range (and, with ``context_cap``, by the experiences' range where the candidates share a value)."""
+    if settings.length_scale_cap <= 0 or Xc.shape[0] < 2:
+        return success
+    cap = settings.length_scale_cap * np.ptp(Xc, axis=0)
+    if settings.context_cap > 0:  # dimensions fixed among the candidates (the context's constraints): by the experiences' range
+        cap = np.where(cap > 0, cap, settings.context_cap * np.ptp(success.X, axis=0))
+    return cap_length_scales(success, cap)
+
+
+def resolved_criterion(settings: AcquisitionSettings, episode: int, f_mean: np.ndarray) -> str:
+    """The single-point criterion used for this episode's candidates (``alternate`` by episode,
+    ``staged`` by F's best mean among them: ucb until it reaches ``staged_tau``, then straddle)."""
+    criterion = criterion_at(settings, episode)
+    if criterion == "staged":
+        return "straddle" if f_mean.size and float(f_mean.max()) >= settings.staged_tau else "ucb"
+    return criterion
+
+
+def criterion_score(criterion: str, f_mean: np.ndarray, f_std: np.ndarray, kappa: float, best: float) -> np.ndarray:
+    """The criterion's value (m,) from F's mean and std; ``best``: the incumbent of ``ei``."""
+    if criterion == "ucb":
+        return f_mean + kappa * f_std
+    if criterion == "straddle":
+        return kappa * f_std - np.abs(f_mean - 0.5)
+    if criterion == "ei":
+        return expected_improvement(f_mean, f_std, best)
+    return f_std
+
+
 def score_candidates(models: AcquisitionModels, Xc: np.ndarray, settings: AcquisitionSettings, episode: int = 0) -> Scores:
     """The acquisition criterion and the safety verdict at candidate features Xc (m, w), batched
     (F's length scales capped by the candidates' range, see AcquisitionSettings)."""
     Xc = np.atleast_2d(np.asarray(Xc, dtype=float))
-    f = models.success
-    if settings.length_scale_cap > 0 and Xc.shape[0] > 1:
-        f = cap_length_scales(f, settings.length_scale_cap * np.ptp(Xc, axis=0))
+    f = ranking_model(models.success, Xc, settings)
     f_mean, f_std = f.predict(Xc)
     if models.severity is None:  # no severe failure seen: nothing to avoid yet
         r_mean = r_std = np.zeros(Xc.shape[0])
+    elif settings.shared_risk:  # the severe labels on F's (capped) kernel: a severe point is risky nearby as F sees "nearby"
+        r_mean, r_std = condition(f, f.X, models.severity.y).predict(Xc)
     else:
         r_mean, r_std = models.severity.predict(Xc)
     safe = r_mean + settings.risk_kappa * r_std <= settings.max_risk
-    criterion = criterion_at(settings, episode)
-    if criterion == "ucb":
-        score = f_mean + settings.kappa * f_std
-    elif criterion == "straddle":
-        score = settings.kappa * f_std - np.abs(f_mean - 0.5)
-    else:
-        score = f_std
-    return Scores(f_mean, f_std, r_mean, r_std, safe, score)
+    criterion = resolved_criterion(settings, episode, f_mean)
+    score = criterion_score(criterion, f_mean, f_std, settings.kappa, float(f_mean.max()))
+    return Scores(f_mean, f_std, r_mean, r_std, safe, score, criterion)
+
+
+def expected_improvement(mean: np.ndarray, std: np.ndarray, best: float) -> np.ndarray:
+    """E[max(f - best, 0)] for f ~ N(mean, std^2) (m,): how much the success probability may rise
+    above ``best`` (the incumbent, e.g. F's best mean for this context)."""
+    from scipy.special import ndtr
+
+    s = np.maximum(std, 1e-12)
+    z = (mean - best) / s
+    return s * (z * ndtr(z) + np.exp(-0.5 * z * z) / np.sqrt(2 * np.pi))
+
+
+def _check_count(count: object, n: int) -> None:
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= n:
+        raise InputError(f"count must be an integer in [1, {n}], got {count!r}", field="count")
 
 
 def select(scores: Scores, count: int = 1, risk_kappa: float = 1.0) -> np.ndarray:
     """Indices of the ``count`` best safe candidates by the criterion, best first; where fewer are
     safe, the rest are the least risky (by the risk's upper confidence bound)."""
     n = scores.score.shape[0]
-    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= n:
-        raise InputError(f"count must be an integer in [1, {n}], got {count!r}", field="count")
+    _check_count(count, n)
     safe = np.flatnonzero(scores.safe)
     best = safe[np.argsort(-scores.score[safe], kind="stable")][:count]
     if best.size < count:
@@ -178,13 +229,66 @@ def select(scores: Scores, count: int = 1, risk_kappa: float = 1.0) -> np.ndarra
     return best
 
 
+@dataclass(frozen=True)
+class Batch:
+    """A greedy batch: candidate indices in pick order and F's std at each pick given the earlier ones."""
+
+    index: np.ndarray
+    std_given_earlier: np.ndarray
+
+
+def select_batch(success: SuccessModel, Xc: np.ndarray, scores: Scores, settings: AcquisitionSettings, count: int,
+                 keys: np.ndarray | None = None) -> Batch:
+    """``count`` candidates for executing together: greedy by the criterion, each pick conditioning
+    F on a fantasised outcome at the earlier picks (kriging believer: the outcome is F's mean, so
+    the mean stays and the std shrinks by the posterior covariance with the picks), so that the
+    batch does not cluster where one execution would already answer the question.
+
+    ``success``: the model the scores came from (:func:`ranking_model`); safe candidates first, as
+    in :func:`select`, then the least risky; no two picks share a row of ``keys`` (default Xc),
+    e.g. the parameters. Vectorised over candidates: one rank-1 update per pick."""
+    from scipy.linalg import solve_triangular
+
+    Xc = np.atleast_2d(np.asarray(Xc, dtype=float))
+    m = Xc.shape[0]
+    _check_count(count, m)
+    keys = Xc if keys is None else np.asarray(keys, dtype=float).reshape(m, -1)
+    _, inverse = np.unique(keys, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    n_distinct = int(inverse.max()) + 1
+    if count > n_distinct:
+        raise InputError(f"count must be at most the {n_distinct} distinct candidates, got {count}", field="count")
+    V = solve_triangular(success._L, success._kernel(Xc).T, lower=True, check_finite=False)  # type: ignore[attr-defined]
+    var = np.maximum(success.constant - np.einsum("ij,ij->j", V, V), 0.0)
+    U = np.zeros((count, m))
+    available = np.ones(m, dtype=bool)
+    ub = scores.risk_mean + settings.risk_kappa * scores.risk_std
+    best_mean = float(scores.f_mean.max())
+    picks, stds = np.empty(count, dtype=np.intp), np.empty(count)
+    for t in range(count):
+        pool = available & scores.safe
+        if pool.any():
+            score = criterion_score(scores.criterion or "ucb", scores.f_mean, np.sqrt(var), settings.kappa, best_mean)
+            j = int(np.flatnonzero(pool)[np.argmax(score[pool])])
+        else:  # nothing safe left: the least risky
+            j = int(np.flatnonzero(available)[np.argmin(ub[available])])
+        picks[t], stds[t] = j, np.sqrt(var[j])
+        d = (Xc - Xc[j]) / success.length_scale
+        cov = success.constant * np.exp(-0.5 * np.einsum("ij,ij->i", d, d)) - V.T @ V[:, j] - U[:t].T @ U[:t, j]
+        U[t] = cov / np.sqrt(var[j] + success.noise)
+        var = np.maximum(var - U[t] ** 2, 0.0)
+        available &= inverse != inverse[j]
+    return Batch(picks, stds)
+
+
 def why(scores: Scores, i: int, settings: AcquisitionSettings, episode: int = 0) -> str:
     """One line saying why candidate ``i`` is worth executing next (criterion, F, severe risk)."""
     m, s = float(scores.f_mean[i]), float(scores.f_std[i])
     rm, rs = float(scores.risk_mean[i]), float(scores.risk_std[i])
     head = {"ucb": f"F may succeed here: {m:.2f} ± {s:.2f} (optimistic {m + settings.kappa * s:.2f})",
             "straddle": f"F's boundary: F = {m:.2f} ± {s:.2f}",
-            "std": f"F is uncertain here: std {s:.2f} (mean {m:.2f})"}[criterion_at(settings, episode)]
+            "ei": f"F's success may rise most here: {m:.2f} ± {s:.2f} (expected improvement {float(scores.score[i]):.3f})",
+            "std": f"F is uncertain here: std {s:.2f} (mean {m:.2f})"}[scores.criterion or criterion_at(settings, episode)]
     risk = f"predicted severe risk {rm:.2f} ± {rs:.2f}"
     if bool(scores.safe[i]):
         return f"{head}; {risk} (safe: at most {settings.max_risk:g})"

@@ -5,7 +5,9 @@ F's length scale, capped at a quarter of the parameter's range) and a quarter un
 the bounds; the constrained dimensions are fixed to the context's constraints. They are ranked
 by :mod:`reasoning.acquire` (default GP-UCB) among those the severity GP predicts safe; the
 severity GP shares F's kernel hyperparameters and is conditioned on the severe labels of the
-model's experiences. Each suggestion says why in words, with R's verdict beside it.
+model's experiences. Each suggestion says why in words, with R's verdict beside it. For count > 1
+the batch is greedy by the criterion with F conditioned on fantasised outcomes at the earlier picks
+(:func:`reasoning.acquire.select_batch`), so that the suggestions do not all cluster at one spot.
 """
 from __future__ import annotations
 
@@ -19,15 +21,16 @@ from rules.errors import InputError
 from rules.experiences import parse_context
 from rules.relations import environment, features
 
-from .acquire import AcquisitionModels, AcquisitionSettings, condition, score_candidates, select, why
+from .acquire import AcquisitionModels, AcquisitionSettings, condition, ranking_model, score_candidates, select, select_batch, why
 from .success import SuccessModel
 
 if TYPE_CHECKING:
     from .model import ExecutionModel
 
-__all__ = ["Suggestion", "SuggestResult", "suggest_parameters", "local_candidates", "MAX_SUGGESTIONS"]
+__all__ = ["Suggestion", "SuggestResult", "suggest_parameters", "local_candidates", "MAX_SUGGESTIONS", "BATCHES"]
 
 MAX_SUGGESTIONS = 100
+BATCHES: tuple[str, ...] = ("believer", "top")  # count > 1: greedy kriging believer (default), or the top count by the criterion
 UNIFORM_SHARE = 0.25
 
 
@@ -61,6 +64,7 @@ class SuggestResult:
     safe_candidates: int
     severe_labels: int
     settings: AcquisitionSettings
+    batch: str = "believer"
 
 
 def local_candidates(X: np.ndarray, length_scale: np.ndarray, low: np.ndarray, high: np.ndarray, pdims: list[int],
@@ -78,12 +82,15 @@ def local_candidates(X: np.ndarray, length_scale: np.ndarray, low: np.ndarray, h
 
 
 def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, count: int = 1, severe: np.ndarray | None = None,
-                       settings: AcquisitionSettings | None = None, seed: int | None = 0) -> SuggestResult:
+                       settings: AcquisitionSettings | None = None, seed: int | None = 0, batch: str = "believer") -> SuggestResult:
     """The ``count`` next parameterisations for ``context`` by active acquisition, best first.
 
     ``severe`` (n,) marks which of the model's training points were severe failures (None: no
-    labels, so no candidate is avoided)."""
+    labels, so no candidate is avoided). ``batch`` (count > 1): ``believer``, the greedy batch of
+    :func:`reasoning.acquire.select_batch`, or ``top``, the count best by the single-point criterion."""
     settings = settings or AcquisitionSettings()
+    if batch not in BATCHES:
+        raise InputError(f"batch must be one of {', '.join(BATCHES)}, got {batch!r}", field="batch")
     if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_SUGGESTIONS:
         raise InputError(f"count must be an integer in [1, {MAX_SUGGESTIONS}], got {count!r}", field="count")
     spec = model.spec
@@ -106,7 +113,12 @@ def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, c
     risk = condition(sm, sm.X, severe) if severe is not None and severe.any() else None
     episode = int(sm.X.shape[0])  # the next execution's index (``alternate`` takes turns by it)
     scores = score_candidates(AcquisitionModels(sm, risk), Xc, settings, episode)
-    best = select(scores, count, settings.risk_kappa)
+    given: np.ndarray | None = None
+    if count > 1 and batch == "believer":
+        picked = select_batch(ranking_model(sm, Xc, settings), Xc, scores, settings, count, keys=params)
+        best, given = picked.index, picked.std_given_earlier
+    else:
+        best = select(scores, count, settings.risk_kappa)
     g = model.ground(ctx, params[best])
     mode_name = spec.modes[g.mode]
     mp = model.preconditions.get(mode_name)
@@ -114,6 +126,8 @@ def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, c
     out = []
     for j, i in enumerate(best.tolist()):
         text = why(scores, i, settings, episode)
+        if given is not None and j > 0:
+            text += f"; batch pick {j + 1} of {count}: F's std given the earlier picks {float(given[j]):.2f}"
         violated: tuple[str, ...] = ()
         accepted: bool | None = None
         if verdict is None:
@@ -126,4 +140,4 @@ def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, c
                               float(scores.f_mean[i]), float(scores.f_std[i]), float(scores.risk_mean[i]),
                               float(scores.risk_std[i]), bool(scores.safe[i]), accepted, violated, text))
     n_severe = 0 if severe is None else int(severe.sum())
-    return SuggestResult(out, n, int(scores.safe.sum()), n_severe, settings)
+    return SuggestResult(out, n, int(scores.safe.sum()), n_severe, settings, batch)

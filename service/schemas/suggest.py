@@ -21,6 +21,9 @@ class SuggestRequest(Strict):
     max_risk: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False,
                                      description="largest upper confidence bound (mean + std) of severe-failure risk allowed")] = 0.25
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
+    batch: Literal["believer", "top"] = Field(
+        "believer", description="count > 1: believer, greedy by the criterion with F conditioned on fantasised outcomes (F's "
+                                "mean) at the earlier picks, so the suggestions spread out; top: the count best by the criterion alone")
 
 
 class SuggestionPublic(BaseModel):
@@ -43,6 +46,7 @@ class SuggestSummary(BaseModel):
     criterion: Literal["ucb", "straddle", "std", "alternate"]
     max_risk: float
     seed: int
+    batch: Literal["believer", "top"]
 
 
 class SuggestResponse(BaseModel):

@@ -130,3 +130,72 @@ def test_default_settings_follow_the_action_kind():
 
     assert default_settings("free").criterion == "straddle"
     assert default_settings("constrained").criterion == "ucb"
+
+
+def _batch_setup(seed: int, m: int, dup: int):
+    """F and the severity GP on the 1-D toy; m candidates in [0, 1] with ``dup`` repeated rows."""
+    from reasoning.acquire import ranking_model
+
+    X, y, severe = _toy(seed % 7)
+    models = fit_acquisition_models(X, y, severe)
+    rng = np.random.default_rng(seed)
+    Xc = rng.uniform(0, 1, (m, 1))
+    if dup:
+        Xc[-dup:] = Xc[:dup]
+    st_ = AcquisitionSettings(criterion="ucb", length_scale_cap=0.0)
+    return ranking_model(models.success, Xc, st_), Xc, score_candidates(models, Xc, st_), st_
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), m=st.integers(2, 60), count=st.integers(1, 12), dup=st.integers(0, 10))
+def test_a_batch_is_distinct_safe_first_and_starts_with_the_single_best(seed, m, count, dup):
+    from reasoning.acquire import select_batch
+
+    f, Xc, s, st_ = _batch_setup(seed, m, min(dup, m // 2))
+    distinct = np.unique(Xc, axis=0).shape[0]
+    if count > distinct:
+        with pytest.raises(InputError) as err:
+            select_batch(f, Xc, s, st_, count)
+        assert err.value.field == "count"
+        return
+    b = select_batch(f, Xc, s, st_, count)
+    assert b.index.shape == (count,) and np.unique(Xc[b.index], axis=0).shape[0] == count  # pairwise distinct points
+    n_safe = np.unique(Xc[s.safe], axis=0).shape[0]
+    assert s.safe[b.index[: min(count, n_safe)]].all()  # safe ones while any is left
+    if n_safe:
+        assert b.index[0] == select(s, 1)[0] or s.score[b.index[0]] == s.score[select(s, 1)[0]]
+    # conditioning on more picks only lowers F's std, and a pick's std is the model's own at the first
+    assert b.std_given_earlier[0] == pytest.approx(s.f_std[b.index[0]], abs=1e-9)
+    assert (b.std_given_earlier <= s.f_std[b.index] + 1e-9).all()
+
+
+def test_a_batch_spreads_where_the_top_by_the_criterion_clusters():
+    from reasoning.acquire import ranking_model, select_batch
+
+    X, y, severe = _toy(3)
+    models = fit_acquisition_models(X, y, severe)
+    Xc = np.linspace(0, 1, 401)[:, None]
+    st_ = AcquisitionSettings(criterion="std", length_scale_cap=0.0)
+    s = score_candidates(models, Xc, st_)
+    top = Xc[select(s, 5), 0]
+    batch = Xc[select_batch(ranking_model(models.success, Xc, st_), Xc, s, st_, 5).index, 0]
+    gap = lambda v: np.diff(np.sort(v)).min()  # noqa: E731
+    assert gap(top) <= 0.01  # five neighbours on the grid
+    assert gap(batch) > 5 * gap(top)
+
+
+def test_the_believer_update_equals_refitting_on_the_fantasy():
+    """After one pick, the std the batch uses is F's std conditioned on (x_pick, F's mean there)."""
+    from reasoning.acquire import select_batch
+
+    X, y, severe = _toy(4)
+    models = fit_acquisition_models(X, y, np.zeros(len(y)))
+    Xc = np.linspace(0, 1, 101)[:, None]
+    st_ = AcquisitionSettings(criterion="std", length_scale_cap=0.0)
+    s = score_candidates(models, Xc, st_)
+    b = select_batch(models.success, Xc, s, st_, 2)
+    j = b.index[0]
+    fantasy = models.success.add(Xc[j:j + 1], models.success.predict(Xc[j:j + 1], clip=False)[0])
+    _, std = fantasy.predict(Xc)
+    assert b.std_given_earlier[1] == pytest.approx(std[b.index[1]], rel=1e-6, abs=1e-9)
+    assert b.index[1] == int(np.argmax(std))

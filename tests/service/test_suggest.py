@@ -1,6 +1,8 @@
 """POST /v1/models/{id}/suggest: the next parameters to try, safe by the severe labels, and why."""
 from __future__ import annotations
 
+import numpy as np
+
 from .conftest import DRAWER_CONTEXT, seeded_model_id
 
 
@@ -10,7 +12,7 @@ def _suggest(client, mid, **body):
 
 def test_suggestions_are_safe_ranked_and_explained(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
-    r = _suggest(shared_client, mid, count=3, seed=4, criterion="straddle")
+    r = _suggest(shared_client, mid, count=3, seed=4, criterion="straddle", batch="top")
     assert r.status_code == 200, r.text
     body = r.json()
     assert len(body["suggestions"]) == 3
@@ -42,7 +44,7 @@ def test_suggestions_follow_the_seed(shared_client):
 
 def test_ucb_ranks_by_optimistic_success(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
-    body = _suggest(shared_client, mid, count=4, criterion="ucb", kappa=2.0).json()
+    body = _suggest(shared_client, mid, count=4, criterion="ucb", kappa=2.0, batch="top").json()
     optimistic = [s["success_mean"] + 2 * s["success_std"] for s in body["suggestions"]]
     assert optimistic == sorted(optimistic, reverse=True)
     assert body["suggestions"][0]["reason"].startswith("F may succeed here")
@@ -69,6 +71,26 @@ def test_bad_suggest_requests_name_the_field(shared_client):
     assert r.status_code == 422 and r.json()["detail"]["field"] == "count"
     r = _suggest(shared_client, mid, criterion="greedy")
     assert r.status_code == 422 and r.json()["detail"]["field"] == "criterion"
+    r = _suggest(shared_client, mid, count=2, batch="crowd")
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "batch"
     r = shared_client.post(f"/v1/models/{mid}/suggest", json={"context": {"handle_min": [0, 0, 0]}})
     assert r.status_code == 422 and r.json()["detail"]["field"].startswith("context")
     assert shared_client.post("/v1/models/999/suggest", json={"context": DRAWER_CONTEXT}).status_code == 404
+
+
+def _min_gap(suggestions):
+    p = np.asarray([list(s["parameters"].values()) for s in suggestions])
+    d = np.linalg.norm(p[:, None] - p[None], axis=-1)
+    return float(d[np.triu_indices(len(p), 1)].min())
+
+
+def test_a_batch_spreads_out_and_stays_safe(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    body = _suggest(shared_client, mid, count=6, seed=2, criterion="ucb").json()
+    top = _suggest(shared_client, mid, count=6, seed=2, criterion="ucb", batch="top").json()
+    assert body["summary"]["batch"] == "believer" and top["summary"]["batch"] == "top"
+    assert body["suggestions"][0] == top["suggestions"][0]  # the batch starts with the single best
+    s = body["suggestions"]
+    assert len({tuple(x["parameters"].values()) for x in s}) == 6
+    assert all(x["safe"] for x in s) and all(f"batch pick {i + 1} of 6" in x["reason"] for i, x in enumerate(s) if i)
+    assert _min_gap(s) > _min_gap(top["suggestions"])  # the top 6 by ucb cluster at one spot
