@@ -23,7 +23,7 @@ from .success import SuccessModel, fit_success_model
 __all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition", "cap_length_scales",
            "DEFAULT_CRITERION", "DEFAULT_KAPPA", "default_settings", "criterion_at",
            "score_candidates", "select", "why", "expected_improvement",
-           "ranking_model", "resolved_criterion", "criterion_score", "Batch", "select_batch"]
+           "ranking_model", "resolved_criterion", "criterion_score", "Batch", "select_batch", "DEFAULT_BOOTSTRAP"]
 
 Criterion = Literal["ucb", "straddle", "std", "alternate", "ei", "staged"]
 CRITERIA: tuple[str, ...] = ("ucb", "straddle", "std", "alternate", "ei", "staged")
@@ -33,6 +33,9 @@ ACQUISITIONS: tuple[str, ...] = ("random", "active")
 # success for its own constraint, and straddle's F ~ 1/2 points leave F below tau (ucb).
 DEFAULT_CRITERION: dict[str, str] = {"free": "straddle", "constrained": "ucb"}
 DEFAULT_KAPPA: dict[str, float] = {"free": 2.0, "constrained": 1.0}  # straddle's usual 1.96 ~ 2: measured better on the fridge
+# Measured (README): pulling's severe failures come mostly from the random bootstrap, and 2 random
+# episodes before ucb gave the steadiest guided success over seeds 0-19 (5 for the handle grasps).
+DEFAULT_BOOTSTRAP: dict[str, int] = {"free": 5, "constrained": 2}
 
 
 @dataclass(frozen=True)
@@ -46,12 +49,11 @@ class AcquisitionSettings:
     random; hyperparameters are re-optimised every ``refit_every`` episodes. For ranking, F's
     length scales are capped at ``length_scale_cap`` times the candidates' range per dimension
     (0: no cap), so that a dimension F has not yet seen matter (a huge length scale: F flat)
-    still counts as unexplored (:func:`cap_length_scales`); ``context_cap`` (0: off) caps the
-    dimensions the candidates share (a constrained action's context) at that fraction of the
-    experiences' range instead. ``ei`` is the expected improvement over F's best mean among the
+    still counts as unexplored (:func:`cap_length_scales`); with ``risk_cap`` the severity GP's
+    length scales are capped alike (one severe duration then does not make every duration of
+    that context severe). ``ei`` is the expected improvement over F's best mean among the
     candidates (for a constrained action: at the best duration for this context); ``staged`` is
-    ucb until F's best mean here reaches ``staged_tau``, then straddle. ``shared_risk`` conditions
-    the severe labels on F's (capped) kernel instead of the severity GP's own hyperparameters."""
+    ucb until F's best mean here reaches ``staged_tau``, then straddle."""
 
     criterion: Criterion = "straddle"
     kappa: float = 1.0
@@ -61,14 +63,13 @@ class AcquisitionSettings:
     refit_every: int = 5
     candidates: int = 512
     length_scale_cap: float = 0.25
-    context_cap: float = 0.0
     staged_tau: float = 0.5
-    shared_risk: bool = False
+    risk_cap: bool = False
 
     def __post_init__(self) -> None:
         if self.criterion not in CRITERIA:
             raise InputError(f"criterion must be one of {', '.join(CRITERIA)}, got {self.criterion!r}", field="criterion")
-        for name in ("kappa", "max_risk", "risk_kappa", "length_scale_cap", "context_cap"):
+        for name in ("kappa", "max_risk", "risk_kappa", "length_scale_cap", "staged_tau"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
                 raise InputError(f"{name} must be a finite number >= 0, got {v!r}", field=name)
@@ -80,7 +81,8 @@ class AcquisitionSettings:
 
 def default_settings(kind: str) -> AcquisitionSettings:
     """The default settings for an action of ``kind`` (``free`` or ``constrained``)."""
-    return AcquisitionSettings(criterion=DEFAULT_CRITERION.get(kind, "straddle"), kappa=DEFAULT_KAPPA.get(kind, 1.0))  # type: ignore[arg-type]
+    return AcquisitionSettings(criterion=DEFAULT_CRITERION.get(kind, "straddle"), kappa=DEFAULT_KAPPA.get(kind, 1.0),  # type: ignore[arg-type]
+                               bootstrap=DEFAULT_BOOTSTRAP.get(kind, 5))
 
 
 @dataclass(frozen=True)
@@ -152,14 +154,11 @@ def criterion_at(settings: AcquisitionSettings, episode: int) -> str:
 
 
 def ranking_model(success: SuccessModel, Xc: np.ndarray, settings: AcquisitionSettings) -> SuccessModel:
-    """F as the criterion sees it at candidates Xc (m, w): length scales capped by the candidates'
-    range (and, with ``context_cap``, by the experiences' range where the candidates share a value)."""
+    """A GP as the criterion sees it at candidates Xc (m, w): length scales capped at
+    ``length_scale_cap`` times the candidates' range per dimension (:func:`cap_length_scales`)."""
     if settings.length_scale_cap <= 0 or Xc.shape[0] < 2:
         return success
-    cap = settings.length_scale_cap * np.ptp(Xc, axis=0)
-    if settings.context_cap > 0:  # dimensions fixed among the candidates (the context's constraints): by the experiences' range
-        cap = np.where(cap > 0, cap, settings.context_cap * np.ptp(success.X, axis=0))
-    return cap_length_scales(success, cap)
+    return cap_length_scales(success, settings.length_scale_cap * np.ptp(Xc, axis=0))
 
 
 def resolved_criterion(settings: AcquisitionSettings, episode: int, f_mean: np.ndarray) -> str:
@@ -190,8 +189,8 @@ def score_candidates(models: AcquisitionModels, Xc: np.ndarray, settings: Acquis
     f_mean, f_std = f.predict(Xc)
     if models.severity is None:  # no severe failure seen: nothing to avoid yet
         r_mean = r_std = np.zeros(Xc.shape[0])
-    elif settings.shared_risk:  # the severe labels on F's (capped) kernel: a severe point is risky nearby as F sees "nearby"
-        r_mean, r_std = condition(f, f.X, models.severity.y).predict(Xc)
+    elif settings.risk_cap:  # the same cap: one severe duration does not make every duration of that context severe
+        r_mean, r_std = ranking_model(models.severity, Xc, settings).predict(Xc)
     else:
         r_mean, r_std = models.severity.predict(Xc)
     safe = r_mean + settings.risk_kappa * r_std <= settings.max_risk
@@ -225,7 +224,7 @@ def select(scores: Scores, count: int = 1, risk_kappa: float = 1.0) -> np.ndarra
     if best.size < count:
         rest = np.flatnonzero(~scores.safe)
         ub = scores.risk_mean[rest] + risk_kappa * scores.risk_std[rest]
-        best = np.concatenate([best, rest[np.argsort(ub, kind="stable")][: count - best.size]])
+        best = np.concatenate([best, rest[np.lexsort((ub, scores.risk_mean[rest]))][: count - best.size]])
     return best
 
 

@@ -65,22 +65,49 @@ def _candidate_features(spec: Any, context: Mapping[str, Any], params: np.ndarra
     return features(spec, environment(spec, parse_context(spec, context), params))
 
 
+FRAMES: tuple[str, ...] = ("features", "sampler")
+DEFAULT_FRAME = "features"
+
+
+def sampler_frame(scenario: str, X: np.ndarray) -> np.ndarray:
+    """Features X (n, w) in the training sampler's own frame, where its distribution is the same in
+    every context: a pull's duration as the offset from the nominal pull time max(0, rel_x) / speed
+    (Algorithm 1 pulls "around the optimal pull time"); a grasp's offsets are already relative to
+    the handle box, so they stay."""
+    if scenario != "pull_cup":
+        return X
+    from sim.executors import PULL_SPEED
+
+    names = [f.name for f in _spec(scenario).features]
+    rel_x, duration = names.index("rel_x"), names.index("duration")
+    out = np.array(X, dtype=float)
+    out[:, duration] = X[:, duration] - np.maximum(0.0, X[:, rel_x]) / PULL_SPEED
+    return out
+
+
 class ActiveSampler:
     """The ``active`` training sampler with its GPs kept between calls (hyperparameters are
     re-optimised every ``settings.refit_every`` episodes, otherwise reused). Default settings:
     :func:`reasoning.acquire.default_settings` of the action's kind (straddle for the handle
     grasps, ucb for pulling)."""
 
-    def __init__(self, scenario: str, settings: AcquisitionSettings | None = None) -> None:
+    def __init__(self, scenario: str, settings: AcquisitionSettings | None = None, frame: str | None = None) -> None:
         self.scenario = scenario
         self.spec = _spec(scenario)
         self.settings = settings or default_settings(self.spec.kind)
+        self.frame = DEFAULT_FRAME if frame is None else frame
+        if self.frame not in FRAMES:
+            raise ValueError(f"ActiveSampler: frame must be one of {', '.join(FRAMES)}, got {self.frame!r}")
         self._models: AcquisitionModels | None = None
         self._fitted_at = 0
 
+    def _frame(self, X: np.ndarray) -> np.ndarray:
+        return sampler_frame(self.scenario, X) if self.frame == "sampler" else X
+
     def models(self, experiences: Sequence[Mapping[str, Any]]) -> AcquisitionModels:
-        """F and the severity GP on the experiences so far."""
+        """F and the severity GP on the experiences so far (in the acquisition's frame)."""
         X, y, severe = experience_arrays(self.spec, experiences)
+        X = self._frame(X)
         n = X.shape[0]
         refit = self._models is None or n - self._fitted_at >= self.settings.refit_every
         self._models = fit_acquisition_models(X, y, severe, previous=self._models, refit=refit)
@@ -95,7 +122,7 @@ class ActiveSampler:
             return training_parameters(self.scenario, dict(context), rng)
         models = self.models(experiences)
         params = training_candidates(self.scenario, context, rng, self.settings.candidates)
-        scores = score_candidates(models, _candidate_features(self.spec, context, params), self.settings, len(experiences))
+        scores = score_candidates(models, self._frame(_candidate_features(self.spec, context, params)), self.settings, len(experiences))
         best = int(select(scores, 1, self.settings.risk_kappa)[0])
         return {q.name: round(float(v), 5) for q, v in zip(self.spec.parameters, params[best])}
 
@@ -108,12 +135,12 @@ def active_parameters(experiences: Sequence[Mapping[str, Any]], scenario: str, c
 
 def run_active_training(scenario: str, seed: int, n_train: int, pool: ProcessPoolExecutor | None = None,
                         tick: Callable[[int], None] | None = None, snapshot: Callable[[str, int], Path | None] | None = None,
-                        settings: AcquisitionSettings | None = None) -> list[Episode]:
+                        settings: AcquisitionSettings | None = None, frame: str | None = None) -> list[Episode]:
     """Algorithm 1's training loop with ``active`` acquisition: one episode at a time, each chosen
     from the experiences before it, on the random protocol's training scenes."""
     from sim.experiment import run_trials
 
-    sampler = ActiveSampler(scenario, settings)
+    sampler = ActiveSampler(scenario, settings, frame)
     episodes: list[Episode] = []
     for i in range(n_train):
         _, context = prepare_scene(scenario, seed, "train", i)

@@ -13,9 +13,11 @@ __all__ = ["SuggestRequest", "SuggestionPublic", "SuggestSummary", "SuggestRespo
 class SuggestRequest(Strict):
     context: Context
     count: Annotated[int, Field(ge=1, le=100, description="how many parameterisations to suggest, best first")] = 1
-    criterion: Literal["ucb", "straddle", "std", "alternate"] | None = Field(
+    criterion: Literal["ucb", "straddle", "std", "alternate", "ei", "staged"] | None = Field(
         None, description="ucb: F's mean + kappa std (likely successes F is unsure of); straddle: kappa std - |mean - 1/2| "
-                          "(F's boundary); std: F's uncertainty; alternate: ucb and straddle in turn by the model's experience count. "
+                          "(F's boundary); std: F's uncertainty; alternate: ucb and straddle in turn by the model's experience count; "
+                          "ei: expected improvement over F's best mean among the candidates; staged: ucb until F reaches 1/2 among "
+                          "them, then straddle. "
                           "Default: the measured one per action kind (reasoning.acquire.DEFAULT_CRITERION)")
     kappa: Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False, description="weight of F's std")] = 1.0
     max_risk: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False,
@@ -43,7 +45,7 @@ class SuggestSummary(BaseModel):
     candidates: int
     safe_candidates: int
     severe_labels: int = Field(description="severe failures among the model's experiences (what safety is learned from)")
-    criterion: Literal["ucb", "straddle", "std", "alternate"]
+    criterion: Literal["ucb", "straddle", "std", "alternate", "ei", "staged"]
     max_risk: float
     seed: int
     batch: Literal["believer", "top"]

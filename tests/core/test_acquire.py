@@ -1,5 +1,5 @@
 """Active acquisition (reasoning/acquire.py): the choice is the best safe candidate by the
-criterion, unsafe candidates only when nothing is safe; severity is learned from severe labels;
+criterion, unsafe candidates only when nothing is safe (least risky by the mean); severity is learned from severe labels;
 settings are validated with the field named; conditioning reuses hyperparameters exactly."""
 from __future__ import annotations
 
@@ -38,9 +38,17 @@ def test_select_takes_the_best_safe_candidates_then_the_least_risky(score, risk,
     if n_safe and head.size:  # no safe candidate left out scores above a chosen one
         left = np.setdiff1d(np.flatnonzero(safe), head)
         assert left.size == 0 or score[left].max() <= score[head].min()
-    if tail.size:
+    if tail.size:  # then the least risky by the risk's mean (ties by its upper bound)
         others = np.setdiff1d(np.flatnonzero(~safe), tail)
-        assert others.size == 0 or (risk + std)[others].min() >= (risk + std)[tail].max()
+        assert others.size == 0 or risk[others].min() >= risk[tail].max()
+        assert (np.diff(risk[tail]) >= 0).all()
+
+
+def test_with_nothing_safe_a_known_severe_point_is_not_preferred_to_an_uncertain_one():
+    """A severe point seen before (risk 1 +- 0.01) must not win over an unseen one (0.84 +- 0.31):
+    the upper bound alone (1.01 < 1.15) would pick the known severe point again."""
+    s = Scores(np.zeros(2), np.zeros(2), np.array([1.0, 0.84]), np.array([0.01, 0.31]), np.zeros(2, dtype=bool), np.zeros(2))
+    assert select(s, 1)[0] == 1
 
 
 def test_the_severity_model_keeps_the_choice_away_from_severe_failures():
@@ -130,6 +138,55 @@ def test_default_settings_follow_the_action_kind():
 
     assert default_settings("free").criterion == "straddle"
     assert default_settings("constrained").criterion == "ucb"
+    assert default_settings("free").bootstrap == 5 and default_settings("constrained").bootstrap == 2
+
+
+@pytest.mark.parametrize("criterion", ["ei", "staged"])
+def test_ei_and_staged_are_their_formulas(criterion):
+    from scipy.stats import norm
+
+    X, y, severe = _toy(5)
+    models = fit_acquisition_models(X, y, severe)
+    grid = np.linspace(0, 1, 51)[:, None]
+    st_ = AcquisitionSettings(criterion=criterion, kappa=1.5, length_scale_cap=0.0)
+    s = score_candidates(models, grid, st_)
+    m, sd = models.success.predict(grid)
+    if criterion == "ei":
+        z = (m - m.max()) / sd
+        np.testing.assert_allclose(s.score, sd * (z * norm.cdf(z) + norm.pdf(z)), rtol=1e-9, atol=1e-12)
+        assert s.criterion == "ei" and why(s, 0, st_).startswith("F's success may rise most here")
+    else:  # F reaches 1/2 on this grid: straddle; below it everywhere: ucb
+        assert m.max() >= 0.5 and s.criterion == "straddle"
+        np.testing.assert_allclose(s.score, 1.5 * sd - np.abs(m - 0.5))
+        low = score_candidates(models, np.linspace(0.85, 1.0, 11)[:, None], st_)
+        assert low.criterion == "ucb" and low.f_mean.max() < 0.5
+
+
+def test_a_capped_severity_model_does_not_spread_one_severe_label_over_a_whole_dimension():
+    """Context c in {0, 1}, duration d: one severe failure at (0, 0.8) among successes at c = 1.
+    A severity GP that never saw d matter (long length scale along d) calls every d at c = 0
+    severe; with risk_cap its length scale along d is capped by the candidates' range."""
+    X = np.array([[1.0, 0.1], [1.0, 0.5], [1.0, 0.9], [0.0, 0.8], [1.0, 0.3]])
+    y, severe = np.array([1.0, 1.0, 1.0, 0.0, 1.0]), np.array([0.0, 0.0, 0.0, 1.0, 0.0])
+    models = fit_acquisition_models(X, y, severe)
+    assert models.severity is not None and models.severity.length_scale[1] > 1.0  # d looks irrelevant to it
+    cands = np.column_stack([np.zeros(21), np.linspace(0, 1, 21)])
+    plain = score_candidates(models, cands, AcquisitionSettings())
+    capped = score_candidates(models, cands, AcquisitionSettings(risk_cap=True))
+    far = cands[:, 1] < 0.3
+    assert plain.risk_mean[far].min() > 0.5 and capped.risk_mean[far].max() < plain.risk_mean[far].min()
+    assert capped.risk_mean[np.argmin(np.abs(cands[:, 1] - 0.8))] > 0.5  # still risky where it happened
+
+
+def test_the_sampler_frame_is_the_offset_from_the_nominal_pull_time():
+    from sim.active import sampler_frame
+    from sim.executors import PULL_SPEED
+
+    X = np.array([[0.2, 0.0, 0.0, 0.27, 2.5], [-0.01, 0.0, 0.0, 0.06, 0.4]])
+    out = sampler_frame("pull_cup", X)
+    np.testing.assert_allclose(out[:, 4], [2.5 - 0.2 / PULL_SPEED, 0.4])
+    np.testing.assert_array_equal(out[:, :4], X[:, :4])
+    np.testing.assert_array_equal(sampler_frame("drawer_handle", X), X)
 
 
 def _batch_setup(seed: int, m: int, dup: int):

@@ -94,3 +94,10 @@ def test_a_batch_spreads_out_and_stays_safe(shared_client):
     assert len({tuple(x["parameters"].values()) for x in s}) == 6
     assert all(x["safe"] for x in s) and all(f"batch pick {i + 1} of 6" in x["reason"] for i, x in enumerate(s) if i)
     assert _min_gap(s) > _min_gap(top["suggestions"])  # the top 6 by ucb cluster at one spot
+
+
+def test_expected_improvement_is_offered(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    body = _suggest(shared_client, mid, count=2, criterion="ei").json()
+    assert body["summary"]["criterion"] == "ei"
+    assert body["suggestions"][0]["reason"].startswith("F's success may rise most here")
