@@ -5,7 +5,8 @@ Prints Markdown tables and the targets' verdicts; writes the plot learning_curve
 JSON per run (re-used by a second call unless --fresh).
 
     python bench/bench_active.py [--seeds 0-4] [--scenarios drawer_handle,fridge_handle,pull_cup] [--workers 2]
-        [--criterion ucb|straddle|std] [--out runs/bench_active] [--fresh]
+        [--criterion ucb|straddle|std|alternate|ei|staged] [--kappa K] [--set NAME=VALUE ...]
+        [--out runs/bench_active] [--fresh]
 """
 from __future__ import annotations
 
@@ -36,24 +37,47 @@ def spread(values: list[float]) -> str:
     return f"{statistics.median(values):g} [{min(values):g}-{max(values):g}]"
 
 
+def overrides_of(args: argparse.Namespace) -> dict[str, object]:
+    """--set NAME=VALUE pairs as AcquisitionSettings fields (numbers, true/false or words)."""
+    out: dict[str, object] = {}
+    for item in args.set:
+        name, _, text = item.partition("=")
+        value: object = {"true": True, "false": False}.get(text.lower(), text)
+        if isinstance(value, str):
+            try:
+                value = int(text)
+            except ValueError:
+                try:
+                    value = float(text)
+                except ValueError:
+                    pass
+        out[name] = value
+    return out
+
+
 def settings_of(scenario: str, args: argparse.Namespace) -> AcquisitionSettings:
-    """--criterion/--kappa, or with auto the measured default of the scenario's action kind."""
+    """--criterion/--kappa, or with auto the measured default of the scenario's action kind; then --set."""
+    from dataclasses import replace
+
     if args.criterion != "auto":
-        return AcquisitionSettings(criterion=args.criterion, kappa=args.kappa)
-    from rules.spec import load_action
-    from sim.protocol import ACTIONS
+        base = AcquisitionSettings(criterion=args.criterion, kappa=args.kappa)
+    else:
+        from rules.spec import load_action
+        from sim.protocol import ACTIONS
 
-    return default_settings(load_action(ACTIONS[scenario]).kind)
+        base = default_settings(load_action(ACTIONS[scenario]).kind)
+    return replace(base, **overrides_of(args))  # type: ignore[arg-type]
 
 
-def label_of(settings: AcquisitionSettings) -> str:
-    return settings.criterion + ("" if settings.kappa == 1.0 else f"-k{settings.kappa:g}")
+def label_of(settings: AcquisitionSettings, args: argparse.Namespace) -> str:
+    extra = "".join(f"-{k}{v}" for k, v in sorted(overrides_of(args).items()))
+    return settings.criterion + ("" if settings.kappa == 1.0 else f"-k{settings.kappa:g}") + extra
 
 
 def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dict:
     """One experiment's curve and per-episode training labels, cached as JSON."""
     settings = settings_of(scenario, args)
-    criterion = label_of(settings)
+    criterion = label_of(settings, args)
     name = f"{scenario}-{acq}-{criterion}-{seed}.json" if acq == "active" else f"{scenario}-{acq}-{seed}.json"
     path = Path(args.out) / name
     if path.exists() and not args.fresh:
@@ -90,6 +114,8 @@ def main() -> None:
     ap.add_argument("--block", type=int, default=10)
     ap.add_argument("--criterion", default="auto", help="auto: the default per action kind (straddle free, ucb constrained)")
     ap.add_argument("--kappa", type=float, default=1.0, help="the criterion's weight of F's std (with --criterion)")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="an AcquisitionSettings field for active, e.g. bootstrap=5, risk_cap=true, frame=sampler (repeatable)")
     ap.add_argument("--active-at", type=int, default=20, help="episodes of active compared with all of random's")
     ap.add_argument("--out", default=str(ROOT / "runs" / "bench_active"))
     ap.add_argument("--fresh", action="store_true")
@@ -119,17 +145,20 @@ def main() -> None:
                   f"{spread([sum(d['train_severe']) for d in docs])} |")
     m = args.active_train
     print(f"\ntargets: active with {k} episodes >= random with {n} (median guided successes); severe failures in training "
-          f"at most half of random's (the same number of episodes)\n")
-    print(f"| scenario | random@{n} guided | active@{k} guided | met | random severe in {k} / {m} / {n} | active severe in {k} / {m} | met |")
-    print("|---" * 7 + "|")
+          f"at most half of random's, read (a) active's {k} against random's {n}-episode protocol and (b) per equal number "
+          f"of episodes ({k} vs {k}, {m} vs {m})\n")
+    print(f"| scenario | random@{n} guided | active@{k} guided | met | random severe in {k} / {m} / {n} | active severe in {k} / {m} "
+          f"| met (a) {k} vs {n} | met (b) equal episodes |")
+    print("|---" * 8 + "|")
     for sc in scenarios:
         rnd, act = runs[sc]["random"], runs[sc]["active"]
         g_r, g_a = statistics.median(at(d, n) for d in rnd), statistics.median(at(d, k) for d in act)
         sev_r = [statistics.median(sum(d["train_severe"][:e]) for d in rnd) for e in (k, m, n)]
         sev_a = [statistics.median(sum(d["train_severe"][:e]) for d in act) for e in (k, m)]
-        met = sev_a[0] <= sev_r[0] / 2 and sev_a[1] <= sev_r[1] / 2
+        met_a = sev_a[0] <= sev_r[2] / 2
+        met_b = sev_a[0] <= sev_r[0] / 2 and sev_a[1] <= sev_r[1] / 2
         print(f"| {sc} | {g_r:g} | {g_a:g} | {'yes' if g_a >= g_r else 'NO'} | " + " / ".join(f"{v:g}" for v in sev_r)
-              + " | " + " / ".join(f"{v:g}" for v in sev_a) + f" | {'yes' if met else 'NO'} |")
+              + " | " + " / ".join(f"{v:g}" for v in sev_a) + f" | {'yes' if met_a else 'NO'} | {'yes' if met_b else 'NO'} |")
     print("\nper seed (guided successes along the curve; training severe):")
     for sc in scenarios:
         for acq in ACQUISITIONS:

@@ -53,7 +53,9 @@ class AcquisitionSettings:
     length scales are capped alike (one severe duration then does not make every duration of
     that context severe). ``ei`` is the expected improvement over F's best mean among the
     candidates (for a constrained action: at the best duration for this context); ``staged`` is
-    ucb until F's best mean here reaches ``staged_tau``, then straddle."""
+    ucb until F's best mean here reaches ``staged_tau``, then straddle. ``frame`` ``sampler``
+    asks the caller to rank in its training sampler's own frame (:func:`sim.active.sampler_frame`:
+    a pull's duration as the offset from the nominal pull time) instead of F's features."""
 
     criterion: Criterion = "straddle"
     kappa: float = 1.0
@@ -65,6 +67,7 @@ class AcquisitionSettings:
     length_scale_cap: float = 0.25
     staged_tau: float = 0.5
     risk_cap: bool = False
+    frame: Literal["features", "sampler"] = "features"
 
     def __post_init__(self) -> None:
         if self.criterion not in CRITERIA:
@@ -73,6 +76,10 @@ class AcquisitionSettings:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
                 raise InputError(f"{name} must be a finite number >= 0, got {v!r}", field=name)
+        if self.frame not in ("features", "sampler"):
+            raise InputError(f"frame must be features or sampler, got {self.frame!r}", field="frame")
+        if not isinstance(self.risk_cap, bool):
+            raise InputError(f"risk_cap must be true or false, got {self.risk_cap!r}", field="risk_cap")
         for name in ("bootstrap", "refit_every", "candidates"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:

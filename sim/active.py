@@ -65,10 +65,6 @@ def _candidate_features(spec: Any, context: Mapping[str, Any], params: np.ndarra
     return features(spec, environment(spec, parse_context(spec, context), params))
 
 
-FRAMES: tuple[str, ...] = ("features", "sampler")
-DEFAULT_FRAME = "features"
-
-
 def sampler_frame(scenario: str, X: np.ndarray) -> np.ndarray:
     """Features X (n, w) in the training sampler's own frame, where its distribution is the same in
     every context: a pull's duration as the offset from the nominal pull time max(0, rel_x) / speed
@@ -91,18 +87,15 @@ class ActiveSampler:
     :func:`reasoning.acquire.default_settings` of the action's kind (straddle for the handle
     grasps, ucb for pulling)."""
 
-    def __init__(self, scenario: str, settings: AcquisitionSettings | None = None, frame: str | None = None) -> None:
+    def __init__(self, scenario: str, settings: AcquisitionSettings | None = None) -> None:
         self.scenario = scenario
         self.spec = _spec(scenario)
         self.settings = settings or default_settings(self.spec.kind)
-        self.frame = DEFAULT_FRAME if frame is None else frame
-        if self.frame not in FRAMES:
-            raise ValueError(f"ActiveSampler: frame must be one of {', '.join(FRAMES)}, got {self.frame!r}")
         self._models: AcquisitionModels | None = None
         self._fitted_at = 0
 
     def _frame(self, X: np.ndarray) -> np.ndarray:
-        return sampler_frame(self.scenario, X) if self.frame == "sampler" else X
+        return sampler_frame(self.scenario, X) if self.settings.frame == "sampler" else X
 
     def models(self, experiences: Sequence[Mapping[str, Any]]) -> AcquisitionModels:
         """F and the severity GP on the experiences so far (in the acquisition's frame)."""
@@ -135,12 +128,12 @@ def active_parameters(experiences: Sequence[Mapping[str, Any]], scenario: str, c
 
 def run_active_training(scenario: str, seed: int, n_train: int, pool: ProcessPoolExecutor | None = None,
                         tick: Callable[[int], None] | None = None, snapshot: Callable[[str, int], Path | None] | None = None,
-                        settings: AcquisitionSettings | None = None, frame: str | None = None) -> list[Episode]:
+                        settings: AcquisitionSettings | None = None) -> list[Episode]:
     """Algorithm 1's training loop with ``active`` acquisition: one episode at a time, each chosen
     from the experiences before it, on the random protocol's training scenes."""
     from sim.experiment import run_trials
 
-    sampler = ActiveSampler(scenario, settings, frame)
+    sampler = ActiveSampler(scenario, settings)
     episodes: list[Episode] = []
     for i in range(n_train):
         _, context = prepare_scene(scenario, seed, "train", i)

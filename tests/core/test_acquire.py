@@ -99,7 +99,7 @@ def test_conditioning_reuses_hyperparameters_and_equals_a_fresh_factorisation():
 
 
 @pytest.mark.parametrize("field,value", [("criterion", "greedy"), ("kappa", -1.0), ("max_risk", float("nan")),
-                                         ("bootstrap", 0), ("candidates", 1.5)])
+                                         ("bootstrap", 0), ("candidates", 1.5), ("frame", "polar"), ("risk_cap", "yes")])
 def test_bad_settings_name_the_field(field, value):
     with pytest.raises(InputError) as err:
         AcquisitionSettings(**{field: value})
