@@ -84,8 +84,9 @@ def sampler_frame(scenario: str, X: np.ndarray) -> np.ndarray:
 class ActiveSampler:
     """The ``active`` training sampler with its GPs kept between calls (hyperparameters are
     re-optimised every ``settings.refit_every`` episodes, otherwise reused). Default settings:
-    :func:`reasoning.acquire.default_settings` of the action's kind (straddle for the handle
-    grasps, ucb for pulling)."""
+    :func:`reasoning.acquire.default_settings` of the action's kind (straddle after 5 random
+    episodes for the handle grasps, ucb after 2 for pulling); ``settings.frame`` ``sampler`` ranks
+    in :func:`sampler_frame`."""
 
     def __init__(self, scenario: str, settings: AcquisitionSettings | None = None) -> None:
         self.scenario = scenario
