@@ -69,15 +69,18 @@ def settings_of(scenario: str, args: argparse.Namespace) -> AcquisitionSettings:
     return replace(base, **overrides_of(args))  # type: ignore[arg-type]
 
 
-def label_of(settings: AcquisitionSettings, args: argparse.Namespace) -> str:
-    extra = "".join(f"-{k}{v}" for k, v in sorted(overrides_of(args).items()))
+def label_of(settings: AcquisitionSettings) -> str:
+    """The settings that differ from AcquisitionSettings' defaults (the cache file's name)."""
+    base = AcquisitionSettings()
+    extra = "".join(f"-{name}{getattr(settings, name)}" for name in sorted(settings.__dataclass_fields__)
+                    if name not in ("criterion", "kappa") and getattr(settings, name) != getattr(base, name))
     return settings.criterion + ("" if settings.kappa == 1.0 else f"-k{settings.kappa:g}") + extra
 
 
 def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dict:
     """One experiment's curve and per-episode training labels, cached as JSON."""
     settings = settings_of(scenario, args)
-    criterion = label_of(settings, args)
+    criterion = label_of(settings)
     name = f"{scenario}-{acq}-{criterion}-{seed}.json" if acq == "active" else f"{scenario}-{acq}-{seed}.json"
     path = Path(args.out) / name
     if path.exists() and not args.fresh:

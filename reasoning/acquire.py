@@ -23,7 +23,8 @@ from .success import SuccessModel, fit_success_model
 __all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition", "cap_length_scales",
            "DEFAULT_CRITERION", "DEFAULT_KAPPA", "default_settings", "criterion_at",
            "score_candidates", "select", "why", "expected_improvement",
-           "ranking_model", "resolved_criterion", "criterion_score", "Batch", "select_batch", "DEFAULT_BOOTSTRAP"]
+           "ranking_model", "resolved_criterion", "criterion_score", "Batch", "select_batch", "DEFAULT_BOOTSTRAP",
+           "DEFAULT_FRAME"]
 
 Criterion = Literal["ucb", "straddle", "std", "alternate", "ei", "staged"]
 CRITERIA: tuple[str, ...] = ("ucb", "straddle", "std", "alternate", "ei", "staged")
@@ -36,6 +37,9 @@ DEFAULT_KAPPA: dict[str, float] = {"free": 2.0, "constrained": 1.0}  # straddle'
 # Measured (README): pulling's severe failures come mostly from the random bootstrap, and 2 random
 # episodes before ucb gave the steadiest guided success over seeds 0-19 (5 for the handle grasps).
 DEFAULT_BOOTSTRAP: dict[str, int] = {"free": 5, "constrained": 2}
+# Measured (README): for pulling, ranking in the training sampler's frame (duration as the offset from
+# the nominal pull time) gave the better median over seeds 0-19 and fewer severe failures.
+DEFAULT_FRAME: dict[str, str] = {"free": "features", "constrained": "sampler"}
 
 
 @dataclass(frozen=True)
@@ -89,7 +93,7 @@ class AcquisitionSettings:
 def default_settings(kind: str) -> AcquisitionSettings:
     """The default settings for an action of ``kind`` (``free`` or ``constrained``)."""
     return AcquisitionSettings(criterion=DEFAULT_CRITERION.get(kind, "straddle"), kappa=DEFAULT_KAPPA.get(kind, 1.0),  # type: ignore[arg-type]
-                               bootstrap=DEFAULT_BOOTSTRAP.get(kind, 5))
+                               bootstrap=DEFAULT_BOOTSTRAP.get(kind, 5), frame=DEFAULT_FRAME.get(kind, "features"))  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)

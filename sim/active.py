@@ -85,8 +85,8 @@ class ActiveSampler:
     """The ``active`` training sampler with its GPs kept between calls (hyperparameters are
     re-optimised every ``settings.refit_every`` episodes, otherwise reused). Default settings:
     :func:`reasoning.acquire.default_settings` of the action's kind (straddle after 5 random
-    episodes for the handle grasps, ucb after 2 for pulling); ``settings.frame`` ``sampler`` ranks
-    in :func:`sampler_frame`."""
+    episodes for the handle grasps; for pulling ucb after 2, ranked in :func:`sampler_frame`,
+    ``settings.frame`` ``sampler``)."""
 
     def __init__(self, scenario: str, settings: AcquisitionSettings | None = None) -> None:
         self.scenario = scenario

@@ -139,6 +139,7 @@ def test_default_settings_follow_the_action_kind():
     assert default_settings("free").criterion == "straddle"
     assert default_settings("constrained").criterion == "ucb"
     assert default_settings("free").bootstrap == 5 and default_settings("constrained").bootstrap == 2
+    assert default_settings("free").frame == "features" and default_settings("constrained").frame == "sampler"
 
 
 @pytest.mark.parametrize("criterion", ["ei", "staged"])
