@@ -65,11 +65,28 @@ def _candidate_features(spec: Any, context: Mapping[str, Any], params: np.ndarra
     return features(spec, environment(spec, parse_context(spec, context), params))
 
 
+def sampler_frame(scenario: str, X: np.ndarray) -> np.ndarray:
+    """Features X (n, w) in the training sampler's own frame, where its distribution is the same in
+    every context: a pull's duration as the offset from the nominal pull time max(0, rel_x) / speed
+    (Algorithm 1 pulls "around the optimal pull time"); a grasp's offsets are already relative to
+    the handle box, so they stay."""
+    if scenario != "pull_cup":
+        return X
+    from sim.executors import PULL_SPEED
+
+    names = [f.name for f in _spec(scenario).features]
+    rel_x, duration = names.index("rel_x"), names.index("duration")
+    out = np.array(X, dtype=float)
+    out[:, duration] = X[:, duration] - np.maximum(0.0, X[:, rel_x]) / PULL_SPEED
+    return out
+
+
 class ActiveSampler:
     """The ``active`` training sampler with its GPs kept between calls (hyperparameters are
     re-optimised every ``settings.refit_every`` episodes, otherwise reused). Default settings:
-    :func:`reasoning.acquire.default_settings` of the action's kind (straddle for the handle
-    grasps, ucb for pulling)."""
+    :func:`reasoning.acquire.default_settings` of the action's kind (straddle after 5 random
+    episodes for the handle grasps; for pulling ucb after 2, ranked in :func:`sampler_frame`,
+    ``settings.frame`` ``sampler``)."""
 
     def __init__(self, scenario: str, settings: AcquisitionSettings | None = None) -> None:
         self.scenario = scenario
@@ -78,9 +95,13 @@ class ActiveSampler:
         self._models: AcquisitionModels | None = None
         self._fitted_at = 0
 
+    def _frame(self, X: np.ndarray) -> np.ndarray:
+        return sampler_frame(self.scenario, X) if self.settings.frame == "sampler" else X
+
     def models(self, experiences: Sequence[Mapping[str, Any]]) -> AcquisitionModels:
-        """F and the severity GP on the experiences so far."""
+        """F and the severity GP on the experiences so far (in the acquisition's frame)."""
         X, y, severe = experience_arrays(self.spec, experiences)
+        X = self._frame(X)
         n = X.shape[0]
         refit = self._models is None or n - self._fitted_at >= self.settings.refit_every
         self._models = fit_acquisition_models(X, y, severe, previous=self._models, refit=refit)
@@ -95,7 +116,7 @@ class ActiveSampler:
             return training_parameters(self.scenario, dict(context), rng)
         models = self.models(experiences)
         params = training_candidates(self.scenario, context, rng, self.settings.candidates)
-        scores = score_candidates(models, _candidate_features(self.spec, context, params), self.settings, len(experiences))
+        scores = score_candidates(models, self._frame(_candidate_features(self.spec, context, params)), self.settings, len(experiences))
         best = int(select(scores, 1, self.settings.risk_kappa)[0])
         return {q.name: round(float(v), 5) for q, v in zip(self.spec.parameters, params[best])}
 
