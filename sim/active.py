@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -22,6 +22,9 @@ from reasoning.acquire import (AcquisitionModels, AcquisitionSettings, default_s
 from sim.executors import Episode
 from sim.protocol import (ACTIONS, GRASP_FRONT_REACH, GRASP_SPREAD, OBJECTS, PHASES, PULL_DURATION_SPREAD, make_trial,
                           prepare_scene, training_parameters)
+
+if TYPE_CHECKING:
+    from sim.runners import Runner
 
 __all__ = ["training_candidates", "experience_arrays", "ActiveSampler", "active_parameters", "run_active_training",
            "learning_curve"]
@@ -127,7 +130,7 @@ def active_parameters(experiences: Sequence[Mapping[str, Any]], scenario: str, c
     return ActiveSampler(scenario, settings)(experiences, context, rng)
 
 
-def run_active_training(scenario: str, seed: int, n_train: int, pool: ProcessPoolExecutor | None = None,
+def run_active_training(scenario: str, seed: int, n_train: int, pool: "Runner | ProcessPoolExecutor | None" = None,
                         tick: Callable[[int], None] | None = None, snapshot: Callable[[str, int], Path | None] | None = None,
                         settings: AcquisitionSettings | None = None) -> list[Episode]:
     """Algorithm 1's training loop with ``active`` acquisition: one episode at a time, each chosen
@@ -146,7 +149,7 @@ def run_active_training(scenario: str, seed: int, n_train: int, pool: ProcessPoo
 
 
 def learning_curve(scenario: str, seed: int, experiences: Sequence[Mapping[str, Any]], block: int, n_eval: int, *,
-                   tau: float = 0.5, noise: float | None = None, pool: ProcessPoolExecutor | None = None,
+                   tau: float = 0.5, noise: float | None = None, pool: "Runner | ProcessPoolExecutor | None" = None,
                    final: Sequence[Episode] | None = None) -> list[dict[str, int]]:
     """``guided`` on the first ``n_eval`` evaluation scenes after every ``block`` training episodes.
 

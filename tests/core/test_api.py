@@ -143,8 +143,8 @@ def test_no_import_cycles(package):
             visit(m, [])
 
 
-def test_mypy_is_clean_on_rules_and_reasoning():
+def test_mypy_is_clean_on_every_package():
     pytest.importorskip("mypy")
-    out = subprocess.run([sys.executable, "-m", "mypy", "--cache-dir", str(ROOT / ".mypy_cache"), "rules", "reasoning"],
-                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    out = subprocess.run([sys.executable, "-m", "mypy", "--cache-dir", str(ROOT / ".mypy_cache"), "rules", "reasoning", "service", "sim"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stdout + out.stderr
