@@ -11,7 +11,7 @@ from fastapi import Depends, FastAPI, Request
 from rules.errors import InputError
 from starlette.concurrency import run_in_threadpool
 
-from ..store.idempotency import IdempotentRequest, KeyTaken, fingerprint, lookup
+from ..store.idempotency import IdempotentRequest, KeyTaken, fingerprint, legacy_fingerprint, lookup
 from .errors import error_body
 from .responses import OrjsonResponse
 
@@ -37,7 +37,8 @@ async def idempotency_key(request: Request) -> IdempotentRequest | None:
     if not _VALID.fullmatch(key):
         raise InputError("must be 1 to 255 visible ASCII characters (e.g. a UUID)", field=HEADER)
     body = await request.body()
-    idem = IdempotentRequest(f"{request.method} {request.scope['path']}", key, fingerprint(request.scope.get("query_string", b""), body))
+    query = request.scope.get("query_string", b"")
+    idem = IdempotentRequest(f"{request.method} {request.scope['path']}", key, fingerprint(query, body), legacy_fingerprint(query, body))
     answer = await run_in_threadpool(lookup, request.app.state.services.db, idem)
     if answer is not None:
         raise KeyTaken(idem, answer)
@@ -57,7 +58,7 @@ def install_idempotency(app: FastAPI) -> None:
 
     @app.exception_handler(KeyTaken)
     async def key_taken(_: Request, exc: KeyTaken) -> OrjsonResponse:
-        if exc.answer.fingerprint != exc.request.fingerprint:
+        if not exc.request.same_as(exc.answer.fingerprint):
             return OrjsonResponse(error_body(f"this {HEADER} was used before with a different request to {exc.request.endpoint}; "
                                              "use a new key for a new request", HEADER, "idempotency_key_reused"), status_code=422)
         return OrjsonResponse(exc.answer.body, status_code=exc.answer.status_code, headers={"Idempotent-Replayed": "true"})

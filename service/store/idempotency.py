@@ -19,7 +19,8 @@ from sqlalchemy.orm import Session
 from .db import Database
 from .tables import IdempotencyRow
 
-__all__ = ["IdempotentRequest", "StoredAnswer", "KeyTaken", "fingerprint", "find", "lookup", "save", "idempotent_write"]
+__all__ = ["IdempotentRequest", "StoredAnswer", "KeyTaken", "fingerprint", "legacy_fingerprint", "find", "lookup", "save",
+           "idempotent_write"]
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,12 @@ class IdempotentRequest:
     endpoint: str
     key: str
     fingerprint: str
+    legacy_fingerprint: str = ""  # the raw-bytes hash that versions before canonical fingerprints stored
+
+    def same_as(self, stored: str) -> bool:
+        """Whether a stored fingerprint is this request's (the canonical one, or a key stored by an
+        older version under the raw-bytes hash of the same bytes)."""
+        return stored == self.fingerprint or (bool(self.legacy_fingerprint) and stored == self.legacy_fingerprint)
 
 
 @dataclass(frozen=True)
@@ -60,6 +67,11 @@ def fingerprint(query: bytes, body: bytes) -> str:
     except (orjson.JSONDecodeError, orjson.JSONEncodeError, UnicodeDecodeError):
         canonical = b"raw:" + body
     return hashlib.sha256(query + b"\n" + canonical).hexdigest()
+
+
+def legacy_fingerprint(query: bytes, body: bytes) -> str:
+    """The raw-bytes fingerprint earlier versions stored (so their keys still replay)."""
+    return hashlib.sha256(query + b"\n" + body).hexdigest()
 
 
 def find(conn: Connection, request: IdempotentRequest) -> StoredAnswer | None:
