@@ -20,21 +20,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from bench.common import seeds_of, spread  # noqa: E402
 from reasoning.acquire import AcquisitionSettings, default_settings  # noqa: E402
 from sim.curve_plot import plot_learning_curves  # noqa: E402
 
 ACQUISITIONS = ("random", "active")
 
 
-def seeds_of(text: str) -> list[int]:
-    if "-" in text:
-        a, b = text.split("-")
-        return list(range(int(a), int(b) + 1))
-    return [int(s) for s in text.split(",")]
-
-
-def spread(values: list[float]) -> str:
-    return f"{statistics.median(values):g} [{min(values):g}-{max(values):g}]"
 
 
 def overrides_of(args: argparse.Namespace) -> dict[str, object]:

@@ -8,7 +8,6 @@ method could not sample in a scene (``sampling_fallbacks``). Prints a Markdown t
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -16,6 +15,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from bench.common import seeds_of, spread  # noqa: E402
 from sim.experiment import METHODS, MODEL_METHODS, run_experiment  # noqa: E402
 
 PAPER = {  # Tables I and II of the paper (successes out of 50); the paper has no guided column
@@ -25,15 +25,6 @@ PAPER = {  # Tables I and II of the paper (successes out of 50); the paper has n
 }
 
 
-def seeds_of(text: str) -> list[int]:
-    if "-" in text:
-        a, b = text.split("-")
-        return list(range(int(a), int(b) + 1))
-    return [int(s) for s in text.split(",")]
-
-
-def spread(values: list[int]) -> str:
-    return f"{statistics.median(values):g} [{min(values)}-{max(values)}]"
 
 
 def main() -> None:

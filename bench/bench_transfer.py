@@ -18,6 +18,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from bench.common import seeds_of, spread  # noqa: E402
 from sim.experiment import run_experiment  # noqa: E402
 from sim.scenes import NEW_SCENARIOS  # noqa: E402
 from sim.transfer_experiment import SOURCES, learn_sources, run_transfer_trials  # noqa: E402
@@ -27,15 +28,6 @@ from sim.protocol import OBJECTS  # noqa: E402
 TIE = 5
 
 
-def seeds_of(text: str) -> list[int]:
-    if "-" in text:
-        a, b = text.split("-")
-        return list(range(int(a), int(b) + 1))
-    return [int(s) for s in text.split(",")]
-
-
-def spread(values: list[float], fmt: str = "g") -> str:
-    return f"{statistics.median(values):{fmt}} [{min(values):{fmt}}-{max(values):{fmt}}]"
 
 
 def main() -> None:

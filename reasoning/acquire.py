@@ -18,7 +18,7 @@ import numpy as np
 
 from rules.errors import InputError
 
-from .success import SuccessModel, fit_success_model
+from .success import SuccessModel, fit_success_model, lower_solve
 
 __all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition", "cap_length_scales",
            "DEFAULT_CRITERION", "DEFAULT_KAPPA", "default_settings", "criterion_at",
@@ -257,8 +257,6 @@ def select_batch(success: SuccessModel, Xc: np.ndarray, scores: Scores, settings
     ``success``: the model the scores came from (:func:`ranking_model`); safe candidates first, as
     in :func:`select`, then the least risky; no two picks share a row of ``keys`` (default Xc),
     e.g. the parameters. Vectorised over candidates: one rank-1 update per pick."""
-    from scipy.linalg import solve_triangular
-
     Xc = np.atleast_2d(np.asarray(Xc, dtype=float))
     m = Xc.shape[0]
     _check_count(count, m)
@@ -268,7 +266,7 @@ def select_batch(success: SuccessModel, Xc: np.ndarray, scores: Scores, settings
     n_distinct = int(inverse.max()) + 1
     if count > n_distinct:
         raise InputError(f"count must be at most the {n_distinct} distinct candidates, got {count}", field="count")
-    V = solve_triangular(success._L, success._kernel(Xc).T, lower=True, check_finite=False)  # type: ignore[attr-defined]
+    V = lower_solve(success._L, success._kernel(Xc).T)  # type: ignore[attr-defined]
     var = np.maximum(success.constant - np.einsum("ij,ij->j", V, V), 0.0)
     U = np.zeros((count, m))
     available = np.ones(m, dtype=bool)

@@ -26,8 +26,8 @@ from scipy.linalg.blas import dsyrk
 
 from rules.errors import ModelFormatError
 
-from .success import (SCREEN_BLOCK, SuccessModel, fit_success_model, kernel_rows, lower_solve, rbf_mean_gradient, rbf_rows,
-                      screen_rows)
+from .success import (SCREEN_BLOCK, SuccessModel, fit_success_model, kernel_json, kernel_rows, lower_solve, rbf_mean_gradient,
+                      rbf_rows, screen_rows)
 
 __all__ = ["AnySuccessModel", "SparseSuccessModel", "fit_sparse_success_model", "fit_success", "success_model_from_json",
            "brier_score", "sparse_at", "accumulate", "EXACT_MAX", "N_INDUCING", "HYPER_SUBSET"]
@@ -173,12 +173,7 @@ class SparseSuccessModel:
         return {
             "kind": "sparse",
             "approximation": "dtc",
-            "kernel": "constant*rbf",
-            "constant": float(self.constant),
-            "length_scale": [float(v) for v in self.length_scale],
-            "noise": float(self.noise),
-            "noise_learned": bool(self.noise_learned),
-            "log_marginal_likelihood": float(self.log_marginal_likelihood),
+            **kernel_json(self),
             "n_train": int(self.n_train),
             "y_sum": float(self.y_sum),
             "inducing": self.Z.tolist(),

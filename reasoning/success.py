@@ -29,6 +29,13 @@ NOISE_BOUNDS = (1e-4, 0.25)
 SCREEN_BLOCK = 512  # candidate rows per block in ``screen`` (block x n float32 stays in cache)
 
 
+def kernel_json(model: Any) -> dict[str, Any]:
+    """The kernel and its hyperparameters as both F's (exact and sparse) write them."""
+    return {"kernel": "constant*rbf", "constant": float(model.constant), "length_scale": [float(v) for v in model.length_scale],
+            "noise": float(model.noise), "noise_learned": bool(model.noise_learned),
+            "log_marginal_likelihood": float(model.log_marginal_likelihood)}
+
+
 def lower_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     """L^-1 B for a lower-triangular L by LAPACK's trtrs; L should be Fortran-ordered (as the
     models store their factors): scipy's solve_triangular copies a C-ordered L on every call,
@@ -176,12 +183,7 @@ class SuccessModel:
     def to_json(self) -> dict[str, Any]:
         return {
             "kind": "exact",
-            "kernel": "constant*rbf",
-            "constant": float(self.constant),
-            "length_scale": [float(v) for v in self.length_scale],
-            "noise": float(self.noise),
-            "noise_learned": bool(self.noise_learned),
-            "log_marginal_likelihood": float(self.log_marginal_likelihood),
+            **kernel_json(self),
             "X": self.X.tolist(),
             "y": self.y.tolist(),
             "train_mean": self.train_mean.tolist(),

@@ -16,7 +16,6 @@ from collections.abc import Mapping, Sequence
 from typing import Any, Literal
 
 import numpy as np
-from scipy.linalg import solve_triangular
 
 from rules.counts import RelationCounts
 from rules.errors import InputError, LearningError
@@ -25,7 +24,7 @@ from rules.relations import environment, features, ground, ground_mode
 
 from .model import ExecutionModel
 from .sparse import EXACT_MAX, SparseSuccessModel, brier_score, fit_sparse_success_model, sparse_at
-from .success import SuccessModel, fit_success_model
+from .success import SuccessModel, fit_success_model, lower_solve
 
 __all__ = ["update_model", "drift_check", "reference_brier", "GROWTH_FACTOR", "Refit"]
 
@@ -39,7 +38,7 @@ def reference_brier(sm: SuccessModel | SparseSuccessModel) -> tuple[float, str]:
     if isinstance(sm, SparseSuccessModel):
         return float(sm.fit_info.get("check_brier", np.nan)), "held-out check subset"
     # LOO mean: y_i - alpha_i / [K^-1]_ii (Rasmussen & Williams eq. 5.12), from the cached factor
-    Linv = solve_triangular(sm._L, np.eye(sm.X.shape[0]), lower=True, check_finite=False)  # type: ignore[attr-defined]
+    Linv = lower_solve(sm._L, np.eye(sm.X.shape[0]))  # type: ignore[attr-defined]
     kinv_diag = np.einsum("ij,ij->j", Linv, Linv)
     loo = sm.y - sm._alpha / kinv_diag  # type: ignore[attr-defined]
     return brier_score(loo, sm.y), "leave-one-out"

@@ -1,5 +1,7 @@
-"""The hottest JSON routes on a short path: a plain Starlette route in front of each documented
-FastAPI route answers a well-formed request itself (orjson parse, the same pydantic model, the
+"""The hottest routes on a short path. ``GET /health`` is a plain Starlette route calling the same
+function in front of the documented FastAPI route (FastAPI's request handling was ~40 us of its
+cost: 103 -> 63 us CPU per request on one worker). For sample, explain and predict a plain
+Starlette route in front of each documented FastAPI route answers a well-formed request itself (orjson parse, the same pydantic model, the
 same endpoint function) and hands anything else to the FastAPI route behind it, which gives its
 usual answers (422 naming the field, content types, path ranges). Measured with wrk on one
 worker: FastAPI's request handling (parameter solving, body reading and ``json.loads``) costs
@@ -8,7 +10,7 @@ worker: FastAPI's request handling (parameter solving, body reading and ``json.l
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, get_type_hints
 
 import orjson
 from fastapi import FastAPI
@@ -74,18 +76,20 @@ def _replay(body: bytes, receive: Receive) -> Receive:
     return again
 
 
-def install_fast_routes(app: FastAPI) -> None:
-    """Put the short path in front of each route of FAST_POSTS (call after the routes are added;
-    only where no route-level dependency guards them: the short path would skip it)."""
-    from .routes import reasoning
-
-    models: dict[str, type[BaseModel]] = {"sample": reasoning.SampleRequest, "explain": reasoning.ExplainRequest,
-                                          "predict": reasoning.PredictRequest}
-    fast = []
+def install_fast_routes(app: FastAPI, posts: bool = True) -> None:
+    """Put the short paths in front (call after the routes are added): GET /health always (it is
+    open to all), the POSTs of FAST_POSTS when ``posts`` (only where no route-level dependency
+    guards them: the short path would skip it). The body model is the endpoint's ``body``
+    annotation, as FastAPI reads it."""
+    fast, health = [], []
     for route in app.router.routes:
-        if isinstance(route, APIRoute) and route.path in FAST_POSTS and "POST" in (route.methods or ()):
+        if not isinstance(route, APIRoute):
+            continue
+        if route.path == "/health" and "GET" in (route.methods or ()):
+            # the endpoint only reads the request: Starlette calls it as it is
+            health.append(Route("/health", route.endpoint, methods=["GET", "HEAD"], include_in_schema=False))
+        elif posts and route.path in FAST_POSTS and "POST" in (route.methods or ()):
             if route.dependencies:
                 raise ValueError(f"{route.path} has dependencies the short path would skip")
-            name = route.path.rsplit("/", 1)[1]
-            fast.append(_fast(route, models[name], route.endpoint))
-    app.router.routes[0:0] = fast
+            fast.append(_fast(route, get_type_hints(route.endpoint)["body"], route.endpoint))
+    app.router.routes[0:0] = fast + health

@@ -19,15 +19,15 @@ def include_routers(app: FastAPI, read_guard: bool = True) -> None:
     reads need the key (an unused guard would still cost a dependency per request). Without the
     guard, the routes (their prefixes, tags and dependencies already set by their routers) join
     the app's table."""
-    app.router.routes.append(health.serving_route())
     if read_guard:
         app.include_router(health_router)
         app.include_router(ui_router)
         for router in API_ROUTERS:
             app.include_router(router, dependencies=[ReadAccess])
+        install_fast_routes(app, posts=False)  # /health only: the guarded routes keep FastAPI's path
         return
     for router in (health_router, *API_ROUTERS, ui_router):
         app.router.routes.extend(router.routes)
-    install_fast_routes(app)  # in front of sample, explain, predict (no guard to skip here)
+    install_fast_routes(app)  # /health, and in front of sample, explain, predict (no guard to skip here)
     if hasattr(app.router, "_routes_version"):  # FastAPI's cache of the route table (OpenAPI)
         app.router._routes_version += 1

@@ -5,13 +5,12 @@ from functools import lru_cache
 
 from fastapi import APIRouter, Request
 from starlette.concurrency import run_in_threadpool
-from starlette.routing import Route
 
 from ...schemas import Health
 from ..responses import OrjsonResponse
 
 router = APIRouter(tags=["health"])
-__all__ = ["router", "serving_route", "package_version"]
+__all__ = ["router", "package_version"]
 
 
 @lru_cache(maxsize=1)
@@ -34,9 +33,3 @@ async def health(request: Request) -> OrjsonResponse:
     return OrjsonResponse({"status": "ok", "version": package_version(), "database": services.db.engine.dialect.name,
                            "models": counts[0], "experiences": counts[1]})
 
-
-def serving_route() -> Route:
-    """/health served by a plain Starlette route put in front of the documented FastAPI one (which
-    stays for /openapi.json): a load balancer polls it, and FastAPI's request handling (parameter
-    solving, query parsing) was a fifth of its cost. The same function answers."""
-    return Route("/health", health, methods=["GET", "HEAD"], include_in_schema=False)
