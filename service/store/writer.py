@@ -4,16 +4,21 @@ transaction, and hands each request its ids once committed (so responses only na
 Requests wait on a future (``asyncio.wrap_future`` in async endpoints), never on the write lock,
 so the event loop is not blocked while another thread writes.
 
-On SQLite the rows go in by the driver's ``executemany`` with the JSON columns encoded by orjson
-(SQLAlchemy Core inserted a request's 16 rows in ~285 us, the driver in ~128 us); their
-ids follow from ``last_insert_rowid()``: inside one write transaction SQLite gives each new row
-of a rowid table the largest rowid plus one, so a batch's ids are consecutive. Other databases
-use SQLAlchemy Core's INSERT ... RETURNING.
+On SQLite the rows go in as multi-row ``INSERT ... VALUES (...), (...)`` statements through the
+driver, with the JSON columns encoded by orjson: a request's 16 rows cost ~285 us by SQLAlchemy
+Core, ~130 us by the driver's executemany and ~95 us as one statement. One statement is also one
+``sqlite3_step``, so the thread gives up and retakes the GIL once per statement, not once per row:
+under load the event loop and this thread took turns at the GIL after every row (executemany's
+16 rows: 1.8-2.4 ms of wall time beside a busy thread, one statement 0.7 ms). The ids follow from
+``last_insert_rowid()``: inside one write transaction SQLite gives each new row of a rowid table
+the largest rowid plus one, so a batch's ids are consecutive. Other databases use SQLAlchemy
+Core's INSERT ... RETURNING.
 """
 from __future__ import annotations
 
 import logging
 import queue
+import sqlite3
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future
@@ -34,6 +39,7 @@ __all__ = ["SampleWriter"]
 log = logging.getLogger("execplain.store")
 _STOP = object()
 MAX_BATCH_ROWS = 5000
+ROWS_PER_STATEMENT = 256  # rows per multi-row INSERT on SQLite, within the build's bound on host parameters
 _JSON_COLUMNS = frozenset(("context", "parameters", "reasons", "violated", "explanation"))
 
 
@@ -46,7 +52,7 @@ def _json(value: Any) -> str:
 
 
 def insert_sqlite(conn: Connection, rows: Sequence[dict[str, Any]]) -> list[int]:
-    """Insert sample rows on SQLite by the driver's executemany; their ids, in order."""
+    """Insert sample rows on SQLite by multi-row INSERT statements through the driver; their ids, in order."""
     table = SampleRow.metadata.tables[SampleRow.__tablename__]
     columns = [c for c in table.columns if c.name != "id"]
     to_db = table.c.created_at.type.bind_processor(conn.dialect)  # UTCDateTime then SQLite's text format
@@ -65,10 +71,15 @@ def insert_sqlite(conn: Connection, rows: Sequence[dict[str, Any]]) -> list[int]
         return _json(v) if name in _JSON_COLUMNS else v
 
     names = [c.name for c in columns]
-    sql = f"INSERT INTO {table.name} ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})"
-    cursor = conn.connection.driver_connection.cursor()  # type: ignore[union-attr]
+    head = f"INSERT INTO {table.name} ({', '.join(names)}) VALUES "
+    one = f"({', '.join('?' * len(names))})"
+    driver = conn.connection.driver_connection
+    per = max(1, min(ROWS_PER_STATEMENT, driver.getlimit(sqlite3.SQLITE_LIMIT_VARIABLE_NUMBER) // len(names)))  # type: ignore[union-attr]
+    cursor = driver.cursor()  # type: ignore[union-attr]
     try:
-        cursor.executemany(sql, [tuple(value(r, n) for n in names) for r in rows])
+        for start in range(0, len(rows), per):
+            chunk = rows[start:start + per]
+            cursor.execute(head + ", ".join([one] * len(chunk)), [value(r, n) for r in chunk for n in names])
         last = int(cursor.execute("SELECT last_insert_rowid()").fetchone()[0])
     finally:
         cursor.close()

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import multiprocessing
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from hypothesis import HealthCheck, given, settings
@@ -12,6 +14,7 @@ from sqlalchemy import insert, select, text
 
 from service.store.db import Database
 from service.store.tables import ModelRow, SampleRow
+from service.store import writer as writer_module
 from service.store.writer import SampleWriter, insert_sqlite
 
 FLOATS = st.floats(allow_nan=False, allow_infinity=False, width=64)
@@ -26,6 +29,15 @@ ROW = st.fixed_dictionaries({
     "explanation": st.none() | st.fixed_dictionaries({"accepted": st.booleans(), "summary": st.text(max_size=20)}),
     "seed": st.none() | st.integers(0, 2**63 - 1)})
 COLUMNS = [c.name for c in SampleRow.__table__.columns if c.name not in ("id", "created_at")]
+
+
+@contextmanager
+def _rows_per_statement(n: int) -> Iterator[None]:
+    old, writer_module.ROWS_PER_STATEMENT = writer_module.ROWS_PER_STATEMENT, n
+    try:
+        yield
+    finally:
+        writer_module.ROWS_PER_STATEMENT = old
 
 
 def _database(path: Path) -> Database:
@@ -45,10 +57,11 @@ def _raw(db: Database, ids: list[int]) -> list[tuple]:
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(rows=st.lists(ROW, min_size=1, max_size=12))
-def test_the_fast_insert_stores_what_sqlalchemy_stores(tmp_path_factory, rows):
+@given(rows=st.lists(ROW, min_size=1, max_size=12), per=st.integers(1, 5))
+def test_the_fast_insert_stores_what_sqlalchemy_stores(tmp_path_factory, rows, per):
+    """Also across statement boundaries: ``per`` rows per multi-row INSERT."""
     db = _database(tmp_path_factory.mktemp("w") / "w.db")
-    with db.engine.begin() as conn:
+    with db.engine.begin() as conn, _rows_per_statement(per):
         fast = insert_sqlite(conn, rows)
         slow = [int(i) for i in conn.execute(insert(SampleRow).returning(SampleRow.id, sort_by_parameter_order=True), rows).scalars()]
     assert fast == list(range(fast[0], fast[0] + len(rows))) and slow[0] == fast[-1] + 1
