@@ -6,6 +6,8 @@ way, so that route - core is what FastAPI, the middleware, the store hand-off an
 
 The ratio ``echo / route`` is the most a route can reach of the bare FastAPI echo's throughput on
 the same cores: over the network, both pay the same HTTP parsing on top (wrk: bench_service.py).
+The last two rows are the ceilings: the routes with their core call answered from a cache, i.e.
+what a route costs around an infinitely fast core.
 
     python bench/bench_request_cost.py [--calls 1000] [--rounds 5]
 """
@@ -100,6 +102,21 @@ async def measure(calls: int, rounds: int) -> list[tuple[str, float, float | Non
         rows.append(("POST /v1/models/1/sample (stored)", await per_call_us(lambda: ok(call("POST", "/v1/models/1/sample", sample_body)), calls, rounds),
                      await per_call_us(core_sample, calls, rounds)))
         services.writer.flush()
+        # the ceilings: the same routes with the core call answered from a cache (what the route
+        # itself costs: parsing, validation, rows, storage hand-off, response), core column 0
+        explain_module, sample_module = sys.modules["reasoning.explain"], sys.modules["reasoning.sample"]  # the package re-exports the functions under these names
+
+        answer = explain(model, CONTEXT, EXPLAIN["parameters"])
+        drawn = sample_parameters(model, CONTEXT, count=1, seed=0, trace=True, batch_size=64, trace_drivers=False)
+        real_explain, real_sample = explain_module.explain, sample_module.sample_parameters
+        explain_module.explain = lambda *a, **k: answer  # type: ignore[assignment]
+        sample_module.sample_parameters = lambda *a, **k: drawn  # type: ignore[assignment]
+        try:
+            rows.append(("  explain, core answer cached", await per_call_us(lambda: ok(call("POST", "/v1/models/1/explain", explain_body)), calls, rounds), 0.0))
+            rows.append(("  sample, draw cached (stored)", await per_call_us(lambda: ok(call("POST", "/v1/models/1/sample", sample_body)), calls, rounds), 0.0))
+            services.writer.flush()
+        finally:
+            explain_module.explain, sample_module.sample_parameters = real_explain, real_sample
     return rows
 
 
