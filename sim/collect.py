@@ -10,39 +10,55 @@ by (seed, phase, index), so the local pool and Ray give the same experiences.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 from sim.experiment import run_trials
-from sim.protocol import Trial, episode_seed, make_trial
+from sim.protocol import ACTIONS, Trial, episode_seed, make_trial
 from sim.runners import start_runner
 from sim.scenes import SCENARIOS
 
-__all__ = ["collect", "SAMPLERS", "SEQUENTIAL_SAMPLERS", "SAMPLER_NAMES", "Sampler", "random_trials", "model_trials"]
+__all__ = ["collect", "Collected", "SAMPLERS", "SEQUENTIAL_SAMPLERS", "SAMPLER_NAMES", "Sampler", "random_trials", "model_trials"]
 
-Sampler = Callable[[str, int, int, Any], list[Trial]]
+# (scenario, seed, episodes, model) -> (trials, indices of the episodes that fell back to the training sampler)
+Sampler = Callable[[str, int, int, Any], tuple[list[Trial], list[int]]]
 
 
-def random_trials(scenario: str, seed: int, episodes: int, model: Any = None) -> list[Trial]:
+@dataclass(frozen=True)
+class Collected:
+    """The collected experiences in episode order, and the episodes where the sampler had no
+    parameters of its own (the model found no sample in that scene) and the training sampler's were used."""
+
+    experiences: list[dict[str, Any]]
+    fallbacks: list[int] = field(default_factory=list)
+
+
+def random_trials(scenario: str, seed: int, episodes: int, model: Any = None) -> tuple[list[Trial], list[int]]:
     """Algorithm 1's training sampler on the training scenes (no model needed)."""
-    return [make_trial(scenario, seed, "train", i) for i in range(episodes)]
+    return [make_trial(scenario, seed, "train", i) for i in range(episodes)], []
 
 
-def model_trials(scenario: str, seed: int, episodes: int, model: Any = None) -> list[Trial]:
-    """One ``guided`` sample of ``model`` per training scene; the training sampler where it finds none."""
-    from rules.errors import ExecplainError, InputError
+def model_trials(scenario: str, seed: int, episodes: int, model: Any = None) -> tuple[list[Trial], list[int]]:
+    """One ``guided`` sample of ``model`` per training scene; the training sampler where it finds
+    none (no success seen in the scene's mode, or no acceptable candidate). A model of another
+    action than the scenario's is an InputError naming ``model``, not a silent fallback."""
+    from rules.errors import InputError, ModeNotLearnedError, SamplingError
 
     if model is None:
         raise InputError("the model sampler needs a model", field="model")
-    trials = []
+    if model.spec.name != ACTIONS[scenario]:
+        raise InputError(f"the model is of action {model.spec.name!r}; scenario {scenario!r} needs a model of {ACTIONS[scenario]!r}", field="model")
+    trials, fallbacks = [], []
     for i in range(episodes):
         base = make_trial(scenario, seed, "train", i, parameters={})
         try:
             s = model.sample(base.context, count=1, seed=episode_seed(seed, "guided", i))[0]
             params = {k: round(float(v), 6) for k, v in s.parameters.items()}
-        except ExecplainError:
+        except (ModeNotLearnedError, SamplingError):
             params = None  # no sample in this scene: fall back to the training sampler
+            fallbacks.append(i)
         trials.append(make_trial(scenario, seed, "train", i, parameters=params))
-    return trials
+    return trials, fallbacks
 
 
 SAMPLERS: dict[str, Sampler] = {"random": random_trials, "model": model_trials}
@@ -59,8 +75,8 @@ SAMPLER_NAMES: tuple[str, ...] = tuple(sorted({*SAMPLERS, *SEQUENTIAL_SAMPLERS})
 
 
 def collect(scenario: str, episodes: int, *, sampler: str = "random", model: Any = None, seed: int = 0, executor: str = "local",
-            workers: int = 1, address: str | None = None, progress: Callable[[int], None] | None = None) -> list[dict[str, Any]]:
-    """``episodes`` experiences of ``scenario`` in simulation, in episode order."""
+            workers: int = 1, address: str | None = None, progress: Callable[[int], None] | None = None) -> Collected:
+    """``episodes`` experiences of ``scenario`` in simulation, in episode order, and the fallbacks."""
     from rules.errors import InputError
 
     if scenario not in SCENARIOS:
@@ -72,8 +88,9 @@ def collect(scenario: str, episodes: int, *, sampler: str = "random", model: Any
     runner = start_runner(executor, workers, address)
     try:
         if sampler in SEQUENTIAL_SAMPLERS:
-            return [e.experience for e in SEQUENTIAL_SAMPLERS[sampler](scenario, seed, episodes, runner, progress)]
-        return [e.experience for e in run_trials(SAMPLERS[sampler](scenario, seed, episodes, model), runner, progress)]
+            return Collected([e.experience for e in SEQUENTIAL_SAMPLERS[sampler](scenario, seed, episodes, runner, progress)])
+        trials, fallbacks = SAMPLERS[sampler](scenario, seed, episodes, model)
+        return Collected([e.experience for e in run_trials(trials, runner, progress)], fallbacks)
     finally:
         if runner is not None:
             runner.shutdown()

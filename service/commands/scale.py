@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..cli import CliError
+from ..cli import CliError, flag_names
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -82,11 +82,17 @@ def cmd_collect(args: argparse.Namespace) -> int:
         from .core import load_model
 
         model = load_model(args.model)
-    experiences = collect(args.scenario, args.episodes, sampler=args.sampler, model=model, seed=args.seed, executor=args.executor,
-                          workers=args.workers, address=args.address)
+    with flag_names(model="--model", scenario="SCENARIO"):
+        got = collect(args.scenario, args.episodes, sampler=args.sampler, model=model, seed=args.seed, executor=args.executor,
+                      workers=args.workers, address=args.address)
+    experiences = got.experiences
     with open(args.out, "w", encoding="utf-8") as fh:
         for e in experiences:
             fh.write(json.dumps(e) + "\n")
     ok = sum(bool(e["success"]) for e in experiences)
     print(f"wrote {len(experiences)} experiences to {args.out} ({ok} successful)")
+    if got.fallbacks:
+        print(f"note: in {len(got.fallbacks)} of {len(experiences)} scenes the model found no sample; the training sampler's "
+              f"parameters were used there (episodes {', '.join(map(str, got.fallbacks[:10]))}{', ...' if len(got.fallbacks) > 10 else ''})",
+              file=sys.stderr)
     return 0

@@ -83,7 +83,7 @@ def test_collect_with_the_active_sampler_is_the_active_training_loop(tmp_path):
     from sim.collect import SAMPLER_NAMES, collect
 
     assert "active" in SAMPLER_NAMES
-    got = collect("drawer_handle", 8, sampler="active", seed=2)
+    got = collect("drawer_handle", 8, sampler="active", seed=2).experiences
     assert got == [e.experience for e in run_active_training("drawer_handle", 2, 8)]
     out = tmp_path / "active.jsonl"
     assert main(["collect", "drawer_handle", "--episodes", "8", "--sampler", "active", "--seed", "2", "--out", str(out)]) == 0

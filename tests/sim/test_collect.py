@@ -19,8 +19,8 @@ def local_ray():
 
 
 def test_ray_collection_equals_the_local_pool():
-    local = collect("pull_cup", 6, seed=3, workers=2)
-    on_ray = collect("pull_cup", 6, seed=3, executor="ray")
+    local = collect("pull_cup", 6, seed=3, workers=2).experiences
+    on_ray = collect("pull_cup", 6, seed=3, executor="ray").experiences
     assert json.dumps(on_ray) == json.dumps(local)
     assert len(local) == 6 and all(e["action"] == "pull" for e in local)
 
@@ -33,7 +33,7 @@ def test_model_sampler_on_ray_equals_in_process():
     model = learn_model(load_action("grasp_handle"), grasp_experiences(80, seed=4), "drawer_handle")
     local = collect("drawer_handle", 4, sampler="model", model=model, seed=1)
     on_ray = collect("drawer_handle", 4, sampler="model", model=model, seed=1, executor="ray")
-    assert json.dumps(on_ray) == json.dumps(local)
+    assert json.dumps(on_ray.experiences) == json.dumps(local.experiences) and on_ray.fallbacks == local.fallbacks
     assert set(SAMPLERS) >= {"random", "model"}
 
 
