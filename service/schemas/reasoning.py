@@ -123,6 +123,7 @@ class StoredSample(BaseModel):
     seed: int | None
     candidate: int
     created_at: datetime
+    tau: float | None = Field(None, description="the tau of the request that drew it (null for rows stored before it was kept)")
 
 
 class SampleWhy(BaseModel):

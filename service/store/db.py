@@ -11,7 +11,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import orjson
-from sqlalchemy import create_engine, event
+from sqlalchemy import create_engine, event, inspect
 from sqlalchemy.engine import Engine
 from sqlalchemy.orm import Session, sessionmaker
 from sqlalchemy.pool import StaticPool
@@ -57,6 +57,7 @@ class Database:
         for attempt in range(3):
             try:
                 Base.metadata.create_all(self.engine)
+                add_missing_columns(self.engine)
                 return
             except (OperationalError, ProgrammingError):
                 if attempt == 2:
@@ -124,6 +125,27 @@ def json_dumps(value: Any) -> str:
         return orjson.dumps(value, option=orjson.OPT_NON_STR_KEYS | orjson.OPT_SERIALIZE_NUMPY).decode()
     except TypeError:
         return json.dumps(value)
+
+
+def add_missing_columns(engine: Engine) -> list[str]:
+    """Add the nullable columns a newer version declares to the tables of an older database
+    (``create_all`` creates missing tables only); returns "table.column" for each one added.
+    Only nullable columns without a default qualify, so old rows read as null, which the code
+    handles; anything else would need a real migration and is left alone."""
+    names = inspect(engine).get_table_names()
+    added = []
+    for table in Base.metadata.sorted_tables:
+        if table.name not in names:
+            continue
+        present = {c["name"] for c in inspect(engine).get_columns(table.name)}
+        for column in table.columns:
+            if column.name in present or not column.nullable or column.default is not None or column.server_default is not None:
+                continue
+            kind = column.type.compile(dialect=engine.dialect)
+            with engine.begin() as conn:
+                conn.exec_driver_sql(f'ALTER TABLE {table.name} ADD COLUMN {column.name} {kind}')
+            added.append(f"{table.name}.{column.name}")
+    return added
 
 
 def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:

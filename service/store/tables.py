@@ -99,6 +99,7 @@ class SampleRow(Base):
     explanation: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     seed: Mapped[int | None] = mapped_column(Integer, nullable=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    tau: Mapped[float | None] = mapped_column(Float, nullable=True)  # the request's tau, so /why judges F as the sampler did (null: rows stored before it was kept; 0.5)
 
 
 class JobRow(Base):

@@ -181,3 +181,21 @@ def test_a_context_in_an_unlearned_mode_is_409(client, pull_records):
     far = {"object_position": [0.8, 0.0, 0.78], "goal_position": [0.45, 0.0, 0.78], "edge_distance": 0.7}
     r = client.post(f"/v1/models/{mid}/sample", json={"context": far})
     assert r.status_code == 409 and r.json()["detail"]["code"] == "mode_not_learned"
+
+
+def test_why_judges_f_against_the_tau_of_the_request(shared_client):
+    """A candidate F rejected at tau 0.9 is explained at tau 0.9 (not the default 0.5), so the
+    explanation agrees with the stored reason; and a lazily explained sample matches an eager one."""
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    body = _sample(shared_client, mid, count=2, seed=7, tau=0.9, include_rejected=True).json()
+    by_f = [r for r in body["rejected"] if r["reasons"][0].startswith("F below tau")]
+    assert by_f, "the seeded request has candidates F rejected"
+    for r in by_f[:3]:
+        why = shared_client.get(f"/v1/samples/{r['id']}/why").json()
+        check = why["explanation"]["success_check"]
+        assert check["tau"] == 0.9 and check["meets_tau"] is False
+        assert why["explanation"]["f_doubts"] or not why["explanation"]["accepted"]
+        assert shared_client.get(f"/v1/samples/{r['id']}").json()["tau"] == 0.9
+    lazy = body["samples"][0]
+    eager = _sample(shared_client, mid, count=2, seed=7, tau=0.9, explain=True).json()["samples"][0]
+    assert shared_client.get(f"/v1/samples/{lazy['id']}/why").json()["explanation"] == eager["explanation"]

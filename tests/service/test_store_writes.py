@@ -2,6 +2,7 @@
 write gate keeps writers of several processes one at a time without SQLite's sleeping busy wait."""
 from __future__ import annotations
 
+import json
 import multiprocessing
 import time
 from collections.abc import Iterator
@@ -27,7 +28,7 @@ ROW = st.fixed_dictionaries({
     "reasons": st.lists(st.text(max_size=30), max_size=3),
     "violated": st.lists(st.fixed_dictionaries({"relation": NAMES, "expected": st.booleans(), "actual": st.booleans()}), max_size=2),
     "explanation": st.none() | st.fixed_dictionaries({"accepted": st.booleans(), "summary": st.text(max_size=20)}),
-    "seed": st.none() | st.integers(0, 2**63 - 1)})
+    "seed": st.none() | st.integers(0, 2**63 - 1), "tau": st.none() | st.floats(0.0, 1.0)})
 COLUMNS = [c.name for c in SampleRow.__table__.columns if c.name not in ("id", "created_at")]
 
 
@@ -92,7 +93,7 @@ def test_the_writer_answers_each_request_its_own_ids(tmp_path):
 def _row(request: int, candidate: int) -> dict:
     return {"model_id": 1, "candidate": candidate, "context": {"x": [request]}, "parameters": {"dx": candidate / 10},
             "accepted": candidate == 0, "verified": True, "mode": "default", "success_mean": None, "success_std": None,
-            "reasons": [], "violated": [], "explanation": None, "seed": request}
+            "reasons": [], "violated": [], "explanation": None, "seed": request, "tau": None}
 
 
 def _hold_the_gate(path: str, log: str, rounds: int) -> None:
@@ -125,3 +126,28 @@ def test_writers_of_several_processes_take_turns(tmp_path):
         assert session.execute(select(ModelRow.n_experiences).where(ModelRow.id == 1)).scalar_one() == 75
     db.dispose()
     assert Path(f"{path}-writelock").exists()
+
+
+def test_an_older_database_gains_the_new_nullable_columns(tmp_path):
+    """``create_all`` adds columns a newer version declares (here samples.tau) to an existing
+    table; the older rows read as null and keep their data."""
+    from service.store.db import add_missing_columns
+
+    db = _database(tmp_path / "old.db")
+    with db.engine.begin() as conn:
+        conn.exec_driver_sql("ALTER TABLE samples DROP COLUMN tau")  # the table as version 0.1 made it
+        cols = ", ".join(c for c in COLUMNS if c != "tau")
+        row = {k: v for k, v in _row(1, 0).items() if k != "tau"}
+        conn.exec_driver_sql(f"INSERT INTO samples ({cols}, created_at) VALUES ({', '.join('?' * len(row))}, '2026-01-01 00:00:00.000000')",
+                             tuple(json.dumps(v) if isinstance(v, (dict, list)) else v for v in (row[c] for c in COLUMNS if c != "tau")))
+    db.create_all()
+    assert add_missing_columns(db.engine) == []  # added once, by create_all
+    with db.session() as session:
+        old = session.get(SampleRow, 1)
+        assert old.tau is None and old.parameters == {"dx": 0.0} and old.seed == 1
+    writer = SampleWriter(db)
+    [new_id] = writer.submit([dict(_row(2, 0), tau=0.8)]).result(10)
+    writer.stop()
+    with db.session() as session:
+        assert session.get(SampleRow, new_id).tau == 0.8
+    db.dispose()

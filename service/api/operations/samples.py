@@ -19,6 +19,8 @@ from .models import model_entry
 if TYPE_CHECKING:
     from reasoning.sample import Method
 
+DEFAULT_TAU = 0.5  # sample_parameters' and explain's default
+
 __all__ = ["Drawn", "sample_method", "draw", "sample_response", "store_drawn", "sample", "get_sample", "why"]
 
 
@@ -76,7 +78,7 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
                     for s in result.samples]
     accepted_by = [f"guided: clingo verified mode {result.mode} and F >= tau {body.tau:g} at the sample, the best of its group"] \
         if method == "guided" else []
-    common = {"model_id": model_id, "context": body.context, "verified": result.verified, "seed": seed}
+    common = {"model_id": model_id, "context": body.context, "verified": result.verified, "seed": seed, "tau": body.tau}
     accepted, rejected = [], []
     for s, e in zip(result.samples, explanations):
         doc = _finite(s.to_json())
@@ -139,14 +141,15 @@ def get_sample(services: Services, sample_id: int) -> SampleRow:
 
 def why(services: Services, sample_id: int) -> dict[str, Any]:
     """Why a stored candidate was accepted or rejected: the stored reasons plus the explanation
-    (literals, margins and, for a rejection, the verified counterfactual fix)."""
+    (literals, margins and, for a rejection, the verified counterfactual fix), F judged against
+    the tau of the request that drew it (rows stored before tau was kept: the default 0.5)."""
     from reasoning.explain import explain
 
     row = get_sample(services, sample_id)
     explanation = row.explanation
     if explanation is None:
         _, model = model_entry(services, row.model_id)
-        explanation = explain(model, row.context, row.parameters).to_json()  # tau: the default 0.5
+        explanation = explain(model, row.context, row.parameters, tau=DEFAULT_TAU if row.tau is None else row.tau).to_json()
     if not row.accepted or row.reasons:
         reasons = list(row.reasons)  # rejections, and guided acceptances (which name F's check)
     else:
