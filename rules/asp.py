@@ -15,14 +15,13 @@ import numpy as np
 from .errors import ExportError
 from .learn import ModePreconditions, each_mode
 from .spec import ActionSpec, Relation
+from .spec_types import ASP_KEYWORDS
 from .vocabulary import Condition, Value, value_from_asp, value_to_asp
 
 __all__ = ["CHECKER_VERSION", "ASP_KEYWORDS", "AspWriter", "checker_encoding", "model_facts", "model_program", "state_facts", "asp_value",
            "json_value"]
 
 CHECKER_VERSION = 1
-# identifiers gringo reads as keywords, not constants (directives start with '#', so cannot clash)
-ASP_KEYWORDS = frozenset({"not"})
 
 
 def asp_value(relation: Relation, code: int) -> str:

@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import SpecError
 from .expressions import Expression, compile_expression
-from .spec_types import ASP_NAME, SPEC_SCHEMA, ActionSpec, Axiom, ContextField, Feature, ModeRelation, Parameter, Relation
+from .spec_types import ASP_KEYWORDS, ASP_NAME, SPEC_SCHEMA, ActionSpec, Axiom, ContextField, Feature, ModeRelation, Parameter, Relation
 from .spec_keys import RELATION_OPERATORS, check_entry, entry_type_error, suggest
 
 __all__ = ["validate_spec", "definition_order"]
@@ -27,6 +27,8 @@ MAX_CONTEXT_SIZE = 1024  # numbers in one context vector
 def _asp_name(value: Any, where: str) -> str:
     if not isinstance(value, str) or not ASP_NAME.match(value):
         raise SpecError(f"{value!r} is not a valid name (lower-case letter, then letters, digits, _)", field=where)
+    if value in ASP_KEYWORDS:  # the name is written into the model's ASP program as a constant
+        raise SpecError(f"{value!r} is an ASP keyword and cannot be a name (it is written into the model's ASP program)", field=where)
     return value
 
 

@@ -99,7 +99,7 @@ SPEC_KEYS: dict[str, dict[str, Key]] = {
 
 TYPES: dict[str, str] = {
     "string": "a JSON string",
-    "name": "a string: a lower-case letter, then letters, digits, _",
+    "name": "a string: a lower-case letter, then letters, digits, _ (not the ASP keyword not)",
     "kind": '"free" or "constrained"',
     "integer": "a positive integer",
     "number": "a finite number",

@@ -17,6 +17,8 @@ __all__ = ["ActionSpec", "Axiom", "ContextField", "Feature", "Parameter", "Relat
 
 SPEC_SCHEMA = "execplain.action/1"
 ASP_NAME = re.compile(r"^[a-z][a-zA-Z0-9_]*$")  # a clingo constant: what action, relation and value names must be
+# identifiers gringo reads as keywords, not constants (directives start with '#', so cannot clash)
+ASP_KEYWORDS = frozenset({"not"})
 DEFAULT_MODE = "default"
 
 

@@ -169,3 +169,18 @@ def test_pathological_expressions_are_spec_errors(expr):
         spec_from_dict(doc)
     except SpecError as exc:
         assert str(exc).startswith("relations[0].expr")
+
+
+@pytest.mark.parametrize("mutate,field", [
+    (lambda d: d.update(name="not"), "name"),
+    (lambda d: d["relations"][0].update(name="not"), "relations[0].name"),
+    (lambda d: d["parameters"][0].update(name="not"), "parameters[0].name"),
+])
+def test_an_asp_keyword_is_refused_as_a_name_when_the_spec_is_read(mutate, field):
+    """A name gringo reads as a keyword would make every model program unparsable: the spec is
+    refused when it is read (naming the entry), not later when a model is checked."""
+    doc = place_doc()
+    mutate(doc)
+    with pytest.raises(SpecError) as err:
+        spec_from_dict(doc)
+    assert err.value.field == field and "ASP keyword" in err.value.message

@@ -6,6 +6,8 @@ Regenerate the golden files after an intended change of the output with
 """
 from __future__ import annotations
 
+import dataclasses
+
 import os
 from pathlib import Path
 
@@ -16,7 +18,7 @@ from hypothesis import strategies as st
 
 from reasoning import ExecutionModel, export
 from rules.asp import AspWriter, model_program
-from rules.errors import ExportError
+from rules.errors import ExportError, SpecError
 from rules.learn import Literal, ModePreconditions
 from rules.pddl import PDDL_KEYWORDS, PddlWriter
 from rules.spec import spec_from_dict
@@ -98,7 +100,7 @@ def test_pddl_name_clashes_get_distinct_names():
     assert PddlWriter(spec, learned(spec, {"a_b": True})).domain() == PddlWriter(spec, learned(spec, {"a_b": True})).domain()
 
 
-names = st.sampled_from(sorted(["and", "at", "not", "over", "start", "end", "either", "object", "number", "a_b", "a", "ab", "aB",
+names = st.sampled_from(sorted(["and", "at", "or", "over", "start", "end", "either", "object", "number", "a_b", "a", "ab", "aB",
                                 "mode_m", "mode", "when", "forall", "x_y", "x"]))
 
 
@@ -125,9 +127,13 @@ def test_pddl_without_a_learned_mode_is_a_clear_error():
 
 
 def test_asp_refuses_a_keyword_name():
-    spec = spec_with([boolean("not")])
+    """A spec read from JSON refuses the name already (SpecError); one built in Python around the
+    validation is still refused by the writer rather than written as an unparsable program."""
+    with pytest.raises(SpecError, match="ASP keyword"):
+        spec_with([boolean("not")])
+    spec = spec_with([boolean("fine")])
     with pytest.raises(ExportError, match="'not'"):
-        model_program(spec, learned(spec, {"not": True}))
+        model_program(dataclasses.replace(spec, name="not"), learned(spec, {"fine": True}))
 
 
 def test_asp_writer_is_deterministic_and_grounds(drawer_model):

@@ -148,3 +148,11 @@ def test_out_of_order_definitions_learn_write_and_reload_through_the_api_and_the
     assert main(["rules", str(path)]) == 0 and capsys.readouterr().out == api_rules
     assert main(["explain", str(path), "--context", json.dumps(CTX), "--parameters", '{"dx": 0.0, "dy": -0.09}']) == 0
     assert "verified by clingo" in capsys.readouterr().out
+
+
+def test_an_action_named_by_an_asp_keyword_is_refused_at_registration(user_client):
+    spec = dict(_spec(), name="not")
+    r = user_client.post("/v1/actions", json=spec)
+    assert r.status_code == 422, r.text
+    assert r.json()["detail"]["field"].endswith("name") and "ASP keyword" in r.json()["detail"]["message"]
+    assert "not" not in {a["name"] for a in user_client.get("/v1/actions").json()["actions"]}
