@@ -119,6 +119,28 @@ def test_sample_lists_rejected_candidates_with_their_reasons(page, api):
         assert (lit["text"] in rows.nth(0).text_content()) == (not lit["holds"])
 
 
+@pytest.mark.parametrize("method", ["r_minus", "r_plus", "guided"])
+def test_every_sampling_method_can_be_chosen(page, api, method):
+    """The form sends the method alone (no contradicting verify flag), and the page shows the
+    server's answer for exactly that request."""
+    mid = model_id(api, "drawer_handle")
+    page.goto(f"/ui#/models/{mid}/try")
+    page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+    assert page.locator("input[name=verify]").count() == 0  # this server has `method`
+    context = form_context(page)
+    page.select_option("select[name=method]", method)
+    page.fill("input[name=count]", "3")
+    page.fill("input[name=seed]", "2")
+    page.click("[data-testid=sample-submit]")
+    page.wait_for_selector("[data-testid=sample-result] table")
+    assert page.locator("[data-testid=sample-result] .error").count() == 0
+    expected = api.post(f"/v1/models/{mid}/sample", json={"context": context, "count": 3, "seed": 2, "method": method, "include_rejected": True}).json()
+    assert page.locator("[data-testid=sample-accepted]").count() == len(expected["samples"]) == 3
+    text = page.locator("[data-testid=sample-result]").text_content()
+    for s in expected["samples"]:  # the page shows the same draws
+        assert f"dx = {s['parameters']['dx'] * 100:+.1f} cm".replace("+", "") in text
+
+
 def test_diagnose_takes_an_outcome(page, api):
     mid = model_id(api, "drawer_handle")
     page.goto(f"/ui#/models/{mid}/try")

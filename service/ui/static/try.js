@@ -112,8 +112,10 @@ export async function renderTry(el, m) {
     experiences.slice(0, 200).map((e) => h("option", { value: e.id }, `#${e.id} ${e.success ? "success" : e.severity === "severe" ? "severe failure" : "failure"}`)));
   const count = h("input", { type: "number", name: "count", min: 1, max: 1000, value: 5, "aria-label": "count" });
   const seed = h("input", { type: "number", name: "seed", min: 0, value: 1, "aria-label": "seed" });
-  const verify = h("input", { type: "checkbox", name: "verify", checked: true });
   const method = methods.options.length ? h("select", { name: "method" }, methods.options.map((o) => h("option", { value: o, selected: o === methods.fallback }, o))) : null;
+  // a server with `method` names the verification in it (r_plus verifies, r_minus does not): the
+  // older `verify` flag only where there is no method, so the two never contradict each other
+  const verify = method ? null : h("input", { type: "checkbox", name: "verify", checked: true });
   const outcome = h("select", { name: "outcome", "aria-label": "outcome" }, h("option", { value: "failure" }, "failure"), h("option", { value: "severe" }, "severe failure"));  // diagnosis explains failures
 
   const form = h("form", { testid: "explain-form", class: "form", novalidate: true },
@@ -122,7 +124,7 @@ export async function renderTry(el, m) {
     h("fieldset", {}, h("legend", {}, "parameters"), parameterInputs(spec)),
     h("div", { class: "buttons" }, h("button", { type: "submit", testid: "explain-submit", class: "primary" }, "Explain")),
     h("fieldset", {}, h("legend", {}, "sample (Algorithm 2)"),
-      h("div", { class: "inline" }, h("label", {}, "count ", count), h("label", {}, "seed ", seed), h("label", {}, verify, " verify with R (R+)"), method ? h("label", {}, "method ", method) : null),
+      h("div", { class: "inline" }, h("label", {}, "count ", count), h("label", {}, "seed ", seed), verify ? h("label", {}, verify, " verify with R (R+)") : null, method ? h("label", {}, "method ", method) : null),
       h("button", { type: "button", testid: "sample-submit" }, "Sample")),
     h("fieldset", {}, h("legend", {}, "diagnose an execution of these parameters"),
       h("div", { class: "inline" }, h("label", {}, "outcome ", outcome)),
@@ -144,8 +146,9 @@ export async function renderTry(el, m) {
 
   form.querySelector("[data-testid=sample-submit]").addEventListener("click", async (ev) => {
     const { context } = readForm(form);
-    const body = { context, count: Number(count.value), seed: Number(seed.value), verify: verify.checked, include_rejected: true };
+    const body = { context, count: Number(count.value), seed: Number(seed.value), include_rejected: true };
     if (method) body.method = method.value;
+    else body.verify = verify.checked;
     try {
       const out = await busy(ev.target, api(`/v1/models/${m.id}/sample`, { method: "POST", body }));
       replace(sampleOut, sampleView(out, u, form, m));
