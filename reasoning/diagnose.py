@@ -28,7 +28,7 @@ from rules.words import literal_text
 
 from .counterfactual import parameter_regions, shrink
 from .feasible import default_margin
-from .explain import format_quantity
+from .explain import format_change
 from .grounding import ModelView
 
 __all__ = ["Diagnosis", "Cause", "Correction", "DiagnosisReport", "diagnose", "check_outcome", "MAX_ROUNDS"]
@@ -271,7 +271,7 @@ def _text(spec: Any, method: str, mode: str, verdict: Any, diagnoses: list[Cause
                      "the failure is outside what the relational model represents.")
     lines += [f"- {d.text} (confidence {d.confidence:.2f})" for d in diagnoses]
     if correction is not None:
-        change = ", ".join(f"{k} {format_quantity(v, spec.parameters[spec.parameter_names.index(k)].unit)}" for k, v in correction.changed.items())
+        change = ", ".join(f"{k} {format_change(v, spec.parameters[spec.parameter_names.index(k)].unit)}" for k, v in correction.changed.items())
         lines.append(f"Correction: change {change}; F predicts success {correction.success_mean:.2f} ± {correction.success_std:.2f} (accepted by clingo).")
     else:
         lines.append("No correction found along the diagnosed parameters.")

@@ -17,7 +17,7 @@ from .feasible import margin_of
 from .grounding import ModelView
 from .sample import check_tau, f_drivers, f_rejection_reason
 
-__all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity"]
+__all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity", "format_change"]
 
 
 def format_quantity(value: float, unit: str) -> str:
@@ -27,6 +27,12 @@ def format_quantity(value: float, unit: str) -> str:
     if unit == "s":
         return f"{value:.2f} s"
     return f"{value:+.3f} {unit}".strip()
+
+
+def format_change(value: float, unit: str) -> str:
+    """A change of a parameter, always signed ("+0.55 s", "-4.0 cm"): unlike a duration, a change
+    without its sign reads as the value to set."""
+    return f"{value:+.2f} s" if unit == "s" else format_quantity(value, unit)
 
 
 @dataclass(frozen=True)
@@ -163,7 +169,7 @@ def _summary(spec: Any, accepted: bool, mode: str, literals: list[LiteralExplana
         lines += [f"- {l.text}." for l in bad]
         if cf is not None:
             if cf.parameters is not None:
-                change = ", ".join(f"{k} {format_quantity(v, spec.parameters[spec.parameter_names.index(k)].unit)}" for k, v in cf.changed.items())
+                change = ", ".join(f"{k} {format_change(v, spec.parameters[spec.parameter_names.index(k)].unit)}" for k, v in cf.changed.items())
                 state = "verified by clingo" if cf.verified else "NOT accepted by clingo"
                 lines.append(f"Fix: change {change} ({state}; F predicts {cf.success_mean:.2f}).")
             else:

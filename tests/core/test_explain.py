@@ -147,3 +147,14 @@ def test_thin_handle_box_still_gets_a_fix_and_untouched_parameters_stay(drawer_m
     assert not e.accepted and cf.verified and set(cf.changed) == {"dx"}
     e = explain(drawer_model, ctx, {"dx": -0.12, "dy": 0.0, "dz": 0.02})
     assert e.counterfactual.verified and 0.69 < 0.70 + e.counterfactual.parameters["dz"] < 0.71
+
+
+def test_a_fix_in_seconds_is_written_with_its_sign():
+    """A change of a duration is signed (+0.55 s), unlike the duration itself (0.55 s): without
+    the sign a change reads as the value to set."""
+    from reasoning.explain import format_change, format_quantity
+
+    assert format_change(0.55, "s") == "+0.55 s" and format_change(-0.55, "s") == "-0.55 s"
+    assert format_quantity(0.55, "s") == "0.55 s"
+    assert format_change(0.04, "m") == format_quantity(0.04, "m") == "+4.0 cm"
+    assert format_change(0.5, "rad") == "+0.500 rad"
