@@ -47,8 +47,19 @@ def _json_text(value: Any) -> str:
         return repr(value)[:60]
 
 
+_NUMBERS = (int, float, np.integer, np.floating)  # numpy's scalars too: Python callers hand in arrays
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, _NUMBERS) and not isinstance(v, (bool, np.bool_))
+
+
 def _finite_vector(value: Any, size: int, where: str, error: type[Exception]) -> list[float]:
-    if size == 1 and isinstance(value, (int, float)) and not isinstance(value, bool):
+    if isinstance(value, np.ndarray):  # a numpy vector (or a 0-d array for a size-1 field), as a list
+        if value.ndim > 1:
+            raise error(f"expected a list of {size} numbers, got an array of shape {value.shape}", field=where)  # type: ignore[call-arg]
+        value = value.tolist() if value.ndim else value.item()
+    if size == 1 and _is_number(value):
         value = [value]
     if not isinstance(value, (list, tuple)):
         raise error(f"expected a list of {size} numbers, got {type(value).__name__}", field=where)  # type: ignore[call-arg]
@@ -56,7 +67,7 @@ def _finite_vector(value: Any, size: int, where: str, error: type[Exception]) ->
         raise error(f"expected {size} numbers, got {len(value)}", field=where)  # type: ignore[call-arg]
     out = []
     for i, v in enumerate(value):
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
+        if not _is_number(v):
             raise error(f"expected a number, got {_json_text(v)}", field=f"{where}[{i}]")  # type: ignore[call-arg]
         if not math.isfinite(v):
             raise error(f"must be finite, got {v!r}", field=f"{where}[{i}]")  # type: ignore[call-arg]
@@ -111,7 +122,7 @@ def parse_parameters(spec: ActionSpec, parameters: Any, where: str = "parameters
     values = []
     for n in names:
         v = parameters[n]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
+        if not _is_number(v):
             raise error(f"expected a number, got {_json_text(v)}", field=f"{where}.{n}")  # type: ignore[call-arg]
         if not math.isfinite(v):
             raise error(f"must be finite, got {v!r}", field=f"{where}.{n}")  # type: ignore[call-arg]

@@ -206,3 +206,37 @@ def test_learn_help_says_action_filters(capsys):
     with pytest.raises(SystemExit):
         main(["learn", "--help"])
     assert "learn only from the file's experiences of this action" in " ".join(capsys.readouterr().out.split())
+
+
+NUMPY_FLOATS = st.sampled_from([float, __import__("numpy").float64, __import__("numpy").float32])
+
+
+@settings(max_examples=40, deadline=None)
+@given(box=st.lists(st.floats(-1.0, 1.0, allow_nan=False, width=32), min_size=6, max_size=6),
+       offset=st.lists(st.floats(-0.25, 0.25, allow_nan=False, width=32), min_size=3, max_size=3), kind=NUMPY_FLOATS)
+def test_numpy_arrays_and_scalars_mean_what_the_lists_mean(drawer_model, box, offset, kind):
+    """Python callers hand in numpy: a context of arrays and parameters of numpy scalars give the
+    same explanation as the same numbers as JSON lists and floats."""
+    import numpy as np
+
+    lo, hi = np.minimum(box[:3], box[3:]), np.maximum(box[:3], box[3:])
+    as_lists = {"handle_min": [float(v) for v in lo], "handle_max": [float(v) for v in hi]}
+    as_arrays = {"handle_min": np.asarray(lo, dtype=kind), "handle_max": np.asarray(hi, dtype=kind)}
+    params = dict(zip(("dx", "dy", "dz"), offset))
+    a = explain(drawer_model, as_lists, {k: float(v) for k, v in params.items()}, with_counterfactual=False).to_json()
+    b = explain(drawer_model, as_arrays, {k: kind(v) for k, v in params.items()}, with_counterfactual=False).to_json()
+    assert a == b
+
+
+def test_numpy_values_that_are_not_numbers_are_refused(drawer_model):
+    import numpy as np
+
+    with pytest.raises(InputError) as err:
+        explain(drawer_model, drawer_context(), {"dx": np.bool_(True), "dy": 0.0, "dz": 0.0})
+    assert err.value.field == "parameters.dx"
+    with pytest.raises(InputError) as err:
+        explain(drawer_model, {**drawer_context(), "handle_min": np.zeros((1, 3))}, GOOD)
+    assert err.value.field == "context.handle_min" and "(1, 3)" in err.value.message
+    with pytest.raises(InputError) as err:
+        explain(drawer_model, {**drawer_context(), "handle_min": np.array([0.7, np.nan, 0.6])}, GOOD)
+    assert err.value.field == "context.handle_min[1]"
