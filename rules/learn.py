@@ -105,7 +105,7 @@ def preconditions_from_counts(spec: ActionSpec, counts: np.ndarray, n_experience
     Raises LearningError when there are no experiences, no successes at all, or a mode that was
     tried but never succeeded; modes never tried are kept with ``learned == False``."""
     if not (0.0 < entropy_threshold):
-        raise LearningError(f"entropy_threshold must be positive, got {entropy_threshold!r}", field="entropy_threshold")
+        raise LearningError(f"must be positive, got {entropy_threshold!r}", field="entropy_threshold")
     n = int(np.sum(n_experiences))
     if n == 0:
         raise LearningError(f"no experiences of action {spec.name!r} to learn from")
@@ -140,7 +140,7 @@ def learn_preconditions(spec: ActionSpec, states: np.ndarray, modes: np.ndarray,
     tried but never succeeded; modes never tried are kept with ``learned == False``.
     """
     if not (0.0 < entropy_threshold):
-        raise LearningError(f"entropy_threshold must be positive, got {entropy_threshold!r}", field="entropy_threshold")
+        raise LearningError(f"must be positive, got {entropy_threshold!r}", field="entropy_threshold")
     if states.shape[0] == 0:
         raise LearningError(f"no experiences of action {spec.name!r} to learn from")
     return preconditions_from_counts(spec, *relation_counts(spec, states, modes, success), entropy_threshold)

@@ -95,8 +95,9 @@ def cmd_learn(args: argparse.Namespace) -> int:
             raise CliError("must be at least 1", field="--max-exact")
         settings["max_exact"] = args.max_exact
     try:
-        model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), **settings,
-                            metadata={"source_file": str(args.experiences)}, random_state=args.seed)
+        with flag_names(object="--object", entropy_threshold="--entropy-threshold"):
+            model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), **settings,
+                                metadata={"source_file": str(args.experiences)}, random_state=args.seed)
     except ExperienceError as exc:  # name the file's line, not the record's index
         m = re.match(r"experiences\[(\d+)\]\.?", exc.field or "")
         if m is None:

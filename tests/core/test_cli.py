@@ -138,3 +138,15 @@ def test_console_script_runs(drawer_file):
     out = subprocess.run([sys.executable, "-m", "service.cli", "check", drawer_file, "--context", json.dumps(drawer_context()),
                           "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0}'], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and json.loads(out.stdout)["accepted"] is True
+
+
+def test_learn_errors_name_the_flag(tmp_path, capsys):
+    """Core errors about learn's arguments name the command line's flags, once."""
+    from service.store.seed import default_seed_dir
+
+    data = str(default_seed_dir() / "experiences.jsonl")
+    out = str(tmp_path / "m.json")
+    assert main(["learn", data, "--action", "grasp_handle", "--object", "spaceship", "--out", out]) == 2
+    assert capsys.readouterr().err.startswith("execplain: error: --object: ")
+    assert main(["learn", data, "--action", "grasp_handle", "--entropy-threshold", "-1", "--out", out]) == 2
+    assert capsys.readouterr().err.strip() == "execplain: error: --entropy-threshold: must be positive, got -1.0"
