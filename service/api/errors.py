@@ -6,6 +6,7 @@ unknown action) -> 422; learning impossible, context in an unlearned mode, sampl
 from __future__ import annotations
 
 import logging
+from collections.abc import Mapping
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -14,6 +15,8 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from rules.errors import ExecplainError, LearningError, ModeNotLearnedError, SamplingError
 
+from ..schemas.common import CORE_ERROR
+from .middleware import body_parse_error
 from .responses import OrjsonResponse as JSONResponse
 
 __all__ = ["install_error_handlers", "error_body", "field_of", "NotFound", "Conflict"]
@@ -22,6 +25,7 @@ log = logging.getLogger("execplain.api")
 
 _CODES = {400: "bad_request", 401: "unauthorized", 403: "forbidden", 404: "not_found", 405: "method_not_allowed",
           409: "conflict", 413: "too_large", 415: "unsupported_media_type", 422: "invalid", 500: "internal"}
+_BODY_UNPARSED = "There was an error parsing the body"  # FastAPI's words, raised from the parser's exception
 
 
 class NotFound(ExecplainError):
@@ -52,6 +56,17 @@ def field_of(loc: tuple[Any, ...] | list[Any]) -> str:
     return out or "body"
 
 
+def _field(error: Mapping[str, Any]) -> str:
+    """The JSON path a validation error names; a core check's error (schemas.common.core_checked)
+    names its own field under the checked value's parent."""
+    loc = tuple(error.get("loc", ()))
+    ctx = error.get("ctx") or {}
+    if error.get("type") == CORE_ERROR and ctx.get("field"):
+        parent = field_of(loc[:-1])
+        return ctx["field"] if parent == "body" else f"{parent}.{ctx['field']}"
+    return field_of(loc)
+
+
 def _status_of(exc: ExecplainError) -> tuple[int, str]:
     if isinstance(exc, NotFound):
         return 404, "not_found"
@@ -75,7 +90,7 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(RequestValidationError)
     async def validation_error(_: Request, exc: RequestValidationError) -> JSONResponse:
-        errors = [{"field": "body" if e.get("type") == "json_invalid" else field_of(e.get("loc", ())),
+        errors = [{"field": "body" if e.get("type") == "json_invalid" else _field(e),
                    "message": (f"malformed JSON at character {e['loc'][-1]}: {e.get('ctx', {}).get('error', e.get('msg'))}"
                                if e.get("type") == "json_invalid" else str(e.get("msg", "invalid"))),
                    "type": str(e.get("type", ""))}
@@ -87,6 +102,9 @@ def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(StarletteHTTPException)
     async def http_error(_: Request, exc: StarletteHTTPException) -> JSONResponse:
         detail = exc.detail
+        if exc.status_code == 400 and detail == _BODY_UNPARSED and exc.__cause__ is not None:
+            # FastAPI's answer to a body json.loads gave up on (nesting too deep): what went wrong
+            return JSONResponse(error_body(body_parse_error(exc.__cause__), "body", "invalid"), status_code=422)
         if isinstance(detail, dict) and "message" in detail:
             body = {"detail": {"field": None, "code": _CODES.get(exc.status_code, "error"), **detail}}
         else:

@@ -31,9 +31,12 @@ IDEMPOTENT: dict[str, Any] = {"parameters": [{
 async def idempotency_key(request: Request) -> IdempotentRequest | None:
     """The request's key with its fingerprint (None without the header); raises KeyTaken when
     the key was answered already, so the endpoint does no work."""
-    key = request.headers.get("idempotency-key")
-    if key is None:
+    keys = request.headers.getlist("idempotency-key")
+    if not keys:
         return None
+    if len(keys) > 1:  # which one the client meant is unknowable: answering by either could replay the wrong request
+        raise InputError(f"given {len(keys)} times; send one key per request", field=HEADER)
+    key = keys[0]
     if not _VALID.fullmatch(key):
         raise InputError("must be 1 to 255 visible ASCII characters (e.g. a UUID)", field=HEADER)
     body = await request.body()

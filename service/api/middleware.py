@@ -1,5 +1,6 @@
-"""Pure ASGI middleware: the body guard (size limit, JSON that Python's parser would accept but
-JSON does not) and the access log (one structured line per request with its latency)."""
+"""Pure ASGI middleware: the body guard (size limit, JSON only, UTF-8, JSON that Python's parser
+would accept but JSON or the store does not) and the access log (one structured line per request
+with its latency)."""
 from __future__ import annotations
 
 import json
@@ -11,12 +12,15 @@ from typing import Any
 
 import orjson
 
-__all__ = ["BodyGuard", "AccessLog", "AccessLine", "find_non_finite"]
+__all__ = ["BodyGuard", "AccessLog", "AccessLine", "find_non_finite", "find_lone_surrogate", "body_parse_error"]
 
 access_log = logging.getLogger("execplain.access")
-# a body none of whose tokens can be non-finite skips the second parse: no NaN/Infinity literal,
-# no exponent of three digits or more, no run of 300+ digits (the only ways to overflow a float)
-_MAYBE_NON_FINITE = re.compile(rb"NaN|Infinity|[0-9][eE][+-]?[0-9]{3}|[0-9]{300}")
+# a body none of whose tokens can be non-finite or a lone surrogate skips the second parse: no
+# NaN/Infinity literal, no exponent of three digits or more, no run of 300+ digits (the only ways
+# to overflow a float), no \u escape of a UTF-16 surrogate (json.loads decodes an unpaired one into
+# a str that neither the database driver nor orjson can encode: a 500 where it reached them)
+_MAYBE_UNSTORABLE = re.compile(rb"NaN|Infinity|[0-9][eE][+-]?[0-9]{3}|[0-9]{300}|\\u[dD][89a-fA-F]")
+_SURROGATE = re.compile("[\ud800-\udfff]")
 Scope = dict[str, Any]
 
 
@@ -35,6 +39,46 @@ def find_non_finite(value: Any, path: str = "") -> str | None:
     return None
 
 
+def _printable(text: str) -> str:
+    """``text`` with its surrogates spelled as \\udXXX escapes (a field name orjson can write)."""
+    return text.encode("utf-8", "backslashreplace").decode("utf-8")
+
+
+def find_lone_surrogate(value: Any, path: str = "") -> tuple[str, str] | None:
+    """(JSON path, message) of the first string, value or key, in ``value`` holding an unpaired
+    UTF-16 surrogate (None if there is none); a key's path ends in the key, escaped."""
+    stack: list[tuple[Any, str, bool]] = [(value, path, False)]
+    while stack:
+        v, p, is_key = stack.pop()
+        if isinstance(v, str):
+            m = _SURROGATE.search(v)
+            if m is not None:
+                what = "the key" if is_key else "the string"
+                return p or "body", (f"not valid Unicode: {what} holds a lone surrogate \\u{ord(m.group()):04x} at character "
+                                     f"{m.start()} (half of a UTF-16 pair), which cannot be stored")
+        elif isinstance(v, dict):
+            for k, x in reversed(list(v.items())):
+                at = f"{p}.{_printable(k)}" if p else _printable(k)
+                stack.append((x, at, False))
+                stack.append((k, at, True))  # popped first: a key before its value
+        elif isinstance(v, list):
+            stack.extend((x, f"{p}[{i}]", False) for i, x in reversed(list(enumerate(v))))
+    return None
+
+
+def body_parse_error(exc: BaseException) -> str:
+    """The message for a body Python's JSON parser gave up on (named ``body``)."""
+    if isinstance(exc, RecursionError):
+        return "JSON nested too deeply (arrays and objects nest at most about 1,000 levels here)"
+    if isinstance(exc, UnicodeDecodeError):
+        return f"not UTF-8: byte 0x{exc.object[exc.start]:02x} at position {exc.start} ({exc.reason})"
+    return f"malformed JSON: {exc}"
+
+
+def _is_json(ctype: bytes) -> bool:
+    return ctype == b"application/json" or (ctype.startswith(b"application/") and ctype.endswith(b"+json"))
+
+
 async def _send_json(send: Any, status: int, body: dict[str, Any]) -> None:
     data = orjson.dumps(body)
     await send({"type": "http.response.start", "status": status,
@@ -46,9 +90,39 @@ def _error(message: str, field: str | None, code: str) -> dict[str, Any]:
     return {"detail": {"field": field, "message": message, "code": code}}
 
 
+def _refusal(body: bytes, content_type: bytes | None) -> tuple[int, dict[str, Any]] | None:
+    """Why a non-empty request body is refused (status, error body), or None: every body of the
+    API is a JSON document in UTF-8 that the store can hold."""
+    ctype = (content_type or b"").split(b";")[0].strip().lower()
+    if not _is_json(ctype):
+        got = f"got {ctype.decode('latin-1')}" if ctype else "none given"
+        return 415, _error(f"expected application/json ({got}); send the body as JSON with that Content-Type", "content-type",
+                           "unsupported_media_type")
+    if not body.isascii():
+        try:
+            body.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            return 422, _error(body_parse_error(exc), "body", "invalid")
+    if _MAYBE_UNSTORABLE.search(body) is None:
+        return None
+    try:
+        doc = json.loads(body)
+    except (ValueError, RecursionError) as exc:
+        return 422, _error(body_parse_error(exc), "body", "invalid")
+    where = find_non_finite(doc)
+    if where is not None:
+        return 422, _error("must be a finite number (NaN and Infinity are not JSON numbers)", _printable(where), "invalid")
+    lone = find_lone_surrogate(doc)
+    if lone is not None:
+        return 422, _error(lone[1], lone[0], "invalid")
+    return None
+
+
 class BodyGuard:
-    """413 for bodies over ``max_bytes`` (by Content-Length or while streaming); 422 for malformed
-    JSON and for NaN/Infinity (literals, or numbers that overflow to infinity), naming the field."""
+    """413 for bodies over ``max_bytes`` (by Content-Length or while streaming); 415 for a body
+    that is not declared JSON or comes compressed; 422 for a body not UTF-8, malformed JSON, and
+    NaN/Infinity (literals, or numbers that overflow to infinity) or a lone surrogate in a string,
+    naming the field. Every request body of the API goes through here, short paths included."""
 
     def __init__(self, app: Any, max_bytes: int) -> None:
         self.app = app
@@ -59,6 +133,11 @@ class BodyGuard:
             await self.app(scope, receive, send)
             return
         headers = dict(scope.get("headers") or [])
+        encoding = headers.get(b"content-encoding", b"identity").strip().lower()
+        if encoding not in (b"identity", b""):
+            await _send_json(send, 415, _error(f"Content-Encoding {encoding.decode('latin-1')} is not supported; send the body "
+                                               "uncompressed", "content-encoding", "unsupported_media_type"))
+            return
         length = headers.get(b"content-length")
         if length is not None:
             try:
@@ -83,16 +162,10 @@ class BodyGuard:
             if not message.get("more_body", False):
                 break
         body = b"".join(chunks)
-        ctype = headers.get(b"content-type", b"").split(b";")[0].strip().lower()
-        if body and (not ctype or ctype == b"application/json" or ctype.endswith(b"+json")) and _MAYBE_NON_FINITE.search(body):
-            try:
-                doc = json.loads(body)
-            except (ValueError, RecursionError) as exc:
-                await _send_json(send, 422, _error(f"malformed JSON: {exc}", "body", "invalid"))
-                return
-            where = find_non_finite(doc)
-            if where is not None:
-                await _send_json(send, 422, _error("must be a finite number (NaN and Infinity are not JSON numbers)", where, "invalid"))
+        if body:
+            refusal = _refusal(body, headers.get(b"content-type"))
+            if refusal is not None:
+                await _send_json(send, *refusal)
                 return
 
         sent = False

@@ -1,11 +1,18 @@
 """Shared pieces: the error body, finite numbers, context and parameter objects."""
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field
+from pydantic_core import PydanticCustomError
 
-__all__ = ["ErrorDetail", "ErrorResponse", "Health", "Context", "Parameters", "Finite", "Id", "MAX_ID", "Strict", "ERRORS"]
+from rules.errors import ExecplainError
+
+__all__ = ["ErrorDetail", "ErrorResponse", "Health", "Context", "Parameters", "Finite", "Id", "MAX_ID", "Strict", "ERRORS",
+           "CORE_ERROR", "core_checked"]
+
+CORE_ERROR = "execplain"  # the type of a validation error that carries a core check's field and words
 
 MAX_ID = 2**63 - 1
 Id = Annotated[int, Field(ge=1, le=MAX_ID)]
@@ -20,6 +27,17 @@ class Strict(BaseModel):
     """Request bodies: unknown keys are errors, numbers are not parsed from strings."""
 
     model_config = ConfigDict(extra="forbid", strict=True)
+
+
+def core_checked(check: Callable[[Any], Any], value: Any) -> Any:
+    """``check(value)``, a core validator (the one the CLI and the Python API use), with its
+    ExecplainError as a validation error that keeps the core's words and field: the error
+    handler names ``field`` (written from the validated value's own key, as
+    reasoning.diagnose.check_outcome names outcome.*) under the value's parent location."""
+    try:
+        return check(value)
+    except ExecplainError as exc:  # the message goes in as data: braces in it are no format fields
+        raise PydanticCustomError(CORE_ERROR, "{message}", {"message": exc.message, "field": exc.field}) from None
 
 
 class ErrorDetail(BaseModel):

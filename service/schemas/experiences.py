@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, field_validator
+from pydantic_core import PydanticCustomError
 
 from .common import Context, Parameters, Strict
 
@@ -14,7 +15,7 @@ class ExperienceRecord(Strict):
     """One experience; context and parameters are checked against the action's spec."""
 
     action: str
-    object: str | None = None
+    object: str | None = Field(None, description="the object acted on, e.g. drawer_handle (omit for none; never empty)")
     context: Context
     parameters: Parameters
     success: bool
@@ -22,10 +23,19 @@ class ExperienceRecord(Strict):
     source: str | None = Field(None, description="robot | sim | human")
     robot_id: str | None = None
     seed: int | None = None
-    model_id: int | str | None = None
+    model_id: int | str | None = Field(None, description="the model that proposed the parameters: a stored model's id (it must "
+                                                        "exist and be of the action and object), or a name kept elsewhere")
     time: float | str | None = None
     id: Any = Field(None, description="ignored: the server assigns ids")
     diagnostics: dict[str, Any] | None = None
+
+    @field_validator("object")
+    @classmethod
+    def _a_named_object(cls, value: str | None) -> str | None:
+        """An empty name is no object: it would be stored, learned from and transferred to as one."""
+        if value is not None and not value.strip():
+            raise PydanticCustomError("empty_object", "must name an object (omit the field for an experience of no particular object)")
+        return value
 
 
 class ExperiencesCreate(Strict):

@@ -4,9 +4,9 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, model_validator
 
-from .common import Context, Parameters, Strict
+from .common import Context, Parameters, Strict, core_checked
 from .explanations import DiagnosisPublic, DriverPublic, ExplanationPublic, Violation
 
 __all__ = ["SampleRequest", "SamplePublic", "RejectedPublic", "SampleSummary", "SampleResponse", "PredictRequest",
@@ -99,6 +99,15 @@ class Outcome(Strict):
 
     success: bool | None = Field(None, description="false, or omitted: diagnosis explains failed executions (true is 422)")
     severity: Literal["none", "failure", "severe"] | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _checked_by_the_core(cls, data: Any) -> Any:
+        """The core's check (reasoning.diagnose.check_outcome): the CLI's words and fields."""
+        from reasoning.diagnose import check_outcome
+
+        core_checked(check_outcome, data)
+        return data
 
 
 class DiagnoseRequest(Strict):

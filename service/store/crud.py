@@ -14,7 +14,7 @@ from .tables import ActionRow, ExperienceRow, JobRow, ModelRow, SampleRow, utcno
 __all__ = [
     "add_experiences", "list_experiences", "experience_records", "add_action", "replace_action", "get_action", "list_action_rows",
     "add_model", "get_model", "list_models", "add_samples", "get_sample", "add_job", "get_job", "update_job",
-    "count_rows", "experiences_by_ids",
+    "count_rows", "experiences_by_ids", "model_owners",
 ]
 
 _VERSION_RETRIES = 5
@@ -109,6 +109,17 @@ def add_model(db: Database, action: str, object_name: str | None, document: Mapp
 
 def get_model(session: Session, model_id: int) -> ModelRow | None:
     return session.get(ModelRow, model_id)
+
+
+def model_owners(session: Session, ids: Sequence[int], chunk: int = 900) -> dict[int, tuple[str, str | None]]:
+    """(action, object) of each stored model among ``ids`` (an id not stored is absent), without
+    loading the documents; queried in chunks as SQLite caps bound variables."""
+    unique = sorted(set(int(i) for i in ids))
+    out: dict[int, tuple[str, str | None]] = {}
+    for start in range(0, len(unique), chunk):
+        stmt = select(ModelRow.id, ModelRow.action, ModelRow.object).where(ModelRow.id.in_(unique[start:start + chunk]))
+        out.update((int(mid), (action, obj)) for mid, action, obj in session.execute(stmt))
+    return out
 
 
 def list_models(session: Session, action: str | None, object_name: str | None, limit: int, offset: int) -> tuple[list[ModelRow], int]:

@@ -7,11 +7,13 @@ from typing import Any
 
 from rules.errors import ExperienceError
 
+from ...schemas.common import MAX_ID
 from ...store import crud
 from ...store.idempotency import IdempotentRequest, idempotent_write, save
 from ..deps import Services
+from ..errors import NotFound
 
-__all__ = ["validate_experiences", "store_experiences", "remember"]
+__all__ = ["validate_experiences", "check_model_ids", "store_experiences", "remember"]
 
 _INDEX = re.compile(r"^experiences\[(\d+)\]")
 
@@ -33,6 +35,30 @@ def validate_experiences(services: Services, records: Sequence[Mapping[str, Any]
             if m:
                 field = f"experiences[{idx[int(m.group(1))]}]" + field[m.end():]  # type: ignore[index]
             raise ExperienceError(exc.message, field=field) from None
+    check_model_ids(services, records)
+
+
+def check_model_ids(services: Services, records: Sequence[Mapping[str, Any]]) -> None:
+    """Each stored model a record names as ``model_id`` (the one that proposed its parameters)
+    exists (else 404) and is of the record's action and, when the model has one, object (else
+    422); the error names experiences[i].model_id. A string model_id names a model kept
+    elsewhere (a file, another system) and is not checked. One query for the whole batch."""
+    named = [(i, rec["model_id"]) for i, rec in enumerate(records) if type(rec.get("model_id")) is int]
+    if not named:
+        return
+    with services.db.session() as session:
+        owners = crud.model_owners(session, [mid for _, mid in named if 1 <= mid <= MAX_ID])  # others are no row id
+    for i, mid in named:
+        where = f"experiences[{i}].model_id"
+        if mid not in owners:
+            raise NotFound(f"model {mid} not found", field=where)
+        action, obj = owners[mid]
+        rec = records[i]
+        if action != rec["action"]:
+            raise ExperienceError(f"model {mid} is a model of action {action!r}; this experience is of action {rec['action']!r}", field=where)
+        if obj is not None and rec.get("object") != obj:
+            has = f"of object {rec['object']!r}" if rec.get("object") is not None else "of no object"
+            raise ExperienceError(f"model {mid} is a model of object {obj!r}; this experience is {has}", field=where)
 
 
 def store_experiences(services: Services, records: Sequence[Mapping[str, Any]], idem: IdempotentRequest | None = None,

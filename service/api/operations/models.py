@@ -36,16 +36,23 @@ def learn(services: Services, action: str, object_name: str | None, entropy_thre
     spec = services.specs.get(action)
     with services.db.session() as session:
         ids, records = crud.experience_records(session, action, object_name)
+    chosen_by = "action" if object_name is None else "object"  # the body field that picked the experiences
     if not ids:
-        what = f"action {action!r}" + (f" and object {object_name!r}" if object_name else "")
-        raise LearningError(f"no stored experiences of {what}; POST /v1/experiences first", field="action")
+        what = f"action {action!r}" + (f" and object {object_name!r}" if object_name is not None else "")
+        raise LearningError(f"no stored experiences of {what}; POST /v1/experiences first", field=chosen_by)
     settings: dict[str, Any] = {}
     if noise is not None:
         settings["noise"] = noise
     if seed is not None:
         settings["random_state"] = seed
-    model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold, **settings,
-                        metadata={"source": "api", "experience_count": len(ids)})
+    try:
+        model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold, **settings,
+                            metadata={"source": "api", "experience_count": len(ids)})
+    except LearningError as exc:
+        if exc.field is not None:
+            raise
+        # the core speaks of the experiences as a whole (none, all failures): the field that chose them
+        raise LearningError(exc.message, field=chosen_by) from None
 
     def keep_answer(session: Any, row: ModelRow) -> None:
         conn = session.connection()
