@@ -102,9 +102,11 @@ def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(StarletteHTTPException)
     async def http_error(_: Request, exc: StarletteHTTPException) -> JSONResponse:
         detail = exc.detail
-        if exc.status_code == 400 and detail == _BODY_UNPARSED and exc.__cause__ is not None:
-            # FastAPI's answer to a body json.loads gave up on (nesting too deep): what went wrong
-            return JSONResponse(error_body(body_parse_error(exc.__cause__), "body", "invalid"), status_code=422)
+        if exc.status_code == 400 and detail == _BODY_UNPARSED:
+            # FastAPI's answer to a body json.loads gave up on: what went wrong (nesting too deep), naming the body
+            if isinstance(exc.__cause__, (RecursionError, UnicodeDecodeError)):
+                return JSONResponse(error_body(body_parse_error(exc.__cause__), "body", "invalid"), status_code=422)
+            return JSONResponse(error_body(str(detail), "body", "bad_request"), status_code=400)
         if isinstance(detail, dict) and "message" in detail:
             body = {"detail": {"field": None, "code": _CODES.get(exc.status_code, "error"), **detail}}
         else:
