@@ -150,6 +150,8 @@ def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *,
         obj = rec.get("object")
         if obj is not None and not isinstance(obj, str):
             raise ExperienceError("expected a string", field=f"{w}.object")
+        if obj is not None and not obj.strip():  # an empty name would be learned from and transferred to as an object
+            raise ExperienceError("must name an object (omit the field for an experience of no particular object)", field=f"{w}.object")
         if object_name is not None and obj != object_name:
             continue
         if not isinstance(rec["success"], bool):

@@ -260,7 +260,7 @@ def _relation(r: Any, i: int, scope: _Scope) -> Relation:
             raise SpecError("a relation has op and threshold (boolean), or cuts and values (ordinal), not both", field=w)
         for k in ("op", "threshold"):
             if k not in r:
-                raise SpecError(f"missing key {k!r} (a boolean relation has op and threshold)", field=w)
+                raise SpecError(f"missing key {k!r} (a boolean relation has op and threshold)", field=f"{w}.{k}")
         op = r["op"]
         if op not in RELATION_OPERATORS:
             raise SpecError(f"op must be one of {', '.join(RELATION_OPERATORS)}, got {op!r}", field=f"{w}.op")

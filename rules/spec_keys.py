@@ -159,11 +159,11 @@ def check_entry(raw: Any, section: str, where: str) -> Mapping[str, Any]:
     keys = SPEC_KEYS[section]
     for k in raw:
         if k not in keys:
-            raise SpecError(f"unknown key {k!r}{suggest(k, keys)}", field=where or None)
+            raise SpecError(f"unknown key {k!r}{suggest(k, keys)}", field=f"{where}.{k}" if where else str(k))
     out = {k: v for k, v in raw.items() if v is not None or keys[k].required}
     for k, key in keys.items():
         if key.required and k not in out:
-            raise SpecError(f"missing key {k!r}", field=where or None)
+            raise SpecError(f"missing key {k!r}", field=f"{where}.{k}" if where else k)
         if k in out and not _type_ok(out[k], key.type):
             raise entry_type_error(f"{where}.{k}" if where else k, TYPES[key.type], out[k])
     return out

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from reasoning.diagnose import check_outcome, diagnose
 from reasoning.explain import explain
 from reasoning.sample import check_tau, sample_parameters
-from rules.errors import InputError
+from rules.errors import ExperienceError, InputError
 from rules.experiences import SEVERITIES, box_fields, parse_context
 from rules.spec import spec_from_dict
 from service.cli import main
@@ -240,3 +240,18 @@ def test_numpy_values_that_are_not_numbers_are_refused(drawer_model):
     with pytest.raises(InputError) as err:
         explain(drawer_model, {**drawer_context(), "handle_min": np.array([0.7, np.nan, 0.6])}, GOOD)
     assert err.value.field == "context.handle_min[1]"
+
+
+@pytest.mark.parametrize("name", ["", "  "])
+def test_an_empty_object_name_is_refused_by_the_core(grasp_spec, name, tmp_path, capsys):
+    """The same rule as the REST schema's, for the Python API and the CLI."""
+    from reasoning.model import learn_model
+
+    records = grasp_experiences(30, seed=1)
+    records[3] = dict(records[3], object=name)
+    with pytest.raises(ExperienceError) as err:
+        learn_model(grasp_spec, records)
+    assert err.value.field == "experiences[3].object" and "must name an object" in err.value.message
+    path = write_jsonl(tmp_path / "e.jsonl", records)
+    assert main(["learn", path, "--action", "grasp_handle", "--out", str(tmp_path / "m.json")]) == 2
+    assert "must name an object" in capsys.readouterr().err

@@ -20,19 +20,6 @@ def action_public(spec: Any, origin: str) -> dict[str, Any]:
             "modes": list(spec.modes), "spec": spec.to_dict()}
 
 
-def _top_level_key(doc: Mapping[str, Any]) -> str | None:
-    """The key the core's top-level check of a spec refuses (it names no field there, the JSON
-    document being the whole spec): the first unknown key, else the first missing required one,
-    in the order rules.spec_keys.check_entry checks them; None when neither is the cause."""
-    from rules.spec_keys import SPEC_KEYS
-
-    keys = SPEC_KEYS["action"]
-    unknown = [k for k in doc if k not in keys]
-    if unknown:
-        return str(unknown[0])
-    return next((k for k, key in keys.items() if key.required and k not in doc), None)
-
-
 def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool = False, name: str | None = None,
                     idem: IdempotentRequest | None = None,
                     answer: Callable[[dict[str, Any]], Any] = lambda body: body) -> tuple[Any, bool]:
@@ -42,12 +29,7 @@ def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool
     from rules.errors import SpecError
     from rules.spec import action_origin, spec_from_dict
 
-    try:
-        spec = spec_from_dict(doc)
-    except SpecError as exc:
-        if exc.field is not None:
-            raise
-        raise SpecError(exc.message, field=_top_level_key(doc)) from None
+    spec = spec_from_dict(doc)
     if name is not None and spec.name != name:
         raise InputError(f"the spec is named {spec.name!r} but the path names {name!r}", field="name")
     if action_origin(spec.name) == "shipped":
