@@ -33,7 +33,7 @@ relational preconditions learned as ASP rules and verified by clingo, plus a Gau
 success model. Post experiences, learn model versions, sample parameters and ask why.
 
 Errors are JSON: `{"detail": {"field": "<JSON path or null>", "message": "...", "code": "..."}}`;
-422 invalid input, 404 unknown id, 409 learning or sampling impossible, 413 body too large,
+422 invalid input, 404 unknown id, 409 learning or sampling impossible, 413 body too large, 415 a body that is not uncompressed application/json,
 401 missing API key (writes, when `EXECPLAIN_API_KEY` is set).
 
 Writes take an optional `Idempotency-Key` header: a retry with the same key and body answers the

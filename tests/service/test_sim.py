@@ -40,6 +40,18 @@ def test_a_model_of_another_action_is_422(shared_client):
     assert r.status_code == 422 and r.json()["detail"]["field"] == "model_id"
 
 
+def test_recording_another_objects_model_is_refused_before_the_episode_runs(shared_client):
+    """A drawer model may be tried on the fridge (transfer), but the recorded experience would
+    name a model of another object: 422 at once, nothing executed or stored."""
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    before = shared_client.get("/v1/experiences", params={"limit": 1}).json()["total"]
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "fridge_handle", "model_id": mid, "record": True})
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "model_id" and "fridge_handle" in r.json()["detail"]["message"]
+    assert shared_client.get("/v1/experiences", params={"limit": 1}).json()["total"] == before
+    tried = shared_client.post("/v1/sim/execute", json={"scenario": "fridge_handle", "model_id": mid, "seed": 2})
+    assert tried.status_code == 200 and tried.json()["experience_id"] is None
+
+
 def test_parameters_are_checked_before_execution(shared_client):
     r = shared_client.post("/v1/sim/execute", json={"scenario": "pull_cup", "parameters": {"dx": 0.1}})
     assert r.status_code == 422 and r.json()["detail"]["field"] == "parameters"

@@ -24,7 +24,7 @@ def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float]
     """The episode's parameters: given (checked against the spec), sampled from the model, or
     None for the training sampler; plus the stored sample id when sampled."""
     from rules.spec import load_action
-    from sim.protocol import ACTIONS, prepare_scene
+    from sim.protocol import ACTIONS, OBJECTS, prepare_scene
 
     action = ACTIONS[body.scenario]
     model = None
@@ -32,6 +32,10 @@ def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float]
         _, model = ops.model_entry(services, body.model_id)
         if model.spec.name != action:
             raise InputError(f"model {body.model_id} is for action {model.spec.name!r}; scenario {body.scenario!r} needs {action!r}", field="model_id")
+        obj = OBJECTS[body.scenario]
+        if body.record and model.object_name is not None and model.object_name != obj:  # checked before the episode runs, not after
+            raise InputError(f"model {body.model_id} is a model of object {model.object_name!r}; a recorded episode of scenario "
+                             f"{body.scenario!r} is of object {obj!r} (run it without record to try the model there)", field="model_id")
     if body.parameters is not None:
         spec = model.spec if model is not None else load_action(action)
         ops.check_parameters(spec, body.parameters, bounded=True)
