@@ -21,7 +21,7 @@ from rules.errors import InputError
 from .success import SuccessModel, fit_success_model, lower_solve
 
 __all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition", "cap_length_scales",
-           "DEFAULT_CRITERION", "DEFAULT_KAPPA", "default_settings", "criterion_at",
+           "DEFAULT_CRITERION", "DEFAULT_KAPPA", "default_settings", "criterion_at", "exploiting", "kappa_at",
            "score_candidates", "select", "why", "expected_improvement",
            "ranking_model", "resolved_criterion", "criterion_score", "Batch", "select_batch", "DEFAULT_BOOTSTRAP",
            "DEFAULT_FRAME"]
@@ -59,7 +59,15 @@ class AcquisitionSettings:
     candidates (for a constrained action: at the best duration for this context); ``staged`` is
     ucb until F's best mean here reaches ``staged_tau``, then straddle. ``frame`` ``sampler``
     asks the caller to rank in its training sampler's own frame (:func:`sim.active.sampler_frame`:
-    a pull's duration as the offset from the nominal pull time) instead of F's features."""
+    a pull's duration as the offset from the nominal pull time) instead of F's features.
+
+    Measured, not defaults (README): ``exploit_from`` > 0 makes every episode from that index on
+    ucb with ``exploit_kappa`` (a final exploitation phase); ``on_policy_from`` > 0 ranks, from
+    that episode on, the current model M's own ``guided`` samples for the context instead of the
+    training sampler's draws (test what the learned sampler would execute); ``front_margin``
+    widens the grasp candidates' dx range towards the robot by that many metres; ``fit_restarts``:
+    optimiser restarts of the acquisition's own GP refits; ``level``: the success level whose
+    boundary ``straddle`` seeks (kappa std - |mean - level|)."""
 
     criterion: Criterion = "straddle"
     kappa: float = 1.0
@@ -72,18 +80,30 @@ class AcquisitionSettings:
     staged_tau: float = 0.5
     risk_cap: bool = False
     frame: Literal["features", "sampler"] = "features"
+    exploit_from: int = 0
+    exploit_kappa: float = 1.0
+    on_policy_from: int = 0
+    front_margin: float = 0.0
+    fit_restarts: int = 0
+    level: float = 0.5
 
     def __post_init__(self) -> None:
         if self.criterion not in CRITERIA:
             raise InputError(f"criterion must be one of {', '.join(CRITERIA)}, got {self.criterion!r}", field="criterion")
-        for name in ("kappa", "max_risk", "risk_kappa", "length_scale_cap", "staged_tau"):
+        for name in ("kappa", "max_risk", "risk_kappa", "length_scale_cap", "staged_tau", "exploit_kappa", "front_margin", "level"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
                 raise InputError(f"{name} must be a finite number >= 0, got {v!r}", field=name)
+        if self.level > 1:
+            raise InputError(f"level must be a success probability within [0, 1], got {self.level!r}", field="level")
         if self.frame not in ("features", "sampler"):
             raise InputError(f"frame must be features or sampler, got {self.frame!r}", field="frame")
         if not isinstance(self.risk_cap, bool):
             raise InputError(f"risk_cap must be true or false, got {self.risk_cap!r}", field="risk_cap")
+        for name in ("exploit_from", "on_policy_from", "fit_restarts"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise InputError(f"{name} must be an integer >= 0, got {v!r}", field=name)
         for name in ("bootstrap", "refit_every", "candidates"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -117,33 +137,39 @@ class Scores:
     score: np.ndarray
     criterion: str = ""
 
+    def take(self, index: np.ndarray) -> "Scores":
+        """The scores of the candidates at ``index`` only (same criterion)."""
+        return Scores(self.f_mean[index], self.f_std[index], self.risk_mean[index], self.risk_std[index], self.safe[index],
+                      self.score[index], self.criterion)
+
 
 def condition(previous: SuccessModel, X: np.ndarray, y: np.ndarray) -> SuccessModel:
     """The GP with ``previous``'s hyperparameters conditioned on (X, y): no optimisation."""
     return SuccessModel(X, y, previous.constant, previous.length_scale, previous.noise, float("nan"), previous.noise_learned)
 
 
-def _gp(X: np.ndarray, y: np.ndarray, previous: SuccessModel | None, refit: bool, seed: int) -> SuccessModel:
+def _gp(X: np.ndarray, y: np.ndarray, previous: SuccessModel | None, refit: bool, seed: int, restarts: int) -> SuccessModel:
     if previous is not None and not refit:
         return condition(previous, X, y)
-    return fit_success_model(X, y, random_state=seed, restarts=0)
+    return fit_success_model(X, y, random_state=seed, restarts=restarts)
 
 
 def fit_acquisition_models(X: np.ndarray, success: np.ndarray, severe: np.ndarray, *, previous: AcquisitionModels | None = None,
-                           refit: bool = True, seed: int = 0) -> AcquisitionModels:
+                           refit: bool = True, seed: int = 0, restarts: int = 0) -> AcquisitionModels:
     """F on the success labels and a severity GP on the severe labels (0/1) at features X (n, w).
 
-    With ``refit`` False and ``previous`` given, the previous hyperparameters are reused."""
+    With ``refit`` False and ``previous`` given, the previous hyperparameters are reused;
+    ``restarts``: optimiser restarts of a refit (fit_success_model's)."""
     X = np.asarray(X, dtype=float)
     success = np.asarray(success, dtype=float)
     severe = np.asarray(severe, dtype=float)
     if X.ndim != 2 or success.shape != (X.shape[0],) or severe.shape != (X.shape[0],) or X.shape[0] == 0:
         raise InputError("X (n, w), success (n,) and severe (n,) must have matching shapes with n >= 1", field="experiences")
-    f = _gp(X, success, None if previous is None else previous.success, refit, seed)
+    f = _gp(X, success, None if previous is None else previous.success, refit, seed, restarts)
     s = None
     if severe.any():
         prev_s = None if previous is None else previous.severity
-        s = _gp(X, severe, prev_s, refit or prev_s is None, seed)
+        s = _gp(X, severe, prev_s, refit or prev_s is None, seed, restarts)
     return AcquisitionModels(f, s)
 
 
@@ -157,8 +183,21 @@ def cap_length_scales(model: SuccessModel, cap: np.ndarray) -> SuccessModel:
     return SuccessModel(model.X, model.y, model.constant, ls, model.noise, float("nan"), model.noise_learned)
 
 
+def exploiting(settings: AcquisitionSettings, episode: int) -> bool:
+    """Whether the ``episode``-th execution is in the final exploitation phase (``exploit_from``)."""
+    return 0 < settings.exploit_from <= episode
+
+
+def kappa_at(settings: AcquisitionSettings, episode: int) -> float:
+    """The criterion's weight of F's std for the ``episode``-th execution."""
+    return settings.exploit_kappa if exploiting(settings, episode) else settings.kappa
+
+
 def criterion_at(settings: AcquisitionSettings, episode: int) -> str:
-    """The criterion for the ``episode``-th execution: ``alternate`` is ucb on even, straddle on odd ones."""
+    """The criterion for the ``episode``-th execution: ucb in the exploitation phase; ``alternate``
+    is ucb on even, straddle on odd ones."""
+    if exploiting(settings, episode):
+        return "ucb"
     if settings.criterion == "alternate":
         return "ucb" if episode % 2 == 0 else "straddle"
     return settings.criterion
@@ -181,12 +220,14 @@ def resolved_criterion(settings: AcquisitionSettings, episode: int, f_mean: np.n
     return criterion
 
 
-def criterion_score(criterion: str, f_mean: np.ndarray, f_std: np.ndarray, kappa: float, best: float) -> np.ndarray:
-    """The criterion's value (m,) from F's mean and std; ``best``: the incumbent of ``ei``."""
+def criterion_score(criterion: str, f_mean: np.ndarray, f_std: np.ndarray, kappa: float, best: float,
+                    level: float = 0.5) -> np.ndarray:
+    """The criterion's value (m,) from F's mean and std; ``best``: the incumbent of ``ei``;
+    ``level``: the success level whose boundary ``straddle`` seeks."""
     if criterion == "ucb":
         return f_mean + kappa * f_std
     if criterion == "straddle":
-        return kappa * f_std - np.abs(f_mean - 0.5)
+        return kappa * f_std - np.abs(f_mean - level)
     if criterion == "ei":
         return expected_improvement(f_mean, f_std, best)
     return f_std
@@ -206,7 +247,7 @@ def score_candidates(models: AcquisitionModels, Xc: np.ndarray, settings: Acquis
         r_mean, r_std = models.severity.predict(Xc)
     safe = r_mean + settings.risk_kappa * r_std <= settings.max_risk
     criterion = resolved_criterion(settings, episode, f_mean)
-    score = criterion_score(criterion, f_mean, f_std, settings.kappa, float(f_mean.max()))
+    score = criterion_score(criterion, f_mean, f_std, kappa_at(settings, episode), float(f_mean.max()), settings.level)
     return Scores(f_mean, f_std, r_mean, r_std, safe, score, criterion)
 
 
@@ -276,7 +317,7 @@ def select_batch(success: SuccessModel, Xc: np.ndarray, scores: Scores, settings
     for t in range(count):
         pool = available & scores.safe
         if pool.any():
-            score = criterion_score(scores.criterion or "ucb", scores.f_mean, np.sqrt(var), settings.kappa, best_mean)
+            score = criterion_score(scores.criterion or "ucb", scores.f_mean, np.sqrt(var), settings.kappa, best_mean, settings.level)
             j = int(np.flatnonzero(pool)[np.argmax(score[pool])])
         else:  # nothing safe left: the least risky
             j = int(np.flatnonzero(available)[np.argmin(ub[available])])

@@ -23,6 +23,8 @@ from sim.executors import Episode
 from sim.protocol import (ACTIONS, GRASP_FRONT_REACH, GRASP_SPREAD, OBJECTS, PHASES, PULL_DURATION_SPREAD, make_trial,
                           prepare_scene, training_parameters)
 
+ON_POLICY_SAMPLES = 64  # M's guided samples ranked per episode with settings.on_policy_from
+
 if TYPE_CHECKING:
     from sim.runners import Runner
 
@@ -30,8 +32,10 @@ __all__ = ["training_candidates", "experience_arrays", "ActiveSampler", "active_
            "learning_curve"]
 
 
-def training_candidates(scenario: str, context: Mapping[str, Any], rng: np.random.Generator, n: int) -> np.ndarray:
-    """n draws (n, p) of :func:`sim.protocol.training_parameters`' distribution for one context, at once."""
+def training_candidates(scenario: str, context: Mapping[str, Any], rng: np.random.Generator, n: int,
+                        front_margin: float = 0.0) -> np.ndarray:
+    """n draws (n, p) of :func:`sim.protocol.training_parameters`' distribution for one context, at once;
+    ``front_margin`` (m) widens a grasp's dx range towards the robot (0: the sampler's own support)."""
     from sim.executors import PULL_SPEED
 
     if scenario == "pull_cup":
@@ -39,7 +43,7 @@ def training_candidates(scenario: str, context: Mapping[str, Any], rng: np.rando
         optimal = max(0.0, rel_x) / PULL_SPEED
         return np.maximum(0.0, optimal + rng.uniform(-PULL_DURATION_SPREAD, PULL_DURATION_SPREAD, n))[:, None]
     half = (np.asarray(context["handle_max"], dtype=float) - np.asarray(context["handle_min"], dtype=float)) / 2
-    dx = rng.uniform(-half[0] - GRASP_FRONT_REACH, 0.0, n)
+    dx = rng.uniform(-half[0] - GRASP_FRONT_REACH - front_margin, 0.0, n)
     dyz = np.clip(rng.normal(0.0, 1.0, (n, 2)) * (GRASP_SPREAD * half[1:]), -(half[1:] + 0.05), half[1:] + 0.05)
     return np.column_stack([dx, dyz])
 
@@ -107,10 +111,28 @@ class ActiveSampler:
         X = self._frame(X)
         n = X.shape[0]
         refit = self._models is None or n - self._fitted_at >= self.settings.refit_every
-        self._models = fit_acquisition_models(X, y, severe, previous=self._models, refit=refit)
+        self._models = fit_acquisition_models(X, y, severe, previous=self._models, refit=refit, restarts=self.settings.fit_restarts)
         if refit:
             self._fitted_at = n
         return self._models
+
+    def on_policy_candidates(self, experiences: Sequence[Mapping[str, Any]], context: Mapping[str, Any],
+                             rng: np.random.Generator) -> np.ndarray | None:
+        """From episode ``settings.on_policy_from`` on, ON_POLICY_SAMPLES of the current model M's own
+        ``guided`` samples for ``context`` (p columns): what the learned sampler would execute;
+        None before, or where M cannot be learned or sampled yet."""
+        from reasoning.model import learn_model
+        from rules.errors import ExecplainError
+
+        start = self.settings.on_policy_from
+        if not 0 < start <= len(experiences):
+            return None
+        try:
+            model = learn_model(self.spec, experiences, object_name=OBJECTS[self.scenario])
+            samples = model.sample(dict(context), count=ON_POLICY_SAMPLES, method="guided", seed=int(rng.integers(2**31)))
+        except ExecplainError:
+            return None
+        return np.asarray([[s.parameters[q.name] for q in self.spec.parameters] for s in samples], dtype=float)
 
     def __call__(self, experiences: Sequence[Mapping[str, Any]], context: Mapping[str, Any],
                  rng: np.random.Generator) -> dict[str, float]:
@@ -118,8 +140,14 @@ class ActiveSampler:
         if len(experiences) < self.settings.bootstrap:
             return training_parameters(self.scenario, dict(context), rng)
         models = self.models(experiences)
-        params = training_candidates(self.scenario, context, rng, self.settings.candidates)
+        params = training_candidates(self.scenario, context, rng, self.settings.candidates, self.settings.front_margin)
+        policy = self.on_policy_candidates(experiences, context, rng)
+        drawn = params.shape[0]
+        if policy is not None:  # ranked beside the sampler's draws (their range sets the length-scale cap), chosen among M's
+            params = np.concatenate([params, policy])
         scores = score_candidates(models, self._frame(_candidate_features(self.spec, context, params)), self.settings, len(experiences))
+        if policy is not None:
+            scores, params = scores.take(np.arange(drawn, params.shape[0])), params[drawn:]
         best = int(select(scores, 1, self.settings.risk_kappa)[0])
         return {q.name: round(float(v), 5) for q, v in zip(self.spec.parameters, params[best])}
 

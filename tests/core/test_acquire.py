@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from reasoning.acquire import (AcquisitionSettings, Scores, condition, fit_acquisition_models, score_candidates, select,
-                               why)
+from reasoning.acquire import (AcquisitionSettings, Scores, condition, criterion_at, fit_acquisition_models, kappa_at,
+                               ranking_model, score_candidates, select, why)
 from reasoning.success import fit_success_model
 from rules.errors import InputError
 
@@ -99,7 +99,9 @@ def test_conditioning_reuses_hyperparameters_and_equals_a_fresh_factorisation():
 
 
 @pytest.mark.parametrize("field,value", [("criterion", "greedy"), ("kappa", -1.0), ("max_risk", float("nan")),
-                                         ("bootstrap", 0), ("candidates", 1.5), ("frame", "polar"), ("risk_cap", "yes")])
+                                         ("bootstrap", 0), ("candidates", 1.5), ("frame", "polar"), ("risk_cap", "yes"),
+                                         ("exploit_from", -1), ("exploit_kappa", -0.5), ("on_policy_from", True),
+                                         ("front_margin", float("inf")), ("fit_restarts", 1.5), ("level", -0.1), ("level", 1.5)])
 def test_bad_settings_name_the_field(field, value):
     with pytest.raises(InputError) as err:
         AcquisitionSettings(**{field: value})
@@ -257,3 +259,52 @@ def test_the_believer_update_equals_refitting_on_the_fantasy():
     _, std = fantasy.predict(Xc)
     assert b.std_given_earlier[1] == pytest.approx(std[b.index[1]], rel=1e-6, abs=1e-9)
     assert b.index[1] == int(np.argmax(std))
+
+
+@settings(max_examples=80, deadline=None)
+@given(start=st.integers(0, 30), episode=st.integers(0, 40), criterion=st.sampled_from(["straddle", "std", "alternate", "ei"]),
+       kappa=st.floats(0, 3), exploit_kappa=st.floats(0, 3))
+def test_the_exploitation_phase_is_ucb_from_its_episode_on(start, episode, criterion, kappa, exploit_kappa):
+    """exploit_from > 0: every episode from that index on is ucb with exploit_kappa; 0 never changes the criterion."""
+    st_ = AcquisitionSettings(criterion=criterion, kappa=kappa, exploit_from=start, exploit_kappa=exploit_kappa)
+    plain = AcquisitionSettings(criterion=criterion, kappa=kappa)
+    exploiting = start > 0 and episode >= start
+    assert criterion_at(st_, episode) == ("ucb" if exploiting else criterion_at(plain, episode))
+    assert kappa_at(st_, episode) == (exploit_kappa if exploiting else kappa)
+
+
+def test_an_exploiting_episode_scores_mean_plus_exploit_kappa_std():
+    X, y, severe = _toy(3)
+    models = fit_acquisition_models(X, y, severe)
+    grid = np.linspace(0, 1, 41)[:, None]
+    st_ = AcquisitionSettings(criterion="straddle", kappa=2.0, exploit_from=10, exploit_kappa=0.5)
+    m, sd = ranking_model(models.success, grid, st_).predict(grid)
+    late, early = score_candidates(models, grid, st_, episode=12), score_candidates(models, grid, st_, episode=9)
+    assert late.criterion == "ucb" and early.criterion == "straddle"
+    np.testing.assert_allclose(late.score, m + 0.5 * sd)
+    np.testing.assert_allclose(early.score, 2.0 * sd - np.abs(m - 0.5))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), m=st.integers(1, 30), data=st.data())
+def test_taking_scores_keeps_each_candidates_row(seed, m, data):
+    rng = np.random.default_rng(seed)
+    s = Scores(rng.uniform(0, 1, m), rng.uniform(0, 0.5, m), rng.uniform(0, 1, m), rng.uniform(0, 0.3, m), rng.uniform(0, 1, m) < 0.5,
+               rng.normal(size=m), "ucb")
+    index = np.asarray(data.draw(st.lists(st.integers(0, m - 1), min_size=1, max_size=m)))
+    t = s.take(index)
+    for name in ("f_mean", "f_std", "risk_mean", "risk_std", "safe", "score"):
+        np.testing.assert_array_equal(getattr(t, name), getattr(s, name)[index])
+    assert t.criterion == "ucb" and index[select(t)[0]] in index
+
+
+@settings(max_examples=40, deadline=None)
+@given(level=st.floats(0, 1), kappa=st.floats(0, 3))
+def test_straddle_seeks_the_boundary_of_its_level(level, kappa):
+    """straddle at ``level``: kappa std - |mean - level|; at equal std the candidate whose mean is nearest the level wins."""
+    X, y, severe = _toy(4)
+    models = fit_acquisition_models(X, y, severe)
+    grid = np.linspace(0, 1, 31)[:, None]
+    st_ = AcquisitionSettings(criterion="straddle", kappa=kappa, level=level, length_scale_cap=0.0)
+    m, sd = models.success.predict(grid)
+    np.testing.assert_allclose(score_candidates(models, grid, st_).score, kappa * sd - np.abs(m - level))

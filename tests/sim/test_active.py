@@ -26,6 +26,47 @@ def test_candidates_have_the_training_samplers_support_and_moments(scenario):
     np.testing.assert_allclose(cand.mean(0), ref.mean(0), atol=0.05 * np.ptp(ref, axis=0).max())
 
 
+@pytest.mark.parametrize("margin", [0.0, 0.04])
+def test_a_front_margin_only_widens_dx_towards_the_robot(margin):
+    _, context = prepare_scene("drawer_handle", 0, "train", 3)
+    base = training_candidates("drawer_handle", context, np.random.default_rng(4), 3000)
+    wide = training_candidates("drawer_handle", context, np.random.default_rng(4), 3000, front_margin=margin)
+    np.testing.assert_array_equal(wide[:, 1:], base[:, 1:])  # dy, dz: the same draws
+    assert wide[:, 0].max() <= 0.0 and wide[:, 0].min() <= base[:, 0].min() - 0.8 * margin
+    if margin == 0.0:
+        np.testing.assert_array_equal(wide, base)
+
+
+def _drawer_records(context, n=24, seed=0):
+    """Synthetic drawer experiences: success for dx in (-0.22, -0.1), severe at or behind the box centre."""
+    rng = np.random.default_rng(seed)
+    records = []
+    for dx in np.linspace(-0.3, 0.05, n):
+        params = {"dx": float(dx), "dy": float(rng.normal(0, 0.03)), "dz": float(rng.normal(0, 0.005))}
+        ok, severe = -0.22 < dx < -0.1, dx > -0.05
+        records.append({"action": "grasp_handle", "object": "drawer_handle", "context": context, "parameters": params,
+                        "success": bool(ok), "severity": "severe" if severe else ("none" if ok else "failure")})
+    return records
+
+
+def test_on_policy_candidates_are_the_learned_models_guided_samples():
+    """on_policy_from: from that episode on the pick is one of M's own guided samples (R accepts it, F >= tau there)."""
+    from reasoning.model import learn_model
+    from rules.spec import load_action
+
+    _, context = prepare_scene("drawer_handle", 0, "train", 7)
+    records = _drawer_records(context)
+    sampler = ActiveSampler("drawer_handle", AcquisitionSettings(criterion="straddle", on_policy_from=len(records)))
+    assert ActiveSampler("drawer_handle", AcquisitionSettings(on_policy_from=len(records) + 1)).on_policy_candidates(
+        records, context, np.random.default_rng(0)) is None
+    policy = sampler.on_policy_candidates(records, context, np.random.default_rng(0))
+    assert policy is not None and policy.shape == (64, 3)
+    pick = sampler(records, context, np.random.default_rng(1))
+    model = learn_model(load_action("grasp_handle"), records, object_name="drawer_handle")
+    assert model.explain(context, pick).accepted
+    assert float(model.success_model.predict(np.asarray([[pick["dx"], pick["dy"], pick["dz"]]]))[0][0]) >= 0.5 - 1e-3
+
+
 def test_the_bootstrap_is_the_papers_random_sampler():
     _, context = prepare_scene("drawer_handle", 0, "train", 0)
     sampler = ActiveSampler("drawer_handle", AcquisitionSettings(bootstrap=3))
