@@ -30,6 +30,7 @@ from .counterfactual import parameter_regions, shrink
 from .feasible import default_margin
 from .explain import format_change
 from .grounding import ModelView
+from .sample import check_seed
 
 __all__ = ["Diagnosis", "Cause", "Correction", "DiagnosisReport", "diagnose", "check_outcome", "MAX_ROUNDS"]
 
@@ -133,7 +134,7 @@ def diagnose(model: ModelView, context: Mapping[str, Any], parameters: Mapping[s
     spec = model.spec
     ev = model.evaluate(context, parameters)
     ctx, vector, g, mode, verdict = ev.context, ev.vector, ev.grounding, ev.mode, ev.verdict
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed, optional=False))
     if not verdict.accepted and verdict.violated:
         diagnoses = _by_violation(model, g.states[0], g.mode)
         method = "violation"

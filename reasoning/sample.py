@@ -35,7 +35,7 @@ from .grounding import ModelView
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
 
-__all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "check_tau", "candidate_centres", "proposal_spread",
+__all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "check_tau", "check_seed", "MAX_SEED", "candidate_centres", "proposal_spread",
            "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "f_drivers", "f_rejection_reason"]
 
 MAX_COUNT = 100_000
@@ -161,6 +161,19 @@ def check_tau(tau: Any) -> float:
     return float(tau)
 
 
+MAX_SEED = 2**63 - 1  # seeds are stored with samples (a 64-bit integer column)
+
+
+def check_seed(seed: Any, *, optional: bool = True, upper: int = MAX_SEED) -> int | None:
+    """A random seed: an integer in [0, ``upper``] (None, a fresh one, where ``optional``); an
+    InputError naming seed otherwise (numpy's own error for a negative seed is a bare ValueError)."""
+    if seed is None and optional:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) <= upper:
+        raise InputError(f"must be an integer in [0, {upper}]{' or null' if optional else ''}, got {seed!r}", field="seed")
+    return int(seed)
+
+
 def _check_arguments(count: Any, tau: Any, method: Any) -> None:
     if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_COUNT:
         raise InputError(f"count must be an integer in [1, {MAX_COUNT}], got {count!r}", field="count")
@@ -201,6 +214,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     if method is None:
         method = DEFAULT_METHOD if verify is None else ("r_plus" if verify else "r_minus")
     _check_arguments(count, tau, method)
+    seed = check_seed(seed)
     if group_size is None:
         group_size = min(max(GROUP_KERNEL_BUDGET // max(model.success_model.X.shape[0], 1), 3), GROUP_SIZE)  # np.clip: 10 us on scalars
     if isinstance(group_size, bool) or not isinstance(group_size, int) or not 1 <= group_size <= 1024:

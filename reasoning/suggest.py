@@ -22,6 +22,7 @@ from rules.experiences import parse_context
 from rules.relations import environment, features
 
 from .acquire import AcquisitionModels, AcquisitionSettings, condition, ranking_model, score_candidates, select, select_batch, why
+from .sample import check_seed
 from .success import SuccessModel
 
 if TYPE_CHECKING:
@@ -106,7 +107,7 @@ def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, c
     pdims = list(spec.parameter_dims)
     low = np.asarray([q.low for q in spec.parameters])
     high = np.asarray([q.high for q in spec.parameters])
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     n = max(4 * settings.candidates, count)
     params = local_candidates(sm.X, sm.length_scale, low, high, pdims, rng, n)
     Xc = features(spec, environment(spec, ctx, params))

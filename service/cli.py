@@ -32,6 +32,9 @@ def json_argument(text: str, name: str) -> Any:
         raise CliError(f"invalid JSON: {exc}", field=name) from None
 
 
+SHARED_FLAGS = {"seed": "--seed"}  # a core error's field -> the flag, for arguments every command names alike
+
+
 @contextmanager
 def flag_names(**flags: str) -> Iterator[None]:
     """Core errors name the argument (``tau``); on the command line the error names its flag (``--tau``)."""
@@ -63,6 +66,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout.flush()  # inside the try: a closed pipe shows here, not at interpreter exit
         return code
     except ExecplainError as exc:
+        if exc.field in SHARED_FLAGS:  # core names every command spells the same way
+            exc.field = SHARED_FLAGS[exc.field]
         print(f"execplain: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # the reader went away (`execplain explain ... | head`): what was written is the output

@@ -85,6 +85,9 @@ def collect(scenario: str, episodes: int, *, sampler: str = "random", model: Any
         raise InputError(f"sampler must be one of {', '.join(SAMPLER_NAMES)}, got {sampler!r}", field="sampler")
     if episodes < 1:
         raise InputError(f"episodes must be at least 1, got {episodes}", field="episodes")
+    from reasoning.sample import check_seed
+
+    check_seed(seed, optional=False, upper=2**32 - 1)
     runner = start_runner(executor, workers, address)
     try:
         if sampler in SEQUENTIAL_SAMPLERS:

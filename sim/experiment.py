@@ -159,6 +159,9 @@ def run_experiment(
         raise ValueError(f"run_experiment: unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
     if acquisition not in ("random", "active"):
         raise ValueError(f"run_experiment: acquisition must be random or active, got {acquisition!r}")
+    from reasoning.sample import check_seed
+
+    check_seed(seed, optional=False, upper=2**32 - 1)  # the scenes' and episodes' seed (REST: the same bound)
     if n_train < 1 or n_eval < 0 or workers < 1:
         raise ValueError(f"run_experiment: need n_train >= 1, n_eval >= 0, workers >= 1 (got {n_train}, {n_eval}, {workers})")
     started = time.perf_counter()

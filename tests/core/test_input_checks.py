@@ -255,3 +255,49 @@ def test_an_empty_object_name_is_refused_by_the_core(grasp_spec, name, tmp_path,
     path = write_jsonl(tmp_path / "e.jsonl", records)
     assert main(["learn", path, "--action", "grasp_handle", "--out", str(tmp_path / "m.json")]) == 2
     assert "must name an object" in capsys.readouterr().err
+
+
+BAD_SEEDS = [-1, 2**63, 1.5, "1", True]
+
+
+@pytest.mark.parametrize("seed", BAD_SEEDS)
+def test_a_bad_seed_is_an_input_error_naming_seed(drawer_model, seed):
+    """numpy's own answer to a negative seed is a bare ValueError: every seeded verb checks first."""
+    from reasoning.suggest import suggest_parameters
+
+    for call in (lambda: sample_parameters(drawer_model, drawer_context(), seed=seed),
+                 lambda: diagnose(drawer_model, drawer_context(), GOOD, seed=seed),
+                 lambda: suggest_parameters(drawer_model, drawer_context(), seed=seed)):
+        with pytest.raises(InputError) as err:
+            call()
+        assert err.value.field == "seed"
+
+
+@given(seed=st.integers(0, 2**63 - 1))
+@settings(max_examples=25, deadline=None)
+def test_every_seed_in_range_is_taken(drawer_model, seed):
+    assert sample_parameters(drawer_model, drawer_context(), seed=seed).parameters.shape == (1, 3)
+
+
+@pytest.mark.parametrize("argv", [
+    ["sample", "MODEL", "--context", "CTX", "--seed", "-1"],
+    ["sample", "MODEL", "--context", "CTX", "--seed", "99999999999999999999999"],
+    ["diagnose", "MODEL", "--context", "CTX", "--parameters", json.dumps(GOOD), "--seed", "-1"],
+    ["experiment", "drawer_handle", "--train", "2", "--eval", "1", "--seed", "-1"],
+    ["collect", "drawer_handle", "--episodes", "1", "--seed", "-1", "--out", "OUT"],
+])
+def test_a_bad_seed_on_the_command_line_names_the_flag(drawer_model, tmp_path, capsys, argv):
+    path = tmp_path / "m.json"
+    drawer_model.save(path)
+    argv = [{"MODEL": str(path), "CTX": json.dumps(drawer_context()), "OUT": str(tmp_path / "c.jsonl")}.get(a, a) for a in argv]
+    assert main(argv) == 2
+    assert capsys.readouterr().err.startswith("execplain: error: --seed: must be an integer")
+
+
+@pytest.mark.parametrize("noise", [-1.0, 0.0, math.nan, math.inf, "0.1", True])
+def test_a_bad_noise_is_an_input_error_naming_noise(grasp_spec, noise):
+    from reasoning.model import learn_model
+
+    with pytest.raises(InputError) as err:
+        learn_model(grasp_spec, grasp_experiences(30, seed=1), noise=noise)
+    assert err.value.field == "noise"
