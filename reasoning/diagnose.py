@@ -32,6 +32,8 @@ from .explain import format_change
 from .grounding import ModelView
 from .sample import check_seed
 
+F_DOUBT = 0.5  # below this F success (sample's default tau) a correction is flagged as one F expects to fail
+
 __all__ = ["Diagnosis", "Cause", "Correction", "DiagnosisReport", "diagnose", "check_outcome", "MAX_ROUNDS"]
 
 # spreads grow from 0.5 % of a parameter's range by ``growth`` until they cover it: 14 rounds at 1.5
@@ -273,7 +275,10 @@ def _text(spec: Any, method: str, mode: str, verdict: Any, diagnoses: list[Cause
     lines += [f"- {d.text} (confidence {d.confidence:.2f})" for d in diagnoses]
     if correction is not None:
         change = ", ".join(f"{k} {format_change(v, spec.parameters[spec.parameter_names.index(k)].unit)}" for k, v in correction.changed.items())
-        lines.append(f"Correction: change {change}; F predicts success {correction.success_mean:.2f} ± {correction.success_std:.2f} (accepted by clingo).")
+        doubt = ("; F expects it to fail too: sample for parameters R and F both accept"
+                 if correction.success_mean is not None and correction.success_mean < F_DOUBT else "")
+        lines.append(f"Correction: change {change}; F predicts success {correction.success_mean:.2f} ± {correction.success_std:.2f} "
+                     f"(accepted by clingo{doubt}).")
     else:
         lines.append("No correction found along the diagnosed parameters.")
     return "\n".join(lines)

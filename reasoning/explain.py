@@ -171,7 +171,9 @@ def _summary(spec: Any, accepted: bool, mode: str, literals: list[LiteralExplana
             if cf.parameters is not None:
                 change = ", ".join(f"{k} {format_change(v, spec.parameters[spec.parameter_names.index(k)].unit)}" for k, v in cf.changed.items())
                 state = "verified by clingo" if cf.verified else "NOT accepted by clingo"
-                lines.append(f"Fix: change {change} ({state}; F predicts {cf.success_mean:.2f}).")
+                doubt = (f", below tau {check.tau:g}: R's smallest fix, but F expects it to fail too; sample for parameters "
+                         "both accept") if cf.success_mean is not None and cf.success_mean < check.tau else ""
+                lines.append(f"Fix: change {change} ({state}; F predicts {cf.success_mean:.2f}{doubt}).")
             else:
                 lines.append(f"No fix: {cf.reason}.")
     return "\n".join(lines)

@@ -158,3 +158,19 @@ def test_a_fix_in_seconds_is_written_with_its_sign():
     assert format_quantity(0.55, "s") == "0.55 s"
     assert format_change(0.04, "m") == format_quantity(0.04, "m") == "+4.0 cm"
     assert format_change(0.5, "rad") == "+0.500 rad"
+
+
+def test_a_fix_f_expects_to_fail_says_so():
+    """R's smallest fix can sit where F predicts failure: the text says so instead of offering it plainly."""
+    from reasoning import explain, learn_model
+    from rules.spec import load_action
+    from sim.synthetic import grasp_experiences
+
+    m = learn_model(load_action("grasp_handle"), grasp_experiences(80, seed=3), "drawer_handle")
+    ctx = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}
+    e = explain(m, ctx, {"dx": -0.12, "dy": 0.0, "dz": 0.08})
+    assert e.counterfactual is not None and e.counterfactual.verified and e.counterfactual.success_mean < 0.5
+    fix = next(line for line in e.text.splitlines() if line.startswith("Fix:"))
+    assert "F expects it to fail too" in fix and "below tau 0.5" in fix
+    good = explain(m, ctx, {"dx": -0.12, "dy": 0.0, "dz": 0.0}, tau=0.0)  # any fix meets tau 0
+    assert all("F expects it to fail" not in line for line in good.text.splitlines())
