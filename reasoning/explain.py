@@ -20,19 +20,24 @@ from .sample import check_tau, f_drivers, f_rejection_reason
 __all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity", "format_change"]
 
 
+def _rounded(value: float, digits: int) -> float:
+    """``value`` rounded as it will be printed, with -0.0 as 0.0 (no "-0.0 cm" for -0.0004 m)."""
+    return round(value, digits) + 0.0
+
+
 def format_quantity(value: float, unit: str) -> str:
     """Human units: metres below 1 m as cm, seconds with two decimals."""
     if unit == "m" and abs(value) < 1.0:
-        return f"{value * 100:+.1f} cm"
+        return f"{_rounded(value * 100, 1):+.1f} cm"
     if unit == "s":
-        return f"{value:.2f} s"
-    return f"{value:+.3f} {unit}".strip()
+        return f"{_rounded(value, 2):.2f} s"
+    return f"{_rounded(value, 3):+.3f} {unit}".strip()
 
 
 def format_change(value: float, unit: str) -> str:
     """A change of a parameter, always signed ("+0.55 s", "-4.0 cm"): unlike a duration, a change
     without its sign reads as the value to set."""
-    return f"{value:+.2f} s" if unit == "s" else format_quantity(value, unit)
+    return f"{_rounded(value, 2):+.2f} s" if unit == "s" else format_quantity(value, unit)
 
 
 @dataclass(frozen=True)

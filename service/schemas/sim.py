@@ -10,7 +10,8 @@ from .common import Id, Parameters, Strict
 
 __all__ = ["ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic", "Scenario"]
 
-Scenario = Literal["drawer_handle", "fridge_handle", "pull_cup"]
+# every scenario of sim.scenes.SCENARIOS (a test keeps them equal), the transfer targets included
+Scenario = Literal["drawer_handle", "fridge_handle", "pull_cup", "oven_handle", "cabinet_door_handle", "pull_mug", "pull_bowl"]
 
 
 class ExecuteRequest(Strict):

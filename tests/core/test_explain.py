@@ -174,3 +174,13 @@ def test_a_fix_f_expects_to_fail_says_so():
     assert "F expects it to fail too" in fix and "below tau 0.5" in fix
     good = explain(m, ctx, {"dx": -0.12, "dy": 0.0, "dz": 0.0}, tau=0.0)  # any fix meets tau 0
     assert all("F expects it to fail" not in line for line in good.text.splitlines())
+
+
+@given(value=st.floats(-5.0, 5.0, allow_nan=False), unit=st.sampled_from(["m", "s", "rad", ""]))
+def test_a_printed_zero_has_no_minus_sign(value, unit):
+    """-0.0004 m prints as +0.0 cm, not -0.0 cm; every other value keeps its sign."""
+    from reasoning.explain import format_change, format_quantity
+
+    for text in (format_quantity(value, unit), format_change(value, unit)):
+        number = float(text.split()[0])
+        assert not text.startswith("-") or number < 0

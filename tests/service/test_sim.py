@@ -82,3 +82,14 @@ def test_an_experiment_runs_as_a_job_and_records_its_model(shared_client):
 
 def test_an_unknown_job_is_404(shared_client):
     assert shared_client.get("/v1/jobs/nope").status_code == 404
+
+
+def test_every_simulated_scenario_is_offered_over_rest(shared_client):
+    """The REST enum is the simulator's scenario list (the transfer targets included), and an
+    episode of a scenario only the transfer experiments used runs."""
+    from sim.scenes import SCENARIOS
+
+    doc = shared_client.get("/openapi.json").json()
+    assert tuple(doc["components"]["schemas"]["ExecuteRequest"]["properties"]["scenario"]["enum"]) == SCENARIOS
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "oven_handle", "seed": 1})
+    assert r.status_code == 200 and r.json()["experience"]["object"] == "oven_handle"
