@@ -98,7 +98,7 @@ def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, c
     sm = model.success_model
     if not isinstance(sm, SuccessModel):
         raise InputError(f"suggest needs the exact GP; this model's F is sparse ({sm.n_train} experiences): "
-                         "learn with a larger max_exact or from fewer experiences", field="model_id")
+                         "learn with a larger max_exact or from fewer experiences", field="model")
     if severe is not None:
         severe = np.asarray(severe, dtype=float)
         if severe.shape != sm.y.shape:

@@ -308,3 +308,18 @@ def test_straddle_seeks_the_boundary_of_its_level(level, kappa):
     st_ = AcquisitionSettings(criterion="straddle", kappa=kappa, level=level, length_scale_cap=0.0)
     m, sd = models.success.predict(grid)
     np.testing.assert_allclose(score_candidates(models, grid, st_).score, kappa * sd - np.abs(m - level))
+
+
+def test_suggest_on_a_sparse_model_names_the_model():
+    """From Python the error names the model handed in (REST maps it to the path's model_id)."""
+    from reasoning import learn_model
+    from reasoning.suggest import suggest_parameters
+    from rules.errors import InputError
+    from rules.spec import load_action
+    from sim.synthetic import grasp_experiences
+
+    model = learn_model(load_action("grasp_handle"), grasp_experiences(40, seed=2), "drawer_handle", max_exact=10)
+    assert model.success_model.kind == "sparse"
+    with pytest.raises(InputError) as err:
+        suggest_parameters(model, {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]})
+    assert err.value.field == "model" and "sparse" in err.value.message

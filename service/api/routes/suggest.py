@@ -41,8 +41,15 @@ def _suggest(services: Any, model_id: int, body: SuggestRequest) -> dict[str, An
     # the model's own F (no length-scale cap), so that F's numbers here are those of /predict
     criterion = body.criterion or DEFAULT_CRITERION[model.spec.kind]
     settings = AcquisitionSettings(criterion=criterion, kappa=body.kappa, max_risk=body.max_risk, length_scale_cap=0.0)  # type: ignore[arg-type]
-    result = suggest_parameters(model, body.context, count=body.count, severe=severe, settings=settings, seed=body.seed,
-                                batch=body.batch)
+    from rules.errors import InputError
+
+    try:
+        result = suggest_parameters(model, body.context, count=body.count, severe=severe, settings=settings, seed=body.seed,
+                                    batch=body.batch)
+    except InputError as exc:
+        if exc.field == "model":  # the model the path names (a sparse F)
+            exc.field = "model_id"
+        raise
     return {"suggestions": [s.to_json() for s in result.suggestions],
             "summary": {"candidates": result.candidates, "safe_candidates": result.safe_candidates,
                         "severe_labels": result.severe_labels, "criterion": criterion, "max_risk": body.max_risk,
