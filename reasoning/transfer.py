@@ -149,8 +149,10 @@ def transfer_model(action: str, target_object: str, models: Mapping[str, Executi
         "replaced_by_own_model": False,
         "explanation": _explain(action, target_object, target_class, ranked),
     }
-    metadata = {k: v for k, v in source.metadata.items() if k != "transfer"}
-    metadata["transfer"] = section
+    # the source's own metadata (its scenario, evaluation, source file) describes the source, not
+    # the target: it is kept under transfer.source, so nothing reads as the target's own
+    section["source"]["metadata"] = {k: v for k, v in source.metadata.items() if k != "transfer"}
+    metadata = {"transfer": section}
     return ExecutionModel(source.spec, source.preconditions, source.success_model, object_name=target_object,
                           entropy_threshold=source.entropy_threshold, train_modes=source.train_modes, metadata=metadata)
 

@@ -166,3 +166,18 @@ def test_cli_errors_are_one_line_naming_the_field(models_dir: Path, tmp_path: Pa
     rc = main(["transfer", "--action", "grasp_handle", "--models", str(models_dir), "--out", str(tmp_path / "x.json"), *extra])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1 and f"error: {field}:" in err
+
+
+def test_a_transferred_model_does_not_carry_the_sources_metadata_as_its_own():
+    """The source's scenario and evaluation describe the source: they sit under transfer.source."""
+    from reasoning.model import ExecutionModel
+    from reasoning.transfer import transfer_model
+    from service.store.seed import default_seed_dir
+
+    fridge = ExecutionModel.load(default_seed_dir() / "models" / "fridge_handle.json")
+    drawer = ExecutionModel.load(default_seed_dir() / "models" / "drawer_handle.json")
+    assert fridge.metadata  # the shipped model has its experiment's metadata
+    moved = transfer_model("grasp_handle", "oven_handle", {"1": fridge, "2": drawer})
+    assert set(moved.metadata) == {"transfer"}
+    source = moved.metadata["transfer"]["source"]
+    assert source["metadata"] == {"fridge_handle": fridge.metadata, "drawer_handle": drawer.metadata}[source["object"]]
