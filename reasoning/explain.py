@@ -151,8 +151,17 @@ def explain(model: ModelView, context: Mapping[str, Any], parameters: Mapping[st
     mq = None
     if spec.mode is not None and g.mode_quantity is not None:
         mq = {"name": spec.mode.quantity, "value": g.mode_quantity, "unit": spec.mode.unit}
-    text = _summary(spec, verdict.accepted, mode, literals, cf, check, mq)
+    text = _summary(spec, verdict.accepted, mode, literals, cf, check, mq) + _bounds_note(spec, vector)
     return Explanation(verdict.accepted, mode, tuple(literals), violated, cf, check.mean, check.std, text, mq, check)
+
+
+def _bounds_note(spec: Any, vector: np.ndarray) -> str:
+    """A line per parameter outside its bounds (R's relations say nothing about bounds; the
+    samplers never propose such parameters and no training execution had them)."""
+    out = [f"\nNote: {p.name} = {format_quantity(float(v), p.unit).lstrip('+')} is outside its bounds "
+           f"[{format_quantity(p.low, p.unit).lstrip('+')}, {format_quantity(p.high, p.unit).lstrip('+')}]: no sampler proposes it "
+           "and the model saw no execution there." for p, v in zip(spec.parameters, vector.tolist()) if not p.low <= v <= p.high]
+    return "".join(out)
 
 
 def _summary(spec: Any, accepted: bool, mode: str, literals: list[LiteralExplanation], cf: Counterfactual | None,

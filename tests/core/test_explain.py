@@ -184,3 +184,13 @@ def test_a_printed_zero_has_no_minus_sign(value, unit):
     for text in (format_quantity(value, unit), format_change(value, unit)):
         number = float(text.split()[0])
         assert not text.startswith("-") or number < 0
+
+
+@given(dx=st.floats(-2.0, 2.0, allow_nan=False))
+def test_parameters_outside_their_bounds_are_named_in_the_explanation(drawer_model, dx):
+    from reasoning.explain import explain
+
+    par = drawer_model.spec.parameters[0]
+    e = explain(drawer_model, {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]},
+                {"dx": dx, "dy": 0.0, "dz": 0.0}, with_counterfactual=False)
+    assert ("Note: dx = " in e.text) == (not par.low <= dx <= par.high)
