@@ -138,10 +138,14 @@ def transfer_model(action: str, target_object: str, models: Mapping[str, Executi
                             f" models of: {known} (minimum Wu-Palmer similarity {min_similarity:g})", field="object")
     best = ranked[0]
     source = by_object[best.object][1]
+    # the source's own metadata (its scenario, evaluation, source file) describes the source, not
+    # the target: it is kept under transfer.source, so nothing reads as the target's own
+    source_section: dict[str, Any] = {"object": best.object, "class": best.class_name, "model": best.model,
+                                      "n_experiences": int(source.success_model.X.shape[0]),
+                                      "metadata": {k: v for k, v in source.metadata.items() if k != "transfer"}}
     section = {
         "target": {"object": target_object, "class": target_class},
-        "source": {"object": best.object, "class": best.class_name, "model": best.model,
-                   "n_experiences": int(source.success_model.X.shape[0])},
+        "source": source_section,
         "similarity": round(best.similarity, 6),
         "score_rule": "similarity x E[Beta(1 + successes, 1 + failures)] x suitability",
         "candidates": [c.to_json() for c in ranked],
@@ -149,9 +153,6 @@ def transfer_model(action: str, target_object: str, models: Mapping[str, Executi
         "replaced_by_own_model": False,
         "explanation": _explain(action, target_object, target_class, ranked),
     }
-    # the source's own metadata (its scenario, evaluation, source file) describes the source, not
-    # the target: it is kept under transfer.source, so nothing reads as the target's own
-    section["source"]["metadata"] = {k: v for k, v in source.metadata.items() if k != "transfer"}
     metadata = {"transfer": section}
     return ExecutionModel(source.spec, source.preconditions, source.success_model, object_name=target_object,
                           entropy_threshold=source.entropy_threshold, train_modes=source.train_modes, metadata=metadata)
