@@ -53,6 +53,42 @@ export function params(p, units = {}) {
   return Object.entries(p).map(([k, v]) => `${k} = ${units[k] === "m" ? (v * 100).toFixed(1) + " cm" : Number(v).toFixed(3) + (units[k] ? " " + units[k] : "")}`).join(", ");
 }
 
+// Number inputs read before anything is sent: an empty or non-numeric field is refused in the
+// page (Number("") would send 0, a value the user never typed), marked, and named.
+export class FieldsError extends Error {
+  constructor(problems) {
+    super(problems.map((p) => `${p.name} ${p.problem}`).join("; "));
+    this.inputs = problems.map((p) => p.input);
+    this.detail = { message: `${this.message}: enter a number; nothing was sent` };
+  }
+}
+
+export function clearMarks(root) {
+  for (const input of root.querySelectorAll("[aria-invalid=true]")) { input.removeAttribute("aria-invalid"); input.classList.remove("invalid"); }
+}
+
+// The numbers of `inputs` ([name, input] pairs) in order, or a FieldsError naming every empty or
+// non-numeric one (each marked aria-invalid, the first focused). Optional inputs may be empty (null).
+export function readNumbers(inputs, optional = new Set()) {
+  const problems = [];
+  const values = inputs.map(([name, input]) => {
+    input.removeAttribute("aria-invalid");
+    input.classList.remove("invalid");
+    const raw = input.value.trim();
+    const bad = (input.validity && input.validity.badInput) || (raw !== "" && !Number.isFinite(Number(raw)));
+    if (!bad && raw === "" && optional.has(name)) return null;
+    if (bad || raw === "") {
+      problems.push({ name, input, problem: bad ? "is not a number" : "is empty" });
+      input.setAttribute("aria-invalid", "true");
+      input.classList.add("invalid");
+      return null;
+    }
+    return Number(raw);
+  });
+  if (problems.length) { problems[0].input.focus(); throw new FieldsError(problems); }
+  return values;
+}
+
 export function errorBox(err) {
   const d = err && err.detail ? err.detail : { message: String(err && err.message ? err.message : err) };
   return h("div", { class: "error", role: "alert" }, d.field ? h("code", {}, d.field) : null, d.field ? ": " : null, d.message || "request failed");

@@ -2,11 +2,12 @@
 // snapshot and the automatic teacher's outcome, optionally recorded), and the paper's
 // experiment as a job with a live progress bar and its table.
 import { action, api, units } from "./api.js";
-import { busy, card, errorBox, h, number, params, replace } from "./dom.js";
+import { busy, card, errorBox, h, number, params, readNumbers, replace } from "./dom.js";
 
 const SCENARIOS = { drawer_handle: "grasp_handle", fridge_handle: "grasp_handle", pull_cup: "pull" };
 const BY_OBJECT = { drawer_handle: "drawer_handle", fridge_handle: "fridge_handle", cup: "pull_cup" };
-const METHODS = [["before", "Before learning"], ["r_minus", "R- opt"], ["r_plus", "R+ opt"]];
+// the experiment's methods in the paper's order (sim/experiment.py METHOD_TITLES), then any other a result has
+const TITLES = { before: "Before learning", r_minus: "R- opt", r_plus: "R+ opt", guided: "guided" };
 
 function scenariosFor(m) {
   const all = Object.keys(SCENARIOS).filter((s) => SCENARIOS[s] === m.action);
@@ -35,9 +36,10 @@ function episodeCard(m, scenarios, u) {
   const outcome = h("div", { testid: "sim-outcome", class: "result" });
   const run = h("button", { type: "button", testid: "sim-run", class: "primary" }, "Run episode");
   run.addEventListener("click", async () => {
-    const body = { scenario: scenario.value, model_id: m.id, seed: Number(seed.value), record: record.checked, snapshot: true };
-    replace(outcome, h("span", { class: "muted" }, "running one PyBullet episode…"));
     try {
+      const [s] = readNumbers([["seed", seed]]);
+      const body = { scenario: scenario.value, model_id: m.id, seed: s, record: record.checked, snapshot: true };
+      replace(outcome, h("span", { class: "muted" }, "running one PyBullet episode…"));
       const r = await busy(run, api("/v1/sim/execute", { method: "POST", body }));
       if (r.snapshot_png_base64) { snapshot.src = `data:image/png;base64,${r.snapshot_png_base64}`; snapshot.hidden = false; }
       replace(outcome,
@@ -51,14 +53,26 @@ function episodeCard(m, scenarios, u) {
     h("div", { class: "columns episode" }, h("figure", {}, snapshot), outcome));
 }
 
+// The methods a result has: the known ones in order, then any other with counts (not the training phase).
+function resultMethods(s) {
+  const known = Object.keys(TITLES).filter((k) => s[k]);
+  const other = Object.keys(s).filter((k) => !(k in TITLES) && k !== "train" && s[k] && typeof s[k] === "object" && "trials" in s[k]);
+  return [...known, ...other];
+}
+
 function resultTable(result) {
   const s = result.summary;
+  const methods = resultMethods(s);
+  const fallbacks = s.sampling_fallbacks || {};
+  const fallbackCell = (k) => (k in fallbacks ? `${fallbacks[k]} / ${s[k].trials}` : h("span", { class: "muted", title: "samples with the training sampler itself" }, "n/a"));
   return h("div", {},
     h("table", { class: "grid compact fit", testid: "experiment-table" },
-      h("thead", {}, h("tr", {}, h("th", {}, `${s.scenario}, seed ${s.seed}`), METHODS.map(([, t]) => h("th", { class: "num" }, t)))),
+      h("thead", {}, h("tr", {}, h("th", {}, `${s.scenario}, seed ${s.seed}`), methods.map((k) => h("th", { class: "num", "data-method": k }, TITLES[k] || k)))),
       h("tbody", {},
-        h("tr", {}, h("td", {}, "successes"), METHODS.map(([k]) => h("td", { class: "num" }, `${s[k].successes} / ${s[k].trials}`))),
-        h("tr", {}, h("td", {}, "severe failures"), METHODS.map(([k]) => h("td", { class: "num" }, s[k].severe))))),
+        h("tr", { "data-row": "successes" }, h("td", {}, "successes"), methods.map((k) => h("td", { class: "num", "data-method": k }, `${s[k].successes} / ${s[k].trials}`))),
+        h("tr", { "data-row": "severe" }, h("td", {}, "severe failures"), methods.map((k) => h("td", { class: "num", "data-method": k }, s[k].severe))),
+        h("tr", { "data-row": "fallbacks", title: "evaluation scenes where the method found no sample and the training sampler was used" },
+          h("td", {}, "fell back to the training sampler"), methods.map((k) => h("td", { class: "num", "data-method": k }, fallbackCell(k)))))),
     h("p", { class: "muted" }, `training: ${s.train.successes}/${s.train.trials} successful, ${s.train.severe} severe; ${number(s.seconds, 1)} s`,
       result.model_id ? " · learned model " : "", result.model_id ? h("a", { href: `#/models/${result.model_id}` }, `#${result.model_id}`) : ""),
     h("pre", { class: "code small" }, result.table));
@@ -75,10 +89,11 @@ function experimentCard(scenarios) {
   const out = h("div", { testid: "experiment-result", class: "result" });
   const start = h("button", { type: "button", testid: "experiment-start", class: "primary" }, "Start experiment");
   start.addEventListener("click", async () => {
-    const body = { scenario: scenario.value, n_train: Number(train.value), n_eval: Number(evalN.value), seed: Number(seed.value), record: record.checked };
     replace(out);
     start.disabled = true;
     try {
+      const [nTrain, nEval, s] = readNumbers([["training episodes", train], ["evaluation episodes per method", evalN], ["seed", seed]]);
+      const body = { scenario: scenario.value, n_train: nTrain, n_eval: nEval, seed: s, record: record.checked };
       const { job_id: id } = await api("/v1/sim/experiments", { method: "POST", body });
       for (;;) {
         const job = await api(`/v1/jobs/${id}`);
@@ -91,7 +106,7 @@ function experimentCard(scenarios) {
     } catch (err) { replace(out, errorBox(err)); }
     start.disabled = false;
   });
-  return card("Experiment (Algorithm 1, then before / R- / R+ as in Tables I-II)",
+  return card("Experiment (Algorithm 1, then before / R- / R+ as in Tables I-II, and guided)",
     h("div", { class: "inline" }, h("label", {}, "scenario ", scenario), h("label", {}, "training episodes ", train), h("label", {}, "evaluation episodes per method ", evalN),
       h("label", {}, "seed ", seed), h("label", {}, record, " record experiences and model"), start),
     h("div", { class: "progress" }, bar, status), out);
@@ -102,4 +117,5 @@ export async function renderSimulate(el, m) {
   if (!scenarios.length) { el.append(card("Simulate", h("p", { class: "muted" }, `No simulated scenario runs action ${m.action}.`))); return; }
   const u = units(await action(m.action));
   el.append(episodeCard(m, scenarios, u), experimentCard(scenarios));
+  el.addEventListener("input", (ev) => { ev.target.removeAttribute("aria-invalid"); ev.target.classList.remove("invalid"); });
 }

@@ -2,7 +2,7 @@
 // explain (literals, quantities, margins, the verified fix and a control to apply it), sample
 // (accepted and rejected candidates, each rejection with its reasons and why) and diagnose.
 import { action, api, schema, units } from "./api.js";
-import { busy, card, errorBox, h, literal, number, params, quantity, replace } from "./dom.js";
+import { busy, card, clearMarks, errorBox, h, literal, number, params, quantity, readNumbers, replace } from "./dom.js";
 
 async function trainingExperiences(m) {
   const q = new URLSearchParams({ action: m.action, limit: "1000" });
@@ -26,20 +26,32 @@ function parameterInputs(spec) {
     h("input", { id: `param-${p.name}`, type: "number", step: "any", required: true, name: p.name, "data-parameter": p.name, title: p.description || "" })));
 }
 
-function readForm(form) {
-  const context = {};
-  for (const input of form.querySelectorAll("[data-context]")) {
-    const { context: name, index, size } = input.dataset;
-    const v = Number(input.value);
-    if (Number(size) === 1) context[name] = v;
-    else (context[name] ||= [])[Number(index)] = v;
-  }
-  const parameters = {};
-  for (const input of form.querySelectorAll("[data-parameter]")) parameters[input.dataset.parameter] = Number(input.value);
-  return { context, parameters };
+// [name, input] for each context cell (handle_max[2]) and, with `withParameters`, each parameter.
+function formFields(form, withParameters) {
+  const context = [...form.querySelectorAll("[data-context]")].map((i) => [Number(i.dataset.size) === 1 ? i.dataset.context : `${i.dataset.context}[${i.dataset.index}]`, i]);
+  const parameters = withParameters ? [...form.querySelectorAll("[data-parameter]")].map((i) => [i.dataset.parameter, i]) : [];
+  return [...context, ...parameters];
+}
+
+// The context, the parameters and the `extra` fields as numbers; a FieldsError (the fields marked,
+// nothing sent) when one is empty or not a number, unless it is `optional` (then null).
+function readForm(form, { withParameters = true, extra = [], optional } = {}) {
+  const fields = [...formFields(form, withParameters), ...extra];
+  const values = readNumbers(fields, optional);
+  const context = {}, parameters = {}, more = {};
+  fields.forEach(([name, input], i) => {
+    const { context: c, index, size, parameter } = input.dataset;
+    if (c !== undefined) {
+      if (Number(size) === 1) context[c] = values[i];
+      else (context[c] ||= [])[Number(index)] = values[i];
+    } else if (parameter !== undefined) parameters[parameter] = values[i];
+    else more[name] = values[i];
+  });
+  return { context, parameters, more };
 }
 
 function fill(form, experience) {
+  clearMarks(form);
   for (const input of form.querySelectorAll("[data-context]")) {
     const v = experience.context[input.dataset.context];
     input.value = Array.isArray(v) ? v[Number(input.dataset.index)] : v;
@@ -111,7 +123,7 @@ export async function renderTry(el, m) {
   const pick = h("select", { name: "experience", "aria-label": "prefill from a training experience" },
     experiences.slice(0, 200).map((e) => h("option", { value: e.id }, `#${e.id} ${e.success ? "success" : e.severity === "severe" ? "severe failure" : "failure"}`)));
   const count = h("input", { type: "number", name: "count", min: 1, max: 1000, value: 5, "aria-label": "count" });
-  const seed = h("input", { type: "number", name: "seed", min: 0, value: 1, "aria-label": "seed" });
+  const seed = h("input", { type: "number", name: "seed", min: 0, value: 1, placeholder: "random", "aria-label": "seed" });  // empty: the server draws one
   const method = methods.options.length ? h("select", { name: "method" }, methods.options.map((o) => h("option", { value: o, selected: o === methods.fallback }, o))) : null;
   // a server with `method` names the verification in it (r_plus verifies, r_minus does not): the
   // older `verify` flag only where there is no method, so the two never contradict each other
@@ -123,7 +135,7 @@ export async function renderTry(el, m) {
     h("fieldset", {}, h("legend", {}, "context (what the robot estimated)"), contextInputs(spec)),
     h("fieldset", {}, h("legend", {}, "parameters"), parameterInputs(spec)),
     h("div", { class: "buttons" }, h("button", { type: "submit", testid: "explain-submit", class: "primary" }, "Explain")),
-    h("fieldset", {}, h("legend", {}, "sample (Algorithm 2)"),
+    h("fieldset", {}, h("legend", {}, "sample (guided, or Algorithm 2's R+ / R-)"),
       h("div", { class: "inline" }, h("label", {}, "count ", count), h("label", {}, "seed ", seed), verify ? h("label", {}, verify, " verify with R (R+)") : null, method ? h("label", {}, "method ", method) : null),
       h("button", { type: "button", testid: "sample-submit" }, "Sample")),
     h("fieldset", {}, h("legend", {}, "diagnose an execution of these parameters"),
@@ -134,32 +146,33 @@ export async function renderTry(el, m) {
   const first = experiences.find((e) => e.success) || experiences[0];
   if (first) { pick.value = String(first.id); fill(form, first); }
   pick.addEventListener("change", () => fill(form, byId.get(pick.value)));
+  form.addEventListener("input", (ev) => { ev.target.removeAttribute("aria-invalid"); ev.target.classList.remove("invalid"); });
 
   async function explain(button) {
-    const body = readForm(form);
     try {
-      const e = await busy(button, api(`/v1/models/${m.id}/explain`, { method: "POST", body }));
+      const { context, parameters } = readForm(form);
+      const e = await busy(button, api(`/v1/models/${m.id}/explain`, { method: "POST", body: { context, parameters } }));
       replace(explainOut, explanationView(e, u, (b, p) => { setParameters(form, p); return explain(b); }));
     } catch (err) { replace(explainOut, errorBox(err)); }
   }
   form.addEventListener("submit", (ev) => { ev.preventDefault(); explain(form.querySelector("[data-testid=explain-submit]")); });
 
   form.querySelector("[data-testid=sample-submit]").addEventListener("click", async (ev) => {
-    const { context } = readForm(form);
-    const body = { context, count: Number(count.value), seed: Number(seed.value), include_rejected: true };
-    if (method) body.method = method.value;
-    else body.verify = verify.checked;
     try {
+      const { context, more } = readForm(form, { withParameters: false, extra: [["count", count], ["seed", seed]], optional: new Set(["seed"]) });
+      const body = { context, count: more.count, include_rejected: true };
+      if (more.seed !== null) body.seed = more.seed;
+      if (method) body.method = method.value;
+      else body.verify = verify.checked;
       const out = await busy(ev.target, api(`/v1/models/${m.id}/sample`, { method: "POST", body }));
-      replace(sampleOut, sampleView(out, u, form, m));
+      replace(sampleOut, sampleView(out, u, form));
     } catch (err) { replace(sampleOut, errorBox(err)); }
   });
 
   form.querySelector("[data-testid=diagnose-submit]").addEventListener("click", async (ev) => {
-    const body = readForm(form);
-    const o = outcome.value;
-    body.outcome = { success: false, severity: o };
     try {
+      const { context, parameters } = readForm(form);
+      const body = { context, parameters, outcome: { success: false, severity: outcome.value } };
       const d = await busy(ev.target, api(`/v1/models/${m.id}/diagnose`, { method: "POST", body }));
       replace(diagnoseOut, diagnosisView(d, u, form, (b) => explain(b)));
     } catch (err) { replace(diagnoseOut, errorBox(err)); }
@@ -171,17 +184,84 @@ export async function renderTry(el, m) {
       card("Samples", sampleOut), card("Diagnosis", diagnoseOut))));
 }
 
-function sampleView(out, u, form, m) {
+// The sampler's rejection reasons (reasoning/sample.py): F's two, and the parameter bounds.
+const F_BELOW_TAU = "F below tau";
+const OUTRANKED = "outranked by a candidate with higher F";
+const isBound = (reason) => /(below its lower|above its upper) bound$/.test(reason);
+const isF = (reason) => reason.startsWith(F_BELOW_TAU) || reason.startsWith(OUTRANKED);
+
+// Rejected candidates by who rejected them. by_literal counts F's reasons once per candidate but
+// literals and bounds once per violation, so candidates rejected by R or by the bounds are
+// counted from the listed rejections when all are listed (else split only when one side is absent).
+function rejectionGroups(out) {
   const s = out.summary;
-  const byLiteral = Object.entries(s.by_literal || {}).map(([k, n]) => `${k} ×${n}`).join(", ");
+  const entries = Object.entries(s.by_literal || {});
+  const bounds = entries.filter(([k]) => isBound(k));
+  const literals = entries.filter(([k]) => !isBound(k) && !isF(k));
+  const f = (s.by_literal || {})[F_BELOW_TAU] || 0;
+  const outranked = (s.by_literal || {})[OUTRANKED] || 0;
+  const rest = s.rejected - f - outranked;
+  let r = null, b = null;
+  if (out.rejected.length === s.rejected) {
+    b = out.rejected.filter((x) => x.reasons.some(isBound)).length;
+    r = out.rejected.filter((x) => x.reasons.length && !x.reasons.some((t) => isBound(t) || isF(t))).length;
+  } else if (!bounds.length) { r = rest; b = 0; } else if (!literals.length) { r = 0; b = rest; }
+  return { r, b, rest, f, outranked, literals, bounds };
+}
+
+function rejectionHeadline(out) {
+  const s = out.summary;
+  const g = rejectionGroups(out);
+  const list = (entries) => entries.map(([k, n]) => `${k} ×${n}`).join(", ");
+  const part = (testid, n, words) => h("span", { testid, "data-count": n }, `${n} ${words}`);
+  const parts = [];
+  if (g.r === null) {
+    if (g.rest) parts.push(part("rejected-by-r-or-bounds", g.rest, `by R's literals or the bounds (violations: ${list([...g.literals, ...g.bounds])})`));
+  } else {
+    if (g.r) parts.push(part("rejected-by-r", g.r, `by R (violated literals: ${list(g.literals)})`));
+    if (g.b) parts.push(part("rejected-by-bounds", g.b, `by the bounds (${list(g.bounds)})`));
+  }
+  if (g.f) parts.push(part("rejected-by-f", g.f, "by F (F below tau)"));
+  if (g.outranked) parts.push(part("rejected-outranked", g.outranked, "outranked (F's ranking: a candidate in the same group had higher F)"));
+  const head = `${out.samples.length} accepted of ${s.candidates} candidates in mode ${s.mode}${s.method ? ` (${s.method})` : ""}; `;
+  const joined = parts.flatMap((p, i) => (i ? [", ", p] : [p]));
+  return h("p", { class: "headline", testid: "sample-headline" }, head, s.rejected ? [`${s.rejected} rejected: `, joined] : "none rejected", `; seed ${s.seed}.`);
+}
+
+// F's verdict on a candidate R accepts but F rejected (below tau, or outranked in its group).
+function fVerdictView(e, outranked) {
+  const c = e.success_check;
+  if (!c) return h("div", { class: "muted" }, `F predicts ${number(e.success_mean, 2)} ± ${number(e.success_std, 2)}`);
+  const raise = (c.drivers || []).slice(0, 2).map((d) => `${d.gradient_per_length_scale > 0 ? "increase" : "decrease"} ${d.parameter}`).join(", ");
+  const doubt = (e.text || "").split("\n").find((line) => line.startsWith("But F doubts it"));
+  return h("div", { class: "fverdict", testid: "f-verdict" },
+    h("div", {}, h("strong", {}, "F's verdict: "), `${number(c.mean, 2)} ± ${number(c.std, 2)} ${c.meets_tau ? "≥" : "<"} tau ${c.tau}`,
+      c.meets_tau ? (outranked ? " (meets tau; the sampler kept a candidate with higher F in its group)" : " (meets tau)") : " (below tau: F doubts it)",
+      raise ? `; F rises if you ${raise}.` : "."),
+    h("div", { class: "muted" }, e.accepted ? `R accepts: all ${e.literals.length} preconditions hold.` : "R rejects it too."),
+    doubt ? h("div", { class: "muted" }, doubt) : null);
+}
+
+function whyView(e, r, u) {
+  const fRow = r.reasons.some(isF);
+  const violated = e.literals.filter((l) => !l.holds);
+  return [
+    violated.length ? h("ul", { class: "reasons muted" }, violated.map((l) => h("li", {}, l.text))) : null,
+    fRow ? fVerdictView(e, r.reasons.some((t) => t.startsWith(OUTRANKED)))
+      : e.counterfactual ? h("div", { class: "fix" }, "fix: ", fixLine(e.counterfactual, u)) : h("div", { class: "muted" }, e.counterfactual_note || "no fix"),
+  ];
+}
+
+function sampleView(out, u, form) {
+  const s = out.summary;
   const accepted = out.samples.map((x) => h("tr", { testid: "sample-accepted" },
     h("td", { class: "num" }, `#${x.id}`), h("td", {}, params(x.parameters, u)),
     h("td", { class: "num" }, `${number(x.success_mean, 2)} ± ${number(x.success_std, 2)}`),
     h("td", {}, h("button", { type: "button", class: "small", onclick: () => setParameters(form, x.parameters) }, "use"))));
   const rejected = out.rejected.map((r) => {
     const why = h("div", { class: "why" });
-    return h("tr", { testid: "sample-rejected" },
-      h("td", { class: "num" }, r.id ? `#${r.id}` : "–"), h("td", {}, params(r.parameters, u)),
+    return h("tr", { testid: "sample-rejected", "data-sample-id": r.id || null },
+      h("td", { class: "num" }, r.id ? `#${r.id}` : ""), h("td", {}, params(r.parameters, u)),
       h("td", {}, h("ul", { class: "reasons" }, r.reasons.map((t) => {
         const v = r.violated.find((x) => x.relation === t);
         return h("li", {}, h("code", {}, t), v ? ` should be ${v.expected}, is ${v.actual}` : null);
@@ -189,14 +269,12 @@ function sampleView(out, u, form, m) {
       h("td", {}, r.id ? h("button", { type: "button", class: "small", testid: "why", onclick: async (ev) => {
         try {
           const w = await busy(ev.target, api(`/v1/samples/${r.id}/why`));
-          const e = w.explanation;
-          replace(why, h("ul", { class: "reasons muted" }, e.literals.filter((l) => !l.holds).map((l) => h("li", {}, l.text))),
-            e.counterfactual ? h("div", { class: "fix" }, "fix: ", fixLine(e.counterfactual, u)) : h("div", { class: "muted" }, e.counterfactual_note || "no fix"));
+          replace(why, whyView(w.explanation, r, u));
         } catch (err) { replace(why, errorBox(err)); }
       } }, "why?") : null));
   });
   return h("div", {},
-    h("p", { class: "headline" }, `${out.samples.length} accepted of ${s.candidates} candidates in mode ${s.mode}; ${s.rejected} rejected${s.verified ? " by R" : ""}`, byLiteral ? ` (by literal: ${byLiteral})` : "", `; seed ${s.seed}.`),
+    rejectionHeadline(out),
     h("h3", {}, "accepted"),
     h("table", { class: "grid compact" }, h("thead", {}, h("tr", {}, ["id", "parameters", "F success", ""].map((c) => h("th", {}, c)))), h("tbody", {}, accepted)),
     h("h3", {}, `rejected (${out.rejected.length} shown)`),
