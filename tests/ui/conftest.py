@@ -63,9 +63,10 @@ class Recorder:
 
 
 @contextmanager
-def open_page(browser: Any, base: str) -> Iterator[tuple[Any, Recorder]]:
-    """A fresh browser context and page on ``base``, checked for console errors and foreign requests on exit."""
-    context = browser.new_context(viewport={"width": 1400, "height": 900}, base_url=base)
+def open_page(browser: Any, base: str, width: int = 1400, height: int = 900) -> Iterator[tuple[Any, Recorder]]:
+    """A fresh browser context and page (``width`` x ``height`` CSS pixels) on ``base``, checked
+    for console errors and foreign requests on exit."""
+    context = browser.new_context(viewport={"width": width, "height": height}, base_url=base)
     page = context.new_page()
     page.set_default_timeout(30_000)
     rec = Recorder(base)

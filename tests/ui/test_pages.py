@@ -8,29 +8,9 @@ from typing import Any
 import pytest
 
 from .conftest import open_page, serve
+from .helpers import fill_parameters, form_context, model_id
 
 BAD_GRASP = {"dx": -0.12, "dy": 0.0, "dz": 0.08}  # 8 cm above the box centre: above, not centred along z
-
-
-def model_id(api: Any, object_name: str) -> int:
-    return int(api.get("/v1/models", params={"object": object_name}).json()["models"][0]["id"])
-
-
-def form_context(page: Any) -> dict[str, Any]:
-    """The context the explain form holds, as the API takes it."""
-    cells = page.locator("[data-context]").evaluate_all("els => els.map(e => [e.dataset.context, +e.dataset.index, +e.dataset.size, +e.value])")
-    out: dict[str, Any] = {}
-    for name, index, size, value in cells:
-        if size == 1:
-            out[name] = value
-        else:
-            out.setdefault(name, [0.0] * size)[index] = value
-    return out
-
-
-def fill_parameters(page: Any, parameters: dict[str, float]) -> None:
-    for name, value in parameters.items():
-        page.fill(f"[data-testid=explain-form] input[name={name}]", str(value))
 
 
 def verdict(page: Any) -> str:

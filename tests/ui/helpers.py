@@ -1,0 +1,42 @@
+"""What the browser tests share: a model's id by object, the explain form's context as the API
+takes it, filling parameters, an experiment job run through the REST API."""
+from __future__ import annotations
+
+import time
+from typing import Any
+
+__all__ = ["model_id", "form_context", "fill_parameters", "run_job"]
+
+
+def model_id(api: Any, object_name: str) -> int:
+    return int(api.get("/v1/models", params={"object": object_name}).json()["models"][0]["id"])
+
+
+def form_context(page: Any) -> dict[str, Any]:
+    """The context the explain form holds, as the API takes it."""
+    cells = page.locator("[data-context]").evaluate_all("els => els.map(e => [e.dataset.context, +e.dataset.index, +e.dataset.size, +e.value])")
+    out: dict[str, Any] = {}
+    for name, index, size, value in cells:
+        if size == 1:
+            out[name] = value
+        else:
+            out.setdefault(name, [0.0] * size)[index] = value
+    return out
+
+
+def fill_parameters(page: Any, parameters: dict[str, float]) -> None:
+    for name, value in parameters.items():
+        page.fill(f"[data-testid=explain-form] input[name={name}]", str(value))
+
+
+def run_job(api: Any, body: dict[str, Any], timeout_s: float = 120.0) -> dict[str, Any]:
+    """POST /v1/sim/experiments with ``body`` and poll the job to its end; its result."""
+    job_id = api.post("/v1/sim/experiments", json=body).json()["job_id"]
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        job = api.get(f"/v1/jobs/{job_id}").json()
+        if job["status"] == "succeeded":
+            return dict(job["result"])
+        assert job["status"] != "failed", job["error"]
+        time.sleep(0.2)
+    raise AssertionError(f"job {job_id} did not end in {timeout_s} s")
