@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-__all__ = ["model_id", "form_context", "fill_parameters", "run_job"]
+__all__ = ["model_id", "form_context", "fill_parameters", "show_all_rejected", "run_job"]
 
 
 def model_id(api: Any, object_name: str) -> int:
@@ -27,6 +27,13 @@ def form_context(page: Any) -> dict[str, Any]:
 def fill_parameters(page: Any, parameters: dict[str, float]) -> None:
     for name, value in parameters.items():
         page.fill(f"[data-testid=explain-form] input[name={name}]", str(value))
+
+
+def show_all_rejected(page: Any) -> None:
+    """List every rejected candidate of the sample result (the page lists the first 20)."""
+    button = page.locator("[data-testid=show-all-rejected]")
+    if button.count():
+        button.click()
 
 
 def run_job(api: Any, body: dict[str, Any], timeout_s: float = 120.0) -> dict[str, Any]:

@@ -8,7 +8,7 @@ from typing import Any
 import pytest
 
 from .conftest import open_page, serve
-from .helpers import fill_parameters, form_context, model_id
+from .helpers import fill_parameters, form_context, model_id, show_all_rejected
 
 BAD_GRASP = {"dx": -0.12, "dy": 0.0, "dz": 0.08}  # 8 cm above the box centre: above, not centred along z
 
@@ -85,6 +85,8 @@ def test_sample_lists_rejected_candidates_with_their_reasons(page, api):
     page.click("[data-testid=sample-submit]")
     page.wait_for_selector("[data-testid=sample-result] table")
     rows = page.locator("[data-testid=sample-rejected]")
+    assert rows.count() == min(20, len(expected["rejected"]))  # the first 20, the rest on request
+    show_all_rejected(page)
     assert rows.count() == len(expected["rejected"])
     assert page.locator("[data-testid=sample-accepted]").count() == len(expected["samples"])
     for i, rejected in enumerate(expected["rejected"]):

@@ -8,7 +8,7 @@ from typing import Any
 
 import pytest
 
-from .helpers import form_context, model_id, run_job
+from .helpers import form_context, model_id, run_job, show_all_rejected
 
 F_BELOW_TAU = "F below tau"
 OUTRANKED = "outranked by a candidate with higher F"
@@ -110,6 +110,7 @@ def test_why_on_a_candidate_f_rejected_shows_fs_verdict(page, api):
     expected = first_seed(api, mid, context, lambda o: any(r["reasons"][0].startswith(F_BELOW_TAU) for r in o["rejected"])
                           and any(r["reasons"][0].startswith(OUTRANKED) for r in o["rejected"]))
     sample_in_page(page, 8, expected["summary"]["seed"])
+    show_all_rejected(page)
     rows = page.locator("[data-testid=sample-rejected]")
     assert rows.count() == len(expected["rejected"])
     for reason in (F_BELOW_TAU, OUTRANKED):

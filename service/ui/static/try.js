@@ -252,6 +252,8 @@ function whyView(e, r, u) {
   ];
 }
 
+const FIRST_REJECTED = 20;
+
 function sampleView(out, u, form) {
   const s = out.summary;
   const accepted = out.samples.map((x) => h("tr", { testid: "sample-accepted" },
@@ -273,13 +275,23 @@ function sampleView(out, u, form) {
         } catch (err) { replace(why, errorBox(err)); }
       } }, "why?") : null));
   });
+  // guided rejects ~15 candidates per sample: the first rows, the rest on request
+  const title = h("h3", {}, `rejected (${out.rejected.length} listed)`);
+  const body = h("tbody", {}, rejected.slice(0, FIRST_REJECTED));
+  const more = rejected.length > FIRST_REJECTED ? h("button", { type: "button", class: "small", testid: "show-all-rejected", onclick: (ev) => {
+    body.append(...rejected.slice(FIRST_REJECTED));
+    replace(title, `rejected (${out.rejected.length} listed)`);
+    ev.target.remove();
+  } }, `show all ${rejected.length}`) : null;
+  if (more) replace(title, `rejected (first ${FIRST_REJECTED} of ${out.rejected.length} listed)`);
   return h("div", {},
     rejectionHeadline(out),
     h("h3", {}, "accepted"),
     h("table", { class: "grid compact" }, h("thead", {}, h("tr", {}, ["id", "parameters", "F success", ""].map((c) => h("th", {}, c)))), h("tbody", {}, accepted)),
-    h("h3", {}, `rejected (${out.rejected.length} shown)`),
-    out.rejected.length ? h("table", { class: "grid compact" }, h("thead", {}, h("tr", {}, ["id", "parameters", "why rejected", ""].map((c) => h("th", {}, c)))), h("tbody", {}, rejected))
-      : h("p", { class: "muted" }, s.verified ? "no candidate was rejected" : "R- accepts without verification"));
+    title,
+    out.rejected.length ? h("table", { class: "grid compact" }, h("thead", {}, h("tr", {}, ["id", "parameters", "why rejected", ""].map((c) => h("th", {}, c)))), body)
+      : h("p", { class: "muted" }, s.verified ? "no candidate was rejected" : "R- accepts without verification"),
+    more);
 }
 
 function diagnosisView(d, u, form, explain) {
