@@ -75,7 +75,7 @@ function resultTable(result) {
           h("td", {}, "fell back to the training sampler"), methods.map((k) => h("td", { class: "num", "data-method": k }, fallbackCell(k)))))),
     h("p", { class: "muted" }, `training: ${s.train.successes}/${s.train.trials} successful, ${s.train.severe} severe; ${number(s.seconds, 1)} s`,
       result.model_id ? " · learned model " : "", result.model_id ? h("a", { href: `#/models/${result.model_id}` }, `#${result.model_id}`) : ""),
-    h("pre", { class: "code small" }, result.table));
+    h("pre", { class: "code small table" }, result.table));
 }
 
 function experimentCard(scenarios) {
