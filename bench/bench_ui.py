@@ -106,6 +106,7 @@ def screenshots(browser: Any, base: str, out: Path) -> list[Path]:
 
     def shot(name: str) -> None:
         path = out / f"ui_{name}.png"
+        page.evaluate("window.scrollTo(0, 0)")  # a full-page shot draws the sticky header where the page was scrolled
         page.screenshot(path=str(path), full_page=True)
         shots.append(path)
 
