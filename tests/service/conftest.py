@@ -62,3 +62,17 @@ def shared_client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
 def seeded_model_id(client: Any, object_name: str) -> int:
     models = client.get("/v1/models", params={"object": object_name}).json()["models"]
     return int(models[0]["id"])
+
+
+@pytest.fixture(scope="module")
+def short_and_plain_apps(tmp_path_factory):
+    """Two test clients: an app with the short paths and one without (FastAPI's routes answer everything)."""
+    from fastapi.testclient import TestClient
+
+    from service.api.fast_routes import _ShortPath
+
+    fast_app = create_app(make_settings(tmp_path_factory.mktemp("fast")))
+    plain_app = create_app(make_settings(tmp_path_factory.mktemp("plain")))
+    plain_app.router.routes[:] = [r for r in plain_app.router.routes if not isinstance(getattr(r, "endpoint", None), _ShortPath)]
+    with TestClient(fast_app, raise_server_exceptions=False) as fast, TestClient(plain_app, raise_server_exceptions=False) as plain:
+        yield fast, plain

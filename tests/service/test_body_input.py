@@ -12,10 +12,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from service.api.fast_routes import _ShortPath
-from service.app import create_app
 
-from .conftest import DRAWER_CONTEXT, GOOD_GRASP, make_settings
+from .conftest import DRAWER_CONTEXT, GOOD_GRASP
 
 JSON = {"content-type": "application/json"}
 GRASP = {"action": "grasp_handle", "object": "drawer_handle", "context": DRAWER_CONTEXT, "parameters": GOOD_GRASP, "success": True}
@@ -167,15 +165,8 @@ def test_a_deep_body_that_also_holds_an_overflowing_number_is_named_too_deep(sha
 
 
 @pytest.fixture(scope="module")
-def pair(tmp_path_factory):
-    """An app with the short paths and one without (FastAPI's routes answer everything)."""
-    from fastapi.testclient import TestClient
-
-    fast_app = create_app(make_settings(tmp_path_factory.mktemp("fast")))
-    plain_app = create_app(make_settings(tmp_path_factory.mktemp("plain")))
-    plain_app.router.routes[:] = [r for r in plain_app.router.routes if not isinstance(getattr(r, "endpoint", None), _ShortPath)]
-    with TestClient(fast_app, raise_server_exceptions=False) as fast, TestClient(plain_app, raise_server_exceptions=False) as plain:
-        yield fast, plain
+def pair(short_and_plain_apps):
+    return short_and_plain_apps
 
 
 BAD_BODIES = [

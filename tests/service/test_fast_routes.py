@@ -11,9 +11,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from service.api.fast_routes import FAST_POSTS, _ShortPath
-from service.app import create_app
 
-from .conftest import DRAWER_CONTEXT, make_settings
+from .conftest import DRAWER_CONTEXT
 
 FINITE = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
 PARAMS = st.fixed_dictionaries({"dx": FINITE, "dy": FINITE, "dz": FINITE})
@@ -52,14 +51,8 @@ def requests(draw: Any) -> tuple[str, bytes, dict[str, str]]:
 
 
 @pytest.fixture(scope="module")
-def pair(tmp_path_factory):
-    from fastapi.testclient import TestClient
-
-    fast_app = create_app(make_settings(tmp_path_factory.mktemp("fast")))
-    plain_app = create_app(make_settings(tmp_path_factory.mktemp("plain")))
-    plain_app.router.routes[:] = [r for r in plain_app.router.routes if not isinstance(getattr(r, "endpoint", None), _ShortPath)]
-    with TestClient(fast_app, raise_server_exceptions=False) as fast, TestClient(plain_app, raise_server_exceptions=False) as plain:
-        yield fast, plain
+def pair(short_and_plain_apps):
+    return short_and_plain_apps
 
 
 def test_the_short_paths_are_installed_in_front_and_documented(pair):
