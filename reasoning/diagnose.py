@@ -11,7 +11,6 @@
 """
 from __future__ import annotations
 
-import json
 import time
 from collections import Counter
 from collections.abc import Mapping
@@ -22,7 +21,7 @@ import numpy as np
 
 from rules.relations import environment, features, ground
 from rules.errors import InputError
-from rules.experiences import SEVERITIES
+from rules.experiences import SEVERITIES, json_text
 from rules.vocabulary import Condition
 from rules.words import literal_text
 
@@ -104,20 +103,12 @@ def check_outcome(outcome: Any) -> dict[str, Any] | None:
             raise InputError(f"unknown field; expected {' or '.join(OUTCOME_KEYS)}", field=f"outcome.{key}")
     success, severity = outcome.get("success"), outcome.get("severity")
     if success is not None and not isinstance(success, bool):
-        raise InputError(f"expected true or false, got {_json_text(success)}", field="outcome.success")
+        raise InputError(f"expected true or false, got {json_text(success)}", field="outcome.success")
     if severity is not None and severity not in SEVERITIES:
-        raise InputError(f"expected one of {', '.join(SEVERITIES)}, got {_json_text(severity)}", field="outcome.severity")
+        raise InputError(f"expected one of {', '.join(SEVERITIES)}, got {json_text(severity)}", field="outcome.severity")
     if success:
         raise InputError("true — diagnosis explains failed executions (use check or explain for a successful one)", field="outcome.success")
     return dict(outcome)
-
-
-def _json_text(value: Any) -> str:
-    """A value as JSON spells it ("bad", 1, null), as the user wrote it."""
-    try:
-        return json.dumps(value)[:60]
-    except (TypeError, ValueError):
-        return repr(value)[:60]
 
 
 def diagnose(model: ModelView, context: Mapping[str, Any], parameters: Mapping[str, Any], *,

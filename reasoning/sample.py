@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 
 from rules.errors import InputError, SamplingError
-from rules.experiences import parse_context
+from rules.experiences import is_number, parse_context
 from rules.relations import environment, features, ground, ground_mode
 from rules.vocabulary import Violation
 
@@ -156,7 +156,7 @@ def proposal_spread(sm: "SuccessModel", centres: np.ndarray, width: np.ndarray, 
 
 def check_tau(tau: Any) -> float:
     """tau, a success probability F must reach, as a float in [0, 1] (an InputError naming tau otherwise)."""
-    if isinstance(tau, bool) or not isinstance(tau, (int, float, np.floating, np.integer)) or not 0.0 <= float(tau) <= 1.0:
+    if not is_number(tau) or not 0.0 <= float(tau) <= 1.0:
         raise InputError(f"must be a number within [0, 1], got {tau!r}", field="tau")
     return float(tau)
 

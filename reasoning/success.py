@@ -18,6 +18,7 @@ from scipy.linalg import cho_solve, cholesky
 from scipy.linalg.lapack import dtrtrs
 
 from rules.errors import InputError, ModelFormatError
+from rules.experiences import is_number
 
 __all__ = ["SuccessModel", "fit_success_model", "DEFAULT_NOISE", "NOISE_BOUNDS"]
 
@@ -222,8 +223,7 @@ def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEF
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
-    if noise is not None and (isinstance(noise, bool) or not isinstance(noise, (int, float, np.integer, np.floating))
-                              or not (np.isfinite(noise) and noise > 0)):
+    if noise is not None and not (is_number(noise) and np.isfinite(noise) and noise > 0):
         raise InputError(f"must be a positive finite number or None (learned), got {noise!r}", field="noise")
     X = np.asarray(X, dtype=float)
     y = np.asarray(y, dtype=float)

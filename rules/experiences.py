@@ -18,7 +18,7 @@ import numpy as np
 from .errors import ExperienceError, InputError
 from .spec import ActionSpec
 
-__all__ = ["ExperienceSet", "SEVERITIES", "box_fields", "parse_context", "parse_parameters", "parse_experiences", "read_experiences", "read_jsonl_lines"]
+__all__ = ["ExperienceSet", "SEVERITIES", "box_fields", "is_number", "json_text", "parse_context", "parse_parameters", "parse_experiences", "read_experiences", "read_jsonl_lines"]
 
 SEVERITIES = ("none", "failure", "severe")
 _OPTIONAL = {"object", "source", "robot_id", "seed", "model_id", "time", "severity", "id", "diagnostics"}
@@ -39,7 +39,7 @@ class ExperienceSet:
         return int(self.success.shape[0])
 
 
-def _json_text(value: Any) -> str:
+def json_text(value: Any) -> str:
     """A value as JSON spells it (true, null, "x"), for error messages about JSON input."""
     try:
         return json.dumps(value)[:60]
@@ -50,7 +50,8 @@ def _json_text(value: Any) -> str:
 _NUMBERS = (int, float, np.integer, np.floating)  # numpy's scalars too: Python callers hand in arrays
 
 
-def _is_number(v: Any) -> bool:
+def is_number(v: Any) -> bool:
+    """A number as input: Python's or numpy's int or float, not a boolean."""
     return isinstance(v, _NUMBERS) and not isinstance(v, (bool, np.bool_))
 
 
@@ -59,7 +60,7 @@ def _finite_vector(value: Any, size: int, where: str, error: type[Exception]) ->
         if value.ndim > 1:
             raise error(f"expected a list of {size} numbers, got an array of shape {value.shape}", field=where)  # type: ignore[call-arg]
         value = value.tolist() if value.ndim else value.item()
-    if size == 1 and _is_number(value):
+    if size == 1 and is_number(value):
         value = [value]
     if not isinstance(value, (list, tuple)):
         raise error(f"expected a list of {size} numbers, got {type(value).__name__}", field=where)  # type: ignore[call-arg]
@@ -67,8 +68,8 @@ def _finite_vector(value: Any, size: int, where: str, error: type[Exception]) ->
         raise error(f"expected {size} numbers, got {len(value)}", field=where)  # type: ignore[call-arg]
     out = []
     for i, v in enumerate(value):
-        if not _is_number(v):
-            raise error(f"expected a number, got {_json_text(v)}", field=f"{where}[{i}]")  # type: ignore[call-arg]
+        if not is_number(v):
+            raise error(f"expected a number, got {json_text(v)}", field=f"{where}[{i}]")  # type: ignore[call-arg]
         if not math.isfinite(v):
             raise error(f"must be finite, got {v!r}", field=f"{where}[{i}]")  # type: ignore[call-arg]
         out.append(float(v))
@@ -122,8 +123,8 @@ def parse_parameters(spec: ActionSpec, parameters: Any, where: str = "parameters
     values = []
     for n in names:
         v = parameters[n]
-        if not _is_number(v):
-            raise error(f"expected a number, got {_json_text(v)}", field=f"{where}.{n}")  # type: ignore[call-arg]
+        if not is_number(v):
+            raise error(f"expected a number, got {json_text(v)}", field=f"{where}.{n}")  # type: ignore[call-arg]
         if not math.isfinite(v):
             raise error(f"must be finite, got {v!r}", field=f"{where}.{n}")  # type: ignore[call-arg]
         values.append(float(v))
@@ -155,10 +156,10 @@ def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *,
         if object_name is not None and obj != object_name:
             continue
         if not isinstance(rec["success"], bool):
-            raise ExperienceError(f"expected true or false, got {_json_text(rec['success'])}", field=f"{w}.success")
+            raise ExperienceError(f"expected true or false, got {json_text(rec['success'])}", field=f"{w}.success")
         sev = rec.get("severity", "none" if rec["success"] else "failure")
         if sev not in SEVERITIES:
-            raise ExperienceError(f"expected one of {list(SEVERITIES)}, got {_json_text(sev)}", field=f"{w}.severity")
+            raise ExperienceError(f"expected one of {list(SEVERITIES)}, got {json_text(sev)}", field=f"{w}.severity")
         if rec["success"] and sev != "none":
             raise ExperienceError("a successful experience has severity 'none'", field=f"{w}.severity")
         ctx = parse_context(spec, rec["context"], f"{w}.context", ExperienceError)

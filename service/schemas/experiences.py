@@ -3,8 +3,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, Field, field_validator
-from pydantic_core import PydanticCustomError
+from pydantic import BaseModel, Field
 
 from .common import Context, Parameters, Strict
 
@@ -28,14 +27,6 @@ class ExperienceRecord(Strict):
     time: float | str | None = None
     id: Any = Field(None, description="ignored: the server assigns ids")
     diagnostics: dict[str, Any] | None = None
-
-    @field_validator("object")
-    @classmethod
-    def _a_named_object(cls, value: str | None) -> str | None:
-        """An empty name is no object: it would be stored, learned from and transferred to as one."""
-        if value is not None and not value.strip():
-            raise PydanticCustomError("empty_object", "must name an object (omit the field for an experience of no particular object)")
-        return value
 
 
 class ExperiencesCreate(Strict):

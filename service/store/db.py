@@ -132,12 +132,13 @@ def add_missing_columns(engine: Engine) -> list[str]:
     (``create_all`` creates missing tables only); returns "table.column" for each one added.
     Only nullable columns without a default qualify, so old rows read as null, which the code
     handles; anything else would need a real migration and is left alone."""
-    names = inspect(engine).get_table_names()
+    inspector = inspect(engine)
+    names = inspector.get_table_names()
     added = []
     for table in Base.metadata.sorted_tables:
         if table.name not in names:
             continue
-        present = {c["name"] for c in inspect(engine).get_columns(table.name)}
+        present = {c["name"] for c in inspector.get_columns(table.name)}
         for column in table.columns:
             if column.name in present or not column.nullable or column.default is not None or column.server_default is not None:
                 continue

@@ -12,6 +12,12 @@ def model_id(api: Any, object_name: str) -> int:
     return int(api.get("/v1/models", params={"object": object_name}).json()["models"][0]["id"])
 
 
+def open_try(page: Any, mid: int) -> None:
+    """Open model ``mid``'s Try it page and wait until its form has its parameter inputs."""
+    page.goto(f"/ui#/models/{mid}/try")
+    page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+
+
 def form_context(page: Any) -> dict[str, Any]:
     """The context the explain form holds, as the API takes it."""
     cells = page.locator("[data-context]").evaluate_all("els => els.map(e => [e.dataset.context, +e.dataset.index, +e.dataset.size, +e.value])")

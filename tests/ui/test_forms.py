@@ -6,7 +6,7 @@ import json
 from typing import Any
 
 from .conftest import open_page
-from .helpers import model_id
+from .helpers import model_id, open_try
 
 
 def posts(rec: Any, path: str) -> list[str]:
@@ -25,8 +25,7 @@ def invalid(page: Any) -> list[str]:
 def test_cleared_fields_are_named_marked_and_nothing_is_sent(browser, server, api):
     mid = model_id(api, "drawer_handle")
     with open_page(browser, server) as (page, rec):
-        page.goto(f"/ui#/models/{mid}/try")
-        page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+        open_try(page, mid)
         kept = page.input_value("[aria-label='handle_max[2]']")
         page.fill("input[name=dz]", "")
         page.fill("[aria-label='handle_max[2]']", "")
@@ -53,8 +52,7 @@ def test_cleared_fields_are_named_marked_and_nothing_is_sent(browser, server, ap
 def test_a_field_that_is_not_a_number_is_refused(browser, server, api):
     mid = model_id(api, "drawer_handle")
     with open_page(browser, server) as (page, rec):
-        page.goto(f"/ui#/models/{mid}/try")
-        page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+        open_try(page, mid)
         page.fill("input[name=dx]", "")
         page.locator("input[name=dx]").press_sequentially("1e")  # an incomplete exponent: the input's value is ""
         assert page.evaluate("document.querySelector('input[name=dx]').validity.badInput")
@@ -66,8 +64,7 @@ def test_a_field_that_is_not_a_number_is_refused(browser, server, api):
 def test_an_empty_count_is_refused_and_an_empty_seed_lets_the_server_draw_one(browser, server, api):
     mid = model_id(api, "drawer_handle")
     with open_page(browser, server) as (page, rec):
-        page.goto(f"/ui#/models/{mid}/try")
-        page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+        open_try(page, mid)
         page.fill("input[name=count]", "")
         page.click("[data-testid=sample-submit]")
         assert "count is empty" in error_text(page, "sample-result") and posts(rec, "/sample") == []
@@ -87,8 +84,7 @@ def test_a_model_with_nothing_to_prefill_starts_blank_and_sends_nothing(browser,
     mid = r.json()["model"]["id"]
     assert api.get("/v1/experiences", params={"action": "grasp_handle", "object": "oven_handle"}).json()["experiences"] == []
     with open_page(browser, server) as (page, rec):
-        page.goto(f"/ui#/models/{mid}/try")
-        page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+        open_try(page, mid)
         cells = page.locator("[data-testid=explain-form] input[type=number][data-context], [data-testid=explain-form] input[data-parameter]")
         assert cells.count() > 0 and set(cells.evaluate_all("els => els.map(e => e.value)")) == {""}
         page.click("[data-testid=explain-submit]")

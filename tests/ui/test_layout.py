@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from .conftest import open_page
-from .helpers import model_id
+from .helpers import model_id, open_try
 
 NARROW = 420
 
@@ -43,8 +43,7 @@ def card(page: Any, title: str) -> dict[str, float]:
 def test_a_narrow_screen_gets_one_column_and_a_short_header(browser, server, api):
     mid = model_id(api, "drawer_handle")
     with open_page(browser, server, width=NARROW) as (page, _):
-        page.goto(f"/ui#/models/{mid}/try")
-        page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+        open_try(page, mid)
         page.click("[data-testid=explain-submit]")  # a wide table in the result
         page.wait_for_selector("[data-testid=explain-result] table")
         assert overflow(page) <= 0

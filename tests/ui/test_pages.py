@@ -8,7 +8,7 @@ from typing import Any
 import pytest
 
 from .conftest import open_page, serve
-from .helpers import fill_parameters, form_context, model_id, show_all_rejected
+from .helpers import fill_parameters, form_context, model_id, open_try, show_all_rejected
 
 BAD_GRASP = {"dx": -0.12, "dy": 0.0, "dz": 0.08}  # 8 cm above the box centre: above, not centred along z
 
@@ -35,8 +35,7 @@ def test_every_page_loads_clean(browser, server, api):
             assert page.locator("[data-testid=preconditions] tbody tr").count() == rows
             assert "pre(" in page.locator("[data-testid=asp-program]").text_content()
             assert "(define (domain" in page.locator("[data-testid=pddl-export]").text_content()
-            page.goto(f"/ui#/models/{mid}/try")
-            page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+            open_try(page, mid)
             page.goto(f"/ui#/models/{mid}/simulate")
             page.wait_for_selector("[data-testid=sim-run]")
     assert any("/plots/success_map.png" in u for u in rec.requests)
@@ -44,8 +43,7 @@ def test_every_page_loads_clean(browser, server, api):
 
 def test_explain_rejects_names_every_violation_and_the_fix_makes_it_accepted(page, api):
     mid = model_id(api, "drawer_handle")
-    page.goto(f"/ui#/models/{mid}/try")
-    page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+    open_try(page, mid)
     spec = api.get("/v1/actions/grasp_handle").json()
     for name in spec["parameters"]:  # one input per action parameter, named by it
         assert page.locator(f"[data-testid=explain-form] input[name={name}]").count() == 1
@@ -72,8 +70,7 @@ def test_explain_rejects_names_every_violation_and_the_fix_makes_it_accepted(pag
 
 def test_sample_lists_rejected_candidates_with_their_reasons(page, api):
     mid = model_id(api, "drawer_handle")
-    page.goto(f"/ui#/models/{mid}/try")
-    page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+    open_try(page, mid)
     context = form_context(page)
     for seed in range(100):  # a seed whose draw has rejections (the same request the page sends)
         expected = api.post(f"/v1/models/{mid}/sample", json={"context": context, "count": 8, "seed": seed, "include_rejected": True}).json()
@@ -106,8 +103,7 @@ def test_every_sampling_method_can_be_chosen(page, api, method):
     """The form sends the method alone (no contradicting verify flag), and the page shows the
     server's answer for exactly that request."""
     mid = model_id(api, "drawer_handle")
-    page.goto(f"/ui#/models/{mid}/try")
-    page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+    open_try(page, mid)
     assert page.locator("input[name=verify]").count() == 0  # this server has `method`
     context = form_context(page)
     page.select_option("select[name=method]", method)
@@ -125,8 +121,7 @@ def test_every_sampling_method_can_be_chosen(page, api, method):
 
 def test_diagnose_takes_an_outcome(page, api):
     mid = model_id(api, "drawer_handle")
-    page.goto(f"/ui#/models/{mid}/try")
-    page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+    open_try(page, mid)
     fill_parameters(page, {"dx": 0.0, "dy": 0.0, "dz": 0.0})
     page.select_option("select[name=outcome]", "severe")
     page.click("[data-testid=diagnose-submit]")

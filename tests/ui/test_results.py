@@ -8,7 +8,7 @@ from typing import Any
 
 import pytest
 
-from .helpers import form_context, model_id, run_job, show_all_rejected
+from .helpers import form_context, model_id, open_try, run_job, show_all_rejected
 
 F_BELOW_TAU = "F below tau"
 OUTRANKED = "outranked by a candidate with higher F"
@@ -23,10 +23,9 @@ def is_f(reason: str) -> bool:
     return reason.startswith((F_BELOW_TAU, OUTRANKED))
 
 
-def open_try(page: Any, api: Any) -> tuple[int, dict[str, Any]]:
+def open_drawer_try(page: Any, api: Any) -> tuple[int, dict[str, Any]]:
     mid = model_id(api, "drawer_handle")
-    page.goto(f"/ui#/models/{mid}/try")
-    page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
+    open_try(page, mid)
     return mid, form_context(page)
 
 
@@ -77,7 +76,7 @@ def test_the_experiment_table_has_every_method_with_severe_failures_and_fallback
 
 
 def test_the_sample_headline_counts_r_f_and_the_ranking_apart(page, api):
-    mid, context = open_try(page, api)
+    mid, context = open_drawer_try(page, api)
     legend = page.locator("[data-testid=explain-form] fieldset legend", has_text="sample").text_content()
     assert "guided" in legend and "R+" in legend and "R-" in legend
     expected = first_seed(api, mid, context, lambda o: o["summary"]["by_literal"].get(OUTRANKED)
@@ -106,7 +105,7 @@ def test_the_sample_headline_counts_r_f_and_the_ranking_apart(page, api):
 
 
 def test_why_on_a_candidate_f_rejected_shows_fs_verdict(page, api):
-    mid, context = open_try(page, api)
+    mid, context = open_drawer_try(page, api)
     expected = first_seed(api, mid, context, lambda o: any(r["reasons"][0].startswith(F_BELOW_TAU) for r in o["rejected"])
                           and any(r["reasons"][0].startswith(OUTRANKED) for r in o["rejected"]))
     sample_in_page(page, 8, expected["summary"]["seed"])

@@ -26,7 +26,6 @@ def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool
     """Store a declared spec (``replace``: a new definition of a registered or user action);
     returns ``answer(action as shown)`` (kept with ``idem``'s key) and whether it was created.
     Models keep the spec they embed."""
-    from rules.errors import SpecError
     from rules.spec import action_origin, spec_from_dict
 
     spec = spec_from_dict(doc)

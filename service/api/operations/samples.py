@@ -19,8 +19,6 @@ from .models import model_entry
 if TYPE_CHECKING:
     from reasoning.sample import Method
 
-DEFAULT_TAU = 0.5  # sample_parameters' and explain's default
-
 __all__ = ["Drawn", "sample_method", "draw", "sample_response", "store_drawn", "sample", "get_sample", "why"]
 
 
@@ -149,7 +147,8 @@ def why(services: Services, sample_id: int) -> dict[str, Any]:
     explanation = row.explanation
     if explanation is None:
         _, model = model_entry(services, row.model_id)
-        explanation = explain(model, row.context, row.parameters, tau=DEFAULT_TAU if row.tau is None else row.tau).to_json()
+        kept: dict[str, Any] = {} if row.tau is None else {"tau": row.tau}  # rows stored before tau was kept: explain's default
+        explanation = explain(model, row.context, row.parameters, **kept).to_json()
     if not row.accepted or row.reasons:
         reasons = list(row.reasons)  # rejections, and guided acceptances (which name F's check)
     else:
