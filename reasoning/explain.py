@@ -15,7 +15,7 @@ from rules.words import literal_text
 from .counterfactual import Counterfactual, counterfactual
 from .feasible import margin_of
 from .grounding import ModelView
-from .sample import check_tau, f_drivers, f_rejection_reason
+from .sample import check_tau, data_range, f_drivers, f_rejection_reason
 
 __all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity", "format_change"]
 
@@ -151,7 +151,7 @@ def explain(model: ModelView, context: Mapping[str, Any], parameters: Mapping[st
     mq = None
     if spec.mode is not None and g.mode_quantity is not None:
         mq = {"name": spec.mode.quantity, "value": g.mode_quantity, "unit": spec.mode.unit}
-    text = _summary(spec, verdict.accepted, mode, literals, cf, check, mq) + _bounds_note(spec, vector)
+    text = _summary(spec, verdict.accepted, mode, literals, cf, check, mq) + _bounds_note(spec, vector) + _data_note(model, vector)
     return Explanation(verdict.accepted, mode, tuple(literals), violated, cf, check.mean, check.std, text, mq, check)
 
 
@@ -161,6 +161,19 @@ def _bounds_note(spec: Any, vector: np.ndarray) -> str:
     out = [f"\nNote: {p.name} = {format_quantity(float(v), p.unit).lstrip('+')} is outside its bounds "
            f"[{format_quantity(p.low, p.unit).lstrip('+')}, {format_quantity(p.high, p.unit).lstrip('+')}]: no sampler proposes it "
            "and the model saw no execution there." for p, v in zip(spec.parameters, vector.tolist()) if not p.low <= v <= p.high]
+    return "".join(out)
+
+
+def _data_note(model: ModelView, vector: np.ndarray) -> str:
+    """A line per parameter within its bounds but outside the range of F's training data: F's
+    value there is extrapolated, and ``guided`` does not sample there (``within_data``)."""
+    spec = model.spec
+    dims = list(spec.parameter_dims)
+    lo, hi = data_range(model.success_model, dims)
+    out = [f"\nNote: {p.name} = {format_quantity(float(v), p.unit).lstrip('+')} is outside the range of F's training data "
+           f"[{format_quantity(float(a), p.unit).lstrip('+')}, {format_quantity(float(b), p.unit).lstrip('+')}]: F's value there "
+           "is extrapolated, and guided does not sample there."
+           for p, v, a, b in zip(spec.parameters, vector.tolist(), lo, hi) if p.low <= v <= p.high and not a <= v <= b]
     return "".join(out)
 
 

@@ -5,10 +5,16 @@ x ~ N(x_hat, std_GP(x_hat)), accept iff the preconditions of the context's mode 
 or without checking (``r_minus``). Constrained action: x_hat is restricted to the k nearest
 training points to the constraint c and the constrained dimensions of x are fixed to c.
 
-``guided`` (the default) asks F at the candidate itself: each sample is the best, by F's mean, of
-a group of candidates that clingo verifies and whose F reaches tau. The proposal spread is in the
-parameters' own units (:func:`proposal_spread`); for a constrained action part of every group
-searches the free parameters directly given c (uniform within their bounds).
+``guided`` (the default) asks F at the candidate itself: each sample is the best of a group of
+candidates that clingo verifies and whose F reaches tau. "Best" is robust (:func:`robust_score`):
+F's worst mean at the candidate and half a length scale away along each free parameter, less
+F's std, so that a grasp at the edge of the success region (where a small execution error fails)
+loses to one inside it; and only candidates within the range of F's training data compete
+(:func:`data_range`: beyond it F's mean is extrapolation, not experience). ``robust_step=0`` and
+``within_data=False`` give the first ``guided`` (F's mean less its std at the candidate alone).
+The proposal spread is in the parameters' own units (:func:`proposal_spread`); for a constrained
+action part of every group searches the free parameters directly given c (uniform within their
+bounds).
 
 Candidates are drawn and verified in batches from independent random streams (centre picks,
 normal draws, uniform draws), each consumed in candidate order, so the result does not depend on
@@ -36,7 +42,8 @@ if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
 
 __all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "check_tau", "check_seed", "MAX_SEED", "candidate_centres", "proposal_spread",
-           "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "f_drivers", "f_rejection_reason"]
+           "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "BEYOND_DATA", "ROBUST_STEP", "f_drivers",
+           "f_rejection_reason", "robust_score", "robust_steps", "data_range"]
 
 MAX_COUNT = 100_000
 MAX_TRACE = 10_000
@@ -47,6 +54,8 @@ GROUP_SIZE = 16  # guided: candidates per returned sample (best of GROUP_SIZE by
 GROUP_KERNEL_BUDGET = 3_000  # ... at most this many kernel terms per sample: best of 16 up to 187 training points, of 3 at 1,000
 F_BELOW_TAU = "F below tau"
 OUTRANKED = "outranked by a candidate with higher F"
+BEYOND_DATA = "F's training data"  # guided: "dx below F's training data" (a parameter outside the range F was trained on)
+ROBUST_STEP = 0.5  # guided ranks by F's worst mean within this many length scales along each free parameter
 SPREAD_MIN, SPREAD_MAX = 0.25, 1.0  # guided spread in length scales: certain F -> 1/4, uncertain F -> 1
 
 
@@ -154,6 +163,43 @@ def proposal_spread(sm: "SuccessModel", centres: np.ndarray, width: np.ndarray, 
     return np.minimum(rel[:, None] * sm.length_scale[dims][None, :], width[None, :] / 4.0)
 
 
+def robust_steps(sm: "SuccessModel", width: np.ndarray, dims: list[int], step: float) -> np.ndarray:
+    """Per feature (w,), how far :func:`robust_score` looks along it: ``step`` of F's length scale
+    for the free parameters ``dims`` (capped at a quarter of the range, like the proposal; a flat
+    dimension's length scale can be 60 m), 0 elsewhere (constraints are given, not executed)."""
+    steps = np.zeros(sm.X.shape[1])
+    steps[dims] = np.minimum(step * sm.length_scale[dims], width / 4.0)
+    return steps
+
+
+def robust_score(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(F's screened mean at x, guided's ranking score) for candidates x (m, w).
+
+    The score is min(F) over x and x +- steps_j along each feature with a non-zero step, each
+    mean clipped to 1, less F's std bound at x: high inside a success region, lower near its
+    edge, where F falls off within half a length scale. With all steps 0 it is min(F(x), 1) - std,
+    the first guided's. One screen call for the whole stencil (2 x dims + 1 points per candidate)."""
+    moved = np.flatnonzero(steps)
+    m = x.shape[0]
+    if moved.size == 0:
+        mean, std_ub = sm.screen(x)
+        return mean, np.minimum(mean, 1.0) - std_ub
+    stencil = np.repeat(x[None], 2 * moved.size + 1, axis=0)  # (1 + 2d, m, w): x, then -/+ step per moved dim
+    k = np.arange(moved.size)
+    stencil[1 + 2 * k, :, moved] -= steps[moved][:, None]
+    stencil[2 + 2 * k, :, moved] += steps[moved][:, None]
+    mean_all, std_all = sm.screen(stencil.reshape(-1, x.shape[1]))
+    mean_all = mean_all.reshape(-1, m)
+    return mean_all[0], np.minimum(mean_all, 1.0).min(axis=0) - std_all[:m]
+
+
+def data_range(sm: "SuccessModel", dims: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """The lowest and highest value of each feature in ``dims`` among F's training points
+    (a sparse F's inducing points): where F has experience."""
+    X = sm.X[:, dims]
+    return X.min(axis=0), X.max(axis=0)
+
+
 def check_tau(tau: Any) -> float:
     """tau, a success probability F must reach, as a float in [0, 1] (an InputError naming tau otherwise)."""
     if not is_number(tau) or not 0.0 <= float(tau) <= 1.0:
@@ -197,7 +243,8 @@ class _Streams:
 def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: int = 1, method: Method | None = None,
                       tau: float = 0.5, verify: bool | None = None, seed: int | None = 0, k: int | None = None,
                       batch_size: int | None = None, max_rounds: int = 50, trace: bool = False, predict: bool = True,
-                      group_size: int | None = None, trace_drivers: bool = True) -> SampleResult:
+                      group_size: int | None = None, trace_drivers: bool = True, robust_step: float = ROBUST_STEP,
+                      within_data: bool = True) -> SampleResult:
     """``count`` parameter samples for ``context`` by ``method`` (default ``guided``).
 
     ``r_plus``/``r_minus`` are the paper's Algorithm 2 with and without verification (``verify``
@@ -208,8 +255,12 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     ``predict`` evaluates F (mean and std) at every returned sample. ``trace`` records the rejected
     candidates (up to MAX_TRACE), with F's mean, std and drivers where F rejected them;
     ``trace_drivers`` False skips the drivers of outranked candidates (which no reason names:
-    the service's stored rows keep only F's mean and std), a third of the trace's cost. Raises SamplingError after ``max_rounds`` batches without enough samples; its message and
-    ``by_literal`` say which literals (or F) rejected most candidates.
+    the service's stored rows keep only F's mean and std), a third of the trace's cost. ``guided``
+    only: ``robust_step`` (length scales; 0: F at the candidate alone) is how far the ranking looks
+    for F's worst mean (:func:`robust_score`), and ``within_data`` rejects candidates outside the
+    range of F's training data (reasons "dx below F's training data"). Raises SamplingError after
+    ``max_rounds`` batches without enough samples; its message and ``by_literal`` say which
+    literals (or F) rejected most candidates.
     """
     if method is None:
         method = DEFAULT_METHOD if verify is None else ("r_plus" if verify else "r_minus")
@@ -219,6 +270,8 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         group_size = min(max(GROUP_KERNEL_BUDGET // max(model.success_model.X.shape[0], 1), 3), GROUP_SIZE)  # np.clip: 10 us on scalars
     if isinstance(group_size, bool) or not isinstance(group_size, int) or not 1 <= group_size <= 1024:
         raise InputError(f"group_size must be an integer in [1, 1024], got {group_size!r}", field="group_size")
+    if not is_number(robust_step) or not 0.0 <= float(robust_step) <= 10.0:
+        raise InputError(f"must be a number of length scales within [0, 10], got {robust_step!r}", field="robust_step")
     tau = float(tau)
     verifying = method != "r_minus"
     spec = model.spec
@@ -234,11 +287,16 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     X_hat = sm.X[centres]
     low = np.asarray([q.low for q in spec.parameters])
     high = np.asarray([q.high for q in spec.parameters])
+    data_low = data_high = None
+    steps = np.zeros(0)
     if method == "guided":
         spread = np.zeros_like(X_hat)
         spread[:, pdims] = proposal_spread(sm, centres, high - low, pdims)
         n_uniform = group_size // 2 if cdims else 0  # search the free parameters directly given c
         group = group_size
+        steps = robust_steps(sm, high - low, pdims, float(robust_step))
+        if within_data:
+            data_low, data_high = data_range(sm, pdims)
     else:
         spread = np.repeat(sm.train_std[centres, None], X_hat.shape[1], axis=1)  # sampleGP(F, x_hat) as published
         n_uniform, group = 0, 1
@@ -272,6 +330,10 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         params = x[:, pdims]
         out_low, out_high = params < low, params > high
         ok = ~(out_low | out_high).any(axis=1)
+        beyond_low = beyond_high = None
+        if data_low is not None:  # within the bounds but outside F's experience
+            beyond_low, beyond_high = (params < data_low) & ~out_low, (params > data_high) & ~out_high
+            ok &= ~(beyond_low | beyond_high).any(axis=1)
         verdict = None
         if verifying:
             env = environment(spec, ctx, params)
@@ -280,7 +342,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         f_low = np.zeros(n, dtype=bool)
         outranked = np.zeros(n, dtype=bool)
         if method == "guided":
-            chosen, f_low, outranked = _best_of_groups(sm, x, ok, tau, per_round, group)
+            chosen, f_low, outranked = _best_of_groups(sm, x, ok, tau, per_round, group, steps)
             ok = chosen
         # examine candidates in draw order (groups for guided) only up to the count-th accepted one
         pos = np.flatnonzero(ok)
@@ -290,10 +352,10 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         accepted_rows.append(x[take])
         n_accepted += take.size
         rej = np.flatnonzero(~ok[:stop])
-        _count_reasons(by_literal, rej, out_low, out_high, verdict, f_low, outranked, spec.parameter_names)
+        _count_reasons(by_literal, rej, out_low, out_high, verdict, f_low, outranked, spec.parameter_names, beyond_low, beyond_high)
         if trace and len(rejections) < MAX_TRACE:
             rejections += _trace(sm, examined, rej[: MAX_TRACE - len(rejections)], x, params, out_low, out_high, verdict,
-                                 f_low, outranked, tau, spec.parameter_names, pdims, trace_drivers)
+                                 f_low, outranked, tau, spec.parameter_names, pdims, trace_drivers, beyond_low, beyond_high)
         examined += stop
         if n_accepted >= count:
             break
@@ -311,21 +373,21 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
 
 
 def _best_of_groups(sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: float, groups: int,
-                    size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    size: int, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """guided: per group the candidate R accepts that F rates best, if F's mean there reaches tau.
 
-    F is screened on R-accepted candidates only (float32 mean, an upper bound of the std): the
-    score is the pessimistic min(mean, 1) - std_ub, so F's overshoot where it extrapolates does
-    not win; the chosen candidate's mean is then computed exactly (float64) and must reach tau.
-    Returns (chosen, below_tau, outranked)."""
+    F is screened on R-accepted candidates only (float32 means, an upper bound of the std): the
+    score is :func:`robust_score`, pessimistic both ways (F's overshoot where it extrapolates
+    does not win, nor a candidate next to F's edge); the chosen candidate's mean is then computed
+    exactly (float64) and must reach tau. Returns (chosen, below_tau, outranked)."""
     n = x.shape[0]
     f = np.full(n, -np.inf)
     score = np.full(n, -np.inf)
     idx = np.flatnonzero(ok)
     if idx.size:
-        mean, std_ub = sm.screen(x[idx])
+        mean, robust = robust_score(sm, x[idx], steps)
         f[idx] = mean
-        score[idx] = np.where(mean >= tau, np.minimum(mean, 1.0) - std_ub, -1e9 + mean)
+        score[idx] = np.where(mean >= tau, robust, -1e9 + mean)
     best = np.argmax(score.reshape(groups, size), axis=1)
     rows = np.arange(groups) * size + best
     cand = rows[np.isfinite(f[rows])]
@@ -340,7 +402,8 @@ def _best_of_groups(sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: floa
 
 
 def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, out_high: np.ndarray, verdict: Any,
-                   f_low: np.ndarray, outranked: np.ndarray, names: tuple[str, ...]) -> None:
+                   f_low: np.ndarray, outranked: np.ndarray, names: tuple[str, ...], beyond_low: np.ndarray | None = None,
+                   beyond_high: np.ndarray | None = None) -> None:
     """Add per-literal rejection counts for the rejected rows ``rej`` (vectorised per distinct state)."""
     if rej.size == 0:
         return
@@ -350,6 +413,14 @@ def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, 
             counter[f"{n} below its lower bound"] += cnt
         if (cnt := int(high[:, j].sum())):
             counter[f"{n} above its upper bound"] += cnt
+    if beyond_low is not None and beyond_high is not None:
+        in_bounds = ~(low | high).any(axis=1)
+        b_low, b_high = beyond_low[rej] & in_bounds[:, None], beyond_high[rej] & in_bounds[:, None]
+        for j, n in enumerate(names):
+            if (cnt := int(b_low[:, j].sum())):
+                counter[f"{n} below {BEYOND_DATA}"] += cnt
+            if (cnt := int(b_high[:, j].sum())):
+                counter[f"{n} above {BEYOND_DATA}"] += cnt
     if (cnt := int(f_low[rej].sum())):
         counter[F_BELOW_TAU] += cnt
     if (cnt := int(outranked[rej].sum())):
@@ -380,7 +451,8 @@ def f_rejection_reason(mean: float, std: float, tau: float, drivers: tuple[tuple
 
 def _trace(sm: "SuccessModel", offset: int, rej: np.ndarray, x: np.ndarray, params: np.ndarray, out_low: np.ndarray,
            out_high: np.ndarray, verdict: Any, f_low: np.ndarray, outranked: np.ndarray, tau: float,
-           names: tuple[str, ...], pdims: list[int], all_drivers: bool = True) -> list[Rejection]:
+           names: tuple[str, ...], pdims: list[int], all_drivers: bool = True, beyond_low: np.ndarray | None = None,
+           beyond_high: np.ndarray | None = None) -> list[Rejection]:
     """Rejection records for the traced rows; F's mean, std and drivers batched over F's rejections
     (drivers of outranked candidates only with ``all_drivers``)."""
     fi = rej[f_low[rej] | outranked[rej]]
@@ -401,10 +473,13 @@ def _trace(sm: "SuccessModel", offset: int, rej: np.ndarray, x: np.ndarray, para
         if off:
             reasons = [f"{n} below its lower bound" for n, b in zip(names, out_low[i]) if b]
             reasons += [f"{n} above its upper bound" for n, b in zip(names, out_high[i]) if b]
+        elif beyond_low is not None and beyond_high is not None:
+            reasons = [f"{n} below {BEYOND_DATA}" for n, b in zip(names, beyond_low[i]) if b]
+            reasons += [f"{n} above {BEYOND_DATA}" for n, b in zip(names, beyond_high[i]) if b]
         violated: tuple[Violation, ...] = ()
         m = s = None
         drivers: tuple[tuple[str, float], ...] = ()
-        if not reasons and verdict is not None and not verdict.accepted[i]:
+        if not off and verdict is not None and not verdict.accepted[i]:  # R's literals too where F's data range rejected it
             v = verdict.verdict(i)
             reasons += list(v.reasons)
             violated = v.violated

@@ -14,7 +14,7 @@ import json
 import multiprocessing
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -104,16 +104,18 @@ def _count(episodes: Sequence[Episode]) -> dict[str, int]:
     }
 
 
-def _model_trials(model: Any, scenario: str, seed: int, n_eval: int, method: str, tau: float) -> tuple[list[Trial], int]:
+def _model_trials(model: Any, scenario: str, seed: int, n_eval: int, method: str, tau: float,
+                  options: Mapping[str, Any] | None = None) -> tuple[list[Trial], int]:
     """Algorithm 2 parameters for every evaluation scene; falls back to the training sampler
-    where sampling fails (e.g. no success was seen in that mode) and counts the fallbacks."""
+    where sampling fails (e.g. no success was seen in that mode) and counts the fallbacks.
+    ``options``: further keywords of the sampler (e.g. guided's ``robust_step``)."""
     from rules.errors import ExecplainError
 
     trials, fallbacks = [], 0
     for i in range(n_eval):
         base = make_trial(scenario, seed, method, i, scene_phase="eval", parameters={})
         try:
-            sample = model.sample(base.context, count=1, tau=tau, method=method, seed=episode_seed(seed, "sample", i))[0]
+            sample = model.sample(base.context, count=1, tau=tau, method=method, seed=episode_seed(seed, "sample", i), **(options or {}))[0]
             params = {k: round(float(v), 6) for k, v in sample.parameters.items()}
         except ExecplainError:
             fallbacks += 1

@@ -1,7 +1,9 @@
 """The samples of the shipped seed models, as bytes: the regression pin of issue 11 (no change at the paper's scale).
 
 ``python -m tests.core.seed_samples OUT.json`` writes them; the file in tests/core/data was
-written by the code before sparse F and incremental updates existed (commit 232b5da)."""
+written by the code before sparse F and incremental updates existed (commit 232b5da). Its "guided"
+entries are the first guided's (``robust_step=0, within_data=False``, still reproducible);
+"guided_robust" (today's default guided) was added when the robust ranking came (issue 14)."""
 from __future__ import annotations
 
 import json
@@ -13,6 +15,7 @@ ROOT = Path(__file__).resolve().parents[2]
 MODELS = ROOT / "service" / "seed_data" / "models"
 EXPERIENCES = ROOT / "service" / "seed_data" / "experiences.jsonl"
 METHODS = ("guided", "r_plus", "r_minus")
+FIRST_GUIDED = {"robust_step": 0.0, "within_data": False}  # guided before the robust ranking and F's data range
 
 
 def seed_samples() -> dict[str, Any]:
@@ -24,9 +27,10 @@ def seed_samples() -> dict[str, Any]:
     for path in sorted(MODELS.glob("*.json")):
         model = ExecutionModel.from_json(json.loads(path.read_text()))
         context = next(r["context"] for r in records if r["object"] == model.object_name)
-        for method in METHODS:
-            result = model.sample(context, count=25, method=method, seed=0)
-            out[f"{path.stem}/{method}"] = [bytes.hex(json.dumps([s.parameters, s.success_mean, s.success_std]).encode()) for s in result]
+        runs = [(method, method, FIRST_GUIDED if method == "guided" else {}) for method in METHODS] + [("guided_robust", "guided", {})]
+        for key, method, options in runs:
+            result = model.sample(context, count=25, method=method, seed=0, **options)
+            out[f"{path.stem}/{key}"] = [bytes.hex(json.dumps([s.parameters, s.success_mean, s.success_std]).encode()) for s in result]
     return out
 
 

@@ -92,11 +92,21 @@ def test_rejections_by_f_are_named_in_the_summary_and_why(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     body = _sample(shared_client, mid, count=10, seed=4, include_rejected=True).json()
     assert any(k.startswith(("F below tau", "outranked")) for k in body["summary"]["by_literal"])
-    by_f = next(r for r in body["rejected"] if not r["violated"] and not any("bound" in x for x in r["reasons"]))
+    by_f = next(r for r in body["rejected"] if r["reasons"] and r["reasons"][0].startswith(("F below tau", "outranked")))
     stored = shared_client.get(f"/v1/samples/{by_f['id']}").json()
     assert stored["success_mean"] is not None and stored["success_std"] is not None
     why = shared_client.get(f"/v1/samples/{by_f['id']}/why").json()
     assert why["status"] == "rejected" and "F = " in why["reasons"][0] and why["explanation"]["success_check"]["tau"] == 0.5
+
+
+def test_candidates_beyond_fs_training_data_are_named_and_explained(shared_client):
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    body = _sample(shared_client, mid, count=10, seed=4, include_rejected=True).json()
+    beyond = [r for r in body["rejected"] if any(x.endswith("F's training data") for x in r["reasons"])]
+    assert beyond and any(k.endswith("F's training data") for k in body["summary"]["by_literal"])
+    why = shared_client.get(f"/v1/samples/{beyond[0]['id']}/why").json()
+    assert why["status"] == "rejected" and any(x.endswith("F's training data") for x in why["reasons"])
+    assert "outside the range of F's training data" in why["explanation"]["text"]
 
 
 def test_contradicting_method_and_verify_is_422(shared_client):

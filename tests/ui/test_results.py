@@ -16,7 +16,7 @@ METHODS = ("before", "r_minus", "r_plus", "guided")
 
 
 def is_bound(reason: str) -> bool:
-    return reason.endswith(("below its lower bound", "above its upper bound"))
+    return reason.endswith(("below its lower bound", "above its upper bound", "F's training data"))  # bounds, or guided's data range
 
 
 def is_f(reason: str) -> bool:

@@ -184,10 +184,11 @@ export async function renderTry(el, m) {
       card("Samples", sampleOut), card("Diagnosis", diagnoseOut))));
 }
 
-// The sampler's rejection reasons (reasoning/sample.py): F's two, and the parameter bounds.
+// The sampler's rejection reasons (reasoning/sample.py): F's two, and the parameter bounds (with
+// guided's range of F's training data: "dx below F's training data").
 const F_BELOW_TAU = "F below tau";
 const OUTRANKED = "outranked by a candidate with higher F";
-const isBound = (reason) => /(below its lower|above its upper) bound$/.test(reason);
+const isBound = (reason) => /((below its lower|above its upper) bound|(below|above) F's training data)$/.test(reason);
 const isF = (reason) => reason.startsWith(F_BELOW_TAU) || reason.startsWith(OUTRANKED);
 
 // Rejected candidates by who rejected them. by_literal counts F's reasons once per candidate but
@@ -219,7 +220,7 @@ function rejectionHeadline(out) {
     if (g.rest) parts.push(part("rejected-by-r-or-bounds", g.rest, `by R's literals or the bounds (violations: ${list([...g.literals, ...g.bounds])})`));
   } else {
     if (g.r) parts.push(part("rejected-by-r", g.r, `by R (violated literals: ${list(g.literals)})`));
-    if (g.b) parts.push(part("rejected-by-bounds", g.b, `by the bounds (${list(g.bounds)})`));
+    if (g.b) parts.push(part("rejected-by-bounds", g.b, `by the bounds or F's data range (${list(g.bounds)})`));
   }
   if (g.f) parts.push(part("rejected-by-f", g.f, "by F (F below tau)"));
   if (g.outranked) parts.push(part("rejected-outranked", g.outranked, "outranked (F's ranking: a candidate in the same group had higher F)"));

@@ -1,0 +1,97 @@
+"""guided's ranking on fixed training data (issue 14): the same training episodes (random after 50,
+active after 20; cached), M learned once, then ``guided`` on the 50 evaluation scenes in four
+forms: the first guided (F's mean less its std at the candidate), F's data range only, the robust
+ranking only, and both (today's default). Only the sampler differs between the columns, so the
+differences are the ranking's, not the training's. Prints a Markdown table (median [range] of
+successes over the seeds, and the sum).
+
+    python bench/bench_guided_ranking.py [--seeds 0-4] [--scenarios drawer_handle,fridge_handle,pull_cup]
+        [--workers 2] [--out runs/bench_guided_ranking]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from bench.common import seeds_of, spread  # noqa: E402
+
+FORMS: dict[str, dict[str, object]] = {
+    "first guided": {"robust_step": 0.0, "within_data": False},
+    "data range": {"robust_step": 0.0, "within_data": True},
+    "robust": {"within_data": False},
+    "both (default)": {},
+}
+TRAINING = (("random", 50), ("active", 20))
+
+
+def training(scenario: str, seed: int, acq: str, n: int, pool: object, out: Path) -> list[dict]:
+    """The training experiences of one run (the bench's own cache, JSON)."""
+    path = out / f"{scenario}-{acq}-{n}-{seed}.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    from reasoning.acquire import default_settings
+    from rules.spec import load_action
+    from sim.experiment import run_trials
+    from sim.protocol import ACTIONS, make_trial
+
+    if acq == "random":
+        episodes = run_trials([make_trial(scenario, seed, "train", i) for i in range(n)], pool)
+    else:
+        from sim.active import run_active_training
+
+        episodes = run_active_training(scenario, seed, n, pool, None, None, default_settings(load_action(ACTIONS[scenario]).kind))
+    experiences = [e.experience for e in episodes]
+    path.write_text(json.dumps(experiences) + "\n")
+    return experiences
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", default="0-4")
+    ap.add_argument("--scenarios", default="drawer_handle,fridge_handle,pull_cup")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default="runs/bench_guided_ranking")
+    args = ap.parse_args()
+    from tqdm import tqdm
+
+    from reasoning.model import learn_model
+    from rules.spec import load_action
+    from sim.experiment import _model_trials, _start_pool, run_trials
+    from sim.protocol import ACTIONS, OBJECTS
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = seeds_of(args.seeds)
+    scenarios = args.scenarios.split(",")
+    pool = _start_pool(args.workers)
+    rows = []
+    try:
+        bar = tqdm(total=len(scenarios) * len(TRAINING) * len(seeds), desc="runs", unit="run")
+        for scenario in scenarios:
+            spec = load_action(ACTIONS[scenario])
+            for acq, n in TRAINING:
+                counts: dict[str, list[int]] = {form: [] for form in FORMS}
+                for seed in seeds:
+                    model = learn_model(spec, training(scenario, seed, acq, n, pool, out), object_name=OBJECTS[scenario])
+                    for form, options in FORMS.items():
+                        trials, _ = _model_trials(model, scenario, seed, 50, "guided", 0.5, options)
+                        counts[form].append(sum(e.success for e in run_trials(trials, pool)))
+                    bar.update(1)
+                rows.append((scenario, f"{acq} after {n}", counts))
+        bar.close()
+    finally:
+        pool.shutdown()
+    print(f"\nguided successes of 50 evaluation scenes, seeds {args.seeds}: median [range] (sum)\n")
+    print("| scenario | training | " + " | ".join(FORMS) + " |")
+    print("|---|---|" + "---:|" * len(FORMS))
+    for scenario, training_label, counts in rows:
+        print(f"| {scenario} | {training_label} | " + " | ".join(f"{spread(v)} ({sum(v)})" for v in counts.values()) + " |")
+
+
+if __name__ == "__main__":
+    main()

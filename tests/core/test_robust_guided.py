@@ -1,0 +1,141 @@
+"""guided's robust ranking (F's worst mean within half a length scale) and F's data range (issue 14):
+the chosen candidate of each group has the best robust score; the score equals F evaluated
+directly on its stencil; no sample leaves the range of F's training data; candidates beyond it
+are named and explained; the first guided stays reproducible."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from reasoning.explain import explain
+from reasoning.sample import (BEYOND_DATA, OUTRANKED, ROBUST_STEP, data_range, robust_score, robust_steps,
+                              sample_parameters)
+from rules.errors import InputError
+from rules.experiences import parse_context
+from rules.relations import environment, features
+from tests.conftest import drawer_context, pull_context
+
+
+def feature_rows(model, context, params: np.ndarray) -> np.ndarray:
+    spec = model.spec
+    return features(spec, environment(spec, parse_context(spec, context), params))
+
+
+def widths(model) -> np.ndarray:
+    return np.asarray([q.high - q.low for q in model.spec.parameters])
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**31), step=st.sampled_from([0.0, 0.25, ROBUST_STEP, 1.0]))
+def test_the_robust_score_is_fs_worst_clipped_mean_on_its_stencil_less_the_std_bound(drawer_model, seed, step):
+    sm = drawer_model.success_model
+    dims = list(drawer_model.spec.parameter_dims)
+    steps = robust_steps(sm, widths(drawer_model), dims, step)
+    rng = np.random.default_rng(seed)
+    x = sm.X[rng.integers(0, sm.X.shape[0], 9)] + rng.normal(0, 0.03, (9, sm.X.shape[1]))
+    mean, score = robust_score(sm, x, steps)
+    worst = np.minimum(sm.predict_mean(x), 1.0)
+    for j in np.flatnonzero(steps):
+        for sign in (-1.0, 1.0):
+            moved = x.copy()
+            moved[:, j] += sign * steps[j]
+            worst = np.minimum(worst, np.minimum(sm.predict_mean(moved), 1.0))
+    _, std_ub = sm.screen(x)
+    assert np.allclose(mean, sm.predict_mean(x), atol=1e-4)  # screened in float32
+    assert np.allclose(score, worst - std_ub, atol=1e-4)
+    assert (steps[dims] <= widths(drawer_model) / 4 + 1e-12).all() and (step > 0) == bool(np.count_nonzero(steps))
+
+
+def test_robust_steps_are_half_a_length_scale_capped_at_a_quarter_of_the_range(drawer_model, pull_model):
+    for model in (drawer_model, pull_model):
+        sm, dims = model.success_model, list(model.spec.parameter_dims)
+        steps = robust_steps(sm, widths(model), dims, ROBUST_STEP)
+        assert np.allclose(steps[dims], np.minimum(ROBUST_STEP * sm.length_scale[dims], widths(model) / 4))
+        others = [j for j in range(sm.X.shape[1]) if j not in dims]
+        assert (steps[others] == 0).all()  # a constrained action's constraints are not perturbed
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31), tau=st.floats(0.3, 0.9))
+def test_each_chosen_candidate_has_the_best_robust_score_of_its_group(drawer_model, seed, tau):
+    sm = drawer_model.success_model
+    steps = robust_steps(sm, widths(drawer_model), list(drawer_model.spec.parameter_dims), ROBUST_STEP)
+    res = sample_parameters(drawer_model, drawer_context(), count=6, seed=seed, tau=tau, trace=True, group_size=16)
+    rejected = {r.id: r for r in res.rejections}
+    chosen = sorted(set(range(res.candidates)) - set(rejected))
+    assert len(chosen) == 6
+    for cid, row in zip(chosen, res.parameters):
+        group = [rejected[i] for i in range(cid // 16 * 16, cid // 16 * 16 + 16) if i in rejected]
+        rivals = [r for r in group if r.reasons[0].startswith(OUTRANKED)]
+        if not rivals:
+            continue
+        x = feature_rows(drawer_model, drawer_context(), np.vstack([row] + [list(r.parameters.values()) for r in rivals]))
+        _, score = robust_score(sm, x, steps)
+        assert score[0] >= score[1:].max() - 1e-6
+
+
+@settings(max_examples=20, deadline=None)
+@given(cx=st.floats(0.5, 1.0), cy=st.floats(-0.3, 0.3), length=st.floats(0.2, 0.4), seed=st.integers(0, 2**31))
+def test_no_guided_sample_leaves_fs_training_data_but_the_first_guided_may(drawer_model, cx, cy, length, seed):
+    ctx = {"handle_min": [cx - 0.01, cy - length / 2, 0.69], "handle_max": [cx + 0.01, cy + length / 2, 0.71]}
+    lo, hi = data_range(drawer_model.success_model, list(drawer_model.spec.parameter_dims))
+    res = sample_parameters(drawer_model, ctx, count=20, seed=seed, trace=True)
+    assert ((res.parameters >= lo) & (res.parameters <= hi)).all()
+    for r in res.rejections:  # beyond the data: named per parameter and side, and only there
+        p = np.asarray(list(r.parameters.values()))
+        names = drawer_model.spec.parameter_names
+        want = [f"{n} below {BEYOND_DATA}" for n, v, a in zip(names, p, lo) if v < a and not any("bound" in x for x in r.reasons)]
+        want += [f"{n} above {BEYOND_DATA}" for n, v, b in zip(names, p, hi) if v > b and not any("bound" in x for x in r.reasons)]
+        assert [x for x in r.reasons if x.endswith(BEYOND_DATA)] == want
+
+
+def test_the_data_range_counts_match_the_trace(drawer_model):
+    res = sample_parameters(drawer_model, drawer_context(), count=10, seed=4, trace=True)
+    assert len(res.rejections) == res.rejected  # all traced
+    for key in (k for k in res.by_literal if k.endswith(BEYOND_DATA)):
+        assert res.by_literal[key] == sum(key in r.reasons for r in res.rejections) > 0
+
+
+def test_the_first_guided_is_one_call_away_and_differs(drawer_model):
+    first = sample_parameters(drawer_model, drawer_context(), count=30, seed=2, robust_step=0.0, within_data=False)
+    robust = sample_parameters(drawer_model, drawer_context(), count=30, seed=2)
+    assert first.parameters.tolist() != robust.parameters.tolist()
+    assert not any(k.endswith(BEYOND_DATA) for k in first.by_literal)
+    # the same candidates are drawn (the ranking and the data range only choose among them)
+    same = sample_parameters(drawer_model, drawer_context(), count=30, seed=2, robust_step=0.0, within_data=False)
+    assert same.parameters.tolist() == first.parameters.tolist()
+
+
+def test_r_plus_and_r_minus_ignore_the_guided_options(drawer_model):
+    for method in ("r_plus", "r_minus"):
+        a = sample_parameters(drawer_model, drawer_context(), count=15, seed=1, method=method)
+        b = sample_parameters(drawer_model, drawer_context(), count=15, seed=1, method=method, robust_step=0.0, within_data=False)
+        assert a.parameters.tolist() == b.parameters.tolist()
+        assert not any(k.endswith(BEYOND_DATA) for k in a.by_literal)
+
+
+def test_guided_pull_samples_stay_within_the_data_for_their_free_duration(pull_model):
+    lo, hi = data_range(pull_model.success_model, list(pull_model.spec.parameter_dims))
+    res = sample_parameters(pull_model, pull_context(0.2, 0.57), count=8, seed=0)
+    assert ((res.parameters >= lo) & (res.parameters <= hi)).all()
+
+
+@pytest.mark.parametrize("step", [-0.1, 11, float("nan"), "half", None, True])
+def test_a_bad_robust_step_is_an_input_error_naming_it(drawer_model, step):
+    with pytest.raises(InputError) as err:
+        sample_parameters(drawer_model, drawer_context(), robust_step=step)
+    assert err.value.field == "robust_step"
+
+
+def test_explain_notes_parameters_beyond_fs_training_data(drawer_model):
+    lo, hi = data_range(drawer_model.success_model, list(drawer_model.spec.parameter_dims))
+    spec = drawer_model.spec
+    inside = {n: float((a + b) / 2) for n, a, b in zip(spec.parameter_names, lo, hi)}
+    assert "F's training data" not in explain(drawer_model, drawer_context(), inside).text
+    name, low = spec.parameter_names[0], spec.parameters[0].low
+    if lo[0] - 0.01 < low:
+        pytest.skip("the data reach the lower bound")
+    text = explain(drawer_model, drawer_context(), {**inside, name: float(lo[0] - 0.01)}).text
+    assert f"{name} = " in text and "outside the range of F's training data" in text and "guided does not sample there" in text
