@@ -44,6 +44,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "or r_minus (Algorithm 2 without verification)")
     p.add_argument("--tau", type=float, default=0.5, help="minimum predicted success of x_hat and, for guided, of the sample (default 0.5)")
     p.add_argument("--no-verify", action="store_true", help="the same as --method r_minus (the paper's R- variant)")
+    p.add_argument("--robust-step", type=float, default=None, metavar="L",
+                   help="guided: rank by F's worst mean within L length scales along each parameter (default 0.5; 0: F at the candidate alone)")
+    p.add_argument("--beyond-data", action="store_true",
+                   help="guided: let candidates outside the range of F's training data compete (with --robust-step 0: the first guided)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--trace", metavar="FILE", default=None,
                    help="write the rejected candidates (id, parameters, rejecting literals) and a summary to FILE as JSONL")
@@ -124,9 +128,12 @@ def cmd_sample(args: argparse.Namespace) -> int:
     if args.no_verify and args.method not in (None, "r_minus"):
         raise CliError(f"contradicts --method {args.method}", field="--no-verify")
     method = "r_minus" if args.no_verify else (args.method or DEFAULT_METHOD)
-    with flag_names(tau="--tau", count="--count", method="--method"):
+    if method != "guided" and (args.robust_step is not None or args.beyond_data):
+        raise CliError(f"applies to --method guided only, not {method}", field="--robust-step" if args.robust_step is not None else "--beyond-data")
+    options = {} if args.robust_step is None else {"robust_step": args.robust_step}
+    with flag_names(tau="--tau", count="--count", method="--method", robust_step="--robust-step"):
         result = sample_parameters(model, context, count=args.count, method=method, tau=args.tau, seed=args.seed,
-                                   trace=args.trace is not None)
+                                   trace=args.trace is not None, within_data=not args.beyond_data, **options)
     if args.trace is not None:
         with open(args.trace, "w", encoding="utf-8") as fh:
             for r in result.rejections:

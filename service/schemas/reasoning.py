@@ -25,6 +25,11 @@ class SampleRequest(Strict):
     tau: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False,
                                 description="minimum predicted success of x_hat and, for guided, of the sample")] = 0.5
     verify: bool | None = Field(None, description="older spelling: true is r_plus, false r_minus (use method)")
+    robust_step: Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False)] | None = Field(
+        None, description="guided only: rank candidates by F's worst mean within this many length scales along each parameter "
+                          "(default 0.5; 0: F at the candidate alone)")
+    within_data: bool | None = Field(None, description="guided only: reject candidates outside the range of F's training data "
+                                                       "(default true; false with robust_step 0 is the first guided)")
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] | None = Field(None, description="default: a fresh random seed, returned in the summary")
     include_rejected: bool = Field(False, description="list the rejected candidates in the response (they are stored either way)")
     explain: bool = Field(False, description="include each accepted sample's explanation; otherwise null here, and GET /v1/samples/{id}/why gives it")

@@ -68,6 +68,24 @@ def test_sample_trace_file_lists_rejections(drawer_file, tmp_path, capsys):
     assert by_f and all(r["success"]["tau"] == 0.5 and r["success"]["drivers"] for r in by_f)
 
 
+def test_the_guided_ranking_flags_give_the_python_apis_samples(drawer_file, capsys):
+    from reasoning.model import ExecutionModel
+    from reasoning.sample import sample_parameters
+
+    ctx = json.dumps(drawer_context())
+    model = ExecutionModel.from_json(json.loads(open(drawer_file).read()))
+    for flags, options in (([], {}), (["--robust-step", "0", "--beyond-data"], {"robust_step": 0.0, "within_data": False}),
+                           (["--robust-step", "1"], {"robust_step": 1.0})):
+        assert main(["sample", drawer_file, "--context", ctx, "--count", "5", "--seed", "3", *flags]) == 0
+        got = [json.loads(line)["parameters"] for line in capsys.readouterr().out.splitlines()]
+        want = sample_parameters(model, drawer_context(), count=5, seed=3, **options)
+        assert got == [s.parameters for s in want.samples], flags
+    assert main(["sample", drawer_file, "--context", ctx, "--robust-step", "-1"]) == 2
+    assert "--robust-step" in capsys.readouterr().err
+    assert main(["sample", drawer_file, "--context", ctx, "--method", "r_plus", "--beyond-data"]) == 2
+    assert "--beyond-data" in capsys.readouterr().err
+
+
 def test_sample_method_flag_and_its_contradictions(drawer_file, capsys):
     ctx = json.dumps(drawer_context())
     assert main(["sample", drawer_file, "--context", ctx, "--method", "r_plus", "--count", "2"]) == 0

@@ -27,6 +27,9 @@ def _body(kind: str, draw: Any) -> Any:
         doc = {"context": ctx, "parameters": draw(st.lists(PARAMS, min_size=1, max_size=3))}
     else:
         doc = {"context": ctx, "count": draw(st.integers(0, 3)), "seed": draw(st.integers(0, 3)), "include_rejected": draw(st.booleans())}
+        if draw(st.booleans()):  # guided's ranking options, sometimes with a method they do not apply to
+            doc.update(robust_step=draw(st.sampled_from([0, 0.5, 2, -1])), within_data=draw(st.booleans()))
+            doc["method"] = draw(st.sampled_from(["guided", "r_plus"]))
     if draw(st.booleans()):  # break it: an extra key, a wrong type, or a missing field
         how = draw(st.sampled_from(["extra", "type", "drop"]))
         key = draw(st.sampled_from(sorted(doc)))

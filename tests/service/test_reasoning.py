@@ -109,6 +109,27 @@ def test_candidates_beyond_fs_training_data_are_named_and_explained(shared_clien
     assert "outside the range of F's training data" in why["explanation"]["text"]
 
 
+def test_the_first_guided_over_rest_equals_the_python_api(shared_client):
+    import json
+    from pathlib import Path
+
+    from reasoning.model import ExecutionModel
+    from reasoning.sample import sample_parameters
+
+    mid = seeded_model_id(shared_client, "drawer_handle")  # the shipped seed model
+    model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
+    for options in ({"robust_step": 0, "within_data": False}, {}):
+        body = _sample(shared_client, mid, count=4, seed=7, **options).json()
+        want = sample_parameters(model, DRAWER_CONTEXT, count=4, seed=7, **options)
+        assert [s["parameters"] for s in body["samples"]] == [s.parameters for s in want.samples]
+        stored = shared_client.get(f"/v1/samples/{body['samples'][0]['id']}/why").json()
+        assert stored["reasons"][0].endswith("F at the candidate" if options else "F's worst mean within 0.5 length scales")
+    for bad, field in (({"robust_step": -1}, "robust_step"), ({"robust_step": 0.5, "method": "r_plus"}, "robust_step"),
+                       ({"within_data": False, "method": "r_minus"}, "within_data"), ({"robust_step": "x"}, "robust_step")):
+        r = _sample(shared_client, mid, **bad)
+        assert r.status_code == 422 and field in r.text, (bad, r.text)
+
+
 def test_contradicting_method_and_verify_is_422(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     r = _sample(shared_client, mid, method="guided", verify=False)

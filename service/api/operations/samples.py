@@ -56,11 +56,21 @@ def sample_method(body: Any) -> "Method":
     return DEFAULT_METHOD if body.verify is None else ("r_plus" if body.verify else "r_minus")
 
 
+def guided_options(body: Any, method: str) -> dict[str, Any]:
+    """guided's ``robust_step`` and ``within_data`` as the request gives them (absent: the library's
+    defaults); a 422 naming the field when another method is asked for with them."""
+    options = {k: v for k in ("robust_step", "within_data") if (v := getattr(body, k, None)) is not None}
+    if options and method != "guided":
+        name = next(iter(options))
+        raise InputError(f"applies to method guided only, not {method}", field=name)
+    return options
+
+
 def draw(services: Services, model_id: int, body: Any) -> Drawn:
     """Sampling (``method``), rejected candidates up to the cap, and an explanation per accepted
     sample when asked (``explain``: about as costly as the sampling itself; /why computes it later)."""
     from reasoning.explain import explain
-    from reasoning.sample import sample_parameters
+    from reasoning.sample import ROBUST_STEP, sample_parameters
 
     _, model = model_entry(services, model_id)
     seed = body.seed if body.seed is not None else _SEEDS.getrandbits(32)
@@ -68,13 +78,16 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     # small batches for small counts: fewer candidates grounded per request (same samples whatever the batch)
     batch = 64 if body.count <= 16 else None
     method = sample_method(body)
+    options = guided_options(body, method)
     result = sample_parameters(model, body.context, count=body.count, method=method, tau=body.tau, seed=seed, trace=cap > 0,
-                               batch_size=batch, trace_drivers=bool(body.include_rejected))  # stored rows keep no drivers
+                               batch_size=batch, trace_drivers=bool(body.include_rejected), **options)  # stored rows keep no drivers
     rejections = result.rejections[:cap]
     wanted = result.verified and getattr(body, "explain", False)
     explanations = [explain(model, body.context, s.parameters, tau=body.tau).to_json() if wanted else None
                     for s in result.samples]
-    accepted_by = [f"guided: clingo verified mode {result.mode} and F >= tau {body.tau:g} at the sample, the best of its group"] \
+    step = options.get("robust_step", ROBUST_STEP)
+    ranking = f"F's worst mean within {step:g} length scales" if step else "F at the candidate"
+    accepted_by = [f"guided: clingo verified mode {result.mode} and F >= tau {body.tau:g} at the sample, the best of its group by {ranking}"] \
         if method == "guided" else []
     common = {"model_id": model_id, "context": body.context, "verified": result.verified, "seed": seed, "tau": body.tau}
     accepted, rejected = [], []
