@@ -43,7 +43,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "check_tau", "check_seed", "MAX_SEED", "candidate_centres", "proposal_spread",
            "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "BEYOND_DATA", "ROBUST_STEP", "f_drivers",
-           "f_rejection_reason", "robust_score", "robust_steps", "data_range"]
+           "f_rejection_reason", "robust_score", "robust_steps", "stencil_worst", "data_range"]
 
 MAX_COUNT = 100_000
 MAX_TRACE = 10_000
@@ -56,6 +56,7 @@ F_BELOW_TAU = "F below tau"
 OUTRANKED = "outranked by a candidate with higher F"
 BEYOND_DATA = "F's training data"  # guided: "dx below F's training data" (a parameter outside the range F was trained on)
 ROBUST_STEP = 0.5  # guided ranks by F's worst mean within this many length scales along each free parameter
+BOUND_KERNEL_TERMS = 50_000  # guided: from this many candidate x training-point terms per batch, score the stencil only where it can win
 SPREAD_MIN, SPREAD_MAX = 0.25, 1.0  # guided spread in length scales: certain F -> 1/4, uncertain F -> 1
 
 
@@ -178,19 +179,24 @@ def robust_score(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> tuple[
     The score is min(F) over x and x +- steps_j along each feature with a non-zero step, each
     mean clipped to 1, less F's std bound at x: high inside a success region, lower near its
     edge, where F falls off within half a length scale. With all steps 0 it is min(F(x), 1) - std,
-    the first guided's. One screen call for the whole stencil (2 x dims + 1 points per candidate)."""
+    the first guided's."""
+    mean, std_ub = sm.screen(x)
+    return mean, np.minimum(np.minimum(mean, 1.0), stencil_worst(sm, x, steps)) - std_ub
+
+
+def stencil_worst(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """min over x +- steps_j (each feature with a non-zero step) of F's screened mean clipped to 1,
+    per candidate (m,); +inf without steps. One screen call for the whole stencil."""
     moved = np.flatnonzero(steps)
     m = x.shape[0]
-    if moved.size == 0:
-        mean, std_ub = sm.screen(x)
-        return mean, np.minimum(mean, 1.0) - std_ub
-    stencil = np.repeat(x[None], 2 * moved.size + 1, axis=0)  # (1 + 2d, m, w): x, then -/+ step per moved dim
+    if moved.size == 0 or m == 0:
+        return np.full(m, np.inf)
+    stencil = np.repeat(x[None], 2 * moved.size, axis=0)  # (2d, m, w): -/+ step per moved feature
     k = np.arange(moved.size)
-    stencil[1 + 2 * k, :, moved] -= steps[moved][:, None]
-    stencil[2 + 2 * k, :, moved] += steps[moved][:, None]
-    mean_all, std_all = sm.screen(stencil.reshape(-1, x.shape[1]))
-    mean_all = mean_all.reshape(-1, m)
-    return mean_all[0], np.minimum(mean_all, 1.0).min(axis=0) - std_all[:m]
+    stencil[2 * k, :, moved] -= steps[moved][:, None]
+    stencil[2 * k + 1, :, moved] += steps[moved][:, None]
+    mean_all, _ = sm.screen(stencil.reshape(-1, x.shape[1]))
+    return np.minimum(mean_all.reshape(-1, m), 1.0).min(axis=0)
 
 
 def data_range(sm: "SuccessModel", dims: list[int]) -> tuple[np.ndarray, np.ndarray]:
@@ -385,9 +391,17 @@ def _best_of_groups(sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: floa
     score = np.full(n, -np.inf)
     idx = np.flatnonzero(ok)
     if idx.size:
-        mean, robust = robust_score(sm, x[idx], steps)
+        mean, std_ub = sm.screen(x[idx])
         f[idx] = mean
-        score[idx] = np.where(mean >= tau, robust, -1e9 + mean)
+        score[idx] = np.where(mean >= tau, np.minimum(mean, 1.0) - std_ub, -1e9 + mean)
+        if steps.any() and idx.size * sm.X.shape[0] >= BOUND_KERNEL_TERMS:  # many candidates or a large F: bound first
+            std = np.zeros(n)
+            std[idx] = std_ub
+            _robust_in_place(sm, x, score, np.minimum(f, 1.0), std, steps, groups, size)
+        elif steps.any():  # few: one stencil for all (fewer numpy calls; the same winners)
+            reach = idx[mean >= tau]
+            worst = stencil_worst(sm, x[reach], steps)
+            score[reach] = np.minimum(np.minimum(f[reach], 1.0), worst) - std_ub[mean >= tau]
     best = np.argmax(score.reshape(groups, size), axis=1)
     rows = np.arange(groups) * size + best
     cand = rows[np.isfinite(f[rows])]
@@ -399,6 +413,29 @@ def _best_of_groups(sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: floa
     below = ok & ~chosen & (f < tau)
     outranked = ok & ~chosen & ~below
     return chosen, below, outranked
+
+
+def _robust_in_place(sm: "SuccessModel", x: np.ndarray, score: np.ndarray, top: np.ndarray, std: np.ndarray,
+                     steps: np.ndarray, groups: int, size: int) -> None:
+    """Replace the plain scores min(mean, 1) - std of candidates reaching tau by the robust ones
+    (:func:`robust_score`) wherever that can change a group's winner: the robust score is at most
+    the plain one, so after scoring each group's plain leader, only candidates whose plain score
+    reaches the leader's robust score are scored (the rest keep their plain score, below it).
+    The winners are those of scoring every candidate, at a fraction of the stencil evaluations.
+    ``top``: F's screened mean clipped to 1, ``std``: its std bound, per candidate."""
+    reach = score > -1e8  # F's mean reaches tau (the others score -1e9 + mean)
+    plain = np.where(reach, score, -np.inf)
+    lead = np.arange(groups) * size + np.argmax(plain.reshape(groups, size), axis=1)
+    lead = lead[reach[lead]]
+    if lead.size == 0:
+        return
+    bound = np.full(groups, np.inf)
+    bound[lead // size] = np.minimum(top[lead], stencil_worst(sm, x[lead], steps)) - std[lead]
+    contenders = np.flatnonzero(reach & (plain >= np.repeat(bound, size)))
+    contenders = contenders[~np.isin(contenders, lead)]
+    score[lead] = bound[lead // size]
+    if contenders.size:
+        score[contenders] = np.minimum(top[contenders], stencil_worst(sm, x[contenders], steps)) - std[contenders]
 
 
 def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, out_high: np.ndarray, verdict: Any,

@@ -139,3 +139,35 @@ def test_explain_notes_parameters_beyond_fs_training_data(drawer_model):
         pytest.skip("the data reach the lower bound")
     text = explain(drawer_model, drawer_context(), {**inside, name: float(lo[0] - 0.01)}).text
     assert f"{name} = " in text and "outside the range of F's training data" in text and "guided does not sample there" in text
+
+
+@pytest.mark.parametrize("bound_from", [0, 10**12])  # the bounded path, and one stencil for every candidate
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31), tau=st.floats(0.0, 0.95), spread=st.floats(0.005, 0.2), size=st.sampled_from([1, 3, 16]))
+def test_the_bounded_ranking_picks_the_winners_of_scoring_every_candidate(drawer_model, bound_from, seed, tau, spread, size):
+    import reasoning.sample as sample_module
+    from reasoning.sample import _best_of_groups
+
+    sample_module.BOUND_KERNEL_TERMS, saved = bound_from, sample_module.BOUND_KERNEL_TERMS
+
+    sm = drawer_model.success_model
+    steps = robust_steps(sm, widths(drawer_model), list(drawer_model.spec.parameter_dims), ROBUST_STEP)
+    rng = np.random.default_rng(seed)
+    groups = 12
+    x = sm.X[rng.integers(0, sm.X.shape[0], groups * size)] + rng.normal(0, spread, (groups * size, sm.X.shape[1]))
+    ok = rng.random(groups * size) < 0.8
+    try:
+        chosen, below, outranked = _best_of_groups(sm, x, ok, tau, groups, size, steps)
+    finally:
+        sample_module.BOUND_KERNEL_TERMS = saved
+    mean, score = robust_score(sm, x, steps)  # the reference: every candidate scored
+    full = np.where(ok, np.where(mean >= tau, score, -1e9 + mean), -np.inf).reshape(groups, size)
+    for g in range(groups):
+        rows = np.arange(g * size, (g + 1) * size)
+        if not ok[rows].any():
+            assert not chosen[rows].any()
+            continue
+        winner = rows[int(np.argmax(full[g]))]
+        exact = float(np.clip(sm.predict_mean(x[winner:winner + 1]), 0, 1)[0])
+        assert chosen[rows].sum() == (exact >= tau) and (exact < tau or chosen[winner])
+        assert not (chosen & (below | outranked)).any() and ((chosen | below | outranked) == ok).all()
