@@ -278,6 +278,8 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         raise InputError(f"group_size must be an integer in [1, 1024], got {group_size!r}", field="group_size")
     if not is_number(robust_step) or not 0.0 <= float(robust_step) <= 10.0:
         raise InputError(f"must be a number of length scales within [0, 10], got {robust_step!r}", field="robust_step")
+    if not isinstance(within_data, (bool, np.bool_)):
+        raise InputError(f"must be true or false, got {within_data!r}", field="within_data")
     tau = float(tau)
     verifying = method != "r_minus"
     spec = model.spec

@@ -129,6 +129,13 @@ def test_a_bad_robust_step_is_an_input_error_naming_it(drawer_model, step):
     assert err.value.field == "robust_step"
 
 
+@pytest.mark.parametrize("flag", ["no", 0, None])
+def test_a_bad_within_data_is_an_input_error_naming_it(drawer_model, flag):
+    with pytest.raises(InputError) as err:
+        sample_parameters(drawer_model, drawer_context(), within_data=flag)
+    assert err.value.field == "within_data"
+
+
 def test_explain_notes_parameters_beyond_fs_training_data(drawer_model):
     lo, hi = data_range(drawer_model.success_model, list(drawer_model.spec.parameter_dims))
     spec = drawer_model.spec
