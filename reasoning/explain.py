@@ -15,7 +15,8 @@ from rules.words import literal_text
 from .counterfactual import Counterfactual, counterfactual
 from .feasible import margin_of
 from .grounding import ModelView
-from .sample import check_tau, data_range, f_drivers, f_rejection_reason
+from .ranking import data_range
+from .sample import check_tau, f_drivers, f_rejection_reason
 
 __all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity", "format_change"]
 
@@ -166,14 +167,16 @@ def _bounds_note(spec: Any, vector: np.ndarray) -> str:
 
 def _data_note(model: ModelView, vector: np.ndarray) -> str:
     """A line per parameter within its bounds but outside the range of F's training data: F's
-    value there is extrapolated, and ``guided`` does not sample there (``within_data``)."""
+    value there is extrapolated, and ``guided`` by default (``within_data``) does not sample there."""
     spec = model.spec
     dims = list(spec.parameter_dims)
-    lo, hi = data_range(model.success_model, dims)
+    rng = data_range(model.success_model, dims, np.asarray([p.high - p.low for p in spec.parameters]))
+    if rng is None:
+        return ""
     out = [f"\nNote: {p.name} = {format_quantity(float(v), p.unit).lstrip('+')} is outside the range of F's training data "
            f"[{format_quantity(float(a), p.unit).lstrip('+')}, {format_quantity(float(b), p.unit).lstrip('+')}]: F's value there "
-           "is extrapolated, and guided does not sample there."
-           for p, v, a, b in zip(spec.parameters, vector.tolist(), lo, hi) if p.low <= v <= p.high and not a <= v <= b]
+           "is extrapolated, and guided by default does not sample there."
+           for p, v, a, b in zip(spec.parameters, vector.tolist(), *rng) if p.low <= v <= p.high and not a <= v <= b]
     return "".join(out)
 
 

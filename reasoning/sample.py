@@ -6,11 +6,11 @@ or without checking (``r_minus``). Constrained action: x_hat is restricted to th
 training points to the constraint c and the constrained dimensions of x are fixed to c.
 
 ``guided`` (the default) asks F at the candidate itself: each sample is the best of a group of
-candidates that clingo verifies and whose F reaches tau. "Best" is robust (:func:`robust_score`):
+candidates that clingo verifies and whose F reaches tau. "Best" is robust (:mod:`reasoning.ranking`):
 F's worst mean at the candidate and half a length scale away along each free parameter, less
 F's std, so that a grasp at the edge of the success region (where a small execution error fails)
 loses to one inside it; and only candidates within the range of F's training data compete
-(:func:`data_range`: beyond it F's mean is extrapolation, not experience). ``robust_step=0`` and
+(beyond it F's mean is extrapolation, not experience). ``robust_step=0`` and
 ``within_data=False`` give the first ``guided`` (F's mean less its std at the candidate alone).
 The proposal spread is in the parameters' own units (:func:`proposal_spread`); for a constrained
 action part of every group searches the free parameters directly given c (uniform within their
@@ -37,13 +37,14 @@ from rules.relations import environment, features, ground, ground_mode
 from rules.vocabulary import Violation
 
 from .grounding import ModelView
+from .ranking import ROBUST_STEP, best_of_groups, data_range, robust_steps
 
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
 
 __all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "check_tau", "check_seed", "MAX_SEED", "candidate_centres", "proposal_spread",
            "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "BEYOND_DATA", "ROBUST_STEP", "f_drivers",
-           "f_rejection_reason", "robust_score", "robust_steps", "stencil_worst", "data_range"]
+           "f_rejection_reason"]
 
 MAX_COUNT = 100_000
 MAX_TRACE = 10_000
@@ -55,8 +56,6 @@ GROUP_KERNEL_BUDGET = 3_000  # ... at most this many kernel terms per sample: be
 F_BELOW_TAU = "F below tau"
 OUTRANKED = "outranked by a candidate with higher F"
 BEYOND_DATA = "F's training data"  # guided: "dx below F's training data" (a parameter outside the range F was trained on)
-ROBUST_STEP = 0.5  # guided ranks by F's worst mean within this many length scales along each free parameter
-BOUND_KERNEL_TERMS = 50_000  # guided: from this many candidate x training-point terms per batch, score the stencil only where it can win
 SPREAD_MIN, SPREAD_MAX = 0.25, 1.0  # guided spread in length scales: certain F -> 1/4, uncertain F -> 1
 
 
@@ -164,48 +163,6 @@ def proposal_spread(sm: "SuccessModel", centres: np.ndarray, width: np.ndarray, 
     return np.minimum(rel[:, None] * sm.length_scale[dims][None, :], width[None, :] / 4.0)
 
 
-def robust_steps(sm: "SuccessModel", width: np.ndarray, dims: list[int], step: float) -> np.ndarray:
-    """Per feature (w,), how far :func:`robust_score` looks along it: ``step`` of F's length scale
-    for the free parameters ``dims`` (capped at a quarter of the range, like the proposal; a flat
-    dimension's length scale can be 60 m), 0 elsewhere (constraints are given, not executed)."""
-    steps = np.zeros(sm.X.shape[1])
-    steps[dims] = np.minimum(step * sm.length_scale[dims], width / 4.0)
-    return steps
-
-
-def robust_score(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(F's screened mean at x, guided's ranking score) for candidates x (m, w).
-
-    The score is min(F) over x and x +- steps_j along each feature with a non-zero step, each
-    mean clipped to 1, less F's std bound at x: high inside a success region, lower near its
-    edge, where F falls off within half a length scale. With all steps 0 it is min(F(x), 1) - std,
-    the first guided's."""
-    mean, std_ub = sm.screen(x)
-    return mean, np.minimum(np.minimum(mean, 1.0), stencil_worst(sm, x, steps)) - std_ub
-
-
-def stencil_worst(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> np.ndarray:
-    """min over x +- steps_j (each feature with a non-zero step) of F's screened mean clipped to 1,
-    per candidate (m,); +inf without steps. One screen call for the whole stencil."""
-    moved = np.flatnonzero(steps)
-    m = x.shape[0]
-    if moved.size == 0 or m == 0:
-        return np.full(m, np.inf)
-    stencil = np.repeat(x[None], 2 * moved.size, axis=0)  # (2d, m, w): -/+ step per moved feature
-    k = np.arange(moved.size)
-    stencil[2 * k, :, moved] -= steps[moved][:, None]
-    stencil[2 * k + 1, :, moved] += steps[moved][:, None]
-    mean_all, _ = sm.screen(stencil.reshape(-1, x.shape[1]))
-    return np.minimum(mean_all.reshape(-1, m), 1.0).min(axis=0)
-
-
-def data_range(sm: "SuccessModel", dims: list[int]) -> tuple[np.ndarray, np.ndarray]:
-    """The lowest and highest value of each feature in ``dims`` among F's training points
-    (a sparse F's inducing points): where F has experience."""
-    X = sm.X[:, dims]
-    return X.min(axis=0), X.max(axis=0)
-
-
 def check_tau(tau: Any) -> float:
     """tau, a success probability F must reach, as a float in [0, 1] (an InputError naming tau otherwise)."""
     if not is_number(tau) or not 0.0 <= float(tau) <= 1.0:
@@ -263,7 +220,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     ``trace_drivers`` False skips the drivers of outranked candidates (which no reason names:
     the service's stored rows keep only F's mean and std), a third of the trace's cost. ``guided``
     only: ``robust_step`` (length scales; 0: F at the candidate alone) is how far the ranking looks
-    for F's worst mean (:func:`robust_score`), and ``within_data`` rejects candidates outside the
+    for F's worst mean (:func:`reasoning.ranking.robust_score`), and ``within_data`` rejects candidates outside the
     range of F's training data (reasons "dx below F's training data"). Raises SamplingError after
     ``max_rounds`` batches without enough samples; its message and ``by_literal`` say which
     literals (or F) rejected most candidates.
@@ -303,8 +260,8 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         n_uniform = group_size // 2 if cdims else 0  # search the free parameters directly given c
         group = group_size
         steps = robust_steps(sm, high - low, pdims, float(robust_step))
-        if within_data:
-            data_low, data_high = data_range(sm, pdims)
+        if within_data and (rng := data_range(sm, pdims, high - low)) is not None:
+            data_low, data_high = rng
     else:
         spread = np.repeat(sm.train_std[centres, None], X_hat.shape[1], axis=1)  # sampleGP(F, x_hat) as published
         n_uniform, group = 0, 1
@@ -350,7 +307,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         f_low = np.zeros(n, dtype=bool)
         outranked = np.zeros(n, dtype=bool)
         if method == "guided":
-            chosen, f_low, outranked = _best_of_groups(sm, x, ok, tau, per_round, group, steps)
+            chosen, f_low, outranked = best_of_groups(sm, x, ok, tau, per_round, group, steps)
             ok = chosen
         # examine candidates in draw order (groups for guided) only up to the count-th accepted one
         pos = np.flatnonzero(ok)
@@ -378,66 +335,6 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     mean, std = sm.predict(X) if predict else (None, None)
     return SampleResult(spec.parameter_names, X[:, pdims], mean, std, mode_name, examined, examined - count, dict(by_literal),
                         rejections, verifying, method, tau)
-
-
-def _best_of_groups(sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: float, groups: int,
-                    size: int, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """guided: per group the candidate R accepts that F rates best, if F's mean there reaches tau.
-
-    F is screened on R-accepted candidates only (float32 means, an upper bound of the std): the
-    score is :func:`robust_score`, pessimistic both ways (F's overshoot where it extrapolates
-    does not win, nor a candidate next to F's edge); the chosen candidate's mean is then computed
-    exactly (float64) and must reach tau. Returns (chosen, below_tau, outranked)."""
-    n = x.shape[0]
-    f = np.full(n, -np.inf)
-    score = np.full(n, -np.inf)
-    idx = np.flatnonzero(ok)
-    if idx.size:
-        mean, std_ub = sm.screen(x[idx])
-        f[idx] = mean
-        score[idx] = np.where(mean >= tau, np.minimum(mean, 1.0) - std_ub, -1e9 + mean)
-        if steps.any() and idx.size * sm.X.shape[0] >= BOUND_KERNEL_TERMS:  # many candidates or a large F: bound first
-            std = np.zeros(n)
-            std[idx] = std_ub
-            _robust_in_place(sm, x, score, np.minimum(f, 1.0), std, steps, groups, size)
-        elif steps.any():  # few: one stencil for all (fewer numpy calls; the same winners)
-            reach = idx[mean >= tau]
-            worst = stencil_worst(sm, x[reach], steps)
-            score[reach] = np.minimum(np.minimum(f[reach], 1.0), worst) - std_ub[mean >= tau]
-    best = np.argmax(score.reshape(groups, size), axis=1)
-    rows = np.arange(groups) * size + best
-    cand = rows[np.isfinite(f[rows])]
-    chosen = np.zeros(n, dtype=bool)
-    if cand.size:
-        exact = np.clip(sm.predict_mean(x[cand]), 0.0, 1.0)
-        f[cand] = exact
-        chosen[cand[exact >= tau]] = True
-    below = ok & ~chosen & (f < tau)
-    outranked = ok & ~chosen & ~below
-    return chosen, below, outranked
-
-
-def _robust_in_place(sm: "SuccessModel", x: np.ndarray, score: np.ndarray, top: np.ndarray, std: np.ndarray,
-                     steps: np.ndarray, groups: int, size: int) -> None:
-    """Replace the plain scores min(mean, 1) - std of candidates reaching tau by the robust ones
-    (:func:`robust_score`) wherever that can change a group's winner: the robust score is at most
-    the plain one, so after scoring each group's plain leader, only candidates whose plain score
-    reaches the leader's robust score are scored (the rest keep their plain score, below it).
-    The winners are those of scoring every candidate, at a fraction of the stencil evaluations.
-    ``top``: F's screened mean clipped to 1, ``std``: its std bound, per candidate."""
-    reach = score > -1e8  # F's mean reaches tau (the others score -1e9 + mean)
-    plain = np.where(reach, score, -np.inf)
-    lead = np.arange(groups) * size + np.argmax(plain.reshape(groups, size), axis=1)
-    lead = lead[reach[lead]]
-    if lead.size == 0:
-        return
-    bound = np.full(groups, np.inf)
-    bound[lead // size] = np.minimum(top[lead], stencil_worst(sm, x[lead], steps)) - std[lead]
-    contenders = np.flatnonzero(reach & (plain >= np.repeat(bound, size)))
-    contenders = contenders[~np.isin(contenders, lead)]
-    score[lead] = bound[lead // size]
-    if contenders.size:
-        score[contenders] = np.minimum(top[contenders], stencil_worst(sm, x[contenders], steps)) - std[contenders]
 
 
 def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, out_high: np.ndarray, verdict: Any,

@@ -84,9 +84,16 @@ class SparseSuccessModel:
     log_marginal_likelihood: float  # of the hyperparameter subset (scikit-learn)
     noise_learned: bool = True
     fit_info: dict[str, Any] = field(default_factory=dict, compare=False)
+    data_low: np.ndarray | None = field(default=None, compare=False)  # per feature, over all n_train rows (None: not known)
+    data_high: np.ndarray | None = field(default=None, compare=False)
     train_mean: np.ndarray = field(init=False, repr=False, compare=False)
 
     kind = "sparse"
+
+    def data_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Per feature, the lowest and highest value over every experience F conditions on (not
+        just the inducing points); None for a model saved before they were recorded."""
+        return None if self.data_low is None or self.data_high is None else (self.data_low, self.data_high)
 
     def __post_init__(self) -> None:
         m = self.Z.shape[0]
@@ -165,9 +172,12 @@ class SparseSuccessModel:
     def add(self, X: np.ndarray, y: np.ndarray) -> "SparseSuccessModel":
         """A new model with (X, y) added to the statistics (same Z and hyperparameters): O(len(X) m^2)."""
         S, b = accumulate(self.Z, X, y, self.length_scale, self.constant)
+        bounds = self.data_bounds()
+        low, high = (None, None) if bounds is None or X.shape[0] == 0 else \
+            (np.minimum(bounds[0], X.min(axis=0)), np.maximum(bounds[1], X.max(axis=0)))
         return SparseSuccessModel(self.Z, self.S + S, self.b + b, self.n_train + int(X.shape[0]), self.y_sum + float(np.sum(y)),
                                   self.constant, self.length_scale, self.noise, self.log_marginal_likelihood, self.noise_learned,
-                                  dict(self.fit_info))
+                                  dict(self.fit_info), *((low, high) if low is not None else (self.data_low, self.data_high)))
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -180,6 +190,7 @@ class SparseSuccessModel:
             "statistics": {"Kmn_Knm": _pack(self.S), "Kmn_y": self.b.tolist(), "encoding": "base64 float64 upper triangle, row major"},
             "fit": self.fit_info,
             "train_mean": self.train_mean.tolist(),
+            **({} if (bounds := self.data_bounds()) is None else {"data_range": {"low": bounds[0].tolist(), "high": bounds[1].tolist()}}),
         }
 
     @classmethod
@@ -193,8 +204,15 @@ class SparseSuccessModel:
             ls = np.asarray(d["length_scale"], dtype=float)
             if b.shape != (Z.shape[0],) or ls.shape != (Z.shape[1],):
                 raise ValueError("inducing, Kmn_y and length_scale have inconsistent shapes")
+            low = high = None
+            if (rng := d.get("data_range")) is not None:  # absent in files written before it was recorded
+                low, high = np.asarray(rng["low"], dtype=float), np.asarray(rng["high"], dtype=float)
+                if low.shape != (Z.shape[1],) or high.shape != low.shape or not (np.isfinite(low).all() and np.isfinite(high).all()) \
+                        or (low > high).any():
+                    raise ValueError("data_range must hold finite low <= high per feature")
             model = cls(Z, S, b, int(d["n_train"]), float(d.get("y_sum", float("nan"))), float(d["constant"]), ls, float(d["noise"]),
-                        float(d.get("log_marginal_likelihood", float("nan"))), bool(d.get("noise_learned", True)), dict(d.get("fit") or {}))
+                        float(d.get("log_marginal_likelihood", float("nan"))), bool(d.get("noise_learned", True)), dict(d.get("fit") or {}),
+                        low, high)
         except (KeyError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
             raise ModelFormatError(f"invalid sparse success_model: {exc}", field="success_model") from None
         saved = d.get("train_mean")
@@ -248,7 +266,7 @@ def fit_sparse_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | Non
     info = {"hyperparameter_subset": int(h), "check_subset": int(check_idx.size), "random_state": int(random_state),
             "attempts": len(tries), "check_brier": brier, "check_baseline_brier": base, "n_at_hyperparameter_fit": int(n)}
     model = SparseSuccessModel(Z, S, b, n, float(y.sum()), gp.constant, gp.length_scale, gp.noise, gp.log_marginal_likelihood,
-                               gp.noise_learned, info)
+                               gp.noise_learned, info, X.min(axis=0), X.max(axis=0))
     return model, inducing_idx
 
 
@@ -262,7 +280,7 @@ def sparse_at(X: np.ndarray, y: np.ndarray, hyper: SuccessModel | SparseSuccessM
     inducing_idx = np.sort(rng.choice(X.shape[0], size=min(n_inducing, X.shape[0]), replace=False))
     S, b = accumulate(X[inducing_idx], X, y, hyper.length_scale, hyper.constant)
     return SparseSuccessModel(X[inducing_idx], S, b, X.shape[0], float(y.sum()), hyper.constant, hyper.length_scale, hyper.noise,
-                              hyper.log_marginal_likelihood, hyper.noise_learned, dict(fit_info or {})), inducing_idx
+                              hyper.log_marginal_likelihood, hyper.noise_learned, dict(fit_info or {}), X.min(axis=0), X.max(axis=0)), inducing_idx
 
 
 def fit_success(X: np.ndarray, y: np.ndarray, *, noise: float | None = None, ard: bool = True, random_state: int = 0,

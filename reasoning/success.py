@@ -116,6 +116,10 @@ class SuccessModel:
 
     kind = "exact"
 
+    def data_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per feature, the lowest and highest value over the training points (all of them)."""
+        return self.X.min(axis=0), self.X.max(axis=0)
+
     @property
     def n_train(self) -> int:
         """Experiences F was learned from (all of them are its training points)."""

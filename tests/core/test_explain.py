@@ -189,11 +189,11 @@ def test_a_printed_zero_has_no_minus_sign(value, unit):
 @given(dx=st.floats(-2.0, 2.0, allow_nan=False))
 def test_parameters_outside_their_bounds_are_named_in_the_explanation(drawer_model, dx):
     from reasoning.explain import explain
-    from reasoning.sample import data_range
+    from reasoning.ranking import data_range
 
     par = drawer_model.spec.parameters[0]
     e = explain(drawer_model, {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]},
                 {"dx": dx, "dy": 0.0, "dz": 0.0}, with_counterfactual=False)
     assert ("is outside its bounds" in e.text) == (not par.low <= dx <= par.high)
-    lo, hi = data_range(drawer_model.success_model, [0])
+    lo, hi = data_range(drawer_model.success_model, [0], np.asarray([par.high - par.low]))
     assert ("outside the range of F's training data" in e.text) == (par.low <= dx <= par.high and not lo[0] <= dx <= hi[0])

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reasoning.explain import explain
-from reasoning.sample import (BEYOND_DATA, OUTRANKED, ROBUST_STEP, data_range, robust_score, robust_steps,
-                              sample_parameters)
+from reasoning.ranking import ROBUST_STEP, data_range, robust_score, robust_steps
+from reasoning.sample import BEYOND_DATA, OUTRANKED, sample_parameters
 from rules.errors import InputError
 from rules.experiences import parse_context
 from rules.relations import environment, features
@@ -80,7 +80,7 @@ def test_each_chosen_candidate_has_the_best_robust_score_of_its_group(drawer_mod
 @given(cx=st.floats(0.5, 1.0), cy=st.floats(-0.3, 0.3), length=st.floats(0.2, 0.4), seed=st.integers(0, 2**31))
 def test_no_guided_sample_leaves_fs_training_data_but_the_first_guided_may(drawer_model, cx, cy, length, seed):
     ctx = {"handle_min": [cx - 0.01, cy - length / 2, 0.69], "handle_max": [cx + 0.01, cy + length / 2, 0.71]}
-    lo, hi = data_range(drawer_model.success_model, list(drawer_model.spec.parameter_dims))
+    lo, hi = data_range(drawer_model.success_model, list(drawer_model.spec.parameter_dims), widths(drawer_model))
     res = sample_parameters(drawer_model, ctx, count=20, seed=seed, trace=True)
     assert ((res.parameters >= lo) & (res.parameters <= hi)).all()
     for r in res.rejections:  # beyond the data: named per parameter and side, and only there
@@ -91,21 +91,79 @@ def test_no_guided_sample_leaves_fs_training_data_but_the_first_guided_may(drawe
         assert [x for x in r.reasons if x.endswith(BEYOND_DATA)] == want
 
 
-def test_the_data_range_counts_match_the_trace(drawer_model):
-    res = sample_parameters(drawer_model, drawer_context(), count=10, seed=4, trace=True)
+@pytest.mark.parametrize("seed", [4, 9])
+def test_by_literal_is_the_traced_reasons_counted(drawer_model, seed):
+    from collections import Counter
+
+    from reasoning.sample import F_BELOW_TAU
+
+    res = sample_parameters(drawer_model, drawer_context(), count=10, seed=seed, trace=True)
     assert len(res.rejections) == res.rejected  # all traced
-    for key in (k for k in res.by_literal if k.endswith(BEYOND_DATA)):
-        assert res.by_literal[key] == sum(key in r.reasons for r in res.rejections) > 0
+    folded = Counter(F_BELOW_TAU if r.startswith(F_BELOW_TAU) else OUTRANKED if r.startswith(OUTRANKED) else r
+                     for rej in res.rejections for r in rej.reasons)
+    assert folded == Counter(res.by_literal)
+    assert any(k.endswith(BEYOND_DATA) for k in folded)  # the data range did reject some here
 
 
-def test_the_first_guided_is_one_call_away_and_differs(drawer_model):
-    first = sample_parameters(drawer_model, drawer_context(), count=30, seed=2, robust_step=0.0, within_data=False)
-    robust = sample_parameters(drawer_model, drawer_context(), count=30, seed=2)
+def test_the_first_guided_is_one_call_away_and_draws_the_same_candidates(drawer_model):
+    first = sample_parameters(drawer_model, drawer_context(), count=30, seed=2, robust_step=0.0, within_data=False, trace=True)
+    robust = sample_parameters(drawer_model, drawer_context(), count=30, seed=2, trace=True)
     assert first.parameters.tolist() != robust.parameters.tolist()
     assert not any(k.endswith(BEYOND_DATA) for k in first.by_literal)
-    # the same candidates are drawn (the ranking and the data range only choose among them)
-    same = sample_parameters(drawer_model, drawer_context(), count=30, seed=2, robust_step=0.0, within_data=False)
-    assert same.parameters.tolist() == first.parameters.tolist()
+    # the same candidate ids carry the same parameters: the ranking and the data range only choose among them
+    a, b = {r.id: r.parameters for r in first.rejections}, {r.id: r.parameters for r in robust.rejections}
+    shared = set(a) & set(b)
+    assert len(shared) > 100 and all(a[i] == b[i] for i in shared)
+
+
+def test_a_parameter_the_data_never_varied_is_not_range_checked(grasp_spec):
+    from reasoning.model import learn_model
+    from sim.synthetic import grasp_experiences
+
+    records = grasp_experiences(60, seed=4)
+    for r in records:
+        r["parameters"]["dz"] = 0.0  # the robot never varied dz
+    model = learn_model(grasp_spec, records, "drawer_handle")
+    lo, hi = data_range(model.success_model, list(model.spec.parameter_dims), widths(model))
+    assert np.isinf(lo[2]) and np.isinf(hi[2]) and np.isfinite(lo[:2]).all()
+    res = sample_parameters(model, drawer_context(), count=5, seed=0, trace=True)
+    assert res.parameters.shape == (5, 3) and not any(k.startswith("dz") and k.endswith(BEYOND_DATA) for k in res.by_literal)
+
+
+def test_a_sparse_fs_data_range_covers_every_experience_and_grows_with_updates(grasp_spec):
+    from reasoning.sparse import SparseSuccessModel, fit_sparse_success_model, success_model_from_json
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-0.3, 0.1, (900, 3))
+    y = (np.abs(X[:, 0] + 0.15) < 0.06).astype(float)
+    sm, inducing = fit_sparse_success_model(X, y, n_inducing=40, subset=200)
+    low, high = sm.data_bounds()
+    assert np.array_equal(low, X.min(0)) and np.array_equal(high, X.max(0))
+    assert (sm.Z.min(0) >= low).all() and (sm.Z.min(0) > low).any()  # the inducing points alone would be narrower
+    wider = sm.add(np.array([[0.35, 0.0, -0.39]]), np.array([0.0]))
+    assert wider.data_bounds()[1][0] == 0.35 and wider.data_bounds()[0][2] == -0.39
+    again = success_model_from_json(wider.to_json())
+    assert isinstance(again, SparseSuccessModel) and all(np.array_equal(u, v) for u, v in zip(again.data_bounds(), wider.data_bounds()))
+    old = wider.to_json()
+    old.pop("data_range")  # a file written before the range was recorded: no range, so nothing is range-checked
+    assert success_model_from_json(old).data_bounds() is None
+    assert data_range(success_model_from_json(old), [0, 1, 2], np.full(3, 0.8)) is None
+    bad = dict(wider.to_json(), data_range={"low": [0, 0, 0], "high": [-1, 0, 0]})
+    with pytest.raises(Exception) as err:
+        success_model_from_json(bad)
+    assert "data_range" in str(err.value)
+
+
+def test_a_pull_at_a_distance_beyond_the_data_is_not_refused_for_its_constraints(pull_model):
+    from rules.errors import SamplingError
+
+    far = pull_context(0.45, 0.82)  # beyond every training distance
+    try:
+        res = sample_parameters(pull_model, far, count=3, seed=0, trace=True)
+        by_literal = res.by_literal
+    except SamplingError as exc:
+        by_literal = exc.by_literal
+    assert all(k.startswith("duration") for k in by_literal if k.endswith(BEYOND_DATA))
 
 
 def test_r_plus_and_r_minus_ignore_the_guided_options(drawer_model):
@@ -117,7 +175,7 @@ def test_r_plus_and_r_minus_ignore_the_guided_options(drawer_model):
 
 
 def test_guided_pull_samples_stay_within_the_data_for_their_free_duration(pull_model):
-    lo, hi = data_range(pull_model.success_model, list(pull_model.spec.parameter_dims))
+    lo, hi = data_range(pull_model.success_model, list(pull_model.spec.parameter_dims), widths(pull_model))
     res = sample_parameters(pull_model, pull_context(0.2, 0.57), count=8, seed=0)
     assert ((res.parameters >= lo) & (res.parameters <= hi)).all()
 
@@ -137,7 +195,7 @@ def test_a_bad_within_data_is_an_input_error_naming_it(drawer_model, flag):
 
 
 def test_explain_notes_parameters_beyond_fs_training_data(drawer_model):
-    lo, hi = data_range(drawer_model.success_model, list(drawer_model.spec.parameter_dims))
+    lo, hi = data_range(drawer_model.success_model, list(drawer_model.spec.parameter_dims), widths(drawer_model))
     spec = drawer_model.spec
     inside = {n: float((a + b) / 2) for n, a, b in zip(spec.parameter_names, lo, hi)}
     assert "F's training data" not in explain(drawer_model, drawer_context(), inside).text
@@ -145,15 +203,15 @@ def test_explain_notes_parameters_beyond_fs_training_data(drawer_model):
     if lo[0] - 0.01 < low:
         pytest.skip("the data reach the lower bound")
     text = explain(drawer_model, drawer_context(), {**inside, name: float(lo[0] - 0.01)}).text
-    assert f"{name} = " in text and "outside the range of F's training data" in text and "guided does not sample there" in text
+    assert f"{name} = " in text and "outside the range of F's training data" in text and "guided by default does not sample there" in text
 
 
 @pytest.mark.parametrize("bound_from", [0, 10**12])  # the bounded path, and one stencil for every candidate
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 2**31), tau=st.floats(0.0, 0.95), spread=st.floats(0.005, 0.2), size=st.sampled_from([1, 3, 16]))
 def test_the_bounded_ranking_picks_the_winners_of_scoring_every_candidate(drawer_model, bound_from, seed, tau, spread, size):
-    import reasoning.sample as sample_module
-    from reasoning.sample import _best_of_groups
+    import reasoning.ranking as sample_module
+    from reasoning.ranking import best_of_groups as _best_of_groups
 
     sample_module.BOUND_KERNEL_TERMS, saved = bound_from, sample_module.BOUND_KERNEL_TERMS
 

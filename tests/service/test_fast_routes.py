@@ -32,7 +32,7 @@ def _body(kind: str, draw: Any) -> Any:
             doc["method"] = draw(st.sampled_from(["guided", "r_plus"]))
     if draw(st.booleans()):  # break it: an extra key, a wrong type, or a missing field
         how = draw(st.sampled_from(["extra", "type", "drop"]))
-        key = draw(st.sampled_from(sorted(doc)))
+        key = draw(st.sampled_from(sorted(set(doc) - {"seed"})))  # no seed (or a null one) is a fresh random seed per app
         if how == "extra":
             doc["zz"] = draw(JUNK)
         elif how == "type":

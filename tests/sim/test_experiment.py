@@ -78,7 +78,8 @@ def test_the_default_seed_shows_the_papers_ordering(scenario: str) -> None:
     assert c["r_plus"]["successes"] >= c["r_minus"]["successes"] > c["before"]["successes"]  # the paper's ordering
     # guided (ours) beats R+ by its median over seeds 0-4 (bench_methods); at this one seed of the
     # drawer the two are within one grasp (47 vs 47 with the first guided, 46 vs 47 with the robust one)
-    assert c["guided"]["successes"] >= max(c["r_minus"]["successes"], c["r_plus"]["successes"] - 1)
+    slack = 1 if scenario == "drawer_handle" else 0
+    assert c["guided"]["successes"] >= max(c["r_minus"]["successes"], c["r_plus"]["successes"] - slack)
     assert c["guided"]["severe"] <= 2
     assert c["r_plus"]["severe"] < c["before"]["severe"] and c["r_minus"]["severe"] < c["before"]["severe"]
     learned = {mode: {lit["relation"]: lit["value"] for lit in lits} for mode, lits in result.preconditions.items()}

@@ -1,0 +1,143 @@
+"""How ``guided`` ranks its candidates: F's worst mean nearby, and where F has data (issue 14).
+
+Within each group of candidates the winner is the one with the best robust score: F's mean at
+the candidate and half a length scale away along each free parameter (each clipped to 1), the
+worst of them, less F's std bound at the candidate. Next to the edge of a success region F falls
+off within half a length scale, so a candidate there (where a small execution error fails) loses
+to one inside. The first guided ranked by min(F(x), 1) - std alone (``robust_step=0``).
+
+Candidates outside the range of F's training data (per parameter) do not compete: there F's mean
+is extrapolation over its length scale, not experience. A parameter the data hardly varied has
+no range to keep to and is not checked.
+
+Pure numpy over candidate arrays; F is screened in float32 (``screen``), whose values can differ
+in the last bit with the batch a row is screened in, as for the first guided's ranking.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .sparse import AnySuccessModel as SuccessModel
+
+__all__ = ["ROBUST_STEP", "BOUND_KERNEL_TERMS", "robust_steps", "robust_score", "stencil_worst", "data_range", "best_of_groups"]
+
+ROBUST_STEP = 0.5  # guided ranks by F's worst mean within this many length scales along each free parameter
+BOUND_KERNEL_TERMS = 50_000  # from this many candidate x training-point terms per batch, score the stencil only where it can win
+
+
+def robust_steps(sm: "SuccessModel", width: np.ndarray, dims: list[int], step: float) -> np.ndarray:
+    """Per feature (w,), how far :func:`robust_score` looks along it: ``step`` of F's length scale
+    for the free parameters ``dims`` (capped at a quarter of their range ``width``, like the
+    proposal; a flat dimension's length scale can be 60 m), 0 elsewhere (constraints are given,
+    not executed)."""
+    steps = np.zeros(sm.X.shape[1])
+    steps[dims] = np.minimum(step * sm.length_scale[dims], width / 4.0)
+    return steps
+
+
+def stencil_worst(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """min over x +- steps_j (each feature with a non-zero step) of F's screened mean clipped to 1,
+    per candidate (m,); +inf without steps. One screen call for the whole stencil."""
+    moved = np.flatnonzero(steps)
+    m = x.shape[0]
+    if moved.size == 0 or m == 0:
+        return np.full(m, np.inf)
+    stencil = np.repeat(x[None], 2 * moved.size, axis=0)  # (2d, m, w): -/+ step per moved feature
+    k = np.arange(moved.size)
+    stencil[2 * k, :, moved] -= steps[moved][:, None]
+    stencil[2 * k + 1, :, moved] += steps[moved][:, None]
+    mean_all, _ = sm.screen(stencil.reshape(-1, x.shape[1]))
+    return np.minimum(mean_all.reshape(-1, m), 1.0).min(axis=0)
+
+
+def _robust(top: np.ndarray, worst: np.ndarray, std: np.ndarray) -> np.ndarray:
+    """The robust score from F's clipped mean at x, the stencil's worst and F's std bound at x."""
+    return np.minimum(top, worst) - std
+
+
+def robust_score(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(F's screened mean at x, guided's ranking score) for candidates x (m, w): the worst of F's
+    clipped means at x and on its stencil, less F's std bound at x (all steps 0: the first
+    guided's min(F(x), 1) - std)."""
+    mean, std_ub = sm.screen(x)
+    return mean, _robust(np.minimum(mean, 1.0), stencil_worst(sm, x, steps), std_ub)
+
+
+def data_range(sm: "SuccessModel", dims: list[int], width: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Per free parameter in ``dims``, the range candidates must keep to: the lowest and highest
+    value among every experience F conditions on (:meth:`data_bounds`), or (-inf, inf) where the
+    data spread less than :data:`ROBUST_STEP` length scales (at most a quarter of ``width``, the
+    parameter's bounds): a parameter the robot never varied says nothing about a range. None
+    where the model does not know its data's range (a sparse F saved before it was recorded)."""
+    bounds = sm.data_bounds()
+    if bounds is None:
+        return None
+    low, high = bounds[0][dims].astype(float), bounds[1][dims].astype(float)
+    narrow = high - low < np.minimum(ROBUST_STEP * sm.length_scale[dims], width / 4.0)
+    low[narrow], high[narrow] = -np.inf, np.inf
+    return low, high
+
+
+def _contest(sm: "SuccessModel", x: np.ndarray, score: np.ndarray, reach: np.ndarray, top: np.ndarray, std: np.ndarray,
+             steps: np.ndarray, groups: int, size: int) -> np.ndarray:
+    """Robust scores where they can change a group's winner, plain ones elsewhere: the robust
+    score is at most the plain one (min(mean, 1) - std), so after each group's plain leader only
+    candidates whose plain score reaches the leader's robust score need their stencil. The
+    winners are those of scoring every candidate, at a fraction of the stencil evaluations.
+    ``reach``: candidates whose F reaches tau; ``top``: F's clipped mean; ``std``: its bound."""
+    out = score.copy()
+    plain = np.where(reach, score, -np.inf)
+    lead = np.arange(groups) * size + np.argmax(plain.reshape(groups, size), axis=1)
+    lead = lead[reach[lead]]
+    if lead.size == 0:
+        return out
+    bound = np.full(groups, np.inf)
+    bound[lead // size] = _robust(top[lead], stencil_worst(sm, x[lead], steps), std[lead])
+    out[lead] = bound[lead // size]
+    rivals = np.flatnonzero(reach & (plain >= np.repeat(bound, size)))
+    rivals = rivals[~np.isin(rivals, lead)]
+    if rivals.size:
+        out[rivals] = _robust(top[rivals], stencil_worst(sm, x[rivals], steps), std[rivals])
+    return out
+
+
+def best_of_groups(sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: float, groups: int,
+                   size: int, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """guided: per group of ``size`` candidates the one R accepts (``ok``) with the best robust
+    score, if F's exact mean there reaches tau.
+
+    F is screened on ``ok`` candidates only (float32 means, an upper bound of the std); a group
+    where no candidate's screened mean reaches tau offers its highest mean, which then fails the
+    exact (float64) check. Returns (chosen, below_tau, outranked)."""
+    n = x.shape[0]
+    f = np.full(n, -np.inf)
+    score = np.full(n, -np.inf)
+    idx = np.flatnonzero(ok)
+    if idx.size:
+        mean, std_ub = sm.screen(x[idx])
+        f[idx] = mean
+        score[idx] = np.where(mean >= tau, np.minimum(mean, 1.0) - std_ub, -1e9 + mean)
+        if steps.any():
+            reach = np.zeros(n, dtype=bool)
+            reach[idx] = mean >= tau
+            if idx.size * sm.X.shape[0] >= BOUND_KERNEL_TERMS:  # many candidates or a large F: the stencil where it can win
+                std = np.zeros(n)
+                std[idx] = std_ub
+                score = _contest(sm, x, score, reach, np.minimum(f, 1.0), std, steps, groups, size)
+            else:  # few: one stencil call for all (fewer numpy calls; the same winners)
+                on = reach[idx]
+                score[idx[on]] = _robust(np.minimum(mean[on], 1.0), stencil_worst(sm, x[idx[on]], steps), std_ub[on])
+    best = np.argmax(score.reshape(groups, size), axis=1)
+    rows = np.arange(groups) * size + best
+    cand = rows[np.isfinite(f[rows])]
+    chosen = np.zeros(n, dtype=bool)
+    if cand.size:
+        exact = np.clip(sm.predict_mean(x[cand]), 0.0, 1.0)
+        f[cand] = exact
+        chosen[cand[exact >= tau]] = True
+    below = ok & ~chosen & (f < tau)
+    outranked = ok & ~chosen & ~below
+    return chosen, below, outranked
