@@ -6,10 +6,10 @@ from fastapi import APIRouter, FastAPI
 
 from .deps import ReadAccess
 from .fast_routes import install_fast_routes
-from .routes import actions, experiences, health, jobs, models, plots, reasoning, samples, sim, suggest, transfer, ui
+from .routes import actions, auth, experiences, health, jobs, models, plots, reasoning, samples, sim, suggest, transfer, ui
 
 # the hot routes first: a request is matched against the table in order (no two paths overlap)
-API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (reasoning, experiences, transfer, models, samples, plots, actions, sim, jobs, suggest))
+API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (reasoning, experiences, transfer, models, samples, plots, actions, sim, jobs, suggest, auth))
 health_router = health.router
 ui_router = ui.router
 

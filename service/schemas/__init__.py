@@ -4,7 +4,7 @@ Error bodies are always ``{"detail": {"field": str | null, "message": str, "code
 see :class:`service.schemas.common.ErrorResponse`.
 """
 from .actions import ActionPublic, ActionsPublic
-from .common import ErrorDetail, ErrorResponse, Health
+from .common import AuthCheck, ErrorDetail, ErrorResponse, Health
 from .experiences import ExperienceIds, ExperienceRecord, ExperiencesCreate, ExperiencesPublic
 from .explanations import DiagnosisPublic, ExplanationPublic
 from .models import ModelCreate, ModelPublic, ModelsPublic
@@ -13,7 +13,7 @@ from .reasoning import (DiagnoseRequest, ExplainRequest, PredictRequest, Predict
 from .sim import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, JobPublic
 
 __all__ = [
-    "ActionPublic", "ActionsPublic", "ErrorDetail", "ErrorResponse", "Health", "ExperienceIds", "ExperienceRecord",
+    "ActionPublic", "ActionsPublic", "AuthCheck", "ErrorDetail", "ErrorResponse", "Health", "ExperienceIds", "ExperienceRecord",
     "ExperiencesCreate", "ExperiencesPublic", "ModelCreate", "ModelPublic", "ModelsPublic", "DiagnoseRequest",
     "ExplainRequest", "PredictRequest", "PredictResponse", "SampleRequest", "SampleResponse", "SampleWhy", "StoredSample",
     "DiagnosisPublic", "ExplanationPublic",

@@ -9,7 +9,7 @@ from pydantic_core import PydanticCustomError
 
 from rules.errors import ExecplainError
 
-__all__ = ["ErrorDetail", "ErrorResponse", "Health", "Context", "Parameters", "Finite", "Id", "MAX_ID", "Strict", "ERRORS",
+__all__ = ["ErrorDetail", "ErrorResponse", "Health", "AuthCheck", "Context", "Parameters", "Finite", "Id", "MAX_ID", "Strict", "ERRORS",
            "CORE_ERROR", "core_checked"]
 
 CORE_ERROR = "execplain"  # the type of a validation error that carries a core check's field and words
@@ -58,6 +58,11 @@ class Health(BaseModel):
     database: str
     models: int
     experiences: int
+
+
+class AuthCheck(BaseModel):
+    status: str = "ok"
+    key_required: bool = Field(description="whether this server's writes need the key (false: any key, or none, is accepted)")
 
 
 ERRORS: dict[int | str, dict[str, Any]] = {

@@ -68,3 +68,27 @@ def test_sampling_is_a_write_and_needs_the_key(keyed):
     assert keyed.post("/v1/models/1/sample", json=body).status_code == 401
     assert keyed.post("/v1/models/1/sample", json=body, headers={"X-API-Key": KEY}).status_code == 200
     assert keyed.get("/openapi.json").json()["paths"]["/v1/models/{model_id}/sample"]["post"]["security"]
+
+
+def test_the_key_check_accepts_the_key_and_refuses_a_wrong_or_missing_one(keyed):
+    for headers in ({"X-API-Key": KEY}, {"Authorization": f"Bearer {KEY}"}):
+        r = keyed.get("/v1/auth/check", headers=headers)
+        assert r.status_code == 200 and r.json() == {"status": "ok", "key_required": True}
+    for headers in ({}, {"X-API-Key": KEY + "x"}, {"X-API-Key": ""}, {"Authorization": "Bearer nope"}):
+        r = keyed.get("/v1/auth/check", headers=headers)
+        assert r.status_code == 401 and r.headers["www-authenticate"] == "Bearer"
+        assert r.json()["detail"] == {"field": "X-API-Key", "message": "missing or wrong API key (header X-API-Key)", "code": "unauthorized"}
+    assert keyed.get("/v1/auth/check", headers={"X-API-Key": KEY}).status_code == 200  # a refusal locks nothing out
+    assert keyed.get("/openapi.json").json()["paths"]["/v1/auth/check"]["get"]["security"]
+
+
+def test_without_a_configured_key_the_check_accepts_any(client):
+    for headers in ({}, {"X-API-Key": "anything"}):
+        r = client.get("/v1/auth/check", headers=headers)
+        assert r.status_code == 200 and r.json() == {"status": "ok", "key_required": False}
+
+
+def test_the_key_check_works_when_reads_need_the_key(tmp_path):
+    with make_client(make_settings(tmp_path, api_key=KEY, read_key_required=True)) as c:
+        assert c.get("/v1/auth/check", headers={"X-API-Key": KEY}).status_code == 200
+        assert c.get("/v1/auth/check").status_code == 401
