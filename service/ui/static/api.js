@@ -4,6 +4,7 @@
 const KEY = "execplain.apiKey";
 let config = { write_key_required: false, read_key_required: false };
 let askKey = async () => false;
+const writeListeners = [];
 
 export class ApiError extends Error {
   constructor(status, detail) {
@@ -20,13 +21,34 @@ export async function loadConfig() {
 }
 
 export function keyRequired() { return config.write_key_required; }
-export function hasKey() { return Boolean(sessionStorage.getItem(KEY)); }
+export function storedKey() { return sessionStorage.getItem(KEY) || ""; }
+export function hasKey() { return Boolean(storedKey()); }
 export function setKey(key) { if (key) sessionStorage.setItem(KEY, key); else sessionStorage.removeItem(KEY); }
 export function onKeyNeeded(fn) { askKey = fn; }
+// Called after every write the page makes: each successful POST (explain and diagnose included:
+// a recount of the header is cheap) and each finished job, which stores its results itself.
+export function onWrite(fn) { writeListeners.push(fn); }
+export function wrote() { writeListeners.forEach((fn) => fn()); }
+
+// Whether the server accepts `key` for writes, asked when the key is entered (GET /v1/auth/check
+// writes nothing): { ok: true } or { ok: false, message } naming the problem.
+export async function checkKey(key) {
+  let r;
+  try {
+    r = await fetch("/v1/auth/check", { headers: { Accept: "application/json", "X-API-Key": key } });
+  } catch (err) {
+    return { ok: false, message: `the server did not answer (${err.message})` };
+  }
+  if (r.ok) return { ok: true };
+  let detail;
+  try { detail = (await r.json()).detail; } catch { detail = null; }
+  const message = detail && (detail.message || (typeof detail === "string" && detail));
+  return { ok: false, message: message || `HTTP ${r.status} ${r.statusText}`.trim() };
+}
 
 async function send(path, method, body) {
   const headers = { Accept: "application/json" };
-  const key = sessionStorage.getItem(KEY);
+  const key = storedKey();
   if (key) headers["X-API-Key"] = key;
   if (body !== undefined) headers["Content-Type"] = "application/json";
   return fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
@@ -42,6 +64,7 @@ export async function api(path, { method = "GET", body, as = "json" } = {}) {
     if (typeof detail === "string") detail = { message: detail };
     throw new ApiError(r.status, detail);
   }
+  if (method !== "GET") wrote();
   if (as === "text") return r.text();
   if (as === "blob") return r.blob();
   return r.json();

@@ -1,6 +1,6 @@
 // The dashboard's router: views by URL fragment (#/models, #/models/1, #/models/1/try,
 // #/models/1/simulate), the header and the API key prompt.
-import { api, hasKey, keyRequired, loadConfig, model, onKeyNeeded, setKey } from "./api.js";
+import { api, checkKey, hasKey, keyRequired, loadConfig, model, onKeyNeeded, onWrite, setKey, storedKey } from "./api.js";
 import { errorBox, h, replace } from "./dom.js";
 import { renderModel, renderModelList } from "./models.js";
 import { renderSimulate } from "./simulate.js";
@@ -16,29 +16,70 @@ function askForKey(message) {
   if (!keyWaiters) {
     keyWaiters = [];
     dialog.querySelector("input").value = "";
+    replace(document.getElementById("key-error"));
+    dialog.returnValue = "";
     dialog.showModal();
   }
   return new Promise((resolve) => keyWaiters.push(resolve));
 }
 
+// "Use key" asks the server first: the dialog closes on an accepted key only, and names the
+// problem of a refused one (only accepted keys are kept, so "API key ✓" means accepted).
+async function submitKey(dialog) {
+  const input = dialog.querySelector("input");
+  const submit = dialog.querySelector("[data-testid=api-key-submit]");
+  const error = document.getElementById("key-error");
+  const key = input.value.trim();
+  if (submit.disabled) return;  // a check is under way
+  if (!key) { replace(error, "Enter the key, or Cancel."); return; }
+  submit.disabled = true;
+  replace(error, h("span", { class: "muted" }, "checking the key…"));
+  const verdict = await checkKey(key);
+  submit.disabled = false;
+  if (!dialog.open) return;  // cancelled while asking: keep nothing
+  if (verdict.ok) { setKey(key); dialog.close("ok"); return; }
+  replace(error, `Rejected: ${verdict.message}`);
+  input.select();
+}
+
 function setupKeyDialog() {
   const dialog = document.getElementById("key-dialog");
+  dialog.querySelector("form").addEventListener("submit", (ev) => {
+    if (ev.submitter && ev.submitter.value === "cancel") return;  // closes the dialog
+    ev.preventDefault();
+    submitKey(dialog);
+  });
+  // Enter in the field uses the key (the form's first button, its default, is Cancel)
+  dialog.querySelector("input").addEventListener("keydown", (ev) => {
+    if (ev.key === "Enter" && !ev.isComposing) { ev.preventDefault(); submitKey(dialog); }
+  });
   dialog.addEventListener("close", () => {
-    const key = dialog.returnValue === "ok" ? dialog.querySelector("input").value.trim() : "";
-    if (key) setKey(key);
+    const accepted = dialog.returnValue === "ok";
     updateKeyButton();
     const waiters = keyWaiters || [];
     keyWaiters = null;
-    waiters.forEach((w) => w(Boolean(key)));
+    waiters.forEach((w) => w(accepted));
   });
   document.getElementById("key-button").addEventListener("click", () => askForKey());
-  onKeyNeeded(() => { setKey(""); return askForKey("The API key was missing or wrong; enter it again."); });
+  onKeyNeeded(() => { setKey(""); updateKeyButton(); return askForKey("The API key was missing or wrong; enter it again."); });
 }
 
 function updateKeyButton() {
   const b = document.getElementById("key-button");
   b.hidden = !keyRequired();
   b.textContent = hasKey() ? "API key ✓" : "API key…";
+  b.title = hasKey() ? "the server accepted this tab's key" : "enter the server's API key";
+}
+
+// A key kept from earlier in this tab is checked again: the server may have a new one.
+async function checkKeptKey() {
+  const kept = storedKey();
+  if (!kept) return;
+  const verdict = await checkKey(kept);
+  if (verdict.ok) return;
+  setKey("");
+  updateKeyButton();
+  await askForKey(`The key this tab kept was rejected: ${verdict.message}`);
 }
 
 function tab(href, label, active, testid) {
@@ -79,9 +120,13 @@ async function route() {
   }
 }
 
+let healthAsked = 0;
+// The header's counts: at start and after every write the page makes (the latest answer wins).
 async function health() {
+  const asked = ++healthAsked;
   try {
     const hl = await api("/health");
+    if (asked !== healthAsked) return;
     replace(document.getElementById("health"), `${hl.models} models · ${hl.experiences} experiences · ${hl.database} · v${hl.version}`);
   } catch { /* the page works without it */ }
 }
@@ -90,8 +135,9 @@ async function start() {
   setupKeyDialog();
   await loadConfig();
   updateKeyButton();
-  if (keyRequired() && !hasKey()) await askForKey();
+  if (keyRequired()) await (hasKey() ? checkKeptKey() : askForKey());
   window.addEventListener("hashchange", route);
+  onWrite(health);
   health();
   await route();
   document.body.dataset.ready = "1";

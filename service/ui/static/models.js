@@ -7,17 +7,33 @@ function successes(m) {
   return Object.values(m.modes).reduce((n, mode) => n + mode.n_successes, 0);
 }
 
+// A transferred model's source (object, model_id): its experiences and successes are the
+// source's. Null for a model of its own experiences (service.store.transfer.transfer_source).
+function transferSource(m) {
+  const t = (m.metadata || {}).transfer;
+  if (!t || t.replaced_by_own_model || !t.source || !t.source.object) return null;
+  return t.source;
+}
+
+function sourceNote(source, words, text) {
+  const model = source.model_id ? ` (model #${source.model_id})` : "";
+  return h("span", { class: "muted", testid: "transfer-source", title: `a transferred model: the ${words} of ${source.object}${model}` }, text);
+}
+
 export async function renderModelList(el) {
   const { models, total } = await api("/v1/models?limit=1000");
-  const rows = models.map((m) => h("tr", { testid: "model-row", class: "link", "data-model-id": m.id, onclick: () => { location.hash = `#/models/${m.id}`; } },
-    h("td", { class: "num" }, h("a", { href: `#/models/${m.id}` }, `#${m.id}`)),
-    h("td", {}, m.action),
-    h("td", {}, m.object || h("span", { class: "muted" }, "any")),
-    h("td", { class: "num" }, `v${m.version}`),
-    h("td", { class: "num" }, m.n_experiences),
-    h("td", { class: "num" }, successes(m)),
-    h("td", {}, Object.entries(m.modes).map(([name, mode]) => h("span", { class: mode.learned ? "pill" : "pill off" }, `${name}: ${mode.preconditions.length}`))),
-    h("td", { class: "muted" }, new Date(m.created_at).toLocaleString())));
+  const rows = models.map((m) => {
+    const source = transferSource(m);
+    return h("tr", { testid: "model-row", class: "link", "data-model-id": m.id, onclick: () => { location.hash = `#/models/${m.id}`; } },
+      h("td", { class: "num" }, h("a", { href: `#/models/${m.id}` }, `#${m.id}`)),
+      h("td", {}, m.action),
+      h("td", {}, m.object || h("span", { class: "muted" }, "any")),
+      h("td", { class: "num" }, `v${m.version}`),
+      h("td", { class: "num" }, m.n_experiences, source && sourceNote(source, "experiences", ` (source: ${source.object})`)),
+      h("td", { class: "num" }, successes(m), source && sourceNote(source, "successes", " (source's)")),
+      h("td", {}, Object.entries(m.modes).map(([name, mode]) => h("span", { class: mode.learned ? "pill" : "pill off" }, `${name}: ${mode.preconditions.length}`))),
+      h("td", { class: "muted" }, new Date(m.created_at).toLocaleString()));
+  });
   el.append(
     h("h1", {}, "Models"),
     h("p", { class: "lead" }, "Each version is an execution model M = (R, F): relational preconditions per mode, checked by clingo, and a Gaussian-process success model. Pick one to inspect it, try parameters or run the simulator."),
@@ -39,6 +55,13 @@ function preconditionTable(name, mode) {
         h("td", { class: "num" }, p.support))))));
 }
 
+function learnedFrom(m) {
+  const source = transferSource(m);
+  if (!source) return `learned from ${m.n_experiences} experiences`;
+  const model = source.model_id ? h("a", { href: `#/models/${source.model_id}` }, `model #${source.model_id}`) : "a model";
+  return ["transferred from ", model, ` (${source.object}): learned from its ${m.n_experiences} experiences, not ${m.object}'s`];
+}
+
 function figure(testid, path, caption) {
   const img = h("img", { testid, alt: caption });
   const box = h("figure", {}, img, h("figcaption", {}, caption));
@@ -52,7 +75,7 @@ export async function renderModel(el, m) {
     h("div", { class: "columns" },
       card("Preconditions R (eq. 1-3: kept when the entropy is below the threshold)",
         h("div", { testid: "preconditions" }, Object.entries(m.modes).map(([name, mode]) => preconditionTable(name, mode))),
-        h("p", { class: "muted" }, `entropy threshold ${m.entropy_threshold}; learned from ${m.n_experiences} experiences`)),
+        h("p", { class: "muted", testid: "learned-from" }, `entropy threshold ${m.entropy_threshold}; `, learnedFrom(m))),
       card("Training experiences (as in Fig. 3 / Fig. 4)",
         figure("training-points", `/v1/models/${m.id}/plots/training_points.png`, "green: success, red: failure, x: severe failure"))),
     card("Success model F and R's accepted region",

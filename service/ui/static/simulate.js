@@ -1,7 +1,7 @@
 // Simulate: one PyBullet episode of a scenario with this model's sampled parameters (the
 // snapshot and the automatic teacher's outcome, optionally recorded), and the paper's
 // experiment as a job with a live progress bar and its table.
-import { action, api, units } from "./api.js";
+import { action, api, units, wrote } from "./api.js";
 import { busy, card, errorBox, h, number, params, readNumbers, replace } from "./dom.js";
 
 const SCENARIOS = { drawer_handle: "grasp_handle", fridge_handle: "grasp_handle", pull_cup: "pull" };
@@ -99,7 +99,12 @@ function experimentCard(scenarios) {
         const job = await api(`/v1/jobs/${id}`);
         bar.value = job.progress;
         replace(status, `job ${id.slice(0, 8)}: ${job.status}, ${Math.round(job.progress * 100)}%`);
-        if (job.status === "succeeded") { status.dataset.status = "done"; replace(out, resultTable(job.result)); break; }
+        if (job.status === "succeeded") {
+          status.dataset.status = "done";
+          replace(out, resultTable(job.result));
+          if (body.record) wrote();  // the job stored its experiences and model itself
+          break;
+        }
         if (job.status === "failed") { status.dataset.status = "failed"; replace(out, errorBox({ detail: { message: job.error } })); break; }
         await new Promise((r) => setTimeout(r, 400));
       }
