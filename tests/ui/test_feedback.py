@@ -30,6 +30,7 @@ def test_the_header_counts_follow_a_recorded_episode_without_a_reload(page, api)
     before = counts(api)
     page.goto(f"/ui#/models/{mid}/simulate")
     header_shows(page, *before)
+    page.evaluate("window.notReloaded = true")
     page.check("input[name=record]")
     page.click("[data-testid=sim-run]")
     page.wait_for_selector("[data-testid=sim-outcome] .verdict", timeout=90_000)
@@ -37,7 +38,7 @@ def test_the_header_counts_follow_a_recorded_episode_without_a_reload(page, api)
     after = counts(api)
     assert after == (before[0], before[1] + 1)
     header_shows(page, *after)
-    assert page.evaluate("performance.getEntriesByType('navigation').length") == 1  # the same document: no reload
+    assert page.evaluate("window.notReloaded === true")  # the same document: no reload
 
 
 def test_the_header_counts_follow_a_recorded_experiment_job(page, api):
