@@ -54,7 +54,7 @@ DEFAULT_METHOD: Method = "guided"
 GROUP_SIZE = 16  # guided: candidates per returned sample (best of GROUP_SIZE by F) ...
 GROUP_KERNEL_BUDGET = 3_000  # ... at most this many kernel terms per sample: best of 16 up to 187 training points, of 3 at 1,000
 F_BELOW_TAU = "F below tau"
-OUTRANKED = "outranked by a candidate with higher F"
+OUTRANKED = "outranked by a candidate F ranks higher"  # guided's ranking (reasoning.ranking): its robust score by default
 BEYOND_DATA = "F's training data"  # guided: "dx below F's training data" (a parameter outside the range F was trained on)
 SPREAD_MIN, SPREAD_MAX = 0.25, 1.0  # guided spread in length scales: certain F -> 1/4, uncertain F -> 1
 
@@ -114,6 +114,8 @@ class SampleResult:
     verified: bool = True
     method: str = DEFAULT_METHOD
     tau: float = 0.5
+    robust_step: float | None = None  # guided's ranking options (None for r_plus / r_minus)
+    within_data: bool | None = None
 
     def rejection(self, candidate_id: int) -> Rejection:
         """The traced rejection of candidate ``candidate_id`` (ids count every candidate drawn)."""
@@ -333,8 +335,9 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
             f"(mode {mode_name}); most rejections by: {top}", by_literal=dict(by_literal), candidates=examined)
     X = np.concatenate(accepted_rows)[:count]
     mean, std = sm.predict(X) if predict else (None, None)
+    guided = method == "guided"
     return SampleResult(spec.parameter_names, X[:, pdims], mean, std, mode_name, examined, examined - count, dict(by_literal),
-                        rejections, verifying, method, tau)
+                        rejections, verifying, method, tau, float(robust_step) if guided else None, bool(within_data) if guided else None)
 
 
 def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, out_high: np.ndarray, verdict: Any,

@@ -141,7 +141,8 @@ def cmd_sample(args: argparse.Namespace) -> int:
                 if row["success"] is not None:
                     row["success"]["tau"] = result.tau
                 fh.write(json.dumps(row) + "\n")
-            fh.write(json.dumps({"summary": {"method": result.method, "candidates": result.candidates, "rejected": result.rejected,
+            fh.write(json.dumps({"summary": {"method": result.method, "robust_step": result.robust_step, "within_data": result.within_data,
+                                             "candidates": result.candidates, "rejected": result.rejected,
                                              "by_literal": result.by_literal}}) + "\n")
     for s in result.samples:
         print(json.dumps({"parameters": s.parameters, "mode": s.mode, "success_mean": s.success_mean, "success_std": s.success_std,

@@ -69,6 +69,8 @@ class SampleSummary(BaseModel):
     mode: str
     verified: bool
     method: Literal["guided", "r_plus", "r_minus"]
+    robust_step: float | None = Field(None, description="guided's ranking step in length scales (0: F at the candidate alone); null for r_plus/r_minus")
+    within_data: bool | None = Field(None, description="whether guided kept to F's data range; null for r_plus/r_minus")
 
 
 class SampleResponse(BaseModel):

@@ -123,7 +123,8 @@ def test_the_first_guided_over_rest_equals_the_python_api(shared_client):
         want = sample_parameters(model, DRAWER_CONTEXT, count=4, seed=7, **options)
         assert [s["parameters"] for s in body["samples"]] == [s.parameters for s in want.samples]
         stored = shared_client.get(f"/v1/samples/{body['samples'][0]['id']}/why").json()
-        assert stored["reasons"][0].endswith("F at the candidate" if options else "F's worst mean within 0.5 length scales")
+        assert stored["reasons"][0].endswith("group by F at the candidate" if options else "group within F's data range by F's worst mean within 0.5 length scales")
+        assert (body["summary"]["robust_step"], body["summary"]["within_data"]) == ((0.0, False) if options else (0.5, True))
     for bad, field in (({"robust_step": -1}, "robust_step"), ({"robust_step": 0.5, "method": "r_plus"}, "robust_step"),
                        ({"within_data": False, "method": "r_minus"}, "within_data"), ({"robust_step": "x"}, "robust_step")):
         r = _sample(shared_client, mid, **bad)

@@ -11,7 +11,7 @@ import pytest
 from .helpers import form_context, model_id, open_try, run_job, show_all_rejected
 
 F_BELOW_TAU = "F below tau"
-OUTRANKED = "outranked by a candidate with higher F"
+OUTRANKED = "outranked by a candidate F ranks higher"
 METHODS = ("before", "r_minus", "r_plus", "guided")
 
 

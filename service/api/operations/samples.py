@@ -70,7 +70,7 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     """Sampling (``method``), rejected candidates up to the cap, and an explanation per accepted
     sample when asked (``explain``: about as costly as the sampling itself; /why computes it later)."""
     from reasoning.explain import explain
-    from reasoning.sample import ROBUST_STEP, sample_parameters
+    from reasoning.sample import sample_parameters
 
     _, model = model_entry(services, model_id)
     seed = body.seed if body.seed is not None else _SEEDS.getrandbits(32)
@@ -85,10 +85,11 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     wanted = result.verified and getattr(body, "explain", False)
     explanations = [explain(model, body.context, s.parameters, tau=body.tau).to_json() if wanted else None
                     for s in result.samples]
-    step = options.get("robust_step", ROBUST_STEP)
+    step = result.robust_step
     ranking = f"F's worst mean within {step:g} length scales" if step else "F at the candidate"
-    accepted_by = [f"guided: clingo verified mode {result.mode} and F >= tau {body.tau:g} at the sample, the best of its group by {ranking}"] \
-        if method == "guided" else []
+    data = " within F's data range" if result.within_data else ""
+    accepted_by = [f"guided: clingo verified mode {result.mode} and F >= tau {body.tau:g} at the sample, the best of its group{data} "
+                   f"by {ranking}"] if method == "guided" else []
     common = {"model_id": model_id, "context": body.context, "verified": result.verified, "seed": seed, "tau": body.tau}
     accepted, rejected = [], []
     for s, e in zip(result.samples, explanations):
@@ -109,7 +110,7 @@ def sample_response(drawn: Drawn, ids: Sequence[int], rejected_ids: Sequence[int
     rejected = [dict(r.to_json(), id=i) for i, r in zip(rejected_ids, drawn.rejections)] if body.include_rejected else []
     summary = {"candidates": result.candidates, "rejected": result.rejected, "stored_rejected": len(drawn.rejections),
                "by_literal": result.by_literal, "seed": drawn.seed, "mode": result.mode, "verified": result.verified,
-               "method": result.method}
+               "method": result.method, "robust_step": result.robust_step, "within_data": result.within_data}
     return {"samples": samples, "rejected": rejected, "summary": summary}
 
 

@@ -187,9 +187,10 @@ export async function renderTry(el, m) {
 // The sampler's rejection reasons (reasoning/sample.py): F's two, and the parameter bounds (with
 // guided's range of F's training data: "dx below F's training data").
 const F_BELOW_TAU = "F below tau";
-const OUTRANKED = "outranked by a candidate with higher F";
+const OUTRANKED = "outranked by a candidate F ranks higher";
+const OUTRANKED_PREFIX = "outranked by a candidate";  // also the wording of rows stored before the robust ranking
 const isBound = (reason) => /((below its lower|above its upper) bound|(below|above) F's training data)$/.test(reason);
-const isF = (reason) => reason.startsWith(F_BELOW_TAU) || reason.startsWith(OUTRANKED);
+const isF = (reason) => reason.startsWith(F_BELOW_TAU) || reason.startsWith(OUTRANKED_PREFIX);
 
 // Rejected candidates by who rejected them. by_literal counts F's reasons once per candidate but
 // literals and bounds once per violation, so candidates rejected by R or by the bounds are
@@ -223,7 +224,7 @@ function rejectionHeadline(out) {
     if (g.b) parts.push(part("rejected-by-bounds", g.b, `by the bounds or F's data range (${list(g.bounds)})`));
   }
   if (g.f) parts.push(part("rejected-by-f", g.f, "by F (F below tau)"));
-  if (g.outranked) parts.push(part("rejected-outranked", g.outranked, "outranked (F's ranking: a candidate in the same group had higher F)"));
+  if (g.outranked) parts.push(part("rejected-outranked", g.outranked, "outranked (F's ranking: a candidate in the same group ranked higher, by F's worst mean nearby)"));
   const head = `${out.samples.length} accepted of ${s.candidates} candidates in mode ${s.mode}${s.method ? ` (${s.method})` : ""}; `;
   const joined = parts.flatMap((p, i) => (i ? [", ", p] : [p]));
   return h("p", { class: "headline", testid: "sample-headline" }, head, s.rejected ? [`${s.rejected} rejected: `, joined] : "none rejected", `; seed ${s.seed}.`);
@@ -237,7 +238,7 @@ function fVerdictView(e, outranked) {
   const doubt = (e.text || "").split("\n").find((line) => line.startsWith("But F doubts it"));
   return h("div", { class: "fverdict", testid: "f-verdict" },
     h("div", {}, h("strong", {}, "F's verdict: "), `${number(c.mean, 2)} ± ${number(c.std, 2)} ${c.meets_tau ? "≥" : "<"} tau ${c.tau}`,
-      c.meets_tau ? (outranked ? " (meets tau; the sampler kept a candidate with higher F in its group)" : " (meets tau)") : " (below tau: F doubts it)",
+      c.meets_tau ? (outranked ? " (meets tau; the sampler kept a candidate it ranks higher in its group)" : " (meets tau)") : " (below tau: F doubts it)",
       raise ? `; F rises if you ${raise}.` : "."),
     h("div", { class: "muted" }, e.accepted ? `R accepts: all ${e.literals.length} preconditions hold.` : "R rejects it too."),
     doubt ? h("div", { class: "muted" }, doubt) : null);
@@ -248,7 +249,7 @@ function whyView(e, r, u) {
   const violated = e.literals.filter((l) => !l.holds);
   return [
     violated.length ? h("ul", { class: "reasons muted" }, violated.map((l) => h("li", {}, l.text))) : null,
-    fRow ? fVerdictView(e, r.reasons.some((t) => t.startsWith(OUTRANKED)))
+    fRow ? fVerdictView(e, r.reasons.some((t) => t.startsWith(OUTRANKED_PREFIX)))
       : e.counterfactual ? h("div", { class: "fix" }, "fix: ", fixLine(e.counterfactual, u)) : h("div", { class: "muted" }, e.counterfactual_note || "no fix"),
   ];
 }
