@@ -1,4 +1,4 @@
-"""Benchmark of the execution-model core (issues 2, 8): sampler throughput (r_plus and guided)
+"""Benchmark of the execution-model core (issues 2, 8, 14): sampler throughput (r_plus, guided, the first guided)
 against the paper's one-candidate-per-iteration loop on the same model in the same run,
 verification cost per candidate, learn time, CLI start-up. Prints its figures; run with
 ``python bench/bench_core.py [--sizes 50,1000]``."""
@@ -65,7 +65,7 @@ def main() -> None:
     spec = load_action("grasp_handle")
     print("execplain core benchmark (drawer-handle model, analytic teacher; 1 process)")
     print(f"{'n':>6} {'learn s':>8} {'paper loop /s':>14} {'r_plus /s':>10} {'ratio':>7} {'guided /s':>10} {'ratio':>7} "
-          f"{'guided + F std /s':>18}")
+          f"{'guided + F std /s':>18} {'first guided /s':>16}")
     models = {}
     for n in sizes:
         exps = grasp_experiences(n, seed=7)
@@ -80,8 +80,9 @@ def main() -> None:
         ours = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3, method="r_plus", predict=False), 100_000)
         guided = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3, predict=False), 50_000)
         with_f = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3), 20_000)
+        first = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3, predict=False, robust_step=0.0, within_data=False), 50_000)
         print(f"{n:>6} {learn_s:>8.3f} {base:>14,.0f} {ours:>10,.0f} {ours / base:>6.0f}x {guided:>10,.0f} {guided / base:>6.0f}x "
-              f"{with_f:>18,.0f}")
+              f"{with_f:>18,.0f} {first:>16,.0f}")
 
     print(f"\nverification cost per candidate (grounding of eq. 8 + clingo check), drawer model n={sizes[0]}")
     model = models[sizes[0]]

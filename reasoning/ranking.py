@@ -49,7 +49,7 @@ def stencil_worst(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> np.nd
     k = np.arange(moved.size)
     stencil[2 * k, :, moved] -= steps[moved][:, None]
     stencil[2 * k + 1, :, moved] += steps[moved][:, None]
-    mean_all, _ = sm.screen(stencil.reshape(-1, x.shape[1]))
+    mean_all = sm.screen_mean(stencil.reshape(-1, x.shape[1]))
     return np.minimum(mean_all.reshape(-1, m), 1.0).min(axis=0)
 
 

@@ -27,7 +27,7 @@ from scipy.linalg.blas import dsyrk
 from rules.errors import ModelFormatError
 
 from .success import (SCREEN_BLOCK, SuccessModel, fit_success_model, kernel_json, kernel_rows, lower_solve, rbf_mean_gradient,
-                      rbf_rows, screen_rows)
+                      rbf_rows, screen_mean_rows, screen_rows)
 
 __all__ = ["AnySuccessModel", "SparseSuccessModel", "fit_sparse_success_model", "fit_success", "success_model_from_json",
            "brier_score", "sparse_at", "accumulate", "EXACT_MAX", "N_INDUCING", "HYPER_SUBSET"]
@@ -163,6 +163,10 @@ class SparseSuccessModel:
         similar inducing point (a heuristic here: DTC's variance is not bounded by it in general;
         the sampler recomputes the chosen candidate's mean exactly)."""
         return screen_rows(self._rows32, self._calpha32, Xs, self.constant, self.noise)  # type: ignore[attr-defined]
+
+    def screen_mean(self, Xs: np.ndarray) -> np.ndarray:
+        """``screen``'s float32 mean alone (guided's stencil)."""
+        return screen_mean_rows(self._rows32, self._calpha32, Xs)[0]  # type: ignore[attr-defined]
 
     def mean_gradient(self, Xs: np.ndarray) -> np.ndarray:
         """d mean / d x at Xs (p, w): sum_j w_j k(x, Z_j) (Z_j - x) / l^2."""

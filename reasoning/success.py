@@ -84,15 +84,27 @@ def screen_rows(rows32: tuple[np.ndarray, ...], calpha32: np.ndarray, Xs: np.nda
                 noise: float) -> tuple[np.ndarray, np.ndarray]:
     """The float32 mean sum_i C alpha_i k_i at Xs and sqrt(C - k_max^2 / (C + noise)), the std
     given only the most similar point, in cache-sized blocks (``screen`` of both F models)."""
-    Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
-    m = Xs.shape[0]
-    mean, kmax = np.empty(m), np.empty(m)
-    for s in range(0, m, SCREEN_BLOCK):
-        k = rbf_rows32(rows32, Xs[s:s + SCREEN_BLOCK])
-        kmax[s:s + SCREEN_BLOCK] = k.max(axis=1)
-        mean[s:s + SCREEN_BLOCK] = k @ calpha32
+    mean, kmax = screen_mean_rows(rows32, calpha32, Xs, with_kmax=True)
+    assert kmax is not None
     kmax *= constant
     return mean, np.sqrt(np.maximum(constant - kmax * kmax / (constant + noise), 0.0))
+
+
+def screen_mean_rows(rows32: tuple[np.ndarray, ...], calpha32: np.ndarray, Xs: np.ndarray,
+                     with_kmax: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+    """The float32 mean sum_i C alpha_i k_i at Xs in cache-sized blocks and, ``with_kmax``, each
+    row's largest kernel value (without C): the screen's mean alone where no std is needed
+    (guided's stencil), the same numbers as ``screen_rows``' mean."""
+    Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
+    m = Xs.shape[0]
+    mean = np.empty(m)
+    kmax = np.empty(m) if with_kmax else None
+    for s in range(0, m, SCREEN_BLOCK):
+        k = rbf_rows32(rows32, Xs[s:s + SCREEN_BLOCK])
+        if kmax is not None:
+            kmax[s:s + SCREEN_BLOCK] = k.max(axis=1)
+        mean[s:s + SCREEN_BLOCK] = k @ calpha32
+    return mean, kmax
 
 
 def rbf_mean_gradient(K_alpha: np.ndarray, points: np.ndarray, Xs: np.ndarray, length_scale: np.ndarray) -> np.ndarray:
@@ -179,6 +191,10 @@ class SuccessModel:
         training point alone, sqrt(C - k_max^2 / (C + noise)) (conditioning on more points only
         lowers it)."""
         return screen_rows(self._rows32, self._calpha32, Xs, self.constant, self.noise)  # type: ignore[attr-defined]
+
+    def screen_mean(self, Xs: np.ndarray) -> np.ndarray:
+        """``screen``'s float32 mean alone (no std bound: guided's stencil needs only means)."""
+        return screen_mean_rows(self._rows32, self._calpha32, Xs)[0]  # type: ignore[attr-defined]
 
     def mean_gradient(self, Xs: np.ndarray) -> np.ndarray:
         """d mean / d x at Xs (m, w): sum_i alpha_i k(x, X_i) (X_i - x) / l^2 (which way F rises)."""
