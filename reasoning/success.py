@@ -129,8 +129,11 @@ class SuccessModel:
     kind = "exact"
 
     def data_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Per feature, the lowest and highest value over the training points (all of them)."""
-        return self.X.min(axis=0), self.X.max(axis=0)
+        """Per feature, the lowest and highest value over the training points (all of them; computed once)."""
+        if (cached := getattr(self, "_bounds", None)) is None:
+            cached = (self.X.min(axis=0), self.X.max(axis=0))
+            object.__setattr__(self, "_bounds", cached)
+        return cached
 
     @property
     def n_train(self) -> int:
