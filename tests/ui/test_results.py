@@ -80,7 +80,9 @@ def test_the_sample_headline_counts_r_f_and_the_ranking_apart(page, api):
     legend = page.locator("[data-testid=explain-form] fieldset legend", has_text="sample").text_content()
     assert "guided" in legend and "R+" in legend and "R-" in legend
     expected = first_seed(api, mid, context, lambda o: o["summary"]["by_literal"].get(OUTRANKED)
-                          and any(not is_f(t) for r in o["rejected"] for t in r["reasons"]))
+                          and any(not is_f(t) for r in o["rejected"] for t in r["reasons"])
+                          and any(any(is_bound(t) for t in r["reasons"]) and not all(is_bound(t) for t in r["reasons"])
+                                  for r in o["rejected"]))  # a candidate outside F's data range that R rejects too
     s = expected["summary"]
     assert s["method"] == "guided" and len(expected["rejected"]) == s["rejected"]
     sample_in_page(page, 8, s["seed"])
@@ -99,8 +101,13 @@ def test_the_sample_headline_counts_r_f_and_the_ranking_apart(page, api):
         else:
             assert part.get_attribute("data-count") == str(n) and str(part.text_content()).startswith(f"{n} "), testid
     assert f"{by_r} by R (violated literals: " in text
-    for key, n in s["by_literal"].items():  # every literal still named with its count, F's reasons apart from R's
-        assert f"{key} ×{n}" in text or key in (F_BELOW_TAU, OUTRANKED)
+    from collections import Counter
+
+    r_rows = [r for r in expected["rejected"] if r["reasons"] and not any(is_f(t) or is_bound(t) for t in r["reasons"])]
+    for key, n in Counter(t for r in r_rows for t in r["reasons"]).items():  # R's literals counted over R's group only
+        assert f"{key} ×{n}" in text, key
+    for key, n in s["by_literal"].items():  # the bounds and F's data range with by_literal's counts, F's reasons apart
+        assert not is_bound(key) or f"{key} ×{n}" in text, key
     assert "rejected by R (by literal: outranked" not in text
 
 

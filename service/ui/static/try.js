@@ -199,14 +199,20 @@ function rejectionGroups(out) {
   const s = out.summary;
   const entries = Object.entries(s.by_literal || {});
   const bounds = entries.filter(([k]) => isBound(k));
-  const literals = entries.filter(([k]) => !isBound(k) && !isF(k));
+  let literals = entries.filter(([k]) => !isBound(k) && !isF(k));
   const f = (s.by_literal || {})[F_BELOW_TAU] || 0;
   const outranked = (s.by_literal || {})[OUTRANKED] || 0;
   const rest = s.rejected - f - outranked;
   let r = null, b = null;
   if (out.rejected.length === s.rejected) {
     b = out.rejected.filter((x) => x.reasons.some(isBound)).length;
-    r = out.rejected.filter((x) => x.reasons.length && !x.reasons.some((t) => isBound(t) || isF(t))).length;
+    const byR = out.rejected.filter((x) => x.reasons.length && !x.reasons.some((t) => isBound(t) || isF(t)));
+    r = byR.length;
+    // the literals of R's group only: a candidate outside F's data range may violate literals too,
+    // and it is counted with the data range, not with R
+    const counts = new Map();
+    for (const x of byR) for (const t of x.reasons) counts.set(t, (counts.get(t) || 0) + 1);
+    literals = [...counts.entries()].sort((a, b2) => b2[1] - a[1]);
   } else if (!bounds.length) { r = rest; b = 0; } else if (!literals.length) { r = 0; b = rest; }
   return { r, b, rest, f, outranked, literals, bounds };
 }
