@@ -22,8 +22,8 @@ from bench.common import seeds_of, spread  # noqa: E402
 
 FORMS: dict[str, dict[str, object]] = {
     "first guided": {"robust_step": 0.0, "within_data": False},
-    "data range": {"robust_step": 0.0, "within_data": True},
-    "robust": {"within_data": False},
+    "data range only": {"robust_step": 0.0, "within_data": True},
+    "robust only": {"within_data": False},
     "both (default)": {},
 }
 TRAINING = (("random", 50), ("active", 20))

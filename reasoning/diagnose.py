@@ -27,8 +27,9 @@ from rules.words import literal_text
 
 from .counterfactual import parameter_regions, shrink
 from .feasible import default_margin
-from .explain import format_change
+from .explain import beyond_data_words, format_change
 from .grounding import ModelView
+from .ranking import outside_data
 from .sample import check_seed
 
 F_DOUBT = 0.5  # below this F success (sample's default tau) a correction is flagged as one F expects to fail
@@ -135,7 +136,9 @@ def diagnose(model: ModelView, context: Mapping[str, Any], parameters: Mapping[s
         diagnoses = _by_falsification(model, ctx, vector, g.mode, rng, repetitions, confidence, draws, growth, max_rounds)
         method = "falsification"
     correction = _correct(model, ctx, vector, g, mode, diagnoses, rng)
-    text = _text(spec, method, mode, verdict, diagnoses, correction, outcome)
+    outside = [] if correction is None else \
+        outside_data(spec, model.success_model, [correction.parameters[n] for n in spec.parameter_names])
+    text = _text(spec, method, mode, verdict, diagnoses, correction, outcome, outside)
     return Diagnosis(method, mode, tuple(diagnoses), correction, text, time.perf_counter() - t0)
 
 
@@ -249,7 +252,7 @@ def _correct(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, g
 
 
 def _text(spec: Any, method: str, mode: str, verdict: Any, diagnoses: list[Cause], correction: Correction | None,
-          outcome: Mapping[str, Any] | None) -> str:
+          outcome: Mapping[str, Any] | None, outside: list[dict[str, Any]] | None = None) -> str:
     lines = []
     if outcome and outcome.get("severity"):
         lines.append(f"Outcome: {outcome.get('severity')}.")
@@ -269,7 +272,7 @@ def _text(spec: Any, method: str, mode: str, verdict: Any, diagnoses: list[Cause
         doubt = ("; F expects it to fail too: sample for parameters R and F both accept"
                  if correction.success_mean is not None and correction.success_mean < F_DOUBT else "")
         lines.append(f"Correction: change {change}; F predicts success {correction.success_mean:.2f} ± {correction.success_std:.2f} "
-                     f"(accepted by clingo{doubt}).")
+                     f"(accepted by clingo{doubt}{beyond_data_words(outside or [])}).")
     else:
         lines.append("No correction found along the diagnosed parameters.")
     return "\n".join(lines)

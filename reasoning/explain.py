@@ -15,7 +15,7 @@ from rules.words import literal_text
 from .counterfactual import Counterfactual, counterfactual
 from .feasible import margin_of
 from .grounding import ModelView
-from .ranking import data_range
+from .ranking import outside_data
 from .sample import check_tau, f_drivers, f_rejection_reason
 
 __all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity", "format_change"]
@@ -87,6 +87,7 @@ class Explanation:
     text: str
     mode_quantity: dict[str, Any] | None = None
     success: SuccessCheck | None = None
+    outside_data: tuple[dict[str, Any], ...] = ()  # parameters outside F's data range (guided would not sample them)
 
     @property
     def f_doubts(self) -> bool:
@@ -106,6 +107,7 @@ class Explanation:
             "success_std": self.success_std,
             "success_check": self.success.to_json() if self.success else None,
             "f_doubts": self.f_doubts,
+            "outside_data": list(self.outside_data),
             "text": self.text,
         }
 
@@ -152,8 +154,11 @@ def explain(model: ModelView, context: Mapping[str, Any], parameters: Mapping[st
     mq = None
     if spec.mode is not None and g.mode_quantity is not None:
         mq = {"name": spec.mode.quantity, "value": g.mode_quantity, "unit": spec.mode.unit}
-    text = _summary(spec, verdict.accepted, mode, literals, cf, check, mq) + _bounds_note(spec, vector) + _data_note(model, vector)
-    return Explanation(verdict.accepted, mode, tuple(literals), violated, cf, check.mean, check.std, text, mq, check)
+    outside = outside_data(spec, model.success_model, vector.tolist())
+    fix_outside = [] if cf is None or cf.parameters is None else \
+        outside_data(spec, model.success_model, [float(cf.parameters[n]) for n in spec.parameter_names])
+    text = _summary(spec, verdict.accepted, mode, literals, cf, check, mq, fix_outside) + _bounds_note(spec, vector) + _data_note(spec, outside)
+    return Explanation(verdict.accepted, mode, tuple(literals), violated, cf, check.mean, check.std, text, mq, check, tuple(outside))
 
 
 def _bounds_note(spec: Any, vector: np.ndarray) -> str:
@@ -165,23 +170,25 @@ def _bounds_note(spec: Any, vector: np.ndarray) -> str:
     return "".join(out)
 
 
-def _data_note(model: ModelView, vector: np.ndarray) -> str:
-    """A line per parameter within its bounds but outside the range of F's training data: F's
-    value there is extrapolated, and ``guided`` by default (``within_data``) does not sample there."""
-    spec = model.spec
-    dims = list(spec.parameter_dims)
-    rng = data_range(model.success_model, dims, np.asarray([p.high - p.low for p in spec.parameters]))
-    if rng is None:
-        return ""
-    out = [f"\nNote: {p.name} = {format_quantity(float(v), p.unit).lstrip('+')} is outside the range of F's training data "
-           f"[{format_quantity(float(a), p.unit).lstrip('+')}, {format_quantity(float(b), p.unit).lstrip('+')}]: F's value there "
-           "is extrapolated, and guided by default does not sample there."
-           for p, v, a, b in zip(spec.parameters, vector.tolist(), *rng) if p.low <= v <= p.high and not a <= v <= b]
-    return "".join(out)
+def _data_note(spec: Any, outside: list[dict[str, Any]]) -> str:
+    """A line per parameter within its bounds but outside the range of F's training data (every
+    experience F conditions on, failures included): F's value there is extrapolated, and
+    ``guided`` by default (``within_data``) does not sample there."""
+    units = {q.name: q.unit for q in spec.parameters}
+    return "".join(
+        f"\nNote: {o['parameter']} = {format_quantity(o['value'], units[o['parameter']]).lstrip('+')} is outside the range of F's "
+        f"training data [{format_quantity(o['low'], units[o['parameter']]).lstrip('+')}, "
+        f"{format_quantity(o['high'], units[o['parameter']]).lstrip('+')}]: F's value there is extrapolated, and guided by "
+        "default does not sample there." for o in outside)
+
+
+def beyond_data_words(outside: list[dict[str, Any]]) -> str:
+    """'; outside F's training data (dx): guided would not sample it' for a fix or correction, or ''."""
+    return "" if not outside else f"; outside F's training data ({', '.join(o['parameter'] for o in outside)}): guided would not sample it"
 
 
 def _summary(spec: Any, accepted: bool, mode: str, literals: list[LiteralExplanation], cf: Counterfactual | None,
-             check: SuccessCheck, mq: dict[str, Any] | None) -> str:
+             check: SuccessCheck, mq: dict[str, Any] | None, fix_outside: list[dict[str, Any]] | None = None) -> str:
     mean, std = check.mean, check.std
     where = f"mode {mode}" + (f" ({spec.mode.name} {format_quantity(mq['value'], mq['unit']).lstrip('+')})" if mq else "")
     lines = []
@@ -203,7 +210,7 @@ def _summary(spec: Any, accepted: bool, mode: str, literals: list[LiteralExplana
                 state = "verified by clingo" if cf.verified else "NOT accepted by clingo"
                 doubt = (f", below tau {check.tau:g}: R's smallest fix, but F expects it to fail too; sample for parameters "
                          "both accept") if cf.success_mean is not None and cf.success_mean < check.tau else ""
-                lines.append(f"Fix: change {change} ({state}; F predicts {cf.success_mean:.2f}{doubt}).")
+                lines.append(f"Fix: change {change} ({state}; F predicts {cf.success_mean:.2f}{doubt}{beyond_data_words(fix_outside or [])}).")
             else:
                 lines.append(f"No fix: {cf.reason}.")
     return "\n".join(lines)

@@ -15,14 +15,16 @@ in the last bit with the batch a row is screened in, as for the first guided's r
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
 
-__all__ = ["ROBUST_STEP", "BOUND_KERNEL_TERMS", "robust_steps", "robust_score", "stencil_worst", "data_range", "best_of_groups"]
+__all__ = ["ROBUST_STEP", "BOUND_KERNEL_TERMS", "robust_steps", "robust_score", "stencil_worst", "data_range", "outside_data",
+           "best_of_groups"]
 
 ROBUST_STEP = 0.5  # guided ranks by F's worst mean within this many length scales along each free parameter
 BOUND_KERNEL_TERMS = 50_000  # from this many candidate x training-point terms per batch, score the stencil only where it can win
@@ -79,6 +81,17 @@ def data_range(sm: "SuccessModel", dims: list[int], width: np.ndarray) -> tuple[
     narrow = high - low < np.minimum(ROBUST_STEP * sm.length_scale[dims], width / 4.0)
     low[narrow], high[narrow] = -np.inf, np.inf
     return low, high
+
+
+def outside_data(spec: Any, sm: "SuccessModel", values: Sequence[float]) -> list[dict[str, Any]]:
+    """The parameters of one parameter vector (spec order) that lie within their bounds but outside
+    :func:`data_range`: ``{"parameter", "value", "low", "high"}`` each, where guided would not
+    sample them (explanations, fixes and corrections say so)."""
+    rng = data_range(sm, list(spec.parameter_dims), np.asarray([q.high - q.low for q in spec.parameters]))
+    if rng is None:
+        return []
+    return [{"parameter": q.name, "value": float(v), "low": float(a), "high": float(b)}
+            for q, v, a, b in zip(spec.parameters, values, *rng) if q.low <= v <= q.high and not a <= v <= b]
 
 
 def _contest(sm: "SuccessModel", x: np.ndarray, score: np.ndarray, reach: np.ndarray, top: np.ndarray, std: np.ndarray,

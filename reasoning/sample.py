@@ -208,8 +208,8 @@ class _Streams:
 def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: int = 1, method: Method | None = None,
                       tau: float = 0.5, verify: bool | None = None, seed: int | None = 0, k: int | None = None,
                       batch_size: int | None = None, max_rounds: int = 50, trace: bool = False, predict: bool = True,
-                      group_size: int | None = None, trace_drivers: bool = True, robust_step: float = ROBUST_STEP,
-                      within_data: bool = True) -> SampleResult:
+                      group_size: int | None = None, trace_drivers: bool = True, robust_step: float | None = None,
+                      within_data: bool | None = None) -> SampleResult:
     """``count`` parameter samples for ``context`` by ``method`` (default ``guided``).
 
     ``r_plus``/``r_minus`` are the paper's Algorithm 2 with and without verification (``verify``
@@ -221,7 +221,8 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     candidates (up to MAX_TRACE), with F's mean, std and drivers where F rejected them;
     ``trace_drivers`` False skips the drivers of outranked candidates (which no reason names:
     the service's stored rows keep only F's mean and std), a third of the trace's cost. ``guided``
-    only: ``robust_step`` (length scales; 0: F at the candidate alone) is how far the ranking looks
+    only (an InputError naming them with another method): ``robust_step`` (length scales, default
+    ROBUST_STEP; 0: F at the candidate alone) is how far the ranking looks
     for F's worst mean (:func:`reasoning.ranking.robust_score`), and ``within_data`` rejects candidates outside the
     range of F's training data (reasons "dx below F's training data"). Raises SamplingError after
     ``max_rounds`` batches without enough samples; its message and ``by_literal`` say which
@@ -235,8 +236,14 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         group_size = min(max(GROUP_KERNEL_BUDGET // max(model.success_model.X.shape[0], 1), 3), GROUP_SIZE)  # np.clip: 10 us on scalars
     if isinstance(group_size, bool) or not isinstance(group_size, int) or not 1 <= group_size <= 1024:
         raise InputError(f"group_size must be an integer in [1, 1024], got {group_size!r}", field="group_size")
+    for name, given in (("robust_step", robust_step), ("within_data", within_data)):
+        if given is not None and method != "guided":
+            raise InputError(f"applies to method guided only, not {method}", field=name)
+    robust_step = ROBUST_STEP if robust_step is None else robust_step
+    within_data = True if within_data is None else within_data
     if not is_number(robust_step) or not 0.0 <= float(robust_step) <= 10.0:
-        raise InputError(f"must be a number of length scales within [0, 10], got {robust_step!r}", field="robust_step")
+        raise InputError(f"must be a number of length scales within [0, 10] (each step at most a quarter of the parameter's range), "
+                         f"got {robust_step!r}", field="robust_step")
     if not isinstance(within_data, (bool, np.bool_)):
         raise InputError(f"must be true or false, got {within_data!r}", field="within_data")
     tau = float(tau)

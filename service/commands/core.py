@@ -130,10 +130,12 @@ def cmd_sample(args: argparse.Namespace) -> int:
     method = "r_minus" if args.no_verify else (args.method or DEFAULT_METHOD)
     if method != "guided" and (args.robust_step is not None or args.beyond_data):
         raise CliError(f"applies to --method guided only, not {method}", field="--robust-step" if args.robust_step is not None else "--beyond-data")
-    options = {} if args.robust_step is None else {"robust_step": args.robust_step}
-    with flag_names(tau="--tau", count="--count", method="--method", robust_step="--robust-step"):
+    options: dict[str, Any] = {} if args.robust_step is None else {"robust_step": args.robust_step}
+    if args.beyond_data:
+        options["within_data"] = False
+    with flag_names(tau="--tau", count="--count", method="--method", robust_step="--robust-step", within_data="--beyond-data"):
         result = sample_parameters(model, context, count=args.count, method=method, tau=args.tau, seed=args.seed,
-                                   trace=args.trace is not None, within_data=not args.beyond_data, **options)
+                                   trace=args.trace is not None, **options)
     if args.trace is not None:
         with open(args.trace, "w", encoding="utf-8") as fh:
             for r in result.rejections:

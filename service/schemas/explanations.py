@@ -82,6 +82,15 @@ class SuccessCheckPublic(BaseModel):
     drivers: list[DriverPublic] = Field(description="parameters by how much they move F, largest first")
 
 
+class OutsideDataPublic(BaseModel):
+    """A parameter outside the range of F's training data (reasoning.ranking.outside_data)."""
+
+    parameter: str
+    value: float
+    low: float = Field(description="the lowest value among F's training data")
+    high: float = Field(description="the highest value among F's training data")
+
+
 class ExplanationPublic(BaseModel):
     """Why clingo accepts or rejects a parameterisation (reasoning.Explanation)."""
 
@@ -96,6 +105,9 @@ class ExplanationPublic(BaseModel):
     success_std: float
     success_check: SuccessCheckPublic | None
     f_doubts: bool = Field(description="R accepts but F's mean is below tau")
+    outside_data: list[OutsideDataPublic] = Field(default_factory=list, description=(
+        "parameters within their bounds but outside the range of F's training data: F's value there is "
+        "extrapolated, and guided by default does not sample there"))
     text: str
 
 

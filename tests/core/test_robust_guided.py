@@ -166,12 +166,14 @@ def test_a_pull_at_a_distance_beyond_the_data_is_not_refused_for_its_constraints
     assert all(k.startswith("duration") for k in by_literal if k.endswith(BEYOND_DATA))
 
 
-def test_r_plus_and_r_minus_ignore_the_guided_options(drawer_model):
+def test_the_guided_options_with_r_plus_or_r_minus_are_input_errors_naming_them(drawer_model):
     for method in ("r_plus", "r_minus"):
-        a = sample_parameters(drawer_model, drawer_context(), count=15, seed=1, method=method)
-        b = sample_parameters(drawer_model, drawer_context(), count=15, seed=1, method=method, robust_step=0.0, within_data=False)
-        assert a.parameters.tolist() == b.parameters.tolist()
-        assert not any(k.endswith(BEYOND_DATA) for k in a.by_literal)
+        for options, field in (({"robust_step": 0.0}, "robust_step"), ({"within_data": False}, "within_data")):
+            with pytest.raises(InputError) as err:
+                sample_parameters(drawer_model, drawer_context(), count=3, seed=1, method=method, **options)
+            assert err.value.field == field and "guided only" in str(err.value)
+        res = sample_parameters(drawer_model, drawer_context(), count=15, seed=1, method=method)
+        assert (res.robust_step, res.within_data) == (None, None) and not any(k.endswith(BEYOND_DATA) for k in res.by_literal)
 
 
 def test_guided_pull_samples_stay_within_the_data_for_their_free_duration(pull_model):
@@ -180,14 +182,14 @@ def test_guided_pull_samples_stay_within_the_data_for_their_free_duration(pull_m
     assert ((res.parameters >= lo) & (res.parameters <= hi)).all()
 
 
-@pytest.mark.parametrize("step", [-0.1, 11, float("nan"), "half", None, True])
+@pytest.mark.parametrize("step", [-0.1, 11, float("nan"), "half", True])
 def test_a_bad_robust_step_is_an_input_error_naming_it(drawer_model, step):
     with pytest.raises(InputError) as err:
         sample_parameters(drawer_model, drawer_context(), robust_step=step)
     assert err.value.field == "robust_step"
 
 
-@pytest.mark.parametrize("flag", ["no", 0, None])
+@pytest.mark.parametrize("flag", ["no", 0, 1.0])
 def test_a_bad_within_data_is_an_input_error_naming_it(drawer_model, flag):
     with pytest.raises(InputError) as err:
         sample_parameters(drawer_model, drawer_context(), within_data=flag)
@@ -236,3 +238,26 @@ def test_the_bounded_ranking_picks_the_winners_of_scoring_every_candidate(drawer
         exact = float(np.clip(sm.predict_mean(x[winner:winner + 1]), 0, 1)[0])
         assert chosen[rows].sum() == (exact >= tau) and (exact < tau or chosen[winner])
         assert not (chosen & (below | outranked)).any() and ((chosen | below | outranked) == ok).all()
+
+
+def test_fixes_and_corrections_outside_fs_data_say_so():
+    import json
+    from pathlib import Path
+
+    from reasoning.diagnose import diagnose
+    from reasoning.model import ExecutionModel
+
+    model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
+    ctx = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}
+    lo, hi = data_range(model.success_model, [0, 1, 2], widths(model))
+    executed = {"dx": float(lo[0]) - 0.006, "dy": 0.0, "dz": -0.07}  # dx just in front of every training grasp, dz below the handle
+    e = explain(model, ctx, executed)
+    assert [o["parameter"] for o in e.to_json()["outside_data"]][:1] == ["dx"]
+    fix = next(line for line in e.text.splitlines() if line.startswith("Fix:"))
+    assert e.counterfactual is not None and e.counterfactual.parameters["dx"] == executed["dx"]  # R's fix moves dz only
+    assert "outside F's training data (dx): guided would not sample it" in fix
+    d = diagnose(model, ctx, executed, outcome={"success": False, "severity": "failure"})
+    line = next(line for line in d.text.splitlines() if line.startswith("Correction:"))
+    assert d.correction is not None and ("outside F's training data (dx)" in line) == (d.correction.parameters["dx"] < lo[0])
+    inside = explain(model, ctx, {"dx": float((lo[0] + hi[0]) / 2), "dy": 0.0, "dz": 0.0})
+    assert inside.to_json()["outside_data"] == [] and "F's training data" not in inside.text

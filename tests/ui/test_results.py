@@ -139,3 +139,22 @@ def test_why_on_a_candidate_f_rejected_shows_fs_verdict(page, api):
         for line in doubts:
             assert line in row.text_content()
         assert "no fix" not in row.text_content()
+
+
+def test_why_on_a_candidate_outside_fs_data_names_the_range_not_no_fix(page, api):
+    mid, context = open_drawer_try(page, api)
+    only_range = lambda r: r["reasons"] and all(t.endswith("F's training data") for t in r["reasons"])  # noqa: E731
+    expected = first_seed(api, mid, context, lambda o: any(only_range(r) for r in o["rejected"]))
+    sample_in_page(page, 8, expected["summary"]["seed"])
+    show_all_rejected(page)
+    rows = page.locator("[data-testid=sample-rejected]")
+    i = next(i for i, r in enumerate(expected["rejected"]) if only_range(r))
+    row = rows.nth(i)
+    row.locator("[data-testid=why]").click()
+    row.locator("[data-testid=outside-data]").wait_for()
+    sample_id = str(row.locator("td").first.text_content()).lstrip("#")
+    outside = api.get(f"/v1/samples/{sample_id}/why").json()["explanation"]["outside_data"]
+    assert outside and {o["parameter"] for o in outside} == {t.split()[0] for t in expected["rejected"][i]["reasons"]}
+    text = str(row.locator("[data-testid=outside-data]").text_content())
+    assert all(f"{o['parameter']} = " in text for o in outside) and "guided does not sample there" in text
+    assert "no fix" not in str(row.locator(".why").text_content())

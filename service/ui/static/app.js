@@ -121,6 +121,7 @@ async function route() {
 }
 
 let healthAsked = 0;
+const HEALTH_RECHECK_MS = 1200;
 // The header's counts: at start and after every write the page makes (the latest answer wins).
 async function health() {
   const asked = ++healthAsked;
@@ -137,7 +138,9 @@ async function start() {
   updateKeyButton();
   if (keyRequired()) await (hasKey() ? checkKeptKey() : askForKey());
   window.addEventListener("hashchange", route);
-  onWrite(health);
+  // at once, and again once another worker's cached counts have expired (EXECPLAIN_HEALTH_TTL_S,
+  // 1 s by default: with several workers the first answer may come from one that did not write)
+  onWrite(() => { health(); setTimeout(health, HEALTH_RECHECK_MS); });
   health();
   await route();
   document.body.dataset.ready = "1";

@@ -250,13 +250,25 @@ function fVerdictView(e, outranked) {
     doubt ? h("div", { class: "muted" }, doubt) : null);
 }
 
+// Parameters outside the range of F's training data (explain's outside_data): guided does not sample there.
+function dataRangeView(e, u) {
+  const out = e.outside_data || [];
+  if (!out.length) return null;
+  return h("div", { class: "muted", testid: "outside-data" }, out.map((o) =>
+    `${o.parameter} = ${quantity(o.value, u[o.parameter])} is outside F's training data ` +
+    `[${quantity(o.low, u[o.parameter])}, ${quantity(o.high, u[o.parameter])}]: F's value there is extrapolated, and guided does not sample there.`).join(" "));
+}
+
 function whyView(e, r, u) {
   const fRow = r.reasons.some(isF);
   const violated = e.literals.filter((l) => !l.holds);
+  const range = dataRangeView(e, u);
+  const fix = e.counterfactual ? h("div", { class: "fix" }, "fix: ", fixLine(e.counterfactual, u))
+    : violated.length ? h("div", { class: "muted" }, e.counterfactual_note || "no fix") : null;
   return [
     violated.length ? h("ul", { class: "reasons muted" }, violated.map((l) => h("li", {}, l.text))) : null,
-    fRow ? fVerdictView(e, r.reasons.some((t) => t.startsWith(OUTRANKED_PREFIX)))
-      : e.counterfactual ? h("div", { class: "fix" }, "fix: ", fixLine(e.counterfactual, u)) : h("div", { class: "muted" }, e.counterfactual_note || "no fix"),
+    fRow ? fVerdictView(e, r.reasons.some((t) => t.startsWith(OUTRANKED_PREFIX))) : fix,
+    range,
   ];
 }
 
