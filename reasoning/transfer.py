@@ -15,6 +15,7 @@ for the new object until it has ``min_own`` experiences of its own.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from dataclasses import dataclass
 from typing import Any
 
@@ -115,6 +116,16 @@ def _explain(action: str, target_object: str, target_class: str, ranked: Sequenc
     return text
 
 
+def _source_record(path: str) -> dict[str, str]:
+    """An ontology file as a model records it: its name and content hash (provenance that does not
+    reveal the server's directories; the hash tells two files of one name apart)."""
+    import hashlib
+
+    p = Path(path)
+    digest = hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else ""
+    return {"file": p.name, "sha256": digest}
+
+
 def transfer_model(action: str, target_object: str, models: Mapping[str, ExecutionModel] | Sequence[ExecutionModel], *,
                    ontology: Ontology | None = None, outcomes: Mapping[str, Any] | None = None,
                    history: Mapping[str, Any] | None = None, min_similarity: float = DEFAULT_MIN_SIMILARITY) -> ExecutionModel:
@@ -149,7 +160,7 @@ def transfer_model(action: str, target_object: str, models: Mapping[str, Executi
         "similarity": round(best.similarity, 6),
         "score_rule": "similarity x E[Beta(1 + successes, 1 + failures)] x suitability",
         "candidates": [c.to_json() for c in ranked],
-        "ontology": list(onto.sources),
+        "ontology": [_source_record(path) for path in onto.sources],
         "replaced_by_own_model": False,
         "explanation": _explain(action, target_object, target_class, ranked),
     }

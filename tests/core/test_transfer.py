@@ -181,3 +181,14 @@ def test_a_transferred_model_does_not_carry_the_sources_metadata_as_its_own():
     assert set(moved.metadata) == {"transfer"}
     source = moved.metadata["transfer"]["source"]
     assert source["metadata"] == {"fridge_handle": fridge.metadata, "drawer_handle": drawer.metadata}[source["object"]]
+
+
+def test_a_transferred_model_records_its_ontology_by_name_and_hash_not_path(seed_models) -> None:
+    import hashlib
+    from pathlib import Path
+
+    model = transfer_model("grasp_handle", "oven_handle", seed_models, ontology=ONTO)
+    records = model.metadata["transfer"]["ontology"]
+    assert [r["file"] for r in records] == [Path(p).name for p in ONTO.sources]
+    assert all(r["sha256"] == hashlib.sha256(Path(p).read_bytes()).hexdigest() for r, p in zip(records, ONTO.sources))
+    assert "/" not in json.dumps(records)
