@@ -21,6 +21,7 @@ class RowCounts:
         self.ttl_s = ttl_s
         self._value: tuple[int, int] | None = None
         self._at = float("-inf")
+        self._generation = 0  # bumped by invalidate: a count begun before a write must not be cached after it
         self._lock = threading.Lock()
 
     def fresh(self) -> tuple[int, int] | None:
@@ -36,12 +37,15 @@ class RowCounts:
         with self._lock:
             value = self.fresh()
             if value is None:
-                at = time.monotonic()
+                at, generation = time.monotonic(), self._generation
                 with self.db.session() as session:
                     value = (crud.count_rows(session, ModelRow), crud.count_rows(session, ExperienceRow))
-                self._value, self._at = value, at
+                if generation == self._generation:  # no write since the count began: cache it
+                    self._value, self._at = value, at
         return value
 
     def invalidate(self) -> None:
-        """Recount on the next call (after this process stored experiences or models)."""
+        """Recount on the next call (after this process stored experiences or models), also when a
+        count that began before the write is still running (it then answers but is not cached)."""
+        self._generation += 1
         self._at = float("-inf")
