@@ -20,9 +20,18 @@ def header_shows(page: Any, models: int, experiences: int, timeout_ms: float = 1
     page.wait_for_function("t => document.getElementById('health').textContent.startsWith(t)", arg=text, timeout=timeout_ms)
 
 
-def counts(api: Any) -> tuple[int, int]:
-    h = api.get("/health").json()
-    return int(h["models"]), int(h["experiences"])
+def counts(api: Any, expected: tuple[int, int] | None = None, within_s: float = 3.0) -> tuple[int, int]:
+    """/health's (models, experiences); with ``expected``, polled until they match (or ``within_s``
+    passes): another worker's writes show within EXECPLAIN_HEALTH_TTL_S (1 s)."""
+    import time
+
+    deadline = time.monotonic() + within_s
+    while True:
+        h = api.get("/health").json()
+        got = int(h["models"]), int(h["experiences"])
+        if expected is None or got == expected or time.monotonic() > deadline:
+            return got
+        time.sleep(0.1)
 
 
 def test_the_header_counts_follow_a_recorded_episode_without_a_reload(page, api):
@@ -35,7 +44,7 @@ def test_the_header_counts_follow_a_recorded_episode_without_a_reload(page, api)
     page.click("[data-testid=sim-run]")
     page.wait_for_selector("[data-testid=sim-outcome] .verdict", timeout=90_000)
     assert "recorded as experience #" in page.locator("[data-testid=sim-outcome]").text_content()
-    after = counts(api)
+    after = counts(api, (before[0], before[1] + 1))
     assert after == (before[0], before[1] + 1)
     header_shows(page, *after)
     assert page.evaluate("window.notReloaded === true")  # the same document: no reload
@@ -53,7 +62,7 @@ def test_the_header_counts_follow_a_recorded_experiment_job(page, api):
     page.click("[data-testid=experiment-start]")
     page.wait_for_selector("[data-testid=experiment-status][data-status]", timeout=120_000)
     assert page.get_attribute("[data-testid=experiment-status]", "data-status") == "done"
-    after = counts(api)
+    after = counts(api, (before[0] + 1, before[1] + 12))
     assert after == (before[0] + 1, before[1] + 12)  # the job stored its 12 experiences and one model
     header_shows(page, *after)
 
