@@ -29,23 +29,15 @@ FORMS: dict[str, dict[str, object]] = {
 TRAINING = (("random", 50), ("active", 20))
 
 
-def training(scenario: str, seed: int, acq: str, n: int, pool: object, out: Path) -> list[dict]:
-    """The training experiences of one run (the bench's own cache, JSON)."""
+def training(scenario: str, seed: int, acq: str, n: int, workers: int, out: Path) -> list[dict]:
+    """The training experiences of one run (``sim.collect``: the experiment's random or active
+    training episodes), cached as JSON in ``out``."""
     path = out / f"{scenario}-{acq}-{n}-{seed}.json"
     if path.exists():
         return json.loads(path.read_text())
-    from reasoning.acquire import default_settings
-    from rules.spec import load_action
-    from sim.experiment import run_trials
-    from sim.protocol import ACTIONS, make_trial
+    from sim.collect import collect
 
-    if acq == "random":
-        episodes = run_trials([make_trial(scenario, seed, "train", i) for i in range(n)], pool)
-    else:
-        from sim.active import run_active_training
-
-        episodes = run_active_training(scenario, seed, n, pool, None, None, default_settings(load_action(ACTIONS[scenario]).kind))
-    experiences = [e.experience for e in episodes]
+    experiences = collect(scenario, n, sampler=acq, seed=seed, workers=workers).experiences
     path.write_text(json.dumps(experiences) + "\n")
     return experiences
 
@@ -77,7 +69,7 @@ def main() -> None:
             for acq, n in TRAINING:
                 counts: dict[str, list[int]] = {form: [] for form in FORMS}
                 for seed in seeds:
-                    model = learn_model(spec, training(scenario, seed, acq, n, pool, out), object_name=OBJECTS[scenario])
+                    model = learn_model(spec, training(scenario, seed, acq, n, args.workers, out), object_name=OBJECTS[scenario])
                     for form, options in FORMS.items():
                         trials, _ = _model_trials(model, scenario, seed, 50, "guided", 0.5, options)
                         counts[form].append(sum(e.success for e in run_trials(trials, pool)))

@@ -347,6 +347,24 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
                         rejections, verifying, method, tau, float(robust_step) if guided else None, bool(within_data) if guided else None)
 
 
+BOUND_WORDS = ("its lower bound", "its upper bound")  # "dx below its lower bound"
+DATA_WORDS = (BEYOND_DATA, BEYOND_DATA)  # "dx below F's training data"
+
+
+def _side_reasons(names: tuple[str, ...], low: np.ndarray, high: np.ndarray, below: str, above: str) -> list[str]:
+    """One candidate's reasons for parameters beyond a range, low sides first: "dx below ..."."""
+    return [f"{n} below {below}" for n, b in zip(names, low) if b] + [f"{n} above {above}" for n, b in zip(names, high) if b]
+
+
+def _count_sides(counter: Counter[str], names: tuple[str, ...], low: np.ndarray, high: np.ndarray, below: str, above: str) -> None:
+    """Add the rows' (m, p) masks beyond a range to ``counter``, per parameter and side (as :func:`_side_reasons` words them)."""
+    for n, lo_count, hi_count in zip(names, low.sum(axis=0).tolist(), high.sum(axis=0).tolist()):
+        if lo_count:
+            counter[f"{n} below {below}"] += lo_count
+        if hi_count:
+            counter[f"{n} above {above}"] += hi_count
+
+
 def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, out_high: np.ndarray, verdict: Any,
                    f_low: np.ndarray, outranked: np.ndarray, names: tuple[str, ...], beyond_low: np.ndarray | None = None,
                    beyond_high: np.ndarray | None = None) -> None:
@@ -354,27 +372,18 @@ def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, 
     if rej.size == 0:
         return
     low, high = out_low[rej], out_high[rej]
-    for j, n in enumerate(names):
-        if (cnt := int(low[:, j].sum())):
-            counter[f"{n} below its lower bound"] += cnt
-        if (cnt := int(high[:, j].sum())):
-            counter[f"{n} above its upper bound"] += cnt
-    if beyond_low is not None and beyond_high is not None:
-        in_bounds = ~(low | high).any(axis=1)
-        b_low, b_high = beyond_low[rej] & in_bounds[:, None], beyond_high[rej] & in_bounds[:, None]
-        for j, n in enumerate(names):
-            if (cnt := int(b_low[:, j].sum())):
-                counter[f"{n} below {BEYOND_DATA}"] += cnt
-            if (cnt := int(b_high[:, j].sum())):
-                counter[f"{n} above {BEYOND_DATA}"] += cnt
+    in_bounds = ~(low | high).any(axis=1)
+    _count_sides(counter, names, low, high, *BOUND_WORDS)
+    if beyond_low is not None and beyond_high is not None:  # the data range only where the bounds hold
+        _count_sides(counter, names, beyond_low[rej] & in_bounds[:, None], beyond_high[rej] & in_bounds[:, None], *DATA_WORDS)
     if (cnt := int(f_low[rej].sum())):
         counter[F_BELOW_TAU] += cnt
     if (cnt := int(outranked[rej].sum())):
         counter[OUTRANKED] += cnt
     if verdict is not None:
-        in_bounds = rej[~(low | high).any(axis=1)]
-        in_bounds = in_bounds[~verdict.accepted[in_bounds]]
-        per_state = np.bincount(verdict.index[in_bounds], minlength=len(verdict.verdicts))
+        by_r = rej[in_bounds]
+        by_r = by_r[~verdict.accepted[by_r]]
+        per_state = np.bincount(verdict.index[by_r], minlength=len(verdict.verdicts))
         for v, cnt in zip(verdict.verdicts, per_state.tolist()):
             if cnt:
                 for reason in v.reasons:
@@ -417,11 +426,9 @@ def _trace(sm: "SuccessModel", offset: int, rej: np.ndarray, x: np.ndarray, para
     for i, rows, off in zip(rej.tolist(), params[rej].tolist(), bounded):
         reasons: list[str] = []
         if off:
-            reasons = [f"{n} below its lower bound" for n, b in zip(names, out_low[i]) if b]
-            reasons += [f"{n} above its upper bound" for n, b in zip(names, out_high[i]) if b]
+            reasons = _side_reasons(names, out_low[i], out_high[i], *BOUND_WORDS)
         elif beyond_low is not None and beyond_high is not None:
-            reasons = [f"{n} below {BEYOND_DATA}" for n, b in zip(names, beyond_low[i]) if b]
-            reasons += [f"{n} above {BEYOND_DATA}" for n, b in zip(names, beyond_high[i]) if b]
+            reasons = _side_reasons(names, beyond_low[i], beyond_high[i], *DATA_WORDS)
         violated: tuple[Violation, ...] = ()
         m = s = None
         drivers: tuple[tuple[str, float], ...] = ()

@@ -14,9 +14,10 @@ for the new object until it has ``min_own`` experiences of its own.
 """
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -119,8 +120,6 @@ def _explain(action: str, target_object: str, target_class: str, ranked: Sequenc
 def _source_record(path: str) -> dict[str, str]:
     """An ontology file as a model records it: its name and content hash (provenance that does not
     reveal the server's directories; the hash tells two files of one name apart)."""
-    import hashlib
-
     p = Path(path)
     digest = hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else ""
     return {"file": p.name, "sha256": digest}

@@ -128,8 +128,6 @@ def cmd_sample(args: argparse.Namespace) -> int:
     if args.no_verify and args.method not in (None, "r_minus"):
         raise CliError(f"contradicts --method {args.method}", field="--no-verify")
     method = "r_minus" if args.no_verify else (args.method or DEFAULT_METHOD)
-    if method != "guided" and (args.robust_step is not None or args.beyond_data):
-        raise CliError(f"applies to --method guided only, not {method}", field="--robust-step" if args.robust_step is not None else "--beyond-data")
     options: dict[str, Any] = {} if args.robust_step is None else {"robust_step": args.robust_step}
     if args.beyond_data:
         options["within_data"] = False

@@ -56,14 +56,10 @@ def sample_method(body: Any) -> "Method":
     return DEFAULT_METHOD if body.verify is None else ("r_plus" if body.verify else "r_minus")
 
 
-def guided_options(body: Any, method: str) -> dict[str, Any]:
+def guided_options(body: Any) -> dict[str, Any]:
     """guided's ``robust_step`` and ``within_data`` as the request gives them (absent: the library's
-    defaults); a 422 naming the field when another method is asked for with them."""
-    options = {k: v for k in ("robust_step", "within_data") if (v := getattr(body, k, None)) is not None}
-    if options and method != "guided":
-        name = next(iter(options))
-        raise InputError(f"applies to method guided only, not {method}", field=name)
-    return options
+    defaults; with another method the core answers an InputError naming the field)."""
+    return {k: v for k in ("robust_step", "within_data") if (v := getattr(body, k, None)) is not None}
 
 
 def draw(services: Services, model_id: int, body: Any) -> Drawn:
@@ -78,7 +74,7 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     # small batches for small counts: fewer candidates grounded per request (same samples whatever the batch)
     batch = 64 if body.count <= 16 else None
     method = sample_method(body)
-    options = guided_options(body, method)
+    options = guided_options(body)
     result = sample_parameters(model, body.context, count=body.count, method=method, tau=body.tau, seed=seed, trace=cap > 0,
                                batch_size=batch, trace_drivers=bool(body.include_rejected), **options)  # stored rows keep no drivers
     rejections = result.rejections[:cap]
