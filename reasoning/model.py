@@ -22,6 +22,7 @@ from rules.counts import RelationCounts
 from rules.errors import InputError, LearningError, ModeNotLearnedError, ModelFormatError
 from rules.experiences import parse_context, parse_experiences, parse_parameters
 from rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, learn_preconditions
+from rules.names import check_name
 from rules.relations import environment, features, ground, ground_mode, quantities
 from rules.relations import mode_quantity as relations_mode_quantity
 from rules.spec import ActionSpec, spec_from_dict
@@ -75,7 +76,7 @@ class ExecutionModel:
             raise ModelFormatError("train_modes must give one valid mode index per training point", field="train_modes")
         self.preconditions = dict(preconditions)
         self.success_model = success_model
-        self.object_name = object_name
+        self.object_name = None if object_name is None else check_name(object_name, "object")
         self.entropy_threshold = float(entropy_threshold)
         self.metadata = dict(metadata or {})
         # R's sufficient statistics (rules.counts); recovered exactly from the statistics when absent
@@ -211,6 +212,8 @@ class ExecutionModel:
             train_modes = np.asarray(doc["train_modes"], dtype=np.int64)
         except (KeyError, TypeError, ValueError):
             raise ModelFormatError("missing or bad train_modes", field="train_modes") from None
+        if doc.get("object") is not None:
+            check_name(doc["object"], "object", error=ModelFormatError)
         return cls(spec, pre, success, object_name=doc.get("object"), entropy_threshold=float(doc.get("entropy_threshold", DEFAULT_ENTROPY_THRESHOLD)),
                    train_modes=train_modes, metadata=doc.get("metadata") or {}, relation_counts=counts)
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from rules.errors import ExecplainError, InputError
 from rules.ontology import Ontology, OntologyError, load_ontology
+from rules.names import check_name
 
 from .model import ExecutionModel, learn_model
 
@@ -133,6 +134,7 @@ def transfer_model(action: str, target_object: str, models: Mapping[str, Executi
 
     ``models`` maps a model id to a model (a sequence is keyed by each model's object); only models
     of ``action`` with an object count. Raises TransferError when no candidate is related enough."""
+    check_name(target_object, "object")  # it becomes the new model's object name
     onto = ontology or load_ontology()
     items = list(models.items()) if isinstance(models, Mapping) else [(str(m.object_name), m) for m in models]
     by_object: dict[str, tuple[str, ExecutionModel]] = {}

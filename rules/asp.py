@@ -14,8 +14,9 @@ import numpy as np
 
 from .errors import ExportError
 from .learn import ModePreconditions, each_mode
+from .names import quoted
 from .spec import ActionSpec, Relation
-from .spec_types import ASP_KEYWORDS
+from .spec_types import ASP_KEYWORDS, ASP_NAME
 from .vocabulary import Condition, Value, value_from_asp, value_to_asp
 
 __all__ = ["CHECKER_VERSION", "ASP_KEYWORDS", "AspWriter", "checker_encoding", "model_facts", "model_program", "state_facts", "asp_value",
@@ -43,9 +44,11 @@ def checker_encoding(version: int = CHECKER_VERSION) -> str:
 class AspWriter:
     """Writes one learned model (spec + R) as ASP facts, the whole program, or a state's facts.
 
-    Spec names are already ASP constants (validated by :mod:`rules.spec`); the writer refuses a
-    name gringo would read as a keyword (ExportError naming it) rather than emit a program that
-    does not parse.
+    Spec names are already ASP constants (validated by :mod:`rules.spec`); the writer checks them
+    again and refuses one that is not a constant, or that gringo would read as a keyword
+    (ExportError naming it), rather than emit a program that does not parse or says something
+    else. Free text (the object's name) only appears in comments, quoted (:func:`rules.names.quoted`):
+    no input can end the comment line.
     """
 
     def __init__(self, spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], *, object_name: str | None = None,
@@ -57,6 +60,8 @@ class AspWriter:
         names = [("action", spec.name), *(("mode", m) for m in spec.modes), *(("relation", r.name) for r in spec.relations),
                  *((f"value of {r.name}", v) for r in spec.relations if not r.is_boolean for v in r.values)]
         for what, name in names:
+            if not isinstance(name, str) or ASP_NAME.match(name) is None:
+                raise ExportError(f"{what} {quoted(str(name)[:40])} is not an ASP constant and cannot be written", field=what.split()[0])
             if name in ASP_KEYWORDS:
                 raise ExportError(f"{what} {name!r} is an ASP keyword and cannot be written as a constant", field=what.split()[0])
 
@@ -65,7 +70,7 @@ class AspWriter:
         spec = self.spec
         lines = [
             "% ---- execplain model facts ----",
-            f"% action {spec.name}" + (f", object {self.object_name}" if self.object_name else "")
+            f"% action {spec.name}" + (f", object {quoted(self.object_name)}" if self.object_name else "")
             + (f", entropy threshold {self.entropy_threshold:g}" if self.entropy_threshold is not None else ""),
             f"action({spec.name}).",
         ]

@@ -16,12 +16,14 @@ from typing import Any
 import numpy as np
 
 from .errors import ExperienceError, InputError
+from .names import check_name, check_text
 from .spec import ActionSpec
 
 __all__ = ["ExperienceSet", "SEVERITIES", "box_fields", "is_number", "json_text", "parse_context", "parse_parameters", "parse_experiences", "read_experiences", "read_jsonl_lines"]
 
 SEVERITIES = ("none", "failure", "severe")
 _OPTIONAL = {"object", "source", "robot_id", "seed", "model_id", "time", "severity", "id", "diagnostics"}
+_NAMED = ("object", "source", "robot_id")  # provenance fields that hold names (rules.names)
 
 
 @dataclass(frozen=True)
@@ -134,6 +136,8 @@ def parse_parameters(spec: ActionSpec, parameters: Any, where: str = "parameters
 def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *, object_name: str | None = None,
                       where: str = "experiences") -> ExperienceSet:
     """Validate records of ``spec``'s action (optionally only those of ``object_name``) into arrays."""
+    if object_name is not None:
+        check_name(object_name, "object")
     ctx_rows: dict[str, list[np.ndarray]] = {f.name: [] for f in spec.context}
     params, success, severity, objects = [], [], [], []
     for i, rec in enumerate(records):
@@ -147,12 +151,16 @@ def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *,
         if unknown:
             raise ExperienceError(f"unknown field(s) {unknown}", field=w)
         if rec["action"] != spec.name:
+            check_name(rec["action"], f"{w}.action", error=ExperienceError)
             raise ExperienceError(f"action {rec['action']!r} does not match {spec.name!r}", field=f"{w}.action")
-        obj = rec.get("object")
-        if obj is not None and not isinstance(obj, str):
-            raise ExperienceError("expected a string", field=f"{w}.object")
-        if obj is not None and not obj.strip():  # an empty name would be learned from and transferred to as an object
+        if isinstance(rec.get("object"), str) and not rec["object"].strip():  # an empty name would be learned from as an object
             raise ExperienceError("must name an object (omit the field for an experience of no particular object)", field=f"{w}.object")
+        for key in _NAMED:  # every name of a record by one rule: it may reach a program, a file or a log line
+            if rec.get(key) is not None:
+                check_name(rec[key], f"{w}.{key}", error=ExperienceError)
+        if isinstance(rec.get("model_id"), str):
+            check_text(rec["model_id"], f"{w}.model_id", error=ExperienceError)
+        obj = rec.get("object")
         if object_name is not None and obj != object_name:
             continue
         if not isinstance(rec["success"], bool):

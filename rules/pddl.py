@@ -13,7 +13,9 @@ from collections.abc import Mapping
 
 from .errors import ExportError
 from .learn import ModePreconditions, each_mode
+from .names import quoted
 from .spec import ActionSpec
+from .spec_types import ASP_NAME
 from .vocabulary import Value
 
 __all__ = ["PDDL_KEYWORDS", "PddlWriter", "pddl_domain", "pddl_name"]
@@ -47,6 +49,9 @@ class PddlWriter:
         self.spec = spec
         self.preconditions = preconditions
         self.object_name = object_name
+        for name in (spec.name, *spec.modes, *(r.name for r in spec.relations), *(v for r in spec.relations if not r.is_boolean for v in r.values)):
+            if not isinstance(name, str) or ASP_NAME.match(name) is None:  # spec names are checked on load; a second wall
+                raise ExportError(f"{quoted(str(name)[:40])} is not a name the PDDL writer can write", field="spec")
         self._names: dict[tuple[str, ...], str] = {}
         self._taken: set[str] = set()
         self.action = self._give(("action", spec.name), spec.name)
@@ -95,7 +100,7 @@ class PddlWriter:
 
     def domain(self) -> str:
         """The PDDL domain text (deterministic)."""
-        title = f"{self.spec.name}" + (f" on {self.object_name}" if self.object_name else "")
+        title = f"{self.spec.name}" + (f" on {quoted(self.object_name)}" if self.object_name else "")
         return "\n".join([
             f"; execplain: learned preconditions of {title}, one branch per qualitative mode.",
             "; The action has no effects: execplain learns when it succeeds, not what it changes.",

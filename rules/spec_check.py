@@ -26,7 +26,8 @@ MAX_CONTEXT_SIZE = 1024  # numbers in one context vector
 
 def _asp_name(value: Any, where: str) -> str:
     if not isinstance(value, str) or not ASP_NAME.match(value):
-        raise SpecError(f"{value!r} is not a valid name (lower-case letter, then letters, digits, _)", field=where)
+        shown = repr(value[:40]) + ("..." if len(value) > 40 else "") if isinstance(value, str) else repr(value)[:40]
+        raise SpecError(f"{shown} is not a valid name (a lower-case letter, then letters, digits, _; at most 64 characters)", field=where)
     if value in ASP_KEYWORDS:  # the name is written into the model's ASP program as a constant
         raise SpecError(f"{value!r} is an ASP keyword and cannot be a name (it is written into the model's ASP program)", field=where)
     return value

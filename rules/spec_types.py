@@ -16,7 +16,9 @@ from .expressions import Expression, compile_expression
 __all__ = ["ActionSpec", "Axiom", "ContextField", "Feature", "Parameter", "Relation", "ModeRelation", "SPEC_SCHEMA", "DEFAULT_MODE"]
 
 SPEC_SCHEMA = "execplain.action/1"
-ASP_NAME = re.compile(r"^[a-z][a-zA-Z0-9_]*$")  # a clingo constant: what action, relation and value names must be
+# a clingo constant of at most 64 characters: what action, relation and value names must be
+# (\A...\Z, not ^...$: "$" would also match before a trailing newline)
+ASP_NAME = re.compile(r"\A[a-z][a-zA-Z0-9_]{0,63}\Z")
 # identifiers gringo reads as keywords, not constants (directives start with '#', so cannot clash)
 ASP_KEYWORDS = frozenset({"not"})
 DEFAULT_MODE = "default"

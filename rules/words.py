@@ -4,6 +4,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from .learn import Literal, ModePreconditions, each_mode
+from .names import quoted
 from .spec import ActionSpec
 from .vocabulary import Value, literal_key, value_to_asp
 
@@ -28,7 +29,7 @@ def _literal_line(spec: ActionSpec, lit: Literal, n: int) -> str:
 
 def describe_preconditions(spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], object_name: str | None = None) -> str:
     """A readable summary: per mode, the learned literals with probability, entropy and support."""
-    head = f"Preconditions of {spec.name}" + (f" on {object_name}" if object_name else "")
+    head = f"Preconditions of {spec.name}" + (f" on {quoted(object_name)}" if object_name else "")
     lines = [head + ":"]
     for mp in each_mode(spec, preconditions):
         label = f"mode {mp.mode}" if spec.mode else "single mode"

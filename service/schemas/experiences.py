@@ -5,7 +5,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 
-from .common import Context, Parameters, Strict
+from .common import Context, Name, Parameters, Strict, Text
 
 __all__ = ["ExperienceRecord", "ExperiencesCreate", "ExperienceIds", "ExperiencePublic", "ExperiencesPublic"]
 
@@ -13,16 +13,16 @@ __all__ = ["ExperienceRecord", "ExperiencesCreate", "ExperienceIds", "Experience
 class ExperienceRecord(Strict):
     """One experience; context and parameters are checked against the action's spec."""
 
-    action: str
-    object: str | None = Field(None, description="the object acted on, e.g. drawer_handle (omit for none; never empty)")
+    action: Name
+    object: Name | None = Field(None, description="the object acted on, e.g. drawer_handle (omit for none; a name: letters, digits, _ . -)")
     context: Context
     parameters: Parameters
     success: bool
     severity: Literal["none", "failure", "severe"] | None = Field(None, description="default: none for a success, failure otherwise")
-    source: str | None = Field(None, description="robot | sim | human")
-    robot_id: str | None = None
+    source: Name | None = Field(None, description="where it came from, e.g. robot | sim | human (a name)")
+    robot_id: Name | None = Field(None, description="the robot that executed it (a name)")
     seed: int | None = None
-    model_id: int | str | None = Field(None, description="the model that proposed the parameters: a stored model's id (it must "
+    model_id: int | Text | None = Field(None, description="the model that proposed the parameters: a stored model's id (it must "
                                                         "exist and be of the action and object), or a name kept elsewhere")
     time: float | str | None = None
     id: Any = Field(None, description="ignored: the server assigns ids")

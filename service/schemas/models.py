@@ -8,14 +8,14 @@ from pydantic import BaseModel, Field
 
 from rules.learn import DEFAULT_ENTROPY_THRESHOLD
 
-from .common import Strict
+from .common import Name, Strict
 
 __all__ = ["ModelCreate", "PreconditionPublic", "ModePublic", "ModelPublic", "ModelsPublic"]
 
 
 class ModelCreate(Strict):
-    action: str
-    object: str | None = Field(None, description="learn only from experiences of this object (default: all)")
+    action: Name
+    object: Name | None = Field(None, description="learn only from experiences of this object (default: all)")
     entropy_threshold: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False, description="delta of eq. (2)")] = DEFAULT_ENTROPY_THRESHOLD
     noise: Annotated[float | None, Field(gt=0.0, le=10.0, allow_inf_nan=False,
                                          description="fix F's noise term (default: learned from the data)")] = None

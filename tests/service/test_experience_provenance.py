@@ -86,5 +86,5 @@ def test_an_empty_object_name_refuses_the_batch_naming_it(shared_client, n, data
     before = _total(shared_client)
     r = shared_client.post("/v1/experiences", json={"experiences": records})
     assert r.status_code == 422, r.text
-    assert r.json()["detail"]["field"] == f"experiences[{i}].object" and "must name an object" in r.json()["detail"]["message"]
+    assert r.json()["detail"]["field"] == f"experiences[{i}].object" and "must not be empty or blank" in r.json()["detail"]["message"]
     assert _total(shared_client) == before

@@ -6,7 +6,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Body, Path, Response
 
 from ...schemas import ActionPublic, ActionsPublic
-from ...schemas.common import ERRORS, ErrorResponse
+from ...schemas.common import ERRORS, ErrorResponse, Name
 from .. import operations as ops
 from ..deps import ServicesDep, WriteAccess
 from ..idempotency import IDEMPOTENT, IdempotencyDep, public
@@ -14,7 +14,7 @@ from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/actions", tags=["actions"])
 
-ActionName = Annotated[str, Path(max_length=128, description="action name")]
+ActionName = Annotated[Name, Path(description="action name")]
 
 
 @router.get("", response_model=ActionsPublic)

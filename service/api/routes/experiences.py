@@ -6,7 +6,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Query
 
 from ...schemas import ExperienceIds, ExperiencesCreate, ExperiencesPublic
-from ...schemas.common import ERRORS
+from ...schemas.common import ERRORS, Name
 from ...store import crud
 from .. import operations as ops
 from ..deps import ServicesDep, SessionDep, WriteAccess
@@ -24,8 +24,8 @@ def post_experiences(body: ExperiencesCreate, services: ServicesDep, idem: Idemp
 
 
 @router.get("", response_model=ExperiencesPublic, responses=ERRORS)
-def list_experiences(session: SessionDep, action: Annotated[str | None, Query(max_length=128)] = None,
-                     object: Annotated[str | None, Query(max_length=256)] = None,
+def list_experiences(session: SessionDep, action: Annotated[Name | None, Query()] = None,
+                     object: Annotated[Name | None, Query()] = None,
                      limit: Annotated[int, Query(ge=1, le=1000)] = 100, offset: Annotated[int, Query(ge=0, le=2**62)] = 0) -> Any:
     """Stored experiences in id order, optionally of one action and object, with the total count."""
     rows, total = crud.list_experiences(session, action, object, limit, offset)

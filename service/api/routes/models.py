@@ -7,7 +7,7 @@ from fastapi import APIRouter, Path, Query
 from fastapi.responses import PlainTextResponse
 
 from ...schemas import ModelCreate, ModelPublic, ModelsPublic
-from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
+from ...schemas.common import ERRORS, MAX_ID, ErrorResponse, Name
 from ...store import crud
 from .. import operations as ops
 from ..deps import ServicesDep, SessionDep, WriteAccess
@@ -32,8 +32,8 @@ def learn_model(body: ModelCreate, services: ServicesDep, idem: IdempotencyDep) 
 
 
 @router.get("", response_model=ModelsPublic, responses=ERRORS)
-def list_models(session: SessionDep, action: Annotated[str | None, Query(max_length=128)] = None,
-                object: Annotated[str | None, Query(max_length=256)] = None,
+def list_models(session: SessionDep, action: Annotated[Name | None, Query()] = None,
+                object: Annotated[Name | None, Query()] = None,
                 limit: Annotated[int, Query(ge=1, le=1000)] = 100, offset: Annotated[int, Query(ge=0, le=2**62)] = 0) -> Any:
     """Model versions in id order, optionally of one action and object."""
     rows, total = crud.list_models(session, action, object, limit, offset)

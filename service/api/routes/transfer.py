@@ -6,7 +6,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter
 from pydantic import BaseModel, Field
 
-from ...schemas.common import ERRORS, ErrorResponse, Strict
+from ...schemas.common import ERRORS, ErrorResponse, Name, Strict
 from ...schemas.models import ModelPublic
 from ..deps import ServicesDep, WriteAccess
 from ..operations.transfer import transfer
@@ -15,8 +15,8 @@ router = APIRouter(prefix="/v1/models", tags=["models"])
 
 
 class TransferCreate(Strict):
-    action: str = Field(max_length=128)
-    object: str = Field(max_length=256, description="the new object, e.g. oven_handle (ontology class OvenHandle or an rdfs:label)")
+    action: Name
+    object: Name = Field(description="the new object, e.g. oven_handle (ontology class OvenHandle or an rdfs:label)")
     min_similarity: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)] = 0.5
     min_own: Annotated[int, Field(ge=1, le=1_000_000, description="own experiences after which the object's own model replaces the transfer")] = 50
 
