@@ -50,7 +50,7 @@ def check_name(value: Any, field: str, *, error: type[ExecplainError] = InputErr
     problem = name_problem(value)
     if problem is not None:
         raise error(problem, field=field)
-    return value  # type: ignore[no-any-return]
+    return value
 
 
 def check_text(value: Any, field: str, *, error: type[ExecplainError] = InputError, max_chars: int = TEXT_MAX_CHARS) -> str:

@@ -8,10 +8,10 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 from pydantic_core import PydanticCustomError
 
 from rules.errors import ExecplainError
-from rules.names import NAME_MAX_CHARS, NAME_PATTERN, TEXT_MAX_CHARS, check_name, check_text
+from rules.names import NAME_MAX_CHARS, NAME_PATTERN, check_name
 
 __all__ = ["ErrorDetail", "ErrorResponse", "Health", "AuthCheck", "Context", "Parameters", "Finite", "Id", "MAX_ID", "Strict", "ERRORS",
-           "CORE_ERROR", "core_checked", "Name", "Text"]
+           "CORE_ERROR", "core_checked", "Name"]
 
 CORE_ERROR = "execplain"  # the type of a validation error that carries a core check's field and words
 
@@ -25,17 +25,12 @@ Parameters = Annotated[dict[str, Any], Field(description="one value per action p
 
 
 def _name(value: str) -> str:
-    return core_checked(lambda v: check_name(v, ""), value)  # type: ignore[no-any-return]
-
-
-def _text(value: str) -> str:
-    return core_checked(lambda v: check_text(v, ""), value)  # type: ignore[no-any-return]
+    return core_checked(lambda v: check_name(v, ""), value)
 
 
 # a name by the core's one rule (rules.names), with the core's words; the pattern is for the
 # OpenAPI document (and clients that generate from it)
 Name = Annotated[str, AfterValidator(_name), Field(json_schema_extra={"pattern": NAME_PATTERN, "minLength": 1, "maxLength": NAME_MAX_CHARS})]
-Text = Annotated[str, AfterValidator(_text), Field(json_schema_extra={"maxLength": TEXT_MAX_CHARS})]
 
 
 class Strict(BaseModel):

@@ -5,7 +5,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 
-from .common import Context, Name, Parameters, Strict, Text
+from .common import Context, Name, Parameters, Strict
 
 __all__ = ["ExperienceRecord", "ExperiencesCreate", "ExperienceIds", "ExperiencePublic", "ExperiencesPublic"]
 
@@ -22,7 +22,7 @@ class ExperienceRecord(Strict):
     source: Name | None = Field(None, description="where it came from, e.g. robot | sim | human (a name)")
     robot_id: Name | None = Field(None, description="the robot that executed it (a name)")
     seed: int | None = None
-    model_id: int | Text | None = Field(None, description="the model that proposed the parameters: a stored model's id (it must "
+    model_id: int | str | None = Field(None, description="the model that proposed the parameters: a stored model's id (it must "
                                                         "exist and be of the action and object), or a name kept elsewhere")
     time: float | str | None = None
     id: Any = Field(None, description="ignored: the server assigns ids")
