@@ -88,14 +88,15 @@ def test_a_lone_surrogate_in_any_string_is_422_naming_that_field_and_stores_noth
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(robot_id=st.text(min_size=1, max_size=8))
-def test_any_valid_unicode_string_is_stored_as_posted(shared_client, robot_id):
-    # astral characters travel as a surrogate pair of \u escapes: paired, they are no lone surrogate
-    r = shared_client.post("/v1/experiences", content=json.dumps({"experiences": [dict(GRASP, robot_id=robot_id)]}), headers=JSON)
+@given(text=st.text(min_size=1, max_size=8))
+def test_any_valid_unicode_string_is_stored_as_posted(shared_client, text):
+    # free text (names follow rules.names); astral characters travel as a surrogate pair of \u
+    # escapes: paired, they are no lone surrogate
+    r = shared_client.post("/v1/experiences", content=json.dumps({"experiences": [dict(GRASP, diagnostics={"note": text})]}), headers=JSON)
     assert r.status_code == 201, r.text
     total = shared_client.get("/v1/experiences", params={"limit": 1}).json()["total"]
     stored = shared_client.get("/v1/experiences", params={"offset": total - 1, "limit": 1}).json()["experiences"][0]
-    assert stored["id"] == r.json()["ids"][0] and stored["robot_id"] == robot_id
+    assert stored["id"] == r.json()["ids"][0] and stored["diagnostics"] == {"note": text}
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
