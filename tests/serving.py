@@ -26,16 +26,17 @@ def free_port() -> int:
 
 
 @contextmanager
-def running_server(db: Path, log: Path, port: int | None = None, **env: str) -> Iterator[str]:
+def running_server(db: Path, log: Path, port: int | None = None, args: tuple[str, ...] = (), **env: str) -> Iterator[str]:
     """``execplain serve`` over the SQLite file ``db`` (its folder the working directory) on
-    ``port`` (default: a free one), output appended to ``log``; yields the base URL once
-    /health answers. The API key is off unless ``env`` sets EXECPLAIN_API_KEY."""
+    ``port`` (default: a free one), with the extra command-line ``args`` (e.g. ``("--workers", "2")``),
+    output appended to ``log``; yields the base URL once /health answers. The API key is off
+    unless ``env`` sets EXECPLAIN_API_KEY."""
     port = free_port() if port is None else port
     environ = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", PYTHONPATH=str(ROOT), **env)
     if "EXECPLAIN_API_KEY" not in env:
         environ.pop("EXECPLAIN_API_KEY", None)
     with open(log, "a") as out:
-        proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port)], cwd=db.parent, env=environ,
+        proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port), *args], cwd=db.parent, env=environ,
                                 stdout=out, stderr=subprocess.STDOUT)
     url = f"http://127.0.0.1:{port}"
     try:

@@ -14,7 +14,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-__all__ = ["MAX_RESPONSE_S", "LogCapture", "answer_problems", "budget", "traceback_lines"]
+__all__ = ["MAX_RESPONSE_S", "LogCapture", "answer_problems", "budget", "traceback_lines", "report"]
 
 MAX_RESPONSE_S = 5.0
 _LOGGERS = ("execplain", "uvicorn", "uvicorn.error", "uvicorn.asgi", "starlette", "fastapi")
@@ -65,6 +65,22 @@ def traceback_lines(log: str) -> str | None:
     return "\n".join(block[max(1, end - 3):end + 1])
 
 
+_COLLECT = os.environ.get("EXECPLAIN_FUZZ_COLLECT")  # a file: record every failure there instead of stopping at the first
+
+
+def report(request: str, problems: list[str]) -> None:
+    """Fail on ``problems``; with EXECPLAIN_FUZZ_COLLECT set, append them (one JSON line) to that file and go on."""
+    if not problems:
+        return
+    if _COLLECT:
+        import json
+
+        with open(_COLLECT, "a") as fh:
+            fh.write(json.dumps({"request": request[:2000], "problems": problems}) + "\n")
+        return
+    raise AssertionError(request[:1500] + ":\n" + "\n".join(problems))
+
+
 _FIELDLESS = {401, 405}  # auth and method answers name no input field
 
 
@@ -95,6 +111,8 @@ def _error_body_problems(status: int, body: bytes, need_field: bool) -> list[str
     detail = doc.get("detail") if isinstance(doc, dict) else None
     if not isinstance(detail, dict) or not {"field", "message", "code"} <= detail.keys():
         return [f"{status} body is not {{detail: {{field, message, code}}}}: {body[:200]!r}"]
+    if status == 404 and detail["field"] is None and detail["message"] == "Not Found":
+        return []  # no route matched the path (a ".." segment): there is no field to name
     if need_field and not (isinstance(detail["field"], str) and detail["field"]):
         return [f"{status} names no field: {body[:200]!r}"]
     return []

@@ -97,7 +97,7 @@ NUMBER_TARGETS: list[Target] = [
 _ID_PATHS = ["/v1/models/HOLE", "/v1/models/HOLE/document", "/v1/models/HOLE/rules", "/v1/models/HOLE/export",
              "/v1/models/HOLE/plots/success_map.png", "/v1/models/HOLE/plots/training_points.png", "/v1/samples/HOLE",
              "/v1/samples/HOLE/why", "/v1/jobs/HOLE"]
-PATH_ID_TARGETS: list[Target] = [("GET", p, None) for p in _ID_PATHS] + [("POST", p.replace("1", "HOLE"), b) for p, b in _VERBS]
+PATH_ID_TARGETS: list[Target] = [("GET", p, None) for p in _ID_PATHS] + [("POST", p.replace("/models/1/", "/models/HOLE/"), b) for p, b in _VERBS]
 
 DEEP_TARGETS: list[Target] = [
     ("POST", "/v1/experiences", _exp(diagnostics={"deep": HOLE})),
@@ -116,7 +116,7 @@ def request_bytes(target: Target, hostile_json: str, hostile_text: str) -> tuple
     from urllib.parse import quote
 
     method, path, body = target
-    path = path.replace("HOLE", quote(hostile_text, safe=""))
+    path = path.replace("HOLE", quote(hostile_text.encode("utf-8", "surrogatepass"), safe="")[:30_000])  # clients cap a URL near 64 KiB
     if body is None:
         return method, path, None
     text = json.dumps(body, ensure_ascii=False)

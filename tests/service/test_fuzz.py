@@ -11,7 +11,9 @@ Budget (CI runs the defaults, seeded, so a failure reproduces):
 - ``EXECPLAIN_FUZZ_STATEFUL_STEPS`` (default 200): schemathesis's state machine over the links it
   infers (model ids from POST /v1/models into /sample, /explain, ...), experiments left out.
 
-Raise them for a longer local run, e.g. ``EXECPLAIN_FUZZ_EXAMPLES=2000``.
+Raise them for a longer local run, e.g. ``EXECPLAIN_FUZZ_EXAMPLES=2000``. ``EXECPLAIN_FUZZ_SHRINK=1``
+shrinks a failure (minutes); ``EXECPLAIN_FUZZ_COLLECT=<file>`` writes every failure to the file (JSON
+lines) instead of stopping at the first, to survey what fails.
 """
 from __future__ import annotations
 
@@ -30,7 +32,7 @@ from hypothesis.stateful import run_state_machine_as_test
 from schemathesis import GenerationMode
 
 from .conftest import make_client, make_settings
-from .fuzzing import LogCapture, answer_problems, budget
+from .fuzzing import LogCapture, answer_problems, budget, report
 
 EXAMPLES = budget("EXECPLAIN_FUZZ_EXAMPLES", 190)
 EXPERIMENT_EXAMPLES = budget("EXECPLAIN_FUZZ_EXPERIMENT_EXAMPLES", 12)
@@ -77,7 +79,7 @@ def _tiny(case: Any) -> None:
 
 def _check(response: Any, case: Any, elapsed_s: float, mark: int) -> None:
     problems = answer_problems(response.status_code, response.content, elapsed_s, _log.since(mark))
-    assert not problems, f"{case.operation.label}:\n" + "\n".join(problems) + f"\n\n{case.as_curl_command()}"
+    report(f"{case.operation.label}: {case.as_curl_command()}", problems)
 
 
 def _call_and_check(case: Any) -> None:

@@ -8,7 +8,9 @@ ASP syntax and lone surrogates in every string field, huge specs, tiny noise. Th
 Then the seven 5xx cases the hostile-client review measured, each one request as it reported it.
 
 Budget: ``EXECPLAIN_FUZZ_HOSTILE_EXAMPLES`` (default 150) examples per class; seeded
-(derandomized), so CI reproduces a failure; ``EXECPLAIN_FUZZ_SHRINK=1`` shrinks it.
+(derandomized), so CI reproduces a failure; ``EXECPLAIN_FUZZ_SHRINK=1`` shrinks it;
+``EXECPLAIN_FUZZ_COLLECT=<file>`` writes every failure to the file (JSON lines) instead of
+stopping at the first, to survey what fails.
 """
 from __future__ import annotations
 
@@ -23,7 +25,7 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 from .conftest import make_client, make_settings
-from .fuzzing import LogCapture, answer_problems, budget
+from .fuzzing import LogCapture, answer_problems, budget, report
 from .hostile import (DEEP_TARGETS, DRAWER, GOOD, GRASP, NUMBER_TARGETS, PATH_ID_TARGETS, STRING_TARGETS, deep_json, hostile_numbers,
                       hostile_path_ids, hostile_strings, huge_spec, request_bytes, _json_string)
 
@@ -46,7 +48,7 @@ class Server:
         r = self.client.request(method, path, content=body, headers=JSON if body is not None else {})
         elapsed = time.perf_counter() - start
         problems = answer_problems(r.status_code, r.content, elapsed, self.log.since(mark))
-        assert not problems, f"{method} {path[:300]} {(body or b'')[:600]!r}:\n" + "\n".join(problems)
+        report(f"{method} {path[:300]} {(body or b'')[:600]!r}", problems)
         return r
 
     def post(self, path: str, doc: Any) -> Any:
