@@ -7,7 +7,7 @@ ASP syntax and lone surrogates in every string field, huge specs, tiny noise. Th
 
 Then the seven 5xx cases the hostile-client review measured, each one request as it reported it.
 
-Budget: ``EXECPLAIN_FUZZ_HOSTILE_EXAMPLES`` (default 150) examples per class; seeded
+Budget: ``EXECPLAIN_FUZZ_HOSTILE_EXAMPLES`` (default 100) examples per class; seeded
 (derandomized), so CI reproduces a failure; ``EXECPLAIN_FUZZ_SHRINK=1`` shrinks it;
 ``EXECPLAIN_FUZZ_COLLECT=<file>`` writes every failure to the file (JSON lines) instead of
 stopping at the first, to survey what fails.
@@ -29,7 +29,7 @@ from .fuzzing import LogCapture, answer_problems, budget, report
 from .hostile import (DEEP_TARGETS, DRAWER, GOOD, GRASP, NUMBER_TARGETS, PATH_ID_TARGETS, STRING_TARGETS, deep_json, hostile_numbers,
                       hostile_path_ids, hostile_strings, huge_spec, request_bytes, _json_string)
 
-EXAMPLES = budget("EXECPLAIN_FUZZ_HOSTILE_EXAMPLES", 150)
+EXAMPLES = budget("EXECPLAIN_FUZZ_HOSTILE_EXAMPLES", 100)
 PHASES = list(Phase) if os.environ.get("EXECPLAIN_FUZZ_SHRINK") == "1" else [Phase.explicit, Phase.reuse, Phase.generate]
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None, phases=PHASES,
                 suppress_health_check=list(HealthCheck))

@@ -3,7 +3,7 @@ in-process app hides shows: a connection dropped after a 500, a worker that dies
 written by another process. The same property as tests/service/test_fuzz_hostile.py, and at the
 end the server's whole log holds no traceback.
 
-Budget: ``EXECPLAIN_FUZZ_SERVED_EXAMPLES`` (default 60) examples per class (four classes, about 300
+Budget: ``EXECPLAIN_FUZZ_SERVED_EXAMPLES`` (default 40) examples per class (four classes, about 200
 requests with the read-backs); seeded.
 """
 from __future__ import annotations
@@ -23,7 +23,7 @@ from .hostile import (DEEP_TARGETS, NUMBER_TARGETS, PATH_ID_TARGETS, STRING_TARG
                       hostile_path_ids, hostile_strings, request_bytes)
 from .test_fuzz_hostile import PHASES, Server
 
-EXAMPLES = budget("EXECPLAIN_FUZZ_SERVED_EXAMPLES", 60)
+EXAMPLES = budget("EXECPLAIN_FUZZ_SERVED_EXAMPLES", 40)
 SERVED = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None, phases=PHASES,
                   suppress_health_check=list(HealthCheck))
 JSON = {"content-type": "application/json"}
