@@ -60,10 +60,12 @@ class ModeNotLearnedError(ExecplainError):
 
 
 class SamplingError(ExecplainError):
-    """Algorithm 2 found no acceptable sample within its bounded number of rounds."""
+    """Algorithm 2 found no acceptable sample within its bounded number of rounds; ``field`` is the
+    context by default (no sample in that context), or the option that ruled every candidate out."""
 
-    def __init__(self, message: str, *, by_literal: dict[str, int] | None = None, candidates: int = 0) -> None:
-        super().__init__(message)
+    def __init__(self, message: str, *, by_literal: dict[str, int] | None = None, candidates: int = 0,
+                 field: str | None = "context") -> None:
+        super().__init__(message, field=field)
         self.by_literal = dict(by_literal or {})
         self.candidates = candidates
 

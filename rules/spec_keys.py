@@ -7,6 +7,8 @@ reference page shows it, and a one-line meaning. Sections are the top-level docu
 """
 from __future__ import annotations
 
+import json
+
 import difflib
 import math
 from collections.abc import Mapping
@@ -149,6 +151,15 @@ def entry_type_error(where: str, expected: str, value: Any) -> SpecError:
     return SpecError(f"expected {expected}, got {type(value).__name__ if value is not None else 'null'}", field=where or None)
 
 
+def _key_path(where: str, key: Any) -> str:
+    """The JSON path of ``key`` under ``where``: ``where.key``, or ``where["..."]`` for a key that is
+    no plain identifier (an empty key, one with dots or spaces)."""
+    text = str(key)
+    if text.isidentifier() and len(text) <= 64:
+        return f"{where}.{text}" if where else text
+    return f"{where}[{json.dumps(text[:64])}]"
+
+
 def check_entry(raw: Any, section: str, where: str) -> Mapping[str, Any]:
     """``raw`` as an object of ``section``: no unknown key (nearest suggested), required keys
     present, every value of its key's JSON type; errors name ``where`` (the entry's path).
@@ -159,7 +170,8 @@ def check_entry(raw: Any, section: str, where: str) -> Mapping[str, Any]:
     keys = SPEC_KEYS[section]
     for k in raw:
         if k not in keys:
-            raise SpecError(f"unknown key {k!r}{suggest(k, keys)}", field=f"{where}.{k}" if where else str(k))
+            shown = repr(k[:40]) + ("..." if len(k) > 40 else "") if isinstance(k, str) else repr(k)
+            raise SpecError(f"unknown key {shown}{suggest(str(k)[:64], keys)}", field=_key_path(where, k))
     out = {k: v for k, v in raw.items() if v is not None or keys[k].required}
     for k, key in keys.items():
         if key.required and k not in out:
