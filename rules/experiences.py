@@ -18,9 +18,13 @@ import numpy as np
 from .errors import ExperienceError, InputError
 from .spec import ActionSpec
 
-__all__ = ["ExperienceSet", "SEVERITIES", "box_fields", "is_number", "json_text", "parse_context", "parse_parameters", "parse_experiences", "read_experiences", "read_jsonl_lines"]
+__all__ = ["ExperienceSet", "SEVERITIES", "CONTEXT_LIMIT", "box_fields", "is_number", "finite_float", "json_text", "parse_context",
+           "parse_parameters", "parse_experiences", "check_bounds", "read_experiences", "read_jsonl_lines"]
 
 SEVERITIES = ("none", "failure", "severe")
+# a context value's largest magnitude: a million of its unit (metres, seconds) is far beyond any
+# scene, and F's squared distances over such values stay far from overflow (1e12 << 1.8e308)
+CONTEXT_LIMIT = 1e6
 _OPTIONAL = {"object", "source", "robot_id", "seed", "model_id", "time", "severity", "id", "diagnostics"}
 
 
@@ -55,6 +59,21 @@ def is_number(v: Any) -> bool:
     return isinstance(v, _NUMBERS) and not isinstance(v, (bool, np.bool_))
 
 
+def finite_float(v: Any, where: str, error: type[Exception] = InputError) -> float:
+    """A number (see :func:`is_number`) as a finite float; ``error`` naming ``where`` for NaN,
+    infinity, or an integer too large for a float (Python's ints have no bound; floats end near
+    1.8e308)."""
+    try:
+        x = float(v)
+    except OverflowError:
+        digits = int(int(v).bit_length() * 0.30103) + 1  # str() of a long int is itself refused past 4,300 digits
+        raise error(f"must be a finite number: an integer of about {digits} digits does not fit in a float (at most about 1.8e308)",
+                    field=where) from None  # type: ignore[call-arg]
+    if not math.isfinite(x):
+        raise error(f"must be finite, got {v!r}", field=where)  # type: ignore[call-arg]
+    return x
+
+
 def _finite_vector(value: Any, size: int, where: str, error: type[Exception]) -> list[float]:
     if isinstance(value, np.ndarray):  # a numpy vector (or a 0-d array for a size-1 field), as a list
         if value.ndim > 1:
@@ -70,9 +89,7 @@ def _finite_vector(value: Any, size: int, where: str, error: type[Exception]) ->
     for i, v in enumerate(value):
         if not is_number(v):
             raise error(f"expected a number, got {json_text(v)}", field=f"{where}[{i}]")  # type: ignore[call-arg]
-        if not math.isfinite(v):
-            raise error(f"must be finite, got {v!r}", field=f"{where}[{i}]")  # type: ignore[call-arg]
-        out.append(float(v))
+        out.append(finite_float(v, f"{where}[{i}]", error))
     return out
 
 
@@ -88,7 +105,13 @@ def parse_context(spec: ActionSpec, context: Any, where: str = "context", error:
     for f in spec.context:
         if f.name not in context:
             raise error(f"missing context field (action {spec.name!r} needs {sorted(names)})", field=f"{where}.{f.name}")  # type: ignore[call-arg]
-        vec = _finite_vector(context[f.name], f.size, f"{where}.{f.name}", error)
+        at = f"{where}.{f.name}"
+        vec = _finite_vector(context[f.name], f.size, at, error)
+        for i, x in enumerate(vec):
+            if abs(x) > CONTEXT_LIMIT:
+                index = f"[{i}]" if f.size > 1 or isinstance(context[f.name], (list, tuple)) else ""
+                raise error(f"{x!r} is beyond the limit of a context value, |x| <= {CONTEXT_LIMIT:g} ({f.unit or 'its unit'})",  # type: ignore[call-arg]
+                            field=at + index)
         out[f.name] = np.asarray([vec[0]] if f.size == 1 else [vec])
     _check_boxes(spec, out, where, error)
     return out
@@ -125,15 +148,25 @@ def parse_parameters(spec: ActionSpec, parameters: Any, where: str = "parameters
         v = parameters[n]
         if not is_number(v):
             raise error(f"expected a number, got {json_text(v)}", field=f"{where}.{n}")  # type: ignore[call-arg]
-        if not math.isfinite(v):
-            raise error(f"must be finite, got {v!r}", field=f"{where}.{n}")  # type: ignore[call-arg]
-        values.append(float(v))
+        values.append(finite_float(v, f"{where}.{n}", error))
     return np.asarray(values)
+
+
+def check_bounds(spec: ActionSpec, vector: np.ndarray, where: str = "parameters", error: type[Exception] = ExperienceError) -> None:
+    """Each parameter of a parsed vector (:func:`parse_parameters`) lies in its spec bounds
+    [low, high]; ``error`` names the first that does not, with its bounds."""
+    for q, x in zip(spec.parameters, vector.tolist()):
+        if not q.low <= x <= q.high:
+            unit = f" {q.unit}" if q.unit else ""
+            raise error(f"{x!r} is outside the bounds of action {spec.name!r}: {q.name} lies in [{q.low!r}, {q.high!r}]{unit}",  # type: ignore[call-arg]
+                        field=f"{where}.{q.name}")
 
 
 def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *, object_name: str | None = None,
                       where: str = "experiences") -> ExperienceSet:
-    """Validate records of ``spec``'s action (optionally only those of ``object_name``) into arrays."""
+    """Validate records of ``spec``'s action (optionally only those of ``object_name``) into arrays:
+    parameters finite and within the spec's bounds, context values finite with magnitude at most
+    :data:`CONTEXT_LIMIT`."""
     ctx_rows: dict[str, list[np.ndarray]] = {f.name: [] for f in spec.context}
     params, success, severity, objects = [], [], [], []
     for i, rec in enumerate(records):
@@ -165,7 +198,9 @@ def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *,
         ctx = parse_context(spec, rec["context"], f"{w}.context", ExperienceError)
         for name, arr in ctx.items():
             ctx_rows[name].append(arr)
-        params.append(parse_parameters(spec, rec["parameters"], f"{w}.parameters", ExperienceError))
+        vector = parse_parameters(spec, rec["parameters"], f"{w}.parameters", ExperienceError)
+        check_bounds(spec, vector, f"{w}.parameters")  # an experience outside the bounds would stretch F's inputs at every later learn
+        params.append(vector)
         success.append(rec["success"])
         severity.append(sev)
         objects.append(obj)

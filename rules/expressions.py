@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ast
 import functools
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -76,12 +77,26 @@ def compile_expression(source: str, where: str) -> Expression:
     return Expression(source, frozenset(names), fn, frozenset(subscripts))
 
 
+def _literal(node: ast.Constant, source: str, where: str) -> float:
+    """A number literal as a finite float: an integer of more than 308 digits overflows a float,
+    and a float literal such as 1e999 reads as infinity."""
+    text = ast.get_source_segment(source, node) or ""
+    try:
+        value = float(node.value)
+    except OverflowError:
+        raise SpecError(f"the number literal {text[:20]}... ({len(text)} digits) does not fit in a float (at most about 1.8e308)",
+                        field=where) from None
+    if not math.isfinite(value):
+        raise SpecError(f"the number literal {text[:40]!r} is not finite (floats end near 1.8e308)", field=where)
+    return value
+
+
 def _compile(node: ast.AST, names: set[str], subs: set[tuple[str, int]], source: str, where: str, depth: int = 0) -> _Eval:
     if depth > MAX_DEPTH:  # evaluation recurses once per level: keep it far from Python's limit
         raise SpecError(f"expression nested deeper than {MAX_DEPTH} levels", field=where)
     depth += 1
     if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
-        value = float(node.value)
+        value = _literal(node, source, where)
         return lambda env: value  # type: ignore[return-value]
     if isinstance(node, ast.Name):
         name = node.id

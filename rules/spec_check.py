@@ -17,7 +17,7 @@ import numpy as np
 from .errors import SpecError
 from .expressions import Expression, compile_expression
 from .spec_types import ASP_KEYWORDS, ASP_NAME, SPEC_SCHEMA, ActionSpec, Axiom, ContextField, Feature, ModeRelation, Parameter, Relation
-from .spec_keys import RELATION_OPERATORS, check_entry, entry_type_error, suggest
+from .spec_keys import RELATION_OPERATORS, check_entry, entry_type_error, is_finite_number, suggest
 
 __all__ = ["validate_spec", "definition_order"]
 
@@ -37,7 +37,7 @@ def _cuts(raw: Mapping[str, Any], where: str) -> tuple[tuple[float, ...], tuple[
     if not isinstance(cuts_raw, list) or not cuts_raw:
         raise SpecError("cuts must be a non-empty list of numbers", field=f"{where}.cuts")
     for i, c in enumerate(cuts_raw):
-        if isinstance(c, bool) or not isinstance(c, (int, float)) or not np.isfinite(c):
+        if not is_finite_number(c):
             raise SpecError(f"expected a finite number, got {c!r}", field=f"{where}.cuts[{i}]")
     cuts = tuple(float(c) for c in cuts_raw)
     if any(b <= a for a, b in zip(cuts, cuts[1:])):

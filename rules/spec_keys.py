@@ -15,7 +15,7 @@ from typing import Any
 
 from .errors import SpecError
 
-__all__ = ["Key", "SPEC_KEYS", "TYPES", "RELATION_OPERATORS", "check_entry", "suggest", "entry_type_error"]
+__all__ = ["Key", "SPEC_KEYS", "TYPES", "RELATION_OPERATORS", "check_entry", "suggest", "entry_type_error", "is_finite_number"]
 
 
 @dataclass(frozen=True)
@@ -123,6 +123,17 @@ def suggest(word: str, valid: Any) -> str:
     return f"; expected one of: {', '.join(options)}" if options else ""
 
 
+def is_finite_number(value: Any) -> bool:
+    """An int or float (not a bool) that is a finite float: no NaN, no infinity, no integer beyond
+    a float's range."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:  # an integer beyond float range
+        return False
+
+
 def _type_ok(value: Any, type_name: str) -> bool:
     match type_name:
         case "string" | "name" | "expression" | "operator" | "kind":
@@ -130,12 +141,7 @@ def _type_ok(value: Any, type_name: str) -> bool:
         case "integer":
             return isinstance(value, int) and not isinstance(value, bool)
         case "number":
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                return False
-            try:
-                return math.isfinite(float(value))
-            except OverflowError:  # an integer beyond float range
-                return False
+            return is_finite_number(value)
         case "numbers" | "names" | "literals" | "list":
             return isinstance(value, list)
         case "object":

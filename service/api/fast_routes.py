@@ -46,7 +46,7 @@ class _ShortPath:
         request = Request(scope, receive)
         body = await request.body()
         try:
-            model_id = int(scope["path_params"]["model_id"])
+            model_id = _model_id(scope["path_params"]["model_id"])
             if not (1 <= model_id <= MAX_ID and _is_json(request.headers.get("content-type"))):
                 raise ValueError
             parsed = model.model_validate(orjson.loads(body))
@@ -58,9 +58,18 @@ class _ShortPath:
         await response(scope, receive, send)
 
 
+def _model_id(text: str) -> int:
+    """A path's model id: ASCII digits, at most 19 (MAX_ID has 19); ValueError otherwise. Starlette's
+    ``int`` convertor would call int() on any run of digits, which raises past 4,300 of them
+    outside the handler (a 500), and int() alone takes "1_0", " 1" or non-ASCII digits."""
+    if not (0 < len(text) <= 19 and text.isascii() and text.isdigit()):
+        raise ValueError(text[:20])
+    return int(text)
+
+
 def _fast(api_route: APIRoute, model: type[BaseModel], endpoint: Callable[..., Any]) -> Route:
-    path = api_route.path.replace("{model_id}", "{model_id:int}")
-    return Route(path, _ShortPath(api_route, model, endpoint), methods=["POST"], include_in_schema=False)
+    # the id is matched as text and read by _model_id: anything else goes to the FastAPI route
+    return Route(api_route.path, _ShortPath(api_route, model, endpoint), methods=["POST"], include_in_schema=False)
 
 
 def _replay(body: bytes, receive: Receive) -> Receive:

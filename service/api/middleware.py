@@ -12,26 +12,49 @@ from typing import Any
 
 import orjson
 
-__all__ = ["BodyGuard", "AccessLog", "AccessLine", "find_non_finite", "find_lone_surrogate", "body_parse_error"]
+__all__ = ["BodyGuard", "AccessLog", "AccessLine", "INT_RANGE", "find_unstorable_number", "find_lone_surrogate", "body_parse_error"]
 
 access_log = logging.getLogger("execplain.access")
-# a body none of whose tokens can be non-finite or a lone surrogate skips the second parse: no
-# NaN/Infinity literal, no exponent of three digits or more, no run of 300+ digits (the only ways
-# to overflow a float), no \u escape of a UTF-16 surrogate (json.loads decodes an unpaired one into
-# a str that neither the database driver nor orjson can encode: a 500 where it reached them)
-_MAYBE_UNSTORABLE = re.compile(rb"NaN|Infinity|[0-9][eE][+-]?[0-9]{3}|[0-9]{300}|\\u[dD][89a-fA-F]")
+# a body none of whose tokens can be non-finite, an integer beyond 64 bits or a lone surrogate
+# skips the second parse: no NaN/Infinity literal, no exponent of three digits or more (the only
+# way a float overflows besides a long integer), no run of 19+ digits (every integer outside
+# INT_RANGE has 19 or more), no \u escape of a UTF-16 surrogate (json.loads decodes an unpaired
+# one into a str that neither the database driver nor orjson can encode: a 500 where it reached them)
+_MAYBE_UNSTORABLE = re.compile(rb"NaN|Infinity|[0-9][eE][+-]?[0-9]{3}|[0-9]{19}|\\u[dD][89a-fA-F]")
+# the integers a body may hold: signed 64 bits, what the store's JSON (orjson) writes and reads
+# back exactly and every database's integer column holds; a larger one would come back a float
+INT_RANGE = (-(2**63), 2**63 - 1)
 _SURROGATE = re.compile("[\ud800-\udfff]")
 Scope = dict[str, Any]
 
 
-def find_non_finite(value: Any, path: str = "") -> str | None:
-    """The JSON path of the first NaN or infinite number in ``value`` (None if all finite)."""
+class _LongInteger:
+    """An integer literal too long to be worth converting (Python refuses past 4,300 digits)."""
+
+    __slots__ = ("digits",)
+
+    def __init__(self, text: str) -> None:
+        self.digits = len(text.lstrip("-"))
+
+
+def _parse_int(text: str) -> Any:
+    return int(text) if len(text) <= 20 else _LongInteger(text)  # 20 characters hold every integer of INT_RANGE
+
+
+def find_unstorable_number(value: Any, path: str = "") -> tuple[str, str] | None:
+    """(JSON path, message) of the first number in ``value`` that is NaN, infinite, or an integer
+    outside INT_RANGE (None if there is none)."""
     stack = [(value, path)]
     while stack:
         v, p = stack.pop()
         if isinstance(v, float):
             if not math.isfinite(v):
-                return p or "body"
+                return p or "body", "must be a finite number (NaN and Infinity are not JSON numbers)"
+        elif isinstance(v, _LongInteger) or (isinstance(v, int) and not isinstance(v, bool) and not INT_RANGE[0] <= v <= INT_RANGE[1]):
+            digits = v.digits if isinstance(v, _LongInteger) else len(str(abs(v))) if v.bit_length() < 14_000 else None
+            return p or "body", (f"an integer of {digits or 'over 4,000'} digits is outside the signed 64-bit "
+                                 "range [-2**63, 2**63 - 1] that is stored exactly; for a real number, write it with a decimal "
+                                 "point or an exponent (1.5e20)")
         elif isinstance(v, dict):
             stack.extend((x, f"{p}.{k}" if p else str(k)) for k, x in reversed(list(v.items())))
         elif isinstance(v, list):
@@ -106,12 +129,12 @@ def _refusal(body: bytes, content_type: bytes | None) -> tuple[int, dict[str, An
     if _MAYBE_UNSTORABLE.search(body) is None:
         return None
     try:
-        doc = json.loads(body)
+        doc = json.loads(body, parse_int=_parse_int)
     except (ValueError, RecursionError) as exc:
         return 422, _error(body_parse_error(exc), "body", "invalid")
-    where = find_non_finite(doc)
-    if where is not None:
-        return 422, _error("must be a finite number (NaN and Infinity are not JSON numbers)", _printable(where), "invalid")
+    bad = find_unstorable_number(doc)
+    if bad is not None:
+        return 422, _error(bad[1], _printable(bad[0]), "invalid")
     lone = find_lone_surrogate(doc)
     if lone is not None:
         return 422, _error(lone[1], lone[0], "invalid")
@@ -121,8 +144,8 @@ def _refusal(body: bytes, content_type: bytes | None) -> tuple[int, dict[str, An
 class BodyGuard:
     """413 for bodies over ``max_bytes`` (by Content-Length or while streaming); 415 for a body
     that is not declared JSON or comes compressed; 422 for a body not UTF-8, malformed JSON, and
-    NaN/Infinity (literals, or numbers that overflow to infinity) or a lone surrogate in a string,
-    naming the field. Every request body of the API goes through here, short paths included."""
+    NaN/Infinity (literals, or numbers that overflow to infinity), an integer outside INT_RANGE or a
+    lone surrogate in a string, naming the field. Every request body of the API goes through here, short paths included."""
 
     def __init__(self, app: Any, max_bytes: int) -> None:
         self.app = app
