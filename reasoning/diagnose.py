@@ -181,7 +181,7 @@ def _by_falsification(model: ModelView, ctx: dict[str, np.ndarray], vector: np.n
         rows[:, idx, :, idx] += noise.transpose(1, 0, 2)  # perturb parameter j only in block j
         flat = rows.reshape(-1, p)
         states = ground(spec, environment(spec, ctx, flat))
-        bv = checker.check(states, np.full(flat.shape[0], mode, dtype=np.int8))
+        bv = checker.check(states, np.full(flat.shape[0], mode, dtype=spec.code_dtype))
         rejected = ~bv.accepted.reshape(repetitions, p, draws)
         delta = noise
         for r, j in zip(*np.nonzero(rejected.any(axis=2))):
@@ -238,7 +238,7 @@ def _correct(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, g
         hi = np.asarray([ints[w][1] for w in which])
         cand[:, pi] = lo + rng.random(n) * (hi - lo)
     env = environment(spec, ctx, cand)
-    bv = model.checker().check(ground(spec, env), np.full(n, g.mode, dtype=np.int8))
+    bv = model.checker().check(ground(spec, env), np.full(n, g.mode, dtype=spec.code_dtype))
     ok = np.flatnonzero(bv.accepted & ~np.all(cand == vector[None, :], axis=1))
     if ok.size == 0:
         return None

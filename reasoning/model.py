@@ -70,7 +70,7 @@ class ExecutionModel:
                  relation_counts: RelationCounts | None = None) -> None:
         self.spec = spec
         n = success_model.X.shape[0]
-        self.train_modes = np.zeros(n, dtype=np.int8) if train_modes is None else np.asarray(train_modes, dtype=np.int8)
+        self.train_modes = np.zeros(n, dtype=spec.code_dtype) if train_modes is None else np.asarray(train_modes, dtype=spec.code_dtype)
         if self.train_modes.shape != (n,) or (self.train_modes < 0).any() or (self.train_modes >= len(spec.modes)).any():
             raise ModelFormatError("train_modes must give one valid mode index per training point", field="train_modes")
         self.preconditions = dict(preconditions)
@@ -246,6 +246,36 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
     pre = learn_preconditions(spec, states, modes, data.success, entropy_threshold)
     counts = RelationCounts.of(spec, states, modes, data.success)
     X = features(spec, env)
+    _check_features(spec, X)
     success, centres = fit_success(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state, max_exact=max_exact)
-    return ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes[centres],
-                          metadata=metadata, relation_counts=counts)
+    model = ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes[centres],
+                           metadata=metadata, relation_counts=counts)
+    check_usable(model, noise_fixed=noise is not None)
+    return model
+
+
+def _check_features(spec: ActionSpec, X: np.ndarray) -> None:
+    """F's inputs g(E) are finite (a feature expression such as 1 / dx can give infinity or NaN
+    where the experiences themselves are finite); LearningError naming the first that is not."""
+    bad = ~np.isfinite(X)
+    if bad.any():
+        i, j = (int(v) for v in np.argwhere(bad)[0])
+        f = spec.features[j]
+        raise LearningError(f"F cannot be fit: feature {f.name!r}{f' = {f.expr.source}' if f.expr is not None else ''} is {X[i, j]!r} "
+                            f"for experience {i} (of the {X.shape[0]} learned from)", field=f"experiences[{i}]")
+
+
+def check_usable(model: ExecutionModel, *, noise_fixed: bool = False) -> None:
+    """A just-learned model passes what reading it back will check, so that no model is stored that
+    cannot be used: its document is finite throughout (JSON holds no NaN or infinity) and
+    ``ExecutionModel.from_json`` accepts it (F's predictions reproduce, the relation counts give
+    R). LearningError otherwise, naming ``noise`` when a fixed noise was given (the one setting
+    that can make F unusable on finite data)."""
+    import json
+
+    try:
+        doc = json.loads(json.dumps(model.to_json(), allow_nan=False))
+        ExecutionModel.from_json(doc)
+    except (ValueError, ModelFormatError, np.linalg.LinAlgError) as exc:
+        what = exc.message if isinstance(exc, ModelFormatError) else "its fitted state is not finite (NaN or infinity)"
+        raise LearningError(f"the learned model would not be usable: {what}", field="noise" if noise_fixed else None) from None

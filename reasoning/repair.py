@@ -34,7 +34,7 @@ class Repairer:
         self._cache: dict[bytes, tuple[tuple[Condition, ...], ...]] = {}
 
     def repairs(self, state: np.ndarray, mode: int) -> tuple[tuple[Condition, ...], ...]:
-        key = bytes([mode]) + np.asarray(state, dtype=np.int8).tobytes()
+        key = int(mode).to_bytes(4, "little") + np.asarray(state, dtype=np.int32).tobytes()
         if key in self._cache:
             return self._cache[key]
         found: list[tuple[Condition, ...]] = []

@@ -311,7 +311,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
         verdict = None
         if verifying:
             env = environment(spec, ctx, params)
-            verdict = checker.check(ground(spec, env), np.full(n, mode, dtype=np.int8))  # type: ignore[union-attr]
+            verdict = checker.check(ground(spec, env), np.full(n, mode, dtype=spec.code_dtype))  # type: ignore[union-attr]
             ok &= verdict.accepted
         f_low = np.zeros(n, dtype=bool)
         outranked = np.zeros(n, dtype=bool)

@@ -17,12 +17,16 @@ import numpy as np
 from scipy.linalg import cho_solve, cholesky
 from scipy.linalg.lapack import dtrtrs
 
-from rules.errors import InputError, ModelFormatError
+from rules.errors import InputError, LearningError, ModelFormatError
 from rules.experiences import is_number
 
-__all__ = ["SuccessModel", "fit_success_model", "DEFAULT_NOISE", "NOISE_BOUNDS"]
+__all__ = ["SuccessModel", "fit_success_model", "DEFAULT_NOISE", "NOISE_BOUNDS", "NOISE_MIN"]
 
 DEFAULT_NOISE: float | None = None  # None: learn the noise term from the data
+# The smallest noise a caller may fix: scikit-learn's own default jitter (alpha), which the paper's
+# F uses. Below it, repeated experiences (identical rows of X, a singular kernel matrix) leave the
+# diagonal within float64 rounding of C (about 1e-16 * C * n): the Cholesky factor fails or is garbage.
+NOISE_MIN = 1e-10
 # Bounds of the learned noise variance: a repeatable teacher's 0/1 labels drive the optimum to the
 # lower bound (1e-4 keeps std_GP at good training points near 0.01, so Algorithm 2 still explores);
 # 0.25 is the largest variance of a 0/1 label.
@@ -246,8 +250,9 @@ def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEF
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
-    if noise is not None and not (is_number(noise) and np.isfinite(noise) and noise > 0):
-        raise InputError(f"must be a positive finite number or None (learned), got {noise!r}", field="noise")
+    if noise is not None and not (is_number(noise) and NOISE_MIN <= noise <= 1e300):  # compared as given: a Python int may not fit a float
+        raise InputError(f"must be a finite number of at least {NOISE_MIN:g} (scikit-learn's jitter) or None (learned), got "
+                         f"{noise if isinstance(noise, float) else type(noise).__name__}", field="noise")
     X = np.asarray(X, dtype=float)
     y = np.asarray(y, dtype=float)
     scale = X.std(axis=0)
@@ -262,11 +267,17 @@ def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEF
                                    n_restarts_optimizer=n_restarts, random_state=random_state, copy_X_train=False)
     import warnings
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # bound warnings for degenerate dimensions (e.g. constant rel_y)
-        gpr.fit(Z, y)
-    k = gpr.kernel_
-    signal = k.k1 if noise is None else k
-    level = float(k.k2.noise_level) if noise is None else float(noise)
-    ls = np.broadcast_to(np.atleast_1d(signal.k2.length_scale).astype(float), (X.shape[1],)) * scale
-    return SuccessModel(X, y, float(signal.k1.constant_value), ls, level, float(gpr.log_marginal_likelihood_value_), noise is None)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # bound warnings for degenerate dimensions (e.g. constant rel_y)
+            gpr.fit(Z, y)
+        k = gpr.kernel_
+        signal = k.k1 if noise is None else k
+        level = float(k.k2.noise_level) if noise is None else float(noise)
+        ls = np.broadcast_to(np.atleast_1d(signal.k2.length_scale).astype(float), (X.shape[1],)) * scale
+        return SuccessModel(X, y, float(signal.k1.constant_value), ls, level, float(gpr.log_marginal_likelihood_value_), noise is None)
+    except np.linalg.LinAlgError:
+        fixed = f"the fixed noise {float(noise):g}" if noise is not None else "the learned noise"
+        raise LearningError(f"F cannot be fit: with {fixed} the kernel matrix of these {X.shape[0]} experiences is not positive "
+                            "definite (repeated or near-identical experiences need more noise); give a larger noise",
+                            field="noise") from None

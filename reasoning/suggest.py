@@ -123,7 +123,7 @@ def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, c
     g = model.ground(ctx, params[best])
     mode_name = spec.modes[g.mode]
     mp = model.preconditions.get(mode_name)
-    verdict = model.checker().check(g.states, np.full(best.size, g.mode, dtype=np.int8)) if mp is not None and mp.learned else None
+    verdict = model.checker().check(g.states, np.full(best.size, g.mode, dtype=spec.code_dtype)) if mp is not None and mp.learned else None
     out = []
     for j, i in enumerate(best.tolist()):
         text = why(scores, i, settings, episode)

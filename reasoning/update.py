@@ -86,7 +86,7 @@ def update_model(model: ExecutionModel, experiences: Sequence[Mapping[str, Any]]
     refitted = False
     if isinstance(old, SuccessModel):
         X_all, y_all = np.concatenate([old.X, X_new]), np.concatenate([old.y, y_new])
-        modes_all = np.concatenate([model.train_modes, modes.astype(np.int8)])
+        modes_all = np.concatenate([model.train_modes, modes.astype(model.spec.code_dtype)])
         if n_total <= max_exact:
             success: SuccessModel | SparseSuccessModel = (fit_success_model(X_all, y_all, noise=None if old.noise_learned else old.noise,
                                                                             random_state=random_state)

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import clingo
 import numpy as np
 
@@ -75,13 +77,19 @@ class Checker:
         self.solves = 0
         self._query = GroundedQuery(spec, program, [])
         radix = [len(r.values) for r in spec.relations]
-        self._weights = np.concatenate([[int(np.prod(radix))], np.cumprod([1] + radix[:-1])]).astype(np.int64)
-        self._cache: dict[int, Verdict] = {}
+        states = math.prod(radix)  # exact: np.prod would wrap past 2**63 and make distinct states share a key
+        self._weights = (np.asarray([states] + [math.prod(radix[:j]) for j in range(len(radix))], dtype=np.int64)
+                         if states * len(spec.modes) < 2**63 else None)
+        self._cache: dict[int | bytes, Verdict] = {}
 
     # ---- keys ---------------------------------------------------------------------------
     def keys(self, states: np.ndarray, modes: np.ndarray) -> np.ndarray:
-        """One int64 per qualitative (mode, state) pair, mixed radix."""
-        return modes.astype(np.int64) * self._weights[0] + states.astype(np.int64) @ self._weights[1:]
+        """One key per qualitative (mode, state) pair: an int64 in mixed radix, or, for a spec
+        whose states outnumber int64 (some 63 boolean relations), the row's bytes."""
+        if self._weights is not None:
+            return modes.astype(np.int64) * self._weights[0] + states.astype(np.int64) @ self._weights[1:]
+        rows = np.ascontiguousarray(np.column_stack([modes, states]).astype(np.int32))
+        return rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
 
     # ---- solving ------------------------------------------------------------------------
     def _solve(self, state: np.ndarray, mode: int) -> Verdict:
@@ -131,7 +139,7 @@ class Checker:
         keys = self.keys(states, modes)
         uniq, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
         verdicts = []
-        for key, i in zip(uniq.tolist(), first.tolist()):  # one iteration per distinct state
+        for key, i in zip(uniq.tolist(), first.tolist()):  # one iteration per distinct state (bytes for void keys)
             v = self._cache.get(key)
             if v is None:
                 v = self._cache[key] = self._solve(states[i], int(modes[i]))
@@ -141,4 +149,4 @@ class Checker:
 
     def check_one(self, state: np.ndarray, mode: int) -> Verdict:
         """Verify a single grounded state."""
-        return self.check(np.asarray(state, dtype=np.int8)[None, :], np.asarray([mode])).verdicts[0]
+        return self.check(np.asarray(state, dtype=self.spec.code_dtype)[None, :], np.asarray([mode])).verdicts[0]

@@ -82,7 +82,7 @@ def _literal(node: ast.Constant, source: str, where: str) -> float:
     and a float literal such as 1e999 reads as infinity."""
     text = ast.get_source_segment(source, node) or ""
     try:
-        value = float(node.value)
+        value = float(node.value)  # type: ignore[arg-type]  # an int or float: the caller checked
     except OverflowError:
         raise SpecError(f"the number literal {text[:20]}... ({len(text)} digits) does not fit in a float (at most about 1.8e308)",
                         field=where) from None

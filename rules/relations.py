@@ -72,9 +72,9 @@ def relation_codes(relation: Relation, q: np.ndarray) -> np.ndarray:
 
 
 def ground(spec: ActionSpec, env: Env, q: np.ndarray | None = None) -> np.ndarray:
-    """S = r(E): (n, k) int8 codes, 1/0 for boolean relations, the value index for ordinal ones."""
+    """S = r(E): (n, k) codes (``spec.code_dtype``), 1/0 for boolean relations, the value index for ordinal ones."""
     q = quantities(spec, env) if q is None else q
-    out = np.empty(q.shape, dtype=np.int8)
+    out = np.empty(q.shape, dtype=spec.code_dtype)
     for j, rel in enumerate(spec.relations):
         out[:, j] = relation_codes(rel, q[:, j])
     return out
@@ -84,9 +84,9 @@ def ground_mode(spec: ActionSpec, env: Env) -> np.ndarray:
     """Mode index per row (eq. 10's distance relation); zeros for single-mode actions."""
     n = _rows(env)
     if spec.mode is None:
-        return np.zeros(n, dtype=np.int8)
+        return np.zeros(n, dtype=spec.code_dtype)
     q = _column(spec.mode.expr(env), n)
-    return np.searchsorted(np.asarray(spec.mode.cuts), q, side="right").astype(np.int8)
+    return np.searchsorted(np.asarray(spec.mode.cuts), q, side="right").astype(spec.code_dtype)
 
 
 def mode_quantity(spec: ActionSpec, env: Env) -> np.ndarray | None:

@@ -38,7 +38,8 @@ def _cuts(raw: Mapping[str, Any], where: str) -> tuple[tuple[float, ...], tuple[
         raise SpecError("cuts must be a non-empty list of numbers", field=f"{where}.cuts")
     for i, c in enumerate(cuts_raw):
         if not is_finite_number(c):
-            raise SpecError(f"expected a finite number, got {c!r}", field=f"{where}.cuts[{i}]")
+            got = "an integer beyond a float's range" if isinstance(c, int) and not isinstance(c, bool) else repr(c)[:60]
+            raise SpecError(f"expected a finite number, got {got}", field=f"{where}.cuts[{i}]")
     cuts = tuple(float(c) for c in cuts_raw)
     if any(b <= a for a, b in zip(cuts, cuts[1:])):
         raise SpecError("cuts must increase strictly", field=f"{where}.cuts")

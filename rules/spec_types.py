@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Literal
 
+import numpy as np
+
 from .errors import SpecError
 from .expressions import Expression, compile_expression
 
@@ -139,6 +141,13 @@ class ActionSpec:
     @cached_property
     def modes(self) -> tuple[str, ...]:
         return self.mode.values if self.mode else (DEFAULT_MODE,)
+
+    @cached_property
+    def code_dtype(self) -> np.dtype[Any]:
+        """The narrowest integer type that holds every relation value code and mode index (int8 for
+        the paper's actions): a wider spec in int8 would wrap its codes past 127 to negatives."""
+        most = max([len(r.values) for r in self.relations] + [len(self.modes)])
+        return np.dtype(np.int8 if most <= 127 else np.int16 if most <= 32767 else np.int32)
 
     @cached_property
     def parameter_names(self) -> tuple[str, ...]:

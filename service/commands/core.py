@@ -89,8 +89,10 @@ def cmd_learn(args: argparse.Namespace) -> int:
     records = [rec for _, rec in numbered]
     settings: dict[str, Any] = {}  # only what was given: the library keeps its own defaults
     if args.noise is not None:
-        if _finite(args.noise, "--noise") <= 0:
-            raise CliError("must be positive", field="--noise")
+        from reasoning.success import NOISE_MIN
+
+        if _finite(args.noise, "--noise") < NOISE_MIN:
+            raise CliError(f"must be at least {NOISE_MIN:g} (scikit-learn's jitter: less cannot factor repeated experiences)", field="--noise")
         settings["noise"] = args.noise
     if not 0 <= args.seed < 2**32:
         raise CliError("must be in [0, 2**32)", field="--seed")

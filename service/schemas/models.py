@@ -6,6 +6,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, Field
 
+from reasoning.success import NOISE_MIN
 from rules.learn import DEFAULT_ENTROPY_THRESHOLD
 
 from .common import Strict
@@ -17,8 +18,9 @@ class ModelCreate(Strict):
     action: str
     object: str | None = Field(None, description="learn only from experiences of this object (default: all)")
     entropy_threshold: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False, description="delta of eq. (2)")] = DEFAULT_ENTROPY_THRESHOLD
-    noise: Annotated[float | None, Field(gt=0.0, le=10.0, allow_inf_nan=False,
-                                         description="fix F's noise term (default: learned from the data)")] = None
+    noise: Annotated[float | None, Field(ge=NOISE_MIN, le=10.0, allow_inf_nan=False,
+                                         description="fix F's noise term, at least 1e-10 (scikit-learn's jitter: less cannot "
+                                                     "factor the kernel matrix of repeated experiences; default: learned from the data)")] = None
     seed: Annotated[int | None, Field(ge=0, le=2**32 - 1, description="random state of the GP fit (default 0)")] = None
 
 
