@@ -15,13 +15,17 @@ class ExperienceRecord(Strict):
 
     action: str
     object: str | None = Field(None, description="the object acted on, e.g. drawer_handle (omit for none; never empty)")
-    context: Context
-    parameters: Parameters
+    context: Annotated[Context, Field(description="the context fields of the action, each value a finite number of magnitude at most "
+                                                   "1e6, e.g. {\"handle_min\": [x, y, z], \"handle_max\": [x, y, z]}")]
+    parameters: Annotated[Parameters, Field(description="one value per action parameter, each within the parameter's bounds [low, high] "
+                                                        "in the action's spec (GET /v1/actions/{name}), e.g. {\"dx\": -0.12, \"dy\": 0.0, \"dz\": 0.0}")]
     success: bool
     severity: Literal["none", "failure", "severe"] | None = Field(None, description="default: none for a success, failure otherwise")
     source: str | None = Field(None, description="robot | sim | human")
     robot_id: str | None = None
-    seed: int | None = None
+    seed: int | None = Field(None, description="the episode's random seed: a signed 64-bit integer, as every integer of a "
+                                               "request body (one beyond [-2**63, 2**63 - 1] is refused with 422: it could "
+                                               "not be read back exactly)")
     model_id: int | str | None = Field(None, description="the model that proposed the parameters: a stored model's id (it must "
                                                         "exist and be of the action and object), or a name kept elsewhere")
     time: float | str | None = None

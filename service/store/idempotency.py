@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import json
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -21,6 +23,8 @@ from .tables import IdempotencyRow
 
 __all__ = ["IdempotentRequest", "StoredAnswer", "KeyTaken", "fingerprint", "legacy_fingerprint", "find", "lookup", "save",
            "idempotent_write"]
+
+_LONG_DIGITS = re.compile(rb"[0-9]{20}")  # every integer orjson cannot read exactly (beyond 2**64 - 1) has 20 digits or more
 
 
 @dataclass(frozen=True)
@@ -58,13 +62,19 @@ class KeyTaken(Exception):
 def fingerprint(query: bytes, body: bytes) -> str:
     """SHA-256 of the query (parameters sorted) and the body as canonical JSON (keys sorted, no
     spacing): a retry that rebuilds the same request, with its keys in another order or other
-    whitespace, is the same request. A body that is not JSON is taken byte for byte."""
+    whitespace, is the same request. Numbers compare by value exactly: orjson reads an integer
+    beyond 64 bits as a float (2**70 and 2**70 + 1 alike), so a body with one (a run of 20 or more
+    digits) is read by the standard library, whose integers are exact. A body that is not JSON is
+    taken byte for byte."""
     from urllib.parse import parse_qsl, urlencode
 
     try:
         query = urlencode(sorted(parse_qsl(query.decode("latin-1"), keep_blank_values=True))).encode()
-        canonical = orjson.dumps(orjson.loads(body), option=orjson.OPT_SORT_KEYS) if body else b""
-    except (orjson.JSONDecodeError, orjson.JSONEncodeError, UnicodeDecodeError):
+        if _LONG_DIGITS.search(body) is not None:
+            canonical = b"exact:" + json.dumps(json.loads(body), sort_keys=True, separators=(",", ":")).encode()
+        else:
+            canonical = orjson.dumps(orjson.loads(body), option=orjson.OPT_SORT_KEYS) if body else b""
+    except (orjson.JSONDecodeError, orjson.JSONEncodeError, UnicodeDecodeError, ValueError, RecursionError):
         canonical = b"raw:" + body
     return hashlib.sha256(query + b"\n" + canonical).hexdigest()
 
