@@ -1,6 +1,7 @@
 """Model versions: learning one from the stored experiences, the public form, the loaded model."""
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -49,6 +50,9 @@ def learn(services: Services, action: str, object_name: str | None, entropy_thre
         model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold, **settings,
                             metadata={"source": "api", "experience_count": len(ids)})
     except LearningError as exc:
+        m = re.fullmatch(r"experiences\[(\d+)\]", exc.field or "")
+        if m is not None:  # the index is into the stored records: name the experience by its id
+            raise LearningError(f"{exc.message}: stored experience {ids[int(m.group(1))]}", field=chosen_by) from None
         if exc.field is not None:
             raise
         # the core speaks of the experiences as a whole (none, all failures): the field that chose them
