@@ -277,7 +277,8 @@ def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEF
         ls = np.broadcast_to(np.atleast_1d(signal.k2.length_scale).astype(float), (X.shape[1],)) * scale
         return SuccessModel(X, y, float(signal.k1.constant_value), ls, level, float(gpr.log_marginal_likelihood_value_), noise is None)
     except np.linalg.LinAlgError:
+        # the caller's noise is the request's fault (InputError); a learned one failing is the data's (LearningError)
+        error = InputError if noise is not None else LearningError
         fixed = f"the fixed noise {float(noise):g}" if noise is not None else "the learned noise"
-        raise LearningError(f"F cannot be fit: with {fixed} the kernel matrix of these {X.shape[0]} experiences is not positive "
-                            "definite (repeated or near-identical experiences need more noise); give a larger noise",
-                            field="noise") from None
+        raise error(f"F cannot be fit: with {fixed} the kernel matrix of these {X.shape[0]} experiences is not positive "
+                    "definite (repeated or near-identical experiences need more noise); give a larger noise", field="noise") from None

@@ -45,16 +45,19 @@ def test_the_noise_floor_fits_repeated_experiences():
     assert np.isfinite(model.success_model.train_mean).all()
 
 
-def test_a_fit_that_cannot_be_factored_is_a_learning_error_naming_noise(monkeypatch):
+def test_a_fit_that_cannot_be_factored_names_noise(monkeypatch):
     import sklearn.gaussian_process
 
     def refuse(self, X, y):
         raise np.linalg.LinAlgError("not positive definite")
 
     monkeypatch.setattr(sklearn.gaussian_process.GaussianProcessRegressor, "fit", refuse)
-    with pytest.raises(LearningError, match="give a larger noise") as info:
-        fit_success_model(np.random.default_rng(0).random((10, 2)), np.ones(10), noise=1e-6)
+    X = np.random.default_rng(0).random((10, 2))
+    with pytest.raises(InputError, match="give a larger noise") as info:  # the caller's setting: 422 over REST
+        fit_success_model(X, np.ones(10), noise=1e-6)
     assert info.value.field == "noise"
+    with pytest.raises(LearningError, match="give a larger noise"):  # the data's: 409, as other learning failures
+        fit_success_model(X, np.ones(10))
 
 
 def test_a_feature_that_is_not_finite_is_a_learning_error_naming_the_experience():

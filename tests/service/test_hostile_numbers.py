@@ -189,3 +189,18 @@ def test_learning_a_wide_mode_or_ordinal_relation_is_refused_at_registration_or_
         for x in records[:5]:
             r = shared_client.post(f"/v1/models/{mid}/explain", json={"context": x["context"], "parameters": x["parameters"]})
             assert r.status_code == 200, r.text
+
+
+def test_learning_over_an_experience_stored_before_the_bounds_check_names_it_and_stores_no_model(client):
+    from service.store import crud
+
+    services = client.app.state.services
+    bad = dict(EXPERIENCE, parameters=dict(GOOD_GRASP, dx=1e200))
+    with services.db.write() as session:  # as an older version stored it, unchecked
+        (bad_id,) = crud.add_experiences(session, [bad])
+    before = client.get("/v1/models", params={"limit": 1}).json()["total"]
+    r = client.post("/v1/models", json={"action": "grasp_handle", "object": "drawer_handle"})
+    assert r.status_code == 409, r.text
+    detail = r.json()["detail"]
+    assert detail["field"] == "object" and f"stored experience {bad_id}.parameters.dx" in detail["message"]
+    assert client.get("/v1/models", params={"limit": 1}).json()["total"] == before

@@ -32,7 +32,7 @@ def learn(services: Services, action: str, object_name: str | None, entropy_thre
     ``seed`` (the GP fit's random state) reach the learner only when given (the CLI's settings).
     With ``idem``, ``answer(row)`` is stored under its key in the transaction that stores the version."""
     from reasoning.model import learn_model
-    from rules.errors import LearningError
+    from rules.errors import ExperienceError, LearningError
 
     spec = services.specs.get(action)
     with services.db.session() as session:
@@ -49,10 +49,13 @@ def learn(services: Services, action: str, object_name: str | None, entropy_thre
     try:
         model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold, **settings,
                             metadata={"source": "api", "experience_count": len(ids)})
-    except LearningError as exc:
-        m = re.fullmatch(r"experiences\[(\d+)\]", exc.field or "")
-        if m is not None:  # the index is into the stored records: name the experience by its id
-            raise LearningError(f"{exc.message}: stored experience {ids[int(m.group(1))]}", field=chosen_by) from None
+    except (LearningError, ExperienceError) as exc:
+        m = re.match(r"experiences\[(\d+)\]", exc.field or "")
+        if m is not None:  # the index is into the stored records (one stored before its checks existed): name it by id
+            raise LearningError(f"stored experience {ids[int(m.group(1))]}{exc.field[m.end():]}: {exc.message}",  # type: ignore[index]
+                                field=chosen_by) from None
+        if isinstance(exc, ExperienceError):
+            raise
         if exc.field is not None:
             raise
         # the core speaks of the experiences as a whole (none, all failures): the field that chose them
