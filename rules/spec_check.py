@@ -19,9 +19,23 @@ from .expressions import Expression, compile_expression
 from .spec_types import ASP_KEYWORDS, ASP_NAME, SPEC_SCHEMA, ActionSpec, Axiom, ContextField, Feature, ModeRelation, Parameter, Relation
 from .spec_keys import RELATION_OPERATORS, check_entry, entry_type_error, suggest
 
-__all__ = ["validate_spec", "definition_order"]
+__all__ = ["validate_spec", "definition_order", "SPEC_LIMITS"]
 
 MAX_CONTEXT_SIZE = 1024  # numbers in one context vector
+# the size of a spec (the same everywhere: a model document embeds its spec, so a spec one
+# server accepts must load in every CLI and server); each bounds the work grounding, learning
+# and listing a spec causes. The shipped specs use under a tenth of each.
+SPEC_LIMITS: dict[str, int] = {
+    "bytes": 1024 * 1024,  # the spec document as JSON
+    "context": 64,  # context fields
+    "parameters": 32,
+    "definitions": 256,
+    "features": 64,
+    "relations": 128,
+    "axioms": 256,
+    "relation_values": 16,  # values of one ordinal relation (cuts + 1)
+    "mode_values": 16,  # values of the mode relation
+}
 
 
 def _asp_name(value: Any, where: str) -> str:
@@ -37,6 +51,10 @@ def _cuts(raw: Mapping[str, Any], where: str) -> tuple[tuple[float, ...], tuple[
     cuts_raw, values = raw.get("cuts"), raw.get("values")
     if not isinstance(cuts_raw, list) or not cuts_raw:
         raise SpecError("cuts must be a non-empty list of numbers", field=f"{where}.cuts")
+    limit = SPEC_LIMITS["mode_values" if where == "mode" else "relation_values"]
+    if len(cuts_raw) + 1 > limit:
+        raise SpecError(f"{len(cuts_raw) + 1} values; a {'mode' if where == 'mode' else 'relation'} has at most {limit} (spec limit)",
+                        field=f"{where}.values" if isinstance(values, list) and len(values) > limit else f"{where}.cuts")
     for i, c in enumerate(cuts_raw):
         if isinstance(c, bool) or not isinstance(c, (int, float)) or not np.isfinite(c):
             raise SpecError(f"expected a finite number, got {c!r}", field=f"{where}.cuts[{i}]")
@@ -341,10 +359,25 @@ def _mode(raw: Any, scope: _Scope) -> ModeRelation | None:
     return ModeRelation(mname, expr, cuts, values, raw.get("quantity", expr.source), raw.get("unit", ""))
 
 
+def _check_size(raw: Mapping[str, Any]) -> None:
+    """SpecError naming the first section over its :data:`SPEC_LIMITS` entry, before any of it is compiled."""
+    for section in ("context", "parameters", "definitions", "features", "relations", "axioms"):
+        entries = raw.get(section)
+        if isinstance(entries, (list, Mapping)) and len(entries) > SPEC_LIMITS[section]:
+            raise SpecError(f"{len(entries)} entries; a spec has at most {SPEC_LIMITS[section]} {section} (spec limit)", field=section)
+    try:
+        size = len(json.dumps(raw, ensure_ascii=False).encode("utf-8", "surrogatepass"))
+    except (TypeError, ValueError, RecursionError):
+        return  # not JSON data: the entry checks name the bad value
+    if size > SPEC_LIMITS["bytes"]:
+        raise SpecError(f"the spec takes {size} bytes as JSON; at most {SPEC_LIMITS['bytes']} (spec limit)")
+
+
 def validate_spec(raw: Any) -> ActionSpec:
     """Validate a spec document; every problem raises SpecError naming the entry."""
     if not isinstance(raw, Mapping):
         raise SpecError("an action spec must be a JSON object")
+    _check_size(raw)
     source = raw
     raw = check_entry(raw, "action", "")
     if raw.get("schema", SPEC_SCHEMA) != SPEC_SCHEMA:

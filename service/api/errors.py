@@ -16,6 +16,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from rules.errors import ExecplainError, LearningError, ModeNotLearnedError, SamplingError
 
 from ..schemas.common import CORE_ERROR
+from .limits import LimitReached
 from .middleware import body_parse_error
 from .responses import OrjsonResponse as JSONResponse
 
@@ -24,7 +25,8 @@ __all__ = ["install_error_handlers", "error_body", "field_of", "NotFound", "Conf
 log = logging.getLogger("execplain.api")
 
 _CODES = {400: "bad_request", 401: "unauthorized", 403: "forbidden", 404: "not_found", 405: "method_not_allowed",
-          409: "conflict", 413: "too_large", 415: "unsupported_media_type", 422: "invalid", 500: "internal"}
+          408: "timeout", 409: "conflict", 413: "too_large", 415: "unsupported_media_type", 422: "invalid", 429: "too_many",
+          500: "internal"}
 _BODY_UNPARSED = "There was an error parsing the body"  # FastAPI's words, raised from the parser's exception
 
 
@@ -68,6 +70,8 @@ def _field(error: Mapping[str, Any]) -> str:
 
 
 def _status_of(exc: ExecplainError) -> tuple[int, str]:
+    if isinstance(exc, LimitReached):
+        return exc.status, exc.code
     if isinstance(exc, NotFound):
         return 404, "not_found"
     if isinstance(exc, SamplingError):
@@ -86,7 +90,10 @@ def install_error_handlers(app: FastAPI) -> None:
         extra: dict[str, Any] = {}
         if isinstance(exc, SamplingError):
             extra = {"by_literal": exc.by_literal, "candidates": exc.candidates}
-        return JSONResponse(error_body(exc.message, exc.field, code, **extra), status_code=status)
+        headers = None
+        if isinstance(exc, LimitReached) and exc.retry_after_s is not None:
+            headers = {"Retry-After": str(exc.retry_after_s)}
+        return JSONResponse(error_body(exc.message, exc.field, code, **extra), status_code=status, headers=headers)
 
     @app.exception_handler(RequestValidationError)
     async def validation_error(_: Request, exc: RequestValidationError) -> JSONResponse:

@@ -32,3 +32,5 @@ class ActionsPublic(BaseModel):
     actions: list[ActionPublic]
     invalid: list[InvalidAction] = Field(default_factory=list,
                                          description="user spec files that fail validation; using them answers 422 with the same message")
+    next_cursor: str | None = Field(None, description="pass as cursor to get the next page; null on the last page (a page ends "
+                                                      "at limit actions or at the server's byte budget)")

@@ -39,4 +39,6 @@ class ExperienceIds(BaseModel):
 
 class ExperiencesPublic(BaseModel):
     experiences: list[dict[str, Any]] = Field(description="records as posted, each with its server-assigned id")
-    total: int
+    total: int = Field(description="experiences matching the filters, on every page")
+    next_cursor: str | None = Field(None, description="pass as cursor to get the next page; null on the last page (a page ends "
+                                                      "at limit rows or at the server's byte budget, whichever comes first)")

@@ -52,4 +52,6 @@ class ModelPublic(BaseModel):
 
 class ModelsPublic(BaseModel):
     models: list[ModelPublic]
-    total: int
+    total: int = Field(description="model versions matching the filters, on every page")
+    next_cursor: str | None = Field(None, description="pass as cursor to get the next page; null on the last page (a page ends "
+                                                      "at limit rows or at the server's byte budget, whichever comes first)")

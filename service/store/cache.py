@@ -118,5 +118,5 @@ class SpecResolver:
         from rules.spec import list_actions
 
         with self.db.session() as session:
-            registered = [r.name for r in crud.list_action_rows(session)]
+            registered = crud.action_names(session)
         return sorted(set(shipped if shipped is not None else list_actions()) | set(registered))

@@ -14,7 +14,7 @@ from .tables import ActionRow, ExperienceRow, JobRow, ModelRow, SampleRow, utcno
 __all__ = [
     "add_experiences", "list_experiences", "experience_records", "add_action", "replace_action", "get_action", "list_action_rows",
     "add_model", "get_model", "list_models", "add_samples", "get_sample", "add_job", "get_job", "update_job",
-    "count_rows", "experiences_by_ids", "model_owners",
+    "count_rows", "experiences_by_ids", "model_owners", "page_rows", "count_matching", "action_names", "count_actions",
 ]
 
 _VERSION_RETRIES = 5
@@ -45,6 +45,34 @@ def list_experiences(session: Session, action: str | None, object_name: str | No
     total = session.scalar(_experience_filter(select(func.count(ExperienceRow.id)), action, object_name)) or 0
     stmt = _experience_filter(select(ExperienceRow), action, object_name).order_by(ExperienceRow.id).limit(limit).offset(offset)
     return list(session.scalars(stmt)), int(total)
+
+
+def _model_filter(stmt: Any, action: str | None, object_name: str | None) -> Any:
+    if action is not None:
+        stmt = stmt.where(ModelRow.action == action)
+    if object_name is not None:
+        stmt = stmt.where(ModelRow.object == object_name)
+    return stmt
+
+
+_FILTERS: dict[type, Callable[[Any, str | None, str | None], Any]] = {ExperienceRow: _experience_filter, ModelRow: _model_filter}
+
+
+def count_matching(session: Session, table: type[ExperienceRow] | type[ModelRow], action: str | None, object_name: str | None) -> int:
+    """How many experiences or models are of ``action`` and ``object_name`` (None: any)."""
+    return int(session.scalar(_FILTERS[table](select(func.count(table.id)), action, object_name)) or 0)
+
+
+def page_rows(session: Session, table: type[ExperienceRow] | type[ModelRow], action: str | None, object_name: str | None,
+              after: int | None, offset: int, limit: int) -> Any:
+    """The rows of a listing page in id order, after id ``after`` and then ``offset`` rows, at most
+    ``limit`` of them, read from the database in small batches as the caller iterates (a page
+    that stops early at its byte budget never loads the rest)."""
+    stmt = _FILTERS[table](select(table), action, object_name)
+    if after is not None:
+        stmt = stmt.where(table.id > after)
+    stmt = stmt.order_by(table.id).limit(limit).offset(offset).execution_options(yield_per=16)
+    return session.scalars(stmt)
 
 
 def experience_records(session: Session, action: str, object_name: str | None) -> tuple[list[int], list[dict[str, Any]]]:
@@ -80,6 +108,15 @@ def get_action(session: Session, name: str) -> ActionRow | None:
 
 def list_action_rows(session: Session) -> list[ActionRow]:
     return list(session.scalars(select(ActionRow).order_by(ActionRow.name)))
+
+
+def action_names(session: Session) -> list[str]:
+    """The names of the registered actions, sorted (without loading their specs)."""
+    return list(session.scalars(select(ActionRow.name).order_by(ActionRow.name)))
+
+
+def count_actions(session: Session) -> int:
+    return int(session.scalar(select(func.count()).select_from(ActionRow)) or 0)
 
 
 def add_model(db: Database, action: str, object_name: str | None, document: Mapping[str, Any], experience_ids: Sequence[int],

@@ -10,6 +10,7 @@ from ..deps import Services
 from rules.errors import InputError
 
 from ..errors import Conflict
+from ..limits import LimitReached
 
 __all__ = ["action_public", "register_action"]
 
@@ -41,6 +42,9 @@ def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool
             existing = crud.get_action(session, spec.name)
             if existing is not None and not replace:
                 raise Conflict(f"action {spec.name!r} is already registered; PUT /v1/actions/{spec.name} replaces its definition", field="name")
+            if existing is None and crud.count_actions(session) >= services.settings.max_actions:
+                raise LimitReached(f"{services.settings.max_actions} actions are registered, the most this server keeps "
+                                   "(EXECPLAIN_MAX_ACTIONS); PUT /v1/actions/{name} can still redefine one of them", field="name")
             if existing is not None:
                 crud.replace_action(session, spec.name, spec.to_dict())
             else:

@@ -12,6 +12,7 @@ from ...store import crud
 from ...store.idempotency import IdempotentRequest, idempotent_write, save
 from ..deps import Services
 from ..errors import NotFound
+from ..limits import check_free_json
 
 __all__ = ["validate_experiences", "check_model_ids", "store_experiences", "remember"]
 
@@ -19,9 +20,14 @@ _INDEX = re.compile(r"^experiences\[(\d+)\]")
 
 
 def validate_experiences(services: Services, records: Sequence[Mapping[str, Any]]) -> None:
-    """Check every record against its action's spec; the error names experiences[i]...."""
+    """Check every record against its action's spec, and its free-form diagnostics against the
+    JSON limits; the error names experiences[i]...."""
     from rules.experiences import parse_experiences
 
+    settings = services.settings
+    for i, rec in enumerate(records):
+        if rec.get("diagnostics") is not None:
+            check_free_json(rec["diagnostics"], f"experiences[{i}].diagnostics", settings.max_json_depth, settings.max_json_bytes)
     groups: dict[str, list[int]] = {}
     for i, rec in enumerate(records):
         groups.setdefault(rec["action"], []).append(i)

@@ -3,13 +3,14 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, Path, Response
+from fastapi import APIRouter, Body, Path, Query, Response
 
 from ...schemas import ActionPublic, ActionsPublic
 from ...schemas.common import ERRORS, ErrorResponse, Name
 from .. import operations as ops
-from ..deps import ServicesDep, WriteAccess
+from ..deps import ServicesDep, SettingsDep, WriteAccess
 from ..idempotency import IDEMPOTENT, IdempotencyDep, public
+from ..listing import CURSOR_QUERY, encode_row, page_response, paginate
 from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/actions", tags=["actions"])
@@ -18,20 +19,31 @@ ActionName = Annotated[Name, Path(description="action name")]
 
 
 @router.get("", response_model=ActionsPublic)
-def list_actions(services: ServicesDep) -> Any:
-    """All actions: shipped specs first, then registered ones; a user's spec file that does not
-    validate is listed under ``invalid`` with its error instead of failing the whole list."""
+def list_actions(services: ServicesDep, settings: SettingsDep,
+                 limit: Annotated[int, Query(ge=1, le=1000)] = 1000,
+                 cursor: Annotated[str | None, Query(max_length=128, description=CURSOR_QUERY)] = None) -> Any:
+    """All actions by name: shipped, registered and the user's own; a user's spec file that does
+    not validate is listed under ``invalid`` with its error instead of failing the whole list. A
+    page stops early at EXECPLAIN_MAX_LISTING_BYTES; while actions remain, ``next_cursor``
+    continues after the last one."""
     from rules.errors import SpecError
 
-    out, invalid = [], []
-    for name in services.specs.names():
-        try:
-            spec = services.specs.get(name)
-        except SpecError as exc:
-            invalid.append({"name": name, "field": exc.field, "message": exc.message})
-            continue
-        out.append(ops.action_public(spec, services.specs.origin(name) or "registered"))
-    return {"actions": out, "invalid": invalid}
+    invalid: list[dict[str, Any]] = []
+
+    def entries() -> Any:
+        for name in services.specs.names():
+            if cursor is not None and name <= cursor:
+                continue
+            try:
+                spec = services.specs.get(name)
+            except SpecError as exc:
+                invalid.append({"name": name, "field": exc.field, "message": exc.message})
+                continue
+            yield name, ops.action_public(spec, services.specs.origin(name) or "registered")
+
+    page = paginate(entries(), lambda e: encode_row(ActionPublic.model_validate(e[1]).model_dump(mode="json")), lambda e: e[0], limit,
+                    settings.max_listing_bytes)
+    return page_response("actions", page, invalid=invalid)
 
 
 @router.get("/{name}", response_model=ActionPublic, responses=ERRORS)

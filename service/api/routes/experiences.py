@@ -8,9 +8,11 @@ from fastapi import APIRouter, Query
 from ...schemas import ExperienceIds, ExperiencesCreate, ExperiencesPublic
 from ...schemas.common import ERRORS, Name
 from ...store import crud
+from ...store.tables import ExperienceRow
 from .. import operations as ops
-from ..deps import ServicesDep, SessionDep, WriteAccess
+from ..deps import ServicesDep, SessionDep, SettingsDep, WriteAccess
 from ..idempotency import IDEMPOTENT, IdempotencyDep
+from ..listing import CURSOR_QUERY, encode_row, page_response, paginate
 
 router = APIRouter(prefix="/v1/experiences", tags=["experiences"])
 
@@ -24,9 +26,19 @@ def post_experiences(body: ExperiencesCreate, services: ServicesDep, idem: Idemp
 
 
 @router.get("", response_model=ExperiencesPublic, responses=ERRORS)
-def list_experiences(session: SessionDep, action: Annotated[Name | None, Query()] = None,
+def list_experiences(session: SessionDep, settings: SettingsDep, action: Annotated[Name | None, Query()] = None,
                      object: Annotated[Name | None, Query()] = None,
-                     limit: Annotated[int, Query(ge=1, le=1000)] = 100, offset: Annotated[int, Query(ge=0, le=2**62)] = 0) -> Any:
-    """Stored experiences in id order, optionally of one action and object, with the total count."""
-    rows, total = crud.list_experiences(session, action, object, limit, offset)
-    return {"experiences": [{**r.record, "id": r.id} for r in rows], "total": total}
+                     limit: Annotated[int, Query(ge=1, le=1000)] = 100, offset: Annotated[int, Query(ge=0, le=2**62)] = 0,
+                     cursor: Annotated[str | None, Query(pattern=r"^[0-9]{1,19}$", description=CURSOR_QUERY)] = None) -> Any:
+    """Stored experiences in id order, optionally of one action and object, with the total count.
+    A page holds at most ``limit`` rows and stops early at EXECPLAIN_MAX_LISTING_BYTES; while rows
+    remain, ``next_cursor`` continues after the last one."""
+    total = crud.count_matching(session, ExperienceRow, action, object)
+    rows = crud.page_rows(session, ExperienceRow, action, object, int(cursor) if cursor is not None else None, offset, limit + 1)
+    page = paginate(rows, _encode, lambda r: r.id, limit, settings.max_listing_bytes)
+    return page_response("experiences", page, total=total)
+
+
+def _encode(row: ExperienceRow) -> bytes:
+    return encode_row({**row.record, "id": row.id}, lambda rec: {**{k: v for k, v in rec.items() if k != "diagnostics"},
+                                                                  "diagnostics": {"unreadable": "nested too deeply to list"}})

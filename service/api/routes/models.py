@@ -9,9 +9,11 @@ from fastapi.responses import PlainTextResponse
 from ...schemas import ModelCreate, ModelPublic, ModelsPublic
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse, Name
 from ...store import crud
+from ...store.tables import ModelRow
 from .. import operations as ops
-from ..deps import ServicesDep, SessionDep, WriteAccess
+from ..deps import ServicesDep, SessionDep, SettingsDep, WriteAccess
 from ..idempotency import IDEMPOTENT, IdempotencyDep, public
+from ..listing import CURSOR_QUERY, encode_row, page_response, paginate
 from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models", tags=["models"])
@@ -32,12 +34,18 @@ def learn_model(body: ModelCreate, services: ServicesDep, idem: IdempotencyDep) 
 
 
 @router.get("", response_model=ModelsPublic, responses=ERRORS)
-def list_models(session: SessionDep, action: Annotated[Name | None, Query()] = None,
+def list_models(session: SessionDep, settings: SettingsDep, action: Annotated[Name | None, Query()] = None,
                 object: Annotated[Name | None, Query()] = None,
-                limit: Annotated[int, Query(ge=1, le=1000)] = 100, offset: Annotated[int, Query(ge=0, le=2**62)] = 0) -> Any:
-    """Model versions in id order, optionally of one action and object."""
-    rows, total = crud.list_models(session, action, object, limit, offset)
-    return {"models": [ops.model_public(r) for r in rows], "total": total}
+                limit: Annotated[int, Query(ge=1, le=1000)] = 100, offset: Annotated[int, Query(ge=0, le=2**62)] = 0,
+                cursor: Annotated[str | None, Query(pattern=r"^[0-9]{1,19}$", description=CURSOR_QUERY)] = None) -> Any:
+    """Model versions in id order, optionally of one action and object. A page holds at most
+    ``limit`` rows and stops early at EXECPLAIN_MAX_LISTING_BYTES; while rows remain,
+    ``next_cursor`` continues after the last one."""
+    total = crud.count_matching(session, ModelRow, action, object)
+    rows = crud.page_rows(session, ModelRow, action, object, int(cursor) if cursor is not None else None, offset, limit + 1)
+    page = paginate(rows, lambda r: encode_row(ModelPublic.model_validate(ops.model_public(r)).model_dump(mode="json")),
+                    lambda r: r.id, limit, settings.max_listing_bytes)
+    return page_response("models", page, total=total)
 
 
 @router.get("/{model_id}", response_model=ModelPublic, responses=ERRORS)
