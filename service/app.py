@@ -34,7 +34,8 @@ success model. Post experiences, learn model versions, sample parameters and ask
 
 Errors are JSON: `{"detail": {"field": "<JSON path or null>", "message": "...", "code": "..."}}`;
 422 invalid input, 404 unknown id, 409 learning or sampling impossible, 413 body too large, 415 a body that is not uncompressed application/json,
-401 missing API key (writes, when `EXECPLAIN_API_KEY` is set).
+401 missing API key (writes, when `EXECPLAIN_API_KEY` is set), 408 a body that did not arrive in time, 429 a limit on jobs or
+registered actions reached (with `Retry-After` where it frees up with time).
 
 Writes take an optional `Idempotency-Key` header: a retry with the same key and body answers the
 first result (`Idempotent-Replayed: true`) and stores nothing twice."""
@@ -102,7 +103,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         from fastapi.middleware.cors import CORSMiddleware
 
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["*"], allow_headers=["*"])
-    app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes)
+    app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
     app.add_middleware(AccessLog)
     return app
 

@@ -3,6 +3,7 @@ would accept but JSON or the store does not) and the access log (one structured 
 with its latency)."""
 from __future__ import annotations
 
+import asyncio
 import json
 import logging
 import math
@@ -79,10 +80,12 @@ def _is_json(ctype: bytes) -> bool:
     return ctype == b"application/json" or (ctype.startswith(b"application/") and ctype.endswith(b"+json"))
 
 
-async def _send_json(send: Any, status: int, body: dict[str, Any]) -> None:
+async def _send_json(send: Any, status: int, body: dict[str, Any], close: bool = False) -> None:
     data = orjson.dumps(body)
-    await send({"type": "http.response.start", "status": status,
-                "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(data)).encode())]})
+    headers = [(b"content-type", b"application/json"), (b"content-length", str(len(data)).encode())]
+    if close:  # the rest of the body may still come: the connection cannot carry another request
+        headers.append((b"connection", b"close"))
+    await send({"type": "http.response.start", "status": status, "headers": headers})
     await send({"type": "http.response.body", "body": data})
 
 
@@ -122,11 +125,15 @@ class BodyGuard:
     """413 for bodies over ``max_bytes`` (by Content-Length or while streaming); 415 for a body
     that is not declared JSON or comes compressed; 422 for a body not UTF-8, malformed JSON, and
     NaN/Infinity (literals, or numbers that overflow to infinity) or a lone surrogate in a string,
-    naming the field. Every request body of the API goes through here, short paths included."""
+    naming the field; 408 with ``Connection: close`` for a body that has not arrived in full
+    ``timeout_s`` seconds after the request began (uvicorn's timeouts do not cover a stalled body:
+    a client that declares 100 bytes and sends 10 would hold a connection and a task for ever).
+    Every request body of the API goes through here, short paths included."""
 
-    def __init__(self, app: Any, max_bytes: int) -> None:
+    def __init__(self, app: Any, max_bytes: int, timeout_s: float = 15.0) -> None:
         self.app = app
         self.max_bytes = max_bytes
+        self.timeout_s = timeout_s
 
     async def __call__(self, scope: Scope, receive: Any, send: Any) -> None:
         if scope["type"] != "http" or scope["method"] in ("GET", "HEAD", "OPTIONS", "DELETE"):
@@ -148,19 +155,26 @@ class BodyGuard:
             if declared > self.max_bytes:
                 await _send_json(send, 413, _error(f"request body over the limit of {self.max_bytes} bytes", "body", "too_large"))
                 return
-        chunks, size = [], 0
-        while True:
-            message = await receive()
-            if message["type"] == "http.disconnect":
-                return
-            chunk = message.get("body", b"")
-            size += len(chunk)
-            if size > self.max_bytes:
-                await _send_json(send, 413, _error(f"request body over the limit of {self.max_bytes} bytes", "body", "too_large"))
-                return
-            chunks.append(chunk)
-            if not message.get("more_body", False):
-                break
+        chunks: list[bytes] = []
+        size = 0
+        try:
+            async with asyncio.timeout(self.timeout_s):  # one timer for the whole body (a task per chunk would cost more)
+                while True:
+                    message = await receive()
+                    if message["type"] == "http.disconnect":
+                        return
+                    chunk = message.get("body", b"")
+                    size += len(chunk)
+                    if size > self.max_bytes:
+                        await _send_json(send, 413, _error(f"request body over the limit of {self.max_bytes} bytes", "body", "too_large"))
+                        return
+                    chunks.append(chunk)
+                    if not message.get("more_body", False):
+                        break
+        except TimeoutError:
+            await _send_json(send, 408, _error(f"the request body did not arrive within {self.timeout_s:g} s ({size} bytes came; "
+                                               "EXECPLAIN_BODY_TIMEOUT_S)", "body", "timeout"), close=True)
+            return
         body = b"".join(chunks)
         if body:
             refusal = _refusal(body, headers.get(b"content-type"))
