@@ -44,7 +44,7 @@ first result (`Idempotent-Replayed: true`) and stores nothing twice."""
 def build_services(settings: Settings) -> Services:
     db = Database(settings.database_url)
     return Services(settings=settings, db=db, models=ModelCache(db, settings.model_cache_size), specs=SpecResolver(db),
-                    jobs=JobManager(db, settings.sim_workers), writer=SampleWriter(db), counts=RowCounts(db, settings.health_ttl_s))
+                    jobs=JobManager(db, settings.sim_workers, settings.max_open_jobs), writer=SampleWriter(db), counts=RowCounts(db, settings.health_ttl_s))
 
 
 def _prepare(db: Database, jobs: JobManager, settings: Settings) -> None:

@@ -2,8 +2,9 @@
 
 Workers are started by ``forkserver`` (``spawn`` where there is none): forking the server, whose
 threads hold locks and clingo Controls, is unsafe. Each worker keeps one PyBullet DIRECT client.
-An experiment's worker reports its progress (episodes done / total) into a small file per job,
-which :meth:`JobManager.progress` reads while the job runs.
+An experiment runs in a process of its own, so that cancelling it stops exactly that process. Its
+worker reports its progress (episodes done / total) into a small file per job, which
+:meth:`JobManager.progress` reads while the job runs.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import os
 import socket
 import tempfile
 import threading
+import time
 import uuid
 from concurrent.futures import Future, ProcessPoolExecutor
 from typing import TYPE_CHECKING, Any
@@ -25,6 +27,8 @@ if TYPE_CHECKING:
 __all__ = ["JobManager", "run_episode", "run_experiment_job"]
 
 log = logging.getLogger("execplain.jobs")
+_POLL_S = 0.2  # how often a job's thread looks for a cancellation while it waits or runs
+JOB_RETRY_AFTER_S = 30  # Retry-After when the job limit is reached (an experiment takes about a minute)
 
 
 def _init_worker() -> None:
@@ -72,6 +76,28 @@ def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int, job_
             "experiences": [e.experience for e in result.train]}
 
 
+def _experiment_process(conn: Any, request: dict[str, Any], job_id: str) -> None:
+    """The process of one experiment job: ("ok", result) or ("error", why) down ``conn``."""
+    try:
+        _init_worker()
+        result = run_experiment_job(request["scenario"], request["n_train"], request["n_eval"], request["seed"], job_id,
+                                    request.get("acquisition", "random"))
+        conn.send(("ok", result))
+    except Exception as exc:
+        conn.send(("error", f"{type(exc).__name__}: {exc}"))
+    finally:
+        conn.close()
+
+
+class _Job:
+    """A job this server process runs: its request, what to do with the result, its cancel flag."""
+
+    def __init__(self, job_id: str, request: dict[str, Any], on_done: Any) -> None:
+        self.id, self.request, self.on_done = job_id, request, on_done
+        self.cancel = threading.Event()
+        self.checked = time.monotonic()
+
+
 def process_started(pid: int) -> str | None:
     """An identity of the live process ``pid``: its start time in clock ticks since boot (Linux),
     or "alive" where /proc is absent; None if no such process runs."""
@@ -101,63 +127,161 @@ def _jsonable(value: Any) -> Any:
 class JobManager:
     """A lazily started process pool plus job bookkeeping in the ``jobs`` table."""
 
-    def __init__(self, db: "Database", workers: int = 1) -> None:
+    def __init__(self, db: "Database", workers: int = 1, max_open: int = 8) -> None:
         self.db = db
         self.workers = workers
+        self.max_open = max_open
         self._pool: ProcessPoolExecutor | None = None
         self._lock = threading.Lock()
+        self._jobs: dict[str, _Job] = {}
+        self._slots = threading.BoundedSemaphore(workers)  # experiments running at once in this process
+        methods = multiprocessing.get_all_start_methods()
+        self._context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
     @property
     def pool(self) -> ProcessPoolExecutor:
         with self._lock:
             if self._pool is None:
-                methods = multiprocessing.get_all_start_methods()
-                ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-                self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_init_worker)
+                self._pool = ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_init_worker)
             return self._pool
 
     def submit_episode(self, scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool) -> "Future[dict[str, Any]]":
         return self.pool.submit(run_episode, scenario, seed, parameters, snapshot)
 
     def start_experiment(self, request: dict[str, Any], on_done: Any, idem: "IdempotentRequest | None" = None) -> str:
-        """Create a job row, run the experiment in a worker; ``on_done(result) -> dict`` stores
-        what the job should keep (e.g. the recorded model) and returns the job's result. With
-        ``idem``, the answer {"job_id"} is stored with the job row (a retry gets the same job)."""
+        """Create a job row and queue the experiment; ``on_done(result) -> dict`` stores what the
+        job should keep (e.g. the recorded model) and returns the job's result. With ``idem``, the
+        answer {"job_id"} is stored with the job row (a retry gets the same job). LimitReached
+        (429) when ``max_open`` jobs are queued or running on this database already.
+
+        Each experiment runs in a process of its own (a pool's busy worker cannot be stopped
+        without breaking the pool), at most ``workers`` at a time in this server process; the
+        others wait queued. ``cancel`` stops one from any server process on the database."""
         from .store import crud
         from .store.idempotency import idempotent_write, save
-
         from .store.tables import JobOwnerRow
 
         job_id = uuid.uuid4().hex
         with idempotent_write(self.db, idem) as session:
+            open_jobs = crud.count_open_jobs(session)
+            if open_jobs >= self.max_open:
+                from .api.limits import LimitReached
+
+                raise LimitReached(f"{open_jobs} jobs are queued or running, the most this server takes (EXECPLAIN_MAX_OPEN_JOBS); "
+                                   "retry when one has finished, or cancel one (DELETE /v1/jobs/{id})", field="body", status=429,
+                                   code="too_many", retry_after_s=JOB_RETRY_AFTER_S)
             crud.add_job(session, job_id, "experiment", request)
             session.add(JobOwnerRow(job_id=job_id, host=socket.gethostname(), pid=os.getpid(), started=process_started(os.getpid()) or ""))
             if idem is not None:
                 save(session.connection(), idem, 202, {"job_id": job_id})
-        future = self.pool.submit(run_experiment_job, request["scenario"], request["n_train"], request["n_eval"], request["seed"], job_id,
-                                  request.get("acquisition", "random"))
-        with self.db.write() as session:
-            crud.update_job(session, job_id, status="running", progress=0.0)
+        job = _Job(job_id, request, on_done)
+        with self._lock:
+            self._jobs[job_id] = job
+        threading.Thread(target=self._run, args=(job,), name=f"execplain-job-{job_id[:8]}", daemon=True).start()
+        return job_id
 
-        def finished(fut: "Future[dict[str, Any]]") -> None:
+    def _run(self, job: "_Job") -> None:
+        """Wait for a slot, run the experiment in its own process, record how it ended."""
+        from .store import crud
+
+        try:
+            while not self._slots.acquire(timeout=_POLL_S):
+                if self._cancelled(job):
+                    return
             try:
-                result = on_done(fut.result())
-                values: dict[str, Any] = {"status": "succeeded", "progress": 1.0, "result": result}
-            except Exception as exc:  # the job fails, the server does not
-                log.warning("job %s failed: %s", job_id, exc)
-                values = {"status": "failed", "progress": 1.0, "error": f"{type(exc).__name__}: {exc}"[:2000]}
+                with self.db.write() as session:  # queued -> running, unless cancelled meanwhile (by any server process)
+                    if not crud.start_job(session, job.id):
+                        return
+                values = self._execute(job)
+            finally:
+                self._slots.release()
+            if values is None:
+                return
+            with self.db.write() as session:
+                crud.finish_job(session, job.id, **values)
+        except Exception:  # pragma: no cover - database gone at shutdown
+            log.exception("job %s: could not run or record it", job.id)
+        finally:
+            with self._lock:
+                self._jobs.pop(job.id, None)
             try:
-                with self.db.write() as session:
-                    crud.update_job(session, job_id, **values)
-            except Exception:  # pragma: no cover - database gone at shutdown
-                log.exception("job %s: could not record the result", job_id)
-            try:
-                os.remove(_progress_path(job_id))
+                os.remove(_progress_path(job.id))
             except OSError:
                 pass
 
-        future.add_done_callback(finished)
-        return job_id
+    def _execute(self, job: "_Job") -> dict[str, Any] | None:
+        """The job's final values (succeeded or failed), or None when it was cancelled."""
+        from multiprocessing.connection import wait
+
+        parent, child = self._context.Pipe(duplex=False)
+        proc = self._context.Process(target=_experiment_process, args=(child, job.request, job.id), daemon=True)
+        proc.start()
+        child.close()
+        outcome: tuple[str, Any] | None = None
+        try:
+            while outcome is None:
+                ready = wait([parent, proc.sentinel], timeout=_POLL_S)
+                if parent in ready:
+                    try:
+                        outcome = parent.recv()
+                    except EOFError:
+                        outcome = ("error", f"the experiment's process ended (exit code {proc.exitcode})")
+                elif proc.sentinel in ready:
+                    proc.join()
+                    outcome = ("error", f"the experiment's process ended (exit code {proc.exitcode})")
+                elif self._cancelled(job):
+                    return None
+        finally:
+            if proc.is_alive():
+                proc.terminate()
+            proc.join(5)
+            if proc.is_alive():  # pragma: no cover - ignored SIGTERM
+                proc.kill()
+                proc.join()
+            parent.close()
+        if self._cancelled(job):
+            return None
+        if outcome[0] == "error":
+            log.warning("job %s failed: %s", job.id, outcome[1])
+            return {"status": "failed", "progress": 1.0, "error": str(outcome[1])[:2000]}
+        try:
+            return {"status": "succeeded", "progress": 1.0, "result": job.on_done(outcome[1])}
+        except Exception as exc:  # the job fails, the server does not
+            log.warning("job %s failed: %s", job.id, exc)
+            return {"status": "failed", "progress": 1.0, "error": f"{type(exc).__name__}: {exc}"[:2000]}
+
+    def _cancelled(self, job: "_Job") -> bool:
+        """Whether the job was cancelled: by this process (at once) or, as its row says, by
+        another one (looked up at most every second)."""
+        if job.cancel.is_set():
+            return True
+        now = time.monotonic()
+        if now - job.checked < 1.0:
+            return False
+        job.checked = now
+        from .store import crud
+
+        with self.db.session() as session:
+            row = crud.get_job(session, job.id)
+        if row is None or row.status == "cancelled":
+            job.cancel.set()
+        return job.cancel.is_set()
+
+    def cancel(self, job_id: str) -> bool:
+        """Cancel a queued or running job: its row ends ``cancelled`` and its process is stopped
+        (by the server process that runs it, within a second when that is another one). False
+        when the job had finished already; KeyError when there is no such job."""
+        from .store import crud
+
+        with self.db.write() as session:
+            done = crud.cancel_job(session, job_id)
+        if done is None:
+            raise KeyError(job_id)
+        with self._lock:
+            job = self._jobs.get(job_id)
+        if job is not None:
+            job.cancel.set()
+        return done
 
     @staticmethod
     def progress(job_id: str) -> float | None:
@@ -198,13 +322,16 @@ class JobManager:
         failed by the next start-up, as their process is gone)."""
         with self._lock:
             pool, self._pool = self._pool, None
+            jobs = list(self._jobs.values())
+        for job in jobs:  # their threads stop the processes; the rows are failed below
+            job.cancel.set()
         if pool is not None:
             processes = list(getattr(pool, "_processes", {}).values())  # no public way to stop busy workers before Python 3.14
             pool.shutdown(wait=False, cancel_futures=True)
             for proc in processes:
                 if proc.is_alive():
                     proc.terminate()
-            self._fail_own("interrupted: the server running it was stopped")
+        self._fail_own("interrupted: the server running it was stopped")
 
     def _fail_own(self, error: str) -> None:
         """Fail this process's open jobs (at shutdown: nothing will finish them)."""

@@ -15,7 +15,7 @@ class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="EXECPLAIN_", env_file=None, extra="ignore")
 
     database_url: str = Field("sqlite:///./execplain.db", description="SQLAlchemy URL: a SQLite file (default, in the working directory) or postgresql+psycopg://...")
-    api_key: SecretStr | None = Field(None, description="when set, every write (POST) needs the header X-API-Key (or Authorization: Bearer)")
+    api_key: SecretStr | None = Field(None, description="when set, every write (POST, PUT, DELETE) needs the header X-API-Key (or Authorization: Bearer); printable ASCII")
     read_key_required: bool = Field(False, description="also require the key for reads (GET)")
     max_body_bytes: int = Field(8 * 1024 * 1024, ge=1, description="request bodies above this are answered 413")
     sim_workers: int = Field(1, ge=1, description="worker processes for PyBullet episodes and experiments")

@@ -51,7 +51,7 @@ class JobCreated(BaseModel):
 class JobPublic(BaseModel):
     id: str
     kind: str
-    status: Literal["queued", "running", "succeeded", "failed"]
+    status: Literal["queued", "running", "succeeded", "failed", "cancelled"]
     progress: float
     request: dict[str, Any]
     result: dict[str, Any] | None

@@ -4,7 +4,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from sqlalchemy import func, select
+from sqlalchemy import func, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -15,6 +15,7 @@ __all__ = [
     "add_experiences", "list_experiences", "experience_records", "add_action", "replace_action", "get_action", "list_action_rows",
     "add_model", "get_model", "list_models", "add_samples", "get_sample", "add_job", "get_job", "update_job",
     "count_rows", "experiences_by_ids", "model_owners", "page_rows", "count_matching", "action_names", "count_actions",
+    "count_open_jobs", "start_job", "finish_job", "cancel_job", "OPEN_JOB_STATES",
 ]
 
 _VERSION_RETRIES = 5
@@ -198,6 +199,36 @@ def update_job(session: Session, job_id: str, **values: Any) -> None:
         for k, v in values.items():
             setattr(row, k, v)
         row.updated_at = utcnow()
+
+
+OPEN_JOB_STATES = ("queued", "running")
+
+
+def count_open_jobs(session: Session) -> int:
+    """Jobs queued or running on this database (by any server)."""
+    return int(session.scalar(select(func.count(JobRow.id)).where(JobRow.status.in_(OPEN_JOB_STATES))) or 0)
+
+
+def _set_job_if(session: Session, job_id: str, states: Sequence[str], **values: Any) -> bool:
+    res = session.execute(update(JobRow).where(JobRow.id == job_id, JobRow.status.in_(states)).values(**values, updated_at=utcnow()))
+    return bool(res.rowcount)  # type: ignore[attr-defined]
+
+
+def start_job(session: Session, job_id: str) -> bool:
+    """queued -> running; False when the job is no longer queued (cancelled meanwhile)."""
+    return _set_job_if(session, job_id, ("queued",), status="running", progress=0.0)
+
+
+def finish_job(session: Session, job_id: str, **values: Any) -> bool:
+    """Record a running job's end (status, result or error); False when it was cancelled first."""
+    return _set_job_if(session, job_id, ("running",), **values)
+
+
+def cancel_job(session: Session, job_id: str) -> bool | None:
+    """Mark a queued or running job cancelled: True; False when it had finished; None when there is no such job."""
+    if session.get(JobRow, job_id) is None:
+        return None
+    return _set_job_if(session, job_id, OPEN_JOB_STATES, status="cancelled", error="cancelled by a client (DELETE /v1/jobs/{id})")
 
 
 def count_rows(session: Session, table: type) -> int:
