@@ -136,7 +136,7 @@ class JobManager:
         self._jobs: dict[str, _Job] = {}
         self._slots = threading.BoundedSemaphore(workers)  # experiments running at once in this process
         methods = multiprocessing.get_all_start_methods()
-        self._context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+        self._context: Any = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
     @property
     def pool(self) -> ProcessPoolExecutor:
