@@ -21,6 +21,7 @@ from .settings import Settings, get_settings
 from .store.cache import ModelCache, SpecResolver
 from .store.counts import RowCounts
 from .store.db import Database
+from .store.learn_queue import LearnQueue
 from .store.seed import load_seed_data
 from .store.writer import SampleWriter
 
@@ -44,7 +45,8 @@ first result (`Idempotent-Replayed: true`) and stores nothing twice."""
 def build_services(settings: Settings) -> Services:
     db = Database(settings.database_url)
     return Services(settings=settings, db=db, models=ModelCache(db, settings.model_cache_size), specs=SpecResolver(db),
-                    jobs=JobManager(db, settings.sim_workers, settings.max_open_jobs), writer=SampleWriter(db), counts=RowCounts(db, settings.health_ttl_s))
+                    jobs=JobManager(db, settings.sim_workers, settings.max_open_jobs), writer=SampleWriter(db), counts=RowCounts(db, settings.health_ttl_s),
+                    learns=LearnQueue(db, settings.max_waiting_learns))
 
 
 def _prepare(db: Database, jobs: JobManager, settings: Settings) -> None:
@@ -81,7 +83,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         if settings.prepare_on_start:
             _prepare(services.db, services.jobs, settings)
         learner = BackgroundLearner(services.db, LearnPolicy(settings.learn_every_n, settings.learn_every_s, settings.refit_growth),
-                                    settings.learn_poll_s)
+                                    settings.learn_poll_s, queue=services.learns)
         learner.start()
         app.state.learner = learner
         try:

@@ -22,6 +22,7 @@ from sqlalchemy import func, select
 
 from .store import crud
 from .store.db import Database
+from .store.learn_queue import LearnQueue
 from .store.tables import ExperienceRow, ModelRow
 
 __all__ = ["LearnPolicy", "BackgroundLearner"]
@@ -48,8 +49,10 @@ class LearnPolicy:
 class BackgroundLearner:
     """Runs :meth:`step` every ``poll_s`` seconds in a daemon thread (``start``/``stop``)."""
 
-    def __init__(self, db: Database, policy: LearnPolicy, poll_s: float = 1.0, clock: Callable[[], float] = time.time) -> None:
+    def __init__(self, db: Database, policy: LearnPolicy, poll_s: float = 1.0, clock: Callable[[], float] = time.time,
+                 queue: LearnQueue | None = None) -> None:
         self.db, self.policy, self.poll_s, self.clock = db, policy, poll_s, clock
+        self.queue = queue  # the requests' learn queue: a key a learn holds or awaits is left for the next pass
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._lock = threading.Lock()  # one step at a time (thread and explicit calls)
@@ -75,37 +78,48 @@ class BackgroundLearner:
 
     def step(self) -> list[ModelRow]:
         """Learn every version the policy says is due; returns the new rows."""
+        made = []
+        with self._lock:
+            for row in self._latest_versions():
+                if self.queue is None:
+                    new = self._learn_due(row)
+                else:
+                    with self.queue.turn(row.action, row.object, wait=False) as ours:
+                        new = self._learn_due(row) if ours else None
+                if new is not None:
+                    made.append(new)
+        return made
+
+    def _learn_due(self, row: ModelRow) -> ModelRow | None:
+        """The next version after ``row`` if the policy says one is due (None if not, or if it cannot be learned yet)."""
         from reasoning.model import ExecutionModel, learn_model
         from reasoning.update import update_model
         from rules.errors import ExecplainError
 
-        made = []
-        with self._lock:
-            for row in self._latest_versions():
-                last = max(row.experience_ids, default=0)
-                ids, records = self._since(row, last)
-                created = row.created_at.timestamp() if row.created_at is not None else 0.0
-                if not self.policy.due(len(ids), self.clock() - created):
-                    continue
-                try:
-                    parent = ExecutionModel.from_json(row.document)
-                    model = update_model(parent, records, refit="never", parent=f"model {row.id}",
-                                         source={"experience_ids": [ids[0], ids[-1]], "count": len(ids)})
-                    u = model.metadata["update"]
-                    all_ids = list(row.experience_ids) + ids
-                    if u["refit_needed"] or model.success_model.n_train >= self.policy.refit_growth * u["n_at_hyperparameter_fit"]:
-                        with self.db.session() as session:
-                            all_ids, everything = crud.experience_records(session, row.action, row.object)
-                        model = learn_model(parent.spec, everything, row.object, entropy_threshold=parent.entropy_threshold)
-                        model.metadata.update(lineage={"parent": f"model {row.id}", "refit": "drift" if u["refit_needed"] else "growth",
-                                                       "source": {"experience_ids": [all_ids[0], all_ids[-1]], "count": len(all_ids)},
-                                                       "n_at_hyperparameter_fit": model.success_model.n_train})
-                except ExecplainError as exc:  # e.g. a mode tried and never successful: wait for more data
-                    log.warning("no new version of %s/%s: %s", row.action, row.object, exc)
-                    continue
-                made.append(crud.add_model(self.db, row.action, row.object, model.to_json(), all_ids))
-                log.info("learned version %d of %s/%s from %d new experiences", made[-1].version, row.action, row.object, len(ids))
-        return made
+        last = max(row.experience_ids, default=0)
+        ids, records = self._since(row, last)
+        created = row.created_at.timestamp() if row.created_at is not None else 0.0
+        if not self.policy.due(len(ids), self.clock() - created):
+            return None
+        try:
+            parent = ExecutionModel.from_json(row.document)
+            model = update_model(parent, records, refit="never", parent=f"model {row.id}",
+                                 source={"experience_ids": [ids[0], ids[-1]], "count": len(ids)})
+            u = model.metadata["update"]
+            all_ids = list(row.experience_ids) + ids
+            if u["refit_needed"] or model.success_model.n_train >= self.policy.refit_growth * u["n_at_hyperparameter_fit"]:
+                with self.db.session() as session:
+                    all_ids, everything = crud.experience_records(session, row.action, row.object)
+                model = learn_model(parent.spec, everything, row.object, entropy_threshold=parent.entropy_threshold)
+                model.metadata.update(lineage={"parent": f"model {row.id}", "refit": "drift" if u["refit_needed"] else "growth",
+                                               "source": {"experience_ids": [all_ids[0], all_ids[-1]], "count": len(all_ids)},
+                                               "n_at_hyperparameter_fit": model.success_model.n_train})
+        except ExecplainError as exc:  # e.g. a mode tried and never successful: wait for more data
+            log.warning("no new version of %s/%s: %s", row.action, row.object, exc)
+            return None
+        new = crud.add_model(self.db, row.action, row.object, model.to_json(), all_ids)
+        log.info("learned version %d of %s/%s from %d new experiences", new.version, row.action, row.object, len(ids))
+        return new
 
     def _run(self) -> None:
         while not self._stop.wait(self.poll_s):

@@ -15,6 +15,7 @@ from ..settings import Settings
 from ..store.cache import ModelCache, SpecResolver
 from ..store.counts import RowCounts
 from ..store.db import Database
+from ..store.learn_queue import LearnQueue
 from ..store.writer import SampleWriter
 
 __all__ = ["Services", "ServicesDep", "SessionDep", "SettingsDep", "WriteAccess", "ReadAccess", "get_services", "get_session", "security_schemes",
@@ -35,6 +36,7 @@ class Services:
     jobs: JobManager
     writer: SampleWriter
     counts: RowCounts
+    learns: LearnQueue
 
 
 async def get_services(request: Request) -> Services:  # async: no threadpool hop per request

@@ -9,11 +9,14 @@ from ...store.idempotency import IdempotentRequest, KeyTaken, find, save
 from ...store.tables import ModelRow
 from ..deps import Services
 from ..errors import NotFound
+from ..limits import LimitReached
 
 if TYPE_CHECKING:
     from reasoning.model import ExecutionModel
 
 __all__ = ["model_public", "learn", "model_entry", "export"]
+
+LEARN_RETRY_AFTER_S = 5  # Retry-After when too many learns of one action and object wait (a learn takes a second or a few)
 
 
 def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
@@ -30,10 +33,24 @@ def learn(services: Services, action: str, object_name: str | None, entropy_thre
     """Learn a new model version from every stored experience of (action, object); ``noise`` and
     ``seed`` (the GP fit's random state) reach the learner only when given (the CLI's settings).
     With ``idem``, ``answer(row)`` is stored under its key in the transaction that stores the version."""
+    from ...store.learn_queue import LearnQueueFull
+
+    spec = services.specs.get(action)
+    try:
+        with services.learns.turn(action, object_name):  # one learn of (action, object) at a time, in every worker process
+            return _learn(services, spec, action, object_name, entropy_threshold, idem, answer, noise, seed)
+    except LearnQueueFull as exc:
+        what = f"action {action!r}" + (f" and object {object_name!r}" if object_name is not None else "")
+        raise LimitReached(f"a learn of {what} is running and {exc.waiting} more wait for it, the most that may wait "
+                           "(EXECPLAIN_MAX_WAITING_LEARNS); retry when they are done", field="object" if object_name is not None else "action",
+                           status=409, code="busy", retry_after_s=LEARN_RETRY_AFTER_S) from None
+
+
+def _learn(services: Services, spec: Any, action: str, object_name: str | None, entropy_threshold: float,
+           idem: IdempotentRequest | None, answer: Callable[[ModelRow], Any] | None, noise: float | None, seed: int | None) -> ModelRow:
     from reasoning.model import learn_model
     from rules.errors import LearningError
 
-    spec = services.specs.get(action)
     with services.db.session() as session:
         ids, records = crud.experience_records(session, action, object_name)
     chosen_by = "action" if object_name is None else "object"  # the body field that picked the experiences
