@@ -17,6 +17,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"uvicorn worker processes (default: the cores this process may use, here {available_cores()})")
     p.add_argument("--database-url", default=None, help="overrides EXECPLAIN_DATABASE_URL")
     p.add_argument("--log-level", default=None, help="overrides EXECPLAIN_LOG_LEVEL (debug, info, warning)")
+    p.add_argument("--allow-open-writes", action="store_true",
+                   help="serve a host other machines can reach without EXECPLAIN_API_KEY (anyone who reaches it may then write "
+                        "experiences, models and actions); without this flag such a server refuses to start")
     p.set_defaults(func=cmd_serve)
 
     p = sub.add_parser("seed", help="re-create the seed models and experiences (service/seed_data) from the simulated experiments")
@@ -80,8 +83,14 @@ def cmd_serve(args: argparse.Namespace) -> int:
         settings = Settings()
     except ValidationError as exc:
         err = exc.errors()[0]
-        raise CliError(str(err.get("msg")), field="EXECPLAIN_" + str(err.get("loc", ("?",))[0]).upper()) from None
+        raise CliError(str(err.get("msg")).removeprefix("Value error, "), field="EXECPLAIN_" + str(err.get("loc", ("?",))[0]).upper()) from None
+    if settings.api_key is None and not is_loopback(args.host) and not args.allow_open_writes:
+        raise CliError(f"{args.host} can be reached from other machines and EXECPLAIN_API_KEY is not set, so any client there could "
+                       "write experiences, models and actions: set EXECPLAIN_API_KEY, serve 127.0.0.1, or pass --allow-open-writes "
+                       "to accept open writes", field="--host")
     configure_logging(settings.log_level)
+    if settings.api_key is None and not is_loopback(args.host):
+        logging.getLogger("execplain.app").warning("open writes on %s (--allow-open-writes): any client that reaches it may write", args.host)
     _check_port_free(args.host, args.port)  # before preparing: a server that cannot serve must not touch the database
     # tables, interrupted jobs and seed data once, here: workers (and restarted workers) skip it
     from sqlalchemy.exc import SQLAlchemyError
@@ -105,6 +114,19 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
         uvicorn.run(create_app(settings.model_copy(update={"prepare_on_start": False})), **uvicorn_options(args.host, args.port))
     return 0
+
+
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` names this machine only (127.0.0.0/8, ::1, localhost): nobody else can
+    connect. Any other name or address (0.0.0.0 and :: included) counts as reachable."""
+    import ipaddress
+
+    if host.lower() in ("localhost", "localhost."):
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
 
 
 def _check_port_free(host: str, port: int) -> None:
