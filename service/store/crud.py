@@ -72,7 +72,10 @@ def page_rows(session: Session, table: type[ExperienceRow] | type[ModelRow], act
     stmt = _FILTERS[table](select(table), action, object_name)
     if after is not None:
         stmt = stmt.where(table.id > after)
-    stmt = stmt.order_by(table.id).limit(limit).offset(offset).execution_options(yield_per=16)
+    # rows one at a time from SQLite (a fetch is a function call there, and a page that stops at a
+    # 7 MB row then decodes no other); batches from a server, where a fetch is a round trip
+    batch = 1 if session.get_bind().dialect.name == "sqlite" else 32
+    stmt = stmt.order_by(table.id).limit(limit).offset(offset).execution_options(yield_per=batch)
     return session.scalars(stmt)
 
 
