@@ -70,6 +70,21 @@ export async function api(path, { method = "GET", body, as = "json" } = {}) {
   return r.json();
 }
 
+// Every row of a listing (GET /v1/models, /v1/experiences, /v1/actions): a page ends at its row
+// limit or at the server's byte budget, and next_cursor continues after its last row.
+export async function listAll(path, key) {
+  const rows = [];
+  let page = await api(path);
+  rows.push(...page[key]);
+  while (page.next_cursor) {
+    const url = new URL(path, location.origin);
+    url.searchParams.set("cursor", page.next_cursor);
+    page = await api(`${url.pathname}${url.search}`);
+    rows.push(...page[key]);
+  }
+  return { ...page, [key]: rows };
+}
+
 // A PNG endpoint as an object URL (fetched with the key, which an <img src> could not send).
 export async function imageUrl(path) {
   return URL.createObjectURL(await api(path, { as: "blob" }));

@@ -1,6 +1,6 @@
 // Models: the list of versions, and one version's preconditions, ASP program, PDDL export,
 // success map and training points.
-import { api, imageUrl } from "./api.js";
+import { api, imageUrl, listAll } from "./api.js";
 import { card, errorBox, h, literal, number } from "./dom.js";
 
 function successes(m) {
@@ -21,7 +21,7 @@ function sourceNote(source, words, text) {
 }
 
 export async function renderModelList(el) {
-  const { models, total } = await api("/v1/models?limit=1000");
+  const { models, total } = await listAll("/v1/models?limit=1000", "models");
   const rows = models.map((m) => {
     const source = transferSource(m);
     return h("tr", { testid: "model-row", class: "link", "data-model-id": m.id, onclick: () => { location.hash = `#/models/${m.id}`; } },

@@ -1,13 +1,13 @@
 // Try it: a context and parameters form (prefilled from a training experience of the model);
 // explain (literals, quantities, margins, the verified fix and a control to apply it), sample
 // (accepted and rejected candidates, each rejection with its reasons and why) and diagnose.
-import { action, api, schema, units } from "./api.js";
+import { action, api, listAll, schema, units } from "./api.js";
 import { busy, card, clearMarks, errorBox, h, literal, number, params, quantity, readNumbers, replace } from "./dom.js";
 
 async function trainingExperiences(m) {
   const q = new URLSearchParams({ action: m.action, limit: "1000" });
   if (m.object) q.set("object", m.object);
-  const { experiences } = await api(`/v1/experiences?${q}`);
+  const { experiences } = await listAll(`/v1/experiences?${q}`, "experiences");
   const ids = new Set(m.experience_ids || []);
   const own = experiences.filter((e) => ids.has(e.id));
   return own.length ? own : experiences;
