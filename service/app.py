@@ -21,6 +21,7 @@ from .settings import Settings, get_settings
 from .store.cache import ModelCache, SpecResolver
 from .store.counts import RowCounts
 from .store.db import Database
+from .store.learn_queue import LearnQueue
 from .store.seed import load_seed_data
 from .store.writer import SampleWriter
 
@@ -34,7 +35,8 @@ success model. Post experiences, learn model versions, sample parameters and ask
 
 Errors are JSON: `{"detail": {"field": "<JSON path or null>", "message": "...", "code": "..."}}`;
 422 invalid input, 404 unknown id, 409 learning or sampling impossible, 413 body too large, 415 a body that is not uncompressed application/json,
-401 missing API key (writes, when `EXECPLAIN_API_KEY` is set).
+401 missing API key (writes, when `EXECPLAIN_API_KEY` is set), 408 a body that did not arrive in time, 429 a limit on jobs or
+registered actions reached (with `Retry-After` where it frees up with time).
 
 Writes take an optional `Idempotency-Key` header: a retry with the same key and body answers the
 first result (`Idempotent-Replayed: true`) and stores nothing twice."""
@@ -43,7 +45,8 @@ first result (`Idempotent-Replayed: true`) and stores nothing twice."""
 def build_services(settings: Settings) -> Services:
     db = Database(settings.database_url)
     return Services(settings=settings, db=db, models=ModelCache(db, settings.model_cache_size), specs=SpecResolver(db),
-                    jobs=JobManager(db, settings.sim_workers), writer=SampleWriter(db), counts=RowCounts(db, settings.health_ttl_s))
+                    jobs=JobManager(db, settings.sim_workers, settings.max_open_jobs), writer=SampleWriter(db), counts=RowCounts(db, settings.health_ttl_s),
+                    learns=LearnQueue(db, settings.max_waiting_learns))
 
 
 def _prepare(db: Database, jobs: JobManager, settings: Settings) -> None:
@@ -80,7 +83,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         if settings.prepare_on_start:
             _prepare(services.db, services.jobs, settings)
         learner = BackgroundLearner(services.db, LearnPolicy(settings.learn_every_n, settings.learn_every_s, settings.refit_growth),
-                                    settings.learn_poll_s)
+                                    settings.learn_poll_s, queue=services.learns)
         learner.start()
         app.state.learner = learner
         try:
@@ -102,7 +105,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         from fastapi.middleware.cors import CORSMiddleware
 
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["*"], allow_headers=["*"])
-    app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes)
+    app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
     app.add_middleware(AccessLog)
     return app
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from sqlalchemy import func, select
+from sqlalchemy import func, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -14,7 +14,8 @@ from .tables import ActionRow, ExperienceRow, JobRow, ModelRow, SampleRow, utcno
 __all__ = [
     "add_experiences", "list_experiences", "experience_records", "add_action", "replace_action", "get_action", "list_action_rows",
     "add_model", "get_model", "list_models", "add_samples", "get_sample", "add_job", "get_job", "update_job",
-    "count_rows", "experiences_by_ids", "model_owners",
+    "count_rows", "experiences_by_ids", "model_owners", "page_rows", "count_matching", "action_names", "count_actions",
+    "count_open_jobs", "start_job", "finish_job", "cancel_job", "OPEN_JOB_STATES",
 ]
 
 _VERSION_RETRIES = 5
@@ -45,6 +46,37 @@ def list_experiences(session: Session, action: str | None, object_name: str | No
     total = session.scalar(_experience_filter(select(func.count(ExperienceRow.id)), action, object_name)) or 0
     stmt = _experience_filter(select(ExperienceRow), action, object_name).order_by(ExperienceRow.id).limit(limit).offset(offset)
     return list(session.scalars(stmt)), int(total)
+
+
+def _model_filter(stmt: Any, action: str | None, object_name: str | None) -> Any:
+    if action is not None:
+        stmt = stmt.where(ModelRow.action == action)
+    if object_name is not None:
+        stmt = stmt.where(ModelRow.object == object_name)
+    return stmt
+
+
+_FILTERS: dict[type, Callable[[Any, str | None, str | None], Any]] = {ExperienceRow: _experience_filter, ModelRow: _model_filter}
+
+
+def count_matching(session: Session, table: type[ExperienceRow] | type[ModelRow], action: str | None, object_name: str | None) -> int:
+    """How many experiences or models are of ``action`` and ``object_name`` (None: any)."""
+    return int(session.scalar(_FILTERS[table](select(func.count(table.id)), action, object_name)) or 0)
+
+
+def page_rows(session: Session, table: type[ExperienceRow] | type[ModelRow], action: str | None, object_name: str | None,
+              after: int | None, offset: int, limit: int) -> Any:
+    """The rows of a listing page in id order, after id ``after`` and then ``offset`` rows, at most
+    ``limit`` of them, read from the database in small batches as the caller iterates (a page
+    that stops early at its byte budget never loads the rest)."""
+    stmt = _FILTERS[table](select(table), action, object_name)
+    if after is not None:
+        stmt = stmt.where(table.id > after)
+    # rows one at a time from SQLite (a fetch is a function call there, and a page that stops at a
+    # 7 MB row then decodes no other); batches from a server, where a fetch is a round trip
+    batch = 1 if session.get_bind().dialect.name == "sqlite" else 32
+    stmt = stmt.order_by(table.id).limit(limit).offset(offset).execution_options(yield_per=batch)
+    return session.scalars(stmt)
 
 
 def experience_records(session: Session, action: str, object_name: str | None) -> tuple[list[int], list[dict[str, Any]]]:
@@ -80,6 +112,15 @@ def get_action(session: Session, name: str) -> ActionRow | None:
 
 def list_action_rows(session: Session) -> list[ActionRow]:
     return list(session.scalars(select(ActionRow).order_by(ActionRow.name)))
+
+
+def action_names(session: Session) -> list[str]:
+    """The names of the registered actions, sorted (without loading their specs)."""
+    return list(session.scalars(select(ActionRow.name).order_by(ActionRow.name)))
+
+
+def count_actions(session: Session) -> int:
+    return int(session.scalar(select(func.count()).select_from(ActionRow)) or 0)
 
 
 def add_model(db: Database, action: str, object_name: str | None, document: Mapping[str, Any], experience_ids: Sequence[int],
@@ -161,6 +202,36 @@ def update_job(session: Session, job_id: str, **values: Any) -> None:
         for k, v in values.items():
             setattr(row, k, v)
         row.updated_at = utcnow()
+
+
+OPEN_JOB_STATES = ("queued", "running")
+
+
+def count_open_jobs(session: Session) -> int:
+    """Jobs queued or running on this database (by any server)."""
+    return int(session.scalar(select(func.count(JobRow.id)).where(JobRow.status.in_(OPEN_JOB_STATES))) or 0)
+
+
+def _set_job_if(session: Session, job_id: str, states: Sequence[str], **values: Any) -> bool:
+    res = session.execute(update(JobRow).where(JobRow.id == job_id, JobRow.status.in_(states)).values(**values, updated_at=utcnow()))
+    return bool(res.rowcount)  # type: ignore[attr-defined]
+
+
+def start_job(session: Session, job_id: str) -> bool:
+    """queued -> running; False when the job is no longer queued (cancelled meanwhile)."""
+    return _set_job_if(session, job_id, ("queued",), status="running", progress=0.0)
+
+
+def finish_job(session: Session, job_id: str, **values: Any) -> bool:
+    """Record a running job's end (status, result or error); False when it was cancelled first."""
+    return _set_job_if(session, job_id, ("running",), **values)
+
+
+def cancel_job(session: Session, job_id: str) -> bool | None:
+    """Mark a queued or running job cancelled: True; False when it had finished; None when there is no such job."""
+    if session.get(JobRow, job_id) is None:
+        return None
+    return _set_job_if(session, job_id, OPEN_JOB_STATES, status="cancelled", error="cancelled by a client (DELETE /v1/jobs/{id})")
 
 
 def count_rows(session: Session, table: type) -> int:
