@@ -29,7 +29,7 @@ def _bad(kind: str, models: dict[str, int]) -> tuple[Any, int, str]:
     if kind == "missing":
         return 999_999, 404, "model 999999 not found"
     if kind == "beyond_ids":
-        return 2**70, 404, f"model {2**70} not found"
+        return 2**70, 422, "outside the signed 64-bit range"  # no integer the store could read back exactly
     if kind == "zero":
         return 0, 404, "model 0 not found"
     if kind == "other_action":
