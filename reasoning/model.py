@@ -272,8 +272,8 @@ def check_usable(model: ExecutionModel, *, noise_fixed: bool = False) -> None:
     """A just-learned model passes what reading it back will check, so that no model is stored that
     cannot be used: its document is finite throughout (JSON holds no NaN or infinity) and
     ``ExecutionModel.from_json`` accepts it (F's predictions reproduce, the relation counts give
-    R). Otherwise InputError naming ``noise`` when a fixed noise was given (the one setting that
-    can make F unusable on finite data), else LearningError."""
+    R). Otherwise InputError (a 422 over REST): naming ``noise`` when a fixed noise was given (the
+    one setting that can make F unusable on finite data), else naming the experiences."""
     import json
 
     try:
@@ -282,4 +282,4 @@ def check_usable(model: ExecutionModel, *, noise_fixed: bool = False) -> None:
     except (ValueError, ModelFormatError, np.linalg.LinAlgError) as exc:
         what = exc.message if isinstance(exc, ModelFormatError) else "its fitted state is not finite (NaN or infinity)"
         message = f"the learned model would not be usable: {what}"
-        raise (InputError(message, field="noise") if noise_fixed else LearningError(message)) from None
+        raise InputError(message, field="noise" if noise_fixed else "experiences") from None

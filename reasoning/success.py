@@ -17,7 +17,7 @@ import numpy as np
 from scipy.linalg import cho_solve, cholesky
 from scipy.linalg.lapack import dtrtrs
 
-from rules.errors import InputError, LearningError, ModelFormatError
+from rules.errors import InputError, ModelFormatError
 from rules.experiences import is_number
 
 __all__ = ["SuccessModel", "fit_success_model", "DEFAULT_NOISE", "NOISE_BOUNDS", "NOISE_MIN"]
@@ -277,8 +277,8 @@ def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEF
         ls = np.broadcast_to(np.atleast_1d(signal.k2.length_scale).astype(float), (X.shape[1],)) * scale
         return SuccessModel(X, y, float(signal.k1.constant_value), ls, level, float(gpr.log_marginal_likelihood_value_), noise is None)
     except np.linalg.LinAlgError:
-        # the caller's noise is the request's fault (InputError); a learned one failing is the data's (LearningError)
-        error = InputError if noise is not None else LearningError
+        # F cannot be fit: 422 naming noise (a larger fixed noise is the remedy either way)
+        error = InputError
         fixed = f"the fixed noise {float(noise):g}" if noise is not None else "the learned noise"
         raise error(f"F cannot be fit: with {fixed} the kernel matrix of these {X.shape[0]} experiences is not positive "
                     "definite (repeated or near-identical experiences need more noise); give a larger noise", field="noise") from None

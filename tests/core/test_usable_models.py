@@ -56,8 +56,9 @@ def test_a_fit_that_cannot_be_factored_names_noise(monkeypatch):
     with pytest.raises(InputError, match="give a larger noise") as info:  # the caller's setting: 422 over REST
         fit_success_model(X, np.ones(10), noise=1e-6)
     assert info.value.field == "noise"
-    with pytest.raises(LearningError, match="give a larger noise"):  # the data's: 409, as other learning failures
+    with pytest.raises(InputError, match="give a larger noise") as learned:  # the remedy is the same: 422 naming noise
         fit_success_model(X, np.ones(10))
+    assert learned.value.field == "noise"
 
 
 def test_a_feature_that_is_not_finite_is_a_learning_error_naming_the_experience():
@@ -83,8 +84,9 @@ def test_an_unusable_fitted_state_is_refused_before_the_model_is_returned(monkey
         return success, centres
 
     monkeypatch.setattr(model_module, "fit_success", poisoned)
-    with pytest.raises(LearningError, match="would not be usable"):
+    with pytest.raises(InputError, match="would not be usable") as info:  # 422: F cannot be fit, nothing stored
         learn_model(load_action("pull"), pull_experiences(40, seed=4))
+    assert info.value.field == "experiences"
 
 
 def _wide_ordinal_spec(values: int) -> dict:
