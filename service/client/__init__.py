@@ -1,0 +1,24 @@
+"""A typed Python client of the execplain REST service, for robots and scripts.
+
+    from service.client import Client
+
+    with Client("http://127.0.0.1:8000", api_key=None) as c:
+        result = c.sample(1, {"handle_min": [0.78, -0.12, 0.55], "handle_max": [0.80, 0.12, 0.57]}, count=3, seed=0)
+        for s in result.samples:
+            print(s.parameters, s.success_mean)
+        print(c.explain(1, context, result.samples[0].parameters).text)
+
+Answers are frozen dataclasses (:mod:`service.client._types`); errors are the project's
+(:class:`rules.errors.InputError` with the server's ``field``, :class:`~rules.errors.SamplingError`, ...)
+or the client's own (:class:`NotFoundError`, :class:`AuthError`, :class:`ServiceError`).
+"""
+from ._client import RETRY_STATUSES, AuthError, Client, ClientError, ConflictError, NotFoundError, ServiceError, error_from_response
+from ._types import (Cause, Condition, Correction, Counterfactual, Diagnosis, Explanation, LiteralExplanation, Mode, Model, Page,
+                     Precondition, Prediction, Quantity, Rejected, Sample, SampleResult, SampleSummary, SampleWhy, Violation)
+
+__all__ = [
+    "AuthError", "Cause", "Client", "ClientError", "Condition", "ConflictError", "Correction", "Counterfactual", "Diagnosis",
+    "Explanation", "LiteralExplanation", "Mode", "Model", "NotFoundError", "Page", "Precondition", "Prediction", "Quantity",
+    "RETRY_STATUSES", "Rejected", "Sample", "SampleResult", "SampleSummary", "SampleWhy", "ServiceError", "Violation",
+    "error_from_response",
+]

@@ -1,0 +1,252 @@
+"""A typed client of the execplain REST service (sync, on httpx).
+
+Every write (sample, record, learn) carries an ``Idempotency-Key``: one fresh UUID per call, the
+same on each of its retries, so the server stores it once however often the answer is lost.
+Connection errors, timeouts, 5xx, 408 and 429 are retried with bounded exponential backoff
+(``Retry-After`` honoured); 4xx answers raise the project's errors with the server's ``field``.
+"""
+from __future__ import annotations
+
+import random
+import time
+import uuid
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Generic, TypeVar
+
+import httpx
+import orjson
+
+from rules.errors import ExecplainError, InputError, LearningError, ModeNotLearnedError, SamplingError
+
+from ._types import Diagnosis, ExperienceIds, Explanation, Model, Page, Prediction, SampleResult, SampleWhy, decode
+
+__all__ = ["Client", "ClientError", "NotFoundError", "AuthError", "ConflictError", "ServiceError", "RETRY_STATUSES"]
+
+T = TypeVar("T")
+RETRY_STATUSES = frozenset({408, 429, 500, 502, 503, 504})
+IDEMPOTENCY_HEADER = "Idempotency-Key"
+
+
+class ClientError(ExecplainError):
+    """An answer of the service that is none of the core's errors; ``status`` is the HTTP status (0: no answer)."""
+
+    def __init__(self, message: str, *, field: str | None = None, status: int = 0, code: str | None = None) -> None:
+        super().__init__(message, field=field)
+        self.status, self.code = status, code
+
+
+class NotFoundError(ClientError):
+    """An unknown id (404); ``field`` names it (``model_id``, ``sample_id``)."""
+
+
+class AuthError(ClientError):
+    """A missing or wrong API key (401, 403)."""
+
+
+class ConflictError(ClientError):
+    """The request conflicts with stored state (409)."""
+
+
+class ServiceError(ClientError):
+    """The service did not answer usefully: unreachable, timed out or 5xx on every attempt, or an unexpected status."""
+
+
+@dataclass(frozen=True)
+class _Call(Generic[T]):
+    """One logical request: retried as a whole, decoded by ``decode``."""
+
+    method: str
+    path: str
+    decode: Callable[[Any], T]
+    body: Any = None
+    params: Mapping[str, Any] | None = None
+    write: bool = False
+    conflict: type[ExecplainError] = ConflictError  # what a 409 "conflict" means for this call
+    idempotency_key: str | None = None
+
+
+def _json_bytes(body: Any) -> bytes:
+    return orjson.dumps(body, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+def error_from_response(response: httpx.Response, conflict: type[ExecplainError] = ConflictError) -> ExecplainError:
+    """The project's error for a 4xx (or final 5xx) answer, naming the server's field."""
+    status = response.status_code
+    try:
+        detail = response.json().get("detail")
+    except (ValueError, AttributeError):
+        detail = None
+    if not isinstance(detail, dict):
+        detail = {"message": str(detail) if detail is not None else (response.text[:500] or response.reason_phrase)}
+    message, field, code = str(detail.get("message", "")), detail.get("field"), detail.get("code")
+    if status in (400, 413, 422):
+        return InputError(message, field=field)
+    if status in (401, 403):
+        return AuthError(message, field=field, status=status, code=code)
+    if status == 404:
+        return NotFoundError(message, field=field, status=status, code=code)
+    if status == 409:
+        if code == "sampling_failed":
+            return SamplingError(message, by_literal=detail.get("by_literal"), candidates=int(detail.get("candidates") or 0))
+        if code == "mode_not_learned":
+            return ModeNotLearnedError(message, field=field)
+        if conflict is ConflictError:
+            return ConflictError(message, field=field, status=status, code=code)
+        return conflict(message, field=field)
+    return ServiceError(f"HTTP {status}: {message}", field=field, status=status, code=code)
+
+
+def _listing(key: str, item: type[T]) -> Callable[[Any], Page[T]]:
+    def page(data: Any) -> Page[T]:
+        return Page(tuple(decode(item, x) for x in data.get(key, ())), data.get("total"), data.get("next_cursor"))
+    return page
+
+
+def _as_list(parameters: Mapping[str, Any] | Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    return [parameters] if isinstance(parameters, Mapping) else list(parameters)
+
+
+def _given(**values: Any) -> dict[str, Any]:
+    """The keyword arguments that were given (None: the server's default)."""
+    return {k: v for k, v in values.items() if v is not None}
+
+
+class Client:
+    """The execplain REST service at ``base_url``.
+
+    ``timeout`` (seconds) bounds each attempt; a call makes at most ``1 + retries`` attempts,
+    waiting ``backoff_s * 2**n`` (at most ``max_backoff_s``, with jitter from ``rng``) between
+    them. ``api_key`` goes in ``X-API-Key`` (the service asks for it on writes where it is set).
+    """
+
+    def __init__(self, base_url: str, api_key: str | None = None, timeout: float = 30.0, *, retries: int = 4,
+                 backoff_s: float = 0.2, max_backoff_s: float = 5.0, rng: random.Random | None = None,
+                 transport: httpx.BaseTransport | None = None, sleep: Callable[[float], None] = time.sleep) -> None:
+        if retries < 0:
+            raise InputError(f"Client: retries must be >= 0, got {retries!r}", field="retries")
+        if not timeout > 0:
+            raise InputError(f"Client: timeout must be > 0 seconds, got {timeout!r}", field="timeout")
+        self.base_url, self.timeout, self.retries = base_url.rstrip("/"), timeout, retries
+        self.backoff_s, self.max_backoff_s = backoff_s, max_backoff_s
+        self._rng, self._sleep = rng or random.Random(), sleep
+        headers = {"Accept": "application/json", "User-Agent": "execplain-client"}
+        if api_key:
+            headers["X-API-Key"] = api_key
+        self._http = httpx.Client(base_url=self.base_url, timeout=timeout, headers=headers, transport=transport)
+
+    def __enter__(self) -> Client:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self._http.close()
+
+    # --- the verbs -------------------------------------------------------------------------
+
+    def sample(self, model_id: int, context: Mapping[str, Any], count: int = 1, *, method: str | None = None,
+               tau: float | None = None, seed: int | None = None, explain: bool = False, include_rejected: bool = False,
+               robust_step: float | None = None, within_data: bool | None = None,
+               idempotency_key: str | None = None) -> SampleResult:
+        """Sample execution parameters (Algorithm 2, or guided); every candidate is stored server-side."""
+        body = {"context": context, "count": count, **_given(method=method, tau=tau, seed=seed, robust_step=robust_step,
+                                                                within_data=within_data)}
+        if explain:
+            body["explain"] = True
+        if include_rejected:
+            body["include_rejected"] = True
+        return self._run(_Call("POST", f"/v1/models/{int(model_id)}/sample", lambda d: decode(SampleResult, d), body, write=True,
+                               idempotency_key=idempotency_key))
+
+    def why(self, sample_id: int) -> SampleWhy:
+        """Why a stored sample was accepted or rejected."""
+        return self._run(_Call("GET", f"/v1/samples/{int(sample_id)}/why", lambda d: decode(SampleWhy, d)))
+
+    def explain(self, model_id: int, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
+                tau: float | None = None) -> Explanation:
+        """Why the model's preconditions accept or reject ``parameters`` in ``context``."""
+        body = {"context": context, "parameters": parameters, **_given(tau=tau)}
+        return self._run(_Call("POST", f"/v1/models/{int(model_id)}/explain", lambda d: decode(Explanation, d), body))
+
+    def diagnose(self, model_id: int, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
+                 severity: str | None = None, seed: int | None = None) -> Diagnosis:
+        """Diagnose a failed execution (``severity``: failure or severe) and suggest a correction."""
+        body: dict[str, Any] = {"context": context, "parameters": parameters, **_given(seed=seed)}
+        if severity is not None:
+            body["outcome"] = {"success": False, "severity": severity}
+        return self._run(_Call("POST", f"/v1/models/{int(model_id)}/diagnose", lambda d: decode(Diagnosis, d), body))
+
+    def predict(self, model_id: int, context: Mapping[str, Any],
+                parameters: Mapping[str, Any] | Sequence[Mapping[str, Any]]) -> tuple[Prediction, ...]:
+        """F's predicted success (mean, std) for one parameter set or several."""
+        body = {"context": context, "parameters": _as_list(parameters)}
+        return self._run(_Call("POST", f"/v1/models/{int(model_id)}/predict",
+                               lambda d: tuple(decode(Prediction, p) for p in d["predictions"]), body))
+
+    def record(self, experiences: Mapping[str, Any] | Iterable[Mapping[str, Any]], *,
+               idempotency_key: str | None = None) -> tuple[int, ...]:
+        """Store experiences (all or none); returns their ids in order."""
+        records = [experiences] if isinstance(experiences, Mapping) else list(experiences)
+        return self._run(_Call("POST", "/v1/experiences", lambda d: decode(ExperienceIds, d).ids, {"experiences": records},
+                               write=True, idempotency_key=idempotency_key))
+
+    def learn(self, action: str, object: str | None = None, *, entropy_threshold: float | None = None,
+              noise: float | None = None, seed: int | None = None, idempotency_key: str | None = None) -> Model:
+        """Learn a new model version from the stored experiences (a 409 is a LearningError)."""
+        body = {"action": action, **_given(object=object, entropy_threshold=entropy_threshold, noise=noise, seed=seed)}
+        return self._run(_Call("POST", "/v1/models", lambda d: decode(Model, d), body, write=True, conflict=LearningError,
+                               idempotency_key=idempotency_key))
+
+    def models(self, action: str | None = None, object: str | None = None, *, limit: int | None = None,
+               offset: int | None = None, cursor: str | None = None) -> Page[Model]:
+        """One page of model versions in id order (``next_cursor`` where the server pages by cursor)."""
+        params = _given(action=action, object=object, limit=limit, offset=offset, cursor=cursor)
+        return self._run(_Call("GET", "/v1/models", _listing("models", Model), params=params))
+
+    def model(self, model_id: int) -> Model:
+        """One model version with its preconditions per mode."""
+        return self._run(_Call("GET", f"/v1/models/{int(model_id)}", lambda d: decode(Model, d)))
+
+    def health(self) -> dict[str, Any]:
+        """The service's /health answer (status, version, counts)."""
+        return self._run(_Call("GET", "/health", dict))
+
+    # --- the transport ---------------------------------------------------------------------
+
+    def _run(self, call: _Call[T]) -> T:
+        headers = {}
+        content = None
+        if call.body is not None:
+            content = _json_bytes(call.body)
+            headers["Content-Type"] = "application/json"
+        if call.write:
+            headers[IDEMPOTENCY_HEADER] = call.idempotency_key or str(uuid.uuid4())
+        for attempt in range(self.retries + 1):
+            last = attempt == self.retries
+            try:
+                response = self._http.request(call.method, call.path, content=content, params=call.params, headers=headers)
+            except httpx.TransportError as exc:
+                if last:
+                    raise ServiceError(f"{call.method} {call.path}: no answer from {self.base_url} after "
+                                       f"{attempt + 1} attempts ({type(exc).__name__}: {exc})") from exc
+                self._sleep(self._backoff(attempt, None))
+                continue
+            if response.status_code < 400:
+                return call.decode(response.json())
+            if response.status_code in RETRY_STATUSES and not last:
+                self._sleep(self._backoff(attempt, response.headers.get("retry-after")))
+                continue
+            raise error_from_response(response, call.conflict)
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    def _backoff(self, attempt: int, retry_after: str | None) -> float:
+        """Seconds before the next attempt: the server's Retry-After (delta-seconds, capped), or
+        exponential backoff with full jitter."""
+        if retry_after is not None:
+            try:
+                return min(max(0.0, float(retry_after)), max(self.max_backoff_s, 30.0))
+            except ValueError:
+                pass  # an HTTP date: fall back to our own backoff
+        return self._rng.uniform(0.5, 1.0) * min(self.max_backoff_s, self.backoff_s * 2**attempt)
