@@ -20,6 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     n.add_argument("--api-key", default=None, help="the service's API key (ROS parameter api_key)")
     n.add_argument("--timeout", type=float, default=None, help="seconds per HTTP attempt (ROS parameter timeout_s; default 30)")
     n.add_argument("--retries", type=int, default=None, help="retries per call (ROS parameter retries; default 4)")
+    n.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=None,
+                   help="the rest goes to rclpy (-p server_url:=URL, --params-file FILE, -r __ns:=/robot1), as launch files pass it")
     n.set_defaults(func=cmd_node)
 
 
@@ -34,4 +36,4 @@ def cmd_setup(args: argparse.Namespace) -> int:
 def cmd_node(args: argparse.Namespace) -> int:
     from ..ros.node import main
 
-    return main(server=args.server, api_key=args.api_key, timeout_s=args.timeout, retries=args.retries)
+    return main(server=args.server, api_key=args.api_key, timeout_s=args.timeout, retries=args.retries, ros_args=["--ros-args", *args.ros_args] if args.ros_args is not None else [])
