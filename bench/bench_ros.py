@@ -1,0 +1,90 @@
+"""What the ROS 2 node adds to a sample's round trip: /execplain/sample against the same request
+over REST, in one run, on one server.
+
+Starts ``execplain serve`` (a temporary SQLite file) and ``execplain ros node``, then
+alternates N REST calls (httpx, one kept-alive connection, as the node's client) with N calls of
+the ROS service from a plain rclpy client (each a fresh seed, count 1), after a warm-up. Prints
+both medians and p90s and the node's overhead (ROS median minus REST median). Needs the ros extra
+and ``execplain ros setup``.
+
+    .venv/bin/python bench/bench_ros.py --calls 300
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+CONTEXT = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}
+
+
+def p(values: list[float], q: float) -> float:
+    return sorted(values)[min(len(values) - 1, int(q * len(values)))]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--calls", type=int, default=300, help="calls of each kind (default 300)")
+    parser.add_argument("--warmup", type=int, default=30, help="untimed calls of each kind first (default 30)")
+    args = parser.parse_args()
+
+    import httpx
+    import rclpy
+    from execplain_interfaces.msg import NamedValues
+    from execplain_interfaces.srv import SampleParameters
+
+    from tests.serving import running_server
+
+    ros_env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_DOMAIN_ID": str(20 + os.getpid() % 150)}
+    os.environ.update(ros_env)
+    with tempfile.TemporaryDirectory() as tmp, running_server(Path(tmp) / "bench.db", Path(tmp) / "server.log") as url:
+        with open(Path(tmp) / "node.log", "ab") as log:
+            node_proc = subprocess.Popen([sys.executable, "-m", "service.cli", "ros", "node", "--server", url],
+                                         env=dict(os.environ, PYTHONPATH=str(ROOT)), stdout=log, stderr=subprocess.STDOUT)
+        rclpy.init()
+        node = rclpy.create_node("bench_ros_client")
+        client = node.create_client(SampleParameters, "/execplain/sample")
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            assert client.wait_for_service(timeout_sec=60), "the node did not come up"
+            context = [NamedValues(name=k, values=v) for k, v in CONTEXT.items()]
+            rest_ms, ros_ms = [], []
+            with httpx.Client(base_url=url, timeout=30) as http:
+                for i in range(args.warmup + args.calls):
+                    body = {"context": CONTEXT, "count": 1, "seed": 2 * i}
+                    t = time.perf_counter()
+                    r = http.post("/v1/models/1/sample", json=body, headers={"Idempotency-Key": f"bench-{i}"})
+                    rest = (time.perf_counter() - t) * 1e3
+                    assert r.status_code == 200, r.text
+                    t = time.perf_counter()
+                    future = client.call_async(SampleParameters.Request(model="1", context=context, count=1, seed=2 * i + 1))
+                    executor.spin_until_future_complete(future, timeout_sec=30)
+                    ros = (time.perf_counter() - t) * 1e3
+                    assert future.done() and future.result().ok, future.result()
+                    if i >= args.warmup:
+                        rest_ms.append(rest)
+                        ros_ms.append(ros)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+            node_proc.terminate()
+            node_proc.wait(20)
+    rest_median, ros_median = statistics.median(rest_ms), statistics.median(ros_ms)
+    load = os.getloadavg()[0]
+    print(f"sample round trip, {args.calls} calls each, load {load:.1f} on {os.cpu_count()} cores")
+    print(f"  REST (httpx, keep-alive):  median {rest_median:.2f} ms, p90 {p(rest_ms, 0.9):.2f} ms")
+    print(f"  ROS 2 /execplain/sample:   median {ros_median:.2f} ms, p90 {p(ros_ms, 0.9):.2f} ms")
+    print(f"  the node adds {ros_median - rest_median:+.2f} ms to the median (target: at most 2 ms)")
+
+
+if __name__ == "__main__":
+    main()
