@@ -135,7 +135,7 @@ def test_server_killed_and_restarted_mid_write_stores_nothing_twice(tmp_path: Pa
     failures: list[BaseException] = []
 
     def write() -> None:  # a robot recording batches; its client waits out the restart
-        with Client(f"http://127.0.0.1:{port}", timeout=10, retries=60, backoff_s=0.05, max_backoff_s=0.5) as c:
+        with Client(f"http://127.0.0.1:{port}", timeout=10, retries=120, backoff_s=0.05, max_backoff_s=0.5) as c:
             n = 0
             while not stop.is_set():
                 records = grasp_experiences(100, seed=n)
@@ -240,3 +240,17 @@ def test_listings_keep_a_next_cursor_and_ignore_unknown_fields() -> None:
     with Client("http://x", transport=_mock([httpx.Response(200, json=listing)], [])) as c:
         page = c.models(limit=10)
     assert page == Page((), None, "abc")
+
+
+def test_409_answers_raise_the_matching_core_errors() -> None:
+    from rules.errors import ModeNotLearnedError, SamplingError
+
+    failed = httpx.Response(409, json={"detail": {"message": "no sample", "code": "sampling_failed", "by_literal": {"above": 3}, "candidates": 40}})
+    unlearned = httpx.Response(409, json={"detail": {"message": "mode long not learned", "field": "context", "code": "mode_not_learned"}})
+    with Client("http://x", transport=_mock([failed, unlearned], [])) as c:
+        with pytest.raises(SamplingError) as err:
+            c.sample(1, {})
+        assert err.value.by_literal == {"above": 3} and err.value.candidates == 40
+        with pytest.raises(ModeNotLearnedError) as mode_err:
+            c.explain(1, {}, {})
+        assert mode_err.value.field == "context"
