@@ -20,6 +20,8 @@ import uuid
 from concurrent.futures import Future, ProcessPoolExecutor
 from typing import TYPE_CHECKING, Any
 
+from .limits import LimitReached
+
 if TYPE_CHECKING:
     from .store.db import Database
     from .store.idempotency import IdempotentRequest
@@ -165,8 +167,6 @@ class JobManager:
         with idempotent_write(self.db, idem) as session:
             open_jobs = crud.count_open_jobs(session)
             if open_jobs >= self.max_open:
-                from .api.limits import LimitReached
-
                 raise LimitReached(f"{open_jobs} jobs are queued or running, the most this server takes (EXECPLAIN_MAX_OPEN_JOBS); "
                                    "retry when one has finished, or cancel one (DELETE /v1/jobs/{id})", field="body", status=429,
                                    code="too_many", retry_after_s=JOB_RETRY_AFTER_S)

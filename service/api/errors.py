@@ -16,7 +16,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from rules.errors import ExecplainError, LearningError, ModeNotLearnedError, SamplingError
 
 from ..schemas.common import CORE_ERROR
-from .limits import LimitReached
+from ..limits import LimitReached
 from .middleware import body_parse_error
 from .responses import OrjsonResponse as JSONResponse
 

@@ -14,7 +14,7 @@ import pytest
 from rules.errors import SpecError
 from rules.spec import load_action, spec_from_dict
 from rules.spec_check import SPEC_LIMITS
-from service.api.limits import json_depth
+from service.limits import json_depth
 from service.api.middleware import BodyGuard
 from service.settings import Settings
 

@@ -58,38 +58,8 @@ def test_concurrent_learns_queue_across_two_workers(tmp_path):
 
 
 def _two_workers(db: Path, log: Path, **env: str):  # type: ignore[no-untyped-def]
-    """running_server with --workers 2 (the helper passes environment only: the worker count is an argument)."""
-    import contextlib
-
-    @contextlib.contextmanager
-    def serve():  # type: ignore[no-untyped-def]
-        port = free_port()
-        environ = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", PYTHONPATH=str(ROOT), **env)
-        environ.pop("EXECPLAIN_API_KEY", None)
-        with open(log, "a") as out:
-            proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", "2"], cwd=db.parent,
-                                    env=environ, stdout=out, stderr=subprocess.STDOUT)
-        url = f"http://127.0.0.1:{port}"
-        try:
-            deadline = time.monotonic() + 60
-            while True:
-                try:
-                    if httpx.get(f"{url}/health", timeout=1).status_code == 200:
-                        break
-                except httpx.TransportError:
-                    pass
-                assert proc.poll() is None and time.monotonic() < deadline, log.read_text()
-                time.sleep(0.1)
-            yield url
-        finally:
-            proc.terminate()
-            try:
-                proc.wait(15)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-
-    return serve()
+    """running_server with --workers 2."""
+    return running_server(db, log, args=("--workers", "2"), **env)
 
 
 def test_a_reachable_host_without_a_key_needs_consent(tmp_path):

@@ -10,7 +10,7 @@ from ..deps import Services
 from rules.errors import InputError
 
 from ..errors import Conflict
-from ..limits import LimitReached
+from ...limits import LimitReached
 
 __all__ = ["action_public", "register_action"]
 

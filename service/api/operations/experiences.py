@@ -12,7 +12,7 @@ from ...store import crud
 from ...store.idempotency import IdempotentRequest, idempotent_write, save
 from ..deps import Services
 from ..errors import NotFound
-from ..limits import check_free_json
+from ...limits import check_free_json
 
 __all__ = ["validate_experiences", "check_model_ids", "store_experiences", "remember"]
 

@@ -10,7 +10,7 @@ from ...store.idempotency import IdempotentRequest, KeyTaken, find, save
 from ...store.tables import ModelRow
 from ..deps import Services
 from ..errors import NotFound
-from ..limits import LimitReached
+from ...limits import LimitReached
 
 if TYPE_CHECKING:
     from reasoning.model import ExecutionModel
