@@ -18,6 +18,7 @@ import threading
 import time
 import uuid
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import TYPE_CHECKING, Any
 
 from .limits import LimitReached
@@ -148,7 +149,20 @@ class JobManager:
             return self._pool
 
     def submit_episode(self, scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool) -> "Future[dict[str, Any]]":
-        return self.pool.submit(run_episode, scenario, seed, parameters, snapshot)
+        """One episode in the pool; a pool broken by a worker that died is replaced first."""
+        try:
+            return self.pool.submit(run_episode, scenario, seed, parameters, snapshot)
+        except BrokenProcessPool:
+            self.discard_pool()
+            return self.pool.submit(run_episode, scenario, seed, parameters, snapshot)
+
+    def discard_pool(self) -> None:
+        """Drop a broken pool (a worker died: every later submit would fail) so the next episode
+        starts a fresh one."""
+        with self._lock:
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
 
     def start_experiment(self, request: dict[str, Any], on_done: Any, idem: "IdempotentRequest | None" = None) -> str:
         """Create a job row and queue the experiment; ``on_done(result) -> dict`` stores what the

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import asyncio
 from typing import Any
+from concurrent.futures.process import BrokenProcessPool
 
 from fastapi import APIRouter
 from rules.errors import InputError
@@ -11,6 +12,7 @@ from starlette.concurrency import run_in_threadpool
 from ...schemas import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated
 from ...schemas.common import ERRORS
 from ...schemas.reasoning import SampleRequest
+from ...limits import LimitReached
 from ...store import crud
 from .. import operations as ops
 from ..deps import Services, ServicesDep, WriteAccess
@@ -52,7 +54,12 @@ def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float]
 async def execute(body: ExecuteRequest, services: ServicesDep, idem: IdempotencyDep) -> Any:
     """Run one PyBullet episode (in a worker process) on the scene drawn from the seed."""
     parameters, sample_id = await run_in_threadpool(_prepare, services, body)
-    out = await asyncio.wrap_future(services.jobs.submit_episode(body.scenario, body.seed, parameters, body.snapshot))
+    try:
+        out = await asyncio.wrap_future(services.jobs.submit_episode(body.scenario, body.seed, parameters, body.snapshot))
+    except BrokenProcessPool:  # the episode's worker died (not the request's fault): a fresh pool for the retry
+        services.jobs.discard_pool()
+        raise LimitReached("the simulation worker running this episode stopped; retry the request", field=None, status=503,
+                           code="unavailable", retry_after_s=1) from None
     experience = out["experience"]
     if body.model_id is not None and parameters is not None:
         experience["model_id"] = body.model_id
