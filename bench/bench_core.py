@@ -20,6 +20,7 @@ sys.path.insert(0, str(ROOT))
 
 from reasoning.model import learn_model  # noqa: E402
 from reasoning.sample import candidate_centres, sample_parameters  # noqa: E402
+from reasoning.samplers import Algorithm2, Guided  # noqa: E402
 from reasoning.verify import Checker  # noqa: E402
 from rules.experiences import parse_context  # noqa: E402
 from rules.relations import environment, ground  # noqa: E402
@@ -73,14 +74,14 @@ def main() -> None:
         model = learn_model(spec, exps)
         learn_s = time.perf_counter() - t
         models[n] = model
-        for method in ("r_plus", "guided"):  # warm the verdict cache and the clingo program
-            sample_parameters(model, CONTEXT, count=1000, seed=1, method=method)
+        for method in (Algorithm2(), Guided()):  # warm the verdict cache and the clingo program
+            sample_parameters(model, CONTEXT, method, count=1000, seed=1)
         paper_loop(model, CONTEXT, 20)
         base = rate(lambda c: paper_loop(model, CONTEXT, c, seed=2), 300 if n == 1000 else 1000)
-        ours = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3, method="r_plus", predict=False), 100_000)
+        ours = rate(lambda c: sample_parameters(model, CONTEXT, Algorithm2(), count=c, seed=3, predict=False), 100_000)
         guided = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3, predict=False), 50_000)
         with_f = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3), 20_000)
-        first = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3, predict=False, robust_step=0.0, within_data=False), 50_000)
+        first = rate(lambda c: sample_parameters(model, CONTEXT, Guided(robust_step=0.0, within_data=False), count=c, seed=3, predict=False), 50_000)
         print(f"{n:>6} {learn_s:>8.3f} {base:>14,.0f} {ours:>10,.0f} {ours / base:>6.0f}x {guided:>10,.0f} {guided / base:>6.0f}x "
               f"{with_f:>18,.0f} {first:>16,.0f}")
 

@@ -12,7 +12,9 @@ from .explain import Explanation, LiteralExplanation, explain
 from .export import FORMATS, export
 from .grounding import Evaluation, Grounding, ModelView
 from .model import MODEL_FORMAT, MODEL_SCHEMA_VERSION, CheckResult, ExecutionModel, learn_model
+from .plan import Plan
 from .sample import Rejection, Sample, SampleResult, sample_parameters
+from .samplers import METHODS, Algorithm2, Guided, Sampler, sampler_for
 from .sparse import SparseSuccessModel
 from .success import DEFAULT_NOISE, SuccessModel, fit_success_model
 from .transfer import TransferError, score_candidates, transfer_model
@@ -20,6 +22,7 @@ from .update import update_model
 from .verify import BatchVerdict, Checker, Verdict
 
 __all__ = [
+    "Algorithm2", "Guided", "METHODS", "Plan", "Sampler", "sampler_for",
     "BatchVerdict", "Cause", "CheckResult", "Checker", "Correction", "Counterfactual", "DEFAULT_NOISE", "Diagnosis", "Evaluation",
     "ExecutionModel", "Explanation", "FORMATS", "Grounding", "LiteralExplanation", "MODEL_FORMAT", "MODEL_SCHEMA_VERSION", "ModelView",
     "Rejection", "Sample", "SampleResult", "SuccessModel", "Verdict", "diagnose", "explain", "export", "fit_success_model", "learn_model",

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -17,6 +17,9 @@ from .repair import Repairer
 from .sparse import SparseSuccessModel
 from .success import SuccessModel
 from .verify import Checker
+
+if TYPE_CHECKING:
+    from .plan import Plan
 
 __all__ = ["Grounding", "Evaluation", "ModelView"]
 
@@ -55,6 +58,9 @@ class ModelView(Protocol):
 
     @property
     def program(self) -> str: ...
+
+    @property
+    def plan(self) -> "Plan": ...
 
     def checker(self) -> Checker: ...
 

@@ -9,6 +9,7 @@ of the same names; its JSON document and files are :mod:`reasoning.io`'s (never 
 from __future__ import annotations
 
 import threading
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -36,10 +37,14 @@ from .export import export
 from .grounding import Evaluation, Grounding
 from .io import MODEL_FORMAT, MODEL_SCHEMA_VERSION
 from .repair import Repairer
+from .plan import Plan
 from .sample import Sample, sample_parameters
+from .samplers import Sampler, sampler_for
 from .sparse import EXACT_MAX, SparseSuccessModel, fit_success, success_model_from_json
 from .success import DEFAULT_NOISE, SuccessModel
 from .verify import Checker
+
+_EDGE_SPELLINGS = ("method", "tau", "verify", "robust_step", "within_data", "group_size")
 
 __all__ = ["ExecutionModel", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION", "MODEL_FORMAT"]
 
@@ -88,6 +93,11 @@ class ExecutionModel:
     def program(self) -> str:
         """The ASP program (model facts + checker encoding) that clingo verifies against."""
         return model_program(self.spec, self.preconditions, object_name=self.object_name, entropy_threshold=self.entropy_threshold)
+
+    @cached_property
+    def plan(self) -> Plan:
+        """What sampling needs of this model that does not depend on the context, built on first use."""
+        return Plan(self)
 
     def checker(self) -> Checker:
         """This thread's grounded clingo checker (clingo Controls are not shared between threads)."""
@@ -152,9 +162,18 @@ class ExecutionModel:
         return self.success_model.predict(g.features)
 
     # ---- the verbs, as methods (see the functions for the options) ----------------------------
-    def sample(self, context: Mapping[str, Any], count: int = 1, **kwargs: Any) -> list[Sample]:
-        """Accepted samples (default method ``guided``); :func:`reasoning.sample_parameters` also gives the rejections."""
-        return sample_parameters(self, context, count=count, **kwargs).samples
+    def sample(self, context: Mapping[str, Any], sampler: Sampler | None = None, count: int = 1, **kwargs: Any) -> list[Sample]:
+        """Accepted samples by ``sampler`` (default :class:`reasoning.Guided`); :func:`reasoning.sample_parameters`
+        also gives the rejections. Deprecated: the edge spellings ``method``, ``tau``, ``verify``,
+        ``robust_step``, ``within_data`` as keywords (mapped by :func:`reasoning.sampler_for`)."""
+        legacy = {k: kwargs.pop(k) for k in _EDGE_SPELLINGS if k in kwargs}
+        if legacy:
+            if sampler is not None:
+                raise InputError(f"give either a sampler or {', '.join(sorted(legacy))}, not both", field=sorted(legacy)[0])
+            warnings.warn("ExecutionModel.sample(method=..., tau=..., ...) is deprecated; pass a sampler "
+                          "(reasoning.Guided, reasoning.Algorithm2 or reasoning.sampler_for(...))", DeprecationWarning, stacklevel=2)
+            sampler = sampler_for(legacy.pop("method", None), **legacy)
+        return sample_parameters(self, context, sampler, count=count, **kwargs).samples
 
     def explain(self, context: Mapping[str, Any], parameters: Mapping[str, Any], **kwargs: Any) -> Explanation:
         """Why clingo accepts or rejects these parameters; see :func:`reasoning.explain`."""

@@ -1,4 +1,5 @@
-"""Sampling execution parameters: the paper's Algorithm 2 (``r_plus``, ``r_minus``) and ``guided``.
+"""Sampling execution parameters by a strategy (:mod:`reasoning.samplers`): the paper's Algorithm 2
+(:class:`Algorithm2`: ``r_plus``, ``r_minus``) and :class:`Guided` (the default).
 
 Algorithm 2 (free action): pick a training point x_hat whose predicted success exceeds tau, draw
 x ~ N(x_hat, std_GP(x_hat)), accept iff the preconditions of the context's mode hold (``r_plus``)
@@ -27,36 +28,30 @@ from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from rules.errors import InputError, SamplingError
-from rules.experiences import is_number, parse_context
+from rules.experiences import parse_context
 from rules.relations import environment, features, ground, ground_mode
-from rules.vocabulary import Violation
 
+from .candidates import Candidates, Rejection, count_reasons, f_drivers, trace_rejections
 from .grounding import ModelView
-from .ranking import ROBUST_STEP, best_of_groups, data_range, robust_steps
+from .ranking import ROBUST_STEP
+from .samplers import (BEYOND_DATA, DEFAULT_METHOD, F_BELOW_TAU, METHODS, OUTRANKED, Algorithm2, Guided, Method, Sampler, check_tau,
+                       f_rejection_reason, sampler_for)
 
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
 
-__all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "check_tau", "check_seed", "MAX_SEED", "candidate_centres", "proposal_spread",
-           "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "BEYOND_DATA", "ROBUST_STEP", "f_drivers",
-           "f_rejection_reason"]
+__all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "check_tau", "check_seed", "MAX_SEED", "MAX_COUNT", "MAX_TRACE",
+           "candidate_centres", "proposal_spread", "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "BEYOND_DATA",
+           "ROBUST_STEP", "f_drivers", "f_rejection_reason", "Guided", "Algorithm2", "Sampler", "sampler_for"]
 
 MAX_COUNT = 100_000
 MAX_TRACE = 10_000
-Method = Literal["guided", "r_plus", "r_minus"]
-METHODS: tuple[str, ...] = ("guided", "r_plus", "r_minus")
-DEFAULT_METHOD: Method = "guided"
-GROUP_SIZE = 16  # guided: candidates per returned sample (best of GROUP_SIZE by F) ...
-GROUP_KERNEL_BUDGET = 3_000  # ... at most this many kernel terms per sample: best of 16 up to 187 training points, of 3 at 1,000
-F_BELOW_TAU = "F below tau"
-OUTRANKED = "outranked by a candidate F ranks higher"  # guided's ranking (reasoning.ranking): its robust score by default
-BEYOND_DATA = "F's training data"  # guided: "dx below F's training data" (a parameter outside the range F was trained on)
-SPREAD_MIN, SPREAD_MAX = 0.25, 1.0  # guided spread in length scales: certain F -> 1/4, uncertain F -> 1
+MAX_SEED = 2**63 - 1  # seeds are stored with samples (a 64-bit integer column)
 
 
 @dataclass(frozen=True)
@@ -75,47 +70,50 @@ class Sample:
 
 
 @dataclass(frozen=True)
-class Rejection:
-    """A rejected candidate: its id in draw order, parameters and why (literals, bounds or F).
-
-    For a rejection by F, ``success_mean``/``success_std`` are F at the candidate and
-    ``f_drivers`` the parameters that move F most per length scale, with the sign that raises it."""
-
-    id: int
-    parameters: dict[str, float]
-    reasons: tuple[str, ...]
-    violated: tuple[Violation, ...] = ()
-    success_mean: float | None = None
-    success_std: float | None = None
-    f_drivers: tuple[tuple[str, float], ...] = ()
-
-    def to_json(self) -> dict[str, Any]:
-        success = None if self.success_mean is None else {  # rejected by F: its mean, std and what would raise it
-            "mean": self.success_mean, "std": self.success_std,
-            "drivers": [{"parameter": n, "gradient_per_length_scale": g} for n, g in self.f_drivers]}
-        return {"id": self.id, "parameters": self.parameters, "reasons": list(self.reasons),
-                "violated": [v.to_json() for v in self.violated], "success": success}
-
-
-@dataclass(frozen=True)
 class SampleResult:
-    """Accepted parameters (count, p) with F's mean and std (None when not predicted), plus the
-    rejection summary (literal -> count) over all candidates examined and, on request, the trace."""
+    """Accepted parameters (count, p) with F's mean and std (None when not predicted), the
+    sampler that drew them, and the rejection summary (reason -> count) over all candidates
+    examined and, on request, the traced rejections."""
 
+    sampler: Sampler
     parameter_names: tuple[str, ...]
     parameters: np.ndarray
     success_mean: np.ndarray | None
     success_std: np.ndarray | None
     mode: str
     candidates: int
-    rejected: int
     by_literal: dict[str, int]
     rejections: list[Rejection] = field(default_factory=list)
-    verified: bool = True
-    method: str = DEFAULT_METHOD
-    tau: float = 0.5
-    robust_step: float | None = None  # guided's ranking options (None for r_plus / r_minus)
-    within_data: bool | None = None
+
+    @property
+    def rejected(self) -> int:
+        return self.candidates - int(self.parameters.shape[0])
+
+    @property
+    def verified(self) -> bool:
+        return self.sampler.verifying
+
+    @property
+    def method(self) -> Method:
+        return self.sampler.method
+
+    @property
+    def tau(self) -> float:
+        return self.sampler.tau
+
+    @property
+    def robust_step(self) -> float | None:
+        """guided's ranking step (None for Algorithm 2)."""
+        return self.sampler.robust_step if isinstance(self.sampler, Guided) else None
+
+    @property
+    def within_data(self) -> bool | None:
+        return self.sampler.within_data if isinstance(self.sampler, Guided) else None
+
+    def summary(self) -> dict[str, Any]:
+        """The sampler's JSON summary with the candidate counts."""
+        return {**self.sampler.to_json(), "verified": self.verified, "mode": self.mode, "candidates": self.candidates,
+                "rejected": self.rejected, "by_literal": self.by_literal}
 
     def rejection(self, candidate_id: int) -> Rejection:
         """The traced rejection of candidate ``candidate_id`` (ids count every candidate drawn)."""
@@ -135,23 +133,8 @@ class SampleResult:
 
 
 def candidate_centres(model: ModelView, mode: int, constraint: np.ndarray | None, tau: float, k: int | None) -> np.ndarray:
-    """Indices of the training points Algorithm 2 may pick as x_hat: F > tau, preferably of the
-    context's mode (points across a mode boundary follow the other mode's rules), and the k
-    nearest to c in constraint space for a constrained action."""
-    sm = model.success_model
-    good = sm.train_mean > tau
-    if not good.any():
-        raise SamplingError(f"no training point has predicted success above tau={tau:g} (highest is {sm.train_mean.max():.3f}); lower tau")
-    same_mode = good & (model.train_modes == mode)
-    eligible = np.flatnonzero(same_mode if same_mode.any() else good)
-    dims = list(model.spec.constraint_dims)
-    if constraint is None or not dims:
-        return eligible
-    k = k or max(3, int(round(0.1 * sm.X.shape[0])))  # the authors used 10% of the training set
-    d = np.linalg.norm(sm.X[eligible][:, dims] - constraint[None, :], axis=1)
-    k = min(k, eligible.size)
-    nearest = np.argsort(d, kind="stable")[:k]
-    return eligible[nearest]
+    """Indices of the training points Algorithm 2 may pick as x_hat (:meth:`reasoning.plan.Plan.centres`)."""
+    return model.plan.centres(mode, constraint, tau, k)
 
 
 def proposal_spread(sm: "SuccessModel", centres: np.ndarray, width: np.ndarray, dims: list[int]) -> np.ndarray:
@@ -160,19 +143,12 @@ def proposal_spread(sm: "SuccessModel", centres: np.ndarray, width: np.ndarray, 
     sigma_j(x_hat) = l_j * clip(std_GP(x_hat) / sqrt(C), 1/4, 1): a quarter of F's length scale
     l_j where F is certain (F barely changes there), up to one length scale where it is not;
     capped at a quarter of the parameter's range (a flat dimension has a huge length scale).
-    The paper's rule, std_GP(x_hat) itself, is a standard deviation of success probability."""
+    The paper's rule, std_GP(x_hat) itself, is a standard deviation of success probability.
+    (The plan computes it once per model for every training point.)"""
+    from .plan import SPREAD_MAX, SPREAD_MIN
+
     rel = np.clip(sm.train_std[centres] / np.sqrt(sm.constant), SPREAD_MIN, SPREAD_MAX)
     return np.minimum(rel[:, None] * sm.length_scale[dims][None, :], width[None, :] / 4.0)
-
-
-def check_tau(tau: Any) -> float:
-    """tau, a success probability F must reach, as a float in [0, 1] (an InputError naming tau otherwise)."""
-    if not is_number(tau) or not 0.0 <= float(tau) <= 1.0:
-        raise InputError(f"must be a number within [0, 1], got {tau!r}", field="tau")
-    return float(tau)
-
-
-MAX_SEED = 2**63 - 1  # seeds are stored with samples (a 64-bit integer column)
 
 
 def check_seed(seed: Any, *, optional: bool = True, upper: int = MAX_SEED) -> int | None:
@@ -185,12 +161,9 @@ def check_seed(seed: Any, *, optional: bool = True, upper: int = MAX_SEED) -> in
     return int(seed)
 
 
-def _check_arguments(count: Any, tau: Any, method: Any) -> None:
+def _check_count(count: Any) -> None:
     if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_COUNT:
         raise InputError(f"count must be an integer in [1, {MAX_COUNT}], got {count!r}", field="count")
-    check_tau(tau)
-    if method not in METHODS:
-        raise InputError(f"method must be one of {', '.join(METHODS)}, got {method!r}", field="method")
 
 
 class _Streams:
@@ -205,80 +178,47 @@ class _Streams:
         return np.minimum((self.pick.random(size) * n).astype(np.intp), n - 1)
 
 
-def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: int = 1, method: Method | None = None,
-                      tau: float = 0.5, verify: bool | None = None, seed: int | None = 0, k: int | None = None,
-                      batch_size: int | None = None, max_rounds: int = 50, trace: bool = False, predict: bool = True,
-                      group_size: int | None = None, trace_drivers: bool = True, robust_step: float | None = None,
-                      within_data: bool | None = None) -> SampleResult:
-    """``count`` parameter samples for ``context`` by ``method`` (default ``guided``).
+def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sampler | None = None, *, count: int = 1,
+                      seed: int | None = 0, trace: bool = False, batch_size: int | None = None, max_rounds: int = 50,
+                      predict: bool = True) -> SampleResult:
+    """``count`` parameter samples for ``context`` by ``sampler`` (default :class:`Guided`).
 
-    ``r_plus``/``r_minus`` are the paper's Algorithm 2 with and without verification (``verify``
-    is the older spelling: True means ``r_plus``, False ``r_minus``). ``guided`` returns, per
-    sample, the verified candidate F rates best among ``group_size`` and guarantees F >= tau
-    there; by default the group holds 16 candidates, fewer (down to 3) where F has so many
-    training points that evaluating it dominates (GROUP_KERNEL_BUDGET kernel terms per sample).
-    ``predict`` evaluates F (mean and std) at every returned sample. ``trace`` records the rejected
-    candidates (up to MAX_TRACE), with F's mean, std and drivers where F rejected them;
-    ``trace_drivers`` False skips the drivers of outranked candidates (which no reason names:
-    the service's stored rows keep only F's mean and std), a third of the trace's cost. ``guided``
-    only (an InputError naming them with another method): ``robust_step`` (length scales, default
-    ROBUST_STEP; 0: F at the candidate alone) is how far the ranking looks
-    for F's worst mean (:func:`reasoning.ranking.robust_score`), and ``within_data`` rejects candidates outside the
-    range of F's training data (reasons "dx below F's training data"). Raises SamplingError after
-    ``max_rounds`` batches without enough samples; its message and ``by_literal`` say which
-    literals (or F) rejected most candidates.
+    Candidates are drawn from the sampler's proposal in batches and verified with one clingo
+    call per batch (unless the sampler does not verify); the sampler selects the samples among
+    them. ``trace`` records the rejected candidates (up to MAX_TRACE), with F's mean, std and
+    drivers where F rejected them; ``predict`` evaluates F (mean and std) at every returned
+    sample. ``batch_size`` (candidates per batch) changes the cost, never the samples. Raises
+    SamplingError after ``max_rounds`` batches without enough samples; its message and
+    ``by_literal`` say which literals (or F) rejected most candidates.
     """
-    if method is None:
-        method = DEFAULT_METHOD if verify is None else ("r_plus" if verify else "r_minus")
-    _check_arguments(count, tau, method)
+    if sampler is None:
+        sampler = Guided()
+    elif not isinstance(sampler, Sampler):
+        raise InputError(f"must be a sampler (Guided, Algorithm2; reasoning.sampler_for maps a method name), got {sampler!r}",
+                         field="sampler")
+    _check_count(count)
     seed = check_seed(seed)
-    if group_size is None:
-        group_size = min(max(GROUP_KERNEL_BUDGET // max(model.success_model.X.shape[0], 1), 3), GROUP_SIZE)  # np.clip: 10 us on scalars
-    if isinstance(group_size, bool) or not isinstance(group_size, int) or not 1 <= group_size <= 1024:
-        raise InputError(f"group_size must be an integer in [1, 1024], got {group_size!r}", field="group_size")
-    for name, given in (("robust_step", robust_step), ("within_data", within_data)):
-        if given is not None and method != "guided":
-            raise InputError(f"applies to method guided only, not {method}", field=name)
-    robust_step = ROBUST_STEP if robust_step is None else robust_step
-    within_data = True if within_data is None else within_data
-    if not is_number(robust_step) or not 0.0 <= float(robust_step) <= 10.0:
-        raise InputError(f"must be a number of length scales within [0, 10] (each step at most a quarter of the parameter's range), "
-                         f"got {robust_step!r}", field="robust_step")
-    if not isinstance(within_data, (bool, np.bool_)):
-        raise InputError(f"must be true or false, got {within_data!r}", field="within_data")
-    tau = float(tau)
-    verifying = method != "r_minus"
+    plan = model.plan
     spec = model.spec
     ctx = parse_context(spec, context)
-    p = len(spec.parameters)
+    p = plan.p
     env0 = environment(spec, ctx, np.zeros((1, p)))
     mode = int(ground_mode(spec, env0)[0])
+    verifying = sampler.verifying
     mode_name = model.require_learned(mode) if verifying else spec.modes[mode]
-    cdims, pdims = list(spec.constraint_dims), list(spec.parameter_dims)
+    cdims, pdims = plan.cdims, plan.pdims
     c = features(spec, env0)[0, cdims] if cdims else None
-    centres = candidate_centres(model, mode, c, tau, k)
-    sm = model.success_model
-    X_hat = sm.X[centres]
-    low = np.asarray([q.low for q in spec.parameters])
-    high = np.asarray([q.high for q in spec.parameters])
-    data_low = data_high = None
-    steps = np.zeros(0)
-    if method == "guided":
-        spread = np.zeros_like(X_hat)
-        spread[:, pdims] = proposal_spread(sm, centres, high - low, pdims)
-        n_uniform = group_size // 2 if cdims else 0  # search the free parameters directly given c
-        group = group_size
-        steps = robust_steps(sm, high - low, pdims, float(robust_step))
-        if within_data and (rng := data_range(sm, pdims, high - low)) is not None:
-            data_low, data_high = rng
-    else:
-        spread = np.repeat(sm.train_std[centres, None], X_hat.shape[1], axis=1)  # sampleGP(F, x_hat) as published
-        n_uniform, group = 0, 1
+    proposal = sampler.proposal(plan, plan.centres(mode, c, sampler.tau))
+    X_hat, spread, group, n_uniform = proposal.centres, proposal.spread, proposal.group, proposal.uniform
+    low, high = plan.low, plan.high
+    rng = sampler.data_range(plan)
+    data_low, data_high = rng if rng is not None else (None, None)
+    sm = plan.success_model
     streams = _Streams(seed)
     # the first batch shrinks where F is large (a sparse F's 500 inducing points: about 16k kernel
     # terms, a few groups; most groups yield a sample) and later batches
     # double: the result does not depend on batch sizes, and one sample stays cheap at every size
-    floor = 256 if sm.X.shape[0] <= 256 else max(4 * group, 16_384 // sm.X.shape[0])
+    floor = 256 if plan.n_train <= 256 else max(4 * group, 16_384 // plan.n_train)
     per_round = max(1, (batch_size or int(min(16_384, max(floor, 2 * count * group)))) // group)  # groups per batch
     grow = batch_size is None and floor < 256
     checker = model.checker() if verifying else None
@@ -291,7 +231,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     for _ in range(max_rounds):
         n = per_round * group
         n_local = per_round * (group - n_uniform)
-        pick = streams.centres(centres.size, n_local)
+        pick = streams.centres(X_hat.shape[0], n_local)
         local = X_hat[pick] + streams.normal.standard_normal((n_local, w)) * spread[pick]
         x = local.reshape(per_round, group - n_uniform, w)
         if n_uniform:
@@ -309,27 +249,23 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
             beyond_low, beyond_high = (params < data_low) & ~out_low, (params > data_high) & ~out_high
             ok &= ~(beyond_low | beyond_high).any(axis=1)
         verdict = None
-        if verifying:
+        if checker is not None:
             env = environment(spec, ctx, params)
-            verdict = checker.check(ground(spec, env), np.full(n, mode, dtype=spec.code_dtype))  # type: ignore[union-attr]
+            verdict = checker.check(ground(spec, env), np.full(n, mode, dtype=spec.code_dtype))
             ok &= verdict.accepted
-        f_low = np.zeros(n, dtype=bool)
-        outranked = np.zeros(n, dtype=bool)
-        if method == "guided":
-            chosen, f_low, outranked = best_of_groups(sm, x, ok, tau, per_round, group, steps)
-            ok = chosen
+        chosen, f_low, outranked = sampler.select(plan, x, ok, per_round, group)
+        cands = Candidates(x, params, out_low, out_high, beyond_low, beyond_high, verdict, f_low, outranked, chosen)
         # examine candidates in draw order (groups for guided) only up to the count-th accepted one
-        pos = np.flatnonzero(ok)
+        pos = np.flatnonzero(chosen)
         need = count - n_accepted
         stop = n if pos.size < need else (int(pos[need - 1]) // group + 1) * group
         take = pos[:need]
         accepted_rows.append(x[take])
         n_accepted += take.size
-        rej = np.flatnonzero(~ok[:stop])
-        _count_reasons(by_literal, rej, out_low, out_high, verdict, f_low, outranked, spec.parameter_names, beyond_low, beyond_high)
+        rej = np.flatnonzero(~chosen[:stop])
+        count_reasons(by_literal, cands, rej, spec.parameter_names)
         if trace and len(rejections) < MAX_TRACE:
-            rejections += _trace(sm, examined, rej[: MAX_TRACE - len(rejections)], x, params, out_low, out_high, verdict,
-                                 f_low, outranked, tau, spec.parameter_names, pdims, trace_drivers, beyond_low, beyond_high)
+            rejections += trace_rejections(sm, examined, cands, rej[: MAX_TRACE - len(rejections)], sampler.tau, spec.parameter_names, pdims)
         examined += stop
         if n_accepted >= count:
             break
@@ -338,106 +274,9 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], *, count: in
     if n_accepted < count:
         top = ", ".join(f"{lit} ({n})" for lit, n in by_literal.most_common(5))
         raise SamplingError(
-            f"{method}: only {n_accepted} of {count} samples accepted after {examined} candidates in {max_rounds} rounds "
+            f"{sampler.method}: only {n_accepted} of {count} samples accepted after {examined} candidates in {max_rounds} rounds "
             f"(mode {mode_name}); most rejections by: {top}", by_literal=dict(by_literal), candidates=examined)
     X = np.concatenate(accepted_rows)[:count]
     mean, std = sm.predict(X) if predict else (None, None)
-    guided = method == "guided"
-    return SampleResult(spec.parameter_names, X[:, pdims], mean, std, mode_name, examined, examined - count, dict(by_literal),
-                        rejections, verifying, method, tau, float(robust_step) if guided else None, bool(within_data) if guided else None)
-
-
-BOUND_WORDS = ("its lower bound", "its upper bound")  # "dx below its lower bound"
-DATA_WORDS = (BEYOND_DATA, BEYOND_DATA)  # "dx below F's training data"
-
-
-def _side_reasons(names: tuple[str, ...], low: np.ndarray, high: np.ndarray, below: str, above: str) -> list[str]:
-    """One candidate's reasons for parameters beyond a range, low sides first: "dx below ..."."""
-    return [f"{n} below {below}" for n, b in zip(names, low) if b] + [f"{n} above {above}" for n, b in zip(names, high) if b]
-
-
-def _count_sides(counter: Counter[str], names: tuple[str, ...], low: np.ndarray, high: np.ndarray, below: str, above: str) -> None:
-    """Add the rows' (m, p) masks beyond a range to ``counter``, per parameter and side (as :func:`_side_reasons` words them)."""
-    for n, lo_count, hi_count in zip(names, low.sum(axis=0).tolist(), high.sum(axis=0).tolist()):
-        if lo_count:
-            counter[f"{n} below {below}"] += lo_count
-        if hi_count:
-            counter[f"{n} above {above}"] += hi_count
-
-
-def _count_reasons(counter: Counter[str], rej: np.ndarray, out_low: np.ndarray, out_high: np.ndarray, verdict: Any,
-                   f_low: np.ndarray, outranked: np.ndarray, names: tuple[str, ...], beyond_low: np.ndarray | None = None,
-                   beyond_high: np.ndarray | None = None) -> None:
-    """Add per-literal rejection counts for the rejected rows ``rej`` (vectorised per distinct state)."""
-    if rej.size == 0:
-        return
-    low, high = out_low[rej], out_high[rej]
-    in_bounds = ~(low | high).any(axis=1)
-    _count_sides(counter, names, low, high, *BOUND_WORDS)
-    if beyond_low is not None and beyond_high is not None:  # the data range only where the bounds hold
-        _count_sides(counter, names, beyond_low[rej] & in_bounds[:, None], beyond_high[rej] & in_bounds[:, None], *DATA_WORDS)
-    if (cnt := int(f_low[rej].sum())):
-        counter[F_BELOW_TAU] += cnt
-    if (cnt := int(outranked[rej].sum())):
-        counter[OUTRANKED] += cnt
-    if verdict is not None:
-        by_r = rej[in_bounds]
-        by_r = by_r[~verdict.accepted[by_r]]
-        per_state = np.bincount(verdict.index[by_r], minlength=len(verdict.verdicts))
-        for v, cnt in zip(verdict.verdicts, per_state.tolist()):
-            if cnt:
-                for reason in v.reasons:
-                    counter[reason] += cnt
-
-
-def f_drivers(sm: "SuccessModel", x: np.ndarray, pdims: list[int], names: tuple[str, ...]) -> list[tuple[tuple[str, float], ...]]:
-    """Per row of x (m, w): the parameters by how much F's mean changes per length scale, largest
-    first, with the signed gradient (positive: increasing the parameter raises F)."""
-    grad = sm.mean_gradient(x)[:, pdims] * sm.length_scale[pdims][None, :]
-    order = np.argsort(-np.abs(grad), axis=1, kind="stable")
-    return [tuple((names[j], float(g[j])) for j in o.tolist() if abs(g[j]) > 1e-6) for g, o in zip(grad, order)]
-
-
-def f_rejection_reason(mean: float, std: float, tau: float, drivers: tuple[tuple[str, float], ...]) -> str:
-    """One line for a candidate F doubts: its mean and std, tau, and what would raise F."""
-    move = ", ".join(f"{'increase' if g > 0 else 'decrease'} {name}" for name, g in drivers[:2])
-    return f"{F_BELOW_TAU}: F = {mean:.2f} ± {std:.2f} < {tau:g}" + (f" (F rises if you {move})" if move else "")
-
-
-def _trace(sm: "SuccessModel", offset: int, rej: np.ndarray, x: np.ndarray, params: np.ndarray, out_low: np.ndarray,
-           out_high: np.ndarray, verdict: Any, f_low: np.ndarray, outranked: np.ndarray, tau: float,
-           names: tuple[str, ...], pdims: list[int], all_drivers: bool = True, beyond_low: np.ndarray | None = None,
-           beyond_high: np.ndarray | None = None) -> list[Rejection]:
-    """Rejection records for the traced rows; F's mean, std and drivers batched over F's rejections
-    (drivers of outranked candidates only with ``all_drivers``)."""
-    fi = rej[f_low[rej] | outranked[rej]]
-    f_info: dict[int, tuple[float, float, tuple[tuple[str, float], ...]]] = {}
-    if fi.size:
-        mean, std = sm.predict(x[fi])
-        wanted = np.ones(fi.size, dtype=bool) if all_drivers else f_low[fi]
-        moves: list[tuple[tuple[str, float], ...]] = [()] * fi.size
-        if wanted.any():
-            for j, d in zip(np.flatnonzero(wanted).tolist(), f_drivers(sm, x[fi[wanted]], pdims, names)):
-                moves[j] = d
-        for i, m_, s_, d in zip(fi.tolist(), mean.tolist(), std.tolist(), moves):
-            f_info[i] = (m_, s_, d)
-    out = []
-    bounded = (out_low[rej] | out_high[rej]).any(axis=1).tolist()
-    for i, rows, off in zip(rej.tolist(), params[rej].tolist(), bounded):
-        reasons: list[str] = []
-        if off:
-            reasons = _side_reasons(names, out_low[i], out_high[i], *BOUND_WORDS)
-        elif beyond_low is not None and beyond_high is not None:
-            reasons = _side_reasons(names, beyond_low[i], beyond_high[i], *DATA_WORDS)
-        violated: tuple[Violation, ...] = ()
-        m = s = None
-        drivers: tuple[tuple[str, float], ...] = ()
-        if not off and verdict is not None and not verdict.accepted[i]:  # R's literals too where F's data range rejected it
-            v = verdict.verdict(i)
-            reasons += list(v.reasons)
-            violated = v.violated
-        elif i in f_info:
-            m, s, drivers = f_info[i]
-            reasons.append(f_rejection_reason(m, s, tau, drivers) if f_low[i] else f"{OUTRANKED} (F = {m:.2f} ± {s:.2f})")
-        out.append(Rejection(offset + i, dict(zip(names, rows)), tuple(reasons), violated, m, s, drivers))
-    return out
+    return SampleResult(sampler=sampler, parameter_names=spec.parameter_names, parameters=X[:, pdims], success_mean=mean,
+                        success_std=std, mode=mode_name, candidates=examined, by_literal=dict(by_literal), rejections=rejections)

@@ -122,20 +122,16 @@ def cmd_rules(args: argparse.Namespace) -> int:
 
 
 def cmd_sample(args: argparse.Namespace) -> int:
-    from reasoning.sample import DEFAULT_METHOD, sample_parameters
-    from rules.asp import json_value
+    from reasoning.sample import sample_parameters
+    from reasoning.samplers import sampler_for
 
     model = load_model(args.model)
     context = json_argument(args.context, "--context")
-    if args.no_verify and args.method not in (None, "r_minus"):
-        raise CliError(f"contradicts --method {args.method}", field="--no-verify")
-    method = "r_minus" if args.no_verify else (args.method or DEFAULT_METHOD)
-    options: dict[str, Any] = {} if args.robust_step is None else {"robust_step": args.robust_step}
-    if args.beyond_data:
-        options["within_data"] = False
-    with flag_names(tau="--tau", count="--count", method="--method", robust_step="--robust-step", within_data="--beyond-data"):
-        result = sample_parameters(model, context, count=args.count, method=method, tau=args.tau, seed=args.seed,
-                                   trace=args.trace is not None, **options)
+    with flag_names(tau="--tau", count="--count", method="--method", verify="--no-verify", robust_step="--robust-step",
+                    within_data="--beyond-data"):
+        sampler = sampler_for(args.method, verify=False if args.no_verify else None, tau=args.tau, robust_step=args.robust_step,
+                              within_data=False if args.beyond_data else None)
+        result = sample_parameters(model, context, sampler, count=args.count, seed=args.seed, trace=args.trace is not None)
     if args.trace is not None:
         with open(args.trace, "w", encoding="utf-8") as fh:
             for r in result.rejections:
@@ -143,9 +139,8 @@ def cmd_sample(args: argparse.Namespace) -> int:
                 if row["success"] is not None:
                     row["success"]["tau"] = result.tau
                 fh.write(json.dumps(row) + "\n")
-            fh.write(json.dumps({"summary": {"method": result.method, "robust_step": result.robust_step, "within_data": result.within_data,
-                                             "candidates": result.candidates, "rejected": result.rejected,
-                                             "by_literal": result.by_literal}}) + "\n")
+            summary = {k: v for k, v in result.summary().items() if k not in ("tau", "verified", "mode")}
+            fh.write(json.dumps({"summary": summary}) + "\n")
     for s in result.samples:
         print(json.dumps({"parameters": s.parameters, "mode": s.mode, "success_mean": s.success_mean, "success_std": s.success_std,
                           "method": result.method}))

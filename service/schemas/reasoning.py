@@ -6,6 +6,9 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field, model_validator
 
+from reasoning.sample import MAX_SEED
+from reasoning.samplers import ROBUST_STEP, ROBUST_STEP_BOUNDS, TAU_BOUNDS, Method
+
 from .common import Context, Parameters, Strict, core_checked
 from .explanations import DiagnosisPublic, DriverPublic, ExplanationPublic, Violation
 
@@ -19,18 +22,18 @@ MAX_SAMPLE_COUNT = 1000
 class SampleRequest(Strict):
     context: Context
     count: Annotated[int, Field(ge=1, le=MAX_SAMPLE_COUNT)] = 1
-    method: Literal["guided", "r_plus", "r_minus"] | None = Field(
+    method: Method | None = Field(
         None, description="guided (default: clingo-verified and F >= tau at the sample itself, best of a group), "
                           "r_plus (the paper's Algorithm 2) or r_minus (Algorithm 2 without verification)")
-    tau: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False,
+    tau: Annotated[float, Field(ge=TAU_BOUNDS[0], le=TAU_BOUNDS[1], allow_inf_nan=False,
                                 description="minimum predicted success of x_hat and, for guided, of the sample")] = 0.5
     verify: bool | None = Field(None, description="older spelling: true is r_plus, false r_minus (use method)")
-    robust_step: Annotated[float, Field(ge=0.0, le=10.0, allow_inf_nan=False)] | None = Field(
+    robust_step: Annotated[float, Field(ge=ROBUST_STEP_BOUNDS[0], le=ROBUST_STEP_BOUNDS[1], allow_inf_nan=False)] | None = Field(
         None, description="guided only: rank candidates by F's worst mean within this many length scales along each parameter "
-                          "(default 0.5; 0: F at the candidate alone)")
+                          f"(default {ROBUST_STEP:g}; 0: F at the candidate alone)")
     within_data: bool | None = Field(None, description="guided only: reject candidates outside the range of F's training data "
                                                        "(default true; false with robust_step 0 is the first guided)")
-    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] | None = Field(None, description="default: a fresh random seed, returned in the summary")
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] | None = Field(None, description="default: a fresh random seed, returned in the summary")
     include_rejected: bool = Field(False, description="list the rejected candidates in the response (they are stored either way)")
     explain: bool = Field(False, description="include each accepted sample's explanation; otherwise null here, and GET /v1/samples/{id}/why gives it")
 
@@ -68,7 +71,8 @@ class SampleSummary(BaseModel):
     seed: int
     mode: str
     verified: bool
-    method: Literal["guided", "r_plus", "r_minus"]
+    method: Method
+    tau: float | None = Field(None, description="the tau the sampler used")
     robust_step: float | None = Field(None, description="guided's ranking step in length scales (0: F at the candidate alone); null for r_plus/r_minus")
     within_data: bool | None = Field(None, description="whether guided kept to F's data range; null for r_plus/r_minus")
 
@@ -97,7 +101,7 @@ class PredictResponse(BaseModel):
 class ExplainRequest(Strict):
     context: Context
     parameters: Parameters
-    tau: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False,
+    tau: Annotated[float, Field(ge=TAU_BOUNDS[0], le=TAU_BOUNDS[1], allow_inf_nan=False,
                                 description="the success F must predict for guided sampling to return these parameters")] = 0.5
 
 
@@ -121,7 +125,7 @@ class DiagnoseRequest(Strict):
     context: Context
     parameters: Parameters
     outcome: Outcome | None = None
-    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)] = 0
 
 
 class StoredSample(BaseModel):

@@ -6,6 +6,7 @@ entries are the first guided's (``robust_step=0, within_data=False``, still repr
 "guided_robust" (today's default guided) was added when the robust ranking came (issue 14)."""
 from __future__ import annotations
 
+from reasoning.samplers import sampler_for
 import json
 import sys
 from pathlib import Path
@@ -29,7 +30,7 @@ def seed_samples() -> dict[str, Any]:
         context = next(r["context"] for r in records if r["object"] == model.object_name)
         runs = [(method, method, FIRST_GUIDED if method == "guided" else {}) for method in METHODS] + [("guided_robust", "guided", {})]
         for key, method, options in runs:
-            result = model.sample(context, count=25, method=method, seed=0, **options)
+            result = model.sample(context, sampler_for(method, **options), count=25, seed=0)
             out[f"{path.stem}/{key}"] = [bytes.hex(json.dumps([s.parameters, s.success_mean, s.success_std]).encode()) for s in result]
     return out
 

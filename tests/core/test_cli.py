@@ -1,6 +1,7 @@
 """The public CLI contract: learn, rules, sample, check, and one clear line on bad input."""
 from __future__ import annotations
 
+from reasoning.samplers import sampler_for
 import json
 import subprocess
 import sys
@@ -78,7 +79,7 @@ def test_the_guided_ranking_flags_give_the_python_apis_samples(drawer_file, caps
                            (["--robust-step", "1"], {"robust_step": 1.0})):
         assert main(["sample", drawer_file, "--context", ctx, "--count", "5", "--seed", "3", *flags]) == 0
         got = [json.loads(line)["parameters"] for line in capsys.readouterr().out.splitlines()]
-        want = sample_parameters(model, drawer_context(), count=5, seed=3, **options)
+        want = sample_parameters(model, drawer_context(), sampler_for(**options), count=5, seed=3)
         assert got == [s.parameters for s in want.samples], flags
     assert main(["sample", drawer_file, "--context", ctx, "--robust-step", "-1"]) == 2
     assert "--robust-step" in capsys.readouterr().err

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from reasoning.samplers import sampler_for
 from reasoning.explain import explain
 from reasoning.sample import F_BELOW_TAU, OUTRANKED, proposal_spread, sample_parameters
 from reasoning.success import NOISE_BOUNDS, SuccessModel, fit_success_model
@@ -30,7 +31,7 @@ def grounded(model, context, parameters: np.ndarray):
        tau=st.floats(0.2, 0.9), seed=st.integers(0, 2**31))
 def test_every_guided_grasp_sample_satisfies_r_and_reaches_tau(drawer_model, cx, cy, cz, length, tau, seed):
     ctx = {"handle_min": [cx - 0.01, cy - length / 2, cz - 0.01], "handle_max": [cx + 0.01, cy + length / 2, cz + 0.01]}
-    result = sample_parameters(drawer_model, ctx, count=12, tau=tau, seed=seed)
+    result = sample_parameters(drawer_model, ctx, sampler_for(tau=tau), count=12, seed=seed)
     states, X = grounded(drawer_model, ctx, result.parameters)
     assert result.method == "guided" and result.parameters.shape == (12, 3)
     assert oracle_accepts(drawer_model.spec, drawer_model.literals("default"), states).all()
@@ -63,8 +64,8 @@ def test_same_seed_same_guided_samples_and_another_seed_others(drawer_model):
 
 @pytest.mark.parametrize("method", ["guided", "r_plus", "r_minus"])
 def test_two_different_batch_sizes_give_the_same_samples(drawer_model, method):
-    a = sample_parameters(drawer_model, drawer_context(), count=40, seed=3, method=method, batch_size=64, trace=True)
-    b = sample_parameters(drawer_model, drawer_context(), count=40, seed=3, method=method, batch_size=1000, trace=True)
+    a = sample_parameters(drawer_model, drawer_context(), sampler_for(method), count=40, seed=3, batch_size=64, trace=True)
+    b = sample_parameters(drawer_model, drawer_context(), sampler_for(method), count=40, seed=3, batch_size=1000, trace=True)
     assert np.array_equal(a.parameters, b.parameters)
     assert a.candidates == b.candidates and a.by_literal == b.by_literal
     assert [(r.id, r.reasons) for r in a.rejections] == [(r.id, r.reasons) for r in b.rejections]
@@ -87,7 +88,7 @@ def test_guided_samples_stay_diverse(drawer_model):
 
 def test_guided_succeeds_where_the_paper_s_sampler_does_not_check_f(drawer_model):
     guided = sample_parameters(drawer_model, drawer_context(), count=300, seed=4)
-    r_plus = sample_parameters(drawer_model, drawer_context(), count=300, seed=4, method="r_plus")
+    r_plus = sample_parameters(drawer_model, drawer_context(), sampler_for("r_plus"), count=300, seed=4)
     assert guided.success_mean.min() >= 0.5 and guided.success_mean.mean() > r_plus.success_mean.mean()
 
 
@@ -101,47 +102,27 @@ def test_rejections_by_f_are_traced_with_mean_std_and_drivers(drawer_model):
         assert 0 <= r.success_std < 1
 
 
-@pytest.mark.parametrize("tau", [0.5, 0.95])
-def test_a_trace_without_outranked_drivers_differs_only_in_those_drivers(drawer_model, tau):
-    full = sample_parameters(drawer_model, drawer_context(), count=8, seed=3, tau=tau, trace=True)
-    lean = sample_parameters(drawer_model, drawer_context(), count=8, seed=3, tau=tau, trace=True, trace_drivers=False)
-    assert lean.parameters.tolist() == full.parameters.tolist() and lean.by_literal == full.by_literal
-    assert len(lean.rejections) == len(full.rejections) > 0
-    outranked = 0
-    for a, b in zip(full.rejections, lean.rejections):
-        assert (a.id, a.parameters, a.reasons, a.violated) == (b.id, b.parameters, b.reasons, b.violated)
-        assert (a.success_mean, a.success_std) == (b.success_mean, b.success_std)
-        if a.reasons[0].startswith(OUTRANKED):
-            outranked += 1
-            assert b.f_drivers == () and a.f_drivers
-        else:
-            # F below tau: the reason names the drivers, so they stay (to BLAS rounding over another subset)
-            assert [n for n, _ in a.f_drivers] == [n for n, _ in b.f_drivers]
-            assert np.allclose([g for _, g in a.f_drivers], [g for _, g in b.f_drivers], rtol=1e-9, atol=1e-12)
-    assert outranked > 0
-
-
 def test_sampling_fails_naming_f_when_nothing_reaches_tau(grasp_spec):
     from reasoning.model import learn_model
     from sim.synthetic import grasp_experiences
 
     model = learn_model(grasp_spec, grasp_experiences(40, seed=11), "drawer_handle", noise=1.0)  # a noisy F stays below 1
     with pytest.raises(SamplingError) as err:  # tau within [0, 1] that only the best training points reach
-        sample_parameters(model, drawer_context(), count=5, tau=float(model.success_model.train_mean.max()) * 0.999, max_rounds=2)
+        sample_parameters(model, drawer_context(), sampler_for(tau=float(model.success_model.train_mean.max()) * 0.999), count=5, max_rounds=2)
     assert F_BELOW_TAU in err.value.by_literal
 
 
 def test_unknown_method_and_bad_group_size_are_input_errors(drawer_model):
     with pytest.raises(InputError) as err:
-        sample_parameters(drawer_model, drawer_context(), method="r_plusplus")  # type: ignore[arg-type]
+        sample_parameters(drawer_model, drawer_context(), sampler_for("r_plusplus"))  # type: ignore[arg-type]
     assert err.value.field == "method"
     with pytest.raises(InputError):
-        sample_parameters(drawer_model, drawer_context(), group_size=0)
+        sample_parameters(drawer_model, drawer_context(), sampler_for(group_size=0))
 
 
 def test_verify_is_the_older_spelling_of_the_paper_s_methods(drawer_model):
-    a = sample_parameters(drawer_model, drawer_context(), count=10, seed=1, verify=False)
-    b = sample_parameters(drawer_model, drawer_context(), count=10, seed=1, method="r_minus")
+    a = sample_parameters(drawer_model, drawer_context(), sampler_for(verify=False), count=10, seed=1)
+    b = sample_parameters(drawer_model, drawer_context(), sampler_for("r_minus"), count=10, seed=1)
     assert a.method == b.method == "r_minus" and np.array_equal(a.parameters, b.parameters)
 
 

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from reasoning.samplers import sampler_for
 from reasoning.diagnose import check_outcome, diagnose
 from reasoning.explain import explain
 from reasoning.sample import check_tau, sample_parameters
@@ -161,7 +162,7 @@ def test_tau_is_a_number_within_0_and_1(tau):
 
 @pytest.mark.parametrize("tau", [1.5, -1.0, math.nan, math.inf])
 def test_sample_and_explain_refuse_tau_outside_0_1(drawer_model, tau):
-    for call in (lambda: sample_parameters(drawer_model, drawer_context(), tau=tau),
+    for call in (lambda: sample_parameters(drawer_model, drawer_context(), sampler_for(tau=tau)),
                  lambda: explain(drawer_model, drawer_context(), GOOD, tau=tau)):
         with pytest.raises(InputError) as err:
             call()

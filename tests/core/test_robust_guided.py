@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from reasoning.samplers import sampler_for
 from reasoning.explain import explain
 from reasoning.ranking import ROBUST_STEP, data_range, robust_score, robust_steps
 from reasoning.sample import BEYOND_DATA, OUTRANKED, sample_parameters
@@ -62,7 +63,7 @@ def test_robust_steps_are_half_a_length_scale_capped_at_a_quarter_of_the_range(d
 def test_each_chosen_candidate_has_the_best_robust_score_of_its_group(drawer_model, seed, tau):
     sm = drawer_model.success_model
     steps = robust_steps(sm, widths(drawer_model), list(drawer_model.spec.parameter_dims), ROBUST_STEP)
-    res = sample_parameters(drawer_model, drawer_context(), count=6, seed=seed, tau=tau, trace=True, group_size=16)
+    res = sample_parameters(drawer_model, drawer_context(), sampler_for(tau=tau, group_size=16), count=6, seed=seed, trace=True)
     rejected = {r.id: r for r in res.rejections}
     chosen = sorted(set(range(res.candidates)) - set(rejected))
     assert len(chosen) == 6
@@ -106,7 +107,7 @@ def test_by_literal_is_the_traced_reasons_counted(drawer_model, seed):
 
 
 def test_the_first_guided_is_one_call_away_and_draws_the_same_candidates(drawer_model):
-    first = sample_parameters(drawer_model, drawer_context(), count=30, seed=2, robust_step=0.0, within_data=False, trace=True)
+    first = sample_parameters(drawer_model, drawer_context(), sampler_for(robust_step=0.0, within_data=False), count=30, seed=2, trace=True)
     robust = sample_parameters(drawer_model, drawer_context(), count=30, seed=2, trace=True)
     assert first.parameters.tolist() != robust.parameters.tolist()
     assert not any(k.endswith(BEYOND_DATA) for k in first.by_literal)
@@ -170,9 +171,9 @@ def test_the_guided_options_with_r_plus_or_r_minus_are_input_errors_naming_them(
     for method in ("r_plus", "r_minus"):
         for options, field in (({"robust_step": 0.0}, "robust_step"), ({"within_data": False}, "within_data")):
             with pytest.raises(InputError) as err:
-                sample_parameters(drawer_model, drawer_context(), count=3, seed=1, method=method, **options)
+                sample_parameters(drawer_model, drawer_context(), sampler_for(method, **options), count=3, seed=1)
             assert err.value.field == field and "guided only" in str(err.value)
-        res = sample_parameters(drawer_model, drawer_context(), count=15, seed=1, method=method)
+        res = sample_parameters(drawer_model, drawer_context(), sampler_for(method), count=15, seed=1)
         assert (res.robust_step, res.within_data) == (None, None) and not any(k.endswith(BEYOND_DATA) for k in res.by_literal)
 
 
@@ -185,14 +186,14 @@ def test_guided_pull_samples_stay_within_the_data_for_their_free_duration(pull_m
 @pytest.mark.parametrize("step", [-0.1, 11, float("nan"), "half", True])
 def test_a_bad_robust_step_is_an_input_error_naming_it(drawer_model, step):
     with pytest.raises(InputError) as err:
-        sample_parameters(drawer_model, drawer_context(), robust_step=step)
+        sample_parameters(drawer_model, drawer_context(), sampler_for(robust_step=step))
     assert err.value.field == "robust_step"
 
 
 @pytest.mark.parametrize("flag", ["no", 0, 1.0])
 def test_a_bad_within_data_is_an_input_error_naming_it(drawer_model, flag):
     with pytest.raises(InputError) as err:
-        sample_parameters(drawer_model, drawer_context(), within_data=flag)
+        sample_parameters(drawer_model, drawer_context(), sampler_for(within_data=flag))
     assert err.value.field == "within_data"
 
 

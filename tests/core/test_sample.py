@@ -6,6 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from reasoning.samplers import sampler_for
 from reasoning.sample import sample_parameters
 from rules.errors import InputError, ModeNotLearnedError, SamplingError
 from rules.experiences import parse_context
@@ -25,7 +26,7 @@ def grounded(model, context, samples):
 @given(cx=st.floats(0.5, 1.0), cy=st.floats(-0.3, 0.3), cz=st.floats(0.3, 1.1), length=st.floats(0.2, 0.4), seed=st.integers(0, 2**31))
 def test_every_r_plus_grasp_sample_satisfies_the_preconditions(drawer_model, cx, cy, cz, length, seed):
     ctx = {"handle_min": [cx - 0.01, cy - length / 2, cz - 0.01], "handle_max": [cx + 0.01, cy + length / 2, cz + 0.01]}
-    samples = drawer_model.sample(ctx, count=20, seed=seed, method="r_plus")
+    samples = drawer_model.sample(ctx, sampler_for("r_plus"), count=20, seed=seed)
     states, _ = grounded(drawer_model, ctx, samples)
     assert len(samples) == 20 and oracle_accepts(drawer_model.spec, drawer_model.literals("default"), states).all()
 
@@ -34,7 +35,7 @@ def test_every_r_plus_grasp_sample_satisfies_the_preconditions(drawer_model, cx,
 @given(rx=st.one_of(st.just(0.0), st.floats(0.0, 0.4)), edge=st.floats(0.3, 0.8), seed=st.integers(0, 2**31))
 def test_every_r_plus_pull_sample_satisfies_its_mode_and_keeps_the_constraints(pull_model, rx, edge, seed):
     ctx = pull_context(rx, edge)
-    result = sample_parameters(pull_model, ctx, count=10, seed=seed, method="r_plus")
+    result = sample_parameters(pull_model, ctx, sampler_for("r_plus"), count=10, seed=seed)
     states, X = grounded(pull_model, ctx, result.samples)
     assert oracle_accepts(pull_model.spec, pull_model.literals(result.mode), states).all()
     c = features(pull_model.spec, environment(pull_model.spec, parse_context(pull_model.spec, ctx), np.zeros((1, 1))))[0, :4]
@@ -54,8 +55,8 @@ def test_same_seed_same_samples(drawer_model):
 @given(small=st.integers(1, 80), large=st.integers(81, 2000), seed=st.integers(0, 2**31),
        method=st.sampled_from(["guided", "r_plus", "r_minus"]))
 def test_batch_size_does_not_change_the_samples(drawer_model, small, large, seed, method):
-    a = sample_parameters(drawer_model, drawer_context(), count=40, seed=seed, method=method, batch_size=small, max_rounds=800, trace=True)
-    b = sample_parameters(drawer_model, drawer_context(), count=40, seed=seed, method=method, batch_size=large, trace=True)
+    a = sample_parameters(drawer_model, drawer_context(), sampler_for(method), count=40, seed=seed, batch_size=small, max_rounds=800, trace=True)
+    b = sample_parameters(drawer_model, drawer_context(), sampler_for(method), count=40, seed=seed, batch_size=large, trace=True)
     assert a.parameters.tolist() == b.parameters.tolist()
     assert a.candidates == b.candidates and a.by_literal == b.by_literal
     assert [(r.id, r.parameters, r.reasons, r.violated) for r in a.rejections] == [(r.id, r.parameters, r.reasons, r.violated) for r in b.rejections]
@@ -83,7 +84,7 @@ def test_samples_report_mode_and_predicted_success(pull_model):
 
 def test_r_minus_accepts_without_verification(drawer_model):
     rplus = sample_parameters(drawer_model, drawer_context(), count=300, seed=4)
-    rminus = sample_parameters(drawer_model, drawer_context(), count=300, seed=4, verify=False)
+    rminus = sample_parameters(drawer_model, drawer_context(), sampler_for(verify=False), count=300, seed=4)
     states, _ = grounded(drawer_model, drawer_context(), rminus.samples)
     assert rplus.rejected > 0
     assert all("bound" in k for k in rminus.by_literal)  # R- rejects only out-of-bounds parameters
@@ -115,7 +116,7 @@ def test_tau_above_all_predictions_is_a_clear_error(grasp_spec):
     top = float(model.success_model.train_mean.max())
     assert top < 0.99
     with pytest.raises(SamplingError, match=f"above tau=0.99 .highest is {top:.3f}"):
-        sample_parameters(model, drawer_context(), tau=0.99)
+        sample_parameters(model, drawer_context(), sampler_for(tau=0.99))
 
 
 def test_bad_count_and_context(drawer_model):

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from reasoning.samplers import sampler_for
 from reasoning import ExecutionModel, learn_model, update_model
 from reasoning.sparse import N_INDUCING, SparseSuccessModel, accumulate, fit_sparse_success_model, success_model_from_json
 from reasoning.success import SuccessModel
@@ -107,7 +108,7 @@ def test_sparse_model_round_trips_and_refuses_corruption(sparse_model):
 def test_sparse_model_samples_verified_parameters_with_f_above_tau(sparse_model):
     ctx = grasp_experiences(1, seed=9)[0]["context"]
     for method in ("guided", "r_plus"):
-        result = sparse_model.sample(ctx, count=5, method=method, seed=1)
+        result = sparse_model.sample(ctx, sampler_for(method), count=5, seed=1)
         assert all(sparse_model.check(ctx, s.parameters).accepted for s in result)
     assert all(s.success_mean >= 0.5 for s in sparse_model.sample(ctx, count=5, seed=2))
 

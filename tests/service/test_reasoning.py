@@ -115,12 +115,13 @@ def test_the_first_guided_over_rest_equals_the_python_api(shared_client):
 
     from reasoning.model import ExecutionModel
     from reasoning.sample import sample_parameters
+    from reasoning.samplers import sampler_for
 
     mid = seeded_model_id(shared_client, "drawer_handle")  # the shipped seed model
     model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
     for options in ({"robust_step": 0, "within_data": False}, {}):
         body = _sample(shared_client, mid, count=4, seed=7, **options).json()
-        want = sample_parameters(model, DRAWER_CONTEXT, count=4, seed=7, **options)
+        want = sample_parameters(model, DRAWER_CONTEXT, sampler_for(**options), count=4, seed=7)
         assert [s["parameters"] for s in body["samples"]] == [s.parameters for s in want.samples]
         stored = shared_client.get(f"/v1/samples/{body['samples'][0]['id']}/why").json()
         assert stored["reasons"][0].endswith("group by F at the candidate" if options else "group within F's data range by F's worst mean within 0.5 length scales")
@@ -231,3 +232,21 @@ def test_why_judges_f_against_the_tau_of_the_request(shared_client):
     lazy = body["samples"][0]
     eager = _sample(shared_client, mid, count=2, seed=7, tau=0.9, explain=True).json()["samples"][0]
     assert shared_client.get(f"/v1/samples/{lazy['id']}/why").json()["explanation"] == eager["explanation"]
+
+
+def test_strategy_objects_equal_the_method_strings_through_rest(shared_client):
+    import json
+    from pathlib import Path
+
+    from reasoning import Algorithm2, Guided, sample_parameters
+    from reasoning.model import ExecutionModel
+
+    mid = seeded_model_id(shared_client, "drawer_handle")
+    model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
+    cases = [({"method": "r_plus"}, Algorithm2()), ({"verify": False}, Algorithm2(verify=False)), ({}, Guided()),
+             ({"method": "guided", "tau": 0.8, "robust_step": 1.0}, Guided(tau=0.8, robust_step=1.0))]
+    for options, strategy in cases:
+        body = _sample(shared_client, mid, count=3, seed=11, **options).json()
+        want = sample_parameters(model, DRAWER_CONTEXT, strategy, count=3, seed=11)
+        assert [s["parameters"] for s in body["samples"]] == [s.parameters for s in want.samples], options
+        assert {k: body["summary"][k] for k in strategy.to_json()} == strategy.to_json()

@@ -8,8 +8,8 @@ from .experiences import remember, store_experiences, validate_experiences
 from .models import export, learn, model_entry, model_public
 from .parameters import check_parameters
 from .reasoning import diagnose, explain, predict
-from .samples import Drawn, draw, get_sample, sample, sample_method, sample_response, store_drawn, why
+from .samples import Drawn, draw, get_sample, sample, sample_response, sampler_of, store_drawn, why
 
 __all__ = ["Conflict", "Drawn", "NotFound", "action_public", "check_parameters", "diagnose", "draw", "explain", "export", "get_sample", "learn",
-           "model_entry", "model_public", "predict", "register_action", "remember", "sample", "sample_method", "sample_response", "store_drawn", "store_experiences",
+           "model_entry", "model_public", "predict", "register_action", "remember", "sample", "sample_response", "sampler_of", "store_drawn", "store_experiences",
            "validate_experiences", "why"]

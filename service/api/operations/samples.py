@@ -17,9 +17,9 @@ from ..errors import NotFound
 from .models import model_entry
 
 if TYPE_CHECKING:
-    from reasoning.sample import Method
+    from reasoning.samplers import Sampler
 
-__all__ = ["Drawn", "sample_method", "draw", "sample_response", "store_drawn", "sample", "get_sample", "why"]
+__all__ = ["Drawn", "sampler_of", "draw", "sample_response", "store_drawn", "sample", "get_sample", "why"]
 
 
 # fresh seeds for requests without one: a process-local generator seeded once from the OS (an OS
@@ -45,21 +45,13 @@ def _finite(doc: dict[str, Any]) -> dict[str, Any]:
     return doc
 
 
-def sample_method(body: Any) -> "Method":
-    """The sampling method a request asks for: ``method``, else the older ``verify`` flag, else guided."""
-    from reasoning.sample import DEFAULT_METHOD
+def sampler_of(body: Any) -> "Sampler":
+    """The sampler a request names: ``method``, else the older ``verify`` flag, else guided, with
+    tau and guided's options (:func:`reasoning.sampler_for`; contradictions are 422s naming the field)."""
+    from reasoning.samplers import sampler_for
 
-    if body.method is not None:  # the request schema admits only the three names
-        if body.verify is not None and body.verify != (body.method != "r_minus"):
-            raise InputError(f"verify={str(body.verify).lower()} contradicts method {body.method!r}", field="verify")
-        return body.method
-    return DEFAULT_METHOD if body.verify is None else ("r_plus" if body.verify else "r_minus")
-
-
-def guided_options(body: Any) -> dict[str, Any]:
-    """guided's ``robust_step`` and ``within_data`` as the request gives them (absent: the library's
-    defaults; with another method the core answers an InputError naming the field)."""
-    return {k: v for k in ("robust_step", "within_data") if (v := getattr(body, k, None)) is not None}
+    return sampler_for(body.method, verify=body.verify, tau=body.tau, robust_step=getattr(body, "robust_step", None),
+                       within_data=getattr(body, "within_data", None))
 
 
 def draw(services: Services, model_id: int, body: Any) -> Drawn:
@@ -73,19 +65,13 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     cap = services.settings.max_stored_rejections
     # small batches for small counts: fewer candidates grounded per request (same samples whatever the batch)
     batch = 64 if body.count <= 16 else None
-    method = sample_method(body)
-    options = guided_options(body)
-    result = sample_parameters(model, body.context, count=body.count, method=method, tau=body.tau, seed=seed, trace=cap > 0,
-                               batch_size=batch, trace_drivers=bool(body.include_rejected), **options)  # stored rows keep no drivers
+    sampler = sampler_of(body)
+    result = sample_parameters(model, body.context, sampler, count=body.count, seed=seed, trace=cap > 0, batch_size=batch)
     rejections = result.rejections[:cap]
     wanted = result.verified and getattr(body, "explain", False)
     explanations = [explain(model, body.context, s.parameters, tau=body.tau).to_json() if wanted else None
                     for s in result.samples]
-    step = result.robust_step
-    ranking = f"F's worst mean within {step:g} length scales" if step else "F at the candidate"
-    data = " within F's data range" if result.within_data else ""
-    accepted_by = [f"guided: clingo verified mode {result.mode} and F >= tau {body.tau:g} at the sample, the best of its group{data} "
-                   f"by {ranking}"] if method == "guided" else []
+    accepted_by = list(sampler.accepted_reasons(result.mode))
     common = {"model_id": model_id, "context": body.context, "verified": result.verified, "seed": seed, "tau": body.tau}
     accepted, rejected = [], []
     for s, e in zip(result.samples, explanations):
@@ -104,9 +90,7 @@ def sample_response(drawn: Drawn, ids: Sequence[int], rejected_ids: Sequence[int
     body, result = drawn.body, drawn.result
     samples = [dict(_finite(s.to_json()), id=i, explanation=e) for i, s, e in zip(ids, result.samples, drawn.explanations)]
     rejected = [dict(r.to_json(), id=i) for i, r in zip(rejected_ids, drawn.rejections)] if body.include_rejected else []
-    summary = {"candidates": result.candidates, "rejected": result.rejected, "stored_rejected": len(drawn.rejections),
-               "by_literal": result.by_literal, "seed": drawn.seed, "mode": result.mode, "verified": result.verified,
-               "method": result.method, "robust_step": result.robust_step, "within_data": result.within_data}
+    summary = {**result.summary(), "stored_rejected": len(drawn.rejections), "seed": drawn.seed}
     return {"samples": samples, "rejected": rejected, "summary": summary}
 
 

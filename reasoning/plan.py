@@ -1,0 +1,82 @@
+"""What sampling needs of a model that does not depend on the context, computed once per model.
+
+A :class:`Plan` holds F's training data and statistics, the parameters' bounds and dimensions,
+guided's per-training-point proposal spread, F's data range and robust steps, and the
+candidate centres per (mode, tau) of a free action; one decision then reads arrays from it. It
+is built on first use (:attr:`reasoning.model.ExecutionModel.plan`), so a model loaded only to
+be exported never builds one; it is read-only after construction and safe to share between
+threads (its caches are filled with values that do not depend on who fills them).
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from rules.errors import SamplingError
+
+from .ranking import data_range, robust_steps
+
+__all__ = ["Plan", "SPREAD_MIN", "SPREAD_MAX"]
+
+SPREAD_MIN, SPREAD_MAX = 0.25, 1.0  # guided spread in length scales: certain F -> 1/4, uncertain F -> 1
+
+
+class Plan:
+    """One model's context-free sampling data (see the module docstring)."""
+
+    def __init__(self, model: Any) -> None:  # a reasoning.grounding.ModelView (which refers to Plan)
+        spec = model.spec
+        sm = self.success_model = model.success_model
+        self.spec = spec
+        self.X = sm.X
+        self.n_train = int(sm.X.shape[0])
+        self.train_mean, self.train_std = sm.train_mean, sm.train_std
+        self.train_modes = model.train_modes
+        self.pdims, self.cdims = list(spec.parameter_dims), list(spec.constraint_dims)
+        self.p = len(spec.parameters)
+        self.names = spec.parameter_names
+        self.low = np.asarray([q.low for q in spec.parameters], dtype=float)
+        self.high = np.asarray([q.high for q in spec.parameters], dtype=float)
+        self.width = self.high - self.low
+        # guided's proposal sd per training point: sigma_j(x_hat) = l_j clip(std_GP(x_hat) / sqrt(C), 1/4, 1), at most width / 4
+        rel = np.clip(sm.train_std / np.sqrt(sm.constant), SPREAD_MIN, SPREAD_MAX)
+        self._spread = np.minimum(rel[:, None] * sm.length_scale[self.pdims][None, :], self.width[None, :] / 4.0)
+        self.data_range = data_range(sm, self.pdims, self.width)
+        self._steps: dict[float, np.ndarray] = {}
+        self._centres: dict[tuple[int, float], np.ndarray] = {}
+
+    def proposal_spread(self, centres: np.ndarray) -> np.ndarray:
+        """guided's proposal standard deviation (len(centres), p) in the parameters' own units
+        (:func:`reasoning.sample.proposal_spread`)."""
+        return self._spread[centres]
+
+    def robust_steps(self, step: float) -> np.ndarray:
+        """:func:`reasoning.ranking.robust_steps` for this model, per step (computed once)."""
+        out = self._steps.get(step)
+        if out is None:
+            out = self._steps[step] = robust_steps(self.success_model, self.width, self.pdims, step)
+        return out
+
+    def centres(self, mode: int, constraint: np.ndarray | None, tau: float, k: int | None = None) -> np.ndarray:
+        """Indices of the training points Algorithm 2 may pick as x_hat: F > tau, preferably of the
+        context's mode (points across a mode boundary follow the other mode's rules), and the k
+        nearest to c in constraint space for a constrained action (cached per (mode, tau) for a free one)."""
+        free = constraint is None or not self.cdims
+        if free and (hit := self._centres.get((mode, tau))) is not None:
+            return hit
+        good = self.train_mean > tau
+        if not good.any():
+            raise SamplingError(f"no training point has predicted success above tau={tau:g} (highest is {self.train_mean.max():.3f}); lower tau")
+        same_mode = good & (self.train_modes == mode)
+        eligible = np.flatnonzero(same_mode if same_mode.any() else good)
+        if free:
+            if len(self._centres) < 64:
+                self._centres[(mode, tau)] = eligible
+            return eligible
+        k = k or max(3, int(round(0.1 * self.n_train)))  # the authors used 10% of the training set
+        d = np.linalg.norm(self.X[eligible][:, self.cdims] - np.asarray(constraint)[None, :], axis=1)
+        return eligible[np.argsort(d, kind="stable")[:min(k, eligible.size)]]
+
+    def __repr__(self) -> str:
+        return f"Plan({self.spec.name!r}, n_train={self.n_train})"
