@@ -9,12 +9,15 @@ threads (its caches are filled with values that do not depend on who fills them)
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from rules.errors import SamplingError
+from rules.relations import environment, ground
 
+from .compiled import ContextGrounding, compile_grounding
 from .ranking import data_range, robust_steps
 
 __all__ = ["Plan", "SPREAD_MIN", "SPREAD_MAX"]
@@ -25,7 +28,7 @@ SPREAD_MIN, SPREAD_MAX = 0.25, 1.0  # guided spread in length scales: certain F 
 class Plan:
     """One model's context-free sampling data (see the module docstring)."""
 
-    def __init__(self, model: Any) -> None:  # a reasoning.grounding.ModelView (which refers to Plan)
+    def __init__(self, model: Any, *, compiled: bool = True) -> None:  # model: a reasoning.grounding.ModelView (which refers to Plan)
         spec = model.spec
         sm = self.success_model = model.success_model
         self.spec = spec
@@ -43,8 +46,19 @@ class Plan:
         rel = np.clip(sm.train_std / np.sqrt(sm.constant), SPREAD_MIN, SPREAD_MAX)
         self._spread = np.minimum(rel[:, None] * sm.length_scale[self.pdims][None, :], self.width[None, :] / 4.0)
         self.data_range = data_range(sm, self.pdims, self.width)
+        # the relation grounding as one function per context (reasoning.compiled; None: the plain path)
+        self._bind = compile_grounding(spec) if compiled else None
+        self.context_free = spec.mode is None and not self.cdims  # one mode, nothing fixed by the context
         self._steps: dict[float, np.ndarray] = {}
         self._centres: dict[tuple[int, float], np.ndarray] = {}
+
+    def grounding(self, context: Mapping[str, np.ndarray]) -> ContextGrounding:
+        """S = r(E) for parameter rows (n, p) in one parsed context: the compiled function, or
+        the plain :func:`rules.relations.ground` (the same codes)."""
+        if self._bind is not None:
+            return self._bind(context)
+        spec = self.spec
+        return lambda P: ground(spec, environment(spec, context, P))
 
     def proposal_spread(self, centres: np.ndarray) -> np.ndarray:
         """guided's proposal standard deviation (len(centres), p) in the parameters' own units

@@ -34,7 +34,7 @@ import numpy as np
 
 from rules.errors import InputError, SamplingError
 from rules.experiences import parse_context
-from rules.relations import environment, features, ground, ground_mode
+from rules.relations import environment, features, ground_mode
 
 from .candidates import Candidates, Rejection, count_reasons, f_drivers, trace_rejections
 from .grounding import ModelView
@@ -51,6 +51,8 @@ __all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "check_ta
 
 MAX_COUNT = 100_000
 MAX_TRACE = 10_000
+FIRST_BATCH = 16  # candidates in the first batch at least (one group of guided's 16) ...
+MAX_BATCH = 16_384  # ... and at most in any batch
 MAX_SEED = 2**63 - 1  # seeds are stored with samples (a 64-bit integer column)
 
 
@@ -167,11 +169,25 @@ def _check_count(count: Any) -> None:
 
 
 class _Streams:
-    """Independent random streams, each consumed in candidate order (batch-size invariant)."""
+    """Independent random streams, each consumed in candidate order (batch-size invariant): the
+    three children of SeedSequence(seed) (centre picks, normal draws, uniform draws), each built
+    on first use (a free action never draws uniformly)."""
 
     def __init__(self, seed: int | None) -> None:
-        pick, normal, uniform = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
-        self.pick, self.normal, self.uniform = pick, normal, uniform
+        self._root = np.random.SeedSequence(seed)  # seed None: fresh entropy, shared by the children
+        self.pick, self.normal = self._child(0), self._child(1)
+        self._uniform: np.random.Generator | None = None
+
+    def _child(self, i: int) -> np.random.Generator:
+        # SeedSequence(seed).spawn(3)[i] without building the other children
+        root = self._root
+        return np.random.Generator(np.random.PCG64(np.random.SeedSequence(root.entropy, spawn_key=(*root.spawn_key, i), pool_size=root.pool_size)))
+
+    @property
+    def uniform(self) -> np.random.Generator:
+        if self._uniform is None:
+            self._uniform = self._child(2)
+        return self._uniform
 
     def centres(self, n: int, size: int) -> np.ndarray:
         # floor(u * n) from doubles: bounded integers buffer 32-bit halves per call, doubles do not
@@ -202,12 +218,15 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sam
     spec = model.spec
     ctx = parse_context(spec, context)
     p = plan.p
-    env0 = environment(spec, ctx, np.zeros((1, p)))
-    mode = int(ground_mode(spec, env0)[0])
+    cdims, pdims = plan.cdims, plan.pdims
+    if plan.context_free:
+        mode, c = 0, None
+    else:
+        env0 = environment(spec, ctx, np.zeros((1, p)))
+        mode = int(ground_mode(spec, env0)[0])
+        c = features(spec, env0)[0, cdims] if cdims else None
     verifying = sampler.verifying
     mode_name = model.require_learned(mode) if verifying else spec.modes[mode]
-    cdims, pdims = plan.cdims, plan.pdims
-    c = features(spec, env0)[0, cdims] if cdims else None
     proposal = sampler.proposal(plan, plan.centres(mode, c, sampler.tau))
     X_hat, spread, group, n_uniform = proposal.centres, proposal.spread, proposal.group, proposal.uniform
     low, high = plan.low, plan.high
@@ -215,13 +234,13 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sam
     data_low, data_high = rng if rng is not None else (None, None)
     sm = plan.success_model
     streams = _Streams(seed)
-    # the first batch shrinks where F is large (a sparse F's 500 inducing points: about 16k kernel
-    # terms, a few groups; most groups yield a sample) and later batches
-    # double: the result does not depend on batch sizes, and one sample stays cheap at every size
-    floor = 256 if plan.n_train <= 256 else max(4 * group, 16_384 // plan.n_train)
-    per_round = max(1, (batch_size or int(min(16_384, max(floor, 2 * count * group)))) // group)  # groups per batch
-    grow = batch_size is None and floor < 256
+    # the first batch is a quarter more than ``count`` needs (at least FIRST_BATCH candidates) and
+    # later batches double up to MAX_BATCH: the result does not depend on batch sizes, and one
+    # sample costs one small batch at every size of F
+    per_round = max(1, (batch_size or min(MAX_BATCH, max(FIRST_BATCH, 5 * count * group // 4))) // group)  # groups per batch
+    grow = batch_size is None
     checker = model.checker() if verifying else None
+    grounding = plan.grounding(ctx) if verifying else None
     w = X_hat.shape[1]
 
     accepted_rows: list[np.ndarray] = []
@@ -249,9 +268,8 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sam
             beyond_low, beyond_high = (params < data_low) & ~out_low, (params > data_high) & ~out_high
             ok &= ~(beyond_low | beyond_high).any(axis=1)
         verdict = None
-        if checker is not None:
-            env = environment(spec, ctx, params)
-            verdict = checker.check(ground(spec, env), np.full(n, mode, dtype=spec.code_dtype))
+        if checker is not None and grounding is not None:
+            verdict = checker.check(grounding(params), np.full(n, mode, dtype=spec.code_dtype))
             ok &= verdict.accepted
         chosen, f_low, outranked = sampler.select(plan, x, ok, per_round, group)
         cands = Candidates(x, params, out_low, out_high, beyond_low, beyond_high, verdict, f_low, outranked, chosen)
@@ -270,7 +288,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sam
         if n_accepted >= count:
             break
         if grow:
-            per_round = min(2 * per_round, max(1, 16_384 // group))
+            per_round = min(2 * per_round, max(1, MAX_BATCH // group))
     if n_accepted < count:
         top = ", ".join(f"{lit} ({n})" for lit, n in by_literal.most_common(5))
         raise SamplingError(

@@ -146,3 +146,71 @@ def test_a_bad_strategy_field_on_the_command_line_exits_2_naming_the_flag(drawer
     for flags, name in ((["--robust-step", "-1"], "--robust-step"), (["--tau", "2"], "--tau"), (["--method", "r_plus", "--beyond-data"], "--beyond-data")):
         assert main(["sample", str(path), "--context", json.dumps(drawer_context()), *flags]) == 2
         assert name in capsys.readouterr().err
+
+
+def _plain_copy(model):
+    """The same model with the plain path's plan (no compiled grounding): the oracle of the plan."""
+    from reasoning.model import ExecutionModel
+    from reasoning.plan import Plan
+
+    twin = ExecutionModel.from_json(model.to_json())
+    twin.__dict__["plan"] = Plan(twin, compiled=False)
+    return twin
+
+
+@settings(max_examples=15, deadline=None)
+@given(strategy=st.sampled_from(STRATEGIES), cy=st.floats(-0.2, 0.2), length=st.floats(0.2, 0.4), count=st.integers(1, 40),
+       seed=st.integers(0, 2**31))
+def test_the_compiled_plan_gives_exactly_the_samples_of_the_plain_path(drawer_model, strategy, cy, length, count, seed):
+    plain = _plain_copy(drawer_model)
+    ctx = {"handle_min": [0.69, cy - length / 2, 0.69], "handle_max": [0.71, cy + length / 2, 0.71]}
+    a = sample_parameters(drawer_model, ctx, strategy, count=count, seed=seed, trace=True)
+    b = sample_parameters(plain, ctx, strategy, count=count, seed=seed, trace=True)
+    assert a.parameters.tobytes() == b.parameters.tobytes() and a.by_literal == b.by_literal and a.candidates == b.candidates
+    assert [r.to_json() for r in a.rejections] == [r.to_json() for r in b.rejections]
+
+
+@pytest.mark.parametrize("rx", [0.05, 0.3])
+def test_the_compiled_plan_gives_the_plain_path_s_pull_samples(pull_model, rx):
+    plain = _plain_copy(pull_model)
+    for strategy in STRATEGIES:
+        try:
+            a = sample_parameters(pull_model, pull_context(rx, 0.37 + rx), strategy, count=6, seed=3)
+        except SamplingError:
+            with pytest.raises(SamplingError):
+                sample_parameters(plain, pull_context(rx, 0.37 + rx), strategy, count=6, seed=3)
+            continue
+        b = sample_parameters(plain, pull_context(rx, 0.37 + rx), strategy, count=6, seed=3)
+        assert a.parameters.tobytes() == b.parameters.tobytes() and a.by_literal == b.by_literal
+
+
+def test_every_shipped_spec_compiles_to_the_plain_grounding():
+    import glob
+
+    from reasoning.compiled import compile_grounding
+    from rules.spec import spec_from_dict
+
+    rng = np.random.default_rng(0)
+    for path in sorted(glob.glob("rules/specs/*.json")):
+        spec = spec_from_dict(json.loads(open(path).read()))
+        bind = compile_grounding(spec)
+        assert bind is not None, path
+        for _ in range(20):
+            ctx = {f.name: rng.normal(0.5, 0.3, f.size).tolist() if f.size > 1 else float(rng.normal(0.5, 0.3)) for f in spec.context}
+            try:
+                parsed = parse_context(spec, ctx)
+            except InputError:
+                continue
+            P = np.column_stack([rng.uniform(p.low - 0.1, p.high + 0.1, 200) for p in spec.parameters])
+            with np.errstate(all="ignore"):
+                assert np.array_equal(bind(parsed)(P), ground(spec, environment(spec, parsed, P))), path
+
+
+def test_the_plan_is_built_on_first_use_only(drawer_model):
+    from reasoning.model import ExecutionModel
+
+    loaded = ExecutionModel.from_json(drawer_model.to_json())
+    loaded.export("asp")
+    assert "plan" not in loaded.__dict__
+    sample_parameters(loaded, drawer_context())
+    assert "plan" in loaded.__dict__
