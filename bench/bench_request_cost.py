@@ -88,8 +88,8 @@ async def measure(calls: int, rounds: int) -> list[tuple[str, float, float | Non
             if await status != 200:
                 raise RuntimeError("a benchmark request failed")
 
-        async def core_sample() -> None:  # as the route calls it (trace on)
-            sample_parameters(model, CONTEXT, count=1, seed=None, trace=True, batch_size=64)
+        async def core_sample() -> None:  # as the route calls it (no trace: rejected candidates are kept only on request)
+            sample_parameters(model, CONTEXT, count=1, seed=None)
 
         async def core_explain() -> None:
             explain(model, CONTEXT, EXPLAIN["parameters"]).to_json()
@@ -107,7 +107,7 @@ async def measure(calls: int, rounds: int) -> list[tuple[str, float, float | Non
         explain_module, sample_module = sys.modules["reasoning.explain"], sys.modules["reasoning.sample"]  # the package re-exports the functions under these names
 
         answer = explain(model, CONTEXT, EXPLAIN["parameters"])
-        drawn = sample_parameters(model, CONTEXT, count=1, seed=0, trace=True, batch_size=64)
+        drawn = sample_parameters(model, CONTEXT, count=1, seed=0)
         real_explain, real_sample = explain_module.explain, sample_module.sample_parameters
         explain_module.explain = lambda *a, **k: answer  # type: ignore[assignment]
         sample_module.sample_parameters = lambda *a, **k: drawn  # type: ignore[assignment]

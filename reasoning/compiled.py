@@ -12,7 +12,8 @@ vector context field used whole) keep the plain path (:func:`compile_grounding` 
 from __future__ import annotations
 
 import ast
-from collections.abc import Callable, Mapping
+import re
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -95,37 +96,40 @@ class _Translator:
         return name, False
 
 
-def compile_grounding(spec: ActionSpec) -> Callable[[Mapping[str, np.ndarray]], ContextGrounding] | None:
+def compile_grounding(spec: ActionSpec, relations: Sequence[int] | None = None) -> Callable[[Mapping[str, np.ndarray]], ContextGrounding] | None:
     """``bind(context)`` for a parsed context (:func:`rules.experiences.parse_context`), giving
     ``ground(P)``: the codes (n, k) of parameter rows P (n, p), equal to
-    ``rules.relations.ground(spec, environment(spec, context, P))``; None where the spec uses a
-    construct the translation does not cover."""
+    ``rules.relations.ground(spec, environment(spec, context, P))``, or only the columns of
+    ``relations`` (indices, in that order; only what they read is computed); None where the spec
+    uses a construct the translation does not cover."""
     t = _Translator(spec)
     try:
         for name, e in spec.definitions:
             code, constant = t.expr(ast.parse(e.source, mode="eval").body)
             (t.bind if constant else t.call).append(f"d_{name} = {code}")
             t.defs[name] = constant
-        quantities = [t.expr(ast.parse(r.expr.source, mode="eval").body) for r in spec.relations]
-    except (_Unsupported, SyntaxError, ValueError, TypeError):
+        wanted = list(range(len(spec.relations))) if relations is None else [int(j) for j in relations]
+        quantities = [t.expr(ast.parse(spec.relations[j].expr.source, mode="eval").body) for j in wanted]
+    except (_Unsupported, SyntaxError, ValueError, TypeError, IndexError):
         return None
-    k = len(spec.relations)
+    k = len(wanted)
+    rels = [spec.relations[j] for j in wanted]
     lines = ["def bind(ctx):", *(f"    {b}" for b in t.bind), "    def ground(P):", "        n = P.shape[0]"]
     lines += [f"        p{j} = P[:, {j}]" for j in range(len(spec.parameters))]
-    lines += [f"        {c}" for c in t.call]
+    lines += [f"        {c}" for c in _needed(t.call, [code for code, _ in quantities])]
     lines += [f"        Q = np.empty((n, {k}))"]
     lines += [f"        Q[:, {j}] = {code}" for j, (code, _) in enumerate(quantities)]
     lines += ["        S = np.empty((n, %d), dtype=DTYPE)" % k]
     env: dict[str, Any] = {"np": np, "DTYPE": spec.code_dtype}
     for o, op in enumerate(_OPS):
-        idx = [j for j, r in enumerate(spec.relations) if r.op == op]
+        idx = [j for j, r in enumerate(rels) if r.op == op]
         if not idx:
             continue
         env[f"I{o}"] = np.asarray(idx)
-        env[f"T{o}"] = np.asarray([spec.relations[j].threshold for j in idx], dtype=float)
+        env[f"T{o}"] = np.asarray([rels[j].threshold for j in idx], dtype=float)
         q = f"np.abs(Q[:, I{o}])" if op.startswith("abs") else f"Q[:, I{o}]"
         lines.append(f"        S[:, I{o}] = {q} {op.removeprefix('abs')} T{o}")
-    for j, r in enumerate(spec.relations):
+    for j, r in enumerate(rels):
         if r.op is None:
             env[f"C{j}"] = np.asarray(r.cuts)
             lines.append(f"        S[:, {j}] = np.searchsorted(C{j}, Q[:, {j}], side='right')")
@@ -133,3 +137,18 @@ def compile_grounding(spec: ActionSpec) -> Callable[[Mapping[str, np.ndarray]], 
     exec(compile("\n".join(lines), f"<grounding of {spec.name}>", "exec"), env)  # the spec's own checked expressions only
     bind: Callable[[Mapping[str, np.ndarray]], ContextGrounding] = env["bind"]
     return bind
+
+
+_NAME = re.compile(r"\b(?:v\d+|d_\w+)\b")
+
+
+def _needed(lines: list[str], outputs: list[str]) -> list[str]:
+    """The per-call lines (``name = code``, in order) that the output expressions read, directly or not."""
+    need = set(_NAME.findall(" ".join(outputs)))
+    keep = []
+    for line in reversed(lines):
+        name, code = line.split(" = ", 1)
+        if name in need:
+            keep.append(line)
+            need.update(_NAME.findall(code))
+    return keep[::-1]

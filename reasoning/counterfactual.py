@@ -71,8 +71,14 @@ def parameter_regions(model: ModelView, g: Grounding, vector: np.ndarray, mode: 
     impossible, to_move = _violations(model, g, literals, only)
     wanted = to_move if only is None else {spec.parameter_names.index(n) for n in only}
     ctx = _context(model, g)
-    regions = {pi: holding_intervals(spec, ctx, vector, pi, _driven_by(model, literals, pi)) for pi in sorted(wanted)}
+    regions = {pi: _holding(model, ctx, vector, pi, _driven_by(model, literals, pi)) for pi in sorted(wanted)}
     return regions, impossible, to_move
+
+
+def _holding(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, index: int, literals: list[tuple[int, int]]) -> Intervals:
+    """:func:`reasoning.feasible.holding_intervals` on the plan's grounding of exactly these literals' relations."""
+    grounding = model.plan.grounding(ctx, tuple(j for j, _ in literals)) if literals else None
+    return holding_intervals(model.spec, ctx, vector, index, literals, grounding=grounding)
 
 
 def _violations(model: ModelView, g: Grounding, literals: list[tuple[int, int]],
@@ -111,15 +117,16 @@ def counterfactual(model: ModelView, g: Grounding, vector: np.ndarray, mode: str
                               "no change of the parameters can satisfy " + ", ".join(impossible)
                               + ": it depends on the context only")
     ctx = _context(model, g)
+    grounding = model.plan.grounding(ctx)
     new = np.asarray(vector, dtype=float).copy()
     for round_ in range(MAX_ROUNDS):
-        state = g.states[0] if round_ == 0 else model.ground(ctx, new[None, :]).states[0]
+        state = g.states[0] if round_ == 0 else grounding(new[None, :])[0]
         broken = [(j, c) for j, c in literals if int(state[j]) != c]
         if not broken:
             break
         movers = sorted({spec.parameter_names.index(d) for j, _ in broken for d in spec.relations[j].parameters})
         for pi in movers:  # parameters whose literals all hold stay as they are
-            ints = shrink(holding_intervals(spec, ctx, new, pi, _driven_by(model, literals, pi)), default_margin(spec.parameters[pi].unit))
+            ints = shrink(_holding(model, ctx, new, pi, _driven_by(model, literals, pi)), default_margin(spec.parameters[pi].unit))
             point = nearest_point(ints, float(vector[pi]))
             if point is None:
                 return Counterfactual(None, False, None, None, {}, (),

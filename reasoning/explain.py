@@ -15,7 +15,7 @@ from rules.words import literal_text
 from .counterfactual import Counterfactual, counterfactual
 from .feasible import margin_of
 from .grounding import ModelView
-from .ranking import outside_data
+from .ranking import outside_range
 from .sample import check_tau, f_drivers, f_rejection_reason
 
 __all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity", "format_change"]
@@ -154,9 +154,9 @@ def explain(model: ModelView, context: Mapping[str, Any], parameters: Mapping[st
     mq = None
     if spec.mode is not None and g.mode_quantity is not None:
         mq = {"name": spec.mode.quantity, "value": g.mode_quantity, "unit": spec.mode.unit}
-    outside = outside_data(spec, model.success_model, vector.tolist())
-    fix_outside = [] if cf is None or cf.parameters is None else \
-        outside_data(spec, model.success_model, [float(cf.parameters[n]) for n in spec.parameter_names])
+    rng = model.plan.data_range
+    outside = outside_range(spec, vector.tolist(), rng)
+    fix_outside = [] if cf is None or cf.parameters is None else outside_range(spec, [float(cf.parameters[n]) for n in spec.parameter_names], rng)
     text = _summary(spec, verdict.accepted, mode, literals, cf, check, mq, fix_outside) + _bounds_note(spec, vector) + _data_note(spec, outside)
     return Explanation(verdict.accepted, mode, tuple(literals), violated, cf, check.mean, check.std, text, mq, check, tuple(outside))
 

@@ -10,7 +10,7 @@ Counterfactuals and corrections choose points inside with a margin; clingo verif
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -93,12 +93,19 @@ def shrink(intervals: Intervals, margin: float) -> Intervals:
     return out
 
 
-def literals_hold(spec: ActionSpec, context: Mapping[str, np.ndarray], rows: np.ndarray, literals: LiteralCodes) -> np.ndarray:
-    """(n,) bool: whether every literal holds at each parameter row (n, p), one vectorised grounding."""
+def literals_hold(spec: ActionSpec, context: Mapping[str, np.ndarray], rows: np.ndarray, literals: LiteralCodes,
+                  grounding: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+    """(n,) bool: whether every literal holds at each parameter row (n, p), one vectorised grounding
+    (``grounding``: the context's compiled one for exactly the literals' relations in their order,
+    :meth:`reasoning.plan.Plan.grounding`, the same codes)."""
     n = rows.shape[0]
     ok = np.ones(n, dtype=bool)
     if not literals:
         return ok
+    if grounding is not None:
+        with np.errstate(all="ignore"):
+            states = grounding(rows)
+        return (states == np.asarray([c for _, c in literals], dtype=states.dtype)).all(axis=1)
     env = environment(spec, context, rows)
     with np.errstate(all="ignore"):  # sqrt of a negative quantity is NaN: the literal fails there
         for j, code in literals:
@@ -109,7 +116,8 @@ def literals_hold(spec: ActionSpec, context: Mapping[str, np.ndarray], rows: np.
 
 
 def holding_intervals(spec: ActionSpec, context: Mapping[str, np.ndarray], vector: np.ndarray, index: int, literals: LiteralCodes, *,
-                      points: int = GRID_POINTS, rounds: int = REFINE_ROUNDS) -> Intervals:
+                      points: int = GRID_POINTS, rounds: int = REFINE_ROUNDS,
+                      grounding: Callable[[np.ndarray], np.ndarray] | None = None) -> Intervals:
     """The sub-intervals of parameter ``index``'s bounds where every literal holds, the other
     parameters fixed at ``vector``: grid search, then each edge's bracket refined by ``rounds``
     of 32-way section (bisection, five halvings per grounding).
@@ -120,7 +128,7 @@ def holding_intervals(spec: ActionSpec, context: Mapping[str, np.ndarray], vecto
     grid = np.linspace(par.low, par.high, points)
     rows = np.repeat(np.asarray(vector, dtype=float)[None, :], points, axis=0)
     rows[:, index] = grid
-    ok = literals_hold(spec, context, rows, literals)
+    ok = literals_hold(spec, context, rows, literals, grounding)
     if ok.all():
         return [(par.low, par.high)]
     if not ok.any():
@@ -139,7 +147,7 @@ def holding_intervals(spec: ActionSpec, context: Mapping[str, np.ndarray], vecto
         probe[:, index] = pts[:, 1:-1].ravel()
         holds = np.ones(pts.shape, dtype=bool)
         holds[:, -1] = False
-        holds[:, 1:-1] = literals_hold(spec, context, probe, literals).reshape(good.size, REFINE_POINTS - 1)
+        holds[:, 1:-1] = literals_hold(spec, context, probe, literals, grounding).reshape(good.size, REFINE_POINTS - 1)
         first_bad = np.argmax(~holds, axis=1)  # the first failing point seen from the good end
         good, bad = pts[rows_of, first_bad - 1], pts[rows_of, first_bad]
     lo_edges = list(good[:starts.size])

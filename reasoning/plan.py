@@ -47,18 +47,27 @@ class Plan:
         self._spread = np.minimum(rel[:, None] * sm.length_scale[self.pdims][None, :], self.width[None, :] / 4.0)
         self.data_range = data_range(sm, self.pdims, self.width)
         # the relation grounding as one function per context (reasoning.compiled; None: the plain path)
+        self._compiled = compiled
         self._bind = compile_grounding(spec) if compiled else None
+        self._binds: dict[tuple[int, ...], Any] = {}
         self.context_free = spec.mode is None and not self.cdims  # one mode, nothing fixed by the context
         self._steps: dict[float, np.ndarray] = {}
         self._centres: dict[tuple[int, float], np.ndarray] = {}
 
-    def grounding(self, context: Mapping[str, np.ndarray]) -> ContextGrounding:
-        """S = r(E) for parameter rows (n, p) in one parsed context: the compiled function, or
-        the plain :func:`rules.relations.ground` (the same codes)."""
-        if self._bind is not None:
-            return self._bind(context)
+    def grounding(self, context: Mapping[str, np.ndarray], relations: tuple[int, ...] | None = None) -> ContextGrounding:
+        """S = r(E) for parameter rows (n, p) in one parsed context, or only the columns of
+        ``relations`` (indices, in that order): the compiled function (built once per relation
+        subset), or the plain :func:`rules.relations.ground` (the same codes)."""
+        bind = self._bind
+        if relations is not None and self._compiled:
+            bind = self._binds.get(relations)
+            if bind is None and len(self._binds) < 256:
+                bind = self._binds[relations] = compile_grounding(self.spec, relations)
+        if bind is not None:
+            return bind(context)
         spec = self.spec
-        return lambda P: ground(spec, environment(spec, context, P))
+        cols = None if relations is None else list(relations)
+        return lambda P: ground(spec, environment(spec, context, P)) if cols is None else ground(spec, environment(spec, context, P))[:, cols]
 
     def proposal_spread(self, centres: np.ndarray) -> np.ndarray:
         """guided's proposal standard deviation (len(centres), p) in the parameters' own units

@@ -23,7 +23,7 @@ import numpy as np
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
 
-__all__ = ["ROBUST_STEP", "BOUND_KERNEL_TERMS", "robust_steps", "robust_score", "stencil_worst", "data_range", "outside_data",
+__all__ = ["ROBUST_STEP", "BOUND_KERNEL_TERMS", "robust_steps", "robust_score", "stencil_worst", "data_range", "outside_data", "outside_range",
            "best_of_groups"]
 
 ROBUST_STEP = 0.5  # guided ranks by F's worst mean within this many length scales along each free parameter
@@ -87,7 +87,11 @@ def outside_data(spec: Any, sm: "SuccessModel", values: Sequence[float]) -> list
     """The parameters of one parameter vector (spec order) that lie within their bounds but outside
     :func:`data_range`: ``{"parameter", "value", "low", "high"}`` each, where guided would not
     sample them (explanations, fixes and corrections say so)."""
-    rng = data_range(sm, list(spec.parameter_dims), np.asarray([q.high - q.low for q in spec.parameters]))
+    return outside_range(spec, values, data_range(sm, list(spec.parameter_dims), np.asarray([q.high - q.low for q in spec.parameters])))
+
+
+def outside_range(spec: Any, values: Sequence[float], rng: tuple[np.ndarray, np.ndarray] | None) -> list[dict[str, Any]]:
+    """:func:`outside_data` with the data range given (a model's plan holds it: :attr:`reasoning.plan.Plan.data_range`)."""
     if rng is None:
         return []
     return [{"parameter": q.name, "value": float(v), "low": float(a), "high": float(b)}

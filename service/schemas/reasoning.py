@@ -34,7 +34,9 @@ class SampleRequest(Strict):
     within_data: bool | None = Field(None, description="guided only: reject candidates outside the range of F's training data "
                                                        "(default true; false with robust_step 0 is the first guided)")
     seed: Annotated[int, Field(ge=0, le=MAX_SEED)] | None = Field(None, description="default: a fresh random seed, returned in the summary")
-    include_rejected: bool = Field(False, description="list the rejected candidates in the response (they are stored either way)")
+    include_rejected: bool = Field(False, description="store the rejected candidates too (up to EXECPLAIN_MAX_STORED_REJECTIONS) and list "
+                                                      "them with their ids, which GET /v1/samples/{id}/why answers; otherwise only the "
+                                                      "returned samples are stored")
     explain: bool = Field(False, description="include each accepted sample's explanation; otherwise null here, and GET /v1/samples/{id}/why gives it")
 
 
@@ -66,7 +68,8 @@ class RejectedPublic(BaseModel):
 class SampleSummary(BaseModel):
     candidates: int
     rejected: int
-    stored_rejected: int = Field(description="rejected candidates stored (at most EXECPLAIN_MAX_STORED_REJECTIONS per request)")
+    stored_rejected: int = Field(description="rejected candidates stored: 0 unless the request asked include_rejected "
+                                             "(at most EXECPLAIN_MAX_STORED_REJECTIONS per request)")
     by_literal: dict[str, int]
     seed: int
     mode: str

@@ -203,7 +203,10 @@ def test_every_shipped_spec_compiles_to_the_plain_grounding():
                 continue
             P = np.column_stack([rng.uniform(p.low - 0.1, p.high + 0.1, 200) for p in spec.parameters])
             with np.errstate(all="ignore"):
-                assert np.array_equal(bind(parsed)(P), ground(spec, environment(spec, parsed, P))), path
+                plain = ground(spec, environment(spec, parsed, P))
+                assert np.array_equal(bind(parsed)(P), plain), path
+                cols = rng.permutation(len(spec.relations))[: rng.integers(1, len(spec.relations) + 1)].tolist()
+                assert np.array_equal(compile_grounding(spec, cols)(parsed)(P), plain[:, cols]), (path, cols)
 
 
 def test_the_plan_is_built_on_first_use_only(drawer_model):

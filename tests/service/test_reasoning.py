@@ -59,14 +59,17 @@ def test_why_a_rejected_candidate_was_rejected(shared_client):
     assert accepted["status"] == "accepted" and accepted["explanation"]["accepted"] is True
 
 
-def test_rejected_candidates_are_stored_even_when_not_listed(shared_client):
+def test_a_sample_request_stores_one_row_per_returned_sample_unless_it_asks_for_the_rejected(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     body = _with_rejections(shared_client, mid, include_rejected=False)
-    assert body["rejected"] == [] and body["summary"]["stored_rejected"] == body["summary"]["rejected"]
-    shared_client.app.state.services.writer.flush()  # not listed: stored after the answer
-    first = body["samples"][0]["id"]
-    # rejected rows follow the accepted ones of the same request
-    assert shared_client.get(f"/v1/samples/{first + 10}").json()["accepted"] is False
+    assert body["rejected"] == [] and body["summary"]["stored_rejected"] == 0 and body["summary"]["rejected"] > 0
+    ids = [s["id"] for s in body["samples"]]
+    assert ids == list(range(ids[0], ids[0] + len(ids)))
+    after = _sample(shared_client, mid, count=1, seed=1).json()["samples"][0]["id"]
+    assert after == ids[-1] + 1  # no rejected rows in between
+    listed = _sample(shared_client, mid, count=10, seed=body["summary"]["seed"], include_rejected=True).json()
+    assert listed["summary"]["stored_rejected"] == len(listed["rejected"]) == listed["summary"]["rejected"]
+    assert [r["id"] for r in listed["rejected"]] == list(range(listed["samples"][-1]["id"] + 1, listed["samples"][-1]["id"] + 1 + len(listed["rejected"])))
 
 
 def test_unverified_sampling_is_the_r_minus_variant(shared_client):

@@ -55,18 +55,17 @@ def sampler_of(body: Any) -> "Sampler":
 
 
 def draw(services: Services, model_id: int, body: Any) -> Drawn:
-    """Sampling (``method``), rejected candidates up to the cap, and an explanation per accepted
-    sample when asked (``explain``: about as costly as the sampling itself; /why computes it later)."""
+    """Sampling by the request's sampler; the rejected candidates (up to the cap) only when the
+    request asks for them (``include_rejected``), and an explanation per accepted sample when
+    asked (``explain``: about as costly as the sampling itself; /why computes it later)."""
     from reasoning.explain import explain
     from reasoning.sample import sample_parameters
 
     _, model = model_entry(services, model_id)
     seed = body.seed if body.seed is not None else _SEEDS.getrandbits(32)
-    cap = services.settings.max_stored_rejections
-    # small batches for small counts: fewer candidates grounded per request (same samples whatever the batch)
-    batch = 64 if body.count <= 16 else None
+    cap = services.settings.max_stored_rejections if body.include_rejected else 0
     sampler = sampler_of(body)
-    result = sample_parameters(model, body.context, sampler, count=body.count, seed=seed, trace=cap > 0, batch_size=batch)
+    result = sample_parameters(model, body.context, sampler, count=body.count, seed=seed, trace=cap > 0)
     rejections = result.rejections[:cap]
     wanted = result.verified and getattr(body, "explain", False)
     explanations = [explain(model, body.context, s.parameters, tau=body.tau).to_json() if wanted else None
@@ -86,7 +85,7 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
 
 def sample_response(drawn: Drawn, ids: Sequence[int], rejected_ids: Sequence[int] = ()) -> dict[str, Any]:
     """The response of POST /v1/models/{id}/sample, with the stored ids (of the rejected
-    candidates only when the request lists them)."""
+    candidates when the request asked for them)."""
     body, result = drawn.body, drawn.result
     samples = [dict(_finite(s.to_json()), id=i, explanation=e) for i, s, e in zip(ids, result.samples, drawn.explanations)]
     rejected = [dict(r.to_json(), id=i) for i, r in zip(rejected_ids, drawn.rejections)] if body.include_rejected else []
@@ -95,16 +94,12 @@ def sample_response(drawn: Drawn, ids: Sequence[int], rejected_ids: Sequence[int
 
 
 def store_drawn(services: Services, drawn: Drawn, idem: IdempotentRequest | None = None) -> "Future[dict[str, Any]]":
-    """Queue the rows with the group-commit writer; the future gives the response once the rows
-    it names are committed. Rejected candidates the response does not list are stored after the
-    answer, off the request path, unless ``idem`` asks for one transaction with the stored answer."""
+    """Queue the rows with the group-commit writer (one per returned sample, then the rejected
+    candidates the request asked for, in one transaction with the stored answer under ``idem``);
+    the future gives the response once they are committed."""
     n = len(drawn.accepted_rows)
-    together = drawn.body.include_rejected or idem is not None
-    rows = drawn.accepted_rows + drawn.rejected_rows if together else drawn.accepted_rows
     answer = lambda ids: sample_response(drawn, ids[:n], ids[n:])  # noqa: E731
-    ids = services.writer.submit(rows, idem, answer)
-    if not together:
-        services.writer.submit(drawn.rejected_rows)
+    ids = services.writer.submit(drawn.accepted_rows + drawn.rejected_rows, idem, answer)
     out: Future[dict[str, Any]] = Future()
 
     def done(f: "Future[list[int]]") -> None:
@@ -118,8 +113,8 @@ def store_drawn(services: Services, drawn: Drawn, idem: IdempotentRequest | None
 
 
 def sample(services: Services, model_id: int, body: Any, idem: IdempotentRequest | None = None) -> dict[str, Any]:
-    """Sampling with storage (blocking): every accepted and (up to the cap) rejected candidate
-    becomes a sample row, so its id answers /v1/samples/{id}/why later."""
+    """Sampling with storage (blocking): every returned sample, and with ``include_rejected`` every
+    rejected candidate up to the cap, becomes a sample row, so its id answers /v1/samples/{id}/why later."""
     return store_drawn(services, draw(services, model_id, body), idem).result()
 
 
