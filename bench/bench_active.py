@@ -20,6 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from bench.active_variants import RESEARCH_FIELDS, ResearchSettings  # noqa: E402
 from bench.common import seeds_of, spread  # noqa: E402
 from reasoning.acquire import AcquisitionSettings, default_settings  # noqa: E402
 from sim.curve_plot import plot_learning_curves  # noqa: E402
@@ -58,12 +59,17 @@ def settings_of(scenario: str, args: argparse.Namespace) -> AcquisitionSettings:
         from sim.protocol import ACTIONS
 
         base = default_settings(load_action(ACTIONS[scenario]).kind)
-    return replace(base, **overrides_of(args))  # type: ignore[arg-type]
+    overrides = overrides_of(args)
+    if any(name in overrides for name in RESEARCH_FIELDS):  # the README's measured, not adopted, variants
+        from dataclasses import fields
+
+        base = ResearchSettings(**{f.name: getattr(base, f.name) for f in fields(base)})
+    return replace(base, **overrides)  # type: ignore[arg-type]
 
 
 def label_of(settings: AcquisitionSettings) -> str:
     """The settings that differ from AcquisitionSettings' defaults (the cache file's name)."""
-    base = AcquisitionSettings()
+    base = type(settings)()
     extra = "".join(f"-{name}{getattr(settings, name)}" for name in sorted(settings.__dataclass_fields__)
                     if name not in ("criterion", "kappa") and getattr(settings, name) != getattr(base, name))
     return settings.criterion + ("" if settings.kappa == 1.0 else f"-k{settings.kappa:g}") + extra

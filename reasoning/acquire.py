@@ -21,7 +21,7 @@ from rules.errors import InputError
 from .success import SuccessModel, fit_success_model, lower_solve
 
 __all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition", "cap_length_scales",
-           "DEFAULT_CRITERION", "DEFAULT_KAPPA", "default_settings", "criterion_at", "exploiting", "kappa_at",
+           "DEFAULT_CRITERION", "DEFAULT_KAPPA", "default_settings", "criterion_at", "kappa_at", "STRADDLE_LEVEL", "STAGED_TAU",
            "score_candidates", "select", "why", "expected_improvement",
            "ranking_model", "resolved_criterion", "criterion_score", "Batch", "select_batch", "DEFAULT_BOOTSTRAP",
            "DEFAULT_FRAME"]
@@ -40,6 +40,8 @@ DEFAULT_BOOTSTRAP: dict[str, int] = {"free": 5, "constrained": 2}
 # Measured (README): for pulling, ranking in the training sampler's frame (duration as the offset from
 # the nominal pull time) gave the better median over seeds 0-19 and fewer severe failures.
 DEFAULT_FRAME: dict[str, str] = {"free": "features", "constrained": "sampler"}
+STRADDLE_LEVEL = 0.5  # straddle seeks F's 1/2 boundary (Bryan et al.'s level set)
+STAGED_TAU = 0.5  # staged: ucb until F's best mean here reaches 1/2, then straddle
 
 
 @dataclass(frozen=True)
@@ -57,17 +59,18 @@ class AcquisitionSettings:
     length scales are capped alike (one severe duration then does not make every duration of
     that context severe). ``ei`` is the expected improvement over F's best mean among the
     candidates (for a constrained action: at the best duration for this context); ``staged`` is
-    ucb until F's best mean here reaches ``staged_tau``, then straddle. ``frame`` ``sampler``
+    ucb until F's best mean here reaches 1/2 (STAGED_TAU), then straddle. ``frame`` ``sampler``
     asks the caller to rank in its training sampler's own frame (:func:`sim.active.sampler_frame`:
     a pull's duration as the offset from the nominal pull time) instead of F's features.
 
-    Measured, not defaults (README): ``exploit_from`` > 0 makes every episode from that index on
-    ucb with ``exploit_kappa`` (a final exploitation phase); ``on_policy_from`` > 0 ranks, from
+    Measured, not defaults (README): ``on_policy_from`` > 0 ranks, from
     that episode on, the current model M's own ``guided`` samples for the context instead of the
     training sampler's draws (test what the learned sampler would execute); ``front_margin``
     widens the grasp candidates' dx range towards the robot by that many metres; ``fit_restarts``:
-    optimiser restarts of the acquisition's own GP refits; ``level``: the success level whose
-    boundary ``straddle`` seeks (kappa std - |mean - level|)."""
+    optimiser restarts of the acquisition's own GP refits. The schedule (:meth:`criterion_at`,
+    :meth:`kappa_at`) and the levels ``straddle`` and ``staged`` use (:meth:`straddle_level`,
+    :meth:`staged_threshold`) are methods, so that a bench script's variant can change them
+    without options here that no production caller sets."""
 
     criterion: Criterion = "straddle"
     kappa: float = 1.0
@@ -77,30 +80,24 @@ class AcquisitionSettings:
     refit_every: int = 5
     candidates: int = 512
     length_scale_cap: float = 0.25
-    staged_tau: float = 0.5
     risk_cap: bool = False
     frame: Literal["features", "sampler"] = "features"
-    exploit_from: int = 0
-    exploit_kappa: float = 1.0
     on_policy_from: int = 0
     front_margin: float = 0.0
     fit_restarts: int = 0
-    level: float = 0.5
 
     def __post_init__(self) -> None:
         if self.criterion not in CRITERIA:
             raise InputError(f"criterion must be one of {', '.join(CRITERIA)}, got {self.criterion!r}", field="criterion")
-        for name in ("kappa", "max_risk", "risk_kappa", "length_scale_cap", "staged_tau", "exploit_kappa", "front_margin", "level"):
+        for name in ("kappa", "max_risk", "risk_kappa", "length_scale_cap", "front_margin"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
                 raise InputError(f"{name} must be a finite number >= 0, got {v!r}", field=name)
-        if self.level > 1:
-            raise InputError(f"level must be a success probability within [0, 1], got {self.level!r}", field="level")
         if self.frame not in ("features", "sampler"):
             raise InputError(f"frame must be features or sampler, got {self.frame!r}", field="frame")
         if not isinstance(self.risk_cap, bool):
             raise InputError(f"risk_cap must be true or false, got {self.risk_cap!r}", field="risk_cap")
-        for name in ("exploit_from", "on_policy_from", "fit_restarts"):
+        for name in ("on_policy_from", "fit_restarts"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise InputError(f"{name} must be an integer >= 0, got {v!r}", field=name)
@@ -108,6 +105,24 @@ class AcquisitionSettings:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise InputError(f"{name} must be an integer >= 1, got {v!r}", field=name)
+
+    def criterion_at(self, episode: int) -> str:
+        """The criterion for the ``episode``-th execution: ``alternate`` is ucb on even, straddle on odd ones."""
+        if self.criterion == "alternate":
+            return "ucb" if episode % 2 == 0 else "straddle"
+        return self.criterion
+
+    def kappa_at(self, episode: int) -> float:
+        """The criterion's weight of F's std for the ``episode``-th execution."""
+        return self.kappa
+
+    def straddle_level(self) -> float:
+        """The success level whose boundary ``straddle`` seeks (kappa std - |mean - level|)."""
+        return STRADDLE_LEVEL
+
+    def staged_threshold(self) -> float:
+        """F's best mean from which ``staged`` turns from ucb to straddle."""
+        return STAGED_TAU
 
 
 def default_settings(kind: str) -> AcquisitionSettings:
@@ -183,24 +198,14 @@ def cap_length_scales(model: SuccessModel, cap: np.ndarray) -> SuccessModel:
     return SuccessModel(model.X, model.y, model.constant, ls, model.noise, float("nan"), model.noise_learned)
 
 
-def exploiting(settings: AcquisitionSettings, episode: int) -> bool:
-    """Whether the ``episode``-th execution is in the final exploitation phase (``exploit_from``)."""
-    return 0 < settings.exploit_from <= episode
-
-
 def kappa_at(settings: AcquisitionSettings, episode: int) -> float:
-    """The criterion's weight of F's std for the ``episode``-th execution."""
-    return settings.exploit_kappa if exploiting(settings, episode) else settings.kappa
+    """The criterion's weight of F's std for the ``episode``-th execution (:meth:`AcquisitionSettings.kappa_at`)."""
+    return settings.kappa_at(episode)
 
 
 def criterion_at(settings: AcquisitionSettings, episode: int) -> str:
-    """The criterion for the ``episode``-th execution: ucb in the exploitation phase; ``alternate``
-    is ucb on even, straddle on odd ones."""
-    if exploiting(settings, episode):
-        return "ucb"
-    if settings.criterion == "alternate":
-        return "ucb" if episode % 2 == 0 else "straddle"
-    return settings.criterion
+    """The criterion for the ``episode``-th execution (:meth:`AcquisitionSettings.criterion_at`)."""
+    return settings.criterion_at(episode)
 
 
 def ranking_model(success: SuccessModel, Xc: np.ndarray, settings: AcquisitionSettings) -> SuccessModel:
@@ -213,10 +218,10 @@ def ranking_model(success: SuccessModel, Xc: np.ndarray, settings: AcquisitionSe
 
 def resolved_criterion(settings: AcquisitionSettings, episode: int, f_mean: np.ndarray) -> str:
     """The single-point criterion used for this episode's candidates (``alternate`` by episode,
-    ``staged`` by F's best mean among them: ucb until it reaches ``staged_tau``, then straddle)."""
+    ``staged`` by F's best mean among them: ucb until it reaches the settings' staged threshold, then straddle)."""
     criterion = criterion_at(settings, episode)
     if criterion == "staged":
-        return "straddle" if f_mean.size and float(f_mean.max()) >= settings.staged_tau else "ucb"
+        return "straddle" if f_mean.size and float(f_mean.max()) >= settings.staged_threshold() else "ucb"
     return criterion
 
 
@@ -247,7 +252,7 @@ def score_candidates(models: AcquisitionModels, Xc: np.ndarray, settings: Acquis
         r_mean, r_std = models.severity.predict(Xc)
     safe = r_mean + settings.risk_kappa * r_std <= settings.max_risk
     criterion = resolved_criterion(settings, episode, f_mean)
-    score = criterion_score(criterion, f_mean, f_std, kappa_at(settings, episode), float(f_mean.max()), settings.level)
+    score = criterion_score(criterion, f_mean, f_std, kappa_at(settings, episode), float(f_mean.max()), settings.straddle_level())
     return Scores(f_mean, f_std, r_mean, r_std, safe, score, criterion)
 
 
@@ -317,7 +322,7 @@ def select_batch(success: SuccessModel, Xc: np.ndarray, scores: Scores, settings
     for t in range(count):
         pool = available & scores.safe
         if pool.any():
-            score = criterion_score(scores.criterion or "ucb", scores.f_mean, np.sqrt(var), settings.kappa, best_mean, settings.level)
+            score = criterion_score(scores.criterion or "ucb", scores.f_mean, np.sqrt(var), settings.kappa, best_mean, settings.straddle_level())
             j = int(np.flatnonzero(pool)[np.argmax(score[pool])])
         else:  # nothing safe left: the least risky
             j = int(np.flatnonzero(available)[np.argmin(ub[available])])

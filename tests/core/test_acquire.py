@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from bench.active_variants import RESEARCH_FIELDS, ResearchSettings
 from reasoning.acquire import (AcquisitionSettings, Scores, condition, criterion_at, fit_acquisition_models, kappa_at,
                                ranking_model, score_candidates, select, why)
 from reasoning.success import fit_success_model
@@ -104,8 +105,14 @@ def test_conditioning_reuses_hyperparameters_and_equals_a_fresh_factorisation():
                                          ("front_margin", float("inf")), ("fit_restarts", 1.5), ("level", -0.1), ("level", 1.5)])
 def test_bad_settings_name_the_field(field, value):
     with pytest.raises(InputError) as err:
-        AcquisitionSettings(**{field: value})
+        (ResearchSettings if field in RESEARCH_FIELDS else AcquisitionSettings)(**{field: value})
     assert err.value.field == field
+
+
+def test_the_measured_variants_are_not_production_options():
+    assert not set(RESEARCH_FIELDS) & set(AcquisitionSettings.__dataclass_fields__)
+    with pytest.raises(TypeError):
+        AcquisitionSettings(exploit_from=3)  # type: ignore[call-arg]
 
 
 def test_mismatched_labels_are_refused():
@@ -266,7 +273,7 @@ def test_the_believer_update_equals_refitting_on_the_fantasy():
        kappa=st.floats(0, 3), exploit_kappa=st.floats(0, 3))
 def test_the_exploitation_phase_is_ucb_from_its_episode_on(start, episode, criterion, kappa, exploit_kappa):
     """exploit_from > 0: every episode from that index on is ucb with exploit_kappa; 0 never changes the criterion."""
-    st_ = AcquisitionSettings(criterion=criterion, kappa=kappa, exploit_from=start, exploit_kappa=exploit_kappa)
+    st_ = ResearchSettings(criterion=criterion, kappa=kappa, exploit_from=start, exploit_kappa=exploit_kappa)
     plain = AcquisitionSettings(criterion=criterion, kappa=kappa)
     exploiting = start > 0 and episode >= start
     assert criterion_at(st_, episode) == ("ucb" if exploiting else criterion_at(plain, episode))
@@ -277,7 +284,7 @@ def test_an_exploiting_episode_scores_mean_plus_exploit_kappa_std():
     X, y, severe = _toy(3)
     models = fit_acquisition_models(X, y, severe)
     grid = np.linspace(0, 1, 41)[:, None]
-    st_ = AcquisitionSettings(criterion="straddle", kappa=2.0, exploit_from=10, exploit_kappa=0.5)
+    st_ = ResearchSettings(criterion="straddle", kappa=2.0, exploit_from=10, exploit_kappa=0.5)
     m, sd = ranking_model(models.success, grid, st_).predict(grid)
     late, early = score_candidates(models, grid, st_, episode=12), score_candidates(models, grid, st_, episode=9)
     assert late.criterion == "ucb" and early.criterion == "straddle"
@@ -305,7 +312,7 @@ def test_straddle_seeks_the_boundary_of_its_level(level, kappa):
     X, y, severe = _toy(4)
     models = fit_acquisition_models(X, y, severe)
     grid = np.linspace(0, 1, 31)[:, None]
-    st_ = AcquisitionSettings(criterion="straddle", kappa=kappa, level=level, length_scale_cap=0.0)
+    st_ = ResearchSettings(criterion="straddle", kappa=kappa, level=level, length_scale_cap=0.0)
     m, sd = models.success.predict(grid)
     np.testing.assert_allclose(score_candidates(models, grid, st_).score, kappa * sd - np.abs(m - level))
 
