@@ -6,6 +6,7 @@ rejections per reason and tracing them read one object.
 """
 from __future__ import annotations
 
+import functools
 from collections import Counter
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -20,7 +21,7 @@ from .verify import BatchVerdict
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
 
-__all__ = ["Candidates", "Rejection", "count_reasons", "trace_rejections", "f_drivers", "BOUND_WORDS", "DATA_WORDS"]
+__all__ = ["Candidates", "Rejection", "count_reasons", "side_words", "trace_rejections", "f_drivers", "BOUND_WORDS", "DATA_WORDS"]
 
 BOUND_WORDS = ("its lower bound", "its upper bound")  # "dx below its lower bound"
 DATA_WORDS = (BEYOND_DATA, BEYOND_DATA)  # "dx below F's training data"
@@ -72,32 +73,37 @@ def _side_reasons(names: tuple[str, ...], low: np.ndarray, high: np.ndarray, bel
     return [f"{n} below {below}" for n, b in zip(names, low) if b] + [f"{n} above {above}" for n, b in zip(names, high) if b]
 
 
-def _count_sides(counter: Counter[str], names: tuple[str, ...], low: np.ndarray, high: np.ndarray, below: str, above: str) -> None:
-    """Add the rows' (m, p) masks beyond a range to ``counter``, per parameter and side (as :func:`_side_reasons` words them)."""
-    for n, lo_count, hi_count in zip(names, low.sum(axis=0).tolist(), high.sum(axis=0).tolist()):
-        if lo_count:
-            counter[f"{n} below {below}"] += lo_count
-        if hi_count:
-            counter[f"{n} above {above}"] += hi_count
+@functools.lru_cache(maxsize=64)
+def side_words(names: tuple[str, ...]) -> tuple[str, ...]:
+    """The reasons per column of [below bounds, above bounds, below data, above data] masks (4p,)."""
+    (lo, hi), (dlo, dhi) = BOUND_WORDS, DATA_WORDS
+    return tuple([f"{n} below {lo}" for n in names] + [f"{n} above {hi}" for n in names]
+                 + [f"{n} below {dlo}" for n in names] + [f"{n} above {dhi}" for n in names])
 
 
 def count_reasons(counter: Counter[str], c: Candidates, rej: np.ndarray, names: tuple[str, ...]) -> None:
     """Add per-reason rejection counts for the rejected rows ``rej`` (vectorised per distinct state)."""
     if rej.size == 0:
         return
+    words = side_words(names)
     low, high = c.out_low[rej], c.out_high[rej]
     in_bounds = ~(low | high).any(axis=1)
-    _count_sides(counter, names, low, high, *BOUND_WORDS)
+    sides = [low, high]
     if c.beyond_low is not None and c.beyond_high is not None:  # the data range only where the bounds hold
-        _count_sides(counter, names, c.beyond_low[rej] & in_bounds[:, None], c.beyond_high[rej] & in_bounds[:, None], *DATA_WORDS)
-    if c.f_low is not None and (cnt := int(c.f_low[rej].sum())):
+        sides += [c.beyond_low[rej] & in_bounds[:, None], c.beyond_high[rej] & in_bounds[:, None]]
+    for word, cnt in zip(words, np.concatenate(sides, axis=1).sum(axis=0).tolist()):
+        if cnt:
+            counter[word] += cnt
+    if c.f_low is not None and (cnt := int(np.count_nonzero(c.f_low[rej]))):
         counter[F_BELOW_TAU] += cnt
-    if c.outranked is not None and (cnt := int(c.outranked[rej].sum())):
+    if c.outranked is not None and (cnt := int(np.count_nonzero(c.outranked[rej]))):
         counter[OUTRANKED] += cnt
     verdict = c.verdict
     if verdict is not None:
         by_r = rej[in_bounds]
         by_r = by_r[~verdict.accepted[by_r]]
+        if by_r.size == 0:
+            return
         per_state = np.bincount(verdict.index[by_r], minlength=len(verdict.verdicts))
         for v, cnt in zip(verdict.verdicts, per_state.tolist()):
             if cnt:

@@ -53,6 +53,7 @@ class Plan:
         self.context_free = spec.mode is None and not self.cdims  # one mode, nothing fixed by the context
         self._steps: dict[float, np.ndarray] = {}
         self._centres: dict[tuple[int, float], np.ndarray] = {}
+        self._proposals: dict[tuple[Any, int], Any] = {}
 
     def grounding(self, context: Mapping[str, np.ndarray], relations: tuple[int, ...] | None = None) -> ContextGrounding:
         """S = r(E) for parameter rows (n, p) in one parsed context, or only the columns of
@@ -73,6 +74,21 @@ class Plan:
         """guided's proposal standard deviation (len(centres), p) in the parameters' own units
         (:func:`reasoning.sample.proposal_spread`)."""
         return self._spread[centres]
+
+    def proposal(self, sampler: Any, mode: int, constraint: np.ndarray | None) -> Any:
+        """``sampler``'s :class:`reasoning.samplers.Proposal` for a context in ``mode`` (with
+        constraint c), built once per (sampler, mode) where the context does not change it."""
+        if not self.context_free:
+            return sampler.proposal(self, self.centres(mode, constraint, sampler.tau))
+        key = (sampler, mode)
+        out = self._proposals.get(key)
+        if out is None:
+            out = sampler.proposal(self, self.centres(mode, None, sampler.tau))
+            for a in (out.centres, out.spread):  # shared by every call: read-only
+                a.flags.writeable = False
+            if len(self._proposals) < 64:
+                self._proposals[key] = out
+        return out
 
     def robust_steps(self, step: float) -> np.ndarray:
         """:func:`reasoning.ranking.robust_steps` for this model, per step (computed once)."""

@@ -227,7 +227,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sam
         c = features(spec, env0)[0, cdims] if cdims else None
     verifying = sampler.verifying
     mode_name = model.require_learned(mode) if verifying else spec.modes[mode]
-    proposal = sampler.proposal(plan, plan.centres(mode, c, sampler.tau))
+    proposal = plan.proposal(sampler, mode, c)
     X_hat, spread, group, n_uniform = proposal.centres, proposal.spread, proposal.group, proposal.uniform
     low, high = plan.low, plan.high
     rng = sampler.data_range(plan)

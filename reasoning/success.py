@@ -101,6 +101,9 @@ def screen_mean_rows(rows32: tuple[np.ndarray, ...], calpha32: np.ndarray, Xs: n
     (guided's stencil), the same numbers as ``screen_rows``' mean."""
     Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
     m = Xs.shape[0]
+    if m <= SCREEN_BLOCK:  # one block: the same numbers without the loop's bookkeeping
+        k = rbf_rows32(rows32, Xs)
+        return (k @ calpha32).astype(np.float64), (k.max(axis=1).astype(np.float64) if with_kmax else None)
     mean = np.empty(m)
     kmax = np.empty(m) if with_kmax else None
     for s in range(0, m, SCREEN_BLOCK):
@@ -187,6 +190,8 @@ class SuccessModel:
     def predict_mean(self, Xs: np.ndarray) -> np.ndarray:
         """Posterior mean only (no triangular solve): cheap for large batches."""
         Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
+        if Xs.shape[0] <= SCREEN_BLOCK:
+            return self._kernel(Xs) @ self._alpha  # type: ignore[attr-defined]
         out = np.empty(Xs.shape[0])
         for s in range(0, Xs.shape[0], SCREEN_BLOCK):  # blocks that stay in cache
             out[s:s + SCREEN_BLOCK] = self._kernel(Xs[s:s + SCREEN_BLOCK]) @ self._alpha  # type: ignore[attr-defined]
