@@ -91,7 +91,7 @@ def count_reasons(counter: Counter[str], c: Candidates, rej: np.ndarray, names: 
     sides = [low, high]
     if c.beyond_low is not None and c.beyond_high is not None:  # the data range only where the bounds hold
         sides += [c.beyond_low[rej] & in_bounds[:, None], c.beyond_high[rej] & in_bounds[:, None]]
-    for word, cnt in zip(words, np.concatenate(sides, axis=1).sum(axis=0).tolist()):
+    for word, cnt in zip(words, np.count_nonzero(np.concatenate(sides, axis=1), axis=0).tolist()):
         if cnt:
             counter[word] += cnt
     if c.f_low is not None and (cnt := int(np.count_nonzero(c.f_low[rej]))):
