@@ -150,7 +150,8 @@ class Client:
                tau: float | None = None, seed: int | None = None, explain: bool = False, include_rejected: bool = False,
                robust_step: float | None = None, within_data: bool | None = None,
                idempotency_key: str | None = None) -> SampleResult:
-        """Sample execution parameters (Algorithm 2, or guided); every candidate is stored server-side."""
+        """Sample execution parameters (guided, or Algorithm 2): the returned samples are stored
+        server-side, the rejected candidates too with ``include_rejected``."""
         body = {"context": context, "count": count, **_given(method=method, tau=tau, seed=seed, robust_step=robust_step,
                                                                 within_data=within_data)}
         if explain:

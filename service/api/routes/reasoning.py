@@ -36,9 +36,10 @@ async def _run(inline: bool, fn: Any, *args: Any) -> Any:
 @router.post("/sample", response_model=SampleResponse, openapi_extra=IDEMPOTENT, responses={**ERRORS, **CONFLICT})
 @guards_writes_inline
 async def sample(model_id: ModelId, body: SampleRequest, request: Request) -> Any:
-    """Sample execution parameters by Algorithm 2; every candidate is stored (see /v1/samples/{id}/why).
-    The response waits for the accepted samples' commit (and the rejected ones' when it lists them,
-    or with an Idempotency-Key, whose answer is stored in the same transaction)."""
+    """Sample execution parameters (guided by default, or the paper's Algorithm 2): one stored row
+    per returned sample, and the rejected candidates too when ``include_rejected`` asks for them
+    (see /v1/samples/{id}/why). The response waits for their commit (with an Idempotency-Key, in
+    the same transaction as the stored answer)."""
     await require_write_key(request)
     services, idem = request.app.state.services, await idempotency_key(request)
     drawn = await _run(body.count <= INLINE_SAMPLES and services.models.cached(model_id), ops.draw, services, model_id, body)
