@@ -38,6 +38,9 @@ class Plan:
         self.train_modes = model.train_modes
         self.pdims, self.cdims = list(spec.parameter_dims), list(spec.constraint_dims)
         self.p = len(spec.parameters)
+        # the parameters' columns of F's features as a slice where they are contiguous (a view, not a copy)
+        pd = self.pdims
+        self.pcols: slice | list[int] = slice(pd[0], pd[-1] + 1) if pd and pd == list(range(pd[0], pd[-1] + 1)) else pd
         self.names = spec.parameter_names
         self.low = np.asarray([q.low for q in spec.parameters], dtype=float)
         self.high = np.asarray([q.high for q in spec.parameters], dtype=float)

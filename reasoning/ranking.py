@@ -130,23 +130,23 @@ def best_of_groups(sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: float
     where no candidate's screened mean reaches tau offers its highest mean, which then fails the
     exact (float64) check. Returns (chosen, below_tau, outranked)."""
     n = x.shape[0]
-    f = np.full(n, -np.inf)
-    score = np.full(n, -np.inf)
+    f, score = np.full((2, n), -np.inf)
     idx = np.flatnonzero(ok)
     if idx.size:
         mean, std_ub = sm.screen(x[idx])
         f[idx] = mean
-        score[idx] = np.where(mean >= tau, np.minimum(mean, 1.0) - std_ub, -1e9 + mean)
+        on = mean >= tau
+        top = np.minimum(mean, 1.0)
+        score[idx] = np.where(on, top - std_ub, -1e9 + mean)
         if steps.any():
-            reach = np.zeros(n, dtype=bool)
-            reach[idx] = mean >= tau
             if idx.size * sm.X.shape[0] >= BOUND_KERNEL_TERMS:  # many candidates or a large F: the stencil where it can win
+                reach = np.zeros(n, dtype=bool)
+                reach[idx] = on
                 std = np.zeros(n)
                 std[idx] = std_ub
                 score = _contest(sm, x, score, reach, np.minimum(f, 1.0), std, steps, groups, size)
-            else:  # few: one stencil call for all (fewer numpy calls; the same winners)
-                on = reach[idx]
-                score[idx[on]] = _robust(np.minimum(mean[on], 1.0), stencil_worst(sm, x[idx[on]], steps), std_ub[on])
+            elif on.any():  # few: one stencil call for all (fewer numpy calls; the same winners)
+                score[idx[on]] = _robust(top[on], stencil_worst(sm, x[idx[on]], steps), std_ub[on])
     best = np.argmax(score.reshape(groups, size), axis=1)
     rows = np.arange(groups) * size + best
     cand = rows[np.isfinite(f[rows])]
@@ -155,6 +155,6 @@ def best_of_groups(sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: float
         exact = np.clip(sm.predict_mean(x[cand]), 0.0, 1.0)
         f[cand] = exact
         chosen[cand[exact >= tau]] = True
-    below = ok & ~chosen & (f < tau)
-    outranked = ok & ~chosen & ~below
-    return chosen, below, outranked
+    lost = ok & ~chosen
+    below = lost & (f < tau)
+    return chosen, below, lost & ~below

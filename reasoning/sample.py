@@ -174,14 +174,14 @@ class _Streams:
     on first use (a free action never draws uniformly)."""
 
     def __init__(self, seed: int | None) -> None:
-        self._root = np.random.SeedSequence(seed)  # seed None: fresh entropy, shared by the children
+        # seed None: fresh entropy, shared by the children
+        self._entropy = np.random.SeedSequence().entropy if seed is None else seed
         self.pick, self.normal = self._child(0), self._child(1)
         self._uniform: np.random.Generator | None = None
 
     def _child(self, i: int) -> np.random.Generator:
-        # SeedSequence(seed).spawn(3)[i] without building the other children
-        root = self._root
-        return np.random.Generator(np.random.PCG64(np.random.SeedSequence(root.entropy, spawn_key=(*root.spawn_key, i), pool_size=root.pool_size)))
+        # SeedSequence(seed).spawn(3)[i] without building the root or the other children
+        return np.random.Generator(np.random.PCG64(np.random.SeedSequence(self._entropy, spawn_key=(i,))))
 
     @property
     def uniform(self) -> np.random.Generator:
@@ -260,7 +260,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sam
         x = x.reshape(n, w)
         if cdims:
             x[:, cdims] = c
-        params = x[:, pdims]
+        params = x[:, plan.pcols]
         out_low, out_high = params < low, params > high
         ok = ~(out_low | out_high).any(axis=1)
         beyond_low = beyond_high = None

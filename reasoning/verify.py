@@ -21,6 +21,8 @@ from rules.vocabulary import Condition, Verdict, Violation, literal_key
 
 __all__ = ["Verdict", "BatchVerdict", "Checker", "GroundedQuery", "literal_key"]
 
+SMALL_BATCH = 64  # up to this many candidates, distinct states are found with a Python set
+
 _QUERY = """
 cand(0).
 { obs(0,R,V) } :- value(R,V).
@@ -137,9 +139,17 @@ class Checker:
     def check(self, states: np.ndarray, modes: np.ndarray) -> BatchVerdict:
         """Verify n grounded states (n, k) with mode indices (n,); one solve per uncached state."""
         keys = self.keys(states, modes)
-        uniq, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+        if self._weights is not None and keys.size <= SMALL_BATCH:  # a few candidates: Python's set beats np.unique's sort
+            listed = keys.tolist()
+            uniq = sorted(set(listed))  # the order np.unique gives
+            position = {k: j for j, k in enumerate(uniq)}
+            inverse = np.fromiter((position[k] for k in listed), dtype=np.intp, count=len(listed))
+            first = [listed.index(k) for k in uniq]
+        else:
+            uniq_keys, first_rows, inverse = np.unique(keys, return_index=True, return_inverse=True)
+            uniq, first = uniq_keys.tolist(), first_rows.tolist()
         verdicts = []
-        for key, i in zip(uniq.tolist(), first.tolist()):  # one iteration per distinct state (bytes for void keys)
+        for key, i in zip(uniq, first):  # one iteration per distinct state (bytes for void keys)
             v = self._cache.get(key)
             if v is None:
                 v = self._cache[key] = self._solve(states[i], int(modes[i]))

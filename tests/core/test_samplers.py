@@ -217,3 +217,23 @@ def test_the_plan_is_built_on_first_use_only(drawer_model):
     assert "plan" not in loaded.__dict__
     sample_parameters(loaded, drawer_context())
     assert "plan" in loaded.__dict__
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(1, 64))
+def test_a_small_batch_finds_the_distinct_states_as_the_sort_does(drawer_model, seed, n):
+    import reasoning.verify as verify
+
+    rng = np.random.default_rng(seed)
+    spec = drawer_model.spec
+    states = rng.integers(0, 2, (n, len(spec.relations))).astype(spec.code_dtype)
+    modes = np.zeros(n, dtype=spec.code_dtype)
+    checker = drawer_model.checker()
+    small = checker.check(states, modes)
+    saved, verify.SMALL_BATCH = verify.SMALL_BATCH, 0
+    try:
+        sorted_ = checker.check(states, modes)
+    finally:
+        verify.SMALL_BATCH = saved
+    assert small.verdicts == sorted_.verdicts and np.array_equal(small.index, sorted_.index)
+    assert np.array_equal(small.accepted, sorted_.accepted)
