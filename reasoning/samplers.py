@@ -7,13 +7,15 @@ how far they spread), its selection (which verified candidates become samples), 
 say why, and its JSON summary. :func:`reasoning.sample_parameters` runs any of them; a new
 sampler is one new class with those methods. :func:`sampler_for` is the one place where the
 edges' spellings (``method``, the older ``verify`` flag, guided's options) become a strategy:
-the CLI, REST, the simulator and the dashboard (a REST client) all go through it.
+the CLI, REST, the simulator and the dashboard (a REST client) all go through it. A sampler
+class registers the method names it answers (``methods``) and the edge options it takes
+(``options``); ``Method`` (the names the request schema enumerates) must list them.
 """
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal, get_args
+from typing import TYPE_CHECKING, Any, ClassVar, Literal, get_args
 
 import numpy as np
 
@@ -68,10 +70,28 @@ class Proposal:
     uniform: int = 0
 
 
+_REGISTRY: dict[str, type["Sampler"]] = {}  # method name -> the strategy class that answers it at the edges
+
+
 class Sampler(ABC):
-    """A sampling strategy: proposal, selection, reasons and summary (frozen dataclasses below)."""
+    """A sampling strategy: proposal, selection, reasons and summary (frozen dataclasses below).
+
+    A subclass names the methods it answers at the edges (``methods``) and the edge options it
+    takes (``options``); :func:`sampler_for` builds it by :meth:`from_edge`."""
 
     tau: float
+    methods: ClassVar[tuple[str, ...]] = ()
+    options: ClassVar[tuple[str, ...]] = ()
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        for name in cls.__dict__.get("methods", ()):
+            _REGISTRY[name] = cls
+
+    @classmethod
+    def from_edge(cls, method: str, tau: float, options: dict[str, Any]) -> "Sampler":
+        """The strategy for ``method`` (one of ``methods``) with tau and the given ``options``."""
+        return cls(tau, **options)  # type: ignore[call-arg]
 
     @property
     @abstractmethod
@@ -119,10 +139,15 @@ class Algorithm2(Sampler):
 
     tau: float = 0.5
     verify: bool = True
+    methods: ClassVar[tuple[str, ...]] = ("r_plus", "r_minus")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "tau", check_tau(self.tau))
         object.__setattr__(self, "verify", _check_bool(self.verify, "verify"))
+
+    @classmethod
+    def from_edge(cls, method: str, tau: float, options: dict[str, Any]) -> "Sampler":
+        return cls(tau, verify=method == "r_plus", **options)
 
     @property
     def method(self) -> Method:
@@ -151,6 +176,8 @@ class Guided(Sampler):
     robust_step: float = ROBUST_STEP
     within_data: bool = True
     group_size: int | None = None
+    methods: ClassVar[tuple[str, ...]] = ("guided",)
+    options: ClassVar[tuple[str, ...]] = ("robust_step", "within_data", "group_size")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "tau", check_tau(self.tau))
@@ -199,26 +226,29 @@ class Guided(Sampler):
         return {"method": "guided", "tau": self.tau, "robust_step": self.robust_step, "within_data": self.within_data}
 
 
-_GUIDED_OPTIONS = ("robust_step", "within_data", "group_size")
-
-
 def sampler_for(method: str | None = None, *, verify: bool | None = None, tau: float = 0.5, robust_step: float | None = None,
                 within_data: bool | None = None, group_size: int | None = None) -> Sampler:
     """The strategy the edges' spellings name: ``method`` (``guided``, ``r_plus``, ``r_minus``;
     default guided), else the older ``verify`` flag (true: r_plus, false: r_minus), with tau and
-    guided's options (None: the defaults). A ``verify`` that contradicts ``method``, or a guided
-    option with another method, is an InputError naming it."""
-    if method is not None and method not in METHODS:
+    guided's options (None: the defaults). A ``verify`` that contradicts ``method``, or an option
+    the method's strategy does not take, is an InputError naming it."""
+    if method is not None and method not in _REGISTRY:
         raise InputError(f"must be one of {', '.join(METHODS)}, got {method!r}", field="method")
     if verify is not None:
         verify = _check_bool(verify, "verify")
-        if method is not None and verify != (method != "r_minus"):
-            raise InputError(f"verify={str(verify).lower()} contradicts method {method!r}", field="verify")
     if method is None:
         method = DEFAULT_METHOD if verify is None else ("r_plus" if verify else "r_minus")
-    options: dict[str, Any] = {k: v for k, v in zip(_GUIDED_OPTIONS, (robust_step, within_data, group_size)) if v is not None}
-    if method == "guided":
-        return Guided(tau, **options)
-    for name in options:
-        raise InputError(f"applies to method guided only, not {method}", field=name)
-    return Algorithm2(tau, verify=method == "r_plus")
+    cls = _REGISTRY[method]
+    given = {k: v for k, v in (("robust_step", robust_step), ("within_data", within_data), ("group_size", group_size)) if v is not None}
+    for name in given:
+        if name not in cls.options:
+            takers = [m for m, c in _REGISTRY.items() if name in c.options]
+            raise InputError(f"applies to method {' or '.join(takers)} only, not {method}", field=name)
+    sampler = cls.from_edge(method, tau, given)
+    if verify is not None and verify != sampler.verifying:
+        raise InputError(f"verify={str(verify).lower()} contradicts method {method!r}", field="verify")
+    return sampler
+
+
+if set(METHODS) != set(_REGISTRY):  # the Literal the schemas enumerate names the registered samplers
+    raise AssertionError(f"reasoning.samplers.Method {METHODS} differs from the registered samplers {tuple(_REGISTRY)}")

@@ -237,3 +237,32 @@ def test_a_small_batch_finds_the_distinct_states_as_the_sort_does(drawer_model, 
         verify.SMALL_BATCH = saved
     assert small.verdicts == sorted_.verdicts and np.array_equal(small.index, sorted_.index)
     assert np.array_equal(small.accepted, sorted_.accepted)
+
+
+def test_a_fourth_sampler_is_one_new_class(drawer_model):
+    from reasoning.samplers import _REGISTRY, Proposal
+
+    @dataclasses.dataclass(frozen=True)
+    class Replay(Sampler):
+        """Replays F's best training points (no spread), verified by R."""
+
+        tau: float = 0.5
+        methods = ("replay",)
+
+        @property
+        def method(self):  # type: ignore[override]
+            return "replay"
+
+        def proposal(self, plan, centres):
+            X_hat = plan.X[centres]
+            return Proposal(X_hat, np.zeros_like(X_hat))
+
+    try:
+        result = sample_parameters(drawer_model, drawer_context(), sampler_for("replay", tau=0.6), count=3, seed=0)
+        X = drawer_model.success_model.X
+        assert all(any(np.array_equal(row, x) for x in X) for row in result.parameters) and result.method == "replay"
+        with pytest.raises(InputError) as err:
+            sampler_for("replay", robust_step=0.0)
+        assert err.value.field == "robust_step" and "guided only" in err.value.message
+    finally:
+        _REGISTRY.pop("replay", None)
