@@ -117,18 +117,23 @@ def compile_grounding(spec: ActionSpec, relations: Sequence[int] | None = None) 
     lines = ["def bind(ctx):", *(f"    {b}" for b in t.bind), "    def ground(P):", "        n = P.shape[0]"]
     lines += [f"        p{j} = P[:, {j}]" for j in range(len(spec.parameters))]
     lines += [f"        {c}" for c in _needed(t.call, [code for code, _ in quantities])]
-    lines += [f"        Q = np.empty((n, {k}))"]
+    # column-major: each relation's quantity and code is one contiguous column
+    lines += [f"        Q = np.empty((n, {k}), order='F')"]
     lines += [f"        Q[:, {j}] = {code}" for j, (code, _) in enumerate(quantities)]
-    lines += ["        S = np.empty((n, %d), dtype=DTYPE)" % k]
+    lines += ["        S = np.empty((n, %d), dtype=DTYPE, order='F')" % k]
     env: dict[str, Any] = {"np": np, "DTYPE": spec.code_dtype}
     for o, op in enumerate(_OPS):
         idx = [j for j, r in enumerate(rels) if r.op == op]
-        if not idx:
-            continue
-        env[f"I{o}"] = np.asarray(idx)
-        env[f"T{o}"] = np.asarray([rels[j].threshold for j in idx], dtype=float)
-        q = f"np.abs(Q[:, I{o}])" if op.startswith("abs") else f"Q[:, I{o}]"
-        lines.append(f"        S[:, I{o}] = {q} {op.removeprefix('abs')} T{o}")
+        if len(idx) == 1:  # one relation of this kind: its column directly
+            j = idx[0]
+            env[f"T{o}"] = float(rels[j].threshold)  # type: ignore[arg-type]
+            q = f"np.abs(Q[:, {j}])" if op.startswith("abs") else f"Q[:, {j}]"
+            lines.append(f"        S[:, {j}] = {q} {op.removeprefix('abs')} T{o}")
+        elif idx:
+            env[f"I{o}"] = np.asarray(idx)
+            env[f"T{o}"] = np.asarray([rels[j].threshold for j in idx], dtype=float)
+            q = f"np.abs(Q[:, I{o}])" if op.startswith("abs") else f"Q[:, I{o}]"
+            lines.append(f"        S[:, I{o}] = {q} {op.removeprefix('abs')} T{o}")
     for j, r in enumerate(rels):
         if r.op is None:
             env[f"C{j}"] = np.asarray(r.cuts)

@@ -9,6 +9,7 @@ Counterfactuals and corrections choose points inside with a margin; clingo verif
 """
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
 
@@ -105,7 +106,9 @@ def literals_hold(spec: ActionSpec, context: Mapping[str, np.ndarray], rows: np.
     if grounding is not None:
         with np.errstate(all="ignore"):
             states = grounding(rows)
-        return (states == np.asarray([c for _, c in literals], dtype=states.dtype)).all(axis=1)
+        for i, (_, code) in enumerate(literals):  # one column at a time: a reduction along a short axis is slow
+            ok &= states[:, i] == code
+        return ok
     env = environment(spec, context, rows)
     with np.errstate(all="ignore"):  # sqrt of a negative quantity is NaN: the literal fails there
         for j, code in literals:
@@ -113,6 +116,18 @@ def literals_hold(spec: ActionSpec, context: Mapping[str, np.ndarray], rows: np.
             q = np.broadcast_to(np.asarray(rel.expr(env), dtype=float), (n,))
             ok &= np.asarray(relation_codes(rel, q)) == code
     return ok
+
+
+@functools.lru_cache(maxsize=256)
+def _grid(low: float, high: float, points: int) -> np.ndarray:
+    """np.linspace(low, high, points), read-only and computed once per parameter's bounds."""
+    grid = np.linspace(low, high, points)
+    grid.flags.writeable = False
+    return grid
+
+
+_FRAC = np.linspace(0.0, 1.0, REFINE_POINTS + 1)
+_FRAC.flags.writeable = False
 
 
 def holding_intervals(spec: ActionSpec, context: Mapping[str, np.ndarray], vector: np.ndarray, index: int, literals: LiteralCodes, *,
@@ -125,7 +140,7 @@ def holding_intervals(spec: ActionSpec, context: Mapping[str, np.ndarray], vecto
     Regions narrower than the grid spacing may be missed; every end returned is on the side
     where the literals hold."""
     par = spec.parameters[index]
-    grid = np.linspace(par.low, par.high, points)
+    grid = _grid(par.low, par.high, points)
     rows = np.repeat(np.asarray(vector, dtype=float)[None, :], points, axis=0)
     rows[:, index] = grid
     ok = literals_hold(spec, context, rows, literals, grounding)
@@ -139,7 +154,7 @@ def holding_intervals(spec: ActionSpec, context: Mapping[str, np.ndarray], vecto
     # refine every interior edge at once: ``good`` keeps the side where the literals hold
     good = np.concatenate([grid[starts], grid[ends]])
     bad = np.concatenate([grid[starts - 1], grid[ends + 1]])
-    frac = np.linspace(0.0, 1.0, REFINE_POINTS + 1)  # 0: the good end, 1: the bad end
+    frac = _FRAC  # 0: the good end, 1: the bad end
     probe = np.repeat(np.asarray(vector, dtype=float)[None, :], good.size * (REFINE_POINTS - 1), axis=0)
     rows_of = np.arange(good.size)
     for _ in range(rounds):
