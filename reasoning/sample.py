@@ -234,10 +234,17 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sam
     data_low, data_high = rng if rng is not None else (None, None)
     sm = plan.success_model
     streams = _Streams(seed)
-    # the first batch is a quarter more than ``count`` needs (at least FIRST_BATCH candidates) and
-    # later batches double up to MAX_BATCH: the result does not depend on batch sizes, and one
-    # sample costs one small batch at every size of F
-    per_round = max(1, (batch_size or min(MAX_BATCH, max(FIRST_BATCH, 5 * count * group // 4))) // group)  # groups per batch
+    # The steady batch holds twice the candidates ``count`` needs, at least 256 (fewer where F is
+    # large: a sparse F's 500 inducing points make 16k kernel terms a few groups, and batches then
+    # double up to MAX_BATCH); the first batch is a quarter more than ``count`` needs (at least
+    # FIRST_BATCH) and batches double up to the steady one. The result does not depend on batch
+    # sizes; one sample costs one small batch, and an impossible context still fails after about
+    # ``max_rounds`` steady batches.
+    floor = 256 if plan.n_train <= 256 else max(4 * group, MAX_BATCH // plan.n_train)
+    steady = min(MAX_BATCH, max(floor, 2 * count * group))
+    first = min(steady, max(FIRST_BATCH, 5 * count * group // 4))
+    per_round = max(1, (batch_size or first) // group)  # groups per batch
+    most = max(1, (batch_size or (MAX_BATCH if floor < 256 else steady)) // group)
     grow = batch_size is None
     checker = model.checker() if verifying else None
     grounding = plan.grounding(ctx) if verifying else None
@@ -288,7 +295,7 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sam
         if n_accepted >= count:
             break
         if grow:
-            per_round = min(2 * per_round, max(1, MAX_BATCH // group))
+            per_round = min(2 * per_round, most)
     if n_accepted < count:
         top = ", ".join(f"{lit} ({n})" for lit, n in by_literal.most_common(5))
         raise SamplingError(

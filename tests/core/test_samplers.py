@@ -266,3 +266,11 @@ def test_a_fourth_sampler_is_one_new_class(drawer_model):
         assert err.value.field == "robust_step" and "guided only" in err.value.message
     finally:
         _REGISTRY.pop("replay", None)
+
+
+@pytest.mark.parametrize("strategy", [Guided(), Algorithm2()])
+def test_an_impossible_context_fails_within_max_rounds_steady_batches(drawer_model, strategy):
+    ctx = {"handle_min": [0.0, -0.15, 0.69], "handle_max": [2.0, 0.15, 0.71]}  # nothing in front of a 2 m deep box is reachable
+    with pytest.raises(SamplingError) as err:
+        sample_parameters(drawer_model, ctx, strategy, count=1, seed=0, max_rounds=50)
+    assert 0 < err.value.candidates <= 50 * 256  # small batches first, then the steady 256 (F of 50 points)
