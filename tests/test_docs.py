@@ -1,0 +1,41 @@
+"""The README and the manual: every relative link resolves to a file of the checkout, every page
+is in the site's navigation, and the README stays a front door (at most 300 lines)."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from tests.serving import ROOT
+
+DOCS = ROOT / "docs"
+_LINK = re.compile(r"\]\(([^)#\s]+)(#[^)\s]*)?\)")
+
+
+def _links(page: Path) -> list[str]:
+    text = re.sub(r"```.*?```", "", page.read_text(encoding="utf-8"), flags=re.S)  # code blocks hold no links
+    return [m.group(1) for m in _LINK.finditer(text) if not re.match(r"[a-z]+:", m.group(1))]
+
+
+def test_every_relative_link_of_the_readme_and_the_manual_resolves():
+    pages = [ROOT / "README.md", *sorted(DOCS.rglob("*.md"))]
+    missing = [(str(p.relative_to(ROOT)), link) for p in pages for link in _links(p) if not (p.parent / link).exists()]
+    assert not missing, missing
+
+
+def test_every_manual_page_is_in_the_site_navigation():
+    nav = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
+    pages = [p.relative_to(DOCS).as_posix() for p in DOCS.rglob("*.md")]
+    assert [p for p in pages if p not in nav] == []
+
+
+def test_the_readme_is_a_front_door():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(readme.splitlines()) <= 300
+    for heading in ("## Two commands", "## The command line", "## Python API", "## REST", "## Layout", "## Security"):
+        assert heading in readme
+
+
+def test_the_manuals_python_session_is_the_readmes():
+    block = re.compile(r"```python\n(.*?)```", re.S)
+    readme = (ROOT / "README.md").read_text(encoding="utf-8").split("## Python API", 1)[1].split("\n## ", 1)[0]
+    assert block.findall(readme)[0] in block.findall((DOCS / "python.md").read_text(encoding="utf-8"))
