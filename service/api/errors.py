@@ -27,6 +27,7 @@ log = logging.getLogger("execplain.api")
 _CODES = {400: "bad_request", 401: "unauthorized", 403: "forbidden", 404: "not_found", 405: "method_not_allowed",
           408: "timeout", 409: "conflict", 413: "too_large", 415: "unsupported_media_type", 422: "invalid", 429: "too_many",
           500: "internal"}
+_UNION_TAGS = frozenset({"int", "float", "str", "bool", "none", "list", "dict"})
 _BODY_UNPARSED = "There was an error parsing the body"  # FastAPI's words, raised from the parser's exception
 
 
@@ -49,6 +50,9 @@ def field_of(loc: tuple[Any, ...] | list[Any]) -> str:
     parts = list(loc)
     if parts and parts[0] in ("body", "query", "path", "header"):
         parts = parts[1:]
+    # a union's member is named in the location ('time', 'float'; 'function-after[_name(), str]'):
+    # the member is no field of the JSON document
+    parts = [p for p in parts if isinstance(p, int) or (p not in _UNION_TAGS and "[" not in str(p))]
     out = ""
     for p in parts:
         if isinstance(p, int):

@@ -110,3 +110,10 @@ def test_two_idempotency_keys_are_422_naming_the_header(shared_client, path, bod
     assert (shared_client.get("/v1/experiences", params={"limit": 1}).json()["total"], shared_client.get("/v1/models").json()["total"]) == totals
     # neither key was taken: each one alone still does the work once
     assert shared_client.post(path, content=json.dumps(body), headers=headers[:2]).status_code in (200, 201)
+
+
+@pytest.mark.parametrize("key, value", [("time", [1]), ("model_id", [1]), ("object", 5), ("robot_id", ["r"])])
+def test_a_wrong_type_in_a_union_field_names_the_field_not_the_member(shared_client, key, value):
+    r = shared_client.post("/v1/experiences", json={"experiences": [dict(GRASP, **{key: value})]})
+    assert r.status_code == 422, r.text
+    assert {e["field"] for e in r.json()["detail"].get("errors") or [r.json()["detail"]]} == {f"experiences[0].{key}"}
