@@ -38,7 +38,7 @@ from .io import MODEL_FORMAT, MODEL_SCHEMA_VERSION
 from .repair import Repairer
 from .sample import Sample, sample_parameters
 from .sparse import EXACT_MAX, SparseSuccessModel, fit_success, success_model_from_json
-from .success import DEFAULT_NOISE, SuccessModel
+from .success import DEFAULT_NOISE, PAPER_F, SuccessModel, fit_paper_success_model
 from .verify import Checker
 
 __all__ = ["ExecutionModel", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION", "MODEL_FORMAT"]
@@ -229,9 +229,13 @@ class ExecutionModel:
 
 def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], object_name: str | None = None, *,
                 entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD, noise: float | None = DEFAULT_NOISE, ard: bool = True,
-                metadata: Mapping[str, Any] | None = None, random_state: int = 0, max_exact: int = EXACT_MAX) -> ExecutionModel:
+                metadata: Mapping[str, Any] | None = None, random_state: int = 0, max_exact: int = EXACT_MAX,
+                paper_gp: bool = False) -> ExecutionModel:
     """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y).
 
+    ``paper_gp`` fits the authors' F instead of execplain's (:func:`reasoning.success.fit_paper_success_model`:
+    their kernel, bounds and alpha, one length scale; always exact), for running the published
+    Algorithm 2 as published; the model's ``metadata["success_model"]`` says which F it holds.
     ``noise`` None (the default) learns F's noise term from the data; a number fixes it.
     ``random_state`` seeds the GP optimiser's restarts: the same experiences and seed give the
     same model. F is the exact GP up to ``max_exact`` experiences and a sparse GP
@@ -250,10 +254,19 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
     counts = RelationCounts.of(spec, states, modes, data.success)
     X = features(spec, env)
     _check_features(spec, X)
-    success, centres = fit_success(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state, max_exact=max_exact)
+    if not isinstance(paper_gp, bool):
+        raise InputError(f"paper_gp must be true or false, got {paper_gp!r}", field="paper_gp")
+    if paper_gp:
+        if noise is not None or not ard:
+            raise InputError("the paper's F has its own alpha and one length scale: leave noise and ard unset", field="paper_gp")
+        success: SuccessModel | SparseSuccessModel = fit_paper_success_model(X, data.success.astype(float))
+        centres = np.arange(len(data))
+    else:
+        success, centres = fit_success(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state, max_exact=max_exact)
+    meta = {**dict(metadata or {}), "success_model": {"fit": "paper", **PAPER_F} if paper_gp else {"fit": "execplain"}}
     model = ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes[centres],
-                           metadata=metadata, relation_counts=counts)
-    check_usable(model, noise_fixed=noise is not None)
+                           metadata=meta, relation_counts=counts)
+    check_usable(model, noise_fixed=noise is not None or paper_gp)
     return model
 
 

@@ -20,7 +20,7 @@ from scipy.linalg.lapack import dtrtrs
 from rules.errors import InputError, ModelFormatError
 from rules.experiences import is_number
 
-__all__ = ["SuccessModel", "fit_success_model", "DEFAULT_NOISE", "NOISE_BOUNDS", "NOISE_MIN"]
+__all__ = ["SuccessModel", "fit_success_model", "fit_paper_success_model", "PAPER_F", "DEFAULT_NOISE", "NOISE_BOUNDS", "NOISE_MIN"]
 
 DEFAULT_NOISE: float | None = None  # None: learn the noise term from the data
 # The smallest noise a caller may fix: scikit-learn's own default jitter (alpha), which the paper's
@@ -233,6 +233,38 @@ class SuccessModel:
         if saved is not None and not np.allclose(np.asarray(saved, dtype=float), model.train_mean, rtol=0, atol=1e-9):
             raise ModelFormatError("success_model predictions differ from the saved ones (corrupted data?)", field="success_model.train_mean")
         return model
+
+
+# the authors' F, as their code fits it: GaussianProcessRegressor(kernel=C(1.0, (0.1, 100)) *
+# RBF(1.0, (1e-2, 1e2))) on the raw features, one length scale, scikit-learn's default alpha
+PAPER_ALPHA = 1e-10
+PAPER_F = {"kernel": "C(1.0, (0.1, 100)) * RBF(1.0, (1e-2, 1e2))", "alpha": PAPER_ALPHA, "length_scales": 1, "standardised": False}
+
+
+def fit_paper_success_model(X: np.ndarray, y: np.ndarray) -> SuccessModel:
+    """The paper's F (the authors' code, :data:`PAPER_F`): one RBF length scale over the raw
+    features, constant in [0.1, 100], length scale in [0.01, 100], alpha 1e-10 and one optimiser
+    start, so Algorithm 2's spread std_GP(x_hat) is almost zero at a training point, as published.
+    execplain's own F (:func:`fit_success_model`) is what ``guided`` uses."""
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel
+
+    X = np.asarray(X, dtype=float)
+    y = np.asarray(y, dtype=float)
+    gpr = GaussianProcessRegressor(kernel=ConstantKernel(1.0, (0.1, 100)) * RBF(1.0, (1e-2, 1e2)), alpha=PAPER_ALPHA,
+                                   copy_X_train=False)
+    import warnings
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # bound warnings, as in the authors' runs
+            gpr.fit(X, y)
+        k = gpr.kernel_
+        ls = np.full(X.shape[1], float(k.k2.length_scale))
+        return SuccessModel(X, y, float(k.k1.constant_value), ls, PAPER_ALPHA, float(gpr.log_marginal_likelihood_value_), False)
+    except np.linalg.LinAlgError:
+        raise InputError(f"the paper's F cannot be fit: with its alpha of 1e-10 the kernel matrix of these {X.shape[0]} experiences "
+                         "is not positive definite (repeated experiences); learn execplain's F instead", field="paper_gp") from None
 
 
 def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEFAULT_NOISE, ard: bool = True,

@@ -29,6 +29,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="random_state of the GP fit: same experiences and seed, same model (default 0)")
     p.add_argument("--max-exact", type=int, default=None,
                    help="F is the exact GP up to this many experiences, a sparse GP above (default 2000)")
+    p.add_argument("--paper-gp", action="store_true",
+                   help="fit the authors' F instead of execplain's (their kernel C(1.0,(0.1,100))*RBF(1.0,(1e-2,1e2)), alpha 1e-10, "
+                        "one length scale): Algorithm 2 (--method r_plus|r_minus) as published")
     p.set_defaults(func=cmd_learn)
 
     p = sub.add_parser("rules", help="print a model's ASP program (facts + checker encoding)")
@@ -100,8 +103,12 @@ def cmd_learn(args: argparse.Namespace) -> int:
         if args.max_exact < 1:
             raise CliError("must be at least 1", field="--max-exact")
         settings["max_exact"] = args.max_exact
+    if args.paper_gp:
+        if settings:
+            raise CliError("the paper's F has its own alpha and is always exact: leave --noise and --max-exact unset", field="--paper-gp")
+        settings["paper_gp"] = True
     try:
-        with flag_names(object="--object", entropy_threshold="--entropy-threshold"):
+        with flag_names(object="--object", entropy_threshold="--entropy-threshold", paper_gp="--paper-gp"):
             model = learn_model(spec, records, args.object, entropy_threshold=_finite(args.entropy_threshold, "--entropy-threshold"), **settings,
                                 metadata={"source_file": str(args.experiences)}, random_state=args.seed)
     except ExperienceError as exc:  # name the file's line, not the record's index
