@@ -54,10 +54,9 @@ def settings_of(scenario: str, args: argparse.Namespace) -> AcquisitionSettings:
     if args.criterion != "auto":
         base = AcquisitionSettings(criterion=args.criterion, kappa=args.kappa)
     else:
-        from rules.spec import load_action
-        from sim.protocol import ACTIONS
+        from sim.scenarios import scenario as get_scenario
 
-        base = default_settings(load_action(ACTIONS[scenario]).kind)
+        base = default_settings(get_scenario(scenario).spec().kind)
     return replace(base, **overrides_of(args))  # type: ignore[arg-type]
 
 

@@ -24,7 +24,7 @@ from reasoning.verify import Checker  # noqa: E402
 from rules.experiences import parse_context  # noqa: E402
 from rules.relations import environment, ground  # noqa: E402
 from rules.spec import load_action  # noqa: E402
-from sim.synthetic import grasp_experiences  # noqa: E402
+from tests.synthetic import grasp_experiences  # noqa: E402
 
 CONTEXT = {"handle_min": [0.70, -0.15, 0.69], "handle_max": [0.72, 0.15, 0.71]}
 

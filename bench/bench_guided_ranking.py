@@ -53,31 +53,33 @@ def main() -> None:
 
     from reasoning.model import learn_model
     from rules.spec import load_action
-    from sim.experiment import _model_trials, _start_pool, run_trials
-    from sim.protocol import ACTIONS, OBJECTS
+    from sim.scenarios import scenario as get_scenario
+    from sim.trials import run_trials, sampled_trials, start_episode_runner
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     seeds = seeds_of(args.seeds)
     scenarios = args.scenarios.split(",")
-    pool = _start_pool(args.workers)
+    pool = start_episode_runner(workers=args.workers)
     rows = []
     try:
         bar = tqdm(total=len(scenarios) * len(TRAINING) * len(seeds), desc="runs", unit="run")
         for scenario in scenarios:
-            spec = load_action(ACTIONS[scenario])
+            entry = get_scenario(scenario)
+            spec = load_action(entry.action)
             for acq, n in TRAINING:
                 counts: dict[str, list[int]] = {form: [] for form in FORMS}
                 for seed in seeds:
-                    model = learn_model(spec, training(scenario, seed, acq, n, args.workers, out), object_name=OBJECTS[scenario])
+                    model = learn_model(spec, training(scenario, seed, acq, n, args.workers, out), object_name=entry.object)
                     for form, options in FORMS.items():
-                        trials, _ = _model_trials(model, scenario, seed, 50, "guided", 0.5, options)
+                        trials, _ = sampled_trials(model, scenario, seed, 50, phase="guided", scene_phase="eval", options=options)
                         counts[form].append(sum(e.success for e in run_trials(trials, pool)))
                     bar.update(1)
                 rows.append((scenario, f"{acq} after {n}", counts))
         bar.close()
     finally:
-        pool.shutdown()
+        if pool is not None:
+            pool.shutdown()
     print(f"\nguided successes of 50 evaluation scenes, seeds {args.seeds}: median [range] (sum)\n")
     print("| scenario | training | " + " | ".join(FORMS) + " |")
     print("|---|---|" + "---:|" * len(FORMS))

@@ -35,8 +35,8 @@ def main() -> None:
     from rules.errors import ExecplainError
     from rules.spec import load_action
     from sim.executors import PULL_SPEED
-    from sim.experiment import _count, _model_trials, run_trials
     from sim.protocol import make_trial, prepare_scene
+    from sim.trials import count_outcomes, run_trials, sampled_trials
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-4")
@@ -58,12 +58,13 @@ def main() -> None:
                                 for i, v in enumerate(d)])
             try:
                 model = learn_model(spec, [e.experience for e in train], object_name="cup")
-                trials, fb = _model_trials(model, "pull_cup", seed, 50, "guided", 0.5)
+                trials, missing = sampled_trials(model, "pull_cup", seed, 50, phase="guided", scene_phase="eval")
+                fb = len(missing)
                 ls.append(float(model.success_model.length_scale[-1]))
                 noise.append(float(model.success_model.noise))
             except ExecplainError:  # no success in a mode: the training sampler everywhere
                 trials, fb = [make_trial("pull_cup", seed, "guided", i, scene_phase="eval") for i in range(50)], 50
-            got.append(_count(run_trials(trials))["successes"])
+            got.append(count_outcomes(run_trials(trials))["successes"])
             fbs.append(fb)
         print(f"| {design} | {statistics.median(got):g} [{min(got)}-{max(got)}] | {', '.join(map(str, got))} | "
               f"{', '.join(map(str, fbs))} | {', '.join(f'{v:.2g}' for v in ls)} | {', '.join(f'{v:.2g}' for v in noise)} |", flush=True)

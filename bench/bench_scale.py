@@ -1,5 +1,5 @@
 """Benchmark of F and R at scale (issue 11): learn, update, load + check, sample and explain at
-n = 1,000, 10,000 and 100,000 analytic drawer grasps (sim/synthetic.py), against the exact GP
+n = 1,000, 10,000 and 100,000 analytic drawer grasps (tests/synthetic.py), against the exact GP
 (scikit-learn's optimiser, as F below EXACT_MAX) at 2,000 in the same run, with held-out Brier
 scores. Each learn and load runs in a fresh process so its peak memory (ru_maxrss) is its own.
 
@@ -96,7 +96,7 @@ def main() -> None:
     from rules.experiences import parse_experiences
     from rules.relations import environment, features
     from rules.spec import load_action
-    from sim.synthetic import grasp_experiences
+    from tests.synthetic import grasp_experiences
 
     spec = load_action("grasp_handle")
     test = grasp_experiences(5000, seed=999)

@@ -10,7 +10,7 @@ import time
 
 from sim.experiment import run_experiment
 from sim.protocol import make_trial, run_trial
-from sim.scenes import SCENARIOS
+from sim.scenarios import SCENARIO_NAMES as SCENARIOS
 
 
 def episodes_per_second(scenario: str, n: int) -> tuple[float, float]:

@@ -20,9 +20,8 @@ sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread  # noqa: E402
 from sim.experiment import run_experiment  # noqa: E402
-from sim.scenes import NEW_SCENARIOS  # noqa: E402
-from sim.transfer_experiment import SOURCES, learn_sources, run_transfer_trials  # noqa: E402
-from sim.protocol import OBJECTS  # noqa: E402
+from sim.scenarios import NEW_SCENARIOS, scenario as get_scenario  # noqa: E402
+from sim.transfer_experiment import learn_sources, run_transfer_trials  # noqa: E402
 
 
 TIE = 5
@@ -48,9 +47,10 @@ def main() -> None:
                    "transfer": transfer.counts["successes"], "severe": transfer.counts["severe"],
                    "own_severe": own.counts["guided"]["severe"], "source": transfer.counts["source"],
                    "fallbacks": transfer.fallbacks, "own_fallbacks": own.fallbacks.get("guided", 0)}
-            if len(SOURCES[scenario]) > 1:
-                forced = {OBJECTS[s]: run_transfer_trials(scenario, models, seed, force=OBJECTS[s]).counts["successes"]
-                          for s in SOURCES[scenario]}
+            sources = get_scenario(scenario).sources
+            if len(sources) > 1:
+                forced = {get_scenario(s).object: run_transfer_trials(scenario, models, seed, force=get_scenario(s).object).counts["successes"]
+                          for s in sources}
                 ranked = sorted(forced, key=lambda o: -forced[o])
                 # a difference under TIE successes of 50 is within the scenes' noise: either source is right
                 better = ranked[0] if forced[ranked[0]] - forced[ranked[1]] >= TIE else None

@@ -11,22 +11,24 @@ of training episodes.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from reasoning.acquire import (AcquisitionModels, AcquisitionSettings, default_settings, fit_acquisition_models, score_candidates,
                                select)
+from reasoning.model import learn_model
+from rules.errors import ExecplainError
+from rules.experiences import parse_context, parse_experiences
+from rules.relations import environment, features
 from sim.executors import Episode
-from sim.protocol import (ACTIONS, GRASP_FRONT_REACH, GRASP_SPREAD, OBJECTS, PHASES, PULL_DURATION_SPREAD, make_trial,
-                          prepare_scene, training_parameters)
+from sim.protocol import PHASES, make_trial, prepare_scene
+from sim.runners import Runner
+from sim.scenarios import DEFAULT_WORLD, scenario as get_scenario
+from sim.trials import count_outcomes, run_trials, sampled_trials
 
 ON_POLICY_SAMPLES = 64  # M's guided samples ranked per episode with settings.on_policy_from
-
-if TYPE_CHECKING:
-    from sim.runners import Runner
 
 __all__ = ["training_candidates", "experience_arrays", "ActiveSampler", "active_parameters", "run_active_training",
            "learning_curve"]
@@ -34,31 +36,13 @@ __all__ = ["training_candidates", "experience_arrays", "ActiveSampler", "active_
 
 def training_candidates(scenario: str, context: Mapping[str, Any], rng: np.random.Generator, n: int,
                         front_margin: float = 0.0) -> np.ndarray:
-    """n draws (n, p) of :func:`sim.protocol.training_parameters`' distribution for one context, at once;
+    """n draws (n, p) of the scenario's training sampler's distribution for one context, at once;
     ``front_margin`` (m) widens a grasp's dx range towards the robot (0: the sampler's own support)."""
-    from sim.executors import PULL_SPEED
-
-    if scenario == "pull_cup":
-        rel_x = context["object_position"][0] - context["goal_position"][0]
-        optimal = max(0.0, rel_x) / PULL_SPEED
-        return np.maximum(0.0, optimal + rng.uniform(-PULL_DURATION_SPREAD, PULL_DURATION_SPREAD, n))[:, None]
-    half = (np.asarray(context["handle_max"], dtype=float) - np.asarray(context["handle_min"], dtype=float)) / 2
-    dx = rng.uniform(-half[0] - GRASP_FRONT_REACH - front_margin, 0.0, n)
-    dyz = np.clip(rng.normal(0.0, 1.0, (n, 2)) * (GRASP_SPREAD * half[1:]), -(half[1:] + 0.05), half[1:] + 0.05)
-    return np.column_stack([dx, dyz])
-
-
-def _spec(scenario: str) -> Any:
-    from rules.spec import load_action
-
-    return load_action(ACTIONS[scenario])
+    return get_scenario(scenario).training.candidates(context, rng, n, front_margin)
 
 
 def experience_arrays(spec: Any, experiences: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Features X = g(E) (n, w), success (n,) and severe (n,) labels of validated experiences."""
-    from rules.experiences import parse_experiences
-    from rules.relations import environment, features
-
     data = parse_experiences(spec, experiences)
     X = features(spec, environment(spec, data.context, data.parameters))
     severe = np.asarray([s == "severe" for s in data.severity], dtype=float)
@@ -66,26 +50,15 @@ def experience_arrays(spec: Any, experiences: Sequence[Mapping[str, Any]]) -> tu
 
 
 def _candidate_features(spec: Any, context: Mapping[str, Any], params: np.ndarray) -> np.ndarray:
-    from rules.experiences import parse_context
-    from rules.relations import environment, features
-
     return features(spec, environment(spec, parse_context(spec, context), params))
 
 
 def sampler_frame(scenario: str, X: np.ndarray) -> np.ndarray:
     """Features X (n, w) in the training sampler's own frame, where its distribution is the same in
-    every context: a pull's duration as the offset from the nominal pull time max(0, rel_x) / speed
-    (Algorithm 1 pulls "around the optimal pull time"); a grasp's offsets are already relative to
-    the handle box, so they stay."""
-    if scenario != "pull_cup":
-        return X
-    from sim.executors import PULL_SPEED
-
-    names = [f.name for f in _spec(scenario).features]
-    rel_x, duration = names.index("rel_x"), names.index("duration")
-    out = np.array(X, dtype=float)
-    out[:, duration] = X[:, duration] - np.maximum(0.0, X[:, rel_x]) / PULL_SPEED
-    return out
+    every context (the registry's frame): a pull's duration as the offset from the nominal pull time
+    max(0, rel_x) / speed (Algorithm 1 pulls "around the optimal pull time"); a grasp's offsets are
+    already relative to the handle box, so they stay."""
+    return get_scenario(scenario).frame(X)
 
 
 class ActiveSampler:
@@ -97,13 +70,14 @@ class ActiveSampler:
 
     def __init__(self, scenario: str, settings: AcquisitionSettings | None = None) -> None:
         self.scenario = scenario
-        self.spec = _spec(scenario)
+        self.entry = get_scenario(scenario)
+        self.spec = self.entry.spec()
         self.settings = settings or default_settings(self.spec.kind)
         self._models: AcquisitionModels | None = None
         self._fitted_at = 0
 
     def _frame(self, X: np.ndarray) -> np.ndarray:
-        return sampler_frame(self.scenario, X) if self.settings.frame == "sampler" else X
+        return self.entry.frame(X) if self.settings.frame == "sampler" else X
 
     def models(self, experiences: Sequence[Mapping[str, Any]]) -> AcquisitionModels:
         """F and the severity GP on the experiences so far (in the acquisition's frame)."""
@@ -121,14 +95,11 @@ class ActiveSampler:
         """From episode ``settings.on_policy_from`` on, ON_POLICY_SAMPLES of the current model M's own
         ``guided`` samples for ``context`` (p columns): what the learned sampler would execute;
         None before, or where M cannot be learned or sampled yet."""
-        from reasoning.model import learn_model
-        from rules.errors import ExecplainError
-
         start = self.settings.on_policy_from
         if not 0 < start <= len(experiences):
             return None
         try:
-            model = learn_model(self.spec, experiences, object_name=OBJECTS[self.scenario])
+            model = learn_model(self.spec, experiences, object_name=self.entry.object)
             samples = model.sample(dict(context), count=ON_POLICY_SAMPLES, method="guided", seed=int(rng.integers(2**31)))
         except ExecplainError:
             return None
@@ -138,9 +109,9 @@ class ActiveSampler:
                  rng: np.random.Generator) -> dict[str, float]:
         """The next execution's parameters for ``context`` given the experiences so far."""
         if len(experiences) < self.settings.bootstrap:
-            return training_parameters(self.scenario, dict(context), rng)
+            return self.entry.training.parameters(context, rng)
         models = self.models(experiences)
-        params = training_candidates(self.scenario, context, rng, self.settings.candidates, self.settings.front_margin)
+        params = self.entry.training.candidates(context, rng, self.settings.candidates, self.settings.front_margin)
         policy = self.on_policy_candidates(experiences, context, rng)
         drawn = params.shape[0]
         if policy is not None:  # ranked beside the sampler's draws (their range sets the length-scale cap), chosen among M's
@@ -158,37 +129,33 @@ def active_parameters(experiences: Sequence[Mapping[str, Any]], scenario: str, c
     return ActiveSampler(scenario, settings)(experiences, context, rng)
 
 
-def run_active_training(scenario: str, seed: int, n_train: int, pool: "Runner | ProcessPoolExecutor | None" = None,
+def run_active_training(scenario: str, seed: int, n_train: int, pool: Runner | None = None,
                         tick: Callable[[int], None] | None = None, snapshot: Callable[[str, int], Path | None] | None = None,
-                        settings: AcquisitionSettings | None = None) -> list[Episode]:
+                        settings: AcquisitionSettings | None = None, world: str = DEFAULT_WORLD) -> list[Episode]:
     """Algorithm 1's training loop with ``active`` acquisition: one episode at a time, each chosen
     from the experiences before it, on the random protocol's training scenes."""
-    from sim.experiment import run_trials
-
     sampler = ActiveSampler(scenario, settings)
     episodes: list[Episode] = []
     for i in range(n_train):
-        _, context = prepare_scene(scenario, seed, "train", i)
+        _, context = prepare_scene(scenario, seed, "train", i, world)
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), PHASES["train"], int(i), 1]))
         params = sampler([e.experience for e in episodes], context, rng)
-        trial = make_trial(scenario, seed, "train", i, parameters=params, snapshot=snapshot("train", i) if snapshot else None)
+        trial = make_trial(scenario, seed, "train", i, parameters=params, snapshot=snapshot("train", i) if snapshot else None,
+                           world=world)
         episodes += run_trials([trial], pool, tick)
     return episodes
 
 
 def learning_curve(scenario: str, seed: int, experiences: Sequence[Mapping[str, Any]], block: int, n_eval: int, *,
-                   tau: float = 0.5, noise: float | None = None, pool: "Runner | ProcessPoolExecutor | None" = None,
-                   final: Sequence[Episode] | None = None) -> list[dict[str, int]]:
+                   tau: float = 0.5, noise: float | None = None, pool: Runner | None = None,
+                   final: Sequence[Episode] | None = None, world: str = DEFAULT_WORLD) -> list[dict[str, int]]:
     """``guided`` on the first ``n_eval`` evaluation scenes after every ``block`` training episodes.
 
     A point whose model cannot be learned (no success yet) or sampled counts the training
     sampler's episodes instead (``fallbacks``). ``final``: the main evaluation's guided episodes,
     reused for the last point (the same scenes and seeds)."""
-    from reasoning.model import learn_model
-    from rules.errors import ExecplainError
-    from sim.experiment import _count, _model_trials, run_trials
-
-    spec = _spec(scenario)
+    entry = get_scenario(scenario)
+    spec = entry.spec()
     n = len(experiences)
     sizes = list(range(block, n, block)) + [n]
     curve = []
@@ -197,13 +164,14 @@ def learning_curve(scenario: str, seed: int, experiences: Sequence[Mapping[str, 
             episodes, fallbacks = list(final)[:n_eval], None
         else:
             try:
-                model = learn_model(spec, experiences[:k], object_name=OBJECTS[scenario], noise=noise)
-                trials, fallbacks = _model_trials(model, scenario, seed, n_eval, "guided", tau)
-            except ExecplainError:
-                trials = [make_trial(scenario, seed, "guided", i, scene_phase="eval") for i in range(n_eval)]
+                model = learn_model(spec, experiences[:k], object_name=entry.object, noise=noise)
+                trials, missing = sampled_trials(model, scenario, seed, n_eval, phase="guided", scene_phase="eval", tau=tau, world=world)
+                fallbacks = len(missing)
+            except ExecplainError:  # no model yet (e.g. no success among the first k)
+                trials = [make_trial(scenario, seed, "guided", i, scene_phase="eval", world=world) for i in range(n_eval)]
                 fallbacks = n_eval
             episodes = run_trials(trials, pool)
-        point = {"episodes": k, **_count(episodes)}
+        point = {"episodes": k, **count_outcomes(episodes)}
         if fallbacks is not None:
             point["fallbacks"] = fallbacks
         curve.append(point)

@@ -1,11 +1,12 @@
-"""Collecting experiences at scale: ``execplain collect`` (issue 11).
+"""Collecting experiences at scale: ``execplain collect``.
 
 A sampler turns (scenario, seed, episodes, model) into trials; SAMPLERS maps names to them so new
 acquisition strategies plug in by name (``random``: the training sampler of Algorithm 1, the
 same episodes as ``experiment``'s training phase for the same seed; ``model``: one ``guided``
 sample of a learned model per scene). Sequential samplers choose each episode from the ones
-before it (``active``: :mod:`sim.active`, issue 14), so their episodes run one at a time. Trials run on any sim.runners runner; episodes are seeded
-by (seed, phase, index), so the local pool and Ray give the same experiences.
+before it (``active``: :mod:`sim.active`), so their episodes run one at a time. Trials run on any
+sim.runners runner; episodes are seeded by (seed, phase, index), so the local pool and Ray give
+the same experiences.
 """
 from __future__ import annotations
 
@@ -13,10 +14,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from sim.experiment import run_trials
-from sim.protocol import ACTIONS, Trial, episode_seed, make_trial
-from sim.runners import start_runner
-from sim.scenes import SCENARIOS
+from reasoning.sample import check_seed
+from rules.errors import InputError
+from sim.active import run_active_training
+from sim.protocol import Trial, make_trial
+from sim.runners import check_executor
+from sim.scenarios import scenario as get_scenario
+from sim.trials import check_counts, run_trials, sampled_trials, start_episode_runner
 
 __all__ = ["collect", "Collected", "SAMPLERS", "SEQUENTIAL_SAMPLERS", "SAMPLER_NAMES", "Sampler", "random_trials", "model_trials"]
 
@@ -42,31 +46,18 @@ def model_trials(scenario: str, seed: int, episodes: int, model: Any = None) -> 
     """One ``guided`` sample of ``model`` per training scene; the training sampler where it finds
     none (no success seen in the scene's mode, or no acceptable candidate). A model of another
     action than the scenario's is an InputError naming ``model``, not a silent fallback."""
-    from rules.errors import InputError, ModeNotLearnedError, SamplingError
-
     if model is None:
         raise InputError("the model sampler needs a model", field="model")
-    if model.spec.name != ACTIONS[scenario]:
-        raise InputError(f"the model is of action {model.spec.name!r}; scenario {scenario!r} needs a model of {ACTIONS[scenario]!r}", field="model")
-    trials, fallbacks = [], []
-    for i in range(episodes):
-        base = make_trial(scenario, seed, "train", i, parameters={})
-        try:
-            s = model.sample(base.context, count=1, seed=episode_seed(seed, "guided", i))[0]
-            params = {k: round(float(v), 6) for k, v in s.parameters.items()}
-        except (ModeNotLearnedError, SamplingError):
-            params = None  # no sample in this scene: fall back to the training sampler
-            fallbacks.append(i)
-        trials.append(make_trial(scenario, seed, "train", i, parameters=params))
-    return trials, fallbacks
+    action = get_scenario(scenario).action
+    if model.spec.name != action:
+        raise InputError(f"the model is of action {model.spec.name!r}; scenario {scenario!r} needs a model of {action!r}", field="model")
+    return sampled_trials(model, scenario, seed, episodes, phase="train", sample_phase="guided")
 
 
 SAMPLERS: dict[str, Sampler] = {"random": random_trials, "model": model_trials}
 
 
 def _active(scenario: str, seed: int, episodes: int, runner: Any, progress: Callable[[int], None] | None) -> list[Any]:
-    from sim.active import run_active_training
-
     return run_active_training(scenario, seed, episodes, runner, progress)
 
 
@@ -77,18 +68,13 @@ SAMPLER_NAMES: tuple[str, ...] = tuple(sorted({*SAMPLERS, *SEQUENTIAL_SAMPLERS})
 def collect(scenario: str, episodes: int, *, sampler: str = "random", model: Any = None, seed: int = 0, executor: str = "local",
             workers: int = 1, address: str | None = None, progress: Callable[[int], None] | None = None) -> Collected:
     """``episodes`` experiences of ``scenario`` in simulation, in episode order, and the fallbacks."""
-    from rules.errors import InputError
-
-    if scenario not in SCENARIOS:
-        raise InputError(f"unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}", field="scenario")
+    get_scenario(scenario)
     if sampler not in SAMPLER_NAMES:
         raise InputError(f"sampler must be one of {', '.join(SAMPLER_NAMES)}, got {sampler!r}", field="sampler")
-    if episodes < 1:
-        raise InputError(f"episodes must be at least 1, got {episodes}", field="episodes")
-    from reasoning.sample import check_seed
-
+    check_counts(episodes=(episodes, 1))
+    check_executor(executor, workers, address)
     check_seed(seed, optional=False, upper=2**32 - 1)
-    runner = start_runner(executor, workers, address)
+    runner = start_episode_runner(executor, workers, address)
     try:
         if sampler in SEQUENTIAL_SAMPLERS:
             return Collected([e.experience for e in SEQUENTIAL_SAMPLERS[sampler](scenario, seed, episodes, runner, progress)])

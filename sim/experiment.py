@@ -11,20 +11,26 @@ Episodes run in worker processes, one PyBullet DIRECT client each; every episode
 from __future__ import annotations
 
 import json
-import multiprocessing
-import sys
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from reasoning.model import ExecutionModel, learn_model
+from reasoning.sample import check_seed
+from rules.errors import InputError
+from sim.active import learning_curve, run_active_training
+from sim.curve_plot import plot_learning_curves
 from sim.executors import Episode
-from sim.protocol import ACTIONS, OBJECTS, Trial, episode_seed, make_trial, run_trial
-from sim.scenes import SCENARIOS
+from sim.plots import plot_success_map, plot_training
+from sim.protocol import ACQUISITIONS, Trial, make_trial
+from sim.runners import check_executor
+from sim.scenarios import DEFAULT_WORLD, scenario as get_scenario, world as get_world
+from sim.trials import check_counts, count_outcomes, run_trials, sampled_trials, start_episode_runner
 
-__all__ = ["ExperimentResult", "run_experiment", "run_trials", "format_table", "METHODS", "MODEL_METHODS"]
+__all__ = ["ExperimentResult", "run_experiment", "write_outputs", "format_table", "METHODS", "MODEL_METHODS",
+           "METHOD_TITLES"]
 
 METHODS: tuple[str, ...] = ("before", "r_minus", "r_plus", "guided")
 MODEL_METHODS: tuple[str, ...] = ("r_minus", "r_plus", "guided")  # the sampling methods of reasoning.sample
@@ -64,66 +70,6 @@ class ExperimentResult:
         return doc
 
 
-def _init_worker() -> None:
-    from sim.world import process_client
-
-    process_client()
-
-
-def _start_pool(workers: int) -> ProcessPoolExecutor:
-    """Worker processes, started now (before any thread of ours exists, so forking is safe).
-
-    fork where the platform has it: spawn would re-import the caller's main module, which
-    breaks scripts without a ``__main__`` guard."""
-    method = "fork" if "fork" in multiprocessing.get_all_start_methods() and sys.platform != "darwin" else "spawn"
-    sys.stdout.flush()  # forked children would otherwise flush the parent's buffered output again
-    sys.stderr.flush()
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=_init_worker)
-    pool.submit(int).result()  # launches all workers
-    return pool
-
-
-def run_trials(
-    trials: Sequence[Trial], pool: Any = None, progress: Callable[[int], None] | None = None
-) -> list[Episode]:
-    """Execute trials in order (in `pool` if given: a process pool or a sim.runners runner); `progress(n)` after each."""
-    results: list[Episode] = []
-    iterator: Iterable[Episode] = pool.map(run_trial, trials, chunksize=2) if pool is not None else map(run_trial, trials)
-    for episode in iterator:
-        results.append(episode)
-        if progress is not None:
-            progress(1)
-    return results
-
-
-def _count(episodes: Sequence[Episode]) -> dict[str, int]:
-    return {
-        "trials": len(episodes),
-        "successes": sum(e.success for e in episodes),
-        "severe": sum(e.severity == "severe" for e in episodes),
-    }
-
-
-def _model_trials(model: Any, scenario: str, seed: int, n_eval: int, method: str, tau: float,
-                  options: Mapping[str, Any] | None = None) -> tuple[list[Trial], int]:
-    """Algorithm 2 parameters for every evaluation scene; falls back to the training sampler
-    where sampling fails (e.g. no success was seen in that mode) and counts the fallbacks.
-    ``options``: further keywords of the sampler (e.g. guided's ``robust_step``)."""
-    from rules.errors import ExecplainError
-
-    trials, fallbacks = [], 0
-    for i in range(n_eval):
-        base = make_trial(scenario, seed, method, i, scene_phase="eval", parameters={})
-        try:
-            sample = model.sample(base.context, count=1, tau=tau, method=method, seed=episode_seed(seed, "sample", i), **(options or {}))[0]
-            params = {k: round(float(v), 6) for k, v in sample.parameters.items()}
-        except ExecplainError:
-            fallbacks += 1
-            params = make_trial(scenario, seed, method, i, scene_phase="eval").parameters
-        trials.append(make_trial(scenario, seed, method, i, scene_phase="eval", parameters=params))
-    return trials, fallbacks
-
-
 def run_experiment(
     scenario: str,
     n_train: int = 50,
@@ -142,6 +88,7 @@ def run_experiment(
     acquisition_settings: Any = None,
     executor: str = "local",
     address: str | None = None,
+    world: str = DEFAULT_WORLD,
 ) -> ExperimentResult:
     """Algorithm 1 with the simulated teacher, then the three evaluations; see the module doc.
 
@@ -151,21 +98,15 @@ def run_experiment(
     (:mod:`sim.active`, tuned by ``acquisition_settings``); ``curve_block`` adds the learning curve (guided after every block of
     training episodes, on the first ``curve_eval`` evaluation scenes, default all).
     ``executor`` ``ray`` runs the episodes as Ray tasks (at ``address``, or on a local Ray with
-    ``workers`` CPUs); the results are the same as with the local pool."""
-    from sim.runners import start_runner
-
-    from reasoning.model import learn_model
-    from rules.spec import load_action
-
-    if scenario not in SCENARIOS:
-        raise ValueError(f"run_experiment: unknown scenario {scenario!r}; expected one of {', '.join(SCENARIOS)}")
-    if acquisition not in ("random", "active"):
-        raise ValueError(f"run_experiment: acquisition must be random or active, got {acquisition!r}")
-    from reasoning.sample import check_seed
-
+    ``workers`` CPUs); the results are the same as with the local pool. ``world``: a name of
+    sim.scenarios.WORLDS. Bad arguments are InputErrors naming the argument."""
+    entry = get_scenario(scenario)
+    get_world(world)
+    if acquisition not in ACQUISITIONS:
+        raise InputError(f"acquisition must be one of {', '.join(ACQUISITIONS)}, got {acquisition!r}", field="acquisition")
     check_seed(seed, optional=False, upper=2**32 - 1)  # the scenes' and episodes' seed (REST: the same bound)
-    if n_train < 1 or n_eval < 0 or workers < 1:
-        raise ValueError(f"run_experiment: need n_train >= 1, n_eval >= 0, workers >= 1 (got {n_train}, {n_eval}, {workers})")
+    check_counts(n_train=(n_train, 1), n_eval=(n_eval, 0), curve_block=(curve_block, 0), curve_eval=(curve_eval, 1))
+    check_executor(executor, workers, address)
     started = time.perf_counter()
     out_dir = Path(out) if out is not None else None
     snap_dir = out_dir / "snapshots" if (out_dir is not None and snapshots) else None
@@ -175,10 +116,10 @@ def run_experiment(
     def snap(phase: str, i: int) -> Path | None:
         return snap_dir / f"{phase}-{i:03d}.png" if snap_dir is not None and i == 0 else None
 
-    pool = start_runner(executor, workers, address)
+    pool = start_episode_runner(executor, workers, address)
     bar = None
     if progress:
-        from tqdm import tqdm
+        from tqdm import tqdm  # imported here: only a terminal run draws a bar
 
         bar = tqdm(total=n_train + len(METHODS) * n_eval, desc=scenario, unit="episode", leave=False)
     total = n_train + len(METHODS) * n_eval
@@ -193,22 +134,22 @@ def run_experiment(
             on_progress(done_count, total)
 
     try:
-        train_trials = [make_trial(scenario, seed, "train", i, snapshot=snap("train", i)) for i in range(n_train)]
         if acquisition == "random":
+            train_trials = [make_trial(scenario, seed, "train", i, snapshot=snap("train", i), world=world) for i in range(n_train)]
             train = run_trials(train_trials, pool, tick)
         else:
-            from sim.active import run_active_training
-
-            train = run_active_training(scenario, seed, n_train, pool, tick, snap, acquisition_settings)
+            train = run_active_training(scenario, seed, n_train, pool, tick, snap, acquisition_settings, world=world)
         experiences = [e.experience for e in train]
-        spec = load_action(ACTIONS[scenario])
-        model = learn_model(spec, experiences, object_name=OBJECTS[scenario], noise=noise)
+        model = learn_model(entry.spec(), experiences, object_name=entry.object, noise=noise)
         planned: dict[str, list[Trial]] = {
-            "before": [make_trial(scenario, seed, "before", i, scene_phase="eval", snapshot=snap("before", i)) for i in range(n_eval)]
+            "before": [make_trial(scenario, seed, "before", i, scene_phase="eval", snapshot=snap("before", i), world=world)
+                       for i in range(n_eval)]
         }
         fallbacks = {}
         for method in MODEL_METHODS:
-            trials, fallbacks[method] = _model_trials(model, scenario, seed, n_eval, method, tau)
+            trials, missing = sampled_trials(model, scenario, seed, n_eval, phase=method, scene_phase="eval", method=method, tau=tau,
+                                             world=world)
+            fallbacks[method] = len(missing)
             if snap_dir is not None and trials:
                 trials[0] = replace(trials[0], snapshot=str(snap(method, 0)))
             planned[method] = trials
@@ -216,17 +157,16 @@ def run_experiment(
         done = run_trials(flat, pool, tick)
         curve = []
         if curve_block:
-            from sim.active import learning_curve
-
             curve = learning_curve(scenario, seed, experiences, curve_block, min(n_eval, curve_eval or n_eval), tau=tau, noise=noise,
-                                   pool=pool, final=done[METHODS.index("guided") * n_eval:(METHODS.index("guided") + 1) * n_eval])
+                                   pool=pool, final=done[METHODS.index("guided") * n_eval:(METHODS.index("guided") + 1) * n_eval],
+                                   world=world)
     finally:
         if pool is not None:
             pool.shutdown()
         if bar is not None:
             bar.close()
     evaluation = {m: done[k * n_eval:(k + 1) * n_eval] for k, m in enumerate(METHODS)}
-    counts = {"train": _count(train), **{m: _count(evaluation[m]) for m in METHODS}}
+    counts = {"train": count_outcomes(train), **{m: count_outcomes(evaluation[m]) for m in METHODS}}
     preconditions = {
         mode: [{"relation": lit.relation, "value": lit.value} for lit in mp.preconditions]
         for mode, mp in model.preconditions.items()
@@ -244,8 +184,6 @@ def run_experiment(
 def write_outputs(result: ExperimentResult, out_dir: Path) -> None:
     """results.json, model.json, experiences.jsonl (training), evaluation.jsonl, episodes.jsonl
     (diagnostics), the training plot (Fig. 3 or Fig. 4) and the GP success map with R's region."""
-    from sim.plots import plot_success_map, plot_training
-
     (out_dir / "results.json").write_text(json.dumps(result.to_json(), indent=2) + "\n")
     (out_dir / "model.json").write_text(json.dumps(result.model_json) + "\n")
     with open(out_dir / "experiences.jsonl", "w") as fh:
@@ -259,15 +197,10 @@ def write_outputs(result: ExperimentResult, out_dir: Path) -> None:
         rows = [("train", ep) for ep in result.train] + [(m, ep) for m in METHODS for ep in result.evaluation[m]]
         for phase, ep in rows:
             fh.write(json.dumps({"phase": phase, "experience": ep.experience, "diagnostics": ep.diagnostics}) + "\n")
-    fig = "fig4_pull.png" if ACTIONS[result.scenario] == "pull" else "fig3_grasp.png"
     training = [ep.experience for ep in result.train]
-    plot_training(result.scenario, training, out_dir / fig)
-    from reasoning.model import ExecutionModel
-
+    plot_training(result.scenario, training, out_dir / get_scenario(result.scenario).plots.figure)
     plot_success_map(ExecutionModel.from_json(result.model_json), training, out_dir / "success_map.png", f"{result.scenario}: F and R")
     if result.learning_curve:
-        from sim.curve_plot import plot_learning_curves
-
         plot_learning_curves({result.scenario: {result.acquisition: [result.learning_curve]}}, out_dir / "learning_curve.png",
                              f"seed {result.seed}: guided successes after n training episodes")
 
@@ -275,7 +208,7 @@ def write_outputs(result: ExperimentResult, out_dir: Path) -> None:
 def format_table(result: ExperimentResult) -> str:
     """The paper's Table I / II layout: successes (and severe failures) out of n per method."""
     n = result.counts["before"]["trials"]
-    what = "object pulls" if ACTIONS[result.scenario] == "pull" else f"{result.scenario.removesuffix('_handle').replace('_', ' ')} handle grasps"
+    what = get_scenario(result.scenario).plots.table
     cols = [METHOD_TITLES[m] for m in METHODS]
     width = max(len(c) for c in cols) + 2
     lines = [f"Successful {what} (out of {n}), seed {result.seed}", " " * 18 + "".join(c.rjust(width) for c in cols)]

@@ -1,15 +1,21 @@
 """Where episodes run: in this process, in a local process pool, or as Ray tasks (the ``ray`` extra).
 
 Every runner has ``map(fn, items, chunksize)`` yielding results in item order and ``shutdown()``;
-each worker process opens its own PyBullet DIRECT client on first use (sim.world.process_client),
-and every episode is seeded by (seed, phase, index), so the runner never changes a result.
+each worker process runs ``initializer`` once (the simulation opens its PyBullet DIRECT client
+there, :func:`sim.trials.start_episode_runner`), and every episode is seeded by (seed, phase,
+index), so the runner never changes a result. Nothing here knows what an episode is.
 """
 from __future__ import annotations
 
+import multiprocessing
+import sys
 from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Protocol
 
-__all__ = ["Runner", "RayRunner", "start_runner", "EXECUTORS"]
+from rules.errors import InputError
+
+__all__ = ["Runner", "RayRunner", "start_pool", "start_runner", "check_executor", "EXECUTORS"]
 
 EXECUTORS = ("local", "ray")
 
@@ -30,10 +36,8 @@ class RayRunner:
 
     def __init__(self, workers: int = 1, address: str | None = None) -> None:
         try:
-            import ray
+            import ray  # imported here: Ray is an optional extra and slow to import
         except ImportError:
-            from rules.errors import InputError
-
             raise InputError('Ray is not installed; pip install -e ".[ray]"', field="executor") from None
         self._ray = ray
         self._owns = not ray.is_initialized()
@@ -55,21 +59,36 @@ class RayRunner:
             self._ray.shutdown()
 
 
-def start_runner(executor: str = "local", workers: int = 1, address: str | None = None) -> Runner | None:
+def start_pool(workers: int, initializer: Callable[[], Any] | None = None) -> ProcessPoolExecutor:
+    """Worker processes, started now (before any thread of ours exists, so forking is safe).
+
+    fork where the platform has it: spawn would re-import the caller's main module, which
+    breaks scripts without a ``__main__`` guard."""
+    method = "fork" if "fork" in multiprocessing.get_all_start_methods() and sys.platform != "darwin" else "spawn"
+    sys.stdout.flush()  # forked children would otherwise flush the parent's buffered output again
+    sys.stderr.flush()
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=initializer)
+    pool.submit(int).result()  # launches all workers
+    return pool
+
+
+def check_executor(executor: str, workers: int, address: str | None) -> None:
+    """InputError naming the argument unless ``start_runner`` can start this runner."""
+    if executor not in EXECUTORS:
+        raise InputError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}", field="executor")
+    if address is not None and executor != "ray":
+        raise InputError("an address needs the ray executor", field="address")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"workers must be an integer of at least 1, got {workers!r}", field="workers")
+
+
+def start_runner(executor: str = "local", workers: int = 1, address: str | None = None,
+                 initializer: Callable[[], Any] | None = None) -> Runner | None:
     """A runner for ``executor``: None (this process) for local with one worker, a process pool for
-    local with several, Ray tasks for ``ray``."""
+    local with several (each running ``initializer`` first), Ray tasks for ``ray``."""
+    check_executor(executor, workers, address)
     if executor == "ray":
         return RayRunner(workers, address)
-    if executor != "local":
-        from rules.errors import InputError
-
-        raise InputError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}", field="executor")
-    if address is not None:
-        from rules.errors import InputError
-
-        raise InputError("an address needs --executor ray", field="address")
-    if workers <= 1:
+    if workers == 1:
         return None
-    from sim.experiment import _start_pool
-
-    return _start_pool(workers)  # type: ignore[return-value]
+    return start_pool(workers, initializer)  # type: ignore[return-value]

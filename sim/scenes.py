@@ -1,15 +1,15 @@
-"""The three scenes of the paper's experiments (Sec. IV, Fig. 2) and four new objects for
-transfer (oven and cabinet-door handles, a mug and a bowl to pull), with seeded randomisers.
+"""Scenes: true poses of furniture handles and of objects on a table, drawn by seeded layouts.
 
 A scene *spec* is a frozen dataclass of true poses drawn from a numpy Generator without any
 PyBullet call, so the experiment runner can derive contexts in the main process; `build_*`
-turns a spec into bodies in a given physics client. Robot frame = world frame: the robot stands
-at the origin, x points away from it, z up.
+turns a spec into bodies in a given physics client. A *layout* says how one kind of scene is
+randomised (the scenario registry, :mod:`sim.scenarios`, gives every scenario its layout).
+Robot frame = world frame: the robot stands at the origin, x points away from it, z up.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -17,45 +17,36 @@ import numpy as np
 from sim.urdf import HandleGeometry, cabinet_urdf, fridge_urdf, oven_urdf, write_urdf
 
 __all__ = [
-    "SCENARIOS",
-    "PAPER_SCENARIOS",
-    "NEW_SCENARIOS",
     "PULL_DISTANCES",
-    "Scenario",
+    "FURNITURE",
     "HandleScene",
     "PullScene",
     "SceneSpec",
+    "HandleLayout",
+    "PullLayout",
+    "SceneLayout",
     "BuiltHandleScene",
     "BuiltPullScene",
-    "sample_scene",
-    "sample_handle_scene",
-    "sample_pull_scene",
     "build_handle_scene",
     "build_pull_scene",
 ]
 
-Scenario = Literal["drawer_handle", "fridge_handle", "pull_cup", "oven_handle", "cabinet_door_handle", "pull_mug", "pull_bowl"]
-PAPER_SCENARIOS: tuple[str, ...] = ("drawer_handle", "fridge_handle", "pull_cup")
-# Objects never seen in the paper: other handle sizes, heights and orientations (an oven door
-# hinged at its bottom edge, a small vertical cabinet-door handle) and other tableware to pull.
-NEW_SCENARIOS: tuple[str, ...] = ("oven_handle", "cabinet_door_handle", "pull_mug", "pull_bowl")
-SCENARIOS: tuple[str, ...] = PAPER_SCENARIOS + NEW_SCENARIOS
-HANDLE_KINDS: tuple[str, ...] = ("drawer_handle", "fridge_handle", "oven_handle", "cabinet_door_handle")
-
 Vec3 = tuple[float, float, float]
+Furniture = Literal["cabinet", "fridge", "oven"]
+# The furniture a handle is mounted on: its URDF writer and the friction-like joint motor's force.
+FURNITURE = {"cabinet": (cabinet_urdf, 6.0), "fridge": (fridge_urdf, 2.5), "oven": (oven_urdf, 2.0)}
 
 
 @dataclass(frozen=True)
 class HandleScene:
-    """A drawer or oven door (horizontal handle), a fridge or cabinet door (vertical handle); metres."""
+    """A handle on furniture: horizontal (a drawer, an oven door) or `vertical` (a fridge or a
+    cabinet door); `kind` is the object's name; metres."""
 
-    kind: Literal["drawer_handle", "fridge_handle", "oven_handle", "cabinet_door_handle"]
+    kind: str
     handle_center: Vec3  # true bar centre with the drawer/door closed
     handle: HandleGeometry = field(default_factory=HandleGeometry)
-
-    @property
-    def vertical(self) -> bool:
-        return self.kind in ("fridge_handle", "cabinet_door_handle")
+    vertical: bool = False
+    furniture: Furniture = "cabinet"
 
     def handle_box(self) -> tuple[Vec3, Vec3]:
         """True bounding box of the handle link (bar and posts), closed furniture."""
@@ -109,23 +100,26 @@ class PullScene:
 SceneSpec = HandleScene | PullScene
 
 
-def sample_handle_scene(kind: str, rng: np.random.Generator) -> HandleScene:
-    """Randomise the furniture pose in front of the robot (distance, lateral offset, height)."""
-    if kind == "drawer_handle":
-        center = (rng.uniform(0.60, 0.75), rng.uniform(-0.10, 0.10), rng.uniform(0.55, 0.80))
-    elif kind == "fridge_handle":
-        center = (rng.uniform(0.60, 0.75), rng.uniform(-0.10, 0.10), rng.uniform(0.95, 1.15))
-    elif kind == "oven_handle":  # a long, thicker bar low on a bottom-hinged door
-        center = (rng.uniform(0.60, 0.75), rng.uniform(-0.10, 0.10), rng.uniform(0.40, 0.60))
-        geometry = HandleGeometry(length=round(float(rng.uniform(0.40, 0.50)), 4), thickness=0.025, standoff=0.05, post=0.018)
-        return HandleScene(kind="oven_handle", handle_center=tuple(map(float, center)), handle=geometry)  # type: ignore[arg-type]
-    elif kind == "cabinet_door_handle":  # a short, thin vertical bar at counter height
-        center = (rng.uniform(0.60, 0.75), rng.uniform(-0.10, 0.10), rng.uniform(0.70, 0.90))
-        geometry = HandleGeometry(length=round(float(rng.uniform(0.14, 0.20)), 4), thickness=0.016, standoff=0.04, post=0.012)
-        return HandleScene(kind="cabinet_door_handle", handle_center=tuple(map(float, center)), handle=geometry)  # type: ignore[arg-type]
-    else:
-        raise ValueError(f"sample_handle_scene: unknown handle scene {kind!r}")
-    return HandleScene(kind=kind, handle_center=tuple(map(float, center)))  # type: ignore[arg-type]
+@dataclass(frozen=True)
+class HandleLayout:
+    """How a handle's furniture is placed in front of the robot: the bar centre uniformly in the
+    `x`, `y`, `z` ranges (m); the bar's `geometry`, with its length drawn from `length` when given."""
+
+    z: tuple[float, float]
+    vertical: bool = False
+    furniture: Furniture = "cabinet"
+    geometry: HandleGeometry = field(default_factory=HandleGeometry)
+    length: tuple[float, float] | None = None
+    x: tuple[float, float] = (0.60, 0.75)
+    y: tuple[float, float] = (-0.10, 0.10)
+
+    def sample(self, object_name: str, rng: np.random.Generator) -> HandleScene:
+        """The true scene of one episode (draws x, y, z, then the length)."""
+        center = (float(rng.uniform(*self.x)), float(rng.uniform(*self.y)), float(rng.uniform(*self.z)))
+        geometry = self.geometry
+        if self.length is not None:
+            geometry = replace(geometry, length=round(float(rng.uniform(*self.length)), 4))
+        return HandleScene(kind=object_name, handle_center=center, handle=geometry, vertical=self.vertical, furniture=self.furniture)
 
 
 # Object-goal distances (m): the cup is put at marked spots on the pull line, as the distance
@@ -135,31 +129,28 @@ def sample_handle_scene(kind: str, rng: np.random.Generator) -> HandleScene:
 PULL_DISTANCES: tuple[float, ...] = (0.0, 0.0, 0.04, 0.07, 0.10, 0.22, 0.26, 0.30)
 
 
-# The pulled objects (m, kg): the paper's cup, a heavier wider mug on a grippier table, a wide
-# low bowl on a slippery one. The gripper grasps every one at its detected centre from above.
-PULL_OBJECTS: dict[str, dict[str, float | str]] = {
-    "pull_cup": {},
-    "pull_mug": {"object": "mug", "cup_radius": 0.04, "cup_height": 0.10, "cup_mass": 0.32, "friction": 0.55},
-    "pull_bowl": {"object": "bowl", "cup_radius": 0.045, "cup_height": 0.08, "cup_mass": 0.22, "friction": 0.3},
-}
+@dataclass(frozen=True)
+class PullLayout:
+    """An object (m, kg) on a table whose edge, pull line and object-goal distance are drawn; the
+    gripper grasps it at its detected centre from above."""
+
+    cup_radius: float = 0.035
+    cup_height: float = 0.10
+    cup_mass: float = 0.15
+    friction: float = 0.4
+
+    def sample(self, object_name: str, rng: np.random.Generator) -> PullScene:
+        """Randomise the table edge, the pull line's y and the object's distance behind the goal."""
+        edge_x = float(rng.uniform(0.40, 0.50))
+        y = float(rng.uniform(-0.15, 0.15))
+        distance = PULL_DISTANCES[int(rng.integers(len(PULL_DISTANCES)))]
+        return PullScene(
+            edge_x=edge_x, table_top=0.72, goal_xy=(edge_x + 0.07, y), distance=round(distance, 4), cup_radius=self.cup_radius,
+            cup_height=self.cup_height, cup_mass=self.cup_mass, object=object_name, friction=self.friction,
+        )
 
 
-def sample_pull_scene(rng: np.random.Generator, scenario: str = "pull_cup") -> PullScene:
-    """Randomise the table edge, the pull line's y and the object's distance behind the goal."""
-    edge_x = float(rng.uniform(0.40, 0.50))
-    y = float(rng.uniform(-0.15, 0.15))
-    distance = PULL_DISTANCES[int(rng.integers(len(PULL_DISTANCES)))]
-    return PullScene(
-        edge_x=edge_x, table_top=0.72, goal_xy=(edge_x + 0.07, y), distance=round(distance, 4),
-        **PULL_OBJECTS[scenario],  # type: ignore[arg-type]
-    )
-
-
-def sample_scene(scenario: str, rng: np.random.Generator) -> SceneSpec:
-    """Draw the true scene of one episode of `scenario`."""
-    if scenario in PULL_OBJECTS:
-        return sample_pull_scene(rng, scenario)
-    return sample_handle_scene(scenario, rng)
+SceneLayout = HandleLayout | PullLayout
 
 
 @dataclass(frozen=True)
@@ -179,16 +170,11 @@ class BuiltPullScene:
 
 
 def build_handle_scene(scene: HandleScene, client: int) -> BuiltHandleScene:
-    """Load the cabinet or fridge with a friction-like joint motor; furniture is fixed-base."""
+    """Load the scene's furniture with a friction-like joint motor; furniture is fixed-base."""
     import pybullet as p
 
-    if scene.kind == "oven_handle":
-        text, stem, force = oven_urdf(scene.handle), "oven", 2.0
-    elif scene.vertical:
-        text, stem, force = fridge_urdf(scene.handle), "fridge", 2.5
-    else:
-        text, stem, force = cabinet_urdf(scene.handle), "cabinet", 6.0
-    path = write_urdf(text, stem)
+    urdf, force = FURNITURE[scene.furniture]
+    path = write_urdf(urdf(scene.handle), scene.furniture)
     body = p.loadURDF(path, basePosition=scene.handle_center, useFixedBase=True, physicsClientId=client)
     # Joint friction: a zero-velocity motor with a small force (torque) resists but yields to a pull.
     p.setJointMotorControl2(body, 0, p.VELOCITY_CONTROL, targetVelocity=0.0, force=force, physicsClientId=client)

@@ -1,12 +1,13 @@
-"""Transfer to an object never seen, in simulation (the authors' IROS 2021 follow-up; issue 13).
+"""Transfer to an object never seen, in simulation (the authors' IROS 2021 follow-up).
 
-``run_transfer_experiment(scenario)`` runs the scenario's own experiment (Algorithm 1 on the new
-object, then before / R- / R+ / guided on the evaluation scenes), learns the source models from the
-paper's scenarios in the same run with the same seed (drawer and fridge handles for a handle, the
-cup for a pulled object), and executes ``n_eval`` episodes on the same evaluation scenes with the
-transferred model: before each one the candidates are scored (reasoning.transfer), the best one
-samples (guided), and the outcome updates that candidate's Beta counts. Grasp models are learned
-in ``grasp_handle_relative`` units (offsets along and across the bar in half extents of the box).
+``run_transfer_experiment(scenario)`` runs the scenario's own experiment (Algorithm 1 on the
+object, then before / R- / R+ / guided on the evaluation scenes), learns the source models from
+the scenario's transfer sources (sim.scenarios: the drawer and fridge handles for a new handle,
+the cup for new tableware, and each other for the paper's own) in the same run with the same
+seed, and executes ``n_eval`` episodes on the same evaluation scenes with the transferred model:
+before each one the candidates are scored (reasoning.transfer), the best one samples (guided),
+and the outcome updates that candidate's Beta counts. Grasp models are learned in
+``grasp_handle_relative`` units (offsets along and across the bar in half extents of the box).
 """
 from __future__ import annotations
 
@@ -17,21 +18,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sim.experiment import ExperimentResult, run_experiment, run_trials, write_outputs
+from reasoning.model import learn_model
+from reasoning.transfer import transfer_model
+from rules.errors import InputError
+from rules.ontology import load_ontology
+from rules.relative import relative_experiences, to_metric
+from rules.spec import load_action
 from sim.executors import Episode
-from sim.protocol import ACTIONS, OBJECTS, episode_seed, make_trial, run_trial
-from sim.scenes import NEW_SCENARIOS, SCENARIOS
+from sim.experiment import ExperimentResult, run_experiment, write_outputs
+from sim.protocol import episode_seed, make_trial, run_trial
+from sim.scenarios import Scenario, scenario as get_scenario
+from sim.trials import NO_SAMPLE, count_outcomes, run_trials
 
-__all__ = ["TransferResult", "SOURCES", "TRANSFER_ACTIONS", "learn_sources", "run_transfer_trials", "run_transfer_experiment",
-           "format_transfer"]
+__all__ = ["TransferResult", "TRANSFER_ACTIONS", "learn_sources", "run_transfer_trials", "run_transfer_experiment",
+           "format_transfer", "check_transfer"]
 
-# The paper's scenarios a new object's model may come from, and the action spec the transfer uses.
-SOURCES: dict[str, tuple[str, ...]] = {
-    "oven_handle": ("drawer_handle", "fridge_handle"),
-    "cabinet_door_handle": ("drawer_handle", "fridge_handle"),
-    "pull_mug": ("pull_cup",),
-    "pull_bowl": ("pull_cup",),
-}
+# The action spec a transfer learns in, per action.
 TRANSFER_ACTIONS: dict[str, str] = {"grasp_handle": "grasp_handle_relative", "pull": "pull"}
 
 
@@ -71,19 +73,15 @@ class TransferResult:
 def learn_sources(scenario: str, seed: int, n_train: int = 50, noise: float | None = None, pool: Any = None) -> tuple[dict[str, Any], dict[str, dict[str, int]]]:
     """The source models of ``scenario`` learned from the paper's scenarios (same seed), in the
     transfer's units; returns {object: model} and the training counts per source scenario."""
-    from reasoning.model import learn_model
-    from rules.relative import relative_experiences
-    from rules.spec import load_action
-
-    spec = load_action(TRANSFER_ACTIONS[ACTIONS[scenario]])
+    entry = check_transfer(scenario)
+    spec = load_action(TRANSFER_ACTIONS[entry.action])
     models, training = {}, {}
-    for source in SOURCES[scenario]:
+    for source in entry.sources:
         episodes = run_trials([make_trial(source, seed, "train", i) for i in range(n_train)], pool)
         experiences = relative_experiences(spec, [e.experience for e in episodes])
-        models[OBJECTS[source]] = learn_model(spec, experiences, object_name=OBJECTS[source], noise=noise,
-                                              metadata={"scenario": source, "seed": seed})
-        training[source] = {"trials": len(episodes), "successes": sum(e.success for e in episodes),
-                            "severe": sum(e.severity == "severe" for e in episodes)}
+        obj = get_scenario(source).object
+        models[obj] = learn_model(spec, experiences, object_name=obj, noise=noise, metadata={"scenario": source, "seed": seed})
+        training[source] = count_outcomes(episodes)
     return models, training
 
 
@@ -92,16 +90,12 @@ def run_transfer_trials(scenario: str, models: dict[str, Any], seed: int, n_eval
     """``n_eval`` episodes on the evaluation scenes, each with the currently best-scoring source
     (or always ``force``), updating that source's Beta counts with the outcome. Sequential: each
     choice depends on the outcomes before it."""
-    from reasoning.transfer import transfer_model
-    from rules.errors import ExecplainError
-    from rules.ontology import load_ontology
-    from rules.relative import to_metric
-
+    entry = get_scenario(scenario)
     onto = ontology or load_ontology()
-    target = OBJECTS[scenario]
+    target = entry.object
     outcomes: dict[str, list[int]] = {o: [0, 0] for o in models}
     episodes, chosen, fallbacks = [], [], 0
-    action = TRANSFER_ACTIONS[ACTIONS[scenario]]
+    action = TRANSFER_ACTIONS[entry.action]
     for i in range(n_eval):
         if force is None:
             transferred = transfer_model(action, target, models, ontology=onto, outcomes={o: tuple(c) for o, c in outcomes.items()})
@@ -113,7 +107,7 @@ def run_transfer_trials(scenario: str, models: dict[str, Any], seed: int, n_eval
         try:
             sample = model.sample(base.context, count=1, tau=tau, method="guided", seed=episode_seed(seed, "sample", i))[0]
             params = {k: round(v, 6) for k, v in to_metric(model.spec, base.context, sample.parameters).items()}
-        except ExecplainError:
+        except NO_SAMPLE:
             fallbacks += 1
             params = make_trial(scenario, seed, "before", i, scene_phase="eval").parameters
         episode = run_trial(make_trial(scenario, seed, "transfer", i, scene_phase="eval", parameters=params))
@@ -130,9 +124,7 @@ def run_transfer_experiment(scenario: str, n_train: int = 50, n_eval: int = 50, 
                             out: str | Path | None = None, progress: bool = False, snapshots: bool = True,
                             noise: float | None = None, tau: float = 0.5) -> tuple[ExperimentResult, TransferResult]:
     """The scenario's experiment plus the transfer evaluation; ``results.json`` gains ``"transfer"``."""
-    if scenario not in NEW_SCENARIOS:
-        raise ValueError(f"run_transfer_experiment: {scenario!r} is not a new object; expected one of {', '.join(NEW_SCENARIOS)}"
-                         f" (the paper's scenarios {', '.join(s for s in SCENARIOS if s not in NEW_SCENARIOS)} are the sources)")
+    check_transfer(scenario)
     started = time.perf_counter()
     result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=workers, out=None, progress=progress,
                             snapshots=snapshots, noise=noise, tau=tau)
@@ -171,4 +163,12 @@ def format_transfer(result: ExperimentResult, transfer: TransferResult) -> str:
 
 
 def scenario_object(scenario: str) -> str:
-    return OBJECTS[scenario]
+    return get_scenario(scenario).object
+
+
+def check_transfer(scenario: str) -> Scenario:
+    """The registry entry of ``scenario``; an InputError naming ``scenario`` where it lists no transfer sources."""
+    entry = get_scenario(scenario)
+    if not entry.sources:
+        raise InputError(f"scenario {scenario!r} names no transfer sources in sim.scenarios", field="scenario")
+    return entry

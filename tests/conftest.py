@@ -5,7 +5,7 @@ import pytest
 
 from reasoning.model import ExecutionModel, learn_model
 from rules.spec import load_action
-from sim.synthetic import grasp_experiences, pull_experiences
+from tests.synthetic import grasp_experiences, pull_experiences
 
 
 @pytest.fixture(scope="session")

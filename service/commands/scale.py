@@ -1,11 +1,14 @@
 """Lifelong learning at scale: ``execplain update`` (a new model version from new experiences)
-and ``execplain collect`` (simulated experiences, locally or on Ray), issue 11."""
+and ``execplain collect`` (simulated experiences, locally or on Ray)."""
 from __future__ import annotations
 
 import argparse
 import json
 import sys
 from pathlib import Path
+
+from sim.runners import EXECUTORS
+from sim.scenarios import SCENARIO_NAMES
 
 from ..cli import CliError, flag_names
 
@@ -20,16 +23,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of any refit or new inducing points")
     p.set_defaults(func=cmd_update)
 
-    from sim.collect import SAMPLER_NAMES
-    from sim.runners import EXECUTORS
-    from sim.scenes import SCENARIOS
-
     p = sub.add_parser("collect", help="collect experiences in simulation (local processes or Ray tasks) into a JSONL file")
-    p.add_argument("scenario", choices=SCENARIOS)
+    p.add_argument("scenario", choices=SCENARIO_NAMES)
     p.add_argument("--episodes", type=int, required=True)
-    p.add_argument("--sampler", default="random", metavar="|".join(SAMPLER_NAMES),
+    p.add_argument("--sampler", default="random", metavar="SAMPLER",
                    help="random (Algorithm 1's training sampler, default), model (guided samples of --model) or "
-                        "active (issue 14: each episode chosen from the ones before it, safe exploration)")
+                        "active (each episode chosen from the ones before it, safe exploration)")
     p.add_argument("--model", default=None, help="MODEL.json for --sampler model")
     p.add_argument("--executor", default="local", choices=EXECUTORS, help="local processes (default) or Ray tasks")
     p.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray)")
@@ -65,24 +64,18 @@ def cmd_update(args: argparse.Namespace) -> int:
 
 
 def cmd_collect(args: argparse.Namespace) -> int:
-    if args.episodes < 1:
-        raise CliError(f"must be at least 1, got {args.episodes}", field="--episodes")
-    if args.workers < 1:
-        raise CliError(f"must be at least 1, got {args.workers}", field="--workers")
     if args.sampler == "model" and args.model is None:
         raise CliError("--sampler model needs --model MODEL.json", field="--model")
-    if args.address is not None and args.executor != "ray":
-        raise CliError("needs --executor ray", field="--address")
-    from sim.collect import SAMPLER_NAMES, collect
+    # imported here: the learner (scipy, scikit-learn) loads only when experiences are collected, so the CLI starts fast
+    from sim.collect import collect
 
-    if args.sampler not in SAMPLER_NAMES:
-        raise CliError(f"must be one of {', '.join(SAMPLER_NAMES)}, got {args.sampler!r}", field="--sampler")
     model = None
     if args.model is not None:
         from .core import load_model
 
         model = load_model(args.model)
-    with flag_names(model="--model", scenario="SCENARIO"):
+    with flag_names(model="--model", scenario="SCENARIO", episodes="--episodes", workers="--workers", sampler="--sampler",
+                    executor="--executor", address="--address"):
         got = collect(args.scenario, args.episodes, sampler=args.sampler, model=model, seed=args.seed, executor=args.executor,
                       workers=args.workers, address=args.address)
     experiences = got.experiences

@@ -10,7 +10,7 @@ from .explanations import DiagnosisPublic, ExplanationPublic
 from .models import ModelCreate, ModelPublic, ModelsPublic
 from .reasoning import (DiagnoseRequest, ExplainRequest, PredictRequest, PredictResponse, SampleRequest, SampleResponse, SampleWhy,
                         StoredSample)
-from .sim import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, JobPublic
+from .sim import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, JobPublic, ScenarioPublic
 
 __all__ = [
     "ActionPublic", "ActionsPublic", "AuthCheck", "ErrorDetail", "ErrorResponse", "Health", "ExperienceIds", "ExperienceRecord",

@@ -2,16 +2,24 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 
+from sim.protocol import ACQUISITIONS
+from sim.scenarios import SCENARIO_NAMES
+
 from .common import Id, Parameters, Strict
 
-__all__ = ["ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic", "Scenario"]
+__all__ = ["ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic", "Scenario", "ScenarioPublic",
+           "Acquisition"]
 
-# every scenario of sim.scenes.SCENARIOS (a test keeps them equal), the transfer targets included
-Scenario = Literal["drawer_handle", "fridge_handle", "pull_cup", "oven_handle", "cabinet_door_handle", "pull_mug", "pull_bowl"]
+if TYPE_CHECKING:
+    Scenario = str
+    Acquisition = str
+else:  # the enums of the OpenAPI schema are the registry's names (sim.scenarios)
+    Scenario = Literal[SCENARIO_NAMES]
+    Acquisition = Literal[ACQUISITIONS]
 
 
 class ExecuteRequest(Strict):
@@ -39,9 +47,20 @@ class ExperimentRequest(Strict):
     n_eval: Annotated[int, Field(ge=0, le=500)] = 50
     seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
     record: bool = Field(False, description="store the training experiences and the learned model")
-    acquisition: Literal["random", "active"] = Field(
+    acquisition: Acquisition = Field(
         "random", description="how the training executions are chosen: random (the paper's Algorithm 1) or active "
                               "(safe active acquisition, sim/active.py; the README's 'Fewer teacher episodes')")
+
+
+class ScenarioPublic(BaseModel):
+    """One scenario of the registry: what a simulated episode of it does."""
+
+    name: Scenario
+    action: str
+    object: str
+    paper: bool = Field(description="one of the paper's three scenarios")
+    sources: list[str] = Field(description="the scenarios whose models a transfer to this one starts from")
+    description: str
 
 
 class JobCreated(BaseModel):

@@ -13,6 +13,8 @@ from typing import Any
 
 from sqlalchemy.exc import IntegrityError
 
+from sim.scenarios import PAPER_SCENARIOS
+
 from . import crud
 from .db import Database
 from .tables import ExperienceRow, ModelRow
@@ -20,7 +22,7 @@ from .tables import ExperienceRow, ModelRow
 __all__ = ["default_seed_dir", "load_seed_data", "generate_seed_data", "SEED_SCENARIOS"]
 
 log = logging.getLogger("execplain.seed")
-SEED_SCENARIOS = ("drawer_handle", "fridge_handle", "pull_cup")
+SEED_SCENARIOS = PAPER_SCENARIOS  # the shipped models: one per paper scenario
 SEED_JOB_ID = "seed"
 
 

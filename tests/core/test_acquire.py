@@ -316,7 +316,7 @@ def test_suggest_on_a_sparse_model_names_the_model():
     from reasoning.suggest import suggest_parameters
     from rules.errors import InputError
     from rules.spec import load_action
-    from sim.synthetic import grasp_experiences
+    from tests.synthetic import grasp_experiences
 
     model = learn_model(load_action("grasp_handle"), grasp_experiences(40, seed=2), "drawer_handle", max_exact=10)
     assert model.success_model.kind == "sparse"

@@ -1,5 +1,5 @@
 """The Python API: the README's session runs as written, the public names exist and are typed
-(mypy), reasoning/ has no import cycle, and results are functions of their inputs and seeds."""
+(mypy), no package has an import cycle, and results are functions of their inputs and seeds."""
 from __future__ import annotations
 
 import ast
@@ -106,28 +106,42 @@ def test_diagnosis_does_not_depend_on_the_clock(drawer_model, monkeypatch):
     assert slow == normal
 
 
-def _imports(path: Path, package: str) -> set[str]:
-    """Modules of ``package`` that ``path`` imports anywhere (module level, functions, TYPE_CHECKING)."""
+PACKAGES = ("rules", "reasoning", "sim", "service")  # the layers, lowest first: each imports only the ones before it
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _project_modules() -> dict[str, Path]:
+    return {_module_name(p): p for package in PACKAGES for p in sorted((ROOT / package).rglob("*.py"))}
+
+
+def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
+    """Project modules that ``path`` imports anywhere (module level, functions, TYPE_CHECKING)."""
+    name = _module_name(path)
+    here = name if path.name == "__init__.py" else name.rpartition(".")[0]
     out = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.ImportFrom):
-            base = node.module or ""
             if node.level:
-                names = [f"{package}.{base}" if base else f"{package}.{a.name}" for a in node.names]
-            elif base == package:
-                names = [f"{package}.{a.name}" for a in node.names]
+                base = ".".join(here.split(".")[: len(here.split(".")) - (node.level - 1)])
+                target = f"{base}.{node.module}" if node.module else base
             else:
-                names = [base] if base.startswith(package + ".") else []
-            out.update(names)
+                target = node.module or ""
+            for alias in node.names:  # `from package import module` imports the module, else a name of the package
+                out.add(f"{target}.{alias.name}" if f"{target}.{alias.name}" in modules else target)
         elif isinstance(node, ast.Import):
-            out.update(a.name for a in node.names if a.name.startswith(package + "."))
-    return out
+            out.update(a.name for a in node.names)
+    return out & set(modules)
 
 
-@pytest.mark.parametrize("package", ["rules", "reasoning"])
-def test_no_import_cycles(package):
-    modules = {f"{package}.{p.stem}": p for p in (ROOT / package).glob("*.py") if p.stem != "__init__"}
-    graph = {m: _imports(p, package) & set(modules) for m, p in modules.items()}
+def test_no_import_cycles_in_the_house():
+    """No circle of imports anywhere in the four packages, counting function-local imports (the
+    graph farm-studio draws); a circle's error names its files in order."""
+    modules = _project_modules()
+    graph = {m: _imports(p, modules) - {m} for m, p in modules.items()}
     state: dict[str, int] = {}
 
     def visit(m: str, stack: list[str]) -> None:
@@ -141,6 +155,16 @@ def test_no_import_cycles(package):
     for m in sorted(graph):
         if m not in state:
             visit(m, [])
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_a_package_imports_only_the_layers_below_it(package):
+    """rules <- reasoning <- sim <- service (DESIGN.md: dependencies point one way)."""
+    modules = _project_modules()
+    allowed = set(PACKAGES[: PACKAGES.index(package) + 1])
+    wrong = {(m, n) for m, p in modules.items() if m.split(".")[0] == package for n in _imports(p, modules)
+             if n.split(".")[0] not in allowed}
+    assert not wrong, sorted(wrong)
 
 
 def test_mypy_is_clean_on_every_package():

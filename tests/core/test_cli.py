@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from service.cli import main
-from sim.synthetic import grasp_experiences, pull_experiences
+from tests.synthetic import grasp_experiences, pull_experiences
 from tests.conftest import drawer_context, pull_context
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 
 from service.cli import main
-from sim.synthetic import grasp_experiences
+from tests.synthetic import grasp_experiences
 
 
 def write_jsonl(path, records):

@@ -164,7 +164,7 @@ def test_a_fix_f_expects_to_fail_says_so():
     """R's smallest fix can sit where F predicts failure: the text says so instead of offering it plainly."""
     from reasoning import explain, learn_model
     from rules.spec import load_action
-    from sim.synthetic import grasp_experiences
+    from tests.synthetic import grasp_experiences
 
     m = learn_model(load_action("grasp_handle"), grasp_experiences(80, seed=3), "drawer_handle")
     ctx = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}

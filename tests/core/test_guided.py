@@ -123,7 +123,7 @@ def test_a_trace_without_outranked_drivers_differs_only_in_those_drivers(drawer_
 
 def test_sampling_fails_naming_f_when_nothing_reaches_tau(grasp_spec):
     from reasoning.model import learn_model
-    from sim.synthetic import grasp_experiences
+    from tests.synthetic import grasp_experiences
 
     model = learn_model(grasp_spec, grasp_experiences(40, seed=11), "drawer_handle", noise=1.0)  # a noisy F stays below 1
     with pytest.raises(SamplingError) as err:  # tau within [0, 1] that only the best training points reach

@@ -17,7 +17,7 @@ from rules.errors import ExperienceError, InputError
 from rules.experiences import SEVERITIES, box_fields, parse_context
 from rules.spec import spec_from_dict
 from service.cli import main
-from sim.synthetic import grasp_experiences, pull_experiences
+from tests.synthetic import grasp_experiences, pull_experiences
 from tests.conftest import drawer_context
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -7,7 +7,7 @@ import pytest
 from reasoning.model import learn_model
 from rules.errors import LearningError
 from rules.learn import learn_preconditions
-from sim.synthetic import grasp_experiences, pull_experiences
+from tests.synthetic import grasp_experiences, pull_experiences
 
 PAPER_DRAWER = {("centered_z", True), ("in_front_of_x", True), ("centered_x", False), ("in_front_of_y", False),
                 ("behind_x", False), ("behind_y", False), ("above", False), ("below", False)}

@@ -15,7 +15,7 @@ from rules.errors import ExperienceError, InputError
 from rules.experiences import CONTEXT_LIMIT, parse_context, parse_experiences, parse_parameters, read_experiences
 from rules.spec import load_action
 from service.cli import main
-from sim.synthetic import grasp_experiences, pull_experiences
+from tests.synthetic import grasp_experiences, pull_experiences
 from tests.conftest import drawer_context
 
 GRASP = load_action("grasp_handle")
@@ -99,11 +99,11 @@ def test_the_shipped_seed_data_and_the_synthetic_generators_are_inside_the_bound
 def test_the_simulators_training_parameters_are_inside_the_bounds():
     import numpy as np
 
-    from sim.protocol import ACTIONS, prepare_scene, training_parameters
-    from sim.scenes import SCENARIOS
+    from sim.protocol import prepare_scene, training_parameters
+    from sim.scenarios import SCENARIOS
 
-    for scenario in SCENARIOS:
-        spec = load_action(ACTIONS[scenario])
+    for scenario, entry in SCENARIOS.items():
+        spec = load_action(entry.action)
         records = []
         for i in range(200):
             _, ctx = prepare_scene(scenario, 1, "train", i)

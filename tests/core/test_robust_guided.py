@@ -118,7 +118,7 @@ def test_the_first_guided_is_one_call_away_and_draws_the_same_candidates(drawer_
 
 def test_a_parameter_the_data_never_varied_is_not_range_checked(grasp_spec):
     from reasoning.model import learn_model
-    from sim.synthetic import grasp_experiences
+    from tests.synthetic import grasp_experiences
 
     records = grasp_experiences(60, seed=4)
     for r in records:

@@ -109,7 +109,7 @@ def test_impossible_sampling_names_the_rejecting_literal(drawer_model):
 
 def test_tau_above_all_predictions_is_a_clear_error(grasp_spec):
     from reasoning.model import learn_model
-    from sim.synthetic import grasp_experiences
+    from tests.synthetic import grasp_experiences
 
     model = learn_model(grasp_spec, grasp_experiences(40, seed=11), "drawer_handle", noise=1.0)  # a noisy F stays below 1
     top = float(model.success_model.train_mean.max())
@@ -131,7 +131,7 @@ def test_bad_count_and_context(drawer_model):
 
 def test_unlearned_mode_cannot_be_sampled(pull_spec):
     from reasoning.model import learn_model
-    from sim.synthetic import pull_experiences
+    from tests.synthetic import pull_experiences
 
     model = learn_model(pull_spec, [e for e in pull_experiences(80, seed=2) if e["context"]["object_position"][0] < 0.6])
     with pytest.raises(ModeNotLearnedError, match="long"):

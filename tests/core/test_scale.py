@@ -18,7 +18,7 @@ from rules.learn import learn_preconditions
 from rules.relations import environment, ground, ground_mode
 from rules.experiences import parse_experiences
 from rules.spec import load_action
-from sim.synthetic import grasp_experiences, pull_experiences
+from tests.synthetic import grasp_experiences, pull_experiences
 
 from .seed_samples import seed_samples
 

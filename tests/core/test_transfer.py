@@ -17,7 +17,7 @@ from reasoning.model import ExecutionModel
 from reasoning.transfer import own_model, transfer_section
 from rules.ontology import load_ontology
 from service.cli import main
-from sim.synthetic import grasp_experiences
+from tests.synthetic import grasp_experiences
 
 ONTO = load_ontology()
 SEED_MODELS = Path(str(resources.files("service") / "seed_data" / "models"))

@@ -16,7 +16,7 @@ from rules import spec_check
 from rules.errors import InputError, LearningError, SpecError
 from rules.expressions import compile_expression
 from rules.spec import load_action, spec_from_dict
-from sim.synthetic import grasp_experiences, pull_experiences
+from tests.synthetic import grasp_experiences, pull_experiences
 
 PULL_SPEC = json.loads(json.dumps(load_action("pull").source))
 GRASP_SPEC = json.loads(json.dumps(load_action("grasp_handle").source))

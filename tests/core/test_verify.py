@@ -65,7 +65,7 @@ def test_identical_states_are_solved_once(drawer_model):
 
 def test_unlearned_mode_is_rejected_by_clingo(pull_spec):
     from reasoning.model import learn_model
-    from sim.synthetic import pull_experiences
+    from tests.synthetic import pull_experiences
 
     model = learn_model(pull_spec, [e for e in pull_experiences(80, seed=2) if e["context"]["object_position"][0] < 0.6])
     v = model.checker().check_one(np.zeros(len(pull_spec.relations), np.int8), pull_spec.modes.index("long"))

@@ -17,7 +17,7 @@ from typing import Any
 import httpx
 import pytest
 
-from sim.synthetic import grasp_experiences
+from tests.synthetic import grasp_experiences
 from tests.serving import ROOT, running_server
 
 if os.environ.get("CI") == "true":

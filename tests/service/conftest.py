@@ -10,7 +10,7 @@ import pytest
 
 from service.app import create_app
 from service.settings import Settings
-from sim.synthetic import grasp_experiences, pull_experiences
+from tests.synthetic import grasp_experiences, pull_experiences
 
 warnings.filterwarnings("ignore", message=".*httpx.*", category=DeprecationWarning)
 

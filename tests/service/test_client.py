@@ -18,7 +18,7 @@ import pytest
 from rules.errors import InputError, LearningError
 from service.client import (AuthError, Client, Diagnosis, Explanation, Model, NotFoundError, Page, Prediction, SampleResult, SampleWhy,
                             ServiceError)
-from sim.synthetic import grasp_experiences
+from tests.synthetic import grasp_experiences
 from tests.serving import ROOT, free_port, running_server
 
 from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP

@@ -9,7 +9,7 @@ from service.store import crud
 from service.store.counts import RowCounts
 from service.store.db import Database
 from service.store.tables import ExperienceRow
-from sim.synthetic import grasp_experiences
+from tests.synthetic import grasp_experiences
 
 
 def test_a_count_begun_before_a_write_is_not_cached_after_it(tmp_path, monkeypatch):

@@ -16,7 +16,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from sim.synthetic import grasp_experiences
+from tests.synthetic import grasp_experiences
 
 from .conftest import DRAWER_CONTEXT
 from tests.serving import ROOT, free_port

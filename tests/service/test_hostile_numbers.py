@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from rules.spec import load_action
 from service.store.idempotency import fingerprint
-from sim.synthetic import pull_experiences
+from tests.synthetic import pull_experiences
 
 from .conftest import DRAWER_CONTEXT, GOOD_GRASP, make_client, make_settings, seeded_model_id
 

@@ -10,7 +10,7 @@ from service.store import crud
 from service.store.db import Database
 from service.store.seed import load_seed_data
 from service.store.tables import ModelRow
-from sim.synthetic import grasp_experiences
+from tests.synthetic import grasp_experiences
 
 from .conftest import make_client, make_settings
 

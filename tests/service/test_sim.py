@@ -87,9 +87,18 @@ def test_an_unknown_job_is_404(shared_client):
 def test_every_simulated_scenario_is_offered_over_rest(shared_client):
     """The REST enum is the simulator's scenario list (the transfer targets included), and an
     episode of a scenario only the transfer experiments used runs."""
-    from sim.scenes import SCENARIOS
+    from sim.scenarios import SCENARIO_NAMES
 
     doc = shared_client.get("/openapi.json").json()
-    assert tuple(doc["components"]["schemas"]["ExecuteRequest"]["properties"]["scenario"]["enum"]) == SCENARIOS
+    assert tuple(doc["components"]["schemas"]["ExecuteRequest"]["properties"]["scenario"]["enum"]) == SCENARIO_NAMES
     r = shared_client.post("/v1/sim/execute", json={"scenario": "oven_handle", "seed": 1})
     assert r.status_code == 200 and r.json()["experience"]["object"] == "oven_handle"
+
+
+def test_the_scenarios_route_lists_the_registry(shared_client):
+    from sim.scenarios import SCENARIOS
+
+    r = shared_client.get("/v1/sim/scenarios")
+    assert r.status_code == 200
+    assert r.json() == [s.to_json() for s in SCENARIOS.values()]
+    assert {"name": "pull_mug", "action": "pull", "object": "mug"}.items() <= r.json()[5].items()

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sim.synthetic import grasp_experiences
+from tests.synthetic import grasp_experiences
 from tests.service.conftest import DRAWER_CONTEXT
 
 

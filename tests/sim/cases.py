@@ -4,12 +4,14 @@ from __future__ import annotations
 import numpy as np
 
 from sim.perception import estimate_handle
-from sim.scenes import HandleScene, sample_handle_scene
+from sim.scenarios import scenario
+from sim.scenes import HandleScene
 
 
 def handle_case(kind: str, seed: int = 3) -> tuple[HandleScene, dict]:
     rng = np.random.default_rng(seed)
-    scene = sample_handle_scene(kind, rng)
+    scene = scenario(kind).sample_scene(rng)
+    assert isinstance(scene, HandleScene)
     return scene, estimate_handle(scene, rng)
 
 

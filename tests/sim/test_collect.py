@@ -28,7 +28,7 @@ def test_ray_collection_equals_the_local_pool():
 def test_model_sampler_on_ray_equals_in_process():
     from reasoning import learn_model
     from rules.spec import load_action
-    from sim.synthetic import grasp_experiences
+    from tests.synthetic import grasp_experiences
 
     model = learn_model(load_action("grasp_handle"), grasp_experiences(80, seed=4), "drawer_handle")
     local = collect("drawer_handle", 4, sampler="model", model=model, seed=1)

@@ -10,7 +10,7 @@ from reasoning import learn_model
 from rules.errors import InputError
 from rules.spec import load_action
 from sim.collect import collect
-from sim.synthetic import grasp_experiences, pull_experiences
+from tests.synthetic import grasp_experiences, pull_experiences
 
 
 @pytest.fixture(scope="module")

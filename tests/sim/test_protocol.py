@@ -6,11 +6,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from rules.errors import InputError
 from rules.spec import load_action
 from sim.protocol import episode_seed, make_trial, prepare_scene, training_parameters
 from sim.scenes import PULL_DISTANCES, HandleScene, PullScene
 
-SCENARIOS = ("drawer_handle", "fridge_handle", "pull_cup")
+from sim.scenarios import SCENARIO_NAMES as SCENARIOS, scenario as scenario_entry
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
@@ -56,7 +57,7 @@ def test_pull_contexts_keep_object_and_goal_on_one_line(seed: int, index: int) -
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_training_parameters_are_inside_the_spec_bounds(scenario: str) -> None:
-    spec = load_action("pull" if scenario == "pull_cup" else "grasp_handle")
+    spec = load_action(scenario_entry(scenario).action)
     for i in range(200):
         _, ctx = prepare_scene(scenario, 1, "train", i)
         params = training_parameters(scenario, ctx, np.random.default_rng(i))
@@ -71,5 +72,6 @@ def test_the_experience_holds_estimates_only() -> None:
 
 
 def test_unknown_scenarios_are_rejected() -> None:
-    with pytest.raises(ValueError, match="unknown scenario"):
+    with pytest.raises(InputError, match="unknown scenario") as err:
         prepare_scene("sofa", 0, "train", 0)
+    assert err.value.field == "scenario"

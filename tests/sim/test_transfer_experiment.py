@@ -9,10 +9,14 @@ import pytest
 
 from sim.executors import execute_grasp, execute_pull
 from sim.perception import estimate_pull
-from sim.protocol import ACTIONS, OBJECTS, make_trial, run_trial
-from sim.scenes import NEW_SCENARIOS, sample_scene
+from sim.protocol import make_trial, run_trial
+from sim.scenarios import NEW_SCENARIOS, scenario
 
 from .cases import handle_case, offset_parameters
+
+
+def sample_scene(name: str, rng: np.random.Generator):
+    return scenario(name).sample_scene(rng)
 
 NEW_HANDLES = ("oven_handle", "cabinet_door_handle")
 
@@ -55,10 +59,10 @@ def test_the_pulled_objects_are_other_sizes_masses_and_frictions(scenario: str, 
     assert ep.severity != "severe"
 
 
-@pytest.mark.parametrize("scenario", NEW_SCENARIOS)
-def test_every_new_scenario_runs_like_the_others(scenario: str) -> None:
-    ep = run_trial(make_trial(scenario, 0, "train", 0))
-    assert ep.experience["object"] == OBJECTS[scenario] and ep.experience["action"] == ACTIONS[scenario]
+@pytest.mark.parametrize("name", NEW_SCENARIOS)
+def test_every_new_scenario_runs_like_the_others(name: str) -> None:
+    ep = run_trial(make_trial(name, 0, "train", 0))
+    assert ep.experience["object"] == scenario(name).object and ep.experience["action"] == scenario(name).action
 
 
 @pytest.mark.slow
@@ -82,8 +86,14 @@ def test_experiment_transfer_writes_the_transfer_counts(tmp_path: Path, capsys: 
     assert len((out / "transfer.jsonl").read_text().splitlines()) == 6
 
 
-def test_transfer_needs_a_new_object(capsys: pytest.CaptureFixture[str]) -> None:
+def test_transfer_needs_a_scenario_with_sources(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    from dataclasses import replace
+    from types import MappingProxyType
+
+    import sim.scenarios
     from service.cli import main
 
+    lonely = replace(sim.scenarios.SCENARIOS["drawer_handle"], sources=())
+    monkeypatch.setattr(sim.scenarios, "SCENARIOS", MappingProxyType({**sim.scenarios.SCENARIOS, "drawer_handle": lonely}))
     assert main(["experiment", "drawer_handle", "--transfer", "--no-progress"]) == 2
-    assert "error: --transfer:" in capsys.readouterr().err
+    assert "error: SCENARIO: scenario 'drawer_handle' names no transfer sources" in capsys.readouterr().err

@@ -173,3 +173,12 @@ def test_the_api_key_is_asked_for_and_kept_in_session_storage_only(browser, tmp_
         page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
         page.click("[data-testid=sample-submit]")  # a write: needs the key
         page.wait_for_selector("[data-testid=sample-result] table")
+
+
+def test_the_simulate_page_offers_the_registrys_scenarios_of_the_models_action(page, api):
+    from sim.scenarios import SCENARIOS
+
+    page.goto(f"/ui#/models/{model_id(api, 'cup')}/simulate")
+    page.wait_for_selector("[data-testid=sim-run]")
+    offered = page.locator("select[name=scenario]").first.locator("option").all_text_contents()
+    assert offered == ["pull_cup"] + [n for n, s in SCENARIOS.items() if s.action == "pull" and n != "pull_cup"]

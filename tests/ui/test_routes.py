@@ -13,7 +13,7 @@ from reasoning.plots import training_points
 from rules.spec import load_action
 from service.ui import ASSETS
 from tests.service.conftest import make_client, make_settings, seeded_model_id, shared_client  # noqa: F401 (fixture)
-from sim.synthetic import grasp_experiences, pull_experiences
+from tests.synthetic import grasp_experiences, pull_experiences
 
 STATIC = Path(__file__).resolve().parents[2] / "service" / "ui" / "static"
 

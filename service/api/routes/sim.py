@@ -7,9 +7,12 @@ from concurrent.futures.process import BrokenProcessPool
 
 from fastapi import APIRouter
 from rules.errors import InputError
+from rules.spec import load_action
+from sim.protocol import prepare_scene
+from sim.scenarios import SCENARIOS, scenario as get_scenario
 from starlette.concurrency import run_in_threadpool
 
-from ...schemas import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated
+from ...schemas import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, ScenarioPublic
 from ...schemas.common import ERRORS
 from ...schemas.reasoning import SampleRequest
 from ...limits import LimitReached
@@ -25,16 +28,14 @@ router = APIRouter(prefix="/v1/sim", tags=["simulation"])
 def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float] | None, int | None]:
     """The episode's parameters: given (checked against the spec), sampled from the model, or
     None for the training sampler; plus the stored sample id when sampled."""
-    from rules.spec import load_action
-    from sim.protocol import ACTIONS, OBJECTS, prepare_scene
-
-    action = ACTIONS[body.scenario]
+    entry = get_scenario(body.scenario)
+    action = entry.action
     model = None
     if body.model_id is not None:
         _, model = ops.model_entry(services, body.model_id)
         if model.spec.name != action:
             raise InputError(f"model {body.model_id} is for action {model.spec.name!r}; scenario {body.scenario!r} needs {action!r}", field="model_id")
-        obj = OBJECTS[body.scenario]
+        obj = entry.object
         if body.record and model.object_name is not None and model.object_name != obj:  # checked before the episode runs, not after
             raise InputError(f"model {body.model_id} is a model of object {model.object_name!r}; a recorded episode of scenario "
                              f"{body.scenario!r} is of object {obj!r} (run it without record to try the model there)", field="model_id")
@@ -48,6 +49,12 @@ def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float]
     out = ops.sample(services, body.model_id, SampleRequest(context=context, count=1, seed=body.seed))  # type: ignore[arg-type]
     s = out["samples"][0]
     return {k: float(v) for k, v in s["parameters"].items()}, s["id"]
+
+
+@router.get("/scenarios", response_model=list[ScenarioPublic], responses=ERRORS)
+def list_scenarios() -> Any:
+    """The simulated scenarios (the registry every layer reads): action, object, transfer sources."""
+    return [s.to_json() for s in SCENARIOS.values()]
 
 
 @router.post("/execute", response_model=ExecuteResponse, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT, responses=ERRORS)

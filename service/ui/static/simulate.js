@@ -4,15 +4,16 @@
 import { action, api, units, wrote } from "./api.js";
 import { busy, card, errorBox, h, number, params, readNumbers, replace } from "./dom.js";
 
-const SCENARIOS = { drawer_handle: "grasp_handle", fridge_handle: "grasp_handle", pull_cup: "pull" };
-const BY_OBJECT = { drawer_handle: "drawer_handle", fridge_handle: "fridge_handle", cup: "pull_cup" };
 // the experiment's methods in the paper's order (sim/experiment.py METHOD_TITLES), then any other a result has
 const TITLES = { before: "Before learning", r_minus: "R- opt", r_plus: "R+ opt", guided: "guided" };
 
-function scenariosFor(m) {
-  const all = Object.keys(SCENARIOS).filter((s) => SCENARIOS[s] === m.action);
-  const own = BY_OBJECT[m.object];
-  return own && all.includes(own) ? [own, ...all.filter((s) => s !== own)] : all;
+// The registry's scenarios (GET /v1/sim/scenarios) of the model's action, the model's own object first.
+let registry;
+async function scenariosFor(m) {
+  registry = registry || await api("/v1/sim/scenarios");
+  const all = registry.filter((s) => s.action === m.action);
+  const own = all.find((s) => s.object === m.object);
+  return own ? [own.name, ...all.filter((s) => s !== own).map((s) => s.name)] : all.map((s) => s.name);
 }
 
 function outcomeWords(success, severity) {
@@ -118,7 +119,7 @@ function experimentCard(scenarios) {
 }
 
 export async function renderSimulate(el, m) {
-  const scenarios = scenariosFor(m);
+  const scenarios = await scenariosFor(m);
   if (!scenarios.length) { el.append(card("Simulate", h("p", { class: "muted" }, `No simulated scenario runs action ${m.action}.`))); return; }
   const u = units(await action(m.action));
   el.append(episodeCard(m, scenarios, u), experimentCard(scenarios));

@@ -1,6 +1,6 @@
 """An analytic teacher: experiences labelled by a known success region (no physics).
 
-Used by tests, benchmarks and the quick demo to check that the learner recovers the paper's
+Used by tests and benchmarks to check that the learner recovers the paper's
 precondition sets exactly. The regions reproduce the paper's learned models (Sec. IV): the
 drawer and fridge handle grasps and both pulling modes. Seeded; pure numpy.
 """
@@ -10,9 +10,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["grasp_experiences", "pull_experiences", "SCENARIOS"]
-
-SCENARIOS = ("drawer_handle", "fridge_handle", "pull_cup")
+__all__ = ["grasp_experiences", "pull_experiences"]
 
 
 def _box(rng: np.random.Generator, n: int, vertical: bool) -> tuple[np.ndarray, np.ndarray]:

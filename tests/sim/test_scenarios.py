@@ -1,0 +1,127 @@
+"""The scenario registry: every layer offers its names, every scenario runs through every
+acquisition, transfer and collection path (tiny budgets), and a new scenario is one entry."""
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+import pytest
+
+import sim.scenarios
+from reasoning.acquire import AcquisitionSettings
+from reasoning.model import learn_model
+from rules.errors import InputError
+from sim.active import run_active_training, sampler_frame
+from sim.collect import SAMPLER_NAMES, collect
+from sim.experiment import run_experiment
+from sim.protocol import make_trial, prepare_scene, run_trial
+from sim.scenarios import (SCENARIO_NAMES, SCENARIOS, PullLayout, PullTraining, Scenario, ScenarioPlots, scenario, world)
+from sim.transfer_experiment import learn_sources, run_transfer_trials
+from tests.synthetic import grasp_experiences, pull_experiences
+
+TINY = AcquisitionSettings(bootstrap=2, candidates=32)  # active from the third episode on
+
+
+def test_the_cli_and_the_rest_schema_offer_the_registrys_scenarios() -> None:
+    from service.cli import build_parser
+    from service.schemas import ExecuteRequest, ExperimentRequest
+
+    commands = build_parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]
+    for command in ("experiment", "collect"):
+        (positional,) = [a for a in commands[command]._actions if a.dest == "scenario"]
+        assert tuple(positional.choices) == SCENARIO_NAMES, command
+    for schema in (ExecuteRequest, ExperimentRequest):
+        assert tuple(schema.model_json_schema()["properties"]["scenario"]["enum"]) == SCENARIO_NAMES
+
+
+def test_every_transfer_source_is_a_scenario_of_the_same_action() -> None:
+    for entry in SCENARIOS.values():
+        assert entry.name not in entry.sources
+        assert all(SCENARIOS[s].action == entry.action for s in entry.sources), entry.name
+
+
+@pytest.mark.parametrize("name", SCENARIO_NAMES)
+def test_an_episode_is_of_the_scenarios_action_and_object(name: str) -> None:
+    ep = run_trial(make_trial(name, 0, "train", 0))
+    assert (ep.experience["action"], ep.experience["object"]) == (scenario(name).action, scenario(name).object)
+
+
+@pytest.mark.parametrize("name", [n for n, s in SCENARIOS.items() if s.action == "pull"])
+def test_every_pull_is_ranked_in_the_offset_from_the_nominal_pull_time(name: str) -> None:
+    X = np.array([[0.2, 0.0, 0.0, 0.3, 2.5], [-0.1, 0.0, 0.0, 0.3, 1.0]])  # rel_x, rel_y, rel_z, edge_distance, duration
+    np.testing.assert_allclose(sampler_frame(name, X)[:, 4], [0.5, 1.0])
+
+
+@pytest.mark.parametrize("name", SCENARIO_NAMES)
+def test_active_acquisition_runs_for_every_scenario(name: str) -> None:
+    result = run_experiment(name, n_train=10, n_eval=1, seed=3, snapshots=False, acquisition="active", acquisition_settings=TINY,
+                            curve_block=5, curve_eval=1)
+    assert result.acquisition == "active" and len(result.train) == 10 and len(result.learning_curve) == 2
+    assert all(e.experience["object"] == scenario(name).object for e in result.train)
+
+
+@pytest.mark.parametrize("name", ["pull_mug", "pull_bowl"])
+def test_the_cli_runs_active_acquisition_on_the_new_tableware(name: str, tmp_path: Path) -> None:
+    from service.cli import main
+
+    args = ["experiment", name, "--acquisition", "active", "--train", "10", "--eval", "1", "--seed", "3", "--curve-every", "5",
+            "--curve-eval", "1", "--out", str(tmp_path), "--no-progress"]
+    assert main(args) == 0
+    assert (tmp_path / "results.json").is_file() and (tmp_path / "fig4_pull.png").is_file()
+
+
+@pytest.fixture(scope="module")
+def synthetic_models() -> dict[str, object]:
+    """A model per action learned from the analytic teacher, for the model sampler."""
+    return {"grasp_handle": learn_model(scenario("drawer_handle").spec(), grasp_experiences(60, seed=4), "drawer_handle"),
+            "pull": learn_model(scenario("pull_cup").spec(), pull_experiences(60, seed=4), "cup")}
+
+
+@pytest.mark.parametrize("name", SCENARIO_NAMES)
+def test_collect_runs_every_sampler_for_every_scenario(name: str, synthetic_models: dict[str, object]) -> None:
+    for sampler in SAMPLER_NAMES:
+        got = collect(name, 3, sampler=sampler, model=synthetic_models[scenario(name).action], seed=2)
+        assert len(got.experiences) == 3, sampler
+        assert {e["object"] for e in got.experiences} == {scenario(name).object}, sampler
+
+
+@pytest.mark.parametrize("name", SCENARIO_NAMES)
+def test_transfer_runs_for_every_scenario(name: str) -> None:
+    models, training = learn_sources(name, seed=2, n_train=12)
+    assert set(training) == set(scenario(name).sources)
+    result = run_transfer_trials(name, models, seed=2, n_eval=2)
+    assert len(result.episodes) == 2 and set(result.chosen) <= {scenario(s).object for s in scenario(name).sources}
+
+
+def test_unknown_names_are_input_errors_naming_their_field() -> None:
+    with pytest.raises(InputError) as err:
+        scenario("sofa")
+    assert err.value.field == "scenario" and "drawer_handle" in str(err.value)
+    with pytest.raises(InputError) as err:
+        world("moon")
+    assert err.value.field == "world"
+    with pytest.raises(InputError) as err:
+        prepare_scene("drawer_handle", 0, "train", 0, world="moon")
+    assert err.value.field == "world"
+
+
+def test_a_new_scenario_is_one_entry(monkeypatch: pytest.MonkeyPatch) -> None:
+    glass = Scenario("pull_glass", "pull", "glass", PullLayout(cup_radius=0.03, cup_height=0.12, cup_mass=0.2, friction=0.35),
+                     PullTraining(), ScenarioPlots.pull("glass"), sources=("pull_cup",))
+    monkeypatch.setattr(sim.scenarios, "SCENARIOS", MappingProxyType({**SCENARIOS, "pull_glass": glass}))
+    scene, context = prepare_scene("pull_glass", 0, "train", 1)
+    assert scene.object == "glass" and set(context) == {"object_position", "goal_position", "edge_distance"}
+    episodes = run_active_training("pull_glass", 0, 3, settings=TINY)
+    assert [e.experience["object"] for e in episodes] == ["glass"] * 3
+    assert collect("pull_glass", 2).experiences[0]["action"] == "pull"
+
+
+def test_a_world_that_cannot_execute_an_action_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
+    grasp_only = replace(sim.scenarios.WORLDS["floating"], name="grasp_only",
+                         execute={"grasp_handle": sim.scenarios.WORLDS["floating"].execute["grasp_handle"]})
+    monkeypatch.setattr(sim.scenarios, "WORLDS", MappingProxyType({**sim.scenarios.WORLDS, "grasp_only": grasp_only}))
+    with pytest.raises(InputError, match="cannot execute action 'pull'") as err:
+        prepare_scene("pull_cup", 0, "train", 0, world="grasp_only")
+    assert err.value.field == "world"
