@@ -1,7 +1,9 @@
-"""The paper's experiments over several seeds with all four methods (issue 8): before learning,
+"""The paper's experiments over several seeds with all four methods: before learning,
 R- opt, R+ opt (the paper's Algorithm 2) and guided (execplain's default), median and range of
 successes and severe failures per method, the paper's Tables I-II beside them, and how often a
-method could not sample in a scene (``sampling_fallbacks``). Prints a Markdown table.
+method could not sample in a scene (``sampling_fallbacks``), and per seed whether the paper's
+ordering holds (R+ >= R- > before, guided >= R-; fewer severe failures than before learning).
+Prints a Markdown table.
 
     python bench/bench_methods.py [--seeds 0-4] [--scenarios drawer_handle,fridge_handle,pull_cup] [--workers 2]
 """
@@ -54,12 +56,20 @@ def main() -> None:
         paper = ", ".join(str(PAPER[scenario][m]) for m in ("before", "r_minus", "r_plus"))
         rows.append(f"| {scenario} | " + " | ".join(succ) + " | " + " | ".join(sev) + f" | {fb} | {paper} |")
     print("\n".join(rows))
-    print("\nper seed (successes before / R- / R+ / guided; learned noise):")
+    print("\nper seed (successes before / R- / R+ / guided; learned noise; the paper's ordering):")
     for scenario, runs in results.items():
         for r in runs:
             noise = r.model_json["success_model"]["noise"]
             print(f"  {scenario} seed {r.seed}: " + " / ".join(str(r.counts[m]["successes"]) for m in METHODS)
-                  + f"; noise {noise:.2g}; fallbacks {r.fallbacks}")
+                  + f"; noise {noise:.2g}; fallbacks {r.fallbacks}; ordering {'holds' if papers_ordering(r.counts) else 'BROKEN'}")
+
+
+def papers_ordering(c: dict) -> bool:
+    """Tables I-II's ordering at one seed: R+ >= R- > before, guided >= R-, and both Algorithm 2
+    variants with fewer severe failures than the training sampler."""
+    succ = {m: c[m]["successes"] for m in METHODS}
+    return (succ["r_plus"] >= succ["r_minus"] > succ["before"] and succ["guided"] >= succ["r_minus"]
+            and c["r_plus"]["severe"] < c["before"]["severe"] and c["r_minus"]["severe"] < c["before"]["severe"])
 
 
 if __name__ == "__main__":

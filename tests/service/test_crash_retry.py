@@ -11,6 +11,7 @@ import subprocess
 import sys
 import threading
 import time
+import zlib
 from pathlib import Path
 
 import httpx
@@ -23,6 +24,7 @@ from tests.serving import ROOT, free_port
 
 BATCH = 50
 WRITERS = 4
+ACKED_BEFORE_KILL = 3  # every writer has this many answers before the kill: the writes are under way
 
 
 def start_server(db: Path, port: int, log: Path) -> subprocess.Popen[bytes]:
@@ -46,7 +48,7 @@ def start_server(db: Path, port: int, log: Path) -> subprocess.Popen[bytes]:
 
 
 def batch(key: str) -> dict:
-    records = grasp_experiences(BATCH, seed=abs(hash(key)) % 2**31)
+    records = grasp_experiences(BATCH, seed=zlib.crc32(key.encode()))  # the same body in every process and run
     for i, r in enumerate(records):
         r["robot_id"], r["seed"] = key, i  # each stored record names its request and place
     return {"experiences": records}
@@ -57,26 +59,36 @@ def sample_body(key: str) -> dict:
 
 
 class Writer(threading.Thread):
-    """Posts keyed requests until the server stops answering; remembers what was acknowledged
-    and the one request left without an answer."""
+    """Posts keyed requests until the server stops answering; remembers what was acknowledged,
+    the one request left without an answer, and any answer that was not a success (checked by
+    the test's own thread: an assertion here could not fail the test)."""
 
     def __init__(self, url: str, name: str, path: str, make) -> None:
         super().__init__(daemon=True)
         self.url, self.prefix, self.path, self.make = url, name, path, make
         self.acked: dict[str, dict] = {}
         self.unanswered: list[str] = []
+        self.failures: list[str] = []
+        self.under_way = threading.Event()  # set after ACKED_BEFORE_KILL answers
 
     def run(self) -> None:
-        with httpx.Client(base_url=self.url, timeout=10) as c:
-            for n in range(10_000):
-                key = f"{self.prefix}-{n}"
-                try:
-                    r = c.post(self.path, json=self.make(key), headers={"Idempotency-Key": key})
-                except httpx.TransportError:
-                    self.unanswered.append(key)
-                    return
-                assert r.status_code in (200, 201), r.text
-                self.acked[key] = r.json()
+        try:
+            with httpx.Client(base_url=self.url, timeout=10) as c:
+                for n in range(10_000):
+                    key = f"{self.prefix}-{n}"
+                    try:
+                        r = c.post(self.path, json=self.make(key), headers={"Idempotency-Key": key})
+                    except httpx.TransportError:
+                        self.unanswered.append(key)
+                        return
+                    if r.status_code not in (200, 201):
+                        self.failures.append(f"{key}: {r.status_code} {r.text[:300]}")
+                        return
+                    self.acked[key] = r.json()
+                    if len(self.acked) >= ACKED_BEFORE_KILL:
+                        self.under_way.set()
+        finally:
+            self.under_way.set()  # never leave the test waiting on a writer that stopped
 
 
 @pytest.mark.slow
@@ -89,14 +101,18 @@ def test_sigkill_mid_write_then_retries_lose_nothing_and_store_nothing_twice(tmp
     writers.append(Writer(url, "smp", "/v1/models/1/sample", sample_body))
     for w in writers:
         w.start()
-    time.sleep(2.5)
+    for w in writers:  # kill once every writer has been answered a few times, not after a guessed delay
+        assert w.under_way.wait(60), f"{w.prefix} got no answers: {w.failures}"
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     for w in writers:
         w.join(30)
+        assert not w.is_alive(), f"{w.prefix} still posting after the kill"
+    assert not [f for w in writers for f in w.failures]
     acked = {k: v for w in writers for k, v in w.acked.items()}
     unanswered = [(w, k) for w in writers for k in w.unanswered]
-    assert sum(k.startswith("exp") for k in acked) >= WRITERS  # the writes were under way when it died
+    assert all(len(w.acked) >= ACKED_BEFORE_KILL for w in writers)  # the writes were under way when it died
+    assert all(len(w.unanswered) == 1 for w in writers)  # each writer lost exactly the answer in flight
 
     port = free_port()
     proc = start_server(db, port, log)

@@ -24,19 +24,21 @@ def test_serve_learn_sample_why_diagnose_simulate_and_restart(tmp_path, drawer_r
         model = c.post("/v1/models", json={"action": "grasp_handle", "object": "drawer_handle"}).json()
         assert model["version"] == 2
         mid = model["id"]
-        for seed in range(50):
+        for seed in range(50):  # the first seed whose draw has candidates rejected by R and by F
             sampled = c.post(f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 5, "seed": seed,
                                                                "include_rejected": True}).json()
-            if any(r["violated"] for r in sampled["rejected"]):
+            by_r = [r for r in sampled["rejected"] if r["violated"]]
+            by_f = [r for r in sampled["rejected"] if not r["violated"] and r["reasons"][0].startswith(("F below tau", "outranked"))]
+            if by_r and by_f:
                 break
+        else:
+            pytest.fail("no seed in 0-49 drew candidates rejected by R and by F")
         assert sampled["summary"]["method"] == "guided"
-        rejected = next(r for r in sampled["rejected"] if r["violated"])  # rejected by a literal
+        rejected = by_r[0]  # rejected by a literal
         why = c.get(f"/v1/samples/{rejected['id']}/why").json()
         assert why["status"] == "rejected" and why["explanation"]["violated"]
-        by_f = [r for r in sampled["rejected"] if not r["violated"] and r["reasons"][0].startswith(("F below tau", "outranked"))]
-        if by_f:  # rejected by F: the reasons say so, and the explanation shows R accepting
-            why_f = c.get(f"/v1/samples/{by_f[0]['id']}/why").json()
-            assert why_f["status"] == "rejected" and "F = " in why_f["reasons"][0] and why_f["explanation"]["accepted"]
+        why_f = c.get(f"/v1/samples/{by_f[0]['id']}/why").json()  # rejected by F: the reasons say so, and R accepts
+        assert why_f["status"] == "rejected" and "F = " in why_f["reasons"][0] and why_f["explanation"]["accepted"]
         diagnosis = c.post(f"/v1/models/{mid}/diagnose", json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP,
                                                              "outcome": {"success": False, "severity": "severe"}}).json()
         assert diagnosis["method"] == "violation" and diagnosis["diagnoses"]

@@ -40,6 +40,7 @@ STATEFUL_STEPS = budget("EXECPLAIN_FUZZ_STATEFUL_STEPS", 200)
 MIN_REQUESTS = 5_000  # what CI must send at the default budget
 EXPERIMENTS = "/v1/sim/experiments"
 
+pytestmark = pytest.mark.slow  # over 5,000 requests: the full lane (CI) runs it
 _tmp = Path(tempfile.mkdtemp(prefix="execplain-fuzz-"))
 _client = make_client(make_settings(_tmp))
 _client.__enter__()  # run the lifespan once: tables and seed data

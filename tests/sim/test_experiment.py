@@ -6,7 +6,10 @@ from pathlib import Path
 
 import pytest
 
+from reasoning.model import ExecutionModel
+from rules.errors import InputError
 from sim.experiment import run_experiment
+from sim.scenarios import PAPER_SCENARIOS
 
 
 def _comparable(result):  # type: ignore[no-untyped-def]
@@ -55,46 +58,71 @@ def test_the_cli_writes_the_public_results_contract(tmp_path: Path, capsys: pyte
     assert (out / "snapshots" / "train-000.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_the_cli_rejects_bad_counts(capsys: pytest.CaptureFixture[str]) -> None:
-    from service.cli import main
-
-    assert main(["experiment", "drawer_handle", "--train", "0"]) == 2
-    assert "--train" in capsys.readouterr().err
-
-
 PAPER_PRECONDITIONS = {
-    "drawer_handle": {"centered_z": True, "in_front_of_x": True, "centered_x": False, "in_front_of_y": False,
-                      "behind_x": False, "behind_y": False, "above": False, "below": False},
-    "fridge_handle": {"centered_y": True, "in_front_of_x": True, "centered_x": False, "in_front_of_y": False,
-                      "behind_x": False, "behind_y": False, "above": False, "below": False},
+    "drawer_handle": {"default": {"centered_z": True, "in_front_of_x": True, "centered_x": False, "in_front_of_y": False,
+                                  "behind_x": False, "behind_y": False, "above": False, "below": False}},
+    "fridge_handle": {"default": {"centered_y": True, "in_front_of_x": True, "centered_x": False, "in_front_of_y": False,
+                                  "behind_x": False, "behind_y": False, "above": False, "below": False}},
 }
+_PULL = {"centered_y": True, "centered_z": True, "in_front_of_x": False, "in_front_of_y": False, "behind_y": False, "above": False,
+         "below": False}
+PAPER_PRECONDITIONS["pull_cup"] = {"short": {**_PULL, "duration": "short"},
+                                   "long": {**_PULL, "duration": "long", "behind_x": True, "centered_x": False}}
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scenario", ["drawer_handle", "fridge_handle", "pull_cup"])
-def test_the_default_seed_shows_the_papers_ordering(scenario: str) -> None:
-    result = run_experiment(scenario, seed=0, workers=2, snapshots=False)
-    c = result.counts
-    assert c["r_plus"]["successes"] >= c["r_minus"]["successes"] > c["before"]["successes"]  # the paper's ordering
-    # guided (ours) beats R+ by its median over seeds 0-4 (bench_methods); at this one seed of the
-    # drawer the two are within one grasp (47 vs 47 with the first guided, 46 vs 47 with the robust one)
-    slack = 1 if scenario == "drawer_handle" else 0
-    assert c["guided"]["successes"] >= max(c["r_minus"]["successes"], c["r_plus"]["successes"] - slack)
-    assert c["guided"]["severe"] <= 2
-    assert c["r_plus"]["severe"] < c["before"]["severe"] and c["r_minus"]["severe"] < c["before"]["severe"]
+@pytest.mark.parametrize("scenario", PAPER_SCENARIOS)
+def test_the_default_seeds_training_learns_the_papers_preconditions(scenario: str) -> None:
+    """Sec. IV's learned models from the protocol's 50 training episodes of seed 0. (The methods'
+    ranking over seeds is a measurement, not an invariant: bench/bench_methods.py.)"""
+    result = run_experiment(scenario, n_train=50, n_eval=0, seed=0, snapshots=False)
     learned = {mode: {lit["relation"]: lit["value"] for lit in lits} for mode, lits in result.preconditions.items()}
-    if scenario in PAPER_PRECONDITIONS:
-        assert learned == {"default": PAPER_PRECONDITIONS[scenario]}
-    else:
-        common = {"centered_y": True, "centered_z": True, "in_front_of_x": False, "in_front_of_y": False,
-                  "behind_y": False, "above": False, "below": False}
-        assert learned["short"] == {**common, "duration": "short"}
-        assert learned["long"] == {**common, "duration": "long", "behind_x": True, "centered_x": False}
+    assert learned == PAPER_PRECONDITIONS[scenario]
+
+
+@pytest.mark.parametrize("scenario", ["drawer_handle", "pull_cup"])
+def test_r_plus_differs_from_r_minus_only_where_verification_rejected(scenario: str) -> None:
+    """Common random numbers: R- and R+ draw the same candidates (the "sample" stream), so R+ keeps
+    R-'s parameters unless R rejects them; every R+ and guided sample satisfies R."""
+    result = run_experiment(scenario, n_train=20, n_eval=8, seed=3, snapshots=False)
+    model = ExecutionModel.from_json(result.model_json)
+    for minus, plus, guided in zip(*(result.evaluation[m] for m in ("r_minus", "r_plus", "guided"))):
+        context = plus.experience["context"]
+        assert minus.experience["context"] == context == guided.experience["context"]  # the same scene
+        if plus.experience["parameters"] != minus.experience["parameters"]:
+            assert not model.explain(context, minus.experience["parameters"]).accepted
+    for method in ("r_plus", "guided"):
+        fallbacks = result.fallbacks[method]
+        accepted = [model.explain(e.experience["context"], e.experience["parameters"]).accepted for e in result.evaluation[method]]
+        assert sum(accepted) >= len(accepted) - fallbacks, method
+
+
+def test_bad_arguments_are_input_errors_naming_the_argument() -> None:
+    bad = [({"n_train": 0}, "n_train"), ({"n_eval": -1}, "n_eval"), ({"workers": 0}, "workers"), ({"acquisition": "greedy"}, "acquisition"),
+           ({"executor": "slurm"}, "executor"), ({"address": "auto"}, "address"), ({"curve_block": -1}, "curve_block"),
+           ({"curve_eval": 0}, "curve_eval"), ({"world": "moon"}, "world"), ({"seed": -1}, "seed")]
+    for kwargs, field in bad:
+        with pytest.raises(InputError) as err:
+            run_experiment("drawer_handle", **{"n_train": 2, "n_eval": 1, **kwargs})  # type: ignore[arg-type]
+        assert err.value.field == field, kwargs
+    with pytest.raises(InputError) as err:
+        run_experiment("sofa")
+    assert err.value.field == "scenario"
+
+
+@pytest.mark.parametrize("argv, flag", [(["--train", "0"], "--train"), (["--eval", "-1"], "--eval"), (["--workers", "0"], "--workers"),
+                                        (["--curve-every", "-1"], "--curve-every"), (["--curve-eval", "0"], "--curve-eval"),
+                                        (["--address", "auto"], "--address")])
+def test_the_cli_names_the_flag_of_a_bad_argument(argv: list[str], flag: str, tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    from service.cli import main
+
+    assert main(["experiment", "drawer_handle", "--out", str(tmp_path / "run"), *argv]) == 2
+    assert f"execplain: error: {flag}: " in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()  # refused before anything ran
 
 
 def test_progress_callback_counts_every_episode():
-    from sim.experiment import run_experiment
-
     seen = []
     run_experiment("drawer_handle", n_train=6, n_eval=2, seed=5, snapshots=False, on_progress=lambda d, t: seen.append((d, t)))
     assert seen[-1] == (14, 14) and [d for d, _ in seen] == list(range(1, 15))  # 6 training + 4 methods x 2
