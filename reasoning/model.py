@@ -4,7 +4,7 @@
 fits F. An :class:`ExecutionModel` is data (spec, R, F) plus its ASP program and a per-thread
 clingo checker; the verbs (:func:`reasoning.sample_parameters`, :func:`reasoning.explain`,
 :func:`reasoning.diagnose`, :func:`reasoning.export`) are functions over it, with thin methods
-of the same names; its JSON document and files are :mod:`reasoning.io`'s (never pickle).
+of the same names; its JSON document and files are :mod:`reasoning.documents`'s (never pickle).
 """
 from __future__ import annotations
 
@@ -29,12 +29,12 @@ from rules.spec import ActionSpec, spec_from_dict
 from rules.vocabulary import Verdict
 from rules.words import describe_preconditions
 
-from . import io
+from . import documents
 from .diagnose import Diagnosis, diagnose
 from .explain import Explanation, explain
 from .export import export
 from .grounding import Evaluation, Grounding
-from .io import MODEL_FORMAT, MODEL_SCHEMA_VERSION
+from .documents import MODEL_FORMAT, MODEL_SCHEMA_VERSION
 from .repair import Repairer
 from .sample import Sample, sample_parameters
 from .sparse import EXACT_MAX, SparseSuccessModel, fit_success, success_model_from_json
@@ -170,7 +170,7 @@ class ExecutionModel:
 
     # ---- JSON ----------------------------------------------------------------------------------
     def to_json(self) -> dict[str, Any]:
-        """The model document (:mod:`reasoning.io`)."""
+        """The model document (:mod:`reasoning.documents`)."""
         return {
             "format": MODEL_FORMAT,
             "schema_version": MODEL_SCHEMA_VERSION,
@@ -180,7 +180,7 @@ class ExecutionModel:
             "entropy_threshold": self.entropy_threshold,
             "n_experiences": int(self.success_model.n_train),
             "feature_names": list(self.spec.feature_names),
-            "modes": io.preconditions_to_json(self.spec, self.preconditions),
+            "modes": documents.preconditions_to_json(self.spec, self.preconditions),
             "success_model": self.success_model.to_json(),
             "train_modes": self.train_modes.tolist(),
             "relation_counts": self.relation_counts.to_json(self.spec),
@@ -191,10 +191,10 @@ class ExecutionModel:
     @classmethod
     def from_json(cls, doc: Mapping[str, Any]) -> ExecutionModel:
         """Rebuild a model exactly as saved (no refitting); raises ModelFormatError on bad documents."""
-        io.check_header(doc)
+        documents.check_header(doc)
         try:
             spec = spec_from_dict(doc["spec"])
-            pre = io.preconditions_from_json(spec, doc["modes"])
+            pre = documents.preconditions_from_json(spec, doc["modes"])
             success = success_model_from_json(doc["success_model"])
             counts = RelationCounts.from_json(spec, doc["relation_counts"]) if doc.get("relation_counts") is not None else None
         except (KeyError, TypeError, ValueError) as exc:
@@ -220,11 +220,11 @@ class ExecutionModel:
     @classmethod
     def load(cls, path: str | Path) -> ExecutionModel:
         """Read a MODEL.json file; bad JSON or a bad document raises ModelFormatError."""
-        return cls.from_json(io.read_document(path))
+        return cls.from_json(documents.read_document(path))
 
     def save(self, path: str | Path) -> None:
         """Write the model document to ``path`` (deterministic JSON)."""
-        io.write_document(path, self.to_json())
+        documents.write_document(path, self.to_json())
 
 
 def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], object_name: str | None = None, *,
