@@ -37,23 +37,25 @@ def _figure(width_in: float, height_in: float) -> Any:
 
 
 def training_points(spec: Any, experiences: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, tuple[str, ...]]:
-    """The plotted coordinates (n x 2 or n x 3) and axis labels: Fig. 3's gripper offsets for
-    grasps, Fig. 4's object-goal x, y and pull duration for pulls, else the first features g(E)."""
-    if spec.name == "pull":
-        pts = np.array([[e["context"]["object_position"][0] - e["context"]["goal_position"][0],
-                         e["context"]["object_position"][1] - e["context"]["goal_position"][1],
-                         e["parameters"]["duration"]] for e in experiences], dtype=float).reshape(-1, 3)
-        return pts, ("x [m]", "y [m]", "t [s]")
-    names = tuple(spec.parameter_names)
-    if names[:3] == ("dx", "dy", "dz"):
-        pts = np.array([[e["parameters"][k] for k in names[:3]] for e in experiences], dtype=float).reshape(-1, 3)
-        return pts, ("x [m]", "y [m]", "z [m]")
+    """The plotted coordinates (n x k, k <= 3) and axis labels, read from the spec: the action's
+    parameter features (at most three), preceded by as many of its constraint features as leave
+    three axes, in the spec's order. For the paper's actions this is Fig. 3 (the gripper offsets
+    dx, dy, dz) and Fig. 4 (the object-goal x and y, then the pull time)."""
     from rules.experiences import parse_experiences
     from rules.relations import environment, features
 
     batch = parse_experiences(spec, list(experiences))
-    x = features(spec, environment(spec, batch.context, batch.parameters))[:, :3]
-    return x, tuple(f"{f.name} [{f.unit}]" if f.unit else f.name for f in spec.features[:3])
+    x = features(spec, environment(spec, batch.context, batch.parameters))
+    parameters = [i for i, f in enumerate(spec.features) if not f.is_constraint][:3]
+    constraints = [i for i, f in enumerate(spec.features) if f.is_constraint][: 3 - len(parameters)]
+    columns = constraints + parameters
+    units = {p.name: p.unit for p in spec.parameters}
+    labels = []
+    for i in columns:
+        f = spec.features[i]
+        unit = f.unit or units.get(f.parameter or "", "")
+        labels.append(f"{f.name} [{unit}]" if unit else f.name)
+    return x[:, columns].reshape(-1, len(columns)), tuple(labels)
 
 
 def training_points_figure(spec: Any, experiences: Sequence[Mapping[str, Any]], title: str) -> Any:

@@ -23,7 +23,44 @@ _EXPORTS = {
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 
-__all__ = [name for names in _EXPORTS.values() for name in names]
+__all__ = [
+    "PULL_SPEED",
+    "Episode",
+    "GraspSettings",
+    "PullSettings",
+    "execute_grasp",
+    "execute_pull",
+    "METHODS",
+    "MODEL_METHODS",
+    "ExperimentResult",
+    "format_table",
+    "run_experiment",
+    "HandlePerception",
+    "PullPerception",
+    "estimate_handle",
+    "estimate_pull",
+    "Trial",
+    "episode_seed",
+    "make_trial",
+    "prepare_scene",
+    "run_trial",
+    "training_parameters",
+    "SCENARIOS",
+    "SCENARIO_NAMES",
+    "WORLDS",
+    "WORLD_NAMES",
+    "Scenario",
+    "World",
+    "scenario",
+    "world",
+    "HandleScene",
+    "PullScene",
+    "Label",
+    "Teacher",
+    "run_trials",
+    "connect",
+    "reset_world",
+]
 
 if TYPE_CHECKING:
     from sim.executors import PULL_SPEED, Episode, GraspSettings, PullSettings, execute_grasp, execute_pull

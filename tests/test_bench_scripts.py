@@ -6,8 +6,11 @@ import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 
+import pytest
+
 from tests.serving import ROOT
 
+pytestmark = pytest.mark.slow  # every script started in a subprocess: the full lane runs it
 SCRIPTS = sorted((ROOT / "bench").glob("bench_*.py"))
 
 

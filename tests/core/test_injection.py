@@ -134,6 +134,7 @@ def test_no_object_name_changes_the_asp_program_outside_its_comment(pull, s):
     assert [w.rstrip("\n") for i, w in enumerate(written) if i != 1] == [c for i, c in enumerate(clean) if i != 1]
 
 
+@pytest.mark.slow  # 150 programs grounded and solved
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(s=hostile)
 def test_no_object_name_changes_clingos_verdicts(pull, batch, s):
@@ -175,6 +176,7 @@ def clean_domain(pull):
     return DomainParser()(pddl_domain(pull.spec, pull.preconditions, "cup"))
 
 
+@pytest.mark.slow
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])  # a parse takes ~0.2 s
 @given(s=hostile)
 def test_every_pddl_domain_parses_whatever_the_object_name(pull, clean_domain, s):

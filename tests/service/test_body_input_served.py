@@ -10,6 +10,8 @@ import pytest
 
 from tests.serving import running_server
 
+pytestmark = pytest.mark.slow  # a real server: the full lane runs these (docs/contributing.md)
+
 JSON = {"content-type": "application/json"}
 GRASP = (b'{"action": "grasp_handle", "object": "drawer_handle", "context": {"handle_min": [0.71, -0.21, 0.58], '
          b'"handle_max": [0.89, 0.18, 0.69]}, "parameters": {"dx": -0.12, "dy": 0.0, "dz": 0.0}, "success": true}')

@@ -24,6 +24,8 @@ from tests.serving import ROOT, free_port, running_server
 from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP
 
 
+pytestmark = pytest.mark.slow  # a real server: the full lane runs these (docs/contributing.md)
+
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory):
     tmp = tmp_path_factory.mktemp("client")

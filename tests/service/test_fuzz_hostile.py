@@ -82,6 +82,9 @@ class Server:
             self.send("GET", f"/v1/models/{model_id}/export?format={fmt}")
 
 
+pytestmark = pytest.mark.slow  # a few thousand hostile requests: the full lane runs these (docs/contributing.md)
+
+
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory):
     log = LogCapture()

@@ -19,6 +19,8 @@ from hypothesis import strategies as st
 from tests.serving import running_server
 
 from .fuzzing import answer_problems, budget, report, traceback_lines
+
+pytestmark = pytest.mark.slow  # a real server: the full lane runs these (docs/contributing.md)
 from .hostile import (DEEP_TARGETS, NUMBER_TARGETS, PATH_ID_TARGETS, STRING_TARGETS, _json_string, deep_json, hostile_numbers,
                       hostile_path_ids, hostile_strings, request_bytes)
 from .test_fuzz_hostile import PHASES, Server

@@ -2,6 +2,8 @@
 jobs whose process is gone, and a server that cannot get its port touches nothing."""
 from __future__ import annotations
 
+import pytest
+
 import os
 import socket
 import subprocess
@@ -15,6 +17,8 @@ from service.store.db import Database
 from service.store.tables import JobOwnerRow, JobRow
 from tests.serving import ROOT, free_port, running_server
 
+
+pytestmark = pytest.mark.slow  # real servers: the full lane runs these (docs/contributing.md)
 
 def _open_job(db: Database, job_id: str, owner: tuple[str, int, str] | None) -> None:
     with db.write() as session:

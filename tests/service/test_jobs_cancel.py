@@ -5,9 +5,13 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import pytest
+
 from service.store import crud
 
 from .conftest import make_client, make_settings
+
+pytestmark = pytest.mark.slow  # experiment jobs in their own processes: the full lane runs these (docs/contributing.md)
 
 LONG = {"scenario": "pull_cup", "n_train": 500, "n_eval": 500, "seed": 1}  # minutes of episodes: never done within a test
 

@@ -10,7 +10,8 @@ import pytest
 from tests.service.conftest import BAD_GRASP, DRAWER_CONTEXT, make_client, make_settings
 from tests.service.postgres import available, postgres_server
 
-pytestmark = pytest.mark.skipif(available() is not None, reason=str(available()))
+pytestmark = [pytest.mark.skipif(available() is not None, reason=str(available())),
+              pytest.mark.slow]  # a PostgreSQL server starts: the full lane runs it
 
 
 @pytest.fixture(scope="module")

@@ -2,6 +2,8 @@
 and the consent that open writes on a reachable host need."""
 from __future__ import annotations
 
+import pytest
+
 import os
 import socket
 import subprocess
@@ -14,6 +16,8 @@ import httpx
 
 from tests.serving import ROOT, free_port, running_server
 
+
+pytestmark = pytest.mark.slow  # real servers: the full lane runs these (docs/contributing.md)
 
 def _serve(tmp_path: Path, *args: str, **env: str) -> subprocess.CompletedProcess[str]:
     environ = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{tmp_path / 'db.sqlite'}", PYTHONPATH=str(ROOT), **env)

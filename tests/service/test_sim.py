@@ -60,6 +60,7 @@ def test_parameters_are_checked_before_execution(shared_client):
     assert shared_client.post("/v1/sim/execute", json={"scenario": "moon_landing"}).status_code == 422
 
 
+@pytest.mark.slow  # an experiment job in a worker process
 def test_an_experiment_runs_as_a_job_and_records_its_model(shared_client):
     r = shared_client.post("/v1/sim/experiments", json={"scenario": "pull_cup", "n_train": 24, "n_eval": 2, "seed": 5, "record": True})
     assert r.status_code == 202

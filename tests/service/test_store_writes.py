@@ -9,6 +9,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sqlalchemy import insert, select, text
@@ -57,6 +58,7 @@ def _raw(db: Database, ids: list[int]) -> list[tuple]:
         return [tuple(conn.exec_driver_sql(f"SELECT {cols} FROM samples WHERE id = ?", (i,)).one()) for i in ids]
 
 
+@pytest.mark.slow  # 40 databases
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(rows=st.lists(ROW, min_size=1, max_size=12), per=st.integers(1, 5))
 def test_the_fast_insert_stores_what_sqlalchemy_stores(tmp_path_factory, rows, per):
@@ -109,6 +111,7 @@ def _hold_the_gate(path: str, log: str, rounds: int) -> None:
     db.dispose()
 
 
+@pytest.mark.slow  # several writer processes
 def test_writers_of_several_processes_take_turns(tmp_path):
     path, log = tmp_path / "g.db", tmp_path / "gate.log"
     _database(path).dispose()

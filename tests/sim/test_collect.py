@@ -8,6 +8,7 @@ import pytest
 from sim.collect import SAMPLERS, collect
 
 ray = pytest.importorskip("ray")
+pytestmark = pytest.mark.slow  # a local Ray starts for these: the full lane runs them (docs/contributing.md)
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -31,6 +31,7 @@ def test_a_model_of_another_action_is_refused(grasp_model, tmp_path, capsys):
     assert "--model" in capsys.readouterr().err and not out.exists()
 
 
+@pytest.mark.slow  # two models sampled in every scene
 @pytest.mark.parametrize("source", ["shipped", "synthetic"])
 def test_scenes_without_a_sample_are_reported_as_fallbacks(source, tmp_path, capsys):
     """Where the model finds no sample (the shipped pull model in some scenes; one learned from

@@ -80,6 +80,7 @@ def test_the_default_seeds_training_learns_the_papers_preconditions(scenario: st
     assert learned == PAPER_PRECONDITIONS[scenario]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["drawer_handle", "pull_cup"])
 def test_r_plus_differs_from_r_minus_only_where_verification_rejected(scenario: str) -> None:
     """Common random numbers: R- and R+ draw the same candidates (the "sample" stream), so R+ keeps

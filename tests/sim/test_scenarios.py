@@ -54,6 +54,7 @@ def test_every_pull_is_ranked_in_the_offset_from_the_nominal_pull_time(name: str
     np.testing.assert_allclose(sampler_frame(name, X)[:, 4], [0.5, 1.0])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_active_acquisition_runs_for_every_scenario(name: str) -> None:
     result = run_experiment(name, n_train=10, n_eval=1, seed=3, snapshots=False, acquisition="active", acquisition_settings=TINY,
@@ -62,7 +63,7 @@ def test_active_acquisition_runs_for_every_scenario(name: str) -> None:
     assert all(e.experience["object"] == scenario(name).object for e in result.train)
 
 
-@pytest.mark.parametrize("name", ["pull_mug", "pull_bowl"])
+@pytest.mark.parametrize("name", ["pull_mug", pytest.param("pull_bowl", marks=pytest.mark.slow)])
 def test_the_cli_runs_active_acquisition_on_the_new_tableware(name: str, tmp_path: Path) -> None:
     from service.cli import main
 
@@ -79,6 +80,7 @@ def synthetic_models() -> dict[str, object]:
             "pull": learn_model(scenario("pull_cup").spec(), pull_experiences(60, seed=4), "cup")}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_collect_runs_every_sampler_for_every_scenario(name: str, synthetic_models: dict[str, object]) -> None:
     for sampler in SAMPLER_NAMES:
@@ -87,6 +89,7 @@ def test_collect_runs_every_sampler_for_every_scenario(name: str, synthetic_mode
         assert {e["object"] for e in got.experiences} == {scenario(name).object}, sampler
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_transfer_runs_for_every_scenario(name: str) -> None:
     models, training = learn_sources(name, seed=2, n_train=12)
@@ -125,3 +128,10 @@ def test_a_world_that_cannot_execute_an_action_says_so(monkeypatch: pytest.Monke
     with pytest.raises(InputError, match="cannot execute action 'pull'") as err:
         prepare_scene("pull_cup", 0, "train", 0, world="grasp_only")
     assert err.value.field == "world"
+
+
+def test_the_sim_package_hands_on_every_name_it_lists() -> None:
+    import sim
+
+    assert sorted(sim.__all__) == sorted(n for names in sim._EXPORTS.values() for n in names)
+    assert all(getattr(sim, name) is not None for name in sim.__all__)

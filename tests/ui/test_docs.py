@@ -2,7 +2,11 @@
 (not only an HTTP 200), fetching nothing but the server's own files."""
 from __future__ import annotations
 
+import pytest
+
 from .conftest import open_page
+
+pytestmark = pytest.mark.slow  # a browser on a real server: the full lane runs these (docs/contributing.md)
 
 METHODS = ("get", "put", "post", "delete", "patch", "head", "options")
 

@@ -10,6 +10,8 @@ import pytest
 from .conftest import open_page, serve
 from .helpers import model_id
 
+pytestmark = pytest.mark.slow  # a browser on a real server: the full lane runs these (docs/contributing.md)
+
 KEY = "s3cret-key"
 REFUSED = "missing or wrong API key (header X-API-Key)"
 

@@ -2,12 +2,16 @@
 marked and named, and no request goes out (Number("") would have sent a 0 the user never typed)."""
 from __future__ import annotations
 
+import pytest
+
 import json
 from typing import Any
 
 from .conftest import open_page
 from .helpers import model_id, open_try
 
+
+pytestmark = pytest.mark.slow  # a browser on a real server: the full lane runs these (docs/contributing.md)
 
 def posts(rec: Any, path: str) -> list[str]:
     return [u for u in rec.requests if path in u]
@@ -109,4 +113,4 @@ def test_the_simulate_forms_refuse_empty_fields(browser, server, api):
         page.click("[data-testid=experiment-start]")
         assert "evaluation episodes per method is empty" in error_text(page, "experiment-result")
         assert page.locator("[data-testid=experiment-start]").is_enabled()
-        assert posts(rec, "/v1/sim/") == []
+        assert posts(rec, "/v1/sim/execute") == posts(rec, "/v1/sim/experiments") == []

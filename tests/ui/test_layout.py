@@ -2,10 +2,14 @@
 dash in empty result areas), and a narrow screen gets one column with nothing cut off."""
 from __future__ import annotations
 
+import pytest
+
 from typing import Any
 
 from .conftest import open_page
 from .helpers import model_id, open_try
+
+pytestmark = pytest.mark.slow  # a browser on a real server: the full lane runs these (docs/contributing.md)
 
 NARROW = 420
 

@@ -10,6 +10,8 @@ import pytest
 from .conftest import open_page, serve
 from .helpers import fill_parameters, form_context, model_id, open_try, show_all_rejected
 
+pytestmark = pytest.mark.slow  # a browser on a real server: the full lane runs these (docs/contributing.md)
+
 BAD_GRASP = {"dx": -0.12, "dy": 0.0, "dz": 0.08}  # 8 cm above the box centre: above, not centred along z
 
 

@@ -10,6 +10,8 @@ import pytest
 
 from .helpers import form_context, model_id, open_try, run_job, show_all_rejected
 
+pytestmark = pytest.mark.slow  # a browser on a real server: the full lane runs these (docs/contributing.md)
+
 F_BELOW_TAU = "F below tau"
 OUTRANKED = "outranked by a candidate F ranks higher"
 METHODS = ("before", "r_minus", "r_plus", "guided")

@@ -77,11 +77,11 @@ def test_plots_of_an_unknown_model_are_404(shared_client):
 def test_training_points_are_fig3_offsets_and_fig4_object_goal_and_time():
     grasps = grasp_experiences(12, seed=3)
     pts, labels = training_points(load_action("grasp_handle"), grasps)
-    assert labels[2] == "z [m]" and pts.tolist() == [[e["parameters"][k] for k in ("dx", "dy", "dz")] for e in grasps]
+    assert labels == ("dx [m]", "dy [m]", "dz [m]") and pts.tolist() == [[e["parameters"][k] for k in ("dx", "dy", "dz")] for e in grasps]
     pulls = pull_experiences(12, seed=4)
     pts, labels = training_points(load_action("pull"), pulls)
     c = [e["context"] for e in pulls]
-    assert labels == ("x [m]", "y [m]", "t [s]")
+    assert labels == ("rel_x [m]", "rel_y [m]", "duration [s]")  # read from the spec: two constraint features, the parameter
     assert pts[:, 0].tolist() == [x["object_position"][0] - x["goal_position"][0] for x in c]
     assert pts[:, 2].tolist() == [e["parameters"]["duration"] for e in pulls]
 
