@@ -21,6 +21,8 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import TYPE_CHECKING, Any
 
+from sim.scenarios import DEFAULT_WORLD
+
 from .limits import LimitReached
 
 if TYPE_CHECKING:
@@ -40,14 +42,15 @@ def _init_worker() -> None:
     process_client()
 
 
-def run_episode(scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool) -> dict[str, Any]:
-    """One PyBullet episode on the evaluation scene of (seed, index 0); worker-process entry point."""
+def run_episode(scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool,
+                world: str = DEFAULT_WORLD) -> dict[str, Any]:
+    """One PyBullet episode on the evaluation scene of (seed, index 0) in ``world``; worker-process entry point."""
     from sim.protocol import make_trial, run_trial
 
     png = None
     with tempfile.TemporaryDirectory(prefix="execplain-snap-") as tmp:
         path = os.path.join(tmp, "snapshot.png") if snapshot else None
-        episode = run_trial(make_trial(scenario, seed, "eval", 0, parameters=parameters, snapshot=path))
+        episode = run_trial(make_trial(scenario, seed, "eval", 0, parameters=parameters, snapshot=path, world=world))
         if path is not None and os.path.exists(path):
             with open(path, "rb") as fh:
                 png = base64.b64encode(fh.read()).decode("ascii")
@@ -61,7 +64,7 @@ def _progress_path(job_id: str) -> str:
 
 
 def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int, job_id: str | None = None,
-                       acquisition: str = "random") -> dict[str, Any]:
+                       acquisition: str = "random", world: str = DEFAULT_WORLD) -> dict[str, Any]:
     """The paper's experiment (Algorithm 1 + evaluation, training by ``acquisition``) in this worker; returns JSON only."""
     from sim.experiment import format_table, run_experiment
 
@@ -74,7 +77,7 @@ def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int, job_
         os.replace(path + ".tmp", path)  # readers never see a half-written file
 
     result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=1, out=None, progress=False, snapshots=False,
-                            on_progress=report, acquisition=acquisition)
+                            on_progress=report, acquisition=acquisition, world=world)
     return {"summary": result.to_json(), "table": format_table(result), "model": result.model_json,
             "experiences": [e.experience for e in result.train]}
 
@@ -84,7 +87,7 @@ def _experiment_process(conn: Any, request: dict[str, Any], job_id: str) -> None
     try:
         _init_worker()
         result = run_experiment_job(request["scenario"], request["n_train"], request["n_eval"], request["seed"], job_id,
-                                    request.get("acquisition", "random"))
+                                    request.get("acquisition", "random"), request.get("world", DEFAULT_WORLD))
         conn.send(("ok", result))
     except Exception as exc:
         conn.send(("error", f"{type(exc).__name__}: {exc}"))
@@ -148,13 +151,14 @@ class JobManager:
                 self._pool = ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_init_worker)
             return self._pool
 
-    def submit_episode(self, scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool) -> "Future[dict[str, Any]]":
+    def submit_episode(self, scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool,
+                       world: str = DEFAULT_WORLD) -> "Future[dict[str, Any]]":
         """One episode in the pool; a pool broken by a worker that died is replaced first."""
         try:
-            return self.pool.submit(run_episode, scenario, seed, parameters, snapshot)
+            return self.pool.submit(run_episode, scenario, seed, parameters, snapshot, world)
         except BrokenProcessPool:
             self.discard_pool()
-            return self.pool.submit(run_episode, scenario, seed, parameters, snapshot)
+            return self.pool.submit(run_episode, scenario, seed, parameters, snapshot, world)
 
     def discard_pool(self) -> None:
         """Drop a broken pool (a worker died: every later submit would fail) so the next episode

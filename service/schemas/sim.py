@@ -7,23 +7,27 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 from pydantic import BaseModel, Field
 
 from sim.protocol import ACQUISITIONS
-from sim.scenarios import SCENARIO_NAMES
+from sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
 
 from .common import Id, Parameters, Strict
 
 __all__ = ["ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic", "Scenario", "ScenarioPublic",
-           "Acquisition"]
+           "Acquisition", "World"]
 
 if TYPE_CHECKING:
     Scenario = str
+    World = str
     Acquisition = str
 else:  # the enums of the OpenAPI schema are the registry's names (sim.scenarios)
     Scenario = Literal[SCENARIO_NAMES]
+    World = Literal[WORLD_NAMES]
     Acquisition = Literal[ACQUISITIONS]
+WORLD_FIELD = Field(DEFAULT_WORLD, description="the simulated world (sim.scenarios.WORLDS): how scenes are perceived and executed")
 
 
 class ExecuteRequest(Strict):
     scenario: Scenario
+    world: World = WORLD_FIELD
     parameters: Parameters | None = Field(None, description="default: sampled from model_id, else the training sampler")
     model_id: Id | None = None
     seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
@@ -43,6 +47,7 @@ class ExecuteResponse(BaseModel):
 
 class ExperimentRequest(Strict):
     scenario: Scenario
+    world: World = WORLD_FIELD
     n_train: Annotated[int, Field(ge=1, le=500)] = 50
     n_eval: Annotated[int, Field(ge=0, le=500)] = 50
     seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0

@@ -167,6 +167,7 @@ def test_a_package_imports_only_the_layers_below_it(package):
     assert not wrong, sorted(wrong)
 
 
+@pytest.mark.slow  # mypy over every package (minutes without its cache)
 def test_mypy_is_clean_on_every_package():
     pytest.importorskip("mypy")
     out = subprocess.run([sys.executable, "-m", "mypy", "--cache-dir", str(ROOT / ".mypy_cache"), "rules", "reasoning", "service", "sim"],

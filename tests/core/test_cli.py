@@ -152,6 +152,7 @@ def test_learn_errors(tmp_path, capsys):
         assert message in err and len(err.splitlines()) == 1, err
 
 
+@pytest.mark.slow  # a subprocess
 def test_console_script_runs(drawer_file):
     out = subprocess.run([sys.executable, "-m", "service.cli", "check", drawer_file, "--context", json.dumps(drawer_context()),
                           "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0}'], capture_output=True, text=True, timeout=60)

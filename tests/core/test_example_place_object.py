@@ -107,6 +107,7 @@ def test_readme_commands_run_as_written(tmp_path):
     assert done.stderr == ""  # `execplain rules ... | head -20` closes the pipe: no error line
 
 
+@pytest.mark.slow  # a subprocess
 def test_a_closed_pipe_ends_the_cli_quietly_with_status_0(place_model):
     proc = subprocess.Popen([sys.executable, "-m", "service.cli", "rules", place_model], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             cwd=ROOT)

@@ -65,6 +65,7 @@ def test_dtc_with_every_point_inducing_equals_the_exact_gp():
     np.testing.assert_allclose(sparse.mean_gradient(Xs), exact.mean_gradient(Xs), atol=1e-3)
 
 
+@pytest.mark.slow  # a sparse model of 1,200 experiences
 def test_sparse_std_is_bounded_by_the_prior_and_grows_away_from_the_data(sparse_model):
     sm = sparse_model.success_model
     near = sm.Z[:20]
@@ -76,6 +77,7 @@ def test_sparse_std_is_bounded_by_the_prior_and_grows_away_from_the_data(sparse_
     assert (sm.train_std <= np.sqrt(sm.constant) + 1e-12).all()
 
 
+@pytest.mark.slow  # a sparse model of 1,200 experiences
 def test_sparse_kind_is_chosen_by_size_and_reported(sparse_model, grasp):
     doc = sparse_model.to_json()
     assert doc["success_model"]["kind"] == "sparse"
@@ -86,6 +88,7 @@ def test_sparse_kind_is_chosen_by_size_and_reported(sparse_model, grasp):
     assert small.to_json()["success_model"]["kind"] == "exact"
 
 
+@pytest.mark.slow  # a sparse model of 1,200 experiences
 def test_sparse_model_round_trips_and_refuses_corruption(sparse_model):
     doc = json.loads(json.dumps(sparse_model.to_json()))
     again = ExecutionModel.from_json(doc)
@@ -104,6 +107,7 @@ def test_sparse_model_round_trips_and_refuses_corruption(sparse_model):
     assert err.value.field == "success_model.kind"
 
 
+@pytest.mark.slow  # a sparse model of 1,200 experiences
 def test_sparse_model_samples_verified_parameters_with_f_above_tau(sparse_model):
     ctx = grasp_experiences(1, seed=9)[0]["context"]
     for method in ("guided", "r_plus"):
@@ -194,6 +198,7 @@ def test_update_of_an_exact_model_equals_learning_at_fixed_hyperparameters(grasp
     assert old.success_model.n_train == 80  # versions are immutable
 
 
+@pytest.mark.slow  # a sparse model of 1,200 experiences
 def test_update_of_a_sparse_model_adds_to_its_statistics(sparse_model):
     more = grasp_experiences(300, seed=8)
     new = update_model(sparse_model, more, source={"experience_ids": [1, 300]})

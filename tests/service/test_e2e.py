@@ -56,6 +56,7 @@ def test_serve_learn_sample_why_diagnose_simulate_and_restart(tmp_path, drawer_r
     assert "Traceback" not in log.read_text()
 
 
+@pytest.mark.slow  # a server process
 def test_serve_with_an_unusable_database_exits_2_naming_the_setting(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     out = subprocess.run([sys.executable, "-m", "service.cli", "serve", "--port", str(free_port()), "--database-url",

@@ -92,7 +92,7 @@ def test_every_simulated_scenario_is_offered_over_rest(shared_client):
 
     doc = shared_client.get("/openapi.json").json()
     assert tuple(doc["components"]["schemas"]["ExecuteRequest"]["properties"]["scenario"]["enum"]) == SCENARIO_NAMES
-    r = shared_client.post("/v1/sim/execute", json={"scenario": "oven_handle", "seed": 1})
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "oven_handle", "seed": 1, "world": "floating"})
     assert r.status_code == 200 and r.json()["experience"]["object"] == "oven_handle"
 
 
@@ -103,3 +103,8 @@ def test_the_scenarios_route_lists_the_registry(shared_client):
     assert r.status_code == 200
     assert r.json() == [s.to_json() for s in SCENARIOS.values()]
     assert {"name": "pull_mug", "action": "pull", "object": "mug"}.items() <= r.json()[5].items()
+
+
+def test_an_unknown_world_is_422_naming_the_field(shared_client):
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "pull_cup", "world": "moon"})
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "world"

@@ -6,9 +6,12 @@ import os
 import signal
 import time
 
+import pytest
+
 EPISODE = {"scenario": "pull_cup", "parameters": {"duration": 0.4}, "seed": 1}
 
 
+@pytest.mark.slow  # a worker process killed
 def test_the_episode_pool_is_replaced_after_its_worker_dies(client):
     first = client.post("/v1/sim/execute", json=EPISODE)
     assert first.status_code == 200, first.text

@@ -17,7 +17,8 @@ from sim.active import run_active_training, sampler_frame
 from sim.collect import SAMPLER_NAMES, collect
 from sim.experiment import run_experiment
 from sim.protocol import make_trial, prepare_scene, run_trial
-from sim.scenarios import (SCENARIO_NAMES, SCENARIOS, PullLayout, PullTraining, Scenario, ScenarioPlots, scenario, world)
+from sim.scenarios import SCENARIO_NAMES, SCENARIOS, WORLD_NAMES, PullTraining, Scenario, ScenarioPlots, scenario, world
+from sim.scenes import PullLayout
 from sim.transfer_experiment import learn_sources, run_transfer_trials
 from tests.synthetic import grasp_experiences, pull_experiences
 
@@ -33,7 +34,11 @@ def test_the_cli_and_the_rest_schema_offer_the_registrys_scenarios() -> None:
         (positional,) = [a for a in commands[command]._actions if a.dest == "scenario"]
         assert tuple(positional.choices) == SCENARIO_NAMES, command
     for schema in (ExecuteRequest, ExperimentRequest):
-        assert tuple(schema.model_json_schema()["properties"]["scenario"]["enum"]) == SCENARIO_NAMES
+        properties = schema.model_json_schema()["properties"]
+        assert tuple(properties["scenario"]["enum"]) == SCENARIO_NAMES
+        assert tuple(properties["world"].get("enum", [properties["world"].get("const")])) == WORLD_NAMES  # one name: a const
+    (world_flag,) = [a for a in commands["experiment"]._actions if a.dest == "world"]
+    assert tuple(world_flag.choices) == WORLD_NAMES
 
 
 def test_every_transfer_source_is_a_scenario_of_the_same_action() -> None:

@@ -45,7 +45,7 @@ def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float]
         return {k: float(v) for k, v in body.parameters.items()}, None
     if model is None:
         return None, None
-    _, context = prepare_scene(body.scenario, body.seed, "eval", 0)
+    _, context = prepare_scene(body.scenario, body.seed, "eval", 0, body.world)
     out = ops.sample(services, body.model_id, SampleRequest(context=context, count=1, seed=body.seed))  # type: ignore[arg-type]
     s = out["samples"][0]
     return {k: float(v) for k, v in s["parameters"].items()}, s["id"]
@@ -62,7 +62,7 @@ async def execute(body: ExecuteRequest, services: ServicesDep, idem: Idempotency
     """Run one PyBullet episode (in a worker process) on the scene drawn from the seed."""
     parameters, sample_id = await run_in_threadpool(_prepare, services, body)
     try:
-        out = await asyncio.wrap_future(services.jobs.submit_episode(body.scenario, body.seed, parameters, body.snapshot))
+        out = await asyncio.wrap_future(services.jobs.submit_episode(body.scenario, body.seed, parameters, body.snapshot, body.world))
     except BrokenProcessPool:  # the episode's worker died (not the request's fault): a fresh pool for the retry
         services.jobs.discard_pool()
         raise LimitReached("the simulation worker running this episode stopped; retry the request", field=None, status=503,
