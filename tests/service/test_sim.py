@@ -60,6 +60,7 @@ def test_parameters_are_checked_before_execution(shared_client):
     assert shared_client.post("/v1/sim/execute", json={"scenario": "moon_landing"}).status_code == 422
 
 
+@pytest.mark.slow  # an experiment job in a worker process
 def test_an_experiment_runs_as_a_job_and_records_its_model(shared_client):
     r = shared_client.post("/v1/sim/experiments", json={"scenario": "pull_cup", "n_train": 24, "n_eval": 2, "seed": 5, "record": True})
     assert r.status_code == 202
@@ -87,9 +88,23 @@ def test_an_unknown_job_is_404(shared_client):
 def test_every_simulated_scenario_is_offered_over_rest(shared_client):
     """The REST enum is the simulator's scenario list (the transfer targets included), and an
     episode of a scenario only the transfer experiments used runs."""
-    from sim.scenes import SCENARIOS
+    from sim.scenarios import SCENARIO_NAMES
 
     doc = shared_client.get("/openapi.json").json()
-    assert tuple(doc["components"]["schemas"]["ExecuteRequest"]["properties"]["scenario"]["enum"]) == SCENARIOS
-    r = shared_client.post("/v1/sim/execute", json={"scenario": "oven_handle", "seed": 1})
+    assert tuple(doc["components"]["schemas"]["ExecuteRequest"]["properties"]["scenario"]["enum"]) == SCENARIO_NAMES
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "oven_handle", "seed": 1, "world": "floating"})
     assert r.status_code == 200 and r.json()["experience"]["object"] == "oven_handle"
+
+
+def test_the_scenarios_route_lists_the_registry(shared_client):
+    from sim.scenarios import SCENARIOS
+
+    r = shared_client.get("/v1/sim/scenarios")
+    assert r.status_code == 200
+    assert r.json() == [s.to_json() for s in SCENARIOS.values()]
+    assert {"name": "pull_mug", "action": "pull", "object": "mug"}.items() <= r.json()[5].items()
+
+
+def test_an_unknown_world_is_422_naming_the_field(shared_client):
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "pull_cup", "world": "moon"})
+    assert r.status_code == 422 and r.json()["detail"]["field"] == "world"
