@@ -46,3 +46,4 @@ nav:
       - Transfer to objects never seen: transfer.md
       - Active acquisition: active.md
   - Design choices: design.md
+  - Contributing: contributing.md
