@@ -30,10 +30,11 @@ from sim.scenarios import DEFAULT_WORLD, scenario as get_scenario, world as get_
 from sim.trials import check_counts, count_outcomes, run_trials, sampled_trials, start_episode_runner
 
 __all__ = ["ExperimentResult", "run_experiment", "write_outputs", "format_table", "METHODS", "MODEL_METHODS",
-           "METHOD_TITLES"]
+           "METHOD_TITLES", "ALGORITHM2_F"]
 
 METHODS: tuple[str, ...] = ("before", "r_minus", "r_plus", "guided")
 MODEL_METHODS: tuple[str, ...] = ("r_minus", "r_plus", "guided")  # the sampling methods of reasoning.sample
+ALGORITHM2_F = ("paper", "execplain")  # the F of the r_minus and r_plus columns
 METHOD_TITLES = {"before": "Before learning", "r_minus": "R- opt", "r_plus": "R+ opt", "guided": "guided"}
 
 
@@ -54,6 +55,7 @@ class ExperimentResult:
     workers: int = 1
     acquisition: str = "random"
     learning_curve: list[dict[str, int]] = field(default_factory=list)
+    success_models: dict[str, str] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         episodes = len(self.train) + sum(len(v) for v in self.evaluation.values())
@@ -67,6 +69,7 @@ class ExperimentResult:
         doc["sampling_fallbacks"] = self.fallbacks
         doc["acquisition"] = self.acquisition
         doc["learning_curve"] = self.learning_curve
+        doc["success_models"] = self.success_models  # which F each column sampled with: "paper" or "execplain"
         return doc
 
 
@@ -89,6 +92,7 @@ def run_experiment(
     executor: str = "local",
     address: str | None = None,
     world: str = DEFAULT_WORLD,
+    algorithm2_f: str = "paper",
 ) -> ExperimentResult:
     """Algorithm 1 with the simulated teacher, then the three evaluations; see the module doc.
 
@@ -99,7 +103,10 @@ def run_experiment(
     training episodes, on the first ``curve_eval`` evaluation scenes, default all).
     ``executor`` ``ray`` runs the episodes as Ray tasks (at ``address``, or on a local Ray with
     ``workers`` CPUs); the results are the same as with the local pool. ``world``: a name of
-    sim.scenarios.WORLDS. Bad arguments are InputErrors naming the argument."""
+    sim.scenarios.WORLDS. ``algorithm2_f``: the F the r_minus and r_plus columns sample with,
+    ``paper`` (the authors' regressor, :func:`reasoning.success.fit_paper_success_model`, on the
+    same training experiences: the published method as published) or ``execplain`` (the learned F
+    guided uses). Bad arguments are InputErrors naming the argument."""
     entry = get_scenario(scenario)
     get_world(world)
     if acquisition not in ACQUISITIONS:
@@ -107,6 +114,8 @@ def run_experiment(
     check_seed(seed, optional=False, upper=2**32 - 1)  # the scenes' and episodes' seed (REST: the same bound)
     check_counts(n_train=(n_train, 1), n_eval=(n_eval, 0), curve_block=(curve_block, 0), curve_eval=(curve_eval, 1))
     check_executor(executor, workers, address)
+    if algorithm2_f not in ALGORITHM2_F:
+        raise InputError(f"algorithm2_f must be one of {', '.join(ALGORITHM2_F)}, got {algorithm2_f!r}", field="algorithm2_f")
     started = time.perf_counter()
     out_dir = Path(out) if out is not None else None
     snap_dir = out_dir / "snapshots" if (out_dir is not None and snapshots) else None
@@ -141,13 +150,21 @@ def run_experiment(
             train = run_active_training(scenario, seed, n_train, pool, tick, snap, acquisition_settings, world=world)
         experiences = [e.experience for e in train]
         model = learn_model(entry.spec(), experiences, object_name=entry.object, noise=noise)
+        algorithm2 = model
+        if algorithm2_f == "paper":
+            try:  # the same R (learned from the same experiences), the authors' F
+                algorithm2 = learn_model(entry.spec(), experiences, object_name=entry.object, paper_gp=True)
+            except InputError:  # their alpha cannot factor these experiences: the column says which F it used
+                algorithm2 = model
+        used = "paper" if algorithm2 is not model else "execplain"
+        success_models = {"r_minus": used, "r_plus": used, "guided": "execplain"}
         planned: dict[str, list[Trial]] = {
             "before": [make_trial(scenario, seed, "before", i, scene_phase="eval", snapshot=snap("before", i), world=world)
                        for i in range(n_eval)]
         }
         fallbacks = {}
         for method in MODEL_METHODS:
-            trials, missing = sampled_trials(model, scenario, seed, n_eval, phase=method, scene_phase="eval", method=method, tau=tau,
+            trials, missing = sampled_trials(model if method == "guided" else algorithm2, scenario, seed, n_eval, phase=method, scene_phase="eval", method=method, tau=tau,
                                              world=world)
             fallbacks[method] = len(missing)
             if snap_dir is not None and trials:
@@ -174,7 +191,7 @@ def run_experiment(
     result = ExperimentResult(
         scenario=scenario, seed=seed, counts=counts, preconditions=preconditions, description=model.describe(),
         seconds=time.perf_counter() - started, train=train, evaluation=evaluation, model_json=model.to_json(),
-        fallbacks=fallbacks, workers=workers, acquisition=acquisition, learning_curve=curve,
+        fallbacks=fallbacks, workers=workers, acquisition=acquisition, learning_curve=curve, success_models=success_models,
     )
     if out_dir is not None:
         write_outputs(result, out_dir)

@@ -16,7 +16,7 @@ from ..cli import flag_names
 # the simulation's argument names -> this command's flags
 FLAGS = {"n_train": "--train", "n_eval": "--eval", "workers": "--workers", "curve_block": "--curve-every",
          "curve_eval": "--curve-eval", "executor": "--executor", "address": "--address", "world": "--world",
-         "scenario": "SCENARIO", "acquisition": "--acquisition", "noise": "--noise"}
+         "scenario": "SCENARIO", "acquisition": "--acquisition", "noise": "--noise", "algorithm2_f": "--algorithm2-f"}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -41,6 +41,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--curve-eval", type=int, default=20,
                    help="evaluation scenes per learning-curve point (default 20, the first of the --eval scenes)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--algorithm2-f", choices=("paper", "execplain"), default="paper",
+                   help="the F of the R- and R+ columns (the paper's Algorithm 2): the authors' regressor fitted on the same training "
+                        "experiences (default), or execplain's learned F, which guided uses")
     p.add_argument("--transfer", action="store_true",
                    help="also evaluate the model transferred from the scenario's transfer sources (learned in this run)")
     p.set_defaults(func=run)
@@ -67,7 +70,8 @@ def run(args: argparse.Namespace) -> int:
         result = run_experiment(
             args.scenario, n_train=args.train, n_eval=args.eval, seed=args.seed, workers=args.workers, out=out,
             progress=not args.no_progress, acquisition=args.acquisition, curve_block=args.curve_every or None,
-            curve_eval=args.curve_eval, executor=args.executor, address=args.address, world=args.world, **kwargs,
+            curve_eval=args.curve_eval, executor=args.executor, address=args.address, world=args.world, algorithm2_f=args.algorithm2_f,
+            **kwargs,
         )
     print(format_table(result))
     print(f"\nwrote {out}/results.json, model.json, experiences.jsonl, evaluation.jsonl, episodes.jsonl and plots")
