@@ -55,10 +55,9 @@ def settings_of(scenario: str, args: argparse.Namespace) -> AcquisitionSettings:
     if args.criterion != "auto":
         base = AcquisitionSettings(criterion=args.criterion, kappa=args.kappa)
     else:
-        from rules.spec import load_action
-        from sim.protocol import ACTIONS
+        from sim.scenarios import scenario as get_scenario
 
-        base = default_settings(load_action(ACTIONS[scenario]).kind)
+        base = default_settings(get_scenario(scenario).spec().kind)
     overrides = overrides_of(args)
     if any(name in overrides for name in RESEARCH_FIELDS):  # the README's measured, not adopted, variants
         from dataclasses import fields

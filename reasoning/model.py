@@ -4,7 +4,7 @@
 fits F. An :class:`ExecutionModel` is data (spec, R, F) plus its ASP program and a per-thread
 clingo checker; the verbs (:func:`reasoning.sample_parameters`, :func:`reasoning.explain`,
 :func:`reasoning.diagnose`, :func:`reasoning.export`) are functions over it, with thin methods
-of the same names; its JSON document and files are :mod:`reasoning.io`'s (never pickle).
+of the same names; its JSON document and files are :mod:`reasoning.documents`'s (never pickle).
 """
 from __future__ import annotations
 
@@ -30,18 +30,18 @@ from rules.spec import ActionSpec, spec_from_dict
 from rules.vocabulary import Verdict
 from rules.words import describe_preconditions
 
-from . import io
+from . import documents
 from .diagnose import Diagnosis, diagnose
 from .explain import Explanation, explain
 from .export import export
 from .grounding import Evaluation, Grounding
-from .io import MODEL_FORMAT, MODEL_SCHEMA_VERSION
+from .documents import MODEL_FORMAT, MODEL_SCHEMA_VERSION
 from .repair import Repairer
 from .plan import Plan
 from .sample import Sample, sample_parameters
 from .samplers import Sampler, sampler_for
 from .sparse import EXACT_MAX, SparseSuccessModel, fit_success, success_model_from_json
-from .success import DEFAULT_NOISE, SuccessModel
+from .success import DEFAULT_NOISE, PAPER_F, SuccessModel, fit_paper_success_model
 from .verify import Checker
 
 _EDGE_SPELLINGS = ("method", "tau", "verify", "robust_step", "within_data", "group_size")
@@ -189,7 +189,7 @@ class ExecutionModel:
 
     # ---- JSON ----------------------------------------------------------------------------------
     def to_json(self) -> dict[str, Any]:
-        """The model document (:mod:`reasoning.io`)."""
+        """The model document (:mod:`reasoning.documents`)."""
         return {
             "format": MODEL_FORMAT,
             "schema_version": MODEL_SCHEMA_VERSION,
@@ -199,7 +199,7 @@ class ExecutionModel:
             "entropy_threshold": self.entropy_threshold,
             "n_experiences": int(self.success_model.n_train),
             "feature_names": list(self.spec.feature_names),
-            "modes": io.preconditions_to_json(self.spec, self.preconditions),
+            "modes": documents.preconditions_to_json(self.spec, self.preconditions),
             "success_model": self.success_model.to_json(),
             "train_modes": self.train_modes.tolist(),
             "relation_counts": self.relation_counts.to_json(self.spec),
@@ -210,10 +210,10 @@ class ExecutionModel:
     @classmethod
     def from_json(cls, doc: Mapping[str, Any]) -> ExecutionModel:
         """Rebuild a model exactly as saved (no refitting); raises ModelFormatError on bad documents."""
-        io.check_header(doc)
+        documents.check_header(doc)
         try:
             spec = spec_from_dict(doc["spec"])
-            pre = io.preconditions_from_json(spec, doc["modes"])
+            pre = documents.preconditions_from_json(spec, doc["modes"])
             success = success_model_from_json(doc["success_model"])
             counts = RelationCounts.from_json(spec, doc["relation_counts"]) if doc.get("relation_counts") is not None else None
         except (KeyError, TypeError, ValueError) as exc:
@@ -239,18 +239,22 @@ class ExecutionModel:
     @classmethod
     def load(cls, path: str | Path) -> ExecutionModel:
         """Read a MODEL.json file; bad JSON or a bad document raises ModelFormatError."""
-        return cls.from_json(io.read_document(path))
+        return cls.from_json(documents.read_document(path))
 
     def save(self, path: str | Path) -> None:
         """Write the model document to ``path`` (deterministic JSON)."""
-        io.write_document(path, self.to_json())
+        documents.write_document(path, self.to_json())
 
 
 def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], object_name: str | None = None, *,
                 entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD, noise: float | None = DEFAULT_NOISE, ard: bool = True,
-                metadata: Mapping[str, Any] | None = None, random_state: int = 0, max_exact: int = EXACT_MAX) -> ExecutionModel:
+                metadata: Mapping[str, Any] | None = None, random_state: int = 0, max_exact: int = EXACT_MAX,
+                paper_gp: bool = False) -> ExecutionModel:
     """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y).
 
+    ``paper_gp`` fits the authors' F instead of execplain's (:func:`reasoning.success.fit_paper_success_model`:
+    their kernel, bounds and alpha, one length scale; always exact), for running the published
+    Algorithm 2 as published; the model's ``metadata["success_model"]`` says which F it holds.
     ``noise`` None (the default) learns F's noise term from the data; a number fixes it.
     ``random_state`` seeds the GP optimiser's restarts: the same experiences and seed give the
     same model. F is the exact GP up to ``max_exact`` experiences and a sparse GP
@@ -269,10 +273,19 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
     counts = RelationCounts.of(spec, states, modes, data.success)
     X = features(spec, env)
     _check_features(spec, X)
-    success, centres = fit_success(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state, max_exact=max_exact)
+    if not isinstance(paper_gp, bool):
+        raise InputError(f"paper_gp must be true or false, got {paper_gp!r}", field="paper_gp")
+    if paper_gp:
+        if noise is not None or not ard:
+            raise InputError("the paper's F has its own alpha and one length scale: leave noise and ard unset", field="paper_gp")
+        success: SuccessModel | SparseSuccessModel = fit_paper_success_model(X, data.success.astype(float))
+        centres = np.arange(len(data))
+    else:
+        success, centres = fit_success(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state, max_exact=max_exact)
+    meta = {**dict(metadata or {}), "success_model": {"fit": "paper", **PAPER_F} if paper_gp else {"fit": "execplain"}}
     model = ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes[centres],
-                           metadata=metadata, relation_counts=counts)
-    check_usable(model, noise_fixed=noise is not None)
+                           metadata=meta, relation_counts=counts)
+    check_usable(model, noise_fixed=noise is not None or paper_gp)
     return model
 
 

@@ -2,20 +2,32 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 
+from sim.protocol import ACQUISITIONS
+from sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
+
 from .common import Id, Parameters, Strict
 
-__all__ = ["ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic", "Scenario"]
+__all__ = ["ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic", "Scenario", "ScenarioPublic",
+           "Acquisition", "World"]
 
-# every scenario of sim.scenes.SCENARIOS (a test keeps them equal), the transfer targets included
-Scenario = Literal["drawer_handle", "fridge_handle", "pull_cup", "oven_handle", "cabinet_door_handle", "pull_mug", "pull_bowl"]
+if TYPE_CHECKING:
+    Scenario = str
+    World = str
+    Acquisition = str
+else:  # the enums of the OpenAPI schema are the registry's names (sim.scenarios)
+    Scenario = Literal[SCENARIO_NAMES]
+    World = Literal[WORLD_NAMES]
+    Acquisition = Literal[ACQUISITIONS]
+WORLD_FIELD = Field(DEFAULT_WORLD, description="the simulated world (sim.scenarios.WORLDS): how scenes are perceived and executed")
 
 
 class ExecuteRequest(Strict):
     scenario: Scenario
+    world: World = WORLD_FIELD
     parameters: Parameters | None = Field(None, description="default: sampled from model_id, else the training sampler")
     model_id: Id | None = None
     seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
@@ -35,13 +47,25 @@ class ExecuteResponse(BaseModel):
 
 class ExperimentRequest(Strict):
     scenario: Scenario
+    world: World = WORLD_FIELD
     n_train: Annotated[int, Field(ge=1, le=500)] = 50
     n_eval: Annotated[int, Field(ge=0, le=500)] = 50
     seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
     record: bool = Field(False, description="store the training experiences and the learned model")
-    acquisition: Literal["random", "active"] = Field(
+    acquisition: Acquisition = Field(
         "random", description="how the training executions are chosen: random (the paper's Algorithm 1) or active "
                               "(safe active acquisition, sim/active.py; the README's 'Fewer teacher episodes')")
+
+
+class ScenarioPublic(BaseModel):
+    """One scenario of the registry: what a simulated episode of it does."""
+
+    name: Scenario
+    action: str
+    object: str
+    paper: bool = Field(description="one of the paper's three scenarios")
+    sources: list[str] = Field(description="the scenarios whose models a transfer to this one starts from")
+    description: str
 
 
 class JobCreated(BaseModel):

@@ -104,7 +104,7 @@ def test_rejections_by_f_are_traced_with_mean_std_and_drivers(drawer_model):
 
 def test_sampling_fails_naming_f_when_nothing_reaches_tau(grasp_spec):
     from reasoning.model import learn_model
-    from sim.synthetic import grasp_experiences
+    from tests.synthetic import grasp_experiences
 
     model = learn_model(grasp_spec, grasp_experiences(40, seed=11), "drawer_handle", noise=1.0)  # a noisy F stays below 1
     with pytest.raises(SamplingError) as err:  # tau within [0, 1] that only the best training points reach
