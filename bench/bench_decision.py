@@ -7,7 +7,7 @@ on F's training data). Drawer-handle model learned from experiences of the analy
     python bench/bench_decision.py [--sizes 50,1000] [--calls 2000] [--rounds 5]
 
 Each cell is the fastest of ``rounds`` rounds of the mean over ``calls`` calls (wall time, one
-BLAS thread). Runs on trees without the strategy objects too (for a baseline against an older
+BLAS thread). Runs on trees without the strategy objects too (for a baseline against another
 checkout: ``PYTHONPATH=/path/to/checkout python bench/bench_decision.py``)."""
 from __future__ import annotations
 
@@ -72,7 +72,11 @@ def main() -> None:
     args = ap.parse_args()
     from reasoning import explain, learn_model
     from rules.spec import load_action
-    from sim.synthetic import grasp_experiences
+
+    try:
+        from tests.synthetic import grasp_experiences
+    except ImportError:  # a checkout from before the analytic teacher moved to the tests
+        from sim.synthetic import grasp_experiences  # type: ignore[no-redef]
 
     sample, _ = samplers()
     spec = load_action("grasp_handle")
