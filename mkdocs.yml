@@ -39,6 +39,7 @@ nav:
       - Spec reference: spec.md
       - "Example: a user action": examples/place_object/README.md
       - The ASP side (clingo): asp.md
+      - Samplers: samplers.md
   - Experiments and results:
       - The paper's experiments: experiments.md
       - Measured figures: results.md
