@@ -19,6 +19,7 @@ import numpy as np
 from reasoning.acquire import (AcquisitionModels, AcquisitionSettings, default_settings, fit_acquisition_models, score_candidates,
                                select)
 from reasoning.model import learn_model
+from reasoning.samplers import Guided
 from rules.errors import ExecplainError
 from rules.experiences import parse_context, parse_experiences
 from rules.relations import environment, features
@@ -100,7 +101,7 @@ class ActiveSampler:
             return None
         try:
             model = learn_model(self.spec, experiences, object_name=self.entry.object)
-            samples = model.sample(dict(context), count=ON_POLICY_SAMPLES, method="guided", seed=int(rng.integers(2**31)))
+            samples = model.sample(dict(context), Guided(), count=ON_POLICY_SAMPLES, seed=int(rng.integers(2**31)))
         except ExecplainError:
             return None
         return np.asarray([[s.parameters[q.name] for q in self.spec.parameters] for s in samples], dtype=float)

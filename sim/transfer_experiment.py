@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from reasoning.model import learn_model
+from reasoning.samplers import Guided
 from reasoning.transfer import transfer_model
 from rules.errors import InputError
 from rules.ontology import load_ontology
@@ -105,7 +106,7 @@ def run_transfer_trials(scenario: str, models: dict[str, Any], seed: int, n_eval
         model = models[source]
         base = make_trial(scenario, seed, "transfer", i, scene_phase="eval", parameters={})
         try:
-            sample = model.sample(base.context, count=1, tau=tau, method="guided", seed=episode_seed(seed, "sample", i))[0]
+            sample = model.sample(base.context, Guided(tau=tau), count=1, seed=episode_seed(seed, "sample", i))[0]
             params = {k: round(v, 6) for k, v in to_metric(model.spec, base.context, sample.parameters).items()}
         except NO_SAMPLE:
             fallbacks += 1

@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
+from reasoning.samplers import sampler_for
 from rules.errors import InputError, ModeNotLearnedError, SamplingError
 from sim.executors import Episode
 from sim.protocol import Trial, episode_seed, make_trial, run_trial
@@ -51,13 +52,13 @@ def sampled_trials(model: Any, scenario: str, seed: int, n: int, *, phase: str, 
     seeded by (seed, ``sample_phase``, i); where the model has none (NO_SAMPLE), the training
     sampler's parameters of the ``phase`` stream. Returns the trials and the fallback indices.
     ``options``: further keywords of the sampler (e.g. guided's ``robust_step``)."""
+    sampler = sampler_for(method, tau=tau, **(options or {}))  # the edges' spellings, as the CLI and REST map them
     trials, fallbacks = [], []
     for i in range(n):
         base = make_trial(scenario, seed, phase, i, scene_phase=scene_phase, parameters={}, world=world)
         params: dict[str, float] | None
         try:
-            sample = model.sample(base.context, count=1, tau=tau, method=method, seed=episode_seed(seed, sample_phase, i),
-                                  **(options or {}))[0]
+            sample = model.sample(base.context, sampler, count=1, seed=episode_seed(seed, sample_phase, i))[0]
             params = {k: round(float(v), 6) for k, v in sample.parameters.items()}
         except NO_SAMPLE:
             params = None
