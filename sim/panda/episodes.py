@@ -1,0 +1,320 @@
+"""Grasp-and-open and pulling with the Panda, labelled by the automatic teacher.
+
+An episode plans first: the whole Cartesian path (approach, grasp, pull along the drawer's axis or
+the door's arc, or the object's pull line) goes through IK waypoint by waypoint; a path with a
+waypoint the arm cannot reach (IK residual, joint limits) is not executed and is a failure with its
+own reason. Otherwise the joint motors track it. The teacher judges as in the floating world
+(handle travel; the object resting in its goal region) and adds the robot's own severe failures:
+any robot link pressing on the furniture or the table above the force threshold.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sim.executors import PULL_SPEED, Episode, object_name
+from sim.gripper import DT, SIM_HZ
+from sim.panda.arm import FINGER_JOINTS, HAND_ORIENTATIONS, HOME, MAX_HALF_GAP, Plan
+from sim.panda.perception import ObservedScene
+from sim.panda.world import PandaWorld, handle_axis_from_scene
+from sim.scenes import HandleScene, PullScene
+from sim.teacher import Label, Teacher
+
+__all__ = ["PandaGraspSettings", "PandaPullSettings", "execute_panda", "execute_panda_grasp", "execute_panda_pull"]
+
+
+@dataclass(frozen=True)
+class PandaGraspSettings:
+    """Motion of the grasp (m, m/s, s, N): approach from `pre_grasp` in front, close, pull, release."""
+
+    pre_grasp: float = 0.15
+    approach_speed: float = 0.20
+    slow_distance: float = 0.04
+    slow_speed: float = 0.05
+    dwell_s: float = 0.15
+    grip_force: float = 40.0
+    close_s: float = 0.40
+    pull_distance: float = 0.08
+    pull_speed: float = 0.15
+    step_m: float = 0.01  # Cartesian waypoint spacing
+    transit_speed_fraction: float = 0.5  # of the joints' speed limits, home to the pre-grasp
+
+
+@dataclass(frozen=True)
+class PandaPullSettings:
+    """Motion of the pull: a top grasp at the detected centre (or a hook behind an object wider
+    than the open hand), pull at PULL_SPEED for the duration, release, lift."""
+
+    approach_height: float = 0.12
+    approach_speed: float = 0.25
+    grasp_height: float = 0.015
+    grip_force: float = 20.0
+    close_s: float = 0.40
+    release_s: float = 0.20
+    lift: float = 0.10
+    settle_s: float = 0.50
+    hook_clearance: float = 0.02  # behind the far side of a wide object
+    hook_height: float = 0.035  # above the table top
+    step_m: float = 0.01
+    transit_speed_fraction: float = 0.5
+
+
+class _Contacts:
+    """Peak contact force (N) per robot link against the given bodies, step by step."""
+
+    def __init__(self, client: int, robot: int, others: list[int], names: dict[int, str]) -> None:
+        self.client, self.robot, self.others, self.names = client, robot, others, names
+        self.peak: dict[int, float] = {}
+        self.peak_total = 0.0
+        self.ignore: set[tuple[int, int, int]] = set()  # (robot link, body, body link): the grasp itself
+
+    def __call__(self) -> None:
+        import pybullet as p
+
+        per_link: dict[int, float] = {}
+        for body in self.others:
+            for c in p.getContactPoints(self.robot, body, physicsClientId=self.client):
+                if (c[3], body, c[4]) in self.ignore:
+                    continue
+                per_link[c[3]] = per_link.get(c[3], 0.0) + c[9]
+        for link, force in per_link.items():
+            self.peak[link] = max(self.peak.get(link, 0.0), force)
+        if per_link:
+            self.peak_total = max(self.peak_total, sum(per_link.values()))
+
+    def report(self) -> list[dict[str, Any]]:
+        return [{"link": self.names.get(k, str(k)), "peak_force_n": round(v, 3)} for k, v in sorted(self.peak.items()) if v > 0]
+
+
+def _link_names(client: int, body: int) -> dict[int, str]:
+    import pybullet as p
+
+    names = {-1: "panda_link0"}
+    for j in range(p.getNumJoints(body, physicsClientId=client)):
+        names[j] = p.getJointInfo(body, j, physicsClientId=client)[12].decode()
+    return names
+
+
+def _line(start: np.ndarray, end: np.ndarray, step: float) -> list[np.ndarray]:
+    n = max(1, int(np.ceil(np.linalg.norm(end - start) / step)))
+    return [start + (end - start) * (i / n) for i in range(1, n + 1)]
+
+
+def _steps(distance: float, speed: float) -> int:
+    return max(1, int(round(distance / (speed * DT))))
+
+
+def _experience(action: str, obj: str, context: dict[str, Any], parameters: dict[str, float], label: Label, seed: int) -> dict[str, Any]:
+    from sim.executors import _experience as floating_experience
+
+    return floating_experience(action, obj, context, parameters, label, seed)
+
+
+def _unreachable(plan: Plan) -> Label:
+    f = plan.failure
+    assert f is not None
+    what = "IK residual" if f.reason == "ik_residual" else "joint limits"
+    return Label(False, "failure", f"unreachable ({what}): {f.detail}")
+
+
+def _transit_steps(world: PandaWorld, q_from: np.ndarray, q_to: tuple[float, ...], fraction: float) -> int:
+    return int(np.ceil(float(np.max(np.abs(np.asarray(q_to) - q_from) / (world.arm.max_speed * fraction * DT)))))
+
+
+def execute_panda_grasp(
+    observed: ObservedScene, parameters: dict[str, float], seed: int = 0, settings: PandaGraspSettings = PandaGraspSettings(),
+    teacher: Teacher = Teacher(), snapshot_path: str | Path | None = None, world: PandaWorld | None = None,
+) -> Episode:
+    """Grasp the handle at the estimated box centre + (dx, dy, dz), close, open the drawer or door.
+
+    Success: the handle travels with the hand. Severe: a robot link pressed on the furniture with
+    more than `teacher.severe_force_n`. Unreachable: the path failed IK (not executed)."""
+    import pybullet as p
+
+    started = time.process_time()
+    world = PandaWorld.for_process() if world is None else world
+    scene = observed.scene.scene
+    assert isinstance(scene, HandleScene)
+    context = observed.observation.context
+    built = world.stage(observed.scene)
+    arm, client = world.arm, world.client
+    lo, hi = np.asarray(context["handle_min"]), np.asarray(context["handle_max"])
+    target = (lo + hi) / 2 + np.array([parameters["dx"], parameters["dy"], parameters["dz"]])
+    orn = HAND_ORIENTATIONS["vertical_bar" if scene.vertical else "horizontal_bar"]
+    pre = target - np.array([settings.pre_grasp, 0.0, 0.0])
+    slow_from = target - np.array([settings.slow_distance, 0.0, 0.0])
+    fast = _line(pre, slow_from, settings.step_m)
+    slow = _line(slow_from, target, settings.step_m)
+    kind, axis, origin = handle_axis_from_scene(scene)
+    pulled: list[tuple[np.ndarray, tuple[float, ...]]] = []
+    n_pull = max(1, int(np.ceil(settings.pull_distance / settings.step_m)))
+    if kind == "prismatic":
+        pulled = [(target + axis * settings.pull_distance * (i / n_pull), orn) for i in range(1, n_pull + 1)]
+    else:  # along the door's arc about its hinge, the hand turning with the door
+        from scipy.spatial.transform import Rotation
+
+        arm_r = target - origin
+        radius = float(np.linalg.norm(arm_r - axis * (arm_r @ axis)))
+        angle = settings.pull_distance / max(radius, 1e-3)
+        for i in range(1, n_pull + 1):
+            R = Rotation.from_rotvec(axis * angle * (i / n_pull))
+            pulled.append((origin + R.apply(arm_r), tuple((R * Rotation.from_quat(orn)).as_quat())))
+    waypoints = [pre, *fast, *slow, *[w for w, _ in pulled]]
+    orientations = [orn] * (1 + len(fast) + len(slow)) + [o for _, o in pulled]
+    plan = arm.plan(waypoints, orientations, np.asarray(HOME))
+    contacts = _Contacts(client, arm.body, [built.furniture], _link_names(client, arm.body))  # type: ignore[union-attr]
+    travel, steps = 0.0, 0
+    if plan.failure is not None:
+        label = _unreachable(plan)
+    else:
+        q = plan.configurations
+        steps += arm.follow([q[0]], [_transit_steps(world, np.asarray(HOME), q[0], settings.transit_speed_fraction)], contacts)
+        steps += arm.follow(q[1 : 1 + len(fast)], [_steps(settings.step_m, settings.approach_speed)] * len(fast), contacts)
+        steps += arm.follow(q[1 + len(fast) : 1 + len(fast) + len(slow)], [_steps(settings.step_m, settings.slow_speed)] * len(slow), contacts)
+        dwell = int(settings.dwell_s * SIM_HZ)
+        arm.hold(dwell, contacts)
+        steps += dwell
+        handle_before = np.asarray(p.getLinkState(built.furniture, built.handle_link, physicsClientId=client)[0])  # type: ignore[union-attr]
+        if contacts.peak_total <= teacher.severe_force_n:
+            # the fingers closing on the handle are the grasp, not a collision
+            contacts.ignore = {(f, built.furniture, built.handle_link) for f in FINGER_JOINTS}  # type: ignore[union-attr]
+            arm.set_fingers(0.0, settings.grip_force)
+            close = int(settings.close_s * SIM_HZ)
+            arm.hold(close, contacts)
+            steps += close
+            steps += arm.follow(q[1 + len(fast) + len(slow) :], [_steps(settings.step_m, settings.pull_speed)] * len(pulled), contacts)
+            settle = int(0.1 * SIM_HZ)
+            arm.hold(settle, contacts)
+            steps += settle
+            handle_after = np.asarray(p.getLinkState(built.furniture, built.handle_link, physicsClientId=client)[0])  # type: ignore[union-attr]
+            travel = float(handle_before[0] - handle_after[0])
+            arm.set_fingers(MAX_HALF_GAP, settings.grip_force)
+        label = teacher.label_grasp(contacts.peak_total, travel, settings.pull_distance)
+        if label.severity == "severe":
+            label = Label(False, "severe", label.reason.replace("gripper", "the arm"))
+    if snapshot_path is not None:
+        from sim.render import snapshot as save_snapshot
+
+        save_snapshot(client, snapshot_path, tuple(float(v) for v in (np.asarray(scene.handle_center) - np.array([0.25, 0.0, 0.0]))))  # type: ignore[arg-type]
+    hand = arm.grasp_pose()[0]
+    diagnostics = {
+        "world": "panda",
+        "reason": label.reason,
+        "ik_error_m": plan.ik_error_m,
+        "estimate_error_m": list(observed.observation.estimate_error_m),
+        "estimate_points": observed.observation.points,
+        "contacts": contacts.report(),
+        "max_contact_force": round(contacts.peak_total, 3),
+        "handle_travel": round(travel, 5),
+        "gripper_target": [round(float(v), 5) for v in target],
+        "gripper_final": [round(float(v), 5) for v in hand],
+        "true_handle_center": list(scene.handle_center),
+        "true_offset": [round(float(v), 5) for v in target - np.asarray(scene.handle_center)],
+        "base": [*observed.scene.base.position, observed.scene.base.yaw],
+        "steps": steps,
+        "cpu_s": round(time.process_time() - started, 4),
+    }
+    return Episode(_experience("grasp_handle", object_name(scene), context, parameters, label, seed), diagnostics)
+
+
+def execute_panda_pull(
+    observed: ObservedScene, parameters: dict[str, float], seed: int = 0, settings: PandaPullSettings = PandaPullSettings(),
+    teacher: Teacher = Teacher(), snapshot_path: str | Path | None = None, world: PandaWorld | None = None,
+) -> Episode:
+    """Grasp the object from above at its detected centre (hook behind it when it is wider than
+    the open hand), pull towards the robot for `duration` s at PULL_SPEED, release, lift.
+
+    Success: the object rests in the goal region. Severe: it left the table, or a robot link
+    pressed on the table with more than `teacher.severe_force_n`."""
+    import pybullet as p
+
+    started = time.process_time()
+    world = PandaWorld.for_process() if world is None else world
+    scene = observed.scene.scene
+    assert isinstance(scene, PullScene)
+    context = observed.observation.context
+    built = world.stage(observed.scene)
+    arm, client = world.arm, world.client
+    assert observed.observation.grasp_point is not None
+    gx, gy, gz = observed.observation.grasp_point
+    duration = max(0.0, float(parameters["duration"]))
+    orn = HAND_ORIENTATIONS["top_down"]
+    hook = 2 * scene.cup_radius > 2 * MAX_HALF_GAP - 0.01
+    if hook:  # closed fingers down just behind the object's far side
+        target = np.array([gx + scene.cup_radius + settings.hook_clearance, gy, scene.table_top + settings.hook_height])
+    else:
+        target = np.array([gx, gy, gz + settings.grasp_height])
+    above = target + np.array([0.0, 0.0, settings.approach_height])
+    down = _line(above, target, settings.step_m)
+    end = target - np.array([PULL_SPEED * duration, 0.0, 0.0])
+    pull = _line(target, end, settings.step_m) if duration > 0 else []
+    lift = _line(end, end + np.array([0.0, 0.0, settings.lift]), settings.step_m)
+    waypoints = [above, *down, *pull, *lift]
+    plan = arm.plan(waypoints, [orn] * len(waypoints), np.asarray(HOME))
+    contacts = _Contacts(client, arm.body, [built.table], _link_names(client, arm.body))  # type: ignore[union-attr]
+    steps = 0
+    if plan.failure is not None:
+        label = _unreachable(plan)
+        final = scene.object_position
+    else:
+        q = plan.configurations
+        if hook:
+            arm.set_fingers(0.0, settings.grip_force)
+        steps += arm.follow([q[0]], [_transit_steps(world, np.asarray(HOME), q[0], settings.transit_speed_fraction)], contacts)
+        steps += arm.follow(q[1 : 1 + len(down)], [_steps(settings.step_m, settings.approach_speed)] * len(down), contacts)
+        if not hook:
+            arm.set_fingers(0.0, settings.grip_force)
+            close = int(settings.close_s * SIM_HZ)
+            arm.hold(close, contacts)
+            steps += close
+        if pull:  # the last segment may be shorter than a step: keep PULL_SPEED exact
+            lengths = [float(np.linalg.norm(b - a)) for a, b in zip([target, *pull[:-1]], pull)]
+            steps += arm.follow(q[1 + len(down) : 1 + len(down) + len(pull)], [_steps(d, PULL_SPEED) for d in lengths], contacts)
+        arm.set_fingers(MAX_HALF_GAP, settings.grip_force)
+        release = int(settings.release_s * SIM_HZ)
+        arm.hold(release, contacts)
+        steps += release
+        steps += arm.follow(q[1 + len(down) + len(pull) :], [_steps(settings.step_m, settings.approach_speed)] * len(lift), contacts)
+        settle = int(settings.settle_s * SIM_HZ)
+        arm.hold(settle, contacts)
+        steps += settle
+        fx, fy, fz = (float(v) for v in p.getBasePositionAndOrientation(built.cup, physicsClientId=client)[0])  # type: ignore[union-attr]
+        final = (fx, fy, fz)
+        label = teacher.label_pull(final, scene.goal_xy, scene.goal_half_size, scene.edge_x, scene.object_position[2])
+        if label.severity != "severe" and contacts.peak_total > teacher.severe_force_n:
+            label = Label(False, "severe", f"the arm hit the table with {contacts.peak_total:.1f} N")
+    if snapshot_path is not None:
+        from sim.render import snapshot as save_snapshot
+
+        save_snapshot(client, snapshot_path, (scene.edge_x, scene.goal_xy[1], scene.table_top))
+    diagnostics = {
+        "world": "panda",
+        "reason": label.reason,
+        "ik_error_m": plan.ik_error_m,
+        "estimate_error_m": list(observed.observation.estimate_error_m),
+        "estimate_points": observed.observation.points,
+        "contacts": contacts.report(),
+        "max_contact_force": round(contacts.peak_total, 3),
+        "grasp": "hook" if hook else "top",
+        "object_initial": [round(v, 5) for v in scene.object_position],
+        "object_final": [round(float(v), 5) for v in final],
+        "goal": [round(v, 5) for v in scene.goal_position],
+        "optimal_duration": round(scene.distance / PULL_SPEED, 4),
+        "grasp_point": [round(v, 5) for v in (gx, gy, gz)],
+        "base": [*observed.scene.base.position, observed.scene.base.yaw],
+        "steps": steps,
+        "cpu_s": round(time.process_time() - started, 4),
+    }
+    return Episode(_experience("pull", object_name(scene), context, {"duration": duration}, label, seed), diagnostics)
+
+
+def execute_panda(observed: ObservedScene, parameters: dict[str, float], seed: int = 0, snapshot_path: str | Path | None = None) -> Episode:
+    """Run the scene's action in this process's panda world."""
+    if isinstance(observed.scene.scene, HandleScene):
+        return execute_panda_grasp(observed, parameters, seed, snapshot_path=snapshot_path)
+    return execute_panda_pull(observed, parameters, seed, snapshot_path=snapshot_path)
