@@ -87,9 +87,10 @@ def sample_base(scene: SceneSpec, rng: np.random.Generator) -> BasePose:
     return BasePose((float(x + jitter[0]), float(y + jitter[1]), float(z + lift)), float(jitter[2]))
 
 
-def panda_scene(scene: SceneSpec, seed_sequence: np.random.SeedSequence) -> PandaScene:
-    """The panda world's scene for a floating-world `scene`, drawn from `seed_sequence`."""
-    rng = np.random.default_rng(seed_sequence)
+def panda_scene(scene: SceneSpec, rng: np.random.Generator | np.random.SeedSequence) -> PandaScene:
+    """The panda world's scene for a floating-world `scene`: the base stop and the calibration
+    seed drawn from `rng` (a generator, or a seed sequence for one)."""
+    rng = np.random.default_rng(rng) if isinstance(rng, np.random.SeedSequence) else rng
     base = sample_base(scene, rng)
     return PandaScene(scene, base, int(rng.integers(2**32)))
 
