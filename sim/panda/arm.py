@@ -33,6 +33,8 @@ GRASP_LINK = 11  # panda_grasptarget: between the finger pads, z out of the hand
 MAX_HALF_GAP = 0.04  # m, each finger (the Panda hand opens 8 cm)
 # A tucked-in home configuration: elbow up, hand high and back, out of the head camera's view of the work space.
 HOME = (0.0, -1.2, 0.0, -2.6, 0.0, 1.6, 0.785)
+# A second IK seed for targets low and far in front of the base.
+REACH_LOW = (0.0, 0.6, 0.0, -1.4, 0.0, 2.4, 0.785)
 # Parked while the head camera looks: turned to face backwards, out of its view.
 PARK = (2.9, 1.0, 0.0, -2.5, 0.0, 1.6, 0.785)
 
@@ -200,6 +202,9 @@ class PandaArm:
         for k, (point, orn) in enumerate(zip(waypoints, orientations)):
             if k == 0:  # the hand may have to turn about its axis: seed with the wrist turned both ways too
                 tries = [self.solve(np.asarray(point, dtype=float), orn, q + np.r_[0, 0, 0, 0, 0, 0, turn]) for turn in WRIST_TURNS]
+                if min(t[1] for t in tries) > self.tolerance_m:  # then from a low, stretched-out arm too
+                    tries += [self.solve(np.asarray(point, dtype=float), orn, np.asarray(REACH_LOW) + np.r_[0, 0, 0, 0, 0, 0, turn])
+                              for turn in WRIST_TURNS]
                 # of the solutions that reach, the one closest to where the arm is (the least contorted path)
                 q, residual = min(tries, key=lambda t: (self._outside(t[0]), t[1] > 1e-3, t[1] if t[1] > 1e-3 else 0.0,
                                                         float(np.abs(t[0] - start_q).sum())))

@@ -34,6 +34,7 @@ Vec3 = tuple[float, float, float]
 # Height of the arm's base above the target it works at (a torso lift, as on the HSR), per grasp
 # orientation: the band where the Panda reaches that orientation over the whole approach.
 LIFT_BELOW_TARGET = {"horizontal": 0.50, "vertical": 0.60, "top_down": 0.33}
+LIFT_RANGE = (0.15, 0.80)  # m: the arm's base height between the lowest and highest torso lift
 HEAD_ABOVE_BASE = 0.75  # m: the head camera on the mast, above the parked arm
 HEAD_BEHIND_BASE = 0.20
 
@@ -84,7 +85,8 @@ def sample_base(scene: SceneSpec, rng: np.random.Generator) -> BasePose:
         x = scene.edge_x - 0.25  # just short of the table edge
         y = scene.goal_xy[1]
         z = scene.table_top + scene.cup_height / 2 - LIFT_BELOW_TARGET["top_down"]
-    return BasePose((float(x + jitter[0]), float(y + jitter[1]), float(z + lift)), float(jitter[2]))
+    z = float(np.clip(z + lift, *LIFT_RANGE))
+    return BasePose((float(x + jitter[0]), float(y + jitter[1]), z), float(jitter[2]))
 
 
 def panda_scene(scene: SceneSpec, rng: np.random.Generator | np.random.SeedSequence) -> PandaScene:
