@@ -191,10 +191,26 @@ class PandaArm:
             residual = max(residual, self.tolerance_m + turn * 0.1)  # a hand turned away counts as not reached
         return q, residual
 
-    def plan(self, waypoints: Sequence[np.ndarray], orientations: Sequence[Sequence[float]], start_q: np.ndarray) -> Plan:
+    def plan(self, waypoints: Sequence[np.ndarray], orientations: Sequence[Sequence[float]], start_q: np.ndarray,
+             symmetric: bool = True) -> Plan:
         """IK along `waypoints` (each seeded from the last), checking residuals and joint limits.
 
+        With `symmetric`, the hand may also be turned half a turn about its approach axis (a
+        parallel gripper closes the same way on a bar or a cup either way round): the turn that
+        is tried where the hand's own way round fails, and kept for the whole path.
         The joints are put back at `start_q` afterwards: planning leaves the world as it was."""
+        from scipy.spatial.transform import Rotation
+
+        plan = self._plan(waypoints, orientations, start_q)
+        if plan.failure is None or not symmetric:
+            return plan
+        half_turn = Rotation.from_rotvec([0.0, 0.0, np.pi])  # about the hand's own z (the approach axis)
+        turned = self._plan(waypoints, [tuple((Rotation.from_quat(o) * half_turn).as_quat()) for o in orientations], start_q)
+        if turned.failure is None or len(turned.configurations) > len(plan.configurations):
+            return turned
+        return plan
+
+    def _plan(self, waypoints: Sequence[np.ndarray], orientations: Sequence[Sequence[float]], start_q: np.ndarray) -> Plan:
         configs: list[tuple[float, ...]] = []
         worst = 0.0
         q = np.asarray(start_q, dtype=float)

@@ -45,8 +45,9 @@ def test_a_grasp_far_beyond_the_reach_is_an_unreachable_failure() -> None:
     assert ep.diagnostics["steps"] == 0  # an unreachable plan is not executed
 
 
-def test_driving_past_the_bar_into_the_front_is_severe() -> None:
-    obs = observed("drawer_handle")
+@pytest.mark.parametrize(("scenario", "index"), [("drawer_handle", 3), ("fridge_handle", 0)])
+def test_driving_past_the_bar_into_the_front_is_severe(scenario: str, index: int) -> None:
+    obs = observed(scenario, index)
     ep = execute_panda(obs, at_true_bar(obs, (0.10, 0.0, 0.0)))
     assert ep.severity == "severe", ep.diagnostics["reason"]
     assert ep.diagnostics["contacts"], "the links that hit the furniture are named"
