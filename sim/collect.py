@@ -19,13 +19,13 @@ from rules.errors import InputError
 from sim.active import run_active_training
 from sim.protocol import Trial, make_trial
 from sim.runners import check_executor
-from sim.scenarios import scenario as get_scenario
+from sim.scenarios import DEFAULT_WORLD, scenario as get_scenario, world as get_world
 from sim.trials import check_counts, run_trials, sampled_trials, start_episode_runner
 
 __all__ = ["collect", "Collected", "SAMPLERS", "SEQUENTIAL_SAMPLERS", "SAMPLER_NAMES", "Sampler", "random_trials", "model_trials"]
 
 # (scenario, seed, episodes, model) -> (trials, indices of the episodes that fell back to the training sampler)
-Sampler = Callable[[str, int, int, Any], tuple[list[Trial], list[int]]]
+Sampler = Callable[..., tuple[list[Trial], list[int]]]  # (scenario, seed, episodes, model, world=...)
 
 
 @dataclass(frozen=True)
@@ -37,12 +37,12 @@ class Collected:
     fallbacks: list[int] = field(default_factory=list)
 
 
-def random_trials(scenario: str, seed: int, episodes: int, model: Any = None) -> tuple[list[Trial], list[int]]:
+def random_trials(scenario: str, seed: int, episodes: int, model: Any = None, world: str = DEFAULT_WORLD) -> tuple[list[Trial], list[int]]:
     """Algorithm 1's training sampler on the training scenes (no model needed)."""
-    return [make_trial(scenario, seed, "train", i) for i in range(episodes)], []
+    return [make_trial(scenario, seed, "train", i, world=world) for i in range(episodes)], []
 
 
-def model_trials(scenario: str, seed: int, episodes: int, model: Any = None) -> tuple[list[Trial], list[int]]:
+def model_trials(scenario: str, seed: int, episodes: int, model: Any = None, world: str = DEFAULT_WORLD) -> tuple[list[Trial], list[int]]:
     """One ``guided`` sample of ``model`` per training scene; the training sampler where it finds
     none (no success seen in the scene's mode, or no acceptable candidate). A model of another
     action than the scenario's is an InputError naming ``model``, not a silent fallback."""
@@ -51,24 +51,27 @@ def model_trials(scenario: str, seed: int, episodes: int, model: Any = None) -> 
     action = get_scenario(scenario).action
     if model.spec.name != action:
         raise InputError(f"the model is of action {model.spec.name!r}; scenario {scenario!r} needs a model of {action!r}", field="model")
-    return sampled_trials(model, scenario, seed, episodes, phase="train", sample_phase="guided")
+    return sampled_trials(model, scenario, seed, episodes, phase="train", sample_phase="guided", world=world)
 
 
 SAMPLERS: dict[str, Sampler] = {"random": random_trials, "model": model_trials}
 
 
-def _active(scenario: str, seed: int, episodes: int, runner: Any, progress: Callable[[int], None] | None) -> list[Any]:
-    return run_active_training(scenario, seed, episodes, runner, progress)
+def _active(scenario: str, seed: int, episodes: int, runner: Any, progress: Callable[[int], None] | None,
+            world: str = DEFAULT_WORLD) -> list[Any]:
+    return run_active_training(scenario, seed, episodes, runner, progress, world=world)
 
 
-SEQUENTIAL_SAMPLERS: dict[str, Callable[[str, int, int, Any, Callable[[int], None] | None], list[Any]]] = {"active": _active}
+SEQUENTIAL_SAMPLERS: dict[str, Callable[..., list[Any]]] = {"active": _active}
 SAMPLER_NAMES: tuple[str, ...] = tuple(sorted({*SAMPLERS, *SEQUENTIAL_SAMPLERS}))
 
 
 def collect(scenario: str, episodes: int, *, sampler: str = "random", model: Any = None, seed: int = 0, executor: str = "local",
-            workers: int = 1, address: str | None = None, progress: Callable[[int], None] | None = None) -> Collected:
-    """``episodes`` experiences of ``scenario`` in simulation, in episode order, and the fallbacks."""
+            workers: int = 1, address: str | None = None, progress: Callable[[int], None] | None = None,
+            world: str = DEFAULT_WORLD) -> Collected:
+    """``episodes`` experiences of ``scenario`` in simulation (in ``world``), in episode order, and the fallbacks."""
     get_scenario(scenario)
+    get_world(world)
     if sampler not in SAMPLER_NAMES:
         raise InputError(f"sampler must be one of {', '.join(SAMPLER_NAMES)}, got {sampler!r}", field="sampler")
     check_counts(episodes=(episodes, 1))
@@ -77,8 +80,8 @@ def collect(scenario: str, episodes: int, *, sampler: str = "random", model: Any
     runner = start_episode_runner(executor, workers, address)
     try:
         if sampler in SEQUENTIAL_SAMPLERS:
-            return Collected([e.experience for e in SEQUENTIAL_SAMPLERS[sampler](scenario, seed, episodes, runner, progress)])
-        trials, fallbacks = SAMPLERS[sampler](scenario, seed, episodes, model)
+            return Collected([e.experience for e in SEQUENTIAL_SAMPLERS[sampler](scenario, seed, episodes, runner, progress, world=world)])
+        trials, fallbacks = SAMPLERS[sampler](scenario, seed, episodes, model, world=world)
         return Collected([e.experience for e in run_trials(trials, runner, progress)], fallbacks)
     finally:
         if runner is not None:

@@ -56,6 +56,7 @@ class ExperimentResult:
     acquisition: str = "random"
     learning_curve: list[dict[str, int]] = field(default_factory=list)
     success_models: dict[str, str] = field(default_factory=dict)
+    world: str = DEFAULT_WORLD
 
     def to_json(self) -> dict[str, Any]:
         episodes = len(self.train) + sum(len(v) for v in self.evaluation.values())
@@ -70,6 +71,7 @@ class ExperimentResult:
         doc["acquisition"] = self.acquisition
         doc["learning_curve"] = self.learning_curve
         doc["success_models"] = self.success_models  # which F each column sampled with: "paper" or "execplain"
+        doc["world"] = self.world
         return doc
 
 
@@ -192,6 +194,7 @@ def run_experiment(
         scenario=scenario, seed=seed, counts=counts, preconditions=preconditions, description=model.describe(),
         seconds=time.perf_counter() - started, train=train, evaluation=evaluation, model_json=model.to_json(),
         fallbacks=fallbacks, workers=workers, acquisition=acquisition, learning_curve=curve, success_models=success_models,
+        world=world,
     )
     if out_dir is not None:
         write_outputs(result, out_dir)

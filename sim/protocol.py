@@ -38,13 +38,14 @@ PHASES: dict[str, int] = {"train": 0, "eval": 1, "before": 2, "r_minus": 3, "r_p
 
 @dataclass(frozen=True)
 class Trial:
-    """One episode to execute: true scene (hidden from the learner), context, parameters."""
+    """One episode to execute: true scene (hidden from the learner; in a world that perceives
+    with sensors, the scene as built there and what they returned), context, parameters."""
 
     scenario: str
     phase: str
     index: int
     seed: int
-    scene: SceneSpec
+    scene: SceneSpec | Any
     context: dict[str, Any]
     parameters: dict[str, float]
     snapshot: str | None = None
@@ -60,12 +61,13 @@ def episode_rng(seed: int, phase: str, index: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([int(seed), PHASES[phase], int(index)]))
 
 
-def prepare_scene(scenario: str, seed: int, phase: str, index: int, world: str = DEFAULT_WORLD) -> tuple[SceneSpec, dict[str, Any]]:
-    """The true scene and the context `world` perceives of one episode (no physics involved)."""
+def prepare_scene(scenario: str, seed: int, phase: str, index: int, world: str = DEFAULT_WORLD) -> tuple[Any, dict[str, Any]]:
+    """The scene of one episode as `world`'s trials carry it (the true scene spec in the floating
+    world; no physics involved there) and the context `world` perceives."""
     entry = get_scenario(scenario)
     rng = episode_rng(seed, phase, index)
     scene = entry.sample_scene(rng)
-    return scene, get_world(world).perceive_scene(entry.action, scene, rng)
+    return get_world(world).prepare_scene(entry.action, scene, rng)
 
 
 def training_parameters(scenario: str, context: dict[str, Any], rng: np.random.Generator) -> dict[str, float]:

@@ -177,7 +177,10 @@ class Scenario:
 
 
 Perceive = Callable[[SceneSpec, np.random.Generator], dict[str, Any]]
-Execute = Callable[[SceneSpec, dict[str, Any], dict[str, float], int, "str | Path | None"], Episode]
+# A world whose robot must look before it acts turns the true scene into what its trials carry
+# (the scene as built there, what the sensors returned) and the learner's context.
+Prepare = Callable[[SceneSpec, np.random.Generator], tuple[Any, dict[str, Any]]]
+Execute = Callable[[Any, dict[str, Any], dict[str, float], int, "str | Path | None"], Episode]
 
 
 @dataclass(frozen=True)
@@ -191,15 +194,25 @@ class World:
     perceive: Mapping[str, Perceive] = field(default_factory=dict)
     execute: Mapping[str, Execute] = field(default_factory=dict)
 
-    def perceive_scene(self, action: str, scene: SceneSpec, rng: np.random.Generator) -> dict[str, Any]:
-        return self.perceive[self._check(action)](scene, rng)
+    prepare: Mapping[str, Prepare] = field(default_factory=dict)
 
-    def execute_trial(self, action: str, scene: SceneSpec, context: dict[str, Any], parameters: dict[str, float], seed: int,
+    def perceive_scene(self, action: str, scene: SceneSpec, rng: np.random.Generator) -> dict[str, Any]:
+        return self.prepare_scene(action, scene, rng)[1]
+
+    def prepare_scene(self, action: str, scene: SceneSpec, rng: np.random.Generator) -> tuple[Any, dict[str, Any]]:
+        """What a trial of this world carries for ``scene`` (the scene itself unless the world
+        has a ``prepare``), and the context the learner sees."""
+        action = self._check(action)
+        if action in self.prepare:
+            return self.prepare[action](scene, rng)
+        return scene, self.perceive[action](scene, rng)
+
+    def execute_trial(self, action: str, scene: Any, context: dict[str, Any], parameters: dict[str, float], seed: int,
                       snapshot_path: str | Path | None = None) -> Episode:
         return self.execute[self._check(action)](scene, context, parameters, seed, snapshot_path)
 
     def _check(self, action: str) -> str:
-        if action not in self.execute or action not in self.perceive:
+        if action not in self.execute or (action not in self.perceive and action not in self.prepare):
             raise InputError(f"world {self.name!r} cannot execute action {action!r}; it executes {', '.join(sorted(self.execute))}",
                              field="world")
         return action
@@ -227,6 +240,19 @@ def _execute_pull(scene: SceneSpec, context: dict[str, Any], parameters: dict[st
     return execute_pull(scene, context, parameters, seed=seed, snapshot_path=snapshot_path)
 
 
+def _prepare_panda(scene: SceneSpec, rng: np.random.Generator) -> tuple[Any, dict[str, Any]]:
+    from sim.panda.protocol import prepare
+
+    return prepare(scene, rng)
+
+
+def _execute_panda(scene: Any, context: dict[str, Any], parameters: dict[str, float], seed: int,
+                   snapshot_path: str | Path | None) -> Episode:
+    from sim.panda.protocol import execute
+
+    return execute(scene, context, parameters, seed, snapshot_path)
+
+
 def _registry(entries: Sequence[Any]) -> Mapping[str, Any]:
     table = {e.name: e for e in entries}
     assert len(table) == len(entries), "duplicate names in a registry"
@@ -237,6 +263,10 @@ WORLDS: Mapping[str, World] = _registry([
     World("floating", "a floating gripper moved by constraints; the handle box is estimated with a depth bias (the paper's setting)",
           perceive={"grasp_handle": _perceive_handle, "pull": _perceive_pull},
           execute={"grasp_handle": _execute_grasp, "pull": _execute_pull}),
+    World("panda", "a Franka Panda on a mobile base that must reach (IK through joint limits) and a head RGB-D camera that must "
+          "see (the handle box from its back-projected, noisy points)",
+          prepare={"grasp_handle": _prepare_panda, "pull": _prepare_panda},
+          execute={"grasp_handle": _execute_panda, "pull": _execute_panda}),
 ])
 WORLD_NAMES: tuple[str, ...] = tuple(WORLDS)
 DEFAULT_WORLD = "floating"

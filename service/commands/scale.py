@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from sim.runners import EXECUTORS
-from sim.scenarios import SCENARIO_NAMES
+from sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
 
 from ..cli import CliError, flag_names
 
@@ -34,6 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray)")
     p.add_argument("--workers", type=int, default=1, help="worker processes, or CPUs of a local Ray (default 1)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--world", default=DEFAULT_WORLD, choices=WORLD_NAMES, help=f"the simulated world (default {DEFAULT_WORLD})")
     p.add_argument("--out", required=True, help="JSONL file to write")
     p.set_defaults(func=cmd_collect)
 
@@ -75,9 +76,9 @@ def cmd_collect(args: argparse.Namespace) -> int:
 
         model = load_model(args.model)
     with flag_names(model="--model", scenario="SCENARIO", episodes="--episodes", workers="--workers", sampler="--sampler",
-                    executor="--executor", address="--address"):
+                    executor="--executor", address="--address", world="--world"):
         got = collect(args.scenario, args.episodes, sampler=args.sampler, model=model, seed=args.seed, executor=args.executor,
-                      workers=args.workers, address=args.address)
+                      workers=args.workers, address=args.address, world=args.world)
     experiences = got.experiences
     with open(args.out, "w", encoding="utf-8") as fh:
         for e in experiences:

@@ -18,10 +18,10 @@ __all__ = [
     "ARM_JOINTS",
     "FINGER_JOINTS",
     "GRASP_LINK",
-    "HOME",
-    "PARK",
     "HAND_ORIENTATIONS",
+    "HOME",
     "MAX_HALF_GAP",
+    "PARK",
     "PandaArm",
     "Plan",
     "ReachFailure",
@@ -276,17 +276,17 @@ class PandaArm:
 
         current = self.joint_positions()
         steps = 0
-        for q_next, n in zip(configurations, steps_per_waypoint):
-            q_next = np.asarray(q_next)
+        for waypoint, n in zip(configurations, steps_per_waypoint):
+            goal = np.asarray(waypoint, dtype=float)
             # never command faster than the Panda's joints can turn
-            n = max(int(n), int(np.ceil(float(np.max(np.abs(q_next - current) / (self.max_speed * DT))))), 1)
+            n = max(int(n), int(np.ceil(float(np.max(np.abs(goal - current) / (self.max_speed * DT))))), 1)
             for i in range(1, n + 1):
-                self.command(current + (q_next - current) * (i / n))
+                self.command(current + (goal - current) * (i / n))
                 p.stepSimulation(physicsClientId=self.client)
                 steps += 1
                 if hook is not None:
                     hook()
-            current = q_next
+            current = goal
         return steps
 
     def hold(self, steps: int, hook: StepHook | None = None) -> None:

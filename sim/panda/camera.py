@@ -15,8 +15,16 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
-    "CameraIntrinsics", "CameraPose", "DepthNoise", "NOISE_FREE", "Frame", "render_frame", "back_project", "grazing_cosine",
-    "calibration_error", "segment_id",
+    "NOISE_FREE",
+    "CameraIntrinsics",
+    "CameraPose",
+    "DepthNoise",
+    "Frame",
+    "back_project",
+    "calibration_error",
+    "grazing_cosine",
+    "render_frame",
+    "segment_id",
 ]
 
 
@@ -79,8 +87,9 @@ class DepthNoise:
     calibration_translation_m: float = 0.004  # per axis
     grazing_deg: float = 75.0
 
-    def depth_sigma(self, z: np.ndarray) -> np.ndarray:
-        return self.depth_base_m + self.depth_quadratic * np.asarray(z) ** 2
+    def depth_sigma(self, z: np.ndarray | float) -> np.ndarray:
+        """Standard deviation (m) of a depth reading at depth `z` (m)."""
+        return self.depth_base_m + self.depth_quadratic * np.asarray(z, dtype=float) ** 2
 
 
 NOISE_FREE = DepthNoise(0.0, 0.0, 0.0, 0.0, 90.0)

@@ -106,7 +106,7 @@ def _line(start: np.ndarray, end: np.ndarray, step: float) -> list[np.ndarray]:
 
 
 def _steps(distance: float, speed: float) -> int:
-    return max(1, int(round(distance / (speed * DT))))
+    return max(1, round(distance / (speed * DT)))
 
 
 def _experience(action: str, obj: str, context: dict[str, Any], parameters: dict[str, float], label: Label, seed: int) -> dict[str, Any]:

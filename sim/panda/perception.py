@@ -16,7 +16,14 @@ from typing import Any
 import numpy as np
 
 from sim.panda.arm import PARK
-from sim.panda.camera import CameraIntrinsics, DepthNoise, back_project, calibration_error, render_frame, segment_id
+from sim.panda.camera import (
+    CameraIntrinsics,
+    DepthNoise,
+    back_project,
+    calibration_error,
+    render_frame,
+    segment_id,
+)
 from sim.panda.world import PandaScene, PandaWorld
 from sim.scenes import HandleScene, PullScene
 
@@ -70,9 +77,9 @@ def observe(
     err = tuple(round(float(v), 5) for v in center - truth)
     if isinstance(scene, HandleScene):
         context: dict[str, Any] = {"handle_min": [round(float(v), 5) for v in lo], "handle_max": [round(float(v), 5) for v in hi]}
-        return Observation(context, err, int(len(points)))  # type: ignore[arg-type]
+        return Observation(context, err, len(points))  # type: ignore[arg-type]
     grasp = (float(center[0]), float(center[1]), float(center[2]))
-    return Observation(estimate_pull(scene), err, int(len(points)), grasp)  # type: ignore[arg-type]
+    return Observation(estimate_pull(scene), err, len(points), grasp)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)

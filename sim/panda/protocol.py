@@ -21,7 +21,7 @@ from sim.panda.perception import Observation, ObservedScene, observe
 from sim.panda.world import PandaScene, panda_scene
 from sim.scenes import SceneSpec
 
-__all__ = ["prepare", "execute", "observe_cached"]
+__all__ = ["execute", "observe_cached", "prepare"]
 
 
 @lru_cache(maxsize=512)

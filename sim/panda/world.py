@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -27,7 +28,7 @@ from sim.scenes import (
     build_pull_scene,
 )
 
-__all__ = ["BasePose", "PandaScene", "PandaWorld", "sample_base", "panda_scene", "handle_axis_from_scene"]
+__all__ = ["BasePose", "PandaScene", "PandaWorld", "handle_axis_from_scene", "panda_scene", "sample_base"]
 
 Vec3 = tuple[float, float, float]
 
@@ -100,13 +101,18 @@ def panda_scene(scene: SceneSpec, rng: np.random.Generator | np.random.SeedSeque
 def handle_axis_from_scene(scene: HandleScene) -> tuple[str, np.ndarray, np.ndarray]:
     """How the handle moves: ("prismatic", axis, origin) for a drawer, ("revolute", axis, hinge
     point) for a door (world frame), as the robot knows it from the furniture's model."""
-    from sim.urdf import FRIDGE_DOOR_WIDTH, FRIDGE_HANDLE_EDGE, OVEN_DOOR_HEIGHT, OVEN_HANDLE_TOP
+    from sim.urdf import (
+        FRIDGE_DOOR_WIDTH,
+        FRIDGE_HANDLE_EDGE,
+        OVEN_DOOR_HEIGHT,
+        OVEN_HANDLE_TOP,
+    )
 
     c = np.asarray(scene.handle_center, dtype=float)
     fx = scene.handle.front_x
-    if scene.kind == "drawer_handle":
+    if scene.furniture == "cabinet":
         return "prismatic", np.array([-1.0, 0.0, 0.0]), c
-    if scene.kind == "oven_handle":
+    if scene.furniture == "oven":
         return "revolute", np.array([0.0, -1.0, 0.0]), c + np.array([fx + 0.03, 0.0, -(OVEN_DOOR_HEIGHT - OVEN_HANDLE_TOP)])
     return "revolute", np.array([0.0, 0.0, 1.0]), c + np.array([fx + 0.03, -(FRIDGE_DOOR_WIDTH - FRIDGE_HANDLE_EDGE), 0.0])
 
@@ -114,7 +120,7 @@ def handle_axis_from_scene(scene: HandleScene) -> tuple[str, np.ndarray, np.ndar
 class PandaWorld:
     """One process's client with the Panda loaded once; scenes come and go around it."""
 
-    _by_pid: dict[int, PandaWorld] = {}
+    _by_pid: ClassVar[dict[int, PandaWorld]] = {}
 
     def __init__(self, client: int) -> None:
         import pybullet as p

@@ -57,7 +57,7 @@ def test_a_noise_free_camera_gives_the_visible_geometry_exactly(box_world: tuple
 def test_a_face_seen_too_obliquely_returns_no_pixels(box_world: tuple[int, int]) -> None:
     client, body = box_world
     # from far to the side the front face is seen at ~80 deg from its normal: the sensor loses it
-    side = CameraPose(eye=(0.70, 0.80, 0.75), target=tuple(CENTER))  # type: ignore[arg-type]
+    side = CameraPose(eye=(0.70, 0.80, 0.75), target=(float(CENTER[0]), float(CENTER[1]), float(CENTER[2])))
     frame = render_frame(client, side)
     all_points = back_project(frame, segment_id(body, -1), NOISE_FREE)
     kept = back_project(frame, segment_id(body, -1), DepthNoise(depth_base_m=0.0, depth_quadratic=0.0))

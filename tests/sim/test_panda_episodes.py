@@ -8,11 +8,12 @@ import pytest
 from sim.panda.episodes import execute_panda
 from sim.panda.perception import ObservedScene, observe
 from sim.panda.world import PandaWorld, panda_scene
-from sim.scenes import HandleScene, PullScene, sample_scene
+from sim.scenarios import scenario as get_scenario
+from sim.scenes import HandleScene, PullScene
 
 
 def observed(scenario: str, index: int = 0) -> ObservedScene:
-    scene = sample_scene(scenario, np.random.default_rng(index))
+    scene = get_scenario(scenario).sample_scene(np.random.default_rng(index))
     pscene = panda_scene(scene, np.random.SeedSequence([index, 2]))
     return ObservedScene(pscene, observe(pscene))
 
@@ -82,7 +83,7 @@ def test_an_episode_does_not_depend_on_the_episodes_before_it() -> None:
     execute_panda(observed("pull_cup", 1), {"duration": 1.0})
     execute_panda(observed("drawer_handle", 2), {"dx": 0.0, "dy": 0.0, "dz": 0.0})
     again = execute_panda(first, params)
-    strip = lambda d: {k: v for k, v in d.items() if k != "cpu_s"}  # noqa: E731
+    strip = lambda d: {k: v for k, v in d.items() if k != "cpu_s"}
     assert again.experience == fresh.experience
     assert strip(again.diagnostics) == strip(fresh.diagnostics)
 

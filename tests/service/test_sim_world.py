@@ -1,0 +1,28 @@
+"""The simulated world over REST: POST /v1/sim/execute and /v1/sim/experiments take `world`."""
+from __future__ import annotations
+
+import base64
+from typing import Any
+
+
+def test_an_unknown_world_is_422_naming_world(shared_client: Any) -> None:
+    for route in ("/v1/sim/execute", "/v1/sim/experiments"):
+        r = shared_client.post(route, json={"scenario": "pull_cup", "world": "moon"})
+        assert r.status_code == 422, r.text
+        assert r.json()["detail"]["field"] == "world" and "panda" in r.json()["detail"]["message"]
+
+
+def test_an_episode_in_the_panda_world_reports_the_arm_and_shows_it(shared_client: Any) -> None:
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "drawer_handle", "world": "panda", "seed": 2, "snapshot": True})
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["diagnostics"]["world"] == "panda"
+    assert {"ik_error_m", "estimate_error_m", "contacts", "reason"} <= set(body["diagnostics"])
+    assert base64.b64decode(body["snapshot_png_base64"]).startswith(b"\x89PNG")
+
+
+def test_the_world_defaults_to_the_registrys(shared_client: Any) -> None:
+    from sim.scenarios import DEFAULT_WORLD
+
+    body = shared_client.post("/v1/sim/execute", json={"scenario": "pull_cup", "parameters": {"duration": 0.4}, "seed": 1}).json()
+    assert body["diagnostics"].get("world", "floating") == DEFAULT_WORLD
