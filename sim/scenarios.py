@@ -211,6 +211,9 @@ class World:
                       snapshot_path: str | Path | None = None) -> Episode:
         return self.execute[self._check(action)](scene, context, parameters, seed, snapshot_path)
 
+    def to_json(self) -> dict[str, Any]:
+        return {"name": self.name, "description": self.description, "actions": sorted(self.execute), "default": self.name == DEFAULT_WORLD}
+
     def _check(self, action: str) -> str:
         if action not in self.execute or (action not in self.perceive and action not in self.prepare):
             raise InputError(f"world {self.name!r} cannot execute action {action!r}; it executes {', '.join(sorted(self.execute))}",

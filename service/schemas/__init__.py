@@ -10,12 +10,12 @@ from .explanations import DiagnosisPublic, ExplanationPublic
 from .models import ModelCreate, ModelPublic, ModelsPublic
 from .reasoning import (DiagnoseRequest, ExplainRequest, PredictRequest, PredictResponse, SampleRequest, SampleResponse, SampleWhy,
                         StoredSample)
-from .sim import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, JobPublic, ScenarioPublic
+from .sim import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, JobPublic, ScenarioPublic, WorldPublic
 
 __all__ = [
     "ActionPublic", "ActionsPublic", "AuthCheck", "ErrorDetail", "ErrorResponse", "Health", "ExperienceIds", "ExperienceRecord",
     "ExperiencesCreate", "ExperiencesPublic", "ModelCreate", "ModelPublic", "ModelsPublic", "DiagnoseRequest",
     "ExplainRequest", "PredictRequest", "PredictResponse", "SampleRequest", "SampleResponse", "SampleWhy", "StoredSample",
     "DiagnosisPublic", "ExplanationPublic",
-    "ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic",
+    "ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic", "WorldPublic",
 ]

@@ -12,7 +12,7 @@ from sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
 from .common import Id, Parameters, Strict
 
 __all__ = ["ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic", "Scenario", "ScenarioPublic",
-           "Acquisition", "World"]
+           "Acquisition", "World", "WorldPublic"]
 
 if TYPE_CHECKING:
     Scenario = str
@@ -66,6 +66,15 @@ class ScenarioPublic(BaseModel):
     paper: bool = Field(description="one of the paper's three scenarios")
     sources: list[str] = Field(description="the scenarios whose models a transfer to this one starts from")
     description: str
+
+
+class WorldPublic(BaseModel):
+    """One simulated world of the registry: how its scenes are built, perceived and executed."""
+
+    name: World
+    description: str
+    actions: list[str] = Field(description="the actions it executes")
+    default: bool = Field(description="the world a request without `world` runs in")
 
 
 class JobCreated(BaseModel):

@@ -9,10 +9,10 @@ from fastapi import APIRouter
 from rules.errors import InputError
 from rules.spec import load_action
 from sim.protocol import prepare_scene
-from sim.scenarios import SCENARIOS, scenario as get_scenario
+from sim.scenarios import SCENARIOS, WORLDS, scenario as get_scenario
 from starlette.concurrency import run_in_threadpool
 
-from ...schemas import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, ScenarioPublic
+from ...schemas import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, ScenarioPublic, WorldPublic
 from ...schemas.common import ERRORS
 from ...schemas.reasoning import SampleRequest
 from ...limits import LimitReached
@@ -55,6 +55,12 @@ def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float]
 def list_scenarios() -> Any:
     """The simulated scenarios (the registry every layer reads): action, object, transfer sources."""
     return [s.to_json() for s in SCENARIOS.values()]
+
+
+@router.get("/worlds", response_model=list[WorldPublic], responses=ERRORS)
+def list_worlds() -> Any:
+    """The simulated worlds (the registry's second axis): the floating gripper, the Panda with a camera."""
+    return [w.to_json() for w in WORLDS.values()]
 
 
 @router.post("/execute", response_model=ExecuteResponse, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT, responses=ERRORS)

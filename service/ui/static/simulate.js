@@ -16,6 +16,13 @@ async function scenariosFor(m) {
   return own ? [own.name, ...all.filter((s) => s !== own).map((s) => s.name)] : all.map((s) => s.name);
 }
 
+// The registry's worlds (GET /v1/sim/worlds), the default first.
+let worldRegistry;
+async function worlds() {
+  worldRegistry = worldRegistry || await api("/v1/sim/worlds");
+  return [...worldRegistry.filter((w) => w.default), ...worldRegistry.filter((w) => !w.default)].map((w) => w.name);
+}
+
 function outcomeWords(success, severity) {
   if (success) return "success";
   return severity === "severe" ? "severe failure" : "failure";
@@ -29,8 +36,9 @@ function number_(name, value, min, max) {
   return h("input", { type: "number", name, value, min, max, "aria-label": name });
 }
 
-function episodeCard(m, scenarios, u) {
+function episodeCard(m, scenarios, worldNames, u) {
   const scenario = select("scenario", scenarios);
+  const world = select("world", worldNames);
   const seed = number_("seed", 2, 0, 4294967295);
   const record = h("input", { type: "checkbox", name: "record" });
   const snapshot = h("img", { testid: "sim-snapshot", alt: "the final scene", hidden: true });
@@ -39,18 +47,20 @@ function episodeCard(m, scenarios, u) {
   run.addEventListener("click", async () => {
     try {
       const [s] = readNumbers([["seed", seed]]);
-      const body = { scenario: scenario.value, model_id: m.id, seed: s, record: record.checked, snapshot: true };
+      const body = { scenario: scenario.value, world: world.value, model_id: m.id, seed: s, record: record.checked, snapshot: true };
       replace(outcome, h("span", { class: "muted" }, "running one PyBullet episode…"));
       const r = await busy(run, api("/v1/sim/execute", { method: "POST", body }));
       if (r.snapshot_png_base64) { snapshot.src = `data:image/png;base64,${r.snapshot_png_base64}`; snapshot.hidden = false; }
       replace(outcome,
         h("p", { class: "headline" }, "Teacher's outcome: ", h("span", { class: r.success ? "verdict accepted" : "verdict rejected" }, outcomeWords(r.success, r.severity))),
         h("p", {}, `parameters sampled from model #${m.id}: ${params(r.experience.parameters, u)}`),
+        h("p", { testid: "sim-reason" }, `${body.world} world: ${r.diagnostics.reason || ""}`),
         h("p", { class: "muted" }, r.sample_id ? `sample #${r.sample_id}` : "", r.experience_id ? ` · recorded as experience #${r.experience_id}` : " · not recorded"));
     } catch (err) { replace(outcome, errorBox(err)); }
   });
   return card("One episode",
-    h("div", { class: "inline" }, h("label", {}, "scenario ", scenario), h("label", {}, "seed ", seed), h("label", {}, record, " record the experience"), run),
+    h("div", { class: "inline" }, h("label", {}, "scenario ", scenario), h("label", {}, "world ", world), h("label", {}, "seed ", seed),
+      h("label", {}, record, " record the experience"), run),
     h("div", { class: "columns episode" }, h("figure", {}, snapshot), outcome));
 }
 
@@ -79,8 +89,9 @@ function resultTable(result) {
     h("pre", { class: "code small table" }, result.table));
 }
 
-function experimentCard(scenarios) {
+function experimentCard(scenarios, worldNames) {
   const scenario = select("scenario", scenarios);
+  const world = select("world", worldNames);
   const train = number_("n_train", 24, 1, 500);
   const evalN = number_("n_eval", 10, 0, 500);
   const seed = number_("seed", 0, 0, 4294967295);
@@ -94,7 +105,7 @@ function experimentCard(scenarios) {
     start.disabled = true;
     try {
       const [nTrain, nEval, s] = readNumbers([["training episodes", train], ["evaluation episodes per method", evalN], ["seed", seed]]);
-      const body = { scenario: scenario.value, n_train: nTrain, n_eval: nEval, seed: s, record: record.checked };
+      const body = { scenario: scenario.value, world: world.value, n_train: nTrain, n_eval: nEval, seed: s, record: record.checked };
       const { job_id: id } = await api("/v1/sim/experiments", { method: "POST", body });
       for (;;) {
         const job = await api(`/v1/jobs/${id}`);
@@ -113,7 +124,7 @@ function experimentCard(scenarios) {
     start.disabled = false;
   });
   return card("Experiment (Algorithm 1, then before / R- / R+ as in Tables I-II, and guided)",
-    h("div", { class: "inline" }, h("label", {}, "scenario ", scenario), h("label", {}, "training episodes ", train), h("label", {}, "evaluation episodes per method ", evalN),
+    h("div", { class: "inline" }, h("label", {}, "scenario ", scenario), h("label", {}, "world ", world), h("label", {}, "training episodes ", train), h("label", {}, "evaluation episodes per method ", evalN),
       h("label", {}, "seed ", seed), h("label", {}, record, " record experiences and model"), start),
     h("div", { class: "progress" }, bar, status), out);
 }
@@ -122,6 +133,7 @@ export async function renderSimulate(el, m) {
   const scenarios = await scenariosFor(m);
   if (!scenarios.length) { el.append(card("Simulate", h("p", { class: "muted" }, `No simulated scenario runs action ${m.action}.`))); return; }
   const u = units(await action(m.action));
-  el.append(episodeCard(m, scenarios, u), experimentCard(scenarios));
+  const worldNames = await worlds();
+  el.append(episodeCard(m, scenarios, worldNames, u), experimentCard(scenarios, worldNames));
   el.addEventListener("input", (ev) => { ev.target.removeAttribute("aria-invalid"); ev.target.classList.remove("invalid"); });
 }

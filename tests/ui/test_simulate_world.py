@@ -1,0 +1,63 @@
+"""The Simulate tab's world: the registry's worlds are offered, and an episode in the panda world
+shows the arm's snapshot and the teacher's reason."""
+from __future__ import annotations
+
+from typing import Any
+
+from .helpers import model_id
+
+
+def _snapshot_png(page: Any) -> bytes:
+    import base64
+
+    src = page.get_attribute("[data-testid=sim-snapshot]", "src")
+    return base64.b64decode(src.split(",", 1)[1])
+
+
+def test_the_simulate_tab_offers_the_registrys_worlds_default_first(page: Any, api: Any) -> None:
+    from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES
+
+    page.goto(f"/ui#/models/{model_id(api, 'drawer_handle')}/simulate")
+    page.wait_for_selector("[data-testid=sim-run]")
+    offered = page.locator("select[name=world]").first.locator("option").all_text_contents()
+    assert offered[0] == DEFAULT_WORLD and sorted(offered) == sorted(WORLD_NAMES)
+
+
+def test_an_episode_in_the_panda_world_shows_the_arm(page: Any, api: Any) -> None:
+    import numpy as np
+
+
+    page.goto(f"/ui#/models/{model_id(api, 'drawer_handle')}/simulate")
+    page.wait_for_selector("[data-testid=sim-run]")
+    page.locator("select[name=world]").first.select_option("panda")
+    page.click("[data-testid=sim-run]")
+    page.wait_for_function("() => document.querySelector('[data-testid=sim-snapshot]').naturalWidth > 0", timeout=90_000)
+    assert page.locator("[data-testid=sim-reason]").text_content().startswith("panda world: ")
+    panda = _snapshot_png(page)
+    page.locator("select[name=world]").first.select_option("floating")
+    page.click("[data-testid=sim-run]")
+    page.wait_for_function("() => document.querySelector('[data-testid=sim-reason]')?.textContent.startsWith('floating')", timeout=90_000)
+    floating = _snapshot_png(page)
+    # the Panda's shaded white-and-grey links fill far more of the picture than the floating gripper's
+    # small dark palm (the background is pure white, the furniture brown)
+    def grey_share(png: bytes) -> float:
+        import zlib
+
+        raw = zlib.decompress(b"".join(_chunks(png, b"IDAT")))
+        width = int.from_bytes(png[16:20], "big")
+        rows = np.frombuffer(raw, dtype=np.uint8).reshape(-1, 1 + 3 * width)[:, 1:].reshape(-1, width, 3)  # filter 0 rows
+        rgb = rows.astype(int)
+        neutral = (rgb.max(axis=2) - rgb.min(axis=2)) < 16
+        return float((neutral & (rgb.min(axis=2) > 60) & (rgb.max(axis=2) < 250)).mean())
+
+    assert grey_share(panda) > grey_share(floating) + 0.03
+
+
+def _chunks(png: bytes, tag: bytes) -> list[bytes]:
+    out, i = [], 8
+    while i < len(png):
+        n = int.from_bytes(png[i:i + 4], "big")
+        if png[i + 4:i + 8] == tag:
+            out.append(png[i + 8:i + 8 + n])
+        i += 12 + n
+    return out
