@@ -27,7 +27,7 @@ from rules.spec import load_action
 from sim.executors import Episode
 from sim.experiment import ExperimentResult, run_experiment, write_outputs
 from sim.protocol import episode_seed, make_trial, run_trial
-from sim.scenarios import Scenario, scenario as get_scenario
+from sim.scenarios import DEFAULT_WORLD, Scenario, scenario as get_scenario
 from sim.trials import NO_SAMPLE, count_outcomes, run_trials
 
 __all__ = ["TransferResult", "TRANSFER_ACTIONS", "learn_sources", "run_transfer_trials", "run_transfer_experiment",
@@ -70,14 +70,15 @@ class TransferResult:
                 "sampling_fallbacks": self.fallbacks, "source_training": self.source_training}
 
 
-def learn_sources(scenario: str, seed: int, n_train: int = 50, noise: float | None = None, pool: Any = None) -> tuple[dict[str, Any], dict[str, dict[str, int]]]:
+def learn_sources(scenario: str, seed: int, n_train: int = 50, noise: float | None = None, pool: Any = None,
+                  world: str = DEFAULT_WORLD) -> tuple[dict[str, Any], dict[str, dict[str, int]]]:
     """The source models of ``scenario`` learned from the paper's scenarios (same seed), in the
     transfer's units; returns {object: model} and the training counts per source scenario."""
     entry = check_transfer(scenario)
     spec = load_action(TRANSFER_ACTIONS[entry.action])
     models, training = {}, {}
     for source in entry.sources:
-        episodes = run_trials([make_trial(source, seed, "train", i) for i in range(n_train)], pool)
+        episodes = run_trials([make_trial(source, seed, "train", i, world=world) for i in range(n_train)], pool)
         experiences = relative_experiences(spec, [e.experience for e in episodes])
         obj = get_scenario(source).object
         models[obj] = learn_model(spec, experiences, object_name=obj, noise=noise, metadata={"scenario": source, "seed": seed})
@@ -86,7 +87,7 @@ def learn_sources(scenario: str, seed: int, n_train: int = 50, noise: float | No
 
 
 def run_transfer_trials(scenario: str, models: dict[str, Any], seed: int, n_eval: int = 50, tau: float = 0.5,
-                        force: str | None = None, ontology: Any = None) -> TransferResult:
+                        force: str | None = None, ontology: Any = None, world: str = DEFAULT_WORLD) -> TransferResult:
     """``n_eval`` episodes on the evaluation scenes, each with the currently best-scoring source
     (or always ``force``), updating that source's Beta counts with the outcome. Sequential: each
     choice depends on the outcomes before it."""
@@ -103,14 +104,14 @@ def run_transfer_trials(scenario: str, models: dict[str, Any], seed: int, n_eval
         else:
             source = force
         model = models[source]
-        base = make_trial(scenario, seed, "transfer", i, scene_phase="eval", parameters={})
+        base = make_trial(scenario, seed, "transfer", i, scene_phase="eval", parameters={}, world=world)
         try:
             sample = model.sample(base.context, count=1, tau=tau, method="guided", seed=episode_seed(seed, "sample", i))[0]
             params = {k: round(v, 6) for k, v in to_metric(model.spec, base.context, sample.parameters).items()}
         except NO_SAMPLE:
             fallbacks += 1
-            params = make_trial(scenario, seed, "before", i, scene_phase="eval").parameters
-        episode = run_trial(make_trial(scenario, seed, "transfer", i, scene_phase="eval", parameters=params))
+            params = make_trial(scenario, seed, "before", i, scene_phase="eval", world=world).parameters
+        episode = run_trial(make_trial(scenario, seed, "transfer", i, scene_phase="eval", parameters=params, world=world))
         episodes.append(episode)
         chosen.append(source)
         outcomes[source][0 if episode.success else 1] += 1
@@ -122,14 +123,14 @@ def run_transfer_trials(scenario: str, models: dict[str, Any], seed: int, n_eval
 
 def run_transfer_experiment(scenario: str, n_train: int = 50, n_eval: int = 50, seed: int = 0, workers: int = 1,
                             out: str | Path | None = None, progress: bool = False, snapshots: bool = True,
-                            noise: float | None = None, tau: float = 0.5) -> tuple[ExperimentResult, TransferResult]:
+                            noise: float | None = None, tau: float = 0.5, world: str = DEFAULT_WORLD) -> tuple[ExperimentResult, TransferResult]:
     """The scenario's experiment plus the transfer evaluation; ``results.json`` gains ``"transfer"``."""
     check_transfer(scenario)
     started = time.perf_counter()
     result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=workers, out=None, progress=progress,
-                            snapshots=snapshots, noise=noise, tau=tau)
-    models, training = learn_sources(scenario, seed, n_train, noise)
-    transfer = run_transfer_trials(scenario, models, seed, n_eval, tau)
+                            snapshots=snapshots, noise=noise, tau=tau, world=world)
+    models, training = learn_sources(scenario, seed, n_train, noise, world=world)
+    transfer = run_transfer_trials(scenario, models, seed, n_eval, tau, world=world)
     transfer.source_training = training
     result.seconds = time.perf_counter() - started
     if out is not None:

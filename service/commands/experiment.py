@@ -59,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
     if args.transfer:
         with flag_names(**FLAGS):
             result, transferred = run_transfer_experiment(args.scenario, n_train=args.train, n_eval=args.eval, seed=args.seed,
-                                                          workers=args.workers, out=out, progress=not args.no_progress, **kwargs)
+                                                          workers=args.workers, out=out, progress=not args.no_progress,
+                                                          world=args.world, **kwargs)
         print(format_table(result))
         print()
         print(format_transfer(result, transferred))
