@@ -24,6 +24,7 @@ from bench.active_variants import RESEARCH_FIELDS, ResearchSettings  # noqa: E40
 from bench.common import seeds_of, spread  # noqa: E402
 from reasoning.acquire import AcquisitionSettings, default_settings  # noqa: E402
 from sim.curve_plot import plot_learning_curves  # noqa: E402
+from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
 
 ACQUISITIONS = ("random", "active")
 
@@ -79,6 +80,8 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
     settings = settings_of(scenario, args)
     criterion = label_of(settings)
     name = f"{scenario}-{acq}-{criterion}-{seed}.json" if acq == "active" else f"{scenario}-{acq}-{seed}.json"
+    if args.world != "floating":  # the floating world's caches keep their names
+        name = f"{args.world}-{name}"
     path = Path(args.out) / name
     if path.exists() and not args.fresh:
         return json.loads(path.read_text())
@@ -86,7 +89,7 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
 
     started = time.perf_counter()
     r = run_experiment(scenario, n_train=args.active_train if acq == "active" else args.train, n_eval=args.eval, seed=seed, workers=args.workers, snapshots=False,
-                       acquisition=acq, curve_block=args.block, acquisition_settings=settings)
+                       acquisition=acq, curve_block=args.block, acquisition_settings=settings, world=args.world)
     doc = {"scenario": scenario, "acquisition": acq, "seed": seed, "criterion": criterion if acq == "active" else None,
            "curve": r.learning_curve, "train_success": [e.success for e in r.train],
            "train_severe": [e.severity == "severe" for e in r.train], "seconds": time.perf_counter() - started}
@@ -108,6 +111,7 @@ def main() -> None:
     ap.add_argument("--seeds", default="0-4")
     ap.add_argument("--scenarios", default="drawer_handle,fridge_handle,pull_cup")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--world", default=DEFAULT_WORLD, choices=WORLD_NAMES, help=f"the simulated world (default {DEFAULT_WORLD})")
     ap.add_argument("--train", type=int, default=50, help="training episodes of random")
     ap.add_argument("--active-train", type=int, default=30, help="training episodes of active (the curve stops there)")
     ap.add_argument("--eval", type=int, default=50)

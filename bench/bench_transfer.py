@@ -20,7 +20,7 @@ sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread  # noqa: E402
 from sim.experiment import run_experiment  # noqa: E402
-from sim.scenarios import NEW_SCENARIOS, scenario as get_scenario  # noqa: E402
+from sim.scenarios import DEFAULT_WORLD, NEW_SCENARIOS, WORLD_NAMES, scenario as get_scenario  # noqa: E402
 from sim.transfer_experiment import learn_sources, run_transfer_trials  # noqa: E402
 
 
@@ -33,6 +33,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-4")
     ap.add_argument("--scenarios", default=",".join(NEW_SCENARIOS))
+    ap.add_argument("--world", default=DEFAULT_WORLD, choices=WORLD_NAMES, help=f"the simulated world (default {DEFAULT_WORLD})")
     args = ap.parse_args()
     seeds = seeds_of(args.seeds)
     started = time.perf_counter()
@@ -40,16 +41,17 @@ def main() -> None:
     for scenario in args.scenarios.split(","):
         for seed in seeds:
             t0 = time.perf_counter()
-            own = run_experiment(scenario, seed=seed, snapshots=False)
-            models, _ = learn_sources(scenario, seed)
-            transfer = run_transfer_trials(scenario, models, seed)
+            own = run_experiment(scenario, seed=seed, snapshots=False, world=args.world)
+            models, _ = learn_sources(scenario, seed, world=args.world)
+            transfer = run_transfer_trials(scenario, models, seed, world=args.world)
             row = {"seed": seed, "before": own.counts["before"]["successes"], "own": own.counts["guided"]["successes"],
                    "transfer": transfer.counts["successes"], "severe": transfer.counts["severe"],
                    "own_severe": own.counts["guided"]["severe"], "source": transfer.counts["source"],
                    "fallbacks": transfer.fallbacks, "own_fallbacks": own.fallbacks.get("guided", 0)}
             sources = get_scenario(scenario).sources
             if len(sources) > 1:
-                forced = {get_scenario(s).object: run_transfer_trials(scenario, models, seed, force=get_scenario(s).object).counts["successes"]
+                forced = {get_scenario(s).object: run_transfer_trials(scenario, models, seed, force=get_scenario(s).object,
+                                                                      world=args.world).counts["successes"]
                           for s in sources}
                 ranked = sorted(forced, key=lambda o: -forced[o])
                 # a difference under TIE successes of 50 is within the scenes' noise: either source is right
