@@ -21,6 +21,8 @@ __all__ = [
     "HAND_ORIENTATIONS",
     "HOME",
     "MAX_HALF_GAP",
+    "HAND_HALF_THICKNESS",
+    "HAND_ABOVE_GRASP",
     "PARK",
     "PandaArm",
     "Plan",
@@ -31,6 +33,8 @@ ARM_JOINTS = (0, 1, 2, 3, 4, 5, 6)
 FINGER_JOINTS = (9, 10)
 GRASP_LINK = 11  # panda_grasptarget: between the finger pads, z out of the hand, fingers along y
 MAX_HALF_GAP = 0.04  # m, each finger (the Panda hand opens 8 cm)
+HAND_HALF_THICKNESS = 0.036  # m: the hand body across its fingers' travel, from the grasp frame
+HAND_ABOVE_GRASP = 0.035  # m: the hand body's underside above the grasp frame
 # A tucked-in home configuration: elbow up, hand high and back, out of the head camera's view of the work space.
 HOME = (0.0, -1.2, 0.0, -2.6, 0.0, 1.6, 0.785)
 # A second IK seed for targets low and far in front of the base.
@@ -46,6 +50,8 @@ _R = {
     "vertical_bar": np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]),
     # fingers pointing down, closing along x (top grasp; the pull direction)
     "top_down": np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]),
+    # fingers pointing down, closing along y: the hand's thin side (not its 21 cm length) faces the pull (a hook)
+    "top_down_across": np.array([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]),
 }
 
 

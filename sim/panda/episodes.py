@@ -19,7 +19,7 @@ import numpy as np
 
 from sim.executors import PULL_SPEED, Episode, object_name
 from sim.gripper import DT, SIM_HZ
-from sim.panda.arm import FINGER_JOINTS, HAND_ORIENTATIONS, HOME, MAX_HALF_GAP, Plan
+from sim.panda.arm import FINGER_JOINTS, HAND_HALF_THICKNESS, HAND_ORIENTATIONS, HOME, MAX_HALF_GAP, Plan
 from sim.panda.perception import ObservedScene
 from sim.panda.world import PandaWorld, handle_axis_from_scene
 from sim.scenes import HandleScene, PullScene
@@ -58,7 +58,7 @@ class PandaPullSettings:
     release_s: float = 0.20
     lift: float = 0.10
     settle_s: float = 0.50
-    hook_clearance: float = 0.02  # behind the far side of a wide object
+    hook_clearance: float = HAND_HALF_THICKNESS + 0.01  # fingers behind the far side: the hand's body clears the rim
     hook_height: float = 0.035  # above the table top
     step_m: float = 0.01
     transit_speed_fraction: float = 0.5
@@ -243,9 +243,9 @@ def execute_panda_pull(
     assert observed.observation.grasp_point is not None
     gx, gy, gz = observed.observation.grasp_point
     duration = max(0.0, float(parameters["duration"]))
-    orn = HAND_ORIENTATIONS["top_down"]
     hook = 2 * scene.cup_radius > 2 * MAX_HALF_GAP - 0.01
-    if hook:  # closed fingers down just behind the object's far side
+    orn = HAND_ORIENTATIONS["top_down_across" if hook else "top_down"]
+    if hook:  # closed fingers down behind the object's far side, the hand's thin side towards it
         target = np.array([gx + scene.cup_radius + settings.hook_clearance, gy, scene.table_top + settings.hook_height])
     else:
         target = np.array([gx, gy, gz + settings.grasp_height])

@@ -64,15 +64,16 @@ def test_an_episode_reports_the_perception_error_and_contacts() -> None:
     assert "handle_min" in ep.experience["context"] and ep.experience["source"] == "sim"
 
 
-def test_pulling_a_cup_at_the_goal_for_no_time_succeeds_and_too_long_drops_it() -> None:
+@pytest.mark.parametrize("scenario", ["pull_cup", "pull_mug"])  # a grasp, and a hook behind an object wider than the hand
+def test_pulling_at_the_goal_for_no_time_succeeds_and_too_long_drops_it(scenario: str) -> None:
     for index in range(20):
-        obs = observed("pull_cup", index)
+        obs = observed(scenario, index)
         scene = obs.scene.scene
         assert isinstance(scene, PullScene)
         if scene.distance == 0.0:
             break
     assert execute_panda(obs, {"duration": 0.0}).success
-    ep = execute_panda(obs, {"duration": 1.5})  # 15 cm: the goal is 7 cm from the edge
+    ep = execute_panda(obs, {"duration": 2.0})  # 20 cm: the goal is 7 cm from the edge
     assert ep.severity == "severe", ep.diagnostics["reason"]
 
 
