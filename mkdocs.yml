@@ -45,5 +45,6 @@ nav:
       - Lifelong learning at scale: scale.md
       - Transfer to objects never seen: transfer.md
       - Active acquisition: active.md
+      - "The panda world: an arm and a camera": panda_world.md
   - Design choices: design.md
   - Contributing: contributing.md

@@ -26,6 +26,7 @@ def test_the_registry_offers_the_panda_world() -> None:
     assert {"floating", "panda"} <= set(WORLD_NAMES)
 
 
+@pytest.mark.slow  # a loop over every scenario of the registry
 @pytest.mark.parametrize("scenario", SCENARIO_NAMES)
 def test_every_scenario_runs_in_the_panda_world(scenario: str) -> None:
     trial = make_trial(scenario, 0, "eval", 1, world="panda")

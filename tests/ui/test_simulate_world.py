@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
+
 from .helpers import model_id
+
+pytestmark = pytest.mark.slow  # a browser against a real server (docs/contributing.md)
 
 
 def _snapshot_png(page: Any) -> bytes:
