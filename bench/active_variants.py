@@ -5,6 +5,7 @@ production caller sets: a final exploitation phase (``exploit_from`` > 0: every 
 index on is ucb with ``exploit_kappa``), the level straddle seeks (``level``) and the F that
 ``staged`` waits for (``staged_tau``). ``--set NAME=VALUE`` of the bench selects it for these names.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -1,4 +1,4 @@
-"""Active against random acquisition of training episodes (issue 14): for each scenario and seed,
+"""Active against random acquisition of training episodes: for each scenario and seed,
 Algorithm 1 with 50 training episodes by each strategy, the learning curve of ``guided`` (after
 every 10 episodes, on the same 50 evaluation scenes) and the severe failures during training.
 Prints Markdown tables and the targets' verdicts; writes the plot learning_curves.png and one
@@ -8,6 +8,7 @@ JSON per run (re-used by a second call unless --fresh).
         [--criterion ucb|straddle|std|alternate|ei|staged] [--kappa K] [--set NAME=VALUE ...]
         [--out runs/bench_active] [--fresh]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,8 +28,6 @@ from sim.curve_plot import plot_learning_curves  # noqa: E402
 from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
 
 ACQUISITIONS = ("random", "active")
-
-
 
 
 def overrides_of(args: argparse.Namespace) -> dict[str, object]:
@@ -70,8 +69,11 @@ def settings_of(scenario: str, args: argparse.Namespace) -> AcquisitionSettings:
 def label_of(settings: AcquisitionSettings) -> str:
     """The settings that differ from AcquisitionSettings' defaults (the cache file's name)."""
     base = type(settings)()
-    extra = "".join(f"-{name}{getattr(settings, name)}" for name in sorted(settings.__dataclass_fields__)
-                    if name not in ("criterion", "kappa") and getattr(settings, name) != getattr(base, name))
+    extra = "".join(
+        f"-{name}{getattr(settings, name)}"
+        for name in sorted(settings.__dataclass_fields__)
+        if name not in ("criterion", "kappa") and getattr(settings, name) != getattr(base, name)
+    )
     return settings.criterion + ("" if settings.kappa == 1.0 else f"-k{settings.kappa:g}") + extra
 
 
@@ -88,11 +90,28 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
     from sim.experiment import run_experiment
 
     started = time.perf_counter()
-    r = run_experiment(scenario, n_train=args.active_train if acq == "active" else args.train, n_eval=args.eval, seed=seed, workers=args.workers, snapshots=False,
-                       acquisition=acq, curve_block=args.block, acquisition_settings=settings, world=args.world)
-    doc = {"scenario": scenario, "acquisition": acq, "seed": seed, "criterion": criterion if acq == "active" else None,
-           "curve": r.learning_curve, "train_success": [e.success for e in r.train],
-           "train_severe": [e.severity == "severe" for e in r.train], "seconds": time.perf_counter() - started}
+    r = run_experiment(
+        scenario,
+        n_train=args.active_train if acq == "active" else args.train,
+        n_eval=args.eval,
+        seed=seed,
+        workers=args.workers,
+        snapshots=False,
+        acquisition=acq,
+        curve_block=args.block,
+        acquisition_settings=settings,
+        world=args.world,
+    )
+    doc = {
+        "scenario": scenario,
+        "acquisition": acq,
+        "seed": seed,
+        "criterion": criterion if acq == "active" else None,
+        "curve": r.learning_curve,
+        "train_success": [e.success for e in r.train],
+        "train_severe": [e.severity == "severe" for e in r.train],
+        "seconds": time.perf_counter() - started,
+    }
     path.write_text(json.dumps(doc) + "\n")
     return doc
 
@@ -118,8 +137,13 @@ def main() -> None:
     ap.add_argument("--block", type=int, default=10)
     ap.add_argument("--criterion", default="auto", help="auto: the default per action kind (straddle free, ucb constrained)")
     ap.add_argument("--kappa", type=float, default=1.0, help="the criterion's weight of F's std (with --criterion)")
-    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                    help="an AcquisitionSettings field for active, e.g. bootstrap=5, risk_cap=true, frame=sampler (repeatable)")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="an AcquisitionSettings field for active, e.g. bootstrap=5, risk_cap=true, frame=sampler (repeatable)",
+    )
     ap.add_argument("--active-at", type=int, default=20, help="episodes of active compared with all of random's")
     ap.add_argument("--out", default=str(ROOT / "runs" / "bench_active"))
     ap.add_argument("--fresh", action="store_true")
@@ -136,8 +160,10 @@ def main() -> None:
         return
     runs = {sc: {acq: [run_one(sc, acq, s, args) for s in seeds] for acq in ACQUISITIONS} for sc in scenarios}
     n, k = args.train, args.active_at
-    print(f"\nseeds {seeds[0]}-{seeds[-1]} (criterion {args.criterion}), median [range]; guided successes of {args.eval} "
-          f"evaluation scenes; {time.perf_counter() - started:.0f} s in all\n")
+    print(
+        f"\nseeds {seeds[0]}-{seeds[-1]} (criterion {args.criterion}), median [range]; guided successes of {args.eval} "
+        f"evaluation scenes; {time.perf_counter() - started:.0f} s in all\n"
+    )
     points = [p["episodes"] for p in runs[scenarios[0]]["random"][0]["curve"]]
     print("| scenario | acquisition | " + " | ".join(f"guided after {e}" for e in points) + " | training successes | training severe |")
     print("|---" * (len(points) + 4) + "|")
@@ -145,14 +171,20 @@ def main() -> None:
         for acq in ACQUISITIONS:
             docs = runs[sc][acq]
             cells = [cell(docs, e) for e in points]
-            print(f"| {sc} | {acq} | " + " | ".join(cells) + f" | {spread([sum(d['train_success']) for d in docs])} | "
-                  f"{spread([sum(d['train_severe']) for d in docs])} |")
+            print(
+                f"| {sc} | {acq} | " + " | ".join(cells) + f" | {spread([sum(d['train_success']) for d in docs])} | "
+                f"{spread([sum(d['train_severe']) for d in docs])} |"
+            )
     m = args.active_train
-    print(f"\ntargets: active with {k} episodes >= random with {n} (median guided successes); severe failures in training "
-          f"at most half of random's, read (a) active's {k} against random's {n}-episode protocol and (b) per equal number "
-          f"of episodes ({k} vs {k}, {m} vs {m})\n")
-    print(f"| scenario | random@{n} guided | active@{k} guided | met | random severe in {k} / {m} / {n} | active severe in {k} / {m} "
-          f"| met (a) {k} vs {n} | met (b) equal episodes |")
+    print(
+        f"\ntargets: active with {k} episodes >= random with {n} (median guided successes); severe failures in training "
+        f"at most half of random's, read (a) active's {k} against random's {n}-episode protocol and (b) per equal number "
+        f"of episodes ({k} vs {k}, {m} vs {m})\n"
+    )
+    print(
+        f"| scenario | random@{n} guided | active@{k} guided | met | random severe in {k} / {m} / {n} | active severe in {k} / {m} "
+        f"| met (a) {k} vs {n} | met (b) equal episodes |"
+    )
     print("|---" * 8 + "|")
     for sc in scenarios:
         rnd, act = runs[sc]["random"], runs[sc]["active"]
@@ -161,29 +193,42 @@ def main() -> None:
         sev_a = [statistics.median(sum(d["train_severe"][:e]) for d in act) for e in (k, m)]
         met_a = sev_a[0] <= sev_r[2] / 2
         met_b = sev_a[0] <= sev_r[0] / 2 and sev_a[1] <= sev_r[1] / 2
-        print(f"| {sc} | {g_r:g} | {g_a:g} | {'yes' if g_a >= g_r else 'NO'} | " + " / ".join(f"{v:g}" for v in sev_r)
-              + " | " + " / ".join(f"{v:g}" for v in sev_a) + f" | {'yes' if met_a else 'NO'} | {'yes' if met_b else 'NO'} |")
+        print(
+            f"| {sc} | {g_r:g} | {g_a:g} | {'yes' if g_a >= g_r else 'NO'} | "
+            + " / ".join(f"{v:g}" for v in sev_r)
+            + " | "
+            + " / ".join(f"{v:g}" for v in sev_a)
+            + f" | {'yes' if met_a else 'NO'} | {'yes' if met_b else 'NO'} |"
+        )
     print("\nper seed (guided successes along the curve; training severe):")
     for sc in scenarios:
         for acq in ACQUISITIONS:
             for d in runs[sc][acq]:
-                print(f"  {sc} {acq} seed {d['seed']}: " + "/".join(str(p["successes"]) for p in d["curve"])
-                      + f"; severe {sum(d['train_severe'])}; {d['seconds']:.0f} s")
+                print(
+                    f"  {sc} {acq} seed {d['seed']}: "
+                    + "/".join(str(p["successes"]) for p in d["curve"])
+                    + f"; severe {sum(d['train_severe'])}; {d['seconds']:.0f} s"
+                )
     print("\ncriteria measured (every cached active run; the default is the auto one above):\n")
     print("| scenario | criterion | seeds | guided after 10 | 20 | 30 | training severe in 20 | training successes in 20 |")
     print("|---" * 8 + "|")
     for sc in scenarios:
-        found = sorted({f.name[len(sc) + 8:].rsplit("-", 1)[0] for f in Path(args.out).glob(f"{sc}-active-*.json")})
+        found = sorted({f.name[len(sc) + 8 :].rsplit("-", 1)[0] for f in Path(args.out).glob(f"{sc}-active-*.json")})
         for crit in found:
             docs = [json.loads(f.read_text()) for f in sorted(Path(args.out).glob(f"{sc}-active-{crit}-[0-9]*.json"))]
             docs = [d for d in docs if d["seed"] in seeds]
             if docs:
-                print(f"| {sc} | {crit} | {','.join(str(d['seed']) for d in docs)} | {cell(docs, 10)} | {cell(docs, 20)} | "
-                      f"{cell(docs, 30)} | {spread([sum(d['train_severe'][:20]) for d in docs])} | "
-                      f"{spread([sum(d['train_success'][:20]) for d in docs])} |")
+                print(
+                    f"| {sc} | {crit} | {','.join(str(d['seed']) for d in docs)} | {cell(docs, 10)} | {cell(docs, 20)} | "
+                    f"{cell(docs, 30)} | {spread([sum(d['train_severe'][:20]) for d in docs])} | "
+                    f"{spread([sum(d['train_success'][:20]) for d in docs])} |"
+                )
     plot = Path(args.out) / "learning_curves.png"
-    plot_learning_curves({sc: {acq: [d["curve"] for d in runs[sc][acq]] for acq in ACQUISITIONS} for sc in scenarios}, plot,
-                         f"guided successes after n training episodes (seeds {seeds[0]}-{seeds[-1]}; band: range)")
+    plot_learning_curves(
+        {sc: {acq: [d["curve"] for d in runs[sc][acq]] for acq in ACQUISITIONS} for sc in scenarios},
+        plot,
+        f"guided successes after n training episodes (seeds {seeds[0]}-{seeds[-1]}; band: range)",
+    )
     print(f"\nwrote {plot}")
 
 

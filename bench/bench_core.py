@@ -1,7 +1,8 @@
-"""Benchmark of the execution-model core (issues 2, 8, 14): sampler throughput (r_plus, guided, the first guided)
+"""Benchmark of the execution-model core: sampler throughput (r_plus, guided, the first guided)
 against the paper's one-candidate-per-iteration loop on the same model in the same run,
 verification cost per candidate, learn time, CLI start-up. Prints its figures; run with
 ``python bench/bench_core.py [--sizes 50,1000]``."""
+
 from __future__ import annotations
 
 import argparse
@@ -36,7 +37,9 @@ def paper_loop(model, context, count, tau=0.5, seed=0):
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
     sm = model.success_model
-    gpr = GaussianProcessRegressor(ConstantKernel(sm.constant, "fixed") * RBF(sm.length_scale, "fixed"), alpha=sm.noise, optimizer=None).fit(sm.X, sm.y)
+    gpr = GaussianProcessRegressor(
+        ConstantKernel(sm.constant, "fixed") * RBF(sm.length_scale, "fixed"), alpha=sm.noise, optimizer=None
+    ).fit(sm.X, sm.y)
     spec = model.spec
     ctx = parse_context(spec, context)
     centres = candidate_centres(model, 0, None, tau, None)
@@ -61,12 +64,18 @@ def rate(fn, count):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", default="50,1000", help="training-set sizes of the models, comma-separated; the first also times verification (default 50,1000)")
+    ap.add_argument(
+        "--sizes",
+        default="50,1000",
+        help="training-set sizes of the models, comma-separated; the first also times verification (default 50,1000)",
+    )
     sizes = [int(n) for n in ap.parse_args().sizes.split(",")]
     spec = load_action("grasp_handle")
     print("execplain core benchmark (drawer-handle model, analytic teacher; 1 process)")
-    print(f"{'n':>6} {'learn s':>8} {'paper loop /s':>14} {'r_plus /s':>10} {'ratio':>7} {'guided /s':>10} {'ratio':>7} "
-          f"{'guided + F std /s':>18} {'first guided /s':>16}")
+    print(
+        f"{'n':>6} {'learn s':>8} {'paper loop /s':>14} {'r_plus /s':>10} {'ratio':>7} {'guided /s':>10} {'ratio':>7} "
+        f"{'guided + F std /s':>18} {'first guided /s':>16}"
+    )
     models = {}
     for n in sizes:
         exps = grasp_experiences(n, seed=7)
@@ -81,9 +90,13 @@ def main() -> None:
         ours = rate(lambda c: sample_parameters(model, CONTEXT, Algorithm2(), count=c, seed=3, predict=False), 100_000)
         guided = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3, predict=False), 50_000)
         with_f = rate(lambda c: sample_parameters(model, CONTEXT, count=c, seed=3), 20_000)
-        first = rate(lambda c: sample_parameters(model, CONTEXT, Guided(robust_step=0.0, within_data=False), count=c, seed=3, predict=False), 50_000)
-        print(f"{n:>6} {learn_s:>8.3f} {base:>14,.0f} {ours:>10,.0f} {ours / base:>6.0f}x {guided:>10,.0f} {guided / base:>6.0f}x "
-              f"{with_f:>18,.0f} {first:>16,.0f}")
+        first = rate(
+            lambda c: sample_parameters(model, CONTEXT, Guided(robust_step=0.0, within_data=False), count=c, seed=3, predict=False), 50_000
+        )
+        print(
+            f"{n:>6} {learn_s:>8.3f} {base:>14,.0f} {ours:>10,.0f} {ours / base:>6.0f}x {guided:>10,.0f} {guided / base:>6.0f}x "
+            f"{with_f:>18,.0f} {first:>16,.0f}"
+        )
 
     print(f"\nverification cost per candidate (grounding of eq. 8 + clingo check), drawer model n={sizes[0]}")
     model = models[sizes[0]]
@@ -102,14 +115,19 @@ def main() -> None:
             states = ground(spec, environment(spec, ctx, P))
             cold.check(states, np.zeros(batch, np.int8))
         warm_us = (time.perf_counter() - t) / reps / batch * 1e6
-        print(f"  batch {batch:>6}: {cold_us:6.2f} us/candidate cold (new Control, {cold.solves} distinct states solved), {warm_us:6.2f} us warm")
+        print(
+            f"  batch {batch:>6}: {cold_us:6.2f} us/candidate cold (new Control, {cold.solves} distinct states solved), {warm_us:6.2f} us warm"
+        )
 
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "m.json"
         path.write_text(json.dumps(models[sizes[0]].to_json()))
         exe = [sys.executable, "-m", "service.cli"]
         times = {}
-        for label, args in [("--help", ["--help"]), ("check", ["check", str(path), "--context", json.dumps(CONTEXT), "--parameters", '{"dx":-0.12,"dy":0,"dz":0}'])]:
+        for label, args in [
+            ("--help", ["--help"]),
+            ("check", ["check", str(path), "--context", json.dumps(CONTEXT), "--parameters", '{"dx":-0.12,"dy":0,"dz":0}']),
+        ]:
             runs = []
             for _ in range(5):
                 t = time.perf_counter()

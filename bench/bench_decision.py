@@ -9,6 +9,7 @@ on F's training data). Drawer-handle model learned from experiences of the analy
 Each cell is the fastest of ``rounds`` rounds of the mean over ``calls`` calls (wall time, one
 BLAS thread). Runs on trees without the strategy objects too (for a baseline against another
 checkout: ``PYTHONPATH=/path/to/checkout python bench/bench_decision.py``)."""
+
 from __future__ import annotations
 
 import argparse
@@ -60,7 +61,9 @@ def samplers() -> tuple[Callable[..., Any], dict[str, Any]]:
 
     if hasattr(reasoning, "Guided"):
         guided = reasoning.Guided()
-        return (lambda model, count, seed, trace=False: reasoning.sample_parameters(model, CONTEXT, guided, count=count, seed=seed, trace=trace)), {}
+        return (
+            lambda model, count, seed, trace=False: reasoning.sample_parameters(model, CONTEXT, guided, count=count, seed=seed, trace=trace)
+        ), {}
     return (lambda model, count, seed, trace=False: reasoning.sample_parameters(model, CONTEXT, count=count, seed=seed, trace=trace)), {}
 
 
@@ -81,10 +84,14 @@ def main() -> None:
     sample, _ = samplers()
     spec = load_action("grasp_handle")
     rng = np.random.default_rng(0)
-    print(f"one decision against one GaussianProcessRegressor.predict(x, return_std=True) on one point; "
-          f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
-    print(f"{'n':>6} {'gpr predict us':>15} {'guided count=1 us':>18} {'ratio':>6} {'explain+fix us':>15} {'ratio':>6} "
-          f"{'bulk guided us/sample':>22} {'samples/s':>10} {'ratio':>7}")
+    print(
+        f"one decision against one GaussianProcessRegressor.predict(x, return_std=True) on one point; "
+        f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs"
+    )
+    print(
+        f"{'n':>6} {'gpr predict us':>15} {'guided count=1 us':>18} {'ratio':>6} {'explain+fix us':>15} {'ratio':>6} "
+        f"{'bulk guided us/sample':>22} {'samples/s':>10} {'ratio':>7}"
+    )
     for n in (int(s) for s in args.sizes.split(",")):
         model = learn_model(spec, grasp_experiences(n, seed=7))
         sample(model, 1000, 1)  # warm the verdict cache
@@ -101,8 +108,10 @@ def main() -> None:
         why = per_call_us(lambda i: explain(model, CONTEXT, grasps[i % len(grasps)]), args.calls, args.rounds)
         bulk_count = 50_000
         bulk = per_call_us(lambda i: sample(model, bulk_count, i), 1, max(2, args.rounds // 2)) / bulk_count
-        print(f"{n:>6} {gpr:>15.1f} {one:>18.1f} {one / gpr:>5.2f}x {why:>15.1f} {why / gpr:>5.2f}x {bulk:>22.2f} "
-              f"{1e6 / bulk:>10,.0f} {gpr / bulk:>6.0f}:1")
+        print(
+            f"{n:>6} {gpr:>15.1f} {one:>18.1f} {one / gpr:>5.2f}x {why:>15.1f} {why / gpr:>5.2f}x {bulk:>22.2f} "
+            f"{1e6 / bulk:>10,.0f} {gpr / bulk:>6.0f}:1"
+        )
 
 
 if __name__ == "__main__":

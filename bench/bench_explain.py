@@ -1,6 +1,7 @@
-"""Benchmark of explanations and diagnosis (issue 3): median and p99 latency over 1,000 calls of
+"""Benchmark of explanations and diagnosis: median and p99 latency over 1,000 calls of
 explain (rejected sample, with counterfactual), diagnosis by violation and by falsification, on
 a drawer-handle model learned from n = 50 experiences. Run with ``python bench/bench_explain.py [--calls 1000]``."""
+
 from __future__ import annotations
 
 import argparse
@@ -38,10 +39,25 @@ def main() -> None:
     rng = np.random.default_rng(0)
     rejected = rng.uniform(-0.3, 0.3, (n_calls, 3))
     rows = [
-        ("explain (random params, mostly rejected, with fix)", lambda i: explain(model, CONTEXT, dict(zip(("dx", "dy", "dz"), rejected[i]))), n_calls, 2.0),
+        (
+            "explain (random params, mostly rejected, with fix)",
+            lambda i: explain(model, CONTEXT, dict(zip(("dx", "dy", "dz"), rejected[i]))),
+            n_calls,
+            2.0,
+        ),
         ("explain (accepted)", lambda i: explain(model, CONTEXT, {"dx": -0.12, "dy": 0.0, "dz": 0.0}), n_calls, 2.0),
-        ("diagnose by violation (repairs + correction)", lambda i: diagnose(model, CONTEXT, {"dx": 0.0, "dy": float(rejected[i, 1]) / 10, "dz": 0.0}, seed=i), n_calls, 5.0),
-        ("diagnose by falsification (20 repetitions)", lambda i: diagnose(model, CONTEXT, {"dx": -0.1, "dy": float(rejected[i, 1]) / 10, "dz": 0.0}, seed=i), n_calls, 200.0),
+        (
+            "diagnose by violation (repairs + correction)",
+            lambda i: diagnose(model, CONTEXT, {"dx": 0.0, "dy": float(rejected[i, 1]) / 10, "dz": 0.0}, seed=i),
+            n_calls,
+            5.0,
+        ),
+        (
+            "diagnose by falsification (20 repetitions)",
+            lambda i: diagnose(model, CONTEXT, {"dx": -0.1, "dy": float(rejected[i, 1]) / 10, "dz": 0.0}, seed=i),
+            n_calls,
+            200.0,
+        ),
     ]
     print(f"execplain explanation/diagnosis latency, drawer-handle model, n = 50, {n_calls:,} calls each")
     print(f"{'call':<52} {'median ms':>10} {'p99 ms':>8} {'target ms':>10}")

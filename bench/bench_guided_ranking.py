@@ -1,4 +1,4 @@
-"""guided's ranking on fixed training data (issue 14): the same training episodes (random after 50,
+"""guided's ranking on fixed training data: the same training episodes (random after 50,
 active after 20; cached), M learned once, then ``guided`` on the 50 evaluation scenes in four
 forms: the first guided (F's mean less its std at the candidate), F's data range only, the robust
 ranking only, and both (today's default). Only the sampler differs between the columns, so the
@@ -8,6 +8,7 @@ successes over the seeds, and the sum).
     python bench/bench_guided_ranking.py [--seeds 0-4] [--scenarios drawer_handle,fridge_handle,pull_cup]
         [--workers 2] [--out runs/bench_guided_ranking]
 """
+
 from __future__ import annotations
 
 import argparse

@@ -8,6 +8,7 @@ whether the median is within the target of 100 ms. The stalled body is answered 
 
     python bench/bench_limits.py [--repeat 20] [--workers 1]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -32,10 +33,20 @@ sys.path.insert(0, str(ROOT / "bench"))
 from bench_service import CONTEXT, free_port, start_server, stop  # noqa: E402
 
 TARGET_MS = 100.0
-LIMITS = {"EXECPLAIN_MAX_ACTIONS": "0", "EXECPLAIN_MAX_OPEN_JOBS": "1", "EXECPLAIN_MAX_WAITING_LEARNS": "0",
-          "EXECPLAIN_MAX_LISTING_BYTES": "4096", "EXECPLAIN_BODY_TIMEOUT_S": "1"}
-GRASP = {"action": "grasp_handle", "object": "drawer_handle", "context": CONTEXT, "parameters": {"dx": -0.12, "dy": 0.0, "dz": 0.0},
-         "success": True}
+LIMITS = {
+    "EXECPLAIN_MAX_ACTIONS": "0",
+    "EXECPLAIN_MAX_OPEN_JOBS": "1",
+    "EXECPLAIN_MAX_WAITING_LEARNS": "0",
+    "EXECPLAIN_MAX_LISTING_BYTES": "4096",
+    "EXECPLAIN_BODY_TIMEOUT_S": "1",
+}
+GRASP = {
+    "action": "grasp_handle",
+    "object": "drawer_handle",
+    "context": CONTEXT,
+    "parameters": {"dx": -0.12, "dy": 0.0, "dz": 0.0},
+    "success": True,
+}
 
 
 def _deep(levels: int) -> Any:
@@ -58,18 +69,33 @@ def cases(url: str) -> dict[str, tuple[Callable[[httpx.Client], Any], int]]:
     spec = _spec(20_000)
     return {
         "body over MAX_BODY_BYTES (declared 9 MiB)": (lambda c: declared(url, 9 << 20), 413),
-        "diagnostics nested 900 levels": (lambda c: c.post(f"{url}/v1/experiences", json={"experiences": [dict(GRASP, diagnostics=_deep(900))]}), 422),
-        "an integer of 331 digits": (lambda c: c.post(f"{url}/v1/experiences", content=big, headers={"content-type": "application/json"}), 422),
+        "diagnostics nested 900 levels": (
+            lambda c: c.post(f"{url}/v1/experiences", json={"experiences": [dict(GRASP, diagnostics=_deep(900))]}),
+            422,
+        ),
+        "an integer of 331 digits": (
+            lambda c: c.post(f"{url}/v1/experiences", content=big, headers={"content-type": "application/json"}),
+            422,
+        ),
         "a model id of 5,000 digits": (lambda c: c.post(f"{url}/v1/models/{'9' * 5000}/sample", json={"context": CONTEXT}), 422),
-        "an object name that is ASP (the injection)": (lambda c: c.post(f"{url}/v1/experiences", json={"experiences": [
-            dict(GRASP, object="drawer_handle\naccepted(C) :- cand(C).\n%")]}), 422),
+        "an object name that is ASP (the injection)": (
+            lambda c: c.post(
+                f"{url}/v1/experiences", json={"experiences": [dict(GRASP, object="drawer_handle\naccepted(C) :- cand(C).\n%")]}
+            ),
+            422,
+        ),
         "an action name of 10,000 characters": (lambda c: c.post(f"{url}/v1/models", json={"action": "a" * 10_000}), 422),
         "a spec with 20,000 definitions": (lambda c: c.post(f"{url}/v1/actions", json=spec), 422),
-        "parameters outside the spec's bounds": (lambda c: c.post(f"{url}/v1/experiences", json={"experiences": [
-            dict(GRASP, parameters={"dx": 1e200, "dy": 0.0, "dz": 0.0})]}), 422),
+        "parameters outside the spec's bounds": (
+            lambda c: c.post(f"{url}/v1/experiences", json={"experiences": [dict(GRASP, parameters={"dx": 1e200, "dy": 0.0, "dz": 0.0})]}),
+            422,
+        ),
         "noise 1e-300": (lambda c: c.post(f"{url}/v1/models", json={"action": "pull", "noise": 1e-300}), 422),
         "an action over MAX_ACTIONS": (lambda c: c.post(f"{url}/v1/actions", json=_spec(0)), 429),
-        "a job over MAX_OPEN_JOBS": (lambda c: c.post(f"{url}/v1/sim/experiments", json={"scenario": "drawer_handle", "n_train": 2, "n_eval": 1}), 429),
+        "a job over MAX_OPEN_JOBS": (
+            lambda c: c.post(f"{url}/v1/sim/experiments", json={"scenario": "drawer_handle", "n_train": 2, "n_eval": 1}),
+            429,
+        ),
         "a listing page over MAX_LISTING_BYTES": (lambda c: c.get(f"{url}/v1/experiences", params={"limit": 1000}), 200),
     }
 
@@ -83,7 +109,9 @@ def declared(url: str, length: int) -> _Status:
     """A request that declares ``length`` body bytes and sends none: the answer to its headers."""
     host, port = url.rsplit("/", 1)[-1].split(":")
     with socket.create_connection((host, int(port)), timeout=30) as s:
-        s.sendall(f"POST /v1/experiences HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {length}\r\n\r\n".encode())
+        s.sendall(
+            f"POST /v1/experiences HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {length}\r\n\r\n".encode()
+        )
         return _Status(int(s.recv(4096).split(b" ", 2)[1]))
 
 
@@ -110,8 +138,7 @@ def busy_learn(url: str, repeat: int) -> list[float]:
 def stalled_body(host: str, port: int) -> tuple[float, bytes]:
     """Declare 100 bytes, send 10: seconds until the 408, and its status line."""
     with socket.create_connection((host, port), timeout=30) as s:
-        s.sendall(b"POST /v1/experiences HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n"
-                  b'{"experie')
+        s.sendall(b'POST /v1/experiences HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{"experie')
         start = time.perf_counter()
         data = s.recv(4096)
         return time.perf_counter() - start, data.split(b"\r\n", 1)[0]
@@ -128,11 +155,15 @@ def main() -> None:
         proc = start_server(Path(tmp) / "bench.db", port, args.workers, log_level="warning")
         url = f"http://127.0.0.1:{port}"
         try:
-            print(f"execplain serve --workers {args.workers}, limits {LIMITS}; {args.repeat} requests per case; load {os.getloadavg()[0]:.2f}")
+            print(
+                f"execplain serve --workers {args.workers}, limits {LIMITS}; {args.repeat} requests per case; load {os.getloadavg()[0]:.2f}"
+            )
             print(f"{'case':<46} {'status':>6} {'median ms':>10} {'p90 ms':>8}  within {TARGET_MS:g} ms")
             with httpx.Client(timeout=30) as client:
                 # the one open job the limit allows, running while the cases are measured; cancelled after
-                job = client.post(f"{url}/v1/sim/experiments", json={"scenario": "drawer_handle", "n_train": 50, "n_eval": 50}).json()["job_id"]
+                job = client.post(f"{url}/v1/sim/experiments", json={"scenario": "drawer_handle", "n_train": 50, "n_eval": 50}).json()[
+                    "job_id"
+                ]
                 for name, (request, want) in cases(url).items():
                     runs = [timed(lambda: request(client)) for _ in range(args.repeat)]
                     statuses = {s for _, s in runs}
@@ -144,13 +175,17 @@ def main() -> None:
                 print(f"{'cancelling the running experiment':<46} {status:>6} {ms:>10.1f} {'':>8}  {'yes' if ms <= TARGET_MS else 'NO'}")
             busy = sorted(busy_learn(url, max(3, args.repeat // 4)))
             if busy:
-                print(f"{'a learn while one of its key runs':<46} {409:>6} {statistics.median(busy):>10.1f} "
-                      f"{busy[int(0.9 * (len(busy) - 1))]:>8.1f}  {'yes' if statistics.median(busy) <= TARGET_MS else 'NO'}")
+                print(
+                    f"{'a learn while one of its key runs':<46} {409:>6} {statistics.median(busy):>10.1f} "
+                    f"{busy[int(0.9 * (len(busy) - 1))]:>8.1f}  {'yes' if statistics.median(busy) <= TARGET_MS else 'NO'}"
+                )
             else:
                 print("a learn while one of its key runs: no 409 seen (the first learn finished before the second arrived)")
             seconds, line = stalled_body("127.0.0.1", port)
-            print(f"{'a body stalled (timeout 1 s)':<46} {line.decode(errors='replace').split(' ', 1)[1][:3]:>6} {seconds * 1000:>10.1f}"
-                  f" {'':>8}  (answered {seconds * 1000 - 1000:+.0f} ms after the timeout)")
+            print(
+                f"{'a body stalled (timeout 1 s)':<46} {line.decode(errors='replace').split(' ', 1)[1][:3]:>6} {seconds * 1000:>10.1f}"
+                f" {'':>8}  (answered {seconds * 1000 - 1000:+.0f} ms after the timeout)"
+            )
         finally:
             stop(proc)
 

@@ -7,6 +7,7 @@ Prints a Markdown table.
 
     python bench/bench_methods.py [--seeds 0-4] [--scenarios drawer_handle,fridge_handle,pull_cup] [--workers 2]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,8 +28,6 @@ PAPER = {  # Tables I and II of the paper (successes out of 50); the paper has n
 }
 
 
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-4")
@@ -44,10 +43,19 @@ def main() -> None:
     results: dict[str, list] = {}
     for scenario, seed in tqdm(jobs, desc="experiments", unit="run"):
         results.setdefault(scenario, []).append(run_experiment(scenario, seed=seed, workers=args.workers, snapshots=False))
-    print(f"\nseeds {seeds[0]}-{seeds[-1]}, median [range] of successes / severe failures out of 50; "
-          f"{time.perf_counter() - started:.0f} s in all\n")
-    print("| scenario | " + " | ".join(f"{m} successes" for m in METHODS) + " | " + " | ".join(f"{m} severe" for m in METHODS)
-          + " | fallbacks (" + ", ".join(MODEL_METHODS) + ") | paper (before, R-, R+) |")
+    print(
+        f"\nseeds {seeds[0]}-{seeds[-1]}, median [range] of successes / severe failures out of 50; "
+        f"{time.perf_counter() - started:.0f} s in all\n"
+    )
+    print(
+        "| scenario | "
+        + " | ".join(f"{m} successes" for m in METHODS)
+        + " | "
+        + " | ".join(f"{m} severe" for m in METHODS)
+        + " | fallbacks ("
+        + ", ".join(MODEL_METHODS)
+        + ") | paper (before, R-, R+) |"
+    )
     print("|---" * (2 * len(METHODS) + 3) + "|")
     for scenario, runs in results.items():
         succ = [spread([r.counts[m]["successes"] for r in runs]) for m in METHODS]
@@ -60,16 +68,23 @@ def main() -> None:
     for scenario, runs in results.items():
         for r in runs:
             noise = r.model_json["success_model"]["noise"]
-            print(f"  {scenario} seed {r.seed}: " + " / ".join(str(r.counts[m]["successes"]) for m in METHODS)
-                  + f"; noise {noise:.2g}; fallbacks {r.fallbacks}; ordering {'holds' if papers_ordering(r.counts) else 'BROKEN'}")
+            print(
+                f"  {scenario} seed {r.seed}: "
+                + " / ".join(str(r.counts[m]["successes"]) for m in METHODS)
+                + f"; noise {noise:.2g}; fallbacks {r.fallbacks}; ordering {'holds' if papers_ordering(r.counts) else 'BROKEN'}"
+            )
 
 
 def papers_ordering(c: dict) -> bool:
     """Tables I-II's ordering at one seed: R+ >= R- > before, guided >= R-, and both Algorithm 2
     variants with fewer severe failures than the training sampler."""
     succ = {m: c[m]["successes"] for m in METHODS}
-    return (succ["r_plus"] >= succ["r_minus"] > succ["before"] and succ["guided"] >= succ["r_minus"]
-            and c["r_plus"]["severe"] < c["before"]["severe"] and c["r_minus"]["severe"] < c["before"]["severe"])
+    return (
+        succ["r_plus"] >= succ["r_minus"] > succ["before"]
+        and succ["guided"] >= succ["r_minus"]
+        and c["r_plus"]["severe"] < c["before"]["severe"]
+        and c["r_minus"]["severe"] < c["before"]["severe"]
+    )
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""What training data the paper's F needs to serve pulling after 20 episodes (issue 14, a
+"""What training data the paper's F needs to serve pulling after 20 episodes (a
 diagnostic, not a strategy): 20 training pulls on the random protocol's scenes at durations set
 with the simulator's knowledge of the optimal duration (distance / PULL_SPEED), then M = (R, F)
 learned as usual and ``guided`` on the 50 evaluation scenes. Prints guided successes per design
@@ -6,6 +6,7 @@ and seed, the fallbacks, and F's learned duration length scale and noise.
 
     python bench/bench_pull_designs.py [--seeds 0-4] [--train 20] [--designs optimum,near,bracket3,bracket4]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -46,7 +47,9 @@ def main() -> None:
     a, _, b = args.seeds.partition("-")
     seeds = list(range(int(a), int(b or a) + 1))
     spec = load_action("pull")
-    print(f"| design | guided after {args.train} (seeds {seeds[0]}-{seeds[-1]}) | per seed | fallbacks | F's duration length scale (s) | noise |")
+    print(
+        f"| design | guided after {args.train} (seeds {seeds[0]}-{seeds[-1]}) | per seed | fallbacks | F's duration length scale (s) | noise |"
+    )
     print("|---|---|---|---|---|---|")
     for design in args.designs.split(","):
         got, fbs, ls, noise = [], [], [], []
@@ -54,8 +57,9 @@ def main() -> None:
             contexts = [prepare_scene("pull_cup", seed, "train", i)[1] for i in range(args.train)]
             optimal = np.array([max(0.0, c["object_position"][0] - c["goal_position"][0]) / PULL_SPEED for c in contexts])
             d = durations(design, optimal, np.random.default_rng(seed))
-            train = run_trials([make_trial("pull_cup", seed, "train", i, parameters={"duration": round(float(v), 4)})
-                                for i, v in enumerate(d)])
+            train = run_trials(
+                [make_trial("pull_cup", seed, "train", i, parameters={"duration": round(float(v), 4)}) for i, v in enumerate(d)]
+            )
             try:
                 model = learn_model(spec, [e.experience for e in train], object_name="cup")
                 trials, missing = sampled_trials(model, "pull_cup", seed, 50, phase="guided", scene_phase="eval")
@@ -66,8 +70,11 @@ def main() -> None:
                 trials, fb = [make_trial("pull_cup", seed, "guided", i, scene_phase="eval") for i in range(50)], 50
             got.append(count_outcomes(run_trials(trials))["successes"])
             fbs.append(fb)
-        print(f"| {design} | {statistics.median(got):g} [{min(got)}-{max(got)}] | {', '.join(map(str, got))} | "
-              f"{', '.join(map(str, fbs))} | {', '.join(f'{v:.2g}' for v in ls)} | {', '.join(f'{v:.2g}' for v in noise)} |", flush=True)
+        print(
+            f"| {design} | {statistics.median(got):g} [{min(got)}-{max(got)}] | {', '.join(map(str, got))} | "
+            f"{', '.join(map(str, fbs))} | {', '.join(f'{v:.2g}' for v in ls)} | {', '.join(f'{v:.2g}' for v in noise)} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

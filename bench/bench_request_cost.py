@@ -1,4 +1,4 @@
-"""Where a request's CPU goes (issue 12), without sockets or a load generator: the app is driven
+"""Where a request's CPU goes, without sockets or a load generator: the app is driven
 in process through ASGI, and each cell is the event-loop thread's CPU time per request (min over
 rounds of the mean over N calls: steadier than wall time on a shared machine). Beside each route,
 the core call it makes (``sample_parameters`` as the route calls it, ``explain``) timed the same
@@ -11,6 +11,7 @@ what a route costs around an infinitely fast core.
 
     python bench/bench_request_cost.py [--calls 1000] [--rounds 5]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,10 +37,21 @@ def asgi_caller(app: Any) -> Callable[[str, str, bytes], Awaitable[int]]:
     """``call(method, path, body) -> status``: one HTTP request through the ASGI app, in process."""
 
     async def call(method: str, path: str, body: bytes = b"") -> int:
-        scope = {"type": "http", "asgi": {"version": "3.0"}, "http_version": "1.1", "method": method, "scheme": "http",
-                 "path": path, "raw_path": path.encode(), "query_string": b"", "root_path": "", "client": ("127.0.0.1", 1),
-                 "server": ("127.0.0.1", 80), "state": {},
-                 "headers": [(b"host", b"bench"), (b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]}
+        scope = {
+            "type": "http",
+            "asgi": {"version": "3.0"},
+            "http_version": "1.1",
+            "method": method,
+            "scheme": "http",
+            "path": path,
+            "raw_path": path.encode(),
+            "query_string": b"",
+            "root_path": "",
+            "client": ("127.0.0.1", 1),
+            "server": ("127.0.0.1", 80),
+            "state": {},
+            "headers": [(b"host", b"bench"), (b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())],
+        }
         pending = [{"type": "http.request", "body": body, "more_body": False}]
         status = 0
 
@@ -95,16 +107,31 @@ async def measure(calls: int, rounds: int) -> list[tuple[str, float, float | Non
             explain(model, CONTEXT, EXPLAIN["parameters"]).to_json()
 
         rows.append(("echo GET", await per_call_us(lambda: ok(call_echo("GET", "/echo")), calls, rounds), None))
-        rows.append(("echo POST (the sample body)", await per_call_us(lambda: ok(call_echo("POST", "/echo", sample_body)), calls, rounds), None))
+        rows.append(
+            ("echo POST (the sample body)", await per_call_us(lambda: ok(call_echo("POST", "/echo", sample_body)), calls, rounds), None)
+        )
         rows.append(("GET /health", await per_call_us(lambda: ok(call("GET", "/health")), calls, rounds), None))
-        rows.append(("POST /v1/models/1/explain", await per_call_us(lambda: ok(call("POST", "/v1/models/1/explain", explain_body)), calls, rounds),
-                     await per_call_us(core_explain, calls, rounds)))
-        rows.append(("POST /v1/models/1/sample (stored)", await per_call_us(lambda: ok(call("POST", "/v1/models/1/sample", sample_body)), calls, rounds),
-                     await per_call_us(core_sample, calls, rounds)))
+        rows.append(
+            (
+                "POST /v1/models/1/explain",
+                await per_call_us(lambda: ok(call("POST", "/v1/models/1/explain", explain_body)), calls, rounds),
+                await per_call_us(core_explain, calls, rounds),
+            )
+        )
+        rows.append(
+            (
+                "POST /v1/models/1/sample (stored)",
+                await per_call_us(lambda: ok(call("POST", "/v1/models/1/sample", sample_body)), calls, rounds),
+                await per_call_us(core_sample, calls, rounds),
+            )
+        )
         services.writer.flush()
         # the ceilings: the same routes with the core call answered from a cache (what the route
         # itself costs: parsing, validation, rows, storage hand-off, response), core column 0
-        explain_module, sample_module = sys.modules["reasoning.explain"], sys.modules["reasoning.sample"]  # the package re-exports the functions under these names
+        explain_module, sample_module = (
+            sys.modules["reasoning.explain"],
+            sys.modules["reasoning.sample"],
+        )  # the package re-exports the functions under these names
 
         answer = explain(model, CONTEXT, EXPLAIN["parameters"])
         drawn = sample_parameters(model, CONTEXT, count=1, seed=0)
@@ -112,8 +139,20 @@ async def measure(calls: int, rounds: int) -> list[tuple[str, float, float | Non
         explain_module.explain = lambda *a, **k: answer  # type: ignore[assignment]
         sample_module.sample_parameters = lambda *a, **k: drawn  # type: ignore[assignment]
         try:
-            rows.append(("  explain, core answer cached", await per_call_us(lambda: ok(call("POST", "/v1/models/1/explain", explain_body)), calls, rounds), 0.0))
-            rows.append(("  sample, draw cached (stored)", await per_call_us(lambda: ok(call("POST", "/v1/models/1/sample", sample_body)), calls, rounds), 0.0))
+            rows.append(
+                (
+                    "  explain, core answer cached",
+                    await per_call_us(lambda: ok(call("POST", "/v1/models/1/explain", explain_body)), calls, rounds),
+                    0.0,
+                )
+            )
+            rows.append(
+                (
+                    "  sample, draw cached (stored)",
+                    await per_call_us(lambda: ok(call("POST", "/v1/models/1/sample", sample_body)), calls, rounds),
+                    0.0,
+                )
+            )
             services.writer.flush()
         finally:
             explain_module.explain, sample_module.sample_parameters = real_explain, real_sample
@@ -131,8 +170,10 @@ def main() -> None:
         os.environ.setdefault("EXECPLAIN_LOG_LEVEL", "warning")
         rows = asyncio.run(measure(args.calls, args.rounds))
     echo = {"GET": rows[0][1], "POST": rows[1][1]}
-    print(f"event-loop thread CPU per request, in process (no sockets); min of {args.rounds} rounds of {args.calls} calls; "
-          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+    print(
+        f"event-loop thread CPU per request, in process (no sockets); min of {args.rounds} rounds of {args.calls} calls; "
+        f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs"
+    )
     print(f"{'request':<36}{'route us':>10}{'core us':>10}{'rest us':>10}{'echo/route':>12}")
     for name, route, core in rows:
         ref = echo["GET" if "GET" in name else "POST"]

@@ -9,6 +9,7 @@ and ``execplain ros setup``.
 
     .venv/bin/python bench/bench_ros.py --calls 300
 """
+
 from __future__ import annotations
 
 import argparse
@@ -47,8 +48,12 @@ def main() -> None:
     os.environ.update(ros_env)
     with tempfile.TemporaryDirectory() as tmp, running_server(Path(tmp) / "bench.db", Path(tmp) / "server.log") as url:
         with open(Path(tmp) / "node.log", "ab") as log:
-            node_proc = subprocess.Popen([sys.executable, "-m", "service.cli", "ros", "node", "--server", url],
-                                         env=dict(os.environ, PYTHONPATH=str(ROOT)), stdout=log, stderr=subprocess.STDOUT)
+            node_proc = subprocess.Popen(
+                [sys.executable, "-m", "service.cli", "ros", "node", "--server", url],
+                env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                stdout=log,
+                stderr=subprocess.STDOUT,
+            )
         rclpy.init()
         node = rclpy.create_node("bench_ros_client")
         client = node.create_client(SampleParameters, "/execplain/sample")

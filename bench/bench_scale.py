@@ -1,10 +1,11 @@
-"""Benchmark of F and R at scale (issue 11): learn, update, load + check, sample and explain at
+"""Benchmark of F and R at scale: learn, update, load + check, sample and explain at
 n = 1,000, 10,000 and 100,000 analytic drawer grasps (tests/synthetic.py), against the exact GP
 (scikit-learn's optimiser, as F below EXACT_MAX) at 2,000 in the same run, with held-out Brier
 scores. Each learn and load runs in a fresh process so its peak memory (ru_maxrss) is its own.
 
     python bench/bench_scale.py [--sizes 1000 10000 100000] [--exact 2000]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -88,7 +89,6 @@ def main() -> None:
     if args.child:
         child(args.child)
         return
-    import numpy as np
 
     from reasoning.model import ExecutionModel
     from reasoning.sparse import brier_score
@@ -116,11 +116,20 @@ def main() -> None:
         updated = update_model(model, records[n:], refit="never")
         update_s = time.perf_counter() - t
         sample_ms, explain_ms = latencies(model)
-        return {"n": n, "kind": model.success_model.kind, "learn_s": learn["seconds"], "learn_peak_mb": learn["peak_mb"],
-                "file_mb": model_path.stat().st_size / 1e6, "update_1000_s": update_s, "load_check_s": load["seconds"],
-                "load_peak_mb": load["peak_mb"], "sample_ms": sample_ms, "explain_ms": explain_ms,
-                "brier": brier_score(model.success_model.predict_mean(X_test), y_test),
-                "brier_updated": brier_score(updated.success_model.predict_mean(X_test), y_test)}
+        return {
+            "n": n,
+            "kind": model.success_model.kind,
+            "learn_s": learn["seconds"],
+            "learn_peak_mb": learn["peak_mb"],
+            "file_mb": model_path.stat().st_size / 1e6,
+            "update_1000_s": update_s,
+            "load_check_s": load["seconds"],
+            "load_peak_mb": load["peak_mb"],
+            "sample_ms": sample_ms,
+            "explain_ms": explain_ms,
+            "brier": brier_score(model.success_model.predict_mean(X_test), y_test),
+            "brier_updated": brier_score(updated.success_model.predict_mean(X_test), y_test),
+        }
 
     base = measure(50, exact=True)
     rows.append(base)
@@ -128,14 +137,22 @@ def main() -> None:
         rows.append(measure(args.exact, exact=True))
     for n in args.sizes:
         rows.append(measure(n, exact=False))
-    head = f"{'n':>7} {'F':>6} {'learn s':>8} {'peak MB':>8} {'file MB':>8} {'update+1k s':>11} {'load+check s':>12} " \
-           f"{'sample ms':>9} {'explain ms':>10} {'Brier':>7}"
+    head = (
+        f"{'n':>7} {'F':>6} {'learn s':>8} {'peak MB':>8} {'file MB':>8} {'update+1k s':>11} {'load+check s':>12} "
+        f"{'sample ms':>9} {'explain ms':>10} {'Brier':>7}"
+    )
     print(head)
     for r in rows:
-        print(f"{r['n']:>7,} {r['kind']:>6} {r['learn_s']:>8.1f} {r['learn_peak_mb']:>8.0f} {r['file_mb']:>8.2f} {r['update_1000_s']:>11.3f} "
-              f"{r['load_check_s']:>12.3f} {r['sample_ms']:>9.1f} {r['explain_ms']:>10.1f} {r['brier']:>7.4f}")
-    print(f"\nsample / explain latency relative to n = 50: " + ", ".join(
-        f"n={r['n']:,}: {r['sample_ms'] / base['sample_ms']:.2f}x / {r['explain_ms'] / base['explain_ms']:.2f}x" for r in rows[1:]))
+        print(
+            f"{r['n']:>7,} {r['kind']:>6} {r['learn_s']:>8.1f} {r['learn_peak_mb']:>8.0f} {r['file_mb']:>8.2f} {r['update_1000_s']:>11.3f} "
+            f"{r['load_check_s']:>12.3f} {r['sample_ms']:>9.1f} {r['explain_ms']:>10.1f} {r['brier']:>7.4f}"
+        )
+    print(
+        "\nsample / explain latency relative to n = 50: "
+        + ", ".join(
+            f"n={r['n']:,}: {r['sample_ms'] / base['sample_ms']:.2f}x / {r['explain_ms'] / base['explain_ms']:.2f}x" for r in rows[1:]
+        )
+    )
     print(json.dumps(rows))
 
 

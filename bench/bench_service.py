@@ -1,4 +1,4 @@
-"""Load test of the REST service (issue 12): wrk (one thread, 16 connections, 6 s per cell) against
+"""Load test of the REST service: wrk (one thread, 16 connections, 6 s per cell) against
 the real ``execplain serve`` on loopback with a temporary SQLite file, and, in the same run, a bare
 FastAPI echo app served with the same uvicorn settings and worker count (bench/echo_app.py).
 
@@ -13,6 +13,7 @@ no non-2xx.
 
 Needs ``wrk`` (Debian: ``apt-get install wrk``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -92,8 +93,12 @@ def group_cpu_s(pgid: int) -> float:
 
 def start_server(db: Path, port: int, workers: int, log_level: str = "info", checkout: Path = ROOT) -> subprocess.Popen[bytes]:
     """``execplain serve`` (from ``checkout``) over the SQLite file ``db`` on loopback; returns once /health answers."""
-    env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", EXECPLAIN_LOG_LEVEL=log_level,
-               PYTHONPATH=os.pathsep.join([str(checkout.resolve()), os.environ.get("PYTHONPATH", "")]))
+    env = dict(
+        os.environ,
+        EXECPLAIN_DATABASE_URL=f"sqlite:///{db}",
+        EXECPLAIN_LOG_LEVEL=log_level,
+        PYTHONPATH=os.pathsep.join([str(checkout.resolve()), os.environ.get("PYTHONPATH", "")]),
+    )
     env.pop("EXECPLAIN_API_KEY", None)
     cmd = [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", str(workers)]
     return start(cmd, env, db.parent, db.parent / f"{db.stem}.log", f"http://127.0.0.1:{port}/health")
@@ -104,9 +109,11 @@ def lua_post(folder: Path, name: str, body: dict[str, Any] | list[dict[str, Any]
     bodies = body if isinstance(body, list) else [body]
     path = folder / f"{name}.lua"
     table = ", ".join(json.dumps(json.dumps(b)) for b in bodies)
-    path.write_text('wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\n'
-                    f"local bodies = {{{table}}}\nlocal i = 0\n"
-                    "request = function()\n  i = i % #bodies + 1\n  return wrk.format(nil, nil, nil, bodies[i])\nend\n")
+    path.write_text(
+        'wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\n'
+        f"local bodies = {{{table}}}\nlocal i = 0\n"
+        "request = function()\n  i = i % #bodies + 1\n  return wrk.format(nil, nil, nil, bodies[i])\nend\n"
+    )
     return path
 
 
@@ -146,8 +153,14 @@ def run_wrk(url: str, script: Path | None, seconds: float, connections: int, pgi
     rps = float(re.search(r"Requests/sec:\s+([\d.]+)", out).group(1))  # type: ignore[union-attr]
     non2xx = re.search(r"Non-2xx or 3xx responses:\s+(\d+)", out)
     sock = re.search(r"Socket errors: connect (\d+), read (\d+), write (\d+), timeout (\d+)", out)
-    return {"rps": rps, "p50": _ms(pct["50"]), "p99": _ms(pct["99"]), "non2xx": int(non2xx.group(1)) if non2xx else 0,
-            "socket_errors": sum(int(x) for x in sock.groups()) if sock else 0, "cpu_us": cpu / max(done, 1) * 1e6}
+    return {
+        "rps": rps,
+        "p50": _ms(pct["50"]),
+        "p99": _ms(pct["99"]),
+        "non2xx": int(non2xx.group(1)) if non2xx else 0,
+        "socket_errors": sum(int(x) for x in sock.groups()) if sock else 0,
+        "cpu_us": cpu / max(done, 1) * 1e6,
+    }
 
 
 def median_cell(runs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -163,25 +176,43 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=6.0, help="wrk duration per cell (default 6)")
     parser.add_argument("--connections", type=int, default=16, help="wrk connections (default 16)")
-    parser.add_argument("--workers", type=int, default=None, help=f"uvicorn workers of both servers (default: execplain serve's, {available_cores()})")
+    parser.add_argument(
+        "--workers", type=int, default=None, help=f"uvicorn workers of both servers (default: execplain serve's, {available_cores()})"
+    )
     parser.add_argument("--log-level", default="info", help="EXECPLAIN_LOG_LEVEL of the server (default info: the access log is on)")
     parser.add_argument("--rounds", type=int, default=1, help="run every cell this many times, interleaved, and print medians (default 1)")
-    parser.add_argument("--vary", type=int, default=0,
-                        help="cycle through this many different contexts/parameters (seeded) instead of one body repeated (default 0: one body)")
-    parser.add_argument("--compare", type=Path, default=None,
-                        help="also serve another checkout of execplain (e.g. `git archive <commit> | tar -x -C DIR`) and measure it in the same run")
+    parser.add_argument(
+        "--vary",
+        type=int,
+        default=0,
+        help="cycle through this many different contexts/parameters (seeded) instead of one body repeated (default 0: one body)",
+    )
+    parser.add_argument(
+        "--compare",
+        type=Path,
+        default=None,
+        help="also serve another checkout of execplain (e.g. `git archive <commit> | tar -x -C DIR`) and measure it in the same run",
+    )
     args = parser.parse_args()
     if shutil.which("wrk") is None:
         sys.exit("bench_service.py needs wrk (Debian: apt-get install wrk)")
     workers = args.workers or available_cores()
     with tempfile.TemporaryDirectory(prefix="execplain-bench-") as tmp:
         folder = Path(tmp)
-        env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{folder / 'bench.db'}", EXECPLAIN_LOG_LEVEL=args.log_level,
-                   PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+        env = dict(
+            os.environ,
+            EXECPLAIN_DATABASE_URL=f"sqlite:///{folder / 'bench.db'}",
+            EXECPLAIN_LOG_LEVEL=args.log_level,
+            PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+        )
         env.pop("EXECPLAIN_API_KEY", None)
         echo_port, port = free_port(), free_port()
-        echo_cmd = [sys.executable, "-c", "import sys; from service.commands.serve import run_uvicorn; "
-                    f"run_uvicorn('bench.echo_app:create_echo_app', '127.0.0.1', {echo_port}, {workers})"]
+        echo_cmd = [
+            sys.executable,
+            "-c",
+            "import sys; from service.commands.serve import run_uvicorn; "
+            f"run_uvicorn('bench.echo_app:create_echo_app', '127.0.0.1', {echo_port}, {workers})",
+        ]
         echo = start(echo_cmd, env, ROOT, folder / "echo.log", f"http://127.0.0.1:{echo_port}/echo")
         server = start_server(folder / "bench.db", port, workers, args.log_level)
         other = None
@@ -189,20 +220,26 @@ def main() -> None:
             (folder / "other").mkdir()
             other_port = free_port()
             other = start_server(folder / "other" / "bench.db", other_port, workers, args.log_level, args.compare)
-        print(f"{'one body repeated' if not args.vary else f'{args.vary} different bodies in turn'}; {workers} uvicorn worker(s) each, {os.cpu_count()} CPUs, wrk -t1 -c{args.connections} -d{args.seconds:g}s, "
-              f"access log {'on' if args.log_level.lower() in ('debug', 'info') else 'off'}")
+        print(
+            f"{'one body repeated' if not args.vary else f'{args.vary} different bodies in turn'}; {workers} uvicorn worker(s) each, {os.cpu_count()} CPUs, wrk -t1 -c{args.connections} -d{args.seconds:g}s, "
+            f"access log {'on' if args.log_level.lower() in ('debug', 'info') else 'off'}"
+        )
         base = f"http://127.0.0.1:{port}"
         sample_body, explain_body = varied(args.vary) if args.vary else (SAMPLE, EXPLAIN)
-        cells = [("echo GET", f"http://127.0.0.1:{echo_port}/echo", None, None, echo.pid),
-                 ("echo POST", f"http://127.0.0.1:{echo_port}/echo", lua_post(folder, "echo", sample_body), None, echo.pid),
-                 ("sample", f"{base}/v1/models/1/sample", lua_post(folder, "sample", sample_body), "echo POST", server.pid),
-                 ("explain", f"{base}/v1/models/1/explain", lua_post(folder, "explain", explain_body), "echo POST", server.pid),
-                 ("health", f"{base}/health", None, "echo GET", server.pid)]
+        cells = [
+            ("echo GET", f"http://127.0.0.1:{echo_port}/echo", None, None, echo.pid),
+            ("echo POST", f"http://127.0.0.1:{echo_port}/echo", lua_post(folder, "echo", sample_body), None, echo.pid),
+            ("sample", f"{base}/v1/models/1/sample", lua_post(folder, "sample", sample_body), "echo POST", server.pid),
+            ("explain", f"{base}/v1/models/1/explain", lua_post(folder, "explain", explain_body), "echo POST", server.pid),
+            ("health", f"{base}/health", None, "echo GET", server.pid),
+        ]
         if other is not None:
             ob, tag = f"http://127.0.0.1:{other_port}", args.compare.name[:5]
-            cells += [(f"sample {tag}", f"{ob}/v1/models/1/sample", lua_post(folder, "sample", sample_body), "echo POST", other.pid),
-                      (f"explain {tag}", f"{ob}/v1/models/1/explain", lua_post(folder, "explain", explain_body), "echo POST", other.pid),
-                      (f"health {tag}", f"{ob}/health", None, "echo GET", other.pid)]
+            cells += [
+                (f"sample {tag}", f"{ob}/v1/models/1/sample", lua_post(folder, "sample", sample_body), "echo POST", other.pid),
+                (f"explain {tag}", f"{ob}/v1/models/1/explain", lua_post(folder, "explain", explain_body), "echo POST", other.pid),
+                (f"health {tag}", f"{ob}/health", None, "echo GET", other.pid),
+            ]
         runs: dict[str, list[dict[str, Any]]] = {name: [] for name, *_ in cells}
         try:
             for name, url, script, _, _ in cells:  # warm: models loaded, clingo grounded in every worker
@@ -213,15 +250,24 @@ def main() -> None:
             results = {name: median_cell(rs) for name, rs in runs.items()}
             if args.rounds > 1:
                 print(f"medians of {args.rounds} interleaved rounds")
-            print(f"{'endpoint':<14}{'req/s':>9}{'p50 ms':>9}{'p99 ms':>9}{'non-2xx':>9}{'sock err':>9}{'CPU us/req':>11}"
-                  f"{'x echo':>8}{'target':>8}  met")
+            print(
+                f"{'endpoint':<14}{'req/s':>9}{'p50 ms':>9}{'p99 ms':>9}{'non-2xx':>9}{'sock err':>9}{'CPU us/req':>11}"
+                f"{'x echo':>8}{'target':>8}  met"
+            )
             for name, _, _, ref, _ in cells:
                 r = results[name]
                 ratio = r["rps"] / results[ref]["rps"] if ref else None
                 goal = TARGETS.get(name)
-                met = "" if goal is None else ("yes" if ratio >= goal and r["p99"] < P99_TARGET_MS and not r["non2xx"] + r["socket_errors"] else "NO")
-                print(f"{name:<14}{r['rps']:>9.0f}{r['p50']:>9.2f}{r['p99']:>9.2f}{r['non2xx']:>9}{r['socket_errors']:>9}{r['cpu_us']:>11.0f}"
-                      f"{'' if ratio is None else f'{ratio:.2f}':>8}{'' if goal is None else f'>={goal}':>8}  {met}", flush=True)
+                met = (
+                    ""
+                    if goal is None
+                    else ("yes" if ratio >= goal and r["p99"] < P99_TARGET_MS and not r["non2xx"] + r["socket_errors"] else "NO")
+                )
+                print(
+                    f"{name:<14}{r['rps']:>9.0f}{r['p50']:>9.2f}{r['p99']:>9.2f}{r['non2xx']:>9}{r['socket_errors']:>9}{r['cpu_us']:>11.0f}"
+                    f"{'' if ratio is None else f'{ratio:.2f}':>8}{'' if goal is None else f'>={goal}':>8}  {met}",
+                    flush=True,
+                )
         finally:
             stop(server)
             stop(echo)

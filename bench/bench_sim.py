@@ -7,6 +7,7 @@ perception), episodes per second per worker, and the wall time of a full default
 
 The panda world's target: at most 150 ms CPU per episode, an experiment within 60 s on 2 workers.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,8 +39,10 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-experiments", action="store_true", help="only the per-episode figures")
     args = parser.parse_args()
-    print(f"{'world':<9}{'scenario':<21}{'ms CPU/episode':>15}{'ms CPU/perception':>18}{'episodes/s/worker':>19}"
-          f"{'1 worker [s]':>14}{'2 workers [s]':>15}  guided successes")
+    print(
+        f"{'world':<9}{'scenario':<21}{'ms CPU/episode':>15}{'ms CPU/perception':>18}{'episodes/s/worker':>19}"
+        f"{'1 worker [s]':>14}{'2 workers [s]':>15}  guided successes"
+    )
     for world in args.worlds:
         for scenario in args.scenarios:
             rate, cpu, perceive = episodes_per_second(scenario, args.episodes, world)

@@ -1,4 +1,4 @@
-"""Transfer to objects never seen (issue 13), over several seeds: before learning, guided with
+"""Transfer to objects never seen, over several seeds: before learning, guided with
 the object's own 50-experience model, and the model transferred from the paper's scenarios
 (learned in the same run, same seed), median [range] of successes out of 50; the ratios the
 targets ask for (transferred / own >= 0.8, transferred / before >= 2); and, where two source
@@ -7,6 +7,7 @@ after how many executions the suitability updates settled on it (target: within 
 
     python bench/bench_transfer.py [--seeds 0-4] [--scenarios oven_handle,cabinet_door_handle,pull_mug,pull_bowl]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -20,13 +21,11 @@ sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread  # noqa: E402
 from sim.experiment import run_experiment  # noqa: E402
-from sim.scenarios import DEFAULT_WORLD, NEW_SCENARIOS, WORLD_NAMES, scenario as get_scenario  # noqa: E402
+from sim.scenarios import DEFAULT_WORLD, NEW_SCENARIOS, WORLD_NAMES  # noqa: E402
+from sim.scenarios import scenario as get_scenario
 from sim.transfer_experiment import learn_sources, run_transfer_trials  # noqa: E402
 
-
 TIE = 5
-
-
 
 
 def main() -> None:
@@ -44,38 +43,57 @@ def main() -> None:
             own = run_experiment(scenario, seed=seed, snapshots=False, world=args.world)
             models, _ = learn_sources(scenario, seed, world=args.world)
             transfer = run_transfer_trials(scenario, models, seed, world=args.world)
-            row = {"seed": seed, "before": own.counts["before"]["successes"], "own": own.counts["guided"]["successes"],
-                   "transfer": transfer.counts["successes"], "severe": transfer.counts["severe"],
-                   "own_severe": own.counts["guided"]["severe"], "source": transfer.counts["source"],
-                   "fallbacks": transfer.fallbacks, "own_fallbacks": own.fallbacks.get("guided", 0)}
+            row = {
+                "seed": seed,
+                "before": own.counts["before"]["successes"],
+                "own": own.counts["guided"]["successes"],
+                "transfer": transfer.counts["successes"],
+                "severe": transfer.counts["severe"],
+                "own_severe": own.counts["guided"]["severe"],
+                "source": transfer.counts["source"],
+                "fallbacks": transfer.fallbacks,
+                "own_fallbacks": own.fallbacks.get("guided", 0),
+            }
             sources = get_scenario(scenario).sources
             if len(sources) > 1:
-                forced = {get_scenario(s).object: run_transfer_trials(scenario, models, seed, force=get_scenario(s).object,
-                                                                      world=args.world).counts["successes"]
-                          for s in sources}
+                forced = {
+                    get_scenario(s).object: run_transfer_trials(
+                        scenario, models, seed, force=get_scenario(s).object, world=args.world
+                    ).counts["successes"]
+                    for s in sources
+                }
                 ranked = sorted(forced, key=lambda o: -forced[o])
                 # a difference under TIE successes of 50 is within the scenes' noise: either source is right
                 better = ranked[0] if forced[ranked[0]] - forced[ranked[1]] >= TIE else None
-                row.update(forced=forced, better=better or "either (tie)",
-                           settled=transfer.settled_after(better) if better else 0)
+                row.update(forced=forced, better=better or "either (tie)", settled=transfer.settled_after(better) if better else 0)
             row["seconds"] = time.perf_counter() - t0
             rows.setdefault(scenario, []).append(row)
-            print(f"{scenario} seed {seed}: " + ", ".join(f"{k}={v}" for k, v in row.items() if k != "seconds")
-                  + f" ({row['seconds']:.0f} s)", flush=True)
+            print(
+                f"{scenario} seed {seed}: "
+                + ", ".join(f"{k}={v}" for k, v in row.items() if k != "seconds")
+                + f" ({row['seconds']:.0f} s)",
+                flush=True,
+            )
     print(f"\nseeds {seeds[0]}-{seeds[-1]}, median [range] of successes out of 50; {time.perf_counter() - started:.0f} s in all\n")
-    print("| scenario | before learning | own model (guided) | transferred | transferred / own | transferred / before | severe (transferred) | source |")
+    print(
+        "| scenario | before learning | own model (guided) | transferred | transferred / own | transferred / before | severe (transferred) | source |"
+    )
     print("|---|---:|---:|---:|---:|---:|---:|---|")
     for scenario, runs in rows.items():
         t = [r["transfer"] for r in runs]
         ratio_own = statistics.median(t) / max(statistics.median([r["own"] for r in runs]), 1)
         ratio_before = statistics.median(t) / max(statistics.median([r["before"] for r in runs]), 1)
         sources = sorted({r["source"] for r in runs})
-        print(f"| {scenario} | {spread([r['before'] for r in runs])} | {spread([r['own'] for r in runs])} | {spread(t)} |"
-              f" {ratio_own:.2f} | {ratio_before:.2f} | {spread([r['severe'] for r in runs])} | {', '.join(sources)} |")
+        print(
+            f"| {scenario} | {spread([r['before'] for r in runs])} | {spread([r['own'] for r in runs])} | {spread(t)} |"
+            f" {ratio_own:.2f} | {ratio_before:.2f} | {spread([r['severe'] for r in runs])} | {', '.join(sources)} |"
+        )
     two = {s: runs for s, runs in rows.items() if "forced" in runs[0]}
     if two:
-        print("\nChoosing between two source models (each forced on the same 50 scenes; settled = executions after which"
-              f" every choice was the better one; a tie: the forced counts differ by less than {TIE}, either choice is right):\n")
+        print(
+            "\nChoosing between two source models (each forced on the same 50 scenes; settled = executions after which"
+            f" every choice was the better one; a tie: the forced counts differ by less than {TIE}, either choice is right):\n"
+        )
         print("| scenario | seed | forced successes | better | settled after |")
         print("|---|---:|---|---|---:|")
         for scenario, runs in two.items():

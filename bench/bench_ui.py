@@ -1,4 +1,4 @@
-"""The dashboard's speed (issue 12): the real ``execplain serve`` on loopback with a temporary
+"""The dashboard's speed: the real ``execplain serve`` on loopback with a temporary
 SQLite file, Debian's Chromium driven by Playwright. Measures
 
 - the success-map PNG: cold (the first request for a model version, which renders it: F on a
@@ -11,6 +11,7 @@ load < 1 s.
 
     python bench/bench_ui.py [--versions 5] [--loads 5] [--shots docs] [--no-shots]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,8 +29,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_service import free_port, start_server  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync", "--no-first-run"]
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 BAD_GRASP = {"dx": -0.12, "dy": 0.0, "dz": 0.08}
 
 
@@ -66,7 +74,14 @@ def bench_plots(c: httpx.Client, versions: int) -> dict[str, Any]:
     cpu_pull = CPU_MS[:]
     cold_points = [timed_get(c, f"/v1/models/{i}/plots/training_points.png") for i in ids]
     cached = [timed_get(c, f"/v1/models/{ids[0]}/plots/success_map.png") for _ in range(20)]
-    return {"cold_grasp": cold_grasp, "cpu_grasp": cpu_grasp, "cpu_pull": cpu_pull, "cold_pull": cold_pull, "cold_points": cold_points, "cached": cached}
+    return {
+        "cold_grasp": cold_grasp,
+        "cpu_grasp": cpu_grasp,
+        "cpu_pull": cpu_pull,
+        "cold_pull": cold_pull,
+        "cold_points": cold_points,
+        "cached": cached,
+    }
 
 
 def page_load(browser: Any, base: str, fragment: str, ready: str) -> float:
@@ -114,8 +129,10 @@ def screenshots(browser: Any, base: str, out: Path) -> list[Path]:
     page.wait_for_selector("[data-testid=model-row]")
     shot("models")
     page.goto(f"{base}/ui#/models/1")
-    page.wait_for_function("() => document.querySelector('[data-testid=success-map]')?.naturalWidth > 0"
-                           " && document.querySelector('[data-testid=training-points]')?.naturalWidth > 0")
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=success-map]')?.naturalWidth > 0"
+        " && document.querySelector('[data-testid=training-points]')?.naturalWidth > 0"
+    )
     shot("model")
     page.goto(f"{base}/ui#/models/1/try")
     page.wait_for_selector("[data-testid=explain-form] [data-parameter]")
@@ -166,10 +183,14 @@ def main() -> int:
                 with httpx.Client(base_url=base, timeout=60) as c:
                     plots = bench_plots(c, args.versions)
                 page_load(browser, base, "", "document.body.dataset.ready === '1'")  # the browser's own first start
-                lists = [page_load(browser, base, "", "document.querySelectorAll('[data-testid=model-row]').length > 0")
-                         for _ in range(args.loads)]
-                ready = ("document.querySelector('[data-testid=success-map]')?.naturalWidth > 0"
-                         " && document.querySelector('[data-testid=training-points]')?.naturalWidth > 0")
+                lists = [
+                    page_load(browser, base, "", "document.querySelectorAll('[data-testid=model-row]').length > 0")
+                    for _ in range(args.loads)
+                ]
+                ready = (
+                    "document.querySelector('[data-testid=success-map]')?.naturalWidth > 0"
+                    " && document.querySelector('[data-testid=training-points]')?.naturalWidth > 0"
+                )
                 page_load(browser, base, "#/models/1", ready)  # renders model 1's plots if the screenshots did not
                 models = [page_load(browser, base, "#/models/1", ready) for _ in range(args.loads)]
                 browser.close()

@@ -1,4 +1,5 @@
 """Helpers the seed-sweeping benchmarks share: seed lists from the command line and median [range] cells."""
+
 from __future__ import annotations
 
 import statistics

@@ -1,5 +1,6 @@
 """The baseline of bench_service.py: a bare FastAPI app that echoes a JSON body (POST /echo) or
 answers a constant (GET /echo), served with the same uvicorn settings as ``execplain serve``."""
+
 from __future__ import annotations
 
 from typing import Any

@@ -6,6 +6,7 @@ Algorithm 2, explain clingo's verdicts, diagnose failures, export the rules.
 The verbs are functions over an :class:`ExecutionModel` (the names the CLI uses); see the
 README's "Python API" section for a session.
 """
+
 from .counterfactual import Counterfactual
 from .diagnose import Cause, Correction, Diagnosis, diagnose
 from .explain import Explanation, LiteralExplanation, explain
@@ -22,9 +23,43 @@ from .update import update_model
 from .verify import BatchVerdict, Checker, Verdict
 
 __all__ = [
-    "Algorithm2", "Guided", "METHODS", "Plan", "Sampler", "sampler_for",
-    "BatchVerdict", "Cause", "CheckResult", "Checker", "Correction", "Counterfactual", "DEFAULT_NOISE", "Diagnosis", "Evaluation",
-    "ExecutionModel", "Explanation", "FORMATS", "Grounding", "LiteralExplanation", "MODEL_FORMAT", "MODEL_SCHEMA_VERSION", "ModelView",
-    "Rejection", "Sample", "SampleResult", "SuccessModel", "Verdict", "diagnose", "explain", "export", "fit_success_model", "learn_model",
-    "sample_parameters", "TransferError", "score_candidates", "transfer_model", "SparseSuccessModel", "update_model",
+    "Algorithm2",
+    "Guided",
+    "METHODS",
+    "Plan",
+    "Sampler",
+    "sampler_for",
+    "BatchVerdict",
+    "Cause",
+    "CheckResult",
+    "Checker",
+    "Correction",
+    "Counterfactual",
+    "DEFAULT_NOISE",
+    "Diagnosis",
+    "Evaluation",
+    "ExecutionModel",
+    "Explanation",
+    "FORMATS",
+    "Grounding",
+    "LiteralExplanation",
+    "MODEL_FORMAT",
+    "MODEL_SCHEMA_VERSION",
+    "ModelView",
+    "Rejection",
+    "Sample",
+    "SampleResult",
+    "SuccessModel",
+    "Verdict",
+    "diagnose",
+    "explain",
+    "export",
+    "fit_success_model",
+    "learn_model",
+    "sample_parameters",
+    "TransferError",
+    "score_candidates",
+    "transfer_model",
+    "SparseSuccessModel",
+    "update_model",
 ]

@@ -9,6 +9,7 @@ SafeOpt's use of a confidence bound on the constraint). F and the severity GP ar
 experiences so far; hyperparameters are re-optimised every few episodes and otherwise reused
 (conditioning on new data is one Cholesky factorisation). Pure functions over numpy arrays.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -20,11 +21,34 @@ from rules.errors import InputError
 
 from .success import SuccessModel, fit_success_model, lower_solve
 
-__all__ = ["AcquisitionSettings", "AcquisitionModels", "Scores", "CRITERIA", "ACQUISITIONS", "fit_acquisition_models", "condition", "cap_length_scales",
-           "DEFAULT_CRITERION", "DEFAULT_KAPPA", "default_settings", "criterion_at", "kappa_at", "STRADDLE_LEVEL", "STAGED_TAU",
-           "score_candidates", "select", "why", "expected_improvement",
-           "ranking_model", "resolved_criterion", "criterion_score", "Batch", "select_batch", "DEFAULT_BOOTSTRAP",
-           "DEFAULT_FRAME"]
+__all__ = [
+    "AcquisitionSettings",
+    "AcquisitionModels",
+    "Scores",
+    "CRITERIA",
+    "ACQUISITIONS",
+    "fit_acquisition_models",
+    "condition",
+    "cap_length_scales",
+    "DEFAULT_CRITERION",
+    "DEFAULT_KAPPA",
+    "default_settings",
+    "criterion_at",
+    "kappa_at",
+    "STRADDLE_LEVEL",
+    "STAGED_TAU",
+    "score_candidates",
+    "select",
+    "why",
+    "expected_improvement",
+    "ranking_model",
+    "resolved_criterion",
+    "criterion_score",
+    "Batch",
+    "select_batch",
+    "DEFAULT_BOOTSTRAP",
+    "DEFAULT_FRAME",
+]
 
 Criterion = Literal["ucb", "straddle", "std", "alternate", "ei", "staged"]
 CRITERIA: tuple[str, ...] = ("ucb", "straddle", "std", "alternate", "ei", "staged")
@@ -127,8 +151,12 @@ class AcquisitionSettings:
 
 def default_settings(kind: str) -> AcquisitionSettings:
     """The default settings for an action of ``kind`` (``free`` or ``constrained``)."""
-    return AcquisitionSettings(criterion=DEFAULT_CRITERION.get(kind, "straddle"), kappa=DEFAULT_KAPPA.get(kind, 1.0),  # type: ignore[arg-type]
-                               bootstrap=DEFAULT_BOOTSTRAP.get(kind, 5), frame=DEFAULT_FRAME.get(kind, "features"))  # type: ignore[arg-type]
+    return AcquisitionSettings(
+        criterion=DEFAULT_CRITERION.get(kind, "straddle"),  # type: ignore[arg-type]
+        kappa=DEFAULT_KAPPA.get(kind, 1.0),
+        bootstrap=DEFAULT_BOOTSTRAP.get(kind, 5),
+        frame=DEFAULT_FRAME.get(kind, "features"),  # type: ignore[arg-type]
+    )
 
 
 @dataclass(frozen=True)
@@ -154,8 +182,15 @@ class Scores:
 
     def take(self, index: np.ndarray) -> "Scores":
         """The scores of the candidates at ``index`` only (same criterion)."""
-        return Scores(self.f_mean[index], self.f_std[index], self.risk_mean[index], self.risk_std[index], self.safe[index],
-                      self.score[index], self.criterion)
+        return Scores(
+            self.f_mean[index],
+            self.f_std[index],
+            self.risk_mean[index],
+            self.risk_std[index],
+            self.safe[index],
+            self.score[index],
+            self.criterion,
+        )
 
 
 def condition(previous: SuccessModel, X: np.ndarray, y: np.ndarray) -> SuccessModel:
@@ -169,8 +204,16 @@ def _gp(X: np.ndarray, y: np.ndarray, previous: SuccessModel | None, refit: bool
     return fit_success_model(X, y, random_state=seed, restarts=restarts)
 
 
-def fit_acquisition_models(X: np.ndarray, success: np.ndarray, severe: np.ndarray, *, previous: AcquisitionModels | None = None,
-                           refit: bool = True, seed: int = 0, restarts: int = 0) -> AcquisitionModels:
+def fit_acquisition_models(
+    X: np.ndarray,
+    success: np.ndarray,
+    severe: np.ndarray,
+    *,
+    previous: AcquisitionModels | None = None,
+    refit: bool = True,
+    seed: int = 0,
+    restarts: int = 0,
+) -> AcquisitionModels:
     """F on the success labels and a severity GP on the severe labels (0/1) at features X (n, w).
 
     With ``refit`` False and ``previous`` given, the previous hyperparameters are reused;
@@ -225,8 +268,7 @@ def resolved_criterion(settings: AcquisitionSettings, episode: int, f_mean: np.n
     return criterion
 
 
-def criterion_score(criterion: str, f_mean: np.ndarray, f_std: np.ndarray, kappa: float, best: float,
-                    level: float = 0.5) -> np.ndarray:
+def criterion_score(criterion: str, f_mean: np.ndarray, f_std: np.ndarray, kappa: float, best: float, level: float = 0.5) -> np.ndarray:
     """The criterion's value (m,) from F's mean and std; ``best``: the incumbent of ``ei``;
     ``level``: the success level whose boundary ``straddle`` seeks."""
     if criterion == "ucb":
@@ -293,8 +335,9 @@ class Batch:
     std_given_earlier: np.ndarray
 
 
-def select_batch(success: SuccessModel, Xc: np.ndarray, scores: Scores, settings: AcquisitionSettings, count: int,
-                 keys: np.ndarray | None = None) -> Batch:
+def select_batch(
+    success: SuccessModel, Xc: np.ndarray, scores: Scores, settings: AcquisitionSettings, count: int, keys: np.ndarray | None = None
+) -> Batch:
     """``count`` candidates for executing together: greedy by the criterion, each pick conditioning
     F on a fantasised outcome at the earlier picks (kriging believer: the outcome is F's mean, so
     the mean stays and the std shrinks by the posterior covariance with the picks), so that the
@@ -322,7 +365,9 @@ def select_batch(success: SuccessModel, Xc: np.ndarray, scores: Scores, settings
     for t in range(count):
         pool = available & scores.safe
         if pool.any():
-            score = criterion_score(scores.criterion or "ucb", scores.f_mean, np.sqrt(var), settings.kappa, best_mean, settings.straddle_level())
+            score = criterion_score(
+                scores.criterion or "ucb", scores.f_mean, np.sqrt(var), settings.kappa, best_mean, settings.straddle_level()
+            )
             j = int(np.flatnonzero(pool)[np.argmax(score[pool])])
         else:  # nothing safe left: the least risky
             j = int(np.flatnonzero(available)[np.argmin(ub[available])])
@@ -339,10 +384,12 @@ def why(scores: Scores, i: int, settings: AcquisitionSettings, episode: int = 0)
     """One line saying why candidate ``i`` is worth executing next (criterion, F, severe risk)."""
     m, s = float(scores.f_mean[i]), float(scores.f_std[i])
     rm, rs = float(scores.risk_mean[i]), float(scores.risk_std[i])
-    head = {"ucb": f"F may succeed here: {m:.2f} ± {s:.2f} (optimistic {m + settings.kappa * s:.2f})",
-            "straddle": f"F's boundary: F = {m:.2f} ± {s:.2f}",
-            "ei": f"F's success may rise most here: {m:.2f} ± {s:.2f} (expected improvement {float(scores.score[i]):.3f})",
-            "std": f"F is uncertain here: std {s:.2f} (mean {m:.2f})"}[scores.criterion or criterion_at(settings, episode)]
+    head = {
+        "ucb": f"F may succeed here: {m:.2f} ± {s:.2f} (optimistic {m + settings.kappa * s:.2f})",
+        "straddle": f"F's boundary: F = {m:.2f} ± {s:.2f}",
+        "ei": f"F's success may rise most here: {m:.2f} ± {s:.2f} (expected improvement {float(scores.score[i]):.3f})",
+        "std": f"F is uncertain here: std {s:.2f} (mean {m:.2f})",
+    }[scores.criterion or criterion_at(settings, episode)]
     risk = f"predicted severe risk {rm:.2f} ± {rs:.2f}"
     if bool(scores.safe[i]):
         return f"{head}; {risk} (safe: at most {settings.max_risk:g})"

@@ -4,6 +4,7 @@
 outside F's data range, R's batch verdict, F below tau, outranked, chosen), so that counting
 rejections per reason and tracing them read one object.
 """
+
 from __future__ import annotations
 
 import functools
@@ -43,11 +44,22 @@ class Rejection:
     f_drivers: tuple[tuple[str, float], ...] = ()
 
     def to_json(self) -> dict[str, Any]:
-        success = None if self.success_mean is None else {  # rejected by F: its mean, std and what would raise it
-            "mean": self.success_mean, "std": self.success_std,
-            "drivers": [{"parameter": n, "gradient_per_length_scale": g} for n, g in self.f_drivers]}
-        return {"id": self.id, "parameters": self.parameters, "reasons": list(self.reasons),
-                "violated": [v.to_json() for v in self.violated], "success": success}
+        success = (
+            None
+            if self.success_mean is None
+            else {  # rejected by F: its mean, std and what would raise it
+                "mean": self.success_mean,
+                "std": self.success_std,
+                "drivers": [{"parameter": n, "gradient_per_length_scale": g} for n, g in self.f_drivers],
+            }
+        )
+        return {
+            "id": self.id,
+            "parameters": self.parameters,
+            "reasons": list(self.reasons),
+            "violated": [v.to_json() for v in self.violated],
+            "success": success,
+        }
 
 
 @dataclass(frozen=True)
@@ -77,8 +89,12 @@ def _side_reasons(names: tuple[str, ...], low: np.ndarray, high: np.ndarray, bel
 def side_words(names: tuple[str, ...]) -> tuple[str, ...]:
     """The reasons per column of [below bounds, above bounds, below data, above data] masks (4p,)."""
     (lo, hi), (dlo, dhi) = BOUND_WORDS, DATA_WORDS
-    return tuple([f"{n} below {lo}" for n in names] + [f"{n} above {hi}" for n in names]
-                 + [f"{n} below {dlo}" for n in names] + [f"{n} above {dhi}" for n in names])
+    return tuple(
+        [f"{n} below {lo}" for n in names]
+        + [f"{n} above {hi}" for n in names]
+        + [f"{n} below {dlo}" for n in names]
+        + [f"{n} above {dhi}" for n in names]
+    )
 
 
 def count_reasons(counter: Counter[str], c: Candidates, rej: np.ndarray, names: tuple[str, ...]) -> None:
@@ -119,8 +135,9 @@ def f_drivers(sm: "SuccessModel", x: np.ndarray, pdims: list[int], names: tuple[
     return [tuple((names[j], float(g[j])) for j in o.tolist() if abs(g[j]) > 1e-6) for g, o in zip(grad, order)]
 
 
-def trace_rejections(sm: "SuccessModel", offset: int, c: Candidates, rej: np.ndarray, tau: float, names: tuple[str, ...],
-                     pdims: list[int]) -> list[Rejection]:
+def trace_rejections(
+    sm: "SuccessModel", offset: int, c: Candidates, rej: np.ndarray, tau: float, names: tuple[str, ...], pdims: list[int]
+) -> list[Rejection]:
     """Rejection records for the traced rows ``rej`` (ids ``offset`` + row); F's mean, std and
     drivers batched over F's rejections."""
     n = c.x.shape[0]

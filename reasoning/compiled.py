@@ -9,6 +9,7 @@ operator kind over all its relations. The codes are bit for bit those of the pla
 same floating-point operations in the same order); specs the translation does not cover (a
 vector context field used whole) keep the plain path (:func:`compile_grounding` returns None).
 """
+
 from __future__ import annotations
 
 import ast
@@ -73,7 +74,7 @@ class _Translator:
             return self._emit(code, ca and cb)
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
             a, ca = self.expr(node.operand)
-            return (self._emit(f"np.negative({a})", ca) if isinstance(node.op, ast.USub) else (a, ca))
+            return self._emit(f"np.negative({a})", ca) if isinstance(node.op, ast.USub) else (a, ca)
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
             args = [self.expr(a) for a in node.args]
             constant = all(c for _, c in args)
@@ -96,7 +97,9 @@ class _Translator:
         return name, False
 
 
-def compile_grounding(spec: ActionSpec, relations: Sequence[int] | None = None) -> Callable[[Mapping[str, np.ndarray]], ContextGrounding] | None:
+def compile_grounding(
+    spec: ActionSpec, relations: Sequence[int] | None = None
+) -> Callable[[Mapping[str, np.ndarray]], ContextGrounding] | None:
     """``bind(context)`` for a parsed context (:func:`rules.experiences.parse_context`), giving
     ``ground(P)``: the codes (n, k) of parameter rows P (n, p), equal to
     ``rules.relations.ground(spec, environment(spec, context, P))``, or only the columns of
@@ -120,7 +123,7 @@ def compile_grounding(spec: ActionSpec, relations: Sequence[int] | None = None) 
     # column-major: each relation's quantity and code is one contiguous column
     lines += [f"        Q = np.empty((n, {k}), order='F')"]
     lines += [f"        Q[:, {j}] = {code}" for j, (code, _) in enumerate(quantities)]
-    lines += ["        S = np.empty((n, %d), dtype=DTYPE, order='F')" % k]
+    lines += [f"        S = np.empty((n, {k}), dtype=DTYPE, order='F')"]
     env: dict[str, Any] = {"np": np, "DTYPE": spec.code_dtype}
     for o, op in enumerate(_OPS):
         idx = [j for j, r in enumerate(rels) if r.op == op]

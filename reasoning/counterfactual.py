@@ -8,6 +8,7 @@ products), not only monotone ones; the nearest point is taken with a safety marg
 driven by several parameters are settled in a few rounds, one parameter at a time. A proposal is
 returned only if clingo accepts it.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -37,8 +38,13 @@ class Counterfactual:
     def to_json(self) -> dict[str, Any] | None:
         if self.parameters is None:
             return None
-        return {"parameters": self.parameters, "verified": self.verified, "success_mean": self.success_mean,
-                "success_std": self.success_std, "changed": self.changed}
+        return {
+            "parameters": self.parameters,
+            "verified": self.verified,
+            "success_mean": self.success_mean,
+            "success_std": self.success_std,
+            "changed": self.changed,
+        }
 
 
 def _context(model: ModelView, g: Grounding) -> dict[str, np.ndarray]:
@@ -60,8 +66,9 @@ def _driven_by(model: ModelView, literals: list[tuple[int, int]], index: int) ->
     return [(j, c) for j, c in literals if name in model.spec.relations[j].parameters]
 
 
-def parameter_regions(model: ModelView, g: Grounding, vector: np.ndarray, mode: str,
-                      only: set[str] | None = None) -> tuple[dict[int, Intervals], list[str], set[int]]:
+def parameter_regions(
+    model: ModelView, g: Grounding, vector: np.ndarray, mode: str, only: set[str] | None = None
+) -> tuple[dict[int, Intervals], list[str], set[int]]:
     """Where all the mode's literals a parameter drives hold (the others fixed at ``vector``),
     within its bounds, exact to the bisection (no margin), for the parameters in ``only`` (default:
     those driving a violated literal); the violated literal keys no allowed parameter drives; and
@@ -81,8 +88,7 @@ def _holding(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, i
     return holding_intervals(model.spec, ctx, vector, index, literals, grounding=grounding)
 
 
-def _violations(model: ModelView, g: Grounding, literals: list[tuple[int, int]],
-                only: set[str] | None) -> tuple[list[str], set[int]]:
+def _violations(model: ModelView, g: Grounding, literals: list[tuple[int, int]], only: set[str] | None) -> tuple[list[str], set[int]]:
     """The violated literal keys no allowed parameter drives, and the parameters driving a violated literal."""
     spec = model.spec
     impossible: list[str] = []
@@ -113,9 +119,15 @@ def counterfactual(model: ModelView, g: Grounding, vector: np.ndarray, mode: str
     literals = _mode_literals(model, mode)
     impossible, _ = _violations(model, g, literals, None)
     if impossible:
-        return Counterfactual(None, False, None, None, {}, tuple(impossible),
-                              "no change of the parameters can satisfy " + ", ".join(impossible)
-                              + ": it depends on the context only")
+        return Counterfactual(
+            None,
+            False,
+            None,
+            None,
+            {},
+            tuple(impossible),
+            "no change of the parameters can satisfy " + ", ".join(impossible) + ": it depends on the context only",
+        )
     ctx = _context(model, g)
     grounding = model.plan.grounding(ctx)
     new = np.asarray(vector, dtype=float).copy()
@@ -129,16 +141,24 @@ def counterfactual(model: ModelView, g: Grounding, vector: np.ndarray, mode: str
             ints = shrink(_holding(model, ctx, new, pi, _driven_by(model, literals, pi)), default_margin(spec.parameters[pi].unit))
             point = nearest_point(ints, float(vector[pi]))
             if point is None:
-                return Counterfactual(None, False, None, None, {}, (),
-                                      f"no value of {spec.parameter_names[pi]} within its bounds satisfies every literal it drives")
+                return Counterfactual(
+                    None,
+                    False,
+                    None,
+                    None,
+                    {},
+                    (),
+                    f"no value of {spec.parameter_names[pi]} within its bounds satisfies every literal it drives",
+                )
             new[pi] = point
     g2 = model.ground(ctx, new[None, :])
     verdict = model.checker().check_one(g2.states[0], g2.mode)
     changed = {n: float(new[i] - vector[i]) for i, n in enumerate(spec.parameter_names) if new[i] != vector[i]}
     if not verdict.accepted:  # never propose what clingo rejects
         moved = ", ".join(f"{k} = {new[spec.parameter_names.index(k)]:.4g}" for k in changed) or "no change"
-        return Counterfactual(None, False, None, None, {}, (),
-                              f"the nearest candidate found ({moved}) is rejected by clingo: " + ", ".join(verdict.reasons))
+        return Counterfactual(
+            None, False, None, None, {}, (), f"the nearest candidate found ({moved}) is rejected by clingo: " + ", ".join(verdict.reasons)
+        )
     mean, std = model.success_model.predict(g2.features)
     params = {n: float(v) for n, v in zip(spec.parameter_names, new)}
     return Counterfactual(params, True, float(mean[0]), float(std[0]), changed, (), "")

@@ -9,6 +9,7 @@
 - Correction: parameters moved away from the failure along the diagnosed parameters, accepted
   by clingo, with the highest success predicted by F.
 """
+
 from __future__ import annotations
 
 import time
@@ -19,15 +20,15 @@ from typing import Any
 
 import numpy as np
 
-from rules.relations import environment, features, ground
 from rules.errors import InputError
 from rules.experiences import SEVERITIES, json_text
+from rules.relations import environment, features, ground
 from rules.vocabulary import Condition
 from rules.words import literal_text
 
 from .counterfactual import parameter_regions, shrink
-from .feasible import default_margin
 from .explain import beyond_data_words, format_change
+from .feasible import default_margin
 from .grounding import ModelView
 from .ranking import outside_data
 from .sample import check_seed
@@ -53,8 +54,13 @@ class Cause:
     direction: float = 0.0  # falsification: sign of the parameter change that breaks the literal
 
     def to_json(self) -> dict[str, Any]:
-        return {"literals": [c.to_json() for c in self.literals], "confidence": self.confidence, "parameter": self.parameter,
-                "parameters": list(self.parameters), "text": self.text}
+        return {
+            "literals": [c.to_json() for c in self.literals],
+            "confidence": self.confidence,
+            "parameter": self.parameter,
+            "parameters": list(self.parameters),
+            "text": self.text,
+        }
 
 
 @dataclass(frozen=True)
@@ -66,8 +72,13 @@ class Correction:
     verified: bool
 
     def to_json(self) -> dict[str, Any]:
-        return {"parameters": self.parameters, "success_mean": self.success_mean, "success_std": self.success_std,
-                "changed": self.changed, "verified": self.verified}
+        return {
+            "parameters": self.parameters,
+            "success_mean": self.success_mean,
+            "success_std": self.success_std,
+            "changed": self.changed,
+            "verified": self.verified,
+        }
 
 
 @dataclass(frozen=True)
@@ -83,11 +94,17 @@ class Diagnosis:
     seconds: float
 
     def to_json(self) -> dict[str, Any]:
-        return {"method": self.method, "mode": self.mode, "diagnoses": [d.to_json() for d in self.diagnoses],
-                "correction": self.correction.to_json() if self.correction else None, "text": self.text, "seconds": self.seconds}
+        return {
+            "method": self.method,
+            "mode": self.mode,
+            "diagnoses": [d.to_json() for d in self.diagnoses],
+            "correction": self.correction.to_json() if self.correction else None,
+            "text": self.text,
+            "seconds": self.seconds,
+        }
 
 
-DiagnosisReport = Diagnosis  # the name before the Python API (issue 9)
+DiagnosisReport = Diagnosis  # the name before the Python API
 
 OUTCOME_KEYS = ("success", "severity")
 
@@ -112,9 +129,19 @@ def check_outcome(outcome: Any) -> dict[str, Any] | None:
     return dict(outcome)
 
 
-def diagnose(model: ModelView, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
-             outcome: Mapping[str, Any] | None = None, seed: int = 0, repetitions: int = 20, confidence: float = 0.5,
-             draws: int = 16, growth: float = 1.5, max_rounds: int = MAX_ROUNDS) -> Diagnosis:
+def diagnose(
+    model: ModelView,
+    context: Mapping[str, Any],
+    parameters: Mapping[str, Any],
+    *,
+    outcome: Mapping[str, Any] | None = None,
+    seed: int = 0,
+    repetitions: int = 20,
+    confidence: float = 0.5,
+    draws: int = 16,
+    growth: float = 1.5,
+    max_rounds: int = MAX_ROUNDS,
+) -> Diagnosis:
     """Diagnose a failed execution of ``parameters`` in ``context`` and propose a correction.
 
     The falsification search is bounded by counts (``max_rounds`` spreads of ``repetitions`` x
@@ -136,8 +163,9 @@ def diagnose(model: ModelView, context: Mapping[str, Any], parameters: Mapping[s
         diagnoses = _by_falsification(model, ctx, vector, g.mode, rng, repetitions, confidence, draws, growth, max_rounds)
         method = "falsification"
     correction = _correct(model, ctx, vector, g, mode, diagnoses, rng)
-    outside = [] if correction is None else \
-        outside_data(spec, model.success_model, [correction.parameters[n] for n in spec.parameter_names])
+    outside = (
+        [] if correction is None else outside_data(spec, model.success_model, [correction.parameters[n] for n in spec.parameter_names])
+    )
     text = _text(spec, method, mode, verdict, diagnoses, correction, outcome, outside)
     return Diagnosis(method, mode, tuple(diagnoses), correction, text, time.perf_counter() - t0)
 
@@ -158,13 +186,30 @@ def _by_violation(model: ModelView, state: np.ndarray, mode: int) -> list[Cause]
     for rep in repairs:
         params = _drivers(spec, [r for r, _ in rep])
         words = "; ".join(literal_text(spec, r, v) for r, v in rep)
-        out.append(Cause(rep, 1.0 / len(repairs), params[0] if params else None, params,
-                         f"should have held: {words}" + (f" (driven by {', '.join(params)})" if params else " (set by the context)")))
+        out.append(
+            Cause(
+                rep,
+                1.0 / len(repairs),
+                params[0] if params else None,
+                params,
+                f"should have held: {words}" + (f" (driven by {', '.join(params)})" if params else " (set by the context)"),
+            )
+        )
     return out
 
 
-def _by_falsification(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, mode: int, rng: np.random.Generator,
-                      repetitions: int, confidence: float, draws: int, growth: float, max_rounds: int) -> list[Cause]:
+def _by_falsification(
+    model: ModelView,
+    ctx: dict[str, np.ndarray],
+    vector: np.ndarray,
+    mode: int,
+    rng: np.random.Generator,
+    repetitions: int,
+    confidence: float,
+    draws: int,
+    growth: float,
+    max_rounds: int,
+) -> list[Cause]:
     spec = model.spec
     p = vector.size
     ranges = np.asarray([q.high - q.low for q in spec.parameters])
@@ -193,7 +238,7 @@ def _by_falsification(model: ModelView, ctx: dict[str, np.ndarray], vector: np.n
             found[(int(r), int(j))] = (tuple(x.condition for x in v.violated), float(delta[r, j, best]))
         spread = spread * growth
     counts: Counter[tuple[Condition, int, float]] = Counter()
-    for (r, j), (literals, d) in found.items():
+    for (_, j), (literals, d) in found.items():
         for lit in literals:
             counts[(lit, j, float(np.sign(d)))] += 1
     out = []
@@ -204,14 +249,30 @@ def _by_falsification(model: ModelView, ctx: dict[str, np.ndarray], vector: np.n
         rel, value = lit
         pname = spec.parameter_names[j]
         change = "increasing" if sign > 0 else "decreasing"
-        out.append(Cause((lit,), conf, pname, (pname,),
-                             f"{literal_text(spec, rel, value)} was close to failing: {change} {pname} breaks it "
-                             f"(seen in {n} of {repetitions} repetitions)", sign))
+        out.append(
+            Cause(
+                (lit,),
+                conf,
+                pname,
+                (pname,),
+                f"{literal_text(spec, rel, value)} was close to failing: {change} {pname} breaks it "
+                f"(seen in {n} of {repetitions} repetitions)",
+                sign,
+            )
+        )
     return out
 
 
-def _correct(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, g: Any, mode: str,
-             diagnoses: list[Cause], rng: np.random.Generator, n: int = 256) -> Correction | None:
+def _correct(
+    model: ModelView,
+    ctx: dict[str, np.ndarray],
+    vector: np.ndarray,
+    g: Any,
+    mode: str,
+    diagnoses: list[Cause],
+    rng: np.random.Generator,
+    n: int = 256,
+) -> Correction | None:
     """Move the diagnosed parameters away from the failure; keep clingo-accepted, highest F."""
     spec = model.spec
     names = {p for d in diagnoses for p in d.parameters}
@@ -251,28 +312,50 @@ def _correct(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, g
     return Correction({n_: float(v) for n_, v in zip(spec.parameter_names, row)}, float(mean[best]), float(std[best]), changed, True)
 
 
-def _text(spec: Any, method: str, mode: str, verdict: Any, diagnoses: list[Cause], correction: Correction | None,
-          outcome: Mapping[str, Any] | None, outside: list[dict[str, Any]] | None = None) -> str:
+def _text(
+    spec: Any,
+    method: str,
+    mode: str,
+    verdict: Any,
+    diagnoses: list[Cause],
+    correction: Correction | None,
+    outcome: Mapping[str, Any] | None,
+    outside: list[dict[str, Any]] | None = None,
+) -> str:
     lines = []
     if outcome and outcome.get("severity"):
         lines.append(f"Outcome: {outcome.get('severity')}.")
     if method == "violation":
-        lines.append(f"The executed parameters violated {len(verdict.violated)} precondition(s) of mode {mode}: "
-                     + ", ".join(v.key for v in verdict.violated) + ".")
+        lines.append(
+            f"The executed parameters violated {len(verdict.violated)} precondition(s) of mode {mode}: "
+            + ", ".join(v.key for v in verdict.violated)
+            + "."
+        )
         if len(diagnoses) > 1:
             lines.append(f"{len(diagnoses)} minimal repairs are consistent with the domain axioms:")
     elif diagnoses:
-        lines.append(f"The executed parameters satisfied every precondition of mode {mode}; falsification blames the literals nearest to failing:")
+        lines.append(
+            f"The executed parameters satisfied every precondition of mode {mode}; falsification blames the literals nearest to failing:"
+        )
     else:
-        lines.append(f"The executed parameters satisfied every precondition of mode {mode} and no literal was found near failing; "
-                     "the failure is outside what the relational model represents.")
+        lines.append(
+            f"The executed parameters satisfied every precondition of mode {mode} and no literal was found near failing; "
+            "the failure is outside what the relational model represents."
+        )
     lines += [f"- {d.text} (confidence {d.confidence:.2f})" for d in diagnoses]
     if correction is not None:
-        change = ", ".join(f"{k} {format_change(v, spec.parameters[spec.parameter_names.index(k)].unit)}" for k, v in correction.changed.items())
-        doubt = ("; F expects it to fail too: sample for parameters R and F both accept"
-                 if correction.success_mean is not None and correction.success_mean < F_DOUBT else "")
-        lines.append(f"Correction: change {change}; F predicts success {correction.success_mean:.2f} ± {correction.success_std:.2f} "
-                     f"(accepted by clingo{doubt}{beyond_data_words(outside or [])}).")
+        change = ", ".join(
+            f"{k} {format_change(v, spec.parameters[spec.parameter_names.index(k)].unit)}" for k, v in correction.changed.items()
+        )
+        doubt = (
+            "; F expects it to fail too: sample for parameters R and F both accept"
+            if correction.success_mean is not None and correction.success_mean < F_DOUBT
+            else ""
+        )
+        lines.append(
+            f"Correction: change {change}; F predicts success {correction.success_mean:.2f} ± {correction.success_std:.2f} "
+            f"(accepted by clingo{doubt}{beyond_data_words(outside or [])})."
+        )
     else:
         lines.append("No correction found along the diagnosed parameters.")
     return "\n".join(lines)

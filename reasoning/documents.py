@@ -5,6 +5,7 @@ preconditions are stored per mode with their statistics, the success model by
 :meth:`reasoning.success.SuccessModel.to_json`. Files are UTF-8 JSON with sorted keys, so the
 same model gives the same bytes.
 """
+
 from __future__ import annotations
 
 import json
@@ -16,8 +17,15 @@ from rules.errors import ModelFormatError
 from rules.learn import Literal, ModePreconditions, RelationStatistics, each_mode
 from rules.spec import ActionSpec
 
-__all__ = ["MODEL_FORMAT", "MODEL_SCHEMA_VERSION", "check_header", "preconditions_to_json", "preconditions_from_json",
-           "read_document", "write_document"]
+__all__ = [
+    "MODEL_FORMAT",
+    "MODEL_SCHEMA_VERSION",
+    "check_header",
+    "preconditions_to_json",
+    "preconditions_from_json",
+    "read_document",
+    "write_document",
+]
 
 MODEL_FORMAT = "execplain.model"
 MODEL_SCHEMA_VERSION = 1
@@ -28,19 +36,23 @@ def check_header(doc: Any) -> None:
     if not isinstance(doc, Mapping) or doc.get("format") != MODEL_FORMAT:
         raise ModelFormatError(f"not an execplain model (format must be {MODEL_FORMAT!r})", field="format")
     if doc.get("schema_version") != MODEL_SCHEMA_VERSION:
-        raise ModelFormatError(f"unsupported schema_version {doc.get('schema_version')!r}; this execplain reads {MODEL_SCHEMA_VERSION}",
-                               field="schema_version")
+        raise ModelFormatError(
+            f"unsupported schema_version {doc.get('schema_version')!r}; this execplain reads {MODEL_SCHEMA_VERSION}", field="schema_version"
+        )
 
 
 def preconditions_to_json(spec: ActionSpec, preconditions: Mapping[str, ModePreconditions]) -> dict[str, Any]:
     """The ``modes`` part of a model document: per mode, the literals and every relation's statistics."""
-    return {mp.mode: {
-        "learned": mp.learned,
-        "n_experiences": mp.n_experiences,
-        "n_successes": mp.n_successes,
-        "preconditions": [lit.to_json() for lit in mp.preconditions],
-        "statistics": [{"relation": s.relation, "distribution": s.distribution, "entropy": s.entropy} for s in mp.statistics],
-    } for mp in each_mode(spec, preconditions)}
+    return {
+        mp.mode: {
+            "learned": mp.learned,
+            "n_experiences": mp.n_experiences,
+            "n_successes": mp.n_successes,
+            "preconditions": [lit.to_json() for lit in mp.preconditions],
+            "statistics": [{"relation": s.relation, "distribution": s.distribution, "entropy": s.entropy} for s in mp.statistics],
+        }
+        for mp in each_mode(spec, preconditions)
+    }
 
 
 def preconditions_from_json(spec: ActionSpec, modes: Mapping[str, Any]) -> dict[str, ModePreconditions]:
@@ -48,8 +60,10 @@ def preconditions_from_json(spec: ActionSpec, modes: Mapping[str, Any]) -> dict[
     out: dict[str, ModePreconditions] = {}
     for mode in spec.modes:
         m = modes[mode]
-        lits = tuple(Literal(p["relation"], p["value"], float(p["probability"]), float(p["entropy"]), int(p.get("support", 0)))
-                     for p in m["preconditions"])
+        lits = tuple(
+            Literal(p["relation"], p["value"], float(p["probability"]), float(p["entropy"]), int(p.get("support", 0)))
+            for p in m["preconditions"]
+        )
         for lit in lits:
             spec.relations[spec.relation_index(lit.relation)].code_of(lit.value)
         stats = tuple(RelationStatistics(s["relation"], dict(s["distribution"]), float(s["entropy"])) for s in m.get("statistics", []))

@@ -1,6 +1,7 @@
 """Why accepted / why rejected: per literal the expected and observed value (from clingo's
 model), the quantity behind it in the action's units, its margin, a sentence, and for a
 rejection the verified counterfactual fix."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -52,8 +53,15 @@ class LiteralExplanation:
     text: str
 
     def to_json(self) -> dict[str, Any]:
-        return {"relation": self.relation, "expected": self.expected, "actual": self.actual, "holds": self.holds,
-                "quantity": self.quantity, "margin": self.margin, "text": self.text}
+        return {
+            "relation": self.relation,
+            "expected": self.expected,
+            "actual": self.actual,
+            "holds": self.holds,
+            "quantity": self.quantity,
+            "margin": self.margin,
+            "text": self.text,
+        }
 
 
 @dataclass(frozen=True)
@@ -71,8 +79,13 @@ class SuccessCheck:
         return self.mean >= self.tau
 
     def to_json(self) -> dict[str, Any]:
-        return {"mean": self.mean, "std": self.std, "tau": self.tau, "meets_tau": self.meets_tau,
-                "drivers": [{"parameter": n, "gradient_per_length_scale": g} for n, g in self.drivers]}
+        return {
+            "mean": self.mean,
+            "std": self.std,
+            "tau": self.tau,
+            "meets_tau": self.meets_tau,
+            "drivers": [{"parameter": n, "gradient_per_length_scale": g} for n, g in self.drivers],
+        }
 
 
 @dataclass(frozen=True)
@@ -128,8 +141,9 @@ def success_check(model: ModelView, features: np.ndarray, tau: float) -> Success
     return SuccessCheck(float(mean[0]), float(std[0]), float(tau), drivers)
 
 
-def explain(model: ModelView, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
-            with_counterfactual: bool = True, tau: float = 0.5) -> Explanation:
+def explain(
+    model: ModelView, context: Mapping[str, Any], parameters: Mapping[str, Any], *, with_counterfactual: bool = True, tau: float = 0.5
+) -> Explanation:
     """Explain clingo's verdict on one (context, parameters) under ``model``, and F's beside it
     (``tau``: the success F must predict for ``guided`` to return these parameters)."""
     tau = check_tau(tau)
@@ -146,9 +160,17 @@ def explain(model: ModelView, context: Mapping[str, Any], parameters: Mapping[st
         holds = rel.name in satisfied
         q = float(g.quantities[0, j])
         margin = margin_of(rel, rel.code_of(lit.value), q)
-        literals.append(LiteralExplanation(rel.name, lit.value, actual, holds,
-                                           {"name": rel.quantity, "value": q, "unit": rel.unit}, margin,
-                                           _sentence(spec, rel, lit.value, actual, q, holds, margin)))
+        literals.append(
+            LiteralExplanation(
+                rel.name,
+                lit.value,
+                actual,
+                holds,
+                {"name": rel.quantity, "value": q, "unit": rel.unit},
+                margin,
+                _sentence(spec, rel, lit.value, actual, q, holds, margin),
+            )
+        )
     violated = verdict.violated
     cf = counterfactual(model, g, vector, mode) if (with_counterfactual and not verdict.accepted) else None
     mq = None
@@ -156,17 +178,27 @@ def explain(model: ModelView, context: Mapping[str, Any], parameters: Mapping[st
         mq = {"name": spec.mode.quantity, "value": g.mode_quantity, "unit": spec.mode.unit}
     rng = model.plan.data_range
     outside = outside_range(spec, vector.tolist(), rng)
-    fix_outside = [] if cf is None or cf.parameters is None else outside_range(spec, [float(cf.parameters[n]) for n in spec.parameter_names], rng)
-    text = _summary(spec, verdict.accepted, mode, literals, cf, check, mq, fix_outside) + _bounds_note(spec, vector) + _data_note(spec, outside)
+    fix_outside = (
+        [] if cf is None or cf.parameters is None else outside_range(spec, [float(cf.parameters[n]) for n in spec.parameter_names], rng)
+    )
+    text = (
+        _summary(spec, verdict.accepted, mode, literals, cf, check, mq, fix_outside)
+        + _bounds_note(spec, vector)
+        + _data_note(spec, outside)
+    )
     return Explanation(verdict.accepted, mode, tuple(literals), violated, cf, check.mean, check.std, text, mq, check, tuple(outside))
 
 
 def _bounds_note(spec: Any, vector: np.ndarray) -> str:
     """A line per parameter outside its bounds (R's relations say nothing about bounds; the
     samplers never propose such parameters and no training execution had them)."""
-    out = [f"\nNote: {p.name} = {format_quantity(float(v), p.unit).lstrip('+')} is outside its bounds "
-           f"[{format_quantity(p.low, p.unit).lstrip('+')}, {format_quantity(p.high, p.unit).lstrip('+')}]: no sampler proposes it "
-           "and the model saw no execution there." for p, v in zip(spec.parameters, vector.tolist()) if not p.low <= v <= p.high]
+    out = [
+        f"\nNote: {p.name} = {format_quantity(float(v), p.unit).lstrip('+')} is outside its bounds "
+        f"[{format_quantity(p.low, p.unit).lstrip('+')}, {format_quantity(p.high, p.unit).lstrip('+')}]: no sampler proposes it "
+        "and the model saw no execution there."
+        for p, v in zip(spec.parameters, vector.tolist())
+        if not p.low <= v <= p.high
+    ]
     return "".join(out)
 
 
@@ -179,7 +211,9 @@ def _data_note(spec: Any, outside: list[dict[str, Any]]) -> str:
         f"\nNote: {o['parameter']} = {format_quantity(o['value'], units[o['parameter']]).lstrip('+')} is outside the range of F's "
         f"training data [{format_quantity(o['low'], units[o['parameter']]).lstrip('+')}, "
         f"{format_quantity(o['high'], units[o['parameter']]).lstrip('+')}]: F's value there is extrapolated, and guided by "
-        "default does not sample there." for o in outside)
+        "default does not sample there."
+        for o in outside
+    )
 
 
 def beyond_data_words(outside: list[dict[str, Any]]) -> str:
@@ -187,8 +221,16 @@ def beyond_data_words(outside: list[dict[str, Any]]) -> str:
     return "" if not outside else f"; outside F's training data ({', '.join(o['parameter'] for o in outside)}): guided would not sample it"
 
 
-def _summary(spec: Any, accepted: bool, mode: str, literals: list[LiteralExplanation], cf: Counterfactual | None,
-             check: SuccessCheck, mq: dict[str, Any] | None, fix_outside: list[dict[str, Any]] | None = None) -> str:
+def _summary(
+    spec: Any,
+    accepted: bool,
+    mode: str,
+    literals: list[LiteralExplanation],
+    cf: Counterfactual | None,
+    check: SuccessCheck,
+    mq: dict[str, Any] | None,
+    fix_outside: list[dict[str, Any]] | None = None,
+) -> str:
     mean, std = check.mean, check.std
     where = f"mode {mode}" + (f" ({spec.mode.name} {format_quantity(mq['value'], mq['unit']).lstrip('+')})" if mq else "")
     lines = []
@@ -198,19 +240,30 @@ def _summary(spec: Any, accepted: bool, mode: str, literals: list[LiteralExplana
         if tight is not None and np.isfinite(tight.margin):
             lines.append(f"Closest to failing: {tight.relation} ({tight.text}).")
         if not check.meets_tau:
-            lines.append(f"But F doubts it: {f_rejection_reason(mean, std, check.tau, check.drivers)}; "
-                         "the guided sampler would not return these parameters.")
+            lines.append(
+                f"But F doubts it: {f_rejection_reason(mean, std, check.tau, check.drivers)}; "
+                "the guided sampler would not return these parameters."
+            )
     else:
         bad = [l for l in literals if not l.holds]
-        lines.append(f"Rejected in {where}: {len(bad)} of {len(literals)} preconditions violated; F predicts success {mean:.2f} ± {std:.2f}.")
+        lines.append(
+            f"Rejected in {where}: {len(bad)} of {len(literals)} preconditions violated; F predicts success {mean:.2f} ± {std:.2f}."
+        )
         lines += [f"- {l.text}." for l in bad]
         if cf is not None:
             if cf.parameters is not None:
-                change = ", ".join(f"{k} {format_change(v, spec.parameters[spec.parameter_names.index(k)].unit)}" for k, v in cf.changed.items())
+                change = ", ".join(
+                    f"{k} {format_change(v, spec.parameters[spec.parameter_names.index(k)].unit)}" for k, v in cf.changed.items()
+                )
                 state = "verified by clingo" if cf.verified else "NOT accepted by clingo"
-                doubt = (f", below tau {check.tau:g}: R's smallest fix, but F expects it to fail too; sample for parameters "
-                         "both accept") if cf.success_mean is not None and cf.success_mean < check.tau else ""
-                lines.append(f"Fix: change {change} ({state}; F predicts {cf.success_mean:.2f}{doubt}{beyond_data_words(fix_outside or [])}).")
+                doubt = (
+                    (f", below tau {check.tau:g}: R's smallest fix, but F expects it to fail too; sample for parameters both accept")
+                    if cf.success_mean is not None and cf.success_mean < check.tau
+                    else ""
+                )
+                lines.append(
+                    f"Fix: change {change} ({state}; F predicts {cf.success_mean:.2f}{doubt}{beyond_data_words(fix_outside or [])})."
+                )
             else:
                 lines.append(f"No fix: {cf.reason}.")
     return "\n".join(lines)

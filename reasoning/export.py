@@ -1,4 +1,5 @@
 """A model's learned rules in three forms: words (with support and entropy), ASP, PDDL."""
+
 from __future__ import annotations
 
 from rules.errors import InputError

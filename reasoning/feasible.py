@@ -7,6 +7,7 @@ bounds (one numpy pass), the edges of each run of grid points where every litera
 refined by bisection (all edges at once), and the union of sub-intervals is returned.
 Counterfactuals and corrections choose points inside with a margin; clingo verifies each.
 """
+
 from __future__ import annotations
 
 import functools
@@ -18,8 +19,20 @@ import numpy as np
 from rules.relations import environment, relation_codes
 from rules.spec import ActionSpec, Relation
 
-__all__ = ["Intervals", "quantity_intervals", "margin_of", "intersect", "nearest_point", "default_margin", "shrink",
-           "literals_hold", "holding_intervals", "GRID_POINTS", "REFINE_POINTS", "REFINE_ROUNDS"]
+__all__ = [
+    "Intervals",
+    "quantity_intervals",
+    "margin_of",
+    "intersect",
+    "nearest_point",
+    "default_margin",
+    "shrink",
+    "literals_hold",
+    "holding_intervals",
+    "GRID_POINTS",
+    "REFINE_POINTS",
+    "REFINE_ROUNDS",
+]
 
 Intervals = list[tuple[float, float]]
 INF = math.inf
@@ -94,8 +107,13 @@ def shrink(intervals: Intervals, margin: float) -> Intervals:
     return out
 
 
-def literals_hold(spec: ActionSpec, context: Mapping[str, np.ndarray], rows: np.ndarray, literals: LiteralCodes,
-                  grounding: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+def literals_hold(
+    spec: ActionSpec,
+    context: Mapping[str, np.ndarray],
+    rows: np.ndarray,
+    literals: LiteralCodes,
+    grounding: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> np.ndarray:
     """(n,) bool: whether every literal holds at each parameter row (n, p), one vectorised grounding
     (``grounding``: the context's compiled one for exactly the literals' relations in their order,
     :meth:`reasoning.plan.Plan.grounding`, the same codes)."""
@@ -130,9 +148,17 @@ _FRAC = np.linspace(0.0, 1.0, REFINE_POINTS + 1)
 _FRAC.flags.writeable = False
 
 
-def holding_intervals(spec: ActionSpec, context: Mapping[str, np.ndarray], vector: np.ndarray, index: int, literals: LiteralCodes, *,
-                      points: int = GRID_POINTS, rounds: int = REFINE_ROUNDS,
-                      grounding: Callable[[np.ndarray], np.ndarray] | None = None) -> Intervals:
+def holding_intervals(
+    spec: ActionSpec,
+    context: Mapping[str, np.ndarray],
+    vector: np.ndarray,
+    index: int,
+    literals: LiteralCodes,
+    *,
+    points: int = GRID_POINTS,
+    rounds: int = REFINE_ROUNDS,
+    grounding: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> Intervals:
     """The sub-intervals of parameter ``index``'s bounds where every literal holds, the other
     parameters fixed at ``vector``: grid search, then each edge's bracket refined by ``rounds``
     of 32-way section (bisection, five halvings per grounding).
@@ -165,8 +191,8 @@ def holding_intervals(spec: ActionSpec, context: Mapping[str, np.ndarray], vecto
         holds[:, 1:-1] = literals_hold(spec, context, probe, literals, grounding).reshape(good.size, REFINE_POINTS - 1)
         first_bad = np.argmax(~holds, axis=1)  # the first failing point seen from the good end
         good, bad = pts[rows_of, first_bad - 1], pts[rows_of, first_bad]
-    lo_edges = list(good[:starts.size])
-    hi_edges = list(good[starts.size:])
+    lo_edges = list(good[: starts.size])
+    hi_edges = list(good[starts.size :])
     if ok[0]:
         lo_edges.insert(0, par.low)
     if ok[-1]:

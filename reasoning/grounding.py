@@ -1,6 +1,7 @@
 """What the verbs (sample, explain, diagnose, export) need of a model: one context grounded with
 parameter rows, and the model's interface as a Protocol, so that the verb modules never import
 :mod:`reasoning.model` and :mod:`reasoning.model` can import them (no import cycle)."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping

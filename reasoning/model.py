@@ -6,6 +6,7 @@ clingo checker; the verbs (:func:`reasoning.sample_parameters`, :func:`reasoning
 :func:`reasoning.diagnose`, :func:`reasoning.export`) are functions over it, with thin methods
 of the same names; its JSON document and files are :mod:`reasoning.documents`'s (never pickle).
 """
+
 from __future__ import annotations
 
 import threading
@@ -20,7 +21,7 @@ import numpy as np
 
 from rules.asp import CHECKER_VERSION, model_facts, model_program
 from rules.counts import RelationCounts
-from rules.errors import InputError, LearningError, ModeNotLearnedError, ModelFormatError
+from rules.errors import InputError, LearningError, ModelFormatError, ModeNotLearnedError
 from rules.experiences import parse_context, parse_experiences, parse_parameters
 from rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, learn_preconditions
 from rules.names import check_name
@@ -32,12 +33,12 @@ from rules.words import describe_preconditions
 
 from . import documents
 from .diagnose import Diagnosis, diagnose
+from .documents import MODEL_FORMAT, MODEL_SCHEMA_VERSION
 from .explain import Explanation, explain
 from .export import export
 from .grounding import Evaluation, Grounding
-from .documents import MODEL_FORMAT, MODEL_SCHEMA_VERSION
-from .repair import Repairer
 from .plan import Plan
+from .repair import Repairer
 from .sample import Sample, sample_parameters
 from .samplers import Sampler, sampler_for
 from .sparse import EXACT_MAX, SparseSuccessModel, fit_success, success_model_from_json
@@ -70,10 +71,18 @@ class CheckResult:
 class ExecutionModel:
     """M = (R, F) for one action (and optionally one object), with its clingo program."""
 
-    def __init__(self, spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], success_model: SuccessModel | SparseSuccessModel, *,
-                 object_name: str | None = None, entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD,
-                 train_modes: np.ndarray | None = None, metadata: Mapping[str, Any] | None = None,
-                 relation_counts: RelationCounts | None = None) -> None:
+    def __init__(
+        self,
+        spec: ActionSpec,
+        preconditions: Mapping[str, ModePreconditions],
+        success_model: SuccessModel | SparseSuccessModel,
+        *,
+        object_name: str | None = None,
+        entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD,
+        train_modes: np.ndarray | None = None,
+        metadata: Mapping[str, Any] | None = None,
+        relation_counts: RelationCounts | None = None,
+    ) -> None:
         self.spec = spec
         n = success_model.X.shape[0]
         self.train_modes = np.zeros(n, dtype=spec.code_dtype) if train_modes is None else np.asarray(train_modes, dtype=spec.code_dtype)
@@ -110,8 +119,10 @@ class ExecutionModel:
         """This thread's grounded clingo repair program (minimal repairs for diagnosis)."""
         repairer = getattr(self._local, "repairer", None)
         if repairer is None:
-            repairer = self._local.repairer = Repairer(self.spec, model_facts(self.spec, self.preconditions, object_name=self.object_name,
-                                                                                  entropy_threshold=self.entropy_threshold))
+            repairer = self._local.repairer = Repairer(
+                self.spec,
+                model_facts(self.spec, self.preconditions, object_name=self.object_name, entropy_threshold=self.entropy_threshold),
+            )
         return repairer
 
     def describe(self) -> str:
@@ -135,7 +146,10 @@ class ExecutionModel:
         name = self.spec.modes[mode]
         mp = self.preconditions.get(name)
         if mp is None or not mp.learned:
-            raise ModeNotLearnedError(f"the context is in mode {name!r} of action {self.spec.name!r}, for which no successful experience was seen", field="context")
+            raise ModeNotLearnedError(
+                f"the context is in mode {name!r} of action {self.spec.name!r}, for which no successful experience was seen",
+                field="context",
+            )
         return name
 
     def evaluate(self, context: Mapping[str, Any], parameters: Mapping[str, Any]) -> Evaluation:
@@ -170,8 +184,12 @@ class ExecutionModel:
         if legacy:
             if sampler is not None:
                 raise InputError(f"give either a sampler or {', '.join(sorted(legacy))}, not both", field=sorted(legacy)[0])
-            warnings.warn("ExecutionModel.sample(method=..., tau=..., ...) is deprecated; pass a sampler "
-                          "(reasoning.Guided, reasoning.Algorithm2 or reasoning.sampler_for(...))", DeprecationWarning, stacklevel=2)
+            warnings.warn(
+                "ExecutionModel.sample(method=..., tau=..., ...) is deprecated; pass a sampler "
+                "(reasoning.Guided, reasoning.Algorithm2 or reasoning.sampler_for(...))",
+                DeprecationWarning,
+                stacklevel=2,
+            )
             sampler = sampler_for(legacy.pop("method", None), **legacy)
         return sample_parameters(self, context, sampler, count=count, **kwargs).samples
 
@@ -233,8 +251,16 @@ class ExecutionModel:
             raise ModelFormatError("missing or bad train_modes", field="train_modes") from None
         if doc.get("object") is not None:
             check_name(doc["object"], "object", error=ModelFormatError)
-        return cls(spec, pre, success, object_name=doc.get("object"), entropy_threshold=float(doc.get("entropy_threshold", DEFAULT_ENTROPY_THRESHOLD)),
-                   train_modes=train_modes, metadata=doc.get("metadata") or {}, relation_counts=counts)
+        return cls(
+            spec,
+            pre,
+            success,
+            object_name=doc.get("object"),
+            entropy_threshold=float(doc.get("entropy_threshold", DEFAULT_ENTROPY_THRESHOLD)),
+            train_modes=train_modes,
+            metadata=doc.get("metadata") or {},
+            relation_counts=counts,
+        )
 
     @classmethod
     def load(cls, path: str | Path) -> ExecutionModel:
@@ -246,10 +272,19 @@ class ExecutionModel:
         documents.write_document(path, self.to_json())
 
 
-def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], object_name: str | None = None, *,
-                entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD, noise: float | None = DEFAULT_NOISE, ard: bool = True,
-                metadata: Mapping[str, Any] | None = None, random_state: int = 0, max_exact: int = EXACT_MAX,
-                paper_gp: bool = False) -> ExecutionModel:
+def learn_model(
+    spec: ActionSpec,
+    experiences: Sequence[Mapping[str, Any]],
+    object_name: str | None = None,
+    *,
+    entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD,
+    noise: float | None = DEFAULT_NOISE,
+    ard: bool = True,
+    metadata: Mapping[str, Any] | None = None,
+    random_state: int = 0,
+    max_exact: int = EXACT_MAX,
+    paper_gp: bool = False,
+) -> ExecutionModel:
     """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y).
 
     ``paper_gp`` fits the authors' F instead of execplain's (:func:`reasoning.success.fit_paper_success_model`:
@@ -265,7 +300,9 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
         raise InputError(f"random_state must be an integer in [0, 2**32), got {random_state!r}", field="random_state")
     data = parse_experiences(spec, experiences, object_name=object_name)
     if len(data) == 0 and object_name is not None and len(experiences):
-        raise LearningError(f"none of the {len(experiences)} experiences of action {spec.name!r} is of object {object_name!r}", field="object")
+        raise LearningError(
+            f"none of the {len(experiences)} experiences of action {spec.name!r} is of object {object_name!r}", field="object"
+        )
     env = environment(spec, data.context, data.parameters)
     states = ground(spec, env)
     modes = ground_mode(spec, env)
@@ -283,8 +320,16 @@ def learn_model(spec: ActionSpec, experiences: Sequence[Mapping[str, Any]], obje
     else:
         success, centres = fit_success(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state, max_exact=max_exact)
     meta = {**dict(metadata or {}), "success_model": {"fit": "paper", **PAPER_F} if paper_gp else {"fit": "execplain"}}
-    model = ExecutionModel(spec, pre, success, object_name=object_name, entropy_threshold=entropy_threshold, train_modes=modes[centres],
-                           metadata=meta, relation_counts=counts)
+    model = ExecutionModel(
+        spec,
+        pre,
+        success,
+        object_name=object_name,
+        entropy_threshold=entropy_threshold,
+        train_modes=modes[centres],
+        metadata=meta,
+        relation_counts=counts,
+    )
     check_usable(model, noise_fixed=noise is not None or paper_gp)
     return model
 
@@ -296,8 +341,11 @@ def _check_features(spec: ActionSpec, X: np.ndarray) -> None:
     if bad.any():
         i, j = (int(v) for v in np.argwhere(bad)[0])
         f = spec.features[j]
-        raise LearningError(f"F cannot be fit: feature {f.name!r}{f' = {f.expr.source}' if f.expr is not None else ''} is {X[i, j]!r} "
-                            f"for experience {i} (of the {X.shape[0]} learned from)", field=f"experiences[{i}]")
+        raise LearningError(
+            f"F cannot be fit: feature {f.name!r}{f' = {f.expr.source}' if f.expr is not None else ''} is {X[i, j]!r} "
+            f"for experience {i} (of the {X.shape[0]} learned from)",
+            field=f"experiences[{i}]",
+        )
 
 
 def check_usable(model: ExecutionModel, *, noise_fixed: bool = False) -> None:

@@ -7,6 +7,7 @@ is built on first use (:attr:`reasoning.model.ExecutionModel.plan`), so a model 
 be exported never builds one; it is read-only after construction and safe to share between
 threads (its caches are filled with values that do not depend on who fills them).
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -71,7 +72,9 @@ class Plan:
             return bind(context)
         spec = self.spec
         cols = None if relations is None else list(relations)
-        return lambda P: ground(spec, environment(spec, context, P)) if cols is None else ground(spec, environment(spec, context, P))[:, cols]
+        return lambda P: (
+            ground(spec, environment(spec, context, P)) if cols is None else ground(spec, environment(spec, context, P))[:, cols]
+        )
 
     def proposal_spread(self, centres: np.ndarray) -> np.ndarray:
         """guided's proposal standard deviation (len(centres), p) in the parameters' own units
@@ -109,7 +112,9 @@ class Plan:
             return hit
         good = self.train_mean > tau
         if not good.any():
-            raise SamplingError(f"no training point has predicted success above tau={tau:g} (highest is {self.train_mean.max():.3f}); lower tau")
+            raise SamplingError(
+                f"no training point has predicted success above tau={tau:g} (highest is {self.train_mean.max():.3f}); lower tau"
+            )
         same_mode = good & (self.train_modes == mode)
         eligible = np.flatnonzero(same_mode if same_mode.any() else good)
         if free:
@@ -118,7 +123,7 @@ class Plan:
             return eligible
         k = k or max(3, int(round(0.1 * self.n_train)))  # the authors used 10% of the training set
         d = np.linalg.norm(self.X[eligible][:, self.cdims] - np.asarray(constraint)[None, :], axis=1)
-        return eligible[np.argsort(d, kind="stable")[:min(k, eligible.size)]]
+        return eligible[np.argsort(d, kind="stable")[: min(k, eligible.size)]]
 
     def __repr__(self) -> str:
         return f"Plan({self.spec.name!r}, n_train={self.n_train})"

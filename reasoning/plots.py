@@ -5,6 +5,7 @@ executions (severe ones marked x), and F's success map with R's accepted region.
 Matplotlib's object API (no pyplot): each figure owns its Agg canvas, so the experiment runner
 writes files and the service renders PNG bytes with the same code.
 """
+
 from __future__ import annotations
 
 import io
@@ -15,8 +16,16 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-__all__ = ["training_points", "training_points_figure", "success_map_figure", "figure_png", "save_figure",
-           "training_points_png", "success_map_png", "SuccessMapUnavailable"]
+__all__ = [
+    "training_points",
+    "training_points_figure",
+    "success_map_figure",
+    "figure_png",
+    "save_figure",
+    "training_points_png",
+    "success_map_png",
+    "SuccessMapUnavailable",
+]
 
 GREEN, RED = "#2ca02c", "#d62728"
 GRID = 101  # success-map resolution per axis (one F prediction and one clingo verdict per cell)
@@ -68,8 +77,11 @@ def training_points_figure(spec: Any, experiences: Sequence[Mapping[str, Any]], 
     ax = fig.add_subplot(projection="3d") if three else fig.add_subplot()
     if pts.shape[1] == 1:
         pts = np.column_stack([pts[:, 0], np.zeros(len(pts))])
-    for mask, color, marker, label in ((success, GREEN, "o", "success"), (~success & ~severe, RED, "o", "failure"),
-                                       (severe, RED, "x", "severe failure")):
+    for mask, color, marker, label in (
+        (success, GREEN, "o", "success"),
+        (~success & ~severe, RED, "o", "failure"),
+        (severe, RED, "x", "severe failure"),
+    ):
         if mask.any():
             extra = {"depthshade": False} if three else {}
             ax.scatter(*pts[mask].T[:3], c=color, marker=marker, s=18, label=label, **extra)
@@ -84,13 +96,15 @@ def training_points_figure(spec: Any, experiences: Sequence[Mapping[str, Any]], 
 
 
 def _median_context(spec: Any, contexts: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    median = {f.name: np.median(np.asarray([np.atleast_1d(c[f.name]) for c in contexts], dtype=float), axis=0).tolist()
-              for f in spec.context}
+    median = {
+        f.name: np.median(np.asarray([np.atleast_1d(c[f.name]) for c in contexts], dtype=float), axis=0).tolist() for f in spec.context
+    }
     return {k: (v[0] if len(v) == 1 else v) for k, v in median.items()}
 
 
-def _panel_inputs(spec: Any, contexts: Sequence[Mapping[str, Any]], median: dict[str, Any], gx: np.ndarray, gy: np.ndarray,
-                  y_is_dz: bool) -> tuple[dict[str, np.ndarray], np.ndarray]:
+def _panel_inputs(
+    spec: Any, contexts: Sequence[Mapping[str, Any]], median: dict[str, Any], gx: np.ndarray, gy: np.ndarray, y_is_dz: bool
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Context arrays and parameters (n rows) for every grid cell of one panel."""
     from rules.experiences import parse_context
 
@@ -101,8 +115,11 @@ def _panel_inputs(spec: Any, contexts: Sequence[Mapping[str, Any]], median: dict
         rel = np.asarray([c["object_position"][0] - c["goal_position"][0] for c in contexts])
         edge = np.asarray([float(np.atleast_1d(c["edge_distance"])[0]) for c in contexts])
         slope, intercept = np.polyfit(rel, edge, 1) if np.ptp(rel) > 0 else (0.0, float(edge.mean()))
-        ctx = {"object_position": np.column_stack([goal[0] + gx.ravel(), np.full(n, goal[1]), np.full(n, goal[2])]),
-               "goal_position": np.repeat(goal[None, :], n, axis=0), "edge_distance": intercept + slope * gx.ravel()}
+        ctx = {
+            "object_position": np.column_stack([goal[0] + gx.ravel(), np.full(n, goal[1]), np.full(n, goal[2])]),
+            "goal_position": np.repeat(goal[None, :], n, axis=0),
+            "edge_distance": intercept + slope * gx.ravel(),
+        }
         return ctx, gy.reshape(-1, 1)
     ctx = {k: np.repeat(v, n, axis=0) for k, v in parse_context(spec, median).items()}
     params = np.zeros((n, 3))
@@ -144,8 +161,16 @@ def success_map_figure(model: Any, experiences: Sequence[Mapping[str, Any]], tit
         env = environment(spec, ctx, params)
         mean = _success_mean(model.success_model, features(spec, env))
         accepted = model.checker().check(ground(spec, env), ground_mode(spec, env)).accepted
-        im = ax.imshow(mean.reshape(gx.shape), cmap="RdYlGn", vmin=0, vmax=1, origin="lower", aspect="auto",
-                       extent=(xs[0], xs[-1], ys[0], ys[-1]), interpolation="nearest")
+        im = ax.imshow(
+            mean.reshape(gx.shape),
+            cmap="RdYlGn",
+            vmin=0,
+            vmax=1,
+            origin="lower",
+            aspect="auto",
+            extent=(xs[0], xs[-1], ys[0], ys[-1]),
+            interpolation="nearest",
+        )
         ax.contour(gx, gy, accepted.reshape(gx.shape).astype(float), levels=[0.5], colors="k", linewidths=1.2)
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)

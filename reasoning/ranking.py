@@ -1,4 +1,4 @@
-"""How ``guided`` ranks its candidates: F's worst mean nearby, and where F has data (issue 14).
+"""How ``guided`` ranks its candidates: F's worst mean nearby, and where F has data.
 
 Within each group of candidates the winner is the one with the best robust score: F's mean at
 the candidate and half a length scale away along each free parameter (each clipped to 1), the
@@ -13,6 +13,7 @@ no range to keep to and is not checked.
 Pure numpy over candidate arrays; F is screened in float32 (``screen``), whose values can differ
 in the last bit with the batch a row is screened in, as for the first guided's ranking.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -23,8 +24,17 @@ import numpy as np
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
 
-__all__ = ["ROBUST_STEP", "BOUND_KERNEL_TERMS", "robust_steps", "robust_score", "stencil_worst", "data_range", "outside_data", "outside_range",
-           "best_of_groups"]
+__all__ = [
+    "ROBUST_STEP",
+    "BOUND_KERNEL_TERMS",
+    "robust_steps",
+    "robust_score",
+    "stencil_worst",
+    "data_range",
+    "outside_data",
+    "outside_range",
+    "best_of_groups",
+]
 
 ROBUST_STEP = 0.5  # guided ranks by F's worst mean within this many length scales along each free parameter
 BOUND_KERNEL_TERMS = 50_000  # from this many candidate x training-point terms per batch, score the stencil only where it can win
@@ -94,12 +104,24 @@ def outside_range(spec: Any, values: Sequence[float], rng: tuple[np.ndarray, np.
     """:func:`outside_data` with the data range given (a model's plan holds it: :attr:`reasoning.plan.Plan.data_range`)."""
     if rng is None:
         return []
-    return [{"parameter": q.name, "value": float(v), "low": float(a), "high": float(b)}
-            for q, v, a, b in zip(spec.parameters, values, *rng) if q.low <= v <= q.high and not a <= v <= b]
+    return [
+        {"parameter": q.name, "value": float(v), "low": float(a), "high": float(b)}
+        for q, v, a, b in zip(spec.parameters, values, *rng)
+        if q.low <= v <= q.high and not a <= v <= b
+    ]
 
 
-def _contest(sm: "SuccessModel", x: np.ndarray, score: np.ndarray, reach: np.ndarray, top: np.ndarray, std: np.ndarray,
-             steps: np.ndarray, groups: int, size: int) -> np.ndarray:
+def _contest(
+    sm: "SuccessModel",
+    x: np.ndarray,
+    score: np.ndarray,
+    reach: np.ndarray,
+    top: np.ndarray,
+    std: np.ndarray,
+    steps: np.ndarray,
+    groups: int,
+    size: int,
+) -> np.ndarray:
     """Robust scores where they can change a group's winner, plain ones elsewhere: the robust
     score is at most the plain one (min(mean, 1) - std), so after each group's plain leader only
     candidates whose plain score reaches the leader's robust score need their stencil. The
@@ -121,8 +143,9 @@ def _contest(sm: "SuccessModel", x: np.ndarray, score: np.ndarray, reach: np.nda
     return out
 
 
-def best_of_groups(sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: float, groups: int,
-                   size: int, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def best_of_groups(
+    sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: float, groups: int, size: int, steps: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """guided: per group of ``size`` candidates the one R accepts (``ok``) with the best robust
     score, if F's exact mean there reaches tau.
 

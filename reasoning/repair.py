@@ -4,6 +4,7 @@ diagnosis): all smallest sets of relation changes that satisfy the mode and the 
 Like the checker, the program is grounded once per model and queried by assumptions; each
 distinct state's repairs are cached.
 """
+
 from __future__ import annotations
 
 from functools import cache

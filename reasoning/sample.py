@@ -22,6 +22,7 @@ normal draws, uniform draws), each consumed in candidate order, so the result do
 the batch size and equals the one-at-a-time loop: the first ``count`` accepted candidates (or
 groups) in draw order, with exact rejection statistics.
 """
+
 from __future__ import annotations
 
 from collections import Counter
@@ -39,15 +40,50 @@ from rules.relations import environment, features, ground_mode
 from .candidates import Candidates, Rejection, count_reasons, f_drivers, trace_rejections
 from .grounding import ModelView
 from .ranking import ROBUST_STEP
-from .samplers import (BEYOND_DATA, DEFAULT_METHOD, F_BELOW_TAU, METHODS, OUTRANKED, Algorithm2, Guided, Method, Sampler, check_tau,
-                       f_rejection_reason, sampler_for)
+from .samplers import (
+    BEYOND_DATA,
+    DEFAULT_METHOD,
+    F_BELOW_TAU,
+    METHODS,
+    OUTRANKED,
+    Algorithm2,
+    Guided,
+    Method,
+    Sampler,
+    check_tau,
+    f_rejection_reason,
+    sampler_for,
+)
 
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
 
-__all__ = ["Sample", "Rejection", "SampleResult", "sample_parameters", "check_tau", "check_seed", "MAX_SEED", "MAX_COUNT", "MAX_TRACE",
-           "candidate_centres", "proposal_spread", "METHODS", "DEFAULT_METHOD", "Method", "F_BELOW_TAU", "OUTRANKED", "BEYOND_DATA",
-           "ROBUST_STEP", "f_drivers", "f_rejection_reason", "Guided", "Algorithm2", "Sampler", "sampler_for"]
+__all__ = [
+    "Sample",
+    "Rejection",
+    "SampleResult",
+    "sample_parameters",
+    "check_tau",
+    "check_seed",
+    "MAX_SEED",
+    "MAX_COUNT",
+    "MAX_TRACE",
+    "candidate_centres",
+    "proposal_spread",
+    "METHODS",
+    "DEFAULT_METHOD",
+    "Method",
+    "F_BELOW_TAU",
+    "OUTRANKED",
+    "BEYOND_DATA",
+    "ROBUST_STEP",
+    "f_drivers",
+    "f_rejection_reason",
+    "Guided",
+    "Algorithm2",
+    "Sampler",
+    "sampler_for",
+]
 
 MAX_COUNT = 100_000
 MAX_TRACE = 10_000
@@ -67,8 +103,13 @@ class Sample:
     success_std: float
 
     def to_json(self) -> dict[str, Any]:
-        return {"id": self.id, "parameters": self.parameters, "mode": self.mode,
-                "success_mean": self.success_mean, "success_std": self.success_std}
+        return {
+            "id": self.id,
+            "parameters": self.parameters,
+            "mode": self.mode,
+            "success_mean": self.success_mean,
+            "success_std": self.success_std,
+        }
 
 
 @dataclass(frozen=True)
@@ -114,8 +155,14 @@ class SampleResult:
 
     def summary(self) -> dict[str, Any]:
         """The sampler's JSON summary with the candidate counts."""
-        return {**self.sampler.to_json(), "verified": self.verified, "mode": self.mode, "candidates": self.candidates,
-                "rejected": self.rejected, "by_literal": self.by_literal}
+        return {
+            **self.sampler.to_json(),
+            "verified": self.verified,
+            "mode": self.mode,
+            "candidates": self.candidates,
+            "rejected": self.rejected,
+            "by_literal": self.by_literal,
+        }
 
     def rejection(self, candidate_id: int) -> Rejection:
         """The traced rejection of candidate ``candidate_id`` (ids count every candidate drawn)."""
@@ -130,8 +177,10 @@ class SampleResult:
         nan = np.full(self.parameters.shape[0], np.nan)
         mean = nan if self.success_mean is None else self.success_mean
         std = nan if self.success_std is None else self.success_std
-        return [Sample(i, dict(zip(self.parameter_names, row)), self.mode, m, s)
-                for i, (row, m, s) in enumerate(zip(self.parameters.tolist(), mean.tolist(), std.tolist()))]
+        return [
+            Sample(i, dict(zip(self.parameter_names, row)), self.mode, m, s)
+            for i, (row, m, s) in enumerate(zip(self.parameters.tolist(), mean.tolist(), std.tolist()))
+        ]
 
 
 def candidate_centres(model: ModelView, mode: int, constraint: np.ndarray | None, tau: float, k: int | None) -> np.ndarray:
@@ -194,9 +243,18 @@ class _Streams:
         return np.minimum((self.pick.random(size) * n).astype(np.intp), n - 1)
 
 
-def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sampler | None = None, *, count: int = 1,
-                      seed: int | None = 0, trace: bool = False, batch_size: int | None = None, max_rounds: int = 50,
-                      predict: bool = True) -> SampleResult:
+def sample_parameters(
+    model: ModelView,
+    context: Mapping[str, Any],
+    sampler: Sampler | None = None,
+    *,
+    count: int = 1,
+    seed: int | None = 0,
+    trace: bool = False,
+    batch_size: int | None = None,
+    max_rounds: int = 50,
+    predict: bool = True,
+) -> SampleResult:
     """``count`` parameter samples for ``context`` by ``sampler`` (default :class:`Guided`).
 
     Candidates are drawn from the sampler's proposal in batches and verified with one clingo
@@ -210,8 +268,9 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sam
     if sampler is None:
         sampler = Guided()
     elif not isinstance(sampler, Sampler):
-        raise InputError(f"must be a sampler (Guided, Algorithm2; reasoning.sampler_for maps a method name), got {sampler!r}",
-                         field="sampler")
+        raise InputError(
+            f"must be a sampler (Guided, Algorithm2; reasoning.sampler_for maps a method name), got {sampler!r}", field="sampler"
+        )
     _check_count(count)
     seed = check_seed(seed)
     plan = model.plan
@@ -290,7 +349,9 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sam
         rej = np.flatnonzero(~chosen[:stop])
         count_reasons(by_literal, cands, rej, spec.parameter_names)
         if trace and len(rejections) < MAX_TRACE:
-            rejections += trace_rejections(sm, examined, cands, rej[: MAX_TRACE - len(rejections)], sampler.tau, spec.parameter_names, pdims)
+            rejections += trace_rejections(
+                sm, examined, cands, rej[: MAX_TRACE - len(rejections)], sampler.tau, spec.parameter_names, pdims
+            )
         examined += stop
         if n_accepted >= count:
             break
@@ -300,8 +361,20 @@ def sample_parameters(model: ModelView, context: Mapping[str, Any], sampler: Sam
         top = ", ".join(f"{lit} ({n})" for lit, n in by_literal.most_common(5))
         raise SamplingError(
             f"{sampler.method}: only {n_accepted} of {count} samples accepted after {examined} candidates in {max_rounds} rounds "
-            f"(mode {mode_name}); most rejections by: {top}", by_literal=dict(by_literal), candidates=examined)
+            f"(mode {mode_name}); most rejections by: {top}",
+            by_literal=dict(by_literal),
+            candidates=examined,
+        )
     X = np.concatenate(accepted_rows)[:count]
     mean, std = sm.predict(X) if predict else (None, None)
-    return SampleResult(sampler=sampler, parameter_names=spec.parameter_names, parameters=X[:, pdims], success_mean=mean,
-                        success_std=std, mode=mode_name, candidates=examined, by_literal=dict(by_literal), rejections=rejections)
+    return SampleResult(
+        sampler=sampler,
+        parameter_names=spec.parameter_names,
+        parameters=X[:, pdims],
+        success_mean=mean,
+        success_std=std,
+        mode=mode_name,
+        candidates=examined,
+        by_literal=dict(by_literal),
+        rejections=rejections,
+    )

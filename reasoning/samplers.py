@@ -11,6 +11,7 @@ the CLI, REST, the simulator and the dashboard (a REST client) all go through it
 class registers the method names it answers (``methods``) and the edge options it takes
 (``options``); ``Method`` (the names the request schema enumerates) must list them.
 """
+
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
@@ -28,9 +29,28 @@ from .ranking import ROBUST_STEP, best_of_groups
 if TYPE_CHECKING:
     from .plan import Plan
 
-__all__ = ["Sampler", "Guided", "Algorithm2", "Proposal", "sampler_for", "check_tau", "Method", "METHODS", "DEFAULT_METHOD",
-           "TAU_BOUNDS", "ROBUST_STEP_BOUNDS", "GROUP_SIZE_BOUNDS", "GROUP_SIZE", "GROUP_KERNEL_BUDGET", "F_BELOW_TAU", "OUTRANKED",
-           "BEYOND_DATA", "f_rejection_reason", "SPREAD_MIN", "SPREAD_MAX"]
+__all__ = [
+    "Sampler",
+    "Guided",
+    "Algorithm2",
+    "Proposal",
+    "sampler_for",
+    "check_tau",
+    "Method",
+    "METHODS",
+    "DEFAULT_METHOD",
+    "TAU_BOUNDS",
+    "ROBUST_STEP_BOUNDS",
+    "GROUP_SIZE_BOUNDS",
+    "GROUP_SIZE",
+    "GROUP_KERNEL_BUDGET",
+    "F_BELOW_TAU",
+    "OUTRANKED",
+    "BEYOND_DATA",
+    "f_rejection_reason",
+    "SPREAD_MIN",
+    "SPREAD_MAX",
+]
 
 Method = Literal["guided", "r_plus", "r_minus"]
 METHODS: tuple[str, ...] = get_args(Method)
@@ -111,7 +131,9 @@ class Sampler(ABC):
         """The range of the free parameters candidates must keep to beside their bounds (None: none)."""
         return None
 
-    def select(self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    def select(
+        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         """(chosen, below_tau, outranked) among candidates x (n, w) that R and the bounds accept
         (``ok``), in ``groups`` groups of ``group``; the two F masks are None where F does not select."""
         return ok, None, None
@@ -183,13 +205,20 @@ class Guided(Sampler):
         object.__setattr__(self, "tau", check_tau(self.tau))
         lo, hi = ROBUST_STEP_BOUNDS
         if not is_number(self.robust_step) or not lo <= float(self.robust_step) <= hi:
-            raise InputError(f"must be a number of length scales within [{lo:g}, {hi:g}] (each step at most a quarter of the "
-                             f"parameter's range), got {self.robust_step!r}", field="robust_step")
+            raise InputError(
+                f"must be a number of length scales within [{lo:g}, {hi:g}] (each step at most a quarter of the "
+                f"parameter's range), got {self.robust_step!r}",
+                field="robust_step",
+            )
         object.__setattr__(self, "robust_step", float(self.robust_step))
         object.__setattr__(self, "within_data", _check_bool(self.within_data, "within_data"))
         g = self.group_size
-        if g is not None and (isinstance(g, bool) or not isinstance(g, (int, np.integer)) or not GROUP_SIZE_BOUNDS[0] <= g <= GROUP_SIZE_BOUNDS[1]):
-            raise InputError(f"must be an integer in [{GROUP_SIZE_BOUNDS[0]}, {GROUP_SIZE_BOUNDS[1]}] or null, got {g!r}", field="group_size")
+        if g is not None and (
+            isinstance(g, bool) or not isinstance(g, (int, np.integer)) or not GROUP_SIZE_BOUNDS[0] <= g <= GROUP_SIZE_BOUNDS[1]
+        ):
+            raise InputError(
+                f"must be an integer in [{GROUP_SIZE_BOUNDS[0]}, {GROUP_SIZE_BOUNDS[1]}] or null, got {g!r}", field="group_size"
+            )
         if g is not None:
             object.__setattr__(self, "group_size", int(g))
 
@@ -213,7 +242,9 @@ class Guided(Sampler):
     def data_range(self, plan: "Plan") -> tuple[np.ndarray, np.ndarray] | None:
         return plan.data_range if self.within_data else None
 
-    def select(self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    def select(
+        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         return best_of_groups(plan.success_model, x, ok, self.tau, groups, group, plan.robust_steps(self.robust_step))
 
     def accepted_reasons(self, mode: str) -> tuple[str, ...]:
@@ -226,8 +257,15 @@ class Guided(Sampler):
         return {"method": "guided", "tau": self.tau, "robust_step": self.robust_step, "within_data": self.within_data}
 
 
-def sampler_for(method: str | None = None, *, verify: bool | None = None, tau: float = 0.5, robust_step: float | None = None,
-                within_data: bool | None = None, group_size: int | None = None) -> Sampler:
+def sampler_for(
+    method: str | None = None,
+    *,
+    verify: bool | None = None,
+    tau: float = 0.5,
+    robust_step: float | None = None,
+    within_data: bool | None = None,
+    group_size: int | None = None,
+) -> Sampler:
     """The strategy the edges' spellings name: ``method`` (``guided``, ``r_plus``, ``r_minus``;
     default guided), else the older ``verify`` flag (true: r_plus, false: r_minus), with tau and
     guided's options (None: the defaults). A ``verify`` that contradicts ``method``, or an option

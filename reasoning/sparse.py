@@ -14,6 +14,7 @@ New experiences add to S and b exactly (:meth:`SparseSuccessModel.add`). The doc
 S (packed, base64 float64), b and F at Z, never the training points. For Algorithm 2 the x_hat
 centres are the inducing points, with F's mean and std there (``train_mean``, ``train_std``).
 """
+
 from __future__ import annotations
 
 import base64
@@ -26,11 +27,32 @@ from scipy.linalg.blas import dsyrk
 
 from rules.errors import ModelFormatError
 
-from .success import (SCREEN_BLOCK, SuccessModel, fit_success_model, kernel_json, kernel_rows, lower_solve, rbf_mean_gradient,
-                      rbf_rows, screen_mean_rows, screen_rows)
+from .success import (
+    SCREEN_BLOCK,
+    SuccessModel,
+    fit_success_model,
+    kernel_json,
+    kernel_rows,
+    lower_solve,
+    rbf_mean_gradient,
+    rbf_rows,
+    screen_mean_rows,
+    screen_rows,
+)
 
-__all__ = ["AnySuccessModel", "SparseSuccessModel", "fit_sparse_success_model", "fit_success", "success_model_from_json",
-           "brier_score", "sparse_at", "accumulate", "EXACT_MAX", "N_INDUCING", "HYPER_SUBSET"]
+__all__ = [
+    "AnySuccessModel",
+    "SparseSuccessModel",
+    "fit_sparse_success_model",
+    "fit_success",
+    "success_model_from_json",
+    "brier_score",
+    "sparse_at",
+    "accumulate",
+    "EXACT_MAX",
+    "N_INDUCING",
+    "HYPER_SUBSET",
+]
 
 EXACT_MAX = 2_000  # experiences up to which F is the exact GP (the paper's 50 and far beyond)
 N_INDUCING = 500  # inducing points of the sparse F (held-out Brier 0.0021 at 100k, as with 800; sample, explain within 2x of n = 50)
@@ -155,7 +177,7 @@ class SparseSuccessModel:
         Xs = np.atleast_2d(np.asarray(Xs, dtype=float))
         out = np.empty(Xs.shape[0])
         for s in range(0, Xs.shape[0], SCREEN_BLOCK):
-            out[s:s + SCREEN_BLOCK] = self._kernel(Xs[s:s + SCREEN_BLOCK]) @ self._alpha  # type: ignore[attr-defined]
+            out[s : s + SCREEN_BLOCK] = self._kernel(Xs[s : s + SCREEN_BLOCK]) @ self._alpha  # type: ignore[attr-defined]
         return out
 
     def screen(self, Xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -177,11 +199,25 @@ class SparseSuccessModel:
         """A new model with (X, y) added to the statistics (same Z and hyperparameters): O(len(X) m^2)."""
         S, b = accumulate(self.Z, X, y, self.length_scale, self.constant)
         bounds = self.data_bounds()
-        low, high = (None, None) if bounds is None or X.shape[0] == 0 else \
-            (np.minimum(bounds[0], X.min(axis=0)), np.maximum(bounds[1], X.max(axis=0)))
-        return SparseSuccessModel(self.Z, self.S + S, self.b + b, self.n_train + int(X.shape[0]), self.y_sum + float(np.sum(y)),
-                                  self.constant, self.length_scale, self.noise, self.log_marginal_likelihood, self.noise_learned,
-                                  dict(self.fit_info), *((low, high) if low is not None else (self.data_low, self.data_high)))
+        low, high = (
+            (None, None)
+            if bounds is None or X.shape[0] == 0
+            else (np.minimum(bounds[0], X.min(axis=0)), np.maximum(bounds[1], X.max(axis=0)))
+        )
+        return SparseSuccessModel(
+            self.Z,
+            self.S + S,
+            self.b + b,
+            self.n_train + int(X.shape[0]),
+            self.y_sum + float(np.sum(y)),
+            self.constant,
+            self.length_scale,
+            self.noise,
+            self.log_marginal_likelihood,
+            self.noise_learned,
+            dict(self.fit_info),
+            *((low, high) if low is not None else (self.data_low, self.data_high)),
+        )
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -211,36 +247,63 @@ class SparseSuccessModel:
             low = high = None
             if (rng := d.get("data_range")) is not None:  # absent in files written before it was recorded
                 low, high = np.asarray(rng["low"], dtype=float), np.asarray(rng["high"], dtype=float)
-                if low.shape != (Z.shape[1],) or high.shape != low.shape or not (np.isfinite(low).all() and np.isfinite(high).all()) \
-                        or (low > high).any():
+                if (
+                    low.shape != (Z.shape[1],)
+                    or high.shape != low.shape
+                    or not (np.isfinite(low).all() and np.isfinite(high).all())
+                    or (low > high).any()
+                ):
                     raise ValueError("data_range must hold finite low <= high per feature")
-            model = cls(Z, S, b, int(d["n_train"]), float(d.get("y_sum", float("nan"))), float(d["constant"]), ls, float(d["noise"]),
-                        float(d.get("log_marginal_likelihood", float("nan"))), bool(d.get("noise_learned", True)), dict(d.get("fit") or {}),
-                        low, high)
+            model = cls(
+                Z,
+                S,
+                b,
+                int(d["n_train"]),
+                float(d.get("y_sum", float("nan"))),
+                float(d["constant"]),
+                ls,
+                float(d["noise"]),
+                float(d.get("log_marginal_likelihood", float("nan"))),
+                bool(d.get("noise_learned", True)),
+                dict(d.get("fit") or {}),
+                low,
+                high,
+            )
         except (KeyError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
             raise ModelFormatError(f"invalid sparse success_model: {exc}", field="success_model") from None
         saved = d.get("train_mean")
         if saved is None or not np.allclose(np.asarray(saved, dtype=float), model.train_mean, rtol=0, atol=1e-7):
-            raise ModelFormatError("success_model predictions differ from the saved ones (corrupted data?)", field="success_model.train_mean")
+            raise ModelFormatError(
+                "success_model predictions differ from the saved ones (corrupted data?)", field="success_model.train_mean"
+            )
         return model
 
 
-def accumulate(Z: np.ndarray, X: np.ndarray, y: np.ndarray, length_scale: np.ndarray, constant: float,
-               block: int = BLOCK) -> tuple[np.ndarray, np.ndarray]:
+def accumulate(
+    Z: np.ndarray, X: np.ndarray, y: np.ndarray, length_scale: np.ndarray, constant: float, block: int = BLOCK
+) -> tuple[np.ndarray, np.ndarray]:
     """S = K_mn K_nm and b = K_mn y over the rows of X, BLOCK rows at a time (memory O(block m + m^2))."""
     m = Z.shape[0]
     S, b = np.zeros((m, m), order="F"), np.zeros(m)
     inv_ls = 1.0 / np.asarray(length_scale, dtype=float)
     for s in range(0, X.shape[0], block):
-        K = np.asfortranarray(_rbf(X[s:s + block], Z, inv_ls, constant))
+        K = np.asfortranarray(_rbf(X[s : s + block], Z, inv_ls, constant))
         S = dsyrk(1.0, K, beta=1.0, c=S, trans=1, lower=0, overwrite_c=1)  # upper triangle of S += K^T K (half the flops)
-        b += K.T @ y[s:s + block]
+        b += K.T @ y[s : s + block]
     upper = np.triu(S)
     return upper + np.triu(upper, 1).T, b  # exactly symmetric: the document stores one triangle
 
 
-def fit_sparse_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = None, ard: bool = True, random_state: int = 0,
-                             n_inducing: int = N_INDUCING, subset: int = HYPER_SUBSET) -> tuple[SparseSuccessModel, np.ndarray]:
+def fit_sparse_success_model(
+    X: np.ndarray,
+    y: np.ndarray,
+    *,
+    noise: float | None = None,
+    ard: bool = True,
+    random_state: int = 0,
+    n_inducing: int = N_INDUCING,
+    subset: int = HYPER_SUBSET,
+) -> tuple[SparseSuccessModel, np.ndarray]:
     """Hyperparameters on a seeded subset (scikit-learn), checked on a disjoint one; DTC over all rows.
 
     Returns the model and the indices of the rows that became inducing points (their modes are
@@ -253,10 +316,10 @@ def fit_sparse_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | Non
     rng = np.random.default_rng(random_state)
     order = rng.permutation(n)
     h = min(subset, n // 2)
-    fit_idx, check_idx = order[:h], order[h:2 * h]
+    fit_idx, check_idx = order[:h], order[h : 2 * h]
     base = brier_score(np.full(check_idx.size, y[fit_idx].mean()), y[check_idx])
     tries = []
-    for attempt, idx in enumerate((fit_idx, order[2 * h:3 * h] if n >= 3 * h else fit_idx)):
+    for attempt, idx in enumerate((fit_idx, order[2 * h : 3 * h] if n >= 3 * h else fit_idx)):
         gp = fit_success_model(X[idx], y[idx], noise=noise, ard=ard, random_state=random_state + attempt, restarts=0 if attempt == 0 else 2)
         brier = brier_score(gp.predict_mean(X[check_idx]), y[check_idx])
         tries.append((brier, attempt, gp))
@@ -267,15 +330,42 @@ def fit_sparse_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | Non
     inducing_idx = np.sort(rng.choice(n, size=m, replace=False))
     Z = X[inducing_idx]
     S, b = accumulate(Z, X, y, gp.length_scale, gp.constant)
-    info = {"hyperparameter_subset": int(h), "check_subset": int(check_idx.size), "random_state": int(random_state),
-            "attempts": len(tries), "check_brier": brier, "check_baseline_brier": base, "n_at_hyperparameter_fit": int(n)}
-    model = SparseSuccessModel(Z, S, b, n, float(y.sum()), gp.constant, gp.length_scale, gp.noise, gp.log_marginal_likelihood,
-                               gp.noise_learned, info, X.min(axis=0), X.max(axis=0))
+    info = {
+        "hyperparameter_subset": int(h),
+        "check_subset": int(check_idx.size),
+        "random_state": int(random_state),
+        "attempts": len(tries),
+        "check_brier": brier,
+        "check_baseline_brier": base,
+        "n_at_hyperparameter_fit": int(n),
+    }
+    model = SparseSuccessModel(
+        Z,
+        S,
+        b,
+        n,
+        float(y.sum()),
+        gp.constant,
+        gp.length_scale,
+        gp.noise,
+        gp.log_marginal_likelihood,
+        gp.noise_learned,
+        info,
+        X.min(axis=0),
+        X.max(axis=0),
+    )
     return model, inducing_idx
 
 
-def sparse_at(X: np.ndarray, y: np.ndarray, hyper: SuccessModel | SparseSuccessModel, *, random_state: int = 0,
-              n_inducing: int = N_INDUCING, fit_info: dict[str, Any] | None = None) -> tuple[SparseSuccessModel, np.ndarray]:
+def sparse_at(
+    X: np.ndarray,
+    y: np.ndarray,
+    hyper: SuccessModel | SparseSuccessModel,
+    *,
+    random_state: int = 0,
+    n_inducing: int = N_INDUCING,
+    fit_info: dict[str, Any] | None = None,
+) -> tuple[SparseSuccessModel, np.ndarray]:
     """A sparse F over (X, y) at the hyperparameters of ``hyper`` (no optimisation): seeded random
     inducing points, DTC statistics over every row. Returns the model and the inducing rows."""
     X = np.asarray(X, dtype=float)
@@ -283,12 +373,26 @@ def sparse_at(X: np.ndarray, y: np.ndarray, hyper: SuccessModel | SparseSuccessM
     rng = np.random.default_rng(random_state)
     inducing_idx = np.sort(rng.choice(X.shape[0], size=min(n_inducing, X.shape[0]), replace=False))
     S, b = accumulate(X[inducing_idx], X, y, hyper.length_scale, hyper.constant)
-    return SparseSuccessModel(X[inducing_idx], S, b, X.shape[0], float(y.sum()), hyper.constant, hyper.length_scale, hyper.noise,
-                              hyper.log_marginal_likelihood, hyper.noise_learned, dict(fit_info or {}), X.min(axis=0), X.max(axis=0)), inducing_idx
+    return SparseSuccessModel(
+        X[inducing_idx],
+        S,
+        b,
+        X.shape[0],
+        float(y.sum()),
+        hyper.constant,
+        hyper.length_scale,
+        hyper.noise,
+        hyper.log_marginal_likelihood,
+        hyper.noise_learned,
+        dict(fit_info or {}),
+        X.min(axis=0),
+        X.max(axis=0),
+    ), inducing_idx
 
 
-def fit_success(X: np.ndarray, y: np.ndarray, *, noise: float | None = None, ard: bool = True, random_state: int = 0,
-                max_exact: int = EXACT_MAX) -> tuple[SuccessModel | SparseSuccessModel, np.ndarray]:
+def fit_success(
+    X: np.ndarray, y: np.ndarray, *, noise: float | None = None, ard: bool = True, random_state: int = 0, max_exact: int = EXACT_MAX
+) -> tuple[SuccessModel | SparseSuccessModel, np.ndarray]:
     """F of the right kind for the data's size: exact up to ``max_exact`` rows, sparse above.
 
     Returns the model and the row indices Algorithm 2's centres come from (all rows when exact)."""

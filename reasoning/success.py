@@ -8,6 +8,7 @@ without it std_GP at training points is ~1e-5 and Algorithm 2 never explores. By
 noise is learned with the other hyperparameters (a WhiteKernel, bounded by NOISE_BOUNDS, by
 marginal likelihood); a given ``noise`` is used as a fixed constant instead.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -36,9 +37,14 @@ SCREEN_BLOCK = 512  # candidate rows per block in ``screen`` (block x n float32 
 
 def kernel_json(model: Any) -> dict[str, Any]:
     """The kernel and its hyperparameters as both F's (exact and sparse) write them."""
-    return {"kernel": "constant*rbf", "constant": float(model.constant), "length_scale": [float(v) for v in model.length_scale],
-            "noise": float(model.noise), "noise_learned": bool(model.noise_learned),
-            "log_marginal_likelihood": float(model.log_marginal_likelihood)}
+    return {
+        "kernel": "constant*rbf",
+        "constant": float(model.constant),
+        "length_scale": [float(v) for v in model.length_scale],
+        "noise": float(model.noise),
+        "noise_learned": bool(model.noise_learned),
+        "log_marginal_likelihood": float(model.log_marginal_likelihood),
+    }
 
 
 def lower_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -84,8 +90,9 @@ def rbf_rows32(rows32: tuple[np.ndarray, ...], Xs: np.ndarray) -> np.ndarray:
     return k
 
 
-def screen_rows(rows32: tuple[np.ndarray, ...], calpha32: np.ndarray, Xs: np.ndarray, constant: float,
-                noise: float) -> tuple[np.ndarray, np.ndarray]:
+def screen_rows(
+    rows32: tuple[np.ndarray, ...], calpha32: np.ndarray, Xs: np.ndarray, constant: float, noise: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The float32 mean sum_i C alpha_i k_i at Xs and sqrt(C - k_max^2 / (C + noise)), the std
     given only the most similar point, in cache-sized blocks (``screen`` of both F models)."""
     mean, kmax = screen_mean_rows(rows32, calpha32, Xs, with_kmax=True)
@@ -94,8 +101,9 @@ def screen_rows(rows32: tuple[np.ndarray, ...], calpha32: np.ndarray, Xs: np.nda
     return mean, np.sqrt(np.maximum(constant - kmax * kmax / (constant + noise), 0.0))
 
 
-def screen_mean_rows(rows32: tuple[np.ndarray, ...], calpha32: np.ndarray, Xs: np.ndarray,
-                     with_kmax: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+def screen_mean_rows(
+    rows32: tuple[np.ndarray, ...], calpha32: np.ndarray, Xs: np.ndarray, with_kmax: bool = False
+) -> tuple[np.ndarray, np.ndarray | None]:
     """The float32 mean sum_i C alpha_i k_i at Xs in cache-sized blocks and, ``with_kmax``, each
     row's largest kernel value (without C): the screen's mean alone where no std is needed
     (guided's stencil), the same numbers as ``screen_rows``' mean."""
@@ -107,10 +115,10 @@ def screen_mean_rows(rows32: tuple[np.ndarray, ...], calpha32: np.ndarray, Xs: n
     mean = np.empty(m)
     kmax = np.empty(m) if with_kmax else None
     for s in range(0, m, SCREEN_BLOCK):
-        k = rbf_rows32(rows32, Xs[s:s + SCREEN_BLOCK])
+        k = rbf_rows32(rows32, Xs[s : s + SCREEN_BLOCK])
         if kmax is not None:
-            kmax[s:s + SCREEN_BLOCK] = k.max(axis=1)
-        mean[s:s + SCREEN_BLOCK] = k @ calpha32
+            kmax[s : s + SCREEN_BLOCK] = k.max(axis=1)
+        mean[s : s + SCREEN_BLOCK] = k @ calpha32
     return mean, kmax
 
 
@@ -149,8 +157,15 @@ class SuccessModel:
 
     def add(self, X: np.ndarray, y: np.ndarray) -> "SuccessModel":
         """A new model with (X, y) appended, at the same hyperparameters (no optimisation)."""
-        return SuccessModel(np.concatenate([self.X, np.asarray(X, dtype=float)]), np.concatenate([self.y, np.asarray(y, dtype=float)]),
-                            self.constant, self.length_scale, self.noise, self.log_marginal_likelihood, self.noise_learned)
+        return SuccessModel(
+            np.concatenate([self.X, np.asarray(X, dtype=float)]),
+            np.concatenate([self.y, np.asarray(y, dtype=float)]),
+            self.constant,
+            self.length_scale,
+            self.noise,
+            self.log_marginal_likelihood,
+            self.noise_learned,
+        )
 
     def __post_init__(self) -> None:
         rows, rows32 = kernel_rows(self.X, self.length_scale)
@@ -194,7 +209,7 @@ class SuccessModel:
             return self._kernel(Xs) @ self._alpha  # type: ignore[attr-defined]
         out = np.empty(Xs.shape[0])
         for s in range(0, Xs.shape[0], SCREEN_BLOCK):  # blocks that stay in cache
-            out[s:s + SCREEN_BLOCK] = self._kernel(Xs[s:s + SCREEN_BLOCK]) @ self._alpha  # type: ignore[attr-defined]
+            out[s : s + SCREEN_BLOCK] = self._kernel(Xs[s : s + SCREEN_BLOCK]) @ self._alpha  # type: ignore[attr-defined]
         return out
 
     def screen(self, Xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -228,15 +243,24 @@ class SuccessModel:
             X = np.asarray(d["X"], dtype=float)
             y = np.asarray(d["y"], dtype=float)
             ls = np.asarray(d["length_scale"], dtype=float)
-            model = cls(X, y, float(d["constant"]), ls, float(d["noise"]), float(d.get("log_marginal_likelihood", float("nan"))),
-                        bool(d.get("noise_learned", False)))
+            model = cls(
+                X,
+                y,
+                float(d["constant"]),
+                ls,
+                float(d["noise"]),
+                float(d.get("log_marginal_likelihood", float("nan"))),
+                bool(d.get("noise_learned", False)),
+            )
         except (KeyError, TypeError, ValueError, np.linalg.LinAlgError) as exc:
             raise ModelFormatError(f"invalid success_model: {exc}", field="success_model") from None
         if X.ndim != 2 or y.shape != (X.shape[0],) or ls.shape != (X.shape[1],) or not np.isfinite(X).all():
             raise ModelFormatError("success_model X, y and length_scale have inconsistent shapes", field="success_model")
         saved = d.get("train_mean")
         if saved is not None and not np.allclose(np.asarray(saved, dtype=float), model.train_mean, rtol=0, atol=1e-9):
-            raise ModelFormatError("success_model predictions differ from the saved ones (corrupted data?)", field="success_model.train_mean")
+            raise ModelFormatError(
+                "success_model predictions differ from the saved ones (corrupted data?)", field="success_model.train_mean"
+            )
         return model
 
 
@@ -256,8 +280,7 @@ def fit_paper_success_model(X: np.ndarray, y: np.ndarray) -> SuccessModel:
 
     X = np.asarray(X, dtype=float)
     y = np.asarray(y, dtype=float)
-    gpr = GaussianProcessRegressor(kernel=ConstantKernel(1.0, (0.1, 100)) * RBF(1.0, (1e-2, 1e2)), alpha=PAPER_ALPHA,
-                                   copy_X_train=False)
+    gpr = GaussianProcessRegressor(kernel=ConstantKernel(1.0, (0.1, 100)) * RBF(1.0, (1e-2, 1e2)), alpha=PAPER_ALPHA, copy_X_train=False)
     import warnings
 
     try:
@@ -268,12 +291,23 @@ def fit_paper_success_model(X: np.ndarray, y: np.ndarray) -> SuccessModel:
         ls = np.full(X.shape[1], float(k.k2.length_scale))
         return SuccessModel(X, y, float(k.k1.constant_value), ls, PAPER_ALPHA, float(gpr.log_marginal_likelihood_value_), False)
     except np.linalg.LinAlgError:
-        raise InputError(f"the paper's F cannot be fit: with its alpha of 1e-10 the kernel matrix of these {X.shape[0]} experiences "
-                         "is not positive definite (repeated experiences); learn execplain's F instead", field="paper_gp") from None
+        raise InputError(
+            f"the paper's F cannot be fit: with its alpha of 1e-10 the kernel matrix of these {X.shape[0]} experiences "
+            "is not positive definite (repeated experiences); learn execplain's F instead",
+            field="paper_gp",
+        ) from None
 
 
-def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEFAULT_NOISE, ard: bool = True,
-                      random_state: int = 0, min_length_scale: float = 0.05, restarts: int | None = None) -> SuccessModel:
+def fit_success_model(
+    X: np.ndarray,
+    y: np.ndarray,
+    *,
+    noise: float | None = DEFAULT_NOISE,
+    ard: bool = True,
+    random_state: int = 0,
+    min_length_scale: float = 0.05,
+    restarts: int | None = None,
+) -> SuccessModel:
     """Optimise C, the RBF length scales and (``noise=None``) the noise on (X, y) with scikit-learn.
 
     ``ard`` gives one length scale per feature (eq. 5 with a vector alpha), which suits mixed
@@ -288,8 +322,11 @@ def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEF
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
     if noise is not None and not (is_number(noise) and NOISE_MIN <= noise <= 1e300):  # compared as given: a Python int may not fit a float
-        raise InputError(f"must be a finite number of at least {NOISE_MIN:g} (scikit-learn's jitter) or None (learned), got "
-                         f"{noise if isinstance(noise, float) else type(noise).__name__}", field="noise")
+        raise InputError(
+            f"must be a finite number of at least {NOISE_MIN:g} (scikit-learn's jitter) or None (learned), got "
+            f"{noise if isinstance(noise, float) else type(noise).__name__}",
+            field="noise",
+        )
     X = np.asarray(X, dtype=float)
     y = np.asarray(y, dtype=float)
     scale = X.std(axis=0)
@@ -300,8 +337,14 @@ def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEF
     if noise is None:
         kernel = kernel + WhiteKernel(1e-2, NOISE_BOUNDS)
     n_restarts = (2 if X.shape[0] <= 500 else 0) if restarts is None else restarts
-    gpr = GaussianProcessRegressor(kernel=kernel, alpha=1e-10 if noise is None else noise, normalize_y=False,
-                                   n_restarts_optimizer=n_restarts, random_state=random_state, copy_X_train=False)
+    gpr = GaussianProcessRegressor(
+        kernel=kernel,
+        alpha=1e-10 if noise is None else noise,
+        normalize_y=False,
+        n_restarts_optimizer=n_restarts,
+        random_state=random_state,
+        copy_X_train=False,
+    )
     import warnings
 
     try:
@@ -317,5 +360,8 @@ def fit_success_model(X: np.ndarray, y: np.ndarray, *, noise: float | None = DEF
         # F cannot be fit: 422 naming noise (a larger fixed noise is the remedy either way)
         error = InputError
         fixed = f"the fixed noise {float(noise):g}" if noise is not None else "the learned noise"
-        raise error(f"F cannot be fit: with {fixed} the kernel matrix of these {X.shape[0]} experiences is not positive "
-                    "definite (repeated or near-identical experiences need more noise); give a larger noise", field="noise") from None
+        raise error(
+            f"F cannot be fit: with {fixed} the kernel matrix of these {X.shape[0]} experiences is not positive "
+            "definite (repeated or near-identical experiences need more noise); give a larger noise",
+            field="noise",
+        ) from None

@@ -9,6 +9,7 @@ model's experiences. Each suggestion says why in words, with R's verdict beside 
 the batch is greedy by the criterion with F conditioned on fantasised outcomes at the earlier picks
 (:func:`reasoning.acquire.select_batch`), so that the suggestions do not all cluster at one spot.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -51,9 +52,18 @@ class Suggestion:
     reason: str
 
     def to_json(self) -> dict[str, Any]:
-        return {"parameters": self.parameters, "mode": self.mode, "success_mean": self.success_mean,
-                "success_std": self.success_std, "severe_risk": self.severe_risk, "severe_risk_std": self.severe_risk_std,
-                "safe": self.safe, "accepted": self.accepted, "violated": list(self.violated), "reason": self.reason}
+        return {
+            "parameters": self.parameters,
+            "mode": self.mode,
+            "success_mean": self.success_mean,
+            "success_std": self.success_std,
+            "severe_risk": self.severe_risk,
+            "severe_risk_std": self.severe_risk_std,
+            "safe": self.safe,
+            "accepted": self.accepted,
+            "violated": list(self.violated),
+            "reason": self.reason,
+        }
 
 
 @dataclass(frozen=True)
@@ -68,8 +78,9 @@ class SuggestResult:
     batch: str = "believer"
 
 
-def local_candidates(X: np.ndarray, length_scale: np.ndarray, low: np.ndarray, high: np.ndarray, pdims: list[int],
-                     rng: np.random.Generator, n: int) -> np.ndarray:
+def local_candidates(
+    X: np.ndarray, length_scale: np.ndarray, low: np.ndarray, high: np.ndarray, pdims: list[int], rng: np.random.Generator, n: int
+) -> np.ndarray:
     """n parameter vectors (n, p): around random rows of X (features, (m, w)) by N(0, l/2) in the
     parameter dimensions pdims (capped at a quarter of the range), a share uniform in [low, high]."""
     n_uniform = int(round(UNIFORM_SHARE * n))
@@ -82,8 +93,16 @@ def local_candidates(X: np.ndarray, length_scale: np.ndarray, low: np.ndarray, h
     return np.clip(np.concatenate([local, uniform]), low, high)
 
 
-def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, count: int = 1, severe: np.ndarray | None = None,
-                       settings: AcquisitionSettings | None = None, seed: int | None = 0, batch: str = "believer") -> SuggestResult:
+def suggest_parameters(
+    model: "ExecutionModel",
+    context: Mapping[str, Any],
+    *,
+    count: int = 1,
+    severe: np.ndarray | None = None,
+    settings: AcquisitionSettings | None = None,
+    seed: int | None = 0,
+    batch: str = "believer",
+) -> SuggestResult:
     """The ``count`` next parameterisations for ``context`` by active acquisition, best first.
 
     ``severe`` (n,) marks which of the model's training points were severe failures (None: no
@@ -97,8 +116,11 @@ def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, c
     spec = model.spec
     sm = model.success_model
     if not isinstance(sm, SuccessModel):
-        raise InputError(f"suggest needs the exact GP; this model's F is sparse ({sm.n_train} experiences): "
-                         "learn with a larger max_exact or from fewer experiences", field="model")
+        raise InputError(
+            f"suggest needs the exact GP; this model's F is sparse ({sm.n_train} experiences): "
+            "learn with a larger max_exact or from fewer experiences",
+            field="model",
+        )
     if severe is not None:
         severe = np.asarray(severe, dtype=float)
         if severe.shape != sm.y.shape:
@@ -137,8 +159,19 @@ def suggest_parameters(model: "ExecutionModel", context: Mapping[str, Any], *, c
             v = verdict.verdict(j)
             accepted, violated = bool(v.accepted), tuple(v.reasons)
             text += "; R accepts" if accepted else f"; R rejects it ({', '.join(violated)}): executing it tests R"
-        out.append(Suggestion({q.name: float(x) for q, x in zip(spec.parameters, params[i])}, mode_name,
-                              float(scores.f_mean[i]), float(scores.f_std[i]), float(scores.risk_mean[i]),
-                              float(scores.risk_std[i]), bool(scores.safe[i]), accepted, violated, text))
+        out.append(
+            Suggestion(
+                {q.name: float(x) for q, x in zip(spec.parameters, params[i])},
+                mode_name,
+                float(scores.f_mean[i]),
+                float(scores.f_std[i]),
+                float(scores.risk_mean[i]),
+                float(scores.risk_std[i]),
+                bool(scores.safe[i]),
+                accepted,
+                violated,
+                text,
+            )
+        )
     n_severe = 0 if severe is None else int(severe.sum())
     return SuggestResult(out, n, int(scores.safe.sum()), n_severe, settings, batch)

@@ -12,6 +12,7 @@ mean over its transfers to *other* objects (0.5 without any). The best candidate
 used as it is (R and F; object-relative parameters move it across sizes); no model is learned
 for the new object until it has ``min_own`` experiences of its own.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -23,13 +24,22 @@ from typing import Any
 import numpy as np
 
 from rules.errors import ExecplainError, InputError
-from rules.ontology import Ontology, OntologyError, load_ontology
 from rules.names import check_name
+from rules.ontology import Ontology, OntologyError, load_ontology
 
 from .model import ExecutionModel, learn_model
 
-__all__ = ["Candidate", "TransferError", "score_candidates", "transfer_model", "transfer_section", "own_model",
-           "DEFAULT_MIN_SIMILARITY", "DEFAULT_MIN_OWN", "PRIOR"]
+__all__ = [
+    "Candidate",
+    "TransferError",
+    "score_candidates",
+    "transfer_model",
+    "transfer_section",
+    "own_model",
+    "DEFAULT_MIN_SIMILARITY",
+    "DEFAULT_MIN_OWN",
+    "PRIOR",
+]
 
 DEFAULT_MIN_SIMILARITY = 0.5
 DEFAULT_MIN_OWN = 50  # own experiences (with a success) after which the object's own model replaces the transfer
@@ -57,17 +67,28 @@ class Candidate:
 
     def to_json(self) -> dict[str, Any]:
         return {
-            "object": self.object, "class": self.class_name, "model": self.model, "relation": self.relation,
+            "object": self.object,
+            "class": self.class_name,
+            "model": self.model,
+            "relation": self.relation,
             "similarity": round(self.similarity, 6),
-            "beta": {"alpha": PRIOR[0] + self.successes, "beta": PRIOR[1] + self.failures,
-                     "successes": self.successes, "failures": self.failures, "mean": round(self.expected_success, 6)},
-            "suitability": round(self.suitability, 6), "score": round(self.score, 6),
+            "beta": {
+                "alpha": PRIOR[0] + self.successes,
+                "beta": PRIOR[1] + self.failures,
+                "successes": self.successes,
+                "failures": self.failures,
+                "mean": round(self.expected_success, 6),
+            },
+            "suitability": round(self.suitability, 6),
+            "score": round(self.score, 6),
         }
 
     def words(self) -> str:
-        return (f"{self.object} ({self.class_name}, {self.relation}): score {self.score:.3f} = similarity {self.similarity:.3f}"
-                f" x expected transfer success {self.expected_success:.3f} (Beta({PRIOR[0] + self.successes:g}, {PRIOR[1] + self.failures:g}):"
-                f" {self.successes} successes, {self.failures} failures on the new object) x suitability {self.suitability:.3f}")
+        return (
+            f"{self.object} ({self.class_name}, {self.relation}): score {self.score:.3f} = similarity {self.similarity:.3f}"
+            f" x expected transfer success {self.expected_success:.3f} (Beta({PRIOR[0] + self.successes:g}, {PRIOR[1] + self.failures:g}):"
+            f" {self.successes} successes, {self.failures} failures on the new object) x suitability {self.suitability:.3f}"
+        )
 
 
 def _counts(table: Mapping[str, Any] | None, key: str) -> tuple[int, int]:
@@ -78,9 +99,15 @@ def _counts(table: Mapping[str, Any] | None, key: str) -> tuple[int, int]:
     return s, f
 
 
-def score_candidates(ontology: Ontology, target_object: str, sources: Mapping[str, str], *,
-                     outcomes: Mapping[str, Any] | None = None, history: Mapping[str, Any] | None = None,
-                     min_similarity: float = DEFAULT_MIN_SIMILARITY) -> list[Candidate]:
+def score_candidates(
+    ontology: Ontology,
+    target_object: str,
+    sources: Mapping[str, str],
+    *,
+    outcomes: Mapping[str, Any] | None = None,
+    history: Mapping[str, Any] | None = None,
+    min_similarity: float = DEFAULT_MIN_SIMILARITY,
+) -> list[Candidate]:
     """Score the source objects (object -> model id) for ``target_object``, best first (ties by name).
 
     ``outcomes[source]`` = (successes, failures) of executions on the target with that source's
@@ -105,14 +132,29 @@ def score_candidates(ontology: Ontology, target_object: str, sources: Mapping[st
     suitability = (PRIOR[0] + past[:, 0]) / (PRIOR[0] + PRIOR[1] + past.sum(axis=1))
     score = sim * expected * suitability
     order = sorted(range(len(rows)), key=lambda i: (-score[i], rows[i][0]))
-    return [Candidate(rows[i][0], rows[i][1], sources[rows[i][0]], ontology.relation(target, rows[i][1]), float(sim[i]),
-                      int(own[i, 0]), int(own[i, 1]), float(expected[i]), float(suitability[i]), float(score[i])) for i in order]
+    return [
+        Candidate(
+            rows[i][0],
+            rows[i][1],
+            sources[rows[i][0]],
+            ontology.relation(target, rows[i][1]),
+            float(sim[i]),
+            int(own[i, 0]),
+            int(own[i, 1]),
+            float(expected[i]),
+            float(suitability[i]),
+            float(score[i]),
+        )
+        for i in order
+    ]
 
 
 def _explain(action: str, target_object: str, target_class: str, ranked: Sequence[Candidate]) -> str:
     best = ranked[0]
-    text = (f"No model of {action!r} has been learned for {target_object!r} ({target_class}); the model of {best.object!r} is"
-            f" transferred, the best of {len(ranked)} candidate(s): {best.words()}.")
+    text = (
+        f"No model of {action!r} has been learned for {target_object!r} ({target_class}); the model of {best.object!r} is"
+        f" transferred, the best of {len(ranked)} candidate(s): {best.words()}."
+    )
     if len(ranked) > 1:
         text += " Also considered: " + "; ".join(c.words() for c in ranked[1:]) + "."
     return text
@@ -126,9 +168,16 @@ def _source_record(path: str) -> dict[str, str]:
     return {"file": p.name, "sha256": digest}
 
 
-def transfer_model(action: str, target_object: str, models: Mapping[str, ExecutionModel] | Sequence[ExecutionModel], *,
-                   ontology: Ontology | None = None, outcomes: Mapping[str, Any] | None = None,
-                   history: Mapping[str, Any] | None = None, min_similarity: float = DEFAULT_MIN_SIMILARITY) -> ExecutionModel:
+def transfer_model(
+    action: str,
+    target_object: str,
+    models: Mapping[str, ExecutionModel] | Sequence[ExecutionModel],
+    *,
+    ontology: Ontology | None = None,
+    outcomes: Mapping[str, Any] | None = None,
+    history: Mapping[str, Any] | None = None,
+    min_similarity: float = DEFAULT_MIN_SIMILARITY,
+) -> ExecutionModel:
     """The model of the best-scoring related object, for ``target_object``; its ``metadata["transfer"]``
     names the source (object, model, similarity) and every candidate's score, with an explanation.
 
@@ -142,19 +191,32 @@ def transfer_model(action: str, target_object: str, models: Mapping[str, Executi
         if m.spec.name == action and m.object_name:
             by_object.setdefault(m.object_name, (str(model_id), m))  # the first model of each object
     target_class = onto.classify(target_object)
-    ranked = score_candidates(onto, target_object, {o: mid for o, (mid, _) in by_object.items()}, outcomes=outcomes,
-                              history=history, min_similarity=min_similarity)
+    ranked = score_candidates(
+        onto,
+        target_object,
+        {o: mid for o, (mid, _) in by_object.items()},
+        outcomes=outcomes,
+        history=history,
+        min_similarity=min_similarity,
+    )
     if not ranked:
         known = ", ".join(sorted(by_object)) or "none"
-        raise TransferError(f"no model of action {action!r} belongs to an object related to {target_object!r} ({target_class});"
-                            f" models of: {known} (minimum Wu-Palmer similarity {min_similarity:g})", field="object")
+        raise TransferError(
+            f"no model of action {action!r} belongs to an object related to {target_object!r} ({target_class});"
+            f" models of: {known} (minimum Wu-Palmer similarity {min_similarity:g})",
+            field="object",
+        )
     best = ranked[0]
     source = by_object[best.object][1]
     # the source's own metadata (its scenario, evaluation, source file) describes the source, not
     # the target: it is kept under transfer.source, so nothing reads as the target's own
-    source_section: dict[str, Any] = {"object": best.object, "class": best.class_name, "model": best.model,
-                                      "n_experiences": int(source.success_model.X.shape[0]),
-                                      "metadata": {k: v for k, v in source.metadata.items() if k != "transfer"}}
+    source_section: dict[str, Any] = {
+        "object": best.object,
+        "class": best.class_name,
+        "model": best.model,
+        "n_experiences": int(source.success_model.X.shape[0]),
+        "metadata": {k: v for k, v in source.metadata.items() if k != "transfer"},
+    }
     section = {
         "target": {"object": target_object, "class": target_class},
         "source": source_section,
@@ -166,8 +228,15 @@ def transfer_model(action: str, target_object: str, models: Mapping[str, Executi
         "explanation": _explain(action, target_object, target_class, ranked),
     }
     metadata = {"transfer": section}
-    return ExecutionModel(source.spec, source.preconditions, source.success_model, object_name=target_object,
-                          entropy_threshold=source.entropy_threshold, train_modes=source.train_modes, metadata=metadata)
+    return ExecutionModel(
+        source.spec,
+        source.preconditions,
+        source.success_model,
+        object_name=target_object,
+        entropy_threshold=source.entropy_threshold,
+        train_modes=source.train_modes,
+        metadata=metadata,
+    )
 
 
 def transfer_section(model: ExecutionModel) -> dict[str, Any] | None:
@@ -176,8 +245,15 @@ def transfer_section(model: ExecutionModel) -> dict[str, Any] | None:
     return dict(section) if isinstance(section, Mapping) else None
 
 
-def own_model(spec: Any, target_object: str, experiences: Sequence[Mapping[str, Any]], *, previous: Mapping[str, Any] | None = None,
-              min_own: int = DEFAULT_MIN_OWN, **learn_kwargs: Any) -> ExecutionModel | None:
+def own_model(
+    spec: Any,
+    target_object: str,
+    experiences: Sequence[Mapping[str, Any]],
+    *,
+    previous: Mapping[str, Any] | None = None,
+    min_own: int = DEFAULT_MIN_OWN,
+    **learn_kwargs: Any,
+) -> ExecutionModel | None:
     """The object's own model once it has ``min_own`` experiences with a success, else None;
     ``previous`` (a transfer section) is recorded as the transfer it replaces."""
     mine = [e for e in experiences if e.get("object") == target_object]
@@ -187,8 +263,12 @@ def own_model(spec: Any, target_object: str, experiences: Sequence[Mapping[str, 
     if previous is not None:
         replaced = {"object": previous.get("source", {}).get("object"), "model": previous.get("source", {}).get("model")}
         model.metadata["transfer"] = {
-            **dict(previous), "replaced_by_own_model": True, "replaced": replaced,
-            "explanation": (f"{target_object!r} now has {len(mine)} experiences of its own (at least {min_own}); its own model,"
-                            f" learned from them, replaces the model transferred from {replaced['object']!r}."),
+            **dict(previous),
+            "replaced_by_own_model": True,
+            "replaced": replaced,
+            "explanation": (
+                f"{target_object!r} now has {len(mine)} experiences of its own (at least {min_own}); its own model,"
+                f" learned from them, replaces the model transferred from {replaced['object']!r}."
+            ),
         }
     return model

@@ -10,6 +10,7 @@ refitted; a sparse F cannot be (the old experiences are not in it), so the repor
 full ``learn``, as the service's scheduled refit does. Versions never change: a new one names its
 parent and what it learned from in ``metadata["lineage"]``.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -51,13 +52,26 @@ def drift_check(sm: SuccessModel | SparseSuccessModel, X: np.ndarray, y: np.ndar
     ref, how = reference_brier(sm)
     se = float(err.std() / np.sqrt(err.size)) if err.size > 1 else 0.0
     threshold = ref + DRIFT_MARGIN + 3.0 * se
-    return {"batch_brier": batch, "reference_brier": ref, "reference": how, "threshold": threshold,
-            "drift": bool(np.isfinite(ref) and batch > threshold)}
+    return {
+        "batch_brier": batch,
+        "reference_brier": ref,
+        "reference": how,
+        "threshold": threshold,
+        "drift": bool(np.isfinite(ref) and batch > threshold),
+    }
 
 
-def update_model(model: ExecutionModel, experiences: Sequence[Mapping[str, Any]], *, refit: Refit = "auto",
-                 parent: str | None = None, source: Mapping[str, Any] | None = None, random_state: int = 0,
-                 max_exact: int = EXACT_MAX, growth_factor: float = GROWTH_FACTOR) -> ExecutionModel:
+def update_model(
+    model: ExecutionModel,
+    experiences: Sequence[Mapping[str, Any]],
+    *,
+    refit: Refit = "auto",
+    parent: str | None = None,
+    source: Mapping[str, Any] | None = None,
+    random_state: int = 0,
+    max_exact: int = EXACT_MAX,
+    growth_factor: float = GROWTH_FACTOR,
+) -> ExecutionModel:
     """A new version of ``model`` learned from its own statistics plus ``experiences``; the old is untouched.
 
     ``parent`` (an id or path) and ``source`` (e.g. experience id ranges) are recorded in
@@ -68,8 +82,10 @@ def update_model(model: ExecutionModel, experiences: Sequence[Mapping[str, Any]]
     spec = model.spec
     data = parse_experiences(spec, experiences, object_name=model.object_name)
     if len(data) == 0:
-        raise LearningError(f"no new experiences of action {spec.name!r}" + (f" and object {model.object_name!r}" if model.object_name else ""),
-                            field="experiences")
+        raise LearningError(
+            f"no new experiences of action {spec.name!r}" + (f" and object {model.object_name!r}" if model.object_name else ""),
+            field="experiences",
+        )
     env = environment(spec, data.context, data.parameters)
     states, modes = ground(spec, env), ground_mode(spec, env)
     X_new, y_new = features(spec, env), data.success.astype(float)
@@ -78,8 +94,11 @@ def update_model(model: ExecutionModel, experiences: Sequence[Mapping[str, Any]]
 
     old = model.success_model
     lineage_old = dict(model.metadata.get("lineage") or {})
-    n_at_fit = int(lineage_old.get("n_at_hyperparameter_fit") or (old.fit_info.get("n_at_hyperparameter_fit") if isinstance(old, SparseSuccessModel) else 0)
-                   or old.n_train)
+    n_at_fit = int(
+        lineage_old.get("n_at_hyperparameter_fit")
+        or (old.fit_info.get("n_at_hyperparameter_fit") if isinstance(old, SparseSuccessModel) else 0)
+        or old.n_train
+    )
     drift = drift_check(old, X_new, y_new)
     n_total = old.n_train + len(data)
     want_refit = refit == "always" or (refit == "auto" and drift["drift"])
@@ -88,29 +107,56 @@ def update_model(model: ExecutionModel, experiences: Sequence[Mapping[str, Any]]
         X_all, y_all = np.concatenate([old.X, X_new]), np.concatenate([old.y, y_new])
         modes_all = np.concatenate([model.train_modes, modes.astype(model.spec.code_dtype)])
         if n_total <= max_exact:
-            success: SuccessModel | SparseSuccessModel = (fit_success_model(X_all, y_all, noise=None if old.noise_learned else old.noise,
-                                                                            random_state=random_state)
-                                                          if want_refit else old.add(X_new, y_new))
+            success: SuccessModel | SparseSuccessModel = (
+                fit_success_model(X_all, y_all, noise=None if old.noise_learned else old.noise, random_state=random_state)
+                if want_refit
+                else old.add(X_new, y_new)
+            )
             train_modes = modes_all
         elif want_refit:
             success, idx = fit_sparse_success_model(X_all, y_all, noise=None if old.noise_learned else old.noise, random_state=random_state)
             train_modes = modes_all[idx]
         else:
             ref, _ = reference_brier(old)
-            success, idx = sparse_at(X_all, y_all, old, random_state=random_state,
-                                     fit_info={"check_brier": ref, "n_at_hyperparameter_fit": n_at_fit, "converted_from": "exact"})
+            success, idx = sparse_at(
+                X_all,
+                y_all,
+                old,
+                random_state=random_state,
+                fit_info={"check_brier": ref, "n_at_hyperparameter_fit": n_at_fit, "converted_from": "exact"},
+            )
             train_modes = modes_all[idx]
         refitted = want_refit
     else:
         success, train_modes = old.add(X_new, y_new), model.train_modes
     if refitted:
         n_at_fit = n_total
-    update = {**drift, "new_experiences": len(data), "n_experiences": n_total, "kind": success.kind, "refit": refitted,
-              "refit_needed": bool(drift["drift"] and not refitted),
-              "refit_due": bool(not refitted and n_total >= growth_factor * n_at_fit), "n_at_hyperparameter_fit": n_at_fit}
-    lineage = {"parent": parent, "parent_n_experiences": old.n_train, "n_at_hyperparameter_fit": n_at_fit,
-               "updates": int(lineage_old.get("updates", 0)) + 1, "source": dict(source or {})}
+    update = {
+        **drift,
+        "new_experiences": len(data),
+        "n_experiences": n_total,
+        "kind": success.kind,
+        "refit": refitted,
+        "refit_needed": bool(drift["drift"] and not refitted),
+        "refit_due": bool(not refitted and n_total >= growth_factor * n_at_fit),
+        "n_at_hyperparameter_fit": n_at_fit,
+    }
+    lineage = {
+        "parent": parent,
+        "parent_n_experiences": old.n_train,
+        "n_at_hyperparameter_fit": n_at_fit,
+        "updates": int(lineage_old.get("updates", 0)) + 1,
+        "source": dict(source or {}),
+    }
     metadata = {k: v for k, v in model.metadata.items() if k not in ("lineage", "update", "evaluation")}
     metadata.update(lineage=lineage, update=update)
-    return ExecutionModel(spec, pre, success, object_name=model.object_name, entropy_threshold=model.entropy_threshold,
-                          train_modes=train_modes, metadata=metadata, relation_counts=counts)
+    return ExecutionModel(
+        spec,
+        pre,
+        success,
+        object_name=model.object_name,
+        entropy_threshold=model.entropy_threshold,
+        train_modes=train_modes,
+        metadata=metadata,
+        relation_counts=counts,
+    )

@@ -6,11 +6,11 @@ state is then answered by one ``solve(assumptions=...)`` call and cached, so a b
 costs one solve per *new* state plus vectorised numpy bookkeeping. A Checker is not thread-safe:
 use one per thread (:func:`reasoning.model.ExecutionModel.checker` does).
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 import clingo
 import numpy as np
@@ -61,8 +61,13 @@ class GroundedQuery:
             return atom.literal
 
         # obs[j][c]: program literal of obs(0, relation_j, value_c); mode[m]: of in_mode(0, mode_m)
-        self._obs = [[literal(clingo.Function("obs", [zero, clingo.Function(r.name), clingo.Function(asp_value(r, c))]))
-                      for c in range(len(r.values))] for r in spec.relations]
+        self._obs = [
+            [
+                literal(clingo.Function("obs", [zero, clingo.Function(r.name), clingo.Function(asp_value(r, c))]))
+                for c in range(len(r.values))
+            ]
+            for r in spec.relations
+        ]
         self._mode = [literal(clingo.Function("in_mode", [zero, clingo.Function(m)])) for m in spec.modes]
 
     def assumptions(self, state: np.ndarray, mode: int) -> list[int]:
@@ -80,8 +85,11 @@ class Checker:
         self._query = GroundedQuery(spec, program, [])
         radix = [len(r.values) for r in spec.relations]
         states = math.prod(radix)  # exact: np.prod would wrap past 2**63 and make distinct states share a key
-        self._weights = (np.asarray([states] + [math.prod(radix[:j]) for j in range(len(radix))], dtype=np.int64)
-                         if states * len(spec.modes) < 2**63 else None)
+        self._weights = (
+            np.asarray([states] + [math.prod(radix[:j]) for j in range(len(radix))], dtype=np.int64)
+            if states * len(spec.modes) < 2**63
+            else None
+        )
         self._cache: dict[int | bytes, Verdict] = {}
 
     # ---- keys ---------------------------------------------------------------------------
@@ -96,7 +104,9 @@ class Checker:
     # ---- solving ------------------------------------------------------------------------
     def _solve(self, state: np.ndarray, mode: int) -> Verdict:
         shown: list[clingo.Symbol] = []
-        result = self._query.ctl.solve(assumptions=self._query.assumptions(state, mode), on_model=lambda m: shown.extend(m.symbols(shown=True)))
+        result = self._query.ctl.solve(
+            assumptions=self._query.assumptions(state, mode), on_model=lambda m: shown.extend(m.symbols(shown=True))
+        )
         self.solves += 1
         if not result.satisfiable:
             raise RuntimeError("checker program unsatisfiable under a complete state assignment")
@@ -133,8 +143,16 @@ class Checker:
         order = {r: j for j, r in enumerate(self.spec.relation_names)}
         violated.sort(key=lambda rv: order[rv[0]])
         satisfied.sort(key=lambda rv: order[rv[0]])
-        return Verdict(accepted, mode, observed, tuple(Violation.from_asp(r, v, actual[r]) for r, v in violated),
-                       tuple(Condition.from_asp(r, v) for r, v in satisfied), unlearned, malformed, tuple(sorted(inconsistent)))
+        return Verdict(
+            accepted,
+            mode,
+            observed,
+            tuple(Violation.from_asp(r, v, actual[r]) for r, v in violated),
+            tuple(Condition.from_asp(r, v) for r, v in satisfied),
+            unlearned,
+            malformed,
+            tuple(sorted(inconsistent)),
+        )
 
     def check(self, states: np.ndarray, modes: np.ndarray) -> BatchVerdict:
         """Verify n grounded states (n, k) with mode indices (n,); one solve per uncached state."""

@@ -4,6 +4,7 @@ The text is deterministic (fixed order, stable names) and is exactly what ``exec
 prints, what the plain ``clingo`` command accepts, and what :mod:`reasoning.verify` grounds.
 :class:`AspWriter` writes it; the module functions are the writer's one-call forms.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -19,8 +20,17 @@ from .spec import ActionSpec, Relation
 from .spec_types import ASP_KEYWORDS, ASP_NAME
 from .vocabulary import Condition, Value, value_from_asp, value_to_asp
 
-__all__ = ["CHECKER_VERSION", "ASP_KEYWORDS", "AspWriter", "checker_encoding", "model_facts", "model_program", "state_facts", "asp_value",
-           "json_value"]
+__all__ = [
+    "CHECKER_VERSION",
+    "ASP_KEYWORDS",
+    "AspWriter",
+    "checker_encoding",
+    "model_facts",
+    "model_program",
+    "state_facts",
+    "asp_value",
+    "json_value",
+]
 
 CHECKER_VERSION = 1
 
@@ -51,14 +61,24 @@ class AspWriter:
     no input can end the comment line.
     """
 
-    def __init__(self, spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], *, object_name: str | None = None,
-                 entropy_threshold: float | None = None) -> None:
+    def __init__(
+        self,
+        spec: ActionSpec,
+        preconditions: Mapping[str, ModePreconditions],
+        *,
+        object_name: str | None = None,
+        entropy_threshold: float | None = None,
+    ) -> None:
         self.spec = spec
         self.preconditions = preconditions
         self.object_name = object_name
         self.entropy_threshold = entropy_threshold
-        names = [("action", spec.name), *(("mode", m) for m in spec.modes), *(("relation", r.name) for r in spec.relations),
-                 *((f"value of {r.name}", v) for r in spec.relations if not r.is_boolean for v in r.values)]
+        names = [
+            ("action", spec.name),
+            *(("mode", m) for m in spec.modes),
+            *(("relation", r.name) for r in spec.relations),
+            *((f"value of {r.name}", v) for r in spec.relations if not r.is_boolean for v in r.values),
+        ]
         for what, name in names:
             if not isinstance(name, str) or ASP_NAME.match(name) is None:
                 raise ExportError(f"{what} {quoted(str(name)[:40])} is not an ASP constant and cannot be written", field=what.split()[0])
@@ -70,7 +90,8 @@ class AspWriter:
         spec = self.spec
         lines = [
             "% ---- execplain model facts ----",
-            f"% action {spec.name}" + (f", object {quoted(self.object_name)}" if self.object_name else "")
+            f"% action {spec.name}"
+            + (f", object {quoted(self.object_name)}" if self.object_name else "")
             + (f", entropy threshold {self.entropy_threshold:g}" if self.entropy_threshold is not None else ""),
             f"action({spec.name}).",
         ]
@@ -82,10 +103,14 @@ class AspWriter:
             if not mp.learned:
                 lines.append(f"% mode {mp.mode}: no successful experience, nothing learned")
                 continue
-            lines.append(f"% mode {mp.mode}: {len(mp.preconditions)} preconditions from {mp.n_successes} successes of {mp.n_experiences} experiences")
+            lines.append(
+                f"% mode {mp.mode}: {len(mp.preconditions)} preconditions from {mp.n_successes} successes of {mp.n_experiences} experiences"
+            )
             lines.append(f"learned({mp.mode}).")
-            lines += [f"pre({mp.mode},{lit.condition.to_asp()}).  % P={lit.probability:.3f} H={lit.entropy:.3f} support={lit.support}/{mp.n_successes}"
-                      for lit in mp.preconditions]
+            lines += [
+                f"pre({mp.mode},{lit.condition.to_asp()}).  % P={lit.probability:.3f} H={lit.entropy:.3f} support={lit.support}/{mp.n_successes}"
+                for lit in mp.preconditions
+            ]
         for g, axiom in enumerate(spec.axioms, start=1):
             lits = " ".join(f"axiom({g},{self._condition(r, v).to_asp()})." for r, v in axiom.literals)
             lines.append(f"axiom_group({g},{axiom.kind}). {lits}")
@@ -104,14 +129,24 @@ class AspWriter:
         return Condition(rel.name, rel.json_value(code))
 
 
-def model_facts(spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], *, object_name: str | None = None,
-                entropy_threshold: float | None = None) -> str:
+def model_facts(
+    spec: ActionSpec,
+    preconditions: Mapping[str, ModePreconditions],
+    *,
+    object_name: str | None = None,
+    entropy_threshold: float | None = None,
+) -> str:
     """Facts for the vocabulary, the learned literals per mode and the domain axioms."""
     return AspWriter(spec, preconditions, object_name=object_name, entropy_threshold=entropy_threshold).facts()
 
 
-def model_program(spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], *, object_name: str | None = None,
-                  entropy_threshold: float | None = None) -> str:
+def model_program(
+    spec: ActionSpec,
+    preconditions: Mapping[str, ModePreconditions],
+    *,
+    object_name: str | None = None,
+    entropy_threshold: float | None = None,
+) -> str:
     """The whole program: model facts followed by the checker encoding."""
     return AspWriter(spec, preconditions, object_name=object_name, entropy_threshold=entropy_threshold).program()
 

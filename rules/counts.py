@@ -5,6 +5,7 @@ how often each relation took each value among the successes. Counts add over bat
 experiences update the preconditions exactly in O(new) (:meth:`RelationCounts.add`), and a model
 document stores them (``relation_counts``) so that an update needs no old experience.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -54,13 +55,20 @@ class RelationCounts:
             for st in mp.statistics:
                 rel = spec.relations[spec.relation_index(st.relation)]
                 for v in range(len(rel.values)):
-                    counts[m, spec.relation_index(st.relation), v] = int(round(st.distribution.get(value_to_asp(rel.json_value(v)), 0.0) * mp.n_successes))
+                    counts[m, spec.relation_index(st.relation), v] = int(
+                        round(st.distribution.get(value_to_asp(rel.json_value(v)), 0.0) * mp.n_successes)
+                    )
         return cls(counts, n_exp, n_suc)
 
     def to_json(self, spec: ActionSpec) -> dict[str, Any]:
-        return {mode: {"experiences": int(self.n_experiences[m]), "successes": int(self.n_successes[m]),
-                       "success_counts": {r.name: [int(c) for c in self.counts[m, j, :len(r.values)]] for j, r in enumerate(spec.relations)}}
-                for m, mode in enumerate(spec.modes)}
+        return {
+            mode: {
+                "experiences": int(self.n_experiences[m]),
+                "successes": int(self.n_successes[m]),
+                "success_counts": {r.name: [int(c) for c in self.counts[m, j, : len(r.values)]] for j, r in enumerate(spec.relations)},
+            }
+            for m, mode in enumerate(spec.modes)
+        }
 
     @classmethod
     def from_json(cls, spec: ActionSpec, d: Mapping[str, Any]) -> "RelationCounts":
@@ -72,8 +80,10 @@ class RelationCounts:
                 for j, r in enumerate(spec.relations):
                     values = [int(c) for c in row["success_counts"][r.name]]
                     if len(values) != len(r.values) or min(values) < 0 or sum(values) != n_suc[m]:
-                        raise ValueError(f"counts of {r.name!r} in mode {mode!r} must be {len(r.values)} non-negative integers summing to the successes")
-                    counts[m, j, :len(values)] = values
+                        raise ValueError(
+                            f"counts of {r.name!r} in mode {mode!r} must be {len(r.values)} non-negative integers summing to the successes"
+                        )
+                    counts[m, j, : len(values)] = values
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFormatError(f"invalid relation_counts: {exc}", field="relation_counts") from None
         if (n_suc > n_exp).any():

@@ -3,6 +3,7 @@
 Each error carries an optional ``field`` (the JSON path of the offending input) so the CLI can
 print one clear line and the REST service can answer 4xx naming the field.
 """
+
 from __future__ import annotations
 
 __all__ = [
@@ -63,8 +64,9 @@ class SamplingError(ExecplainError):
     """Algorithm 2 found no acceptable sample within its bounded number of rounds; ``field`` is the
     context by default (no sample in that context), or the option that ruled every candidate out."""
 
-    def __init__(self, message: str, *, by_literal: dict[str, int] | None = None, candidates: int = 0,
-                 field: str | None = "context") -> None:
+    def __init__(
+        self, message: str, *, by_literal: dict[str, int] | None = None, candidates: int = 0, field: str | None = "context"
+    ) -> None:
         super().__init__(message, field=field)
         self.by_literal = dict(by_literal or {})
         self.candidates = candidates

@@ -4,6 +4,7 @@ A record is ``{"action", "object", "context", "parameters", "success", "severity
 provenance (``source``, ``robot_id``, ``seed``, ``model_id``, ``time``). Validation names the
 field (``experiences[3].context.handle_min``) and never silently drops data.
 """
+
 from __future__ import annotations
 
 import json
@@ -19,8 +20,21 @@ from .errors import ExperienceError, InputError
 from .names import check_name, check_text
 from .spec import ActionSpec
 
-__all__ = ["ExperienceSet", "SEVERITIES", "CONTEXT_LIMIT", "box_fields", "is_number", "finite_float", "json_text", "parse_context",
-           "parse_parameters", "parse_experiences", "check_bounds", "read_experiences", "read_jsonl_lines"]
+__all__ = [
+    "ExperienceSet",
+    "SEVERITIES",
+    "CONTEXT_LIMIT",
+    "box_fields",
+    "is_number",
+    "finite_float",
+    "json_text",
+    "parse_context",
+    "parse_parameters",
+    "parse_experiences",
+    "check_bounds",
+    "read_experiences",
+    "read_jsonl_lines",
+]
 
 SEVERITIES = ("none", "failure", "severe")
 # a context value's largest magnitude: a million of its unit (metres, seconds) is far beyond any
@@ -69,8 +83,9 @@ def finite_float(v: Any, where: str, error: type[Exception] = InputError) -> flo
         x = float(v)
     except OverflowError:
         digits = int(int(v).bit_length() * 0.30103) + 1  # str() of a long int is itself refused past 4,300 digits
-        raise error(f"must be a finite number: an integer of about {digits} digits does not fit in a float (at most about 1.8e308)",
-                    field=where) from None  # type: ignore[call-arg]
+        raise error(
+            f"must be a finite number: an integer of about {digits} digits does not fit in a float (at most about 1.8e308)", field=where
+        ) from None  # type: ignore[call-arg]
     if not math.isfinite(x):
         raise error(f"must be finite, got {v!r}", field=where)  # type: ignore[call-arg]
     return x
@@ -112,8 +127,10 @@ def parse_context(spec: ActionSpec, context: Any, where: str = "context", error:
         for i, x in enumerate(vec):
             if abs(x) > CONTEXT_LIMIT:
                 index = f"[{i}]" if f.size > 1 or isinstance(context[f.name], (list, tuple)) else ""
-                raise error(f"{x!r} is beyond the limit of a context value, |x| <= {CONTEXT_LIMIT:g} ({f.unit or 'its unit'})",  # type: ignore[call-arg]
-                            field=at + index)
+                raise error(
+                    f"{x!r} is beyond the limit of a context value, |x| <= {CONTEXT_LIMIT:g} ({f.unit or 'its unit'})",  # type: ignore[call-arg]
+                    field=at + index,
+                )
         out[f.name] = np.asarray([vec[0]] if f.size == 1 else [vec])
     _check_boxes(spec, out, where, error)
     return out
@@ -160,12 +177,15 @@ def check_bounds(spec: ActionSpec, vector: np.ndarray, where: str = "parameters"
     for q, x in zip(spec.parameters, vector.tolist()):
         if not q.low <= x <= q.high:
             unit = f" {q.unit}" if q.unit else ""
-            raise error(f"{x!r} is outside the bounds of action {spec.name!r}: {q.name} lies in [{q.low!r}, {q.high!r}]{unit}",  # type: ignore[call-arg]
-                        field=f"{where}.{q.name}")
+            raise error(
+                f"{x!r} is outside the bounds of action {spec.name!r}: {q.name} lies in [{q.low!r}, {q.high!r}]{unit}",  # type: ignore[call-arg]
+                field=f"{where}.{q.name}",
+            )
 
 
-def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *, object_name: str | None = None,
-                      where: str = "experiences") -> ExperienceSet:
+def parse_experiences(
+    spec: ActionSpec, records: Sequence[Mapping[str, Any]], *, object_name: str | None = None, where: str = "experiences"
+) -> ExperienceSet:
     """Validate records of ``spec``'s action (optionally only those of ``object_name``) into arrays:
     names by :mod:`rules.names`, parameters finite and within the spec's bounds, context values
     finite with magnitude at most :data:`CONTEXT_LIMIT`."""
@@ -212,8 +232,10 @@ def parse_experiences(spec: ActionSpec, records: Sequence[Mapping[str, Any]], *,
         success.append(rec["success"])
         severity.append(sev)
         objects.append(obj)
-    context = {name: (np.concatenate(rows) if rows else np.zeros((0,) if f.size == 1 else (0, f.size)))
-               for f, (name, rows) in zip(spec.context, ctx_rows.items())}
+    context = {
+        name: (np.concatenate(rows) if rows else np.zeros((0,) if f.size == 1 else (0, f.size)))
+        for f, (name, rows) in zip(spec.context, ctx_rows.items())
+    }
     matrix = np.asarray(params, dtype=float).reshape(len(params), len(spec.parameters))
     return ExperienceSet(spec, context, matrix, np.asarray(success, dtype=bool), tuple(severity), tuple(objects))
 

@@ -4,6 +4,7 @@ Specs declare quantities such as ``"(handle_min[0] + handle_max[0]) / 2 + dx"`` 
 parsed once with :mod:`ast` (only arithmetic, subscripts by integer and a few functions are
 allowed) and evaluated on numpy arrays, one numpy operation per syntax node over all rows.
 """
+
 from __future__ import annotations
 
 import ast
@@ -25,6 +26,7 @@ _BINOPS: dict[type, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
     ast.Div: np.divide,
     ast.Pow: np.power,
 }
+
 
 def _fold(op: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> Callable[..., np.ndarray]:
     return lambda *args: functools.reduce(op, args)
@@ -84,8 +86,9 @@ def _literal(node: ast.Constant, source: str, where: str) -> float:
     try:
         value = float(node.value)  # type: ignore[arg-type]  # an int or float: the caller checked
     except OverflowError:
-        raise SpecError(f"the number literal {text[:20]}... ({len(text)} digits) does not fit in a float (at most about 1.8e308)",
-                        field=where) from None
+        raise SpecError(
+            f"the number literal {text[:20]}... ({len(text)} digits) does not fit in a float (at most about 1.8e308)", field=where
+        ) from None
     if not math.isfinite(value):
         raise SpecError(f"the number literal {text[:40]!r} is not finite (floats end near 1.8e308)", field=where)
     return value
@@ -104,8 +107,9 @@ def _compile(node: ast.AST, names: set[str], subs: set[tuple[str, int]], source:
         return lambda env: env[name]
     if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name):
         index = node.slice
-        if not (isinstance(index, ast.Constant) and isinstance(index.value, int) and not isinstance(index.value, bool)
-                and index.value >= 0):
+        if not (
+            isinstance(index, ast.Constant) and isinstance(index.value, int) and not isinstance(index.value, bool) and index.value >= 0
+        ):
             raise SpecError(f"only non-negative integer subscripts are allowed in {source!r}", field=where)
         name, i = node.value.id, int(index.value)
         names.add(name)

@@ -4,6 +4,7 @@ For the successful experiences S+ of a mode, each relation column j gets the dis
 values (eq. 1) and its entropy H(S_j+) in bits (eq. 2); the column is a precondition iff
 H < delta, with value r* = argmax_q P(S_j+ = P_q) (eq. 3).
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
@@ -16,8 +17,16 @@ from .errors import LearningError
 from .spec import ActionSpec
 from .vocabulary import Condition, value_to_asp
 
-__all__ = ["Literal", "RelationStatistics", "ModePreconditions", "learn_preconditions", "relation_counts", "preconditions_from_counts",
-           "each_mode", "DEFAULT_ENTROPY_THRESHOLD"]
+__all__ = [
+    "Literal",
+    "RelationStatistics",
+    "ModePreconditions",
+    "learn_preconditions",
+    "relation_counts",
+    "preconditions_from_counts",
+    "each_mode",
+    "DEFAULT_ENTROPY_THRESHOLD",
+]
 
 DEFAULT_ENTROPY_THRESHOLD = 0.1
 
@@ -41,8 +50,13 @@ class Literal:
         return value_to_asp(self.value)
 
     def to_json(self) -> dict[str, Any]:
-        return {"relation": self.relation, "value": self.value, "probability": self.probability, "entropy": self.entropy,
-                "support": self.support}
+        return {
+            "relation": self.relation,
+            "value": self.value,
+            "probability": self.probability,
+            "entropy": self.entropy,
+            "support": self.support,
+        }
 
 
 @dataclass(frozen=True)
@@ -85,7 +99,9 @@ def _entropy(p: np.ndarray) -> np.ndarray:
     return terms.sum(axis=-1) + 0.0
 
 
-def relation_counts(spec: ActionSpec, states: np.ndarray, modes: np.ndarray, success: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def relation_counts(
+    spec: ActionSpec, states: np.ndarray, modes: np.ndarray, success: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The sufficient statistics of eq. (1) per mode: success counts (modes, k, values) of each
     relation value, experiences (modes,) and successes (modes,). Counts add over batches."""
     n_modes, k = len(spec.modes), len(spec.relations)
@@ -98,8 +114,13 @@ def relation_counts(spec: ActionSpec, states: np.ndarray, modes: np.ndarray, suc
     return counts, np.bincount(modes, minlength=n_modes), np.bincount(modes[success], minlength=n_modes)
 
 
-def preconditions_from_counts(spec: ActionSpec, counts: np.ndarray, n_experiences: np.ndarray, n_successes: np.ndarray,
-                              entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD) -> dict[str, ModePreconditions]:
+def preconditions_from_counts(
+    spec: ActionSpec,
+    counts: np.ndarray,
+    n_experiences: np.ndarray,
+    n_successes: np.ndarray,
+    entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD,
+) -> dict[str, ModePreconditions]:
     """Eq. (1)-(3) per mode from :func:`relation_counts` (the same R as from the states themselves).
 
     Raises LearningError when there are no experiences, no successes at all, or a mode that was
@@ -127,13 +148,16 @@ def preconditions_from_counts(spec: ActionSpec, counts: np.ndarray, n_experience
             dist = {value_to_asp(rel.json_value(v)): float(prob[j, v]) for v in range(len(rel.values))}
             stats.append(RelationStatistics(rel.name, dist, float(entropy[j])))
             if entropy[j] < entropy_threshold:
-                literals.append(Literal(rel.name, rel.json_value(int(best[j])), float(prob[j, best[j]]), float(entropy[j]), int(counts[m, j, best[j]])))
+                literals.append(
+                    Literal(rel.name, rel.json_value(int(best[j])), float(prob[j, best[j]]), float(entropy[j]), int(counts[m, j, best[j]]))
+                )
         out[mode] = ModePreconditions(mode, tried, l, tuple(literals), tuple(stats))
     return out
 
 
-def learn_preconditions(spec: ActionSpec, states: np.ndarray, modes: np.ndarray, success: np.ndarray,
-                        entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD) -> dict[str, ModePreconditions]:
+def learn_preconditions(
+    spec: ActionSpec, states: np.ndarray, modes: np.ndarray, success: np.ndarray, entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD
+) -> dict[str, ModePreconditions]:
     """Learn R = {R_1..R_m} from grounded states S (n, k), mode indices (n,) and labels (n,).
 
     Raises LearningError when there are no experiences, no successes at all, or a mode that was

@@ -8,6 +8,7 @@ grounds. REST, the CLI, JSONL files and the Python API all check names here; the
 (:mod:`rules.asp`, :mod:`rules.pddl`, :mod:`rules.words`) quote whatever they emit as well
 (:func:`quoted`), a second wall for a name that reached them some other way.
 """
+
 from __future__ import annotations
 
 import json
@@ -35,8 +36,10 @@ def name_problem(value: Any) -> str | None:
         return f"must be at most {NAME_MAX_CHARS} characters, got {len(value)}"
     if _NAME.fullmatch(value) is None:
         bad = next((c for c in value if not (c.isascii() and (c.isalnum() or c in "_.-"))), value[0])
-        return (f"{quoted(bad)} is not allowed here: a name is letters, digits, '_', '.' and '-', starting with a letter or a digit "
-                f"(got {quoted(value[:40])})")
+        return (
+            f"{quoted(bad)} is not allowed here: a name is letters, digits, '_', '.' and '-', starting with a letter or a digit "
+            f"(got {quoted(value[:40])})"
+        )
     return None
 
 

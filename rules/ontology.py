@@ -7,6 +7,7 @@ name maps to a class by spelling (``oven_handle`` -> ``OvenHandle``) or by an ``
 Similarity follows the authors' IROS 2021 follow-up: Wu-Palmer, 2 depth(lca) / (depth1 + depth2),
 with every root under an implicit ``owl:Thing`` of depth 1.
 """
+
 from __future__ import annotations
 
 import os
@@ -54,7 +55,9 @@ class Ontology:
             if c in depth:
                 return depth[c]
             if c in trail:
-                raise OntologyError(f"{', '.join(self.sources)}: rdfs:subClassOf cycle through {' -> '.join(trail + (c,))}", field="ontology")
+                raise OntologyError(
+                    f"{', '.join(self.sources)}: rdfs:subClassOf cycle through {' -> '.join(trail + (c,))}", field="ontology"
+                )
             ups = self.parents.get(c, ())
             depth[c] = 1 + min((visit(u, trail + (c,)) for u in ups), default=1)
             return depth[c]
@@ -84,7 +87,9 @@ class Ontology:
         if cls is None:
             raise OntologyError(
                 f"object {object_name!r} maps to no class of the ontology (expected a class {class_name_of(object_name)!r} "
-                f"or an rdfs:label {object_name!r}; sources: {', '.join(self.sources) or 'none'})", field="object")
+                f"or an rdfs:label {object_name!r}; sources: {', '.join(self.sources) or 'none'})",
+                field="object",
+            )
         return cls
 
     def lowest_common_ancestor(self, a: str, b: str) -> str:

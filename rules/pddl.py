@@ -7,6 +7,7 @@ case with ``_`` as ``-``, a PDDL keyword prefixed with ``r-``, and a name that w
 one already given (PDDL names are case-insensitive) suffixed ``-2``, ``-3``... in declaration
 order, so the same model always gives the same text and no two things share a name.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -22,18 +23,96 @@ __all__ = ["PDDL_KEYWORDS", "PddlWriter", "pddl_domain", "pddl_name"]
 
 # every reserved word of PDDL 1.2 to 3.1 and PDDL+ (domain and problem sections, requirements,
 # effects, durative actions, constraints and preferences, metrics), as unified-planning lists them
-PDDL_KEYWORDS = frozenset({
-    "define", "domain", "problem", "requirements", "types", "constants", "predicates", "functions", "objects", "init", "goal",
-    "metric", "action", "parameters", "precondition", "effect", "durative-action", "duration", "condition", "derived", "process",
-    "event", "constraints", "and", "or", "not", "imply", "exists", "forall", "when", "either", "object", "number", "at", "over",
-    "start", "end", "all", "increase", "decrease", "assign", "scale-up", "scale-down", "minimize", "maximize", "total-time",
-    "is-violated", "preference", "at-most-once", "always", "sometime", "within", "sometime-after", "sometime-before",
-    "always-within", "hold-during", "hold-after", "atomic", "strips", "typing", "negative-preconditions",
-    "disjunctive-preconditions", "equality", "existential-preconditions", "universal-preconditions", "quantified-preconditions",
-    "conditional-effects", "fluents", "numeric-fluents", "object-fluents", "adl", "durative-actions", "duration-inequalities",
-    "continuous-effects", "derived-predicates", "timed-initial-literals", "preferences", "action-costs", "time", "total-cost",
-    "domain-name", "length", "serial", "parallel", "situation", "undefined",
-})
+PDDL_KEYWORDS = frozenset(
+    {
+        "define",
+        "domain",
+        "problem",
+        "requirements",
+        "types",
+        "constants",
+        "predicates",
+        "functions",
+        "objects",
+        "init",
+        "goal",
+        "metric",
+        "action",
+        "parameters",
+        "precondition",
+        "effect",
+        "durative-action",
+        "duration",
+        "condition",
+        "derived",
+        "process",
+        "event",
+        "constraints",
+        "and",
+        "or",
+        "not",
+        "imply",
+        "exists",
+        "forall",
+        "when",
+        "either",
+        "object",
+        "number",
+        "at",
+        "over",
+        "start",
+        "end",
+        "all",
+        "increase",
+        "decrease",
+        "assign",
+        "scale-up",
+        "scale-down",
+        "minimize",
+        "maximize",
+        "total-time",
+        "is-violated",
+        "preference",
+        "at-most-once",
+        "always",
+        "sometime",
+        "within",
+        "sometime-after",
+        "sometime-before",
+        "always-within",
+        "hold-during",
+        "hold-after",
+        "atomic",
+        "strips",
+        "typing",
+        "negative-preconditions",
+        "disjunctive-preconditions",
+        "equality",
+        "existential-preconditions",
+        "universal-preconditions",
+        "quantified-preconditions",
+        "conditional-effects",
+        "fluents",
+        "numeric-fluents",
+        "object-fluents",
+        "adl",
+        "durative-actions",
+        "duration-inequalities",
+        "continuous-effects",
+        "derived-predicates",
+        "timed-initial-literals",
+        "preferences",
+        "action-costs",
+        "time",
+        "total-cost",
+        "domain-name",
+        "length",
+        "serial",
+        "parallel",
+        "situation",
+        "undefined",
+    }
+)
 
 
 def pddl_name(name: str) -> str:
@@ -49,7 +128,12 @@ class PddlWriter:
         self.spec = spec
         self.preconditions = preconditions
         self.object_name = object_name
-        for name in (spec.name, *spec.modes, *(r.name for r in spec.relations), *(v for r in spec.relations if not r.is_boolean for v in r.values)):
+        for name in (
+            spec.name,
+            *spec.modes,
+            *(r.name for r in spec.relations),
+            *(v for r in spec.relations if not r.is_boolean for v in r.values),
+        ):
             if not isinstance(name, str) or ASP_NAME.match(name) is None:  # spec names are checked on load; a second wall
                 raise ExportError(f"{quoted(str(name)[:40])} is not a name the PDDL writer can write", field="spec")
         self._names: dict[tuple[str, ...], str] = {}
@@ -101,19 +185,21 @@ class PddlWriter:
     def domain(self) -> str:
         """The PDDL domain text (deterministic)."""
         title = f"{self.spec.name}" + (f" on {quoted(self.object_name)}" if self.object_name else "")
-        return "\n".join([
-            f"; execplain: learned preconditions of {title}, one branch per qualitative mode.",
-            "; The action has no effects: execplain learns when it succeeds, not what it changes.",
-            f"(define (domain execplain-{self.action})",
-            "  (:requirements :strips :negative-preconditions :disjunctive-preconditions)",
-            "  (:predicates " + " ".join(f"({p})" for p in self.predicates) + ")",
-            f"  (:action {self.action}",
-            "    :parameters ()",
-            f"    :precondition {self.precondition()}",
-            "    :effect (and))",
-            ")",
-            "",
-        ])
+        return "\n".join(
+            [
+                f"; execplain: learned preconditions of {title}, one branch per qualitative mode.",
+                "; The action has no effects: execplain learns when it succeeds, not what it changes.",
+                f"(define (domain execplain-{self.action})",
+                "  (:requirements :strips :negative-preconditions :disjunctive-preconditions)",
+                "  (:predicates " + " ".join(f"({p})" for p in self.predicates) + ")",
+                f"  (:action {self.action}",
+                "    :parameters ()",
+                f"    :precondition {self.precondition()}",
+                "    :effect (and))",
+                ")",
+                "",
+            ]
+        )
 
 
 def pddl_domain(spec: ActionSpec, preconditions: Mapping[str, ModePreconditions], object_name: str | None = None) -> str:

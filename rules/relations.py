@@ -3,6 +3,7 @@
 All functions take an *environment*: a dict of arrays holding the context fields (shape (n, size)
 or (n,) for size-1 fields), the parameters (n,) and the spec's definitions, for all n rows at once.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping

@@ -5,6 +5,7 @@ the half extent (max[axis] - min[axis]) / 2 of a box in the context, so one mode
 grasp on a long and on a short handle. Executors act in metres: these functions convert both ways,
 vectorised over rows of contexts.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -38,8 +39,9 @@ def parameter_scale(spec: ActionSpec, contexts: Mapping[str, np.ndarray]) -> np.
         hi = np.atleast_2d(np.asarray(contexts[hi_name], dtype=float))[:, axis]
         half = (hi - lo) / 2
         if (half <= 0).any():
-            raise ExperienceError(f"box {lo_name}/{hi_name} has no extent along axis {axis}; parameter {p.name!r} is relative to it",
-                                  field="context")
+            raise ExperienceError(
+                f"box {lo_name}/{hi_name} has no extent along axis {axis}; parameter {p.name!r} is relative to it", field="context"
+            )
         cols.append(np.broadcast_to(half, (n,)))
     return np.stack(cols, axis=1)
 
@@ -74,7 +76,9 @@ def relative_experiences(spec: ActionSpec, experiences: Sequence[Mapping[str, An
         contexts = {f: np.array([e["context"][f] for e in experiences], dtype=float) for f in fields}
         metric = np.array([[float(e["parameters"][p]) for p in spec.parameter_names] for e in experiences])
     except (KeyError, TypeError, ValueError) as exc:
-        raise ExperienceError(f"cannot re-express the experiences in {spec.name!r}'s units: missing or bad {exc}", field="experiences") from None
+        raise ExperienceError(
+            f"cannot re-express the experiences in {spec.name!r}'s units: missing or bad {exc}", field="experiences"
+        ) from None
     rel = metric / parameter_scale(spec, contexts)
     out = []
     for e, row in zip(experiences, rel.tolist()):

@@ -5,6 +5,7 @@ A spec holds what the paper's Sec. III-B/D calls the modelled knowledge of an ac
 g(E) with its constraint dimensions, the relation vocabulary r(E) (eq. 8-10), the qualitative
 mode relation, domain axioms and which parameter drives which relation.
 """
+
 from __future__ import annotations
 
 import json
@@ -17,7 +18,7 @@ from typing import Any, Literal
 
 from .errors import SpecError, UnknownActionError
 from .spec_check import validate_spec
-from .spec_types import ASP_NAME, DEFAULT_MODE, SPEC_SCHEMA, ActionSpec, Axiom, ContextField, Feature, ModeRelation, Parameter, Relation
+from .spec_types import ASP_NAME, SPEC_SCHEMA, ActionSpec, Axiom, ContextField, Feature, ModeRelation, Parameter, Relation
 
 __all__ = [
     "ActionSpec",
@@ -33,6 +34,7 @@ __all__ = [
     "spec_from_dict",
     "SPEC_SCHEMA",
 ]
+
 
 def spec_from_dict(raw: Mapping[str, Any]) -> ActionSpec:
     """Validate a spec document; every problem raises SpecError naming the entry (see rules.spec_check)."""

@@ -5,10 +5,10 @@ unknown keys (with the nearest valid one), wrong types, unknown or duplicate nam
 outside a context vector, expressions whose shapes do not fit. Definitions are resolved by name
 (topological order, cycles rejected), so their order in the document does not matter.
 """
+
 from __future__ import annotations
 
 import json
-import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -16,8 +16,8 @@ import numpy as np
 
 from .errors import SpecError
 from .expressions import Expression, compile_expression
-from .spec_types import ASP_KEYWORDS, ASP_NAME, SPEC_SCHEMA, ActionSpec, Axiom, ContextField, Feature, ModeRelation, Parameter, Relation
 from .spec_keys import RELATION_OPERATORS, check_entry, entry_type_error, is_finite_number, suggest
+from .spec_types import ASP_KEYWORDS, ASP_NAME, SPEC_SCHEMA, ActionSpec, Axiom, ContextField, Feature, ModeRelation, Parameter, Relation
 
 __all__ = ["validate_spec", "definition_order", "SPEC_LIMITS"]
 
@@ -53,8 +53,10 @@ def _cuts(raw: Mapping[str, Any], where: str) -> tuple[tuple[float, ...], tuple[
         raise SpecError("cuts must be a non-empty list of numbers", field=f"{where}.cuts")
     limit = SPEC_LIMITS["mode_values" if where == "mode" else "relation_values"]
     if len(cuts_raw) + 1 > limit:
-        raise SpecError(f"{len(cuts_raw) + 1} values; a {'mode' if where == 'mode' else 'relation'} has at most {limit} (spec limit)",
-                        field=f"{where}.values" if isinstance(values, list) and len(values) > limit else f"{where}.cuts")
+        raise SpecError(
+            f"{len(cuts_raw) + 1} values; a {'mode' if where == 'mode' else 'relation'} has at most {limit} (spec limit)",
+            field=f"{where}.values" if isinstance(values, list) and len(values) > limit else f"{where}.cuts",
+        )
     for i, c in enumerate(cuts_raw):
         if not is_finite_number(c):
             got = "an integer beyond a float's range" if isinstance(c, int) and not isinstance(c, bool) else repr(c)[:60]
@@ -89,7 +91,7 @@ def definition_order(exprs: Mapping[str, Expression]) -> list[str]:
         if state.get(name) == 2:
             return
         if state.get(name) == 1:
-            cycle = path[path.index(name):] + [name]
+            cycle = path[path.index(name) :] + [name]
             raise SpecError(f"cycle {' -> '.join(cycle)}", field="definitions")
         state[name] = 1
         for dep in sorted(exprs[name].names):  # sorted: the same cycle is reported whatever the hash seed
@@ -145,8 +147,11 @@ class _Scope:
         except RecursionError:
             raise SpecError(f"cannot evaluate {expr.source[:60]!r}: nested too deeply", field=where) from None
         except (ValueError, TypeError):  # numpy broadcasting: vectors of different sizes, or a vector with a number per row
-            raise SpecError(f"cannot evaluate {expr.source!r}: it combines vectors of different sizes, or a vector with a number "
-                            "per experience (index the vector: name[i])", field=where) from None
+            raise SpecError(
+                f"cannot evaluate {expr.source!r}: it combines vectors of different sizes, or a vector with a number "
+                "per experience (index the vector: name[i])",
+                field=where,
+            ) from None
         if value.ndim == 0 or value.shape == (self.rows,):
             return 1
         if value.ndim == 2 and value.shape[0] == self.rows:
@@ -203,8 +208,16 @@ def _parameters(raw: Any, context: list[ContextField]) -> list[Parameter]:
         low, high = float(p["low"]), float(p["high"])
         if not low < high:
             raise SpecError(f"low ({low:g}) must be below high ({high:g})", field=w)
-        out.append(Parameter(_asp_name(p["name"], f"{w}.name"), p.get("unit", ""), low, high, p.get("description", ""),
-                             _relative_to(p.get("relative_to"), context, f"{w}.relative_to")))
+        out.append(
+            Parameter(
+                _asp_name(p["name"], f"{w}.name"),
+                p.get("unit", ""),
+                low,
+                high,
+                p.get("description", ""),
+                _relative_to(p.get("relative_to"), context, f"{w}.relative_to"),
+            )
+        )
     return out
 
 
@@ -223,8 +236,9 @@ def _definitions(raw: Any, scope: _Scope) -> list[tuple[str, Expression]]:
     for dname, expr in exprs.items():  # names first, so a typo is reported before any cycle
         for name in sorted(expr.names):
             if name not in scope.sizes and name not in exprs:
-                raise SpecError(f"unknown name {name!r} in {expr.source!r}{suggest(name, set(scope.sizes) | set(exprs))}",
-                                field=f"definitions.{dname}")
+                raise SpecError(
+                    f"unknown name {name!r} in {expr.source!r}{suggest(name, set(scope.sizes) | set(exprs))}", field=f"definitions.{dname}"
+                )
     out = []
     for dname in definition_order(exprs):
         w = f"definitions.{dname}"
@@ -330,7 +344,7 @@ def _axioms(raw: Any, relations: list[Relation]) -> list[Axiom]:
         w = f"axioms[{i}]"
         a = check_entry(a, "axioms", w)
         if len(a) != 1:  # (after nulls are dropped)
-            raise SpecError("an axiom is {\"at_most_one\": [...]} or {\"at_least_one\": [...]}", field=w)
+            raise SpecError('an axiom is {"at_most_one": [...]} or {"at_least_one": [...]}', field=w)
         akind, lits = next(iter(a.items()))
         parsed = []
         for j, lit in enumerate(lits):
@@ -404,5 +418,16 @@ def validate_spec(raw: Any) -> ActionSpec:
     relations = _relations(raw["relations"], scope)
     axioms = _axioms(raw.get("axioms", []), relations)
     mode = _mode(raw.get("mode"), scope)
-    return ActionSpec(name, kind, raw.get("description", ""), tuple(context), tuple(parameters), tuple(definitions),
-                      tuple(features), tuple(relations), tuple(axioms), mode, json.loads(json.dumps(source)))
+    return ActionSpec(
+        name,
+        kind,
+        raw.get("description", ""),
+        tuple(context),
+        tuple(parameters),
+        tuple(definitions),
+        tuple(features),
+        tuple(relations),
+        tuple(axioms),
+        mode,
+        json.loads(json.dumps(source)),
+    )

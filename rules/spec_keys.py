@@ -5,11 +5,11 @@ page (docs/spec.md) documents; adding an optional key is one line here.
 reference page shows it, and a one-line meaning. Sections are the top-level document
 (``action``) and the entries of its lists and objects.
 """
+
 from __future__ import annotations
 
-import json
-
 import difflib
+import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -47,7 +47,11 @@ SPEC_KEYS: dict[str, dict[str, Key]] = {
         "description": Key("string", default='""', doc="what the action does, for people"),
         "context": Key("list", True, doc="the context fields the robot observes (entries below)"),
         "parameters": Key("list", True, doc="the action parameters x (entries below), at least one"),
-        "definitions": Key("object", default="{}", doc="name -> expression, usable by every other expression; any order (resolved by name, cycles are errors)"),
+        "definitions": Key(
+            "object",
+            default="{}",
+            doc="name -> expression, usable by every other expression; any order (resolved by name, cycles are errors)",
+        ),
         "features": Key("list", True, doc="the GP input g(E): each parameter once, plus constraint features"),
         "relations": Key("list", True, doc="the relation vocabulary r(E), at least one (entries below)"),
         "axioms": Key("list", default="[]", doc="domain axioms over literals (entries below)"),
@@ -55,7 +59,11 @@ SPEC_KEYS: dict[str, dict[str, Key]] = {
     },
     "context": {
         "name": Key("name", True, doc="field name, used in expressions"),
-        "size": Key("integer", default="1", doc="how many numbers, at most 1024 (1: a number, use it bare; k: a vector, index it name[0] .. name[k-1])"),
+        "size": Key(
+            "integer",
+            default="1",
+            doc="how many numbers, at most 1024 (1: a number, use it bare; k: a vector, index it name[0] .. name[k-1])",
+        ),
         "unit": Key("string", default='""', doc="unit, e.g. m"),
         "description": Key("string", default='""', doc="meaning, for people"),
     },
@@ -65,13 +73,17 @@ SPEC_KEYS: dict[str, dict[str, Key]] = {
         "high": Key("number", True, doc="upper bound, above low"),
         "unit": Key("string", default='""', doc="unit (m, s, rad set the margin fixes keep: 1 cm, 0.05 s, 0.02 rad)"),
         "description": Key("string", default='""', doc="meaning, for people"),
-        "relative_to": Key("object_or_null", default="null (metres)", doc='{"min": field, "max": field, "axis": i}: the value is in half extents of that context box along the axis (metres = value x (max[axis] - min[axis]) / 2), so samples and relations move across object sizes (rules/relative.py)'),
+        "relative_to": Key(
+            "object_or_null",
+            default="null (metres)",
+            doc='{"min": field, "max": field, "axis": i}: the value is in half extents of that context box along the axis (metres = value x (max[axis] - min[axis]) / 2), so samples and relations move across object sizes (rules/relative.py)',
+        ),
     },
     "features": {
         "name": Key("name", True, doc="feature name"),
         "parameter": Key("name", doc="the parameter this feature is (give parameter or expr, not both)"),
         "expr": Key("expression", doc="a constraint feature computed from the context only"),
-        "unit": Key("string", default="the parameter's unit, else \"\"", doc="unit of a constraint feature"),
+        "unit": Key("string", default='the parameter\'s unit, else ""', doc="unit of a constraint feature"),
     },
     "relations": {
         "name": Key("name", True, doc="relation name (an ASP constant)"),
@@ -82,7 +94,11 @@ SPEC_KEYS: dict[str, dict[str, Key]] = {
         "values": Key("names", doc="ordinal relation: one value name more than cuts (not true/false)"),
         "quantity": Key("string", default="the expr text", doc="how explanations name the quantity, e.g. p_x - min(B_x)"),
         "unit": Key("string", default='""', doc="the quantity's unit"),
-        "parameters": Key("names", default="the parameters expr depends on", doc="the parameters that drive the relation (counterfactuals, diagnosis, correction move only these)"),
+        "parameters": Key(
+            "names",
+            default="the parameters expr depends on",
+            doc="the parameters that drive the relation (counterfactuals, diagnosis, correction move only these)",
+        ),
         "text": Key("object", default="{}", doc="value -> sentence (keys true/false, or the ordinal values)"),
     },
     "axioms": {

@@ -1,6 +1,7 @@
 """The frozen dataclasses an action spec is validated into (see :mod:`rules.spec` for loading and
 :mod:`rules.spec_check` for validation): context fields, parameters, features, relations, the
 mode relation, axioms and the spec itself."""
+
 from __future__ import annotations
 
 import json
@@ -13,7 +14,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .errors import SpecError
-from .expressions import Expression, compile_expression
+from .expressions import Expression
 
 __all__ = ["ActionSpec", "Axiom", "ContextField", "Feature", "Parameter", "Relation", "ModeRelation", "SPEC_SCHEMA", "DEFAULT_MODE"]
 

@@ -6,6 +6,7 @@ relation and the value name (``"short"``) for an ordinal one, everywhere; ASP sp
 ``true``/``false``. Hot paths keep integer codes (:meth:`rules.spec.Relation.code_of`) and only
 build these objects once per distinct qualitative state.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -132,6 +133,13 @@ class Verdict:
         return tuple(out)
 
     def to_json(self) -> dict[str, Any]:
-        return {"accepted": self.accepted, "mode": self.mode, "observed": dict(self.observed),
-                "violated": [v.to_json() for v in self.violated], "satisfied": [c.to_json() for c in self.satisfied],
-                "unlearned": self.unlearned, "malformed": self.malformed, "inconsistent": list(self.inconsistent)}
+        return {
+            "accepted": self.accepted,
+            "mode": self.mode,
+            "observed": dict(self.observed),
+            "violated": [v.to_json() for v in self.violated],
+            "satisfied": [c.to_json() for c in self.satisfied],
+            "unlearned": self.unlearned,
+            "malformed": self.malformed,
+            "inconsistent": list(self.inconsistent),
+        }

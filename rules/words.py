@@ -1,4 +1,5 @@
 """Learned preconditions in words, one line per literal, for people reading a model."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping

@@ -1,5 +1,6 @@
 """The FastAPI application: ``create_app(settings)`` wires the store, caches, job runner,
 middleware, error handlers and routers. Started by ``execplain serve``."""
+
 from __future__ import annotations
 
 import logging
@@ -44,9 +45,16 @@ first result (`Idempotent-Replayed: true`) and stores nothing twice."""
 
 def build_services(settings: Settings) -> Services:
     db = Database(settings.database_url)
-    return Services(settings=settings, db=db, models=ModelCache(db, settings.model_cache_size), specs=SpecResolver(db),
-                    jobs=JobManager(db, settings.sim_workers, settings.max_open_jobs), writer=SampleWriter(db), counts=RowCounts(db, settings.health_ttl_s),
-                    learns=LearnQueue(db, settings.max_waiting_learns))
+    return Services(
+        settings=settings,
+        db=db,
+        models=ModelCache(db, settings.model_cache_size),
+        specs=SpecResolver(db),
+        jobs=JobManager(db, settings.sim_workers, settings.max_open_jobs),
+        writer=SampleWriter(db),
+        counts=RowCounts(db, settings.health_ttl_s),
+        learns=LearnQueue(db, settings.max_waiting_learns),
+    )
 
 
 def _prepare(db: Database, jobs: JobManager, settings: Settings) -> None:
@@ -82,8 +90,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         if settings.prepare_on_start:
             _prepare(services.db, services.jobs, settings)
-        learner = BackgroundLearner(services.db, LearnPolicy(settings.learn_every_n, settings.learn_every_s, settings.refit_growth),
-                                    settings.learn_poll_s, queue=services.learns)
+        learner = BackgroundLearner(
+            services.db,
+            LearnPolicy(settings.learn_every_n, settings.learn_every_s, settings.refit_growth),
+            settings.learn_poll_s,
+            queue=services.learns,
+        )
         learner.start()
         app.state.learner = learner
         try:
@@ -108,4 +120,3 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
     app.add_middleware(AccessLog)
     return app
-

@@ -1,6 +1,7 @@
 """The ``execplain`` command line. Subcommands live in :mod:`service.commands` (one module per
 area, each with ``register(subparsers)``); heavy imports happen inside the commands so start-up
 stays lean. Every user error exits with status 2 and one line on stderr."""
+
 from __future__ import annotations
 
 import argparse
@@ -24,8 +25,10 @@ class CliError(ExecplainError):
 
 def json_argument(text: str, name: str) -> Any:
     """Parse a JSON command-line argument, rejecting NaN/Infinity, with a clear error."""
+
     def reject(const: str) -> float:
         raise ValueError(f"{const} is not a finite number")
+
     try:
         return json.loads(text, parse_constant=reject)
     except (json.JSONDecodeError, ValueError) as exc:
@@ -47,7 +50,9 @@ def flag_names(**flags: str) -> Iterator[None]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="execplain", description="Explainable execution models for robot actions (Mitrevski et al., IROS 2020).")
+    parser = argparse.ArgumentParser(
+        prog="execplain", description="Explainable execution models for robot actions (Mitrevski et al., IROS 2020)."
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     import service.commands as commands
 

@@ -6,6 +6,7 @@ An experiment runs in a process of its own, so that cancelling it stops exactly 
 worker reports its progress (episodes done / total) into a small file per job, which
 :meth:`JobManager.progress` reads while the job runs.
 """
+
 from __future__ import annotations
 
 import base64
@@ -42,8 +43,9 @@ def _init_worker() -> None:
     process_client()
 
 
-def run_episode(scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool,
-                world: str = DEFAULT_WORLD) -> dict[str, Any]:
+def run_episode(
+    scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool, world: str = DEFAULT_WORLD
+) -> dict[str, Any]:
     """One PyBullet episode on the evaluation scene of (seed, index 0) in ``world``; worker-process entry point."""
     from sim.protocol import make_trial, run_trial
 
@@ -63,8 +65,9 @@ def _progress_path(job_id: str) -> str:
     return os.path.join(folder, f"{job_id}.progress")
 
 
-def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int, job_id: str | None = None,
-                       acquisition: str = "random", world: str = DEFAULT_WORLD) -> dict[str, Any]:
+def run_experiment_job(
+    scenario: str, n_train: int, n_eval: int, seed: int, job_id: str | None = None, acquisition: str = "random", world: str = DEFAULT_WORLD
+) -> dict[str, Any]:
     """The paper's experiment (Algorithm 1 + evaluation, training by ``acquisition``) in this worker; returns JSON only."""
     from sim.experiment import format_table, run_experiment
 
@@ -76,18 +79,40 @@ def run_experiment_job(scenario: str, n_train: int, n_eval: int, seed: int, job_
             fh.write(f"{done / total:.4f}")
         os.replace(path + ".tmp", path)  # readers never see a half-written file
 
-    result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=1, out=None, progress=False, snapshots=False,
-                            on_progress=report, acquisition=acquisition, world=world)
-    return {"summary": result.to_json(), "table": format_table(result), "model": result.model_json,
-            "experiences": [e.experience for e in result.train]}
+    result = run_experiment(
+        scenario,
+        n_train=n_train,
+        n_eval=n_eval,
+        seed=seed,
+        workers=1,
+        out=None,
+        progress=False,
+        snapshots=False,
+        on_progress=report,
+        acquisition=acquisition,
+        world=world,
+    )
+    return {
+        "summary": result.to_json(),
+        "table": format_table(result),
+        "model": result.model_json,
+        "experiences": [e.experience for e in result.train],
+    }
 
 
 def _experiment_process(conn: Any, request: dict[str, Any], job_id: str) -> None:
     """The process of one experiment job: ("ok", result) or ("error", why) down ``conn``."""
     try:
         _init_worker()
-        result = run_experiment_job(request["scenario"], request["n_train"], request["n_eval"], request["seed"], job_id,
-                                    request.get("acquisition", "random"), request.get("world", DEFAULT_WORLD))
+        result = run_experiment_job(
+            request["scenario"],
+            request["n_train"],
+            request["n_eval"],
+            request["seed"],
+            job_id,
+            request.get("acquisition", "random"),
+            request.get("world", DEFAULT_WORLD),
+        )
         conn.send(("ok", result))
     except Exception as exc:
         conn.send(("error", f"{type(exc).__name__}: {exc}"))
@@ -151,8 +176,9 @@ class JobManager:
                 self._pool = ProcessPoolExecutor(self.workers, mp_context=self._context, initializer=_init_worker)
             return self._pool
 
-    def submit_episode(self, scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool,
-                       world: str = DEFAULT_WORLD) -> "Future[dict[str, Any]]":
+    def submit_episode(
+        self, scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool, world: str = DEFAULT_WORLD
+    ) -> "Future[dict[str, Any]]":
         """One episode in the pool; a pool broken by a worker that died is replaced first."""
         try:
             return self.pool.submit(run_episode, scenario, seed, parameters, snapshot, world)
@@ -185,9 +211,14 @@ class JobManager:
         with idempotent_write(self.db, idem) as session:
             open_jobs = crud.count_open_jobs(session)
             if open_jobs >= self.max_open:
-                raise LimitReached(f"{open_jobs} jobs are queued or running, the most this server takes (EXECPLAIN_MAX_OPEN_JOBS); "
-                                   "retry when one has finished, or cancel one (DELETE /v1/jobs/{id})", field="body", status=429,
-                                   code="too_many", retry_after_s=JOB_RETRY_AFTER_S)
+                raise LimitReached(
+                    f"{open_jobs} jobs are queued or running, the most this server takes (EXECPLAIN_MAX_OPEN_JOBS); "
+                    "retry when one has finished, or cancel one (DELETE /v1/jobs/{id})",
+                    field="body",
+                    status=429,
+                    code="too_many",
+                    retry_after_s=JOB_RETRY_AFTER_S,
+                )
             crud.add_job(session, job_id, "experiment", request)
             session.add(JobOwnerRow(job_id=job_id, host=socket.gethostname(), pid=os.getpid(), started=process_started(os.getpid()) or ""))
             if idem is not None:
@@ -321,18 +352,26 @@ class JobManager:
 
         host = socket.gethostname()
         with self.db.write() as session:
-            open_jobs = session.execute(select(JobRow.id, JobOwnerRow.host, JobOwnerRow.pid, JobOwnerRow.started)
-                                        .outerjoin(JobOwnerRow, JobOwnerRow.job_id == JobRow.id)
-                                        .where(JobRow.status.in_(("queued", "running")))).all()
-            gone = [job for job, h, pid, started in open_jobs
-                    if h is None or (h == host and process_started(int(pid)) not in (started, "alive"))]
+            open_jobs = session.execute(
+                select(JobRow.id, JobOwnerRow.host, JobOwnerRow.pid, JobOwnerRow.started)
+                .outerjoin(JobOwnerRow, JobOwnerRow.job_id == JobRow.id)
+                .where(JobRow.status.in_(("queued", "running")))
+            ).all()
+            gone = [
+                job
+                for job, h, pid, started in open_jobs
+                if h is None or (h == host and process_started(int(pid)) not in (started, "alive"))
+            ]
             elsewhere = sum(1 for _, h, _, _ in open_jobs if h is not None and h != host)
             if elsewhere:
                 log.info("%d open job(s) belong to servers on other hosts; left as they are", elsewhere)
             if not gone:
                 return 0
-            res = session.execute(update(JobRow).where(JobRow.id.in_(gone), JobRow.status.in_(("queued", "running")))
-                                  .values(status="failed", error="interrupted: the server running it stopped", updated_at=utcnow()))
+            res = session.execute(
+                update(JobRow)
+                .where(JobRow.id.in_(gone), JobRow.status.in_(("queued", "running")))
+                .values(status="failed", error="interrupted: the server running it stopped", updated_at=utcnow())
+            )
             return int(res.rowcount or 0)  # type: ignore[attr-defined]
 
     def shutdown(self) -> None:
@@ -360,7 +399,10 @@ class JobManager:
         try:
             with self.db.write() as session:
                 mine = select(JobOwnerRow.job_id).where(JobOwnerRow.host == socket.gethostname(), JobOwnerRow.pid == os.getpid())
-                session.execute(update(JobRow).where(JobRow.id.in_(mine), JobRow.status.in_(("queued", "running")))
-                                .values(status="failed", error=error, updated_at=utcnow()))
+                session.execute(
+                    update(JobRow)
+                    .where(JobRow.id.in_(mine), JobRow.status.in_(("queued", "running")))
+                    .values(status="failed", error=error, updated_at=utcnow())
+                )
         except Exception:  # pragma: no cover - the database is gone already
             log.exception("could not mark this server's open jobs as failed")

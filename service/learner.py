@@ -9,6 +9,7 @@ experience is scheduled when the data has grown by ``refit_growth`` since F's hy
 were fitted, or when the update found them drifted. Versions stay immutable; each one names its
 parent version and the range of experience ids it added in ``metadata.lineage``.
 """
+
 from __future__ import annotations
 
 import logging
@@ -49,8 +50,14 @@ class LearnPolicy:
 class BackgroundLearner:
     """Runs :meth:`step` every ``poll_s`` seconds in a daemon thread (``start``/``stop``)."""
 
-    def __init__(self, db: Database, policy: LearnPolicy, poll_s: float = 1.0, clock: Callable[[], float] = time.time,
-                 queue: LearnQueue | None = None) -> None:
+    def __init__(
+        self,
+        db: Database,
+        policy: LearnPolicy,
+        poll_s: float = 1.0,
+        clock: Callable[[], float] = time.time,
+        queue: LearnQueue | None = None,
+    ) -> None:
         self.db, self.policy, self.poll_s, self.clock = db, policy, poll_s, clock
         self.queue = queue  # the requests' learn queue: a key a learn holds or awaits is left for the next pass
         self._stop = threading.Event()
@@ -59,10 +66,15 @@ class BackgroundLearner:
 
     def _latest_versions(self) -> list[ModelRow]:
         with self.db.session() as session:
-            newest = (select(ModelRow.action, ModelRow.object_key, func.max(ModelRow.version).label("v"))
-                      .group_by(ModelRow.action, ModelRow.object_key).subquery())
-            stmt = select(ModelRow).join(newest, (ModelRow.action == newest.c.action) & (ModelRow.object_key == newest.c.object_key)
-                                         & (ModelRow.version == newest.c.v))
+            newest = (
+                select(ModelRow.action, ModelRow.object_key, func.max(ModelRow.version).label("v"))
+                .group_by(ModelRow.action, ModelRow.object_key)
+                .subquery()
+            )
+            stmt = select(ModelRow).join(
+                newest,
+                (ModelRow.action == newest.c.action) & (ModelRow.object_key == newest.c.object_key) & (ModelRow.version == newest.c.v),
+            )
             rows = list(session.scalars(stmt))
             for r in rows:
                 session.expunge(r)
@@ -103,17 +115,23 @@ class BackgroundLearner:
             return None
         try:
             parent = ExecutionModel.from_json(row.document)
-            model = update_model(parent, records, refit="never", parent=f"model {row.id}",
-                                 source={"experience_ids": [ids[0], ids[-1]], "count": len(ids)})
+            model = update_model(
+                parent, records, refit="never", parent=f"model {row.id}", source={"experience_ids": [ids[0], ids[-1]], "count": len(ids)}
+            )
             u = model.metadata["update"]
             all_ids = list(row.experience_ids) + ids
             if u["refit_needed"] or model.success_model.n_train >= self.policy.refit_growth * u["n_at_hyperparameter_fit"]:
                 with self.db.session() as session:
                     all_ids, everything = crud.experience_records(session, row.action, row.object)
                 model = learn_model(parent.spec, everything, row.object, entropy_threshold=parent.entropy_threshold)
-                model.metadata.update(lineage={"parent": f"model {row.id}", "refit": "drift" if u["refit_needed"] else "growth",
-                                               "source": {"experience_ids": [all_ids[0], all_ids[-1]], "count": len(all_ids)},
-                                               "n_at_hyperparameter_fit": model.success_model.n_train})
+                model.metadata.update(
+                    lineage={
+                        "parent": f"model {row.id}",
+                        "refit": "drift" if u["refit_needed"] else "growth",
+                        "source": {"experience_ids": [all_ids[0], all_ids[-1]], "count": len(all_ids)},
+                        "n_at_hyperparameter_fit": model.success_model.n_train,
+                    }
+                )
         except ExecplainError as exc:  # e.g. a mode tried and never successful: wait for more data
             log.warning("no new version of %s/%s: %s", row.action, row.object, exc)
             return None

@@ -1,6 +1,7 @@
 """Limits on the work one client can cause: the refusal they answer with, and the checks of
 free-form JSON stored as given. Every limit is a setting (service.settings) or a spec limit
 (rules.spec_check.SPEC_LIMITS); docs/security.md lists them."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -16,8 +17,9 @@ class LimitReached(ExecplainError):
     """A request over one of the service's limits: answered ``status`` (413, 422 or 429) with
     ``code`` and, for a limit that frees up with time, ``Retry-After: retry_after_s``."""
 
-    def __init__(self, message: str, *, field: str | None, status: int = 429, code: str = "too_many",
-                 retry_after_s: int | None = None) -> None:
+    def __init__(
+        self, message: str, *, field: str | None, status: int = 429, code: str = "too_many", retry_after_s: int | None = None
+    ) -> None:
         super().__init__(message, field=field)
         self.status, self.code, self.retry_after_s = status, code, retry_after_s
 
@@ -47,8 +49,7 @@ def check_free_json(value: Any, field: str, max_depth: int, max_bytes: int) -> N
     listing, whose encoder (orjson) stops at 255 levels."""
     depth = json_depth(value, max_depth)
     if depth > max_depth:
-        raise LimitReached(f"nested deeper than {max_depth} levels "
-                           "(EXECPLAIN_MAX_JSON_DEPTH)", field=field, status=422, code="too_deep")
+        raise LimitReached(f"nested deeper than {max_depth} levels (EXECPLAIN_MAX_JSON_DEPTH)", field=field, status=422, code="too_deep")
     try:
         size = len(orjson.dumps(value, option=orjson.OPT_NON_STR_KEYS))
     except TypeError:  # beyond orjson (an integer over 64 bits): size it as the store writes it
@@ -56,5 +57,6 @@ def check_free_json(value: Any, field: str, max_depth: int, max_bytes: int) -> N
 
         size = len(json.dumps(value).encode())
     if size > max_bytes:
-        raise LimitReached(f"{size} bytes as JSON; at most {max_bytes} (EXECPLAIN_MAX_JSON_BYTES)", field=field, status=422,
-                           code="too_large")
+        raise LimitReached(
+            f"{size} bytes as JSON; at most {max_bytes} (EXECPLAIN_MAX_JSON_BYTES)", field=field, status=422, code="too_large"
+        )

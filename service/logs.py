@@ -1,6 +1,7 @@
 """The service's log: records are appended to a queue by the request (no lock, no I/O, no thread
 wake-up) and a writer thread formats and writes what arrived every ``poll_s`` seconds in one
 write, so the access log costs the event loop almost nothing."""
+
 from __future__ import annotations
 
 import atexit

@@ -8,6 +8,7 @@ the training scenes of the random protocol (seeded by (seed, "train", i)); only 
 differ. The learning curve is the ``guided`` success on fixed evaluation scenes after each block
 of training episodes.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
@@ -16,8 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from reasoning.acquire import (AcquisitionModels, AcquisitionSettings, default_settings, fit_acquisition_models, score_candidates,
-                               select)
+from reasoning.acquire import AcquisitionModels, AcquisitionSettings, default_settings, fit_acquisition_models, score_candidates, select
 from reasoning.model import learn_model
 from reasoning.samplers import Guided
 from rules.errors import ExecplainError
@@ -26,17 +26,18 @@ from rules.relations import environment, features
 from sim.executors import Episode
 from sim.protocol import PHASES, make_trial, prepare_scene
 from sim.runners import Runner
-from sim.scenarios import DEFAULT_WORLD, scenario as get_scenario
+from sim.scenarios import DEFAULT_WORLD
+from sim.scenarios import scenario as get_scenario
 from sim.trials import count_outcomes, run_trials, sampled_trials
 
 ON_POLICY_SAMPLES = 64  # M's guided samples ranked per episode with settings.on_policy_from
 
-__all__ = ["training_candidates", "experience_arrays", "ActiveSampler", "active_parameters", "run_active_training",
-           "learning_curve"]
+__all__ = ["training_candidates", "experience_arrays", "ActiveSampler", "active_parameters", "run_active_training", "learning_curve"]
 
 
-def training_candidates(scenario: str, context: Mapping[str, Any], rng: np.random.Generator, n: int,
-                        front_margin: float = 0.0) -> np.ndarray:
+def training_candidates(
+    scenario: str, context: Mapping[str, Any], rng: np.random.Generator, n: int, front_margin: float = 0.0
+) -> np.ndarray:
     """n draws (n, p) of the scenario's training sampler's distribution for one context, at once;
     ``front_margin`` (m) widens a grasp's dx range towards the robot (0: the sampler's own support)."""
     return get_scenario(scenario).training.candidates(context, rng, n, front_margin)
@@ -91,8 +92,9 @@ class ActiveSampler:
             self._fitted_at = n
         return self._models
 
-    def on_policy_candidates(self, experiences: Sequence[Mapping[str, Any]], context: Mapping[str, Any],
-                             rng: np.random.Generator) -> np.ndarray | None:
+    def on_policy_candidates(
+        self, experiences: Sequence[Mapping[str, Any]], context: Mapping[str, Any], rng: np.random.Generator
+    ) -> np.ndarray | None:
         """From episode ``settings.on_policy_from`` on, ON_POLICY_SAMPLES of the current model M's own
         ``guided`` samples for ``context`` (p columns): what the learned sampler would execute;
         None before, or where M cannot be learned or sampled yet."""
@@ -106,8 +108,7 @@ class ActiveSampler:
             return None
         return np.asarray([[s.parameters[q.name] for q in self.spec.parameters] for s in samples], dtype=float)
 
-    def __call__(self, experiences: Sequence[Mapping[str, Any]], context: Mapping[str, Any],
-                 rng: np.random.Generator) -> dict[str, float]:
+    def __call__(self, experiences: Sequence[Mapping[str, Any]], context: Mapping[str, Any], rng: np.random.Generator) -> dict[str, float]:
         """The next execution's parameters for ``context`` given the experiences so far."""
         if len(experiences) < self.settings.bootstrap:
             return self.entry.training.parameters(context, rng)
@@ -124,15 +125,27 @@ class ActiveSampler:
         return {q.name: round(float(v), 5) for q, v in zip(self.spec.parameters, params[best])}
 
 
-def active_parameters(experiences: Sequence[Mapping[str, Any]], scenario: str, context: Mapping[str, Any],
-                      rng: np.random.Generator, settings: AcquisitionSettings | None = None) -> dict[str, float]:
+def active_parameters(
+    experiences: Sequence[Mapping[str, Any]],
+    scenario: str,
+    context: Mapping[str, Any],
+    rng: np.random.Generator,
+    settings: AcquisitionSettings | None = None,
+) -> dict[str, float]:
     """The ``active`` choice for one episode from scratch (the sampler signature of ``collect``)."""
     return ActiveSampler(scenario, settings)(experiences, context, rng)
 
 
-def run_active_training(scenario: str, seed: int, n_train: int, pool: Runner | None = None,
-                        tick: Callable[[int], None] | None = None, snapshot: Callable[[str, int], Path | None] | None = None,
-                        settings: AcquisitionSettings | None = None, world: str = DEFAULT_WORLD) -> list[Episode]:
+def run_active_training(
+    scenario: str,
+    seed: int,
+    n_train: int,
+    pool: Runner | None = None,
+    tick: Callable[[int], None] | None = None,
+    snapshot: Callable[[str, int], Path | None] | None = None,
+    settings: AcquisitionSettings | None = None,
+    world: str = DEFAULT_WORLD,
+) -> list[Episode]:
     """Algorithm 1's training loop with ``active`` acquisition: one episode at a time, each chosen
     from the experiences before it, on the random protocol's training scenes."""
     sampler = ActiveSampler(scenario, settings)
@@ -141,15 +154,24 @@ def run_active_training(scenario: str, seed: int, n_train: int, pool: Runner | N
         _, context = prepare_scene(scenario, seed, "train", i, world)
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), PHASES["train"], int(i), 1]))
         params = sampler([e.experience for e in episodes], context, rng)
-        trial = make_trial(scenario, seed, "train", i, parameters=params, snapshot=snapshot("train", i) if snapshot else None,
-                           world=world)
+        trial = make_trial(scenario, seed, "train", i, parameters=params, snapshot=snapshot("train", i) if snapshot else None, world=world)
         episodes += run_trials([trial], pool, tick)
     return episodes
 
 
-def learning_curve(scenario: str, seed: int, experiences: Sequence[Mapping[str, Any]], block: int, n_eval: int, *,
-                   tau: float = 0.5, noise: float | None = None, pool: Runner | None = None,
-                   final: Sequence[Episode] | None = None, world: str = DEFAULT_WORLD) -> list[dict[str, int]]:
+def learning_curve(
+    scenario: str,
+    seed: int,
+    experiences: Sequence[Mapping[str, Any]],
+    block: int,
+    n_eval: int,
+    *,
+    tau: float = 0.5,
+    noise: float | None = None,
+    pool: Runner | None = None,
+    final: Sequence[Episode] | None = None,
+    world: str = DEFAULT_WORLD,
+) -> list[dict[str, int]]:
     """``guided`` on the first ``n_eval`` evaluation scenes after every ``block`` training episodes.
 
     A point whose model cannot be learned (no success yet) or sampled counts the training

@@ -8,6 +8,7 @@ before it (``active``: :mod:`sim.active`), so their episodes run one at a time. 
 sim.runners runner; episodes are seeded by (seed, phase, index), so the local pool and Ray give
 the same experiences.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -19,7 +20,9 @@ from rules.errors import InputError
 from sim.active import run_active_training
 from sim.protocol import Trial, make_trial
 from sim.runners import check_executor
-from sim.scenarios import DEFAULT_WORLD, scenario as get_scenario, world as get_world
+from sim.scenarios import DEFAULT_WORLD
+from sim.scenarios import scenario as get_scenario
+from sim.scenarios import world as get_world
 from sim.trials import check_counts, run_trials, sampled_trials, start_episode_runner
 
 __all__ = ["collect", "Collected", "SAMPLERS", "SEQUENTIAL_SAMPLERS", "SAMPLER_NAMES", "Sampler", "random_trials", "model_trials"]
@@ -57,8 +60,9 @@ def model_trials(scenario: str, seed: int, episodes: int, model: Any = None, wor
 SAMPLERS: dict[str, Sampler] = {"random": random_trials, "model": model_trials}
 
 
-def _active(scenario: str, seed: int, episodes: int, runner: Any, progress: Callable[[int], None] | None,
-            world: str = DEFAULT_WORLD) -> list[Any]:
+def _active(
+    scenario: str, seed: int, episodes: int, runner: Any, progress: Callable[[int], None] | None, world: str = DEFAULT_WORLD
+) -> list[Any]:
     return run_active_training(scenario, seed, episodes, runner, progress, world=world)
 
 
@@ -66,9 +70,19 @@ SEQUENTIAL_SAMPLERS: dict[str, Callable[..., list[Any]]] = {"active": _active}
 SAMPLER_NAMES: tuple[str, ...] = tuple(sorted({*SAMPLERS, *SEQUENTIAL_SAMPLERS}))
 
 
-def collect(scenario: str, episodes: int, *, sampler: str = "random", model: Any = None, seed: int = 0, executor: str = "local",
-            workers: int = 1, address: str | None = None, progress: Callable[[int], None] | None = None,
-            world: str = DEFAULT_WORLD) -> Collected:
+def collect(
+    scenario: str,
+    episodes: int,
+    *,
+    sampler: str = "random",
+    model: Any = None,
+    seed: int = 0,
+    executor: str = "local",
+    workers: int = 1,
+    address: str | None = None,
+    progress: Callable[[int], None] | None = None,
+    world: str = DEFAULT_WORLD,
+) -> Collected:
     """``episodes`` experiences of ``scenario`` in simulation (in ``world``), in episode order, and the fallbacks."""
     get_scenario(scenario)
     get_world(world)

@@ -1,4 +1,5 @@
 """The learning-curve plot: ``guided`` successes against training episodes, random against active."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -11,8 +12,11 @@ __all__ = ["plot_learning_curves"]
 COLOURS = {"random": "#7f7f7f", "active": "#1f77b4"}
 
 
-def plot_learning_curves(curves: Mapping[str, Mapping[str, Sequence[Sequence[Mapping[str, int]]]]], path: str | Path,
-                         title: str = "guided successes after n training episodes") -> None:
+def plot_learning_curves(
+    curves: Mapping[str, Mapping[str, Sequence[Sequence[Mapping[str, int]]]]],
+    path: str | Path,
+    title: str = "guided successes after n training episodes",
+) -> None:
     """One panel per scenario; per acquisition the median over seeds (line) and the range (band).
 
     ``curves[scenario][acquisition]`` is a list (one per seed) of learning-curve points

@@ -128,7 +128,11 @@ def execute_grasp(
     target = (lo + hi) / 2 + np.array([parameters["dx"], parameters["dy"], parameters["dz"]])
     orientation = ORIENTATIONS["vertical_bar" if scene.vertical else "horizontal_bar"]
     grip = Gripper.spawn(
-        client, target - np.array([settings.pre_grasp, 0.0, 0.0]), orientation, settings.open_half_gap, settings.max_force,
+        client,
+        target - np.array([settings.pre_grasp, 0.0, 0.0]),
+        orientation,
+        settings.open_half_gap,
+        settings.max_force,
         stiffness=settings.stiffness,
     )
     peak_force = [0.0]  # the largest total contact force seen, and the furniture links touched
@@ -155,9 +159,7 @@ def execute_grasp(
         close = int(settings.close_s * SIM_HZ)
         grip.hold(close)
         steps += close
-        steps += grip.move_to(
-            target - np.array([settings.pull_distance, 0.0, 0.0]), settings.pull_speed, settle_steps=int(0.1 * SIM_HZ)
-        )
+        steps += grip.move_to(target - np.array([settings.pull_distance, 0.0, 0.0]), settings.pull_speed, settle_steps=int(0.1 * SIM_HZ))
         handle_after = np.asarray(p.getLinkState(built.furniture, built.handle_link, physicsClientId=client)[0])
         travel = float(handle_before[0] - handle_after[0])
     label = teacher.label_grasp(peak_force[0], travel, settings.pull_distance)
@@ -205,8 +207,11 @@ def execute_pull(
     gx, gy, gz = grasp_point_estimate(scene, rng)
     target = np.array([gx, gy, gz + settings.grasp_height])
     grip = Gripper.spawn(
-        client, target + np.array([0.0, 0.0, settings.approach_height]), ORIENTATIONS["top_down"],
-        settings.open_half_gap, settings.max_force,
+        client,
+        target + np.array([0.0, 0.0, settings.approach_height]),
+        ORIENTATIONS["top_down"],
+        settings.open_half_gap,
+        settings.max_force,
     )
     duration = max(0.0, float(parameters["duration"]))
     steps = grip.move_to(target, settings.approach_speed)

@@ -26,11 +26,21 @@ from sim.executors import Episode
 from sim.plots import plot_success_map, plot_training
 from sim.protocol import ACQUISITIONS, Trial, make_trial
 from sim.runners import check_executor
-from sim.scenarios import DEFAULT_WORLD, scenario as get_scenario, world as get_world
+from sim.scenarios import DEFAULT_WORLD
+from sim.scenarios import scenario as get_scenario
+from sim.scenarios import world as get_world
 from sim.trials import check_counts, count_outcomes, run_trials, sampled_trials, start_episode_runner
 
-__all__ = ["ExperimentResult", "run_experiment", "write_outputs", "format_table", "METHODS", "MODEL_METHODS",
-           "METHOD_TITLES", "ALGORITHM2_F"]
+__all__ = [
+    "ExperimentResult",
+    "run_experiment",
+    "write_outputs",
+    "format_table",
+    "METHODS",
+    "MODEL_METHODS",
+    "METHOD_TITLES",
+    "ALGORITHM2_F",
+]
 
 METHODS: tuple[str, ...] = ("before", "r_minus", "r_plus", "guided")
 MODEL_METHODS: tuple[str, ...] = ("r_minus", "r_plus", "guided")  # the sampling methods of reasoning.sample
@@ -161,13 +171,23 @@ def run_experiment(
         used = "paper" if algorithm2 is not model else "execplain"
         success_models = {"r_minus": used, "r_plus": used, "guided": "execplain"}
         planned: dict[str, list[Trial]] = {
-            "before": [make_trial(scenario, seed, "before", i, scene_phase="eval", snapshot=snap("before", i), world=world)
-                       for i in range(n_eval)]
+            "before": [
+                make_trial(scenario, seed, "before", i, scene_phase="eval", snapshot=snap("before", i), world=world) for i in range(n_eval)
+            ]
         }
         fallbacks = {}
         for method in MODEL_METHODS:
-            trials, missing = sampled_trials(model if method == "guided" else algorithm2, scenario, seed, n_eval, phase=method, scene_phase="eval", method=method, tau=tau,
-                                             world=world)
+            trials, missing = sampled_trials(
+                model if method == "guided" else algorithm2,
+                scenario,
+                seed,
+                n_eval,
+                phase=method,
+                scene_phase="eval",
+                method=method,
+                tau=tau,
+                world=world,
+            )
             fallbacks[method] = len(missing)
             if snap_dir is not None and trials:
                 trials[0] = replace(trials[0], snapshot=str(snap(method, 0)))
@@ -176,24 +196,43 @@ def run_experiment(
         done = run_trials(flat, pool, tick)
         curve = []
         if curve_block:
-            curve = learning_curve(scenario, seed, experiences, curve_block, min(n_eval, curve_eval or n_eval), tau=tau, noise=noise,
-                                   pool=pool, final=done[METHODS.index("guided") * n_eval:(METHODS.index("guided") + 1) * n_eval],
-                                   world=world)
+            curve = learning_curve(
+                scenario,
+                seed,
+                experiences,
+                curve_block,
+                min(n_eval, curve_eval or n_eval),
+                tau=tau,
+                noise=noise,
+                pool=pool,
+                final=done[METHODS.index("guided") * n_eval : (METHODS.index("guided") + 1) * n_eval],
+                world=world,
+            )
     finally:
         if pool is not None:
             pool.shutdown()
         if bar is not None:
             bar.close()
-    evaluation = {m: done[k * n_eval:(k + 1) * n_eval] for k, m in enumerate(METHODS)}
+    evaluation = {m: done[k * n_eval : (k + 1) * n_eval] for k, m in enumerate(METHODS)}
     counts = {"train": count_outcomes(train), **{m: count_outcomes(evaluation[m]) for m in METHODS}}
     preconditions = {
-        mode: [{"relation": lit.relation, "value": lit.value} for lit in mp.preconditions]
-        for mode, mp in model.preconditions.items()
+        mode: [{"relation": lit.relation, "value": lit.value} for lit in mp.preconditions] for mode, mp in model.preconditions.items()
     }
     result = ExperimentResult(
-        scenario=scenario, seed=seed, counts=counts, preconditions=preconditions, description=model.describe(),
-        seconds=time.perf_counter() - started, train=train, evaluation=evaluation, model_json=model.to_json(),
-        fallbacks=fallbacks, workers=workers, acquisition=acquisition, learning_curve=curve, success_models=success_models,
+        scenario=scenario,
+        seed=seed,
+        counts=counts,
+        preconditions=preconditions,
+        description=model.describe(),
+        seconds=time.perf_counter() - started,
+        train=train,
+        evaluation=evaluation,
+        model_json=model.to_json(),
+        fallbacks=fallbacks,
+        workers=workers,
+        acquisition=acquisition,
+        learning_curve=curve,
+        success_models=success_models,
         world=world,
     )
     if out_dir is not None:
@@ -221,8 +260,11 @@ def write_outputs(result: ExperimentResult, out_dir: Path) -> None:
     plot_training(result.scenario, training, out_dir / get_scenario(result.scenario).plots.figure)
     plot_success_map(ExecutionModel.from_json(result.model_json), training, out_dir / "success_map.png", f"{result.scenario}: F and R")
     if result.learning_curve:
-        plot_learning_curves({result.scenario: {result.acquisition: [result.learning_curve]}}, out_dir / "learning_curve.png",
-                             f"seed {result.seed}: guided successes after n training episodes")
+        plot_learning_curves(
+            {result.scenario: {result.acquisition: [result.learning_curve]}},
+            out_dir / "learning_curve.png",
+            f"seed {result.seed}: guided successes after n training episodes",
+        )
 
 
 def format_table(result: ExperimentResult) -> str:
@@ -235,14 +277,20 @@ def format_table(result: ExperimentResult) -> str:
     lines.append("successes".ljust(18) + "".join(str(result.counts[m]["successes"]).rjust(width) for m in METHODS))
     lines.append("severe failures".ljust(18) + "".join(str(result.counts[m]["severe"]).rjust(width) for m in METHODS))
     t = result.counts["train"]
-    lines.append(f"training ({result.acquisition}): {t['successes']}/{t['trials']} successful, {t['severe']} severe; "
-                 f"whole experiment {result.seconds:.1f} s")
+    lines.append(
+        f"training ({result.acquisition}): {t['successes']}/{t['trials']} successful, {t['severe']} severe; "
+        f"whole experiment {result.seconds:.1f} s"
+    )
     if result.learning_curve:
-        lines.append("learning curve (guided successes after n training episodes): "
-                     + ", ".join(f"{p['episodes']}: {p['successes']}/{p['trials']}" for p in result.learning_curve))
+        lines.append(
+            "learning curve (guided successes after n training episodes): "
+            + ", ".join(f"{p['episodes']}: {p['successes']}/{p['trials']}" for p in result.learning_curve)
+        )
     if any(result.fallbacks.values()):
-        lines.append("sampling fallbacks (no sample in that scene; the training sampler was used): "
-                     + ", ".join(f"{METHOD_TITLES[m]} {n}" for m, n in result.fallbacks.items() if n))
+        lines.append(
+            "sampling fallbacks (no sample in that scene; the training sampler was used): "
+            + ", ".join(f"{METHOD_TITLES[m]} {n}" for m, n in result.fallbacks.items() if n)
+        )
     lines.append("")
     lines.append("Learned preconditions:")
     lines.append(result.description)

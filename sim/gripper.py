@@ -69,7 +69,15 @@ class Gripper:
             p.resetJointState(body, joint, half_gap, physicsClientId=client)
             p.changeDynamics(body, joint, lateralFriction=1.5, physicsClientId=client)
         cid = p.createConstraint(
-            body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position.tolist(), childFrameOrientation=orientation,
+            body,
+            -1,
+            -1,
+            -1,
+            p.JOINT_FIXED,
+            [0, 0, 0],
+            [0, 0, 0],
+            position.tolist(),
+            childFrameOrientation=orientation,
             physicsClientId=client,
         )
         p.changeConstraint(cid, position.tolist(), orientation, maxForce=max_force, physicsClientId=client)
@@ -83,7 +91,12 @@ class Gripper:
 
         for joint in (0, 1):
             p.setJointMotorControl2(
-                self.body, joint, p.POSITION_CONTROL, targetPosition=half_gap, force=force, maxVelocity=0.4,
+                self.body,
+                joint,
+                p.POSITION_CONTROL,
+                targetPosition=half_gap,
+                force=force,
+                maxVelocity=0.4,
                 physicsClientId=self.client,
             )
 
@@ -95,8 +108,13 @@ class Gripper:
         for joint in (0, 1):
             q = p.getJointState(self.body, joint, physicsClientId=self.client)[0]
             p.setJointMotorControl2(
-                self.body, joint, p.POSITION_CONTROL, targetPosition=max(0.0, q - squeeze), force=force,
-                maxVelocity=0.4, physicsClientId=self.client,
+                self.body,
+                joint,
+                p.POSITION_CONTROL,
+                targetPosition=max(0.0, q - squeeze),
+                force=force,
+                maxVelocity=0.4,
+                physicsClientId=self.client,
             )
 
     def finger_gap(self) -> float:

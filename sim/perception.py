@@ -36,9 +36,7 @@ class PullPerception:
     grasp_noise: float = 0.005
 
 
-def estimate_handle(
-    scene: HandleScene, rng: np.random.Generator, model: HandlePerception = HandlePerception()
-) -> dict[str, list[float]]:
+def estimate_handle(scene: HandleScene, rng: np.random.Generator, model: HandlePerception = HandlePerception()) -> dict[str, list[float]]:
     """Return the context {"handle_min", "handle_max"}: a biased, inflated, noisy box."""
     lo, hi = (np.asarray(v) for v in scene.handle_box())
     center = (lo + hi) / 2

@@ -14,7 +14,9 @@ from typing import Any
 import numpy as np
 
 from sim.executors import Episode
-from sim.scenarios import DEFAULT_WORLD, scenario as get_scenario, world as get_world
+from sim.scenarios import DEFAULT_WORLD
+from sim.scenarios import scenario as get_scenario
+from sim.scenarios import world as get_world
 from sim.scenes import SceneSpec
 
 __all__ = [
@@ -76,8 +78,14 @@ def training_parameters(scenario: str, context: dict[str, Any], rng: np.random.G
 
 
 def make_trial(
-    scenario: str, seed: int, phase: str, index: int, parameters: dict[str, float] | None = None,
-    scene_phase: str | None = None, snapshot: str | Path | None = None, world: str = DEFAULT_WORLD,
+    scenario: str,
+    seed: int,
+    phase: str,
+    index: int,
+    parameters: dict[str, float] | None = None,
+    scene_phase: str | None = None,
+    snapshot: str | Path | None = None,
+    world: str = DEFAULT_WORLD,
 ) -> Trial:
     """A trial on the scene of (`scene_phase` or `phase`, index) in `world`; parameters default
     to the training sampler drawn from the `phase` stream."""
@@ -86,13 +94,20 @@ def make_trial(
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), PHASES[phase], int(index), 1]))
         parameters = training_parameters(scenario, context, rng)
     # The episode seed (executor noise) follows the scene, so the methods meet identical worlds.
-    return Trial(scenario, phase, index, episode_seed(seed, scene_phase or phase, index), scene, context, parameters,
-                 None if snapshot is None else str(snapshot), world)
+    return Trial(
+        scenario,
+        phase,
+        index,
+        episode_seed(seed, scene_phase or phase, index),
+        scene,
+        context,
+        parameters,
+        None if snapshot is None else str(snapshot),
+        world,
+    )
 
 
 def run_trial(trial: Trial) -> Episode:
     """Execute one trial in this process's physics client (worker entry point)."""
     action = get_scenario(trial.scenario).action
     return get_world(trial.world).execute_trial(action, trial.scene, trial.context, trial.parameters, trial.seed, trial.snapshot)
-
-

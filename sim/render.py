@@ -25,9 +25,7 @@ def render(
 
     view = p.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2, physicsClientId=client)
     proj = p.computeProjectionMatrixFOV(60.0, width / height, 0.05, 5.0, physicsClientId=client)
-    _, _, rgba, _, _ = p.getCameraImage(
-        width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=client
-    )
+    _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=client)
     return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
 
 

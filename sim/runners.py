@@ -5,6 +5,7 @@ each worker process runs ``initializer`` once (the simulation opens its PyBullet
 there, :func:`sim.trials.start_episode_runner`), and every episode is seeded by (seed, phase,
 index), so the runner never changes a result. Nothing here knows what an episode is.
 """
+
 from __future__ import annotations
 
 import multiprocessing
@@ -50,7 +51,7 @@ class RayRunner:
 
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any], chunksize: int = 1) -> Iterator[Any]:
         items = list(items)
-        refs = [self._task.remote(fn, items[s:s + chunksize]) for s in range(0, len(items), max(1, chunksize))]
+        refs = [self._task.remote(fn, items[s : s + chunksize]) for s in range(0, len(items), max(1, chunksize))]
         for ref in refs:  # in submission order: the results come back in item order
             yield from self._ray.get(ref)
 
@@ -82,8 +83,9 @@ def check_executor(executor: str, workers: int, address: str | None) -> None:
         raise InputError(f"workers must be an integer of at least 1, got {workers!r}", field="workers")
 
 
-def start_runner(executor: str = "local", workers: int = 1, address: str | None = None,
-                 initializer: Callable[[], Any] | None = None) -> Runner | None:
+def start_runner(
+    executor: str = "local", workers: int = 1, address: str | None = None, initializer: Callable[[], Any] | None = None
+) -> Runner | None:
     """A runner for ``executor``: None (this process) for local with one worker, a process pool for
     local with several (each running ``initializer`` first), Ray tasks for ``ray``."""
     check_executor(executor, workers, address)

@@ -172,8 +172,14 @@ class Scenario:
         return self.training.frame([f.name for f in self.spec().features], X)
 
     def to_json(self) -> dict[str, Any]:
-        return {"name": self.name, "action": self.action, "object": self.object, "paper": self.paper, "sources": list(self.sources),
-                "description": self.description}
+        return {
+            "name": self.name,
+            "action": self.action,
+            "object": self.object,
+            "paper": self.paper,
+            "sources": list(self.sources),
+            "description": self.description,
+        }
 
 
 Perceive = Callable[[SceneSpec, np.random.Generator], dict[str, Any]]
@@ -207,8 +213,15 @@ class World:
             return self.prepare[action](scene, rng)
         return scene, self.perceive[action](scene, rng)
 
-    def execute_trial(self, action: str, scene: Any, context: dict[str, Any], parameters: dict[str, float], seed: int,
-                      snapshot_path: str | Path | None = None) -> Episode:
+    def execute_trial(
+        self,
+        action: str,
+        scene: Any,
+        context: dict[str, Any],
+        parameters: dict[str, float],
+        seed: int,
+        snapshot_path: str | Path | None = None,
+    ) -> Episode:
         return self.execute[self._check(action)](scene, context, parameters, seed, snapshot_path)
 
     def to_json(self) -> dict[str, Any]:
@@ -216,8 +229,9 @@ class World:
 
     def _check(self, action: str) -> str:
         if action not in self.execute or (action not in self.perceive and action not in self.prepare):
-            raise InputError(f"world {self.name!r} cannot execute action {action!r}; it executes {', '.join(sorted(self.execute))}",
-                             field="world")
+            raise InputError(
+                f"world {self.name!r} cannot execute action {action!r}; it executes {', '.join(sorted(self.execute))}", field="world"
+            )
         return action
 
 
@@ -231,14 +245,16 @@ def _perceive_pull(scene: SceneSpec, rng: np.random.Generator) -> dict[str, Any]
     return estimate_pull(scene)
 
 
-def _execute_grasp(scene: SceneSpec, context: dict[str, Any], parameters: dict[str, float], seed: int,
-                   snapshot_path: str | Path | None) -> Episode:
+def _execute_grasp(
+    scene: SceneSpec, context: dict[str, Any], parameters: dict[str, float], seed: int, snapshot_path: str | Path | None
+) -> Episode:
     assert isinstance(scene, HandleScene)
     return execute_grasp(scene, context, parameters, seed=seed, snapshot_path=snapshot_path)
 
 
-def _execute_pull(scene: SceneSpec, context: dict[str, Any], parameters: dict[str, float], seed: int,
-                  snapshot_path: str | Path | None) -> Episode:
+def _execute_pull(
+    scene: SceneSpec, context: dict[str, Any], parameters: dict[str, float], seed: int, snapshot_path: str | Path | None
+) -> Episode:
     assert isinstance(scene, PullScene)
     return execute_pull(scene, context, parameters, seed=seed, snapshot_path=snapshot_path)
 
@@ -249,8 +265,9 @@ def _prepare_panda(scene: SceneSpec, rng: np.random.Generator) -> tuple[Any, dic
     return prepare(scene, rng)
 
 
-def _execute_panda(scene: Any, context: dict[str, Any], parameters: dict[str, float], seed: int,
-                   snapshot_path: str | Path | None) -> Episode:
+def _execute_panda(
+    scene: Any, context: dict[str, Any], parameters: dict[str, float], seed: int, snapshot_path: str | Path | None
+) -> Episode:
     from sim.panda.protocol import execute
 
     return execute(scene, context, parameters, seed, snapshot_path)
@@ -262,45 +279,116 @@ def _registry(entries: Sequence[Any]) -> Mapping[str, Any]:
     return MappingProxyType(table)
 
 
-WORLDS: Mapping[str, World] = _registry([
-    World("floating", "a floating gripper moved by constraints; the handle box is estimated with a depth bias (the paper's setting)",
-          perceive={"grasp_handle": _perceive_handle, "pull": _perceive_pull},
-          execute={"grasp_handle": _execute_grasp, "pull": _execute_pull}),
-    World("panda", "a Franka Panda on a mobile base that must reach (IK through joint limits) and a head RGB-D camera that must "
-          "see (the handle box from its back-projected, noisy points)",
-          prepare={"grasp_handle": _prepare_panda, "pull": _prepare_panda},
-          execute={"grasp_handle": _execute_panda, "pull": _execute_panda}),
-])
+WORLDS: Mapping[str, World] = _registry(
+    [
+        World(
+            "floating",
+            "a floating gripper moved by constraints; the handle box is estimated with a depth bias (the paper's setting)",
+            perceive={"grasp_handle": _perceive_handle, "pull": _perceive_pull},
+            execute={"grasp_handle": _execute_grasp, "pull": _execute_pull},
+        ),
+        World(
+            "panda",
+            "a Franka Panda on a mobile base that must reach (IK through joint limits) and a head RGB-D camera that must "
+            "see (the handle box from its back-projected, noisy points)",
+            prepare={"grasp_handle": _prepare_panda, "pull": _prepare_panda},
+            execute={"grasp_handle": _execute_panda, "pull": _execute_panda},
+        ),
+    ]
+)
 WORLD_NAMES: tuple[str, ...] = tuple(WORLDS)
 DEFAULT_WORLD = "floating"
 
 _GRASP = GraspTraining()
 _PULL = PullTraining()
 
-SCENARIOS: Mapping[str, Scenario] = _registry([
-    # The paper's scenarios (Sec. IV, Fig. 2).
-    Scenario("drawer_handle", "grasp_handle", "drawer_handle", HandleLayout(z=(0.55, 0.80)), _GRASP, ScenarioPlots.grasp("drawer"),
-             paper=True, sources=("fridge_handle",), description="a horizontal bar on a drawer"),
-    Scenario("fridge_handle", "grasp_handle", "fridge_handle", HandleLayout(z=(0.95, 1.15), vertical=True, furniture="fridge"), _GRASP,
-             ScenarioPlots.grasp("fridge"), paper=True, sources=("drawer_handle",), description="a vertical bar on a fridge door"),
-    Scenario("pull_cup", "pull", "cup", PullLayout(), _PULL, ScenarioPlots.pull("cup"), paper=True, sources=("pull_mug", "pull_bowl"),
-             description="a cup pulled to a goal region near the table edge"),
-    # Objects never seen in the paper: other handle sizes, heights and orientations, other tableware to pull.
-    Scenario("oven_handle", "grasp_handle", "oven_handle",
-             HandleLayout(z=(0.40, 0.60), furniture="oven", geometry=HandleGeometry(thickness=0.025, standoff=0.05, post=0.018),
-                          length=(0.40, 0.50)),
-             _GRASP, ScenarioPlots.grasp("oven"), sources=("drawer_handle", "fridge_handle"),
-             description="a long, thicker bar low on a bottom-hinged door"),
-    Scenario("cabinet_door_handle", "grasp_handle", "cabinet_door_handle",
-             HandleLayout(z=(0.70, 0.90), vertical=True, furniture="fridge",
-                          geometry=HandleGeometry(thickness=0.016, standoff=0.04, post=0.012), length=(0.14, 0.20)),
-             _GRASP, ScenarioPlots.grasp("cabinet door"), sources=("drawer_handle", "fridge_handle"),
-             description="a short, thin vertical bar at counter height"),
-    Scenario("pull_mug", "pull", "mug", PullLayout(cup_radius=0.04, cup_height=0.10, cup_mass=0.32, friction=0.55), _PULL,
-             ScenarioPlots.pull("mug"), sources=("pull_cup",), description="a heavier, wider mug on a grippier table"),
-    Scenario("pull_bowl", "pull", "bowl", PullLayout(cup_radius=0.045, cup_height=0.08, cup_mass=0.22, friction=0.3), _PULL,
-             ScenarioPlots.pull("bowl"), sources=("pull_cup",), description="a wide, low bowl on a slippery table"),
-])
+SCENARIOS: Mapping[str, Scenario] = _registry(
+    [
+        # The paper's scenarios (Sec. IV, Fig. 2).
+        Scenario(
+            "drawer_handle",
+            "grasp_handle",
+            "drawer_handle",
+            HandleLayout(z=(0.55, 0.80)),
+            _GRASP,
+            ScenarioPlots.grasp("drawer"),
+            paper=True,
+            sources=("fridge_handle",),
+            description="a horizontal bar on a drawer",
+        ),
+        Scenario(
+            "fridge_handle",
+            "grasp_handle",
+            "fridge_handle",
+            HandleLayout(z=(0.95, 1.15), vertical=True, furniture="fridge"),
+            _GRASP,
+            ScenarioPlots.grasp("fridge"),
+            paper=True,
+            sources=("drawer_handle",),
+            description="a vertical bar on a fridge door",
+        ),
+        Scenario(
+            "pull_cup",
+            "pull",
+            "cup",
+            PullLayout(),
+            _PULL,
+            ScenarioPlots.pull("cup"),
+            paper=True,
+            sources=("pull_mug", "pull_bowl"),
+            description="a cup pulled to a goal region near the table edge",
+        ),
+        # Objects never seen in the paper: other handle sizes, heights and orientations, other tableware to pull.
+        Scenario(
+            "oven_handle",
+            "grasp_handle",
+            "oven_handle",
+            HandleLayout(
+                z=(0.40, 0.60), furniture="oven", geometry=HandleGeometry(thickness=0.025, standoff=0.05, post=0.018), length=(0.40, 0.50)
+            ),
+            _GRASP,
+            ScenarioPlots.grasp("oven"),
+            sources=("drawer_handle", "fridge_handle"),
+            description="a long, thicker bar low on a bottom-hinged door",
+        ),
+        Scenario(
+            "cabinet_door_handle",
+            "grasp_handle",
+            "cabinet_door_handle",
+            HandleLayout(
+                z=(0.70, 0.90),
+                vertical=True,
+                furniture="fridge",
+                geometry=HandleGeometry(thickness=0.016, standoff=0.04, post=0.012),
+                length=(0.14, 0.20),
+            ),
+            _GRASP,
+            ScenarioPlots.grasp("cabinet door"),
+            sources=("drawer_handle", "fridge_handle"),
+            description="a short, thin vertical bar at counter height",
+        ),
+        Scenario(
+            "pull_mug",
+            "pull",
+            "mug",
+            PullLayout(cup_radius=0.04, cup_height=0.10, cup_mass=0.32, friction=0.55),
+            _PULL,
+            ScenarioPlots.pull("mug"),
+            sources=("pull_cup",),
+            description="a heavier, wider mug on a grippier table",
+        ),
+        Scenario(
+            "pull_bowl",
+            "pull",
+            "bowl",
+            PullLayout(cup_radius=0.045, cup_height=0.08, cup_mass=0.22, friction=0.3),
+            _PULL,
+            ScenarioPlots.pull("bowl"),
+            sources=("pull_cup",),
+            description="a wide, low bowl on a slippery table",
+        ),
+    ]
+)
 SCENARIO_NAMES: tuple[str, ...] = tuple(SCENARIOS)
 PAPER_SCENARIOS: tuple[str, ...] = tuple(n for n, s in SCENARIOS.items() if s.paper)
 NEW_SCENARIOS: tuple[str, ...] = tuple(n for n, s in SCENARIOS.items() if not s.paper)
@@ -320,4 +408,3 @@ def world(name: str, field_name: str = "world") -> World:
         return WORLDS[name]
     except (KeyError, TypeError):
         raise InputError(f"unknown world {name!r}; expected one of {', '.join(WORLD_NAMES)}", field=field_name) from None
-

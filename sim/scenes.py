@@ -145,8 +145,15 @@ class PullLayout:
         y = float(rng.uniform(-0.15, 0.15))
         distance = PULL_DISTANCES[int(rng.integers(len(PULL_DISTANCES)))]
         return PullScene(
-            edge_x=edge_x, table_top=0.72, goal_xy=(edge_x + 0.07, y), distance=round(distance, 4), cup_radius=self.cup_radius,
-            cup_height=self.cup_height, cup_mass=self.cup_mass, object=object_name, friction=self.friction,
+            edge_x=edge_x,
+            table_top=0.72,
+            goal_xy=(edge_x + 0.07, y),
+            distance=round(distance, 4),
+            cup_radius=self.cup_radius,
+            cup_height=self.cup_height,
+            cup_mass=self.cup_mass,
+            object=object_name,
+            friction=self.friction,
         )
 
 
@@ -199,9 +206,7 @@ def build_pull_scene(scene: PullScene, client: int) -> BuiltPullScene:
     )
     cup = p.createMultiBody(scene.cup_mass, cup_col, cup_vis, basePosition=scene.object_position, physicsClientId=client)
     g = scene.goal_half_size
-    goal_vis = p.createVisualShape(
-        p.GEOM_BOX, halfExtents=(g, g, 0.001), rgbaColor=(0.1, 0.8, 0.2, 1), physicsClientId=client
-    )
+    goal_vis = p.createVisualShape(p.GEOM_BOX, halfExtents=(g, g, 0.001), rgbaColor=(0.1, 0.8, 0.2, 1), physicsClientId=client)
     p.createMultiBody(0, -1, goal_vis, basePosition=(scene.goal_xy[0], scene.goal_xy[1], scene.table_top + 0.001), physicsClientId=client)
     p.changeDynamics(table, -1, lateralFriction=scene.friction, physicsClientId=client)
     p.changeDynamics(cup, -1, lateralFriction=scene.friction, physicsClientId=client)

@@ -9,6 +9,7 @@ before each one the candidates are scored (reasoning.transfer), the best one sam
 and the outcome updates that candidate's Beta counts. Grasp models are learned in
 ``grasp_handle_relative`` units (offsets along and across the bar in half extents of the box).
 """
+
 from __future__ import annotations
 
 import json
@@ -28,11 +29,19 @@ from rules.spec import load_action
 from sim.executors import Episode
 from sim.experiment import ExperimentResult, run_experiment, write_outputs
 from sim.protocol import episode_seed, make_trial, run_trial
-from sim.scenarios import DEFAULT_WORLD, Scenario, scenario as get_scenario
+from sim.scenarios import DEFAULT_WORLD, Scenario
+from sim.scenarios import scenario as get_scenario
 from sim.trials import NO_SAMPLE, count_outcomes, run_trials
 
-__all__ = ["TransferResult", "TRANSFER_ACTIONS", "learn_sources", "run_transfer_trials", "run_transfer_experiment",
-           "format_transfer", "check_transfer"]
+__all__ = [
+    "TransferResult",
+    "TRANSFER_ACTIONS",
+    "learn_sources",
+    "run_transfer_trials",
+    "run_transfer_experiment",
+    "format_transfer",
+    "check_transfer",
+]
 
 # The action spec a transfer learns in, per action.
 TRANSFER_ACTIONS: dict[str, str] = {"grasp_handle": "grasp_handle_relative", "pull": "pull"}
@@ -55,8 +64,10 @@ class TransferResult:
     def counts(self) -> dict[str, Any]:
         source = Counter(self.chosen).most_common(1)[0][0] if self.chosen else None
         return {
-            "trials": len(self.episodes), "successes": sum(e.success for e in self.episodes),
-            "severe": sum(e.severity == "severe" for e in self.episodes), "source": source,
+            "trials": len(self.episodes),
+            "successes": sum(e.success for e in self.episodes),
+            "severe": sum(e.severity == "severe" for e in self.episodes),
+            "source": source,
         }
 
     def settled_after(self, source: str) -> int | None:
@@ -67,12 +78,19 @@ class TransferResult:
         return None
 
     def to_json(self) -> dict[str, Any]:
-        return {**self.counts, "choices": dict(Counter(self.chosen)), "chosen": self.chosen, "candidates": self.candidates,
-                "sampling_fallbacks": self.fallbacks, "source_training": self.source_training}
+        return {
+            **self.counts,
+            "choices": dict(Counter(self.chosen)),
+            "chosen": self.chosen,
+            "candidates": self.candidates,
+            "sampling_fallbacks": self.fallbacks,
+            "source_training": self.source_training,
+        }
 
 
-def learn_sources(scenario: str, seed: int, n_train: int = 50, noise: float | None = None, pool: Any = None,
-                  world: str = DEFAULT_WORLD) -> tuple[dict[str, Any], dict[str, dict[str, int]]]:
+def learn_sources(
+    scenario: str, seed: int, n_train: int = 50, noise: float | None = None, pool: Any = None, world: str = DEFAULT_WORLD
+) -> tuple[dict[str, Any], dict[str, dict[str, int]]]:
     """The source models of ``scenario`` learned from the paper's scenarios (same seed), in the
     transfer's units; returns {object: model} and the training counts per source scenario."""
     entry = check_transfer(scenario)
@@ -87,8 +105,16 @@ def learn_sources(scenario: str, seed: int, n_train: int = 50, noise: float | No
     return models, training
 
 
-def run_transfer_trials(scenario: str, models: dict[str, Any], seed: int, n_eval: int = 50, tau: float = 0.5,
-                        force: str | None = None, ontology: Any = None, world: str = DEFAULT_WORLD) -> TransferResult:
+def run_transfer_trials(
+    scenario: str,
+    models: dict[str, Any],
+    seed: int,
+    n_eval: int = 50,
+    tau: float = 0.5,
+    force: str | None = None,
+    ontology: Any = None,
+    world: str = DEFAULT_WORLD,
+) -> TransferResult:
     """``n_eval`` episodes on the evaluation scenes, each with the currently best-scoring source
     (or always ``force``), updating that source's Beta counts with the outcome. Sequential: each
     choice depends on the outcomes before it."""
@@ -116,20 +142,40 @@ def run_transfer_trials(scenario: str, models: dict[str, Any], seed: int, n_eval
         episodes.append(episode)
         chosen.append(source)
         outcomes[source][0 if episode.success else 1] += 1
-    final = transfer_model(action, target, models, ontology=onto,
-                           outcomes={o: tuple(c) for o, c in outcomes.items()})
+    final = transfer_model(action, target, models, ontology=onto, outcomes={o: tuple(c) for o, c in outcomes.items()})
     section = final.metadata["transfer"]
     return TransferResult(scenario, seed, episodes, chosen, section["candidates"], fallbacks, transfer_json=final.to_json())
 
 
-def run_transfer_experiment(scenario: str, n_train: int = 50, n_eval: int = 50, seed: int = 0, workers: int = 1,
-                            out: str | Path | None = None, progress: bool = False, snapshots: bool = True,
-                            noise: float | None = None, tau: float = 0.5, world: str = DEFAULT_WORLD) -> tuple[ExperimentResult, TransferResult]:
+def run_transfer_experiment(
+    scenario: str,
+    n_train: int = 50,
+    n_eval: int = 50,
+    seed: int = 0,
+    workers: int = 1,
+    out: str | Path | None = None,
+    progress: bool = False,
+    snapshots: bool = True,
+    noise: float | None = None,
+    tau: float = 0.5,
+    world: str = DEFAULT_WORLD,
+) -> tuple[ExperimentResult, TransferResult]:
     """The scenario's experiment plus the transfer evaluation; ``results.json`` gains ``"transfer"``."""
     check_transfer(scenario)
     started = time.perf_counter()
-    result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=workers, out=None, progress=progress,
-                            snapshots=snapshots, noise=noise, tau=tau, world=world)
+    result = run_experiment(
+        scenario,
+        n_train=n_train,
+        n_eval=n_eval,
+        seed=seed,
+        workers=workers,
+        out=None,
+        progress=progress,
+        snapshots=snapshots,
+        noise=noise,
+        tau=tau,
+        world=world,
+    )
     models, training = learn_sources(scenario, seed, n_train, noise, world=world)
     transfer = run_transfer_trials(scenario, models, seed, n_eval, tau, world=world)
     transfer.source_training = training
@@ -159,7 +205,8 @@ def format_transfer(result: ExperimentResult, transfer: TransferResult) -> str:
         f"{'severe failures':18}{before['severe']:>17}{own['severe']:>20}{c['severe']:>13}",
         f"source: {c['source']}; choices per source: {dict(Counter(transfer.chosen))}"
         + (f"; sampling fallbacks {transfer.fallbacks}" if transfer.fallbacks else ""),
-        "final candidate scores: " + ", ".join(f"{d['object']} {d['score']:.3f} (Beta mean {d['beta']['mean']:.2f})" for d in transfer.candidates),
+        "final candidate scores: "
+        + ", ".join(f"{d['object']} {d['score']:.3f} (Beta mean {d['beta']['mean']:.2f})" for d in transfer.candidates),
     ]
     return "\n".join(lines)
 

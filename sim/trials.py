@@ -45,9 +45,20 @@ def count_outcomes(episodes: Sequence[Episode]) -> dict[str, int]:
     }
 
 
-def sampled_trials(model: Any, scenario: str, seed: int, n: int, *, phase: str, scene_phase: str | None = None,
-                   method: str = "guided", tau: float = 0.5, sample_phase: str = "sample",
-                   options: Mapping[str, Any] | None = None, world: str = DEFAULT_WORLD) -> tuple[list[Trial], list[int]]:
+def sampled_trials(
+    model: Any,
+    scenario: str,
+    seed: int,
+    n: int,
+    *,
+    phase: str,
+    scene_phase: str | None = None,
+    method: str = "guided",
+    tau: float = 0.5,
+    sample_phase: str = "sample",
+    options: Mapping[str, Any] | None = None,
+    world: str = DEFAULT_WORLD,
+) -> tuple[list[Trial], list[int]]:
     """One ``method`` sample of ``model`` per scene (of ``scene_phase`` or ``phase``, index i),
     seeded by (seed, ``sample_phase``, i); where the model has none (NO_SAMPLE), the training
     sampler's parameters of the ``phase`` stream. Returns the trials and the fallback indices.

@@ -70,10 +70,7 @@ class GripperGeometry:
 
 def _box_xml(box: Box) -> str:
     c, s = box.center, box.size
-    return (
-        f'<origin xyz="{c[0]:.5f} {c[1]:.5f} {c[2]:.5f}"/>'
-        f'<geometry><box size="{s[0]:.5f} {s[1]:.5f} {s[2]:.5f}"/></geometry>'
-    )
+    return f'<origin xyz="{c[0]:.5f} {c[1]:.5f} {c[2]:.5f}"/><geometry><box size="{s[0]:.5f} {s[1]:.5f} {s[2]:.5f}"/></geometry>'
 
 
 def _link(name: str, boxes: list[Box], mass: float, rgba: str) -> str:
@@ -155,12 +152,14 @@ def fridge_urdf(handle: HandleGeometry) -> str:
 def _door_joints(hinge: tuple[float, float, float], axis: str, upper: float) -> str:
     """A door on a revolute hinge at ``hinge`` (body frame) about ``axis``, opening to ``upper``
     rad, and the handle fixed to it where the shut door puts it (the model origin)."""
-    return ('<joint name="door_hinge" type="revolute"><parent link="body"/><child link="door"/>'
-            f'<origin xyz="{hinge[0]:.5f} {hinge[1]:.5f} {hinge[2]:.5f}"/><axis xyz="{axis}"/>'
-            f'<limit lower="0" upper="{upper}" effort="200" velocity="2"/></joint>'
-            '<joint name="handle_fix" type="fixed"><parent link="door"/><child link="handle"/>'
-            f'<origin xyz="{-hinge[0]:.5f} {-hinge[1]:.5f} {-hinge[2]:.5f}"/></joint>'
-            "</robot>")
+    return (
+        '<joint name="door_hinge" type="revolute"><parent link="body"/><child link="door"/>'
+        f'<origin xyz="{hinge[0]:.5f} {hinge[1]:.5f} {hinge[2]:.5f}"/><axis xyz="{axis}"/>'
+        f'<limit lower="0" upper="{upper}" effort="200" velocity="2"/></joint>'
+        '<joint name="handle_fix" type="fixed"><parent link="door"/><child link="handle"/>'
+        f'<origin xyz="{-hinge[0]:.5f} {-hinge[1]:.5f} {-hinge[2]:.5f}"/></joint>'
+        "</robot>"
+    )
 
 
 OVEN_DOOR_HEIGHT = 0.45

@@ -1,4 +1,5 @@
 """Shared fixtures: models learned from the analytic teacher (seeded, session-scoped)."""
+
 from __future__ import annotations
 
 import pytest

@@ -1,5 +1,6 @@
 """A direct numpy evaluation of preconditions: the test oracle for clingo's verdicts (never used
 by the library itself, which verifies with clingo only)."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,5 +1,6 @@
 """A real ``execplain serve`` for end-to-end and browser tests: a free loopback port, a SQLite
 file, the server's log, started and stopped around a ``with`` block."""
+
 from __future__ import annotations
 
 import os
@@ -36,8 +37,13 @@ def running_server(db: Path, log: Path, port: int | None = None, args: tuple[str
     if "EXECPLAIN_API_KEY" not in env:
         environ.pop("EXECPLAIN_API_KEY", None)
     with open(log, "a") as out:
-        proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port), *args], cwd=db.parent, env=environ,
-                                stdout=out, stderr=subprocess.STDOUT)
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "service.cli", "serve", "--port", str(port), *args],
+            cwd=db.parent,
+            env=environ,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
     url = f"http://127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + 30

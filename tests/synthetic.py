@@ -4,6 +4,7 @@ Used by tests and benchmarks to check that the learner recovers the paper's
 precondition sets exactly. The regions reproduce the paper's learned models (Sec. IV): the
 drawer and fridge handle grasps and both pulling modes. Seeded; pure numpy.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -40,9 +41,16 @@ def grasp_experiences(n: int, *, vertical: bool = False, seed: int = 0, success_
     severe = ~success & (d[:, 0] > 0.03)
     obj = "fridge_handle" if vertical else "drawer_handle"
     return [
-        {"action": "grasp_handle", "object": obj, "context": {"handle_min": lo[i].tolist(), "handle_max": hi[i].tolist()},
-         "parameters": {"dx": float(d[i, 0]), "dy": float(d[i, 1]), "dz": float(d[i, 2])}, "success": bool(success[i]),
-         "severity": "none" if success[i] else ("severe" if severe[i] else "failure"), "source": "human", "seed": seed}
+        {
+            "action": "grasp_handle",
+            "object": obj,
+            "context": {"handle_min": lo[i].tolist(), "handle_max": hi[i].tolist()},
+            "parameters": {"dx": float(d[i, 0]), "dy": float(d[i, 1]), "dz": float(d[i, 2])},
+            "success": bool(success[i]),
+            "severity": "none" if success[i] else ("severe" if severe[i] else "failure"),
+            "source": "human",
+            "seed": seed,
+        }
         for i in range(n)
     ]
 
@@ -69,8 +77,16 @@ def pull_experiences(n: int, *, seed: int = 0, speed: float = 0.1) -> list[dict[
     out = []
     for i in range(n):
         obj = goal + np.array([rx[i], 0.0, 0.0])
-        out.append({"action": "pull", "object": "cup",
-                    "context": {"object_position": obj.tolist(), "goal_position": goal.tolist(), "edge_distance": float(edge[i])},
-                    "parameters": {"duration": float(t[i])}, "success": bool(success[i]),
-                    "severity": "none" if success[i] else ("severe" if severe[i] else "failure"), "source": "human", "seed": seed})
+        out.append(
+            {
+                "action": "pull",
+                "object": "cup",
+                "context": {"object_position": obj.tolist(), "goal_position": goal.tolist(), "edge_distance": float(edge[i])},
+                "parameters": {"duration": float(t[i])},
+                "success": bool(success[i]),
+                "severity": "none" if success[i] else ("severe" if severe[i] else "failure"),
+                "source": "human",
+                "seed": seed,
+            }
+        )
     return out

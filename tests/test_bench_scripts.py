@@ -1,5 +1,6 @@
 """Every benchmark script starts: its imports resolve and its options parse (``--help``), so a
 refactoring cannot leave a figure in the README that nobody can reproduce."""
+
 from __future__ import annotations
 
 import subprocess

@@ -1,5 +1,6 @@
 """The README and the manual: every relative link resolves to a file of the checkout, every page
 is in the site's navigation, and the README stays a front door (at most 300 lines)."""
+
 from __future__ import annotations
 
 import re

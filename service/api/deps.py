@@ -1,4 +1,5 @@
 """Dependencies as named aliases: the services, a read session, the API key guards."""
+
 from __future__ import annotations
 
 import hmac
@@ -18,8 +19,21 @@ from ..store.db import Database
 from ..store.learn_queue import LearnQueue
 from ..store.writer import SampleWriter
 
-__all__ = ["Services", "ServicesDep", "SessionDep", "SettingsDep", "WriteAccess", "ReadAccess", "get_services", "get_session", "security_schemes",
-           "require_write_key", "require_read_key", "INLINE_WRITE_GUARD", "guards_writes_inline"]
+__all__ = [
+    "Services",
+    "ServicesDep",
+    "SessionDep",
+    "SettingsDep",
+    "WriteAccess",
+    "ReadAccess",
+    "get_services",
+    "get_session",
+    "security_schemes",
+    "require_write_key",
+    "require_read_key",
+    "INLINE_WRITE_GUARD",
+    "guards_writes_inline",
+]
 
 api_key_header = APIKeyHeader(name="X-API-Key", auto_error=False, description="the server's EXECPLAIN_API_KEY")
 bearer = HTTPBearer(auto_error=False, description="the server's EXECPLAIN_API_KEY as a bearer token")
@@ -71,8 +85,11 @@ def _check_key(settings: Settings, request: Request) -> None:
         given = token.strip() if scheme.lower() == "bearer" and token.strip() else None
     # compare_digest on bytes: constant time whatever the content
     if given is None or not hmac.compare_digest(given.encode("utf-8", "surrogatepass"), expected.encode("utf-8")):
-        raise HTTPException(401, detail={"message": "missing or wrong API key (header X-API-Key)", "field": "X-API-Key"},
-                            headers={"WWW-Authenticate": "Bearer"})
+        raise HTTPException(
+            401,
+            detail={"message": "missing or wrong API key (header X-API-Key)", "field": "X-API-Key"},
+            headers={"WWW-Authenticate": "Bearer"},
+        )
 
 
 # One dependency each, reading the headers itself: FastAPI resolves every sub-dependency per
@@ -105,5 +122,7 @@ def guards_writes_inline(endpoint: Any) -> Any:
 
 def security_schemes() -> dict[str, Any]:
     """The OpenAPI security schemes the guards accept: X-API-Key, or the key as a bearer token."""
-    return {"APIKeyHeader": api_key_header.model.model_dump(mode="json", by_alias=True, exclude_none=True),
-            "HTTPBearer": bearer.model.model_dump(mode="json", by_alias=True, exclude_none=True)}
+    return {
+        "APIKeyHeader": api_key_header.model.model_dump(mode="json", by_alias=True, exclude_none=True),
+        "HTTPBearer": bearer.model.model_dump(mode="json", by_alias=True, exclude_none=True),
+    }

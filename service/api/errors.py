@@ -3,6 +3,7 @@
 Core errors map by class: invalid input (spec, experiences, context, parameters, model document,
 unknown action) -> 422; learning impossible, context in an unlearned mode, sampling failed -> 409.
 """
+
 from __future__ import annotations
 
 import logging
@@ -15,8 +16,8 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from rules.errors import ExecplainError, LearningError, ModeNotLearnedError, SamplingError
 
-from ..schemas.common import CORE_ERROR
 from ..limits import LimitReached
+from ..schemas.common import CORE_ERROR
 from .middleware import body_parse_error
 from .responses import OrjsonResponse as JSONResponse
 
@@ -24,9 +25,20 @@ __all__ = ["install_error_handlers", "error_body", "field_of", "NotFound", "Conf
 
 log = logging.getLogger("execplain.api")
 
-_CODES = {400: "bad_request", 401: "unauthorized", 403: "forbidden", 404: "not_found", 405: "method_not_allowed",
-          408: "timeout", 409: "conflict", 413: "too_large", 415: "unsupported_media_type", 422: "invalid", 429: "too_many",
-          500: "internal"}
+_CODES = {
+    400: "bad_request",
+    401: "unauthorized",
+    403: "forbidden",
+    404: "not_found",
+    405: "method_not_allowed",
+    408: "timeout",
+    409: "conflict",
+    413: "too_large",
+    415: "unsupported_media_type",
+    422: "invalid",
+    429: "too_many",
+    500: "internal",
+}
 _UNION_TAGS = frozenset({"int", "float", "str", "bool", "none", "list", "dict"})
 _BODY_UNPARSED = "There was an error parsing the body"  # FastAPI's words, raised from the parser's exception
 
@@ -101,14 +113,22 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(RequestValidationError)
     async def validation_error(_: Request, exc: RequestValidationError) -> JSONResponse:
-        errors = [{"field": "body" if e.get("type") == "json_invalid" else _field(e),
-                   "message": (f"malformed JSON at character {e['loc'][-1]}: {e.get('ctx', {}).get('error', e.get('msg'))}"
-                               if e.get("type") == "json_invalid" else str(e.get("msg", "invalid"))),
-                   "type": str(e.get("type", ""))}
-                  for e in exc.errors()]
+        errors = [
+            {
+                "field": "body" if e.get("type") == "json_invalid" else _field(e),
+                "message": (
+                    f"malformed JSON at character {e['loc'][-1]}: {e.get('ctx', {}).get('error', e.get('msg'))}"
+                    if e.get("type") == "json_invalid"
+                    else str(e.get("msg", "invalid"))
+                ),
+                "type": str(e.get("type", "")),
+            }
+            for e in exc.errors()
+        ]
         first = errors[0] if errors else {"field": "body", "message": "invalid request"}
-        return JSONResponse(error_body(first["message"], first["field"], "invalid", errors=errors if len(errors) > 1 else None),
-                            status_code=422)
+        return JSONResponse(
+            error_body(first["message"], first["field"], "invalid", errors=errors if len(errors) > 1 else None), status_code=422
+        )
 
     @app.exception_handler(StarletteHTTPException)
     async def http_error(_: Request, exc: StarletteHTTPException) -> JSONResponse:

@@ -7,6 +7,7 @@ usual answers (422 naming the field, content types, path ranges). Measured with 
 worker: FastAPI's request handling (parameter solving, body reading and ``json.loads``) costs
 ~60 us per request, ~10% of an explanation (669 -> 542 us CPU per request, 1,480 -> 1,794 req/s).
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable

@@ -2,14 +2,16 @@
 stored answer again (header ``Idempotent-Replayed: true``) and writes nothing; the same key with
 a different query or body is refused (422). Answers are kept in the database
 (:mod:`service.store.idempotency`), committed with the write they answer."""
+
 from __future__ import annotations
 
 import re
 from typing import Annotated, Any
 
 from fastapi import Depends, FastAPI, Request
-from rules.errors import InputError
 from starlette.concurrency import run_in_threadpool
+
+from rules.errors import InputError
 
 from ..store.idempotency import IdempotentRequest, KeyTaken, fingerprint, legacy_fingerprint, lookup
 from .errors import error_body
@@ -21,11 +23,18 @@ HEADER = "Idempotency-Key"
 _VALID = re.compile(r"[\x21-\x7e]{1,255}")
 # the header in the OpenAPI document of every write (openapi_extra lists are appended); the
 # endpoints read it themselves, so it costs no parameter parsing per request
-IDEMPOTENT: dict[str, Any] = {"parameters": [{
-    "name": HEADER, "in": "header", "required": False,
-    "schema": {"type": "string", "minLength": 1, "maxLength": 255, "pattern": "^[\\x21-\\x7e]+$"},
-    "description": "a client-chosen unique key (e.g. a UUID): a retry with the same key and body answers the first result "
-                   "(header Idempotent-Replayed: true) and writes nothing again; the same key with another body is 422"}]}
+IDEMPOTENT: dict[str, Any] = {
+    "parameters": [
+        {
+            "name": HEADER,
+            "in": "header",
+            "required": False,
+            "schema": {"type": "string", "minLength": 1, "maxLength": 255, "pattern": "^[\\x21-\\x7e]+$"},
+            "description": "a client-chosen unique key (e.g. a UUID): a retry with the same key and body answers the first result "
+            "(header Idempotent-Replayed: true) and writes nothing again; the same key with another body is 422",
+        }
+    ]
+}
 
 
 async def idempotency_key(request: Request) -> IdempotentRequest | None:
@@ -62,6 +71,12 @@ def install_idempotency(app: FastAPI) -> None:
     @app.exception_handler(KeyTaken)
     async def key_taken(_: Request, exc: KeyTaken) -> OrjsonResponse:
         if not exc.request.same_as(exc.answer.fingerprint):
-            return OrjsonResponse(error_body(f"this {HEADER} was used before with a different request to {exc.request.endpoint}; "
-                                             "use a new key for a new request", HEADER, "idempotency_key_reused"), status_code=422)
+            return OrjsonResponse(
+                error_body(
+                    f"this {HEADER} was used before with a different request to {exc.request.endpoint}; use a new key for a new request",
+                    HEADER,
+                    "idempotency_key_reused",
+                ),
+                status_code=422,
+            )
         return OrjsonResponse(exc.answer.body, status_code=exc.answer.status_code, headers={"Idempotent-Replayed": "true"})

@@ -2,6 +2,7 @@
 row that would take it over ``max_listing_bytes`` (it always holds at least one row), with a
 cursor to continue after its last row. ``limit`` still counts rows; the budget bounds what a few
 large records cost (each was at most a request body)."""
+
 from __future__ import annotations
 
 import json

@@ -1,5 +1,6 @@
 """All routers of the API in one flat route table on the app: FastAPI (0.12x+) keeps an included
 router as a branch whose routes it re-derives and matches on every request, a cost per router."""
+
 from __future__ import annotations
 
 from fastapi import APIRouter, FastAPI
@@ -9,7 +10,9 @@ from .fast_routes import install_fast_routes
 from .routes import actions, auth, experiences, health, jobs, models, plots, reasoning, samples, sim, suggest, transfer, ui
 
 # the hot routes first: a request is matched against the table in order (no two paths overlap)
-API_ROUTERS: tuple[APIRouter, ...] = tuple(m.router for m in (reasoning, experiences, transfer, models, samples, plots, actions, sim, jobs, suggest, auth))
+API_ROUTERS: tuple[APIRouter, ...] = tuple(
+    m.router for m in (reasoning, experiences, transfer, models, samples, plots, actions, sim, jobs, suggest, auth)
+)
 health_router = health.router
 ui_router = ui.router
 

@@ -1,6 +1,7 @@
 """Pure ASGI middleware: the body guard (size limit, JSON only, UTF-8, JSON that Python's parser
 would accept but JSON or the store does not) and the access log (one structured line per request
 with its latency)."""
+
 from __future__ import annotations
 
 import asyncio
@@ -53,9 +54,11 @@ def find_unstorable_number(value: Any, path: str = "") -> tuple[str, str] | None
                 return p or "body", "must be a finite number (NaN and Infinity are not JSON numbers)"
         elif isinstance(v, _LongInteger) or (isinstance(v, int) and not isinstance(v, bool) and not INT_RANGE[0] <= v <= INT_RANGE[1]):
             digits = v.digits if isinstance(v, _LongInteger) else len(str(abs(v))) if v.bit_length() < 14_000 else None
-            return p or "body", (f"an integer of {digits or 'over 4,000'} digits is outside the signed 64-bit "
-                                 "range [-2**63, 2**63 - 1] that is stored exactly; for a real number, write it with a decimal "
-                                 "point or an exponent (1.5e20)")
+            return p or "body", (
+                f"an integer of {digits or 'over 4,000'} digits is outside the signed 64-bit "
+                "range [-2**63, 2**63 - 1] that is stored exactly; for a real number, write it with a decimal "
+                "point or an exponent (1.5e20)"
+            )
         elif isinstance(v, dict):
             stack.extend((x, f"{p}.{k}" if p else str(k)) for k, x in reversed(list(v.items())))
         elif isinstance(v, list):
@@ -78,8 +81,10 @@ def find_lone_surrogate(value: Any, path: str = "") -> tuple[str, str] | None:
             m = _SURROGATE.search(v)
             if m is not None:
                 what = "the key" if is_key else "the string"
-                return p or "body", (f"not valid Unicode: {what} holds a lone surrogate \\u{ord(m.group()):04x} at character "
-                                     f"{m.start()} (half of a UTF-16 pair), which cannot be stored")
+                return p or "body", (
+                    f"not valid Unicode: {what} holds a lone surrogate \\u{ord(m.group()):04x} at character "
+                    f"{m.start()} (half of a UTF-16 pair), which cannot be stored"
+                )
         elif isinstance(v, dict):
             for k, x in reversed(list(v.items())):
                 at = f"{p}.{_printable(k)}" if p else _printable(k)
@@ -122,8 +127,9 @@ def _refusal(body: bytes, content_type: bytes | None) -> tuple[int, dict[str, An
     ctype = (content_type or b"").split(b";")[0].strip().lower()
     if not _is_json(ctype):
         got = f"got {ctype.decode('latin-1')}" if ctype else "none given"
-        return 415, _error(f"expected application/json ({got}); send the body as JSON with that Content-Type", "content-type",
-                           "unsupported_media_type")
+        return 415, _error(
+            f"expected application/json ({got}); send the body as JSON with that Content-Type", "content-type", "unsupported_media_type"
+        )
     if not body.isascii():
         try:
             body.decode("utf-8")
@@ -165,8 +171,15 @@ class BodyGuard:
         headers = dict(scope.get("headers") or [])
         encoding = headers.get(b"content-encoding", b"identity").strip().lower()
         if encoding not in (b"identity", b""):
-            await _send_json(send, 415, _error(f"Content-Encoding {encoding.decode('latin-1')} is not supported; send the body "
-                                               "uncompressed", "content-encoding", "unsupported_media_type"))
+            await _send_json(
+                send,
+                415,
+                _error(
+                    f"Content-Encoding {encoding.decode('latin-1')} is not supported; send the body uncompressed",
+                    "content-encoding",
+                    "unsupported_media_type",
+                ),
+            )
             return
         length = headers.get(b"content-length")
         if length is not None:
@@ -195,8 +208,16 @@ class BodyGuard:
                     if not message.get("more_body", False):
                         break
         except TimeoutError:
-            await _send_json(send, 408, _error(f"the request body did not arrive within {self.timeout_s:g} s ({size} bytes came; "
-                                               "EXECPLAIN_BODY_TIMEOUT_S)", "body", "timeout"), close=True)
+            await _send_json(
+                send,
+                408,
+                _error(
+                    f"the request body did not arrive within {self.timeout_s:g} s ({size} bytes came; EXECPLAIN_BODY_TIMEOUT_S)",
+                    "body",
+                    "timeout",
+                ),
+                close=True,
+            )
             return
         body = b"".join(chunks)
         if body:
@@ -227,8 +248,9 @@ class AccessLine:
         self.method, self.path, self.status, self.ms, self.client = method, path, status, ms, client
 
     def __str__(self) -> str:
-        return orjson.dumps({"method": self.method, "path": self.path, "status": self.status, "ms": round(self.ms, 2),
-                             "client": self.client}).decode()
+        return orjson.dumps(
+            {"method": self.method, "path": self.path, "status": self.status, "ms": round(self.ms, 2), "client": self.client}
+        ).decode()
 
 
 class AccessLog:
@@ -256,5 +278,7 @@ class AccessLog:
         finally:
             if access_log.isEnabledFor(logging.INFO):
                 client = scope.get("client")
-                access_log.info("%s", AccessLine(scope["method"], scope["path"], status, (time.perf_counter() - start) * 1000,
-                                                 client[0] if client else None))
+                access_log.info(
+                    "%s",
+                    AccessLine(scope["method"], scope["path"], status, (time.perf_counter() - start) * 1000, client[0] if client else None),
+                )

@@ -1,5 +1,6 @@
 """The OpenAPI document: FastAPI's, plus the API key's security schemes on the operations that
 need the key (the guards read the headers themselves, so FastAPI cannot see them)."""
+
 from __future__ import annotations
 
 from typing import Any

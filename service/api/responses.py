@@ -1,5 +1,6 @@
 """JSON responses rendered by orjson (several times faster than the standard library's encoder on
 our bodies, and it writes NaN as null, so a response is always valid JSON)."""
+
 from __future__ import annotations
 
 from typing import Any

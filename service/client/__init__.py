@@ -12,13 +12,56 @@ Answers are frozen dataclasses (:mod:`service.client._types`); errors are the pr
 (:class:`rules.errors.InputError` with the server's ``field``, :class:`~rules.errors.SamplingError`, ...)
 or the client's own (:class:`NotFoundError`, :class:`AuthError`, :class:`ServiceError`).
 """
+
 from ._client import RETRY_STATUSES, AuthError, Client, ClientError, ConflictError, NotFoundError, ServiceError, error_from_response
-from ._types import (Cause, Condition, Correction, Counterfactual, Diagnosis, Explanation, LiteralExplanation, Mode, Model, Page,
-                     Precondition, Prediction, Quantity, Rejected, Sample, SampleResult, SampleSummary, SampleWhy, Violation)
+from ._types import (
+    Cause,
+    Condition,
+    Correction,
+    Counterfactual,
+    Diagnosis,
+    Explanation,
+    LiteralExplanation,
+    Mode,
+    Model,
+    Page,
+    Precondition,
+    Prediction,
+    Quantity,
+    Rejected,
+    Sample,
+    SampleResult,
+    SampleSummary,
+    SampleWhy,
+    Violation,
+)
 
 __all__ = [
-    "AuthError", "Cause", "Client", "ClientError", "Condition", "ConflictError", "Correction", "Counterfactual", "Diagnosis",
-    "Explanation", "LiteralExplanation", "Mode", "Model", "NotFoundError", "Page", "Precondition", "Prediction", "Quantity",
-    "RETRY_STATUSES", "Rejected", "Sample", "SampleResult", "SampleSummary", "SampleWhy", "ServiceError", "Violation",
+    "AuthError",
+    "Cause",
+    "Client",
+    "ClientError",
+    "Condition",
+    "ConflictError",
+    "Correction",
+    "Counterfactual",
+    "Diagnosis",
+    "Explanation",
+    "LiteralExplanation",
+    "Mode",
+    "Model",
+    "NotFoundError",
+    "Page",
+    "Precondition",
+    "Prediction",
+    "Quantity",
+    "RETRY_STATUSES",
+    "Rejected",
+    "Sample",
+    "SampleResult",
+    "SampleSummary",
+    "SampleWhy",
+    "ServiceError",
+    "Violation",
     "error_from_response",
 ]

@@ -5,6 +5,7 @@ same on each of its retries, so the server stores it once however often the answ
 Connection errors, timeouts, 5xx, 408 and 429 are retried with bounded exponential backoff
 (``Retry-After`` honoured); 4xx answers raise the project's errors with the server's ``field``.
 """
+
 from __future__ import annotations
 
 import random
@@ -100,6 +101,7 @@ def error_from_response(response: httpx.Response, conflict: type[ExecplainError]
 def _listing(key: str, item: type[T]) -> Callable[[Any], Page[T]]:
     def page(data: Any) -> Page[T]:
         return Page(tuple(decode(item, x) for x in data.get(key, ())), data.get("total"), data.get("next_cursor"))
+
     return page
 
 
@@ -120,9 +122,19 @@ class Client:
     them. ``api_key`` goes in ``X-API-Key`` (the service asks for it on writes where it is set).
     """
 
-    def __init__(self, base_url: str, api_key: str | None = None, timeout: float = 30.0, *, retries: int = 4,
-                 backoff_s: float = 0.2, max_backoff_s: float = 5.0, rng: random.Random | None = None,
-                 transport: httpx.BaseTransport | None = None, sleep: Callable[[float], None] = time.sleep) -> None:
+    def __init__(
+        self,
+        base_url: str,
+        api_key: str | None = None,
+        timeout: float = 30.0,
+        *,
+        retries: int = 4,
+        backoff_s: float = 0.2,
+        max_backoff_s: float = 5.0,
+        rng: random.Random | None = None,
+        transport: httpx.BaseTransport | None = None,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
         if retries < 0:
             raise InputError(f"Client: retries must be >= 0, got {retries!r}", field="retries")
         if not timeout > 0:
@@ -146,62 +158,119 @@ class Client:
 
     # --- the verbs -------------------------------------------------------------------------
 
-    def sample(self, model_id: int, context: Mapping[str, Any], count: int = 1, *, method: str | None = None,
-               tau: float | None = None, seed: int | None = None, explain: bool = False, include_rejected: bool = False,
-               robust_step: float | None = None, within_data: bool | None = None,
-               idempotency_key: str | None = None) -> SampleResult:
+    def sample(
+        self,
+        model_id: int,
+        context: Mapping[str, Any],
+        count: int = 1,
+        *,
+        method: str | None = None,
+        tau: float | None = None,
+        seed: int | None = None,
+        explain: bool = False,
+        include_rejected: bool = False,
+        robust_step: float | None = None,
+        within_data: bool | None = None,
+        idempotency_key: str | None = None,
+    ) -> SampleResult:
         """Sample execution parameters (guided, or Algorithm 2): the returned samples are stored
         server-side, the rejected candidates too with ``include_rejected``."""
-        body = {"context": context, "count": count, **_given(method=method, tau=tau, seed=seed, robust_step=robust_step,
-                                                                within_data=within_data)}
+        body = {
+            "context": context,
+            "count": count,
+            **_given(method=method, tau=tau, seed=seed, robust_step=robust_step, within_data=within_data),
+        }
         if explain:
             body["explain"] = True
         if include_rejected:
             body["include_rejected"] = True
-        return self._run(_Call("POST", f"/v1/models/{int(model_id)}/sample", lambda d: decode(SampleResult, d), body, write=True,
-                               idempotency_key=idempotency_key))
+        return self._run(
+            _Call(
+                "POST",
+                f"/v1/models/{int(model_id)}/sample",
+                lambda d: decode(SampleResult, d),
+                body,
+                write=True,
+                idempotency_key=idempotency_key,
+            )
+        )
 
     def why(self, sample_id: int) -> SampleWhy:
         """Why a stored sample was accepted or rejected."""
         return self._run(_Call("GET", f"/v1/samples/{int(sample_id)}/why", lambda d: decode(SampleWhy, d)))
 
-    def explain(self, model_id: int, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
-                tau: float | None = None) -> Explanation:
+    def explain(self, model_id: int, context: Mapping[str, Any], parameters: Mapping[str, Any], *, tau: float | None = None) -> Explanation:
         """Why the model's preconditions accept or reject ``parameters`` in ``context``."""
         body = {"context": context, "parameters": parameters, **_given(tau=tau)}
         return self._run(_Call("POST", f"/v1/models/{int(model_id)}/explain", lambda d: decode(Explanation, d), body))
 
-    def diagnose(self, model_id: int, context: Mapping[str, Any], parameters: Mapping[str, Any], *,
-                 severity: str | None = None, seed: int | None = None) -> Diagnosis:
+    def diagnose(
+        self,
+        model_id: int,
+        context: Mapping[str, Any],
+        parameters: Mapping[str, Any],
+        *,
+        severity: str | None = None,
+        seed: int | None = None,
+    ) -> Diagnosis:
         """Diagnose a failed execution (``severity``: failure or severe) and suggest a correction."""
         body: dict[str, Any] = {"context": context, "parameters": parameters, **_given(seed=seed)}
         if severity is not None:
             body["outcome"] = {"success": False, "severity": severity}
         return self._run(_Call("POST", f"/v1/models/{int(model_id)}/diagnose", lambda d: decode(Diagnosis, d), body))
 
-    def predict(self, model_id: int, context: Mapping[str, Any],
-                parameters: Mapping[str, Any] | Sequence[Mapping[str, Any]]) -> tuple[Prediction, ...]:
+    def predict(
+        self, model_id: int, context: Mapping[str, Any], parameters: Mapping[str, Any] | Sequence[Mapping[str, Any]]
+    ) -> tuple[Prediction, ...]:
         """F's predicted success (mean, std) for one parameter set or several."""
         body = {"context": context, "parameters": _as_list(parameters)}
-        return self._run(_Call("POST", f"/v1/models/{int(model_id)}/predict",
-                               lambda d: tuple(decode(Prediction, p) for p in d["predictions"]), body))
+        return self._run(
+            _Call("POST", f"/v1/models/{int(model_id)}/predict", lambda d: tuple(decode(Prediction, p) for p in d["predictions"]), body)
+        )
 
-    def record(self, experiences: Mapping[str, Any] | Iterable[Mapping[str, Any]], *,
-               idempotency_key: str | None = None) -> tuple[int, ...]:
+    def record(
+        self, experiences: Mapping[str, Any] | Iterable[Mapping[str, Any]], *, idempotency_key: str | None = None
+    ) -> tuple[int, ...]:
         """Store experiences (all or none); returns their ids in order."""
         records = [experiences] if isinstance(experiences, Mapping) else list(experiences)
-        return self._run(_Call("POST", "/v1/experiences", lambda d: decode(ExperienceIds, d).ids, {"experiences": records},
-                               write=True, idempotency_key=idempotency_key))
+        return self._run(
+            _Call(
+                "POST",
+                "/v1/experiences",
+                lambda d: decode(ExperienceIds, d).ids,
+                {"experiences": records},
+                write=True,
+                idempotency_key=idempotency_key,
+            )
+        )
 
-    def learn(self, action: str, object: str | None = None, *, entropy_threshold: float | None = None,
-              noise: float | None = None, seed: int | None = None, idempotency_key: str | None = None) -> Model:
+    def learn(
+        self,
+        action: str,
+        object: str | None = None,
+        *,
+        entropy_threshold: float | None = None,
+        noise: float | None = None,
+        seed: int | None = None,
+        idempotency_key: str | None = None,
+    ) -> Model:
         """Learn a new model version from the stored experiences (a 409 is a LearningError)."""
         body = {"action": action, **_given(object=object, entropy_threshold=entropy_threshold, noise=noise, seed=seed)}
-        return self._run(_Call("POST", "/v1/models", lambda d: decode(Model, d), body, write=True, conflict=LearningError,
-                               idempotency_key=idempotency_key))
+        return self._run(
+            _Call(
+                "POST", "/v1/models", lambda d: decode(Model, d), body, write=True, conflict=LearningError, idempotency_key=idempotency_key
+            )
+        )
 
-    def models(self, action: str | None = None, object: str | None = None, *, limit: int | None = None,
-               offset: int | None = None, cursor: str | None = None) -> Page[Model]:
+    def models(
+        self,
+        action: str | None = None,
+        object: str | None = None,
+        *,
+        limit: int | None = None,
+        offset: int | None = None,
+        cursor: str | None = None,
+    ) -> Page[Model]:
         """One page of model versions in id order (``next_cursor`` where the server pages by cursor)."""
         params = _given(action=action, object=object, limit=limit, offset=offset, cursor=cursor)
         return self._run(_Call("GET", "/v1/models", _listing("models", Model), params=params))
@@ -230,8 +299,10 @@ class Client:
                 response = self._http.request(call.method, call.path, content=content, params=call.params, headers=headers)
             except httpx.TransportError as exc:
                 if last:
-                    raise ServiceError(f"{call.method} {call.path}: no answer from {self.base_url} after "
-                                       f"{attempt + 1} attempts ({type(exc).__name__}: {exc})") from exc
+                    raise ServiceError(
+                        f"{call.method} {call.path}: no answer from {self.base_url} after "
+                        f"{attempt + 1} attempts ({type(exc).__name__}: {exc})"
+                    ) from exc
                 self._sleep(self._backoff(attempt, None))
                 continue
             if response.status_code < 400:

@@ -2,6 +2,7 @@
 :mod:`service.schemas` (which is what the core's ``to_json`` writes). Decoding is tolerant:
 fields a newer server adds are kept in ``extra`` and otherwise ignored, fields an older server
 leaves out take their defaults."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -10,9 +11,32 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
-__all__ = ["Value", "Violation", "Quantity", "LiteralExplanation", "Counterfactual", "Driver", "SuccessCheck", "Explanation", "Sample",
-           "Rejected", "SampleSummary", "SampleResult", "SampleWhy", "Prediction", "Condition", "Cause", "Correction", "Diagnosis",
-           "Precondition", "Mode", "Model", "Page", "ExperienceIds", "decode"]
+__all__ = [
+    "Value",
+    "Violation",
+    "Quantity",
+    "LiteralExplanation",
+    "Counterfactual",
+    "Driver",
+    "SuccessCheck",
+    "Explanation",
+    "Sample",
+    "Rejected",
+    "SampleSummary",
+    "SampleResult",
+    "SampleWhy",
+    "Prediction",
+    "Condition",
+    "Cause",
+    "Correction",
+    "Diagnosis",
+    "Precondition",
+    "Mode",
+    "Model",
+    "Page",
+    "ExperienceIds",
+    "decode",
+]
 
 Value = bool | str  # true/false for a boolean relation, the value's name for an ordinal one
 T = TypeVar("T")

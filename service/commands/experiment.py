@@ -1,6 +1,7 @@
 """``execplain experiment``: the paper's experiments in PyBullet. The choices are the scenario
 registry's (sim.scenarios); the simulation checks every value and names the argument, which the
 CLI prints as its flag. PyBullet itself starts only when an episode runs."""
+
 from __future__ import annotations
 
 import argparse
@@ -14,9 +15,20 @@ from sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
 from ..cli import flag_names
 
 # the simulation's argument names -> this command's flags
-FLAGS = {"n_train": "--train", "n_eval": "--eval", "workers": "--workers", "curve_block": "--curve-every",
-         "curve_eval": "--curve-eval", "executor": "--executor", "address": "--address", "world": "--world",
-         "scenario": "SCENARIO", "acquisition": "--acquisition", "noise": "--noise", "algorithm2_f": "--algorithm2-f"}
+FLAGS = {
+    "n_train": "--train",
+    "n_eval": "--eval",
+    "workers": "--workers",
+    "curve_block": "--curve-every",
+    "curve_eval": "--curve-eval",
+    "executor": "--executor",
+    "address": "--address",
+    "world": "--world",
+    "scenario": "SCENARIO",
+    "acquisition": "--acquisition",
+    "noise": "--noise",
+    "algorithm2_f": "--algorithm2-f",
+}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,18 +46,31 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--address", default=None, help="Ray cluster address (default: a local Ray with --workers CPUs)")
     p.add_argument("--out", default=None, help="output folder (default runs/<scenario>-<seed>)")
     p.add_argument("--noise", type=float, default=None, help="fix F's noise term (default: learned from the data)")
-    p.add_argument("--acquisition", choices=ACQUISITIONS, default="random",
-                   help="how training executions are chosen: random (the paper's, default) or active (safe exploration where F is least sure: its boundary for free actions, mean + std for constrained ones; sim/active.py)")
-    p.add_argument("--curve-every", type=int, default=10,
-                   help="learning curve: guided after every N training episodes (default 10; 0: none)")
-    p.add_argument("--curve-eval", type=int, default=20,
-                   help="evaluation scenes per learning-curve point (default 20, the first of the --eval scenes)")
+    p.add_argument(
+        "--acquisition",
+        choices=ACQUISITIONS,
+        default="random",
+        help="how training executions are chosen: random (the paper's, default) or active (safe exploration where F is least sure: its boundary for free actions, mean + std for constrained ones; sim/active.py)",
+    )
+    p.add_argument(
+        "--curve-every", type=int, default=10, help="learning curve: guided after every N training episodes (default 10; 0: none)"
+    )
+    p.add_argument(
+        "--curve-eval", type=int, default=20, help="evaluation scenes per learning-curve point (default 20, the first of the --eval scenes)"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--algorithm2-f", choices=("paper", "execplain"), default="paper",
-                   help="the F of the R- and R+ columns (the paper's Algorithm 2): the authors' regressor fitted on the same training "
-                        "experiences (default), or execplain's learned F, which guided uses")
-    p.add_argument("--transfer", action="store_true",
-                   help="also evaluate the model transferred from the scenario's transfer sources (learned in this run)")
+    p.add_argument(
+        "--algorithm2-f",
+        choices=("paper", "execplain"),
+        default="paper",
+        help="the F of the R- and R+ columns (the paper's Algorithm 2): the authors' regressor fitted on the same training "
+        "experiences (default), or execplain's learned F, which guided uses",
+    )
+    p.add_argument(
+        "--transfer",
+        action="store_true",
+        help="also evaluate the model transferred from the scenario's transfer sources (learned in this run)",
+    )
     p.set_defaults(func=run)
 
 
@@ -58,20 +83,39 @@ def run(args: argparse.Namespace) -> int:
     kwargs = {} if args.noise is None else {"noise": args.noise}
     if args.transfer:
         with flag_names(**FLAGS):
-            result, transferred = run_transfer_experiment(args.scenario, n_train=args.train, n_eval=args.eval, seed=args.seed,
-                                                          workers=args.workers, out=out, progress=not args.no_progress,
-                                                          world=args.world, **kwargs)
+            result, transferred = run_transfer_experiment(
+                args.scenario,
+                n_train=args.train,
+                n_eval=args.eval,
+                seed=args.seed,
+                workers=args.workers,
+                out=out,
+                progress=not args.no_progress,
+                world=args.world,
+                **kwargs,
+            )
         print(format_table(result))
         print()
         print(format_transfer(result, transferred))
-        print(f"\nwrote {out}/results.json (with \"transfer\"), model.json, transfer_model.json, transfer.jsonl and the others")
+        print(f'\nwrote {out}/results.json (with "transfer"), model.json, transfer_model.json, transfer.jsonl and the others')
         sys.stdout.flush()
         return 0
     with flag_names(**FLAGS):
         result = run_experiment(
-            args.scenario, n_train=args.train, n_eval=args.eval, seed=args.seed, workers=args.workers, out=out,
-            progress=not args.no_progress, acquisition=args.acquisition, curve_block=args.curve_every or None,
-            curve_eval=args.curve_eval, executor=args.executor, address=args.address, world=args.world, algorithm2_f=args.algorithm2_f,
+            args.scenario,
+            n_train=args.train,
+            n_eval=args.eval,
+            seed=args.seed,
+            workers=args.workers,
+            out=out,
+            progress=not args.no_progress,
+            acquisition=args.acquisition,
+            curve_block=args.curve_every or None,
+            curve_eval=args.curve_eval,
+            executor=args.executor,
+            address=args.address,
+            world=args.world,
+            algorithm2_f=args.algorithm2_f,
             **kwargs,
         )
     print(format_table(result))

@@ -1,4 +1,5 @@
-"""Explanation commands: ``explain``, ``diagnose``, ``export`` (public contract, issue 3)."""
+"""Explanation commands: ``explain``, ``diagnose``, ``export`` (public contract)."""
+
 from __future__ import annotations
 
 import argparse
@@ -22,8 +23,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("model")
     p.add_argument("--context", required=True)
     p.add_argument("--parameters", required=True)
-    p.add_argument("--outcome", default=None,
-                   help='what the teacher saw of the failure, e.g. \'{"success": false, "severity": "severe"}\' (keys success: false, severity: none|failure|severe)')
+    p.add_argument(
+        "--outcome",
+        default=None,
+        help='what the teacher saw of the failure, e.g. \'{"success": false, "severity": "severe"}\' (keys success: false, severity: none|failure|severe)',
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_diagnose)
@@ -51,8 +55,9 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
     outcome = None if args.outcome is None else json_argument(args.outcome, "--outcome")
     if outcome is not None and not isinstance(outcome, dict):
         raise CliError("expected a JSON object", field="--outcome")
-    r = diagnose(model, json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"), seed=args.seed,
-                 outcome=outcome)
+    r = diagnose(
+        model, json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"), seed=args.seed, outcome=outcome
+    )
     print(json.dumps(r.to_json()) if args.json else r.text)
     return 0
 

@@ -1,5 +1,6 @@
 """``execplain ros setup`` (build and install the interface package into the active virtual
 environment) and ``execplain ros node`` (the ROS 2 node, a client of the REST service)."""
+
 from __future__ import annotations
 
 import argparse
@@ -9,8 +10,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("ros", help="ROS 2: build the interface package (setup), run the node (node)")
     ros = p.add_subparsers(dest="ros_command", required=True, metavar="COMMAND")
 
-    s = ros.add_parser("setup", help="build execplain_interfaces with cmake and ninja against the ROS 2 wheels "
-                                     "and install it into the active virtual environment (idempotent)")
+    s = ros.add_parser(
+        "setup",
+        help="build execplain_interfaces with cmake and ninja against the ROS 2 wheels "
+        "and install it into the active virtual environment (idempotent)",
+    )
     s.add_argument("--force", action="store_true", help="rebuild even when the installed package is up to date")
     s.add_argument("--jobs", type=int, default=None, help="parallel build jobs (default: the cores this process may use)")
     s.set_defaults(func=cmd_setup)
@@ -20,8 +24,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     n.add_argument("--api-key", default=None, help="the service's API key (ROS parameter api_key)")
     n.add_argument("--timeout", type=float, default=None, help="seconds per HTTP attempt (ROS parameter timeout_s; default 30)")
     n.add_argument("--retries", type=int, default=None, help="retries per call (ROS parameter retries; default 4)")
-    n.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=None,
-                   help="the rest goes to rclpy (-p server_url:=URL, --params-file FILE, -r __ns:=/robot1), as launch files pass it")
+    n.add_argument(
+        "--ros-args",
+        dest="ros_args",
+        nargs=argparse.REMAINDER,
+        default=None,
+        help="the rest goes to rclpy (-p server_url:=URL, --params-file FILE, -r __ns:=/robot1), as launch files pass it",
+    )
     n.set_defaults(func=cmd_node)
 
 
@@ -36,4 +45,10 @@ def cmd_setup(args: argparse.Namespace) -> int:
 def cmd_node(args: argparse.Namespace) -> int:
     from ..ros.node import main
 
-    return main(server=args.server, api_key=args.api_key, timeout_s=args.timeout, retries=args.retries, ros_args=["--ros-args", *args.ros_args] if args.ros_args is not None else [])
+    return main(
+        server=args.server,
+        api_key=args.api_key,
+        timeout_s=args.timeout,
+        retries=args.retries,
+        ros_args=["--ros-args", *args.ros_args] if args.ros_args is not None else [],
+    )

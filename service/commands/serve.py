@@ -1,5 +1,6 @@
 """``execplain serve`` (the REST service under uvicorn) and ``execplain seed`` (re-create the
 shipped seed models and experiences from simulation). FastAPI and uvicorn are imported inside."""
+
 from __future__ import annotations
 
 import argparse
@@ -13,13 +14,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("serve", help="run the REST service (FastAPI under uvicorn); settings from EXECPLAIN_* variables")
     p.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
-    p.add_argument("--workers", type=int, default=None,
-                   help=f"uvicorn worker processes (default: the cores this process may use, here {available_cores()})")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help=f"uvicorn worker processes (default: the cores this process may use, here {available_cores()})",
+    )
     p.add_argument("--database-url", default=None, help="overrides EXECPLAIN_DATABASE_URL")
     p.add_argument("--log-level", default=None, help="overrides EXECPLAIN_LOG_LEVEL (debug, info, warning)")
-    p.add_argument("--allow-open-writes", action="store_true",
-                   help="serve a host other machines can reach without EXECPLAIN_API_KEY (anyone who reaches it may then write "
-                        "experiences, models and actions); without this flag such a server refuses to start")
+    p.add_argument(
+        "--allow-open-writes",
+        action="store_true",
+        help="serve a host other machines can reach without EXECPLAIN_API_KEY (anyone who reaches it may then write "
+        "experiences, models and actions); without this flag such a server refuses to start",
+    )
     p.set_defaults(func=cmd_serve)
 
     p = sub.add_parser("seed", help="re-create the seed models and experiences (service/seed_data) from the simulated experiments")
@@ -83,14 +91,21 @@ def cmd_serve(args: argparse.Namespace) -> int:
         settings = Settings()
     except ValidationError as exc:
         err = exc.errors()[0]
-        raise CliError(str(err.get("msg")).removeprefix("Value error, "), field="EXECPLAIN_" + str(err.get("loc", ("?",))[0]).upper()) from None
+        raise CliError(
+            str(err.get("msg")).removeprefix("Value error, "), field="EXECPLAIN_" + str(err.get("loc", ("?",))[0]).upper()
+        ) from None
     if settings.api_key is None and not is_loopback(args.host) and not args.allow_open_writes:
-        raise CliError(f"{args.host} can be reached from other machines and EXECPLAIN_API_KEY is not set, so any client there could "
-                       "write experiences, models and actions: set EXECPLAIN_API_KEY, serve 127.0.0.1, or pass --allow-open-writes "
-                       "to accept open writes", field="--host")
+        raise CliError(
+            f"{args.host} can be reached from other machines and EXECPLAIN_API_KEY is not set, so any client there could "
+            "write experiences, models and actions: set EXECPLAIN_API_KEY, serve 127.0.0.1, or pass --allow-open-writes "
+            "to accept open writes",
+            field="--host",
+        )
     configure_logging(settings.log_level)
     if settings.api_key is None and not is_loopback(args.host):
-        logging.getLogger("execplain.app").warning("open writes on %s (--allow-open-writes): any client that reaches it may write", args.host)
+        logging.getLogger("execplain.app").warning(
+            "open writes on %s (--allow-open-writes): any client that reaches it may write", args.host
+        )
     _check_port_free(args.host, args.port)  # before preparing: a server that cannot serve must not touch the database
     # tables, interrupted jobs and seed data once, here: workers (and restarted workers) skip it
     from sqlalchemy.exc import SQLAlchemyError
@@ -100,11 +115,13 @@ def cmd_serve(args: argparse.Namespace) -> int:
     try:
         prepare_database(settings)
     except (SQLAlchemyError, ModuleNotFoundError) as exc:  # a bad URL, an unknown driver, a database that refuses us
-        raise CliError(f"cannot use the database {_redact(settings.database_url)}: {str(exc).splitlines()[0]}",
-                       field="EXECPLAIN_DATABASE_URL") from None
+        raise CliError(
+            f"cannot use the database {_redact(settings.database_url)}: {str(exc).splitlines()[0]}", field="EXECPLAIN_DATABASE_URL"
+        ) from None
     os.environ["EXECPLAIN_PREPARE_ON_START"] = "false"
-    logging.getLogger("execplain.app").info("serving on http://%s:%d with %d worker(s) (database %s)", args.host, args.port, workers,
-                                            _redact(settings.database_url))
+    logging.getLogger("execplain.app").info(
+        "serving on http://%s:%d with %d worker(s) (database %s)", args.host, args.port, workers, _redact(settings.database_url)
+    )
     if workers > 1:
         run_uvicorn("service.commands.serve:worker_app", args.host, args.port, workers)
     else:

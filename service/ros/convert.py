@@ -1,6 +1,7 @@
 """Between the ROS messages of ``execplain_interfaces`` and the REST client's values: contexts
 and parameters as ``NamedValues`` lists, literals and causes as their messages. The functions
 take the message classes as arguments, so they need no rclpy to test."""
+
 from __future__ import annotations
 
 import math
@@ -11,8 +12,17 @@ from rules.errors import InputError
 
 from ..client._types import Cause, LiteralExplanation, Model, Value
 
-__all__ = ["context_of", "parameters_of", "named_values", "value_text", "literal_message", "cause_message", "preconditions_text",
-           "model_id_of", "optional"]
+__all__ = [
+    "context_of",
+    "parameters_of",
+    "named_values",
+    "value_text",
+    "literal_message",
+    "cause_message",
+    "preconditions_text",
+    "model_id_of",
+    "optional",
+]
 
 
 def _named(items: Sequence[Any], field: str) -> dict[str, list[float]]:
@@ -52,13 +62,23 @@ def value_text(value: Value) -> str:
 
 
 def literal_message(cls: Any, literal: LiteralExplanation) -> Any:
-    return cls(relation=literal.relation, expected=value_text(literal.expected), observed=value_text(literal.actual),
-               holds=bool(literal.holds), margin=float(literal.margin), text=literal.text)
+    return cls(
+        relation=literal.relation,
+        expected=value_text(literal.expected),
+        observed=value_text(literal.actual),
+        holds=bool(literal.holds),
+        margin=float(literal.margin),
+        text=literal.text,
+    )
 
 
 def cause_message(cls: Any, cause: Cause) -> Any:
-    return cls(literals=[f"{c.relation}={value_text(c.value)}" for c in cause.literals], confidence=float(cause.confidence),
-               parameter=cause.parameter or "", text=cause.text)
+    return cls(
+        literals=[f"{c.relation}={value_text(c.value)}" for c in cause.literals],
+        confidence=float(cause.confidence),
+        parameter=cause.parameter or "",
+        text=cause.text,
+    )
 
 
 def preconditions_text(model: Model) -> str:
@@ -68,8 +88,10 @@ def preconditions_text(model: Model) -> str:
         if not m.learned:
             lines.append(f"{mode}: not learned")
             continue
-        words: Iterable[str] = (p.relation if p.value is True else f"not {p.relation}" if p.value is False else f"{p.relation} = {p.value}"
-                                for p in m.preconditions)
+        words: Iterable[str] = (
+            p.relation if p.value is True else f"not {p.relation}" if p.value is False else f"{p.relation} = {p.value}"
+            for p in m.preconditions
+        )
         lines.append(f"{mode}: {', '.join(words)}")
     return "\n".join(lines)
 

@@ -7,6 +7,7 @@ ROS parameters (read at start): ``server_url``, ``api_key``, ``timeout_s`` (per 
 ``retries``. Every error comes back in the response's ``ok``, ``error`` and ``field``; no request
 stops the node. SIGINT shuts it down cleanly.
 """
+
 from __future__ import annotations
 
 import math
@@ -23,8 +24,7 @@ from rclpy.node import Node
 from rules.errors import ExecplainError, InputError
 
 from ..client import Client
-from .convert import (cause_message, context_of, literal_message, model_id_of, named_values, optional, parameters_of,
-                      preconditions_text)
+from .convert import cause_message, context_of, literal_message, model_id_of, named_values, optional, parameters_of, preconditions_text
 
 __all__ = ["ExecplainNode", "main", "NODE_NAME", "DEFAULTS"]
 
@@ -41,12 +41,20 @@ class ExecplainNode(Node):
             value = overrides.get(name)
             self.declare_parameter(name, type(default)(value) if value is not None else default)
         url = self.get_parameter("server_url").value
-        self.client = Client(url, api_key=self.get_parameter("api_key").value or None, timeout=float(self.get_parameter("timeout_s").value),
-                             retries=int(self.get_parameter("retries").value))
+        self.client = Client(
+            url,
+            api_key=self.get_parameter("api_key").value or None,
+            timeout=float(self.get_parameter("timeout_s").value),
+            retries=int(self.get_parameter("retries").value),
+        )
         group = ReentrantCallbackGroup()  # calls run side by side on the executor's threads
-        for srv, name, handler in ((SampleParameters, "sample", self._sample), (Explain, "explain", self._explain),
-                                   (Diagnose, "diagnose", self._diagnose), (RecordExperience, "record", self._record),
-                                   (Learn, "learn", self._learn)):
+        for srv, name, handler in (
+            (SampleParameters, "sample", self._sample),
+            (Explain, "explain", self._explain),
+            (Diagnose, "diagnose", self._diagnose),
+            (RecordExperience, "record", self._record),
+            (Learn, "learn", self._learn),
+        ):
             self.create_service(srv, f"/{NODE_NAME}/{name}", self._guarded(handler), callback_group=group)
         self.get_logger().info(f"serving /{NODE_NAME}/{{sample,explain,diagnose,record,learn}} for {url}")
 
@@ -56,6 +64,7 @@ class ExecplainNode(Node):
 
     def _guarded(self, handler: Callable[[Any, Any], None]) -> Callable[[Any, Any], Any]:
         """The service callback: the handler fills the response; any error becomes ok=false with its words and field."""
+
         def callback(request: Any, response: Any) -> Any:
             try:
                 handler(request, response)
@@ -66,13 +75,28 @@ class ExecplainNode(Node):
                 self.get_logger().error(f"{handler.__name__}: {type(exc).__name__}: {exc}")
                 response.ok, response.error, response.field = False, f"internal error: {type(exc).__name__}: {exc}", ""
             return response
+
         return callback
 
     def _sample(self, req: Any, res: Any) -> None:
-        result = self.client.sample(model_id_of(req.model), context_of(req.context), count=int(req.count) or 1,
-                                    method=req.method or None, tau=float(req.tau) or None, seed=_seed(req.seed))
-        res.samples = [Sample(parameters=named_values(NamedValues, s.parameters), success_mean=optional(s.success_mean),
-                              success_std=optional(s.success_std), mode=s.mode, sample_id=s.id) for s in result.samples]
+        result = self.client.sample(
+            model_id_of(req.model),
+            context_of(req.context),
+            count=int(req.count) or 1,
+            method=req.method or None,
+            tau=float(req.tau) or None,
+            seed=_seed(req.seed),
+        )
+        res.samples = [
+            Sample(
+                parameters=named_values(NamedValues, s.parameters),
+                success_mean=optional(s.success_mean),
+                success_std=optional(s.success_std),
+                mode=s.mode,
+                sample_id=s.id,
+            )
+            for s in result.samples
+        ]
         res.seed = int(result.summary.seed)
 
     def _explain(self, req: Any, res: Any) -> None:
@@ -83,16 +107,26 @@ class ExecplainNode(Node):
         res.success_mean, res.success_std = optional(e.success_mean), optional(e.success_std)
 
     def _diagnose(self, req: Any, res: Any) -> None:
-        d = self.client.diagnose(model_id_of(req.model), context_of(req.context), parameters_of(req.parameters),
-                                 severity=req.severity or None, seed=_seed(req.seed))
+        d = self.client.diagnose(
+            model_id_of(req.model),
+            context_of(req.context),
+            parameters_of(req.parameters),
+            severity=req.severity or None,
+            seed=_seed(req.seed),
+        )
         res.method, res.mode, res.text = d.method, d.mode, d.text
         res.diagnoses = [cause_message(Cause, c) for c in d.diagnoses]
         res.correction = named_values(NamedValues, d.correction.parameters) if d.correction is not None else []
         res.correction_success_mean = d.correction.success_mean if d.correction is not None else math.nan
 
     def _record(self, req: Any, res: Any) -> None:
-        record: dict[str, Any] = {"action": req.action, "context": context_of(req.context), "parameters": parameters_of(req.parameters),
-                                  "success": bool(req.success), "source": "robot"}
+        record: dict[str, Any] = {
+            "action": req.action,
+            "context": context_of(req.context),
+            "parameters": parameters_of(req.parameters),
+            "success": bool(req.success),
+            "source": "robot",
+        }
         for key, value in (("object", req.object), ("severity", req.severity), ("robot_id", req.robot_id)):
             if value:
                 record[key] = value
@@ -113,8 +147,14 @@ def _seed(value: int) -> int | None:
     return None if value == -1 else int(value)
 
 
-def main(server: str | None = None, api_key: str | None = None, timeout_s: float | None = None, retries: int | None = None,
-         ros_args: Sequence[str] = (), threads: int = 4) -> int:
+def main(
+    server: str | None = None,
+    api_key: str | None = None,
+    timeout_s: float | None = None,
+    retries: int | None = None,
+    ros_args: Sequence[str] = (),
+    threads: int = 4,
+) -> int:
     """Run the node until SIGINT (or a ROS shutdown); ``ros_args`` are ``--ros-args ...`` to rclpy."""
     rclpy.init(args=["execplain", *ros_args])
     node = None

@@ -1,4 +1,5 @@
 """Action specs as the API shows them."""
+
 from __future__ import annotations
 
 from typing import Any, Literal
@@ -13,7 +14,8 @@ class ActionPublic(BaseModel):
     kind: Literal["free", "constrained"]
     description: str
     origin: Literal["shipped", "user", "registered"] = Field(
-        description="shipped with execplain, a user's file in $EXECPLAIN_ACTIONS_PATH, or registered through the API")
+        description="shipped with execplain, a user's file in $EXECPLAIN_ACTIONS_PATH, or registered through the API"
+    )
     parameters: list[str]
     context: dict[str, int] = Field(description="context field -> number of values")
     modes: list[str]
@@ -30,7 +32,11 @@ class InvalidAction(BaseModel):
 
 class ActionsPublic(BaseModel):
     actions: list[ActionPublic]
-    invalid: list[InvalidAction] = Field(default_factory=list,
-                                         description="user spec files that fail validation; using them answers 422 with the same message")
-    next_cursor: str | None = Field(None, description="pass as cursor to get the next page; null on the last page (a page ends "
-                                                      "at limit actions or at the server's byte budget)")
+    invalid: list[InvalidAction] = Field(
+        default_factory=list, description="user spec files that fail validation; using them answers 422 with the same message"
+    )
+    next_cursor: str | None = Field(
+        None,
+        description="pass as cursor to get the next page; null on the last page (a page ends "
+        "at limit actions or at the server's byte budget)",
+    )

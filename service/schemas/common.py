@@ -1,4 +1,5 @@
 """Shared pieces: the error body, finite numbers, context and parameter objects."""
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -10,18 +11,42 @@ from pydantic_core import PydanticCustomError
 from rules.errors import ExecplainError
 from rules.names import NAME_MAX_CHARS, NAME_PATTERN, check_name
 
-__all__ = ["ErrorDetail", "ErrorResponse", "Health", "AuthCheck", "Context", "Parameters", "Finite", "Id", "MAX_ID", "Strict", "ERRORS",
-           "CORE_ERROR", "core_checked", "Name"]
+__all__ = [
+    "ErrorDetail",
+    "ErrorResponse",
+    "Health",
+    "AuthCheck",
+    "Context",
+    "Parameters",
+    "Finite",
+    "Id",
+    "MAX_ID",
+    "Strict",
+    "ERRORS",
+    "CORE_ERROR",
+    "core_checked",
+    "Name",
+]
 
 CORE_ERROR = "execplain"  # the type of a validation error that carries a core check's field and words
 
 MAX_ID = 2**63 - 1
 Id = Annotated[int, Field(ge=1, le=MAX_ID)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
-Context = Annotated[dict[str, Any], Field(description="the context fields of the action, e.g. {\"handle_min\": [x, y, z], \"handle_max\": [x, y, z]}",
-                                          examples=[{"handle_min": [0.78, -0.12, 0.55], "handle_max": [0.80, 0.12, 0.57]}])]
-Parameters = Annotated[dict[str, Any], Field(description="one value per action parameter, e.g. {\"dx\": -0.12, \"dy\": 0.0, \"dz\": 0.0}",
-                                             examples=[{"dx": -0.12, "dy": 0.0, "dz": 0.0}])]
+Context = Annotated[
+    dict[str, Any],
+    Field(
+        description='the context fields of the action, e.g. {"handle_min": [x, y, z], "handle_max": [x, y, z]}',
+        examples=[{"handle_min": [0.78, -0.12, 0.55], "handle_max": [0.80, 0.12, 0.57]}],
+    ),
+]
+Parameters = Annotated[
+    dict[str, Any],
+    Field(
+        description='one value per action parameter, e.g. {"dx": -0.12, "dy": 0.0, "dz": 0.0}',
+        examples=[{"dx": -0.12, "dy": 0.0, "dz": 0.0}],
+    ),
+]
 
 
 def _name(value: str) -> str:
@@ -30,7 +55,9 @@ def _name(value: str) -> str:
 
 # a name by the core's one rule (rules.names), with the core's words; the pattern is for the
 # OpenAPI document (and clients that generate from it)
-Name = Annotated[str, AfterValidator(_name), Field(json_schema_extra={"pattern": NAME_PATTERN, "minLength": 1, "maxLength": NAME_MAX_CHARS})]
+Name = Annotated[
+    str, AfterValidator(_name), Field(json_schema_extra={"pattern": NAME_PATTERN, "minLength": 1, "maxLength": NAME_MAX_CHARS})
+]
 
 
 class Strict(BaseModel):

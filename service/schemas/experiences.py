@@ -1,4 +1,5 @@
 """Experience records (the core's JSONL format) in and out."""
+
 from __future__ import annotations
 
 from typing import Annotated, Any, Literal
@@ -7,7 +8,7 @@ from pydantic import BaseModel, Field
 
 from .common import Context, Name, Parameters, Strict
 
-__all__ = ["ExperienceRecord", "ExperiencesCreate", "ExperienceIds", "ExperiencePublic", "ExperiencesPublic"]
+__all__ = ["ExperienceRecord", "ExperiencesCreate", "ExperienceIds", "ExperiencesPublic"]
 
 
 class ExperienceRecord(Strict):
@@ -15,19 +16,35 @@ class ExperienceRecord(Strict):
 
     action: Name
     object: Name | None = Field(None, description="the object acted on, e.g. drawer_handle (omit for none; a name: letters, digits, _ . -)")
-    context: Annotated[Context, Field(description="the context fields of the action, each value a finite number of magnitude at most "
-                                                   "1e6, e.g. {\"handle_min\": [x, y, z], \"handle_max\": [x, y, z]}")]
-    parameters: Annotated[Parameters, Field(description="one value per action parameter, each within the parameter's bounds [low, high] "
-                                                        "in the action's spec (GET /v1/actions/{name}), e.g. {\"dx\": -0.12, \"dy\": 0.0, \"dz\": 0.0}")]
+    context: Annotated[
+        Context,
+        Field(
+            description="the context fields of the action, each value a finite number of magnitude at most "
+            '1e6, e.g. {"handle_min": [x, y, z], "handle_max": [x, y, z]}'
+        ),
+    ]
+    parameters: Annotated[
+        Parameters,
+        Field(
+            description="one value per action parameter, each within the parameter's bounds [low, high] "
+            'in the action\'s spec (GET /v1/actions/{name}), e.g. {"dx": -0.12, "dy": 0.0, "dz": 0.0}'
+        ),
+    ]
     success: bool
     severity: Literal["none", "failure", "severe"] | None = Field(None, description="default: none for a success, failure otherwise")
     source: Name | None = Field(None, description="where it came from, e.g. robot | sim | human (a name)")
     robot_id: Name | None = Field(None, description="the robot that executed it (a name)")
-    seed: int | None = Field(None, description="the episode's random seed: a signed 64-bit integer, as every integer of a "
-                                               "request body (one beyond [-2**63, 2**63 - 1] is refused with 422: it could "
-                                               "not be read back exactly)")
-    model_id: int | str | None = Field(None, description="the model that proposed the parameters: a stored model's id (it must "
-                                                        "exist and be of the action and object), or a name kept elsewhere")
+    seed: int | None = Field(
+        None,
+        description="the episode's random seed: a signed 64-bit integer, as every integer of a "
+        "request body (one beyond [-2**63, 2**63 - 1] is refused with 422: it could "
+        "not be read back exactly)",
+    )
+    model_id: int | str | None = Field(
+        None,
+        description="the model that proposed the parameters: a stored model's id (it must "
+        "exist and be of the action and object), or a name kept elsewhere",
+    )
     time: float | str | None = None
     id: Any = Field(None, description="ignored: the server assigns ids")
     diagnostics: dict[str, Any] | None = None
@@ -44,5 +61,8 @@ class ExperienceIds(BaseModel):
 class ExperiencesPublic(BaseModel):
     experiences: list[dict[str, Any]] = Field(description="records as posted, each with its server-assigned id")
     total: int = Field(description="experiences matching the filters, on every page")
-    next_cursor: str | None = Field(None, description="pass as cursor to get the next page; null on the last page (a page ends "
-                                                      "at limit rows or at the server's byte budget, whichever comes first)")
+    next_cursor: str | None = Field(
+        None,
+        description="pass as cursor to get the next page; null on the last page (a page ends "
+        "at limit rows or at the server's byte budget, whichever comes first)",
+    )

@@ -2,16 +2,28 @@
 :class:`reasoning.Diagnosis`): what ``to_json`` writes, field by field, so /openapi.json documents
 every literal, margin and fix. A value is a JSON boolean for a boolean relation and the value's
 name for an ordinal one."""
+
 from __future__ import annotations
 
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, Field
 
-__all__ = ["Value", "Violation", "ViolationAtom", "ConditionPublic", "Quantity", "LiteralExplanationPublic", "CounterfactualPublic",
-           "ExplanationPublic", "CausePublic", "CorrectionPublic", "DiagnosisPublic"]
+__all__ = [
+    "Value",
+    "Violation",
+    "ViolationAtom",
+    "ConditionPublic",
+    "Quantity",
+    "LiteralExplanationPublic",
+    "CounterfactualPublic",
+    "ExplanationPublic",
+    "CausePublic",
+    "CorrectionPublic",
+    "DiagnosisPublic",
+]
 
-Value = Annotated[bool | str, Field(description="true/false for a boolean relation, the value's name (e.g. \"short\") for an ordinal one")]
+Value = Annotated[bool | str, Field(description='true/false for a boolean relation, the value\'s name (e.g. "short") for an ordinal one')]
 
 
 class Violation(BaseModel):
@@ -105,9 +117,13 @@ class ExplanationPublic(BaseModel):
     success_std: float
     success_check: SuccessCheckPublic | None
     f_doubts: bool = Field(description="R accepts but F's mean is below tau")
-    outside_data: list[OutsideDataPublic] = Field(default_factory=list, description=(
-        "parameters within their bounds but outside the range of F's training data: F's value there is "
-        "extrapolated, and guided by default does not sample there"))
+    outside_data: list[OutsideDataPublic] = Field(
+        default_factory=list,
+        description=(
+            "parameters within their bounds but outside the range of F's training data: F's value there is "
+            "extrapolated, and guided by default does not sample there"
+        ),
+    )
     text: str
 
 

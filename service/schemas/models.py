@@ -1,4 +1,5 @@
 """Model versions: learn requests and the model as the API shows it."""
+
 from __future__ import annotations
 
 from datetime import datetime
@@ -17,10 +18,19 @@ __all__ = ["ModelCreate", "PreconditionPublic", "ModePublic", "ModelPublic", "Mo
 class ModelCreate(Strict):
     action: Name
     object: Name | None = Field(None, description="learn only from experiences of this object (default: all)")
-    entropy_threshold: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False, description="delta of eq. (2)")] = DEFAULT_ENTROPY_THRESHOLD
-    noise: Annotated[float | None, Field(ge=NOISE_MIN, le=10.0, allow_inf_nan=False,
-                                         description="fix F's noise term, at least 1e-10 (scikit-learn's jitter: less cannot "
-                                                     "factor the kernel matrix of repeated experiences; default: learned from the data)")] = None
+    entropy_threshold: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False, description="delta of eq. (2)")] = (
+        DEFAULT_ENTROPY_THRESHOLD
+    )
+    noise: Annotated[
+        float | None,
+        Field(
+            ge=NOISE_MIN,
+            le=10.0,
+            allow_inf_nan=False,
+            description="fix F's noise term, at least 1e-10 (scikit-learn's jitter: less cannot "
+            "factor the kernel matrix of repeated experiences; default: learned from the data)",
+        ),
+    ] = None
     seed: Annotated[int | None, Field(ge=0, le=2**32 - 1, description="random state of the GP fit (default 0)")] = None
 
 
@@ -55,5 +65,8 @@ class ModelPublic(BaseModel):
 class ModelsPublic(BaseModel):
     models: list[ModelPublic]
     total: int = Field(description="model versions matching the filters, on every page")
-    next_cursor: str | None = Field(None, description="pass as cursor to get the next page; null on the last page (a page ends "
-                                                      "at limit rows or at the server's byte budget, whichever comes first)")
+    next_cursor: str | None = Field(
+        None,
+        description="pass as cursor to get the next page; null on the last page (a page ends "
+        "at limit rows or at the server's byte budget, whichever comes first)",
+    )

@@ -1,4 +1,5 @@
 """Sampling, prediction, explanation and diagnosis bodies."""
+
 from __future__ import annotations
 
 from datetime import datetime
@@ -12,9 +13,23 @@ from reasoning.samplers import ROBUST_STEP, ROBUST_STEP_BOUNDS, TAU_BOUNDS, Meth
 from .common import Context, Parameters, Strict, core_checked
 from .explanations import DiagnosisPublic, DriverPublic, ExplanationPublic, Violation
 
-__all__ = ["SampleRequest", "SamplePublic", "RejectedPublic", "SampleSummary", "SampleResponse", "PredictRequest",
-           "PredictResponse", "ExplainRequest", "DiagnoseRequest", "Outcome", "StoredSample", "Violation", "SampleWhy",
-           "ExplanationPublic", "DiagnosisPublic"]
+__all__ = [
+    "SampleRequest",
+    "SamplePublic",
+    "RejectedPublic",
+    "SampleSummary",
+    "SampleResponse",
+    "PredictRequest",
+    "PredictResponse",
+    "ExplainRequest",
+    "DiagnoseRequest",
+    "Outcome",
+    "StoredSample",
+    "Violation",
+    "SampleWhy",
+    "ExplanationPublic",
+    "DiagnosisPublic",
+]
 
 MAX_SAMPLE_COUNT = 1000
 
@@ -23,21 +38,40 @@ class SampleRequest(Strict):
     context: Context
     count: Annotated[int, Field(ge=1, le=MAX_SAMPLE_COUNT)] = 1
     method: Method | None = Field(
-        None, description="guided (default: clingo-verified and F >= tau at the sample itself, best of a group), "
-                          "r_plus (the paper's Algorithm 2) or r_minus (Algorithm 2 without verification)")
-    tau: Annotated[float, Field(ge=TAU_BOUNDS[0], le=TAU_BOUNDS[1], allow_inf_nan=False,
-                                description="minimum predicted success of x_hat and, for guided, of the sample")] = 0.5
+        None,
+        description="guided (default: clingo-verified and F >= tau at the sample itself, best of a group), "
+        "r_plus (the paper's Algorithm 2) or r_minus (Algorithm 2 without verification)",
+    )
+    tau: Annotated[
+        float,
+        Field(
+            ge=TAU_BOUNDS[0],
+            le=TAU_BOUNDS[1],
+            allow_inf_nan=False,
+            description="minimum predicted success of x_hat and, for guided, of the sample",
+        ),
+    ] = 0.5
     verify: bool | None = Field(None, description="older spelling: true is r_plus, false r_minus (use method)")
     robust_step: Annotated[float, Field(ge=ROBUST_STEP_BOUNDS[0], le=ROBUST_STEP_BOUNDS[1], allow_inf_nan=False)] | None = Field(
-        None, description="guided only: rank candidates by F's worst mean within this many length scales along each parameter "
-                          f"(default {ROBUST_STEP:g}; 0: F at the candidate alone)")
-    within_data: bool | None = Field(None, description="guided only: reject candidates outside the range of F's training data "
-                                                       "(default true; false with robust_step 0 is the first guided)")
+        None,
+        description="guided only: rank candidates by F's worst mean within this many length scales along each parameter "
+        f"(default {ROBUST_STEP:g}; 0: F at the candidate alone)",
+    )
+    within_data: bool | None = Field(
+        None,
+        description="guided only: reject candidates outside the range of F's training data "
+        "(default true; false with robust_step 0 is the first guided)",
+    )
     seed: Annotated[int, Field(ge=0, le=MAX_SEED)] | None = Field(None, description="default: a fresh random seed, returned in the summary")
-    include_rejected: bool = Field(False, description="store the rejected candidates too (up to EXECPLAIN_MAX_STORED_REJECTIONS) and list "
-                                                      "them with their ids, which GET /v1/samples/{id}/why answers; otherwise only the "
-                                                      "returned samples are stored")
-    explain: bool = Field(False, description="include each accepted sample's explanation; otherwise null here, and GET /v1/samples/{id}/why gives it")
+    include_rejected: bool = Field(
+        False,
+        description="store the rejected candidates too (up to EXECPLAIN_MAX_STORED_REJECTIONS) and list "
+        "them with their ids, which GET /v1/samples/{id}/why answers; otherwise only the "
+        "returned samples are stored",
+    )
+    explain: bool = Field(
+        False, description="include each accepted sample's explanation; otherwise null here, and GET /v1/samples/{id}/why gives it"
+    )
 
 
 class SamplePublic(BaseModel):
@@ -46,7 +80,9 @@ class SamplePublic(BaseModel):
     mode: str
     success_mean: float | None
     success_std: float | None
-    explanation: ExplanationPublic | None = Field(description="why it was accepted (see POST /v1/models/{id}/explain); null unless the request asked \"explain\": true (and for r_minus)")
+    explanation: ExplanationPublic | None = Field(
+        description='why it was accepted (see POST /v1/models/{id}/explain); null unless the request asked "explain": true (and for r_minus)'
+    )
 
 
 class RejectionSuccess(BaseModel):
@@ -68,15 +104,19 @@ class RejectedPublic(BaseModel):
 class SampleSummary(BaseModel):
     candidates: int
     rejected: int
-    stored_rejected: int = Field(description="rejected candidates stored: 0 unless the request asked include_rejected "
-                                             "(at most EXECPLAIN_MAX_STORED_REJECTIONS per request)")
+    stored_rejected: int = Field(
+        description="rejected candidates stored: 0 unless the request asked include_rejected "
+        "(at most EXECPLAIN_MAX_STORED_REJECTIONS per request)"
+    )
     by_literal: dict[str, int]
     seed: int
     mode: str
     verified: bool
     method: Method
     tau: float | None = Field(None, description="the tau the sampler used")
-    robust_step: float | None = Field(None, description="guided's ranking step in length scales (0: F at the candidate alone); null for r_plus/r_minus")
+    robust_step: float | None = Field(
+        None, description="guided's ranking step in length scales (0: F at the candidate alone); null for r_plus/r_minus"
+    )
     within_data: bool | None = Field(None, description="whether guided kept to F's data range; null for r_plus/r_minus")
 
 
@@ -104,8 +144,15 @@ class PredictResponse(BaseModel):
 class ExplainRequest(Strict):
     context: Context
     parameters: Parameters
-    tau: Annotated[float, Field(ge=TAU_BOUNDS[0], le=TAU_BOUNDS[1], allow_inf_nan=False,
-                                description="the success F must predict for guided sampling to return these parameters")] = 0.5
+    tau: Annotated[
+        float,
+        Field(
+            ge=TAU_BOUNDS[0],
+            le=TAU_BOUNDS[1],
+            allow_inf_nan=False,
+            description="the success F must predict for guided sampling to return these parameters",
+        ),
+    ] = 0.5
 
 
 class Outcome(Strict):

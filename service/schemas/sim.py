@@ -1,4 +1,5 @@
 """Simulation: one episode, experiments as background jobs."""
+
 from __future__ import annotations
 
 from datetime import datetime
@@ -11,8 +12,18 @@ from sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
 
 from .common import Id, Parameters, Strict
 
-__all__ = ["ExecuteRequest", "ExecuteResponse", "ExperimentRequest", "JobCreated", "JobPublic", "Scenario", "ScenarioPublic",
-           "Acquisition", "World", "WorldPublic"]
+__all__ = [
+    "ExecuteRequest",
+    "ExecuteResponse",
+    "ExperimentRequest",
+    "JobCreated",
+    "JobPublic",
+    "Scenario",
+    "ScenarioPublic",
+    "Acquisition",
+    "World",
+    "WorldPublic",
+]
 
 if TYPE_CHECKING:
     Scenario = str
@@ -53,8 +64,10 @@ class ExperimentRequest(Strict):
     seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
     record: bool = Field(False, description="store the training experiences and the learned model")
     acquisition: Acquisition = Field(
-        "random", description="how the training executions are chosen: random (the paper's Algorithm 1) or active "
-                              "(safe active acquisition, sim/active.py; the README's 'Fewer teacher episodes')")
+        "random",
+        description="how the training executions are chosen: random (the paper's Algorithm 1) or active "
+        "(safe active acquisition, sim/active.py; the README's 'Fewer teacher episodes')",
+    )
 
 
 class ScenarioPublic(BaseModel):

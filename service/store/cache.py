@@ -3,6 +3,7 @@
 Model versions are immutable, so model entries never go stale; a registered spec may be
 replaced, so its entry is checked against the stored document.
 """
+
 from __future__ import annotations
 
 import threading
@@ -76,7 +77,7 @@ class SpecResolver:
         return load_action(name) if action_origin(name) == "shipped" else None
 
     def origin(self, name: str) -> str | None:
-        """"shipped", "registered" (through the API), "user" ($EXECPLAIN_ACTIONS_PATH) or None."""
+        """ "shipped", "registered" (through the API), "user" ($EXECPLAIN_ACTIONS_PATH) or None."""
         from rules.spec import action_origin
 
         found = action_origin(name)

@@ -1,6 +1,7 @@
 """Row counts for GET /health, recounted at most every ``ttl_s`` seconds: a COUNT(*) of two tables
 on every call cost more than the rest of the request. Writes of this process invalidate them at
 once; another worker's writes show within ``ttl_s``."""
+
 from __future__ import annotations
 
 import threading

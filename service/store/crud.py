@@ -1,4 +1,5 @@
 """Queries and writes on the tables; plain functions taking a Session (no HTTP here)."""
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
@@ -12,10 +13,33 @@ from .db import Database
 from .tables import ActionRow, ExperienceRow, JobRow, ModelRow, SampleRow, utcnow
 
 __all__ = [
-    "add_experiences", "list_experiences", "experience_records", "add_action", "replace_action", "get_action", "list_action_rows",
-    "add_model", "get_model", "list_models", "add_samples", "get_sample", "add_job", "get_job", "update_job",
-    "count_rows", "experiences_by_ids", "model_owners", "page_rows", "count_matching", "action_names", "count_actions",
-    "count_open_jobs", "start_job", "finish_job", "cancel_job", "OPEN_JOB_STATES",
+    "add_experiences",
+    "list_experiences",
+    "experience_records",
+    "add_action",
+    "replace_action",
+    "get_action",
+    "list_action_rows",
+    "add_model",
+    "get_model",
+    "list_models",
+    "add_samples",
+    "get_sample",
+    "add_job",
+    "get_job",
+    "update_job",
+    "count_rows",
+    "experiences_by_ids",
+    "model_owners",
+    "page_rows",
+    "count_matching",
+    "action_names",
+    "count_actions",
+    "count_open_jobs",
+    "start_job",
+    "finish_job",
+    "cancel_job",
+    "OPEN_JOB_STATES",
 ]
 
 _VERSION_RETRIES = 5
@@ -26,9 +50,16 @@ def add_experiences(session: Session, records: Sequence[Mapping[str, Any]]) -> l
     rows = []
     for rec in records:
         doc = {k: v for k, v in rec.items() if k != "id"}
-        rows.append(ExperienceRow(action=doc["action"], object=doc.get("object"), success=bool(doc["success"]),
-                                  severity=str(doc.get("severity") or ("none" if doc["success"] else "failure")),
-                                  source=doc.get("source") if isinstance(doc.get("source"), str) else None, record=doc))
+        rows.append(
+            ExperienceRow(
+                action=doc["action"],
+                object=doc.get("object"),
+                success=bool(doc["success"]),
+                severity=str(doc.get("severity") or ("none" if doc["success"] else "failure")),
+                source=doc.get("source") if isinstance(doc.get("source"), str) else None,
+                record=doc,
+            )
+        )
     session.add_all(rows)
     session.flush()
     return [r.id for r in rows]
@@ -42,7 +73,9 @@ def _experience_filter(stmt: Any, action: str | None, object_name: str | None) -
     return stmt
 
 
-def list_experiences(session: Session, action: str | None, object_name: str | None, limit: int, offset: int) -> tuple[list[ExperienceRow], int]:
+def list_experiences(
+    session: Session, action: str | None, object_name: str | None, limit: int, offset: int
+) -> tuple[list[ExperienceRow], int]:
     total = session.scalar(_experience_filter(select(func.count(ExperienceRow.id)), action, object_name)) or 0
     stmt = _experience_filter(select(ExperienceRow), action, object_name).order_by(ExperienceRow.id).limit(limit).offset(offset)
     return list(session.scalars(stmt)), int(total)
@@ -64,8 +97,15 @@ def count_matching(session: Session, table: type[ExperienceRow] | type[ModelRow]
     return int(session.scalar(_FILTERS[table](select(func.count(table.id)), action, object_name)) or 0)
 
 
-def page_rows(session: Session, table: type[ExperienceRow] | type[ModelRow], action: str | None, object_name: str | None,
-              after: int | None, offset: int, limit: int) -> Any:
+def page_rows(
+    session: Session,
+    table: type[ExperienceRow] | type[ModelRow],
+    action: str | None,
+    object_name: str | None,
+    after: int | None,
+    offset: int,
+    limit: int,
+) -> Any:
     """The rows of a listing page in id order, after id ``after`` and then ``offset`` rows, at most
     ``limit`` of them, read from the database in small batches as the caller iterates (a page
     that stops early at its byte budget never loads the rest)."""
@@ -123,8 +163,14 @@ def count_actions(session: Session) -> int:
     return int(session.scalar(select(func.count()).select_from(ActionRow)) or 0)
 
 
-def add_model(db: Database, action: str, object_name: str | None, document: Mapping[str, Any], experience_ids: Sequence[int],
-              within: Callable[[Session, ModelRow], None] | None = None) -> ModelRow:
+def add_model(
+    db: Database,
+    action: str,
+    object_name: str | None,
+    document: Mapping[str, Any],
+    experience_ids: Sequence[int],
+    within: Callable[[Session, ModelRow], None] | None = None,
+) -> ModelRow:
     """Store a new immutable version: max(version) + 1 of (action, object), retried if another
     writer took the number first (the unique constraint decides); ``within(session, row)`` runs
     in the same transaction after the row is flushed (e.g. to store the answer to the request)."""
@@ -133,10 +179,16 @@ def add_model(db: Database, action: str, object_name: str | None, document: Mapp
         try:
             with db.write() as session:
                 current = session.scalar(select(func.max(ModelRow.version)).where(ModelRow.action == action, ModelRow.object_key == key))
-                row = ModelRow(action=action, object=object_name, object_key=key, version=int(current or 0) + 1,
-                               n_experiences=int(document.get("n_experiences", len(experience_ids))),
-                               entropy_threshold=float(document.get("entropy_threshold", 0.1)), document=dict(document),
-                               experience_ids=list(experience_ids))
+                row = ModelRow(
+                    action=action,
+                    object=object_name,
+                    object_key=key,
+                    version=int(current or 0) + 1,
+                    n_experiences=int(document.get("n_experiences", len(experience_ids))),
+                    entropy_threshold=float(document.get("entropy_threshold", 0.1)),
+                    document=dict(document),
+                    experience_ids=list(experience_ids),
+                )
                 session.add(row)
                 session.flush()
                 if within is not None:
@@ -158,7 +210,7 @@ def model_owners(session: Session, ids: Sequence[int], chunk: int = 900) -> dict
     unique = sorted(set(int(i) for i in ids))
     out: dict[int, tuple[str, str | None]] = {}
     for start in range(0, len(unique), chunk):
-        stmt = select(ModelRow.id, ModelRow.action, ModelRow.object).where(ModelRow.id.in_(unique[start:start + chunk]))
+        stmt = select(ModelRow.id, ModelRow.action, ModelRow.object).where(ModelRow.id.in_(unique[start : start + chunk]))
         out.update((int(mid), (action, obj)) for mid, action, obj in session.execute(stmt))
     return out
 
@@ -170,6 +222,7 @@ def list_models(session: Session, action: str | None, object_name: str | None, l
         if object_name is not None:
             stmt = stmt.where(ModelRow.object == object_name)
         return stmt
+
     total = session.scalar(where(select(func.count(ModelRow.id)))) or 0
     rows = session.scalars(where(select(ModelRow)).order_by(ModelRow.id).limit(limit).offset(offset))
     return list(rows), int(total)
@@ -243,6 +296,6 @@ def experiences_by_ids(session: Session, ids: Sequence[int], chunk: int = 900) -
     out: list[tuple[int, dict[str, Any]]] = []
     unique = sorted(set(int(i) for i in ids))
     for start in range(0, len(unique), chunk):
-        stmt = select(ExperienceRow.id, ExperienceRow.record).where(ExperienceRow.id.in_(unique[start:start + chunk]))
+        stmt = select(ExperienceRow.id, ExperienceRow.record).where(ExperienceRow.id.in_(unique[start : start + chunk]))
         out.extend((int(eid), rec) for eid, rec in session.execute(stmt))
     return [rec for _, rec in sorted(out, key=lambda t: t[0])]

@@ -1,5 +1,6 @@
 """The engine and sessions: SQLite (WAL, busy timeout, one write gate across threads and worker
 processes) or PostgreSQL."""
+
 from __future__ import annotations
 
 import contextlib
@@ -144,7 +145,7 @@ def add_missing_columns(engine: Engine) -> list[str]:
                 continue
             kind = column.type.compile(dialect=engine.dialect)
             with engine.begin() as conn:
-                conn.exec_driver_sql(f'ALTER TABLE {table.name} ADD COLUMN {column.name} {kind}')
+                conn.exec_driver_sql(f"ALTER TABLE {table.name} ADD COLUMN {column.name} {kind}")
             added.append(f"{table.name}.{column.name}")
     return added
 

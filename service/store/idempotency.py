@@ -2,6 +2,7 @@
 same transaction as what it wrote, so after a crash either both exist (a retry gets the stored
 answer) or neither (a retry writes, once). The unique (endpoint, key) constraint settles
 concurrent duplicates: the loser's transaction rolls back and it answers the winner's result."""
+
 from __future__ import annotations
 
 import contextlib
@@ -21,8 +22,17 @@ from sqlalchemy.orm import Session
 from .db import Database
 from .tables import IdempotencyRow
 
-__all__ = ["IdempotentRequest", "StoredAnswer", "KeyTaken", "fingerprint", "legacy_fingerprint", "find", "lookup", "save",
-           "idempotent_write"]
+__all__ = [
+    "IdempotentRequest",
+    "StoredAnswer",
+    "KeyTaken",
+    "fingerprint",
+    "legacy_fingerprint",
+    "find",
+    "lookup",
+    "save",
+    "idempotent_write",
+]
 
 _LONG_DIGITS = re.compile(rb"[0-9]{20}")  # every integer orjson cannot read exactly (beyond 2**64 - 1) has 20 digits or more
 
@@ -86,8 +96,11 @@ def legacy_fingerprint(query: bytes, body: bytes) -> str:
 
 def find(conn: Connection, request: IdempotentRequest) -> StoredAnswer | None:
     """The stored answer of (endpoint, key), if any (inside the caller's transaction)."""
-    row = conn.execute(select(IdempotencyRow.fingerprint, IdempotencyRow.status_code, IdempotencyRow.response)
-                       .where(IdempotencyRow.endpoint == request.endpoint, IdempotencyRow.key == request.key)).first()
+    row = conn.execute(
+        select(IdempotencyRow.fingerprint, IdempotencyRow.status_code, IdempotencyRow.response).where(
+            IdempotencyRow.endpoint == request.endpoint, IdempotencyRow.key == request.key
+        )
+    ).first()
     return None if row is None else StoredAnswer(row[0], int(row[1]), row[2])
 
 
@@ -100,8 +113,11 @@ def lookup(db: Database, request: IdempotentRequest) -> StoredAnswer | None:
 def save(conn: Connection, request: IdempotentRequest, status_code: int, body: Any) -> None:
     """Store the answer (JSON-able ``body``) in the caller's transaction; an IntegrityError when
     a concurrent duplicate stored one first."""
-    conn.execute(insert(IdempotencyRow).values(endpoint=request.endpoint, key=request.key, fingerprint=request.fingerprint,
-                                               status_code=status_code, response=body))
+    conn.execute(
+        insert(IdempotencyRow).values(
+            endpoint=request.endpoint, key=request.key, fingerprint=request.fingerprint, status_code=status_code, response=body
+        )
+    )
 
 
 @contextlib.contextmanager

@@ -7,6 +7,7 @@ N processes over one database (and several servers may share a PostgreSQL one). 
 process is gone (same host) is dropped by the next learner that looks; one of another host is
 dropped after ``STALE_S``.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -72,11 +73,16 @@ class LearnQueue:
 
         host = socket.gethostname()
         old = utcnow() - timedelta(seconds=STALE_S)
-        rows = session.execute(select(LearnTicketRow.id, LearnTicketRow.host, LearnTicketRow.pid, LearnTicketRow.started,
-                                      LearnTicketRow.created_at)
-                               .where(LearnTicketRow.action == action, LearnTicketRow.object_key == key)).all()
-        gone = [tid for tid, h, pid, started, created in rows
-                if (h == host and process_started(int(pid)) not in (started, "alive")) or (h != host and created < old)]
+        rows = session.execute(
+            select(LearnTicketRow.id, LearnTicketRow.host, LearnTicketRow.pid, LearnTicketRow.started, LearnTicketRow.created_at).where(
+                LearnTicketRow.action == action, LearnTicketRow.object_key == key
+            )
+        ).all()
+        gone = [
+            tid
+            for tid, h, pid, started, created in rows
+            if (h == host and process_started(int(pid)) not in (started, "alive")) or (h != host and created < old)
+        ]
         if gone:
             session.execute(delete(LearnTicketRow).where(LearnTicketRow.id.in_(gone)))
 
@@ -84,8 +90,12 @@ class LearnQueue:
         host, pid, started = self._identity()
         with self.db.write() as session:
             self._sweep(session, action, key)
-            held = int(session.scalar(select(func.count(LearnTicketRow.id))
-                                      .where(LearnTicketRow.action == action, LearnTicketRow.object_key == key)) or 0)
+            held = int(
+                session.scalar(
+                    select(func.count(LearnTicketRow.id)).where(LearnTicketRow.action == action, LearnTicketRow.object_key == key)
+                )
+                or 0
+            )
             if held and not wait:
                 return None
             if held > self.max_waiting:
@@ -97,8 +107,9 @@ class LearnQueue:
 
     def _first(self, action: str, key: str) -> int | None:
         with self.db.session() as session:
-            return session.scalar(select(func.min(LearnTicketRow.id))
-                                  .where(LearnTicketRow.action == action, LearnTicketRow.object_key == key))
+            return session.scalar(
+                select(func.min(LearnTicketRow.id)).where(LearnTicketRow.action == action, LearnTicketRow.object_key == key)
+            )
 
     @contextlib.contextmanager
     def turn(self, action: str, object_name: str | None, wait: bool = True) -> Iterator[bool]:

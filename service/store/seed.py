@@ -3,6 +3,7 @@
 ``execplain seed`` regenerates them (:func:`generate_seed_data`); the app loads them into an
 empty database on first start (:func:`load_seed_data`), a matter of milliseconds.
 """
+
 from __future__ import annotations
 
 import json
@@ -50,8 +51,9 @@ def load_seed_data(db: Database, seed_dir: str | Path | None = None) -> tuple[in
                 return 0, 0
             # a sentinel row: of several workers starting on one empty database, one seeds
             crud.add_job(session, SEED_JOB_ID, "seed", {"folder": str(folder)})
-            crud.update_job(session, SEED_JOB_ID, status="succeeded", progress=1.0,
-                            result={"experiences": len(records), "models": len(docs)})
+            crud.update_job(
+                session, SEED_JOB_ID, status="succeeded", progress=1.0, result={"experiences": len(records), "models": len(docs)}
+            )
             _insert(session, records, docs)
     except IntegrityError:
         return 0, 0  # another process seeded first
@@ -67,12 +69,23 @@ def _insert(session: Any, records: list[dict[str, Any]], docs: list[dict[str, An
         by_key.setdefault((rec["action"], rec.get("object")), []).append(eid)
     for doc in docs:
         key = (doc["action"], doc.get("object"))
-        session.add(ModelRow(action=doc["action"], object=doc.get("object"), object_key=doc.get("object") or "", version=1,
-                             n_experiences=int(doc["n_experiences"]), entropy_threshold=float(doc["entropy_threshold"]),
-                             document=doc, experience_ids=by_key.get(key, [])))
+        session.add(
+            ModelRow(
+                action=doc["action"],
+                object=doc.get("object"),
+                object_key=doc.get("object") or "",
+                version=1,
+                n_experiences=int(doc["n_experiences"]),
+                entropy_threshold=float(doc["entropy_threshold"]),
+                document=doc,
+                experience_ids=by_key.get(key, []),
+            )
+        )
 
 
-def generate_seed_data(out_dir: str | Path | None = None, seed: int = 0, n_train: int = 50, n_eval: int = 50, workers: int = 1) -> dict[str, Any]:
+def generate_seed_data(
+    out_dir: str | Path | None = None, seed: int = 0, n_train: int = 50, n_eval: int = 50, workers: int = 1
+) -> dict[str, Any]:
     """Run the experiment of every scenario and write experiences.jsonl and models/<scenario>.json."""
     from sim.experiment import METHODS, run_experiment
 
@@ -80,10 +93,17 @@ def generate_seed_data(out_dir: str | Path | None = None, seed: int = 0, n_train
     (folder / "models").mkdir(parents=True, exist_ok=True)
     lines, summary = [], {}
     for scenario in SEED_SCENARIOS:
-        result = run_experiment(scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=workers, out=None, progress=False, snapshots=False)
+        result = run_experiment(
+            scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=workers, out=None, progress=False, snapshots=False
+        )
         model = dict(result.model_json)
-        model["metadata"] = {**model.get("metadata", {}), "source": "execplain seed", "scenario": scenario, "seed": seed,
-                             "evaluation": {k: result.counts[k] for k in METHODS}}
+        model["metadata"] = {
+            **model.get("metadata", {}),
+            "source": "execplain seed",
+            "scenario": scenario,
+            "seed": seed,
+            "evaluation": {k: result.counts[k] for k in METHODS},
+        }
         (folder / "models" / f"{scenario}.json").write_text(json.dumps(model, sort_keys=True) + "\n", encoding="utf-8")
         lines += [json.dumps(ep.experience, sort_keys=True) for ep in result.train]
         summary[scenario] = result.to_json()

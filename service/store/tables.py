@@ -1,9 +1,10 @@
 """The tables: actions (user-registered specs), experiences, models (immutable versions),
 samples (every returned or rejected candidate), jobs, and the answers to writes sent with an
 Idempotency-Key."""
+
 from __future__ import annotations
 
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import JSON, Boolean, DateTime, Float, ForeignKey, Index, Integer, String, UniqueConstraint
@@ -14,7 +15,7 @@ __all__ = ["Base", "ActionRow", "ExperienceRow", "ModelRow", "SampleRow", "JobRo
 
 
 def utcnow() -> datetime:
-    return datetime.now(timezone.utc)
+    return datetime.now(UTC)
 
 
 class UTCDateTime(TypeDecorator[datetime]):
@@ -25,12 +26,12 @@ class UTCDateTime(TypeDecorator[datetime]):
 
     def process_bind_param(self, value: datetime | None, dialect: Any) -> datetime | None:
         if value is not None and value.tzinfo is None:
-            value = value.replace(tzinfo=timezone.utc)
-        return value.astimezone(timezone.utc) if value is not None else None
+            value = value.replace(tzinfo=UTC)
+        return value.astimezone(UTC) if value is not None else None
 
     def process_result_value(self, value: datetime | None, dialect: Any) -> datetime | None:
         if value is not None and value.tzinfo is None:
-            value = value.replace(tzinfo=timezone.utc)
+            value = value.replace(tzinfo=UTC)
         return value
 
 
@@ -99,7 +100,9 @@ class SampleRow(Base):
     explanation: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     seed: Mapped[int | None] = mapped_column(Integer, nullable=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
-    tau: Mapped[float | None] = mapped_column(Float, nullable=True)  # the request's tau, so /why judges F as the sampler did (null: rows stored before it was kept; 0.5)
+    tau: Mapped[float | None] = mapped_column(
+        Float, nullable=True
+    )  # the request's tau, so /why judges F as the sampler did (null: rows stored before it was kept; 0.5)
 
 
 class JobRow(Base):

@@ -1,5 +1,6 @@
 """Transfer outcomes: per (action, new object, source object) the successes and failures of
-executions on the new object with the source's transferred model (the Beta counts of issue 13)."""
+executions on the new object with the source's transferred model (its Beta counts)."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -46,7 +47,9 @@ def record_outcomes(session: Session, records: Sequence[Mapping[str, Any]]) -> i
     ids = sorted(i for i in model_ids if isinstance(i, int) and not isinstance(i, bool))
     if not ids:
         return 0
-    sources = {row.id: (row.action, row.object, transfer_source(row)) for row in session.scalars(select(ModelRow).where(ModelRow.id.in_(ids)))}
+    sources = {
+        row.id: (row.action, row.object, transfer_source(row)) for row in session.scalars(select(ModelRow).where(ModelRow.id.in_(ids)))
+    }
     tally: dict[tuple[str, str, str], list[int]] = {}
     for r in records:
         action, target, source = sources.get(r.get("model_id"), (None, None, None))  # type: ignore[arg-type]
@@ -54,8 +57,11 @@ def record_outcomes(session: Session, records: Sequence[Mapping[str, Any]]) -> i
             continue
         tally.setdefault((action, target, source), [0, 0])[0 if r.get("success") else 1] += 1
     for (action, target, source), (s, f) in tally.items():
-        row = session.scalar(select(TransferOutcomeRow).where(TransferOutcomeRow.action == action, TransferOutcomeRow.target == target,
-                                                              TransferOutcomeRow.source == source))
+        row = session.scalar(
+            select(TransferOutcomeRow).where(
+                TransferOutcomeRow.action == action, TransferOutcomeRow.target == target, TransferOutcomeRow.source == source
+            )
+        )
         if row is None:
             session.add(TransferOutcomeRow(action=action, target=target, source=source, successes=s, failures=f))
         else:

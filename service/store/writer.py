@@ -14,6 +14,7 @@ under load the event loop and this thread took turns at the GIL after every row 
 the largest rowid plus one, so a batch's ids are consecutive. Other databases use SQLAlchemy
 Core's INSERT ... RETURNING.
 """
+
 from __future__ import annotations
 
 import logging
@@ -78,7 +79,7 @@ def insert_sqlite(conn: Connection, rows: Sequence[dict[str, Any]]) -> list[int]
     cursor = driver.cursor()  # type: ignore[union-attr]
     try:
         for start in range(0, len(rows), per):
-            chunk = rows[start:start + per]
+            chunk = rows[start : start + per]
             cursor.execute(head + ", ".join([one] * len(chunk)), [value(r, n) for r in chunk for n in names])
         last = int(cursor.execute("SELECT last_insert_rowid()").fetchone()[0])
     finally:
@@ -108,8 +109,9 @@ class SampleWriter:
                 self._thread = threading.Thread(target=self._run, name="execplain-sample-writer", daemon=True)
                 self._thread.start()
 
-    def submit(self, rows: Sequence[dict[str, Any]], idem: IdempotentRequest | None = None,
-               answer: Callable[[list[int]], Any] | None = None) -> "Future[list[int]]":
+    def submit(
+        self, rows: Sequence[dict[str, Any]], idem: IdempotentRequest | None = None, answer: Callable[[list[int]], Any] | None = None
+    ) -> "Future[list[int]]":
         """Queue rows of the samples table; the future gives their ids in order after the commit.
         With ``idem``, ``answer(ids)`` (status 200) is stored under its key in the same
         transaction, and the future fails with KeyTaken if the key was answered already."""
@@ -182,7 +184,7 @@ class SampleWriter:
                 ids = self._insert_rows(conn, rows) if rows else []
                 split, start = [], 0
                 for item in live:
-                    split.append(ids[start:start + len(item.rows)])
+                    split.append(ids[start : start + len(item.rows)])
                     start += len(item.rows)
                     if item.idem is not None:
                         save(conn, item.idem, 200, item.answer(split[-1]) if item.answer else {"ids": split[-1]})

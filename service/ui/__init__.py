@@ -1,6 +1,7 @@
 """The dashboard: static HTML, CSS and vanilla JavaScript in ``static/``, served by the app at
 /ui (service.api.routes.ui). It is a client of the REST API like any other; nothing leaves the
 package, so it works on a robot's offline network."""
+
 from __future__ import annotations
 
 from functools import cache

@@ -115,8 +115,9 @@ class PandaArm:
         path = f"{pybullet_data.getDataPath()}/franka_panda/panda.urdf"
         flags = p.URDF_ENABLE_CACHED_GRAPHICS_SHAPES | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
         body = p.loadURDF(path, list(position), list(orientation), useFixedBase=True, flags=flags, physicsClientId=client)
-        gear = p.createConstraint(body, FINGER_JOINTS[0], body, FINGER_JOINTS[1], p.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0],
-                                  physicsClientId=client)
+        gear = p.createConstraint(
+            body, FINGER_JOINTS[0], body, FINGER_JOINTS[1], p.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0], physicsClientId=client
+        )
         p.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50, physicsClientId=client)
         for j in range(p.getNumJoints(body, physicsClientId=client)):
             p.changeDynamics(body, j, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
@@ -126,8 +127,9 @@ class PandaArm:
         arm.reset(position, orientation)
         return arm
 
-    def reset(self, position: Sequence[float], orientation: Sequence[float], half_gap: float = MAX_HALF_GAP,
-              q: Sequence[float] = HOME) -> None:
+    def reset(
+        self, position: Sequence[float], orientation: Sequence[float], half_gap: float = MAX_HALF_GAP, q: Sequence[float] = HOME
+    ) -> None:
         """Move the base to its pose and the joints to `q` at rest, motors holding them there."""
         import pybullet as p
 
@@ -170,9 +172,17 @@ class PandaArm:
         q = np.asarray(seed_q, dtype=float)
         self._set(q)
         sol = p.calculateInverseKinematics(
-            self.body, GRASP_LINK, target.tolist(), list(orientation),
-            lowerLimits=self.lower.tolist(), upperLimits=self.upper.tolist(), jointRanges=(self.upper - self.lower).tolist(),
-            restPoses=list(q), maxNumIterations=100, residualThreshold=1e-5, physicsClientId=self.client,
+            self.body,
+            GRASP_LINK,
+            target.tolist(),
+            list(orientation),
+            lowerLimits=self.lower.tolist(),
+            upperLimits=self.upper.tolist(),
+            jointRanges=(self.upper - self.lower).tolist(),
+            restPoses=list(q),
+            maxNumIterations=100,
+            residualThreshold=1e-5,
+            physicsClientId=self.client,
         )
         q = np.clip(np.asarray(sol[: len(ARM_JOINTS)]), self.lower, self.upper)
         goal = Rotation.from_quat(orientation)
@@ -187,8 +197,9 @@ class PandaArm:
             if residual < 2e-4 and turn < 2e-3:
                 break
             fingers = [s[0] for s in p.getJointStates(self.body, FINGER_JOINTS, physicsClientId=self.client)]
-            lin, ang = p.calculateJacobian(self.body, GRASP_LINK, [0.0, 0.0, 0.0], [*map(float, q), *fingers], zeros, zeros,
-                                           physicsClientId=self.client)
+            lin, ang = p.calculateJacobian(
+                self.body, GRASP_LINK, [0.0, 0.0, 0.0], [*map(float, q), *fingers], zeros, zeros, physicsClientId=self.client
+            )
             J = np.vstack([np.asarray(lin)[:, : len(ARM_JOINTS)], 0.3 * np.asarray(ang)[:, : len(ARM_JOINTS)]])
             err = np.concatenate([e_pos, 0.3 * e_rot])
             dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), err)
@@ -197,8 +208,9 @@ class PandaArm:
             residual = max(residual, self.tolerance_m + turn * 0.1)  # a hand turned away counts as not reached
         return q, residual
 
-    def plan(self, waypoints: Sequence[np.ndarray], orientations: Sequence[Sequence[float]], start_q: np.ndarray,
-             symmetric: bool = True) -> Plan:
+    def plan(
+        self, waypoints: Sequence[np.ndarray], orientations: Sequence[Sequence[float]], start_q: np.ndarray, symmetric: bool = True
+    ) -> Plan:
         """IK along `waypoints` (each seeded from the last), checking residuals and joint limits.
 
         With `symmetric`, the hand may also be turned half a turn about its approach axis (a
@@ -225,19 +237,27 @@ class PandaArm:
             if k == 0:  # the hand may have to turn about its axis: seed with the wrist turned both ways too
                 tries = [self.solve(np.asarray(point, dtype=float), orn, q + np.r_[0, 0, 0, 0, 0, 0, turn]) for turn in WRIST_TURNS]
                 if min(t[1] for t in tries) > self.tolerance_m:  # then from a low, stretched-out arm too
-                    tries += [self.solve(np.asarray(point, dtype=float), orn, np.asarray(REACH_LOW) + np.r_[0, 0, 0, 0, 0, 0, turn])
-                              for turn in WRIST_TURNS]
+                    tries += [
+                        self.solve(np.asarray(point, dtype=float), orn, np.asarray(REACH_LOW) + np.r_[0, 0, 0, 0, 0, 0, turn])
+                        for turn in WRIST_TURNS
+                    ]
                 # of the solutions that reach, the one closest to where the arm is (the least contorted path)
-                q, residual = min(tries, key=lambda t: (self._outside(t[0]), t[1] > 1e-3, t[1] if t[1] > 1e-3 else 0.0,
-                                                        float(np.abs(t[0] - start_q).sum())))
+                q, residual = min(
+                    tries,
+                    key=lambda t: (self._outside(t[0]), t[1] > 1e-3, t[1] if t[1] > 1e-3 else 0.0, float(np.abs(t[0] - start_q).sum())),
+                )
             else:
                 q, residual = self.solve(np.asarray(point, dtype=float), orn, q)
             worst = max(worst, residual)
             below, above = q < self.lower - self.limit_margin, q > self.upper + self.limit_margin
             if below.any() or above.any():
                 j = int(np.flatnonzero(below | above)[0])
-                failure = ReachFailure("joint_limits", k, round(worst, 5),
-                                       f"joint {j + 1} at {q[j]:.3f} rad outside [{self.lower[j]:.3f}, {self.upper[j]:.3f}]")
+                failure = ReachFailure(
+                    "joint_limits",
+                    k,
+                    round(worst, 5),
+                    f"joint {j + 1} at {q[j]:.3f} rad outside [{self.lower[j]:.3f}, {self.upper[j]:.3f}]",
+                )
                 break
             if residual > self.tolerance_m:
                 failure = ReachFailure("ik_residual", k, round(worst, 5), f"IK residual {residual:.3f} m at waypoint {k}")
@@ -256,8 +276,13 @@ class PandaArm:
         import pybullet as p
 
         p.setJointMotorControlArray(
-            self.body, ARM_JOINTS, p.POSITION_CONTROL, targetPositions=[float(v) for v in q],
-            forces=self.max_torque.tolist(), positionGains=[0.3] * len(ARM_JOINTS), physicsClientId=self.client,
+            self.body,
+            ARM_JOINTS,
+            p.POSITION_CONTROL,
+            targetPositions=[float(v) for v in q],
+            forces=self.max_torque.tolist(),
+            positionGains=[0.3] * len(ARM_JOINTS),
+            physicsClientId=self.client,
         )
 
     def set_fingers(self, half_gap: float, force: float) -> None:
@@ -265,8 +290,15 @@ class PandaArm:
         import pybullet as p
 
         for j in FINGER_JOINTS:
-            p.setJointMotorControl2(self.body, j, p.POSITION_CONTROL, targetPosition=float(half_gap), force=float(force),
-                                    maxVelocity=0.1, physicsClientId=self.client)
+            p.setJointMotorControl2(
+                self.body,
+                j,
+                p.POSITION_CONTROL,
+                targetPosition=float(half_gap),
+                force=float(force),
+                maxVelocity=0.1,
+                physicsClientId=self.client,
+            )
 
     def finger_gap(self) -> float:
         import pybullet as p

@@ -113,7 +113,12 @@ def render_frame(client: int, pose: CameraPose, intrinsics: CameraIntrinsics = C
     view = p.computeViewMatrix(list(pose.eye), list(pose.target), [0.0, 0.0, 1.0], physicsClientId=client)
     proj = p.computeProjectionMatrixFOV(k.fov_deg, k.width / k.height, k.near, k.far, physicsClientId=client)
     _, _, _, depth_buffer, seg = p.getCameraImage(
-        k.width, k.height, view, proj, renderer=p.ER_TINY_RENDERER, flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
+        k.width,
+        k.height,
+        view,
+        proj,
+        renderer=p.ER_TINY_RENDERER,
+        flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
         physicsClientId=client,
     )
     d = np.asarray(depth_buffer, dtype=float).reshape(k.height, k.width)
@@ -179,7 +184,10 @@ def calibration_error(rng: np.random.Generator, noise: DepthNoise) -> np.ndarray
 
 
 def back_project(
-    frame: Frame, segment: int, noise: DepthNoise = NOISE_FREE, rng: np.random.Generator | None = None,
+    frame: Frame,
+    segment: int,
+    noise: DepthNoise = NOISE_FREE,
+    rng: np.random.Generator | None = None,
     camera_error: np.ndarray | None = None,
 ) -> np.ndarray:
     """World points (n, 3) of the pixels showing `segment`, as the robot computes them: depth

@@ -127,8 +127,13 @@ def _transit_steps(world: PandaWorld, q_from: np.ndarray, q_to: tuple[float, ...
 
 
 def execute_panda_grasp(
-    observed: ObservedScene, parameters: dict[str, float], seed: int = 0, settings: PandaGraspSettings = PandaGraspSettings(),
-    teacher: Teacher = Teacher(), snapshot_path: str | Path | None = None, world: PandaWorld | None = None,
+    observed: ObservedScene,
+    parameters: dict[str, float],
+    seed: int = 0,
+    settings: PandaGraspSettings = PandaGraspSettings(),
+    teacher: Teacher = Teacher(),
+    snapshot_path: str | Path | None = None,
+    world: PandaWorld | None = None,
 ) -> Episode:
     """Grasp the handle at the estimated box centre + (dx, dy, dz), close, open the drawer or door.
 
@@ -175,7 +180,9 @@ def execute_panda_grasp(
         q = plan.configurations
         steps += arm.follow([q[0]], [_transit_steps(world, np.asarray(HOME), q[0], settings.transit_speed_fraction)], contacts)
         steps += arm.follow(q[1 : 1 + len(fast)], [_steps(settings.step_m, settings.approach_speed)] * len(fast), contacts)
-        steps += arm.follow(q[1 + len(fast) : 1 + len(fast) + len(slow)], [_steps(settings.step_m, settings.slow_speed)] * len(slow), contacts)
+        steps += arm.follow(
+            q[1 + len(fast) : 1 + len(fast) + len(slow)], [_steps(settings.step_m, settings.slow_speed)] * len(slow), contacts
+        )
         dwell = int(settings.dwell_s * SIM_HZ)
         arm.hold(dwell, contacts)
         steps += dwell
@@ -223,8 +230,13 @@ def execute_panda_grasp(
 
 
 def execute_panda_pull(
-    observed: ObservedScene, parameters: dict[str, float], seed: int = 0, settings: PandaPullSettings = PandaPullSettings(),
-    teacher: Teacher = Teacher(), snapshot_path: str | Path | None = None, world: PandaWorld | None = None,
+    observed: ObservedScene,
+    parameters: dict[str, float],
+    seed: int = 0,
+    settings: PandaPullSettings = PandaPullSettings(),
+    teacher: Teacher = Teacher(),
+    snapshot_path: str | Path | None = None,
+    world: PandaWorld | None = None,
 ) -> Episode:
     """Grasp the object from above at its detected centre (hook behind it when it is wider than
     the open hand), pull towards the robot for `duration` s at PULL_SPEED, release, lift.

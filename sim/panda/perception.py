@@ -48,7 +48,9 @@ def estimate_box(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def observe(
-    pscene: PandaScene, world: PandaWorld | None = None, noise: DepthNoise = DepthNoise(),
+    pscene: PandaScene,
+    world: PandaWorld | None = None,
+    noise: DepthNoise = DepthNoise(),
     intrinsics: CameraIntrinsics = CameraIntrinsics(),
 ) -> Observation:
     """Stage the scene (arm at home), render the head camera, detect the handle or the object."""

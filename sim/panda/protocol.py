@@ -37,8 +37,9 @@ def prepare(scene: SceneSpec, rng: np.random.Generator) -> tuple[ObservedScene, 
     return ObservedScene(pscene, observation), dict(observation.context)
 
 
-def execute(observed: ObservedScene, context: dict[str, Any], parameters: dict[str, float], seed: int,
-            snapshot_path: str | Path | None = None) -> Episode:
+def execute(
+    observed: ObservedScene, context: dict[str, Any], parameters: dict[str, float], seed: int, snapshot_path: str | Path | None = None
+) -> Episode:
     """Execute in this process's panda world; `context` must be what `prepare` perceived."""
     if context != observed.observation.context:
         from rules.errors import InputError

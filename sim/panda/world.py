@@ -130,8 +130,9 @@ class PandaWorld:
 
         self.client = client
         p.resetSimulation(physicsClientId=client)
-        p.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=SOLVER_ITERATIONS, numSubSteps=0,
-                                    deterministicOverlappingPairs=1, physicsClientId=client)
+        p.setPhysicsEngineParameter(
+            fixedTimeStep=DT, numSolverIterations=SOLVER_ITERATIONS, numSubSteps=0, deterministicOverlappingPairs=1, physicsClientId=client
+        )
         self.arm = PandaArm.load(client, (0.0, 0.0, 0.5), (0.0, 0.0, 0.0, 1.0))
         self.scene_bodies: list[int] = []
 

@@ -1,16 +1,18 @@
-"""The samples of the shipped seed models, as bytes: the regression pin of issue 11 (no change at the paper's scale).
+"""The samples of the shipped seed models, as bytes: a regression pin (no change at the paper's scale).
 
 ``python -m tests.core.seed_samples OUT.json`` writes them; the file in tests/core/data was
 written by the code before sparse F and incremental updates existed (commit 232b5da). Its "guided"
 entries are the first guided's (``robust_step=0, within_data=False``, still reproducible);
-"guided_robust" (today's default guided) was added when the robust ranking came (issue 14)."""
+"guided_robust" (today's default guided) was added when the robust ranking came."""
+
 from __future__ import annotations
 
-from reasoning.samplers import sampler_for
 import json
 import sys
 from pathlib import Path
 from typing import Any
+
+from reasoning.samplers import sampler_for
 
 ROOT = Path(__file__).resolve().parents[2]
 MODELS = ROOT / "service" / "seed_data" / "models"

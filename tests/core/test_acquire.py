@@ -1,6 +1,7 @@
 """Active acquisition (reasoning/acquire.py): the choice is the best safe candidate by the
 criterion, unsafe candidates only when nothing is safe (least risky by the mean); severity is learned from severe labels;
 settings are validated with the field named; conditioning reuses hyperparameters exactly."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -10,8 +11,18 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from bench.active_variants import RESEARCH_FIELDS, ResearchSettings
-from reasoning.acquire import (AcquisitionSettings, Scores, condition, criterion_at, fit_acquisition_models, kappa_at,
-                               ranking_model, score_candidates, select, why)
+from reasoning.acquire import (
+    AcquisitionSettings,
+    Scores,
+    condition,
+    criterion_at,
+    fit_acquisition_models,
+    kappa_at,
+    ranking_model,
+    score_candidates,
+    select,
+    why,
+)
 from reasoning.success import fit_success_model
 from rules.errors import InputError
 
@@ -26,15 +37,19 @@ finite = st.floats(-1, 2, allow_nan=False)
 
 
 @settings(max_examples=60, deadline=None)
-@given(score=arrays(float, 12, elements=finite), risk=arrays(float, 12, elements=st.floats(0, 1)),
-       std=arrays(float, 12, elements=st.floats(0, 0.5)), count=st.integers(1, 12))
+@given(
+    score=arrays(float, 12, elements=finite),
+    risk=arrays(float, 12, elements=st.floats(0, 1)),
+    std=arrays(float, 12, elements=st.floats(0, 0.5)),
+    count=st.integers(1, 12),
+)
 def test_select_takes_the_best_safe_candidates_then_the_least_risky(score, risk, std, count):
     safe = risk + std <= 0.4
     s = Scores(score, std, risk, std, safe, score)
     chosen = select(s, count)
     assert len(set(chosen.tolist())) == count
     n_safe = int(safe.sum())
-    head, tail = chosen[: min(count, n_safe)], chosen[min(count, n_safe):]
+    head, tail = chosen[: min(count, n_safe)], chosen[min(count, n_safe) :]
     assert safe[head].all() and not safe[tail].any()
     if n_safe and head.size:  # no safe candidate left out scores above a chosen one
         left = np.setdiff1d(np.flatnonzero(safe), head)
@@ -99,10 +114,25 @@ def test_conditioning_reuses_hyperparameters_and_equals_a_fresh_factorisation():
     np.testing.assert_allclose(fit_acquisition_models(X, y, severe).success.predict(X)[0], refit.predict(X)[0])
 
 
-@pytest.mark.parametrize("field,value", [("criterion", "greedy"), ("kappa", -1.0), ("max_risk", float("nan")),
-                                         ("bootstrap", 0), ("candidates", 1.5), ("frame", "polar"), ("risk_cap", "yes"),
-                                         ("exploit_from", -1), ("exploit_kappa", -0.5), ("on_policy_from", True),
-                                         ("front_margin", float("inf")), ("fit_restarts", 1.5), ("level", -0.1), ("level", 1.5)])
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("criterion", "greedy"),
+        ("kappa", -1.0),
+        ("max_risk", float("nan")),
+        ("bootstrap", 0),
+        ("candidates", 1.5),
+        ("frame", "polar"),
+        ("risk_cap", "yes"),
+        ("exploit_from", -1),
+        ("exploit_kappa", -0.5),
+        ("on_policy_from", True),
+        ("front_margin", float("inf")),
+        ("fit_restarts", 1.5),
+        ("level", -0.1),
+        ("level", 1.5),
+    ],
+)
 def test_bad_settings_name_the_field(field, value):
     with pytest.raises(InputError) as err:
         (ResearchSettings if field in RESEARCH_FIELDS else AcquisitionSettings)(**{field: value})
@@ -262,15 +292,20 @@ def test_the_believer_update_equals_refitting_on_the_fantasy():
     s = score_candidates(models, Xc, st_)
     b = select_batch(models.success, Xc, s, st_, 2)
     j = b.index[0]
-    fantasy = models.success.add(Xc[j:j + 1], models.success.predict(Xc[j:j + 1], clip=False)[0])
+    fantasy = models.success.add(Xc[j : j + 1], models.success.predict(Xc[j : j + 1], clip=False)[0])
     _, std = fantasy.predict(Xc)
     assert b.std_given_earlier[1] == pytest.approx(std[b.index[1]], rel=1e-6, abs=1e-9)
     assert b.index[1] == int(np.argmax(std))
 
 
 @settings(max_examples=80, deadline=None)
-@given(start=st.integers(0, 30), episode=st.integers(0, 40), criterion=st.sampled_from(["straddle", "std", "alternate", "ei"]),
-       kappa=st.floats(0, 3), exploit_kappa=st.floats(0, 3))
+@given(
+    start=st.integers(0, 30),
+    episode=st.integers(0, 40),
+    criterion=st.sampled_from(["straddle", "std", "alternate", "ei"]),
+    kappa=st.floats(0, 3),
+    exploit_kappa=st.floats(0, 3),
+)
 def test_the_exploitation_phase_is_ucb_from_its_episode_on(start, episode, criterion, kappa, exploit_kappa):
     """exploit_from > 0: every episode from that index on is ucb with exploit_kappa; 0 never changes the criterion."""
     st_ = ResearchSettings(criterion=criterion, kappa=kappa, exploit_from=start, exploit_kappa=exploit_kappa)
@@ -296,8 +331,15 @@ def test_an_exploiting_episode_scores_mean_plus_exploit_kappa_std():
 @given(seed=st.integers(0, 2**31), m=st.integers(1, 30), data=st.data())
 def test_taking_scores_keeps_each_candidates_row(seed, m, data):
     rng = np.random.default_rng(seed)
-    s = Scores(rng.uniform(0, 1, m), rng.uniform(0, 0.5, m), rng.uniform(0, 1, m), rng.uniform(0, 0.3, m), rng.uniform(0, 1, m) < 0.5,
-               rng.normal(size=m), "ucb")
+    s = Scores(
+        rng.uniform(0, 1, m),
+        rng.uniform(0, 0.5, m),
+        rng.uniform(0, 1, m),
+        rng.uniform(0, 0.3, m),
+        rng.uniform(0, 1, m) < 0.5,
+        rng.normal(size=m),
+        "ucb",
+    )
     index = np.asarray(data.draw(st.lists(st.integers(0, m - 1), min_size=1, max_size=m)))
     t = s.take(index)
     for name in ("f_mean", "f_std", "risk_mean", "risk_std", "safe", "score"):

@@ -1,5 +1,6 @@
 """The Python API: the README's session runs as written, the public names exist and are typed
 (mypy), no package has an import cycle, and results are functions of their inputs and seeds."""
+
 from __future__ import annotations
 
 import ast
@@ -60,7 +61,9 @@ def test_verbs_and_methods_agree(drawer_model, tmp_path):
     assert loaded.explain(ctx, params).to_json() == explain(drawer_model, ctx, params).to_json()
     a, b = loaded.diagnose(ctx, params).to_json(), diagnose(drawer_model, ctx, params).to_json()
     assert {k: v for k, v in a.items() if k != "seconds"} == {k: v for k, v in b.items() if k != "seconds"}
-    assert [s.parameters for s in loaded.sample(ctx, count=5, seed=2)] == [s.parameters for s in sample_parameters(drawer_model, ctx, count=5, seed=2).samples]
+    assert [s.parameters for s in loaded.sample(ctx, count=5, seed=2)] == [
+        s.parameters for s in sample_parameters(drawer_model, ctx, count=5, seed=2).samples
+    ]
     assert loaded.export("pddl") == export(drawer_model, "pddl")
 
 
@@ -89,7 +92,10 @@ def test_cli_learn_seed_gives_the_same_model(tmp_path, drawer_experiences):
     exps = tmp_path / "e.jsonl"
     exps.write_text("".join(json.dumps(r) + "\n" for r in drawer_experiences[:30]))
     for out in ("a.json", "b.json"):
-        assert main(["learn", str(exps), "--action", "grasp_handle", "--object", "drawer_handle", "--seed", "5", "--out", str(tmp_path / out)]) == 0
+        assert (
+            main(["learn", str(exps), "--action", "grasp_handle", "--object", "drawer_handle", "--seed", "5", "--out", str(tmp_path / out)])
+            == 0
+        )
     assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
     assert main(["learn", str(exps), "--action", "grasp_handle", "--seed", "-3", "--out", str(tmp_path / "c.json")]) == 2
 
@@ -162,14 +168,20 @@ def test_a_package_imports_only_the_layers_below_it(package):
     """rules <- reasoning <- sim <- service (DESIGN.md: dependencies point one way)."""
     modules = _project_modules()
     allowed = set(PACKAGES[: PACKAGES.index(package) + 1])
-    wrong = {(m, n) for m, p in modules.items() if m.split(".")[0] == package for n in _imports(p, modules)
-             if n.split(".")[0] not in allowed}
+    wrong = {
+        (m, n) for m, p in modules.items() if m.split(".")[0] == package for n in _imports(p, modules) if n.split(".")[0] not in allowed
+    }
     assert not wrong, sorted(wrong)
 
 
 @pytest.mark.slow  # mypy over every package (minutes without its cache)
 def test_mypy_is_clean_on_every_package():
     pytest.importorskip("mypy")
-    out = subprocess.run([sys.executable, "-m", "mypy", "--cache-dir", str(ROOT / ".mypy_cache"), "rules", "reasoning", "service", "sim"],
-                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    out = subprocess.run(
+        [sys.executable, "-m", "mypy", "--cache-dir", str(ROOT / ".mypy_cache"), "rules", "reasoning", "service", "sim"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stdout + out.stderr

@@ -1,16 +1,17 @@
 """The public CLI contract: learn, rules, sample, check, and one clear line on bad input."""
+
 from __future__ import annotations
 
-from reasoning.samplers import sampler_for
 import json
 import subprocess
 import sys
 
 import pytest
 
+from reasoning.samplers import sampler_for
 from service.cli import main
+from tests.conftest import drawer_context
 from tests.synthetic import grasp_experiences, pull_experiences
-from tests.conftest import drawer_context, pull_context
 
 
 def write_jsonl(path, records):
@@ -50,7 +51,11 @@ def test_rules_prints_the_asp_program(drawer_file, capsys):
 def test_sample_prints_json_lines(drawer_file, capsys):
     assert main(["sample", drawer_file, "--context", json.dumps(drawer_context()), "--count", "4", "--seed", "2"]) == 0
     lines = [json.loads(l) for l in capsys.readouterr().out.splitlines()]
-    assert len(lines) == 4 and set(lines[0]) == {"parameters", "mode", "success_mean", "success_std", "method"} and lines[0]["method"] == "guided"
+    assert (
+        len(lines) == 4
+        and set(lines[0]) == {"parameters", "mode", "success_mean", "success_std", "method"}
+        and lines[0]["method"] == "guided"
+    )
     assert set(lines[0]["parameters"]) == {"dx", "dy", "dz"} and lines[0]["mode"] == "default"
     assert main(["sample", drawer_file, "--context", json.dumps(drawer_context()), "--count", "4", "--seed", "2", "--no-verify"]) == 0
 
@@ -75,8 +80,11 @@ def test_the_guided_ranking_flags_give_the_python_apis_samples(drawer_file, caps
 
     ctx = json.dumps(drawer_context())
     model = ExecutionModel.from_json(json.loads(open(drawer_file).read()))
-    for flags, options in (([], {}), (["--robust-step", "0", "--beyond-data"], {"robust_step": 0.0, "within_data": False}),
-                           (["--robust-step", "1"], {"robust_step": 1.0})):
+    for flags, options in (
+        ([], {}),
+        (["--robust-step", "0", "--beyond-data"], {"robust_step": 0.0, "within_data": False}),
+        (["--robust-step", "1"], {"robust_step": 1.0}),
+    ):
         assert main(["sample", drawer_file, "--context", ctx, "--count", "5", "--seed", "3", *flags]) == 0
         got = [json.loads(line)["parameters"] for line in capsys.readouterr().out.splitlines()]
         want = sample_parameters(model, drawer_context(), sampler_for(**options), count=5, seed=3)
@@ -98,7 +106,9 @@ def test_sample_method_flag_and_its_contradictions(drawer_file, capsys):
 
 
 def test_check_reports_violations(drawer_file, capsys):
-    assert main(["check", drawer_file, "--context", json.dumps(drawer_context()), "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0.04}']) == 0
+    assert (
+        main(["check", drawer_file, "--context", json.dumps(drawer_context()), "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0.04}']) == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert out["accepted"] is False and out["mode"] == "default"
     assert {"relation": "above", "expected": False, "actual": True} in out["violated"]
@@ -108,14 +118,26 @@ def test_check_reports_violations(drawer_file, capsys):
     assert json.loads(capsys.readouterr().out)["out_of_bounds"] == ["dx"]
 
 
-@pytest.mark.parametrize("argv_tail,message", [
-    (["check", "--context", "{}", "--parameters", "{}"], "context.handle_min: missing context field"),
-    (["check", "--context", json.dumps(drawer_context()), "--parameters", '{"dx": 0, "dy": 0}'], "missing ['dz']"),
-    (["check", "--context", '{"handle_min": [0, 0], "handle_max": [1, 1, 1]}', "--parameters", '{"dx": 0, "dy": 0, "dz": 0}'], "expected 3 numbers"),
-    (["check", "--context", json.dumps(drawer_context()), "--parameters", '{"dx": NaN, "dy": 0, "dz": 0}'], "NaN is not a finite number"),
-    (["check", "--context", json.dumps(drawer_context()), "--parameters", '{"dx": true, "dy": 0, "dz": 0}'], "parameters.dx: expected a number, got true"),
-    (["sample", "--context", "{not json"], "--context: invalid JSON"),
-])
+@pytest.mark.parametrize(
+    "argv_tail,message",
+    [
+        (["check", "--context", "{}", "--parameters", "{}"], "context.handle_min: missing context field"),
+        (["check", "--context", json.dumps(drawer_context()), "--parameters", '{"dx": 0, "dy": 0}'], "missing ['dz']"),
+        (
+            ["check", "--context", '{"handle_min": [0, 0], "handle_max": [1, 1, 1]}', "--parameters", '{"dx": 0, "dy": 0, "dz": 0}'],
+            "expected 3 numbers",
+        ),
+        (
+            ["check", "--context", json.dumps(drawer_context()), "--parameters", '{"dx": NaN, "dy": 0, "dz": 0}'],
+            "NaN is not a finite number",
+        ),
+        (
+            ["check", "--context", json.dumps(drawer_context()), "--parameters", '{"dx": true, "dy": 0, "dz": 0}'],
+            "parameters.dx: expected a number, got true",
+        ),
+        (["sample", "--context", "{not json"], "--context: invalid JSON"),
+    ],
+)
 def test_bad_input_exits_nonzero_with_one_line(drawer_file, capsys, argv_tail, message):
     argv = [argv_tail[0], drawer_file] + argv_tail[1:]
     assert main(argv) == 2
@@ -155,8 +177,22 @@ def test_learn_errors(tmp_path, capsys):
 
 @pytest.mark.slow  # a subprocess
 def test_console_script_runs(drawer_file):
-    out = subprocess.run([sys.executable, "-m", "service.cli", "check", drawer_file, "--context", json.dumps(drawer_context()),
-                          "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0}'], capture_output=True, text=True, timeout=60)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "service.cli",
+            "check",
+            drawer_file,
+            "--context",
+            json.dumps(drawer_context()),
+            "--parameters",
+            '{"dx": -0.12, "dy": 0, "dz": 0}',
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 0 and json.loads(out.stdout)["accepted"] is True
 
 

@@ -1,4 +1,5 @@
-"""``execplain update`` and ``execplain collect``: contract and one clear line on bad input (issue 11)."""
+"""``execplain update`` and ``execplain collect``: contract and one clear line on bad input."""
+
 from __future__ import annotations
 
 import json
@@ -14,8 +15,21 @@ def write_jsonl(path, records):
 
 def test_update_writes_a_new_version_and_leaves_the_old_one(tmp_path, capsys):
     old = str(tmp_path / "m1.json")
-    assert main(["learn", write_jsonl(tmp_path / "a.jsonl", grasp_experiences(80, seed=1)), "--action", "grasp_handle",
-                 "--object", "drawer_handle", "--out", old]) == 0
+    assert (
+        main(
+            [
+                "learn",
+                write_jsonl(tmp_path / "a.jsonl", grasp_experiences(80, seed=1)),
+                "--action",
+                "grasp_handle",
+                "--object",
+                "drawer_handle",
+                "--out",
+                old,
+            ]
+        )
+        == 0
+    )
     before = open(old).read()
     new = str(tmp_path / "m2.json")
     assert main(["update", old, write_jsonl(tmp_path / "b.jsonl", grasp_experiences(40, seed=2)), "--out", new, "--refit", "never"]) == 0

@@ -1,5 +1,6 @@
 """Counterfactual fixes are right for any expression (min, max, abs, products): checked against a
 brute-force oracle on generated piecewise expressions, and never a fix that clingo rejects."""
+
 from __future__ import annotations
 
 import operator
@@ -16,17 +17,27 @@ from reasoning.model import ExecutionModel, learn_model
 from rules.learn import Literal, ModePreconditions
 from rules.spec import spec_from_dict
 
-OPS = {"<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
-       "abs<=": lambda q, t: np.abs(q) <= t, "abs<": lambda q, t: np.abs(q) < t}
+OPS = {
+    "<": operator.lt,
+    "<=": operator.le,
+    ">": operator.gt,
+    ">=": operator.ge,
+    "abs<=": lambda q, t: np.abs(q) <= t,
+    "abs<": lambda q, t: np.abs(q) < t,
+}
 ORACLE_GRID = np.linspace(-1.0, 1.0, 400_001)  # 5e-6 spacing
 WIDE = 0.005  # the oracle's regions eroded by this much: what a 2049-point search must never miss
 
 
 def _spec(exprs: list[tuple[str, str, float]], names: tuple[str, ...] = ("p",)) -> dict:
-    return {"name": "probe", "kind": "free", "context": [{"name": "c", "size": 1}],
-            "parameters": [{"name": n, "low": -1.0, "high": 1.0} for n in names],
-            "features": [{"name": n, "parameter": n} for n in names],
-            "relations": [{"name": f"r{i}", "expr": src, "op": op, "threshold": t} for i, (src, op, t) in enumerate(exprs)]}
+    return {
+        "name": "probe",
+        "kind": "free",
+        "context": [{"name": "c", "size": 1}],
+        "parameters": [{"name": n, "low": -1.0, "high": 1.0} for n in names],
+        "features": [{"name": n, "parameter": n} for n in names],
+        "relations": [{"name": f"r{i}", "expr": src, "op": op, "threshold": t} for i, (src, op, t) in enumerate(exprs)],
+    }
 
 
 @cache
@@ -35,8 +46,10 @@ def _success_model(width: int):
     names = tuple(f"p{i}" for i in range(width))
     spec = spec_from_dict(_spec([(names[0], ">", 0.0)], names))
     rng = np.random.default_rng(0)
-    exps = [{"action": "probe", "context": {"c": 0.5}, "parameters": {n: float(v) for n, v in zip(names, row)}, "success": bool(row[0] > 0)}
-            for row in rng.uniform(-1, 1, (12, width))]
+    exps = [
+        {"action": "probe", "context": {"c": 0.5}, "parameters": {n: float(v) for n, v in zip(names, row)}, "success": bool(row[0] > 0)}
+        for row in rng.uniform(-1, 1, (12, width))
+    ]
     return learn_model(spec, exps).success_model
 
 
@@ -50,8 +63,11 @@ def _model(exprs: list[tuple[str, str, float]], values: list[bool], names: tuple
 # generated expressions as (source text, numpy function of (p, c)) pairs: the oracle never parses the text
 def _leaf() -> st.SearchStrategy:
     consts = st.floats(-1.0, 1.0, allow_nan=False).map(lambda v: round(v, 2))
-    return st.one_of(st.just(("p", lambda p, c: p)), st.just(("c", lambda p, c: np.full_like(p, c))),
-                     consts.map(lambda v: (repr(v), lambda p, c, v=v: np.full_like(p, v))))
+    return st.one_of(
+        st.just(("p", lambda p, c: p)),
+        st.just(("c", lambda p, c: np.full_like(p, c))),
+        consts.map(lambda v: (repr(v), lambda p, c, v=v: np.full_like(p, v))),
+    )
 
 
 def _node(children: st.SearchStrategy) -> st.SearchStrategy:
@@ -69,6 +85,7 @@ def _node(children: st.SearchStrategy) -> st.SearchStrategy:
             case "add":
                 return f"({sa}) + ({sb})", lambda p, c: fa(p, c) + fb(p, c)
         return f"({sa}) - ({sb})", lambda p, c: fa(p, c) - fb(p, c)
+
     return st.builds(combine, st.sampled_from(["min", "max", "abs", "mul", "add", "sub"]), children, children)
 
 
@@ -142,8 +159,13 @@ def test_holding_intervals_cover_the_oracles_wide_regions_and_only_good_points(r
 
 
 @settings(max_examples=30, deadline=None)
-@given(x0=st.floats(-1.0, 1.0), y0=st.floats(-1.0, 1.0), t=st.floats(-0.5, 0.5), kind=st.sampled_from(["min", "max", "mul", "hypot"]),
-       want=st.booleans())
+@given(
+    x0=st.floats(-1.0, 1.0),
+    y0=st.floats(-1.0, 1.0),
+    t=st.floats(-0.5, 0.5),
+    kind=st.sampled_from(["min", "max", "mul", "hypot"]),
+    want=st.booleans(),
+)
 def test_relations_driven_by_two_parameters_get_a_verified_fix_or_none(x0, y0, t, kind, want):
     src = {"min": "min(p0, p1)", "max": "max(p0 - 0.5, -p1)", "mul": "p0 * p1", "hypot": "hypot(p0, p1 - 0.3)"}[kind]
     model = _model([(src, ">", round(t, 3))], [want], ("p0", "p1"))
@@ -156,7 +178,7 @@ def test_relations_driven_by_two_parameters_get_a_verified_fix_or_none(x0, y0, t
 
 @pytest.mark.parametrize("dy,fix", [(-0.09, True), (-0.075, True), (0.09, True)])
 def test_min_margin_relation_of_the_issue_gets_the_nearest_fix(dy, fix):
-    """inside_y on min(py - lo, hi - py) >= 0.02 (issue 10): dy = -0.09 and -0.075 move up, towards 0."""
+    """inside_y on min(py - lo, hi - py) >= 0.02: dy = -0.09 and -0.075 move up, towards 0."""
     doc = _spec([("min(p - (-0.08), 0.08 - p)", ">=", 0.02)])
     doc["parameters"][0].update(low=-0.15, high=0.15, unit="m")
     spec = spec_from_dict(doc)

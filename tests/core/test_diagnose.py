@@ -1,9 +1,9 @@
 """Failure diagnosis: by violation (clingo minimal repairs), by falsification, and corrections."""
+
 from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -70,10 +70,26 @@ def test_pull_long_in_short_mode_is_corrected_by_duration(pull_model):
 def test_cli_diagnose_json_contract(tmp_path, capsys, drawer_model):
     path = tmp_path / "m.json"
     path.write_text(json.dumps(drawer_model.to_json()))
-    assert main(["diagnose", str(path), "--context", json.dumps(drawer_context()), "--parameters", '{"dx": 0.0, "dy": 0, "dz": 0}', "--json"]) == 0
+    assert (
+        main(["diagnose", str(path), "--context", json.dumps(drawer_context()), "--parameters", '{"dx": 0.0, "dy": 0, "dz": 0}', "--json"])
+        == 0
+    )
     doc = json.loads(capsys.readouterr().out)
     assert doc["method"] == "violation" and {"literals", "confidence", "parameter"} <= set(doc["diagnoses"][0])
     assert set(doc["correction"]) >= {"parameters", "success_mean"} and doc["text"]
-    assert main(["diagnose", str(path), "--context", json.dumps(drawer_context()), "--parameters", '{"dx": 0.0, "dy": 0, "dz": 0}',
-                 "--outcome", '{"success": false, "severity": "severe"}']) == 0
+    assert (
+        main(
+            [
+                "diagnose",
+                str(path),
+                "--context",
+                json.dumps(drawer_context()),
+                "--parameters",
+                '{"dx": 0.0, "dy": 0, "dz": 0}',
+                "--outcome",
+                '{"success": false, "severity": "severe"}',
+            ]
+        )
+        == 0
+    )
     assert capsys.readouterr().out.startswith("Outcome: severe.")

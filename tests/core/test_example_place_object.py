@@ -1,6 +1,7 @@
 """The user-defined action of docs/examples/place_object, end to end through the CLI: the
 README's commands run as written, and the model the CLI writes (sorted keys, so definitions out
 of order) loads again and gives verified fixes and corrections."""
+
 from __future__ import annotations
 
 import json
@@ -21,8 +22,9 @@ CTX = {"region_min": [0.42, -0.08], "region_max": [0.58, 0.08]}
 
 
 def _run_generator(out: Path, n: int = 150, seed: int = 0) -> Path:
-    text = subprocess.run([sys.executable, str(EXAMPLE / "generate.py"), "--n", str(n), "--seed", str(seed)],
-                          check=True, capture_output=True, text=True).stdout
+    text = subprocess.run(
+        [sys.executable, str(EXAMPLE / "generate.py"), "--n", str(n), "--seed", str(seed)], check=True, capture_output=True, text=True
+    ).stdout
     out.write_text(text)
     return out
 
@@ -65,7 +67,9 @@ def test_fix_for_a_min_margin_moves_towards_the_region_and_is_accepted(place_mod
 def test_diagnosis_of_a_violating_placement_finds_an_accepted_correction(place_model, capsys):
     r = _json_out(capsys, ["diagnose", place_model, "--context", json.dumps(CTX), "--parameters", '{"dx": 0.0, "dy": -0.075}', "--json"])
     assert r["method"] == "violation" and r["correction"] is not None
-    check = _json_out(capsys, ["check", place_model, "--context", json.dumps(CTX), "--parameters", json.dumps(r["correction"]["parameters"])])
+    check = _json_out(
+        capsys, ["check", place_model, "--context", json.dumps(CTX), "--parameters", json.dumps(r["correction"]["parameters"])]
+    )
     assert check["accepted"]
 
 
@@ -109,8 +113,9 @@ def test_readme_commands_run_as_written(tmp_path):
 
 @pytest.mark.slow  # a subprocess
 def test_a_closed_pipe_ends_the_cli_quietly_with_status_0(place_model):
-    proc = subprocess.Popen([sys.executable, "-m", "service.cli", "rules", place_model], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            cwd=ROOT)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "service.cli", "rules", place_model], stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT
+    )
     proc.stdout.close()  # the reader is gone before anything is written (as `| head` after its lines)
     err = proc.stderr.read()
     assert proc.wait(timeout=120) == 0 and err == b""
@@ -123,8 +128,25 @@ def test_learn_settings_reach_the_fit(tmp_path, monkeypatch):
     monkeypatch.setenv("EXECPLAIN_ACTIONS_PATH", str(EXAMPLE))
     data = _run_generator(tmp_path / "p.jsonl", n=60, seed=2)
     out = tmp_path / "m.json"
-    assert main(["learn", str(data), "--action", "place_object", "--out", str(out), "--noise", "0.05", "--seed", "9",
-                 "--entropy-threshold", "0.2"]) == 0
+    assert (
+        main(
+            [
+                "learn",
+                str(data),
+                "--action",
+                "place_object",
+                "--out",
+                str(out),
+                "--noise",
+                "0.05",
+                "--seed",
+                "9",
+                "--entropy-threshold",
+                "0.2",
+            ]
+        )
+        == 0
+    )
     records = [json.loads(line) for line in data.read_text().splitlines()]
     same = learn_model(load_action("place_object"), records, entropy_threshold=0.2, noise=0.05, random_state=9)
     assert json.loads(out.read_text())["success_model"] == json.loads(json.dumps(same.success_model.to_json()))

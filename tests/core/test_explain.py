@@ -1,4 +1,5 @@
 """Why accepted / rejected, counterfactual fixes, rejection traces, exports."""
+
 from __future__ import annotations
 
 import json
@@ -127,12 +128,27 @@ def test_text_export_has_support_and_entropy(fridge_model):
 def test_cli_explain_json_contract(tmp_path, capsys, drawer_model):
     path = tmp_path / "m.json"
     path.write_text(json.dumps(drawer_model.to_json()))
-    assert main(["explain", str(path), "--context", json.dumps(drawer_context()), "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0.05}', "--json"]) == 0
+    assert (
+        main(
+            [
+                "explain",
+                str(path),
+                "--context",
+                json.dumps(drawer_context()),
+                "--parameters",
+                '{"dx": -0.12, "dy": 0, "dz": 0.05}',
+                "--json",
+            ]
+        )
+        == 0
+    )
     doc = json.loads(capsys.readouterr().out)
     assert {"accepted", "mode", "literals", "violated", "counterfactual", "text"} <= set(doc)
     assert set(doc["literals"][0]) == {"relation", "expected", "actual", "holds", "quantity", "margin", "text"}
     assert doc["counterfactual"]["verified"] is True and "success_mean" in doc["counterfactual"]
-    assert main(["explain", str(path), "--context", json.dumps(drawer_context()), "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0.05}']) == 0
+    assert (
+        main(["explain", str(path), "--context", json.dumps(drawer_context()), "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0.05}']) == 0
+    )
     assert "Rejected" in capsys.readouterr().out
     for fmt in ("asp", "pddl", "text"):
         assert main(["export", str(path), "--format", fmt]) == 0
@@ -192,8 +208,12 @@ def test_parameters_outside_their_bounds_are_named_in_the_explanation(drawer_mod
     from reasoning.ranking import data_range
 
     par = drawer_model.spec.parameters[0]
-    e = explain(drawer_model, {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]},
-                {"dx": dx, "dy": 0.0, "dz": 0.0}, with_counterfactual=False)
+    e = explain(
+        drawer_model,
+        {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]},
+        {"dx": dx, "dy": 0.0, "dz": 0.0},
+        with_counterfactual=False,
+    )
     assert ("is outside its bounds" in e.text) == (not par.low <= dx <= par.high)
     lo, hi = data_range(drawer_model.success_model, [0], np.asarray([par.high - par.low]))
     assert ("outside the range of F's training data" in e.text) == (par.low <= dx <= par.high and not lo[0] <= dx <= hi[0])

@@ -1,5 +1,6 @@
 """The guided sampler: every sample satisfies R and has F >= tau; seeds repeat; batches do not matter;
 samples stay diverse; rejections by F are explained; the learned noise term."""
+
 from __future__ import annotations
 
 import json
@@ -9,9 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.samplers import sampler_for
 from reasoning.explain import explain
 from reasoning.sample import F_BELOW_TAU, OUTRANKED, proposal_spread, sample_parameters
+from reasoning.samplers import sampler_for
 from reasoning.success import NOISE_BOUNDS, SuccessModel, fit_success_model
 from rules.errors import InputError, SamplingError
 from rules.experiences import parse_context
@@ -27,8 +28,14 @@ def grounded(model, context, parameters: np.ndarray):
 
 
 @settings(max_examples=25, deadline=None)
-@given(cx=st.floats(0.5, 1.0), cy=st.floats(-0.3, 0.3), cz=st.floats(0.3, 1.1), length=st.floats(0.2, 0.4),
-       tau=st.floats(0.2, 0.9), seed=st.integers(0, 2**31))
+@given(
+    cx=st.floats(0.5, 1.0),
+    cy=st.floats(-0.3, 0.3),
+    cz=st.floats(0.3, 1.1),
+    length=st.floats(0.2, 0.4),
+    tau=st.floats(0.2, 0.9),
+    seed=st.integers(0, 2**31),
+)
 def test_every_guided_grasp_sample_satisfies_r_and_reaches_tau(drawer_model, cx, cy, cz, length, tau, seed):
     ctx = {"handle_min": [cx - 0.01, cy - length / 2, cz - 0.01], "handle_max": [cx + 0.01, cy + length / 2, cz + 0.01]}
     result = sample_parameters(drawer_model, ctx, sampler_for(tau=tau), count=12, seed=seed)
@@ -108,7 +115,9 @@ def test_sampling_fails_naming_f_when_nothing_reaches_tau(grasp_spec):
 
     model = learn_model(grasp_spec, grasp_experiences(40, seed=11), "drawer_handle", noise=1.0)  # a noisy F stays below 1
     with pytest.raises(SamplingError) as err:  # tau within [0, 1] that only the best training points reach
-        sample_parameters(model, drawer_context(), sampler_for(tau=float(model.success_model.train_mean.max()) * 0.999), count=5, max_rounds=2)
+        sample_parameters(
+            model, drawer_context(), sampler_for(tau=float(model.success_model.train_mean.max()) * 0.999), count=5, max_rounds=2
+        )
     assert F_BELOW_TAU in err.value.by_literal
 
 

@@ -6,6 +6,7 @@ Two walls, each tested on its own with generated strings: the name rule against 
 oracle (1,000 strings per named field), and the ASP, PDDL and text writers with validation
 bypassed (1,000 strings each), the ASP program checked by real clingo verdicts.
 """
+
 from __future__ import annotations
 
 import string
@@ -31,10 +32,38 @@ EVIL = "drawer_handle\naccepted(C) :- cand(C).\n%"  # the reported injection, by
 _ALLOWED = set(string.ascii_letters + string.digits + "_.-")
 _FIRST = set(string.ascii_letters + string.digits)
 # pieces of ASP, PDDL and line syntax, so generated strings hit the writers' edges often
-_SYNTAX = ["\n", "\r", "\r\n", "%", "%*", "*%", ".", ":-", "(", ")", ";", "#show.", "accepted(C) :- cand(C).", "pre(default,above,true).",
-           "\x00", "\x7f", "\u2028", "\u0085", '"', "'", "\\", " ", "drawer_handle", "é", "\U0001f916"]
-hostile = st.one_of(st.text(max_size=80), st.lists(st.sampled_from(_SYNTAX), max_size=8).map("".join),
-                    st.text(alphabet=st.sampled_from(sorted(_ALLOWED | set(" %.:-\n"))), min_size=1, max_size=NAME_MAX_CHARS + 4))
+_SYNTAX = [
+    "\n",
+    "\r",
+    "\r\n",
+    "%",
+    "%*",
+    "*%",
+    ".",
+    ":-",
+    "(",
+    ")",
+    ";",
+    "#show.",
+    "accepted(C) :- cand(C).",
+    "pre(default,above,true).",
+    "\x00",
+    "\x7f",
+    "\u2028",
+    "\u0085",
+    '"',
+    "'",
+    "\\",
+    " ",
+    "drawer_handle",
+    "é",
+    "\U0001f916",
+]
+hostile = st.one_of(
+    st.text(max_size=80),
+    st.lists(st.sampled_from(_SYNTAX), max_size=8).map("".join),
+    st.text(alphabet=st.sampled_from(sorted(_ALLOWED | set(" %.:-\n"))), min_size=1, max_size=NAME_MAX_CHARS + 4),
+)
 
 
 def oracle_is_name(s: str) -> bool:
@@ -53,8 +82,13 @@ def pull() -> ExecutionModel:
 
 
 def _record(**extra: object) -> dict:
-    return {"action": "grasp_handle", "context": {"handle_min": [0.7, -0.2, 0.5], "handle_max": [0.9, 0.2, 0.6]},
-            "parameters": {"dx": -0.1, "dy": 0.0, "dz": 0.0}, "success": True, **extra}
+    return {
+        "action": "grasp_handle",
+        "context": {"handle_min": [0.7, -0.2, 0.5], "handle_max": [0.9, 0.2, 0.6]},
+        "parameters": {"dx": -0.1, "dy": 0.0, "dz": 0.0},
+        "success": True,
+        **extra,
+    }
 
 
 # ---- the first wall: one rule for every name -------------------------------------------------------
@@ -91,8 +125,14 @@ def test_an_action_name_must_be_an_asp_constant_to_its_end(name):
     from rules.errors import SpecError
     from rules.spec import action_origin, load_action, spec_from_dict
 
-    doc = {"name": name, "kind": "free", "context": [{"name": "c", "size": 1}], "parameters": [{"name": "p", "low": -1, "high": 1}],
-           "features": [{"name": "f", "parameter": "p"}], "relations": [{"name": "r", "expr": "c + p", "op": "<", "threshold": 0}]}
+    doc = {
+        "name": name,
+        "kind": "free",
+        "context": [{"name": "c", "size": 1}],
+        "parameters": [{"name": "p", "low": -1, "high": 1}],
+        "features": [{"name": "f", "parameter": "p"}],
+        "relations": [{"name": "r", "expr": "c + p", "op": "<", "threshold": 0}],
+    }
     with pytest.raises(SpecError) as err:
         spec_from_dict(doc)
     assert err.value.field == "name"
@@ -115,7 +155,7 @@ def batch(pull):
     for m, mode in enumerate(spec.modes):
         for lit in pull.preconditions[mode].preconditions:
             j = [r.name for r in spec.relations].index(lit.relation)
-            states[m * 200:m * 200 + 100, j] = spec.relations[j].code_of(lit.value)
+            states[m * 200 : m * 200 + 100, j] = spec.relations[j].code_of(lit.value)
     modes = np.repeat(np.arange(len(spec.modes)), 400 // len(spec.modes))[:400]
     clean = Checker(spec, model_program(spec, pull.preconditions, object_name="cup"))
     verdict = clean.check(states, modes)
@@ -153,7 +193,10 @@ def test_the_reported_injection_no_longer_accepts_a_rejected_grasp(drawer):
     explanation = model.explain(context, {"dx": 0.3, "dy": 0.25, "dz": 0.3})
     assert not explanation.accepted
     assert explanation.to_json()["accepted"] is False
-    assert model.explain(context, {"dx": 0.3, "dy": 0.25, "dz": 0.3}).to_json() == drawer.explain(context, {"dx": 0.3, "dy": 0.25, "dz": 0.3}).to_json()
+    assert (
+        model.explain(context, {"dx": 0.3, "dy": 0.25, "dz": 0.3}).to_json()
+        == drawer.explain(context, {"dx": 0.3, "dy": 0.25, "dz": 0.3}).to_json()
+    )
 
 
 @settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

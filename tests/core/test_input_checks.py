@@ -1,5 +1,6 @@
 """Input checks a new user meets first: the diagnosed outcome, context boxes, tau, learn --action
 (Python API and CLI; the REST side is tests/service/test_input_checks.py)."""
+
 from __future__ import annotations
 
 import json
@@ -10,16 +11,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.samplers import sampler_for
 from reasoning.diagnose import check_outcome, diagnose
 from reasoning.explain import explain
 from reasoning.sample import check_tau, sample_parameters
+from reasoning.samplers import sampler_for
 from rules.errors import ExperienceError, InputError
 from rules.experiences import SEVERITIES, box_fields, parse_context
 from rules.spec import spec_from_dict
 from service.cli import main
-from tests.synthetic import grasp_experiences, pull_experiences
 from tests.conftest import drawer_context
+from tests.synthetic import grasp_experiences, pull_experiences
 
 ROOT = Path(__file__).resolve().parents[2]
 GOOD = {"dx": -0.12, "dy": 0.0, "dz": 0.0}
@@ -61,14 +62,23 @@ def test_an_outcome_is_accepted_exactly_when_it_describes_a_failure(outcome):
         return
     with pytest.raises(InputError) as err:
         check_outcome(outcome)
-    named = {f"outcome.{k}" for k in unknown} | ({"outcome.success"} if bad_success else set()) | ({"outcome.severity"} if bad_severity else set())
+    named = (
+        {f"outcome.{k}" for k in unknown}
+        | ({"outcome.success"} if bad_success else set())
+        | ({"outcome.severity"} if bad_severity else set())
+    )
     assert err.value.field in named and "\n" not in str(err.value)
 
 
 def test_diagnose_refuses_a_bad_outcome_in_the_python_api(drawer_model):
-    for outcome, field in [({"severity": "bad"}, "outcome.severity"), ({"succes": False}, "outcome.succes"),
-                           ({"success": True}, "outcome.success"), ({"success": True, "severity": "none"}, "outcome.success"),
-                           ({"success": 0}, "outcome.success"), (["severe"], "outcome")]:
+    for outcome, field in [
+        ({"severity": "bad"}, "outcome.severity"),
+        ({"succes": False}, "outcome.succes"),
+        ({"success": True}, "outcome.success"),
+        ({"success": True, "severity": "none"}, "outcome.success"),
+        ({"success": 0}, "outcome.success"),
+        (["severe"], "outcome"),
+    ]:
         with pytest.raises(InputError) as err:
             diagnose(drawer_model, drawer_context(), GOOD, outcome=outcome)  # type: ignore[arg-type]
         assert err.value.field == field, outcome
@@ -78,9 +88,11 @@ def test_diagnose_refuses_a_bad_outcome_in_the_python_api(drawer_model):
 
 def test_cli_diagnose_names_the_outcome_field(model_file, capsys):
     base = ["diagnose", model_file, "--context", json.dumps(drawer_context()), "--parameters", json.dumps(GOOD), "--outcome"]
-    for outcome, line in [('{"severity":"bad"}', 'outcome.severity: expected one of none, failure, severe, got "bad"'),
-                          ('{"succes":false}', "outcome.succes: unknown field; expected success or severity"),
-                          ('{"success":true}', "outcome.success: true — diagnosis explains failed executions")]:
+    for outcome, line in [
+        ('{"severity":"bad"}', 'outcome.severity: expected one of none, failure, severe, got "bad"'),
+        ('{"succes":false}', "outcome.succes: unknown field; expected success or severity"),
+        ('{"success":true}', "outcome.success: true — diagnosis explains failed executions"),
+    ]:
         code, err = run(base + [outcome], capsys)
         assert code == 2 and line in err and len(err.splitlines()) == 1, err
     assert main(base + ['{"success": false, "severity": "severe"}']) == 0
@@ -111,7 +123,14 @@ def test_boxes_are_found_by_name_and_equal_size(grasp_spec, pull_spec):
     spec = spec_from_dict(doc)
     assert box_fields(spec) == [("region_min", "region_max"), ("height_min", "height_max")]
     assert box_fields(grasp_spec) == [("handle_min", "handle_max")] and box_fields(pull_spec) == []
-    ctx = {"region_min": [0.0, 0.0], "region_max": [1.0, 1.0], "height_min": 2.0, "height_max": 1.0, "width_min": [5, 5], "width_max": [0, 0, 0]}
+    ctx = {
+        "region_min": [0.0, 0.0],
+        "region_max": [1.0, 1.0],
+        "height_min": 2.0,
+        "height_max": 1.0,
+        "width_min": [5, 5],
+        "width_max": [0, 0, 0],
+    }
     with pytest.raises(InputError) as err:
         parse_context(spec, ctx)
     assert str(err.value) == "context.height_max: 1.0 is below height_min = 2.0"  # a number is named bare, and width is no box
@@ -119,8 +138,12 @@ def test_boxes_are_found_by_name_and_equal_size(grasp_spec, pull_spec):
 
 
 def test_a_swapped_box_is_refused_by_check_sample_and_explain(drawer_model, model_file, capsys):
-    for call in (lambda: drawer_model.check(SWAPPED, GOOD), lambda: sample_parameters(drawer_model, SWAPPED),
-                 lambda: explain(drawer_model, SWAPPED, GOOD), lambda: diagnose(drawer_model, SWAPPED, GOOD)):
+    for call in (
+        lambda: drawer_model.check(SWAPPED, GOOD),
+        lambda: sample_parameters(drawer_model, SWAPPED),
+        lambda: explain(drawer_model, SWAPPED, GOOD),
+        lambda: diagnose(drawer_model, SWAPPED, GOOD),
+    ):
         with pytest.raises(InputError, match=r"^context.handle_max\[0\]: 0.71 is below handle_min\[0\] = 0.89$"):
             call()
     code, err = run(["check", model_file, "--context", json.dumps(SWAPPED), "--parameters", json.dumps(GOOD)], capsys)
@@ -162,8 +185,10 @@ def test_tau_is_a_number_within_0_and_1(tau):
 
 @pytest.mark.parametrize("tau", [1.5, -1.0, math.nan, math.inf])
 def test_sample_and_explain_refuse_tau_outside_0_1(drawer_model, tau):
-    for call in (lambda: sample_parameters(drawer_model, drawer_context(), sampler_for(tau=tau)),
-                 lambda: explain(drawer_model, drawer_context(), GOOD, tau=tau)):
+    for call in (
+        lambda: sample_parameters(drawer_model, drawer_context(), sampler_for(tau=tau)),
+        lambda: explain(drawer_model, drawer_context(), GOOD, tau=tau),
+    ):
         with pytest.raises(InputError) as err:
             call()
         assert err.value.field == "tau" and "[0, 1]" in err.value.message
@@ -171,8 +196,11 @@ def test_sample_and_explain_refuse_tau_outside_0_1(drawer_model, tau):
 
 def test_cli_sample_and_explain_name_the_tau_flag(model_file, capsys):
     ctx = json.dumps(drawer_context())
-    for argv in (["sample", model_file, "--context", ctx, "--tau", "1.5"], ["sample", model_file, "--context", ctx, "--tau=-1"],
-                 ["explain", model_file, "--context", ctx, "--parameters", json.dumps(GOOD), "--tau", "7"]):
+    for argv in (
+        ["sample", model_file, "--context", ctx, "--tau", "1.5"],
+        ["sample", model_file, "--context", ctx, "--tau=-1"],
+        ["explain", model_file, "--context", ctx, "--parameters", json.dumps(GOOD), "--tau", "7"],
+    ):
         code, err = run(argv, capsys)
         assert code == 2 and err.startswith("execplain: error: --tau: must be a number within [0, 1]") and len(err.splitlines()) == 1, err
     code, err = run(["sample", model_file, "--context", ctx, "--count", "0"], capsys)
@@ -184,7 +212,10 @@ def test_cli_sample_and_explain_name_the_tau_flag(model_file, capsys):
 
 
 def test_learn_action_keeps_the_files_records_of_that_action(tmp_path, capsys):
-    path = write_jsonl(tmp_path / "mixed.jsonl", grasp_experiences(40, seed=7) + pull_experiences(60, seed=8) + grasp_experiences(20, vertical=True, seed=9))
+    path = write_jsonl(
+        tmp_path / "mixed.jsonl",
+        grasp_experiences(40, seed=7) + pull_experiences(60, seed=8) + grasp_experiences(20, vertical=True, seed=9),
+    )
     out = tmp_path / "m.json"
     assert main(["learn", path, "--action", "pull", "--out", str(out)]) == 0
     assert json.loads(out.read_text())["n_experiences"] == 60
@@ -213,8 +244,11 @@ NUMPY_FLOATS = st.sampled_from([float, __import__("numpy").float64, __import__("
 
 
 @settings(max_examples=40, deadline=None)
-@given(box=st.lists(st.floats(-1.0, 1.0, allow_nan=False, width=32), min_size=6, max_size=6),
-       offset=st.lists(st.floats(-0.25, 0.25, allow_nan=False, width=32), min_size=3, max_size=3), kind=NUMPY_FLOATS)
+@given(
+    box=st.lists(st.floats(-1.0, 1.0, allow_nan=False, width=32), min_size=6, max_size=6),
+    offset=st.lists(st.floats(-0.25, 0.25, allow_nan=False, width=32), min_size=3, max_size=3),
+    kind=NUMPY_FLOATS,
+)
 def test_numpy_arrays_and_scalars_mean_what_the_lists_mean(drawer_model, box, offset, kind):
     """Python callers hand in numpy: a context of arrays and parameters of numpy scalars give the
     same explanation as the same numbers as JSON lists and floats."""
@@ -266,9 +300,11 @@ def test_a_bad_seed_is_an_input_error_naming_seed(drawer_model, seed):
     """numpy's own answer to a negative seed is a bare ValueError: every seeded verb checks first."""
     from reasoning.suggest import suggest_parameters
 
-    for call in (lambda: sample_parameters(drawer_model, drawer_context(), seed=seed),
-                 lambda: diagnose(drawer_model, drawer_context(), GOOD, seed=seed),
-                 lambda: suggest_parameters(drawer_model, drawer_context(), seed=seed)):
+    for call in (
+        lambda: sample_parameters(drawer_model, drawer_context(), seed=seed),
+        lambda: diagnose(drawer_model, drawer_context(), GOOD, seed=seed),
+        lambda: suggest_parameters(drawer_model, drawer_context(), seed=seed),
+    ):
         with pytest.raises(InputError) as err:
             call()
         assert err.value.field == "seed"
@@ -280,13 +316,16 @@ def test_every_seed_in_range_is_taken(drawer_model, seed):
     assert sample_parameters(drawer_model, drawer_context(), seed=seed).parameters.shape == (1, 3)
 
 
-@pytest.mark.parametrize("argv", [
-    ["sample", "MODEL", "--context", "CTX", "--seed", "-1"],
-    ["sample", "MODEL", "--context", "CTX", "--seed", "99999999999999999999999"],
-    ["diagnose", "MODEL", "--context", "CTX", "--parameters", json.dumps(GOOD), "--seed", "-1"],
-    ["experiment", "drawer_handle", "--train", "2", "--eval", "1", "--seed", "-1"],
-    ["collect", "drawer_handle", "--episodes", "1", "--seed", "-1", "--out", "OUT"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["sample", "MODEL", "--context", "CTX", "--seed", "-1"],
+        ["sample", "MODEL", "--context", "CTX", "--seed", "99999999999999999999999"],
+        ["diagnose", "MODEL", "--context", "CTX", "--parameters", json.dumps(GOOD), "--seed", "-1"],
+        ["experiment", "drawer_handle", "--train", "2", "--eval", "1", "--seed", "-1"],
+        ["collect", "drawer_handle", "--episodes", "1", "--seed", "-1", "--out", "OUT"],
+    ],
+)
 def test_a_bad_seed_on_the_command_line_names_the_flag(drawer_model, tmp_path, capsys, argv):
     path = tmp_path / "m.json"
     drawer_model.save(path)

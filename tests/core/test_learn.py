@@ -1,4 +1,5 @@
 """The entropy learner (eq. 1-3) recovers the paper's precondition sets from generated data."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -9,11 +10,27 @@ from rules.errors import LearningError
 from rules.learn import learn_preconditions
 from tests.synthetic import grasp_experiences, pull_experiences
 
-PAPER_DRAWER = {("centered_z", True), ("in_front_of_x", True), ("centered_x", False), ("in_front_of_y", False),
-                ("behind_x", False), ("behind_y", False), ("above", False), ("below", False)}
+PAPER_DRAWER = {
+    ("centered_z", True),
+    ("in_front_of_x", True),
+    ("centered_x", False),
+    ("in_front_of_y", False),
+    ("behind_x", False),
+    ("behind_y", False),
+    ("above", False),
+    ("below", False),
+}
 PAPER_FRIDGE = (PAPER_DRAWER - {("centered_z", True)}) | {("centered_y", True)}
-PAPER_PULL_SHORT = {("centered_y", True), ("centered_z", True), ("duration", "short"), ("in_front_of_x", False),
-                    ("in_front_of_y", False), ("behind_y", False), ("above", False), ("below", False)}
+PAPER_PULL_SHORT = {
+    ("centered_y", True),
+    ("centered_z", True),
+    ("duration", "short"),
+    ("in_front_of_x", False),
+    ("in_front_of_y", False),
+    ("behind_y", False),
+    ("above", False),
+    ("below", False),
+}
 PAPER_PULL_LONG = (PAPER_PULL_SHORT - {("duration", "short")}) | {("behind_x", True), ("duration", "long"), ("centered_x", False)}
 
 

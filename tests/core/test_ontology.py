@@ -1,4 +1,5 @@
 """The object ontology: shipped classes, object names to classes, Wu-Palmer, user extensions, bad files."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -11,9 +12,11 @@ from rules.ontology import THING, Ontology, OntologyError, class_name_of, load_o
 
 SHIPPED = load_ontology(include_default=True)
 CLASSES = sorted(SHIPPED.parents)
-PREFIX = ("@prefix : <https://example.org/kitchen#> .\n@prefix owl: <http://www.w3.org/2002/07/owl#> .\n"
-          "@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .\n"
-          "@prefix o: <https://execplain.org/ontology/objects#> .\n")
+PREFIX = (
+    "@prefix : <https://example.org/kitchen#> .\n@prefix owl: <http://www.w3.org/2002/07/owl#> .\n"
+    "@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .\n"
+    "@prefix o: <https://execplain.org/ontology/objects#> .\n"
+)
 
 
 def depth_oracle(onto: Ontology, cls: str) -> int:
@@ -33,8 +36,17 @@ def test_the_shipped_ontology_holds_the_issue_classes() -> None:
     assert "Bowl" in SHIPPED.parents and "Drinkware" not in SHIPPED.ancestors("Bowl")
 
 
-@pytest.mark.parametrize("name, cls", [("oven_handle", "OvenHandle"), ("cabinet_door_handle", "CabinetDoorHandle"),
-                                       ("cup", "Cup"), ("Mug", "Mug"), ("coffee_mug", "Mug"), ("drinking_glass", "Glass")])
+@pytest.mark.parametrize(
+    "name, cls",
+    [
+        ("oven_handle", "OvenHandle"),
+        ("cabinet_door_handle", "CabinetDoorHandle"),
+        ("cup", "Cup"),
+        ("Mug", "Mug"),
+        ("coffee_mug", "Mug"),
+        ("drinking_glass", "Glass"),
+    ],
+)
 def test_object_names_map_by_spelling_or_label(name: str, cls: str) -> None:
     assert SHIPPED.classify(name) == cls
 
@@ -77,12 +89,15 @@ def test_users_extend_the_ontology_by_environment(tmp_path: Path, monkeypatch: p
     assert str(extra) in onto.sources
 
 
-@pytest.mark.parametrize("text, problem", [
-    (":A a owl:Class ; rdfs:subClassOf <unterminated", "not valid Turtle: line"),
-    (":A a owl:Class ; rdfs:subClassOf :B .\n:B a owl:Class ; rdfs:subClassOf :A .", "cycle through"),
-    (':A rdfs:label "x" .', "no owl:Class found"),
-    (':Glass2 a owl:Class ; rdfs:label "coffee_mug" .', "label 'coffee_mug'"),
-])
+@pytest.mark.parametrize(
+    "text, problem",
+    [
+        (":A a owl:Class ; rdfs:subClassOf <unterminated", "not valid Turtle: line"),
+        (":A a owl:Class ; rdfs:subClassOf :B .\n:B a owl:Class ; rdfs:subClassOf :A .", "cycle through"),
+        (':A rdfs:label "x" .', "no owl:Class found"),
+        (':Glass2 a owl:Class ; rdfs:label "coffee_mug" .', "label 'coffee_mug'"),
+    ],
+)
 def test_bad_ontology_files_name_the_file_and_the_problem(tmp_path: Path, text: str, problem: str) -> None:
     bad = tmp_path / "bad.ttl"
     bad.write_text(PREFIX + text + "\n")

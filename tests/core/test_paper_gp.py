@@ -1,6 +1,7 @@
 """The paper's F, as the authors' code fits it: the same hyperparameters, means and stds as
 scikit-learn's GaussianProcessRegressor(kernel=C(1.0, (0.1, 100)) * RBF(1.0, (1e-2, 1e2))) on the
 same features; Algorithm 2's spread at a training point is almost zero, as published."""
+
 from __future__ import annotations
 
 import json
@@ -62,10 +63,20 @@ def test_execplains_f_is_recorded_as_such_and_options_do_not_mix(case):
 
 def test_learn_paper_gp_on_the_command_line(tmp_path):
     out = tmp_path / "m.json"
-    run = subprocess.run([sys.executable, "-m", "service.cli", "learn", str(SEED), "--action", "pull", "--object", "cup", "--out", str(out),
-                          "--paper-gp"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [sys.executable, "-m", "service.cli", "learn", str(SEED), "--action", "pull", "--object", "cup", "--out", str(out), "--paper-gp"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
     assert json.loads(out.read_text())["metadata"]["success_model"]["fit"] == "paper"
-    bad = subprocess.run([sys.executable, "-m", "service.cli", "learn", str(SEED), "--action", "pull", "--out", str(out), "--paper-gp",
-                          "--noise", "0.01"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    bad = subprocess.run(
+        [sys.executable, "-m", "service.cli", "learn", str(SEED), "--action", "pull", "--out", str(out), "--paper-gp", "--noise", "0.01"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert bad.returncode == 2 and "--paper-gp" in bad.stderr

@@ -1,6 +1,7 @@
 """Stored experiences stay inside their spec: parameters within [low, high], context values finite
 and at most CONTEXT_LIMIT in magnitude, integers too large for a float refused naming the field
 (the Python API, the CLI's JSONL files; REST answers the same through the same core check)."""
+
 from __future__ import annotations
 
 import copy
@@ -15,8 +16,8 @@ from rules.errors import ExperienceError, InputError
 from rules.experiences import CONTEXT_LIMIT, parse_context, parse_experiences, parse_parameters, read_experiences
 from rules.spec import load_action
 from service.cli import main
-from tests.synthetic import grasp_experiences, pull_experiences
 from tests.conftest import drawer_context
+from tests.synthetic import grasp_experiences, pull_experiences
 
 GRASP = load_action("grasp_handle")
 PULL = load_action("pull")
@@ -107,8 +108,14 @@ def test_the_simulators_training_parameters_are_inside_the_bounds():
         records = []
         for i in range(200):
             _, ctx = prepare_scene(scenario, 1, "train", i)
-            records.append({"action": spec.name, "context": ctx, "success": True,
-                            "parameters": training_parameters(scenario, ctx, np.random.default_rng(i))})
+            records.append(
+                {
+                    "action": spec.name,
+                    "context": ctx,
+                    "success": True,
+                    "parameters": training_parameters(scenario, ctx, np.random.default_rng(i)),
+                }
+            )
         assert len(parse_experiences(spec, records)) == 200, scenario
 
 

@@ -1,4 +1,5 @@
 """Object-relative parameters: the spec key, conversions to and from metres, relations across sizes."""
+
 from __future__ import annotations
 
 import json
@@ -25,13 +26,16 @@ def test_the_relative_spec_declares_dy_and_dz_in_half_extents() -> None:
     assert RELATIVE.relation_names == METRIC.relation_names
 
 
-@pytest.mark.parametrize("relative_to, field", [
-    ({"min": "handle_min", "max": "nope", "axis": 0}, "parameters[0].relative_to.max"),
-    ({"min": "handle_min", "max": "handle_max", "axis": 3}, "parameters[0].relative_to.axis"),
-    ({"min": "handle_min", "max": "handle_max", "axis": True}, "parameters[0].relative_to.axis"),
-    ({"min": "handle_min", "max": "handle_max"}, "parameters[0].relative_to"),
-    ("handle", "parameters[0].relative_to"),
-])
+@pytest.mark.parametrize(
+    "relative_to, field",
+    [
+        ({"min": "handle_min", "max": "nope", "axis": 0}, "parameters[0].relative_to.max"),
+        ({"min": "handle_min", "max": "handle_max", "axis": 3}, "parameters[0].relative_to.axis"),
+        ({"min": "handle_min", "max": "handle_max", "axis": True}, "parameters[0].relative_to.axis"),
+        ({"min": "handle_min", "max": "handle_max"}, "parameters[0].relative_to"),
+        ("handle", "parameters[0].relative_to"),
+    ],
+)
 def test_a_bad_relative_to_names_its_field(relative_to: object, field: str) -> None:
     doc = json.loads(json.dumps(METRIC.source))
     doc["parameters"][0]["relative_to"] = relative_to
@@ -42,8 +46,9 @@ def test_a_bad_relative_to_names_its_field(relative_to: object, field: str) -> N
 
 @settings(max_examples=100, deadline=None)
 @given(st.tuples(finite, finite, finite), st.tuples(half, half, half), st.tuples(finite, finite, finite))
-def test_metres_and_relative_units_round_trip(params: tuple[float, float, float], halves: tuple[float, float, float],
-                                              centre: tuple[float, float, float]) -> None:
+def test_metres_and_relative_units_round_trip(
+    params: tuple[float, float, float], halves: tuple[float, float, float], centre: tuple[float, float, float]
+) -> None:
     c, h = np.array(centre), np.array(halves)
     context = {"handle_min": (c - h).tolist(), "handle_max": (c + h).tolist()}
     rel = dict(zip(("dx", "dy", "dz"), params))
@@ -55,9 +60,11 @@ def test_metres_and_relative_units_round_trip(params: tuple[float, float, float]
 
 @settings(max_examples=100, deadline=None)
 @given(st.tuples(finite, finite, finite), st.tuples(half, half, half), st.floats(0.3, 3.0))
-def test_box_relations_do_not_change_when_the_handle_grows_along_its_bar(params: tuple[float, float, float],
-                                                                         halves: tuple[float, float, float], factor: float) -> None:
+def test_box_relations_do_not_change_when_the_handle_grows_along_its_bar(
+    params: tuple[float, float, float], halves: tuple[float, float, float], factor: float
+) -> None:
     """The same relative grasp on a longer bar keeps its side relations (in front/behind/beside/above/below)."""
+
     def states(h: np.ndarray) -> np.ndarray:
         ctx = {"handle_min": (-h)[None, :], "handle_max": h[None, :]}
         return ground(RELATIVE, environment(RELATIVE, ctx, np.array([params])))[0]
@@ -69,9 +76,17 @@ def test_box_relations_do_not_change_when_the_handle_grows_along_its_bar(params:
 
 
 def test_experiences_in_metres_are_re_expressed_in_relative_units() -> None:
-    exp = {"action": "grasp_handle", "object": "drawer_handle", "context": {"handle_min": [0.7, -0.2, 0.5], "handle_max": [0.9, 0.2, 0.6]},
-           "parameters": {"dx": -0.12, "dy": 0.1, "dz": -0.025}, "success": True, "severity": "none"}
+    exp = {
+        "action": "grasp_handle",
+        "object": "drawer_handle",
+        "context": {"handle_min": [0.7, -0.2, 0.5], "handle_max": [0.9, 0.2, 0.6]},
+        "parameters": {"dx": -0.12, "dy": 0.1, "dz": -0.025},
+        "success": True,
+        "severity": "none",
+    }
     (rel,) = relative_experiences(RELATIVE, [exp])
     assert rel["action"] == "grasp_handle_relative" and rel["object"] == "drawer_handle"
     assert rel["parameters"] == pytest.approx({"dx": -0.12, "dy": 0.5, "dz": -0.5})
-    assert parameter_scale(RELATIVE, {"handle_min": np.array([0.7, -0.2, 0.5]), "handle_max": np.array([0.9, 0.2, 0.6])})[0] == pytest.approx([1.0, 0.2, 0.05])
+    assert parameter_scale(RELATIVE, {"handle_min": np.array([0.7, -0.2, 0.5]), "handle_max": np.array([0.9, 0.2, 0.6])})[
+        0
+    ] == pytest.approx([1.0, 0.2, 0.05])

@@ -1,7 +1,8 @@
-"""guided's robust ranking (F's worst mean within half a length scale) and F's data range (issue 14):
+"""guided's robust ranking (F's worst mean within half a length scale) and F's data range:
 the chosen candidate of each group has the best robust score; the score equals F evaluated
 directly on its stencil; no sample leaves the range of F's training data; candidates beyond it
 are named and explained; the first guided stays reproducible."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -9,10 +10,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.samplers import sampler_for
 from reasoning.explain import explain
 from reasoning.ranking import ROBUST_STEP, data_range, robust_score, robust_steps
 from reasoning.sample import BEYOND_DATA, OUTRANKED, sample_parameters
+from reasoning.samplers import sampler_for
 from rules.errors import InputError
 from rules.experiences import parse_context
 from rules.relations import environment, features
@@ -100,8 +101,11 @@ def test_by_literal_is_the_traced_reasons_counted(drawer_model, seed):
 
     res = sample_parameters(drawer_model, drawer_context(), count=10, seed=seed, trace=True)
     assert len(res.rejections) == res.rejected  # all traced
-    folded = Counter(F_BELOW_TAU if r.startswith(F_BELOW_TAU) else OUTRANKED if r.startswith(OUTRANKED) else r
-                     for rej in res.rejections for r in rej.reasons)
+    folded = Counter(
+        F_BELOW_TAU if r.startswith(F_BELOW_TAU) else OUTRANKED if r.startswith(OUTRANKED) else r
+        for rej in res.rejections
+        for r in rej.reasons
+    )
     assert folded == Counter(res.by_literal)
     assert any(k.endswith(BEYOND_DATA) for k in folded)  # the data range did reject some here
 
@@ -236,7 +240,7 @@ def test_the_bounded_ranking_picks_the_winners_of_scoring_every_candidate(drawer
             assert not chosen[rows].any()
             continue
         winner = rows[int(np.argmax(full[g]))]
-        exact = float(np.clip(sm.predict_mean(x[winner:winner + 1]), 0, 1)[0])
+        exact = float(np.clip(sm.predict_mean(x[winner : winner + 1]), 0, 1)[0])
         assert chosen[rows].sum() == (exact >= tau) and (exact < tau or chosen[winner])
         assert not (chosen & (below | outranked)).any() and ((chosen | below | outranked) == ok).all()
 

@@ -1,4 +1,5 @@
 """Algorithm 2: R+ samples satisfy their mode's preconditions, constraints are kept, seeds repeat."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -6,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.samplers import sampler_for
 from reasoning.sample import sample_parameters
+from reasoning.samplers import sampler_for
 from rules.errors import InputError, ModeNotLearnedError, SamplingError
 from rules.experiences import parse_context
 from rules.relations import environment, features, ground
@@ -52,14 +53,22 @@ def test_same_seed_same_samples(drawer_model):
 
 
 @settings(max_examples=10, deadline=None)
-@given(small=st.integers(1, 80), large=st.integers(81, 2000), seed=st.integers(0, 2**31),
-       method=st.sampled_from(["guided", "r_plus", "r_minus"]))
+@given(
+    small=st.integers(1, 80),
+    large=st.integers(81, 2000),
+    seed=st.integers(0, 2**31),
+    method=st.sampled_from(["guided", "r_plus", "r_minus"]),
+)
 def test_batch_size_does_not_change_the_samples(drawer_model, small, large, seed, method):
-    a = sample_parameters(drawer_model, drawer_context(), sampler_for(method), count=40, seed=seed, batch_size=small, max_rounds=800, trace=True)
+    a = sample_parameters(
+        drawer_model, drawer_context(), sampler_for(method), count=40, seed=seed, batch_size=small, max_rounds=800, trace=True
+    )
     b = sample_parameters(drawer_model, drawer_context(), sampler_for(method), count=40, seed=seed, batch_size=large, trace=True)
     assert a.parameters.tolist() == b.parameters.tolist()
     assert a.candidates == b.candidates and a.by_literal == b.by_literal
-    assert [(r.id, r.parameters, r.reasons, r.violated) for r in a.rejections] == [(r.id, r.parameters, r.reasons, r.violated) for r in b.rejections]
+    assert [(r.id, r.parameters, r.reasons, r.violated) for r in a.rejections] == [
+        (r.id, r.parameters, r.reasons, r.violated) for r in b.rejections
+    ]
     # F's traced mean and std come from BLAS products over differently sized subsets: equal to rounding
     fa = np.array([(r.success_mean, r.success_std) for r in a.rejections if r.success_mean is not None])
     fb = np.array([(r.success_mean, r.success_std) for r in b.rejections if r.success_mean is not None])

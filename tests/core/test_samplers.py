@@ -1,5 +1,6 @@
 """The samplers as strategy objects: each validates its fields, keeps R (and guided keeps F >= tau),
 and the edges' spellings (Python, CLI, REST) name the same strategy and give the same samples."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -28,8 +29,13 @@ def grounded(model, context, result):
 
 
 @settings(max_examples=20, deadline=None)
-@given(strategy=st.sampled_from([s for s in STRATEGIES if s.verifying]), cy=st.floats(-0.2, 0.2), cz=st.floats(0.4, 1.0),
-       length=st.floats(0.2, 0.4), seed=st.integers(0, 2**31))
+@given(
+    strategy=st.sampled_from([s for s in STRATEGIES if s.verifying]),
+    cy=st.floats(-0.2, 0.2),
+    cz=st.floats(0.4, 1.0),
+    length=st.floats(0.2, 0.4),
+    seed=st.integers(0, 2**31),
+)
 def test_every_verifying_strategy_samples_satisfy_r_and_guided_keeps_f_above_tau(drawer_model, strategy, cy, cz, length, seed):
     ctx = {"handle_min": [0.69, cy - length / 2, cz - 0.01], "handle_max": [0.71, cy + length / 2, cz + 0.01]}
     result = sample_parameters(drawer_model, ctx, strategy, count=8, seed=seed)
@@ -64,15 +70,26 @@ def test_strategies_are_immutable_values_that_name_their_method():
     assert Algorithm2(verify=False).to_json() == {"method": "r_minus", "tau": 0.5, "robust_step": None, "within_data": None}
 
 
-@pytest.mark.parametrize("make, field", [
-    (lambda: Guided(tau=1.5), "tau"), (lambda: Guided(tau="x"), "tau"), (lambda: Guided(robust_step=-1), "robust_step"),
-    (lambda: Guided(robust_step=11), "robust_step"), (lambda: Guided(within_data="yes"), "within_data"),
-    (lambda: Guided(group_size=0), "group_size"), (lambda: Guided(group_size=True), "group_size"),
-    (lambda: Algorithm2(tau=-0.1), "tau"), (lambda: Algorithm2(verify=1), "verify"),
-    (lambda: sampler_for("r_plusplus"), "method"), (lambda: sampler_for("r_plus", verify=False), "verify"),
-    (lambda: sampler_for("guided", verify=False), "verify"), (lambda: sampler_for("r_plus", robust_step=0.0), "robust_step"),
-    (lambda: sampler_for("r_minus", within_data=False), "within_data"), (lambda: sampler_for("r_plus", group_size=4), "group_size"),
-])
+@pytest.mark.parametrize(
+    "make, field",
+    [
+        (lambda: Guided(tau=1.5), "tau"),
+        (lambda: Guided(tau="x"), "tau"),
+        (lambda: Guided(robust_step=-1), "robust_step"),
+        (lambda: Guided(robust_step=11), "robust_step"),
+        (lambda: Guided(within_data="yes"), "within_data"),
+        (lambda: Guided(group_size=0), "group_size"),
+        (lambda: Guided(group_size=True), "group_size"),
+        (lambda: Algorithm2(tau=-0.1), "tau"),
+        (lambda: Algorithm2(verify=1), "verify"),
+        (lambda: sampler_for("r_plusplus"), "method"),
+        (lambda: sampler_for("r_plus", verify=False), "verify"),
+        (lambda: sampler_for("guided", verify=False), "verify"),
+        (lambda: sampler_for("r_plus", robust_step=0.0), "robust_step"),
+        (lambda: sampler_for("r_minus", within_data=False), "within_data"),
+        (lambda: sampler_for("r_plus", group_size=4), "group_size"),
+    ],
+)
 def test_a_bad_strategy_field_is_an_input_error_naming_it(make, field):
     with pytest.raises(InputError) as err:
         make()
@@ -108,8 +125,13 @@ def test_the_model_method_keeps_the_older_keywords_as_a_deprecated_spelling(draw
         drawer_model.sample(drawer_context(), Guided(), method="guided")
 
 
-CASES = [({"method": "r_plus"}, Algorithm2()), ({"method": "r_minus"}, Algorithm2(verify=False)), ({"verify": False}, Algorithm2(verify=False)),
-         ({}, Guided()), ({"method": "guided", "tau": 0.8, "robust_step": 0.0, "within_data": False}, Guided(0.8, 0.0, False))]
+CASES = [
+    ({"method": "r_plus"}, Algorithm2()),
+    ({"method": "r_minus"}, Algorithm2(verify=False)),
+    ({"verify": False}, Algorithm2(verify=False)),
+    ({}, Guided()),
+    ({"method": "guided", "tau": 0.8, "robust_step": 0.0, "within_data": False}, Guided(0.8, 0.0, False)),
+]
 
 
 def _flags(options):
@@ -143,7 +165,11 @@ def test_a_bad_strategy_field_on_the_command_line_exits_2_naming_the_flag(drawer
 
     path = tmp_path / "m.json"
     drawer_model.save(path)
-    for flags, name in ((["--robust-step", "-1"], "--robust-step"), (["--tau", "2"], "--tau"), (["--method", "r_plus", "--beyond-data"], "--beyond-data")):
+    for flags, name in (
+        (["--robust-step", "-1"], "--robust-step"),
+        (["--tau", "2"], "--tau"),
+        (["--method", "r_plus", "--beyond-data"], "--beyond-data"),
+    ):
         assert main(["sample", str(path), "--context", json.dumps(drawer_context()), *flags]) == 2
         assert name in capsys.readouterr().err
 
@@ -159,8 +185,13 @@ def _plain_copy(model):
 
 
 @settings(max_examples=15, deadline=None)
-@given(strategy=st.sampled_from(STRATEGIES), cy=st.floats(-0.2, 0.2), length=st.floats(0.2, 0.4), count=st.integers(1, 40),
-       seed=st.integers(0, 2**31))
+@given(
+    strategy=st.sampled_from(STRATEGIES),
+    cy=st.floats(-0.2, 0.2),
+    length=st.floats(0.2, 0.4),
+    count=st.integers(1, 40),
+    seed=st.integers(0, 2**31),
+)
 def test_the_compiled_plan_gives_exactly_the_samples_of_the_plain_path(drawer_model, strategy, cy, length, count, seed):
     plain = _plain_copy(drawer_model)
     ctx = {"handle_min": [0.69, cy - length / 2, 0.69], "handle_max": [0.71, cy + length / 2, 0.71]}

@@ -1,4 +1,5 @@
-"""F at scale (sparse GP), R from counts, incremental updates (issue 11)."""
+"""F at scale (sparse GP), R from counts, incremental updates."""
+
 from __future__ import annotations
 
 import json
@@ -9,15 +10,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.samplers import sampler_for
 from reasoning import ExecutionModel, learn_model, update_model
+from reasoning.samplers import sampler_for
 from reasoning.sparse import N_INDUCING, SparseSuccessModel, accumulate, fit_sparse_success_model, success_model_from_json
 from reasoning.success import SuccessModel
 from rules.counts import RelationCounts
 from rules.errors import ModelFormatError
+from rules.experiences import parse_experiences
 from rules.learn import learn_preconditions
 from rules.relations import environment, ground, ground_mode
-from rules.experiences import parse_experiences
 from rules.spec import load_action
 from tests.synthetic import grasp_experiences, pull_experiences
 
@@ -42,7 +43,9 @@ def test_shipped_models_give_the_same_samples_byte_for_byte():
 
 
 def test_relearning_the_seed_experiences_gives_the_shipped_exact_model(grasp):
-    records = [r for r in map(json.loads, Path("service/seed_data/experiences.jsonl").read_text().splitlines()) if r["object"] == "drawer_handle"]
+    records = [
+        r for r in map(json.loads, Path("service/seed_data/experiences.jsonl").read_text().splitlines()) if r["object"] == "drawer_handle"
+    ]
     shipped = json.loads(Path("service/seed_data/models/drawer_handle.json").read_text())
     doc = learn_model(grasp, records, "drawer_handle").to_json()
     assert doc["success_model"]["kind"] == "exact"
@@ -192,8 +195,9 @@ def test_update_of_an_exact_model_equals_learning_at_fixed_hyperparameters(grasp
     assert new.preconditions == full.preconditions
     assert new.success_model.kind == "exact" and new.success_model.n_train == 110
     assert new.success_model.constant == old.success_model.constant
-    ref = SuccessModel(full.success_model.X, full.success_model.y, old.success_model.constant, old.success_model.length_scale,
-                       old.success_model.noise, 0.0)
+    ref = SuccessModel(
+        full.success_model.X, full.success_model.y, old.success_model.constant, old.success_model.length_scale, old.success_model.noise, 0.0
+    )
     np.testing.assert_allclose(new.success_model.train_mean, ref.train_mean, atol=1e-12)
     assert new.metadata["lineage"]["parent"] == "v1" and new.metadata["update"]["new_experiences"] == 30
     assert old.success_model.n_train == 80  # versions are immutable
@@ -212,7 +216,9 @@ def test_update_of_a_sparse_model_adds_to_its_statistics(sparse_model):
 
 def test_update_detects_drift_and_an_exact_model_refits(grasp):
     old = learn_model(grasp, grasp_experiences(120, seed=5), "drawer_handle")
-    flipped = [{**r, "success": not r["success"], "severity": "failure" if r["success"] else "none"} for r in grasp_experiences(150, seed=7)]
+    flipped = [
+        {**r, "success": not r["success"], "severity": "failure" if r["success"] else "none"} for r in grasp_experiences(150, seed=7)
+    ]
     # flipping every label would leave R with successes outside the old mode; keep R learnable
     report = update_model(old, flipped, refit="never").metadata["update"]
     assert report["drift"] and report["refit_needed"] and not report["refit"]

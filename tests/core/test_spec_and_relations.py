@@ -1,4 +1,5 @@
 """Action specs as data: validation errors name the field; grounding follows eq. 8-10."""
+
 from __future__ import annotations
 
 import copy
@@ -17,8 +18,17 @@ def test_shipped_actions(grasp_spec, pull_spec):
     assert {"grasp_handle", "pull"} <= set(list_actions())
     assert grasp_spec.kind == "free" and grasp_spec.modes == ("default",) and grasp_spec.constraint_dims == ()
     assert pull_spec.kind == "constrained" and pull_spec.modes == ("short", "long") and pull_spec.constraint_dims == (0, 1, 2, 3)
-    assert {r.name for r in grasp_spec.relations} == {"in_front_of_x", "in_front_of_y", "behind_x", "behind_y", "above", "below",
-                                                       "centered_x", "centered_y", "centered_z"}
+    assert {r.name for r in grasp_spec.relations} == {
+        "in_front_of_x",
+        "in_front_of_y",
+        "behind_x",
+        "behind_y",
+        "above",
+        "below",
+        "centered_x",
+        "centered_y",
+        "centered_z",
+    }
     assert pull_spec.relations[pull_spec.relation_index("duration")].values == ("short", "long")
 
 
@@ -51,7 +61,7 @@ def test_grounding_is_vectorised_and_equals_row_by_row(grasp_spec):
     lo, hi = rng.uniform(0, 0.5, (500, 3)), rng.uniform(0.5, 1.0, (500, 3))
     batch = ground(grasp_spec, environment(grasp_spec, {"handle_min": lo, "handle_max": hi}, P))
     for i in range(0, 500, 50):
-        one = ground(grasp_spec, environment(grasp_spec, {"handle_min": lo[i:i + 1], "handle_max": hi[i:i + 1]}, P[i:i + 1]))
+        one = ground(grasp_spec, environment(grasp_spec, {"handle_min": lo[i : i + 1], "handle_max": hi[i : i + 1]}, P[i : i + 1]))
         assert (one[0] == batch[i]).all()
     assert batch.shape == (500, 9) and batch.dtype == np.int8
 
@@ -76,18 +86,21 @@ def test_unknown_action():
         load_action("juggle")
 
 
-@pytest.mark.parametrize("mutate,field", [
-    (lambda d: d.update(kind="weird"), "kind"),
-    (lambda d: d["relations"][0].update(expr="px - nowhere"), "relations[0].expr"),
-    (lambda d: d["relations"][0].update(expr="px +* 2"), "relations[0].expr"),
-    (lambda d: d["relations"][0].update(expr="__import__('os')"), "relations[0].expr"),
-    (lambda d: d["relations"][0].update(name="In-Front"), "relations[0].name"),
-    (lambda d: d["relations"][0].update(op="~"), "relations[0].op"),
-    (lambda d: d["parameters"][0].update(low=1, high=0), "parameters[0]"),
-    (lambda d: d["features"].pop(), "features"),
-    (lambda d: d.update(mode={"name": "m", "expr": "dx", "cuts": [0.1], "values": ["a", "b"]}), "mode.expr"),
-    (lambda d: d["axioms"].append({"at_most_one": [["nope", True]]}), "axioms[3].at_most_one[0]"),
-])
+@pytest.mark.parametrize(
+    "mutate,field",
+    [
+        (lambda d: d.update(kind="weird"), "kind"),
+        (lambda d: d["relations"][0].update(expr="px - nowhere"), "relations[0].expr"),
+        (lambda d: d["relations"][0].update(expr="px +* 2"), "relations[0].expr"),
+        (lambda d: d["relations"][0].update(expr="__import__('os')"), "relations[0].expr"),
+        (lambda d: d["relations"][0].update(name="In-Front"), "relations[0].name"),
+        (lambda d: d["relations"][0].update(op="~"), "relations[0].op"),
+        (lambda d: d["parameters"][0].update(low=1, high=0), "parameters[0]"),
+        (lambda d: d["features"].pop(), "features"),
+        (lambda d: d.update(mode={"name": "m", "expr": "dx", "cuts": [0.1], "values": ["a", "b"]}), "mode.expr"),
+        (lambda d: d["axioms"].append({"at_most_one": [["nope", True]]}), "axioms[3].at_most_one[0]"),
+    ],
+)
 def test_spec_errors_name_the_field(grasp_spec, mutate, field):
     doc = copy.deepcopy(grasp_spec.to_dict())
     mutate(doc)

@@ -1,5 +1,6 @@
 """Strict spec validation: unknown keys suggest the nearest, every error names its entry, indices
 are checked at load, definitions resolve by name in any order, and nothing reaches a traceback."""
+
 from __future__ import annotations
 
 import copy
@@ -32,31 +33,45 @@ def error_of(doc: dict) -> str:
     return str(err.value)
 
 
-@pytest.mark.parametrize("mutate,message", [
-    (lambda d: d["relations"][3].update(parameters=["dy", "dz"]), "relations[3].parameters[1]: unknown parameter 'dz'"),
-    (lambda d: d["axioms"][0]["at_least_one"][1].__setitem__(0, "inside_z"),
-     "axioms[0].at_least_one[1]: unknown relation 'inside_z'; did you mean 'inside_"),
-    (lambda d: d["relations"].append(dict(d["relations"][0])), "relations: 'inside_x' defined twice"),
-    (lambda d: d["parameters"][1].update(descripton="x"), "parameters[1].descripton: unknown key 'descripton'; did you mean 'description'?"),
-    (lambda d: d["relations"][2].update(quantiy="x"), "relations[2].quantiy: unknown key 'quantiy'; did you mean 'quantity'?"),
-    (lambda d: d["context"][0].update(units="m"), "context[0].units: unknown key 'units'; did you mean 'unit'?"),
-    (lambda d: d.update(descripton="x"), "descripton: unknown key 'descripton'; did you mean 'description'?"),
-    (lambda d: d["relations"][0].update(text={"yes": "a", "no": "b"}), "relations[0].text: unknown value"),
-    (lambda d: d["definitions"].update(cx="region_min[2]"), "definitions.cx: index 2 out of range in region_min[2]: 'region_min' has 2 numbers"),
-    (lambda d: d["relations"][0].update(expr="region_min"), "relations[0].expr: 'region_min' is a vector of 2 numbers"),
-    (lambda d: d["relations"][0].update(expr="dx[0]"), "relations[0].expr: 'dx' is a single number and takes no index"),
-    (lambda d: d["definitions"].update(cx="cy + 1", cy="mx - cx"), "definitions: cycle"),
-    (lambda d: d["definitions"].update(px="cxx + dx"), "definitions.px: unknown name 'cxx' in 'cxx + dx'; did you mean 'cx'?"),
-    (lambda d: d["relations"][0].update(op=">=="), "relations[0].op: op must be one of"),
-    (lambda d: d["relations"][0].update(cuts=[0.1], values=["a", "b"]), "relations[0]: a relation has op and threshold"),
-    (lambda d: d["relations"][0].pop("threshold"), "relations[0].threshold: missing key 'threshold' (a boolean relation has op and threshold)"),
-    (lambda d: d["relations"][0].update(expr="min(mx)"), "relations[0].expr: min() takes at least 2 argument(s), got 1"),
-    (lambda d: d["relations"][0].update(expr="log(mx)"), "relations[0].expr: unknown function 'log'"),
-    (lambda d: d["relations"][0].update(threshold="0.1"), "relations[0].threshold: expected a finite number, got str"),
-    (lambda d: d["features"][1].update(parameter="dx"), "features[1].parameter: parameter 'dx' is already features[0]"),
-    (lambda d: d["parameters"][1].update(name="dx"), "parameters: 'dx' defined twice"),
-    (lambda d: d["definitions"].update(mx="min(region_min, py)"), None),  # a vector definition: used bare below it is an error
-])
+@pytest.mark.parametrize(
+    "mutate,message",
+    [
+        (lambda d: d["relations"][3].update(parameters=["dy", "dz"]), "relations[3].parameters[1]: unknown parameter 'dz'"),
+        (
+            lambda d: d["axioms"][0]["at_least_one"][1].__setitem__(0, "inside_z"),
+            "axioms[0].at_least_one[1]: unknown relation 'inside_z'; did you mean 'inside_",
+        ),
+        (lambda d: d["relations"].append(dict(d["relations"][0])), "relations: 'inside_x' defined twice"),
+        (
+            lambda d: d["parameters"][1].update(descripton="x"),
+            "parameters[1].descripton: unknown key 'descripton'; did you mean 'description'?",
+        ),
+        (lambda d: d["relations"][2].update(quantiy="x"), "relations[2].quantiy: unknown key 'quantiy'; did you mean 'quantity'?"),
+        (lambda d: d["context"][0].update(units="m"), "context[0].units: unknown key 'units'; did you mean 'unit'?"),
+        (lambda d: d.update(descripton="x"), "descripton: unknown key 'descripton'; did you mean 'description'?"),
+        (lambda d: d["relations"][0].update(text={"yes": "a", "no": "b"}), "relations[0].text: unknown value"),
+        (
+            lambda d: d["definitions"].update(cx="region_min[2]"),
+            "definitions.cx: index 2 out of range in region_min[2]: 'region_min' has 2 numbers",
+        ),
+        (lambda d: d["relations"][0].update(expr="region_min"), "relations[0].expr: 'region_min' is a vector of 2 numbers"),
+        (lambda d: d["relations"][0].update(expr="dx[0]"), "relations[0].expr: 'dx' is a single number and takes no index"),
+        (lambda d: d["definitions"].update(cx="cy + 1", cy="mx - cx"), "definitions: cycle"),
+        (lambda d: d["definitions"].update(px="cxx + dx"), "definitions.px: unknown name 'cxx' in 'cxx + dx'; did you mean 'cx'?"),
+        (lambda d: d["relations"][0].update(op=">=="), "relations[0].op: op must be one of"),
+        (lambda d: d["relations"][0].update(cuts=[0.1], values=["a", "b"]), "relations[0]: a relation has op and threshold"),
+        (
+            lambda d: d["relations"][0].pop("threshold"),
+            "relations[0].threshold: missing key 'threshold' (a boolean relation has op and threshold)",
+        ),
+        (lambda d: d["relations"][0].update(expr="min(mx)"), "relations[0].expr: min() takes at least 2 argument(s), got 1"),
+        (lambda d: d["relations"][0].update(expr="log(mx)"), "relations[0].expr: unknown function 'log'"),
+        (lambda d: d["relations"][0].update(threshold="0.1"), "relations[0].threshold: expected a finite number, got str"),
+        (lambda d: d["features"][1].update(parameter="dx"), "features[1].parameter: parameter 'dx' is already features[0]"),
+        (lambda d: d["parameters"][1].update(name="dx"), "parameters: 'dx' defined twice"),
+        (lambda d: d["definitions"].update(mx="min(region_min, py)"), None),  # a vector definition: used bare below it is an error
+    ],
+)
 def test_errors_name_the_entry_and_the_problem(mutate, message):
     doc = place_doc()
     mutate(doc)
@@ -95,8 +110,11 @@ def test_null_optional_keys_take_their_defaults():
     assert spec.axioms == () and spec.description == "" and spec.relations[0].text == {}
 
 
-_JSON = st.recursive(st.none() | st.booleans() | st.integers(-3, 3) | st.floats(allow_nan=True) | st.text(max_size=8),
-                     lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=6), inner, max_size=3), max_leaves=6)
+_JSON = st.recursive(
+    st.none() | st.booleans() | st.integers(-3, 3) | st.floats(allow_nan=True) | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=6), inner, max_size=3),
+    max_leaves=6,
+)
 
 
 def _paths(node, prefix=()):
@@ -171,11 +189,14 @@ def test_pathological_expressions_are_spec_errors(expr):
         assert str(exc).startswith("relations[0].expr")
 
 
-@pytest.mark.parametrize("mutate,field", [
-    (lambda d: d.update(name="not"), "name"),
-    (lambda d: d["relations"][0].update(name="not"), "relations[0].name"),
-    (lambda d: d["parameters"][0].update(name="not"), "parameters[0].name"),
-])
+@pytest.mark.parametrize(
+    "mutate,field",
+    [
+        (lambda d: d.update(name="not"), "name"),
+        (lambda d: d["relations"][0].update(name="not"), "relations[0].name"),
+        (lambda d: d["parameters"][0].update(name="not"), "parameters[0].name"),
+    ],
+)
 def test_an_asp_keyword_is_refused_as_a_name_when_the_spec_is_read(mutate, field):
     """A name gringo reads as a keyword would make every model program unparsable: the spec is
     refused when it is read (naming the entry), not later when a model is checked."""

@@ -1,4 +1,5 @@
 """The GP success model and model JSON: exact predictions after a round trip, never pickle."""
+
 from __future__ import annotations
 
 import json

@@ -1,4 +1,5 @@
 """Transfer to objects never seen: candidate scores (oracle), the choice, provenance, CLI."""
+
 from __future__ import annotations
 
 import json
@@ -34,8 +35,11 @@ counts = st.tuples(st.integers(0, 30), st.integers(0, 30))
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.sampled_from(["oven_handle", "cabinet_door_handle", "dishwasher_handle", "mug", "bowl", "glass"]),
-       st.dictionaries(st.sampled_from(sorted(SOURCES)), counts), st.dictionaries(st.sampled_from(sorted(SOURCES)), counts))
+@given(
+    st.sampled_from(["oven_handle", "cabinet_door_handle", "dishwasher_handle", "mug", "bowl", "glass"]),
+    st.dictionaries(st.sampled_from(sorted(SOURCES)), counts),
+    st.dictionaries(st.sampled_from(sorted(SOURCES)), counts),
+)
 def test_scores_and_ranking_match_an_exact_evaluation(target: str, outcomes: dict, history: dict) -> None:
     ranked = score_candidates(ONTO, target, SOURCES, outcomes=outcomes, history=history)
     cls = ONTO.classify(target)
@@ -136,10 +140,28 @@ def models_dir(tmp_path: Path) -> Path:
     return d
 
 
-def test_the_cli_writes_a_model_document_with_a_transfer_section(models_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_cli_writes_a_model_document_with_a_transfer_section(
+    models_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "oven.json"
-    assert main(["transfer", "--action", "grasp_handle", "--object", "oven_handle", "--models", str(models_dir), "--out", str(out),
-                 "--outcomes", '{"fridge_handle": [0, 4]}']) == 0
+    assert (
+        main(
+            [
+                "transfer",
+                "--action",
+                "grasp_handle",
+                "--object",
+                "oven_handle",
+                "--models",
+                str(models_dir),
+                "--out",
+                str(out),
+                "--outcomes",
+                '{"fridge_handle": [0, 4]}',
+            ]
+        )
+        == 0
+    )
     assert "the model of 'drawer_handle' is transferred" in capsys.readouterr().out
     doc = json.loads(out.read_text())
     assert doc["object"] == "oven_handle" and doc["transfer"]["source"]["object"] == "drawer_handle"
@@ -155,14 +177,18 @@ def test_the_cli_writes_a_model_document_with_a_transfer_section(models_dir: Pat
     assert "in_front_of_x" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("extra, field", [
-    (["--object", "toaster"], "object"),
-    (["--object", "oven_handle", "--ontology", "/nonexistent/x.ttl"], "ontology"),
-    (["--object", "oven_handle", "--outcomes", "[1]"], "--outcomes"),
-    (["--object", "oven_handle", "--min-similarity", "2"], "--min-similarity"),
-])
-def test_cli_errors_are_one_line_naming_the_field(models_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                                  extra: list[str], field: str) -> None:
+@pytest.mark.parametrize(
+    "extra, field",
+    [
+        (["--object", "toaster"], "object"),
+        (["--object", "oven_handle", "--ontology", "/nonexistent/x.ttl"], "ontology"),
+        (["--object", "oven_handle", "--outcomes", "[1]"], "--outcomes"),
+        (["--object", "oven_handle", "--min-similarity", "2"], "--min-similarity"),
+    ],
+)
+def test_cli_errors_are_one_line_naming_the_field(
+    models_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], extra: list[str], field: str
+) -> None:
     rc = main(["transfer", "--action", "grasp_handle", "--models", str(models_dir), "--out", str(tmp_path / "x.json"), *extra])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1 and f"error: {field}:" in err

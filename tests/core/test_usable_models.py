@@ -2,6 +2,7 @@
 a too-small noise are LearningError/InputError naming the cause; wide specs (ordinal relations and
 modes with more than 127 values, more qualitative states than an int64 holds) learn models whose
 verdicts are right and that reload."""
+
 from __future__ import annotations
 
 import copy
@@ -124,8 +125,11 @@ def test_a_mode_with_1000_values_learns_and_answers_in_its_high_modes(wide_limit
     records = [dict(r, action=spec.name) for r in pull_experiences(150, seed=6)]
     model = learn_model(spec, records)
     assert ExecutionModel.from_json(json.loads(json.dumps(model.to_json()))).preconditions == model.preconditions
-    long_record = next(r for r in records if r["success"] and np.hypot(*np.subtract(r["context"]["object_position"][:2],
-                                                                                      r["context"]["goal_position"][:2])) > 0.2)
+    long_record = next(
+        r
+        for r in records
+        if r["success"] and np.hypot(*np.subtract(r["context"]["object_position"][:2], r["context"]["goal_position"][:2])) > 0.2
+    )
     assert model.explain(long_record["context"], long_record["parameters"]).mode == "long"
 
 

@@ -1,4 +1,5 @@
 """clingo verification: its verdict equals the numpy oracle; the program runs on the clingo CLI."""
+
 from __future__ import annotations
 
 import subprocess
@@ -14,7 +15,6 @@ from tests.oracle import oracle_accepts, oracle_violations
 
 
 def random_states(spec, n_modes):
-    k = len(spec.relations)
     radix = [len(r.values) for r in spec.relations]
     return st.lists(st.tuples(st.integers(0, n_modes - 1), st.tuples(*[st.integers(0, r - 1) for r in radix])), min_size=1, max_size=40)
 
@@ -85,8 +85,9 @@ def test_clingo_command_line_accepts_the_program(drawer_model, tmp_path):
     state[spec.relation_index("above")] = 1
     (tmp_path / "model.lp").write_text(drawer_model.program)
     (tmp_path / "state.lp").write_text(state_facts(spec, 7, state, 0))
-    out = subprocess.run([sys.executable, "-m", "clingo", str(tmp_path / "model.lp"), str(tmp_path / "state.lp")],
-                         capture_output=True, text=True, timeout=60)
+    out = subprocess.run(
+        [sys.executable, "-m", "clingo", str(tmp_path / "model.lp"), str(tmp_path / "state.lp")], capture_output=True, text=True, timeout=60
+    )
     assert "SATISFIABLE" in out.stdout, out.stdout + out.stderr
     assert "violated(7,above,false)" in out.stdout and "accepted(7)" not in out.stdout
 
@@ -99,8 +100,11 @@ def test_pull_axioms_hold_for_every_geometric_state(pull_model, rel):
     spec = pull_model.spec
     r = np.asarray(rel)
     goal = np.array([0.45, 0.0, 0.78])
-    ctx = {"object_position": goal[None, :] + r[:, :3], "goal_position": np.repeat(goal[None, :], len(r), axis=0),
-           "edge_distance": np.full(len(r), 0.5)}
+    ctx = {
+        "object_position": goal[None, :] + r[:, :3],
+        "goal_position": np.repeat(goal[None, :], len(r), axis=0),
+        "edge_distance": np.full(len(r), 0.5),
+    }
     env = environment(spec, ctx, r[:, 3:4])
     from rules.relations import ground_mode
 

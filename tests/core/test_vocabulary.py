@@ -1,5 +1,6 @@
 """One vocabulary: literals, violations and verdicts are immutable and written the same way by
 the Python API, the CLI and the checker's cache."""
+
 from __future__ import annotations
 
 import json

@@ -4,10 +4,10 @@ renaming and clash checks, names gringo cannot read refused.
 Regenerate the golden files after an intended change of the output with
 ``EXECPLAIN_UPDATE_GOLDEN=1 .venv/bin/python -m pytest tests/core/test_writers.py`` and review the diff.
 """
+
 from __future__ import annotations
 
 import dataclasses
-
 import os
 from pathlib import Path
 
@@ -54,8 +54,14 @@ def test_golden_programs_ground_and_golden_domains_parse(name, tmp_path):
 
 def spec_with(relations: list[dict], modes: list[str] | None = None) -> object:
     """A free one-parameter action with the given relations (and optionally a mode relation)."""
-    doc = {"name": "act", "kind": "free", "context": [{"name": "c", "size": 1}], "parameters": [{"name": "p", "low": -1, "high": 1}],
-           "features": [{"name": "f", "parameter": "p"}], "relations": relations}
+    doc = {
+        "name": "act",
+        "kind": "free",
+        "context": [{"name": "c", "size": 1}],
+        "parameters": [{"name": "p", "low": -1, "high": 1}],
+        "features": [{"name": "f", "parameter": "p"}],
+        "relations": relations,
+    }
     if modes:
         doc["mode"] = {"name": "q", "expr": "c", "cuts": [float(i) for i in range(len(modes) - 1)], "values": modes}
     return spec_from_dict(doc)
@@ -100,8 +106,31 @@ def test_pddl_name_clashes_get_distinct_names():
     assert PddlWriter(spec, learned(spec, {"a_b": True})).domain() == PddlWriter(spec, learned(spec, {"a_b": True})).domain()
 
 
-names = st.sampled_from(sorted(["and", "at", "or", "over", "start", "end", "either", "object", "number", "a_b", "a", "ab", "aB",
-                                "mode_m", "mode", "when", "forall", "x_y", "x"]))
+names = st.sampled_from(
+    sorted(
+        [
+            "and",
+            "at",
+            "or",
+            "over",
+            "start",
+            "end",
+            "either",
+            "object",
+            "number",
+            "a_b",
+            "a",
+            "ab",
+            "aB",
+            "mode_m",
+            "mode",
+            "when",
+            "forall",
+            "x_y",
+            "x",
+        ]
+    )
+)
 
 
 @settings(max_examples=15, deadline=None)
@@ -138,5 +167,8 @@ def test_asp_refuses_a_keyword_name():
 
 def test_asp_writer_is_deterministic_and_grounds(drawer_model):
     writer = AspWriter(drawer_model.spec, drawer_model.preconditions, object_name="drawer_handle", entropy_threshold=0.1)
-    assert writer.program() == drawer_model.program == AspWriter(drawer_model.spec, dict(drawer_model.preconditions),
-                                                                   object_name="drawer_handle", entropy_threshold=0.1).program()
+    assert (
+        writer.program()
+        == drawer_model.program
+        == AspWriter(drawer_model.spec, dict(drawer_model.preconditions), object_name="drawer_handle", entropy_threshold=0.1).program()
+    )

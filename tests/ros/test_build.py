@@ -1,4 +1,5 @@
 """``execplain ros setup``'s pieces that need no ROS: the include-path workaround and the stamp."""
+
 from __future__ import annotations
 
 import sysconfig
@@ -8,11 +9,11 @@ import numpy
 
 from service.ros.build import SOURCE, patch_exports, source_digest
 
-WHEEL_EXPORT = '''set_target_properties(std_msgs::std_msgs__rosidl_generator_py PROPERTIES
+WHEEL_EXPORT = """set_target_properties(std_msgs::std_msgs__rosidl_generator_py PROPERTIES
   INTERFACE_INCLUDE_DIRECTORIES "/opt/python/cp311-cp311/include/python3.11;/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include"
   INTERFACE_LINK_LIBRARIES "std_msgs::std_msgs__rosidl_generator_c"
 )
-'''
+"""
 
 
 def test_the_wheels_build_machine_include_folders_are_rewritten_once(tmp_path: Path) -> None:

@@ -4,6 +4,7 @@ dying, and a clean exit on SIGINT. Discovery stays on this machine, on a domain 
 
 Without rclpy (the ros extra and ``execplain ros setup``) these tests skip, except under CI=true,
 where CI installs them and a missing rclpy fails."""
+
 from __future__ import annotations
 
 import os
@@ -11,18 +12,17 @@ import signal
 import subprocess
 import sys
 from collections.abc import Iterator
-from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
 
-from tests.synthetic import grasp_experiences
 from tests.serving import ROOT, running_server
+from tests.synthetic import grasp_experiences
 
 if os.environ.get("CI") == "true":
-    import rclpy  # CI installs the ros extra: without it this module must fail, not skip
     import execplain_interfaces.srv as srv
+    import rclpy  # CI installs the ros extra: without it this module must fail, not skip
 else:
     rclpy = pytest.importorskip("rclpy")
     srv = pytest.importorskip("execplain_interfaces.srv")
@@ -31,7 +31,11 @@ from execplain_interfaces.msg import NamedValues  # noqa: E402
 DRAWER_CONTEXT = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}
 BAD_GRASP = {"dx": 0.3, "dy": 0.0, "dz": 0.0}
 WAIT_S = 30.0
-ROS_ENV = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_DOMAIN_ID": str(20 + os.getpid() % 150), "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp"}
+ROS_ENV = {
+    "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+    "ROS_DOMAIN_ID": str(20 + os.getpid() % 150),
+    "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp",
+}
 
 
 def named(values: dict[str, Any]) -> list[Any]:
@@ -45,9 +49,16 @@ class Ros:
         self.context = rclpy.context.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node("execplain_test_client", context=self.context)
-        self.clients = {name: self.node.create_client(cls, f"/execplain/{name}")
-                        for name, cls in (("sample", srv.SampleParameters), ("explain", srv.Explain), ("diagnose", srv.Diagnose),
-                                          ("record", srv.RecordExperience), ("learn", srv.Learn))}
+        self.clients = {
+            name: self.node.create_client(cls, f"/execplain/{name}")
+            for name, cls in (
+                ("sample", srv.SampleParameters),
+                ("explain", srv.Explain),
+                ("diagnose", srv.Diagnose),
+                ("record", srv.RecordExperience),
+                ("learn", srv.Learn),
+            )
+        }
 
     def wait(self) -> None:
         for name, client in self.clients.items():
@@ -78,8 +89,12 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, subp
     with running_server(tmp / "ros.db", tmp / "server.log") as url:
         env = dict(os.environ, PYTHONPATH=str(ROOT), **ROS_ENV)
         with open(tmp / "node.log", "ab") as log:
-            node = subprocess.Popen([sys.executable, "-m", "service.cli", "ros", "node", "--server", url, "--ros-args", "-p", "retries:=2"],
-                                    env=env, stdout=log, stderr=subprocess.STDOUT)
+            node = subprocess.Popen(
+                [sys.executable, "-m", "service.cli", "ros", "node", "--server", url, "--ros-args", "-p", "retries:=2"],
+                env=env,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+            )
         ros = Ros()
         try:
             ros.wait()
@@ -121,8 +136,16 @@ def test_recorded_experiences_learn_a_model_the_node_samples_from(served) -> Non
     url, _, ros = served
     ids = []
     for r in grasp_experiences(30, seed=5):
-        res = ros.call("record", action="grasp_handle", object="ros_handle", context=named(r["context"]), parameters=named(r["parameters"]),
-                       success=r["success"], severity=r.get("severity", ""), robot_id="robot1")
+        res = ros.call(
+            "record",
+            action="grasp_handle",
+            object="ros_handle",
+            context=named(r["context"]),
+            parameters=named(r["parameters"]),
+            success=r["success"],
+            severity=r.get("severity", ""),
+            robot_id="robot1",
+        )
         assert res.ok, res.error
         ids.append(res.experience_id)
     stored = httpx.get(f"{url}/v1/experiences", params={"object": "ros_handle"}).json()
@@ -135,15 +158,26 @@ def test_recorded_experiences_learn_a_model_the_node_samples_from(served) -> Non
     assert res.ok or res.field == "", res.error  # a 30-episode model may find no sample; it answers either way
 
 
-@pytest.mark.parametrize(("name", "fields", "field"), [
-    ("sample", {"model": "abc", "context": named(DRAWER_CONTEXT)}, "model"),
-    ("sample", {"model": "1", "context": named({"handle_min": [0.7, 0.1], "handle_max": [0.9, 0.2, 0.7]})}, "context.handle_min"),
-    ("sample", {"model": "1", "context": named(DRAWER_CONTEXT), "method": "best"}, "method"),
-    ("explain", {"model": "999999", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP)}, "model_id"),
-    ("explain", {"model": "1", "context": named(DRAWER_CONTEXT), "parameters": [NamedValues(name="dx", values=[0.1, 0.2]), *named({"dy": 0.0, "dz": 0.0})]}, "parameters.dx"),
-    ("record", {"action": "no_such_action", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP)}, "experiences[0].action"),
-    ("learn", {"action": ""}, "action"),
-])
+@pytest.mark.parametrize(
+    ("name", "fields", "field"),
+    [
+        ("sample", {"model": "abc", "context": named(DRAWER_CONTEXT)}, "model"),
+        ("sample", {"model": "1", "context": named({"handle_min": [0.7, 0.1], "handle_max": [0.9, 0.2, 0.7]})}, "context.handle_min"),
+        ("sample", {"model": "1", "context": named(DRAWER_CONTEXT), "method": "best"}, "method"),
+        ("explain", {"model": "999999", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP)}, "model_id"),
+        (
+            "explain",
+            {
+                "model": "1",
+                "context": named(DRAWER_CONTEXT),
+                "parameters": [NamedValues(name="dx", values=[0.1, 0.2]), *named({"dy": 0.0, "dz": 0.0})],
+            },
+            "parameters.dx",
+        ),
+        ("record", {"action": "no_such_action", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP)}, "experiences[0].action"),
+        ("learn", {"action": ""}, "action"),
+    ],
+)
 def test_bad_requests_answer_ok_false_naming_the_field_and_the_node_lives_on(served, name, fields, field) -> None:
     _, node, ros = served
     res = ros.call(name, **fields)

@@ -1,4 +1,5 @@
 """One TestClient over an app whose database is a temporary SQLite file (seeded as on first start)."""
+
 from __future__ import annotations
 
 import warnings

@@ -5,6 +5,7 @@ traceback in the server's log, and a 4xx whose JSON body is ``{"detail": {"field
 The log is captured from the ``execplain`` and ``uvicorn`` loggers (their children propagate to
 them) in process; a served run reads the server's log file instead.
 """
+
 from __future__ import annotations
 
 import logging
@@ -60,9 +61,11 @@ def traceback_lines(log: str) -> str | None:
     if at < 0:
         return None
     block = log[at:].splitlines()
-    end = next((i for i, line in enumerate(block[1:], 1) if line and not line.startswith((" ", "Traceback", "During", "The above"))),
-               len(block) - 1)
-    return "\n".join(block[max(1, end - 3):end + 1])
+    end = next(
+        (i for i, line in enumerate(block[1:], 1) if line and not line.startswith((" ", "Traceback", "During", "The above"))),
+        len(block) - 1,
+    )
+    return "\n".join(block[max(1, end - 3) : end + 1])
 
 
 _COLLECT = os.environ.get("EXECPLAIN_FUZZ_COLLECT")  # a file: record every failure there instead of stopping at the first

@@ -1,6 +1,7 @@
 """A throwaway PostgreSQL server for tests: initdb into a temporary folder, a Unix socket only
 (no TCP), stopped and removed afterwards. Runs the server as the ``postgres`` user when the tests
 run as root (PostgreSQL refuses root)."""
+
 from __future__ import annotations
 
 import contextlib
@@ -55,8 +56,17 @@ def postgres_server() -> Iterator[str]:
     port = "5433"
     try:
         run(_bin("initdb"), "-D", str(data), "-U", "postgres", "--auth=trust", "-E", "UTF8", "--no-instructions")  # type: ignore[arg-type]
-        run(_bin("pg_ctl"), "-D", str(data), "-w", "-l", str(folder / "log"), "-o",  # type: ignore[arg-type]
-            f"-k {sock} -p {port} -c listen_addresses='' -c fsync=off", "start")
+        run(
+            _bin("pg_ctl"),
+            "-D",
+            str(data),
+            "-w",
+            "-l",
+            str(folder / "log"),
+            "-o",  # type: ignore[arg-type]
+            f"-k {sock} -p {port} -c listen_addresses='' -c fsync=off",
+            "start",
+        )
         run(_bin("createdb") or "createdb", "-h", str(sock), "-p", port, "-U", "postgres", "execplain")
         yield f"postgresql+psycopg://postgres@/execplain?host={sock}&port={port}"
     finally:

@@ -1,4 +1,5 @@
 """The API key: writes need it when configured, reads stay open unless asked; CORS off by default."""
+
 from __future__ import annotations
 
 import pytest
@@ -31,8 +32,13 @@ def test_the_key_in_a_header_or_as_bearer_allows_writes(keyed):
 
 def test_reads_stay_open(keyed):
     assert keyed.get("/v1/models").status_code == 200
-    assert keyed.post("/v1/models/1/predict", json={"context": {"handle_min": [0.7, 0, 0.5], "handle_max": [0.8, 0.1, 0.6]},
-                                                    "parameters": [{"dx": 0, "dy": 0, "dz": 0}]}).status_code == 200
+    assert (
+        keyed.post(
+            "/v1/models/1/predict",
+            json={"context": {"handle_min": [0.7, 0, 0.5], "handle_max": [0.8, 0.1, 0.6]}, "parameters": [{"dx": 0, "dy": 0, "dz": 0}]},
+        ).status_code
+        == 200
+    )
 
 
 def test_reads_can_require_the_key(tmp_path):
@@ -77,7 +83,11 @@ def test_the_key_check_accepts_the_key_and_refuses_a_wrong_or_missing_one(keyed)
     for headers in ({}, {"X-API-Key": KEY + "x"}, {"X-API-Key": ""}, {"Authorization": "Bearer nope"}):
         r = keyed.get("/v1/auth/check", headers=headers)
         assert r.status_code == 401 and r.headers["www-authenticate"] == "Bearer"
-        assert r.json()["detail"] == {"field": "X-API-Key", "message": "missing or wrong API key (header X-API-Key)", "code": "unauthorized"}
+        assert r.json()["detail"] == {
+            "field": "X-API-Key",
+            "message": "missing or wrong API key (header X-API-Key)",
+            "code": "unauthorized",
+        }
     assert keyed.get("/v1/auth/check", headers={"X-API-Key": KEY}).status_code == 200  # a refusal locks nothing out
     assert keyed.get("/openapi.json").json()["paths"]["/v1/auth/check"]["get"]["security"]
 

@@ -2,6 +2,7 @@
 surrogate in any string (value or key) is 422 naming that field and stores nothing; a body that
 is not UTF-8, nests too deeply, is not declared application/json, or comes compressed is refused
 naming the body or the header; the short paths answer these as the FastAPI routes do."""
+
 from __future__ import annotations
 
 import gzip
@@ -11,7 +12,6 @@ from typing import Any
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
 
 from .conftest import DRAWER_CONTEXT, GOOD_GRASP
 
@@ -63,8 +63,11 @@ def spec_doc(shared_client) -> dict[str, Any]:
 
 
 def _stored(client: Any) -> tuple[int, int, int]:
-    return (client.get("/v1/experiences", params={"limit": 1}).json()["total"], client.get("/v1/models", params={"limit": 1}).json()["total"],
-            len(client.get("/v1/actions").json()["actions"]))
+    return (
+        client.get("/v1/experiences", params={"limit": 1}).json()["total"],
+        client.get("/v1/models", params={"limit": 1}).json()["total"],
+        len(client.get("/v1/actions").json()["actions"]),
+    )
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -100,8 +103,10 @@ def test_any_valid_unicode_string_is_stored_as_posted(shared_client, text):
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(junk=st.sampled_from([b"\xff", b"\xc3(", b"\x80", b"\xed\xa0\x80", b"\xf8\x88\x80\x80\x80", b"\xe2\x82"]),
-       route=st.sampled_from(["/v1/experiences", "/v1/models", "/v1/models/1/sample", "/v1/actions"]))
+@given(
+    junk=st.sampled_from([b"\xff", b"\xc3(", b"\x80", b"\xed\xa0\x80", b"\xf8\x88\x80\x80\x80", b"\xe2\x82"]),
+    route=st.sampled_from(["/v1/experiences", "/v1/models", "/v1/models/1/sample", "/v1/actions"]),
+)
 def test_a_body_that_is_not_utf8_is_422_naming_the_body(shared_client, junk, route):
     before = _stored(shared_client)
     body = json.dumps({"experiences": [GRASP]}).encode().replace(b"drawer_handle", b"drawer" + junk + b"handle")
@@ -122,12 +127,19 @@ def _body_routes(client: Any) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("headers, field, words", [
-    ({"content-type": "text/plain"}, "content-type", "expected application/json (got text/plain)"),
-    ({"content-type": "application/x-www-form-urlencoded"}, "content-type", "expected application/json (got application/x-www-form-urlencoded)"),
-    ({}, "content-type", "expected application/json (none given)"),
-    ({"content-type": "application/json", "content-encoding": "gzip"}, "content-encoding", "Content-Encoding gzip is not supported"),
-])
+@pytest.mark.parametrize(
+    "headers, field, words",
+    [
+        ({"content-type": "text/plain"}, "content-type", "expected application/json (got text/plain)"),
+        (
+            {"content-type": "application/x-www-form-urlencoded"},
+            "content-type",
+            "expected application/json (got application/x-www-form-urlencoded)",
+        ),
+        ({}, "content-type", "expected application/json (none given)"),
+        ({"content-type": "application/json", "content-encoding": "gzip"}, "content-encoding", "Content-Encoding gzip is not supported"),
+    ],
+)
 def test_a_body_not_sent_as_plain_json_is_415_naming_the_header_on_every_route(shared_client, headers, field, words):
     routes = _body_routes(shared_client)
     assert len(routes) >= 8  # experiences, models, transfer, sample, predict, explain, diagnose, actions, ...
@@ -182,7 +194,9 @@ BAD_BODIES = [
 
 
 @pytest.mark.parametrize("kind", ["sample", "explain", "predict"])
-@pytest.mark.parametrize("body, headers", BAD_BODIES, ids=["surrogate", "surrogate-key", "not-utf8", "deep", "text-plain", "no-type", "gzip"])
+@pytest.mark.parametrize(
+    "body, headers", BAD_BODIES, ids=["surrogate", "surrogate-key", "not-utf8", "deep", "text-plain", "no-type", "gzip"]
+)
 def test_the_short_paths_refuse_these_bodies_as_fastapi_does(pair, kind, body, headers):
     fast, plain = pair
     a = fast.post(f"/v1/models/1/{kind}", content=body, headers=headers)

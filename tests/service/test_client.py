@@ -1,6 +1,7 @@
 """service.client.Client against a real ``execplain serve``: typed answers for every verb, the
 project's errors with the server's field, retries that store nothing twice (a lost answer, a
 server killed with SIGKILL mid-write and restarted), and the retry policy on a mock transport."""
+
 from __future__ import annotations
 
 import os
@@ -16,15 +17,26 @@ import httpx
 import pytest
 
 from rules.errors import InputError, LearningError
-from service.client import (AuthError, Client, Diagnosis, Explanation, Model, NotFoundError, Page, Prediction, SampleResult, SampleWhy,
-                            ServiceError)
-from tests.synthetic import grasp_experiences
+from service.client import (
+    AuthError,
+    Client,
+    Diagnosis,
+    Explanation,
+    Model,
+    NotFoundError,
+    Page,
+    Prediction,
+    SampleResult,
+    SampleWhy,
+    ServiceError,
+)
 from tests.serving import ROOT, free_port, running_server
+from tests.synthetic import grasp_experiences
 
 from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP
 
-
 pytestmark = pytest.mark.slow  # a real server: the full lane runs these (docs/contributing.md)
+
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory):
@@ -125,8 +137,14 @@ def _serve(db: Path, port: int, log: Path) -> subprocess.Popen[bytes]:
     env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", EXECPLAIN_LOG_LEVEL="warning", PYTHONPATH=str(ROOT))
     env.pop("EXECPLAIN_API_KEY", None)
     with open(log, "a") as out:
-        return subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", "1"],
-                                cwd=db.parent, env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+        return subprocess.Popen(
+            [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", "1"],
+            cwd=db.parent,
+            env=env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
 
 
 def test_server_killed_and_restarted_mid_write_stores_nothing_twice(tmp_path: Path) -> None:
@@ -178,8 +196,10 @@ def test_server_killed_and_restarted_mid_write_stores_nothing_twice(tmp_path: Pa
     assert len(acked) >= before + 2  # writes went on through the restart
     with sqlite3.connect(db) as conn:
         stored: dict[str, list[int]] = {}
-        for eid, key in conn.execute("SELECT id, json_extract(record, '$.robot_id') FROM experiences "
-                                     "WHERE json_extract(record, '$.robot_id') LIKE 'batch%' ORDER BY id"):
+        for eid, key in conn.execute(
+            "SELECT id, json_extract(record, '$.robot_id') FROM experiences "
+            "WHERE json_extract(record, '$.robot_id') LIKE 'batch%' ORDER BY id"
+        ):
             stored.setdefault(key, []).append(eid)
     assert set(stored) == set(acked)
     for key, ids in acked.items():
@@ -188,6 +208,7 @@ def test_server_killed_and_restarted_mid_write_stores_nothing_twice(tmp_path: Pa
 
 # --- the retry policy, on a mock transport --------------------------------------------------
 
+
 def _mock(answers: list, seen: list[httpx.Request]) -> httpx.MockTransport:
     def handler(request: httpx.Request) -> httpx.Response:
         seen.append(request)
@@ -195,6 +216,7 @@ def _mock(answers: list, seen: list[httpx.Request]) -> httpx.MockTransport:
         if isinstance(answer, Exception):
             raise answer
         return answer
+
     return httpx.MockTransport(handler)
 
 
@@ -204,8 +226,12 @@ IDS = httpx.Response(201, json={"ids": [1], "extra_field_from_a_newer_server": T
 def test_connection_errors_and_5xx_are_retried_with_one_key_and_retry_after_is_honoured() -> None:
     seen: list[httpx.Request] = []
     waits: list[float] = []
-    answers = [httpx.ConnectError("refused"), httpx.Response(503, headers={"Retry-After": "2"}, json={"detail": {"message": "busy"}}),
-               httpx.Response(500, json={"detail": {"message": "internal"}}), IDS]
+    answers = [
+        httpx.ConnectError("refused"),
+        httpx.Response(503, headers={"Retry-After": "2"}, json={"detail": {"message": "busy"}}),
+        httpx.Response(500, json={"detail": {"message": "internal"}}),
+        IDS,
+    ]
     with Client("http://x", transport=_mock(answers, seen), sleep=waits.append) as c:
         assert c.record({"action": "grasp_handle"}) == (1,)
     keys = {r.headers["idempotency-key"] for r in seen}
@@ -230,7 +256,9 @@ def test_attempts_are_bounded_and_4xx_is_not_retried() -> None:
             c.model(1)
     assert len(seen) == 3
     seen.clear()
-    unauthorized = httpx.Response(401, json={"detail": {"message": "missing or wrong API key", "field": "X-API-Key", "code": "unauthorized"}})
+    unauthorized = httpx.Response(
+        401, json={"detail": {"message": "missing or wrong API key", "field": "X-API-Key", "code": "unauthorized"}}
+    )
     with Client("http://x", transport=_mock([unauthorized], seen), sleep=lambda s: None) as c:
         with pytest.raises(AuthError) as err:
             c.learn("grasp_handle")
@@ -247,7 +275,9 @@ def test_listings_keep_a_next_cursor_and_ignore_unknown_fields() -> None:
 def test_409_answers_raise_the_matching_core_errors() -> None:
     from rules.errors import ModeNotLearnedError, SamplingError
 
-    failed = httpx.Response(409, json={"detail": {"message": "no sample", "code": "sampling_failed", "by_literal": {"above": 3}, "candidates": 40}})
+    failed = httpx.Response(
+        409, json={"detail": {"message": "no sample", "code": "sampling_failed", "by_literal": {"above": 3}, "candidates": 40}}
+    )
     unlearned = httpx.Response(409, json={"detail": {"message": "mode long not learned", "field": "context", "code": "mode_not_learned"}})
     with Client("http://x", transport=_mock([failed, unlearned], [])) as c:
         with pytest.raises(SamplingError) as err:

@@ -1,4 +1,5 @@
 """Many clients at once lose no writes; a restart keeps everything."""
+
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
@@ -8,10 +9,11 @@ from .conftest import DRAWER_CONTEXT, make_client, make_settings
 
 def test_concurrent_writers_lose_nothing(client, drawer_records):
     def post(i):
-        return client.post("/v1/experiences", json={"experiences": drawer_records[i:i + 2]}).json()["ids"]
+        return client.post("/v1/experiences", json={"experiences": drawer_records[i : i + 2]}).json()["ids"]
 
     def sample(i):
         return [s["id"] for s in client.post("/v1/models/1/sample", json={"context": DRAWER_CONTEXT, "seed": i}).json()["samples"]]
+
     with ThreadPoolExecutor(8) as pool:
         posted = list(pool.map(post, range(0, 40, 2)))
         sampled = list(pool.map(sample, range(24)))

@@ -1,5 +1,6 @@
 """/health's cached row counts (service/store/counts.py): a write of this process shows at once,
 even when a count that began before the write is still running (it must not be cached after it)."""
+
 from __future__ import annotations
 
 import threading

@@ -2,6 +2,7 @@
 SQLite file) is killed with SIGKILL while several threads post experience batches and samples with
 Idempotency-Keys; after a restart every unanswered request is retried with its key. Nothing
 acknowledged is lost and nothing is stored twice."""
+
 from __future__ import annotations
 
 import os
@@ -17,10 +18,10 @@ from pathlib import Path
 import httpx
 import pytest
 
+from tests.serving import ROOT, free_port
 from tests.synthetic import grasp_experiences
 
 from .conftest import DRAWER_CONTEXT
-from tests.serving import ROOT, free_port
 
 BATCH = 50
 WRITERS = 4
@@ -32,8 +33,14 @@ def start_server(db: Path, port: int, log: Path) -> subprocess.Popen[bytes]:
     env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", EXECPLAIN_LOG_LEVEL="warning", PYTHONPATH=str(ROOT))
     env.pop("EXECPLAIN_API_KEY", None)
     with open(log, "a") as out:
-        proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", "2"], cwd=db.parent,
-                                env=env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", "2"],
+            cwd=db.parent,
+            env=env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         try:
@@ -136,8 +143,10 @@ def test_sigkill_mid_write_then_retries_lose_nothing_and_store_nothing_twice(tmp
 
     with sqlite3.connect(db) as conn:
         stored: dict[str, list[int]] = {}
-        for eid, key, place in conn.execute("SELECT id, json_extract(record, '$.robot_id'), json_extract(record, '$.seed') "
-                                            "FROM experiences WHERE json_extract(record, '$.robot_id') IS NOT NULL ORDER BY id"):
+        for eid, key, _seed in conn.execute(
+            "SELECT id, json_extract(record, '$.robot_id'), json_extract(record, '$.seed') "
+            "FROM experiences WHERE json_extract(record, '$.robot_id') IS NOT NULL ORDER BY id"
+        ):
             stored.setdefault(key, []).append(eid)
         sample_rows = conn.execute("SELECT id FROM samples ORDER BY id").fetchall()
     exp_keys = {k for k in acked if k.startswith("exp")}

@@ -1,5 +1,6 @@
 """End to end: the real ``execplain serve`` on a free loopback port with a temporary SQLite file,
 through a restart."""
+
 from __future__ import annotations
 
 import os
@@ -25,8 +26,9 @@ def test_serve_learn_sample_why_diagnose_simulate_and_restart(tmp_path, drawer_r
         assert model["version"] == 2
         mid = model["id"]
         for seed in range(50):  # the first seed whose draw has candidates rejected by R and by F
-            sampled = c.post(f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 5, "seed": seed,
-                                                               "include_rejected": True}).json()
+            sampled = c.post(
+                f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 5, "seed": seed, "include_rejected": True}
+            ).json()
             by_r = [r for r in sampled["rejected"] if r["violated"]]
             by_f = [r for r in sampled["rejected"] if not r["violated"] and r["reasons"][0].startswith(("F below tau", "outranked"))]
             if by_r and by_f:
@@ -39,8 +41,10 @@ def test_serve_learn_sample_why_diagnose_simulate_and_restart(tmp_path, drawer_r
         assert why["status"] == "rejected" and why["explanation"]["violated"]
         why_f = c.get(f"/v1/samples/{by_f[0]['id']}/why").json()  # rejected by F: the reasons say so, and R accepts
         assert why_f["status"] == "rejected" and "F = " in why_f["reasons"][0] and why_f["explanation"]["accepted"]
-        diagnosis = c.post(f"/v1/models/{mid}/diagnose", json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP,
-                                                             "outcome": {"success": False, "severity": "severe"}}).json()
+        diagnosis = c.post(
+            f"/v1/models/{mid}/diagnose",
+            json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP, "outcome": {"success": False, "severity": "severe"}},
+        ).json()
         assert diagnosis["method"] == "violation" and diagnosis["diagnoses"]
         episode = c.post("/v1/sim/execute", json={"scenario": "drawer_handle", "model_id": mid, "seed": 2, "record": True}).json()
         assert episode["experience_id"] and episode["severity"] in ("none", "failure", "severe")
@@ -59,7 +63,22 @@ def test_serve_learn_sample_why_diagnose_simulate_and_restart(tmp_path, drawer_r
 @pytest.mark.slow  # a server process
 def test_serve_with_an_unusable_database_exits_2_naming_the_setting(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    out = subprocess.run([sys.executable, "-m", "service.cli", "serve", "--port", str(free_port()), "--database-url",
-                          f"sqlite:///{tmp_path / 'missing' / 'x.db'}"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "service.cli",
+            "serve",
+            "--port",
+            str(free_port()),
+            "--database-url",
+            f"sqlite:///{tmp_path / 'missing' / 'x.db'}",
+        ],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 2
     assert "EXECPLAIN_DATABASE_URL" in out.stderr and "Traceback" not in out.stderr

@@ -2,6 +2,7 @@
 CLI's check (reasoning.diagnose.check_outcome) does; learning that finds no usable experiences
 names the field that chose them; a spec missing a key (or with an unknown one) names that key;
 two Idempotency-Key headers are refused naming the header."""
+
 from __future__ import annotations
 
 import json
@@ -38,10 +39,13 @@ def test_a_diagnosis_outcome_answers_as_the_core_checks_it(shared_client, outcom
         assert r.status_code == 200, r.text
 
 
-@pytest.mark.parametrize("outcome, field, message", [
-    ({"succes": False}, "outcome.succes", "unknown field; expected success or severity"),
-    ({"severity": "bad"}, "outcome.severity", 'expected one of none, failure, severe, got "bad"'),
-])
+@pytest.mark.parametrize(
+    "outcome, field, message",
+    [
+        ({"succes": False}, "outcome.succes", "unknown field; expected success or severity"),
+        ({"severity": "bad"}, "outcome.severity", 'expected one of none, failure, severe, got "bad"'),
+    ],
+)
 def test_the_reviewer_s_outcomes_get_the_cli_s_words(shared_client, outcome, field, message):
     r = shared_client.post("/v1/models/1/diagnose", json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP, "outcome": outcome})
     assert r.status_code == 422 and r.json()["detail"] == {"field": field, "message": message, "code": "invalid"}
@@ -96,18 +100,24 @@ def test_a_put_spec_missing_a_key_names_it(shared_client, spec_doc):
     assert r.status_code == 422 and r.json()["detail"]["field"] == "parameters", r.text
 
 
-@pytest.mark.parametrize("path, body", [
-    ("/v1/experiences", {"experiences": [GRASP]}),
-    ("/v1/models", {"action": "grasp_handle", "object": "drawer_handle"}),
-    ("/v1/models/1/sample", {"context": DRAWER_CONTEXT, "seed": 3}),
-])
+@pytest.mark.parametrize(
+    "path, body",
+    [
+        ("/v1/experiences", {"experiences": [GRASP]}),
+        ("/v1/models", {"action": "grasp_handle", "object": "drawer_handle"}),
+        ("/v1/models/1/sample", {"context": DRAWER_CONTEXT, "seed": 3}),
+    ],
+)
 def test_two_idempotency_keys_are_422_naming_the_header(shared_client, path, body):
     totals = (shared_client.get("/v1/experiences", params={"limit": 1}).json()["total"], shared_client.get("/v1/models").json()["total"])
     headers = [("content-type", "application/json"), ("Idempotency-Key", "key-a"), ("Idempotency-Key", "key-b")]
     r = shared_client.post(path, content=json.dumps(body), headers=headers)
     assert r.status_code == 422, r.text
     assert r.json()["detail"] == {"field": "Idempotency-Key", "message": "given 2 times; send one key per request", "code": "invalid"}
-    assert (shared_client.get("/v1/experiences", params={"limit": 1}).json()["total"], shared_client.get("/v1/models").json()["total"]) == totals
+    assert (
+        shared_client.get("/v1/experiences", params={"limit": 1}).json()["total"],
+        shared_client.get("/v1/models").json()["total"],
+    ) == totals
     # neither key was taken: each one alone still does the work once
     assert shared_client.post(path, content=json.dumps(body), headers=headers[:2]).status_code in (200, 201)
 

@@ -1,6 +1,7 @@
 """An experience's ``model_id`` names a stored model of its action (and object, when the model
 has one), as /v1/sim/execute requires, and its ``object`` is a name: otherwise the whole batch
 is refused naming experiences[i].model_id or experiences[i].object, and nothing is stored."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -38,8 +39,7 @@ def _bad(kind: str, models: dict[str, int]) -> tuple[Any, int, str]:
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(n=st.integers(1, 4), data=st.data(),
-       kind=st.sampled_from(["missing", "beyond_ids", "zero", "other_action", "other_object"]))
+@given(n=st.integers(1, 4), data=st.data(), kind=st.sampled_from(["missing", "beyond_ids", "zero", "other_action", "other_object"]))
 def test_a_wrong_model_id_refuses_the_whole_batch_naming_it(shared_client, models, n, data, kind):
     records = [dict(GRASP, model_id=models["drawer_handle"]) if data.draw(st.booleans()) else dict(GRASP) for _ in range(n)]
     i = data.draw(st.integers(0, n - 1))

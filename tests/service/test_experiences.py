@@ -1,4 +1,5 @@
 """POST/GET /v1/experiences: atomic batches, field-naming errors, filters, body limits."""
+
 from __future__ import annotations
 
 import copy
@@ -86,6 +87,7 @@ def test_a_body_over_the_limit_is_413(tmp_path, drawer_records):
             yield b'{"experiences": ['
             for _ in range(100):
                 yield b" " * 100
+
         r = c.post("/v1/experiences", content=chunks(), headers={"content-type": "application/json"})
         assert r.status_code == 413
 

@@ -1,4 +1,5 @@
-"""POST /v1/sim/experiments with ``acquisition`` (issue 14) on the real ``execplain serve``."""
+"""POST /v1/sim/experiments with ``acquisition`` on the real ``execplain serve``."""
+
 from __future__ import annotations
 
 import time
@@ -20,8 +21,10 @@ def _wait(c: httpx.Client, job_id: str, seconds: float = 120) -> dict:
 
 @pytest.mark.slow
 def test_an_active_experiment_job_and_a_bad_acquisition(tmp_path):
-    with running_server(tmp_path / "acq.db", tmp_path / "server.log", EXECPLAIN_SEED_ON_START="false") as url, \
-            httpx.Client(base_url=url, timeout=60) as c:
+    with (
+        running_server(tmp_path / "acq.db", tmp_path / "server.log", EXECPLAIN_SEED_ON_START="false") as url,
+        httpx.Client(base_url=url, timeout=60) as c,
+    ):
         bad = c.post("/v1/sim/experiments", json={"scenario": "pull_cup", "n_train": 8, "acquisition": "clever"})
         assert bad.status_code == 422 and bad.json()["detail"]["field"] == "acquisition", bad.text
         assert "random" in bad.json()["detail"]["message"] and "active" in bad.json()["detail"]["message"]

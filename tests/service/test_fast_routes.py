@@ -1,6 +1,7 @@
 """The short path of sample, explain and predict answers exactly as the documented FastAPI route
 behind it: the same status and body for well-formed and malformed requests alike (hypothesis),
 and the routes stay in the OpenAPI document."""
+
 from __future__ import annotations
 
 import json

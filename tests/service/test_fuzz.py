@@ -15,9 +15,11 @@ Raise them for a longer local run, e.g. ``EXECPLAIN_FUZZ_EXAMPLES=2000``. ``EXEC
 shrinks a failure (minutes); ``EXECPLAIN_FUZZ_COLLECT=<file>`` writes every failure to the file (JSON
 lines) instead of stopping at the first, to survey what fails.
 """
+
 from __future__ import annotations
 
 import collections
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -25,8 +27,6 @@ from typing import Any
 
 import pytest
 import schemathesis
-import os
-
 from hypothesis import HealthCheck, Phase, settings
 from hypothesis.stateful import run_state_machine_as_test
 from schemathesis import GenerationMode
@@ -125,8 +125,7 @@ class _Checked(stateful.as_state_machine()):  # type: ignore[misc]
 
 def test_linked_sequences_get_no_server_error():
     """Chains along the links schemathesis infers (a created model's id into its verbs, ...)."""
-    run_state_machine_as_test(_Checked, settings=settings(max_examples=max(1, STATEFUL_STEPS // 10), stateful_step_count=10,
-                                                         **SETTINGS))
+    run_state_machine_as_test(_Checked, settings=settings(max_examples=max(1, STATEFUL_STEPS // 10), stateful_step_count=10, **SETTINGS))
 
 
 def test_the_run_sent_enough_requests():

@@ -12,6 +12,7 @@ Budget: ``EXECPLAIN_FUZZ_HOSTILE_EXAMPLES`` (default 100) examples per class; se
 ``EXECPLAIN_FUZZ_COLLECT=<file>`` writes every failure to the file (JSON lines) instead of
 stopping at the first, to survey what fails.
 """
+
 from __future__ import annotations
 
 import json
@@ -26,13 +27,28 @@ from hypothesis import strategies as st
 
 from .conftest import make_client, make_settings
 from .fuzzing import LogCapture, answer_problems, budget, report
-from .hostile import (DEEP_TARGETS, DRAWER, GOOD, GRASP, NUMBER_TARGETS, PATH_ID_TARGETS, STRING_TARGETS, deep_json, hostile_numbers,
-                      hostile_path_ids, hostile_strings, huge_spec, request_bytes, _json_string)
+from .hostile import (
+    DEEP_TARGETS,
+    DRAWER,
+    GOOD,
+    GRASP,
+    NUMBER_TARGETS,
+    PATH_ID_TARGETS,
+    STRING_TARGETS,
+    _json_string,
+    deep_json,
+    hostile_numbers,
+    hostile_path_ids,
+    hostile_strings,
+    huge_spec,
+    request_bytes,
+)
 
 EXAMPLES = budget("EXECPLAIN_FUZZ_HOSTILE_EXAMPLES", 100)
 PHASES = list(Phase) if os.environ.get("EXECPLAIN_FUZZ_SHRINK") == "1" else [Phase.explicit, Phase.reuse, Phase.generate]
-FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None, phases=PHASES,
-                suppress_health_check=list(HealthCheck))
+FUZZ = settings(
+    max_examples=EXAMPLES, deadline=None, derandomize=True, database=None, phases=PHASES, suppress_health_check=list(HealthCheck)
+)
 JSON = {"content-type": "application/json"}
 
 
@@ -116,28 +132,49 @@ def test_hostile_path_ids(server, target, text):
 
 
 @settings(FUZZ, max_examples=max(1, EXAMPLES // 5))
-@given(target=st.sampled_from(DEEP_TARGETS), depth=st.sampled_from([64, 255, 256, 257, 1_000, 100_000]),
-       kind=st.sampled_from(["list", "dict"]))
+@given(
+    target=st.sampled_from(DEEP_TARGETS), depth=st.sampled_from([64, 255, 256, 257, 1_000, 100_000]), kind=st.sampled_from(["list", "dict"])
+)
 def test_deep_json_anywhere(server, target, depth, kind):
     _hit(server, target, deep_json(depth, kind), "x")
 
 
 @settings(FUZZ, max_examples=max(1, EXAMPLES // 15))
-@given(size=st.sampled_from([("definitions", 5_000), ("definitions", 20_000), ("relations", 2_000), ("mode_values", 1_000),
-                             ("mode_values", 5_000), ("ordinal_values", 200), ("ordinal_values", 2_000)]),
-       n=st.integers(0, 10**6))
+@given(
+    size=st.sampled_from(
+        [
+            ("definitions", 5_000),
+            ("definitions", 20_000),
+            ("relations", 2_000),
+            ("mode_values", 1_000),
+            ("mode_values", 5_000),
+            ("ordinal_values", 200),
+            ("ordinal_values", 2_000),
+        ]
+    ),
+    n=st.integers(0, 10**6),
+)
 def test_huge_specs_are_answered_quickly(server, size, n):
     spec = huge_spec(f"huge_{size[0]}_{size[1]}_{n}", **{size[0]: size[1]})
     r = server.post("/v1/actions", spec)
     server.read_back("POST", "/v1/actions", r, None)
     if r.status_code == 201 and size[0] in ("mode_values", "ordinal_values"):
-        records = [{**GRASP, "action": spec["name"], "context": {"handle_min": [0.5 + i / 40, -0.2, 0.6], "handle_max": [0.9, 0.2, 0.7]},
-                    "parameters": {"dx": -0.4 + i / 25, "dy": 0.01 * i - 0.2, "dz": 0.0}, "success": i % 3 != 0} for i in range(20)]
+        records = [
+            {
+                **GRASP,
+                "action": spec["name"],
+                "context": {"handle_min": [0.5 + i / 40, -0.2, 0.6], "handle_max": [0.9, 0.2, 0.7]},
+                "parameters": {"dx": -0.4 + i / 25, "dy": 0.01 * i - 0.2, "dz": 0.0},
+                "success": i % 3 != 0,
+            }
+            for i in range(20)
+        ]
         server.post("/v1/experiences", {"experiences": records})
         server.post("/v1/models", {"action": spec["name"]})
 
 
 # --- the seven cases of the review, one request each, as reported ----------------------------------
+
 
 def test_a_plain_integer_too_big_for_a_float_is_no_server_error(server):
     big = "1" + "0" * 330
@@ -160,8 +197,11 @@ def test_a_spec_literal_of_more_than_308_digits_is_no_server_error(server):
 
 
 def test_diagnostics_256_levels_deep_do_not_break_later_listings(server):
-    r = server.send("POST", "/v1/experiences",
-                    json.dumps({"experiences": [{**GRASP, "diagnostics": {"deep": "DEEP"}}]}).replace('"DEEP"', deep_json(256)).encode())
+    r = server.send(
+        "POST",
+        "/v1/experiences",
+        json.dumps({"experiences": [{**GRASP, "diagnostics": {"deep": "DEEP"}}]}).replace('"DEEP"', deep_json(256)).encode(),
+    )
     if r.status_code == 201:
         total = server.send("GET", "/v1/experiences?limit=1").json()["total"]
         server.send("GET", f"/v1/experiences?limit=100&offset={max(0, total - 100)}")
@@ -175,8 +215,16 @@ def test_a_tiny_noise_is_no_server_error(server, noise):
 def test_learning_a_mode_of_1000_values_is_no_server_error(server):
     spec = huge_spec("thousand_modes", mode_values=1_000)
     if server.post("/v1/actions", spec).status_code == 201:
-        records = [{**GRASP, "action": "thousand_modes", "context": {"handle_min": [0.5 + i / 60, -0.2, 0.6], "handle_max": [1.6, 0.2, 0.7]},
-                    "parameters": {"dx": -0.3 + i / 100, "dy": 0.0, "dz": 0.0}, "success": i % 2 == 0} for i in range(60)]
+        records = [
+            {
+                **GRASP,
+                "action": "thousand_modes",
+                "context": {"handle_min": [0.5 + i / 60, -0.2, 0.6], "handle_max": [1.6, 0.2, 0.7]},
+                "parameters": {"dx": -0.3 + i / 100, "dy": 0.0, "dz": 0.0},
+                "success": i % 2 == 0,
+            }
+            for i in range(60)
+        ]
         server.post("/v1/experiences", {"experiences": records})
         server.post("/v1/models", {"action": "thousand_modes"})
 
@@ -184,8 +232,11 @@ def test_learning_a_mode_of_1000_values_is_no_server_error(server):
 def test_an_injected_object_does_not_break_or_change_the_program(server):
     """The review's injection without its trailing %: the program no longer parsed, and explain answered 500."""
     obj = "drawer_handle\naccepted(C) :- cand(C).\n"
-    records = [dict(json.loads(line), object=obj) for line in (Path(__file__).parents[2] / "service/seed_data/experiences.jsonl").read_text().splitlines()
-               if json.loads(line)["action"] == "grasp_handle" and json.loads(line).get("object") == "drawer_handle"][:50]
+    records = [
+        dict(json.loads(line), object=obj)
+        for line in (Path(__file__).parents[2] / "service/seed_data/experiences.jsonl").read_text().splitlines()
+        if json.loads(line)["action"] == "grasp_handle" and json.loads(line).get("object") == "drawer_handle"
+    ][:50]
     if server.post("/v1/experiences", {"experiences": records}).status_code == 201:
         learned = server.post("/v1/models", {"action": "grasp_handle", "object": obj})
         if learned.status_code == 201:

@@ -6,6 +6,7 @@ end the server's whole log holds no traceback.
 Budget: ``EXECPLAIN_FUZZ_SERVED_EXAMPLES`` (default 40) examples per class (four classes, about 200
 requests with the read-backs); seeded.
 """
+
 from __future__ import annotations
 
 import time
@@ -21,13 +22,24 @@ from tests.serving import running_server
 from .fuzzing import answer_problems, budget, report, traceback_lines
 
 pytestmark = pytest.mark.slow  # a real server: the full lane runs these (docs/contributing.md)
-from .hostile import (DEEP_TARGETS, NUMBER_TARGETS, PATH_ID_TARGETS, STRING_TARGETS, _json_string, deep_json, hostile_numbers,
-                      hostile_path_ids, hostile_strings, request_bytes)
+from .hostile import (
+    DEEP_TARGETS,
+    NUMBER_TARGETS,
+    PATH_ID_TARGETS,
+    STRING_TARGETS,
+    _json_string,
+    deep_json,
+    hostile_numbers,
+    hostile_path_ids,
+    hostile_strings,
+    request_bytes,
+)
 from .test_fuzz_hostile import PHASES, Server
 
 EXAMPLES = budget("EXECPLAIN_FUZZ_SERVED_EXAMPLES", 40)
-SERVED = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None, phases=PHASES,
-                  suppress_health_check=list(HealthCheck))
+SERVED = settings(
+    max_examples=EXAMPLES, deadline=None, derandomize=True, database=None, phases=PHASES, suppress_health_check=list(HealthCheck)
+)
 JSON = {"content-type": "application/json"}
 
 
@@ -105,6 +117,10 @@ def test_served_deep_json(served, target, depth, kind):
 @pytest.mark.slow
 def test_served_connection_survives_a_server_error(served):
     """After an answer that was a 500 in the review (a 330-digit integer), the next request on the same client is answered."""
-    served.send("POST", "/v1/models/1/explain", b'{"context": {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}, '
-                b'"parameters": {"dx": 1' + b"0" * 330 + b', "dy": 0.0, "dz": 0.0}}')
+    served.send(
+        "POST",
+        "/v1/models/1/explain",
+        b'{"context": {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}, '
+        b'"parameters": {"dx": 1' + b"0" * 330 + b', "dy": 0.0, "dz": 0.0}}',
+    )
     assert served.client.get("/health").status_code == 200

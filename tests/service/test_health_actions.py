@@ -1,4 +1,5 @@
 """GET /health and /v1/actions: listing, reading, registering declared specs."""
+
 from __future__ import annotations
 
 import json
@@ -41,8 +42,12 @@ def test_a_declared_spec_is_registered_and_usable(client):
     assert r.status_code == 201, r.text
     assert r.json()["origin"] == "registered"
     assert client.get("/v1/actions/poke").json()["name"] == "poke"
-    rec = {"action": "poke", "context": {"handle_min": [0, 0, 0], "handle_max": [0.1, 0.1, 0.1]},
-           "parameters": {"dx": 0.0, "dy": 0.0, "dz": 0.0}, "success": True}
+    rec = {
+        "action": "poke",
+        "context": {"handle_min": [0, 0, 0], "handle_max": [0.1, 0.1, 0.1]},
+        "parameters": {"dx": 0.0, "dy": 0.0, "dz": 0.0},
+        "success": True,
+    }
     assert client.post("/v1/experiences", json={"experiences": [rec]}).status_code == 201
 
 

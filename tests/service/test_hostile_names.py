@@ -1,5 +1,6 @@
 """Names over REST: the reported ASP injection is refused at the edge and changes nothing even when
 a row slipped past it; long and malformed names answer 4xx naming the field, never 500."""
+
 from __future__ import annotations
 
 import json
@@ -84,16 +85,27 @@ def test_an_action_name_with_a_trailing_newline_is_refused(shared_client):
     assert all(a["name"] != "x\n" for a in shared_client.get("/v1/actions").json()["actions"])
 
 
-_BAD_NAME = st.one_of(st.text(min_size=1, max_size=70).filter(lambda s: not s.isascii() or not all(c.isalnum() or c in "_.-" for c in s)
-                                                              or len(s) > 64 or not s[0].isalnum()),
-                      st.sampled_from(["", " ", "a b", "x\n", "a%", "a:-b", "a.\nb(1).", "\x00", "é", "a" * 65]))
+_BAD_NAME = st.one_of(
+    st.text(min_size=1, max_size=70).filter(
+        lambda s: not s.isascii() or not all(c.isalnum() or c in "_.-" for c in s) or len(s) > 64 or not s[0].isalnum()
+    ),
+    st.sampled_from(["", " ", "a b", "x\n", "a%", "a:-b", "a.\nb(1).", "\x00", "é", "a" * 65]),
+)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(key=st.sampled_from(["object", "source", "robot_id"]), name=_BAD_NAME, i=st.integers(0, 2))
 def test_a_bad_name_in_any_named_field_refuses_the_batch_naming_it(shared_client, key, name, i):
-    records = [{"action": "grasp_handle", "object": "drawer_handle", "context": DRAWER_CONTEXT,
-                "parameters": {"dx": -0.1, "dy": 0.0, "dz": 0.0}, "success": True} for _ in range(3)]
+    records = [
+        {
+            "action": "grasp_handle",
+            "object": "drawer_handle",
+            "context": DRAWER_CONTEXT,
+            "parameters": {"dx": -0.1, "dy": 0.0, "dz": 0.0},
+            "success": True,
+        }
+        for _ in range(3)
+    ]
     records[i][key] = name
     before = _total(shared_client)
     _assert_names(shared_client.post("/v1/experiences", json={"experiences": records}), 422, f"experiences[{i}].{key}")
@@ -101,8 +113,18 @@ def test_a_bad_name_in_any_named_field_refuses_the_batch_naming_it(shared_client
 
 
 def test_names_by_the_rule_are_stored_and_read_back(shared_client):
-    record = {"action": "grasp_handle", "object": "drawer_handle", "context": DRAWER_CONTEXT, "parameters": {"dx": -0.1, "dy": 0.0, "dz": 0.0},
-              "success": True, "source": "robot", "robot_id": "hsr-01.lab_2", "model_id": "models/drawer v2.json"}
+    record = {
+        "action": "grasp_handle",
+        "object": "drawer_handle",
+        "context": DRAWER_CONTEXT,
+        "parameters": {"dx": -0.1, "dy": 0.0, "dz": 0.0},
+        "success": True,
+        "source": "robot",
+        "robot_id": "hsr-01.lab_2",
+        "model_id": "models/drawer v2.json",
+    }
     r = shared_client.post("/v1/experiences", json={"experiences": [record]})
     assert r.status_code == 201, r.text
-    _assert_names(shared_client.post("/v1/experiences", json={"experiences": [dict(record, model_id="a\nb")]}), 422, "experiences[0].model_id")
+    _assert_names(
+        shared_client.post("/v1/experiences", json={"experiences": [dict(record, model_id="a\nb")]}), 422, "experiences[0].model_id"
+    )

@@ -2,6 +2,7 @@
 (a float's range or not) in any field is 422 naming the field and stores nothing; a path id of
 thousands of digits is 422 naming model_id; parameters outside the spec's bounds are never stored;
 learning never stores a model that cannot be used; integers round-trip exactly."""
+
 from __future__ import annotations
 
 import copy
@@ -17,8 +18,11 @@ from tests.synthetic import pull_experiences
 from .conftest import DRAWER_CONTEXT, GOOD_GRASP, make_client, make_settings, seeded_model_id
 
 # integer literals as JSON digits: just past 64 bits up to beyond a float, and past Python's 4,300-digit int-from-text limit
-BIG = st.one_of(st.integers(2**63, 10**400).map(str), st.integers(-(10**400), -(2**63) - 1).map(str),
-                st.integers(4300, 6000).map(lambda n: "1" + "0" * n))
+BIG = st.one_of(
+    st.integers(2**63, 10**400).map(str),
+    st.integers(-(10**400), -(2**63) - 1).map(str),
+    st.integers(4300, 6000).map(lambda n: "1" + "0" * n),
+)
 EXPERIENCE = {"action": "grasp_handle", "object": "drawer_handle", "context": DRAWER_CONTEXT, "parameters": GOOD_GRASP, "success": True}
 
 
@@ -53,20 +57,25 @@ def _check_refused(client, path, body, where, field, big):
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(big=BIG, case=st.sampled_from([
-    ("experiences", ("experiences", 0, "parameters", "dx"), "experiences[0].parameters.dx"),
-    ("experiences", ("experiences", 0, "context", "handle_min", 1), "experiences[0].context.handle_min[1]"),
-    ("experiences", ("experiences", 0, "seed"), "experiences[0].seed"),
-    ("experiences", ("experiences", 0, "model_id"), "experiences[0].model_id"),
-    ("explain", ("parameters", "dz"), "parameters.dz"),
-    ("predict", ("parameters", 0, "dy"), "parameters[0].dy"),
-    ("diagnose", ("parameters", "dx"), "parameters.dx"),
-    ("sample", ("count",), "count"),
-    ("sample", ("context", "handle_max", 0), "context.handle_max[0]"),
-    ("suggest", ("context", "handle_min", 2), "context.handle_min[2]"),
-    ("sim", ("parameters", "duration"), "parameters.duration"),
-    ("models", ("seed",), "seed"),
-]))
+@given(
+    big=BIG,
+    case=st.sampled_from(
+        [
+            ("experiences", ("experiences", 0, "parameters", "dx"), "experiences[0].parameters.dx"),
+            ("experiences", ("experiences", 0, "context", "handle_min", 1), "experiences[0].context.handle_min[1]"),
+            ("experiences", ("experiences", 0, "seed"), "experiences[0].seed"),
+            ("experiences", ("experiences", 0, "model_id"), "experiences[0].model_id"),
+            ("explain", ("parameters", "dz"), "parameters.dz"),
+            ("predict", ("parameters", 0, "dy"), "parameters[0].dy"),
+            ("diagnose", ("parameters", "dx"), "parameters.dx"),
+            ("sample", ("count",), "count"),
+            ("sample", ("context", "handle_max", 0), "context.handle_max[0]"),
+            ("suggest", ("context", "handle_min", 2), "context.handle_min[2]"),
+            ("sim", ("parameters", "duration"), "parameters.duration"),
+            ("models", ("seed",), "seed"),
+        ]
+    ),
+)
 def test_an_integer_beyond_64_bits_in_any_numeric_field_is_422_naming_it_and_stores_nothing(shared_client, big, case):
     route, where, field = case
     mid = seeded_model_id(shared_client, "drawer_handle")
@@ -113,8 +122,13 @@ def test_a_path_id_of_thousands_of_digits_is_422_naming_model_id(short_and_plain
     for client in short_and_plain_apps:
         for digits in (20, 4301, 5000):
             mid = "9" * digits
-            for verb, b in (("sample", {"context": DRAWER_CONTEXT}), ("explain", body), ("predict", dict(body, parameters=[GOOD_GRASP])),
-                            ("diagnose", body), ("suggest", {"context": DRAWER_CONTEXT})):
+            for verb, b in (
+                ("sample", {"context": DRAWER_CONTEXT}),
+                ("explain", body),
+                ("predict", dict(body, parameters=[GOOD_GRASP])),
+                ("diagnose", body),
+                ("suggest", {"context": DRAWER_CONTEXT}),
+            ):
                 r = client.post(f"/v1/models/{mid}/{verb}", json=b)
                 assert r.status_code == 422 and r.json()["detail"]["field"] == "model_id", (verb, digits, r.status_code)
             assert client.get(f"/v1/models/{mid}").status_code == 422

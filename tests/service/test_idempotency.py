@@ -1,5 +1,6 @@
 """Idempotency-Key on writes: a retry answers the first result and stores nothing twice; the same
 key with another body is refused; concurrent duplicates store once."""
+
 from __future__ import annotations
 
 import uuid
@@ -176,7 +177,7 @@ def test_stored_batches_are_the_distinct_keys_whatever_the_retries(shared_client
     before = _total(shared_client)
     answers: dict[int, list[int]] = {}
     for k in picks:
-        body = {"experiences": drawer_records[k * 2:k * 2 + 2]}
+        body = {"experiences": drawer_records[k * 2 : k * 2 + 2]}
         ids = shared_client.post("/v1/experiences", json=body, headers={HEADER: f"{run}-{k}"}).json()["ids"]
         assert answers.setdefault(k, ids) == ids
     assert _total(shared_client) == before + 2 * len(set(picks))

@@ -1,8 +1,7 @@
 """Jobs belong to the process running them: a server starting on the same database fails only the
 jobs whose process is gone, and a server that cannot get its port touches nothing."""
-from __future__ import annotations
 
-import pytest
+from __future__ import annotations
 
 import os
 import socket
@@ -10,6 +9,7 @@ import subprocess
 import sys
 
 import httpx
+import pytest
 
 from service.jobs import JobManager, process_started
 from service.store import crud
@@ -17,8 +17,8 @@ from service.store.db import Database
 from service.store.tables import JobOwnerRow, JobRow
 from tests.serving import ROOT, free_port, running_server
 
-
 pytestmark = pytest.mark.slow  # real servers: the full lane runs these (docs/contributing.md)
+
 
 def _open_job(db: Database, job_id: str, owner: tuple[str, int, str] | None) -> None:
     with db.write() as session:
@@ -63,8 +63,14 @@ def test_a_second_server_neither_steals_the_port_nor_fails_the_first_one_s_jobs(
         db = Database(f"sqlite:///{db_path}")
         _open_job(db, "busy", (socket.gethostname(), server_pid, process_started(server_pid)))
         env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db_path}", PYTHONPATH=str(ROOT))
-        same_port = subprocess.run([sys.executable, "-m", "service.cli", "serve", "--port", str(port)], cwd=tmp_path, env=env,
-                                   capture_output=True, text=True, timeout=60)
+        same_port = subprocess.run(
+            [sys.executable, "-m", "service.cli", "serve", "--port", str(port)],
+            cwd=tmp_path,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert same_port.returncode == 2 and "--port" in same_port.stderr and "cannot listen" in same_port.stderr
         assert _status(db, "busy") == ("running", None)
         with running_server(db_path, tmp_path / "b.log"):  # another port, the same database: starts, leaves the job alone

@@ -1,5 +1,6 @@
 """Jobs are bounded (queued + running, 429 with Retry-After when full) and can be cancelled with
 DELETE /v1/jobs/{id}: a queued job never starts, a running one's process is stopped."""
+
 from __future__ import annotations
 
 import time
@@ -91,7 +92,9 @@ def test_a_job_cancelled_by_another_server_process_stops_here(tmp_path):
 def test_cancel_needs_the_key_and_a_job_that_is_still_open(tmp_path):
     with make_client(make_settings(tmp_path, api_key="k3y")) as c:
         key = {"X-API-Key": "k3y"}
-        job_id = c.post("/v1/sim/experiments", json={"scenario": "pull_cup", "n_train": 4, "n_eval": 1, "seed": 2}, headers=key).json()["job_id"]
+        job_id = c.post("/v1/sim/experiments", json={"scenario": "pull_cup", "n_train": 4, "n_eval": 1, "seed": 2}, headers=key).json()[
+            "job_id"
+        ]
         assert c.delete(f"/v1/jobs/{job_id}").status_code == 401
         assert c.delete("/v1/jobs/nope", headers=key).status_code == 404
         done = _wait(c, job_id, "succeeded", "failed", timeout=120)["status"]  # (4 episodes may learn no model: failed)

@@ -1,4 +1,5 @@
-"""Background learning: new versions from the experiences stored since a version (issue 11)."""
+"""Background learning: new versions from the experiences stored since a version."""
+
 from __future__ import annotations
 
 import time
@@ -9,7 +10,6 @@ from service.learner import BackgroundLearner, LearnPolicy
 from service.store import crud
 from service.store.db import Database
 from service.store.seed import load_seed_data
-from service.store.tables import ModelRow
 from tests.synthetic import grasp_experiences
 
 from .conftest import make_client, make_settings
@@ -36,7 +36,7 @@ def post(db, records):
 
 
 def test_a_version_is_learned_every_n_new_experiences_and_names_its_parent(db):
-    (parent_id, _, n0, _, parent_ids), = drawer_versions(db)
+    ((parent_id, _, n0, _, parent_ids),) = drawer_versions(db)
     learner = BackgroundLearner(db, LearnPolicy(every_n=20, refit_growth=10.0))
     ids = post(db, grasp_experiences(15, seed=31))
     assert learner.step() == []  # 15 < 20: not yet

@@ -1,5 +1,6 @@
 """Limits on the work one client can cause: stored free-form JSON, spec size, registered actions,
 listing bytes (with a cursor), waiting learns. Each answers its status naming the field."""
+
 from __future__ import annotations
 
 import asyncio
@@ -14,8 +15,8 @@ import pytest
 from rules.errors import SpecError
 from rules.spec import load_action, spec_from_dict
 from rules.spec_check import SPEC_LIMITS
-from service.limits import json_depth
 from service.api.middleware import BodyGuard
+from service.limits import json_depth
 from service.settings import Settings
 
 from .conftest import make_client, make_settings
@@ -81,12 +82,15 @@ def _spec(**changes: Any) -> dict[str, Any]:
     return doc
 
 
-@pytest.mark.parametrize("section, make", [
-    ("definitions", lambda doc: {f"d{i}": "dx" for i in range(SPEC_LIMITS["definitions"] + 1)}),
-    ("relations", lambda doc: [dict(doc["relations"][0], name=f"r{i}") for i in range(SPEC_LIMITS["relations"] + 1)]),
-    ("axioms", lambda doc: [doc["axioms"][0]] * (SPEC_LIMITS["axioms"] + 1)),
-    ("context", lambda doc: [{"name": f"c{i}"} for i in range(SPEC_LIMITS["context"] + 1)]),
-])
+@pytest.mark.parametrize(
+    "section, make",
+    [
+        ("definitions", lambda doc: {f"d{i}": "dx" for i in range(SPEC_LIMITS["definitions"] + 1)}),
+        ("relations", lambda doc: [dict(doc["relations"][0], name=f"r{i}") for i in range(SPEC_LIMITS["relations"] + 1)]),
+        ("axioms", lambda doc: [doc["axioms"][0]] * (SPEC_LIMITS["axioms"] + 1)),
+        ("context", lambda doc: [{"name": f"c{i}"} for i in range(SPEC_LIMITS["context"] + 1)]),
+    ],
+)
 def test_a_spec_over_a_section_limit_is_a_spec_error_naming_the_section(section, make):
     doc = _spec()
     doc[section] = make(doc)
@@ -187,7 +191,9 @@ def test_waiting_learns_of_one_key_are_bounded_and_the_rest_answer_409(tmp_path)
         queue = c.app.state.services.learns
         codes: list[int] = []
         with queue.turn("pull", "cup"):  # a learn holds the key
-            waiting = threading.Thread(target=lambda: codes.append(c.post("/v1/models", json={"action": "pull", "object": "cup"}).status_code))
+            waiting = threading.Thread(
+                target=lambda: codes.append(c.post("/v1/models", json={"action": "pull", "object": "cup"}).status_code)
+            )
             waiting.start()
             while not _tickets(c, 2):
                 pass
@@ -216,7 +222,9 @@ def test_a_ticket_of_a_process_that_is_gone_is_dropped(tmp_path):
     with make_client(make_settings(tmp_path)) as c:
         db = c.app.state.services.db
         with db.write() as session:
-            session.add(LearnTicketRow(action="pull", object_key="cup", host=__import__("socket").gethostname(), pid=2**22 + 7, started="1"))
+            session.add(
+                LearnTicketRow(action="pull", object_key="cup", host=__import__("socket").gethostname(), pid=2**22 + 7, started="1")
+            )
         assert c.post("/v1/models", json={"action": "pull", "object": "cup"}).status_code == 201
         assert _tickets(c, 0)
 
@@ -246,8 +254,12 @@ def test_a_stalled_body_answers_408_and_closes():
         sent.append(message)
 
     guard = BodyGuard(app, max_bytes=1000, timeout_s=0.05)
-    scope = {"type": "http", "method": "POST", "path": "/v1/experiences",
-             "headers": [(b"content-type", b"application/json"), (b"content-length", b"100")]}
+    scope = {
+        "type": "http",
+        "method": "POST",
+        "path": "/v1/experiences",
+        "headers": [(b"content-type", b"application/json"), (b"content-length", b"100")],
+    }
     asyncio.run(guard(scope, receive, send))
     assert sent[0]["status"] == 408 and (b"connection", b"close") in sent[0]["headers"]
     detail = json.loads(sent[1]["body"])["detail"]
@@ -256,8 +268,16 @@ def test_a_stalled_body_answers_408_and_closes():
 
 def test_settings_have_documented_defaults():
     doc = (Path(__file__).resolve().parents[2] / "docs" / "security.md").read_text()
-    for name in ("max_json_depth", "max_json_bytes", "max_actions", "max_listing_bytes", "max_open_jobs", "body_timeout_s",
-                 "max_waiting_learns", "max_body_bytes"):
+    for name in (
+        "max_json_depth",
+        "max_json_bytes",
+        "max_actions",
+        "max_listing_bytes",
+        "max_open_jobs",
+        "body_timeout_s",
+        "max_waiting_learns",
+        "max_body_bytes",
+    ):
         field = Settings.model_fields[name]
         assert f"EXECPLAIN_{name.upper()}" in doc and field.description
         assert f"`{field.default}`" in doc or f"{field.default:,}" in doc or str(field.default) in doc

@@ -1,4 +1,5 @@
 """POST/GET /v1/models: learning versions, reading, rules and exports."""
+
 from __future__ import annotations
 
 import threading
@@ -36,6 +37,7 @@ def test_versions_are_unique_under_concurrent_learns(client):
         r = client.post("/v1/models", json={"action": "pull", "object": "cup"})
         codes.append(r.status_code)
         versions.append(r.json().get("version"))
+
     threads = [threading.Thread(target=learn) for _ in range(4)]
     for t in threads:
         t.start()

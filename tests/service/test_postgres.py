@@ -1,5 +1,6 @@
 """The service on a real PostgreSQL server (by URL): the main flow, version numbering under
 concurrent learners, and persistence across an app restart."""
+
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
@@ -10,8 +11,10 @@ import pytest
 from tests.service.conftest import BAD_GRASP, DRAWER_CONTEXT, make_client, make_settings
 from tests.service.postgres import available, postgres_server
 
-pytestmark = [pytest.mark.skipif(available() is not None, reason=str(available())),
-              pytest.mark.slow]  # a PostgreSQL server starts: the full lane runs it
+pytestmark = [
+    pytest.mark.skipif(available() is not None, reason=str(available())),
+    pytest.mark.slow,
+]  # a PostgreSQL server starts: the full lane runs it
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +33,9 @@ def test_flow_and_restart_on_postgres(pg_url, tmp_path: Path, drawer_records):
         bad = [dict(drawer_records[0]), {**drawer_records[1], "parameters": {"dx": 0}}]
         assert c.post("/v1/experiences", json={"experiences": bad}).status_code == 422  # atomic: nothing stored
         with ThreadPoolExecutor(4) as pool:  # concurrent learners get distinct versions
-            models = list(pool.map(lambda _: c.post("/v1/models", json={"action": "grasp_handle", "object": "drawer_handle"}).json(), range(4)))
+            models = list(
+                pool.map(lambda _: c.post("/v1/models", json={"action": "grasp_handle", "object": "drawer_handle"}).json(), range(4))
+            )
         versions = sorted(m["version"] for m in models)
         assert versions == [2, 3, 4, 5]
         mid = models[0]["id"]

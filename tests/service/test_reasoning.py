@@ -1,4 +1,5 @@
 """Sample, predict, explain, diagnose, and the stored samples' why."""
+
 from __future__ import annotations
 
 from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP, seeded_model_id
@@ -69,7 +70,9 @@ def test_a_sample_request_stores_one_row_per_returned_sample_unless_it_asks_for_
     assert after == ids[-1] + 1  # no rejected rows in between
     listed = _sample(shared_client, mid, count=10, seed=body["summary"]["seed"], include_rejected=True).json()
     assert listed["summary"]["stored_rejected"] == len(listed["rejected"]) == listed["summary"]["rejected"]
-    assert [r["id"] for r in listed["rejected"]] == list(range(listed["samples"][-1]["id"] + 1, listed["samples"][-1]["id"] + 1 + len(listed["rejected"])))
+    assert [r["id"] for r in listed["rejected"]] == list(
+        range(listed["samples"][-1]["id"] + 1, listed["samples"][-1]["id"] + 1 + len(listed["rejected"]))
+    )
 
 
 def test_unverified_sampling_is_the_r_minus_variant(shared_client):
@@ -127,10 +130,16 @@ def test_the_first_guided_over_rest_equals_the_python_api(shared_client):
         want = sample_parameters(model, DRAWER_CONTEXT, sampler_for(**options), count=4, seed=7)
         assert [s["parameters"] for s in body["samples"]] == [s.parameters for s in want.samples]
         stored = shared_client.get(f"/v1/samples/{body['samples'][0]['id']}/why").json()
-        assert stored["reasons"][0].endswith("group by F at the candidate" if options else "group within F's data range by F's worst mean within 0.5 length scales")
+        assert stored["reasons"][0].endswith(
+            "group by F at the candidate" if options else "group within F's data range by F's worst mean within 0.5 length scales"
+        )
         assert (body["summary"]["robust_step"], body["summary"]["within_data"]) == ((0.0, False) if options else (0.5, True))
-    for bad, field in (({"robust_step": -1}, "robust_step"), ({"robust_step": 0.5, "method": "r_plus"}, "robust_step"),
-                       ({"within_data": False, "method": "r_minus"}, "within_data"), ({"robust_step": "x"}, "robust_step")):
+    for bad, field in (
+        ({"robust_step": -1}, "robust_step"),
+        ({"robust_step": 0.5, "method": "r_plus"}, "robust_step"),
+        ({"within_data": False, "method": "r_minus"}, "within_data"),
+        ({"robust_step": "x"}, "robust_step"),
+    ):
         r = _sample(shared_client, mid, **bad)
         assert r.status_code == 422 and field in r.text, (bad, r.text)
 
@@ -196,8 +205,10 @@ def test_explain_with_a_wrong_dimension_is_422(shared_client):
 
 
 def test_diagnose_a_failure_by_violation(shared_client):
-    r = shared_client.post("/v1/models/1/diagnose", json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP,
-                                                          "outcome": {"success": False, "severity": "severe"}})
+    r = shared_client.post(
+        "/v1/models/1/diagnose",
+        json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP, "outcome": {"success": False, "severity": "severe"}},
+    )
     assert r.status_code == 200, r.text
     body = r.json()
     assert body["method"] == "violation" and body["diagnoses"]
@@ -246,8 +257,12 @@ def test_strategy_objects_equal_the_method_strings_through_rest(shared_client):
 
     mid = seeded_model_id(shared_client, "drawer_handle")
     model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
-    cases = [({"method": "r_plus"}, Algorithm2()), ({"verify": False}, Algorithm2(verify=False)), ({}, Guided()),
-             ({"method": "guided", "tau": 0.8, "robust_step": 1.0}, Guided(tau=0.8, robust_step=1.0))]
+    cases = [
+        ({"method": "r_plus"}, Algorithm2()),
+        ({"verify": False}, Algorithm2(verify=False)),
+        ({}, Guided()),
+        ({"method": "guided", "tau": 0.8, "robust_step": 1.0}, Guided(tau=0.8, robust_step=1.0)),
+    ]
     for options, strategy in cases:
         body = _sample(shared_client, mid, count=3, seed=11, **options).json()
         want = sample_parameters(model, DRAWER_CONTEXT, strategy, count=3, seed=11)

@@ -1,5 +1,6 @@
 """Typed responses: every answer of sample, why, explain, diagnose and predict is exactly its
 response model (nothing missing, nothing extra), and /openapi.json documents the literal fields."""
+
 from __future__ import annotations
 
 from service.schemas import DiagnosisPublic, ExplanationPublic, PredictResponse, SampleResponse, SampleWhy
@@ -19,14 +20,18 @@ def test_sample_and_why_answers_are_their_models(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     body = None
     for seed in range(30):
-        body = shared_client.post(f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 5, "seed": seed, "include_rejected": True}).json()
+        body = shared_client.post(
+            f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 5, "seed": seed, "include_rejected": True}
+        ).json()
         if body["rejected"]:
             break
     assert body and body["rejected"] and body["rejected"][0]["reasons"]
     exactly(SampleResponse, body)
     for sid in (body["samples"][0]["id"], body["rejected"][0]["id"]):
         exactly(SampleWhy, shared_client.get(f"/v1/samples/{sid}/why").json())
-    r_minus = shared_client.post(f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 2, "seed": 1, "verify": False}).json()
+    r_minus = shared_client.post(
+        f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 2, "seed": 1, "verify": False}
+    ).json()
     assert exactly(SampleResponse, r_minus)["samples"][0]["explanation"] is None
 
 
@@ -37,7 +42,10 @@ def test_explain_answers_are_their_model(shared_client):
         exactly(ExplanationPublic, doc)
     assert doc["violated"] and isinstance(doc["violated"][0]["expected"], bool) and doc["counterfactual"]["verified"]
     pull = seeded_model_id(shared_client, "cup")
-    doc = exactly(ExplanationPublic, shared_client.post(f"/v1/models/{pull}/explain", json={"context": PULL_CONTEXT, "parameters": {"duration": 0.5}}).json())
+    doc = exactly(
+        ExplanationPublic,
+        shared_client.post(f"/v1/models/{pull}/explain", json={"context": PULL_CONTEXT, "parameters": {"duration": 0.5}}).json(),
+    )
     assert doc["mode_quantity"]["unit"] == "m" and any(isinstance(l["expected"], str) for l in doc["literals"])
 
 
@@ -45,7 +53,9 @@ def test_diagnose_and_predict_answers_are_their_models(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     methods = set()
     for params in (BAD_GRASP, GOOD_GRASP):
-        doc = shared_client.post(f"/v1/models/{mid}/diagnose", json={"context": DRAWER_CONTEXT, "parameters": params, "outcome": {"severity": "failure"}}).json()
+        doc = shared_client.post(
+            f"/v1/models/{mid}/diagnose", json={"context": DRAWER_CONTEXT, "parameters": params, "outcome": {"severity": "failure"}}
+        ).json()
         methods.add(exactly(DiagnosisPublic, doc)["method"])
     assert methods == {"violation", "falsification"}
     doc = shared_client.post(f"/v1/models/{mid}/predict", json={"context": DRAWER_CONTEXT, "parameters": [GOOD_GRASP, BAD_GRASP]}).json()
@@ -66,7 +76,9 @@ def test_openapi_documents_every_literal_field(shared_client):
     assert {t["type"] for t in literal["expected"]["anyOf"]} == {"boolean", "string"}
     assert set(schemas["ViolationAtom"]["properties"]) == {"relation", "expected", "actual", "atom"}
     assert set(schemas["ConditionPublic"]["properties"]) == {"relation", "value"}
-    assert "$ref" in str(schemas["SamplePublic"]["properties"]["explanation"]) and "$ref" in str(schemas["SampleWhy"]["properties"]["explanation"])
+    assert "$ref" in str(schemas["SamplePublic"]["properties"]["explanation"]) and "$ref" in str(
+        schemas["SampleWhy"]["properties"]["explanation"]
+    )
 
 
 def test_cli_python_and_rest_write_the_same_json(shared_client, tmp_path, capsys):
@@ -91,4 +103,6 @@ def test_cli_python_and_rest_write_the_same_json(shared_client, tmp_path, capsys
     assert rest == python == cli
     assert main(["check", str(path), *args[:-1]]) == 0
     violated = json.loads(capsys.readouterr().out)["violated"]
-    assert violated == [{k: v[k] for k in ("relation", "expected", "actual")} for v in explain(model, DRAWER_CONTEXT, BAD_GRASP).to_json()["violated"]]
+    assert violated == [
+        {k: v[k] for k in ("relation", "expected", "actual")} for v in explain(model, DRAWER_CONTEXT, BAD_GRASP).to_json()["violated"]
+    ]

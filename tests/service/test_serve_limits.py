@@ -1,8 +1,7 @@
 """A real ``execplain serve``: the body read timeout, learns queued across two worker processes,
 and the consent that open writes on a reachable host need."""
-from __future__ import annotations
 
-import pytest
+from __future__ import annotations
 
 import os
 import socket
@@ -13,26 +12,34 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import httpx
+import pytest
 
 from tests.serving import ROOT, free_port, running_server
 
-
 pytestmark = pytest.mark.slow  # real servers: the full lane runs these (docs/contributing.md)
+
 
 def _serve(tmp_path: Path, *args: str, **env: str) -> subprocess.CompletedProcess[str]:
     environ = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{tmp_path / 'db.sqlite'}", PYTHONPATH=str(ROOT), **env)
     if "EXECPLAIN_API_KEY" not in env:
         environ.pop("EXECPLAIN_API_KEY", None)
-    return subprocess.run([sys.executable, "-m", "service.cli", "serve", "--port", str(free_port()), *args], cwd=tmp_path, env=environ,
-                          capture_output=True, text=True, timeout=60)
+    return subprocess.run(
+        [sys.executable, "-m", "service.cli", "serve", "--port", str(free_port()), *args],
+        cwd=tmp_path,
+        env=environ,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
 
 
 def test_a_stalled_body_is_answered_408_and_the_connection_closed(tmp_path):
     with running_server(tmp_path / "db.sqlite", tmp_path / "log", EXECPLAIN_BODY_TIMEOUT_S="0.5", EXECPLAIN_SEED_ON_START="false") as url:
         port = int(url.rsplit(":", 1)[1])
         with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
-            s.sendall(b"POST /v1/experiences HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n"
-                      b'{"experien')  # 10 of 100 bytes, then nothing
+            s.sendall(
+                b'POST /v1/experiences HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{"experien'
+            )  # 10 of 100 bytes, then nothing
             t = time.monotonic()
             data = b""
             while chunk := s.recv(65536):  # the server closes: recv ends
@@ -50,6 +57,7 @@ def test_concurrent_learns_queue_across_two_workers(tmp_path):
     db, log = tmp_path / "db.sqlite", tmp_path / "log"
     environ_workers = {"EXECPLAIN_LOG_LEVEL": "warning", **env}
     with _two_workers(db, log, **environ_workers) as url:
+
         def learn(_: int) -> int:
             return httpx.post(f"{url}/v1/models", json={"action": "pull", "object": "cup"}, timeout=120).status_code
 
@@ -75,12 +83,23 @@ def test_a_reachable_host_without_a_key_needs_consent(tmp_path):
 def test_open_writes_with_consent_or_a_key_start(tmp_path):
     for args, env in ((["--allow-open-writes"], {}), ([], {"EXECPLAIN_API_KEY": "k3y"})):
         port = free_port()
-        environ = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{tmp_path / 'db.sqlite'}", PYTHONPATH=str(ROOT),
-                       EXECPLAIN_SEED_ON_START="false", **env)
+        environ = dict(
+            os.environ,
+            EXECPLAIN_DATABASE_URL=f"sqlite:///{tmp_path / 'db.sqlite'}",
+            PYTHONPATH=str(ROOT),
+            EXECPLAIN_SEED_ON_START="false",
+            **env,
+        )
         if not env:
             environ.pop("EXECPLAIN_API_KEY", None)
-        proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--host", "0.0.0.0", "--port", str(port), "--workers", "1",
-                                 *args], cwd=tmp_path, env=environ, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "service.cli", "serve", "--host", "0.0.0.0", "--port", str(port), "--workers", "1", *args],
+            cwd=tmp_path,
+            env=environ,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
         try:
             deadline = time.monotonic() + 30
             while True:

@@ -1,4 +1,5 @@
 """POST /v1/sim/execute (one PyBullet episode in a worker process) and experiments as jobs."""
+
 from __future__ import annotations
 
 import base64
@@ -19,7 +20,9 @@ def test_an_episode_with_given_parameters(shared_client):
 
 def test_an_episode_sampled_from_a_model_is_recorded_with_a_snapshot(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
-    r = shared_client.post("/v1/sim/execute", json={"scenario": "drawer_handle", "model_id": mid, "seed": 4, "record": True, "snapshot": True})
+    r = shared_client.post(
+        "/v1/sim/execute", json={"scenario": "drawer_handle", "model_id": mid, "seed": 4, "record": True, "snapshot": True}
+    )
     assert r.status_code == 200, r.text
     body = r.json()
     assert base64.b64decode(body["snapshot_png_base64"]).startswith(b"\x89PNG")

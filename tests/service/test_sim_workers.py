@@ -1,5 +1,6 @@
 """A simulation worker that dies does not take the episode route with it: the next episode runs in
 a fresh pool (before, every later POST /v1/sim/execute answered 500)."""
+
 from __future__ import annotations
 
 import os
@@ -24,5 +25,7 @@ def test_the_episode_pool_is_replaced_after_its_worker_dies(client):
     assert pool._broken
     again = client.post("/v1/sim/execute", json=EPISODE)
     assert again.status_code == 200, again.text
-    assert {k: again.json()["experience"][k] for k in ("success", "parameters", "context")} == {k: first.json()["experience"][k] for k in ("success", "parameters", "context")}
+    assert {k: again.json()["experience"][k] for k in ("success", "parameters", "context")} == {
+        k: first.json()["experience"][k] for k in ("success", "parameters", "context")
+    }
     assert client.app.state.services.jobs._pool is not pool

@@ -1,4 +1,5 @@
 """The simulated world over REST: POST /v1/sim/execute and /v1/sim/experiments take `world`."""
+
 from __future__ import annotations
 
 import base64

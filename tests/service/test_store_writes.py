@@ -1,5 +1,6 @@
 """The sample writer's SQLite fast path stores exactly what SQLAlchemy's insert stores, and the
 write gate keeps writers of several processes one at a time without SQLite's sleeping busy wait."""
+
 from __future__ import annotations
 
 import json
@@ -14,22 +15,31 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sqlalchemy import insert, select, text
 
+from service.store import writer as writer_module
 from service.store.db import Database
 from service.store.tables import ModelRow, SampleRow
-from service.store import writer as writer_module
 from service.store.writer import SampleWriter, insert_sqlite
 
 FLOATS = st.floats(allow_nan=False, allow_infinity=False, width=64)
 NAMES = st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), min_size=1, max_size=8)
-ROW = st.fixed_dictionaries({
-    "model_id": st.just(1), "candidate": st.integers(0, 10_000),
-    "context": st.dictionaries(NAMES, st.lists(FLOATS, max_size=3), max_size=3),
-    "parameters": st.dictionaries(NAMES, FLOATS, max_size=4), "accepted": st.booleans(), "verified": st.booleans(),
-    "mode": NAMES, "success_mean": st.none() | FLOATS, "success_std": st.none() | FLOATS,
-    "reasons": st.lists(st.text(max_size=30), max_size=3),
-    "violated": st.lists(st.fixed_dictionaries({"relation": NAMES, "expected": st.booleans(), "actual": st.booleans()}), max_size=2),
-    "explanation": st.none() | st.fixed_dictionaries({"accepted": st.booleans(), "summary": st.text(max_size=20)}),
-    "seed": st.none() | st.integers(0, 2**63 - 1), "tau": st.none() | st.floats(0.0, 1.0)})
+ROW = st.fixed_dictionaries(
+    {
+        "model_id": st.just(1),
+        "candidate": st.integers(0, 10_000),
+        "context": st.dictionaries(NAMES, st.lists(FLOATS, max_size=3), max_size=3),
+        "parameters": st.dictionaries(NAMES, FLOATS, max_size=4),
+        "accepted": st.booleans(),
+        "verified": st.booleans(),
+        "mode": NAMES,
+        "success_mean": st.none() | FLOATS,
+        "success_std": st.none() | FLOATS,
+        "reasons": st.lists(st.text(max_size=30), max_size=3),
+        "violated": st.lists(st.fixed_dictionaries({"relation": NAMES, "expected": st.booleans(), "actual": st.booleans()}), max_size=2),
+        "explanation": st.none() | st.fixed_dictionaries({"accepted": st.booleans(), "summary": st.text(max_size=20)}),
+        "seed": st.none() | st.integers(0, 2**63 - 1),
+        "tau": st.none() | st.floats(0.0, 1.0),
+    }
+)
 COLUMNS = [c.name for c in SampleRow.__table__.columns if c.name not in ("id", "created_at")]
 
 
@@ -93,9 +103,22 @@ def test_the_writer_answers_each_request_its_own_ids(tmp_path):
 
 
 def _row(request: int, candidate: int) -> dict:
-    return {"model_id": 1, "candidate": candidate, "context": {"x": [request]}, "parameters": {"dx": candidate / 10},
-            "accepted": candidate == 0, "verified": True, "mode": "default", "success_mean": None, "success_std": None,
-            "reasons": [], "violated": [], "explanation": None, "seed": request, "tau": None}
+    return {
+        "model_id": 1,
+        "candidate": candidate,
+        "context": {"x": [request]},
+        "parameters": {"dx": candidate / 10},
+        "accepted": candidate == 0,
+        "verified": True,
+        "mode": "default",
+        "success_mean": None,
+        "success_std": None,
+        "reasons": [],
+        "violated": [],
+        "explanation": None,
+        "seed": request,
+        "tau": None,
+    }
 
 
 def _hold_the_gate(path: str, log: str, rounds: int) -> None:
@@ -141,8 +164,10 @@ def test_an_older_database_gains_the_new_nullable_columns(tmp_path):
         conn.exec_driver_sql("ALTER TABLE samples DROP COLUMN tau")  # the table as version 0.1 made it
         cols = ", ".join(c for c in COLUMNS if c != "tau")
         row = {k: v for k, v in _row(1, 0).items() if k != "tau"}
-        conn.exec_driver_sql(f"INSERT INTO samples ({cols}, created_at) VALUES ({', '.join('?' * len(row))}, '2026-01-01 00:00:00.000000')",
-                             tuple(json.dumps(v) if isinstance(v, (dict, list)) else v for v in (row[c] for c in COLUMNS if c != "tau")))
+        conn.exec_driver_sql(
+            f"INSERT INTO samples ({cols}, created_at) VALUES ({', '.join('?' * len(row))}, '2026-01-01 00:00:00.000000')",
+            tuple(json.dumps(v) if isinstance(v, (dict, list)) else v for v in (row[c] for c in COLUMNS if c != "tau")),
+        )
     db.create_all()
     assert add_missing_columns(db.engine) == []  # added once, by create_all
     with db.session() as session:

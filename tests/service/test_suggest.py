@@ -1,4 +1,5 @@
 """POST /v1/models/{id}/suggest: the next parameters to try, safe by the severe labels, and why."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,7 +19,7 @@ def test_suggestions_are_safe_ranked_and_explained(shared_client):
     assert len(body["suggestions"]) == 3
     assert body["summary"]["severe_labels"] > 0  # the seeded drawer experiences include severe grasps
     assert 0 < body["summary"]["safe_candidates"] <= body["summary"]["candidates"]
-    straddle = [s["success_std"] - abs(s["success_mean"] - 0.5) for s in body["suggestions"]]  
+    straddle = [s["success_std"] - abs(s["success_mean"] - 0.5) for s in body["suggestions"]]
     assert straddle == sorted(straddle, reverse=True)
     for s in body["suggestions"]:
         assert set(s["parameters"]) == {"dx", "dy", "dz"}
@@ -30,8 +31,9 @@ def test_suggestions_are_safe_ranked_and_explained(shared_client):
 def test_suggestions_report_the_models_own_f(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     s = _suggest(shared_client, mid, count=2, seed=3).json()["suggestions"]
-    pred = shared_client.post(f"/v1/models/{mid}/predict", json={"context": DRAWER_CONTEXT,
-                                                                  "parameters": [x["parameters"] for x in s]}).json()["predictions"]
+    pred = shared_client.post(
+        f"/v1/models/{mid}/predict", json={"context": DRAWER_CONTEXT, "parameters": [x["parameters"] for x in s]}
+    ).json()["predictions"]
     for x, p in zip(s, pred):
         assert abs(x["success_mean"] - p["success_mean"]) < 1e-9 and abs(x["success_std"] - p["success_std"]) < 1e-9
 

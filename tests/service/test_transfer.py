@@ -1,15 +1,23 @@
 """POST /v1/models/transfer: provenance, Beta counts updated by posted outcomes, own model replaces it."""
+
 from __future__ import annotations
 
 from typing import Any
 
-from tests.synthetic import grasp_experiences
 from tests.service.conftest import DRAWER_CONTEXT
+from tests.synthetic import grasp_experiences
 
 
 def _outcome(model_id: int, success: bool) -> dict[str, Any]:
-    return {"action": "grasp_handle", "object": "oven_handle", "context": DRAWER_CONTEXT, "parameters": {"dx": -0.12, "dy": 0.0, "dz": 0.0},
-            "success": success, "severity": "none" if success else "failure", "model_id": model_id}
+    return {
+        "action": "grasp_handle",
+        "object": "oven_handle",
+        "context": DRAWER_CONTEXT,
+        "parameters": {"dx": -0.12, "dy": 0.0, "dz": 0.0},
+        "success": success,
+        "severity": "none" if success else "failure",
+        "model_id": model_id,
+    }
 
 
 def test_transfer_returns_a_model_version_with_provenance_and_words(client: Any) -> None:
@@ -57,11 +65,13 @@ def test_enough_own_experiences_replace_the_transfer(client: Any) -> None:
 
 
 def test_bad_transfer_requests_name_the_field(client: Any) -> None:
-    cases = [({"action": "grasp_handle", "object": "toaster"}, 422, "object"),
-             ({"action": "pull", "object": "drawer_handle"}, 409, "object"),
-             ({"action": "nope", "object": "oven_handle"}, 422, "action"),
-             ({"action": "grasp_handle", "object": "oven_handle", "min_similarity": 2}, 422, "min_similarity"),
-             ({"action": "grasp_handle", "object": "oven_handle", "extra": 1}, 422, "extra")]
+    cases = [
+        ({"action": "grasp_handle", "object": "toaster"}, 422, "object"),
+        ({"action": "pull", "object": "drawer_handle"}, 409, "object"),
+        ({"action": "nope", "object": "oven_handle"}, 422, "action"),
+        ({"action": "grasp_handle", "object": "oven_handle", "min_similarity": 2}, 422, "min_similarity"),
+        ({"action": "grasp_handle", "object": "oven_handle", "extra": 1}, 422, "extra"),
+    ]
     for body, status, field in cases:
         r = client.post("/v1/models/transfer", json=body)
         assert r.status_code == status, (body, r.text)

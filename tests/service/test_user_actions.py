@@ -1,6 +1,7 @@
 """User-defined actions through the REST API: origin "user" from $EXECPLAIN_ACTIONS_PATH,
 replacement at run time (models keep the spec they were learned with), learning settings, and a
 spec with definitions out of order learned, written and reloaded."""
+
 from __future__ import annotations
 
 import copy
@@ -23,8 +24,9 @@ CTX = {"region_min": [0.42, -0.08], "region_max": [0.58, 0.08]}
 
 @pytest.fixture(scope="module")
 def place_records() -> list[dict]:
-    out = subprocess.run([sys.executable, str(EXAMPLE / "generate.py"), "--n", "120", "--seed", "4"], check=True, capture_output=True,
-                         text=True).stdout
+    out = subprocess.run(
+        [sys.executable, str(EXAMPLE / "generate.py"), "--n", "120", "--seed", "4"], check=True, capture_output=True, text=True
+    ).stdout
     return [json.loads(line) for line in out.splitlines()]
 
 
@@ -90,6 +92,7 @@ def test_a_user_spec_is_replaced_at_run_time_and_old_models_keep_theirs(user_cli
         model = ExecutionModel.from_json(document)
         g = model.ground(parse_context(model.spec, CTX), parse_parameters(model.spec, {"dx": 0.0, "dy": -0.055})[None, :])
         return bool(g.states[0, model.spec.relation_index("inside_y")])
+
     assert inside_y(old) and not inside_y(new)
 
 

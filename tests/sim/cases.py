@@ -1,4 +1,5 @@
 """Shared cases for the simulation tests."""
+
 from __future__ import annotations
 
 import numpy as np

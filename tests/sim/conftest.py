@@ -1,4 +1,5 @@
 """Fixtures for the simulation tests: one DIRECT client per test session, scenes by seed."""
+
 from __future__ import annotations
 
 import pytest

@@ -1,6 +1,7 @@
 """Active acquisition in the simulated protocol: candidates follow the training sampler's
 distribution, the bootstrap is the paper's random sampler, the experiment records the
 acquisition and the learning curve, and the CLI exposes both."""
+
 from __future__ import annotations
 
 import json
@@ -44,8 +45,16 @@ def _drawer_records(context, n=24, seed=0):
     for dx in np.linspace(-0.3, 0.05, n):
         params = {"dx": float(dx), "dy": float(rng.normal(0, 0.03)), "dz": float(rng.normal(0, 0.005))}
         ok, severe = -0.22 < dx < -0.1, dx > -0.05
-        records.append({"action": "grasp_handle", "object": "drawer_handle", "context": context, "parameters": params,
-                        "success": bool(ok), "severity": "severe" if severe else ("none" if ok else "failure")})
+        records.append(
+            {
+                "action": "grasp_handle",
+                "object": "drawer_handle",
+                "context": context,
+                "parameters": params,
+                "success": bool(ok),
+                "severity": "severe" if severe else ("none" if ok else "failure"),
+            }
+        )
     return records
 
 
@@ -57,8 +66,12 @@ def test_on_policy_candidates_are_the_learned_models_guided_samples():
     _, context = prepare_scene("drawer_handle", 0, "train", 7)
     records = _drawer_records(context)
     sampler = ActiveSampler("drawer_handle", AcquisitionSettings(criterion="straddle", on_policy_from=len(records)))
-    assert ActiveSampler("drawer_handle", AcquisitionSettings(on_policy_from=len(records) + 1)).on_policy_candidates(
-        records, context, np.random.default_rng(0)) is None
+    assert (
+        ActiveSampler("drawer_handle", AcquisitionSettings(on_policy_from=len(records) + 1)).on_policy_candidates(
+            records, context, np.random.default_rng(0)
+        )
+        is None
+    )
     policy = sampler.on_policy_candidates(records, context, np.random.default_rng(0))
     assert policy is not None and policy.shape == (64, 3)
     pick = sampler(records, context, np.random.default_rng(1))
@@ -82,8 +95,16 @@ def test_active_parameters_avoid_the_severe_region_seen_so_far():
     for dx in np.linspace(-0.3, 0.05, 24):
         params = {"dx": float(dx), "dy": float(rng.normal(0, 0.03)), "dz": float(rng.normal(0, 0.005))}
         ok, severe = -0.22 < dx < -0.1, dx > -0.05
-        records.append({"action": "grasp_handle", "object": "drawer_handle", "context": context, "parameters": params,
-                        "success": bool(ok), "severity": "severe" if severe else ("none" if ok else "failure")})
+        records.append(
+            {
+                "action": "grasp_handle",
+                "object": "drawer_handle",
+                "context": context,
+                "parameters": params,
+                "success": bool(ok),
+                "severity": "severe" if severe else ("none" if ok else "failure"),
+            }
+        )
     picks = [active_parameters(records, "drawer_handle", context, np.random.default_rng(s))["dx"] for s in range(5)]
     assert max(picks) < -0.05
 
@@ -91,8 +112,17 @@ def test_active_parameters_avoid_the_severe_region_seen_so_far():
 @pytest.mark.slow
 def test_an_active_experiment_records_acquisition_and_curve(tmp_path: Path):
     out = tmp_path / "run"
-    r = run_experiment("drawer_handle", n_train=12, n_eval=4, seed=1, snapshots=False, acquisition="active", curve_block=6,
-                       out=out, acquisition_settings=AcquisitionSettings(bootstrap=4))
+    r = run_experiment(
+        "drawer_handle",
+        n_train=12,
+        n_eval=4,
+        seed=1,
+        snapshots=False,
+        acquisition="active",
+        curve_block=6,
+        out=out,
+        acquisition_settings=AcquisitionSettings(bootstrap=4),
+    )
     rnd = run_experiment("drawer_handle", n_train=12, n_eval=4, seed=1, snapshots=False)
     doc = json.loads((out / "results.json").read_text())
     assert doc["acquisition"] == "active" and doc["train"]["trials"] == 12
@@ -118,7 +148,7 @@ def test_the_cli_rejects_a_bad_acquisition(capsys: pytest.CaptureFixture[str]) -
 
 
 def test_collect_with_the_active_sampler_is_the_active_training_loop(tmp_path):
-    """``execplain collect --sampler active`` runs Algorithm 1's episodes chosen one by one (issue 14)."""
+    """``execplain collect --sampler active`` runs Algorithm 1's episodes chosen one by one."""
     from service.cli import main
     from sim.active import run_active_training
     from sim.collect import SAMPLER_NAMES, collect

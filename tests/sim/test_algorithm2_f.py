@@ -1,5 +1,6 @@
 """The paper's Algorithm 2 columns sample with the paper's F: x ~ N(x_hat, std_GP(x_hat)) with the
 authors' regressor stays at its training points (std ~ 1e-5), with execplain's F it spreads; results.json says which."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,5 @@
-"""Collection and experiments on Ray give the local pool's results for the same seed (issue 11)."""
+"""Collection and experiments on Ray give the local pool's results for the same seed."""
+
 from __future__ import annotations
 
 import json

@@ -1,5 +1,6 @@
 """``collect --sampler model``: a model of another action is refused (not a silent fallback),
 and the scenes where the model finds no sample are reported as fallbacks."""
+
 from __future__ import annotations
 
 import json

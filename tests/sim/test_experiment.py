@@ -1,4 +1,5 @@
 """The experiment runner end to end (Algorithm 1 + the four evaluations)."""
+
 from __future__ import annotations
 
 import json
@@ -16,7 +17,9 @@ def _comparable(result):  # type: ignore[no-untyped-def]
     doc = result.to_json()
     doc.pop("seconds")
     doc.pop("workers")
-    episodes = [e.experience for e in result.train] + [e.experience for m in ("before", "r_minus", "r_plus", "guided") for e in result.evaluation[m]]
+    episodes = [e.experience for e in result.train] + [
+        e.experience for m in ("before", "r_minus", "r_plus", "guided") for e in result.evaluation[m]
+    ]
     return doc, episodes
 
 
@@ -59,15 +62,44 @@ def test_the_cli_writes_the_public_results_contract(tmp_path: Path, capsys: pyte
 
 
 PAPER_PRECONDITIONS = {
-    "drawer_handle": {"default": {"centered_z": True, "in_front_of_x": True, "centered_x": False, "in_front_of_y": False,
-                                  "behind_x": False, "behind_y": False, "above": False, "below": False}},
-    "fridge_handle": {"default": {"centered_y": True, "in_front_of_x": True, "centered_x": False, "in_front_of_y": False,
-                                  "behind_x": False, "behind_y": False, "above": False, "below": False}},
+    "drawer_handle": {
+        "default": {
+            "centered_z": True,
+            "in_front_of_x": True,
+            "centered_x": False,
+            "in_front_of_y": False,
+            "behind_x": False,
+            "behind_y": False,
+            "above": False,
+            "below": False,
+        }
+    },
+    "fridge_handle": {
+        "default": {
+            "centered_y": True,
+            "in_front_of_x": True,
+            "centered_x": False,
+            "in_front_of_y": False,
+            "behind_x": False,
+            "behind_y": False,
+            "above": False,
+            "below": False,
+        }
+    },
 }
-_PULL = {"centered_y": True, "centered_z": True, "in_front_of_x": False, "in_front_of_y": False, "behind_y": False, "above": False,
-         "below": False}
-PAPER_PRECONDITIONS["pull_cup"] = {"short": {**_PULL, "duration": "short"},
-                                   "long": {**_PULL, "duration": "long", "behind_x": True, "centered_x": False}}
+_PULL = {
+    "centered_y": True,
+    "centered_z": True,
+    "in_front_of_x": False,
+    "in_front_of_y": False,
+    "behind_y": False,
+    "above": False,
+    "below": False,
+}
+PAPER_PRECONDITIONS["pull_cup"] = {
+    "short": {**_PULL, "duration": "short"},
+    "long": {**_PULL, "duration": "long", "behind_x": True, "centered_x": False},
+}
 
 
 @pytest.mark.slow
@@ -99,9 +131,18 @@ def test_r_plus_differs_from_r_minus_only_where_verification_rejected(scenario: 
 
 
 def test_bad_arguments_are_input_errors_naming_the_argument() -> None:
-    bad = [({"n_train": 0}, "n_train"), ({"n_eval": -1}, "n_eval"), ({"workers": 0}, "workers"), ({"acquisition": "greedy"}, "acquisition"),
-           ({"executor": "slurm"}, "executor"), ({"address": "auto"}, "address"), ({"curve_block": -1}, "curve_block"),
-           ({"curve_eval": 0}, "curve_eval"), ({"world": "moon"}, "world"), ({"seed": -1}, "seed")]
+    bad = [
+        ({"n_train": 0}, "n_train"),
+        ({"n_eval": -1}, "n_eval"),
+        ({"workers": 0}, "workers"),
+        ({"acquisition": "greedy"}, "acquisition"),
+        ({"executor": "slurm"}, "executor"),
+        ({"address": "auto"}, "address"),
+        ({"curve_block": -1}, "curve_block"),
+        ({"curve_eval": 0}, "curve_eval"),
+        ({"world": "moon"}, "world"),
+        ({"seed": -1}, "seed"),
+    ]
     for kwargs, field in bad:
         with pytest.raises(InputError) as err:
             run_experiment("drawer_handle", **{"n_train": 2, "n_eval": 1, **kwargs})  # type: ignore[arg-type]
@@ -111,11 +152,18 @@ def test_bad_arguments_are_input_errors_naming_the_argument() -> None:
     assert err.value.field == "scenario"
 
 
-@pytest.mark.parametrize("argv, flag", [(["--train", "0"], "--train"), (["--eval", "-1"], "--eval"), (["--workers", "0"], "--workers"),
-                                        (["--curve-every", "-1"], "--curve-every"), (["--curve-eval", "0"], "--curve-eval"),
-                                        (["--address", "auto"], "--address")])
-def test_the_cli_names_the_flag_of_a_bad_argument(argv: list[str], flag: str, tmp_path: Path,
-                                                   capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    "argv, flag",
+    [
+        (["--train", "0"], "--train"),
+        (["--eval", "-1"], "--eval"),
+        (["--workers", "0"], "--workers"),
+        (["--curve-every", "-1"], "--curve-every"),
+        (["--curve-eval", "0"], "--curve-eval"),
+        (["--address", "auto"], "--address"),
+    ],
+)
+def test_the_cli_names_the_flag_of_a_bad_argument(argv: list[str], flag: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from service.cli import main
 
     assert main(["experiment", "drawer_handle", "--out", str(tmp_path / "run"), *argv]) == 2

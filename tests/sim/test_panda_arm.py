@@ -1,4 +1,5 @@
 """The Panda's IK: reachable targets are reached within tolerance, unreachable ones reported."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,12 +15,15 @@ def arm() -> PandaArm:
     return PandaArm.load(connect(), (0.0, 0.0, 0.3), (0.0, 0.0, 0.0, 1.0))
 
 
-@pytest.mark.parametrize(("orientation", "target"), [
-    ("horizontal_bar", (0.70, 0.0, 0.80)),
-    ("horizontal_bar", (0.55, 0.10, 0.80)),
-    ("vertical_bar", (0.60, -0.05, 0.90)),
-    ("top_down", (0.50, 0.05, 0.60)),
-])
+@pytest.mark.parametrize(
+    ("orientation", "target"),
+    [
+        ("horizontal_bar", (0.70, 0.0, 0.80)),
+        ("horizontal_bar", (0.55, 0.10, 0.80)),
+        ("vertical_bar", (0.60, -0.05, 0.90)),
+        ("top_down", (0.50, 0.05, 0.60)),
+    ],
+)
 def test_a_reachable_target_is_reached_within_tolerance(arm: PandaArm, orientation: str, target: tuple[float, ...]) -> None:
     plan = arm.plan([np.asarray(target)], [HAND_ORIENTATIONS[orientation]], np.asarray(HOME))
     assert plan.failure is None

@@ -1,4 +1,5 @@
 """The head camera and the handle detector: a known box seen from a known camera."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,5 +1,6 @@
 """Episodes of the panda world: the teacher's labels for reached, missed, unreachable and
 severe executions, and episodes that do not depend on the ones before them."""
+
 from __future__ import annotations
 
 import numpy as np

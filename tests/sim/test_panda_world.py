@@ -1,4 +1,5 @@
 """The panda world through the registry: the CLI, collection and experiments, determinism."""
+
 from __future__ import annotations
 
 import json
@@ -17,8 +18,9 @@ def _comparable(result):  # type: ignore[no-untyped-def]
     doc = result.to_json()
     for key in ("seconds", "workers"):
         doc.pop(key)
-    episodes = [e.experience for e in result.train] + [e.experience for m in ("before", "r_minus", "r_plus", "guided")
-                                                       for e in result.evaluation[m]]
+    episodes = [e.experience for e in result.train] + [
+        e.experience for m in ("before", "r_minus", "r_plus", "guided") for e in result.evaluation[m]
+    ]
     return doc, episodes
 
 

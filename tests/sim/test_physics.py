@@ -1,4 +1,5 @@
-"""Physics-level behaviour of the executors and the automatic teacher (issue 4)."""
+"""Physics-level behaviour of the executors and the automatic teacher."""
+
 from __future__ import annotations
 
 import pytest

@@ -1,4 +1,5 @@
 """The protocol's seeding, perception model and training sampler (no physics)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -9,9 +10,9 @@ from hypothesis import strategies as st
 from rules.errors import InputError
 from rules.spec import load_action
 from sim.protocol import episode_seed, make_trial, prepare_scene, training_parameters
+from sim.scenarios import SCENARIO_NAMES as SCENARIOS
+from sim.scenarios import scenario as scenario_entry
 from sim.scenes import PULL_DISTANCES, HandleScene, PullScene
-
-from sim.scenarios import SCENARIO_NAMES as SCENARIOS, scenario as scenario_entry
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)

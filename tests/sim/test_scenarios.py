@@ -1,5 +1,6 @@
 """The scenario registry: every layer offers its names, every scenario runs through every
 acquisition, transfer and collection path (tiny budgets), and a new scenario is one entry."""
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -62,8 +63,9 @@ def test_every_pull_is_ranked_in_the_offset_from_the_nominal_pull_time(name: str
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_active_acquisition_runs_for_every_scenario(name: str) -> None:
-    result = run_experiment(name, n_train=10, n_eval=1, seed=3, snapshots=False, acquisition="active", acquisition_settings=TINY,
-                            curve_block=5, curve_eval=1)
+    result = run_experiment(
+        name, n_train=10, n_eval=1, seed=3, snapshots=False, acquisition="active", acquisition_settings=TINY, curve_block=5, curve_eval=1
+    )
     assert result.acquisition == "active" and len(result.train) == 10 and len(result.learning_curve) == 2
     assert all(e.experience["object"] == scenario(name).object for e in result.train)
 
@@ -72,8 +74,25 @@ def test_active_acquisition_runs_for_every_scenario(name: str) -> None:
 def test_the_cli_runs_active_acquisition_on_the_new_tableware(name: str, tmp_path: Path) -> None:
     from service.cli import main
 
-    args = ["experiment", name, "--acquisition", "active", "--train", "10", "--eval", "1", "--seed", "3", "--curve-every", "5",
-            "--curve-eval", "1", "--out", str(tmp_path), "--no-progress"]
+    args = [
+        "experiment",
+        name,
+        "--acquisition",
+        "active",
+        "--train",
+        "10",
+        "--eval",
+        "1",
+        "--seed",
+        "3",
+        "--curve-every",
+        "5",
+        "--curve-eval",
+        "1",
+        "--out",
+        str(tmp_path),
+        "--no-progress",
+    ]
     assert main(args) == 0
     assert (tmp_path / "results.json").is_file() and (tmp_path / "fig4_pull.png").is_file()
 
@@ -81,8 +100,10 @@ def test_the_cli_runs_active_acquisition_on_the_new_tableware(name: str, tmp_pat
 @pytest.fixture(scope="module")
 def synthetic_models() -> dict[str, object]:
     """A model per action learned from the analytic teacher, for the model sampler."""
-    return {"grasp_handle": learn_model(scenario("drawer_handle").spec(), grasp_experiences(60, seed=4), "drawer_handle"),
-            "pull": learn_model(scenario("pull_cup").spec(), pull_experiences(60, seed=4), "cup")}
+    return {
+        "grasp_handle": learn_model(scenario("drawer_handle").spec(), grasp_experiences(60, seed=4), "drawer_handle"),
+        "pull": learn_model(scenario("pull_cup").spec(), pull_experiences(60, seed=4), "cup"),
+    }
 
 
 @pytest.mark.slow
@@ -116,8 +137,15 @@ def test_unknown_names_are_input_errors_naming_their_field() -> None:
 
 
 def test_a_new_scenario_is_one_entry(monkeypatch: pytest.MonkeyPatch) -> None:
-    glass = Scenario("pull_glass", "pull", "glass", PullLayout(cup_radius=0.03, cup_height=0.12, cup_mass=0.2, friction=0.35),
-                     PullTraining(), ScenarioPlots.pull("glass"), sources=("pull_cup",))
+    glass = Scenario(
+        "pull_glass",
+        "pull",
+        "glass",
+        PullLayout(cup_radius=0.03, cup_height=0.12, cup_mass=0.2, friction=0.35),
+        PullTraining(),
+        ScenarioPlots.pull("glass"),
+        sources=("pull_cup",),
+    )
     monkeypatch.setattr(sim.scenarios, "SCENARIOS", MappingProxyType({**SCENARIOS, "pull_glass": glass}))
     scene, context = prepare_scene("pull_glass", 0, "train", 1)
     assert scene.object == "glass" and set(context) == {"object_position", "goal_position", "edge_distance"}
@@ -127,8 +155,11 @@ def test_a_new_scenario_is_one_entry(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def test_a_world_that_cannot_execute_an_action_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
-    grasp_only = replace(sim.scenarios.WORLDS["floating"], name="grasp_only",
-                         execute={"grasp_handle": sim.scenarios.WORLDS["floating"].execute["grasp_handle"]})
+    grasp_only = replace(
+        sim.scenarios.WORLDS["floating"],
+        name="grasp_only",
+        execute={"grasp_handle": sim.scenarios.WORLDS["floating"].execute["grasp_handle"]},
+    )
     monkeypatch.setattr(sim.scenarios, "WORLDS", MappingProxyType({**sim.scenarios.WORLDS, "grasp_only": grasp_only}))
     with pytest.raises(InputError, match="cannot execute action 'pull'") as err:
         prepare_scene("pull_cup", 0, "train", 0, world="grasp_only")

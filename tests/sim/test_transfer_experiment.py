@@ -1,4 +1,5 @@
 """The new objects in PyBullet (oven and cabinet-door handles, mug and bowl) and the transfer experiment."""
+
 from __future__ import annotations
 
 import json
@@ -17,6 +18,7 @@ from .cases import handle_case, offset_parameters
 
 def sample_scene(name: str, rng: np.random.Generator):
     return scenario(name).sample_scene(rng)
+
 
 NEW_HANDLES = ("oven_handle", "cabinet_door_handle")
 
@@ -41,6 +43,7 @@ def test_the_new_handles_differ_in_size_height_and_orientation() -> None:
     drawer, oven, fridge, cabinet = (sample_scene(k, rng) for k in ("drawer_handle", "oven_handle", "fridge_handle", "cabinet_door_handle"))
     assert not oven.vertical and cabinet.vertical
     assert oven.handle.length > drawer.handle.length and cabinet.handle.length < fridge.handle.length
+
     def median_height(kind: str) -> float:
         return float(np.median([sample_scene(kind, rng).handle_center[2] for _ in range(100)]))
 
@@ -70,7 +73,9 @@ def test_experiment_transfer_writes_the_transfer_counts(tmp_path: Path, capsys: 
     from service.cli import main
 
     out = tmp_path / "run"
-    rc = main(["experiment", "oven_handle", "--transfer", "--train", "25", "--eval", "6", "--seed", "1", "--out", str(out), "--no-progress"])
+    rc = main(
+        ["experiment", "oven_handle", "--transfer", "--train", "25", "--eval", "6", "--seed", "1", "--out", str(out), "--no-progress"]
+    )
     assert rc == 0
     printed = capsys.readouterr().out
     assert "Transfer to oven_handle" in printed and "transferred" in printed

@@ -2,6 +2,7 @@
 own browser download is not used) against a real ``execplain serve`` on loopback with a
 temporary SQLite file. Every page records its console and its requests: a console error, an
 uncaught exception or a request to anything but the server fails the test."""
+
 from __future__ import annotations
 
 import os
@@ -15,9 +16,17 @@ import httpx
 import pytest
 
 from tests.serving import running_server
+
 CHROMIUM = os.environ.get("EXECPLAIN_CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync", "--no-first-run"]
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 
 
 @contextmanager

@@ -1,5 +1,6 @@
 """What the browser tests share: a model's id by object, the explain form's context as the API
 takes it, filling parameters, an experiment job run through the REST API."""
+
 from __future__ import annotations
 
 import time
@@ -20,7 +21,9 @@ def open_try(page: Any, mid: int) -> None:
 
 def form_context(page: Any) -> dict[str, Any]:
     """The context the explain form holds, as the API takes it."""
-    cells = page.locator("[data-context]").evaluate_all("els => els.map(e => [e.dataset.context, +e.dataset.index, +e.dataset.size, +e.value])")
+    cells = page.locator("[data-context]").evaluate_all(
+        "els => els.map(e => [e.dataset.context, +e.dataset.index, +e.dataset.size, +e.value])"
+    )
     out: dict[str, Any] = {}
     for name, index, size, value in cells:
         if size == 1:

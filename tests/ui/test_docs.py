@@ -1,5 +1,6 @@
 """/docs in a real browser, offline: Swagger UI draws every operation of the OpenAPI 3.1 document
 (not only an HTTP 200), fetching nothing but the server's own files."""
+
 from __future__ import annotations
 
 import pytest
@@ -21,7 +22,9 @@ def test_docs_draws_every_operation_of_the_openapi_31_document(browser, server, 
         assert page.locator(".errors-wrapper, .loading-container .errors").count() == 0
         assert "Unable to render" not in page.locator("body").text_content()
         drawn = page.eval_on_selector_all(
-            ".opblock", "els => els.map(e => [e.querySelector('.opblock-summary-method').textContent.trim(),"
-                        " e.querySelector('.opblock-summary-path').getAttribute('data-path')])")
+            ".opblock",
+            "els => els.map(e => [e.querySelector('.opblock-summary-method').textContent.trim(),"
+            " e.querySelector('.opblock-summary-path').getAttribute('data-path')])",
+        )
         assert sorted(map(tuple, drawn)) == operations
         assert page.locator(".info .title").first.text_content().startswith(doc["info"]["title"])

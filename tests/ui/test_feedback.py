@@ -1,6 +1,7 @@
 """The page says at once what its writes and the key prompt did: the header's counts follow each
 write, a key is accepted or rejected (with the server's words) when it is entered, and a
 transferred model's experiences are named as its source's."""
+
 from __future__ import annotations
 
 from typing import Any

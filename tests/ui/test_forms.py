@@ -1,17 +1,18 @@
 """Number fields are read in the page before anything is sent: an empty or non-numeric field is
 marked and named, and no request goes out (Number("") would have sent a 0 the user never typed)."""
-from __future__ import annotations
 
-import pytest
+from __future__ import annotations
 
 import json
 from typing import Any
 
+import pytest
+
 from .conftest import open_page
 from .helpers import model_id, open_try
 
-
 pytestmark = pytest.mark.slow  # a browser on a real server: the full lane runs these (docs/contributing.md)
+
 
 def posts(rec: Any, path: str) -> list[str]:
     return [u for u in rec.requests if path in u]
@@ -89,7 +90,9 @@ def test_a_model_with_nothing_to_prefill_starts_blank_and_sends_nothing(browser,
     assert api.get("/v1/experiences", params={"action": "grasp_handle", "object": "oven_handle"}).json()["experiences"] == []
     with open_page(browser, server) as (page, rec):
         open_try(page, mid)
-        cells = page.locator("[data-testid=explain-form] input[type=number][data-context], [data-testid=explain-form] input[data-parameter]")
+        cells = page.locator(
+            "[data-testid=explain-form] input[type=number][data-context], [data-testid=explain-form] input[data-parameter]"
+        )
         assert cells.count() > 0 and set(cells.evaluate_all("els => els.map(e => e.value)")) == {""}
         page.click("[data-testid=explain-submit]")
         text = error_text(page, "explain-result")

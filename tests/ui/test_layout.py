@@ -1,10 +1,11 @@
 """Layout: nothing shows before there is something to show (no empty snapshot box, no placeholder
 dash in empty result areas), and a narrow screen gets one column with nothing cut off."""
+
 from __future__ import annotations
 
-import pytest
-
 from typing import Any
+
+import pytest
 
 from .conftest import open_page
 from .helpers import model_id, open_try

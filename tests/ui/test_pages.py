@@ -1,6 +1,7 @@
 """The dashboard in a real browser: every page loads clean, and the flows end with the right
 content (explain rejected -> apply fix -> accepted; sample rejections with reasons; a simulated
 episode's snapshot and outcome; an experiment job to done)."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -75,7 +76,9 @@ def test_sample_lists_rejected_candidates_with_their_reasons(page, api):
     open_try(page, mid)
     context = form_context(page)
     for seed in range(100):  # a seed whose draw has rejections (the same request the page sends)
-        expected = api.post(f"/v1/models/{mid}/sample", json={"context": context, "count": 8, "seed": seed, "include_rejected": True}).json()
+        expected = api.post(
+            f"/v1/models/{mid}/sample", json={"context": context, "count": 8, "seed": seed, "include_rejected": True}
+        ).json()
         if expected["rejected"]:
             break
     assert expected["rejected"], "no seed gave a rejection"
@@ -114,7 +117,9 @@ def test_every_sampling_method_can_be_chosen(page, api, method):
     page.click("[data-testid=sample-submit]")
     page.wait_for_selector("[data-testid=sample-result] table")
     assert page.locator("[data-testid=sample-result] .error").count() == 0
-    expected = api.post(f"/v1/models/{mid}/sample", json={"context": context, "count": 3, "seed": 2, "method": method, "include_rejected": True}).json()
+    expected = api.post(
+        f"/v1/models/{mid}/sample", json={"context": context, "count": 3, "seed": 2, "method": method, "include_rejected": True}
+    ).json()
     assert page.locator("[data-testid=sample-accepted]").count() == len(expected["samples"]) == 3
     text = page.locator("[data-testid=sample-result]").text_content()
     for s in expected["samples"]:  # the page shows the same draws

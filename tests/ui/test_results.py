@@ -2,6 +2,7 @@
 table has every method (guided too) with severe failures and sampling fallbacks; the sample
 headline counts R's, the bounds', F's and the ranking's rejections apart; "why?" on a
 candidate F rejected shows F's verdict."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -69,8 +70,10 @@ def test_the_experiment_table_has_every_method_with_severe_failures_and_fallback
     fallbacks = expected["sampling_fallbacks"]
     assert any(fallbacks.values()) and any(expected[m]["severe"] for m in methods)  # the case shows both
     for m in methods:
+
         def cell(row: str) -> str:
             return str(table.locator(f"tr[data-row={row}] td[data-method={m}]").text_content())
+
         counts = expected[m]
         assert cell("successes") == f"{counts['successes']} / {counts['trials']}"
         assert cell("severe") == str(counts["severe"])
@@ -81,17 +84,27 @@ def test_the_sample_headline_counts_r_f_and_the_ranking_apart(page, api):
     mid, context = open_drawer_try(page, api)
     legend = page.locator("[data-testid=explain-form] fieldset legend", has_text="sample").text_content()
     assert "guided" in legend and "R+" in legend and "R-" in legend
-    expected = first_seed(api, mid, context, lambda o: o["summary"]["by_literal"].get(OUTRANKED)
-                          and any(not is_f(t) for r in o["rejected"] for t in r["reasons"])
-                          and any(any(is_bound(t) for t in r["reasons"]) and not all(is_bound(t) for t in r["reasons"])
-                                  for r in o["rejected"]))  # a candidate outside F's data range that R rejects too
+    expected = first_seed(
+        api,
+        mid,
+        context,
+        lambda o: (
+            o["summary"]["by_literal"].get(OUTRANKED)
+            and any(not is_f(t) for r in o["rejected"] for t in r["reasons"])
+            and any(any(is_bound(t) for t in r["reasons"]) and not all(is_bound(t) for t in r["reasons"]) for r in o["rejected"])
+        ),
+    )  # a candidate outside F's data range that R rejects too
     s = expected["summary"]
     assert s["method"] == "guided" and len(expected["rejected"]) == s["rejected"]
     sample_in_page(page, 8, s["seed"])
     by_r = sum(1 for r in expected["rejected"] if r["reasons"] and not any(is_f(t) or is_bound(t) for t in r["reasons"]))
     by_bounds = sum(1 for r in expected["rejected"] if any(is_bound(t) for t in r["reasons"]))
-    want = {"rejected-by-r": by_r, "rejected-by-bounds": by_bounds,
-            "rejected-by-f": s["by_literal"].get(F_BELOW_TAU, 0), "rejected-outranked": s["by_literal"].get(OUTRANKED, 0)}
+    want = {
+        "rejected-by-r": by_r,
+        "rejected-by-bounds": by_bounds,
+        "rejected-by-f": s["by_literal"].get(F_BELOW_TAU, 0),
+        "rejected-outranked": s["by_literal"].get(OUTRANKED, 0),
+    }
     assert sum(want.values()) == s["rejected"]  # each rejected candidate in one group
     headline = page.locator("[data-testid=sample-headline]")
     text = str(headline.text_content())
@@ -115,8 +128,15 @@ def test_the_sample_headline_counts_r_f_and_the_ranking_apart(page, api):
 
 def test_why_on_a_candidate_f_rejected_shows_fs_verdict(page, api):
     mid, context = open_drawer_try(page, api)
-    expected = first_seed(api, mid, context, lambda o: any(r["reasons"][0].startswith(F_BELOW_TAU) for r in o["rejected"])
-                          and any(r["reasons"][0].startswith(OUTRANKED) for r in o["rejected"]))
+    expected = first_seed(
+        api,
+        mid,
+        context,
+        lambda o: (
+            any(r["reasons"][0].startswith(F_BELOW_TAU) for r in o["rejected"])
+            and any(r["reasons"][0].startswith(OUTRANKED) for r in o["rejected"])
+        ),
+    )
     sample_in_page(page, 8, expected["summary"]["seed"])
     show_all_rejected(page)
     rows = page.locator("[data-testid=sample-rejected]")

@@ -1,5 +1,6 @@
 """The dashboard's routes without a browser: the redirect, the packaged assets (nothing from
 elsewhere), the key prompt's config, and the PNG plots (rendered once per model version)."""
+
 from __future__ import annotations
 
 import re

@@ -1,5 +1,6 @@
 """The Simulate tab's world: the registry's worlds are offered, and an episode in the panda world
 shows the arm's snapshot and the teacher's reason."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -30,7 +31,6 @@ def test_the_simulate_tab_offers_the_registrys_worlds_default_first(page: Any, a
 def test_an_episode_in_the_panda_world_shows_the_arm(page: Any, api: Any) -> None:
     import numpy as np
 
-
     page.goto(f"/ui#/models/{model_id(api, 'drawer_handle')}/simulate")
     page.wait_for_selector("[data-testid=sim-run]")
     page.locator("select[name=world]").first.select_option("panda")
@@ -42,6 +42,7 @@ def test_an_episode_in_the_panda_world_shows_the_arm(page: Any, api: Any) -> Non
     page.click("[data-testid=sim-run]")
     page.wait_for_function("() => document.querySelector('[data-testid=sim-reason]')?.textContent.startsWith('floating')", timeout=90_000)
     floating = _snapshot_png(page)
+
     # the Panda's shaded white-and-grey links fill far more of the picture than the floating gripper's
     # small dark palm (the background is pure white, the furniture brown)
     def grey_share(png: bytes) -> float:
@@ -60,8 +61,8 @@ def test_an_episode_in_the_panda_world_shows_the_arm(page: Any, api: Any) -> Non
 def _chunks(png: bytes, tag: bytes) -> list[bytes]:
     out, i = [], 8
     while i < len(png):
-        n = int.from_bytes(png[i:i + 4], "big")
-        if png[i + 4:i + 8] == tag:
-            out.append(png[i + 8:i + 8 + n])
+        n = int.from_bytes(png[i : i + 4], "big")
+        if png[i + 4 : i + 8] == tag:
+            out.append(png[i + 8 : i + 8 + n])
         i += 12 + n
     return out

@@ -7,6 +7,7 @@ severe failure when the object lands more than 5 cm outside (it falls off the ta
 
     python docs/examples/place_object/generate.py --n 150 --seed 0 > place.jsonl
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,11 +32,19 @@ def place_experiences(n: int, seed: int = 0) -> list[dict]:
     success = margin >= FOOTPRINT_M
     severe = margin < -0.05
     lo, hi = centre - half, centre + half
-    return [{"action": "place_object", "object": "box", "source": "sim", "seed": seed,
-             "context": {"region_min": lo[i].round(4).tolist(), "region_max": hi[i].round(4).tolist()},
-             "parameters": {"dx": round(float(offset[i, 0]), 4), "dy": round(float(offset[i, 1]), 4)},
-             "success": bool(success[i]), "severity": "none" if success[i] else ("severe" if severe[i] else "failure")}
-            for i in range(n)]
+    return [
+        {
+            "action": "place_object",
+            "object": "box",
+            "source": "sim",
+            "seed": seed,
+            "context": {"region_min": lo[i].round(4).tolist(), "region_max": hi[i].round(4).tolist()},
+            "parameters": {"dx": round(float(offset[i, 0]), 4), "dy": round(float(offset[i, 1]), 4)},
+            "success": bool(success[i]),
+            "severity": "none" if success[i] else ("severe" if severe[i] else "failure"),
+        }
+        for i in range(n)
+    ]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,8 +1,9 @@
 """The Python client of the REST service: sample, explain a rejection, record the outcome, learn.
 
-    execplain serve --port 8000 &
-    python docs/examples/ros2/client_example.py http://127.0.0.1:8000
+execplain serve --port 8000 &
+python docs/examples/ros2/client_example.py http://127.0.0.1:8000
 """
+
 import sys
 
 from rules.errors import InputError
@@ -23,8 +24,18 @@ with Client(url, api_key=None, timeout=10.0) as c:
         print("fix:", why.counterfactual.changed)
 
     best = result.samples[0]
-    (eid,) = c.record({"action": "grasp_handle", "object": "drawer_handle", "context": context, "parameters": best.parameters,
-                       "success": True, "source": "robot", "robot_id": "robot1", "model_id": drawer.id})
+    (eid,) = c.record(
+        {
+            "action": "grasp_handle",
+            "object": "drawer_handle",
+            "context": context,
+            "parameters": best.parameters,
+            "success": True,
+            "source": "robot",
+            "robot_id": "robot1",
+            "model_id": drawer.id,
+        }
+    )
     print("recorded experience", eid)
 
     try:

@@ -1,29 +1,43 @@
 """Action specs: the public form, and registering a new one."""
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from rules.errors import InputError
+
+from ...limits import LimitReached
 from ...store import crud
 from ...store.idempotency import IdempotentRequest, idempotent_write, save
 from ..deps import Services
-from rules.errors import InputError
-
 from ..errors import Conflict
-from ...limits import LimitReached
 
 __all__ = ["action_public", "register_action"]
 
 
 def action_public(spec: Any, origin: str) -> dict[str, Any]:
-    return {"name": spec.name, "kind": spec.kind, "description": spec.description, "origin": origin,
-            "parameters": list(spec.parameter_names), "context": {c.name: c.size for c in spec.context},
-            "modes": list(spec.modes), "spec": spec.to_dict()}
+    return {
+        "name": spec.name,
+        "kind": spec.kind,
+        "description": spec.description,
+        "origin": origin,
+        "parameters": list(spec.parameter_names),
+        "context": {c.name: c.size for c in spec.context},
+        "modes": list(spec.modes),
+        "spec": spec.to_dict(),
+    }
 
 
-def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool = False, name: str | None = None,
-                    idem: IdempotentRequest | None = None,
-                    answer: Callable[[dict[str, Any]], Any] = lambda body: body) -> tuple[Any, bool]:
+def register_action(
+    services: Services,
+    doc: Mapping[str, Any],
+    *,
+    replace: bool = False,
+    name: str | None = None,
+    idem: IdempotentRequest | None = None,
+    answer: Callable[[dict[str, Any]], Any] = lambda body: body,
+) -> tuple[Any, bool]:
     """Store a declared spec (``replace``: a new definition of a registered or user action);
     returns ``answer(action as shown)`` (kept with ``idem``'s key) and whether it was created.
     Models keep the spec they embed."""
@@ -41,10 +55,15 @@ def register_action(services: Services, doc: Mapping[str, Any], *, replace: bool
         with idempotent_write(services.db, idem) as session:
             existing = crud.get_action(session, spec.name)
             if existing is not None and not replace:
-                raise Conflict(f"action {spec.name!r} is already registered; PUT /v1/actions/{spec.name} replaces its definition", field="name")
+                raise Conflict(
+                    f"action {spec.name!r} is already registered; PUT /v1/actions/{spec.name} replaces its definition", field="name"
+                )
             if existing is None and crud.count_actions(session) >= services.settings.max_actions:
-                raise LimitReached(f"{services.settings.max_actions} actions are registered, the most this server keeps "
-                                   "(EXECPLAIN_MAX_ACTIONS); PUT /v1/actions/{name} can still redefine one of them", field="name")
+                raise LimitReached(
+                    f"{services.settings.max_actions} actions are registered, the most this server keeps "
+                    "(EXECPLAIN_MAX_ACTIONS); PUT /v1/actions/{name} can still redefine one of them",
+                    field="name",
+                )
             if existing is not None:
                 crud.replace_action(session, spec.name, spec.to_dict())
             else:

@@ -1,4 +1,5 @@
 """Experiences: validation against their actions' specs, and storage."""
+
 from __future__ import annotations
 
 import re
@@ -7,12 +8,12 @@ from typing import Any
 
 from rules.errors import ExperienceError
 
+from ...limits import check_free_json
 from ...schemas.common import MAX_ID
 from ...store import crud
 from ...store.idempotency import IdempotentRequest, idempotent_write, save
 from ..deps import Services
 from ..errors import NotFound
-from ...limits import check_free_json
 
 __all__ = ["validate_experiences", "check_model_ids", "store_experiences", "remember"]
 
@@ -39,7 +40,7 @@ def validate_experiences(services: Services, records: Sequence[Mapping[str, Any]
             field = exc.field
             m = _INDEX.match(field or "")
             if m:
-                field = f"experiences[{idx[int(m.group(1))]}]" + field[m.end():]  # type: ignore[index]
+                field = f"experiences[{idx[int(m.group(1))]}]" + field[m.end() :]  # type: ignore[index]
             raise ExperienceError(exc.message, field=field) from None
     check_model_ids(services, records)
 
@@ -61,14 +62,20 @@ def check_model_ids(services: Services, records: Sequence[Mapping[str, Any]]) ->
         action, obj = owners[mid]
         rec = records[i]
         if action != rec["action"]:
-            raise ExperienceError(f"model {mid} is a model of action {action!r}; this experience is of action {rec['action']!r}", field=where)
+            raise ExperienceError(
+                f"model {mid} is a model of action {action!r}; this experience is of action {rec['action']!r}", field=where
+            )
         if obj is not None and rec.get("object") != obj:
             has = f"of object {rec['object']!r}" if rec.get("object") is not None else "of no object"
             raise ExperienceError(f"model {mid} is a model of object {obj!r}; this experience is {has}", field=where)
 
 
-def store_experiences(services: Services, records: Sequence[Mapping[str, Any]], idem: IdempotentRequest | None = None,
-                      answer: Callable[[list[int]], tuple[int, Any]] | None = None) -> list[int]:
+def store_experiences(
+    services: Services,
+    records: Sequence[Mapping[str, Any]],
+    idem: IdempotentRequest | None = None,
+    answer: Callable[[list[int]], tuple[int, Any]] | None = None,
+) -> list[int]:
     """Validate and insert the records in one transaction; with ``idem``, the answer
     (``answer(ids)`` as (status, body); default 201 {"ids": ids}) is stored in it too."""
     validate_experiences(services, records)

@@ -1,16 +1,17 @@
 """Model versions: learning one from the stored experiences, the public form, the loaded model."""
+
 from __future__ import annotations
 
 import re
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+from ...limits import LimitReached
 from ...store import crud
 from ...store.idempotency import IdempotentRequest, KeyTaken, find, save
 from ...store.tables import ModelRow
 from ..deps import Services
 from ..errors import NotFound
-from ...limits import LimitReached
 
 if TYPE_CHECKING:
     from reasoning.model import ExecutionModel
@@ -23,14 +24,31 @@ LEARN_RETRY_AFTER_S = 5  # Retry-After when too many learns of one action and ob
 def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
     doc = row.document
     modes = {name: {k: m.get(k) for k in ("learned", "n_experiences", "n_successes", "preconditions")} for name, m in doc["modes"].items()}
-    return {"id": row.id, "action": row.action, "object": row.object, "version": row.version, "n_experiences": row.n_experiences,
-            "entropy_threshold": row.entropy_threshold, "modes": modes, "created_at": row.created_at,
-            "experience_ids": list(row.experience_ids) if with_ids else None, "metadata": doc.get("metadata") or {}}
+    return {
+        "id": row.id,
+        "action": row.action,
+        "object": row.object,
+        "version": row.version,
+        "n_experiences": row.n_experiences,
+        "entropy_threshold": row.entropy_threshold,
+        "modes": modes,
+        "created_at": row.created_at,
+        "experience_ids": list(row.experience_ids) if with_ids else None,
+        "metadata": doc.get("metadata") or {},
+    }
 
 
-def learn(services: Services, action: str, object_name: str | None, entropy_threshold: float,
-          idem: IdempotentRequest | None = None, answer: Callable[[ModelRow], Any] | None = None, *,
-          noise: float | None = None, seed: int | None = None) -> ModelRow:
+def learn(
+    services: Services,
+    action: str,
+    object_name: str | None,
+    entropy_threshold: float,
+    idem: IdempotentRequest | None = None,
+    answer: Callable[[ModelRow], Any] | None = None,
+    *,
+    noise: float | None = None,
+    seed: int | None = None,
+) -> ModelRow:
     """Learn a new model version from every stored experience of (action, object); ``noise`` and
     ``seed`` (the GP fit's random state) reach the learner only when given (the CLI's settings).
     With ``idem``, ``answer(row)`` is stored under its key in the transaction that stores the version."""
@@ -42,13 +60,27 @@ def learn(services: Services, action: str, object_name: str | None, entropy_thre
             return _learn(services, spec, action, object_name, entropy_threshold, idem, answer, noise, seed)
     except LearnQueueFull as exc:
         what = f"action {action!r}" + (f" and object {object_name!r}" if object_name is not None else "")
-        raise LimitReached(f"a learn of {what} is running and {exc.waiting} more wait for it, the most that may wait "
-                           "(EXECPLAIN_MAX_WAITING_LEARNS); retry when they are done", field="object" if object_name is not None else "action",
-                           status=409, code="busy", retry_after_s=LEARN_RETRY_AFTER_S) from None
+        raise LimitReached(
+            f"a learn of {what} is running and {exc.waiting} more wait for it, the most that may wait "
+            "(EXECPLAIN_MAX_WAITING_LEARNS); retry when they are done",
+            field="object" if object_name is not None else "action",
+            status=409,
+            code="busy",
+            retry_after_s=LEARN_RETRY_AFTER_S,
+        ) from None
 
 
-def _learn(services: Services, spec: Any, action: str, object_name: str | None, entropy_threshold: float,
-           idem: IdempotentRequest | None, answer: Callable[[ModelRow], Any] | None, noise: float | None, seed: int | None) -> ModelRow:
+def _learn(
+    services: Services,
+    spec: Any,
+    action: str,
+    object_name: str | None,
+    entropy_threshold: float,
+    idem: IdempotentRequest | None,
+    answer: Callable[[ModelRow], Any] | None,
+    noise: float | None,
+    seed: int | None,
+) -> ModelRow:
     from reasoning.model import learn_model
     from rules.errors import ExperienceError, LearningError
 
@@ -64,13 +96,21 @@ def _learn(services: Services, spec: Any, action: str, object_name: str | None, 
     if seed is not None:
         settings["random_state"] = seed
     try:
-        model = learn_model(spec, records, object_name, entropy_threshold=entropy_threshold, **settings,
-                            metadata={"source": "api", "experience_count": len(ids)})
+        model = learn_model(
+            spec,
+            records,
+            object_name,
+            entropy_threshold=entropy_threshold,
+            **settings,
+            metadata={"source": "api", "experience_count": len(ids)},
+        )
     except (LearningError, ExperienceError) as exc:
         m = re.match(r"experiences\[(\d+)\]", exc.field or "")
         if m is not None:  # the index is into the stored records (one stored before its checks existed): name it by id
-            raise LearningError(f"stored experience {ids[int(m.group(1))]}{exc.field[m.end():]}: {exc.message}",  # type: ignore[index]
-                                field=chosen_by) from None
+            raise LearningError(
+                f"stored experience {ids[int(m.group(1))]}{exc.field[m.end() :]}: {exc.message}",  # type: ignore[index]
+                field=chosen_by,
+            ) from None
         if isinstance(exc, ExperienceError):
             raise
         if exc.field is not None:

@@ -1,4 +1,5 @@
 """Parameters given by a client, checked against a spec."""
+
 from __future__ import annotations
 
 from typing import Any

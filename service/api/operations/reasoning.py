@@ -1,4 +1,5 @@
 """Using a model without storage: F's predictions, explanations, diagnoses (each the core's to_json)."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -13,8 +14,12 @@ def predict(services: Services, model_id: int, body: Any) -> dict[str, Any]:
     """F's mean and std for each parameter set in the context."""
     _, model = model_entry(services, model_id)
     mean, std = model.predict(body.context, body.parameters)
-    return {"predictions": [{"parameters": p, "success_mean": float(m), "success_std": float(s)}
-                            for p, m, s in zip(body.parameters, mean.tolist(), std.tolist())]}
+    return {
+        "predictions": [
+            {"parameters": p, "success_mean": float(m), "success_std": float(s)}
+            for p, m, s in zip(body.parameters, mean.tolist(), std.tolist())
+        ]
+    }
 
 
 def explain(services: Services, model_id: int, body: Any) -> dict[str, Any]:

@@ -1,4 +1,5 @@
 """Sampling with storage (Algorithm 2 plus an explanation per accepted sample) and stored samples' why."""
+
 from __future__ import annotations
 
 import random
@@ -11,8 +12,6 @@ from ...store import crud
 from ...store.idempotency import IdempotentRequest
 from ...store.tables import SampleRow
 from ..deps import Services
-from rules.errors import InputError
-
 from ..errors import NotFound
 from .models import model_entry
 
@@ -31,8 +30,16 @@ class Drawn:
     """Sampled candidates before storage: the rows of the accepted and of the stored rejected
     candidates, and what the response needs."""
 
-    def __init__(self, body: Any, seed: int, result: Any, rejections: list[Any], explanations: list[Any],
-                 accepted_rows: list[dict[str, Any]], rejected_rows: list[dict[str, Any]]) -> None:
+    def __init__(
+        self,
+        body: Any,
+        seed: int,
+        result: Any,
+        rejections: list[Any],
+        explanations: list[Any],
+        accepted_rows: list[dict[str, Any]],
+        rejected_rows: list[dict[str, Any]],
+    ) -> None:
         self.body, self.seed, self.result, self.rejections, self.explanations = body, seed, result, rejections, explanations
         self.accepted_rows, self.rejected_rows = accepted_rows, rejected_rows
 
@@ -50,8 +57,13 @@ def sampler_of(body: Any) -> "Sampler":
     tau and guided's options (:func:`reasoning.sampler_for`; contradictions are 422s naming the field)."""
     from reasoning.samplers import sampler_for
 
-    return sampler_for(body.method, verify=body.verify, tau=body.tau, robust_step=getattr(body, "robust_step", None),
-                       within_data=getattr(body, "within_data", None))
+    return sampler_for(
+        body.method,
+        verify=body.verify,
+        tau=body.tau,
+        robust_step=getattr(body, "robust_step", None),
+        within_data=getattr(body, "within_data", None),
+    )
 
 
 def draw(services: Services, model_id: int, body: Any) -> Drawn:
@@ -68,8 +80,7 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     result = sample_parameters(model, body.context, sampler, count=body.count, seed=seed, trace=cap > 0)
     rejections = result.rejections[:cap]
     wanted = result.verified and getattr(body, "explain", False)
-    explanations = [explain(model, body.context, s.parameters, tau=body.tau).to_json() if wanted else None
-                    for s in result.samples]
+    explanations = [explain(model, body.context, s.parameters, tau=body.tau).to_json() if wanted else None for s in result.samples]
     accepted_by = list(sampler.accepted_reasons(result.mode))
     common = {"model_id": model_id, "context": body.context, "verified": result.verified, "seed": seed, "tau": body.tau}
     accepted, rejected = [], []
@@ -77,9 +88,20 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
         doc = _finite(s.to_json())
         accepted.append(dict(common, candidate=doc.pop("id"), **doc, accepted=True, reasons=accepted_by, violated=[], explanation=e))
     for r in rejections:  # the rows' columns directly (F's mean and std in their own; drivers are not stored)
-        rejected.append(dict(common, candidate=r.id, parameters=r.parameters, reasons=list(r.reasons),
-                             violated=[v.to_json() for v in r.violated], accepted=False, mode=result.mode,
-                             success_mean=r.success_mean, success_std=r.success_std, explanation=None))
+        rejected.append(
+            dict(
+                common,
+                candidate=r.id,
+                parameters=r.parameters,
+                reasons=list(r.reasons),
+                violated=[v.to_json() for v in r.violated],
+                accepted=False,
+                mode=result.mode,
+                success_mean=r.success_mean,
+                success_std=r.success_std,
+                explanation=None,
+            )
+        )
     return Drawn(body, seed, result, rejections, explanations, accepted, rejected)
 
 
@@ -142,5 +164,10 @@ def why(services: Services, sample_id: int) -> dict[str, Any]:
         reasons = list(row.reasons)  # rejections, and guided acceptances (which name F's check)
     else:
         reasons = ["all preconditions of mode " + row.mode + " hold"] if row.verified else ["accepted without verification (R-)"]
-    return {"id": row.id, "accepted": row.accepted, "status": "accepted" if row.accepted else "rejected", "reasons": reasons,
-            "explanation": explanation}
+    return {
+        "id": row.id,
+        "accepted": row.accepted,
+        "status": "accepted" if row.accepted else "rejected",
+        "reasons": reasons,
+        "explanation": explanation,
+    }

@@ -1,5 +1,6 @@
-"""Transfer to an object without a model (issue 13): candidates from the store, Beta counts from
+"""Transfer to an object without a model: candidates from the store, Beta counts from
 the transfer_outcomes table, the result stored as a new model version of the new object."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -37,8 +38,12 @@ def transfer(services: Services, action: str, target: str, min_similarity: float
     onto = load_ontology()
     onto.classify(target)  # an object the ontology does not know is a 422 naming "object"
     with services.db.session() as session:
-        n_own = session.scalar(select(func.count(ExperienceRow.id)).where(ExperienceRow.action == action, ExperienceRow.object == target)) or 0
-        previous = session.scalars(select(ModelRow).where(ModelRow.action == action, ModelRow.object == target).order_by(ModelRow.id.desc())).first()
+        n_own = (
+            session.scalar(select(func.count(ExperienceRow.id)).where(ExperienceRow.action == action, ExperienceRow.object == target)) or 0
+        )
+        previous = session.scalars(
+            select(ModelRow).where(ModelRow.action == action, ModelRow.object == target).order_by(ModelRow.id.desc())
+        ).first()
         sources = _latest_sources(session, action, target)
         outcomes, history = outcome_counts(session, action, target)
     previous_section = None
@@ -51,11 +56,18 @@ def transfer(services: Services, action: str, target: str, min_similarity: float
         if model is not None:
             model.metadata.update({"source": "api", "experience_count": len(ids)})
             if previous_section is None:
-                model.metadata["transfer"] = {"target": {"object": target, "class": onto.classify(target)}, "replaced_by_own_model": True,
-                                              "explanation": f"{target!r} has {len(ids)} experiences of its own; its own model is learned from them and no transfer is needed."}
+                model.metadata["transfer"] = {
+                    "target": {"object": target, "class": onto.classify(target)},
+                    "replaced_by_own_model": True,
+                    "explanation": f"{target!r} has {len(ids)} experiences of its own; its own model is learned from them and no transfer is needed.",
+                }
             row = crud.add_model(services.db, action, target, model.to_json(), ids)
-            return {"model": ops.model_public(row, with_ids=True), "transfer": model.metadata["transfer"],
-                    "explanation": model.metadata["transfer"]["explanation"], "replaces_transfer": previous_section is not None}
+            return {
+                "model": ops.model_public(row, with_ids=True),
+                "transfer": model.metadata["transfer"],
+                "explanation": model.metadata["transfer"]["explanation"],
+                "replaces_transfer": previous_section is not None,
+            }
     models = {str(row.id): ExecutionModel.from_json(row.document) for row in sources.values()}
     try:
         model = transfer_model(action, target, models, ontology=onto, outcomes=outcomes, history=history, min_similarity=min_similarity)
@@ -70,5 +82,9 @@ def transfer(services: Services, action: str, target: str, min_similarity: float
     section["own_model_after"] = int(min_own)
     model.metadata.update({"source": "api transfer"})
     row = crud.add_model(services.db, action, target, model.to_json(), list(source_row.experience_ids))
-    return {"model": ops.model_public(row, with_ids=True), "transfer": section, "explanation": section["explanation"],
-            "replaces_transfer": False}
+    return {
+        "model": ops.model_public(row, with_ids=True),
+        "transfer": section,
+        "explanation": section["explanation"],
+        "replaces_transfer": False,
+    }

@@ -1,4 +1,5 @@
 """Experiences: posted in batches (atomically), listed with filters."""
+
 from __future__ import annotations
 
 from typing import Annotated, Any
@@ -26,10 +27,15 @@ def post_experiences(body: ExperiencesCreate, services: ServicesDep, idem: Idemp
 
 
 @router.get("", response_model=ExperiencesPublic, responses=ERRORS)
-def list_experiences(session: SessionDep, settings: SettingsDep, action: Annotated[Name | None, Query()] = None,
-                     object: Annotated[Name | None, Query()] = None,
-                     limit: Annotated[int, Query(ge=1, le=1000)] = 100, offset: Annotated[int, Query(ge=0, le=2**62)] = 0,
-                     cursor: Annotated[str | None, Query(pattern=r"^[0-9]{1,19}$", description=CURSOR_QUERY)] = None) -> Any:
+def list_experiences(
+    session: SessionDep,
+    settings: SettingsDep,
+    action: Annotated[Name | None, Query()] = None,
+    object: Annotated[Name | None, Query()] = None,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
+    offset: Annotated[int, Query(ge=0, le=2**62)] = 0,
+    cursor: Annotated[str | None, Query(pattern=r"^[0-9]{1,19}$", description=CURSOR_QUERY)] = None,
+) -> Any:
     """Stored experiences in id order, optionally of one action and object, with the total count.
     A page holds at most ``limit`` rows and stops early at EXECPLAIN_MAX_LISTING_BYTES; while rows
     remain, ``next_cursor`` continues after the last one."""
@@ -40,5 +46,7 @@ def list_experiences(session: SessionDep, settings: SettingsDep, action: Annotat
 
 
 def _encode(row: ExperienceRow) -> bytes:
-    return encode_row({**row.record, "id": row.id}, lambda rec: {**{k: v for k, v in rec.items() if k != "diagnostics"},
-                                                                  "diagnostics": {"unreadable": "nested too deeply to list"}})
+    return encode_row(
+        {**row.record, "id": row.id},
+        lambda rec: {**{k: v for k, v in rec.items() if k != "diagnostics"}, "diagnostics": {"unreadable": "nested too deeply to list"}},
+    )

@@ -1,4 +1,5 @@
 """Liveness and what the database holds."""
+
 from __future__ import annotations
 
 from functools import lru_cache
@@ -30,6 +31,12 @@ async def health(request: Request) -> OrjsonResponse:
     EXECPLAIN_HEALTH_TTL_S old; at once after this worker's own writes)."""
     services = request.app.state.services  # not a dependency: FastAPI's dependency solving is most of this route's cost
     counts = services.counts.fresh() or await run_in_threadpool(services.counts.get)
-    return OrjsonResponse({"status": "ok", "version": package_version(), "database": services.db.engine.dialect.name,
-                           "models": counts[0], "experiences": counts[1]})
-
+    return OrjsonResponse(
+        {
+            "status": "ok",
+            "version": package_version(),
+            "database": services.db.engine.dialect.name,
+            "models": counts[0],
+            "experiences": counts[1],
+        }
+    )

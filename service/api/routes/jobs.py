@@ -1,4 +1,5 @@
 """Background jobs."""
+
 from __future__ import annotations
 
 from typing import Annotated, Any
@@ -31,8 +32,12 @@ def get_job(job_id: JobId, session: SessionDep, services: ServicesDep) -> Any:
     return out
 
 
-@router.delete("/{job_id}", response_model=JobPublic, dependencies=[WriteAccess],
-               responses={**ERRORS, 409: {"model": ErrorResponse, "description": "the job has finished already"}})
+@router.delete(
+    "/{job_id}",
+    response_model=JobPublic,
+    dependencies=[WriteAccess],
+    responses={**ERRORS, 409: {"model": ErrorResponse, "description": "the job has finished already"}},
+)
 def cancel_job(job_id: JobId, services: ServicesDep) -> Any:
     """Cancel a queued or running job: a queued one never starts, a running one's process is
     stopped; the job ends ``cancelled`` and stores nothing. Answers the job as it now stands."""

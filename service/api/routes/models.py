@@ -1,4 +1,5 @@
 """Model versions: learn, list, read, rules and exports."""
+
 from __future__ import annotations
 
 from typing import Annotated, Any, Literal
@@ -21,11 +22,18 @@ router = APIRouter(prefix="/v1/models", tags=["models"])
 ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
 
 
-@router.post("", response_model=ModelPublic, status_code=201, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT,
-             responses={**ERRORS, 409: {"model": ErrorResponse, "description": "learning impossible (no experiences, a mode without successes)"}})
+@router.post(
+    "",
+    response_model=ModelPublic,
+    status_code=201,
+    dependencies=[WriteAccess],
+    openapi_extra=IDEMPOTENT,
+    responses={**ERRORS, 409: {"model": ErrorResponse, "description": "learning impossible (no experiences, a mode without successes)"}},
+)
 def learn_model(body: ModelCreate, services: ServicesDep, idem: IdempotencyDep) -> Any:
     """Learn a new model version from the stored experiences of the action (and object). With an
     Idempotency-Key, a retry answers the first version instead of learning another."""
+
     def answer(row: Any) -> Any:
         return public(ModelPublic, ops.model_public(row, with_ids=True))
 
@@ -34,17 +42,27 @@ def learn_model(body: ModelCreate, services: ServicesDep, idem: IdempotencyDep) 
 
 
 @router.get("", response_model=ModelsPublic, responses=ERRORS)
-def list_models(session: SessionDep, settings: SettingsDep, action: Annotated[Name | None, Query()] = None,
-                object: Annotated[Name | None, Query()] = None,
-                limit: Annotated[int, Query(ge=1, le=1000)] = 100, offset: Annotated[int, Query(ge=0, le=2**62)] = 0,
-                cursor: Annotated[str | None, Query(pattern=r"^[0-9]{1,19}$", description=CURSOR_QUERY)] = None) -> Any:
+def list_models(
+    session: SessionDep,
+    settings: SettingsDep,
+    action: Annotated[Name | None, Query()] = None,
+    object: Annotated[Name | None, Query()] = None,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
+    offset: Annotated[int, Query(ge=0, le=2**62)] = 0,
+    cursor: Annotated[str | None, Query(pattern=r"^[0-9]{1,19}$", description=CURSOR_QUERY)] = None,
+) -> Any:
     """Model versions in id order, optionally of one action and object. A page holds at most
     ``limit`` rows and stops early at EXECPLAIN_MAX_LISTING_BYTES; while rows remain,
     ``next_cursor`` continues after the last one."""
     total = crud.count_matching(session, ModelRow, action, object)
     rows = crud.page_rows(session, ModelRow, action, object, int(cursor) if cursor is not None else None, offset, limit + 1)
-    page = paginate(rows, lambda r: encode_row(ModelPublic.model_validate(ops.model_public(r)).model_dump(mode="json")),
-                    lambda r: r.id, limit, settings.max_listing_bytes)
+    page = paginate(
+        rows,
+        lambda r: encode_row(ModelPublic.model_validate(ops.model_public(r)).model_dump(mode="json")),
+        lambda r: r.id,
+        limit,
+        settings.max_listing_bytes,
+    )
     return page_response("models", page, total=total)
 
 

@@ -1,6 +1,7 @@
 """A model version's pictures as PNG: F's success map with R's accepted region, and the training
 points as in the paper's Fig. 3 / Fig. 4. Versions are immutable, so each picture is rendered
 once per app and served from memory afterwards."""
+
 from __future__ import annotations
 
 import threading
@@ -21,8 +22,11 @@ from ..errors import Conflict
 router = APIRouter(prefix="/v1/models/{model_id}/plots", tags=["models"])
 
 ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
-PNG: dict[int | str, dict[str, Any]] = {200: {"content": {"image/png": {}}, "description": "a PNG image"},
-       409: {"model": ErrorResponse, "description": "no such picture for this action"}, **ERRORS}
+PNG: dict[int | str, dict[str, Any]] = {
+    200: {"content": {"image/png": {}}, "description": "a PNG image"},
+    409: {"model": ErrorResponse, "description": "no such picture for this action"},
+    **ERRORS,
+}
 CACHE_HEADERS = {"Cache-Control": "private, max-age=3600"}
 
 

@@ -5,6 +5,7 @@ the event loop, which saves the thread hop and GIL hand-offs under load; large o
 diagnosis (a falsification search, bounded by counts) run in the threadpool. Samples are stored
 through the group-commit writer; the loop never waits on the database lock.
 """
+
 from __future__ import annotations
 
 import asyncio
@@ -13,8 +14,16 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Path, Request
 from starlette.concurrency import run_in_threadpool
 
-from ...schemas import (DiagnoseRequest, DiagnosisPublic, ExplainRequest, ExplanationPublic, PredictRequest, PredictResponse, SampleRequest,
-                        SampleResponse)
+from ...schemas import (
+    DiagnoseRequest,
+    DiagnosisPublic,
+    ExplainRequest,
+    ExplanationPublic,
+    PredictRequest,
+    PredictResponse,
+    SampleRequest,
+    SampleResponse,
+)
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from .. import operations as ops
 from ..deps import ServicesDep, guards_writes_inline, require_write_key
@@ -24,7 +33,12 @@ from ..responses import OrjsonResponse
 router = APIRouter(prefix="/v1/models/{model_id}", tags=["reasoning"])
 
 ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
-CONFLICT: dict[int | str, dict[str, Any]] = {409: {"model": ErrorResponse, "description": "the context is in a mode the model has not learned, or sampling failed (detail.by_literal)"}}
+CONFLICT: dict[int | str, dict[str, Any]] = {
+    409: {
+        "model": ErrorResponse,
+        "description": "the context is in a mode the model has not learned, or sampling failed (detail.by_literal)",
+    }
+}
 INLINE_SAMPLES = 16
 INLINE_PREDICTIONS = 256
 

@@ -1,4 +1,5 @@
 """Stored samples: what was returned or rejected, and why."""
+
 from __future__ import annotations
 
 from typing import Annotated, Any

@@ -1,21 +1,24 @@
 """Simulation: one PyBullet episode, or the paper's experiment as a background job."""
+
 from __future__ import annotations
 
 import asyncio
-from typing import Any
 from concurrent.futures.process import BrokenProcessPool
+from typing import Any
 
 from fastapi import APIRouter
+from starlette.concurrency import run_in_threadpool
+
 from rules.errors import InputError
 from rules.spec import load_action
 from sim.protocol import prepare_scene
-from sim.scenarios import SCENARIOS, WORLDS, scenario as get_scenario
-from starlette.concurrency import run_in_threadpool
+from sim.scenarios import SCENARIOS, WORLDS
+from sim.scenarios import scenario as get_scenario
 
+from ...limits import LimitReached
 from ...schemas import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, ScenarioPublic, WorldPublic
 from ...schemas.common import ERRORS
 from ...schemas.reasoning import SampleRequest
-from ...limits import LimitReached
 from ...store import crud
 from .. import operations as ops
 from ..deps import Services, ServicesDep, WriteAccess
@@ -34,11 +37,16 @@ def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float]
     if body.model_id is not None:
         _, model = ops.model_entry(services, body.model_id)
         if model.spec.name != action:
-            raise InputError(f"model {body.model_id} is for action {model.spec.name!r}; scenario {body.scenario!r} needs {action!r}", field="model_id")
+            raise InputError(
+                f"model {body.model_id} is for action {model.spec.name!r}; scenario {body.scenario!r} needs {action!r}", field="model_id"
+            )
         obj = entry.object
         if body.record and model.object_name is not None and model.object_name != obj:  # checked before the episode runs, not after
-            raise InputError(f"model {body.model_id} is a model of object {model.object_name!r}; a recorded episode of scenario "
-                             f"{body.scenario!r} is of object {obj!r} (run it without record to try the model there)", field="model_id")
+            raise InputError(
+                f"model {body.model_id} is a model of object {model.object_name!r}; a recorded episode of scenario "
+                f"{body.scenario!r} is of object {obj!r} (run it without record to try the model there)",
+                field="model_id",
+            )
     if body.parameters is not None:
         spec = model.spec if model is not None else load_action(action)
         ops.check_parameters(spec, body.parameters, bounded=True)
@@ -71,16 +79,30 @@ async def execute(body: ExecuteRequest, services: ServicesDep, idem: Idempotency
         out = await asyncio.wrap_future(services.jobs.submit_episode(body.scenario, body.seed, parameters, body.snapshot, body.world))
     except BrokenProcessPool:  # the episode's worker died (not the request's fault): a fresh pool for the retry
         services.jobs.discard_pool()
-        raise LimitReached("the simulation worker running this episode stopped; retry the request", field=None, status=503,
-                           code="unavailable", retry_after_s=1) from None
+        raise LimitReached(
+            "the simulation worker running this episode stopped; retry the request",
+            field=None,
+            status=503,
+            code="unavailable",
+            retry_after_s=1,
+        ) from None
     experience = out["experience"]
     if body.model_id is not None and parameters is not None:
         experience["model_id"] = body.model_id
 
     def answer(experience_id: int | None) -> Any:
-        return public(ExecuteResponse, {"success": experience["success"], "severity": experience["severity"], "experience": experience,
-                                        "experience_id": experience_id, "sample_id": sample_id,
-                                        "snapshot_png_base64": out["snapshot_png_base64"], "diagnostics": out["diagnostics"]})
+        return public(
+            ExecuteResponse,
+            {
+                "success": experience["success"],
+                "severity": experience["severity"],
+                "experience": experience,
+                "experience_id": experience_id,
+                "sample_id": sample_id,
+                "snapshot_png_base64": out["snapshot_png_base64"],
+                "diagnostics": out["diagnostics"],
+            },
+        )
 
     if body.record:  # the answer is stored (with a key) in the experience's transaction
         ids = await run_in_threadpool(ops.store_experiences, services, [experience], idem, lambda ids: (200, answer(ids[0])))
@@ -90,7 +112,9 @@ async def execute(body: ExecuteRequest, services: ServicesDep, idem: Idempotency
     return OrjsonResponse(answer(None))
 
 
-@router.post("/experiments", response_model=JobCreated, status_code=202, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT, responses=ERRORS)
+@router.post(
+    "/experiments", response_model=JobCreated, status_code=202, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT, responses=ERRORS
+)
 def start_experiment(body: ExperimentRequest, services: ServicesDep, idem: IdempotencyDep) -> Any:
     """Start the paper's experiment (Algorithm 1, then before / R- / R+) as a job; poll /v1/jobs/{id}."""
     request = body.model_dump()

@@ -1,4 +1,5 @@
-"""Active acquisition over REST: the next parameters a robot should try, and why (issue 14)."""
+"""Active acquisition over REST: the next parameters a robot should try, and why."""
+
 from __future__ import annotations
 
 from typing import Annotated, Any
@@ -16,7 +17,9 @@ from ..deps import ServicesDep
 router = APIRouter(prefix="/v1/models/{model_id}", tags=["reasoning"])
 
 ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
-CONFLICT: dict[int | str, dict[str, Any]] = {409: {"model": ErrorResponse, "description": "the context is in a mode the model has not learned"}}
+CONFLICT: dict[int | str, dict[str, Any]] = {
+    409: {"model": ErrorResponse, "description": "the context is in a mode the model has not learned"}
+}
 
 
 def severe_labels(services: Any, row: Any, n: int) -> np.ndarray | None:
@@ -44,16 +47,25 @@ def _suggest(services: Any, model_id: int, body: SuggestRequest) -> dict[str, An
     from rules.errors import InputError
 
     try:
-        result = suggest_parameters(model, body.context, count=body.count, severe=severe, settings=settings, seed=body.seed,
-                                    batch=body.batch)
+        result = suggest_parameters(
+            model, body.context, count=body.count, severe=severe, settings=settings, seed=body.seed, batch=body.batch
+        )
     except InputError as exc:
         if exc.field == "model":  # the model the path names (a sparse F)
             exc.field = "model_id"
         raise
-    return {"suggestions": [s.to_json() for s in result.suggestions],
-            "summary": {"candidates": result.candidates, "safe_candidates": result.safe_candidates,
-                        "severe_labels": result.severe_labels, "criterion": criterion, "max_risk": body.max_risk,
-                        "seed": body.seed, "batch": body.batch}}
+    return {
+        "suggestions": [s.to_json() for s in result.suggestions],
+        "summary": {
+            "candidates": result.candidates,
+            "safe_candidates": result.safe_candidates,
+            "severe_labels": result.severe_labels,
+            "criterion": criterion,
+            "max_risk": body.max_risk,
+            "seed": body.seed,
+            "batch": body.batch,
+        },
+    }
 
 
 @router.post("/suggest", response_model=SuggestResponse, responses={**ERRORS, **CONFLICT})

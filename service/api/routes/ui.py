@@ -1,5 +1,6 @@
 """The dashboard's page and assets (no CDN: everything ships in service/ui/static), plus what
 it needs to know before its first API call: whether to ask for the API key."""
+
 from __future__ import annotations
 
 from typing import Annotated, Any
@@ -16,7 +17,7 @@ router = APIRouter(include_in_schema=False)
 # the page may load only what this server serves (images also as blob: URLs of fetched PNGs)
 SECURITY_HEADERS = {
     "Content-Security-Policy": "default-src 'self'; img-src 'self' blob: data:; connect-src 'self'; style-src 'self'; "
-                               "script-src 'self'; object-src 'none'; base-uri 'none'; frame-ancestors 'none'",
+    "script-src 'self'; object-src 'none'; base-uri 'none'; frame-ancestors 'none'",
     "X-Content-Type-Options": "nosniff",
     "Referrer-Policy": "no-referrer",
     "Cache-Control": "no-cache",
