@@ -8,16 +8,25 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
-from typing import Any, Generic, TypeVar
+from typing import Annotated, Any, Generic, TypeVar
 
 import orjson
+from fastapi import Query
 from starlette.responses import Response
 
-__all__ = ["Page", "paginate", "encode_row", "page_response", "CURSOR_QUERY"]
+from ..schemas.common import Name
+
+__all__ = ["Page", "paginate", "encode_row", "page_response", "CURSOR_QUERY", "ActionFilter", "ObjectFilter", "Limit", "Offset", "IdCursor"]
 
 T = TypeVar("T")
 _OPTIONS = orjson.OPT_NON_STR_KEYS | orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_UTC_Z
 CURSOR_QUERY = "next_cursor of the previous page: continue after its last row (offset counts from there)"
+# the query parameters the id-ordered listings share
+ActionFilter = Annotated[Name | None, Query(description="only rows of this action")]
+ObjectFilter = Annotated[Name | None, Query(description="only rows of this object")]
+Limit = Annotated[int, Query(ge=1, le=1000)]
+Offset = Annotated[int, Query(ge=0, le=2**62)]
+IdCursor = Annotated[str | None, Query(pattern=r"^[0-9]{1,19}$", description=CURSOR_QUERY)]
 
 
 @dataclass(frozen=True)

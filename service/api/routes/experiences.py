@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Any
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter
 
 from ...schemas import ExperienceIds, ExperiencesCreate, ExperiencesPublic
-from ...schemas.common import ERRORS, Name
+from ...schemas.common import ERRORS
 from ...store import crud
 from ...store.tables import ExperienceRow
 from .. import operations as ops
 from ..deps import ServicesDep, SessionDep, SettingsDep, WriteAccess
 from ..idempotency import IDEMPOTENT, IdempotencyDep
-from ..listing import CURSOR_QUERY, encode_row, page_response, paginate
+from ..listing import ActionFilter, IdCursor, Limit, ObjectFilter, Offset, encode_row, page_response, paginate
 
 router = APIRouter(prefix="/v1/experiences", tags=["experiences"])
 
@@ -30,11 +30,11 @@ def post_experiences(body: ExperiencesCreate, services: ServicesDep, idem: Idemp
 def list_experiences(
     session: SessionDep,
     settings: SettingsDep,
-    action: Annotated[Name | None, Query()] = None,
-    object: Annotated[Name | None, Query()] = None,
-    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
-    offset: Annotated[int, Query(ge=0, le=2**62)] = 0,
-    cursor: Annotated[str | None, Query(pattern=r"^[0-9]{1,19}$", description=CURSOR_QUERY)] = None,
+    action: ActionFilter = None,
+    object: ObjectFilter = None,
+    limit: Limit = 100,
+    offset: Offset = 0,
+    cursor: IdCursor = None,
 ) -> Any:
     """Stored experiences in id order, optionally of one action and object, with the total count.
     A page holds at most ``limit`` rows and stops early at EXECPLAIN_MAX_LISTING_BYTES; while rows

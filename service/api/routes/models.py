@@ -4,17 +4,17 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Path, Query
+from fastapi import APIRouter, Path
 from fastapi.responses import PlainTextResponse
 
 from ...schemas import ModelCreate, ModelPublic, ModelsPublic
-from ...schemas.common import ERRORS, MAX_ID, ErrorResponse, Name
+from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from ...store import crud
 from ...store.tables import ModelRow
 from .. import operations as ops
 from ..deps import ServicesDep, SessionDep, SettingsDep, WriteAccess
 from ..idempotency import IDEMPOTENT, IdempotencyDep, public
-from ..listing import CURSOR_QUERY, encode_row, page_response, paginate
+from ..listing import ActionFilter, IdCursor, Limit, ObjectFilter, Offset, encode_row, page_response, paginate
 from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models", tags=["models"])
@@ -45,11 +45,11 @@ def learn_model(body: ModelCreate, services: ServicesDep, idem: IdempotencyDep) 
 def list_models(
     session: SessionDep,
     settings: SettingsDep,
-    action: Annotated[Name | None, Query()] = None,
-    object: Annotated[Name | None, Query()] = None,
-    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
-    offset: Annotated[int, Query(ge=0, le=2**62)] = 0,
-    cursor: Annotated[str | None, Query(pattern=r"^[0-9]{1,19}$", description=CURSOR_QUERY)] = None,
+    action: ActionFilter = None,
+    object: ObjectFilter = None,
+    limit: Limit = 100,
+    offset: Offset = 0,
+    cursor: IdCursor = None,
 ) -> Any:
     """Model versions in id order, optionally of one action and object. A page holds at most
     ``limit`` rows and stops early at EXECPLAIN_MAX_LISTING_BYTES; while rows remain,
