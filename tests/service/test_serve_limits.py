@@ -56,7 +56,7 @@ def test_concurrent_learns_queue_across_two_workers(tmp_path):
     env = {"EXECPLAIN_MAX_WAITING_LEARNS": "2"}
     db, log = tmp_path / "db.sqlite", tmp_path / "log"
     environ_workers = {"EXECPLAIN_LOG_LEVEL": "warning", **env}
-    with _two_workers(db, log, **environ_workers) as url:
+    with running_server(db, log, args=("--workers", "2"), **environ_workers) as url:
 
         def learn(_: int) -> int:
             return httpx.post(f"{url}/v1/models", json={"action": "pull", "object": "cup"}, timeout=120).status_code
@@ -67,11 +67,6 @@ def test_concurrent_learns_queue_across_two_workers(tmp_path):
         assert codes.count(409) >= 1
         versions = [m["version"] for m in httpx.get(f"{url}/v1/models", params={"object": "cup"}, timeout=10).json()["models"]]
         assert versions == list(range(1, len(versions) + 1)) and len(versions) == 1 + codes.count(201)
-
-
-def _two_workers(db: Path, log: Path, **env: str):  # type: ignore[no-untyped-def]
-    """running_server with --workers 2."""
-    return running_server(db, log, args=("--workers", "2"), **env)
 
 
 def test_a_reachable_host_without_a_key_needs_consent(tmp_path):
