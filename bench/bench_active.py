@@ -21,11 +21,17 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from dataclasses import (
+    fields,  # noqa: E402
+    replace,  # noqa: E402
+)
+
 from bench.active_variants import RESEARCH_FIELDS, ResearchSettings  # noqa: E402
 from bench.common import seeds_of, spread  # noqa: E402
 from reasoning.acquire import AcquisitionSettings, default_settings  # noqa: E402
 from sim.curve_plot import plot_learning_curves  # noqa: E402
 from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
+from sim.scenarios import scenario as get_scenario  # noqa: E402
 
 ACQUISITIONS = ("random", "active")
 
@@ -50,18 +56,13 @@ def overrides_of(args: argparse.Namespace) -> dict[str, object]:
 
 def settings_of(scenario: str, args: argparse.Namespace) -> AcquisitionSettings:
     """--criterion/--kappa, or with auto the measured default of the scenario's action kind; then --set."""
-    from dataclasses import replace
 
     if args.criterion != "auto":
         base = AcquisitionSettings(criterion=args.criterion, kappa=args.kappa)
     else:
-        from sim.scenarios import scenario as get_scenario
-
         base = default_settings(get_scenario(scenario).spec().kind)
     overrides = overrides_of(args)
     if any(name in overrides for name in RESEARCH_FIELDS):  # the README's measured, not adopted, variants
-        from dataclasses import fields
-
         base = ResearchSettings(**{f.name: getattr(base, f.name) for f in fields(base)})
     return replace(base, **overrides)  # type: ignore[arg-type]
 
@@ -87,7 +88,7 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
     path = Path(args.out) / name
     if path.exists() and not args.fresh:
         return json.loads(path.read_text())
-    from sim.experiment import run_experiment
+    from sim.experiment import run_experiment  # deferred: `--help` starts without it (~22 ms)
 
     started = time.perf_counter()
     r = run_experiment(

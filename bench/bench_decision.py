@@ -19,6 +19,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import time  # noqa: E402
+import warnings  # noqa: E402
 from collections.abc import Callable  # noqa: E402
 from typing import Any  # noqa: E402
 
@@ -40,11 +41,9 @@ def per_call_us(fn: Callable[[int], Any], calls: int, rounds: int) -> float:
 
 
 def one_point_predict(model: Any) -> Callable[[int], Any]:
-    import warnings
-
-    from sklearn.gaussian_process import GaussianProcessRegressor
-    from sklearn.gaussian_process.kernels import RBF
-    from sklearn.gaussian_process.kernels import ConstantKernel as C
+    from sklearn.gaussian_process import GaussianProcessRegressor  # deferred: `--help` starts without it (~1029 ms)
+    from sklearn.gaussian_process.kernels import RBF  # deferred: `--help` starts without it (~1104 ms)
+    from sklearn.gaussian_process.kernels import ConstantKernel as C  # deferred: `--help` starts without it (~1112 ms)
 
     sm = model.success_model
     gpr = GaussianProcessRegressor(kernel=C(1.0, (0.1, 100)) * RBF(1.0, (1e-2, 1e2)))
@@ -57,7 +56,7 @@ def one_point_predict(model: Any) -> Callable[[int], Any]:
 
 def samplers() -> tuple[Callable[..., Any], dict[str, Any]]:
     """(sample(model, count, seed, trace), kwargs for bulk) on this tree's API."""
-    import reasoning
+    import reasoning  # deferred: `--help` starts without it (~346 ms)
 
     if hasattr(reasoning, "Guided"):
         guided = reasoning.Guided()
@@ -73,11 +72,11 @@ def main() -> None:
     ap.add_argument("--calls", type=int, default=2000)
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
-    from reasoning import explain, learn_model
-    from rules.spec import load_action
+    from reasoning import explain, learn_model  # deferred: `--help` starts without it (~347 ms)
+    from rules.spec import load_action  # deferred: `--help` starts without it (~45 ms)
 
     try:
-        from tests.synthetic import grasp_experiences
+        from tests.synthetic import grasp_experiences  # optional: tried at call time, absent on older checkouts
     except ImportError:  # a checkout from before the analytic teacher moved to the tests
         from sim.synthetic import grasp_experiences  # type: ignore[no-redef]
 

@@ -35,7 +35,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     seeds = seeds_of(args.seeds)
-    from tqdm import tqdm
+    from tqdm import tqdm  # deferred: `--help` starts without it (~10 ms)
 
     rows = []
     started = time.perf_counter()

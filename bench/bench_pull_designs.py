@@ -32,12 +32,14 @@ def durations(design: str, optimal: np.ndarray, rng: np.random.Generator) -> np.
 
 
 def main() -> None:
-    from reasoning.model import learn_model
+    from reasoning.model import learn_model  # deferred: `--help` starts without it (~413 ms)
+
+    # deferred: `--help` starts without it (~46 ms)
     from rules.errors import ExecplainError
     from rules.spec import load_action
-    from sim.executors import PULL_SPEED
-    from sim.protocol import make_trial, prepare_scene
-    from sim.trials import count_outcomes, run_trials, sampled_trials
+    from sim.executors import PULL_SPEED  # deferred: `--help` starts without it (~34 ms)
+    from sim.protocol import make_trial, prepare_scene  # deferred: `--help` starts without it (~100 ms)
+    from sim.trials import count_outcomes, run_trials, sampled_trials  # deferred: `--help` starts without it (~506 ms)
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-4")

@@ -9,6 +9,8 @@ scores. Each learn and load runs in a fresh process so its peak memory (ru_maxrs
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import resource
 import statistics
@@ -39,21 +41,19 @@ def child(argv: list[str]) -> None:
     """One measurement in this (fresh) process; prints a JSON line."""
     what = argv[0]
     if what == "learn":
-        from service.cli import main
+        from service.cli import main  # deferred: `--help` starts without it (~134 ms)
 
         t = time.perf_counter()
         args = [argv[1], "--action", "grasp_handle", "--object", "drawer_handle", "--out", argv[2]]
         if len(argv) > 3:  # the exact GP at any size (the baseline)
             args += ["--max-exact", str(10**9)]
-        import contextlib
-        import io
 
         with contextlib.redirect_stdout(io.StringIO()):
             rc = main(["learn", *args])
         print(json.dumps({"seconds": time.perf_counter() - t, "peak_mb": peak_mb(), "rc": rc}))
     elif what == "load":
         t = time.perf_counter()
-        from service.commands.core import load_model
+        from service.commands.core import load_model  # deferred: `--help` starts without it (~138 ms)
 
         model = load_model(argv[1])
         accepted = model.check(CONTEXT, GOOD).accepted
@@ -90,13 +90,13 @@ def main() -> None:
         child(args.child)
         return
 
-    from reasoning.model import ExecutionModel
-    from reasoning.sparse import brier_score
-    from reasoning.update import update_model
-    from rules.experiences import parse_experiences
-    from rules.relations import environment, features
-    from rules.spec import load_action
-    from tests.synthetic import grasp_experiences
+    from reasoning.model import ExecutionModel  # deferred: `--help` starts without it (~379 ms)
+    from reasoning.sparse import brier_score  # deferred: `--help` starts without it (~385 ms)
+    from reasoning.update import update_model  # deferred: `--help` starts without it (~382 ms)
+    from rules.experiences import parse_experiences  # deferred: `--help` starts without it (~135 ms)
+    from rules.relations import environment, features  # deferred: `--help` starts without it (~133 ms)
+    from rules.spec import load_action  # deferred: `--help` starts without it (~132 ms)
+    from tests.synthetic import grasp_experiences  # deferred: `--help` starts without it (~105 ms)
 
     spec = load_action("grasp_handle")
     test = grasp_experiences(5000, seed=999)

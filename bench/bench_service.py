@@ -33,6 +33,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import statistics  # noqa: E402
+
 from service.commands.serve import available_cores  # noqa: E402
 
 CONTEXT = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}
@@ -120,7 +122,7 @@ def lua_post(folder: Path, name: str, body: dict[str, Any] | list[dict[str, Any]
 def varied(n: int, seed: int = 0) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """``n`` sample and explain bodies over different handle boxes and grasp offsets (seeded): the
     same work per request as a robot's stream of scenes, not one request repeated."""
-    import numpy as np
+    import numpy as np  # deferred: `--help` starts without it (~99 ms)
 
     rng = np.random.default_rng(seed)
     samples, explains = [], []
@@ -165,7 +167,6 @@ def run_wrk(url: str, script: Path | None, seconds: float, connections: int, pgi
 
 def median_cell(runs: list[dict[str, Any]]) -> dict[str, Any]:
     """Per figure, the median over rounds (the error counts summed)."""
-    import statistics
 
     out = {k: statistics.median(r[k] for r in runs) for k in ("rps", "p50", "p99", "cpu_us")}
     out.update({k: sum(r[k] for r in runs) for k in ("non2xx", "socket_errors")})

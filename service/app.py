@@ -8,6 +8,8 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
+from fastapi.middleware.cors import CORSMiddleware
+from threadpoolctl import threadpool_limits
 
 from .api.deps import Services
 from .api.docs import install_docs
@@ -81,7 +83,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # one BLAS thread per server process: requests do small triangular solves and matrix products,
     # which multithreaded BLAS makes slower (thread hand-offs, workers contending for the cores)
     import scipy.linalg  # noqa: F401  (load scipy's BLAS too, so that the limit reaches it)
-    from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=1)
     services = build_services(settings)
@@ -114,8 +115,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_docs(app)
     app.openapi = lambda: custom_openapi(app, settings)  # type: ignore[method-assign]
     if settings.cors_origins:
-        from fastapi.middleware.cors import CORSMiddleware
-
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["*"], allow_headers=["*"])
     app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
     app.add_middleware(AccessLog)

@@ -14,6 +14,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
+import service.commands as commands
 from rules.errors import ExecplainError
 
 __all__ = ["main", "build_parser", "json_argument", "flag_names", "CliError"]
@@ -54,7 +55,6 @@ def build_parser() -> argparse.ArgumentParser:
         prog="execplain", description="Explainable execution models for robot actions (Mitrevski et al., IROS 2020)."
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    import service.commands as commands
 
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         module = importlib.import_module(f"service.commands.{info.name}")

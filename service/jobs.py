@@ -10,6 +10,7 @@ worker reports its progress (episodes done / total) into a small file per job, w
 from __future__ import annotations
 
 import base64
+import json
 import logging
 import multiprocessing
 import os
@@ -20,9 +21,11 @@ import time
 import uuid
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+from multiprocessing.connection import wait
 from typing import TYPE_CHECKING, Any
 
 from sim.scenarios import DEFAULT_WORLD
+from sim.world import process_client
 
 from .limits import LimitReached
 
@@ -38,8 +41,6 @@ JOB_RETRY_AFTER_S = 30  # Retry-After when the job limit is reached (an experime
 
 
 def _init_worker() -> None:
-    from sim.world import process_client
-
     process_client()
 
 
@@ -47,7 +48,7 @@ def run_episode(
     scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool, world: str = DEFAULT_WORLD
 ) -> dict[str, Any]:
     """One PyBullet episode on the evaluation scene of (seed, index 0) in ``world``; worker-process entry point."""
-    from sim.protocol import make_trial, run_trial
+    from sim.protocol import make_trial, run_trial  # deferred: only worker processes load the simulator
 
     png = None
     with tempfile.TemporaryDirectory(prefix="execplain-snap-") as tmp:
@@ -69,7 +70,7 @@ def run_experiment_job(
     scenario: str, n_train: int, n_eval: int, seed: int, job_id: str | None = None, acquisition: str = "random", world: str = DEFAULT_WORLD
 ) -> dict[str, Any]:
     """The paper's experiment (Algorithm 1 + evaluation, training by ``acquisition``) in this worker; returns JSON only."""
-    from sim.experiment import format_table, run_experiment
+    from sim.experiment import format_table, run_experiment  # deferred: only worker processes load the simulator
 
     def report(done: int, total: int) -> None:
         if job_id is None:
@@ -150,8 +151,6 @@ def process_started(pid: int) -> str | None:
 
 
 def _jsonable(value: Any) -> Any:
-    import json
-
     return json.loads(json.dumps(value, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o)))
 
 
@@ -203,6 +202,7 @@ class JobManager:
         Each experiment runs in a process of its own (a pool's busy worker cannot be stopped
         without breaking the pool), at most ``workers`` at a time in this server process; the
         others wait queued. ``cancel`` stops one from any server process on the database."""
+        # deferred: worker processes import this module and need no database
         from .store import crud
         from .store.idempotency import idempotent_write, save
         from .store.tables import JobOwnerRow
@@ -231,7 +231,7 @@ class JobManager:
 
     def _run(self, job: "_Job") -> None:
         """Wait for a slot, run the experiment in its own process, record how it ended."""
-        from .store import crud
+        from .store import crud  # deferred: worker processes import this module and need no database
 
         try:
             while not self._slots.acquire(timeout=_POLL_S):
@@ -260,7 +260,6 @@ class JobManager:
 
     def _execute(self, job: "_Job") -> dict[str, Any] | None:
         """The job's final values (succeeded or failed), or None when it was cancelled."""
-        from multiprocessing.connection import wait
 
         parent, child = self._context.Pipe(duplex=False)
         proc = self._context.Process(target=_experiment_process, args=(child, job.request, job.id), daemon=True)
@@ -308,7 +307,7 @@ class JobManager:
         if now - job.checked < 1.0:
             return False
         job.checked = now
-        from .store import crud
+        from .store import crud  # deferred: worker processes import this module and need no database
 
         with self.db.session() as session:
             row = crud.get_job(session, job.id)
@@ -320,7 +319,7 @@ class JobManager:
         """Cancel a queued or running job: its row ends ``cancelled`` and its process is stopped
         (by the server process that runs it, within a second when that is another one). False
         when the job had finished already; KeyError when there is no such job."""
-        from .store import crud
+        from .store import crud  # deferred: worker processes import this module and need no database
 
         with self.db.write() as session:
             done = crud.cancel_job(session, job_id)
@@ -346,9 +345,9 @@ class JobManager:
 
         A job whose process still runs (another server on the same database) is left alone, and
         so is one owned by another host, which this server cannot see (it says how many)."""
-        from sqlalchemy import select, update
+        from sqlalchemy import select, update  # deferred: worker processes import this module and need no database
 
-        from .store.tables import JobOwnerRow, JobRow, utcnow
+        from .store.tables import JobOwnerRow, JobRow, utcnow  # deferred: worker processes import this module and need no database
 
         host = socket.gethostname()
         with self.db.write() as session:
@@ -392,9 +391,9 @@ class JobManager:
 
     def _fail_own(self, error: str) -> None:
         """Fail this process's open jobs (at shutdown: nothing will finish them)."""
-        from sqlalchemy import select, update
+        from sqlalchemy import select, update  # deferred: worker processes import this module and need no database
 
-        from .store.tables import JobOwnerRow, JobRow, utcnow
+        from .store.tables import JobOwnerRow, JobRow, utcnow  # deferred: worker processes import this module and need no database
 
         try:
             with self.db.write() as session:

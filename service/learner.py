@@ -21,6 +21,10 @@ from typing import Any
 
 from sqlalchemy import func, select
 
+from reasoning.model import ExecutionModel, learn_model
+from reasoning.update import update_model
+from rules.errors import ExecplainError
+
 from .store import crud
 from .store.db import Database
 from .store.learn_queue import LearnQueue
@@ -104,9 +108,6 @@ class BackgroundLearner:
 
     def _learn_due(self, row: ModelRow) -> ModelRow | None:
         """The next version after ``row`` if the policy says one is due (None if not, or if it cannot be learned yet)."""
-        from reasoning.model import ExecutionModel, learn_model
-        from reasoning.update import update_model
-        from rules.errors import ExecplainError
 
         last = max(row.experience_ids, default=0)
         ids, records = self._since(row, last)

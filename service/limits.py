@@ -4,6 +4,7 @@ free-form JSON stored as given. Every limit is a setting (service.settings) or a
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import orjson
@@ -53,8 +54,6 @@ def check_free_json(value: Any, field: str, max_depth: int, max_bytes: int) -> N
     try:
         size = len(orjson.dumps(value, option=orjson.OPT_NON_STR_KEYS))
     except TypeError:  # beyond orjson (an integer over 64 bits): size it as the store writes it
-        import json
-
         size = len(json.dumps(value).encode())
     if size > max_bytes:
         raise LimitReached(

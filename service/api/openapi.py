@@ -7,6 +7,7 @@ from typing import Any
 
 from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
+from fastapi.routing import APIRoute, iter_route_contexts
 
 from ..settings import Settings
 from .deps import INLINE_WRITE_GUARD, require_read_key, require_write_key, security_schemes
@@ -35,7 +36,6 @@ def custom_openapi(app: FastAPI, settings: Settings) -> dict[str, Any]:
         app.openapi_schema = doc
         return doc
     doc.setdefault("components", {})["securitySchemes"] = security_schemes()
-    from fastapi.routing import APIRoute, iter_route_contexts
 
     for route in iter_route_contexts(app.routes):  # included routers' routes with their effective dependencies
         if not isinstance(route.original_route, APIRoute):

@@ -77,7 +77,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     # imported here: the learner (scipy, scikit-learn) loads only when an experiment runs, so the CLI starts fast
     from sim.experiment import format_table, run_experiment
-    from sim.transfer_experiment import format_transfer, run_transfer_experiment
+    from sim.transfer_experiment import format_transfer, run_transfer_experiment  # deferred: keeps `execplain` start-up light (~330 ms)
 
     out = Path(args.out) if args.out else Path("runs") / f"{args.scenario}-{args.seed}"
     kwargs = {} if args.noise is None else {"noise": args.noise}

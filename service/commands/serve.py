@@ -4,10 +4,15 @@ shipped seed models and experiences from simulation). FastAPI and uvicorn are im
 from __future__ import annotations
 
 import argparse
+import ipaddress
 import json
 import logging
 import os
+import socket
 from typing import Any
+
+from ..cli import CliError
+from ..logs import configure_logging as configure
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -49,7 +54,6 @@ def available_cores() -> int:
 
 def configure_logging(level: str) -> None:
     """execplain's loggers to stderr through the buffered writer of :mod:`service.logs`."""
-    from ..logs import configure_logging as configure
 
     configure(level)
 
@@ -61,14 +65,12 @@ def uvicorn_options(host: str, port: int) -> dict[str, Any]:
 
 def run_uvicorn(factory: str, host: str, port: int, workers: int) -> None:
     """Serve the app made by ``factory`` ("module:function") in ``workers`` processes."""
-    import uvicorn
+    import uvicorn  # deferred: keeps `execplain` start-up light (~56 ms)
 
     uvicorn.run(factory, factory=True, workers=workers, **uvicorn_options(host, port))
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
-    from ..cli import CliError
-
     if not 0 <= args.port <= 65535:
         raise CliError(f"must be in [0, 65535], got {args.port}", field="--port")
     workers = available_cores() if args.workers is None else args.workers
@@ -83,9 +85,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
     # triangular solve of F's std took 40% of a sampling worker's CPU with two workers)
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
-    from pydantic import ValidationError
+    from pydantic import ValidationError  # deferred: keeps `execplain` start-up light (~26 ms)
 
-    from ..settings import Settings
+    from ..settings import Settings  # deferred: keeps `execplain` start-up light (~162 ms)
 
     try:
         settings = Settings()
@@ -110,7 +112,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     # tables, interrupted jobs and seed data once, here: workers (and restarted workers) skip it
     from sqlalchemy.exc import SQLAlchemyError
 
-    from ..app import prepare_database
+    from ..app import prepare_database  # deferred: keeps `execplain` start-up light (~1164 ms)
 
     try:
         prepare_database(settings)
@@ -125,9 +127,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
     if workers > 1:
         run_uvicorn("service.commands.serve:worker_app", args.host, args.port, workers)
     else:
-        import uvicorn
+        import uvicorn  # deferred: keeps `execplain` start-up light (~48 ms)
 
-        from ..app import create_app
+        from ..app import create_app  # deferred: keeps `execplain` start-up light (~778 ms)
 
         uvicorn.run(create_app(settings.model_copy(update={"prepare_on_start": False})), **uvicorn_options(args.host, args.port))
     return 0
@@ -136,7 +138,6 @@ def cmd_serve(args: argparse.Namespace) -> int:
 def is_loopback(host: str) -> bool:
     """Whether ``host`` names this machine only (127.0.0.0/8, ::1, localhost): nobody else can
     connect. Any other name or address (0.0.0.0 and :: included) counts as reachable."""
-    import ipaddress
 
     if host.lower() in ("localhost", "localhost."):
         return True
@@ -148,9 +149,6 @@ def is_loopback(host: str) -> bool:
 
 def _check_port_free(host: str, port: int) -> None:
     """Exit 2 naming --port when (host, port) cannot be bound (another server has it)."""
-    import socket
-
-    from ..cli import CliError
 
     if port == 0:
         return
@@ -165,8 +163,8 @@ def _check_port_free(host: str, port: int) -> None:
 
 def worker_app() -> object:
     """The app factory of each uvicorn worker process (``--workers N``)."""
-    from ..app import create_app
-    from ..settings import Settings
+    from ..app import create_app  # deferred: keeps `execplain` start-up light (~743 ms)
+    from ..settings import Settings  # deferred: keeps `execplain` start-up light (~96 ms)
 
     settings = Settings()
     configure_logging(settings.log_level)
@@ -183,11 +181,9 @@ def _redact(url: str) -> str:
 
 
 def cmd_seed(args: argparse.Namespace) -> int:
-    from ..cli import CliError
-
     if args.train < 1 or args.eval < 0 or args.workers < 1:
         raise CliError("need --train >= 1, --eval >= 0, --workers >= 1", field="--train")
-    from ..store.seed import default_seed_dir, generate_seed_data
+    from ..store.seed import default_seed_dir, generate_seed_data  # deferred: keeps `execplain` start-up light (~255 ms)
 
     summary = generate_seed_data(args.out, seed=args.seed, n_train=args.train, n_eval=args.eval, workers=args.workers)
     for scenario, doc in summary.items():

@@ -7,6 +7,11 @@ import argparse
 import json
 from pathlib import Path
 
+from rules.spec import load_action
+
+from ..cli import CliError, json_argument
+from .core import load_model
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("transfer", help="transfer the model of the most suitable related object to an object without one")
@@ -32,12 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_transfer(args: argparse.Namespace) -> int:
-    from reasoning.transfer import DEFAULT_MIN_SIMILARITY, transfer_model
-    from rules.ontology import load_ontology
-    from rules.spec import load_action
-
-    from ..cli import CliError, json_argument
-    from .core import load_model
+    from reasoning.transfer import DEFAULT_MIN_SIMILARITY, transfer_model  # deferred: keeps `execplain` start-up light (~340 ms)
+    from rules.ontology import load_ontology  # deferred: keeps `execplain` start-up light (~7 ms)
 
     load_action(args.action)  # an unknown action is named as such, before any model is read
     folder = Path(args.models)

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
+import numpy
+
 from rules.errors import ExecplainError
 
 __all__ = ["SOURCE", "PACKAGE", "SetupError", "SetupReport", "setup_interfaces", "patch_exports", "source_digest"]
@@ -77,7 +79,6 @@ def _real_include(path: str, python_include: str, numpy_include: str) -> str:
 def patch_exports(prefix: Path) -> list[Path]:
     """Rewrite the missing Python and numpy include folders in the wheels' rosidl_generator_py
     export files under ``prefix/share`` to this interpreter's; returns the files changed."""
-    import numpy
 
     python_include, numpy_include = sysconfig.get_paths()["include"], numpy.get_include()
     changed = []

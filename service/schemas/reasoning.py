@@ -7,6 +7,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field, model_validator
 
+from reasoning.diagnose import check_outcome
 from reasoning.sample import MAX_SEED
 from reasoning.samplers import ROBUST_STEP, ROBUST_STEP_BOUNDS, TAU_BOUNDS, Method
 
@@ -165,7 +166,6 @@ class Outcome(Strict):
     @classmethod
     def _checked_by_the_core(cls, data: Any) -> Any:
         """The core's check (reasoning.diagnose.check_outcome): the CLI's words and fields."""
-        from reasoning.diagnose import check_outcome
 
         core_checked(check_outcome, data)
         return data

@@ -10,7 +10,9 @@ import threading
 from collections import OrderedDict
 from typing import TYPE_CHECKING, Any
 
+from reasoning.model import ExecutionModel
 from rules.errors import UnknownActionError
+from rules.spec import action_origin, list_actions, load_action, spec_from_dict
 
 from . import crud
 from .db import Database
@@ -47,7 +49,6 @@ class ModelCache:
             row = crud.get_model(session, model_id)
         if row is None:
             return None
-        from reasoning.model import ExecutionModel
 
         entry = (row, ExecutionModel.from_json(row.document))
         with self._lock:
@@ -72,13 +73,11 @@ class SpecResolver:
 
     def shipped(self, name: str) -> "ActionSpec | None":
         """The spec shipped in ``rules/specs`` (not shadowed by a user's file), else None."""
-        from rules.spec import action_origin, load_action
 
         return load_action(name) if action_origin(name) == "shipped" else None
 
     def origin(self, name: str) -> str | None:
         """ "shipped", "registered" (through the API), "user" ($EXECPLAIN_ACTIONS_PATH) or None."""
-        from rules.spec import action_origin
 
         found = action_origin(name)
         if found == "shipped":
@@ -91,7 +90,6 @@ class SpecResolver:
     def get(self, name: Any, field: str = "action") -> "ActionSpec":
         if not isinstance(name, str):
             raise UnknownActionError(f"expected an action name, got {name!r}", field=field)
-        from rules.spec import action_origin, load_action
 
         found = action_origin(name)
         if found == "shipped":
@@ -101,14 +99,12 @@ class SpecResolver:
         if row is None:
             if found == "user":
                 return load_action(name)
-            from rules.spec import list_actions
 
             raise UnknownActionError(f"unknown action {name!r}; known: {', '.join(self.names(list_actions()))}", field=field)
         with self._lock:
             hit = self._registered.get(name)
         if hit is not None and hit[0] == row.spec:
             return hit[1]
-        from rules.spec import spec_from_dict
 
         spec = spec_from_dict(row.spec)
         with self._lock:
@@ -116,8 +112,6 @@ class SpecResolver:
         return spec
 
     def names(self, shipped: list[str] | None = None) -> list[str]:
-        from rules.spec import list_actions
-
         with self.db.session() as session:
             registered = crud.action_names(session)
         return sorted(set(shipped if shipped is not None else list_actions()) | set(registered))

@@ -14,6 +14,7 @@ from typing import Any
 import orjson
 from sqlalchemy import create_engine, event, inspect
 from sqlalchemy.engine import Engine
+from sqlalchemy.exc import OperationalError, ProgrammingError
 from sqlalchemy.orm import Session, sessionmaker
 from sqlalchemy.pool import StaticPool
 
@@ -53,7 +54,6 @@ class Database:
 
     def create_all(self) -> None:
         """Create missing tables; tolerates another worker process creating them at the same time."""
-        from sqlalchemy.exc import OperationalError, ProgrammingError
 
         for attempt in range(3):
             try:

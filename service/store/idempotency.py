@@ -12,6 +12,7 @@ import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
+from urllib.parse import parse_qsl, urlencode
 
 import orjson
 from sqlalchemy import insert, select
@@ -76,7 +77,6 @@ def fingerprint(query: bytes, body: bytes) -> str:
     beyond 64 bits as a float (2**70 and 2**70 + 1 alike), so a body with one (a run of 20 or more
     digits) is read by the standard library, whose integers are exact. A body that is not JSON is
     taken byte for byte."""
-    from urllib.parse import parse_qsl, urlencode
 
     try:
         query = urlencode(sorted(parse_qsl(query.decode("latin-1"), keep_blank_values=True))).encode()

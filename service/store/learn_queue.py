@@ -21,6 +21,7 @@ from datetime import datetime, timedelta
 from sqlalchemy import Integer, String, delete, func, select
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
+from ..jobs import process_started
 from .db import Database
 from .tables import Base, UTCDateTime, utcnow
 
@@ -62,14 +63,11 @@ class LearnQueue:
 
     def _identity(self) -> tuple[str, int, str]:
         if self._me is None or self._me[1] != os.getpid():
-            from ..jobs import process_started
-
             self._me = (socket.gethostname(), os.getpid(), process_started(os.getpid()) or "")
         return self._me
 
     def _sweep(self, session: Session, action: str, key: str) -> None:
         """Drop the key's tickets whose process is gone (this host) or that are stale (others)."""
-        from ..jobs import process_started
 
         host = socket.gethostname()
         old = utcnow() - timedelta(seconds=STALE_S)

@@ -87,7 +87,7 @@ def generate_seed_data(
     out_dir: str | Path | None = None, seed: int = 0, n_train: int = 50, n_eval: int = 50, workers: int = 1
 ) -> dict[str, Any]:
     """Run the experiment of every scenario and write experiences.jsonl and models/<scenario>.json."""
-    from sim.experiment import METHODS, run_experiment
+    from sim.experiment import METHODS, run_experiment  # deferred: the server starts without it (~16 ms)
 
     folder = Path(out_dir) if out_dir else default_seed_dir()
     (folder / "models").mkdir(parents=True, exist_ok=True)

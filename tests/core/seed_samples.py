@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from reasoning.model import ExecutionModel
 from reasoning.samplers import sampler_for
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -23,7 +24,6 @@ FIRST_GUIDED = {"robust_step": 0.0, "within_data": False}  # guided before the r
 
 def seed_samples() -> dict[str, Any]:
     """Per shipped model and method: 25 samples (seed 0) in the first seed context of its object, as hex float64."""
-    from reasoning.model import ExecutionModel
 
     records = [json.loads(line) for line in EXPERIENCES.read_text().splitlines() if line.strip()]
     out: dict[str, Any] = {}

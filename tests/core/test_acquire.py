@@ -9,22 +9,32 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from scipy.stats import norm
 
 from bench.active_variants import RESEARCH_FIELDS, ResearchSettings
+from reasoning import learn_model
 from reasoning.acquire import (
     AcquisitionSettings,
     Scores,
+    cap_length_scales,
     condition,
     criterion_at,
+    default_settings,
     fit_acquisition_models,
     kappa_at,
     ranking_model,
     score_candidates,
     select,
+    select_batch,
     why,
 )
 from reasoning.success import fit_success_model
+from reasoning.suggest import local_candidates, suggest_parameters
 from rules.errors import InputError
+from rules.spec import load_action
+from sim.active import sampler_frame
+from sim.executors import PULL_SPEED
+from tests.synthetic import grasp_experiences
 
 
 def _toy(seed: int = 0, n: int = 40) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -153,8 +163,6 @@ def test_mismatched_labels_are_refused():
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**31), n=st.integers(4, 300), ls=st.floats(1e-3, 100.0))
 def test_local_candidates_stay_within_the_bounds(seed, n, ls):
-    from reasoning.suggest import local_candidates
-
     rng = np.random.default_rng(seed)
     X = rng.uniform(-1, 1, (7, 3))
     low, high = np.array([-0.4, -0.2]), np.array([0.4, 0.3])
@@ -163,8 +171,6 @@ def test_local_candidates_stay_within_the_bounds(seed, n, ls):
 
 
 def test_capping_length_scales_only_shortens_them():
-    from reasoning.acquire import cap_length_scales
-
     X, y, _ = _toy(3)
     f = fit_success_model(np.column_stack([X, np.zeros(len(y))]), y, restarts=0)
     capped = cap_length_scales(f, np.array([0.01, 0.0]))
@@ -173,8 +179,6 @@ def test_capping_length_scales_only_shortens_them():
 
 
 def test_default_settings_follow_the_action_kind():
-    from reasoning.acquire import default_settings
-
     assert default_settings("free").criterion == "straddle"
     assert default_settings("constrained").criterion == "ucb"
     assert default_settings("free").bootstrap == 5 and default_settings("constrained").bootstrap == 2
@@ -183,8 +187,6 @@ def test_default_settings_follow_the_action_kind():
 
 @pytest.mark.parametrize("criterion", ["ei", "staged"])
 def test_ei_and_staged_are_their_formulas(criterion):
-    from scipy.stats import norm
-
     X, y, severe = _toy(5)
     models = fit_acquisition_models(X, y, severe)
     grid = np.linspace(0, 1, 51)[:, None]
@@ -219,9 +221,6 @@ def test_a_capped_severity_model_does_not_spread_one_severe_label_over_a_whole_d
 
 
 def test_the_sampler_frame_is_the_offset_from_the_nominal_pull_time():
-    from sim.active import sampler_frame
-    from sim.executors import PULL_SPEED
-
     X = np.array([[0.2, 0.0, 0.0, 0.27, 2.5], [-0.01, 0.0, 0.0, 0.06, 0.4]])
     out = sampler_frame("pull_cup", X)
     np.testing.assert_allclose(out[:, 4], [2.5 - 0.2 / PULL_SPEED, 0.4])
@@ -231,7 +230,6 @@ def test_the_sampler_frame_is_the_offset_from_the_nominal_pull_time():
 
 def _batch_setup(seed: int, m: int, dup: int):
     """F and the severity GP on the 1-D toy; m candidates in [0, 1] with ``dup`` repeated rows."""
-    from reasoning.acquire import ranking_model
 
     X, y, severe = _toy(seed % 7)
     models = fit_acquisition_models(X, y, severe)
@@ -246,8 +244,6 @@ def _batch_setup(seed: int, m: int, dup: int):
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**31), m=st.integers(2, 60), count=st.integers(1, 12), dup=st.integers(0, 10))
 def test_a_batch_is_distinct_safe_first_and_starts_with_the_single_best(seed, m, count, dup):
-    from reasoning.acquire import select_batch
-
     f, Xc, s, st_ = _batch_setup(seed, m, min(dup, m // 2))
     distinct = np.unique(Xc, axis=0).shape[0]
     if count > distinct:
@@ -267,8 +263,6 @@ def test_a_batch_is_distinct_safe_first_and_starts_with_the_single_best(seed, m,
 
 
 def test_a_batch_spreads_where_the_top_by_the_criterion_clusters():
-    from reasoning.acquire import ranking_model, select_batch
-
     X, y, severe = _toy(3)
     models = fit_acquisition_models(X, y, severe)
     Xc = np.linspace(0, 1, 401)[:, None]
@@ -283,7 +277,6 @@ def test_a_batch_spreads_where_the_top_by_the_criterion_clusters():
 
 def test_the_believer_update_equals_refitting_on_the_fantasy():
     """After one pick, the std the batch uses is F's std conditioned on (x_pick, F's mean there)."""
-    from reasoning.acquire import select_batch
 
     X, y, severe = _toy(4)
     models = fit_acquisition_models(X, y, np.zeros(len(y)))
@@ -361,11 +354,6 @@ def test_straddle_seeks_the_boundary_of_its_level(level, kappa):
 
 def test_suggest_on_a_sparse_model_names_the_model():
     """From Python the error names the model handed in (REST maps it to the path's model_id)."""
-    from reasoning import learn_model
-    from reasoning.suggest import suggest_parameters
-    from rules.errors import InputError
-    from rules.spec import load_action
-    from tests.synthetic import grasp_experiences
 
     model = learn_model(load_action("grasp_handle"), grasp_experiences(40, seed=2), "drawer_handle", max_exact=10)
     assert model.success_model.kind == "sparse"

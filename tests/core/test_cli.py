@@ -8,8 +8,11 @@ import sys
 
 import pytest
 
+from reasoning.model import ExecutionModel
+from reasoning.sample import sample_parameters
 from reasoning.samplers import sampler_for
 from service.cli import main
+from service.store.seed import default_seed_dir
 from tests.conftest import drawer_context
 from tests.synthetic import grasp_experiences, pull_experiences
 
@@ -75,9 +78,6 @@ def test_sample_trace_file_lists_rejections(drawer_file, tmp_path, capsys):
 
 
 def test_the_guided_ranking_flags_give_the_python_apis_samples(drawer_file, capsys):
-    from reasoning.model import ExecutionModel
-    from reasoning.sample import sample_parameters
-
     ctx = json.dumps(drawer_context())
     model = ExecutionModel.from_json(json.loads(open(drawer_file).read()))
     for flags, options in (
@@ -198,7 +198,6 @@ def test_console_script_runs(drawer_file):
 
 def test_learn_errors_name_the_flag(tmp_path, capsys):
     """Core errors about learn's arguments name the command line's flags, once."""
-    from service.store.seed import default_seed_dir
 
     data = str(default_seed_dir() / "experiences.jsonl")
     out = str(tmp_path / "m.json")

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import pytest
 
+from reasoning.model import learn_model
+from rules.spec import load_action
 from service.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -122,9 +124,6 @@ def test_a_closed_pipe_ends_the_cli_quietly_with_status_0(place_model):
 
 
 def test_learn_settings_reach_the_fit(tmp_path, monkeypatch):
-    from reasoning.model import learn_model
-    from rules.spec import load_action
-
     monkeypatch.setenv("EXECPLAIN_ACTIONS_PATH", str(EXAMPLE))
     data = _run_generator(tmp_path / "p.jsonl", n=60, seed=2)
     out = tmp_path / "m.json"

@@ -10,12 +10,17 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pddl import parse_domain
 
-from reasoning.explain import explain
+from reasoning import learn_model, verify
+from reasoning.explain import explain, format_change, format_quantity
 from reasoning.export import export
+from reasoning.ranking import data_range
 from reasoning.sample import sample_parameters
+from rules.spec import load_action
 from service.cli import main
 from tests.conftest import drawer_context, pull_context
+from tests.synthetic import grasp_experiences
 
 
 def test_gripper_above_the_handle_is_rejected_and_lowered(drawer_model):
@@ -56,8 +61,6 @@ def test_context_violation_has_no_fix_and_names_the_literal(pull_model):
 
 
 def test_observed_values_come_from_clingo(drawer_model, monkeypatch):
-    from reasoning import verify
-
     real = verify.Checker._verdict
 
     def tampered(self, shown):  # clingo's model is the only source of observed values
@@ -104,8 +107,6 @@ def test_rejection_trace_answers_why_candidate_k(drawer_model):
 
 
 def test_pddl_export_parses_with_the_pddl_package(pull_model, tmp_path):
-    from pddl import parse_domain
-
     path = tmp_path / "d.pddl"
     path.write_text(export(pull_model, "pddl"))
     domain = parse_domain(str(path))
@@ -168,7 +169,6 @@ def test_thin_handle_box_still_gets_a_fix_and_untouched_parameters_stay(drawer_m
 def test_a_fix_in_seconds_is_written_with_its_sign():
     """A change of a duration is signed (+0.55 s), unlike the duration itself (0.55 s): without
     the sign a change reads as the value to set."""
-    from reasoning.explain import format_change, format_quantity
 
     assert format_change(0.55, "s") == "+0.55 s" and format_change(-0.55, "s") == "-0.55 s"
     assert format_quantity(0.55, "s") == "0.55 s"
@@ -178,10 +178,6 @@ def test_a_fix_in_seconds_is_written_with_its_sign():
 
 def test_a_fix_f_expects_to_fail_says_so():
     """R's smallest fix can sit where F predicts failure: the text says so instead of offering it plainly."""
-    from reasoning import explain, learn_model
-    from rules.spec import load_action
-    from tests.synthetic import grasp_experiences
-
     m = learn_model(load_action("grasp_handle"), grasp_experiences(80, seed=3), "drawer_handle")
     ctx = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}
     e = explain(m, ctx, {"dx": -0.12, "dy": 0.0, "dz": 0.08})
@@ -195,7 +191,6 @@ def test_a_fix_f_expects_to_fail_says_so():
 @given(value=st.floats(-5.0, 5.0, allow_nan=False), unit=st.sampled_from(["m", "s", "rad", ""]))
 def test_a_printed_zero_has_no_minus_sign(value, unit):
     """-0.0004 m prints as +0.0 cm, not -0.0 cm; every other value keeps its sign."""
-    from reasoning.explain import format_change, format_quantity
 
     for text in (format_quantity(value, unit), format_change(value, unit)):
         number = float(text.split()[0])
@@ -204,9 +199,6 @@ def test_a_printed_zero_has_no_minus_sign(value, unit):
 
 @given(dx=st.floats(-2.0, 2.0, allow_nan=False))
 def test_parameters_outside_their_bounds_are_named_in_the_explanation(drawer_model, dx):
-    from reasoning.explain import explain
-    from reasoning.ranking import data_range
-
     par = drawer_model.spec.parameters[0]
     e = explain(
         drawer_model,

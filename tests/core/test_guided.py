@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reasoning.explain import explain
+from reasoning.model import learn_model
 from reasoning.sample import F_BELOW_TAU, OUTRANKED, proposal_spread, sample_parameters
 from reasoning.samplers import sampler_for
 from reasoning.success import NOISE_BOUNDS, SuccessModel, fit_success_model
@@ -19,6 +20,7 @@ from rules.experiences import parse_context
 from rules.relations import environment, features, ground
 from tests.conftest import drawer_context, pull_context
 from tests.oracle import oracle_accepts
+from tests.synthetic import grasp_experiences
 
 
 def grounded(model, context, parameters: np.ndarray):
@@ -110,9 +112,6 @@ def test_rejections_by_f_are_traced_with_mean_std_and_drivers(drawer_model):
 
 
 def test_sampling_fails_naming_f_when_nothing_reaches_tau(grasp_spec):
-    from reasoning.model import learn_model
-    from tests.synthetic import grasp_experiences
-
     model = learn_model(grasp_spec, grasp_experiences(40, seed=11), "drawer_handle", noise=1.0)  # a noisy F stays below 1
     with pytest.raises(SamplingError) as err:  # tau within [0, 1] that only the best training points reach
         sample_parameters(

@@ -16,14 +16,16 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from pddl.parser.domain import DomainParser
 
 from reasoning import ExecutionModel
 from reasoning.verify import Checker
 from rules.asp import model_program
-from rules.errors import ExperienceError, InputError, ModelFormatError
+from rules.errors import ExperienceError, InputError, ModelFormatError, SpecError
 from rules.experiences import parse_experiences
 from rules.names import NAME_MAX_CHARS, is_name
 from rules.pddl import pddl_domain
+from rules.spec import action_origin, load_action, spec_from_dict
 from rules.words import describe_preconditions
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -122,9 +124,6 @@ def test_the_reported_injection_is_refused_everywhere_a_name_enters(drawer):
 
 @pytest.mark.parametrize("name", ["x\n", "grasp_handle\n", "a" * 65, "A", "1x", "x-y"])
 def test_an_action_name_must_be_an_asp_constant_to_its_end(name):
-    from rules.errors import SpecError
-    from rules.spec import action_origin, load_action, spec_from_dict
-
     doc = {
         "name": name,
         "kind": "free",
@@ -214,8 +213,6 @@ def test_no_object_name_changes_the_pddl_domain_or_the_text_outside_their_title(
 
 @pytest.fixture(scope="module")
 def clean_domain(pull):
-    from pddl.parser.domain import DomainParser
-
     return DomainParser()(pddl_domain(pull.spec, pull.preconditions, "cup"))
 
 
@@ -223,6 +220,4 @@ def clean_domain(pull):
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])  # a parse takes ~0.2 s
 @given(s=hostile)
 def test_every_pddl_domain_parses_whatever_the_object_name(pull, clean_domain, s):
-    from pddl.parser.domain import DomainParser
-
     assert DomainParser()(pddl_domain(pull.spec, pull.preconditions, s)) == clean_domain

@@ -7,16 +7,19 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reasoning.diagnose import check_outcome, diagnose
 from reasoning.explain import explain
+from reasoning.model import learn_model
 from reasoning.sample import check_tau, sample_parameters
 from reasoning.samplers import sampler_for
+from reasoning.suggest import suggest_parameters
 from rules.errors import ExperienceError, InputError
-from rules.experiences import SEVERITIES, box_fields, parse_context
+from rules.experiences import SEVERITIES, box_fields, parse_context, parse_experiences, read_experiences
 from rules.spec import spec_from_dict
 from service.cli import main
 from tests.conftest import drawer_context
@@ -161,8 +164,6 @@ def test_learn_names_the_line_of_a_swapped_box(tmp_path, capsys):
 
 
 def test_shipped_experiences_and_generated_ones_are_proper_boxes(grasp_spec):
-    from rules.experiences import parse_experiences, read_experiences
-
     seed = [r for r in read_experiences(ROOT / "service" / "seed_data" / "experiences.jsonl") if r["action"] == "grasp_handle"]
     assert len(parse_experiences(grasp_spec, seed)) == len(seed) > 0
     generated = grasp_experiences(200, seed=5) + grasp_experiences(200, vertical=True, seed=6)
@@ -252,7 +253,6 @@ NUMPY_FLOATS = st.sampled_from([float, __import__("numpy").float64, __import__("
 def test_numpy_arrays_and_scalars_mean_what_the_lists_mean(drawer_model, box, offset, kind):
     """Python callers hand in numpy: a context of arrays and parameters of numpy scalars give the
     same explanation as the same numbers as JSON lists and floats."""
-    import numpy as np
 
     lo, hi = np.minimum(box[:3], box[3:]), np.maximum(box[:3], box[3:])
     as_lists = {"handle_min": [float(v) for v in lo], "handle_max": [float(v) for v in hi]}
@@ -264,8 +264,6 @@ def test_numpy_arrays_and_scalars_mean_what_the_lists_mean(drawer_model, box, of
 
 
 def test_numpy_values_that_are_not_numbers_are_refused(drawer_model):
-    import numpy as np
-
     with pytest.raises(InputError) as err:
         explain(drawer_model, drawer_context(), {"dx": np.bool_(True), "dy": 0.0, "dz": 0.0})
     assert err.value.field == "parameters.dx"
@@ -280,7 +278,6 @@ def test_numpy_values_that_are_not_numbers_are_refused(drawer_model):
 @pytest.mark.parametrize("name", ["", "  "])
 def test_an_empty_object_name_is_refused_by_the_core(grasp_spec, name, tmp_path, capsys):
     """The same rule as the REST schema's, for the Python API and the CLI."""
-    from reasoning.model import learn_model
 
     records = grasp_experiences(30, seed=1)
     records[3] = dict(records[3], object=name)
@@ -298,7 +295,6 @@ BAD_SEEDS = [-1, 2**63, 1.5, "1", True]
 @pytest.mark.parametrize("seed", BAD_SEEDS)
 def test_a_bad_seed_is_an_input_error_naming_seed(drawer_model, seed):
     """numpy's own answer to a negative seed is a bare ValueError: every seeded verb checks first."""
-    from reasoning.suggest import suggest_parameters
 
     for call in (
         lambda: sample_parameters(drawer_model, drawer_context(), seed=seed),
@@ -336,8 +332,6 @@ def test_a_bad_seed_on_the_command_line_names_the_flag(drawer_model, tmp_path, c
 
 @pytest.mark.parametrize("noise", [-1.0, 0.0, math.nan, math.inf, "0.1", True])
 def test_a_bad_noise_is_an_input_error_naming_noise(grasp_spec, noise):
-    from reasoning.model import learn_model
-
     with pytest.raises(InputError) as err:
         learn_model(grasp_spec, grasp_experiences(30, seed=1), noise=noise)
     assert err.value.field == "noise"

@@ -16,6 +16,7 @@ from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 from reasoning import ExecutionModel, learn_model
 from rules import load_action, read_experiences
 from rules.errors import InputError
+from rules.experiences import parse_experiences
 from rules.relations import environment, features
 from tests.serving import ROOT
 
@@ -33,7 +34,6 @@ def case(request):
 def test_the_paper_gp_is_the_authors_regressor(case):
     spec, obj, records = case
     model = learn_model(spec, records, obj, paper_gp=True)
-    from rules.experiences import parse_experiences
 
     data = parse_experiences(spec, records)
     X = features(spec, environment(spec, data.context, data.parameters))

@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import copy
 import json
+from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -16,6 +18,8 @@ from rules.errors import ExperienceError, InputError
 from rules.experiences import CONTEXT_LIMIT, parse_context, parse_experiences, parse_parameters, read_experiences
 from rules.spec import load_action
 from service.cli import main
+from sim.protocol import prepare_scene, training_parameters
+from sim.scenarios import SCENARIOS
 from tests.conftest import drawer_context
 from tests.synthetic import grasp_experiences, pull_experiences
 
@@ -86,8 +90,6 @@ def test_a_context_value_too_large_for_a_float_or_beyond_the_limit_is_refused_na
 
 
 def test_the_shipped_seed_data_and_the_synthetic_generators_are_inside_the_bounds():
-    from pathlib import Path
-
     seed = read_experiences(Path(__file__).parents[2] / "service" / "seed_data" / "experiences.jsonl")
     for spec in (GRASP, PULL):
         mine = [r for r in seed if r["action"] == spec.name]
@@ -98,11 +100,6 @@ def test_the_shipped_seed_data_and_the_synthetic_generators_are_inside_the_bound
 
 
 def test_the_simulators_training_parameters_are_inside_the_bounds():
-    import numpy as np
-
-    from sim.protocol import prepare_scene, training_parameters
-    from sim.scenarios import SCENARIOS
-
     for scenario, entry in SCENARIOS.items():
         spec = load_action(entry.action)
         records = []

@@ -5,19 +5,29 @@ are named and explained; the first guided stays reproducible."""
 
 from __future__ import annotations
 
+import json
+from collections import Counter
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import reasoning.ranking as sample_module
+from reasoning.diagnose import diagnose
 from reasoning.explain import explain
+from reasoning.model import ExecutionModel, learn_model
 from reasoning.ranking import ROBUST_STEP, data_range, robust_score, robust_steps
-from reasoning.sample import BEYOND_DATA, OUTRANKED, sample_parameters
+from reasoning.ranking import best_of_groups as _best_of_groups
+from reasoning.sample import BEYOND_DATA, F_BELOW_TAU, OUTRANKED, sample_parameters
 from reasoning.samplers import sampler_for
-from rules.errors import InputError
+from reasoning.sparse import SparseSuccessModel, fit_sparse_success_model, success_model_from_json
+from rules.errors import InputError, SamplingError
 from rules.experiences import parse_context
 from rules.relations import environment, features
 from tests.conftest import drawer_context, pull_context
+from tests.synthetic import grasp_experiences
 
 
 def feature_rows(model, context, params: np.ndarray) -> np.ndarray:
@@ -95,10 +105,6 @@ def test_no_guided_sample_leaves_fs_training_data_but_the_first_guided_may(drawe
 
 @pytest.mark.parametrize("seed", [4, 9])
 def test_by_literal_is_the_traced_reasons_counted(drawer_model, seed):
-    from collections import Counter
-
-    from reasoning.sample import F_BELOW_TAU
-
     res = sample_parameters(drawer_model, drawer_context(), count=10, seed=seed, trace=True)
     assert len(res.rejections) == res.rejected  # all traced
     folded = Counter(
@@ -122,9 +128,6 @@ def test_the_first_guided_is_one_call_away_and_draws_the_same_candidates(drawer_
 
 
 def test_a_parameter_the_data_never_varied_is_not_range_checked(grasp_spec):
-    from reasoning.model import learn_model
-    from tests.synthetic import grasp_experiences
-
     records = grasp_experiences(60, seed=4)
     for r in records:
         r["parameters"]["dz"] = 0.0  # the robot never varied dz
@@ -136,8 +139,6 @@ def test_a_parameter_the_data_never_varied_is_not_range_checked(grasp_spec):
 
 
 def test_a_sparse_fs_data_range_covers_every_experience_and_grows_with_updates(grasp_spec):
-    from reasoning.sparse import SparseSuccessModel, fit_sparse_success_model, success_model_from_json
-
     rng = np.random.default_rng(0)
     X = rng.uniform(-0.3, 0.1, (900, 3))
     y = (np.abs(X[:, 0] + 0.15) < 0.06).astype(float)
@@ -160,8 +161,6 @@ def test_a_sparse_fs_data_range_covers_every_experience_and_grows_with_updates(g
 
 
 def test_a_pull_at_a_distance_beyond_the_data_is_not_refused_for_its_constraints(pull_model):
-    from rules.errors import SamplingError
-
     far = pull_context(0.45, 0.82)  # beyond every training distance
     try:
         res = sample_parameters(pull_model, far, count=3, seed=0, trace=True)
@@ -217,9 +216,6 @@ def test_explain_notes_parameters_beyond_fs_training_data(drawer_model):
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 2**31), tau=st.floats(0.0, 0.95), spread=st.floats(0.005, 0.2), size=st.sampled_from([1, 3, 16]))
 def test_the_bounded_ranking_picks_the_winners_of_scoring_every_candidate(drawer_model, bound_from, seed, tau, spread, size):
-    import reasoning.ranking as sample_module
-    from reasoning.ranking import best_of_groups as _best_of_groups
-
     sample_module.BOUND_KERNEL_TERMS, saved = bound_from, sample_module.BOUND_KERNEL_TERMS
 
     sm = drawer_model.success_model
@@ -246,12 +242,6 @@ def test_the_bounded_ranking_picks_the_winners_of_scoring_every_candidate(drawer
 
 
 def test_fixes_and_corrections_outside_fs_data_say_so():
-    import json
-    from pathlib import Path
-
-    from reasoning.diagnose import diagnose
-    from reasoning.model import ExecutionModel
-
     model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
     ctx = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}
     lo, hi = data_range(model.success_model, [0, 1, 2], widths(model))

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from reasoning.model import learn_model
 from reasoning.sample import sample_parameters
 from reasoning.samplers import sampler_for
 from rules.errors import InputError, ModeNotLearnedError, SamplingError
@@ -14,6 +15,7 @@ from rules.experiences import parse_context
 from rules.relations import environment, features, ground
 from tests.conftest import drawer_context, pull_context
 from tests.oracle import oracle_accepts
+from tests.synthetic import grasp_experiences, pull_experiences
 
 
 def grounded(model, context, samples):
@@ -118,9 +120,6 @@ def test_impossible_sampling_names_the_rejecting_literal(drawer_model):
 
 
 def test_tau_above_all_predictions_is_a_clear_error(grasp_spec):
-    from reasoning.model import learn_model
-    from tests.synthetic import grasp_experiences
-
     model = learn_model(grasp_spec, grasp_experiences(40, seed=11), "drawer_handle", noise=1.0)  # a noisy F stays below 1
     top = float(model.success_model.train_mean.max())
     assert top < 0.99
@@ -140,9 +139,6 @@ def test_bad_count_and_context(drawer_model):
 
 
 def test_unlearned_mode_cannot_be_sampled(pull_spec):
-    from reasoning.model import learn_model
-    from tests.synthetic import pull_experiences
-
     model = learn_model(pull_spec, [e for e in pull_experiences(80, seed=2) if e["context"]["object_position"][0] < 0.6])
     with pytest.raises(ModeNotLearnedError, match="long"):
         model.sample(pull_context(0.3))

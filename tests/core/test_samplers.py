@@ -4,6 +4,7 @@ and the edges' spellings (Python, CLI, REST) name the same strategy and give the
 from __future__ import annotations
 
 import dataclasses
+import glob
 import json
 
 import numpy as np
@@ -11,11 +12,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import reasoning.verify as verify
 from reasoning import Algorithm2, Guided, Sampler, sample_parameters, sampler_for
-from reasoning.samplers import F_BELOW_TAU, METHODS
+from reasoning.compiled import compile_grounding
+from reasoning.model import ExecutionModel
+from reasoning.plan import Plan
+from reasoning.samplers import _REGISTRY, F_BELOW_TAU, METHODS, Proposal
 from rules.errors import InputError, SamplingError
 from rules.experiences import parse_context
 from rules.relations import environment, features, ground
+from rules.spec import spec_from_dict
+from service.cli import main
 from tests.conftest import drawer_context, pull_context
 from tests.oracle import oracle_accepts
 
@@ -151,8 +158,6 @@ def _flags(options):
 
 @pytest.mark.parametrize("options, strategy", CASES)
 def test_strategy_objects_equal_the_method_strings_through_the_cli(drawer_model, tmp_path, capsys, options, strategy):
-    from service.cli import main
-
     path = tmp_path / "m.json"
     drawer_model.save(path)
     assert main(["sample", str(path), "--context", json.dumps(drawer_context()), "--count", "4", "--seed", "5", *_flags(options)]) == 0
@@ -161,8 +166,6 @@ def test_strategy_objects_equal_the_method_strings_through_the_cli(drawer_model,
 
 
 def test_a_bad_strategy_field_on_the_command_line_exits_2_naming_the_flag(drawer_model, tmp_path, capsys):
-    from service.cli import main
-
     path = tmp_path / "m.json"
     drawer_model.save(path)
     for flags, name in (
@@ -176,8 +179,6 @@ def test_a_bad_strategy_field_on_the_command_line_exits_2_naming_the_flag(drawer
 
 def _plain_copy(model):
     """The same model with the plain path's plan (no compiled grounding): the oracle of the plan."""
-    from reasoning.model import ExecutionModel
-    from reasoning.plan import Plan
 
     twin = ExecutionModel.from_json(model.to_json())
     twin.__dict__["plan"] = Plan(twin, compiled=False)
@@ -216,11 +217,6 @@ def test_the_compiled_plan_gives_the_plain_path_s_pull_samples(pull_model, rx):
 
 
 def test_every_shipped_spec_compiles_to_the_plain_grounding():
-    import glob
-
-    from reasoning.compiled import compile_grounding
-    from rules.spec import spec_from_dict
-
     rng = np.random.default_rng(0)
     for path in sorted(glob.glob("rules/specs/*.json")):
         spec = spec_from_dict(json.loads(open(path).read()))
@@ -241,8 +237,6 @@ def test_every_shipped_spec_compiles_to_the_plain_grounding():
 
 
 def test_the_plan_is_built_on_first_use_only(drawer_model):
-    from reasoning.model import ExecutionModel
-
     loaded = ExecutionModel.from_json(drawer_model.to_json())
     loaded.export("asp")
     assert "plan" not in loaded.__dict__
@@ -253,8 +247,6 @@ def test_the_plan_is_built_on_first_use_only(drawer_model):
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 2**31), n=st.integers(1, 64))
 def test_a_small_batch_finds_the_distinct_states_as_the_sort_does(drawer_model, seed, n):
-    import reasoning.verify as verify
-
     rng = np.random.default_rng(seed)
     spec = drawer_model.spec
     states = rng.integers(0, 2, (n, len(spec.relations))).astype(spec.code_dtype)
@@ -271,8 +263,6 @@ def test_a_small_batch_finds_the_distinct_states_as_the_sort_does(drawer_model, 
 
 
 def test_a_fourth_sampler_is_one_new_class(drawer_model):
-    from reasoning.samplers import _REGISTRY, Proposal
-
     @dataclasses.dataclass(frozen=True)
     class Replay(Sampler):
         """Replays F's best training points (no spread), verified by R."""

@@ -18,6 +18,7 @@ from rules.expressions import FUNCTIONS
 from rules.relations import environment, quantities
 from rules.spec import load_action, spec_from_dict
 from rules.spec_keys import RELATION_OPERATORS, SPEC_KEYS, TYPES
+from service.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "docs" / "examples" / "place_object" / "place_object.json"
@@ -167,8 +168,6 @@ def test_reference_page_documents_exactly_the_validators_keys_types_and_defaults
 
 
 def test_a_bad_user_spec_file_is_one_cli_line_naming_file_and_entry(tmp_path, monkeypatch, capsys):
-    from service.cli import main
-
     doc = place_doc()
     doc["definitions"]["cx"] = "(region_min[2] + region_max[0]) / 2"  # the out-of-range index
     (tmp_path / "place_object.json").write_text(json.dumps(doc))

@@ -6,6 +6,8 @@ import json
 
 import numpy as np
 import pytest
+from sklearn.gaussian_process import GaussianProcessRegressor
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
 from reasoning.model import ExecutionModel
 from reasoning.success import SuccessModel, fit_success_model
@@ -14,9 +16,6 @@ from tests.conftest import drawer_context, pull_context
 
 
 def test_numpy_prediction_equals_scikit_learn(drawer_model):
-    from sklearn.gaussian_process import GaussianProcessRegressor
-    from sklearn.gaussian_process.kernels import RBF, ConstantKernel
-
     sm = drawer_model.success_model
     gpr = GaussianProcessRegressor(ConstantKernel(sm.constant, "fixed") * RBF(sm.length_scale, "fixed"), alpha=sm.noise, optimizer=None)
     gpr.fit(sm.X, sm.y)

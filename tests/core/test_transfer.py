@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 from fractions import Fraction
@@ -18,6 +19,7 @@ from reasoning.model import ExecutionModel
 from reasoning.transfer import own_model, transfer_section
 from rules.ontology import load_ontology
 from service.cli import main
+from service.store.seed import default_seed_dir
 from tests.synthetic import grasp_experiences
 
 ONTO = load_ontology()
@@ -196,9 +198,6 @@ def test_cli_errors_are_one_line_naming_the_field(
 
 def test_a_transferred_model_does_not_carry_the_sources_metadata_as_its_own():
     """The source's scenario and evaluation describe the source: they sit under transfer.source."""
-    from reasoning.model import ExecutionModel
-    from reasoning.transfer import transfer_model
-    from service.store.seed import default_seed_dir
 
     fridge = ExecutionModel.load(default_seed_dir() / "models" / "fridge_handle.json")
     drawer = ExecutionModel.load(default_seed_dir() / "models" / "drawer_handle.json")
@@ -210,9 +209,6 @@ def test_a_transferred_model_does_not_carry_the_sources_metadata_as_its_own():
 
 
 def test_a_transferred_model_records_its_ontology_by_name_and_hash_not_path(seed_models) -> None:
-    import hashlib
-    from pathlib import Path
-
     model = transfer_model("grasp_handle", "oven_handle", seed_models, ontology=ONTO)
     records = model.metadata["transfer"]["ontology"]
     assert [r["file"] for r in records] == [Path(p).name for p in ONTO.sources]

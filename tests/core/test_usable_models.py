@@ -10,7 +10,9 @@ import json
 
 import numpy as np
 import pytest
+import sklearn.gaussian_process
 
+import reasoning.model as model_module
 from reasoning.model import ExecutionModel, learn_model
 from reasoning.success import NOISE_MIN, fit_success_model
 from rules import spec_check
@@ -47,8 +49,6 @@ def test_the_noise_floor_fits_repeated_experiences():
 
 
 def test_a_fit_that_cannot_be_factored_names_noise(monkeypatch):
-    import sklearn.gaussian_process
-
     def refuse(self, X, y):
         raise np.linalg.LinAlgError("not positive definite")
 
@@ -75,8 +75,6 @@ def test_a_feature_that_is_not_finite_is_a_learning_error_naming_the_experience(
 
 
 def test_an_unusable_fitted_state_is_refused_before_the_model_is_returned(monkeypatch):
-    import reasoning.model as model_module
-
     real = model_module.fit_success
 
     def poisoned(*args, **kwargs):

@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from reasoning.model import learn_model
+from reasoning.sample import sample_parameters
 from rules.asp import state_facts
-from rules.relations import environment, ground
+from rules.relations import environment, ground, ground_mode
+from tests.conftest import drawer_context
 from tests.oracle import oracle_accepts, oracle_violations
+from tests.synthetic import pull_experiences
 
 
 def random_states(spec, n_modes):
@@ -64,17 +69,12 @@ def test_identical_states_are_solved_once(drawer_model):
 
 
 def test_unlearned_mode_is_rejected_by_clingo(pull_spec):
-    from reasoning.model import learn_model
-    from tests.synthetic import pull_experiences
-
     model = learn_model(pull_spec, [e for e in pull_experiences(80, seed=2) if e["context"]["object_position"][0] < 0.6])
     v = model.checker().check_one(np.zeros(len(pull_spec.relations), np.int8), pull_spec.modes.index("long"))
     assert not v.accepted and v.unlearned
 
 
 def test_program_is_deterministic(drawer_model, grasp_spec, drawer_experiences):
-    from reasoning.model import learn_model
-
     again = learn_model(grasp_spec, drawer_experiences, "drawer_handle")
     assert again.program == drawer_model.program
 
@@ -106,7 +106,6 @@ def test_pull_axioms_hold_for_every_geometric_state(pull_model, rel):
         "edge_distance": np.full(len(r), 0.5),
     }
     env = environment(spec, ctx, r[:, 3:4])
-    from rules.relations import ground_mode
 
     verdict = pull_model.checker().check(ground(spec, env), ground_mode(spec, env))
     assert all(not v.inconsistent and not v.malformed for v in verdict.verdicts)
@@ -114,10 +113,6 @@ def test_pull_axioms_hold_for_every_geometric_state(pull_model, rel):
 
 def test_threads_get_their_own_clingo_control_and_agree(drawer_model):
     """Concurrent sampling from 8 threads gives exactly the sequential results (one Control per thread)."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    from reasoning.sample import sample_parameters
-    from tests.conftest import drawer_context
 
     def run(seed):
         res = sample_parameters(drawer_model, drawer_context(), count=50, seed=seed, trace=True)

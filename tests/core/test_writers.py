@@ -15,6 +15,7 @@ import clingo
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pddl import parse_domain
 
 from reasoning import ExecutionModel, export
 from rules.asp import AspWriter, model_program
@@ -42,8 +43,6 @@ def test_shipped_models_match_their_golden_files(name, fmt):
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_golden_programs_ground_and_golden_domains_parse(name, tmp_path):
-    from pddl import parse_domain
-
     ctl = clingo.Control(["--warn=none"])
     ctl.add("base", [], (GOLDEN / f"{name}.lp").read_text())
     ctl.ground([("base", [])])
@@ -81,8 +80,6 @@ def learned(spec, values: dict[str, object]) -> dict[str, ModePreconditions]:
 
 
 def test_pddl_keywords_are_renamed_and_the_domain_parses(tmp_path):
-    from pddl import parse_domain
-
     spec = spec_with([boolean("and"), boolean("at"), ordinal("duration", ["start", "end"]), boolean("define")])
     writer = PddlWriter(spec, learned(spec, {"and": True, "at": False, "duration": "end"}))
     assert writer.name("relation", "and") == "r-and" and writer.name("relation", "at") == "r-at"
@@ -136,8 +133,6 @@ names = st.sampled_from(
 @settings(max_examples=15, deadline=None)
 @given(rel_names=st.lists(names, min_size=1, max_size=8, unique=True))
 def test_every_pddl_identifier_is_unique_and_no_keyword(rel_names, tmp_path_factory):
-    from pddl import parse_domain
-
     rels = [boolean(n) if i % 2 else ordinal(n, ["b", "c"]) for i, n in enumerate(rel_names)]
     spec = spec_with(rels, modes=["m", "n"])
     first = spec.relations[0]

@@ -14,6 +14,7 @@ from typing import Any
 
 import httpx
 import pytest
+from playwright.sync_api import sync_playwright
 
 from tests.serving import running_server
 
@@ -49,7 +50,6 @@ def chromium_or_skip() -> str:
 @pytest.fixture(scope="session")
 def browser() -> Iterator[Any]:
     executable = chromium_or_skip()
-    from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
         b = p.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)

@@ -4,6 +4,7 @@ transferred model's experiences are named as its source's."""
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import pytest
@@ -26,7 +27,6 @@ def header_shows(page: Any, models: int, experiences: int, timeout_ms: float = 1
 def counts(api: Any, expected: tuple[int, int] | None = None, within_s: float = 3.0) -> tuple[int, int]:
     """/health's (models, experiences); with ``expected``, polled until they match (or ``within_s``
     passes): another worker's writes show within EXECPLAIN_HEALTH_TTL_S (1 s)."""
-    import time
 
     deadline = time.monotonic() + within_s
     while True:

@@ -8,6 +8,8 @@ from typing import Any
 
 import pytest
 
+from sim.scenarios import SCENARIOS
+
 from .conftest import open_page, serve
 from .helpers import fill_parameters, form_context, model_id, open_try, show_all_rejected
 
@@ -183,8 +185,6 @@ def test_the_api_key_is_asked_for_and_kept_in_session_storage_only(browser, tmp_
 
 
 def test_the_simulate_page_offers_the_registrys_scenarios_of_the_models_action(page, api):
-    from sim.scenarios import SCENARIOS
-
     page.goto(f"/ui#/models/{model_id(api, 'cup')}/simulate")
     page.wait_for_selector("[data-testid=sim-run]")
     offered = page.locator("select[name=scenario]").first.locator("option").all_text_contents()

@@ -5,6 +5,7 @@ candidate F rejected shows F's verdict."""
 
 from __future__ import annotations
 
+from collections import Counter
 from typing import Any
 
 import pytest
@@ -116,7 +117,6 @@ def test_the_sample_headline_counts_r_f_and_the_ranking_apart(page, api):
         else:
             assert part.get_attribute("data-count") == str(n) and str(part.text_content()).startswith(f"{n} "), testid
     assert f"{by_r} by R (violated literals: " in text
-    from collections import Counter
 
     r_rows = [r for r in expected["rejected"] if r["reasons"] and not any(is_f(t) or is_bound(t) for t in r["reasons"])]
     for key, n in Counter(t for r in r_rows for t in r["reasons"]).items():  # R's literals counted over R's group only

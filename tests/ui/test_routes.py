@@ -4,6 +4,7 @@ elsewhere), the key prompt's config, and the PNG plots (rendered once per model 
 from __future__ import annotations
 
 import re
+from collections import OrderedDict
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,7 @@ from hypothesis import strategies as st
 
 from reasoning.plots import training_points
 from rules.spec import load_action
+from service.api.routes.plots import PngCache
 from service.ui import ASSETS
 from tests.service.conftest import make_client, make_settings, seeded_model_id, shared_client  # noqa: F401 (fixture)
 from tests.synthetic import grasp_experiences, pull_experiences
@@ -90,10 +92,6 @@ def test_training_points_are_fig3_offsets_and_fig4_object_goal_and_time():
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.integers(0, 6), max_size=40), st.integers(1, 4))
 def test_the_png_cache_renders_a_key_once_while_it_is_held(keys, size):
-    from collections import OrderedDict
-
-    from service.api.routes.plots import PngCache
-
     cache, held, renders = PngCache(size), OrderedDict(), []
     for k in keys:
         png = cache.get((k, "p"), lambda k=k: renders.append(k) or f"png{k}".encode())
@@ -110,7 +108,6 @@ def test_the_png_cache_renders_a_key_once_while_it_is_held(keys, size):
 
 def _was_held(history, key, size):
     """Whether an LRU of `size` still holds `key` after the accesses in `history`."""
-    from collections import OrderedDict
 
     lru = OrderedDict()
     for k in history:

@@ -3,9 +3,14 @@ shows the arm's snapshot and the teacher's reason."""
 
 from __future__ import annotations
 
+import base64
+import zlib
 from typing import Any
 
+import numpy as np
 import pytest
+
+from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES
 
 from .helpers import model_id
 
@@ -13,15 +18,11 @@ pytestmark = pytest.mark.slow  # a browser against a real server (docs/contribut
 
 
 def _snapshot_png(page: Any) -> bytes:
-    import base64
-
     src = page.get_attribute("[data-testid=sim-snapshot]", "src")
     return base64.b64decode(src.split(",", 1)[1])
 
 
 def test_the_simulate_tab_offers_the_registrys_worlds_default_first(page: Any, api: Any) -> None:
-    from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES
-
     page.goto(f"/ui#/models/{model_id(api, 'drawer_handle')}/simulate")
     page.wait_for_selector("[data-testid=sim-run]")
     offered = page.locator("select[name=world]").first.locator("option").all_text_contents()
@@ -29,8 +30,6 @@ def test_the_simulate_tab_offers_the_registrys_worlds_default_first(page: Any, a
 
 
 def test_an_episode_in_the_panda_world_shows_the_arm(page: Any, api: Any) -> None:
-    import numpy as np
-
     page.goto(f"/ui#/models/{model_id(api, 'drawer_handle')}/simulate")
     page.wait_for_selector("[data-testid=sim-run]")
     page.locator("select[name=world]").first.select_option("panda")
@@ -46,8 +45,6 @@ def test_an_episode_in_the_panda_world_shows_the_arm(page: Any, api: Any) -> Non
     # the Panda's shaded white-and-grey links fill far more of the picture than the floating gripper's
     # small dark palm (the background is pure white, the furniture brown)
     def grey_share(png: bytes) -> float:
-        import zlib
-
         raw = zlib.decompress(b"".join(_chunks(png, b"IDAT")))
         width = int.from_bytes(png[16:20], "big")
         rows = np.frombuffer(raw, dtype=np.uint8).reshape(-1, 1 + 3 * width)[:, 1:].reshape(-1, width, 3)  # filter 0 rows

@@ -5,7 +5,10 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from sqlalchemy.exc import IntegrityError
+
 from rules.errors import InputError
+from rules.spec import action_origin, spec_from_dict
 
 from ...limits import LimitReached
 from ...store import crud
@@ -41,14 +44,12 @@ def register_action(
     """Store a declared spec (``replace``: a new definition of a registered or user action);
     returns ``answer(action as shown)`` (kept with ``idem``'s key) and whether it was created.
     Models keep the spec they embed."""
-    from rules.spec import action_origin, spec_from_dict
 
     spec = spec_from_dict(doc)
     if name is not None and spec.name != name:
         raise InputError(f"the spec is named {spec.name!r} but the path names {name!r}", field="name")
     if action_origin(spec.name) == "shipped":
         raise Conflict(f"action {spec.name!r} is shipped with execplain and cannot be redefined", field="name")
-    from sqlalchemy.exc import IntegrityError
 
     body = answer(action_public(spec, "registered"))
     try:

@@ -7,11 +7,13 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from rules.errors import ExperienceError
+from rules.experiences import parse_experiences
 
 from ...limits import check_free_json
 from ...schemas.common import MAX_ID
 from ...store import crud
 from ...store.idempotency import IdempotentRequest, idempotent_write, save
+from ...store.transfer import record_outcomes
 from ..deps import Services
 from ..errors import NotFound
 
@@ -23,7 +25,6 @@ _INDEX = re.compile(r"^experiences\[(\d+)\]")
 def validate_experiences(services: Services, records: Sequence[Mapping[str, Any]]) -> None:
     """Check every record against its action's spec, and its free-form diagnostics against the
     JSON limits; the error names experiences[i]...."""
-    from rules.experiences import parse_experiences
 
     settings = services.settings
     for i, rec in enumerate(records):
@@ -79,7 +80,6 @@ def store_experiences(
     """Validate and insert the records in one transaction; with ``idem``, the answer
     (``answer(ids)`` as (status, body); default 201 {"ids": ids}) is stored in it too."""
     validate_experiences(services, records)
-    from ...store.transfer import record_outcomes
 
     with idempotent_write(services.db, idem) as session:
         ids = crud.add_experiences(session, records)

@@ -6,9 +6,14 @@ import re
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+from reasoning.export import export as export_
+from reasoning.model import learn_model
+from rules.errors import ExperienceError, LearningError
+
 from ...limits import LimitReached
 from ...store import crud
 from ...store.idempotency import IdempotentRequest, KeyTaken, find, save
+from ...store.learn_queue import LearnQueueFull
 from ...store.tables import ModelRow
 from ..deps import Services
 from ..errors import NotFound
@@ -52,7 +57,6 @@ def learn(
     """Learn a new model version from every stored experience of (action, object); ``noise`` and
     ``seed`` (the GP fit's random state) reach the learner only when given (the CLI's settings).
     With ``idem``, ``answer(row)`` is stored under its key in the transaction that stores the version."""
-    from ...store.learn_queue import LearnQueueFull
 
     spec = services.specs.get(action)
     try:
@@ -81,9 +85,6 @@ def _learn(
     noise: float | None,
     seed: int | None,
 ) -> ModelRow:
-    from reasoning.model import learn_model
-    from rules.errors import ExperienceError, LearningError
-
     with services.db.session() as session:
         ids, records = crud.experience_records(session, action, object_name)
     chosen_by = "action" if object_name is None else "object"  # the body field that picked the experiences
@@ -139,7 +140,6 @@ def model_entry(services: Services, model_id: int) -> "tuple[ModelRow, Execution
 
 def export(services: Services, model_id: int, fmt: str) -> str:
     """The model's rules as ``asp`` (the verified program), ``pddl`` or ``text`` (reasoning.export)."""
-    from reasoning.export import export as export_
 
     _, model = model_entry(services, model_id)
     return export_(model, fmt)

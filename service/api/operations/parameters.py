@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from rules.errors import InputError
+from rules.experiences import check_bounds, parse_parameters
 
 __all__ = ["check_parameters"]
 
@@ -12,7 +13,6 @@ __all__ = ["check_parameters"]
 def check_parameters(spec: Any, parameters: Any, field: str = "parameters", bounded: bool = False) -> None:
     """Parameters of ``spec`` (names, finite numbers); with ``bounded`` also within the spec's
     bounds (the check a stored experience's parameters pass)."""
-    from rules.experiences import check_bounds, parse_parameters
 
     values = parse_parameters(spec, parameters, field, InputError)
     if bounded:

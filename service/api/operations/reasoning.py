@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from reasoning.diagnose import diagnose as diagnose_
+from reasoning.explain import explain as explain_
+
 from ..deps import Services
 from .models import model_entry
 
@@ -24,7 +27,6 @@ def predict(services: Services, model_id: int, body: Any) -> dict[str, Any]:
 
 def explain(services: Services, model_id: int, body: Any) -> dict[str, Any]:
     """Why the model's preconditions accept or reject the parameters (reasoning.explain)."""
-    from reasoning.explain import explain as explain_
 
     _, model = model_entry(services, model_id)
     return explain_(model, body.context, body.parameters, tau=body.tau).to_json()
@@ -32,7 +34,6 @@ def explain(services: Services, model_id: int, body: Any) -> dict[str, Any]:
 
 def diagnose(services: Services, model_id: int, body: Any) -> dict[str, Any]:
     """Diagnose a failed execution and suggest a correction (reasoning.diagnose)."""
-    from reasoning.diagnose import diagnose as diagnose_
 
     _, model = model_entry(services, model_id)
     outcome = body.outcome.model_dump(exclude_none=True) if body.outcome else None

@@ -8,6 +8,10 @@ from collections.abc import Sequence
 from concurrent.futures import Future
 from typing import TYPE_CHECKING, Any
 
+from reasoning.explain import explain
+from reasoning.sample import sample_parameters
+from reasoning.samplers import sampler_for
+
 from ...store import crud
 from ...store.idempotency import IdempotentRequest
 from ...store.tables import SampleRow
@@ -55,7 +59,6 @@ def _finite(doc: dict[str, Any]) -> dict[str, Any]:
 def sampler_of(body: Any) -> "Sampler":
     """The sampler a request names: ``method``, else the older ``verify`` flag, else guided, with
     tau and guided's options (:func:`reasoning.sampler_for`; contradictions are 422s naming the field)."""
-    from reasoning.samplers import sampler_for
 
     return sampler_for(
         body.method,
@@ -70,8 +73,6 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     """Sampling by the request's sampler; the rejected candidates (up to the cap) only when the
     request asks for them (``include_rejected``), and an explanation per accepted sample when
     asked (``explain``: about as costly as the sampling itself; /why computes it later)."""
-    from reasoning.explain import explain
-    from reasoning.sample import sample_parameters
 
     _, model = model_entry(services, model_id)
     seed = body.seed if body.seed is not None else _SEEDS.getrandbits(32)
@@ -152,7 +153,6 @@ def why(services: Services, sample_id: int) -> dict[str, Any]:
     """Why a stored candidate was accepted or rejected: the stored reasons plus the explanation
     (literals, margins and, for a rejection, the verified counterfactual fix), F judged against
     the tau of the request that drew it (rows stored before tau was kept: the default 0.5)."""
-    from reasoning.explain import explain
 
     row = get_sample(services, sample_id)
     explanation = row.explanation

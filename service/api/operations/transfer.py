@@ -7,9 +7,14 @@ from typing import Any
 
 from sqlalchemy import func, select
 
+from reasoning.model import ExecutionModel
+from reasoning.transfer import TransferError, own_model, transfer_model
+from rules.ontology import load_ontology
+
 from ...store import crud
 from ...store.tables import ExperienceRow, ModelRow
 from ...store.transfer import outcome_counts, transfer_source
+from .. import operations as ops
 from ..deps import Services
 from ..errors import Conflict
 
@@ -28,11 +33,6 @@ def _latest_sources(session: Any, action: str, target: str) -> dict[str, ModelRo
 def transfer(services: Services, action: str, target: str, min_similarity: float, min_own: int) -> dict[str, Any]:
     """A model version for ``target``: its own once it has ``min_own`` experiences with a
     success (reported as replacing the transfer), else the best related object's model."""
-    from reasoning.model import ExecutionModel
-    from reasoning.transfer import TransferError, own_model, transfer_model
-    from rules.ontology import load_ontology
-
-    from .. import operations as ops
 
     spec = services.specs.get(action)
     onto = load_ontology()

@@ -6,6 +6,8 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Path, Query, Response
 
+from rules.errors import SpecError, UnknownActionError
+
 from ...schemas import ActionPublic, ActionsPublic
 from ...schemas.common import ERRORS, ErrorResponse, Name
 from .. import operations as ops
@@ -30,7 +32,6 @@ def list_actions(
     not validate is listed under ``invalid`` with its error instead of failing the whole list. A
     page stops early at EXECPLAIN_MAX_LISTING_BYTES; while actions remain, ``next_cursor``
     continues after the last one."""
-    from rules.errors import SpecError
 
     invalid: list[dict[str, Any]] = []
 
@@ -58,7 +59,6 @@ def list_actions(
 @router.get("/{name}", response_model=ActionPublic, responses=ERRORS)
 def get_action(name: ActionName, services: ServicesDep) -> Any:
     """One action's spec: parameters, context fields, modes and the full declaration."""
-    from rules.errors import UnknownActionError
 
     try:
         spec = services.specs.get(name, field="name")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from importlib.metadata import PackageNotFoundError, version
 
 from fastapi import APIRouter, Request
 from starlette.concurrency import run_in_threadpool
@@ -17,7 +18,6 @@ __all__ = ["router", "package_version"]
 @lru_cache(maxsize=1)
 def package_version() -> str:
     """execplain's installed version (read once: importlib.metadata reads files)."""
-    from importlib.metadata import PackageNotFoundError, version
 
     try:
         return version("execplain")

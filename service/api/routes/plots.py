@@ -13,6 +13,8 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Path, Request
 from fastapi.responses import Response
 
+from reasoning.plots import SuccessMapUnavailable, success_map_png, training_points_png
+
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from ...store import crud
 from .. import operations as ops
@@ -75,8 +77,6 @@ def _title(row: Any) -> str:
 
 
 def _png(request: Request, services: Services, model_id: int, picture: str) -> Response:
-    from reasoning.plots import SuccessMapUnavailable, success_map_png, training_points_png
-
     row, model = ops.model_entry(services, model_id)
 
     timing: list[str] = []

@@ -8,6 +8,9 @@ import numpy as np
 from fastapi import APIRouter, Path
 from sqlalchemy import select
 
+from reasoning.acquire import DEFAULT_CRITERION, AcquisitionSettings
+from rules.errors import InputError
+
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from ...schemas.suggest import SuggestRequest, SuggestResponse
 from ...store.tables import ExperienceRow
@@ -36,15 +39,13 @@ def severe_labels(services: Any, row: Any, n: int) -> np.ndarray | None:
 
 
 def _suggest(services: Any, model_id: int, body: SuggestRequest) -> dict[str, Any]:
-    from reasoning.acquire import DEFAULT_CRITERION, AcquisitionSettings
-    from reasoning.suggest import suggest_parameters
+    from reasoning.suggest import suggest_parameters  # deferred: the server starts without it (~8 ms)
 
     row, model = ops.model_entry(services, model_id)
     severe = severe_labels(services, row, int(model.success_model.X.shape[0]))
     # the model's own F (no length-scale cap), so that F's numbers here are those of /predict
     criterion = body.criterion or DEFAULT_CRITERION[model.spec.kind]
     settings = AcquisitionSettings(criterion=criterion, kappa=body.kappa, max_risk=body.max_risk, length_scale_cap=0.0)  # type: ignore[arg-type]
-    from rules.errors import InputError
 
     try:
         result = suggest_parameters(
