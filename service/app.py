@@ -6,6 +6,7 @@ from __future__ import annotations
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import Any
 
 from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
@@ -28,7 +29,7 @@ from .store.learn_queue import LearnQueue
 from .store.seed import load_seed_data
 from .store.writer import SampleWriter
 
-__all__ = ["create_app", "build_services", "prepare_database"]
+__all__ = ["create_app", "build_services", "openapi_document", "prepare_database"]
 
 log = logging.getLogger("execplain.app")
 
@@ -78,6 +79,23 @@ def prepare_database(settings: Settings) -> None:
         db.dispose()
 
 
+def _routes(settings: Settings, lifespan: Any = None) -> FastAPI:
+    """The application's routes, error handlers, docs and OpenAPI document: no store, thread or job."""
+    app = FastAPI(title="execplain", version="0.1.0", description=DESCRIPTION, lifespan=lifespan, docs_url=None, redoc_url=None)
+    install_error_handlers(app)
+    install_idempotency(app)
+    include_routers(app, read_guard=settings.read_key_required)
+    install_docs(app)
+    app.openapi = lambda: custom_openapi(app, settings)  # type: ignore[method-assign]
+    return app
+
+
+def openapi_document(settings: Settings | None = None) -> dict[str, Any]:
+    """The OpenAPI document ``create_app(settings)`` serves, built without opening the database or
+    starting a thread (for schema-driven tests and generated clients)."""
+    return _routes(settings or get_settings()).openapi()
+
+
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     # one BLAS thread per server process: requests do small triangular solves and matrix products,
@@ -107,13 +125,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             services.jobs.shutdown()
             services.db.dispose()
 
-    app = FastAPI(title="execplain", version="0.1.0", description=DESCRIPTION, lifespan=lifespan, docs_url=None, redoc_url=None)
+    app = _routes(settings, lifespan)
     app.state.services = services
-    install_error_handlers(app)
-    install_idempotency(app)
-    include_routers(app, read_guard=settings.read_key_required)
-    install_docs(app)
-    app.openapi = lambda: custom_openapi(app, settings)  # type: ignore[method-assign]
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["*"], allow_headers=["*"])
     app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s)

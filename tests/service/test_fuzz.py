@@ -22,6 +22,7 @@ import collections
 import os
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +31,8 @@ import schemathesis
 from hypothesis import HealthCheck, Phase, settings
 from hypothesis.stateful import run_state_machine_as_test
 from schemathesis import GenerationMode
+
+from service.app import openapi_document
 
 from .conftest import make_client, make_settings
 from .fuzzing import LogCapture, answer_problems, budget, report
@@ -41,15 +44,17 @@ MIN_REQUESTS = 5_000  # what CI must send at the default budget
 EXPERIMENTS = "/v1/sim/experiments"
 
 pytestmark = pytest.mark.slow  # over 5,000 requests: the full lane (CI) runs it
-_tmp = Path(tempfile.mkdtemp(prefix="execplain-fuzz-"))
-_client = make_client(make_settings(_tmp))
-_client.__enter__()  # run the lifespan once: tables and seed data
+# the cases come from the served OpenAPI document, built without a database or a thread; the app
+# they are sent to (tables, seed data, lifespan) starts in the module fixture below
+DOCUMENT = openapi_document(make_settings(Path(tempfile.gettempdir())))
 _log = LogCapture()
 SENT: collections.Counter[str] = collections.Counter()  # requests per operation label
+SERVED: list[Any] = []  # the app the module fixture started
 
 
 def _schema(**config: Any) -> Any:
-    schema = schemathesis.openapi.from_asgi("/openapi.json", _client.app)
+    schema = schemathesis.openapi.from_dict(DOCUMENT)
+    schema.location = "/openapi.json"  # where the app serves it: requests go to the app's root
     schema.config.generation.update(deterministic=True, **config)
     return schema
 
@@ -65,10 +70,18 @@ SETTINGS = dict(deadline=None, suppress_health_check=list(HealthCheck), derandom
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _server_log():
-    with _log.installed():
+def _server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    """One app for the module (its lifespan: tables and seed data), the one every schema sends to."""
+    with make_client(make_settings(tmp_path_factory.mktemp("fuzz"))) as client, _log.installed():
+        SERVED.append(client.app)
         yield
-    _client.__exit__(None, None, None)
+        SERVED.clear()
+
+
+def _send(case: Any, **kwargs: Any) -> Any:
+    """``case.call`` into the served app (each parametrized case holds its own copy of the schema)."""
+    case.operation.schema.app = case.operation.app = SERVED[0]
+    return case.call(**kwargs)
 
 
 def _tiny(case: Any) -> None:
@@ -86,7 +99,7 @@ def _check(response: Any, case: Any, elapsed_s: float, mark: int) -> None:
 def _call_and_check(case: Any) -> None:
     mark = len(_log.lines)
     start = time.perf_counter()
-    response = case.call()
+    response = _send(case)
     SENT[case.operation.label] += 1
     _check(response, case, time.perf_counter() - start, mark)
 
@@ -114,7 +127,7 @@ class _Checked(stateful.as_state_machine()):  # type: ignore[misc]
     def call(self, case: Any, **kwargs: Any) -> Any:
         mark = len(_log.lines)
         start = time.perf_counter()
-        response = case.call(**kwargs)
+        response = _send(case, **kwargs)
         SENT["stateful " + case.operation.label] += 1
         _check(response, case, time.perf_counter() - start, mark)
         return response
@@ -130,7 +143,7 @@ def test_linked_sequences_get_no_server_error():
 
 def test_the_run_sent_enough_requests():
     """At the default budget, at least 5,000 requests over every operation (when the whole module ran)."""
-    operations = {op.ok().label for op in schemathesis.openapi.from_asgi("/openapi.json", _client.app).get_all_operations()}
+    operations = {op.ok().label for op in schemathesis.openapi.from_dict(DOCUMENT).get_all_operations()}
     single = {label for label in SENT if not label.startswith("stateful ")}
     if single != operations:
         pytest.skip(f"only part of the module ran ({len(single)} of {len(operations)} operations)")
