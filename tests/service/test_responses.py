@@ -3,9 +3,10 @@ response model (nothing missing, nothing extra), and /openapi.json documents the
 
 from __future__ import annotations
 
+from service.app import openapi_document
 from service.schemas import DiagnosisPublic, ExplanationPublic, PredictResponse, SampleResponse, SampleWhy
 
-from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP, seeded_model_id
+from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP, make_settings, seeded_model_id
 
 PULL_CONTEXT = {"object_position": [0.75, 0.0, 0.78], "goal_position": [0.45, 0.0, 0.78], "edge_distance": 0.6}
 
@@ -106,3 +107,11 @@ def test_cli_python_and_rest_write_the_same_json(shared_client, tmp_path, capsys
     assert violated == [
         {k: v[k] for k in ("relation", "expected", "actual")} for v in explain(model, DRAWER_CONTEXT, BAD_GRASP).to_json()["violated"]
     ]
+
+
+def test_the_document_built_without_a_store_is_the_served_one(shared_client, tmp_path):
+    """openapi_document() (what schema-driven tests and client generators read) equals /openapi.json,
+    and building it opens no database."""
+    doc = openapi_document(make_settings(tmp_path))
+    assert doc == shared_client.get("/openapi.json").json()
+    assert list(tmp_path.iterdir()) == []
