@@ -6,7 +6,7 @@ differences are the ranking's, not the training's. Prints a Markdown table (medi
 successes over the seeds, and the sum).
 
     python bench/bench_guided_ranking.py [--seeds 0-4] [--scenarios drawer_handle,fridge_handle,pull_cup]
-        [--workers 2] [--out runs/bench_guided_ranking]
+        [--workers 2] [--world floating] [--out runs/bench_guided_ranking]
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread  # noqa: E402
+from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
 
 FORMS: dict[str, dict[str, object]] = {
     "first guided": {"robust_step": 0.0, "within_data": False},
@@ -30,15 +31,16 @@ FORMS: dict[str, dict[str, object]] = {
 TRAINING = (("random", 50), ("active", 20))
 
 
-def training(scenario: str, seed: int, acq: str, n: int, workers: int, out: Path) -> list[dict]:
+def training(scenario: str, seed: int, acq: str, n: int, workers: int, out: Path, world: str) -> list[dict]:
     """The training experiences of one run (``sim.collect``: the experiment's random or active
-    training episodes), cached as JSON in ``out``."""
-    path = out / f"{scenario}-{acq}-{n}-{seed}.json"
+    training episodes in ``world``), cached as JSON in ``out``."""
+    name = f"{scenario}-{acq}-{n}-{seed}.json"
+    path = out / (name if world == "floating" else f"{world}-{name}")  # the floating world's caches keep their names
     if path.exists():
         return json.loads(path.read_text())
     from sim.collect import collect
 
-    experiences = collect(scenario, n, sampler=acq, seed=seed, workers=workers).experiences
+    experiences = collect(scenario, n, sampler=acq, seed=seed, workers=workers, world=world).experiences
     path.write_text(json.dumps(experiences) + "\n")
     return experiences
 
@@ -48,6 +50,7 @@ def main() -> None:
     ap.add_argument("--seeds", default="0-4")
     ap.add_argument("--scenarios", default="drawer_handle,fridge_handle,pull_cup")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--world", default=DEFAULT_WORLD, choices=WORLD_NAMES, help=f"the simulated world (default {DEFAULT_WORLD})")
     ap.add_argument("--out", default="runs/bench_guided_ranking")
     args = ap.parse_args()
     from tqdm import tqdm
@@ -71,9 +74,11 @@ def main() -> None:
             for acq, n in TRAINING:
                 counts: dict[str, list[int]] = {form: [] for form in FORMS}
                 for seed in seeds:
-                    model = learn_model(spec, training(scenario, seed, acq, n, args.workers, out), object_name=entry.object)
+                    model = learn_model(spec, training(scenario, seed, acq, n, args.workers, out, args.world), object_name=entry.object)
                     for form, options in FORMS.items():
-                        trials, _ = sampled_trials(model, scenario, seed, 50, phase="guided", scene_phase="eval", options=options)
+                        trials, _ = sampled_trials(
+                            model, scenario, seed, 50, phase="guided", scene_phase="eval", options=options, world=args.world
+                        )
                         counts[form].append(sum(e.success for e in run_trials(trials, pool)))
                     bar.update(1)
                 rows.append((scenario, f"{acq} after {n}", counts))
@@ -81,7 +86,7 @@ def main() -> None:
     finally:
         if pool is not None:
             pool.shutdown()
-    print(f"\nguided successes of 50 evaluation scenes, seeds {args.seeds}: median [range] (sum)\n")
+    print(f"\nguided successes of 50 evaluation scenes in the {args.world} world, seeds {args.seeds}: median [range] (sum)\n")
     print("| scenario | training | " + " | ".join(FORMS) + " |")
     print("|---|---|" + "---:|" * len(FORMS))
     for scenario, training_label, counts in rows:

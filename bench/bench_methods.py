@@ -5,7 +5,7 @@ method could not sample in a scene (``sampling_fallbacks``), and per seed whethe
 ordering holds (R+ >= R- > before, guided >= R-; fewer severe failures than before learning).
 Prints a Markdown table.
 
-    python bench/bench_methods.py [--seeds 0-4] [--scenarios drawer_handle,fridge_handle,pull_cup] [--workers 2]
+    python bench/bench_methods.py [--seeds 0-4] [--scenarios drawer_handle,fridge_handle,pull_cup] [--workers 2] [--world floating]
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread  # noqa: E402
 from sim.experiment import METHODS, MODEL_METHODS, run_experiment  # noqa: E402
+from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
 
 PAPER = {  # Tables I and II of the paper (successes out of 50); the paper has no guided column
     "drawer_handle": {"before": 15, "r_minus": 34, "r_plus": 41},
@@ -33,6 +34,7 @@ def main() -> None:
     ap.add_argument("--seeds", default="0-4")
     ap.add_argument("--scenarios", default="drawer_handle,fridge_handle,pull_cup")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--world", default=DEFAULT_WORLD, choices=WORLD_NAMES, help=f"the simulated world (default {DEFAULT_WORLD})")
     args = ap.parse_args()
     seeds = seeds_of(args.seeds)
     from tqdm import tqdm
@@ -42,9 +44,11 @@ def main() -> None:
     jobs = [(sc, s) for sc in args.scenarios.split(",") for s in seeds]
     results: dict[str, list] = {}
     for scenario, seed in tqdm(jobs, desc="experiments", unit="run"):
-        results.setdefault(scenario, []).append(run_experiment(scenario, seed=seed, workers=args.workers, snapshots=False))
+        results.setdefault(scenario, []).append(
+            run_experiment(scenario, seed=seed, workers=args.workers, snapshots=False, world=args.world)
+        )
     print(
-        f"\nseeds {seeds[0]}-{seeds[-1]}, median [range] of successes / severe failures out of 50; "
+        f"\n{args.world} world, seeds {seeds[0]}-{seeds[-1]}, median [range] of successes / severe failures out of 50; "
         f"{time.perf_counter() - started:.0f} s in all\n"
     )
     print(

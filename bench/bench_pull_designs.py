@@ -4,7 +4,7 @@ with the simulator's knowledge of the optimal duration (distance / PULL_SPEED), 
 learned as usual and ``guided`` on the 50 evaluation scenes. Prints guided successes per design
 and seed, the fallbacks, and F's learned duration length scale and noise.
 
-    python bench/bench_pull_designs.py [--seeds 0-4] [--train 20] [--designs optimum,near,bracket3,bracket4]
+    python bench/bench_pull_designs.py [--seeds 0-4] [--train 20] [--designs optimum,near,bracket3,bracket4] [--world floating]
 """
 
 from __future__ import annotations
@@ -37,12 +37,14 @@ def main() -> None:
     from rules.spec import load_action
     from sim.executors import PULL_SPEED
     from sim.protocol import make_trial, prepare_scene
+    from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES
     from sim.trials import count_outcomes, run_trials, sampled_trials
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-4")
     ap.add_argument("--train", type=int, default=20)
     ap.add_argument("--designs", default="optimum,near,bracket3,bracket4")
+    ap.add_argument("--world", default=DEFAULT_WORLD, choices=WORLD_NAMES, help=f"the simulated world (default {DEFAULT_WORLD})")
     args = ap.parse_args()
     a, _, b = args.seeds.partition("-")
     seeds = list(range(int(a), int(b or a) + 1))
@@ -54,20 +56,23 @@ def main() -> None:
     for design in args.designs.split(","):
         got, fbs, ls, noise = [], [], [], []
         for seed in seeds:
-            contexts = [prepare_scene("pull_cup", seed, "train", i)[1] for i in range(args.train)]
+            contexts = [prepare_scene("pull_cup", seed, "train", i, args.world)[1] for i in range(args.train)]
             optimal = np.array([max(0.0, c["object_position"][0] - c["goal_position"][0]) / PULL_SPEED for c in contexts])
             d = durations(design, optimal, np.random.default_rng(seed))
             train = run_trials(
-                [make_trial("pull_cup", seed, "train", i, parameters={"duration": round(float(v), 4)}) for i, v in enumerate(d)]
+                [
+                    make_trial("pull_cup", seed, "train", i, parameters={"duration": round(float(v), 4)}, world=args.world)
+                    for i, v in enumerate(d)
+                ]
             )
             try:
                 model = learn_model(spec, [e.experience for e in train], object_name="cup")
-                trials, missing = sampled_trials(model, "pull_cup", seed, 50, phase="guided", scene_phase="eval")
+                trials, missing = sampled_trials(model, "pull_cup", seed, 50, phase="guided", scene_phase="eval", world=args.world)
                 fb = len(missing)
                 ls.append(float(model.success_model.length_scale[-1]))
                 noise.append(float(model.success_model.noise))
             except ExecplainError:  # no success in a mode: the training sampler everywhere
-                trials, fb = [make_trial("pull_cup", seed, "guided", i, scene_phase="eval") for i in range(50)], 50
+                trials, fb = [make_trial("pull_cup", seed, "guided", i, scene_phase="eval", world=args.world) for i in range(50)], 50
             got.append(count_outcomes(run_trials(trials))["successes"])
             fbs.append(fb)
         print(

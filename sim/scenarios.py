@@ -4,8 +4,9 @@ A *scenario* is what the robot is asked to do, whatever the world: the action (a
 object, the scene layout (true poses drawn from a seeded generator), the training sampler of
 Algorithm 1 (with the frame in which its distribution is the same in every context), the plots,
 and the scenarios a transferred model may come from. A *world* is how a scene is built, perceived
-and executed: ``floating`` is the paper's setting (a floating gripper, an estimated handle box);
-a world with an arm is one more entry of WORLDS, not a copy of every scenario.
+and executed: ``panda`` (the default) is a Franka Panda that must reach and a head camera that
+must see; ``floating`` is the paper's setting (a floating gripper, an estimated handle box). A
+world is one more entry of WORLDS, not a copy of every scenario.
 
 The CLI's choices, the REST schema's enums, the simulation, the dashboard (``GET
 /v1/sim/scenarios``) and the tests all read SCENARIOS; adding a scenario is one entry below.
@@ -297,7 +298,10 @@ WORLDS: Mapping[str, World] = _registry(
     ]
 )
 WORLD_NAMES: tuple[str, ...] = tuple(WORLDS)
-DEFAULT_WORLD = "floating"
+# The world a caller that names none gets: the robot that must reach and see. ``floating`` stays
+# the paper's setting, byte for byte, for whoever names it (the golden figures and the tables
+# measured in it do).
+DEFAULT_WORLD = "panda"
 
 _GRASP = GraspTraining()
 _PULL = PullTraining()

@@ -107,7 +107,7 @@ def test_the_simulators_training_parameters_are_inside_the_bounds():
         spec = load_action(entry.action)
         records = []
         for i in range(200):
-            _, ctx = prepare_scene(scenario, 1, "train", i)
+            _, ctx = prepare_scene(scenario, 1, "train", i, world="floating")
             records.append(
                 {
                     "action": spec.name,

@@ -46,7 +46,9 @@ def test_serve_learn_sample_why_diagnose_simulate_and_restart(tmp_path, drawer_r
             json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP, "outcome": {"success": False, "severity": "severe"}},
         ).json()
         assert diagnosis["method"] == "violation" and diagnosis["diagnoses"]
-        episode = c.post("/v1/sim/execute", json={"scenario": "drawer_handle", "model_id": mid, "seed": 2, "record": True}).json()
+        episode = c.post(
+            "/v1/sim/execute", json={"scenario": "drawer_handle", "model_id": mid, "seed": 2, "record": True, "world": "floating"}
+        ).json()
         assert episode["experience_id"] and episode["severity"] in ("none", "failure", "severe")
         total = c.get("/v1/experiences", params={"limit": 1}).json()["total"]
     # kill and restart on the same database

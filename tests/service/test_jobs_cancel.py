@@ -14,7 +14,7 @@ from .conftest import make_client, make_settings
 
 pytestmark = pytest.mark.slow  # experiment jobs in their own processes: the full lane runs these (docs/contributing.md)
 
-LONG = {"scenario": "pull_cup", "n_train": 500, "n_eval": 500, "seed": 1}  # minutes of episodes: never done within a test
+LONG = {"scenario": "pull_cup", "n_train": 500, "n_eval": 500, "seed": 1, "world": "floating"}  # minutes of episodes: never done in a test
 
 
 def _wait(c: Any, job_id: str, *status: str, timeout: float = 60) -> dict[str, Any]:
@@ -92,9 +92,9 @@ def test_a_job_cancelled_by_another_server_process_stops_here(tmp_path):
 def test_cancel_needs_the_key_and_a_job_that_is_still_open(tmp_path):
     with make_client(make_settings(tmp_path, api_key="k3y")) as c:
         key = {"X-API-Key": "k3y"}
-        job_id = c.post("/v1/sim/experiments", json={"scenario": "pull_cup", "n_train": 4, "n_eval": 1, "seed": 2}, headers=key).json()[
-            "job_id"
-        ]
+        job_id = c.post(
+            "/v1/sim/experiments", json={"scenario": "pull_cup", "n_train": 4, "n_eval": 1, "seed": 2, "world": "floating"}, headers=key
+        ).json()["job_id"]
         assert c.delete(f"/v1/jobs/{job_id}").status_code == 401
         assert c.delete("/v1/jobs/nope", headers=key).status_code == 404
         done = _wait(c, job_id, "succeeded", "failed", timeout=120)["status"]  # (4 episodes may learn no model: failed)

@@ -11,7 +11,9 @@ from .conftest import seeded_model_id
 
 
 def test_an_episode_with_given_parameters(shared_client):
-    r = shared_client.post("/v1/sim/execute", json={"scenario": "pull_cup", "parameters": {"duration": 0.4}, "seed": 1})
+    r = shared_client.post(
+        "/v1/sim/execute", json={"scenario": "pull_cup", "parameters": {"duration": 0.4}, "seed": 1, "world": "floating"}
+    )
     assert r.status_code == 200, r.text
     body = r.json()
     assert body["experience"]["action"] == "pull" and body["experience"]["parameters"] == {"duration": 0.4}
@@ -21,7 +23,8 @@ def test_an_episode_with_given_parameters(shared_client):
 def test_an_episode_sampled_from_a_model_is_recorded_with_a_snapshot(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     r = shared_client.post(
-        "/v1/sim/execute", json={"scenario": "drawer_handle", "model_id": mid, "seed": 4, "record": True, "snapshot": True}
+        "/v1/sim/execute",
+        json={"scenario": "drawer_handle", "model_id": mid, "seed": 4, "record": True, "snapshot": True, "world": "floating"},
     )
     assert r.status_code == 200, r.text
     body = r.json()
@@ -33,13 +36,13 @@ def test_an_episode_sampled_from_a_model_is_recorded_with_a_snapshot(shared_clie
 
 
 def test_an_episode_with_the_training_sampler(shared_client):
-    body = shared_client.post("/v1/sim/execute", json={"scenario": "fridge_handle"}).json()
+    body = shared_client.post("/v1/sim/execute", json={"scenario": "fridge_handle", "world": "floating"}).json()
     assert body["experience"]["object"] == "fridge_handle"
 
 
 def test_a_model_of_another_action_is_422(shared_client):
     mid = seeded_model_id(shared_client, "cup")
-    r = shared_client.post("/v1/sim/execute", json={"scenario": "drawer_handle", "model_id": mid})
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "drawer_handle", "model_id": mid, "world": "floating"})
     assert r.status_code == 422 and r.json()["detail"]["field"] == "model_id"
 
 
@@ -48,10 +51,10 @@ def test_recording_another_objects_model_is_refused_before_the_episode_runs(shar
     name a model of another object: 422 at once, nothing executed or stored."""
     mid = seeded_model_id(shared_client, "drawer_handle")
     before = shared_client.get("/v1/experiences", params={"limit": 1}).json()["total"]
-    r = shared_client.post("/v1/sim/execute", json={"scenario": "fridge_handle", "model_id": mid, "record": True})
+    r = shared_client.post("/v1/sim/execute", json={"scenario": "fridge_handle", "model_id": mid, "record": True, "world": "floating"})
     assert r.status_code == 422 and r.json()["detail"]["field"] == "model_id" and "fridge_handle" in r.json()["detail"]["message"]
     assert shared_client.get("/v1/experiences", params={"limit": 1}).json()["total"] == before
-    tried = shared_client.post("/v1/sim/execute", json={"scenario": "fridge_handle", "model_id": mid, "seed": 2})
+    tried = shared_client.post("/v1/sim/execute", json={"scenario": "fridge_handle", "model_id": mid, "seed": 2, "world": "floating"})
     assert tried.status_code == 200 and tried.json()["experience_id"] is None
 
 
@@ -65,7 +68,9 @@ def test_parameters_are_checked_before_execution(shared_client):
 
 @pytest.mark.slow  # an experiment job in a worker process
 def test_an_experiment_runs_as_a_job_and_records_its_model(shared_client):
-    r = shared_client.post("/v1/sim/experiments", json={"scenario": "pull_cup", "n_train": 24, "n_eval": 2, "seed": 5, "record": True})
+    r = shared_client.post(
+        "/v1/sim/experiments", json={"scenario": "pull_cup", "n_train": 24, "n_eval": 2, "seed": 5, "record": True, "world": "floating"}
+    )
     assert r.status_code == 202
     job_id = r.json()["job_id"]
     deadline = time.monotonic() + 60

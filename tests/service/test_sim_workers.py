@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-EPISODE = {"scenario": "pull_cup", "parameters": {"duration": 0.4}, "seed": 1}
+EPISODE = {"scenario": "pull_cup", "parameters": {"duration": 0.4}, "seed": 1, "world": "floating"}
 
 
 @pytest.mark.slow  # a worker process killed

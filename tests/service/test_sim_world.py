@@ -22,8 +22,9 @@ def test_an_episode_in_the_panda_world_reports_the_arm_and_shows_it(shared_clien
     assert base64.b64decode(body["snapshot_png_base64"]).startswith(b"\x89PNG")
 
 
-def test_the_world_defaults_to_the_registrys(shared_client: Any) -> None:
+def test_the_world_defaults_to_the_registrys_the_panda(shared_client: Any) -> None:
     from sim.scenarios import DEFAULT_WORLD
 
     body = shared_client.post("/v1/sim/execute", json={"scenario": "pull_cup", "parameters": {"duration": 0.4}, "seed": 1}).json()
-    assert body["diagnostics"].get("world", "floating") == DEFAULT_WORLD
+    assert body["diagnostics"]["world"] == DEFAULT_WORLD == "panda"
+    assert [w["name"] for w in shared_client.get("/v1/sim/worlds").json() if w["default"]] == ["panda"]

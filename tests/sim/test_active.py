@@ -18,7 +18,7 @@ from sim.protocol import prepare_scene, training_parameters
 
 @pytest.mark.parametrize("scenario", ["drawer_handle", "fridge_handle", "pull_cup"])
 def test_candidates_have_the_training_samplers_support_and_moments(scenario):
-    _, context = prepare_scene(scenario, 0, "train", 3)
+    _, context = prepare_scene(scenario, 0, "train", 3, world="floating")
     cand = training_candidates(scenario, context, np.random.default_rng(1), 4000)
     rng = np.random.default_rng(2)
     ref = np.asarray([list(training_parameters(scenario, context, rng).values()) for _ in range(4000)])
@@ -29,7 +29,7 @@ def test_candidates_have_the_training_samplers_support_and_moments(scenario):
 
 @pytest.mark.parametrize("margin", [0.0, 0.04])
 def test_a_front_margin_only_widens_dx_towards_the_robot(margin):
-    _, context = prepare_scene("drawer_handle", 0, "train", 3)
+    _, context = prepare_scene("drawer_handle", 0, "train", 3, world="floating")
     base = training_candidates("drawer_handle", context, np.random.default_rng(4), 3000)
     wide = training_candidates("drawer_handle", context, np.random.default_rng(4), 3000, front_margin=margin)
     np.testing.assert_array_equal(wide[:, 1:], base[:, 1:])  # dy, dz: the same draws
@@ -63,7 +63,7 @@ def test_on_policy_candidates_are_the_learned_models_guided_samples():
     from reasoning.model import learn_model
     from rules.spec import load_action
 
-    _, context = prepare_scene("drawer_handle", 0, "train", 7)
+    _, context = prepare_scene("drawer_handle", 0, "train", 7, world="floating")
     records = _drawer_records(context)
     sampler = ActiveSampler("drawer_handle", AcquisitionSettings(criterion="straddle", on_policy_from=len(records)))
     assert (
@@ -81,7 +81,7 @@ def test_on_policy_candidates_are_the_learned_models_guided_samples():
 
 
 def test_the_bootstrap_is_the_papers_random_sampler():
-    _, context = prepare_scene("drawer_handle", 0, "train", 0)
+    _, context = prepare_scene("drawer_handle", 0, "train", 0, world="floating")
     sampler = ActiveSampler("drawer_handle", AcquisitionSettings(bootstrap=3))
     got = sampler([{}] * 2, context, np.random.default_rng(5))  # fewer than the bootstrap: never parsed
     assert got == training_parameters("drawer_handle", context, np.random.default_rng(5))
@@ -90,7 +90,7 @@ def test_the_bootstrap_is_the_papers_random_sampler():
 def test_active_parameters_avoid_the_severe_region_seen_so_far():
     """Synthetic drawer experiences: offsets at or behind the box centre were severe."""
     rng = np.random.default_rng(0)
-    _, context = prepare_scene("drawer_handle", 0, "train", 7)
+    _, context = prepare_scene("drawer_handle", 0, "train", 7, world="floating")
     records = []
     for dx in np.linspace(-0.3, 0.05, 24):
         params = {"dx": float(dx), "dy": float(rng.normal(0, 0.03)), "dz": float(rng.normal(0, 0.005))}
@@ -122,8 +122,9 @@ def test_an_active_experiment_records_acquisition_and_curve(tmp_path: Path):
         curve_block=6,
         out=out,
         acquisition_settings=AcquisitionSettings(bootstrap=4),
+        world="floating",
     )
-    rnd = run_experiment("drawer_handle", n_train=12, n_eval=4, seed=1, snapshots=False)
+    rnd = run_experiment("drawer_handle", n_train=12, n_eval=4, seed=1, snapshots=False, world="floating")
     doc = json.loads((out / "results.json").read_text())
     assert doc["acquisition"] == "active" and doc["train"]["trials"] == 12
     assert [p["episodes"] for p in doc["learning_curve"]] == [6, 12]
@@ -154,8 +155,9 @@ def test_collect_with_the_active_sampler_is_the_active_training_loop(tmp_path):
     from sim.collect import SAMPLER_NAMES, collect
 
     assert "active" in SAMPLER_NAMES
-    got = collect("drawer_handle", 8, sampler="active", seed=2).experiences
-    assert got == [e.experience for e in run_active_training("drawer_handle", 2, 8)]
+    got = collect("drawer_handle", 8, sampler="active", seed=2, world="floating").experiences
+    assert got == [e.experience for e in run_active_training("drawer_handle", 2, 8, world="floating")]
     out = tmp_path / "active.jsonl"
-    assert main(["collect", "drawer_handle", "--episodes", "8", "--sampler", "active", "--seed", "2", "--out", str(out)]) == 0
+    argv = ["collect", "drawer_handle", "--world", "floating", "--episodes", "8", "--sampler", "active", "--seed", "2"]
+    assert main([*argv, "--out", str(out)]) == 0
     assert [json.loads(line) for line in out.read_text().splitlines()] == got

@@ -18,8 +18,8 @@ def _distance_to_training(result, method: str) -> np.ndarray:
 
 @pytest.mark.slow
 def test_the_algorithm2_columns_use_the_papers_f_and_say_so():
-    paper = run_experiment("drawer_handle", n_train=30, n_eval=6, seed=0, snapshots=False)
-    ours = run_experiment("drawer_handle", n_train=30, n_eval=6, seed=0, snapshots=False, algorithm2_f="execplain")
+    paper = run_experiment("drawer_handle", n_train=30, n_eval=6, seed=0, snapshots=False, world="floating")
+    ours = run_experiment("drawer_handle", n_train=30, n_eval=6, seed=0, snapshots=False, algorithm2_f="execplain", world="floating")
     assert paper.to_json()["success_models"] == {"r_minus": "paper", "r_plus": "paper", "guided": "execplain"}
     assert ours.to_json()["success_models"] == {"r_minus": "execplain", "r_plus": "execplain", "guided": "execplain"}
     assert (_distance_to_training(paper, "r_minus") < 1e-3).all()  # the published spread: none to speak of

@@ -21,8 +21,8 @@ def local_ray():
 
 
 def test_ray_collection_equals_the_local_pool():
-    local = collect("pull_cup", 6, seed=3, workers=2).experiences
-    on_ray = collect("pull_cup", 6, seed=3, executor="ray").experiences
+    local = collect("pull_cup", 6, seed=3, workers=2, world="floating").experiences
+    on_ray = collect("pull_cup", 6, seed=3, executor="ray", world="floating").experiences
     assert json.dumps(on_ray) == json.dumps(local)
     assert len(local) == 6 and all(e["action"] == "pull" for e in local)
 
@@ -33,8 +33,8 @@ def test_model_sampler_on_ray_equals_in_process():
     from tests.synthetic import grasp_experiences
 
     model = learn_model(load_action("grasp_handle"), grasp_experiences(80, seed=4), "drawer_handle")
-    local = collect("drawer_handle", 4, sampler="model", model=model, seed=1)
-    on_ray = collect("drawer_handle", 4, sampler="model", model=model, seed=1, executor="ray")
+    local = collect("drawer_handle", 4, sampler="model", model=model, seed=1, world="floating")
+    on_ray = collect("drawer_handle", 4, sampler="model", model=model, seed=1, executor="ray", world="floating")
     assert json.dumps(on_ray.experiences) == json.dumps(local.experiences) and on_ray.fallbacks == local.fallbacks
     assert set(SAMPLERS) >= {"random", "model"}
 
@@ -43,7 +43,7 @@ def test_model_sampler_on_ray_equals_in_process():
 def test_experiment_on_ray_equals_the_local_pool():
     from sim.experiment import run_experiment
 
-    a = run_experiment("pull_cup", n_train=20, n_eval=3, seed=0, workers=2, snapshots=False)
-    b = run_experiment("pull_cup", n_train=20, n_eval=3, seed=0, executor="ray", snapshots=False)
+    a = run_experiment("pull_cup", n_train=20, n_eval=3, seed=0, workers=2, snapshots=False, world="floating")
+    b = run_experiment("pull_cup", n_train=20, n_eval=3, seed=0, executor="ray", snapshots=False, world="floating")
     assert a.counts == b.counts and a.preconditions == b.preconditions
     assert [e.experience for e in a.train] == [e.experience for e in b.train]

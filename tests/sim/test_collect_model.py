@@ -23,7 +23,7 @@ def test_a_model_of_another_action_is_refused(grasp_model, tmp_path, capsys):
     from service.cli import main
 
     with pytest.raises(InputError) as err:
-        collect("pull_cup", 3, sampler="model", model=grasp_model)
+        collect("pull_cup", 3, sampler="model", model=grasp_model, world="floating")
     assert err.value.field == "model" and "grasp_handle" in str(err.value) and "pull" in str(err.value)
     path = tmp_path / "m.json"
     grasp_model.save(path)
@@ -46,7 +46,7 @@ def test_scenes_without_a_sample_are_reported_as_fallbacks(source, tmp_path, cap
         model = ExecutionModel.load(default_seed_dir() / "models" / "pull_cup.json")
     else:
         model = learn_model(load_action("pull"), pull_experiences(60, seed=2))
-    got = collect("pull_cup", 12, sampler="model", model=model, seed=0)
+    got = collect("pull_cup", 12, sampler="model", model=model, seed=0, world="floating")
     assert len(got.experiences) == 12
     assert got.fallbacks == sorted(set(got.fallbacks)) and got.fallbacks
     # the fallbacks are exactly the scenes where sampling raised, checked independently
@@ -56,7 +56,9 @@ def test_scenes_without_a_sample_are_reported_as_fallbacks(source, tmp_path, cap
     expected = []
     for i in range(12):
         try:
-            model.sample(make_trial("pull_cup", 0, "train", i, parameters={}).context, count=1, seed=episode_seed(0, "guided", i))
+            model.sample(
+                make_trial("pull_cup", 0, "train", i, parameters={}, world="floating").context, count=1, seed=episode_seed(0, "guided", i)
+            )
         except (ModeNotLearnedError, SamplingError):
             expected.append(i)
     assert got.fallbacks == expected
@@ -64,7 +66,8 @@ def test_scenes_without_a_sample_are_reported_as_fallbacks(source, tmp_path, cap
     path = tmp_path / "pull.json"
     model.save(path)
     out = tmp_path / "c.jsonl"
-    assert main(["collect", "pull_cup", "--episodes", "12", "--sampler", "model", "--model", str(path), "--out", str(out)]) == 0
+    argv = ["collect", "pull_cup", "--world", "floating", "--episodes", "12", "--sampler", "model", "--model", str(path)]
+    assert main([*argv, "--out", str(out)]) == 0
     err = capsys.readouterr().err
     assert (f"in {len(expected)} of 12 scenes" in err) == bool(expected)
     assert [json.loads(line) for line in out.read_text().splitlines()] == got.experiences

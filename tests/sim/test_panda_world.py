@@ -28,6 +28,24 @@ def test_the_registry_offers_the_panda_world() -> None:
     assert {"floating", "panda"} <= set(WORLD_NAMES)
 
 
+def test_the_panda_is_the_default_world_of_the_cli_the_rest_schemas_and_the_library() -> None:
+    """A caller that names no world gets the robot; ``floating`` only when asked for."""
+    import inspect
+
+    from service.cli import build_parser
+    from service.schemas import ExecuteRequest, ExperimentRequest
+    from sim.scenarios import DEFAULT_WORLD, WORLDS
+
+    assert DEFAULT_WORLD == "panda" and [w.name for w in WORLDS.values() if w.to_json()["default"]] == ["panda"]
+    parser = build_parser()
+    assert parser.parse_args(["experiment", "drawer_handle"]).world == "panda"
+    assert parser.parse_args(["collect", "drawer_handle", "--episodes", "1", "--out", "x.jsonl"]).world == "panda"
+    assert parser.parse_args(["experiment", "drawer_handle", "--world", "floating"]).world == "floating"
+    assert ExecuteRequest(scenario="pull_cup").world == ExperimentRequest(scenario="pull_cup").world == "panda"
+    for function in (run_experiment, collect, make_trial):
+        assert inspect.signature(function).parameters["world"].default == "panda", function.__name__
+
+
 @pytest.mark.slow  # a loop over every scenario of the registry
 @pytest.mark.parametrize("scenario", SCENARIO_NAMES)
 def test_every_scenario_runs_in_the_panda_world(scenario: str) -> None:
@@ -40,10 +58,10 @@ def test_every_scenario_runs_in_the_panda_world(scenario: str) -> None:
 
 
 def test_the_panda_context_is_the_cameras_not_the_floating_estimate() -> None:
-    floating = make_trial("drawer_handle", 0, "eval", 0)
+    floating = make_trial("drawer_handle", 0, "eval", 0, world="floating")
     panda = make_trial("drawer_handle", 0, "eval", 0, world="panda")
     assert panda.context != floating.context and set(panda.context) == set(floating.context)
-    assert make_trial("pull_cup", 0, "eval", 0, world="panda").context == make_trial("pull_cup", 0, "eval", 0).context
+    assert make_trial("pull_cup", 0, "eval", 0, world="panda").context == make_trial("pull_cup", 0, "eval", 0, world="floating").context
 
 
 @pytest.mark.slow

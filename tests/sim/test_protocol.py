@@ -17,8 +17,8 @@ from sim.scenes import PULL_DISTANCES, HandleScene, PullScene
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_a_trial_depends_only_on_seed_phase_and_index(scenario: str) -> None:
-    forward = [make_trial(scenario, 4, "train", i) for i in range(6)]
-    backward = [make_trial(scenario, 4, "train", i) for i in reversed(range(6))][::-1]
+    forward = [make_trial(scenario, 4, "train", i, world="floating") for i in range(6)]
+    backward = [make_trial(scenario, 4, "train", i, world="floating") for i in reversed(range(6))][::-1]
     assert forward == backward
 
 
@@ -29,15 +29,15 @@ def test_episode_seeds_differ_across_phases_and_indices() -> None:
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_the_three_methods_are_evaluated_on_the_same_fresh_scenes(scenario: str) -> None:
-    scenes = {m: make_trial(scenario, 0, m, 3, scene_phase="eval").scene for m in ("before", "r_minus", "r_plus")}
+    scenes = {m: make_trial(scenario, 0, m, 3, scene_phase="eval", world="floating").scene for m in ("before", "r_minus", "r_plus")}
     assert scenes["before"] == scenes["r_minus"] == scenes["r_plus"]
-    assert scenes["before"] != make_trial(scenario, 0, "train", 3).scene
+    assert scenes["before"] != make_trial(scenario, 0, "train", 3, world="floating").scene
 
 
 @given(seed=st.integers(0, 2**31), index=st.integers(0, 1000), kind=st.sampled_from(["drawer_handle", "fridge_handle"]))
 @settings(max_examples=60, deadline=None)
 def test_the_handle_estimate_lies_deeper_than_the_true_handle(seed: int, index: int, kind: str) -> None:
-    scene, ctx = prepare_scene(kind, seed, "train", index)
+    scene, ctx = prepare_scene(kind, seed, "train", index, world="floating")
     assert isinstance(scene, HandleScene)
     lo, hi = np.asarray(ctx["handle_min"]), np.asarray(ctx["handle_max"])
     true_lo, true_hi = (np.asarray(v) for v in scene.handle_box())
@@ -48,7 +48,7 @@ def test_the_handle_estimate_lies_deeper_than_the_true_handle(seed: int, index: 
 @given(seed=st.integers(0, 2**31), index=st.integers(0, 1000))
 @settings(max_examples=60, deadline=None)
 def test_pull_contexts_keep_object_and_goal_on_one_line(seed: int, index: int) -> None:
-    scene, ctx = prepare_scene("pull_cup", seed, "train", index)
+    scene, ctx = prepare_scene("pull_cup", seed, "train", index, world="floating")
     assert isinstance(scene, PullScene)
     o, g = ctx["object_position"], ctx["goal_position"]
     assert o[1] == g[1] and o[2] == g[2]
@@ -60,14 +60,14 @@ def test_pull_contexts_keep_object_and_goal_on_one_line(seed: int, index: int) -
 def test_training_parameters_are_inside_the_spec_bounds(scenario: str) -> None:
     spec = load_action(scenario_entry(scenario).action)
     for i in range(200):
-        _, ctx = prepare_scene(scenario, 1, "train", i)
+        _, ctx = prepare_scene(scenario, 1, "train", i, world="floating")
         params = training_parameters(scenario, ctx, np.random.default_rng(i))
         for q in spec.parameters:
             assert q.low <= params[q.name] <= q.high
 
 
 def test_the_experience_holds_estimates_only() -> None:
-    trial = make_trial("drawer_handle", 0, "train", 0)
+    trial = make_trial("drawer_handle", 0, "train", 0, world="floating")
     assert set(trial.context) == {"handle_min", "handle_max"}
     assert trial.context["handle_min"] != list(trial.scene.handle_box()[0])
 

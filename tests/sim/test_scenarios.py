@@ -50,7 +50,7 @@ def test_every_transfer_source_is_a_scenario_of_the_same_action() -> None:
 
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_an_episode_is_of_the_scenarios_action_and_object(name: str) -> None:
-    ep = run_trial(make_trial(name, 0, "train", 0))
+    ep = run_trial(make_trial(name, 0, "train", 0, world="floating"))
     assert (ep.experience["action"], ep.experience["object"]) == (scenario(name).action, scenario(name).object)
 
 
@@ -64,7 +64,16 @@ def test_every_pull_is_ranked_in_the_offset_from_the_nominal_pull_time(name: str
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_active_acquisition_runs_for_every_scenario(name: str) -> None:
     result = run_experiment(
-        name, n_train=10, n_eval=1, seed=3, snapshots=False, acquisition="active", acquisition_settings=TINY, curve_block=5, curve_eval=1
+        name,
+        n_train=10,
+        n_eval=1,
+        seed=3,
+        snapshots=False,
+        acquisition="active",
+        acquisition_settings=TINY,
+        curve_block=5,
+        curve_eval=1,
+        world="floating",
     )
     assert result.acquisition == "active" and len(result.train) == 10 and len(result.learning_curve) == 2
     assert all(e.experience["object"] == scenario(name).object for e in result.train)
@@ -77,6 +86,8 @@ def test_the_cli_runs_active_acquisition_on_the_new_tableware(name: str, tmp_pat
     args = [
         "experiment",
         name,
+        "--world",
+        "floating",
         "--acquisition",
         "active",
         "--train",
@@ -110,7 +121,7 @@ def synthetic_models() -> dict[str, object]:
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_collect_runs_every_sampler_for_every_scenario(name: str, synthetic_models: dict[str, object]) -> None:
     for sampler in SAMPLER_NAMES:
-        got = collect(name, 3, sampler=sampler, model=synthetic_models[scenario(name).action], seed=2)
+        got = collect(name, 3, sampler=sampler, model=synthetic_models[scenario(name).action], seed=2, world="floating")
         assert len(got.experiences) == 3, sampler
         assert {e["object"] for e in got.experiences} == {scenario(name).object}, sampler
 
@@ -118,9 +129,9 @@ def test_collect_runs_every_sampler_for_every_scenario(name: str, synthetic_mode
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_transfer_runs_for_every_scenario(name: str) -> None:
-    models, training = learn_sources(name, seed=2, n_train=12)
+    models, training = learn_sources(name, seed=2, n_train=12, world="floating")
     assert set(training) == set(scenario(name).sources)
-    result = run_transfer_trials(name, models, seed=2, n_eval=2)
+    result = run_transfer_trials(name, models, seed=2, n_eval=2, world="floating")
     assert len(result.episodes) == 2 and set(result.chosen) <= {scenario(s).object for s in scenario(name).sources}
 
 
@@ -147,11 +158,11 @@ def test_a_new_scenario_is_one_entry(monkeypatch: pytest.MonkeyPatch) -> None:
         sources=("pull_cup",),
     )
     monkeypatch.setattr(sim.scenarios, "SCENARIOS", MappingProxyType({**SCENARIOS, "pull_glass": glass}))
-    scene, context = prepare_scene("pull_glass", 0, "train", 1)
+    scene, context = prepare_scene("pull_glass", 0, "train", 1, world="floating")
     assert scene.object == "glass" and set(context) == {"object_position", "goal_position", "edge_distance"}
-    episodes = run_active_training("pull_glass", 0, 3, settings=TINY)
+    episodes = run_active_training("pull_glass", 0, 3, settings=TINY, world="floating")
     assert [e.experience["object"] for e in episodes] == ["glass"] * 3
-    assert collect("pull_glass", 2).experiences[0]["action"] == "pull"
+    assert collect("pull_glass", 2, world="floating").experiences[0]["action"] == "pull"
 
 
 def test_a_world_that_cannot_execute_an_action_says_so(monkeypatch: pytest.MonkeyPatch) -> None:

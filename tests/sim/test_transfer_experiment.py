@@ -64,7 +64,7 @@ def test_the_pulled_objects_are_other_sizes_masses_and_frictions(scenario: str, 
 
 @pytest.mark.parametrize("name", NEW_SCENARIOS)
 def test_every_new_scenario_runs_like_the_others(name: str) -> None:
-    ep = run_trial(make_trial(name, 0, "train", 0))
+    ep = run_trial(make_trial(name, 0, "train", 0, world="floating"))
     assert ep.experience["object"] == scenario(name).object and ep.experience["action"] == scenario(name).action
 
 
@@ -74,7 +74,8 @@ def test_experiment_transfer_writes_the_transfer_counts(tmp_path: Path, capsys: 
 
     out = tmp_path / "run"
     rc = main(
-        ["experiment", "oven_handle", "--transfer", "--train", "25", "--eval", "6", "--seed", "1", "--out", str(out), "--no-progress"]
+        ["experiment", "oven_handle", "--world", "floating", "--transfer", "--train", "25", "--eval", "6", "--seed", "1"]
+        + ["--out", str(out), "--no-progress"]
     )
     assert rc == 0
     printed = capsys.readouterr().out

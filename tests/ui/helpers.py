@@ -45,6 +45,13 @@ def show_all_rejected(page: Any) -> None:
         button.click()
 
 
+def pick_world(scope: Any, world: str = "floating") -> None:
+    """Choose ``world`` in the Simulate tab's first world menu under ``scope`` (the page: the
+    episode card's; a card: its own). The tests not about the world run in the floating one, the
+    paper's and the cheapest, so that their figures and their time stay what they were."""
+    scope.locator("select[name=world]").first.select_option(world)
+
+
 def run_job(api: Any, body: dict[str, Any], timeout_s: float = 120.0) -> dict[str, Any]:
     """POST /v1/sim/experiments with ``body`` and poll the job to its end; its result."""
     job_id = api.post("/v1/sim/experiments", json=body).json()["job_id"]

@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 
 from .conftest import open_page, serve
-from .helpers import model_id
+from .helpers import model_id, pick_world
 
 pytestmark = pytest.mark.slow  # a browser on a real server: the full lane runs these (docs/contributing.md)
 
@@ -43,6 +43,7 @@ def test_the_header_counts_follow_a_recorded_episode_without_a_reload(page, api)
     page.goto(f"/ui#/models/{mid}/simulate")
     header_shows(page, *before)
     page.evaluate("window.notReloaded = true")
+    pick_world(page)
     page.check("input[name=record]")
     page.click("[data-testid=sim-run]")
     page.wait_for_selector("[data-testid=sim-outcome] .verdict", timeout=90_000)
@@ -62,6 +63,7 @@ def test_the_header_counts_follow_a_recorded_experiment_job(page, api):
     page.fill("input[name=n_eval]", "0")
     experiment = page.locator("section.card", has=page.locator("[data-testid=experiment-start]"))
     experiment.locator("input[name=record]").check()
+    pick_world(experiment)
     page.click("[data-testid=experiment-start]")
     page.wait_for_selector("[data-testid=experiment-status][data-status]", timeout=120_000)
     assert page.get_attribute("[data-testid=experiment-status]", "data-status") == "done"

@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 
 from .conftest import open_page, serve
-from .helpers import fill_parameters, form_context, model_id, open_try, show_all_rejected
+from .helpers import fill_parameters, form_context, model_id, open_try, pick_world, show_all_rejected
 
 pytestmark = pytest.mark.slow  # a browser on a real server: the full lane runs these (docs/contributing.md)
 
@@ -140,6 +140,7 @@ def test_diagnose_takes_an_outcome(page, api):
 def test_a_simulated_episode_shows_its_snapshot_and_the_teachers_outcome(page, api):
     mid = model_id(api, "drawer_handle")
     page.goto(f"/ui#/models/{mid}/simulate")
+    pick_world(page)
     page.check("input[name=record]")
     page.click("[data-testid=sim-run]")
     page.wait_for_function("() => document.querySelector('[data-testid=sim-snapshot]').naturalWidth > 0", timeout=90_000)
@@ -159,6 +160,7 @@ def test_an_experiment_job_shows_progress_then_its_table(page, api):
     page.fill("input[name=n_train]", "24")
     page.fill("input[name=n_eval]", "2")
     page.locator("[data-testid=experiment-start]").locator("xpath=..").locator("input[name=seed]").fill("5")
+    pick_world(page.locator("section.card", has=page.locator("[data-testid=experiment-start]")))
     page.click("[data-testid=experiment-start]")
     page.wait_for_selector("[data-testid=experiment-status][data-status]", timeout=120_000)
     assert page.get_attribute("[data-testid=experiment-status]", "data-status") == "done"

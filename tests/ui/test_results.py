@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from .helpers import form_context, model_id, open_try, run_job, show_all_rejected
+from .helpers import form_context, model_id, open_try, pick_world, run_job, show_all_rejected
 
 pytestmark = pytest.mark.slow  # a browser on a real server: the full lane runs these (docs/contributing.md)
 
@@ -51,12 +51,13 @@ def first_seed(api: Any, mid: int, context: dict[str, Any], wanted: Any) -> dict
 @pytest.mark.slow
 def test_the_experiment_table_has_every_method_with_severe_failures_and_fallbacks(page, api):
     mid = model_id(api, "cup")
-    body = {"scenario": "pull_cup", "n_train": 8, "n_eval": 3, "seed": 5, "record": False}  # fallbacks, and severe failures
+    body = {"scenario": "pull_cup", "world": "floating", "n_train": 8, "n_eval": 3, "seed": 5, "record": False}  # fallbacks, severe
     page.goto(f"/ui#/models/{mid}/simulate")
     card = page.locator("section.card", has=page.locator("[data-testid=experiment-start]"))
     card.locator("input[name=n_train]").fill(str(body["n_train"]))
     card.locator("input[name=n_eval]").fill(str(body["n_eval"]))
     card.locator("input[name=seed]").fill(str(body["seed"]))
+    pick_world(card, str(body["world"]))
     page.click("[data-testid=experiment-start]")
     page.wait_for_selector("[data-testid=experiment-status][data-status]", timeout=120_000)
     assert page.get_attribute("[data-testid=experiment-status]", "data-status") == "done"

@@ -24,8 +24,12 @@ def test_the_simulate_tab_offers_the_registrys_worlds_default_first(page: Any, a
 
     page.goto(f"/ui#/models/{model_id(api, 'drawer_handle')}/simulate")
     page.wait_for_selector("[data-testid=sim-run]")
-    offered = page.locator("select[name=world]").first.locator("option").all_text_contents()
-    assert offered[0] == DEFAULT_WORLD and sorted(offered) == sorted(WORLD_NAMES)
+    menus = page.locator("select[name=world]")
+    assert menus.count() == 2  # the episode's and the experiment's
+    for i in range(2):
+        offered = menus.nth(i).locator("option").all_text_contents()
+        assert offered[0] == DEFAULT_WORLD == "panda" and sorted(offered) == sorted(WORLD_NAMES)
+        assert menus.nth(i).input_value() == "panda"  # preselected
 
 
 def test_an_episode_in_the_panda_world_shows_the_arm(page: Any, api: Any) -> None:
