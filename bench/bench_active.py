@@ -78,7 +78,12 @@ def label_of(settings: AcquisitionSettings) -> str:
 
 
 def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dict:
-    """One experiment's curve and per-episode training labels, cached as JSON."""
+    """One experiment's curve and per-episode training labels, cached as JSON.
+
+    A run whose training found no success has no model to learn (the experiment stops with a
+    LearningError): its document has ``"error"`` and no curve, and its training labels come from
+    the same training episodes run again alone (the same scenes, seeds and parameters), so that
+    the training severe failures still count."""
     settings = settings_of(scenario, args)
     criterion = label_of(settings)
     name = f"{scenario}-{acq}-{criterion}-{seed}.json" if acq == "active" else f"{scenario}-{acq}-{seed}.json"
@@ -87,33 +92,54 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
     path = Path(args.out) / name
     if path.exists() and not args.fresh:
         return json.loads(path.read_text())
+    from rules.errors import LearningError
     from sim.experiment import run_experiment
 
     started = time.perf_counter()
-    r = run_experiment(
-        scenario,
-        n_train=args.active_train if acq == "active" else args.train,
-        n_eval=args.eval,
-        seed=seed,
-        workers=args.workers,
-        snapshots=False,
-        acquisition=acq,
-        curve_block=args.block,
-        acquisition_settings=settings,
-        world=args.world,
-    )
+    n_train = args.active_train if acq == "active" else args.train
+    error = None
+    try:
+        r = run_experiment(
+            scenario,
+            n_train=n_train,
+            n_eval=args.eval,
+            seed=seed,
+            workers=args.workers,
+            snapshots=False,
+            acquisition=acq,
+            curve_block=args.block,
+            acquisition_settings=settings,
+            world=args.world,
+        )
+        train, curve = [(e.success, e.severity) for e in r.train], r.learning_curve
+    except LearningError as exc:  # no success in training: no model, no curve
+        error, curve = str(exc), []
+        train = [(e["success"], e["severity"]) for e in training_experiences(scenario, acq, seed, n_train, settings, args)]
     doc = {
         "scenario": scenario,
         "acquisition": acq,
         "seed": seed,
         "criterion": criterion if acq == "active" else None,
-        "curve": r.learning_curve,
-        "train_success": [e.success for e in r.train],
-        "train_severe": [e.severity == "severe" for e in r.train],
+        "curve": curve,
+        "train_success": [ok for ok, _ in train],
+        "train_severe": [severity == "severe" for _, severity in train],
         "seconds": time.perf_counter() - started,
     }
+    if error is not None:
+        doc["error"] = error
     path.write_text(json.dumps(doc) + "\n")
     return doc
+
+
+def training_experiences(scenario: str, acq: str, seed: int, n: int, settings: AcquisitionSettings, args: argparse.Namespace) -> list[dict]:
+    """The experiment's training experiences of ``acq`` alone (what run_experiment runs first)."""
+    if acq == "active":
+        from sim.active import run_active_training
+
+        return [e.experience for e in run_active_training(scenario, seed, n, settings=settings, world=args.world)]
+    from sim.collect import collect
+
+    return collect(scenario, n, sampler="random", seed=seed, workers=args.workers, world=args.world).experiences
 
 
 def at(doc: dict, episodes: int) -> int | None:
@@ -121,8 +147,21 @@ def at(doc: dict, episodes: int) -> int | None:
 
 
 def cell(docs: list[dict], episodes: int) -> str:
-    values = [at(d, episodes) for d in docs]
-    return "-" if None in values else spread(values)  # type: ignore[arg-type]
+    """median [range] over the seeds with a model; runs without one (no training success) are counted beside."""
+    learned = [d for d in docs if "error" not in d]
+    values = [at(d, episodes) for d in learned]
+    if None in values:  # beyond the curve
+        return "-"
+    missing = len(docs) - len(learned)
+    if not values:
+        return f"no model ({missing})"
+    return spread(values) + (f" ({missing} no model)" if missing else "")  # type: ignore[arg-type]
+
+
+def median_at(docs: list[dict], episodes: int) -> float:
+    """The median guided successes after ``episodes`` over the runs with a model (nan: none had one)."""
+    values = [v for v in (at(d, episodes) for d in docs) if v is not None]
+    return statistics.median(values) if values else float("nan")
 
 
 def main() -> None:
@@ -188,7 +227,7 @@ def main() -> None:
     print("|---" * 8 + "|")
     for sc in scenarios:
         rnd, act = runs[sc]["random"], runs[sc]["active"]
-        g_r, g_a = statistics.median(at(d, n) for d in rnd), statistics.median(at(d, k) for d in act)
+        g_r, g_a = median_at(rnd, n), median_at(act, k)
         sev_r = [statistics.median(sum(d["train_severe"][:e]) for d in rnd) for e in (k, m, n)]
         sev_a = [statistics.median(sum(d["train_severe"][:e]) for d in act) for e in (k, m)]
         met_a = sev_a[0] <= sev_r[2] / 2
@@ -204,18 +243,19 @@ def main() -> None:
     for sc in scenarios:
         for acq in ACQUISITIONS:
             for d in runs[sc][acq]:
+                curve = "/".join(str(p["successes"]) for p in d["curve"]) or f"no model ({d.get('error', '')})"
                 print(
-                    f"  {sc} {acq} seed {d['seed']}: "
-                    + "/".join(str(p["successes"]) for p in d["curve"])
-                    + f"; severe {sum(d['train_severe'])}; {d['seconds']:.0f} s"
+                    f"  {sc} {acq} seed {d['seed']}: {curve}; training successes {sum(d['train_success'])}, "
+                    f"severe {sum(d['train_severe'])}; {d['seconds']:.0f} s"
                 )
     print("\ncriteria measured (every cached active run; the default is the auto one above):\n")
     print("| scenario | criterion | seeds | guided after 10 | 20 | 30 | training severe in 20 | training successes in 20 |")
     print("|---" * 8 + "|")
+    prefix = "" if args.world == "floating" else f"{args.world}-"
     for sc in scenarios:
-        found = sorted({f.name[len(sc) + 8 :].rsplit("-", 1)[0] for f in Path(args.out).glob(f"{sc}-active-*.json")})
+        found = sorted({f.name[len(prefix + sc) + 8 :].rsplit("-", 1)[0] for f in Path(args.out).glob(f"{prefix}{sc}-active-*.json")})
         for crit in found:
-            docs = [json.loads(f.read_text()) for f in sorted(Path(args.out).glob(f"{sc}-active-{crit}-[0-9]*.json"))]
+            docs = [json.loads(f.read_text()) for f in sorted(Path(args.out).glob(f"{prefix}{sc}-active-{crit}-[0-9]*.json"))]
             docs = [d for d in docs if d["seed"] in seeds]
             if docs:
                 print(
@@ -224,8 +264,9 @@ def main() -> None:
                     f"{spread([sum(d['train_success'][:20]) for d in docs])} |"
                 )
     plot = Path(args.out) / "learning_curves.png"
+    curves = {sc: {acq: [d["curve"] for d in runs[sc][acq] if d["curve"]] for acq in ACQUISITIONS} for sc in scenarios}
     plot_learning_curves(
-        {sc: {acq: [d["curve"] for d in runs[sc][acq]] for acq in ACQUISITIONS} for sc in scenarios},
+        {sc: by_acq for sc, by_acq in curves.items() if any(by_acq.values())},
         plot,
         f"guided successes after n training episodes (seeds {seeds[0]}-{seeds[-1]}; band: range)",
     )

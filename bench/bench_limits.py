@@ -93,7 +93,9 @@ def cases(url: str) -> dict[str, tuple[Callable[[httpx.Client], Any], int]]:
         "noise 1e-300": (lambda c: c.post(f"{url}/v1/models", json={"action": "pull", "noise": 1e-300}), 422),
         "an action over MAX_ACTIONS": (lambda c: c.post(f"{url}/v1/actions", json=_spec(0)), 429),
         "a job over MAX_OPEN_JOBS": (
-            lambda c: c.post(f"{url}/v1/sim/experiments", json={"scenario": "drawer_handle", "n_train": 2, "n_eval": 1}),
+            lambda c: c.post(
+                f"{url}/v1/sim/experiments", json={"scenario": "drawer_handle", "n_train": 2, "n_eval": 1, "world": "floating"}
+            ),
             429,
         ),
         "a listing page over MAX_LISTING_BYTES": (lambda c: c.get(f"{url}/v1/experiences", params={"limit": 1000}), 200),
@@ -160,10 +162,10 @@ def main() -> None:
             )
             print(f"{'case':<46} {'status':>6} {'median ms':>10} {'p90 ms':>8}  within {TARGET_MS:g} ms")
             with httpx.Client(timeout=30) as client:
-                # the one open job the limit allows, running while the cases are measured; cancelled after
-                job = client.post(f"{url}/v1/sim/experiments", json={"scenario": "drawer_handle", "n_train": 50, "n_eval": 50}).json()[
-                    "job_id"
-                ]
+                # the one open job the limit allows, running while the cases are measured; cancelled after (in the
+                # floating world, where the README's figures were measured)
+                body = {"scenario": "drawer_handle", "n_train": 50, "n_eval": 50, "world": "floating"}
+                job = client.post(f"{url}/v1/sim/experiments", json=body).json()["job_id"]
                 for name, (request, want) in cases(url).items():
                     runs = [timed(lambda: request(client)) for _ in range(args.repeat)]
                     statuses = {s for _, s in runs}
