@@ -11,14 +11,16 @@ Prints a Markdown table.
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bench.common import seeds_of, spread  # noqa: E402
+from bench.common import seeds_of, spread, write_results  # noqa: E402
 from sim.experiment import METHODS, MODEL_METHODS, run_experiment  # noqa: E402
 from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
 
@@ -35,6 +37,7 @@ def main() -> None:
     ap.add_argument("--scenarios", default="drawer_handle,fridge_handle,pull_cup")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--world", default=DEFAULT_WORLD, choices=WORLD_NAMES, help=f"the simulated world (default {DEFAULT_WORLD})")
+    ap.add_argument("--results", help="write every run's counts to this JSON file (docs/results/: the pages' tables come from it)")
     args = ap.parse_args()
     seeds = seeds_of(args.seeds)
     from tqdm import tqdm  # deferred: `--help` starts without it (~10 ms)
@@ -68,6 +71,10 @@ def main() -> None:
         paper = ", ".join(str(PAPER[scenario][m]) for m in ("before", "r_minus", "r_plus"))
         rows.append(f"| {scenario} | " + " | ".join(succ) + " | " + " | ".join(sev) + f" | {fb} | {paper} |")
     print("\n".join(rows))
+    runs = [run_record(r) for rs in results.values() for r in rs]
+    print("\nthe results page's table:\n\n" + page_table(runs))
+    if args.results:
+        write_results(args.results, "methods", runs, world=args.world, seeds=args.seeds)
     print("\nper seed (successes before / R- / R+ / guided; learned noise; the paper's ordering):")
     for scenario, runs in results.items():
         for r in runs:
@@ -77,6 +84,33 @@ def main() -> None:
                 + " / ".join(str(r.counts[m]["successes"]) for m in METHODS)
                 + f"; noise {noise:.2g}; fallbacks {r.fallbacks}; ordering {'holds' if papers_ordering(r.counts) else 'BROKEN'}"
             )
+
+
+def run_record(r: Any) -> dict[str, Any]:
+    """One experiment's figures as a results file keeps them."""
+    return {"scenario": r.scenario, "seed": r.seed, "counts": r.counts, "fallbacks": r.fallbacks}
+
+
+def page_table(runs: list[dict[str, Any]]) -> str:
+    """docs/experiments.md's table: median [range] of successes per method, median severe failures,
+    and the paper's Tables I-II, one row per scenario in the order the runs came."""
+    by: dict[str, list[dict[str, Any]]] = {}
+    for r in runs:
+        by.setdefault(r["scenario"], []).append(r)
+    lines = [
+        "| scenario | before learning | R- opt | R+ opt | guided | severe: before / R- / R+ / guided | paper: before / R- / R+ |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for scenario, rs in by.items():
+        cells = []
+        for m in METHODS:
+            values = [r["counts"][m]["successes"] for r in rs]
+            cell = spread(values)
+            cells.append(f"**{statistics.median(values):g}** {cell.split(' ', 1)[1]}" if m == "guided" else cell)
+        severe = " / ".join(f"{statistics.median([r['counts'][m]['severe'] for r in rs]):g}" for m in METHODS)
+        paper = " / ".join(str(PAPER[scenario][m]) for m in ("before", "r_minus", "r_plus")) if scenario in PAPER else "-"
+        lines.append(f"| {scenario} | " + " | ".join(cells) + f" | {severe} | {paper} |")
+    return "\n".join(lines)
 
 
 def papers_ordering(c: dict) -> bool:
