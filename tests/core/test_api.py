@@ -163,6 +163,30 @@ def test_no_import_cycles_in_the_house():
             visit(m, [])
 
 
+def _local_imports_without_a_reason(path: Path) -> list[str]:
+    """Imports inside a function body with no comment on their line or the line above."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    out = []
+    for node in ast.walk(ast.parse("\n".join(lines))):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for sub in ast.walk(node):
+                if isinstance(sub, (ast.Import, ast.ImportFrom)):
+                    own = " ".join(lines[sub.lineno - 1 : sub.end_lineno])
+                    above = lines[sub.lineno - 2].strip() if sub.lineno > 1 else ""
+                    if "#" not in own and not above.startswith("#"):
+                        out.append(f"{path.relative_to(ROOT)}:{sub.lineno}: {ast.unparse(sub)}")
+    return sorted(set(out))
+
+
+def test_every_function_local_import_says_why():
+    """An import inside a function is there to keep start-up light (the CLI, a worker process, a
+    benchmark's --help) or because its package is optional; a comment says which. Any other import
+    belongs at the top of its module."""
+    folders = (*PACKAGES, "bench", "tests")
+    missing = [line for folder in folders for p in sorted((ROOT / folder).rglob("*.py")) for line in _local_imports_without_a_reason(p)]
+    assert not missing, "function-local imports without a reason:\n" + "\n".join(missing)
+
+
 @pytest.mark.parametrize("package", PACKAGES)
 def test_a_package_imports_only_the_layers_below_it(package):
     """rules <- reasoning <- sim <- service (DESIGN.md: dependencies point one way)."""
