@@ -20,6 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread  # noqa: E402
+from rules.errors import LearningError  # noqa: E402
 from sim.experiment import run_experiment  # noqa: E402
 from sim.scenarios import DEFAULT_WORLD, NEW_SCENARIOS, WORLD_NAMES  # noqa: E402
 from sim.scenarios import scenario as get_scenario
@@ -40,8 +41,12 @@ def main() -> None:
     for scenario in args.scenarios.split(","):
         for seed in seeds:
             t0 = time.perf_counter()
-            own = run_experiment(scenario, seed=seed, snapshots=False, world=args.world)
-            models, _ = learn_sources(scenario, seed, world=args.world)
+            try:
+                own = run_experiment(scenario, seed=seed, snapshots=False, world=args.world)
+                models, _ = learn_sources(scenario, seed, world=args.world)
+            except LearningError as exc:  # no training success, in the scenario or in a source: nothing to compare
+                print(f"{scenario} seed {seed}: not measured ({exc}; {time.perf_counter() - t0:.0f} s)", flush=True)
+                continue
             transfer = run_transfer_trials(scenario, models, seed, world=args.world)
             row = {
                 "seed": seed,
