@@ -41,6 +41,8 @@ def main() -> None:
 
     # optional: needs the ros extra (rclpy) and the built interface package
     import rclpy
+
+    # optional: needs the ros extra (rclpy) and the built interface package
     from execplain_interfaces.msg import NamedValues
     from execplain_interfaces.srv import SampleParameters
 

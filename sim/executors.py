@@ -118,7 +118,7 @@ def execute_grasp(
     Success: the drawer/door moves with the gripper. Severe: the gripper pushed against the
     furniture (handle or front) with more than `teacher.severe_force_n` during the approach.
     """
-    import pybullet as p
+    import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
     started = time.process_time()
     client = process_client() if client is None else client
@@ -197,7 +197,7 @@ def execute_pull(
 
     Success: the cup rests inside the goal region. Severe: the cup left the table.
     """
-    import pybullet as p
+    import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
     started = time.process_time()
     client = process_client() if client is None else client

@@ -60,7 +60,7 @@ class Gripper:
 
         With `stiffness` (N/m) the constraint pushes with at most 5 N + stiffness x tracking
         error (capped at `max_force`): a compliant arm; without, up to `max_force` at once."""
-        import pybullet as p
+        import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
         geom = geometry or GripperGeometry()
         path = write_urdf(gripper_urdf(geom), "gripper")
@@ -87,7 +87,7 @@ class Gripper:
 
     def set_fingers(self, half_gap: float, force: float) -> None:
         """Drive both fingers to `half_gap` (m) with at most `force` (N) each."""
-        import pybullet as p
+        import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
         for joint in (0, 1):
             p.setJointMotorControl2(
@@ -103,7 +103,7 @@ class Gripper:
     def lock_fingers(self, force: float, squeeze: float = 0.0) -> None:
         """Hold each finger where it stopped (minus `squeeze` m): the pair cannot drift as a
         unit, as two saturated closing motors would let it."""
-        import pybullet as p
+        import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
         for joint in (0, 1):
             q = p.getJointState(self.body, joint, physicsClientId=self.client)[0]
@@ -119,7 +119,7 @@ class Gripper:
 
     def finger_gap(self) -> float:
         """Current distance between the inner finger faces (m)."""
-        import pybullet as p
+        import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
         return float(sum(p.getJointState(self.body, j, physicsClientId=self.client)[0] for j in (0, 1)))
 
@@ -128,7 +128,7 @@ class Gripper:
 
         `hook` runs after every simulation step (teacher monitoring); returns the step count.
         """
-        import pybullet as p
+        import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
         target = np.asarray(target, dtype=float)
         start = self.position
@@ -151,7 +151,7 @@ class Gripper:
 
     def hold(self, steps: int, hook: StepHook | None = None) -> None:
         """Keep the current target for `steps` ticks."""
-        import pybullet as p
+        import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
         for _ in range(steps):
             p.stepSimulation(physicsClientId=self.client)
@@ -159,6 +159,6 @@ class Gripper:
                 hook()
 
     def actual_position(self) -> np.ndarray:
-        import pybullet as p
+        import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
         return np.asarray(p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)[0])

@@ -21,7 +21,7 @@ def render(
     pitch: float = -25.0,
 ) -> np.ndarray:
     """Return an RGB image (height, width, 3) uint8 looking at `target`."""
-    import pybullet as p
+    import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
     view = p.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2, physicsClientId=client)
     proj = p.computeProjectionMatrixFOV(60.0, width / height, 0.05, 5.0, physicsClientId=client)

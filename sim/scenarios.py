@@ -23,6 +23,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from rules.errors import InputError
+from rules.spec import load_action
 from sim.executors import PULL_SPEED, Episode, execute_grasp, execute_pull
 from sim.perception import estimate_handle, estimate_pull
 from sim.scenes import HandleLayout, HandleScene, PullLayout, PullScene, SceneLayout, SceneSpec
@@ -164,8 +165,6 @@ class Scenario:
 
     def spec(self) -> Any:
         """The action spec (rules.spec.ActionSpec) of this scenario's action."""
-        from rules.spec import load_action
-
         return load_action(self.action)
 
     def frame(self, X: np.ndarray) -> np.ndarray:
@@ -261,7 +260,7 @@ def _execute_pull(
 
 
 def _prepare_panda(scene: SceneSpec, rng: np.random.Generator) -> tuple[Any, dict[str, Any]]:
-    from sim.panda.protocol import prepare
+    from sim.panda.protocol import prepare  # deferred: ~292 ms at import, needed only on this path
 
     return prepare(scene, rng)
 
@@ -269,7 +268,7 @@ def _prepare_panda(scene: SceneSpec, rng: np.random.Generator) -> tuple[Any, dic
 def _execute_panda(
     scene: Any, context: dict[str, Any], parameters: dict[str, float], seed: int, snapshot_path: str | Path | None
 ) -> Episode:
-    from sim.panda.protocol import execute
+    from sim.panda.protocol import execute  # deferred: ~280 ms at import, needed only on this path
 
     return execute(scene, context, parameters, seed, snapshot_path)
 

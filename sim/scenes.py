@@ -178,7 +178,7 @@ class BuiltPullScene:
 
 def build_handle_scene(scene: HandleScene, client: int) -> BuiltHandleScene:
     """Load the scene's furniture with a friction-like joint motor; furniture is fixed-base."""
-    import pybullet as p
+    import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
     urdf, force = FURNITURE[scene.furniture]
     path = write_urdf(urdf(scene.handle), scene.furniture)
@@ -192,7 +192,7 @@ def build_handle_scene(scene: HandleScene, client: int) -> BuiltHandleScene:
 
 def build_pull_scene(scene: PullScene, client: int) -> BuiltPullScene:
     """Floor plane, a box table whose near edge is at `edge_x`, a cylinder cup, a goal marker."""
-    import pybullet as p
+    import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
     plane_col = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=client)
     plane = p.createMultiBody(0, plane_col, physicsClientId=client)

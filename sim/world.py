@@ -20,14 +20,14 @@ _CLIENT: dict[int, int] = {}  # pid -> client of this process
 
 def connect() -> int:
     """Open a new headless DIRECT client (never the global one) and return its id."""
-    import pybullet as p
+    import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
     return int(p.connect(p.DIRECT))
 
 
 def process_client() -> int:
     """This process's client, connected on first use (a client does not survive a fork)."""
-    import pybullet as p
+    import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
     pid = os.getpid()
     client = _CLIENT.get(pid)
@@ -39,7 +39,7 @@ def process_client() -> int:
 
 def reset_world(client: int, gravity: bool = True) -> None:
     """Empty the world and pin the simulation parameters."""
-    import pybullet as p
+    import pybullet as p  # deferred: the server and the CLI load this module without the physics engine
 
     p.resetSimulation(physicsClientId=client)
     p.setPhysicsEngineParameter(

@@ -90,7 +90,7 @@ def generate_seed_data(
 
     The experiments run in the floating world (the paper's setting), whatever the simulator's
     default: the shipped seed data and every figure measured on it were made there."""
-    from sim.experiment import METHODS, run_experiment
+    from sim.experiment import METHODS, run_experiment  # deferred: the server starts without the simulator (~16 ms)
 
     folder = Path(out_dir) if out_dir else default_seed_dir()
     (folder / "models").mkdir(parents=True, exist_ok=True)

@@ -13,6 +13,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import pybullet as p
+import pybullet_data
+from scipy.spatial.transform import Rotation
 
 __all__ = [
     "ARM_JOINTS",
@@ -56,8 +59,6 @@ _R = {
 
 
 def _quat_from_matrix(m: np.ndarray) -> tuple[float, float, float, float]:
-    from scipy.spatial.transform import Rotation
-
     q = Rotation.from_matrix(m).as_quat()
     return tuple(float(v) for v in q)  # type: ignore[return-value]
 
@@ -96,8 +97,6 @@ class PandaArm:
     limit_margin = 1e-3  # rad: IK solutions outside [lower - margin, upper + margin] are refused
 
     def __init__(self, client: int, body: int) -> None:
-        import pybullet as p
-
         self.client = client
         self.body = body
         info = [p.getJointInfo(body, j, physicsClientId=client) for j in ARM_JOINTS]
@@ -109,9 +108,6 @@ class PandaArm:
     @classmethod
     def load(cls, client: int, position: Sequence[float], orientation: Sequence[float]) -> PandaArm:
         """Load the Panda (fixed base) at the base pose, with the fingers geared to stay centred."""
-        import pybullet as p
-        import pybullet_data
-
         path = f"{pybullet_data.getDataPath()}/franka_panda/panda.urdf"
         flags = p.URDF_ENABLE_CACHED_GRAPHICS_SHAPES | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
         body = p.loadURDF(path, list(position), list(orientation), useFixedBase=True, flags=flags, physicsClientId=client)
@@ -131,8 +127,6 @@ class PandaArm:
         self, position: Sequence[float], orientation: Sequence[float], half_gap: float = MAX_HALF_GAP, q: Sequence[float] = HOME
     ) -> None:
         """Move the base to its pose and the joints to `q` at rest, motors holding them there."""
-        import pybullet as p
-
         p.resetBasePositionAndOrientation(self.body, list(position), list(orientation), physicsClientId=self.client)
         for j, v in zip(ARM_JOINTS, q):
             p.resetJointState(self.body, j, v, 0.0, physicsClientId=self.client)
@@ -144,20 +138,14 @@ class PandaArm:
     # -- kinematics ----------------------------------------------------------------------------
 
     def joint_positions(self) -> np.ndarray:
-        import pybullet as p
-
         return np.array([s[0] for s in p.getJointStates(self.body, ARM_JOINTS, physicsClientId=self.client)])
 
     def grasp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """World pose of the grasp frame (FK of the current joint state)."""
-        import pybullet as p
-
         state = p.getLinkState(self.body, GRASP_LINK, computeForwardKinematics=True, physicsClientId=self.client)
         return np.asarray(state[4]), np.asarray(state[5])
 
     def _set(self, q: np.ndarray) -> None:
-        import pybullet as p
-
         for j, v in zip(ARM_JOINTS, q):
             p.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.client)
 
@@ -166,8 +154,6 @@ class PandaArm:
         damped least squares on position and orientation with the joints clamped to their limits.
         Returns the configuration and its FK position residual (m); a hand left turned more than
         `orientation_tolerance_rad` from `orientation` counts as not reached. Moves the joints."""
-        import pybullet as p
-        from scipy.spatial.transform import Rotation
 
         q = np.asarray(seed_q, dtype=float)
         self._set(q)
@@ -217,7 +203,6 @@ class PandaArm:
         parallel gripper closes the same way on a bar or a cup either way round): the turn that
         is tried where the hand's own way round fails, and kept for the whole path.
         The joints are put back at `start_q` afterwards: planning leaves the world as it was."""
-        from scipy.spatial.transform import Rotation
 
         plan = self._plan(waypoints, orientations, start_q)
         if plan.failure is None or not symmetric:
@@ -273,8 +258,6 @@ class PandaArm:
 
     def command(self, q: np.ndarray) -> None:
         """Joint position targets through the motors, within the Panda's torque and speed limits."""
-        import pybullet as p
-
         p.setJointMotorControlArray(
             self.body,
             ARM_JOINTS,
@@ -287,8 +270,6 @@ class PandaArm:
 
     def set_fingers(self, half_gap: float, force: float) -> None:
         """Drive each finger to `half_gap` (m) with at most `force` (N; the Panda hand gives 70 N continuous)."""
-        import pybullet as p
-
         for j in FINGER_JOINTS:
             p.setJointMotorControl2(
                 self.body,
@@ -301,16 +282,13 @@ class PandaArm:
             )
 
     def finger_gap(self) -> float:
-        import pybullet as p
-
         return float(sum(s[0] for s in p.getJointStates(self.body, FINGER_JOINTS, physicsClientId=self.client)))
 
     def follow(self, configurations: Sequence[Sequence[float]], steps_per_waypoint: Sequence[int], hook: StepHook | None = None) -> int:
         """Track the joint path: targets interpolated linearly between waypoints, one per tick,
         each step limited to the joints' speed limits. Returns the number of simulation steps."""
-        import pybullet as p
 
-        from sim.gripper import DT
+        from sim.gripper import DT  # deferred: ~18 ms at import, needed only on this path
 
         current = self.joint_positions()
         steps = 0
@@ -328,8 +306,6 @@ class PandaArm:
         return steps
 
     def hold(self, steps: int, hook: StepHook | None = None) -> None:
-        import pybullet as p
-
         for _ in range(steps):
             p.stepSimulation(physicsClientId=self.client)
             if hook is not None:

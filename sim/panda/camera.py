@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pybullet as p
 
 __all__ = [
     "NOISE_FREE",
@@ -107,8 +108,6 @@ class Frame:
 
 def render_frame(client: int, pose: CameraPose, intrinsics: CameraIntrinsics = CameraIntrinsics()) -> Frame:
     """Render depth and the link-level segmentation mask with TinyRenderer."""
-    import pybullet as p
-
     k = intrinsics
     view = p.computeViewMatrix(list(pose.eye), list(pose.target), [0.0, 0.0, 1.0], physicsClientId=client)
     proj = p.computeProjectionMatrixFOV(k.fov_deg, k.width / k.height, k.near, k.far, physicsClientId=client)
@@ -175,7 +174,7 @@ def grazing_cosine(points: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 def calibration_error(rng: np.random.Generator, noise: DepthNoise) -> np.ndarray:
     """A seeded 4x4 error transform (camera frame): small rotation, small translation."""
-    from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation  # deferred: ~324 ms at import, needed only on this path
 
     E = np.eye(4)
     E[:3, :3] = Rotation.from_rotvec(rng.normal(0.0, noise.calibration_rotation_rad, 3)).as_matrix()

@@ -16,12 +16,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pybullet as p
+from scipy.spatial.transform import Rotation
 
 from sim.executors import PULL_SPEED, Episode, object_name
+from sim.executors import _experience as floating_experience
 from sim.gripper import DT, SIM_HZ
 from sim.panda.arm import FINGER_JOINTS, HAND_HALF_THICKNESS, HAND_ORIENTATIONS, HOME, MAX_HALF_GAP, Plan
 from sim.panda.perception import ObservedScene
 from sim.panda.world import PandaWorld, handle_axis_from_scene
+from sim.render import snapshot as save_snapshot
 from sim.scenes import HandleScene, PullScene
 from sim.teacher import Label, Teacher
 
@@ -74,8 +78,6 @@ class _Contacts:
         self.ignore: set[tuple[int, int, int]] = set()  # (robot link, body, body link): the grasp itself
 
     def __call__(self) -> None:
-        import pybullet as p
-
         per_link: dict[int, float] = {}
         for body in self.others:
             for c in p.getContactPoints(self.robot, body, physicsClientId=self.client):
@@ -92,8 +94,6 @@ class _Contacts:
 
 
 def _link_names(client: int, body: int) -> dict[int, str]:
-    import pybullet as p
-
     names = {-1: "panda_link0"}
     for j in range(p.getNumJoints(body, physicsClientId=client)):
         names[j] = p.getJointInfo(body, j, physicsClientId=client)[12].decode()
@@ -110,8 +110,6 @@ def _steps(distance: float, speed: float) -> int:
 
 
 def _experience(action: str, obj: str, context: dict[str, Any], parameters: dict[str, float], label: Label, seed: int) -> dict[str, Any]:
-    from sim.executors import _experience as floating_experience
-
     return floating_experience(action, obj, context, parameters, label, seed)
 
 
@@ -139,7 +137,6 @@ def execute_panda_grasp(
 
     Success: the handle travels with the hand. Severe: a robot link pressed on the furniture with
     more than `teacher.severe_force_n`. Unreachable: the path failed IK (not executed)."""
-    import pybullet as p
 
     started = time.process_time()
     world = PandaWorld.for_process() if world is None else world
@@ -161,8 +158,6 @@ def execute_panda_grasp(
     if kind == "prismatic":
         pulled = [(target + axis * settings.pull_distance * (i / n_pull), orn) for i in range(1, n_pull + 1)]
     else:  # along the door's arc about its hinge, the hand turning with the door
-        from scipy.spatial.transform import Rotation
-
         arm_r = target - origin
         radius = float(np.linalg.norm(arm_r - axis * (arm_r @ axis)))
         angle = settings.pull_distance / max(radius, 1e-3)
@@ -205,8 +200,6 @@ def execute_panda_grasp(
         if label.severity == "severe":
             label = Label(False, "severe", label.reason.replace("gripper", "the arm"))
     if snapshot_path is not None:
-        from sim.render import snapshot as save_snapshot
-
         save_snapshot(client, snapshot_path, tuple(float(v) for v in (np.asarray(scene.handle_center) - np.array([0.25, 0.0, 0.0]))))  # type: ignore[arg-type]
     hand = arm.grasp_pose()[0]
     diagnostics = {
@@ -243,7 +236,6 @@ def execute_panda_pull(
 
     Success: the object rests in the goal region. Severe: it left the table, or a robot link
     pressed on the table with more than `teacher.severe_force_n`."""
-    import pybullet as p
 
     started = time.process_time()
     world = PandaWorld.for_process() if world is None else world
@@ -301,8 +293,6 @@ def execute_panda_pull(
         if label.severity != "severe" and contacts.peak_total > teacher.severe_force_n:
             label = Label(False, "severe", f"the arm hit the table with {contacts.peak_total:.1f} N")
     if snapshot_path is not None:
-        from sim.render import snapshot as save_snapshot
-
         save_snapshot(client, snapshot_path, (scene.edge_x, scene.goal_xy[1], scene.table_top))
     diagnostics = {
         "world": "panda",

@@ -25,6 +25,7 @@ from sim.panda.camera import (
     segment_id,
 )
 from sim.panda.world import PandaScene, PandaWorld
+from sim.perception import estimate_pull
 from sim.scenes import HandleScene, PullScene
 
 __all__ = ["Observation", "ObservedScene", "estimate_box", "observe"]
@@ -54,8 +55,6 @@ def observe(
     intrinsics: CameraIntrinsics = CameraIntrinsics(),
 ) -> Observation:
     """Stage the scene (arm at home), render the head camera, detect the handle or the object."""
-    from sim.perception import estimate_pull
-
     world = PandaWorld.for_process() if world is None else world
     built = world.stage(pscene, q=PARK)  # the arm parked out of the camera's view
     frame = render_frame(world.client, pscene.camera_pose(), intrinsics)

@@ -15,7 +15,9 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
+import pybullet as p
 
+from sim.gripper import DT
 from sim.panda.arm import HOME, PandaArm
 from sim.panda.camera import CameraPose
 from sim.scenes import (
@@ -27,6 +29,8 @@ from sim.scenes import (
     build_handle_scene,
     build_pull_scene,
 )
+from sim.urdf import FRIDGE_DOOR_WIDTH, FRIDGE_HANDLE_EDGE, OVEN_DOOR_HEIGHT, OVEN_HANDLE_TOP
+from sim.world import SOLVER_ITERATIONS, connect
 
 __all__ = ["BasePose", "PandaScene", "PandaWorld", "handle_axis_from_scene", "panda_scene", "sample_base"]
 
@@ -101,12 +105,6 @@ def panda_scene(scene: SceneSpec, rng: np.random.Generator | np.random.SeedSeque
 def handle_axis_from_scene(scene: HandleScene) -> tuple[str, np.ndarray, np.ndarray]:
     """How the handle moves: ("prismatic", axis, origin) for a drawer, ("revolute", axis, hinge
     point) for a door (world frame), as the robot knows it from the furniture's model."""
-    from sim.urdf import (
-        FRIDGE_DOOR_WIDTH,
-        FRIDGE_HANDLE_EDGE,
-        OVEN_DOOR_HEIGHT,
-        OVEN_HANDLE_TOP,
-    )
 
     c = np.asarray(scene.handle_center, dtype=float)
     fx = scene.handle.front_x
@@ -123,11 +121,6 @@ class PandaWorld:
     _by_pid: ClassVar[dict[int, PandaWorld]] = {}
 
     def __init__(self, client: int) -> None:
-        import pybullet as p
-
-        from sim.gripper import DT
-        from sim.world import SOLVER_ITERATIONS
-
         self.client = client
         p.resetSimulation(physicsClientId=client)
         p.setPhysicsEngineParameter(
@@ -139,28 +132,20 @@ class PandaWorld:
     @classmethod
     def for_process(cls) -> PandaWorld:
         """This process's world (its own DIRECT client, not the floating world's)."""
-        import pybullet as p
-
         pid = os.getpid()
         world = cls._by_pid.get(pid)
         if world is None or not p.isConnected(physicsClientId=world.client):
-            from sim.world import connect
-
             world = cls(connect())
             cls._by_pid[pid] = world
         return world
 
     def clear(self) -> None:
-        import pybullet as p
-
         for body in reversed(self.scene_bodies):
             p.removeBody(body, physicsClientId=self.client)
         self.scene_bodies = []
 
     def stage(self, pscene: PandaScene, q: tuple[float, ...] = HOME) -> BuiltHandleScene | BuiltPullScene:
         """Remove the last scene, put the arm at `q` on this scene's base stop, build this scene."""
-        import pybullet as p
-
         self.clear()
         handle = isinstance(pscene.scene, HandleScene)
         # the furniture needs no gravity (an oven door would fall open); the arm is gravity-compensated either way

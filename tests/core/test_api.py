@@ -172,8 +172,10 @@ def _local_imports_without_a_reason(path: Path) -> list[str]:
             for sub in ast.walk(node):
                 if isinstance(sub, (ast.Import, ast.ImportFrom)):
                     own = " ".join(lines[sub.lineno - 1 : sub.end_lineno])
-                    above = lines[sub.lineno - 2].strip() if sub.lineno > 1 else ""
-                    if "#" not in own and not above.startswith("#"):
+                    above = sub.lineno - 2  # a comment above a block of imports covers the block
+                    while above >= 0 and lines[above].strip().startswith(("from ", "import ")) and "#" not in lines[above]:
+                        above -= 1
+                    if "#" not in own and not (above >= 0 and lines[above].strip().startswith("#")):
                         out.append(f"{path.relative_to(ROOT)}:{sub.lineno}: {ast.unparse(sub)}")
     return sorted(set(out))
 

@@ -8,7 +8,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from fastapi.testclient import TestClient
 
+from service.api.fast_routes import _ShortPath
 from service.app import create_app
 from service.settings import Settings
 from tests.synthetic import grasp_experiences, pull_experiences
@@ -27,8 +29,6 @@ def make_settings(tmp_path: Path, **overrides: Any) -> Settings:
 
 
 def make_client(settings: Settings) -> Any:
-    from fastapi.testclient import TestClient
-
     return TestClient(create_app(settings), raise_server_exceptions=False)
 
 
@@ -68,10 +68,6 @@ def seeded_model_id(client: Any, object_name: str) -> int:
 @pytest.fixture(scope="module")
 def short_and_plain_apps(tmp_path_factory):
     """Two test clients: an app with the short paths and one without (FastAPI's routes answer everything)."""
-    from fastapi.testclient import TestClient
-
-    from service.api.fast_routes import _ShortPath
-
     fast_app = create_app(make_settings(tmp_path_factory.mktemp("fast")))
     plain_app = create_app(make_settings(tmp_path_factory.mktemp("plain")))
     plain_app.router.routes[:] = [r for r in plain_app.router.routes if not isinstance(getattr(r, "endpoint", None), _ShortPath)]

@@ -8,6 +8,7 @@ them) in process; a served run reads the server's log file instead.
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import re
@@ -76,8 +77,6 @@ def report(request: str, problems: list[str]) -> None:
     if not problems:
         return
     if _COLLECT:
-        import json
-
         with open(_COLLECT, "a") as fh:
             fh.write(json.dumps({"request": request[:2000], "problems": problems}) + "\n")
         return
@@ -105,8 +104,6 @@ def answer_problems(status: int, body: bytes, elapsed_s: float, log: str, *, nee
 
 
 def _error_body_problems(status: int, body: bytes, need_field: bool) -> list[str]:
-    import json
-
     try:
         doc: Any = json.loads(body)
     except ValueError:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 from typing import Any
+from urllib.parse import quote
 
 from hypothesis import strategies as st
 
@@ -145,8 +146,6 @@ DEEP_TARGETS: list[Target] = [
 
 def request_bytes(target: Target, hostile_json: str, hostile_text: str) -> tuple[str, str, bytes | None]:
     """(method, path, body bytes): ``hostile_json`` in the body's hole, ``hostile_text`` (URL-quoted) in the path's."""
-    from urllib.parse import quote
-
     method, path, body = target
     path = path.replace("HOLE", quote(hostile_text.encode("utf-8", "surrogatepass"), safe="")[:30_000])  # clients cap a URL near 64 KiB
     if body is None:

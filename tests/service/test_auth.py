@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from .conftest import make_client, make_settings
@@ -56,8 +58,6 @@ def test_the_key_never_reaches_the_log(tmp_path, caplog):
 
 
 def test_one_access_line_per_request_with_latency(client, caplog):
-    import json
-
     with caplog.at_level("INFO", logger="execplain.access"):
         client.get("/health")
     lines = [json.loads(r.getMessage()) for r in caplog.records if r.name == "execplain.access"]

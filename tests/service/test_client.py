@@ -16,7 +16,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from rules.errors import InputError, LearningError
+from rules.errors import InputError, LearningError, ModeNotLearnedError, SamplingError
 from service.client import (
     AuthError,
     Client,
@@ -273,8 +273,6 @@ def test_listings_keep_a_next_cursor_and_ignore_unknown_fields() -> None:
 
 
 def test_409_answers_raise_the_matching_core_errors() -> None:
-    from rules.errors import ModeNotLearnedError, SamplingError
-
     failed = httpx.Response(
         409, json={"detail": {"message": "no sample", "code": "sampling_failed", "by_literal": {"above": 3}, "candidates": 40}}
     )

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import re
 from importlib import resources
+
+from .conftest import make_client, make_settings
 
 
 def _custom_spec(name: str = "poke") -> dict:
@@ -76,8 +79,6 @@ def test_openapi_and_docs_are_served(client):
 
 
 def test_docs_work_offline_every_asset_from_the_app(client):
-    import re
-
     html = client.get("/docs").text
     refs = re.findall(r"""(?:src|href)=["']([^"']+)["']""", html) + re.findall(r"""url:\s*['"]([^'"]+)['"]""", html)
     assert refs and not [r for r in refs if re.match(r"^(?:[a-z]+:)?//", r)]  # no scheme://host, no //host
@@ -90,8 +91,6 @@ def test_docs_work_offline_every_asset_from_the_app(client):
 
 
 def test_health_counts_are_cached_and_a_workers_own_writes_show_at_once(tmp_path, drawer_records):
-    from .conftest import make_client, make_settings
-
     with make_client(make_settings(tmp_path, health_ttl_s=3600)) as a, make_client(make_settings(tmp_path, health_ttl_s=0)) as b:
         assert a.get("/health").json()["experiences"] == b.get("/health").json()["experiences"] == 150
         b.post("/v1/experiences", json={"experiences": drawer_records[:3]})

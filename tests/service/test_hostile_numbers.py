@@ -12,6 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rules.spec import load_action
+from service.store import crud
 from service.store.idempotency import fingerprint
 from tests.synthetic import pull_experiences
 
@@ -206,8 +207,6 @@ def test_learning_a_wide_mode_or_ordinal_relation_is_refused_at_registration_or_
 
 
 def test_learning_over_an_experience_stored_before_the_bounds_check_names_it_and_stores_no_model(client):
-    from service.store import crud
-
     services = client.app.state.services
     bad = dict(EXPERIENCE, parameters=dict(GOOD_GRASP, dx=1e200))
     with services.db.write() as session:  # as an older version stored it, unchecked

@@ -3,11 +3,17 @@ key with another body is refused; concurrent duplicates store once."""
 
 from __future__ import annotations
 
+import json
 import uuid
 from concurrent.futures import ThreadPoolExecutor
+from importlib import resources
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from sqlalchemy import update
+
+from service.store.idempotency import fingerprint, legacy_fingerprint
+from service.store.tables import IdempotencyRow
 
 from .conftest import DRAWER_CONTEXT, make_client, make_settings
 
@@ -74,8 +80,6 @@ def test_a_retried_sample_answers_the_same_stored_samples(shared_client):
 
 
 def test_a_retry_that_rebuilds_the_body_is_the_same_request(shared_client):
-    import json
-
     key = _key()
     body = {"context": DRAWER_CONTEXT, "count": 2, "include_rejected": True}
     first = shared_client.post("/v1/models/1/sample", content=json.dumps(body), headers={HEADER: key, "content-type": "application/json"})
@@ -88,13 +92,6 @@ def test_a_retry_that_rebuilds_the_body_is_the_same_request(shared_client):
 
 
 def test_a_key_stored_by_an_older_version_still_replays(shared_client):
-    import json
-
-    from sqlalchemy import update
-
-    from service.store.idempotency import legacy_fingerprint
-    from service.store.tables import IdempotencyRow
-
     key, raw = _key(), json.dumps({"context": DRAWER_CONTEXT, "count": 1, "seed": 5}).encode()
     headers = {HEADER: key, "content-type": "application/json"}
     first = shared_client.post("/v1/models/1/sample", content=raw, headers=headers)
@@ -108,8 +105,6 @@ def test_a_key_stored_by_an_older_version_still_replays(shared_client):
 
 
 def test_fingerprints_ignore_json_layout_and_query_order_but_not_values():
-    from service.store.idempotency import fingerprint
-
     assert fingerprint(b"b=2&a=1", b'{"x": [1, 2], "y": {"b": 1, "a": 2}}') == fingerprint(b"a=1&b=2", b'{"y":{"a":2,"b":1},"x":[1,2]}')
     assert fingerprint(b"", b'{"x": 1}') != fingerprint(b"", b'{"x": 2}')
     assert fingerprint(b"", b'{"x": [1, 2]}') != fingerprint(b"", b'{"x": [2, 1]}')
@@ -128,9 +123,6 @@ def test_a_retried_learn_answers_the_same_version(tmp_path, drawer_records):
 
 
 def test_a_retried_registration_answers_the_first(tmp_path):
-    import json
-    from importlib import resources
-
     spec = json.loads((resources.files("rules") / "specs" / "grasp_handle.json").read_text())
     spec["name"] = "poke_once"
     with make_client(make_settings(tmp_path)) as c:

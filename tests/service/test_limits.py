@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from sqlalchemy import func, select
 
 from rules.errors import SpecError
 from rules.spec import load_action, spec_from_dict
@@ -18,6 +19,8 @@ from rules.spec_check import SPEC_LIMITS
 from service.api.middleware import BodyGuard
 from service.limits import json_depth
 from service.settings import Settings
+from service.store import crud
+from service.store.learn_queue import LearnTicketRow
 
 from .conftest import make_client, make_settings
 
@@ -64,8 +67,6 @@ def test_large_diagnostics_are_refused_naming_the_field(tmp_path):
 
 
 def test_a_deep_row_stored_before_the_limit_does_not_break_listings(client):
-    from service.store import crud
-
     rec = dict(_record(client), diagnostics=_nested(300))  # deeper than orjson writes (255)
     with client.app.state.services.db.write() as session:
         (eid,) = crud.add_experiences(session, [rec])
@@ -208,17 +209,11 @@ def test_waiting_learns_of_one_key_are_bounded_and_the_rest_answer_409(tmp_path)
 
 
 def _tickets(c: Any, n: int) -> bool:
-    from sqlalchemy import func, select
-
-    from service.store.learn_queue import LearnTicketRow
-
     with c.app.state.services.db.session() as session:
         return int(session.scalar(select(func.count(LearnTicketRow.id))) or 0) == n
 
 
 def test_a_ticket_of_a_process_that_is_gone_is_dropped(tmp_path):
-    from service.store.learn_queue import LearnTicketRow
-
     with make_client(make_settings(tmp_path)) as c:
         db = c.app.state.services.db
         with db.write() as session:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import threading
 
+from reasoning.model import ExecutionModel
+
 from .conftest import seeded_model_id
 
 
@@ -95,8 +97,6 @@ def test_exports_in_every_format(shared_client):
 
 
 def test_the_model_document_round_trips(shared_client):
-    from reasoning.model import ExecutionModel
-
     doc = shared_client.get("/v1/models/1/document").json()
     assert ExecutionModel.from_json(doc).spec.name == doc["action"]
 

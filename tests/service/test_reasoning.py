@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
+from reasoning.model import ExecutionModel
+from reasoning.sample import sample_parameters
+from reasoning.samplers import Algorithm2, Guided, sampler_for
+
 from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP, seeded_model_id
 
 
@@ -116,13 +123,6 @@ def test_candidates_beyond_fs_training_data_are_named_and_explained(shared_clien
 
 
 def test_the_first_guided_over_rest_equals_the_python_api(shared_client):
-    import json
-    from pathlib import Path
-
-    from reasoning.model import ExecutionModel
-    from reasoning.sample import sample_parameters
-    from reasoning.samplers import sampler_for
-
     mid = seeded_model_id(shared_client, "drawer_handle")  # the shipped seed model
     model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
     for options in ({"robust_step": 0, "within_data": False}, {}):
@@ -249,12 +249,6 @@ def test_why_judges_f_against_the_tau_of_the_request(shared_client):
 
 
 def test_strategy_objects_equal_the_method_strings_through_rest(shared_client):
-    import json
-    from pathlib import Path
-
-    from reasoning import Algorithm2, Guided, sample_parameters
-    from reasoning.model import ExecutionModel
-
     mid = seeded_model_id(shared_client, "drawer_handle")
     model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
     cases = [

@@ -3,7 +3,11 @@ response model (nothing missing, nothing extra), and /openapi.json documents the
 
 from __future__ import annotations
 
+import json
+
+from reasoning import ExecutionModel, diagnose, explain
 from service.app import openapi_document
+from service.cli import main
 from service.schemas import DiagnosisPublic, ExplanationPublic, PredictResponse, SampleResponse, SampleWhy
 
 from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP, make_settings, seeded_model_id
@@ -83,11 +87,6 @@ def test_openapi_documents_every_literal_field(shared_client):
 
 
 def test_cli_python_and_rest_write_the_same_json(shared_client, tmp_path, capsys):
-    import json
-
-    from reasoning import ExecutionModel, diagnose, explain
-    from service.cli import main
-
     mid = seeded_model_id(shared_client, "drawer_handle")
     doc = shared_client.get(f"/v1/models/{mid}/document").json()
     model = ExecutionModel.from_json(doc)

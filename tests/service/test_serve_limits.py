@@ -14,6 +14,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from service.commands.serve import is_loopback
 from tests.serving import ROOT, free_port, running_server
 
 pytestmark = pytest.mark.slow  # real servers: the full lane runs these (docs/contributing.md)
@@ -119,7 +120,5 @@ def test_a_key_no_client_can_send_is_refused_at_start(tmp_path):
 
 
 def test_loopback_hosts_need_no_consent():
-    from service.commands.serve import is_loopback
-
     assert all(is_loopback(h) for h in ("127.0.0.1", "127.8.0.1", "::1", "[::1]", "localhost"))
     assert not any(is_loopback(h) for h in ("0.0.0.0", "::", "192.168.1.5", "example.org"))

@@ -7,6 +7,8 @@ import time
 
 import pytest
 
+from sim.scenarios import SCENARIO_NAMES, SCENARIOS
+
 from .conftest import seeded_model_id
 
 
@@ -96,7 +98,6 @@ def test_an_unknown_job_is_404(shared_client):
 def test_every_simulated_scenario_is_offered_over_rest(shared_client):
     """The REST enum is the simulator's scenario list (the transfer targets included), and an
     episode of a scenario only the transfer experiments used runs."""
-    from sim.scenarios import SCENARIO_NAMES
 
     doc = shared_client.get("/openapi.json").json()
     assert tuple(doc["components"]["schemas"]["ExecuteRequest"]["properties"]["scenario"]["enum"]) == SCENARIO_NAMES
@@ -105,8 +106,6 @@ def test_every_simulated_scenario_is_offered_over_rest(shared_client):
 
 
 def test_the_scenarios_route_lists_the_registry(shared_client):
-    from sim.scenarios import SCENARIOS
-
     r = shared_client.get("/v1/sim/scenarios")
     assert r.status_code == 200
     assert r.json() == [s.to_json() for s in SCENARIOS.values()]

@@ -5,6 +5,8 @@ from __future__ import annotations
 import base64
 from typing import Any
 
+from sim.scenarios import DEFAULT_WORLD
+
 
 def test_an_unknown_world_is_422_naming_world(shared_client: Any) -> None:
     for route in ("/v1/sim/execute", "/v1/sim/experiments"):
@@ -23,8 +25,6 @@ def test_an_episode_in_the_panda_world_reports_the_arm_and_shows_it(shared_clien
 
 
 def test_the_world_defaults_to_the_registrys_the_panda(shared_client: Any) -> None:
-    from sim.scenarios import DEFAULT_WORLD
-
     body = shared_client.post("/v1/sim/execute", json={"scenario": "pull_cup", "parameters": {"duration": 0.4}, "seed": 1}).json()
     assert body["diagnostics"]["world"] == DEFAULT_WORLD == "panda"
     assert [w["name"] for w in shared_client.get("/v1/sim/worlds").json() if w["default"]] == ["panda"]

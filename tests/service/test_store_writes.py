@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from sqlalchemy import insert, select, text
 
 from service.store import writer as writer_module
-from service.store.db import Database
+from service.store.db import Database, add_missing_columns
 from service.store.tables import ModelRow, SampleRow
 from service.store.writer import SampleWriter, insert_sqlite
 
@@ -157,7 +157,6 @@ def test_writers_of_several_processes_take_turns(tmp_path):
 def test_an_older_database_gains_the_new_nullable_columns(tmp_path):
     """``create_all`` adds columns a newer version declares (here samples.tau) to an existing
     table; the older rows read as null and keep their data."""
-    from service.store.db import add_missing_columns
 
     db = _database(tmp_path / "old.db")
     with db.engine.begin() as conn:

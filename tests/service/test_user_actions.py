@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from reasoning.model import ExecutionModel
+from reasoning.model import ExecutionModel, learn_model
+from rules.spec import load_action
 from service.cli import main
 
 from .conftest import make_client, make_settings
@@ -124,8 +125,6 @@ def test_learning_settings_reach_the_model(user_client, place_records):
     assert r.status_code == 201, r.text
     doc = user_client.get(f"/v1/models/{r.json()['id']}/document").json()
     assert doc["success_model"]["noise"] == pytest.approx(0.05) and doc["entropy_threshold"] == 0.2
-    from reasoning.model import learn_model
-    from rules.spec import load_action
 
     same = learn_model(load_action("place_object"), place_records, entropy_threshold=0.2, noise=0.05, random_state=7)
     assert doc["success_model"] == json.loads(json.dumps(same.success_model.to_json()))  # seed is the GP fit's random_state

@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
+import pybullet as p
 import pytest
+
+from sim.world import connect
 
 
 @pytest.fixture(scope="session")
 def client() -> int:
-    import pybullet as p
-
-    from sim.world import connect
-
     cid = connect()
     yield cid
     p.disconnect(physicsClientId=cid)

@@ -11,7 +11,11 @@ import numpy as np
 import pytest
 
 from reasoning.acquire import AcquisitionSettings
-from sim.active import ActiveSampler, active_parameters, training_candidates
+from reasoning.model import learn_model
+from rules.spec import load_action
+from service.cli import main
+from sim.active import ActiveSampler, active_parameters, run_active_training, training_candidates
+from sim.collect import SAMPLER_NAMES, collect
 from sim.experiment import run_experiment
 from sim.protocol import prepare_scene, training_parameters
 
@@ -60,9 +64,6 @@ def _drawer_records(context, n=24, seed=0):
 
 def test_on_policy_candidates_are_the_learned_models_guided_samples():
     """on_policy_from: from that episode on the pick is one of M's own guided samples (R accepts it, F >= tau there)."""
-    from reasoning.model import learn_model
-    from rules.spec import load_action
-
     _, context = prepare_scene("drawer_handle", 0, "train", 7, world="floating")
     records = _drawer_records(context)
     sampler = ActiveSampler("drawer_handle", AcquisitionSettings(criterion="straddle", on_policy_from=len(records)))
@@ -138,8 +139,6 @@ def test_an_active_experiment_records_acquisition_and_curve(tmp_path: Path):
 
 
 def test_the_cli_rejects_a_bad_acquisition(capsys: pytest.CaptureFixture[str]) -> None:
-    from service.cli import main
-
     with pytest.raises(SystemExit) as exc:
         main(["experiment", "drawer_handle", "--acquisition", "greedy"])
     assert exc.value.code == 2
@@ -150,10 +149,6 @@ def test_the_cli_rejects_a_bad_acquisition(capsys: pytest.CaptureFixture[str]) -
 
 def test_collect_with_the_active_sampler_is_the_active_training_loop(tmp_path):
     """``execplain collect --sampler active`` runs Algorithm 1's episodes chosen one by one."""
-    from service.cli import main
-    from sim.active import run_active_training
-    from sim.collect import SAMPLER_NAMES, collect
-
     assert "active" in SAMPLER_NAMES
     got = collect("drawer_handle", 8, sampler="active", seed=2, world="floating").experiences
     assert got == [e.experience for e in run_active_training("drawer_handle", 2, 8, world="floating")]

@@ -6,7 +6,11 @@ import json
 
 import pytest
 
+from reasoning import learn_model
+from rules.spec import load_action
 from sim.collect import SAMPLERS, collect
+from sim.experiment import run_experiment
+from tests.synthetic import grasp_experiences
 
 ray = pytest.importorskip("ray")
 pytestmark = pytest.mark.slow  # a local Ray starts for these: the full lane runs them (docs/contributing.md)
@@ -28,10 +32,6 @@ def test_ray_collection_equals_the_local_pool():
 
 
 def test_model_sampler_on_ray_equals_in_process():
-    from reasoning import learn_model
-    from rules.spec import load_action
-    from tests.synthetic import grasp_experiences
-
     model = learn_model(load_action("grasp_handle"), grasp_experiences(80, seed=4), "drawer_handle")
     local = collect("drawer_handle", 4, sampler="model", model=model, seed=1, world="floating")
     on_ray = collect("drawer_handle", 4, sampler="model", model=model, seed=1, executor="ray", world="floating")
@@ -41,8 +41,6 @@ def test_model_sampler_on_ray_equals_in_process():
 
 @pytest.mark.slow
 def test_experiment_on_ray_equals_the_local_pool():
-    from sim.experiment import run_experiment
-
     a = run_experiment("pull_cup", n_train=20, n_eval=3, seed=0, workers=2, snapshots=False, world="floating")
     b = run_experiment("pull_cup", n_train=20, n_eval=3, seed=0, executor="ray", snapshots=False, world="floating")
     assert a.counts == b.counts and a.preconditions == b.preconditions

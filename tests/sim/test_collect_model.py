@@ -8,9 +8,13 @@ import json
 import pytest
 
 from reasoning import learn_model
+from reasoning.model import ExecutionModel
 from rules.errors import InputError
 from rules.spec import load_action
+from service.cli import main
+from service.store.seed import default_seed_dir
 from sim.collect import collect
+from sim.protocol import episode_seed, make_trial
 from tests.synthetic import grasp_experiences, pull_experiences
 
 
@@ -20,8 +24,6 @@ def grasp_model():
 
 
 def test_a_model_of_another_action_is_refused(grasp_model, tmp_path, capsys):
-    from service.cli import main
-
     with pytest.raises(InputError) as err:
         collect("pull_cup", 3, sampler="model", model=grasp_model, world="floating")
     assert err.value.field == "model" and "grasp_handle" in str(err.value) and "pull" in str(err.value)
@@ -38,9 +40,6 @@ def test_scenes_without_a_sample_are_reported_as_fallbacks(source, tmp_path, cap
     """Where the model finds no sample (the shipped pull model in some scenes; one learned from
     synthetic pulls, whose contexts are unlike the simulator's, in all), the episode uses the
     training sampler and collect says which."""
-    from reasoning.model import ExecutionModel
-    from service.cli import main
-    from service.store.seed import default_seed_dir
 
     if source == "shipped":
         model = ExecutionModel.load(default_seed_dir() / "models" / "pull_cup.json")
@@ -51,7 +50,6 @@ def test_scenes_without_a_sample_are_reported_as_fallbacks(source, tmp_path, cap
     assert got.fallbacks == sorted(set(got.fallbacks)) and got.fallbacks
     # the fallbacks are exactly the scenes where sampling raised, checked independently
     from rules.errors import ModeNotLearnedError, SamplingError
-    from sim.protocol import episode_seed, make_trial
 
     expected = []
     for i in range(12):

@@ -9,6 +9,7 @@ import pytest
 
 from reasoning.model import ExecutionModel
 from rules.errors import InputError
+from service.cli import main
 from sim.experiment import run_experiment
 from sim.scenarios import PAPER_SCENARIOS
 
@@ -32,8 +33,6 @@ def test_results_do_not_depend_on_the_number_of_workers() -> None:
 
 @pytest.mark.slow
 def test_the_cli_writes_the_public_results_contract(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from service.cli import main
-
     out = tmp_path / "run"
     argv = ["experiment", "pull_cup", "--world", "floating", "--train", "30", "--eval", "10", "--seed", "2"]
     rc = main([*argv, "--out", str(out), "--no-progress"])
@@ -165,8 +164,6 @@ def test_bad_arguments_are_input_errors_naming_the_argument() -> None:
     ],
 )
 def test_the_cli_names_the_flag_of_a_bad_argument(argv: list[str], flag: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from service.cli import main
-
     assert main(["experiment", "drawer_handle", "--out", str(tmp_path / "run"), *argv]) == 2
     assert f"execplain: error: {flag}: " in capsys.readouterr().err
     assert not (tmp_path / "run").exists()  # refused before anything ran

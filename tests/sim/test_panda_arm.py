@@ -6,12 +6,11 @@ import numpy as np
 import pytest
 
 from sim.panda.arm import HAND_ORIENTATIONS, HOME, PandaArm
+from sim.world import connect
 
 
 @pytest.fixture(scope="module")
 def arm() -> PandaArm:
-    from sim.world import connect
-
     return PandaArm.load(connect(), (0.0, 0.0, 0.3), (0.0, 0.0, 0.0, 1.0))
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pybullet as p
 import pytest
 
 from sim.panda.camera import (
@@ -16,6 +17,7 @@ from sim.panda.camera import (
     segment_id,
 )
 from sim.panda.perception import estimate_box
+from sim.world import connect
 
 HALF = np.array([0.01, 0.15, 0.01])  # a 2 x 30 x 2 cm bar, like the drawer handle
 CENTER = np.array([0.80, 0.0, 0.75])
@@ -24,10 +26,6 @@ CAMERA = CameraPose(eye=(0.0, 0.0, 0.75), target=(0.80, 0.0, 0.75))  # straight 
 
 @pytest.fixture(scope="module")
 def box_world() -> tuple[int, int]:
-    import pybullet as p
-
-    from sim.world import connect
-
     client = connect()
     col = p.createCollisionShape(p.GEOM_BOX, halfExtents=HALF.tolist(), physicsClientId=client)
     vis = p.createVisualShape(p.GEOM_BOX, halfExtents=HALF.tolist(), physicsClientId=client)

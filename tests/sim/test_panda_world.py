@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import inspect
 import json
 from pathlib import Path
 
 import pytest
 
 from rules.errors import InputError
+from service.cli import build_parser, main
+from service.schemas import ExecuteRequest, ExperimentRequest
 from sim.collect import collect
 from sim.experiment import run_experiment
 from sim.protocol import make_trial, run_trial
-from sim.scenarios import SCENARIO_NAMES, WORLD_NAMES
+from sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES, WORLDS
 
 
 def _comparable(result):  # type: ignore[no-untyped-def]
@@ -30,12 +33,6 @@ def test_the_registry_offers_the_panda_world() -> None:
 
 def test_the_panda_is_the_default_world_of_the_cli_the_rest_schemas_and_the_library() -> None:
     """A caller that names no world gets the robot; ``floating`` only when asked for."""
-    import inspect
-
-    from service.cli import build_parser
-    from service.schemas import ExecuteRequest, ExperimentRequest
-    from sim.scenarios import DEFAULT_WORLD, WORLDS
-
     assert DEFAULT_WORLD == "panda" and [w.name for w in WORLDS.values() if w.to_json()["default"]] == ["panda"]
     parser = build_parser()
     assert parser.parse_args(["experiment", "drawer_handle"]).world == "panda"
@@ -92,16 +89,12 @@ def test_an_unknown_world_is_an_input_error_naming_world() -> None:
 
 @pytest.mark.parametrize("command", [["experiment", "pull_cup"], ["collect", "pull_cup", "--episodes", "1", "--out", "x.jsonl"]])
 def test_the_cli_names_world_for_an_unknown_one(command: list[str], capsys: pytest.CaptureFixture[str]) -> None:
-    from service.cli import main
-
     with pytest.raises(SystemExit) as exit_:
         main([*command, "--world", "moon"])
     assert exit_.value.code == 2 and "--world" in capsys.readouterr().err
 
 
 def test_collect_writes_panda_experiences(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from service.cli import main
-
     out = tmp_path / "e.jsonl"
     assert main(["collect", "fridge_handle", "--episodes", "2", "--world", "panda", "--out", str(out)]) == 0
     rows = [json.loads(line) for line in out.read_text().splitlines()]

@@ -14,6 +14,8 @@ import sim.scenarios
 from reasoning.acquire import AcquisitionSettings
 from reasoning.model import learn_model
 from rules.errors import InputError
+from service.cli import build_parser, main
+from service.schemas import ExecuteRequest, ExperimentRequest
 from sim.active import run_active_training, sampler_frame
 from sim.collect import SAMPLER_NAMES, collect
 from sim.experiment import run_experiment
@@ -27,9 +29,6 @@ TINY = AcquisitionSettings(bootstrap=2, candidates=32)  # active from the third 
 
 
 def test_the_cli_and_the_rest_schema_offer_the_registrys_scenarios() -> None:
-    from service.cli import build_parser
-    from service.schemas import ExecuteRequest, ExperimentRequest
-
     commands = build_parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]
     for command in ("experiment", "collect"):
         (positional,) = [a for a in commands[command]._actions if a.dest == "scenario"]
@@ -81,8 +80,6 @@ def test_active_acquisition_runs_for_every_scenario(name: str) -> None:
 
 @pytest.mark.parametrize("name", ["pull_mug", pytest.param("pull_bowl", marks=pytest.mark.slow)])
 def test_the_cli_runs_active_acquisition_on_the_new_tableware(name: str, tmp_path: Path) -> None:
-    from service.cli import main
-
     args = [
         "experiment",
         name,
@@ -178,7 +175,5 @@ def test_a_world_that_cannot_execute_an_action_says_so(monkeypatch: pytest.Monke
 
 
 def test_the_sim_package_hands_on_every_name_it_lists() -> None:
-    import sim
-
     assert sorted(sim.__all__) == sorted(n for names in sim._EXPORTS.values() for n in names)
     assert all(getattr(sim, name) is not None for name in sim.__all__)

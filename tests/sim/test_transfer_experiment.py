@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 import pytest
 
+import sim.scenarios
+from service.cli import main
 from sim.executors import execute_grasp, execute_pull
 from sim.perception import estimate_pull
 from sim.protocol import make_trial, run_trial
@@ -70,8 +74,6 @@ def test_every_new_scenario_runs_like_the_others(name: str) -> None:
 
 @pytest.mark.slow
 def test_experiment_transfer_writes_the_transfer_counts(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from service.cli import main
-
     out = tmp_path / "run"
     rc = main(
         ["experiment", "oven_handle", "--world", "floating", "--transfer", "--train", "25", "--eval", "6", "--seed", "1"]
@@ -93,12 +95,6 @@ def test_experiment_transfer_writes_the_transfer_counts(tmp_path: Path, capsys: 
 
 
 def test_transfer_needs_a_scenario_with_sources(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    from dataclasses import replace
-    from types import MappingProxyType
-
-    import sim.scenarios
-    from service.cli import main
-
     lonely = replace(sim.scenarios.SCENARIOS["drawer_handle"], sources=())
     monkeypatch.setattr(sim.scenarios, "SCENARIOS", MappingProxyType({**sim.scenarios.SCENARIOS, "drawer_handle": lonely}))
     assert main(["experiment", "drawer_handle", "--transfer", "--no-progress"]) == 2
