@@ -9,6 +9,7 @@ of the same names; its JSON document and files are :mod:`reasoning.documents`'s 
 
 from __future__ import annotations
 
+import json
 import threading
 import warnings
 from collections.abc import Mapping, Sequence
@@ -354,7 +355,6 @@ def check_usable(model: ExecutionModel, *, noise_fixed: bool = False) -> None:
     ``ExecutionModel.from_json`` accepts it (F's predictions reproduce, the relation counts give
     R). Otherwise InputError (a 422 over REST): naming ``noise`` when a fixed noise was given (the
     one setting that can make F unusable on finite data), else naming the experiences."""
-    import json
 
     try:
         doc = json.loads(json.dumps(model.to_json(), allow_nan=False))

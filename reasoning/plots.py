@@ -16,6 +16,9 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
+from rules.experiences import parse_context, parse_experiences
+from rules.relations import environment, features, ground, ground_mode
+
 __all__ = [
     "training_points",
     "training_points_figure",
@@ -37,6 +40,7 @@ class SuccessMapUnavailable(ValueError):
 
 
 def _figure(width_in: float, height_in: float) -> Any:
+    # deferred: matplotlib (~300 ms) loads only when a plot is drawn
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -50,8 +54,6 @@ def training_points(spec: Any, experiences: Sequence[Mapping[str, Any]]) -> tupl
     parameter features (at most three), preceded by as many of its constraint features as leave
     three axes, in the spec's order. For the paper's actions this is Fig. 3 (the gripper offsets
     dx, dy, dz) and Fig. 4 (the object-goal x and y, then the pull time)."""
-    from rules.experiences import parse_experiences
-    from rules.relations import environment, features
 
     batch = parse_experiences(spec, list(experiences))
     x = features(spec, environment(spec, batch.context, batch.parameters))
@@ -106,8 +108,6 @@ def _panel_inputs(
     spec: Any, contexts: Sequence[Mapping[str, Any]], median: dict[str, Any], gx: np.ndarray, gy: np.ndarray, y_is_dz: bool
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Context arrays and parameters (n rows) for every grid cell of one panel."""
-    from rules.experiences import parse_context
-
     n = gx.size
     if spec.name == "pull":
         goal = np.asarray(median["goal_position"], dtype=float)
@@ -139,7 +139,6 @@ def success_map_figure(model: Any, experiences: Sequence[Mapping[str, Any]], tit
     """F's predicted success over two feature dimensions, with R's accepted region (clingo's
     verdict on the same grid) outlined: grasps over (dx, dz) and (dx, dy) at the median context,
     pulls over (object-goal x, duration) on the goal's line."""
-    from rules.relations import environment, features, ground, ground_mode
 
     spec = model.spec
     unit = np.linspace(-1.0, 1.0, grid)

@@ -39,6 +39,7 @@ from rules.relations import environment, features, ground_mode
 
 from .candidates import Candidates, Rejection, count_reasons, f_drivers, trace_rejections
 from .grounding import ModelView
+from .plan import SPREAD_MAX, SPREAD_MIN
 from .ranking import ROBUST_STEP
 from .samplers import (
     BEYOND_DATA,
@@ -196,7 +197,6 @@ def proposal_spread(sm: "SuccessModel", centres: np.ndarray, width: np.ndarray, 
     capped at a quarter of the parameter's range (a flat dimension has a huge length scale).
     The paper's rule, std_GP(x_hat) itself, is a standard deviation of success probability.
     (The plan computes it once per model for every training point.)"""
-    from .plan import SPREAD_MAX, SPREAD_MIN
 
     rel = np.clip(sm.train_std[centres] / np.sqrt(sm.constant), SPREAD_MIN, SPREAD_MAX)
     return np.minimum(rel[:, None] * sm.length_scale[dims][None, :], width[None, :] / 4.0)

@@ -11,6 +11,7 @@ marginal likelihood); a given ``noise`` is used as a fixed constant instead.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -275,13 +276,13 @@ def fit_paper_success_model(X: np.ndarray, y: np.ndarray) -> SuccessModel:
     features, constant in [0.1, 100], length scale in [0.01, 100], alpha 1e-10 and one optimiser
     start, so Algorithm 2's spread std_GP(x_hat) is almost zero at a training point, as published.
     execplain's own F (:func:`fit_success_model`) is what ``guided`` uses."""
+    # deferred: scikit-learn (~600 ms) loads only when F is fitted
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
     X = np.asarray(X, dtype=float)
     y = np.asarray(y, dtype=float)
     gpr = GaussianProcessRegressor(kernel=ConstantKernel(1.0, (0.1, 100)) * RBF(1.0, (1e-2, 1e2)), alpha=PAPER_ALPHA, copy_X_train=False)
-    import warnings
 
     try:
         with warnings.catch_warnings():
@@ -318,6 +319,7 @@ def fit_success_model(
     variance is learned within NOISE_BOUNDS unless ``noise`` fixes it. ``restarts`` (default 2
     up to 500 points, else 0) reruns the optimiser from starts drawn with ``random_state``.
     """
+    # deferred: scikit-learn (~600 ms) loads only when F is fitted
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
@@ -345,7 +347,6 @@ def fit_success_model(
         random_state=random_state,
         copy_X_train=False,
     )
-    import warnings
 
     try:
         with warnings.catch_warnings():
