@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -86,22 +87,26 @@ def _side_reasons(names: tuple[str, ...], low: np.ndarray, high: np.ndarray, bel
 
 
 @functools.lru_cache(maxsize=64)
-def side_words(names: tuple[str, ...]) -> tuple[str, ...]:
-    """The reasons per column of [below bounds, above bounds, below data, above data] masks (4p,)."""
+def side_words(names: tuple[str, ...], data_names: tuple[str, ...] | None = None) -> tuple[str, ...]:
+    """The reasons per column of [below bounds, above bounds, below data, above data] masks (4p,);
+    ``data_names`` name the data range's columns where they are not the parameters (mixed features)."""
     (lo, hi), (dlo, dhi) = BOUND_WORDS, DATA_WORDS
+    data = names if data_names is None else data_names
     return tuple(
         [f"{n} below {lo}" for n in names]
         + [f"{n} above {hi}" for n in names]
-        + [f"{n} below {dlo}" for n in names]
-        + [f"{n} above {dhi}" for n in names]
+        + [f"{n} below {dlo}" for n in data]
+        + [f"{n} above {dhi}" for n in data]
     )
 
 
-def count_reasons(counter: Counter[str], c: Candidates, rej: np.ndarray, names: tuple[str, ...]) -> None:
+def count_reasons(
+    counter: Counter[str], c: Candidates, rej: np.ndarray, names: tuple[str, ...], data_names: tuple[str, ...] | None = None
+) -> None:
     """Add per-reason rejection counts for the rejected rows ``rej`` (vectorised per distinct state)."""
     if rej.size == 0:
         return
-    words = side_words(names)
+    words = side_words(names, data_names)
     low, high = c.out_low[rej], c.out_high[rej]
     in_bounds = ~(low | high).any(axis=1)
     sides = [low, high]
@@ -136,10 +141,19 @@ def f_drivers(sm: "SuccessModel", x: np.ndarray, pdims: list[int], names: tuple[
 
 
 def trace_rejections(
-    sm: "SuccessModel", offset: int, c: Candidates, rej: np.ndarray, tau: float, names: tuple[str, ...], pdims: list[int]
+    sm: "SuccessModel",
+    offset: int,
+    c: Candidates,
+    rej: np.ndarray,
+    tau: float,
+    names: tuple[str, ...],
+    pdims: list[int],
+    data_names: tuple[str, ...] | None = None,
+    drivers_of: Callable[[np.ndarray, np.ndarray], list[tuple[tuple[str, float], ...]]] | None = None,
 ) -> list[Rejection]:
     """Rejection records for the traced rows ``rej`` (ids ``offset`` + row); F's mean, std and
-    drivers batched over F's rejections."""
+    drivers batched over F's rejections. ``drivers_of(x, params)`` gives the drivers where F's
+    features are not the parameters themselves (mixed features: the chain rule)."""
     n = c.x.shape[0]
     f_low = np.zeros(n, dtype=bool) if c.f_low is None else c.f_low
     outranked = np.zeros(n, dtype=bool) if c.outranked is None else c.outranked
@@ -147,7 +161,8 @@ def trace_rejections(
     f_info: dict[int, tuple[float, float, tuple[tuple[str, float], ...]]] = {}
     if fi.size:
         mean, std = sm.predict(c.x[fi])
-        for i, m_, s_, d in zip(fi.tolist(), mean.tolist(), std.tolist(), f_drivers(sm, c.x[fi], pdims, names)):
+        drivers_f = f_drivers(sm, c.x[fi], pdims, names) if drivers_of is None else drivers_of(c.x[fi], c.params[fi])
+        for i, m_, s_, d in zip(fi.tolist(), mean.tolist(), std.tolist(), drivers_f):
             f_info[i] = (m_, s_, d)
     out = []
     bounded = (c.out_low[rej] | c.out_high[rej]).any(axis=1).tolist()
@@ -157,7 +172,7 @@ def trace_rejections(
         if off:
             reasons = _side_reasons(names, c.out_low[i], c.out_high[i], *BOUND_WORDS)
         elif c.beyond_low is not None and c.beyond_high is not None:
-            reasons = _side_reasons(names, c.beyond_low[i], c.beyond_high[i], *DATA_WORDS)
+            reasons = _side_reasons(names if data_names is None else data_names, c.beyond_low[i], c.beyond_high[i], *DATA_WORDS)
         violated: tuple[Violation, ...] = ()
         m = s = None
         drivers: tuple[tuple[str, float], ...] = ()

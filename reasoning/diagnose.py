@@ -27,10 +27,9 @@ from rules.vocabulary import Condition
 from rules.words import literal_text
 
 from .counterfactual import parameter_regions, shrink
-from .explain import beyond_data_words, format_change
+from .explain import beyond_data_words, format_change, outside_model_data
 from .feasible import default_margin
 from .grounding import ModelView
-from .ranking import outside_data
 from .sample import check_seed
 
 F_DOUBT = 0.5  # below this F success (sample's default tau) a correction is flagged as one F expects to fail
@@ -163,9 +162,7 @@ def diagnose(
         diagnoses = _by_falsification(model, ctx, vector, g.mode, rng, repetitions, confidence, draws, growth, max_rounds)
         method = "falsification"
     correction = _correct(model, ctx, vector, g, mode, diagnoses, rng)
-    outside = (
-        [] if correction is None else outside_data(spec, model.success_model, [correction.parameters[n] for n in spec.parameter_names])
-    )
+    outside = [] if correction is None else outside_model_data(model, ctx, [correction.parameters[n] for n in spec.parameter_names])
     text = _text(spec, method, mode, verdict, diagnoses, correction, outcome, outside)
     return Diagnosis(method, mode, tuple(diagnoses), correction, text, time.perf_counter() - t0)
 

@@ -10,13 +10,15 @@ from typing import Any
 
 import numpy as np
 
+from rules.relations import feature_jacobian
 from rules.vocabulary import Value, Violation
 from rules.words import literal_text
 
 from .counterfactual import Counterfactual, counterfactual
 from .feasible import margin_of
+from .features import features_at, parameter_drivers
 from .grounding import ModelView
-from .ranking import outside_range
+from .ranking import outside_features, outside_range
 from .sample import check_tau, f_drivers, f_rejection_reason
 
 __all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity", "format_change"]
@@ -133,11 +135,17 @@ def _sentence(spec: Any, rel: Any, expected: bool | str, actual: bool | str, q: 
     return f"{observed} ({qty}); the model requires that {literal_text(spec, rel.name, expected)}"
 
 
-def success_check(model: ModelView, features: np.ndarray, tau: float) -> SuccessCheck:
-    """F's mean, std and drivers at one feature vector (1, w), against tau."""
+def success_check(model: ModelView, features: np.ndarray, tau: float, jacobian: np.ndarray | None = None) -> SuccessCheck:
+    """F's mean, std and drivers at one feature vector (1, w), against tau; ``jacobian`` (1, w, p)
+    dX/dP there, which a spec with mixed features needs (drivers per parameter by the chain rule)."""
     sm, spec = model.success_model, model.spec
     mean, std = sm.predict(features)
-    drivers = f_drivers(sm, features, list(spec.parameter_dims), spec.parameter_names)[0]
+    if spec.mixed:
+        if jacobian is None:
+            raise ValueError("success_check needs dX/dP for a spec with mixed features")
+        drivers = parameter_drivers(sm, features, jacobian, spec.parameter_names)[0]
+    else:
+        drivers = f_drivers(sm, features, list(spec.parameter_dims), spec.parameter_names)[0]
     return SuccessCheck(float(mean[0]), float(std[0]), float(tau), drivers)
 
 
@@ -150,7 +158,7 @@ def explain(
     spec = model.spec
     ev = model.evaluate(context, parameters)
     vector, g, mode, verdict = ev.vector, ev.grounding, ev.mode, ev.verdict
-    check = success_check(model, g.features, tau)
+    check = success_check(model, g.features, tau, feature_jacobian(spec, g.env) if spec.mixed else None)
     satisfied = {r for r, _ in verdict.satisfied}
     literals = []
     for lit in model.literals(mode):
@@ -176,10 +184,11 @@ def explain(
     mq = None
     if spec.mode is not None and g.mode_quantity is not None:
         mq = {"name": spec.mode.quantity, "value": g.mode_quantity, "unit": spec.mode.unit}
-    rng = model.plan.data_range
-    outside = outside_range(spec, vector.tolist(), rng)
+    outside = outside_model_data(model, ev.context, vector.tolist())
     fix_outside = (
-        [] if cf is None or cf.parameters is None else outside_range(spec, [float(cf.parameters[n]) for n in spec.parameter_names], rng)
+        []
+        if cf is None or cf.parameters is None
+        else outside_model_data(model, ev.context, [float(cf.parameters[n]) for n in spec.parameter_names])
     )
     text = (
         _summary(spec, verdict.accepted, mode, literals, cf, check, mq, fix_outside)
@@ -187,6 +196,18 @@ def explain(
         + _data_note(spec, outside)
     )
     return Explanation(verdict.accepted, mode, tuple(literals), violated, cf, check.mean, check.std, text, mq, check, tuple(outside))
+
+
+def outside_model_data(model: ModelView, context: Mapping[str, np.ndarray], values: list[float]) -> list[dict[str, Any]]:
+    """Where one parameter vector (in a parsed context) lies outside F's training data: its
+    parameters (:func:`reasoning.ranking.outside_range`), or for mixed features the features they
+    drive (:func:`reasoning.ranking.outside_features`), for parameters within their bounds."""
+    plan, spec = model.plan, model.spec
+    if not plan.mixed:
+        return outside_range(spec, values, plan.data_range)
+    if not all(q.low <= v <= q.high for q, v in zip(spec.parameters, values)):
+        return []
+    return outside_features(spec, features_at(spec, context, np.asarray([values]))[0], plan.fdims, plan.data_range)
 
 
 def _bounds_note(spec: Any, vector: np.ndarray) -> str:
@@ -206,7 +227,7 @@ def _data_note(spec: Any, outside: list[dict[str, Any]]) -> str:
     """A line per parameter within its bounds but outside the range of F's training data (every
     experience F conditions on, failures included): F's value there is extrapolated, and
     ``guided`` by default (``within_data``) does not sample there."""
-    units = {q.name: q.unit for q in spec.parameters}
+    units = {q.name: q.unit for q in spec.parameters} | {f.name: f.unit for f in spec.features if f.is_mixed}
     return "".join(
         f"\nNote: {o['parameter']} = {format_quantity(o['value'], units[o['parameter']]).lstrip('+')} is outside the range of F's "
         f"training data [{format_quantity(o['low'], units[o['parameter']]).lstrip('+')}, "

@@ -36,6 +36,7 @@ from .diagnose import Diagnosis, diagnose
 from .documents import MODEL_FORMAT, MODEL_SCHEMA_VERSION
 from .explain import Explanation, explain
 from .export import export
+from .features import feature_table
 from .grounding import Evaluation, Grounding
 from .plan import Plan
 from .repair import Repairer
@@ -218,7 +219,7 @@ class ExecutionModel:
             "n_experiences": int(self.success_model.n_train),
             "feature_names": list(self.spec.feature_names),
             "modes": documents.preconditions_to_json(self.spec, self.preconditions),
-            "success_model": self.success_model.to_json(),
+            "success_model": {**self.success_model.to_json(), "features": feature_table(self.spec)},
             "train_modes": self.train_modes.tolist(),
             "relation_counts": self.relation_counts.to_json(self.spec),
             "metadata": self.metadata,
@@ -238,6 +239,11 @@ class ExecutionModel:
             raise ModelFormatError(f"invalid model document: missing or bad {exc}") from None
         if success.X.shape[1] != len(spec.features):
             raise ModelFormatError("success_model dimension does not match the spec's features", field="success_model.X")
+        listed = doc["success_model"].get("features")  # absent in documents written before F listed its features
+        if listed is not None and listed != feature_table(spec):
+            raise ModelFormatError(
+                "success_model.features differ from the spec's features (name, expr, unit)", field="success_model.features"
+            )
         if counts is not None:  # the counts must give the saved preconditions (else updates would drift from them)
             try:
                 again = counts.preconditions(spec, float(doc.get("entropy_threshold", DEFAULT_ENTROPY_THRESHOLD)))

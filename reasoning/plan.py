@@ -19,6 +19,7 @@ from rules.errors import SamplingError
 from rules.relations import environment, ground
 
 from .compiled import ContextGrounding, compile_grounding
+from .features import invert_features, jacobian_at, parameter_length_scales
 from .ranking import data_range, robust_steps
 
 __all__ = ["Plan", "SPREAD_MIN", "SPREAD_MAX"]
@@ -37,7 +38,10 @@ class Plan:
         self.n_train = int(sm.X.shape[0])
         self.train_mean, self.train_std = sm.train_mean, sm.train_std
         self.train_modes = model.train_modes
-        self.pdims, self.cdims = list(spec.parameter_dims), list(spec.constraint_dims)
+        self.mixed = spec.mixed  # F's features are expressions over the parameters: propose parameters, ask F at g(c, P)
+        self.cdims = list(spec.constraint_dims)
+        self.fdims = list(spec.free_dims)  # F's features that move with the parameters
+        self.pdims = [] if self.mixed else list(spec.parameter_dims)
         self.p = len(spec.parameters)
         # the parameters' columns of F's features as a slice where they are contiguous (a view, not a copy)
         pd = self.pdims
@@ -47,14 +51,23 @@ class Plan:
         self.high = np.asarray([q.high for q in spec.parameters], dtype=float)
         self.width = self.high - self.low
         # guided's proposal sd per training point: sigma_j(x_hat) = l_j clip(std_GP(x_hat) / sqrt(C), 1/4, 1), at most width / 4
-        rel = np.clip(sm.train_std / np.sqrt(sm.constant), SPREAD_MIN, SPREAD_MAX)
-        self._spread = np.minimum(rel[:, None] * sm.length_scale[self.pdims][None, :], self.width[None, :] / 4.0)
-        self.data_range = data_range(sm, self.pdims, self.width)
+        self.relative_spread = rel = np.clip(sm.train_std / np.sqrt(sm.constant), SPREAD_MIN, SPREAD_MAX)
+        if self.mixed:  # l_j per parameter depends on the context (the chain rule): computed per proposal
+            self._spread = np.zeros((self.n_train, 0))
+            fwidth = np.asarray(
+                [self.width[self.names.index(spec.features[d].parameter)] if spec.features[d].parameter else np.inf for d in self.fdims]
+            )
+            self.data_range = data_range(sm, self.fdims, fwidth)
+            self.data_names: tuple[str, ...] = tuple(spec.features[d].name for d in self.fdims)
+        else:
+            self._spread = np.minimum(rel[:, None] * sm.length_scale[self.pdims][None, :], self.width[None, :] / 4.0)
+            self.data_range = data_range(sm, self.pdims, self.width)
+            self.data_names = spec.parameter_names
         # the relation grounding as one function per context (reasoning.compiled; None: the plain path)
         self._compiled = compiled
         self._bind = compile_grounding(spec) if compiled else None
         self._binds: dict[tuple[int, ...], Any] = {}
-        self.context_free = spec.mode is None and not self.cdims  # one mode, nothing fixed by the context
+        self.context_free = spec.mode is None and not self.cdims and not self.mixed  # one mode, nothing fixed by the context
         self._steps: dict[float, np.ndarray] = {}
         self._centres: dict[tuple[int, float], np.ndarray] = {}
         self._proposals: dict[tuple[Any, int], Any] = {}
@@ -95,6 +108,16 @@ class Plan:
             if len(self._proposals) < 64:
                 self._proposals[key] = out
         return out
+
+    def parameter_proposal(self, sampler: Any, mode: int, constraint: np.ndarray | None, context: Mapping[str, np.ndarray]) -> Any:
+        """``sampler``'s proposal in parameter space for one context of a spec with mixed
+        features: each centre x_hat becomes the parameters whose features in this context equal
+        x_hat's (:func:`reasoning.features.invert_features`), with F's length scale per
+        parameter from the chain rule (:func:`reasoning.features.parameter_length_scales`)."""
+        centres = self.centres(mode, constraint, sampler.tau)
+        P_hat = invert_features(self.spec, context, self.X[centres], self.low, self.high)
+        J = jacobian_at(self.spec, context, P_hat)
+        return sampler.parameter_proposal(self, centres, P_hat, J, parameter_length_scales(self.success_model.length_scale, J))
 
     def robust_steps(self, step: float) -> np.ndarray:
         """:func:`reasoning.ranking.robust_steps` for this model, per step (computed once)."""

@@ -33,6 +33,7 @@ __all__ = [
     "data_range",
     "outside_data",
     "outside_range",
+    "outside_features",
     "best_of_groups",
 ]
 
@@ -52,9 +53,17 @@ def robust_steps(sm: "SuccessModel", width: np.ndarray, dims: list[int], step: f
 
 def stencil_worst(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> np.ndarray:
     """min over x +- steps_j (each feature with a non-zero step) of F's screened mean clipped to 1,
-    per candidate (m,); +inf without steps. One screen call for the whole stencil."""
-    moved = np.flatnonzero(steps)
+    per candidate (m,); +inf without steps. One screen call for the whole stencil. ``steps`` (d, w)
+    gives the moves as rows (mixed features: one parameter's step moves several features)."""
     m = x.shape[0]
+    if steps.ndim == 2:
+        moves = steps[np.flatnonzero(np.abs(steps).sum(axis=1) > 0)]
+        if moves.shape[0] == 0 or m == 0:
+            return np.full(m, np.inf)
+        both = np.concatenate([-moves, moves])  # (2d, w)
+        mean_all = sm.screen_mean((x[None] + both[:, None, :]).reshape(-1, x.shape[1]))
+        return np.minimum(mean_all.reshape(-1, m), 1.0).min(axis=0)
+    moved = np.flatnonzero(steps)
     if moved.size == 0 or m == 0:
         return np.full(m, np.inf)
     stencil = np.repeat(x[None], 2 * moved.size, axis=0)  # (2d, m, w): -/+ step per moved feature
@@ -108,6 +117,19 @@ def outside_range(spec: Any, values: Sequence[float], rng: tuple[np.ndarray, np.
         {"parameter": q.name, "value": float(v), "low": float(a), "high": float(b)}
         for q, v, a, b in zip(spec.parameters, values, *rng)
         if q.low <= v <= q.high and not a <= v <= b
+    ]
+
+
+def outside_features(spec: Any, x: Sequence[float], dims: Sequence[int], rng: tuple[np.ndarray, np.ndarray] | None) -> list[dict[str, Any]]:
+    """:func:`outside_range` for a spec with mixed features: F's parameter-driven features ``dims``
+    of one feature vector x (w,) outside their training range, each named by the feature
+    (``{"parameter": feature name, "value", "low", "high"}``)."""
+    if rng is None:
+        return []
+    return [
+        {"parameter": spec.features[d].name, "value": float(x[d]), "low": float(a), "high": float(b)}
+        for d, a, b in zip(dims, *rng)
+        if not a <= x[d] <= b
     ]
 
 

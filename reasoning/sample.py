@@ -38,6 +38,7 @@ from rules.experiences import parse_context
 from rules.relations import environment, features, ground_mode
 
 from .candidates import Candidates, Rejection, count_reasons, f_drivers, trace_rejections
+from .features import features_at, jacobian_at, parameter_drivers
 from .grounding import ModelView
 from .ranking import ROBUST_STEP
 from .samplers import (
@@ -202,6 +203,32 @@ def proposal_spread(sm: "SuccessModel", centres: np.ndarray, width: np.ndarray, 
     return np.minimum(rel[:, None] * sm.length_scale[dims][None, :], width[None, :] / 4.0)
 
 
+def data_lacks(plan: Any, mode: int, constraint: np.ndarray | None) -> str:
+    """What F's data lacks near a constrained context, in words: how far (in the constraint
+    feature that is farthest in length scales) the nearest training success of the mode lies,
+    against F's length scale there; "" where a success lies within one length scale."""
+    if constraint is None or not plan.cdims:
+        return ""
+    sm, spec = plan.success_model, plan.spec
+    y = getattr(sm, "y", None)  # the labels (an exact F), else F's mean at its inducing points
+    won = (np.asarray(y if isinstance(y, np.ndarray) else plan.train_mean) > 0.5) & (plan.train_modes == mode)
+    if not won.any():
+        return f"F's data holds no success in mode {spec.modes[mode]}"
+    ls = sm.length_scale[plan.cdims]
+    gap = (plan.X[won][:, plan.cdims] - np.asarray(constraint)[None, :]) / ls[None, :]
+    near = int(np.argmin(np.linalg.norm(gap, axis=1)))
+    if np.linalg.norm(gap[near]) <= 1.0:
+        return ""
+    k = int(np.argmax(np.abs(gap[near])))
+    f = spec.features[plan.cdims[k]]
+    unit = f" {f.unit}" if f.unit else ""
+    dist = abs(float(gap[near, k] * ls[k]))
+    return (
+        f"no success within F's length scale of this context: the nearest success is {dist:.3g}{unit} away in {f.name} "
+        f"({f.source}), F's length scale there is {float(ls[k]):.3g}{unit}"
+    )
+
+
 def check_seed(seed: Any, *, optional: bool = True, upper: int = MAX_SEED) -> int | None:
     """A random seed: an integer in [0, ``upper``] (None, a fresh one, where ``optional``); an
     InputError naming seed otherwise (numpy's own error for a negative seed is a bare ValueError)."""
@@ -286,7 +313,8 @@ def sample_parameters(
         c = features(spec, env0)[0, cdims] if cdims else None
     verifying = sampler.verifying
     mode_name = model.require_learned(mode) if verifying else spec.modes[mode]
-    proposal = plan.proposal(sampler, mode, c)
+    mixed = plan.mixed
+    proposal = plan.parameter_proposal(sampler, mode, c, ctx) if mixed else plan.proposal(sampler, mode, c)
     X_hat, spread, group, n_uniform = proposal.centres, proposal.spread, proposal.group, proposal.uniform
     low, high = plan.low, plan.high
     rng = sampler.data_range(plan)
@@ -307,9 +335,13 @@ def sample_parameters(
     grow = batch_size is None
     checker = model.checker() if verifying else None
     grounding = plan.grounding(ctx) if verifying else None
-    w = X_hat.shape[1]
+    w = X_hat.shape[1]  # the draws' width: F's features, or the parameters (mixed features)
+    fdims = plan.fdims if mixed else pdims  # where the data range applies
+    data_names = plan.data_names if mixed else None
+    drivers_of = (lambda xs, ps: parameter_drivers(sm, xs, jacobian_at(spec, ctx, ps), spec.parameter_names)) if mixed else None
 
     accepted_rows: list[np.ndarray] = []
+    accepted_params: list[np.ndarray] = []
     n_accepted = examined = 0
     by_literal: Counter[str] = Counter()
     rejections: list[Rejection] = []
@@ -321,23 +353,34 @@ def sample_parameters(
         x = local.reshape(per_round, group - n_uniform, w)
         if n_uniform:
             uni = np.empty((per_round, n_uniform, w))
-            uni[..., pdims] = low + streams.uniform.random((per_round, n_uniform, p)) * (high - low)
+            uni[..., slice(None) if mixed else pdims] = low + streams.uniform.random((per_round, n_uniform, p)) * (high - low)
             x = np.concatenate([x, uni], axis=1)
         x = x.reshape(n, w)
-        if cdims:
-            x[:, cdims] = c
-        params = x[:, plan.pcols]
+        if mixed:  # parameters drawn: F's input is g(c, P)
+            params = x
+            with np.errstate(all="ignore"):
+                x = features_at(spec, ctx, params)
+        else:
+            if cdims:
+                x[:, cdims] = c
+            params = x[:, plan.pcols]
         out_low, out_high = params < low, params > high
         ok = ~(out_low | out_high).any(axis=1)
+        if mixed:
+            ok &= np.isfinite(x).all(axis=1)
         beyond_low = beyond_high = None
         if data_low is not None:  # within the bounds but outside F's experience
-            beyond_low, beyond_high = (params < data_low) & ~out_low, (params > data_high) & ~out_high
+            if mixed:  # F's parameter-driven features outside their training range, for rows within the bounds
+                fx, inside = x[:, fdims], ~(out_low | out_high).any(axis=1)[:, None]
+                beyond_low, beyond_high = (fx < data_low) & inside, (fx > data_high) & inside
+            else:
+                beyond_low, beyond_high = (params < data_low) & ~out_low, (params > data_high) & ~out_high
             ok &= ~(beyond_low | beyond_high).any(axis=1)
         verdict = None
         if checker is not None and grounding is not None:
             verdict = checker.check(grounding(params), np.full(n, mode, dtype=spec.code_dtype))
             ok &= verdict.accepted
-        chosen, f_low, outranked = sampler.select(plan, x, ok, per_round, group)
+        chosen, f_low, outranked = sampler.select(plan, x, ok, per_round, group, proposal.steps)
         cands = Candidates(x, params, out_low, out_high, beyond_low, beyond_high, verdict, f_low, outranked, chosen)
         # examine candidates in draw order (groups for guided) only up to the count-th accepted one
         pos = np.flatnonzero(chosen)
@@ -345,12 +388,13 @@ def sample_parameters(
         stop = n if pos.size < need else (int(pos[need - 1]) // group + 1) * group
         take = pos[:need]
         accepted_rows.append(x[take])
+        accepted_params.append(params[take])
         n_accepted += take.size
         rej = np.flatnonzero(~chosen[:stop])
-        count_reasons(by_literal, cands, rej, spec.parameter_names)
+        count_reasons(by_literal, cands, rej, spec.parameter_names, data_names)
         if trace and len(rejections) < MAX_TRACE:
             rejections += trace_rejections(
-                sm, examined, cands, rej[: MAX_TRACE - len(rejections)], sampler.tau, spec.parameter_names, pdims
+                sm, examined, cands, rej[: MAX_TRACE - len(rejections)], sampler.tau, spec.parameter_names, pdims, data_names, drivers_of
             )
         examined += stop
         if n_accepted >= count:
@@ -359,9 +403,10 @@ def sample_parameters(
             per_round = min(2 * per_round, most)
     if n_accepted < count:
         top = ", ".join(f"{lit} ({n})" for lit, n in by_literal.most_common(5))
+        lacks = data_lacks(plan, mode, c)
         raise SamplingError(
             f"{sampler.method}: only {n_accepted} of {count} samples accepted after {examined} candidates in {max_rounds} rounds "
-            f"(mode {mode_name}); most rejections by: {top}",
+            f"(mode {mode_name}); most rejections by: {top}" + (f"; {lacks}" if lacks else ""),
             by_literal=dict(by_literal),
             candidates=examined,
         )
@@ -370,7 +415,7 @@ def sample_parameters(
     return SampleResult(
         sampler=sampler,
         parameter_names=spec.parameter_names,
-        parameters=X[:, pdims],
+        parameters=np.concatenate(accepted_params)[:count] if mixed else X[:, pdims],
         success_mean=mean,
         success_std=std,
         mode=mode_name,

@@ -82,12 +82,18 @@ def f_rejection_reason(mean: float, std: float, tau: float, drivers: tuple[tuple
 class Proposal:
     """Where one context's candidates come from: the centres x_hat (m, w) and the spread of the
     normal draws around each (m, w); per group of ``group`` candidates ``uniform`` are drawn
-    uniformly over the free parameters' bounds instead (the rest around a centre)."""
+    uniformly over the free parameters' bounds instead (the rest around a centre).
+
+    For a spec with mixed features the centres and spread are parameters (m, p)
+    (``in_parameters``) and ``steps`` (p, w) are guided's robust stencil in feature space (each
+    row: one parameter's step moved through the features)."""
 
     centres: np.ndarray
     spread: np.ndarray
     group: int = 1
     uniform: int = 0
+    in_parameters: bool = False
+    steps: np.ndarray | None = None
 
 
 _REGISTRY: dict[str, type["Sampler"]] = {}  # method name -> the strategy class that answers it at the edges
@@ -127,15 +133,22 @@ class Sampler(ABC):
     def proposal(self, plan: "Plan", centres: np.ndarray) -> Proposal:
         """The proposal around the training points ``centres`` (indices) for one context."""
 
+    def parameter_proposal(self, plan: "Plan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
+        """The proposal in parameter space (mixed features): around P_hat (m, p), the parameters
+        whose features in this context equal the centres', with the Jacobian J (m, w, p) and F's
+        length scale per parameter ``ls`` (m, p) there. A sampler without one cannot sample such specs."""
+        raise InputError(f"sampler {self.method} cannot sample an action whose features mix parameters and context", field="sampler")
+
     def data_range(self, plan: "Plan") -> tuple[np.ndarray, np.ndarray] | None:
         """The range of the free parameters candidates must keep to beside their bounds (None: none)."""
         return None
 
     def select(
-        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int
+        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         """(chosen, below_tau, outranked) among candidates x (n, w) that R and the bounds accept
-        (``ok``), in ``groups`` groups of ``group``; the two F masks are None where F does not select."""
+        (``ok``), in ``groups`` groups of ``group``; the two F masks are None where F does not select.
+        ``steps``: the context's robust stencil (mixed features; None: the plan's)."""
         return ok, None, None
 
     def accepted_reasons(self, mode: str) -> tuple[str, ...]:
@@ -182,6 +195,9 @@ class Algorithm2(Sampler):
     def proposal(self, plan: "Plan", centres: np.ndarray) -> Proposal:
         X_hat = plan.X[centres]
         return Proposal(X_hat, np.repeat(plan.train_std[centres, None], X_hat.shape[1], axis=1))  # sampleGP(F, x_hat) as published
+
+    def parameter_proposal(self, plan: "Plan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
+        return Proposal(P_hat, np.repeat(plan.train_std[centres, None], P_hat.shape[1], axis=1), in_parameters=True)
 
 
 @dataclass(frozen=True)
@@ -239,13 +255,24 @@ class Guided(Sampler):
         group = self.group(plan.n_train)
         return Proposal(X_hat, spread, group, group // 2 if plan.cdims else 0)  # search the free parameters directly given c
 
+    def parameter_proposal(self, plan: "Plan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
+        quarter = plan.width[None, :] / 4.0
+        spread = np.minimum(plan.relative_spread[centres, None] * ls, quarter)  # l_j per parameter by the chain rule
+        J_mid = J.mean(axis=0)  # (w, p): the stencil's moves through the features, at the centres' mean
+        ls_mid = 1.0 / np.sqrt(np.sum((J_mid / plan.success_model.length_scale[:, None]) ** 2, axis=0))
+        step = np.minimum(self.robust_step * ls_mid, quarter[0])
+        steps = (J_mid * np.where(np.isfinite(step), step, 0.0)[None, :]).T
+        group = self.group(plan.n_train)
+        return Proposal(P_hat, spread, group, group // 2 if plan.cdims else 0, in_parameters=True, steps=steps)
+
     def data_range(self, plan: "Plan") -> tuple[np.ndarray, np.ndarray] | None:
         return plan.data_range if self.within_data else None
 
     def select(
-        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int
+        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-        return best_of_groups(plan.success_model, x, ok, self.tau, groups, group, plan.robust_steps(self.robust_step))
+        steps = plan.robust_steps(self.robust_step) if steps is None else steps
+        return best_of_groups(plan.success_model, x, ok, self.tau, groups, group, steps)
 
     def accepted_reasons(self, mode: str) -> tuple[str, ...]:
         step = self.robust_step

@@ -23,6 +23,7 @@ from rules.experiences import parse_context
 from rules.relations import environment, features
 
 from .acquire import AcquisitionModels, AcquisitionSettings, condition, ranking_model, score_candidates, select, select_batch, why
+from .features import invert_features, jacobian_at, parameter_length_scales
 from .sample import check_seed
 from .success import SuccessModel
 
@@ -126,12 +127,16 @@ def suggest_parameters(
         if severe.shape != sm.y.shape:
             raise InputError(f"severe must give one label per training point ({sm.y.shape[0]}), got {severe.shape}", field="severe")
     ctx = parse_context(spec, context)
-    pdims = list(spec.parameter_dims)
     low = np.asarray([q.low for q in spec.parameters])
     high = np.asarray([q.high for q in spec.parameters])
     rng = np.random.default_rng(check_seed(seed))
     n = max(4 * settings.candidates, count)
-    params = local_candidates(sm.X, sm.length_scale, low, high, pdims, rng, n)
+    if spec.mixed:  # the training points as parameters in this context, F's length scales per parameter (chain rule)
+        P_train = invert_features(spec, ctx, sm.X, low, high)
+        ls = np.median(parameter_length_scales(sm.length_scale, jacobian_at(spec, ctx, P_train)), axis=0)
+        params = local_candidates(P_train, ls, low, high, list(range(len(low))), rng, n)
+    else:
+        params = local_candidates(sm.X, sm.length_scale, low, high, list(spec.parameter_dims), rng, n)
     Xc = features(spec, environment(spec, ctx, params))
     risk = condition(sm, sm.X, severe) if severe is not None and severe.any() else None
     episode = int(sm.X.shape[0])  # the next execution's index (``alternate`` takes turns by it)

@@ -17,7 +17,7 @@ import numpy as np
 
 from .errors import SpecError
 
-__all__ = ["Expression", "compile_expression", "FUNCTIONS", "OPERATORS"]
+__all__ = ["Expression", "compile_expression", "FUNCTIONS", "OPERATORS", "Tangents"]
 
 _BINOPS: dict[type, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
     ast.Add: np.add,
@@ -47,6 +47,10 @@ OPERATORS: tuple[str, ...] = ("+", "-", "*", "/", "**", "unary -", "name[i]")
 
 Env = Mapping[str, np.ndarray]
 _Eval = Callable[[Env], np.ndarray]
+# forward-mode derivatives: name -> d value / d seeds, shaped value.shape + (p,); a name absent
+# (or None) has derivative zero
+Tangents = Mapping[str, "np.ndarray | None"]
+_Dual = Callable[[Env, Tangents], tuple[np.ndarray, "np.ndarray | None"]]
 
 
 @dataclass(frozen=True)
@@ -57,10 +61,19 @@ class Expression:
     names: frozenset[str]
     _fn: _Eval
     subscripts: frozenset[tuple[str, int]] = field(default=frozenset())  # (name, index) pairs read as name[index]
+    _dual: _Dual | None = field(default=None, repr=False, compare=False)
 
     def __call__(self, env: Env) -> np.ndarray:
         """Evaluate on an environment of arrays (scalars shaped (n,), vectors (n, d))."""
         return np.asarray(self._fn(env), dtype=float)
+
+    def tangent(self, env: Env, tangents: Tangents) -> np.ndarray | None:
+        """The exact derivative of the value by forward-mode differentiation of the syntax tree,
+        given the names' derivatives ``tangents`` (value.shape + (p,)); None where it is zero.
+        abs, min and max take the derivative of the branch they choose (a subgradient at ties)."""
+        assert self._dual is not None
+        with np.errstate(all="ignore"):
+            return self._dual(env, tangents)[1]
 
 
 def compile_expression(source: str, where: str) -> Expression:
@@ -76,7 +89,7 @@ def compile_expression(source: str, where: str) -> Expression:
     names: set[str] = set()
     subscripts: set[tuple[str, int]] = set()
     fn = _compile(tree.body, names, subscripts, source, where)
-    return Expression(source, frozenset(names), fn, frozenset(subscripts))
+    return Expression(source, frozenset(names), fn, frozenset(subscripts), _compile_dual(tree.body))
 
 
 def _literal(node: ast.Constant, source: str, where: str) -> float:
@@ -134,3 +147,96 @@ def _compile(node: ast.AST, names: set[str], subs: set[tuple[str, int]], source:
     if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
         raise SpecError(f"unknown function {node.func.id!r} in {source!r}; allowed: {', '.join(FUNCTIONS)}", field=where)
     raise SpecError(f"unsupported syntax {ast.dump(node)[:40]}... in {source!r}", field=where)
+
+
+def _col(value: np.ndarray) -> np.ndarray:
+    """A value broadcastable against its tangent (one more trailing axis)."""
+    return np.asarray(value, dtype=float)[..., None]
+
+
+def _plus(a: np.ndarray | None, b: np.ndarray | None) -> np.ndarray | None:
+    return b if a is None else a if b is None else a + b
+
+
+def _scale(factor: np.ndarray, t: np.ndarray | None) -> np.ndarray | None:
+    return None if t is None else _col(factor) * t
+
+
+def _choose(take_a: np.ndarray, ta: np.ndarray | None, tb: np.ndarray | None) -> np.ndarray | None:
+    if ta is None and tb is None:
+        return None
+    za = ta if ta is not None else np.zeros_like(tb)
+    zb = tb if tb is not None else np.zeros_like(ta)
+    return np.where(_col(take_a), za, zb)
+
+
+def _dual_binop(
+    op: type, a: np.ndarray, ta: np.ndarray | None, b: np.ndarray, tb: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray | None]:
+    if op is ast.Add:
+        return np.add(a, b), _plus(ta, tb)
+    if op is ast.Sub:
+        return np.subtract(a, b), _plus(ta, None if tb is None else -tb)
+    if op is ast.Mult:
+        return np.multiply(a, b), _plus(_scale(b, ta), _scale(a, tb))
+    if op is ast.Div:
+        v = np.divide(a, b)
+        return v, _plus(_scale(1.0 / np.asarray(b, dtype=float), ta), _scale(-v / b, tb))
+    v = np.power(a, b)  # ast.Pow: d a^b = b a^(b-1) da + a^b ln(a) db
+    da = None if ta is None else _scale(np.multiply(b, np.power(a, np.subtract(b, 1.0))), ta)
+    db = None if tb is None else _scale(v * np.log(a), tb)
+    return v, _plus(da, db)
+
+
+def _dual_call(name: str, args: list[tuple[np.ndarray, np.ndarray | None]]) -> tuple[np.ndarray, np.ndarray | None]:
+    if name == "abs":
+        ((a, ta),) = args
+        return np.abs(a), _scale(np.sign(a), ta)
+    if name == "sqrt":
+        ((a, ta),) = args
+        v = np.sqrt(a)
+        return v, _scale(0.5 / v, ta)
+    if name == "hypot":
+        (a, ta), (b, tb) = args
+        v = np.hypot(a, b)
+        return v, _plus(_scale(a / v, ta), _scale(b / v, tb))
+    pick = np.less_equal if name == "min" else np.greater_equal  # min / max, folded pairwise
+    v, t = args[0]
+    for b, tb in args[1:]:
+        take = pick(v, b)
+        v, t = np.where(take, v, b), _choose(take, t, tb)
+    return v, t
+
+
+def _compile_dual(node: ast.AST) -> _Dual:
+    """The (value, tangent) evaluator of a tree :func:`_compile` accepted."""
+    if isinstance(node, ast.Constant):
+        value = float(node.value)  # type: ignore[arg-type]
+        return lambda env, tan: (value, None)  # type: ignore[return-value]
+    if isinstance(node, ast.Name):
+        name = node.id
+        return lambda env, tan: (env[name], tan.get(name))
+    if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name):
+        name, i = node.value.id, int(node.slice.value)  # type: ignore[attr-defined]
+
+        def sub(env: Env, tan: Tangents) -> tuple[np.ndarray, np.ndarray | None]:
+            t = tan.get(name)
+            return env[name][..., i], None if t is None else t[..., i, :]
+
+        return sub
+    if isinstance(node, ast.BinOp):
+        op, left, right = type(node.op), _compile_dual(node.left), _compile_dual(node.right)
+        return lambda env, tan: _dual_binop(op, *left(env, tan), *right(env, tan))
+    if isinstance(node, ast.UnaryOp):
+        inner = _compile_dual(node.operand)
+        if isinstance(node.op, ast.USub):
+
+            def neg(env: Env, tan: Tangents) -> tuple[np.ndarray, np.ndarray | None]:
+                v, t = inner(env, tan)
+                return np.negative(v), None if t is None else -t
+
+            return neg
+        return inner
+    assert isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+    fname, args = node.func.id, [_compile_dual(a) for a in node.args]
+    return lambda env, tan: _dual_call(fname, [a(env, tan) for a in args])

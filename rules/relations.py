@@ -12,7 +12,7 @@ import numpy as np
 
 from .spec import ActionSpec, Relation
 
-__all__ = ["environment", "quantities", "ground", "ground_mode", "mode_quantity", "features", "relation_codes"]
+__all__ = ["environment", "quantities", "ground", "ground_mode", "mode_quantity", "features", "feature_jacobian", "relation_codes"]
 
 Env = dict[str, np.ndarray]
 
@@ -102,3 +102,22 @@ def features(spec: ActionSpec, env: Env) -> np.ndarray:
     n = _rows(env)
     cols = [_column(env[f.parameter] if f.parameter else f.expr(env), n) for f in spec.features]  # type: ignore[misc]
     return np.stack(cols, axis=1).astype(float)
+
+
+def feature_jacobian(spec: ActionSpec, env: Env) -> np.ndarray:
+    """dX/dP = d g(E) / d parameters: (n, w, p), exact (forward-mode differentiation of each
+    expression's syntax tree through the definitions); the chain rule for F's gradient per parameter."""
+    n, p = _rows(env), len(spec.parameters)
+    eye = np.eye(p)
+    tangents: dict[str, np.ndarray | None] = {name: np.broadcast_to(eye[j], (n, p)) for j, name in enumerate(spec.parameter_names)}
+    for name, expr in spec.definitions:
+        tangents[name] = expr.tangent(env, tangents) if expr.names else None
+    out = np.zeros((n, len(spec.features), p))
+    for k, f in enumerate(spec.features):
+        if f.parameter is not None:
+            out[:, k, spec.parameter_names.index(f.parameter)] = 1.0
+        elif f.parameters:
+            t = f.expr.tangent(env, tangents)  # type: ignore[union-attr]
+            if t is not None:
+                out[:, k, :] = np.broadcast_to(t, (n, p))
+    return out

@@ -267,15 +267,22 @@ def _features(raw: Any, parameters: list[Parameter], scope: _Scope) -> list[Feat
             if pname in seen:
                 raise SpecError(f"parameter {pname!r} is already features[{seen[pname]}]", field=f"{w}.parameter")
             seen[pname] = i
-            out.append(Feature(fname, pname, None, f.get("unit", units[pname])))
+            out.append(Feature(fname, pname, None, f.get("unit", units[pname]), (pname,)))
         else:
             expr = scope.compile(f["expr"], f"{w}.expr")
-            if scope.roots(expr) & scope.params:
-                raise SpecError("a constraint feature may depend on the context only", field=f"{w}.expr")
-            out.append(Feature(fname, None, expr, f.get("unit", "")))
-    missing = [p.name for p in parameters if p.name not in seen]
-    if missing:
-        raise SpecError(f"every parameter must appear once as a feature; missing {missing}", field="features")
+            roots = scope.roots(expr)
+            if not roots:
+                raise SpecError(f"{expr.source!r} is a constant: a feature reads the context or a parameter", field=f"{w}.expr")
+            drivers = tuple(p.name for p in parameters if p.name in roots)
+            out.append(Feature(fname, None, expr, f.get("unit", ""), drivers))
+    driven = {p for f in out for p in f.parameters}
+    for i, p in enumerate(parameters):
+        if p.name not in driven:
+            raise SpecError(
+                f'parameter {p.name!r} drives no feature: add {{"parameter": "{p.name}"}} to features or use it in a feature\'s expr '
+                "(F could not tell its values apart)",
+                field=f"parameters[{i}]",
+            )
     dup = _duplicate([f.name for f in out])
     if dup:
         raise SpecError(f"{dup!r} defined twice", field="features")

@@ -52,7 +52,9 @@ SPEC_KEYS: dict[str, dict[str, Key]] = {
             default="{}",
             doc="name -> expression, usable by every other expression; any order (resolved by name, cycles are errors)",
         ),
-        "features": Key("list", True, doc="the GP input g(E): each parameter once, plus constraint features"),
+        "features": Key(
+            "list", True, doc="the GP input g(E): expressions over parameters, context and definitions; every parameter drives at least one"
+        ),
         "relations": Key("list", True, doc="the relation vocabulary r(E), at least one (entries below)"),
         "axioms": Key("list", default="[]", doc="domain axioms over literals (entries below)"),
         "mode": Key("object_or_null", default="null", doc="the qualitative mode relation Q on the context, or null for one mode"),
@@ -81,9 +83,12 @@ SPEC_KEYS: dict[str, dict[str, Key]] = {
     },
     "features": {
         "name": Key("name", True, doc="feature name"),
-        "parameter": Key("name", doc="the parameter this feature is (give parameter or expr, not both)"),
-        "expr": Key("expression", doc="a constraint feature computed from the context only"),
-        "unit": Key("string", default='the parameter\'s unit, else ""', doc="unit of a constraint feature"),
+        "parameter": Key("name", doc="the parameter this feature is, at most once per parameter (give parameter or expr, not both)"),
+        "expr": Key(
+            "expression",
+            doc="any expression over parameters, context and definitions, e.g. duration - rx / 0.1 (a mixed feature); from the context only it is a constraint",
+        ),
+        "unit": Key("string", default='the parameter\'s unit, else ""', doc="unit of the feature"),
     },
     "relations": {
         "name": Key("name", True, doc="relation name (an ASP constant)"),

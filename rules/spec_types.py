@@ -54,16 +54,29 @@ class Parameter:
 
 @dataclass(frozen=True)
 class Feature:
-    """One dimension of the GP input x = g(E): a parameter, or a constraint computed from the context."""
+    """One dimension of the GP input x = g(E): a parameter itself (``parameter``), or an
+    expression (``expr``) over the context, the parameters and the definitions; ``parameters``
+    names the parameters an expression depends on (none: a constraint, fixed by the context)."""
 
     name: str
     parameter: str | None
     expr: Expression | None
     unit: str = ""
+    parameters: tuple[str, ...] = ()
 
     @property
     def is_constraint(self) -> bool:
-        return self.parameter is None
+        return self.parameter is None and not self.parameters
+
+    @property
+    def is_mixed(self) -> bool:
+        """An expression that moves with the parameters (e.g. a duration's offset from distance / speed)."""
+        return self.parameter is None and bool(self.parameters)
+
+    @property
+    def source(self) -> str:
+        """The feature as an expression: the parameter's name, or the expression's text."""
+        return self.parameter if self.parameter is not None else self.expr.source  # type: ignore[union-attr]
 
 
 @dataclass(frozen=True)
@@ -169,8 +182,21 @@ class ActionSpec:
         return tuple(i for i, f in enumerate(self.features) if f.is_constraint)
 
     @cached_property
+    def mixed(self) -> bool:
+        """Whether some feature is an expression over parameters (F's input is then no longer
+        the parameters themselves plus constraints; the verbs go through the chain rule)."""
+        return any(f.is_mixed for f in self.features)
+
+    @cached_property
+    def free_dims(self) -> tuple[int, ...]:
+        """Feature indices that move with the parameters (the parameters' own and mixed ones)."""
+        return tuple(i for i, f in enumerate(self.features) if not f.is_constraint)
+
+    @cached_property
     def parameter_dims(self) -> tuple[int, ...]:
-        """Feature index of each parameter, in parameter order."""
+        """Feature index of each parameter, in parameter order (a spec without mixed features)."""
+        if self.mixed:
+            raise SpecError(f"action {self.name!r} has mixed features: F's input is not the parameters themselves", field="features")
         where = {f.parameter: i for i, f in enumerate(self.features) if f.parameter}
         return tuple(where[p] for p in self.parameter_names)
 

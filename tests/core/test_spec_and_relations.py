@@ -96,7 +96,7 @@ def test_unknown_action():
         (lambda d: d["relations"][0].update(name="In-Front"), "relations[0].name"),
         (lambda d: d["relations"][0].update(op="~"), "relations[0].op"),
         (lambda d: d["parameters"][0].update(low=1, high=0), "parameters[0]"),
-        (lambda d: d["features"].pop(), "features"),
+        (lambda d: d["features"].pop(), "parameters[2]"),  # dz then drives no feature
         (lambda d: d.update(mode={"name": "m", "expr": "dx", "cuts": [0.1], "values": ["a", "b"]}), "mode.expr"),
         (lambda d: d["axioms"].append({"at_most_one": [["nope", True]]}), "axioms[3].at_most_one[0]"),
     ],
