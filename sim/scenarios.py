@@ -117,6 +117,8 @@ class PullTraining:
 
     def frame(self, feature_names: Sequence[str], X: np.ndarray) -> np.ndarray:
         names = list(feature_names)
+        if "duration" not in names:  # F's features already hold the offset (a mixed feature such as duration_offset)
+            return np.array(X, dtype=float)
         rel_x, duration = names.index("rel_x"), names.index("duration")
         out = np.array(X, dtype=float)
         out[:, duration] = X[:, duration] - np.maximum(0.0, X[:, rel_x]) / self.speed
