@@ -55,16 +55,25 @@ def training_points(spec: Any, experiences: Sequence[Mapping[str, Any]]) -> tupl
 
     batch = parse_experiences(spec, list(experiences))
     x = features(spec, environment(spec, batch.context, batch.parameters))
+    units = {p.name: p.unit for p in spec.parameters}
+    if spec.mixed:  # F's features mix parameters and context: plot the parameters themselves beside the constraints
+        p = min(len(spec.parameters), 3)
+        constraints = list(spec.constraint_dims)[: 3 - p]
+        labels = [_label(spec.features[i].name, spec.features[i].unit) for i in constraints]
+        labels += [_label(q.name, q.unit) for q in spec.parameters[:p]]
+        return np.column_stack([x[:, constraints], batch.parameters[:, :p]]).reshape(-1, len(labels)), tuple(labels)
     parameters = [i for i, f in enumerate(spec.features) if not f.is_constraint][:3]
     constraints = [i for i, f in enumerate(spec.features) if f.is_constraint][: 3 - len(parameters)]
     columns = constraints + parameters
-    units = {p.name: p.unit for p in spec.parameters}
     labels = []
     for i in columns:
         f = spec.features[i]
-        unit = f.unit or units.get(f.parameter or "", "")
-        labels.append(f"{f.name} [{unit}]" if unit else f.name)
+        labels.append(_label(f.name, f.unit or units.get(f.parameter or "", "")))
     return x[:, columns].reshape(-1, len(columns)), tuple(labels)
+
+
+def _label(name: str, unit: str) -> str:
+    return f"{name} [{unit}]" if unit else name
 
 
 def training_points_figure(spec: Any, experiences: Sequence[Mapping[str, Any]], title: str) -> Any:

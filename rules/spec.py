@@ -29,6 +29,7 @@ __all__ = [
     "Relation",
     "ModeRelation",
     "load_action",
+    "paper_action",
     "list_actions",
     "action_origin",
     "spec_from_dict",
@@ -86,3 +87,14 @@ def load_action(name: str) -> ActionSpec:
         if path.is_file():
             return _load_file(str(path))
     raise UnknownActionError(f"unknown action {name!r}; known: {', '.join(list_actions())}", field="action")
+
+
+def paper_action(name: str) -> ActionSpec:
+    """The paper's own spec of a shipped action where execplain's differs (``rules/specs/paper``:
+    the pull with the duration itself as F's feature, for the paper's Algorithm 2 as published);
+    otherwise (and where a user directory shadows the shipped spec) :func:`load_action`."""
+    if action_origin(name) == "shipped":
+        path = Path(str(resources.files("rules") / "specs" / "paper")) / f"{name}.json"
+        if path.is_file():
+            return _load_file(str(path))
+    return load_action(name)

@@ -20,6 +20,7 @@ from typing import Any
 from reasoning.model import ExecutionModel, learn_model
 from reasoning.sample import check_seed
 from rules.errors import InputError
+from rules.spec import paper_action
 from sim.active import learning_curve, run_active_training
 from sim.curve_plot import plot_learning_curves
 from sim.executors import Episode
@@ -117,7 +118,8 @@ def run_experiment(
     ``workers`` CPUs); the results are the same as with the local pool. ``world``: a name of
     sim.scenarios.WORLDS. ``algorithm2_f``: the F the r_minus and r_plus columns sample with,
     ``paper`` (the authors' regressor, :func:`reasoning.success.fit_paper_success_model`, on the
-    same training experiences: the published method as published) or ``execplain`` (the learned F
+    same training experiences and the paper's own features, :func:`rules.spec.paper_action`: the
+    published method as published) or ``execplain`` (the learned F
     guided uses). Bad arguments are InputErrors naming the argument."""
     entry = get_scenario(scenario)
     get_world(world)
@@ -165,7 +167,7 @@ def run_experiment(
         algorithm2 = model
         if algorithm2_f == "paper":
             try:  # the same R (learned from the same experiences), the authors' F
-                algorithm2 = learn_model(entry.spec(), experiences, object_name=entry.object, paper_gp=True)
+                algorithm2 = learn_model(paper_action(entry.action), experiences, object_name=entry.object, paper_gp=True)
             except InputError:  # their alpha cannot factor these experiences: the column says which F it used
                 algorithm2 = model
         used = "paper" if algorithm2 is not model else "execplain"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from reasoning.model import ExecutionModel, learn_model
-from rules.spec import load_action
+from rules.spec import load_action, paper_action
 from tests.synthetic import grasp_experiences, pull_experiences
 
 
@@ -42,6 +42,12 @@ def pull_experiences_set():
 @pytest.fixture(scope="session")
 def pull_model(pull_spec, pull_experiences_set) -> ExecutionModel:
     return learn_model(pull_spec, pull_experiences_set, "cup")
+
+
+@pytest.fixture(scope="session")
+def paper_pull_model(pull_experiences_set) -> ExecutionModel:
+    """The pull learned on the paper's own features (the duration itself, not its offset)."""
+    return learn_model(paper_action("pull"), pull_experiences_set, "cup")
 
 
 def drawer_context() -> dict:

@@ -86,7 +86,8 @@ def _insert(session: Any, records: list[dict[str, Any]], docs: list[dict[str, An
 def generate_seed_data(
     out_dir: str | Path | None = None, seed: int = 0, n_train: int = 50, n_eval: int = 50, workers: int = 1
 ) -> dict[str, Any]:
-    """Run the experiment of every scenario and write experiences.jsonl and models/<scenario>.json."""
+    """Run the experiment of every scenario (in the floating world, the paper's) and write
+    experiences.jsonl and models/<scenario>.json."""
     from sim.experiment import METHODS, run_experiment
 
     folder = Path(out_dir) if out_dir else default_seed_dir()
@@ -94,7 +95,15 @@ def generate_seed_data(
     lines, summary = [], {}
     for scenario in SEED_SCENARIOS:
         result = run_experiment(
-            scenario, n_train=n_train, n_eval=n_eval, seed=seed, workers=workers, out=None, progress=False, snapshots=False
+            scenario,
+            n_train=n_train,
+            n_eval=n_eval,
+            seed=seed,
+            workers=workers,
+            out=None,
+            progress=False,
+            snapshots=False,
+            world="floating",  # the paper's world, whatever the default world becomes
         )
         model = dict(result.model_json)
         model["metadata"] = {

@@ -3,7 +3,10 @@
 ``python -m tests.core.seed_samples OUT.json`` writes them; the file in tests/core/data was
 written by the code before sparse F and incremental updates existed (commit 232b5da). Its "guided"
 entries are the first guided's (``robust_step=0, within_data=False``, still reproducible);
-"guided_robust" (today's default guided) was added when the robust ranking came."""
+"guided_robust" (today's default guided) was added when the robust ranking came. The pull_cup
+entries were rewritten when the shipped pull's F took the duration's offset from the nominal pull
+time as its feature (the handles' entries are unchanged; the pull model before that is pinned in
+tests/core/test_mixed_features.py)."""
 
 from __future__ import annotations
 

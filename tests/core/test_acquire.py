@@ -221,11 +221,13 @@ def test_a_capped_severity_model_does_not_spread_one_severe_label_over_a_whole_d
 def test_the_sampler_frame_is_the_offset_from_the_nominal_pull_time():
     from sim.active import sampler_frame
     from sim.executors import PULL_SPEED
+    from sim.scenarios import PullTraining
 
     X = np.array([[0.2, 0.0, 0.0, 0.27, 2.5], [-0.01, 0.0, 0.0, 0.06, 0.4]])
-    out = sampler_frame("pull_cup", X)
+    out = PullTraining().frame(["rel_x", "rel_y", "rel_z", "edge_distance", "duration"], X)  # the paper's features
     np.testing.assert_allclose(out[:, 4], [2.5 - 0.2 / PULL_SPEED, 0.4])
     np.testing.assert_array_equal(out[:, :4], X[:, :4])
+    np.testing.assert_array_equal(sampler_frame("pull_cup", X), X)  # the shipped pull's F already sees the offset
     np.testing.assert_array_equal(sampler_frame("drawer_handle", X), X)
 
 

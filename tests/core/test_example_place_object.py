@@ -149,5 +149,5 @@ def test_learn_settings_reach_the_fit(tmp_path, monkeypatch):
     )
     records = [json.loads(line) for line in data.read_text().splitlines()]
     same = learn_model(load_action("place_object"), records, entropy_threshold=0.2, noise=0.05, random_state=9)
-    assert json.loads(out.read_text())["success_model"] == json.loads(json.dumps(same.success_model.to_json()))
+    assert json.loads(out.read_text())["success_model"] == json.loads(json.dumps(same.to_json()["success_model"]))
     assert main(["learn", str(data), "--action", "place_object", "--out", str(out), "--noise", "0"]) == 2

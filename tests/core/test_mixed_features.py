@@ -86,6 +86,8 @@ def test_f_gradient_per_parameter_through_random_mixed_features_equals_a_finite_
     P = np.array([[a, b]])
     J = jacobian_at(spec, ctx, P)
     x = features_at(spec, ctx, P)
+    if not (np.isfinite(x).all() and np.isfinite(J).all()):  # e.g. sqrt(1 - a ** 2) beyond |a| = 1: no value to differentiate
+        return
     grad = parameter_gradient(sm, x, J)[0]
     h = 1e-5
     for j in range(2):
@@ -206,3 +208,25 @@ def test_guided_says_what_f_data_lacks_when_it_cannot_sample(mixed_model):
         sample_parameters(mixed_model, far, Guided(), count=5, seed=0, max_rounds=2)
     text = str(err.value)
     assert "no success within F's length scale of this context: the nearest success is 20 m away in rel_y (ry)" in text, text
+
+
+def test_the_shipped_pull_feeds_f_the_duration_offset_and_the_paper_spec_stays_reachable():
+    from rules.spec import paper_action
+
+    shipped, paper = load_action("pull"), paper_action("pull")
+    assert shipped.features[4].name == "duration_offset" and shipped.features[4].is_mixed
+    assert paper.features[4].parameter == "duration" and not paper.mixed
+    same = ("relations", "axioms", "mode", "definitions", "context", "parameters")
+    assert shipped.name == paper.name and all(shipped.to_dict().get(k) == paper.to_dict().get(k) for k in same)
+    assert paper_action("grasp_handle") is load_action("grasp_handle")  # no paper variant: the shipped spec
+
+
+def test_guided_samples_keep_the_mixed_feature_within_f_data(pull_model):
+    plan = pull_model.plan
+    assert plan.mixed and plan.data_names == ("duration_offset",)
+    (lo,), (hi,) = plan.data_range
+    spec = pull_model.spec
+    for rx in (0.08, 0.2, 0.3):
+        res = sample_parameters(pull_model, _context(rx), count=8, seed=0)
+        offset = features_at(spec, parse_context(spec, _context(rx)), res.parameters)[:, 4]
+        assert ((lo <= offset) & (offset <= hi)).all()

@@ -14,9 +14,10 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
 from reasoning import ExecutionModel, learn_model
-from rules import load_action, read_experiences
+from rules import read_experiences
 from rules.errors import InputError
 from rules.relations import environment, features
+from rules.spec import paper_action
 from tests.serving import ROOT
 
 SEED = ROOT / "service" / "seed_data" / "experiences.jsonl"
@@ -26,7 +27,7 @@ SEED = ROOT / "service" / "seed_data" / "experiences.jsonl"
 def case(request):
     action, obj = request.param
     records = [e for e in read_experiences(SEED) if e["action"] == action and e.get("object") == obj]
-    return load_action(action), obj, records
+    return paper_action(action), obj, records  # the paper's F on the paper's features, as the experiments run it
 
 
 @pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")  # the bounds the authors chose bind for pulling

@@ -50,8 +50,8 @@ def test_the_robust_score_is_fs_worst_clipped_mean_on_its_stencil_less_the_std_b
     assert (steps[dims] <= widths(drawer_model) / 4 + 1e-12).all() and (step > 0) == bool(np.count_nonzero(steps))
 
 
-def test_robust_steps_are_half_a_length_scale_capped_at_a_quarter_of_the_range(drawer_model, pull_model):
-    for model in (drawer_model, pull_model):
+def test_robust_steps_are_half_a_length_scale_capped_at_a_quarter_of_the_range(drawer_model, paper_pull_model):
+    for model in (drawer_model, paper_pull_model):
         sm, dims = model.success_model, list(model.spec.parameter_dims)
         steps = robust_steps(sm, widths(model), dims, ROBUST_STEP)
         assert np.allclose(steps[dims], np.minimum(ROBUST_STEP * sm.length_scale[dims], widths(model) / 4))
@@ -181,7 +181,8 @@ def test_the_guided_options_with_r_plus_or_r_minus_are_input_errors_naming_them(
         assert (res.robust_step, res.within_data) == (None, None) and not any(k.endswith(BEYOND_DATA) for k in res.by_literal)
 
 
-def test_guided_pull_samples_stay_within_the_data_for_their_free_duration(pull_model):
+def test_guided_pull_samples_stay_within_the_data_for_their_free_duration(paper_pull_model):
+    pull_model = paper_pull_model  # the paper's features: the duration is F's own input
     lo, hi = data_range(pull_model.success_model, list(pull_model.spec.parameter_dims), widths(pull_model))
     res = sample_parameters(pull_model, pull_context(0.2, 0.57), count=8, seed=0)
     assert ((res.parameters >= lo) & (res.parameters <= hi)).all()

@@ -128,7 +128,7 @@ def test_learning_settings_reach_the_model(user_client, place_records):
     from rules.spec import load_action
 
     same = learn_model(load_action("place_object"), place_records, entropy_threshold=0.2, noise=0.05, random_state=7)
-    assert doc["success_model"] == json.loads(json.dumps(same.success_model.to_json()))  # seed is the GP fit's random_state
+    assert doc["success_model"] == json.loads(json.dumps(same.to_json()["success_model"]))  # seed is the GP fit's random_state
     for bad in ({"noise": 0}, {"noise": "0.1"}, {"seed": -1}, {"seed": 1.5}):
         r = user_client.post("/v1/models", json={"action": "place_object", **bad})
         assert r.status_code == 422, bad
