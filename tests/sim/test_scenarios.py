@@ -56,7 +56,11 @@ def test_an_episode_is_of_the_scenarios_action_and_object(name: str) -> None:
 
 @pytest.mark.parametrize("name", [n for n, s in SCENARIOS.items() if s.action == "pull"])
 def test_every_pull_is_ranked_in_the_offset_from_the_nominal_pull_time(name: str) -> None:
-    X = np.array([[0.2, 0.0, 0.0, 0.3, 2.5], [-0.1, 0.0, 0.0, 0.3, 1.0]])  # rel_x, rel_y, rel_z, edge_distance, duration
+    from rules.relations import environment, features
+
+    spec = scenario(name).spec()  # F's own features hold the offset (duration_offset); the frame keeps them
+    ctx = {"object_position": np.array([[0.65, 0.0, 0.78], [0.35, 0.0, 0.78]]), "goal_position": np.array([[0.45, 0.0, 0.78]] * 2)}
+    X = features(spec, environment(spec, {**ctx, "edge_distance": np.array([0.3, 0.3])}, np.array([[2.5], [1.0]])))
     np.testing.assert_allclose(sampler_frame(name, X)[:, 4], [0.5, 1.0])
 
 
