@@ -230,3 +230,24 @@ def test_guided_samples_keep_the_mixed_feature_within_f_data(pull_model):
         res = sample_parameters(pull_model, _context(rx), count=8, seed=0)
         offset = features_at(spec, parse_context(spec, _context(rx)), res.parameters)[:, 4]
         assert ((lo <= offset) & (offset <= hi)).all()
+
+
+def test_every_verb_runs_through_the_mixed_features(pull_model, pull_experiences_set):
+    from reasoning.plots import success_map_png
+    from reasoning.suggest import suggest_parameters
+    from reasoning.update import update_model
+
+    ctx = _context(0.25)
+    e = pull_model.explain(ctx, {"duration": 1.0})  # short in the long mode: R's fix moves the duration
+    assert not e.accepted and e.counterfactual is not None and e.counterfactual.verified
+    d = pull_model.diagnose(ctx, {"duration": 2.2})
+    assert d.correction is None or pull_model.check(ctx, d.correction.parameters).accepted
+    s = suggest_parameters(pull_model, ctx, count=2)
+    assert all(0.0 <= x.parameters["duration"] <= 10.0 for x in s.suggestions)
+    assert success_map_png(pull_model, pull_experiences_set[:40], "pull")[:4] == b"\x89PNG"
+    more = update_model(pull_model, pull_experiences(20, seed=99))
+    assert more.spec.mixed and sample_parameters(more, ctx, count=3, seed=0).parameters.shape == (3, 1)
+    sparse = learn_model(pull_model.spec, pull_experiences_set, "cup", max_exact=100)
+    assert type(sparse.success_model).__name__ == "SparseSuccessModel"
+    res = sample_parameters(sparse, ctx, count=5, seed=0)
+    assert all(sparse.check(ctx, s.parameters).accepted for s in res.samples)
