@@ -2,7 +2,7 @@
 diagnostic, not a strategy): 20 training pulls on the random protocol's scenes at durations set
 with the simulator's knowledge of the optimal duration (distance / PULL_SPEED), then M = (R, F)
 learned as usual and ``guided`` on the 50 evaluation scenes. Prints guided successes per design
-and seed, the fallbacks, and F's learned duration length scale and noise.
+and seed, the fallbacks, and F's learned length scale along its duration feature (the offset from the nominal pull time) and noise.
 
     python bench/bench_pull_designs.py [--seeds 0-4] [--train 20] [--designs optimum,near,bracket3,bracket4]
 """
@@ -48,7 +48,7 @@ def main() -> None:
     seeds = list(range(int(a), int(b or a) + 1))
     spec = load_action("pull")
     print(
-        f"| design | guided after {args.train} (seeds {seeds[0]}-{seeds[-1]}) | per seed | fallbacks | F's duration length scale (s) | noise |"
+        f"| design | guided after {args.train} (seeds {seeds[0]}-{seeds[-1]}) | per seed | fallbacks | F's duration-offset length scale (s) | noise |"
     )
     print("|---|---|---|---|---|---|")
     for design in args.designs.split(","):
