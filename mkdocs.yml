@@ -38,6 +38,7 @@ nav:
       - Actions are data: actions.md
       - Spec reference: spec.md
       - "Example: a user action": examples/place_object/README.md
+      - "Example: a mixed feature": examples/slide_puck/README.md
       - The ASP side (clingo): asp.md
       - Samplers: samplers.md
   - Experiments and results:

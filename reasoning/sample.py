@@ -204,9 +204,10 @@ def proposal_spread(sm: "SuccessModel", centres: np.ndarray, width: np.ndarray, 
 
 
 def data_lacks(plan: Any, mode: int, constraint: np.ndarray | None) -> str:
-    """What F's data lacks near a constrained context, in words: how far (in the constraint
-    feature that is farthest in length scales) the nearest training success of the mode lies,
-    against F's length scale there; "" where a success lies within one length scale."""
+    """What F's data holds near a constrained context, in words: how many training successes of
+    the mode lie within one of F's length scales (in constraint space) and how far the nearest
+    is, in the constraint feature where it is farthest in length scales, against F's length
+    scale there ("no success within F's length scale of this context: ...")."""
     if constraint is None or not plan.cdims:
         return ""
     sm, spec = plan.success_model, plan.spec
@@ -216,17 +217,20 @@ def data_lacks(plan: Any, mode: int, constraint: np.ndarray | None) -> str:
         return f"F's data holds no success in mode {spec.modes[mode]}"
     ls = sm.length_scale[plan.cdims]
     gap = (plan.X[won][:, plan.cdims] - np.asarray(constraint)[None, :]) / ls[None, :]
-    near = int(np.argmin(np.linalg.norm(gap, axis=1)))
-    if np.linalg.norm(gap[near]) <= 1.0:
-        return ""
+    dist = np.linalg.norm(gap, axis=1)
+    near, within = int(np.argmin(dist)), int(np.count_nonzero(dist <= 1.0))
     k = int(np.argmax(np.abs(gap[near])))
     f = spec.features[plan.cdims[k]]
     unit = f" {f.unit}" if f.unit else ""
-    dist = abs(float(gap[near, k] * ls[k]))
-    return (
-        f"no success within F's length scale of this context: the nearest success is {dist:.3g}{unit} away in {f.name} "
-        f"({f.source}), F's length scale there is {float(ls[k]):.3g}{unit}"
+    where = (
+        f"the nearest success is {abs(float(gap[near, k] * ls[k])):.3g}{unit} away in {f.name}"
+        + (f" ({f.source})" if f.source != f.name else "")
+        + ", "
+        f"F's length scale there is {float(ls[k]):.3g}{unit}"
     )
+    if within == 0:
+        return f"no success within F's length scale of this context: {where}"
+    return f"only {within} success{'es' if within > 1 else ''} within F's length scale of this context: {where}"
 
 
 def check_seed(seed: Any, *, optional: bool = True, upper: int = MAX_SEED) -> int | None:
