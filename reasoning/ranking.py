@@ -105,7 +105,8 @@ def data_range(sm: "SuccessModel", dims: list[int], width: np.ndarray) -> tuple[
 def outside_data(spec: Any, sm: "SuccessModel", values: Sequence[float]) -> list[dict[str, Any]]:
     """The parameters of one parameter vector (spec order) that lie within their bounds but outside
     :func:`data_range`: ``{"parameter", "value", "low", "high"}`` each, where guided would not
-    sample them (explanations, fixes and corrections say so)."""
+    sample them (explanations, fixes and corrections say so). A spec without mixed features: with
+    them the range is over features, which need the context (:func:`reasoning.explain.outside_model_data`)."""
     return outside_range(spec, values, data_range(sm, list(spec.parameter_dims), np.asarray([q.high - q.low for q in spec.parameters])))
 
 
