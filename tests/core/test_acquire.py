@@ -34,6 +34,7 @@ from rules.errors import InputError
 from rules.spec import load_action
 from sim.active import sampler_frame
 from sim.executors import PULL_SPEED
+from sim.scenarios import PullTraining
 from tests.synthetic import grasp_experiences
 
 
@@ -222,15 +223,15 @@ def test_a_capped_severity_model_does_not_spread_one_severe_label_over_a_whole_d
 
 def test_the_sampler_frame_is_the_offset_from_the_nominal_pull_time():
     X = np.array([[0.2, 0.0, 0.0, 0.27, 2.5], [-0.01, 0.0, 0.0, 0.06, 0.4]])
-    out = sampler_frame("pull_cup", X)
+    out = PullTraining().frame(["rel_x", "rel_y", "rel_z", "edge_distance", "duration"], X)  # the paper's features
     np.testing.assert_allclose(out[:, 4], [2.5 - 0.2 / PULL_SPEED, 0.4])
     np.testing.assert_array_equal(out[:, :4], X[:, :4])
+    np.testing.assert_array_equal(sampler_frame("pull_cup", X), X)  # the shipped pull's F already sees the offset
     np.testing.assert_array_equal(sampler_frame("drawer_handle", X), X)
 
 
 def _batch_setup(seed: int, m: int, dup: int):
     """F and the severity GP on the 1-D toy; m candidates in [0, 1] with ``dup`` repeated rows."""
-
     X, y, severe = _toy(seed % 7)
     models = fit_acquisition_models(X, y, severe)
     rng = np.random.default_rng(seed)
@@ -277,7 +278,6 @@ def test_a_batch_spreads_where_the_top_by_the_criterion_clusters():
 
 def test_the_believer_update_equals_refitting_on_the_fantasy():
     """After one pick, the std the batch uses is F's std conditioned on (x_pick, F's mean there)."""
-
     X, y, severe = _toy(4)
     models = fit_acquisition_models(X, y, np.zeros(len(y)))
     Xc = np.linspace(0, 1, 101)[:, None]
@@ -354,7 +354,6 @@ def test_straddle_seeks_the_boundary_of_its_level(level, kappa):
 
 def test_suggest_on_a_sparse_model_names_the_model():
     """From Python the error names the model handed in (REST maps it to the path's model_id)."""
-
     model = learn_model(load_action("grasp_handle"), grasp_experiences(40, seed=2), "drawer_handle", max_exact=10)
     assert model.success_model.kind == "sparse"
     with pytest.raises(InputError) as err:
