@@ -2,11 +2,31 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import pytest
+from threadpoolctl import threadpool_limits
 
 from reasoning.model import ExecutionModel, learn_model
 from rules.spec import load_action, paper_action
 from tests.synthetic import grasp_experiences, pull_experiences
+
+# one BLAS thread per test process, as the app sets for itself: pytest-xdist's two workers with two
+# threads each oversubscribe two cores (the fast lane took 65 s on -n 2 instead of 32 s)
+threadpool_limits(limits=1)
+
+_SLOW_MODULE = re.compile(r"^pytestmark = pytest\.mark\.slow\b", re.M)
+
+
+def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    """The fast lane (``-m "not slow"``) does not import a module marked slow as a whole: every test
+    in it would be deselected anyway, and collecting some costs seconds (the fuzz suites build
+    their cases from the OpenAPI document at import)."""
+    if config.getoption("markexpr") == "not slow" and collection_path.suffix == ".py" and collection_path.name.startswith("test_"):
+        if _SLOW_MODULE.search(collection_path.read_text(encoding="utf-8")):
+            return True
+    return None
 
 
 @pytest.fixture(scope="session")

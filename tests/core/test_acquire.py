@@ -242,6 +242,7 @@ def _batch_setup(seed: int, m: int, dup: int):
     return ranking_model(models.success, Xc, st_), Xc, score_candidates(models, Xc, st_), st_
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**31), m=st.integers(2, 60), count=st.integers(1, 12), dup=st.integers(0, 10))
 def test_a_batch_is_distinct_safe_first_and_starts_with_the_single_best(seed, m, count, dup):
@@ -340,6 +341,7 @@ def test_taking_scores_keeps_each_candidates_row(seed, m, data):
     assert t.criterion == "ucb" and index[select(t)[0]] in index
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 @settings(max_examples=40, deadline=None)
 @given(level=st.floats(0, 1), kappa=st.floats(0, 3))
 def test_straddle_seeks_the_boundary_of_its_level(level, kappa):

@@ -122,6 +122,7 @@ def _wide_distance(good: np.ndarray, x0: float) -> float:
     return float(np.min(np.abs(ORACLE_GRID[wide] - x0)))
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(relations=st.lists(RELATIONS, min_size=1, max_size=2), x0=st.floats(-1.0, 1.0), c=st.floats(-1.0, 1.0).map(lambda v: round(v, 2)))
 def test_fix_is_verified_and_no_farther_than_the_oracles_nearest(relations, x0, c):
@@ -143,6 +144,7 @@ def test_fix_is_verified_and_no_farther_than_the_oracles_nearest(relations, x0, 
     assert abs(p - x0) <= nearest + 1e-9, (exprs, x0, p, nearest)
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 @settings(max_examples=40, deadline=None)
 @given(relations=st.lists(RELATIONS, min_size=1, max_size=2), c=st.floats(-1.0, 1.0).map(lambda v: round(v, 2)))
 def test_holding_intervals_cover_the_oracles_wide_regions_and_only_good_points(relations, c):

@@ -62,6 +62,7 @@ def test_execplains_f_is_recorded_as_such_and_options_do_not_mix(case):
         learn_model(spec, records, obj, paper_gp="yes")  # type: ignore[arg-type]
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 def test_learn_paper_gp_on_the_command_line(tmp_path):
     out = tmp_path / "m.json"
     run = subprocess.run(

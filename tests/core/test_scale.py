@@ -214,6 +214,7 @@ def test_update_of_a_sparse_model_adds_to_its_statistics(sparse_model):
     assert again.metadata["lineage"]["source"] == {"experience_ids": [1, 300]}
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 def test_update_detects_drift_and_an_exact_model_refits(grasp):
     old = learn_model(grasp, grasp_experiences(120, seed=5), "drawer_handle")
     flipped = [

@@ -42,6 +42,7 @@ def test_a_noise_below_the_floor_is_refused_naming_noise(noise):
     assert info.value.field == "noise"
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 def test_the_noise_floor_fits_repeated_experiences():
     records = pull_experiences(40, seed=2) * 6  # every row six times: a singular kernel matrix without the jitter
     model = learn_model(load_action("pull"), records, noise=NOISE_MIN)
@@ -113,6 +114,7 @@ def test_an_ordinal_relation_with_200_values_learns_counts_by_value_and_reloads(
     assert again.explain(ctx, params).accepted == model.explain(ctx, params).accepted
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 def test_a_mode_with_1000_values_learns_and_answers_in_its_high_modes(wide_limits):
     raw = copy.deepcopy(PULL_SPEC)
     raw["name"] = "pull_fine_modes"

@@ -130,6 +130,7 @@ names = st.sampled_from(
 )
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 @settings(max_examples=15, deadline=None)
 @given(rel_names=st.lists(names, min_size=1, max_size=8, unique=True))
 def test_every_pddl_identifier_is_unique_and_no_keyword(rel_names, tmp_path_factory):

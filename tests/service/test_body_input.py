@@ -70,6 +70,7 @@ def _stored(client: Any) -> tuple[int, int, int]:
     )
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(target=st.sampled_from(TARGETS + KEY_TARGETS), text=LONE)
 def test_a_lone_surrogate_in_any_string_is_422_naming_that_field_and_stores_nothing(shared_client, spec_doc, target, text):
@@ -102,6 +103,7 @@ def test_any_valid_unicode_string_is_stored_as_posted(shared_client, text):
     assert stored["id"] == r.json()["ids"][0] and stored["diagnostics"] == {"note": text}
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
     junk=st.sampled_from([b"\xff", b"\xc3(", b"\x80", b"\xed\xa0\x80", b"\xf8\x88\x80\x80\x80", b"\xe2\x82"]),

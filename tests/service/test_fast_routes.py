@@ -68,6 +68,7 @@ def test_the_short_paths_are_installed_in_front_and_documented(pair):
     assert all(p in fast.get("/openapi.json").json()["paths"] for p in FAST_POSTS)
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(req=requests())
 def test_the_short_path_answers_as_fastapi_does(pair, req):

@@ -93,6 +93,7 @@ _BAD_NAME = st.one_of(
 )
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(key=st.sampled_from(["object", "source", "robot_id"]), name=_BAD_NAME, i=st.integers(0, 2))
 def test_a_bad_name_in_any_named_field_refuses_the_batch_naming_it(shared_client, key, name, i):

@@ -5,6 +5,8 @@ from __future__ import annotations
 import base64
 from typing import Any
 
+import pytest
+
 from sim.scenarios import DEFAULT_WORLD
 
 
@@ -15,6 +17,7 @@ def test_an_unknown_world_is_422_naming_world(shared_client: Any) -> None:
         assert r.json()["detail"]["field"] == "world" and "panda" in r.json()["detail"]["message"]
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 def test_an_episode_in_the_panda_world_reports_the_arm_and_shows_it(shared_client: Any) -> None:
     r = shared_client.post("/v1/sim/execute", json={"scenario": "drawer_handle", "world": "panda", "seed": 2, "snapshot": True})
     assert r.status_code == 200, r.text

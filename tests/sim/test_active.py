@@ -147,6 +147,7 @@ def test_the_cli_rejects_a_bad_acquisition(capsys: pytest.CaptureFixture[str]) -
     assert "--curve-eval" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # over half a second on a quiet machine: the full lane
 def test_collect_with_the_active_sampler_is_the_active_training_loop(tmp_path):
     """``execplain collect --sampler active`` runs Algorithm 1's episodes chosen one by one."""
     assert "active" in SAMPLER_NAMES
