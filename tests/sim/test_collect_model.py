@@ -9,12 +9,12 @@ import pytest
 
 from reasoning import learn_model
 from reasoning.model import ExecutionModel
-from rules.errors import InputError
-from rules.spec import load_action
+from rules.errors import InputError, ModeNotLearnedError, SamplingError
+from rules.spec import load_action, paper_action
 from service.cli import main
-from service.store.seed import default_seed_dir
 from sim.collect import collect
 from sim.protocol import episode_seed, make_trial
+from tests.serving import ROOT
 from tests.synthetic import grasp_experiences, pull_experiences
 
 
@@ -37,20 +37,20 @@ def test_a_model_of_another_action_is_refused(grasp_model, tmp_path, capsys):
 @pytest.mark.slow  # two models sampled in every scene
 @pytest.mark.parametrize("source", ["shipped", "synthetic"])
 def test_scenes_without_a_sample_are_reported_as_fallbacks(source, tmp_path, capsys):
-    """Where the model finds no sample (the shipped pull model in some scenes; one learned from
-    synthetic pulls, whose contexts are unlike the simulator's, in all), the episode uses the
-    training sampler and collect says which."""
+    """Where the model finds no sample, the episode uses the training sampler and collect says
+    which. Models with the paper's pull features find none in some scenes: the previously shipped
+    pull model (its document kept in tests/core/data), and one learned from synthetic pulls, whose
+    contexts are unlike the simulator's. (The shipped model, whose F sees the duration offset,
+    samples in all twelve.)"""
 
     if source == "shipped":
-        model = ExecutionModel.load(default_seed_dir() / "models" / "pull_cup.json")
+        model = ExecutionModel.load(ROOT / "tests" / "core" / "data" / "old_pull_cup.json")
     else:
-        model = learn_model(load_action("pull"), pull_experiences(60, seed=2))
+        model = learn_model(paper_action("pull"), pull_experiences(60, seed=2))
     got = collect("pull_cup", 12, sampler="model", model=model, seed=0, world="floating")
     assert len(got.experiences) == 12
     assert got.fallbacks == sorted(set(got.fallbacks)) and got.fallbacks
     # the fallbacks are exactly the scenes where sampling raised, checked independently
-    from rules.errors import ModeNotLearnedError, SamplingError
-
     expected = []
     for i in range(12):
         try:
@@ -60,7 +60,7 @@ def test_scenes_without_a_sample_are_reported_as_fallbacks(source, tmp_path, cap
         except (ModeNotLearnedError, SamplingError):
             expected.append(i)
     assert got.fallbacks == expected
-    assert source == "synthetic" or len(expected) < 12  # the shipped model samples in most scenes
+    assert source == "synthetic" or len(expected) < 12  # the old shipped model samples in most scenes
     path = tmp_path / "pull.json"
     model.save(path)
     out = tmp_path / "c.jsonl"
