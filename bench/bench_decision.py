@@ -41,9 +41,10 @@ def per_call_us(fn: Callable[[int], Any], calls: int, rounds: int) -> float:
 
 
 def one_point_predict(model: Any) -> Callable[[int], Any]:
-    from sklearn.gaussian_process import GaussianProcessRegressor  # deferred: `--help` starts without it (~1029 ms)
-    from sklearn.gaussian_process.kernels import RBF  # deferred: `--help` starts without it (~1104 ms)
-    from sklearn.gaussian_process.kernels import ConstantKernel as C  # deferred: `--help` starts without it (~1112 ms)
+    # deferred: `--help` starts without it (~1112 ms)
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import RBF
+    from sklearn.gaussian_process.kernels import ConstantKernel as C
 
     sm = model.success_model
     gpr = GaussianProcessRegressor(kernel=C(1.0, (0.1, 100)) * RBF(1.0, (1e-2, 1e2)))
@@ -72,8 +73,9 @@ def main() -> None:
     ap.add_argument("--calls", type=int, default=2000)
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
-    from reasoning import explain, learn_model  # deferred: `--help` starts without it (~347 ms)
-    from rules.spec import load_action  # deferred: `--help` starts without it (~45 ms)
+    # deferred: `--help` starts without it (~347 ms)
+    from reasoning import explain, learn_model
+    from rules.spec import load_action
 
     try:
         from tests.synthetic import grasp_experiences  # optional: tried at call time, absent on older checkouts

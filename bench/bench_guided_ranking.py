@@ -55,10 +55,11 @@ def main() -> None:
     args = ap.parse_args()
     from tqdm import tqdm  # deferred: `--help` starts without it (~50 ms)
 
-    from reasoning.model import learn_model  # deferred: `--help` starts without it (~546 ms)
-    from rules.spec import load_action  # deferred: `--help` starts without it (~230 ms)
-    from sim.scenarios import scenario as get_scenario  # deferred: `--help` starts without it (~285 ms)
-    from sim.trials import run_trials, sampled_trials, start_episode_runner  # deferred: `--help` starts without it (~530 ms)
+    # deferred: `--help` starts without it (~546 ms)
+    from reasoning.model import learn_model
+    from rules.spec import load_action
+    from sim.scenarios import scenario as get_scenario
+    from sim.trials import run_trials, sampled_trials, start_episode_runner
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

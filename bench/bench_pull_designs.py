@@ -32,15 +32,14 @@ def durations(design: str, optimal: np.ndarray, rng: np.random.Generator) -> np.
 
 
 def main() -> None:
-    from reasoning.model import learn_model  # deferred: `--help` starts without it (~413 ms)
-
-    # deferred: `--help` starts without it (~46 ms)
+    # deferred: `--help` starts without them (~750 ms)
+    from reasoning.model import learn_model
     from rules.errors import ExecplainError
-    from rules.spec import load_action  # deferred: `--help` starts without it (~32 ms)
-    from sim.executors import PULL_SPEED  # deferred: `--help` starts without it (~25 ms)
-    from sim.protocol import make_trial, prepare_scene  # deferred: `--help` starts without it (~78 ms)
-    from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # deferred: `--help` starts without it (~65 ms)
-    from sim.trials import count_outcomes, run_trials, sampled_trials  # deferred: `--help` starts without it (~332 ms)
+    from rules.spec import load_action
+    from sim.executors import PULL_SPEED
+    from sim.protocol import make_trial, prepare_scene
+    from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES
+    from sim.trials import count_outcomes, run_trials, sampled_trials
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-4")

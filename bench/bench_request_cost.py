@@ -82,11 +82,12 @@ async def per_call_us(fn: Callable[[], Awaitable[Any]], calls: int, rounds: int)
 
 
 async def measure(calls: int, rounds: int) -> list[tuple[str, float, float | None]]:
-    from bench.echo_app import create_echo_app  # deferred: `--help` starts without it (~310 ms)
-    from reasoning.explain import explain  # deferred: `--help` starts without it (~540 ms)
-    from reasoning.sample import sample_parameters  # deferred: `--help` starts without it (~397 ms)
-    from service.api import operations as ops  # deferred: `--help` starts without it (~1057 ms)
-    from service.app import create_app  # deferred: `--help` starts without it (~1299 ms)
+    # deferred: `--help` starts without it (~1299 ms)
+    from bench.echo_app import create_echo_app
+    from reasoning.explain import explain
+    from reasoning.sample import sample_parameters
+    from service.api import operations as ops
+    from service.app import create_app
 
     app, echo = create_app(), create_echo_app()
     call, call_echo = asgi_caller(app), asgi_caller(echo)

@@ -90,13 +90,14 @@ def main() -> None:
         child(args.child)
         return
 
-    from reasoning.model import ExecutionModel  # deferred: `--help` starts without it (~379 ms)
-    from reasoning.sparse import brier_score  # deferred: `--help` starts without it (~385 ms)
-    from reasoning.update import update_model  # deferred: `--help` starts without it (~382 ms)
-    from rules.experiences import parse_experiences  # deferred: `--help` starts without it (~135 ms)
-    from rules.relations import environment, features  # deferred: `--help` starts without it (~133 ms)
-    from rules.spec import load_action  # deferred: `--help` starts without it (~132 ms)
-    from tests.synthetic import grasp_experiences  # deferred: `--help` starts without it (~105 ms)
+    # deferred: `--help` starts without it (~385 ms)
+    from reasoning.model import ExecutionModel
+    from reasoning.sparse import brier_score
+    from reasoning.update import update_model
+    from rules.experiences import parse_experiences
+    from rules.relations import environment, features
+    from rules.spec import load_action
+    from tests.synthetic import grasp_experiences
 
     spec = load_action("grasp_handle")
     test = grasp_experiences(5000, seed=999)

@@ -168,8 +168,9 @@ def cmd_rules(args: argparse.Namespace) -> int:
 
 
 def cmd_sample(args: argparse.Namespace) -> int:
-    from reasoning.sample import sample_parameters  # deferred: keeps `execplain` start-up light (~351 ms)
-    from reasoning.samplers import sampler_for  # deferred: keeps `execplain` start-up light (~372 ms)
+    # deferred: keeps `execplain` start-up light (~372 ms)
+    from reasoning.sample import sample_parameters
+    from reasoning.samplers import sampler_for
 
     model = load_model(args.model)
     context = json_argument(args.context, "--context")

@@ -163,8 +163,9 @@ def _check_port_free(host: str, port: int) -> None:
 
 def worker_app() -> object:
     """The app factory of each uvicorn worker process (``--workers N``)."""
-    from ..app import create_app  # deferred: keeps `execplain` start-up light (~743 ms)
-    from ..settings import Settings  # deferred: keeps `execplain` start-up light (~96 ms)
+    # deferred: keeps `execplain` start-up light (~743 ms)
+    from ..app import create_app
+    from ..settings import Settings
 
     settings = Settings()
     configure_logging(settings.log_level)

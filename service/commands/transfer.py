@@ -37,8 +37,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_transfer(args: argparse.Namespace) -> int:
-    from reasoning.transfer import DEFAULT_MIN_SIMILARITY, transfer_model  # deferred: keeps `execplain` start-up light (~340 ms)
-    from rules.ontology import load_ontology  # deferred: keeps `execplain` start-up light (~7 ms)
+    # deferred: keeps `execplain` start-up light (~340 ms)
+    from reasoning.transfer import DEFAULT_MIN_SIMILARITY, transfer_model
+    from rules.ontology import load_ontology
 
     load_action(args.action)  # an unknown action is named as such, before any model is read
     folder = Path(args.models)
