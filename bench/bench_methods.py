@@ -102,11 +102,8 @@ def page_table(runs: list[dict[str, Any]]) -> str:
         "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for scenario, rs in by.items():
-        cells = []
-        for m in METHODS:
-            values = [r["counts"][m]["successes"] for r in rs]
-            cell = spread(values)
-            cells.append(f"**{statistics.median(values):g}** {cell.split(' ', 1)[1]}" if m == "guided" else cell)
+        cells = [spread([r["counts"][m]["successes"] for r in rs]) for m in METHODS]
+        cells[METHODS.index("guided")] = "**{}** {}".format(*cells[METHODS.index("guided")].split(" ", 1))  # execplain's column in bold
         severe = " / ".join(f"{statistics.median([r['counts'][m]['severe'] for r in rs]):g}" for m in METHODS)
         paper = " / ".join(str(PAPER[scenario][m]) for m in ("before", "r_minus", "r_plus")) if scenario in PAPER else "-"
         lines.append(f"| {scenario} | " + " | ".join(cells) + f" | {severe} | {paper} |")

@@ -120,6 +120,32 @@ def _unreachable(plan: Plan) -> Label:
     return Label(False, "failure", f"unreachable ({what}): {f.detail}")
 
 
+def _hold(arm: Any, seconds: float, contacts: _Contacts) -> int:
+    """Hold the arm where it is for ``seconds`` (whole physics steps), recording contacts; the steps taken."""
+    n = int(seconds * SIM_HZ)
+    arm.hold(n, contacts)
+    return n
+
+
+def _diagnostics(
+    label: Label, plan: Any, observed: ObservedScene, contacts: _Contacts, action: dict[str, Any], steps: int, started: float
+) -> dict[str, Any]:
+    """An episode's diagnostics: what both actions report, with the action's own entries in between."""
+    return {
+        "world": "panda",
+        "reason": label.reason,
+        "ik_error_m": plan.ik_error_m,
+        "estimate_error_m": list(observed.observation.estimate_error_m),
+        "estimate_points": observed.observation.points,
+        "contacts": contacts.report(),
+        "max_contact_force": round(contacts.peak_total, 3),
+        **action,
+        "base": [*observed.scene.base.position, observed.scene.base.yaw],
+        "steps": steps,
+        "cpu_s": round(time.process_time() - started, 4),
+    }
+
+
 def _transit_steps(world: PandaWorld, q_from: np.ndarray, q_to: tuple[float, ...], fraction: float) -> int:
     return int(np.ceil(float(np.max(np.abs(np.asarray(q_to) - q_from) / (world.arm.max_speed * fraction * DT)))))
 
@@ -178,21 +204,15 @@ def execute_panda_grasp(
         steps += arm.follow(
             q[1 + len(fast) : 1 + len(fast) + len(slow)], [_steps(settings.step_m, settings.slow_speed)] * len(slow), contacts
         )
-        dwell = int(settings.dwell_s * SIM_HZ)
-        arm.hold(dwell, contacts)
-        steps += dwell
+        steps += _hold(arm, settings.dwell_s, contacts)
         handle_before = np.asarray(p.getLinkState(built.furniture, built.handle_link, physicsClientId=client)[0])  # type: ignore[union-attr]
         if contacts.peak_total <= teacher.severe_force_n:
             # the fingers closing on the handle are the grasp, not a collision
             contacts.ignore = {(f, built.furniture, built.handle_link) for f in FINGER_JOINTS}  # type: ignore[union-attr]
             arm.set_fingers(0.0, settings.grip_force)
-            close = int(settings.close_s * SIM_HZ)
-            arm.hold(close, contacts)
-            steps += close
+            steps += _hold(arm, settings.close_s, contacts)
             steps += arm.follow(q[1 + len(fast) + len(slow) :], [_steps(settings.step_m, settings.pull_speed)] * len(pulled), contacts)
-            settle = int(0.1 * SIM_HZ)
-            arm.hold(settle, contacts)
-            steps += settle
+            steps += _hold(arm, 0.1, contacts)
             handle_after = np.asarray(p.getLinkState(built.furniture, built.handle_link, physicsClientId=client)[0])  # type: ignore[union-attr]
             travel = float(handle_before[0] - handle_after[0])
             arm.set_fingers(MAX_HALF_GAP, settings.grip_force)
@@ -202,23 +222,14 @@ def execute_panda_grasp(
     if snapshot_path is not None:
         save_snapshot(client, snapshot_path, tuple(float(v) for v in (np.asarray(scene.handle_center) - np.array([0.25, 0.0, 0.0]))))  # type: ignore[arg-type]
     hand = arm.grasp_pose()[0]
-    diagnostics = {
-        "world": "panda",
-        "reason": label.reason,
-        "ik_error_m": plan.ik_error_m,
-        "estimate_error_m": list(observed.observation.estimate_error_m),
-        "estimate_points": observed.observation.points,
-        "contacts": contacts.report(),
-        "max_contact_force": round(contacts.peak_total, 3),
+    action = {
         "handle_travel": round(travel, 5),
         "gripper_target": [round(float(v), 5) for v in target],
         "gripper_final": [round(float(v), 5) for v in hand],
         "true_handle_center": list(scene.handle_center),
         "true_offset": [round(float(v), 5) for v in target - np.asarray(scene.handle_center)],
-        "base": [*observed.scene.base.position, observed.scene.base.yaw],
-        "steps": steps,
-        "cpu_s": round(time.process_time() - started, 4),
     }
+    diagnostics = _diagnostics(label, plan, observed, contacts, action, steps, started)
     return Episode(_experience("grasp_handle", object_name(scene), context, parameters, label, seed), diagnostics)
 
 
@@ -273,20 +284,14 @@ def execute_panda_pull(
         steps += arm.follow(q[1 : 1 + len(down)], [_steps(settings.step_m, settings.approach_speed)] * len(down), contacts)
         if not hook:
             arm.set_fingers(0.0, settings.grip_force)
-            close = int(settings.close_s * SIM_HZ)
-            arm.hold(close, contacts)
-            steps += close
+            steps += _hold(arm, settings.close_s, contacts)
         if pull:  # the last segment may be shorter than a step: keep PULL_SPEED exact
             lengths = [float(np.linalg.norm(b - a)) for a, b in zip([target, *pull[:-1]], pull)]
             steps += arm.follow(q[1 + len(down) : 1 + len(down) + len(pull)], [_steps(d, PULL_SPEED) for d in lengths], contacts)
         arm.set_fingers(MAX_HALF_GAP, settings.grip_force)
-        release = int(settings.release_s * SIM_HZ)
-        arm.hold(release, contacts)
-        steps += release
+        steps += _hold(arm, settings.release_s, contacts)
         steps += arm.follow(q[1 + len(down) + len(pull) :], [_steps(settings.step_m, settings.approach_speed)] * len(lift), contacts)
-        settle = int(settings.settle_s * SIM_HZ)
-        arm.hold(settle, contacts)
-        steps += settle
+        steps += _hold(arm, settings.settle_s, contacts)
         fx, fy, fz = (float(v) for v in p.getBasePositionAndOrientation(built.cup, physicsClientId=client)[0])  # type: ignore[union-attr]
         final = (fx, fy, fz)
         label = teacher.label_pull(final, scene.goal_xy, scene.goal_half_size, scene.edge_x, scene.object_position[2])
@@ -294,24 +299,15 @@ def execute_panda_pull(
             label = Label(False, "severe", f"the arm hit the table with {contacts.peak_total:.1f} N")
     if snapshot_path is not None:
         save_snapshot(client, snapshot_path, (scene.edge_x, scene.goal_xy[1], scene.table_top))
-    diagnostics = {
-        "world": "panda",
-        "reason": label.reason,
-        "ik_error_m": plan.ik_error_m,
-        "estimate_error_m": list(observed.observation.estimate_error_m),
-        "estimate_points": observed.observation.points,
-        "contacts": contacts.report(),
-        "max_contact_force": round(contacts.peak_total, 3),
+    action = {
         "grasp": "hook" if hook else "top",
         "object_initial": [round(v, 5) for v in scene.object_position],
         "object_final": [round(float(v), 5) for v in final],
         "goal": [round(v, 5) for v in scene.goal_position],
         "optimal_duration": round(scene.distance / PULL_SPEED, 4),
         "grasp_point": [round(v, 5) for v in (gx, gy, gz)],
-        "base": [*observed.scene.base.position, observed.scene.base.yaw],
-        "steps": steps,
-        "cpu_s": round(time.process_time() - started, 4),
     }
+    diagnostics = _diagnostics(label, plan, observed, contacts, action, steps, started)
     return Episode(_experience("pull", object_name(scene), context, {"duration": duration}, label, seed), diagnostics)
 
 
