@@ -1,6 +1,6 @@
 """Acquisition variants measured in the README and not adopted, for bench_active.py only.
 
-:class:`ResearchSettings` adds to :class:`reasoning.acquire.AcquisitionSettings` what no
+:class:`ResearchSettings` adds to :class:`execplain.reasoning.acquire.AcquisitionSettings` what no
 production caller sets: a final exploitation phase (``exploit_from`` > 0: every episode from that
 index on is ucb with ``exploit_kappa``), the level straddle seeks (``level``) and the F that
 ``staged`` waits for (``staged_tau``). ``--set NAME=VALUE`` of the bench selects it for these names.
@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reasoning.acquire import STAGED_TAU, STRADDLE_LEVEL, AcquisitionSettings
-from rules.errors import InputError
+from execplain.reasoning.acquire import STAGED_TAU, STRADDLE_LEVEL, AcquisitionSettings
+from execplain.rules.errors import InputError
 
 __all__ = ["ResearchSettings", "RESEARCH_FIELDS"]
 

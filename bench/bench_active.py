@@ -28,11 +28,11 @@ from dataclasses import (
 
 from bench.active_variants import RESEARCH_FIELDS, ResearchSettings  # noqa: E402
 from bench.common import seeds_of, spread  # noqa: E402
-from reasoning.acquire import AcquisitionSettings, default_settings  # noqa: E402
-from rules.errors import LearningError  # noqa: E402
-from sim.curve_plot import plot_learning_curves  # noqa: E402
-from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
-from sim.scenarios import scenario as get_scenario  # noqa: E402
+from execplain.reasoning.acquire import AcquisitionSettings, default_settings  # noqa: E402
+from execplain.rules.errors import LearningError  # noqa: E402
+from execplain.sim.curve_plot import plot_learning_curves  # noqa: E402
+from execplain.sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
+from execplain.sim.scenarios import scenario as get_scenario  # noqa: E402
 
 ACQUISITIONS = ("random", "active")
 
@@ -93,7 +93,7 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
     path = Path(args.out) / name
     if path.exists() and not args.fresh:
         return json.loads(path.read_text())
-    from sim.experiment import run_experiment  # deferred: `--help` starts without it (~14 ms)
+    from execplain.sim.experiment import run_experiment  # deferred: `--help` starts without it (~14 ms)
 
     started = time.perf_counter()
     n_train = args.active_train if acq == "active" else args.train
@@ -134,10 +134,10 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
 def training_experiences(scenario: str, acq: str, seed: int, n: int, settings: AcquisitionSettings, args: argparse.Namespace) -> list[dict]:
     """The experiment's training experiences of ``acq`` alone (what run_experiment runs first)."""
     if acq == "active":
-        from sim.active import run_active_training  # deferred: `--help` starts without it (~9 ms)
+        from execplain.sim.active import run_active_training  # deferred: `--help` starts without it (~9 ms)
 
         return [e.experience for e in run_active_training(scenario, seed, n, settings=settings, world=args.world)]
-    from sim.collect import collect  # deferred: `--help` starts without it (~10 ms)
+    from execplain.sim.collect import collect  # deferred: `--help` starts without it (~10 ms)
 
     return collect(scenario, n, sampler="random", seed=seed, workers=args.workers, world=args.world).experiences
 

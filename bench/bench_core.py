@@ -19,13 +19,13 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from reasoning.model import learn_model  # noqa: E402
-from reasoning.sample import candidate_centres, sample_parameters  # noqa: E402
-from reasoning.samplers import Algorithm2, Guided  # noqa: E402
-from reasoning.verify import Checker  # noqa: E402
-from rules.experiences import parse_context  # noqa: E402
-from rules.relations import environment, ground  # noqa: E402
-from rules.spec import load_action  # noqa: E402
+from execplain.reasoning.model import learn_model  # noqa: E402
+from execplain.reasoning.sample import candidate_centres, sample_parameters  # noqa: E402
+from execplain.reasoning.samplers import Algorithm2, Guided  # noqa: E402
+from execplain.reasoning.verify import Checker  # noqa: E402
+from execplain.rules.experiences import parse_context  # noqa: E402
+from execplain.rules.relations import environment, ground  # noqa: E402
+from execplain.rules.spec import load_action  # noqa: E402
 from tests.synthetic import grasp_experiences  # noqa: E402
 
 CONTEXT = {"handle_min": [0.70, -0.15, 0.69], "handle_max": [0.72, 0.15, 0.71]}
@@ -123,7 +123,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "m.json"
         path.write_text(json.dumps(models[sizes[0]].to_json()))
-        exe = [sys.executable, "-m", "service.cli"]
+        exe = [sys.executable, "-m", "execplain.service.cli"]
         times = {}
         for label, args in [
             ("--help", ["--help"]),

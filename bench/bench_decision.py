@@ -57,7 +57,7 @@ def one_point_predict(model: Any) -> Callable[[int], Any]:
 
 def samplers() -> tuple[Callable[..., Any], dict[str, Any]]:
     """(sample(model, count, seed, trace), kwargs for bulk) on this tree's API."""
-    import reasoning  # deferred: `--help` starts without it (~346 ms)
+    from execplain import reasoning  # deferred: `--help` starts without it (~346 ms)
 
     if hasattr(reasoning, "Guided"):
         guided = reasoning.Guided()
@@ -74,13 +74,13 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
     # deferred: `--help` starts without it (~347 ms)
-    from reasoning import explain, learn_model
-    from rules.spec import load_action
+    from execplain.reasoning import explain, learn_model
+    from execplain.rules.spec import load_action
 
     try:
         from tests.synthetic import grasp_experiences  # optional: tried at call time, absent on older checkouts
     except ImportError:  # a checkout from before the analytic teacher moved to the tests
-        from sim.synthetic import grasp_experiences  # type: ignore[no-redef]
+        from execplain.sim.synthetic import grasp_experiences  # type: ignore[no-redef]
 
     sample, _ = samplers()
     spec = load_action("grasp_handle")

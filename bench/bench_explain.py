@@ -13,10 +13,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from reasoning.diagnose import diagnose  # noqa: E402
-from reasoning.explain import explain  # noqa: E402
-from reasoning.model import learn_model  # noqa: E402
-from rules.spec import load_action  # noqa: E402
+from execplain.reasoning.diagnose import diagnose  # noqa: E402
+from execplain.reasoning.explain import explain  # noqa: E402
+from execplain.reasoning.model import learn_model  # noqa: E402
+from execplain.rules.spec import load_action  # noqa: E402
 from tests.synthetic import grasp_experiences  # noqa: E402
 
 CONTEXT = {"handle_min": [0.70, -0.15, 0.69], "handle_max": [0.72, 0.15, 0.71]}

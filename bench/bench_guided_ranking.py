@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread  # noqa: E402
-from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
+from execplain.sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
 
 FORMS: dict[str, dict[str, object]] = {
     "first guided": {"robust_step": 0.0, "within_data": False},
@@ -38,7 +38,7 @@ def training(scenario: str, seed: int, acq: str, n: int, workers: int, out: Path
     path = out / (name if world == "floating" else f"{world}-{name}")  # the floating world's caches keep their names
     if path.exists():
         return json.loads(path.read_text())
-    from sim.collect import collect  # deferred: `--help` starts without it (~615 ms)
+    from execplain.sim.collect import collect  # deferred: `--help` starts without it (~615 ms)
 
     experiences = collect(scenario, n, sampler=acq, seed=seed, workers=workers, world=world).experiences
     path.write_text(json.dumps(experiences) + "\n")
@@ -56,10 +56,10 @@ def main() -> None:
     from tqdm import tqdm  # deferred: `--help` starts without it (~50 ms)
 
     # deferred: `--help` starts without it (~546 ms)
-    from reasoning.model import learn_model
-    from rules.spec import load_action
-    from sim.scenarios import scenario as get_scenario
-    from sim.trials import run_trials, sampled_trials, start_episode_runner
+    from execplain.reasoning.model import learn_model
+    from execplain.rules.spec import load_action
+    from execplain.sim.scenarios import scenario as get_scenario
+    from execplain.sim.trials import run_trials, sampled_trials, start_episode_runner
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

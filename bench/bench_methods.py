@@ -21,8 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread, write_results  # noqa: E402
-from sim.experiment import METHODS, MODEL_METHODS, run_experiment  # noqa: E402
-from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
+from execplain.sim.experiment import METHODS, MODEL_METHODS, run_experiment  # noqa: E402
+from execplain.sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
 
 PAPER = {  # Tables I and II of the paper (successes out of 50); the paper has no guided column
     "drawer_handle": {"before": 15, "r_minus": 34, "r_plus": 41},

@@ -33,13 +33,13 @@ def durations(design: str, optimal: np.ndarray, rng: np.random.Generator) -> np.
 
 def main() -> None:
     # deferred: `--help` starts without them (~750 ms)
-    from reasoning.model import learn_model
-    from rules.errors import ExecplainError
-    from rules.spec import load_action
-    from sim.executors import PULL_SPEED
-    from sim.protocol import make_trial, prepare_scene
-    from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES
-    from sim.trials import count_outcomes, run_trials, sampled_trials
+    from execplain.reasoning.model import learn_model
+    from execplain.rules.errors import ExecplainError
+    from execplain.rules.spec import load_action
+    from execplain.sim.executors import PULL_SPEED
+    from execplain.sim.protocol import make_trial, prepare_scene
+    from execplain.sim.scenarios import DEFAULT_WORLD, WORLD_NAMES
+    from execplain.sim.trials import count_outcomes, run_trials, sampled_trials
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-4")

@@ -84,10 +84,10 @@ async def per_call_us(fn: Callable[[], Awaitable[Any]], calls: int, rounds: int)
 async def measure(calls: int, rounds: int) -> list[tuple[str, float, float | None]]:
     # deferred: `--help` starts without it (~1299 ms)
     from bench.echo_app import create_echo_app
-    from reasoning.explain import explain
-    from reasoning.sample import sample_parameters
-    from service.api import operations as ops
-    from service.app import create_app
+    from execplain.reasoning.explain import explain
+    from execplain.reasoning.sample import sample_parameters
+    from execplain.service.api import operations as ops
+    from execplain.service.app import create_app
 
     app, echo = create_app(), create_echo_app()
     call, call_echo = asgi_caller(app), asgi_caller(echo)
@@ -130,8 +130,8 @@ async def measure(calls: int, rounds: int) -> list[tuple[str, float, float | Non
         # the ceilings: the same routes with the core call answered from a cache (what the route
         # itself costs: parsing, validation, rows, storage hand-off, response), core column 0
         explain_module, sample_module = (
-            sys.modules["reasoning.explain"],
-            sys.modules["reasoning.sample"],
+            sys.modules["execplain.reasoning.explain"],
+            sys.modules["execplain.reasoning.sample"],
         )  # the package re-exports the functions under these names
 
         answer = explain(model, CONTEXT, EXPLAIN["parameters"])

@@ -53,7 +53,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp, running_server(Path(tmp) / "bench.db", Path(tmp) / "server.log") as url:
         with open(Path(tmp) / "node.log", "ab") as log:
             node_proc = subprocess.Popen(
-                [sys.executable, "-m", "service.cli", "ros", "node", "--server", url],
+                [sys.executable, "-m", "execplain.service.cli", "ros", "node", "--server", url],
                 env=dict(os.environ, PYTHONPATH=str(ROOT)),
                 stdout=log,
                 stderr=subprocess.STDOUT,

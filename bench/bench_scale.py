@@ -41,7 +41,7 @@ def child(argv: list[str]) -> None:
     """One measurement in this (fresh) process; prints a JSON line."""
     what = argv[0]
     if what == "learn":
-        from service.cli import main  # deferred: `--help` starts without it (~134 ms)
+        from execplain.service.cli import main  # deferred: `--help` starts without it (~134 ms)
 
         t = time.perf_counter()
         args = [argv[1], "--action", "grasp_handle", "--object", "drawer_handle", "--out", argv[2]]
@@ -53,7 +53,7 @@ def child(argv: list[str]) -> None:
         print(json.dumps({"seconds": time.perf_counter() - t, "peak_mb": peak_mb(), "rc": rc}))
     elif what == "load":
         t = time.perf_counter()
-        from service.commands.core import load_model  # deferred: `--help` starts without it (~138 ms)
+        from execplain.service.commands.core import load_model  # deferred: `--help` starts without it (~138 ms)
 
         model = load_model(argv[1])
         accepted = model.check(CONTEXT, GOOD).accepted
@@ -91,12 +91,12 @@ def main() -> None:
         return
 
     # deferred: `--help` starts without it (~385 ms)
-    from reasoning.model import ExecutionModel
-    from reasoning.sparse import brier_score
-    from reasoning.update import update_model
-    from rules.experiences import parse_experiences
-    from rules.relations import environment, features
-    from rules.spec import load_action
+    from execplain.reasoning.model import ExecutionModel
+    from execplain.reasoning.sparse import brier_score
+    from execplain.reasoning.update import update_model
+    from execplain.rules.experiences import parse_experiences
+    from execplain.rules.relations import environment, features
+    from execplain.rules.spec import load_action
     from tests.synthetic import grasp_experiences
 
     spec = load_action("grasp_handle")

@@ -35,7 +35,7 @@ sys.path.insert(0, str(ROOT))
 
 import statistics  # noqa: E402
 
-from service.commands.serve import available_cores  # noqa: E402
+from execplain.service.commands.serve import available_cores  # noqa: E402
 
 CONTEXT = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}
 PARAMETERS = {"dx": -0.12, "dy": 0.0, "dz": 0.0}
@@ -102,7 +102,7 @@ def start_server(db: Path, port: int, workers: int, log_level: str = "info", che
         PYTHONPATH=os.pathsep.join([str(checkout.resolve()), os.environ.get("PYTHONPATH", "")]),
     )
     env.pop("EXECPLAIN_API_KEY", None)
-    cmd = [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", str(workers)]
+    cmd = [sys.executable, "-m", "execplain.service.cli", "serve", "--port", str(port), "--workers", str(workers)]
     return start(cmd, env, db.parent, db.parent / f"{db.stem}.log", f"http://127.0.0.1:{port}/health")
 
 
@@ -211,7 +211,7 @@ def main() -> None:
         echo_cmd = [
             sys.executable,
             "-c",
-            "import sys; from service.commands.serve import run_uvicorn; "
+            "import sys; from execplain.service.commands.serve import run_uvicorn; "
             f"run_uvicorn('bench.echo_app:create_echo_app', '127.0.0.1', {echo_port}, {workers})",
         ]
         echo = start(echo_cmd, env, ROOT, folder / "echo.log", f"http://127.0.0.1:{echo_port}/echo")

@@ -13,10 +13,10 @@ from __future__ import annotations
 import argparse
 import time
 
-from sim.experiment import run_experiment
-from sim.protocol import make_trial, run_trial
-from sim.scenarios import SCENARIO_NAMES as SCENARIOS
-from sim.scenarios import WORLD_NAMES
+from execplain.sim.experiment import run_experiment
+from execplain.sim.protocol import make_trial, run_trial
+from execplain.sim.scenarios import SCENARIO_NAMES as SCENARIOS
+from execplain.sim.scenarios import WORLD_NAMES
 
 
 def episodes_per_second(scenario: str, n: int, world: str) -> tuple[float, float, float]:

@@ -20,11 +20,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread  # noqa: E402
-from rules.errors import LearningError  # noqa: E402
-from sim.experiment import run_experiment  # noqa: E402
-from sim.scenarios import DEFAULT_WORLD, NEW_SCENARIOS, WORLD_NAMES  # noqa: E402
-from sim.scenarios import scenario as get_scenario
-from sim.transfer_experiment import learn_sources, run_transfer_trials  # noqa: E402
+from execplain.rules.errors import LearningError  # noqa: E402
+from execplain.sim.experiment import run_experiment  # noqa: E402
+from execplain.sim.scenarios import DEFAULT_WORLD, NEW_SCENARIOS, WORLD_NAMES  # noqa: E402
+from execplain.sim.scenarios import scenario as get_scenario
+from execplain.sim.transfer_experiment import learn_sources, run_transfer_trials  # noqa: E402
 
 TIE = 5
 

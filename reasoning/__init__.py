@@ -1,7 +1,7 @@
 """The execution model M = (R, F) as a library: learn it from experiences, sample parameters by
 Algorithm 2, explain clingo's verdicts, diagnose failures, export the rules.
 
-    from reasoning import ExecutionModel, learn_model, sample_parameters, explain, diagnose, export
+    from execplain.reasoning import ExecutionModel, learn_model, sample_parameters, explain, diagnose, export
 
 The verbs are functions over an :class:`ExecutionModel` (the names the CLI uses); see the
 README's "Python API" section for a session.

@@ -17,7 +17,7 @@ from typing import Literal
 
 import numpy as np
 
-from rules.errors import InputError
+from execplain.rules.errors import InputError
 
 from .success import SuccessModel, fit_success_model, lower_solve
 
@@ -84,7 +84,7 @@ class AcquisitionSettings:
     that context severe). ``ei`` is the expected improvement over F's best mean among the
     candidates (for a constrained action: at the best duration for this context); ``staged`` is
     ucb until F's best mean here reaches 1/2 (STAGED_TAU), then straddle. ``frame`` ``sampler``
-    asks the caller to rank in its training sampler's own frame (:func:`sim.active.sampler_frame`:
+    asks the caller to rank in its training sampler's own frame (:func:`execplain.sim.active.sampler_frame`:
     a pull's duration as the offset from the nominal pull time) instead of F's features.
 
     Measured, not defaults (README): ``on_policy_from`` > 0 ranks, from

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rules.vocabulary import Violation
+from execplain.rules.vocabulary import Violation
 
 from .samplers import BEYOND_DATA, F_BELOW_TAU, OUTRANKED, f_rejection_reason
 from .verify import BatchVerdict

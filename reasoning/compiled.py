@@ -1,6 +1,6 @@
 """The relation grounding of one action compiled to one Python function (eq. 8-10, S = r(E)).
 
-:func:`rules.relations.ground` evaluates every expression node as a closure over an environment
+:func:`execplain.rules.relations.ground` evaluates every expression node as a closure over an environment
 dict. Here the spec's definitions and relation quantities are translated once into the source of
 one function per action: the subexpressions that read only the context are computed once per
 context (numpy float64 scalars, the same operations as the (1,)-shaped arrays of the plain path),
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from rules.spec import ActionSpec
+from execplain.rules.spec import ActionSpec
 
 __all__ = ["compile_grounding", "ContextGrounding"]
 
@@ -100,7 +100,7 @@ class _Translator:
 def compile_grounding(
     spec: ActionSpec, relations: Sequence[int] | None = None
 ) -> Callable[[Mapping[str, np.ndarray]], ContextGrounding] | None:
-    """``bind(context)`` for a parsed context (:func:`rules.experiences.parse_context`), giving
+    """``bind(context)`` for a parsed context (:func:`execplain.rules.experiences.parse_context`), giving
     ``ground(P)``: the codes (n, k) of parameter rows P (n, p), equal to
     ``rules.relations.ground(spec, environment(spec, context, P))``, or only the columns of
     ``relations`` (indices, in that order; only what they read is computed); None where the spec

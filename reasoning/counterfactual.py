@@ -2,7 +2,7 @@
 hold, through the spec's relation-to-parameter causes, never touching constrained dimensions.
 
 For each parameter that drives a violated literal, the sub-intervals of its bounds where all the
-literals it drives hold are searched (:func:`reasoning.feasible.holding_intervals`: a grid over
+literals it drives hold are searched (:func:`execplain.reasoning.feasible.holding_intervals`: a grid over
 the vectorised grounding, edges refined by bisection), so any expression works (``min``, ``abs``,
 products), not only monotone ones; the nearest point is taken with a safety margin. Relations
 driven by several parameters are settled in a few rounds, one parameter at a time. A proposal is
@@ -83,7 +83,7 @@ def parameter_regions(
 
 
 def _holding(model: ModelView, ctx: dict[str, np.ndarray], vector: np.ndarray, index: int, literals: list[tuple[int, int]]) -> Intervals:
-    """:func:`reasoning.feasible.holding_intervals` on the plan's grounding of exactly these literals' relations."""
+    """:func:`execplain.reasoning.feasible.holding_intervals` on the plan's grounding of exactly these literals' relations."""
     grounding = model.plan.grounding(ctx, tuple(j for j, _ in literals)) if literals else None
     return holding_intervals(model.spec, ctx, vector, index, literals, grounding=grounding)
 

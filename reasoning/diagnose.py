@@ -20,11 +20,11 @@ from typing import Any
 
 import numpy as np
 
-from rules.errors import InputError
-from rules.experiences import SEVERITIES, json_text
-from rules.relations import environment, features, ground
-from rules.vocabulary import Condition
-from rules.words import literal_text
+from execplain.rules.errors import InputError
+from execplain.rules.experiences import SEVERITIES, json_text
+from execplain.rules.relations import environment, features, ground
+from execplain.rules.vocabulary import Condition
+from execplain.rules.words import literal_text
 
 from .counterfactual import parameter_regions, shrink
 from .explain import beyond_data_words, format_change, outside_model_data

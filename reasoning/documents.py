@@ -2,7 +2,7 @@
 
 A model document is ``{"format": "execplain.model", "schema_version": 1, ...}``; the learned
 preconditions are stored per mode with their statistics, the success model by
-:meth:`reasoning.success.SuccessModel.to_json`. Files are UTF-8 JSON with sorted keys, so the
+:meth:`execplain.reasoning.success.SuccessModel.to_json`. Files are UTF-8 JSON with sorted keys, so the
 same model gives the same bytes.
 """
 
@@ -13,9 +13,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from rules.errors import ModelFormatError
-from rules.learn import Literal, ModePreconditions, RelationStatistics, each_mode
-from rules.spec import ActionSpec
+from execplain.rules.errors import ModelFormatError
+from execplain.rules.learn import Literal, ModePreconditions, RelationStatistics, each_mode
+from execplain.rules.spec import ActionSpec
 
 __all__ = [
     "MODEL_FORMAT",

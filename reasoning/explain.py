@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from rules.relations import feature_jacobian
-from rules.vocabulary import Value, Violation
-from rules.words import literal_text
+from execplain.rules.relations import feature_jacobian
+from execplain.rules.vocabulary import Value, Violation
+from execplain.rules.words import literal_text
 
 from .counterfactual import Counterfactual, counterfactual
 from .feasible import margin_of
@@ -200,8 +200,8 @@ def explain(
 
 def outside_model_data(model: ModelView, context: Mapping[str, np.ndarray], values: list[float]) -> list[dict[str, Any]]:
     """Where one parameter vector (in a parsed context) lies outside F's training data: its
-    parameters (:func:`reasoning.ranking.outside_range`), or for mixed features the features they
-    drive (:func:`reasoning.ranking.outside_features`), for parameters within their bounds."""
+    parameters (:func:`execplain.reasoning.ranking.outside_range`), or for mixed features the features they
+    drive (:func:`execplain.reasoning.ranking.outside_features`), for parameters within their bounds."""
     plan, spec = model.plan, model.spec
     if not plan.mixed:
         return outside_range(spec, values, plan.data_range)

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from rules.errors import InputError
-from rules.pddl import pddl_domain
+from execplain.rules.errors import InputError
+from execplain.rules.pddl import pddl_domain
 
 from .grounding import ModelView
 

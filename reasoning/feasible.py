@@ -16,8 +16,8 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from rules.relations import environment, relation_codes
-from rules.spec import ActionSpec, Relation
+from execplain.rules.relations import environment, relation_codes
+from execplain.rules.spec import ActionSpec, Relation
 
 __all__ = [
     "Intervals",
@@ -116,7 +116,7 @@ def literals_hold(
 ) -> np.ndarray:
     """(n,) bool: whether every literal holds at each parameter row (n, p), one vectorised grounding
     (``grounding``: the context's compiled one for exactly the literals' relations in their order,
-    :meth:`reasoning.plan.Plan.grounding`, the same codes)."""
+    :meth:`execplain.reasoning.plan.Plan.grounding`, the same codes)."""
     n = rows.shape[0]
     ok = np.ones(n, dtype=bool)
     if not literals:

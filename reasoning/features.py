@@ -2,7 +2,7 @@
 
 A spec's features may be expressions over parameters and context (a pull's duration offset
 ``duration - rx / 0.1``), so F's input is no longer the parameters themselves. What the verbs ask
-per parameter goes through the exact Jacobian dX/dP (:func:`rules.relations.feature_jacobian`):
+per parameter goes through the exact Jacobian dX/dP (:func:`execplain.rules.relations.feature_jacobian`):
 F's gradient per parameter, F's length scale per parameter, and the parameters whose features
 equal a training point's in another context (where guided centres its proposal). Pure functions
 over numpy arrays, vectorised over rows.
@@ -15,10 +15,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rules.relations import environment, feature_jacobian, features
+from execplain.rules.relations import environment, feature_jacobian, features
 
 if TYPE_CHECKING:
-    from rules.spec import ActionSpec
+    from execplain.rules.spec import ActionSpec
 
     from .sparse import AnySuccessModel as SuccessModel
 

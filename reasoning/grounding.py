@@ -1,6 +1,6 @@
 """What the verbs (sample, explain, diagnose, export) need of a model: one context grounded with
 parameter rows, and the model's interface as a Protocol, so that the verb modules never import
-:mod:`reasoning.model` and :mod:`reasoning.model` can import them (no import cycle)."""
+:mod:`execplain.reasoning.model` and :mod:`execplain.reasoning.model` can import them (no import cycle)."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
-from rules.learn import Literal, ModePreconditions
-from rules.spec import ActionSpec
-from rules.vocabulary import Verdict
+from execplain.rules.learn import Literal, ModePreconditions
+from execplain.rules.spec import ActionSpec
+from execplain.rules.vocabulary import Verdict
 
 from .repair import Repairer
 from .sparse import SparseSuccessModel
@@ -49,7 +49,7 @@ class Evaluation:
 
 
 class ModelView(Protocol):
-    """An execution model M = (R, F) as the verbs use it (:class:`reasoning.model.ExecutionModel`)."""
+    """An execution model M = (R, F) as the verbs use it (:class:`execplain.reasoning.model.ExecutionModel`)."""
 
     spec: ActionSpec
     preconditions: dict[str, ModePreconditions]

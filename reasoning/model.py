@@ -2,9 +2,9 @@
 
 ``learn_model`` grounds the experiences (r(E), g(E)), learns R per mode by the entropy rule and
 fits F. An :class:`ExecutionModel` is data (spec, R, F) plus its ASP program and a per-thread
-clingo checker; the verbs (:func:`reasoning.sample_parameters`, :func:`reasoning.explain`,
-:func:`reasoning.diagnose`, :func:`reasoning.export`) are functions over it, with thin methods
-of the same names; its JSON document and files are :mod:`reasoning.documents`'s (never pickle).
+clingo checker; the verbs (:func:`execplain.reasoning.sample_parameters`, :func:`execplain.reasoning.explain`,
+:func:`execplain.reasoning.diagnose`, :func:`execplain.reasoning.export`) are functions over it, with thin methods
+of the same names; its JSON document and files are :mod:`execplain.reasoning.documents`'s (never pickle).
 """
 
 from __future__ import annotations
@@ -20,17 +20,17 @@ from typing import Any
 
 import numpy as np
 
-from rules.asp import CHECKER_VERSION, model_facts, model_program
-from rules.counts import RelationCounts
-from rules.errors import InputError, LearningError, ModelFormatError, ModeNotLearnedError
-from rules.experiences import parse_context, parse_experiences, parse_parameters
-from rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, learn_preconditions
-from rules.names import check_name
-from rules.relations import environment, features, ground, ground_mode, quantities
-from rules.relations import mode_quantity as relations_mode_quantity
-from rules.spec import ActionSpec, spec_from_dict
-from rules.vocabulary import Verdict
-from rules.words import describe_preconditions
+from execplain.rules.asp import CHECKER_VERSION, model_facts, model_program
+from execplain.rules.counts import RelationCounts
+from execplain.rules.errors import InputError, LearningError, ModelFormatError, ModeNotLearnedError
+from execplain.rules.experiences import parse_context, parse_experiences, parse_parameters
+from execplain.rules.learn import DEFAULT_ENTROPY_THRESHOLD, Literal, ModePreconditions, learn_preconditions
+from execplain.rules.names import check_name
+from execplain.rules.relations import environment, features, ground, ground_mode, quantities
+from execplain.rules.relations import mode_quantity as relations_mode_quantity
+from execplain.rules.spec import ActionSpec, spec_from_dict
+from execplain.rules.vocabulary import Verdict
+from execplain.rules.words import describe_preconditions
 
 from . import documents
 from .diagnose import Diagnosis, diagnose
@@ -136,7 +136,7 @@ class ExecutionModel:
 
     # ---- grounding and checking --------------------------------------------------------------
     def ground(self, context: Mapping[str, np.ndarray], parameters: np.ndarray) -> Grounding:
-        """Ground one parsed context (:func:`rules.experiences.parse_context`) with parameter rows (n, p)."""
+        """Ground one parsed context (:func:`execplain.rules.experiences.parse_context`) with parameter rows (n, p)."""
         params = np.atleast_2d(np.asarray(parameters, dtype=float))
         env = environment(self.spec, context, params)
         q = quantities(self.spec, env)
@@ -179,16 +179,16 @@ class ExecutionModel:
 
     # ---- the verbs, as methods (see the functions for the options) ----------------------------
     def sample(self, context: Mapping[str, Any], sampler: Sampler | None = None, count: int = 1, **kwargs: Any) -> list[Sample]:
-        """Accepted samples by ``sampler`` (default :class:`reasoning.Guided`); :func:`reasoning.sample_parameters`
+        """Accepted samples by ``sampler`` (default :class:`execplain.reasoning.Guided`); :func:`execplain.reasoning.sample_parameters`
         also gives the rejections. Deprecated: the edge spellings ``method``, ``tau``, ``verify``,
-        ``robust_step``, ``within_data`` as keywords (mapped by :func:`reasoning.sampler_for`)."""
+        ``robust_step``, ``within_data`` as keywords (mapped by :func:`execplain.reasoning.sampler_for`)."""
         legacy = {k: kwargs.pop(k) for k in _EDGE_SPELLINGS if k in kwargs}
         if legacy:
             if sampler is not None:
                 raise InputError(f"give either a sampler or {', '.join(sorted(legacy))}, not both", field=sorted(legacy)[0])
             warnings.warn(
                 "ExecutionModel.sample(method=..., tau=..., ...) is deprecated; pass a sampler "
-                "(reasoning.Guided, reasoning.Algorithm2 or reasoning.sampler_for(...))",
+                "(execplain.reasoning.Guided, execplain.reasoning.Algorithm2 or execplain.reasoning.sampler_for(...))",
                 DeprecationWarning,
                 stacklevel=2,
             )
@@ -196,20 +196,20 @@ class ExecutionModel:
         return sample_parameters(self, context, sampler, count=count, **kwargs).samples
 
     def explain(self, context: Mapping[str, Any], parameters: Mapping[str, Any], **kwargs: Any) -> Explanation:
-        """Why clingo accepts or rejects these parameters; see :func:`reasoning.explain`."""
+        """Why clingo accepts or rejects these parameters; see :func:`execplain.reasoning.explain`."""
         return explain(self, context, parameters, **kwargs)
 
     def diagnose(self, context: Mapping[str, Any], parameters: Mapping[str, Any], **kwargs: Any) -> Diagnosis:
-        """Diagnose a failed execution; see :func:`reasoning.diagnose`."""
+        """Diagnose a failed execution; see :func:`execplain.reasoning.diagnose`."""
         return diagnose(self, context, parameters, **kwargs)
 
     def export(self, fmt: str) -> str:
-        """The learned rules as ``asp``, ``pddl`` or ``text``; see :func:`reasoning.export`."""
+        """The learned rules as ``asp``, ``pddl`` or ``text``; see :func:`execplain.reasoning.export`."""
         return export(self, fmt)
 
     # ---- JSON ----------------------------------------------------------------------------------
     def to_json(self) -> dict[str, Any]:
-        """The model document (:mod:`reasoning.documents`)."""
+        """The model document (:mod:`execplain.reasoning.documents`)."""
         return {
             "format": MODEL_FORMAT,
             "schema_version": MODEL_SCHEMA_VERSION,
@@ -294,7 +294,7 @@ def learn_model(
 ) -> ExecutionModel:
     """Algorithm 1, lines 10-14: S = r(E), R = extractPreconditions(S+), X = g(E), F = GP(X, y).
 
-    ``paper_gp`` fits the authors' F instead of execplain's (:func:`reasoning.success.fit_paper_success_model`:
+    ``paper_gp`` fits the authors' F instead of execplain's (:func:`execplain.reasoning.success.fit_paper_success_model`:
     their kernel, bounds and alpha, one length scale; always exact), for running the published
     Algorithm 2 as published; the model's ``metadata["success_model"]`` says which F it holds.
     ``noise`` None (the default) learns F's noise term from the data; a number fixes it.

@@ -3,7 +3,7 @@
 A :class:`Plan` holds F's training data and statistics, the parameters' bounds and dimensions,
 guided's per-training-point proposal spread, F's data range and robust steps, and the
 candidate centres per (mode, tau) of a free action; one decision then reads arrays from it. It
-is built on first use (:attr:`reasoning.model.ExecutionModel.plan`), so a model loaded only to
+is built on first use (:attr:`execplain.reasoning.model.ExecutionModel.plan`), so a model loaded only to
 be exported never builds one; it is read-only after construction and safe to share between
 threads (its caches are filled with values that do not depend on who fills them).
 """
@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from rules.errors import SamplingError
-from rules.relations import environment, ground
+from execplain.rules.errors import SamplingError
+from execplain.rules.relations import environment, ground
 
 from .compiled import ContextGrounding, compile_grounding
 from .features import invert_features, jacobian_at, parameter_length_scales
@@ -75,7 +75,7 @@ class Plan:
     def grounding(self, context: Mapping[str, np.ndarray], relations: tuple[int, ...] | None = None) -> ContextGrounding:
         """S = r(E) for parameter rows (n, p) in one parsed context, or only the columns of
         ``relations`` (indices, in that order): the compiled function (built once per relation
-        subset), or the plain :func:`rules.relations.ground` (the same codes)."""
+        subset), or the plain :func:`execplain.rules.relations.ground` (the same codes)."""
         bind = self._bind
         if relations is not None and self._compiled:
             bind = self._binds.get(relations)
@@ -91,11 +91,11 @@ class Plan:
 
     def proposal_spread(self, centres: np.ndarray) -> np.ndarray:
         """guided's proposal standard deviation (len(centres), p) in the parameters' own units
-        (:func:`reasoning.sample.proposal_spread`)."""
+        (:func:`execplain.reasoning.sample.proposal_spread`)."""
         return self._spread[centres]
 
     def proposal(self, sampler: Any, mode: int, constraint: np.ndarray | None) -> Any:
-        """``sampler``'s :class:`reasoning.samplers.Proposal` for a context in ``mode`` (with
+        """``sampler``'s :class:`execplain.reasoning.samplers.Proposal` for a context in ``mode`` (with
         constraint c), built once per (sampler, mode) where the context does not change it."""
         if not self.context_free:
             return sampler.proposal(self, self.centres(mode, constraint, sampler.tau))
@@ -112,15 +112,15 @@ class Plan:
     def parameter_proposal(self, sampler: Any, mode: int, constraint: np.ndarray | None, context: Mapping[str, np.ndarray]) -> Any:
         """``sampler``'s proposal in parameter space for one context of a spec with mixed
         features: each centre x_hat becomes the parameters whose features in this context equal
-        x_hat's (:func:`reasoning.features.invert_features`), with F's length scale per
-        parameter from the chain rule (:func:`reasoning.features.parameter_length_scales`)."""
+        x_hat's (:func:`execplain.reasoning.features.invert_features`), with F's length scale per
+        parameter from the chain rule (:func:`execplain.reasoning.features.parameter_length_scales`)."""
         centres = self.centres(mode, constraint, sampler.tau)
         P_hat = invert_features(self.spec, context, self.X[centres], self.low, self.high)
         J = jacobian_at(self.spec, context, P_hat)
         return sampler.parameter_proposal(self, centres, P_hat, J, parameter_length_scales(self.success_model.length_scale, J))
 
     def robust_steps(self, step: float) -> np.ndarray:
-        """:func:`reasoning.ranking.robust_steps` for this model, per step (computed once)."""
+        """:func:`execplain.reasoning.ranking.robust_steps` for this model, per step (computed once)."""
         out = self._steps.get(step)
         if out is None:
             out = self._steps[step] = robust_steps(self.success_model, self.width, self.pdims, step)

@@ -16,8 +16,8 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-from rules.experiences import parse_context, parse_experiences
-from rules.relations import environment, features, ground, ground_mode
+from execplain.rules.experiences import parse_context, parse_experiences
+from execplain.rules.relations import environment, features, ground, ground_mode
 
 __all__ = [
     "training_points",

@@ -106,12 +106,12 @@ def outside_data(spec: Any, sm: "SuccessModel", values: Sequence[float]) -> list
     """The parameters of one parameter vector (spec order) that lie within their bounds but outside
     :func:`data_range`: ``{"parameter", "value", "low", "high"}`` each, where guided would not
     sample them (explanations, fixes and corrections say so). A spec without mixed features: with
-    them the range is over features, which need the context (:func:`reasoning.explain.outside_model_data`)."""
+    them the range is over features, which need the context (:func:`execplain.reasoning.explain.outside_model_data`)."""
     return outside_range(spec, values, data_range(sm, list(spec.parameter_dims), np.asarray([q.high - q.low for q in spec.parameters])))
 
 
 def outside_range(spec: Any, values: Sequence[float], rng: tuple[np.ndarray, np.ndarray] | None) -> list[dict[str, Any]]:
-    """:func:`outside_data` with the data range given (a model's plan holds it: :attr:`reasoning.plan.Plan.data_range`)."""
+    """:func:`outside_data` with the data range given (a model's plan holds it: :attr:`execplain.reasoning.plan.Plan.data_range`)."""
     if rng is None:
         return []
     return [

@@ -13,8 +13,8 @@ from importlib import resources
 import clingo
 import numpy as np
 
-from rules.spec import ActionSpec
-from rules.vocabulary import Condition
+from execplain.rules.spec import ActionSpec
+from execplain.rules.vocabulary import Condition
 
 from .verify import GroundedQuery
 
@@ -23,7 +23,7 @@ __all__ = ["Repairer", "repair_encoding"]
 
 @cache
 def repair_encoding(version: int = 1) -> str:
-    return (resources.files("rules") / "lp" / f"repair_v{version}.lp").read_text()
+    return (resources.files("execplain.rules") / "lp" / f"repair_v{version}.lp").read_text()
 
 
 class Repairer:

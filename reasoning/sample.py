@@ -1,4 +1,4 @@
-"""Sampling execution parameters by a strategy (:mod:`reasoning.samplers`): the paper's Algorithm 2
+"""Sampling execution parameters by a strategy (:mod:`execplain.reasoning.samplers`): the paper's Algorithm 2
 (:class:`Algorithm2`: ``r_plus``, ``r_minus``) and :class:`Guided` (the default).
 
 Algorithm 2 (free action): pick a training point x_hat whose predicted success exceeds tau, draw
@@ -7,7 +7,7 @@ or without checking (``r_minus``). Constrained action: x_hat is restricted to th
 training points to the constraint c and the constrained dimensions of x are fixed to c.
 
 ``guided`` (the default) asks F at the candidate itself: each sample is the best of a group of
-candidates that clingo verifies and whose F reaches tau. "Best" is robust (:mod:`reasoning.ranking`):
+candidates that clingo verifies and whose F reaches tau. "Best" is robust (:mod:`execplain.reasoning.ranking`):
 F's worst mean at the candidate and half a length scale away along each free parameter, less
 F's std, so that a grasp at the edge of the success region (where a small execution error fails)
 loses to one inside it; and only candidates within the range of F's training data compete
@@ -33,9 +33,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rules.errors import InputError, SamplingError
-from rules.experiences import parse_context
-from rules.relations import environment, features, ground_mode
+from execplain.rules.errors import InputError, SamplingError
+from execplain.rules.experiences import parse_context
+from execplain.rules.relations import environment, features, ground_mode
 
 from .candidates import Candidates, Rejection, count_reasons, f_drivers, trace_rejections
 from .features import features_at, jacobian_at, parameter_drivers
@@ -186,7 +186,7 @@ class SampleResult:
 
 
 def candidate_centres(model: ModelView, mode: int, constraint: np.ndarray | None, tau: float, k: int | None) -> np.ndarray:
-    """Indices of the training points Algorithm 2 may pick as x_hat (:meth:`reasoning.plan.Plan.centres`)."""
+    """Indices of the training points Algorithm 2 may pick as x_hat (:meth:`execplain.reasoning.plan.Plan.centres`)."""
     return model.plan.centres(mode, constraint, tau, k)
 
 

@@ -4,7 +4,7 @@ paper's, ``r_plus`` and, ``verify=False``, ``r_minus``).
 A sampler is a small immutable value that validates its own fields (an InputError naming the
 field), and owns what differs between the methods: its proposal (where candidates are drawn and
 how far they spread), its selection (which verified candidates become samples), the texts that
-say why, and its JSON summary. :func:`reasoning.sample_parameters` runs any of them; a new
+say why, and its JSON summary. :func:`execplain.reasoning.sample_parameters` runs any of them; a new
 sampler is one new class with those methods. :func:`sampler_for` is the one place where the
 edges' spellings (``method``, the older ``verify`` flag, guided's options) become a strategy:
 the CLI, REST, the simulator and the dashboard (a REST client) all go through it. A sampler
@@ -20,8 +20,8 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal, get_args
 
 import numpy as np
 
-from rules.errors import InputError
-from rules.experiences import is_number
+from execplain.rules.errors import InputError
+from execplain.rules.experiences import is_number
 
 from .plan import SPREAD_MAX, SPREAD_MIN
 from .ranking import ROBUST_STEP, best_of_groups
@@ -205,7 +205,7 @@ class Guided(Sampler):
     """F asked at the candidate: per sample, of a group of ``group_size`` verified candidates
     (default 16, fewer down to 3 where F has so many training points that evaluating it
     dominates), the one F ranks best by its worst mean within ``robust_step`` length scales
-    (:func:`reasoning.ranking.robust_score`; 0: F at the candidate alone), if F >= tau there.
+    (:func:`execplain.reasoning.ranking.robust_score`; 0: F at the candidate alone), if F >= tau there.
     ``within_data`` keeps candidates to the range of F's training data. The proposal spread is
     in the parameters' own units; for a constrained action half of each group searches the
     free parameters uniformly given c."""

@@ -2,7 +2,7 @@
 
 Above ``EXACT_MAX`` experiences an exact GP costs O(n^3) to fit and O(n^2) to store. Here the
 hyperparameters (C, length scales, learned noise) are optimised by scikit-learn on a seeded
-random subset (:func:`reasoning.success.fit_success_model`) and checked on a disjoint one; the
+random subset (:func:`execplain.reasoning.success.fit_success_model`) and checked on a disjoint one; the
 posterior then conditions on *all* n experiences through m inducing points Z (a seeded random
 subset of the inputs) by the sufficient statistics S = K_mn K_nm and b = K_mn y, accumulated in
 blocks: O(n m^2) time, O(m^2) memory. With A = noise K_mm + S,
@@ -25,7 +25,7 @@ import numpy as np
 from scipy.linalg import cho_solve, cholesky
 from scipy.linalg.blas import dsyrk
 
-from rules.errors import ModelFormatError
+from execplain.rules.errors import ModelFormatError
 
 from .success import (
     SCREEN_BLOCK,

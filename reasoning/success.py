@@ -19,8 +19,8 @@ import numpy as np
 from scipy.linalg import cho_solve, cholesky
 from scipy.linalg.lapack import dtrtrs
 
-from rules.errors import InputError, ModelFormatError
-from rules.experiences import is_number
+from execplain.rules.errors import InputError, ModelFormatError
+from execplain.rules.experiences import is_number
 
 __all__ = ["SuccessModel", "fit_success_model", "fit_paper_success_model", "PAPER_F", "DEFAULT_NOISE", "NOISE_BOUNDS", "NOISE_MIN"]
 

@@ -3,11 +3,11 @@
 Candidates are drawn around the model's experiences (F's training points, spread by a half of
 F's length scale, capped at a quarter of the parameter's range) and a quarter uniformly within
 the bounds; the constrained dimensions are fixed to the context's constraints. They are ranked
-by :mod:`reasoning.acquire` (default GP-UCB) among those the severity GP predicts safe; the
+by :mod:`execplain.reasoning.acquire` (default GP-UCB) among those the severity GP predicts safe; the
 severity GP shares F's kernel hyperparameters and is conditioned on the severe labels of the
 model's experiences. Each suggestion says why in words, with R's verdict beside it. For count > 1
 the batch is greedy by the criterion with F conditioned on fantasised outcomes at the earlier picks
-(:func:`reasoning.acquire.select_batch`), so that the suggestions do not all cluster at one spot.
+(:func:`execplain.reasoning.acquire.select_batch`), so that the suggestions do not all cluster at one spot.
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from rules.errors import InputError
-from rules.experiences import parse_context
-from rules.relations import environment, features
+from execplain.rules.errors import InputError
+from execplain.rules.experiences import parse_context
+from execplain.rules.relations import environment, features
 
 from .acquire import AcquisitionModels, AcquisitionSettings, condition, ranking_model, score_candidates, select, select_batch, why
 from .features import invert_features, jacobian_at, parameter_length_scales
@@ -108,7 +108,7 @@ def suggest_parameters(
 
     ``severe`` (n,) marks which of the model's training points were severe failures (None: no
     labels, so no candidate is avoided). ``batch`` (count > 1): ``believer``, the greedy batch of
-    :func:`reasoning.acquire.select_batch`, or ``top``, the count best by the single-point criterion."""
+    :func:`execplain.reasoning.acquire.select_batch`, or ``top``, the count best by the single-point criterion."""
     settings = settings or AcquisitionSettings()
     if batch not in BATCHES:
         raise InputError(f"batch must be one of {', '.join(BATCHES)}, got {batch!r}", field="batch")

@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from rules.errors import ExecplainError, InputError
-from rules.names import check_name
-from rules.ontology import Ontology, OntologyError, load_ontology
+from execplain.rules.errors import ExecplainError, InputError
+from execplain.rules.names import check_name
+from execplain.rules.ontology import Ontology, OntologyError, load_ontology
 
 from .model import ExecutionModel, learn_model
 

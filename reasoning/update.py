@@ -18,10 +18,10 @@ from typing import Any, Literal
 
 import numpy as np
 
-from rules.counts import RelationCounts
-from rules.errors import InputError, LearningError
-from rules.experiences import parse_experiences
-from rules.relations import environment, features, ground, ground_mode
+from execplain.rules.counts import RelationCounts
+from execplain.rules.errors import InputError, LearningError
+from execplain.rules.experiences import parse_experiences
+from execplain.rules.relations import environment, features, ground, ground_mode
 
 from .model import ExecutionModel
 from .sparse import EXACT_MAX, SparseSuccessModel, brier_score, fit_sparse_success_model, sparse_at

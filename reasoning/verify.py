@@ -1,10 +1,10 @@
 """Precondition verification by clingo on one long-lived grounded program (paper Alg. 2, line 10).
 
-The model program (facts + checker encoding, :mod:`rules.asp`) is grounded once together with a
+The model program (facts + checker encoding, :mod:`execplain.rules.asp`) is grounded once together with a
 query candidate ``cand(0)`` whose state is left open by choice atoms; each distinct qualitative
 state is then answered by one ``solve(assumptions=...)`` call and cached, so a batch of candidates
 costs one solve per *new* state plus vectorised numpy bookkeeping. A Checker is not thread-safe:
-use one per thread (:func:`reasoning.model.ExecutionModel.checker` does).
+use one per thread (:func:`execplain.reasoning.model.ExecutionModel.checker` does).
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import clingo
 import numpy as np
 
-from rules.asp import asp_value
-from rules.spec import ActionSpec
-from rules.vocabulary import Condition, Verdict, Violation, literal_key
+from execplain.rules.asp import asp_value
+from execplain.rules.spec import ActionSpec
+from execplain.rules.vocabulary import Condition, Verdict, Violation, literal_key
 
 __all__ = ["Verdict", "BatchVerdict", "Checker", "GroundedQuery", "literal_key"]
 

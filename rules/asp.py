@@ -1,7 +1,7 @@
 """Emission of learned preconditions as an ASP program: model facts + the versioned checker.
 
 The text is deterministic (fixed order, stable names) and is exactly what ``execplain rules``
-prints, what the plain ``clingo`` command accepts, and what :mod:`reasoning.verify` grounds.
+prints, what the plain ``clingo`` command accepts, and what :mod:`execplain.reasoning.verify` grounds.
 :class:`AspWriter` writes it; the module functions are the writer's one-call forms.
 """
 
@@ -48,16 +48,16 @@ def json_value(constant: str) -> Value:
 @cache
 def checker_encoding(version: int = CHECKER_VERSION) -> str:
     """The fixed checker encoding (``rules/lp/checker_v<version>.lp``)."""
-    return (resources.files("rules") / "lp" / f"checker_v{version}.lp").read_text()
+    return (resources.files("execplain.rules") / "lp" / f"checker_v{version}.lp").read_text()
 
 
 class AspWriter:
     """Writes one learned model (spec + R) as ASP facts, the whole program, or a state's facts.
 
-    Spec names are already ASP constants (validated by :mod:`rules.spec`); the writer checks them
+    Spec names are already ASP constants (validated by :mod:`execplain.rules.spec`); the writer checks them
     again and refuses one that is not a constant, or that gringo would read as a keyword
     (ExportError naming it), rather than emit a program that does not parse or says something
-    else. Free text (the object's name) only appears in comments, quoted (:func:`rules.names.quoted`):
+    else. Free text (the object's name) only appears in comments, quoted (:func:`execplain.rules.names.quoted`):
     no input can end the comment line.
     """
 

@@ -40,7 +40,7 @@ class RelationCounts:
         return RelationCounts(self.counts + other.counts, self.n_experiences + other.n_experiences, self.n_successes + other.n_successes)
 
     def preconditions(self, spec: ActionSpec, entropy_threshold: float = DEFAULT_ENTROPY_THRESHOLD) -> dict[str, ModePreconditions]:
-        """R by eq. (1)-(3), identical to :func:`rules.learn.learn_preconditions` on the same experiences."""
+        """R by eq. (1)-(3), identical to :func:`execplain.rules.learn.learn_preconditions` on the same experiences."""
         return preconditions_from_counts(spec, self.counts, self.n_experiences, self.n_successes, entropy_threshold)
 
     @classmethod

@@ -187,7 +187,7 @@ def parse_experiences(
     spec: ActionSpec, records: Sequence[Mapping[str, Any]], *, object_name: str | None = None, where: str = "experiences"
 ) -> ExperienceSet:
     """Validate records of ``spec``'s action (optionally only those of ``object_name``) into arrays:
-    names by :mod:`rules.names`, parameters finite and within the spec's bounds, context values
+    names by :mod:`execplain.rules.names`, parameters finite and within the spec's bounds, context values
     finite with magnitude at most :data:`CONTEXT_LIMIT`."""
     if object_name is not None:
         check_name(object_name, "object")
@@ -242,7 +242,7 @@ def parse_experiences(
 
 def read_experiences(path: str | Path) -> list[dict[str, Any]]:
     """The experience records of a JSONL file (one JSON object a line, blank lines skipped), as
-    :func:`reasoning.learn_model` takes them; a malformed line raises ExperienceError naming it.
+    :func:`execplain.reasoning.learn_model` takes them; a malformed line raises ExperienceError naming it.
     Records are validated against a spec when learning (:func:`parse_experiences`)."""
     return [rec for _, rec in read_jsonl_lines(path)]
 

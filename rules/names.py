@@ -3,9 +3,9 @@
 A name is 1 to 64 characters of ``A-Z a-z 0-9 _ . -``, starting with a letter or a digit: no
 space, no control character, nothing that ASP (``%``, ``.`` at the end of a line, ``:-``), PDDL
 (``;``, parentheses) or a file system (``/``) reads as syntax. An action name is in addition an
-ASP constant (:data:`rules.spec_types.ASP_NAME`), since it is written into the program clingo
+ASP constant (:data:`execplain.rules.spec_types.ASP_NAME`), since it is written into the program clingo
 grounds. REST, the CLI, JSONL files and the Python API all check names here; the writers
-(:mod:`rules.asp`, :mod:`rules.pddl`, :mod:`rules.words`) quote whatever they emit as well
+(:mod:`execplain.rules.asp`, :mod:`execplain.rules.pddl`, :mod:`execplain.rules.words`) quote whatever they emit as well
 (:func:`quoted`), a second wall for a name that reached them some other way.
 """
 

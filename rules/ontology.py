@@ -1,6 +1,6 @@
 """The object ontology: OWL classes read from Turtle with rdflib, Wu-Palmer similarity between them.
 
-The shipped ``rules/ontology/objects.ttl`` holds handles and tableware; more Turtle files come
+The shipped ``rules/ontologies/objects.ttl`` holds handles and tableware; more Turtle files come
 from ``$EXECPLAIN_ONTOLOGY`` (paths separated by ``os.pathsep``) or an explicit argument and are
 merged into one class hierarchy (``rdfs:subClassOf`` between named ``owl:Class``es). An object
 name maps to a class by spelling (``oven_handle`` -> ``OvenHandle``) or by an ``rdfs:label``.
@@ -123,7 +123,7 @@ class Ontology:
 
 def default_ontology_paths() -> list[Path]:
     """The shipped ontology, then the files (or folders of .ttl files) in ``$EXECPLAIN_ONTOLOGY``."""
-    paths = [Path(str(resources.files("rules") / "ontology" / "objects.ttl"))]
+    paths = [Path(str(resources.files("execplain.rules") / "ontologies" / "objects.ttl"))]
     for entry in os.environ.get(_ENV, "").split(os.pathsep):
         if entry:
             p = Path(entry)

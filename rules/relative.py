@@ -1,6 +1,6 @@
 """Object-relative parameters: values in units of a context box's half extent, converted to metres.
 
-A spec parameter declared with ``relative_to`` (see :class:`rules.spec.Parameter`) is a multiple of
+A spec parameter declared with ``relative_to`` (see :class:`execplain.rules.spec.Parameter`) is a multiple of
 the half extent (max[axis] - min[axis]) / 2 of a box in the context, so one model means the same
 grasp on a long and on a short handle. Executors act in metres: these functions convert both ways,
 vectorised over rows of contexts.

@@ -44,7 +44,7 @@ def spec_from_dict(raw: Mapping[str, Any]) -> ActionSpec:
 
 def _search_dirs() -> list[Path]:
     extra = [Path(p) for p in os.environ.get("EXECPLAIN_ACTIONS_PATH", "").split(os.pathsep) if p]
-    return extra + [Path(str(resources.files("rules") / "specs"))]
+    return extra + [Path(str(resources.files("execplain.rules") / "specs"))]
 
 
 def list_actions() -> list[str]:
@@ -94,7 +94,7 @@ def paper_action(name: str) -> ActionSpec:
     the pull with the duration itself as F's feature, for the paper's Algorithm 2 as published);
     otherwise (and where a user directory shadows the shipped spec) :func:`load_action`."""
     if action_origin(name) == "shipped":
-        path = Path(str(resources.files("rules") / "specs" / "paper")) / f"{name}.json"
+        path = Path(str(resources.files("execplain.rules") / "specs" / "paper")) / f"{name}.json"
         if path.is_file():
             return _load_file(str(path))
     return load_action(name)

@@ -1,4 +1,4 @@
-"""Strict validation of an action spec document into an :class:`rules.spec.ActionSpec`.
+"""Strict validation of an action spec document into an :class:`execplain.rules.spec.ActionSpec`.
 
 Every problem raises :class:`SpecError` naming the entry's path (``relations[3].parameters[1]``):
 unknown keys (with the nearest valid one), wrong types, unknown or duplicate names, indices

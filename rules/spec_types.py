@@ -1,5 +1,5 @@
-"""The frozen dataclasses an action spec is validated into (see :mod:`rules.spec` for loading and
-:mod:`rules.spec_check` for validation): context fields, parameters, features, relations, the
+"""The frozen dataclasses an action spec is validated into (see :mod:`execplain.rules.spec` for loading and
+:mod:`execplain.rules.spec_check` for validation): context fields, parameters, features, relations, the
 mode relation, axioms and the spec itself."""
 
 from __future__ import annotations

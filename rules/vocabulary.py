@@ -3,7 +3,7 @@
 One immutable type each, with one ``to_json`` (what the CLI, the Python API and the REST service
 write) and one ``to_asp`` (what clingo reads and derives). A value is ``bool`` for a boolean
 relation and the value name (``"short"``) for an ordinal one, everywhere; ASP spells booleans
-``true``/``false``. Hot paths keep integer codes (:meth:`rules.spec.Relation.code_of`) and only
+``true``/``false``. Hot paths keep integer codes (:meth:`execplain.rules.spec.Relation.code_of`) and only
 build these objects once per distinct qualitative state.
 """
 

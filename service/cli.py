@@ -1,4 +1,4 @@
-"""The ``execplain`` command line. Subcommands live in :mod:`service.commands` (one module per
+"""The ``execplain`` command line. Subcommands live in :mod:`execplain.service.commands` (one module per
 area, each with ``register(subparsers)``); heavy imports happen inside the commands so start-up
 stays lean. Every user error exits with status 2 and one line on stderr."""
 
@@ -14,8 +14,8 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
-import service.commands as commands
-from rules.errors import ExecplainError
+import execplain.service.commands as commands
+from execplain.rules.errors import ExecplainError
 
 __all__ = ["main", "build_parser", "json_argument", "flag_names", "CliError"]
 
@@ -57,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        module = importlib.import_module(f"service.commands.{info.name}")
+        module = importlib.import_module(f"execplain.service.commands.{info.name}")
         if hasattr(module, "register"):
             module.register(sub)
     return parser

@@ -24,8 +24,8 @@ from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.connection import wait
 from typing import TYPE_CHECKING, Any
 
-from sim.scenarios import DEFAULT_WORLD
-from sim.world import process_client
+from execplain.sim.scenarios import DEFAULT_WORLD
+from execplain.sim.world import process_client
 
 from .limits import LimitReached
 
@@ -48,7 +48,7 @@ def run_episode(
     scenario: str, seed: int, parameters: dict[str, float] | None, snapshot: bool, world: str = DEFAULT_WORLD
 ) -> dict[str, Any]:
     """One PyBullet episode on the evaluation scene of (seed, index 0) in ``world``; worker-process entry point."""
-    from sim.protocol import make_trial, run_trial  # deferred: only worker processes load the simulator
+    from execplain.sim.protocol import make_trial, run_trial  # deferred: only worker processes load the simulator
 
     png = None
     with tempfile.TemporaryDirectory(prefix="execplain-snap-") as tmp:
@@ -70,7 +70,7 @@ def run_experiment_job(
     scenario: str, n_train: int, n_eval: int, seed: int, job_id: str | None = None, acquisition: str = "random", world: str = DEFAULT_WORLD
 ) -> dict[str, Any]:
     """The paper's experiment (Algorithm 1 + evaluation, training by ``acquisition``) in this worker; returns JSON only."""
-    from sim.experiment import format_table, run_experiment  # deferred: only worker processes load the simulator
+    from execplain.sim.experiment import format_table, run_experiment  # deferred: only worker processes load the simulator
 
     def report(done: int, total: int) -> None:
         if job_id is None:

@@ -3,7 +3,7 @@
 For the latest version of every (action, object), the learner counts the stored experiences newer
 than the newest one that version learned from. A policy decides when to learn: every
 ``learn_every_n`` new experiences, or ``learn_every_s`` seconds after the version if any arrived
-(settings, 0 = off). The new version is :func:`reasoning.update.update_model` of the old one
+(settings, 0 = off). The new version is :func:`execplain.reasoning.update.update_model` of the old one
 (R's counts and F's statistics grow; no refit), except that a full relearn from every stored
 experience is scheduled when the data has grown by ``refit_growth`` since F's hyperparameters
 were fitted, or when the update found them drifted. Versions stay immutable; each one names its
@@ -21,9 +21,9 @@ from typing import Any
 
 from sqlalchemy import func, select
 
-from reasoning.model import ExecutionModel, learn_model
-from reasoning.update import update_model
-from rules.errors import ExecplainError
+from execplain.reasoning.model import ExecutionModel, learn_model
+from execplain.reasoning.update import update_model
+from execplain.rules.errors import ExecplainError
 
 from .store import crud
 from .store.db import Database

@@ -9,7 +9,7 @@ from typing import Any
 
 import orjson
 
-from rules.errors import ExecplainError
+from execplain.rules.errors import ExecplainError
 
 __all__ = ["LimitReached", "json_depth", "check_free_json"]
 

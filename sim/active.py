@@ -3,7 +3,7 @@
 ``random`` (the paper's protocol) draws every training execution from the training sampler.
 ``active`` draws the first episodes so (the bootstrap), then, per episode, ``settings.candidates``
 candidates from the same training sampler's distribution (vectorised) and executes the one that
-:mod:`reasoning.acquire` ranks best among those its severity GP predicts safe. The scenes are
+:mod:`execplain.reasoning.acquire` ranks best among those its severity GP predicts safe. The scenes are
 the training scenes of the random protocol (seeded by (seed, "train", i)); only the parameters
 differ. The learning curve is the ``guided`` success on fixed evaluation scenes after each block
 of training episodes.
@@ -17,18 +17,25 @@ from typing import Any
 
 import numpy as np
 
-from reasoning.acquire import AcquisitionModels, AcquisitionSettings, default_settings, fit_acquisition_models, score_candidates, select
-from reasoning.model import learn_model
-from reasoning.samplers import Guided
-from rules.errors import ExecplainError
-from rules.experiences import parse_context, parse_experiences
-from rules.relations import environment, features
-from sim.executors import Episode
-from sim.protocol import PHASES, make_trial, prepare_scene
-from sim.runners import Runner
-from sim.scenarios import DEFAULT_WORLD
-from sim.scenarios import scenario as get_scenario
-from sim.trials import count_outcomes, run_trials, sampled_trials
+from execplain.reasoning.acquire import (
+    AcquisitionModels,
+    AcquisitionSettings,
+    default_settings,
+    fit_acquisition_models,
+    score_candidates,
+    select,
+)
+from execplain.reasoning.model import learn_model
+from execplain.reasoning.samplers import Guided
+from execplain.rules.errors import ExecplainError
+from execplain.rules.experiences import parse_context, parse_experiences
+from execplain.rules.relations import environment, features
+from execplain.sim.executors import Episode
+from execplain.sim.protocol import PHASES, make_trial, prepare_scene
+from execplain.sim.runners import Runner
+from execplain.sim.scenarios import DEFAULT_WORLD
+from execplain.sim.scenarios import scenario as get_scenario
+from execplain.sim.trials import count_outcomes, run_trials, sampled_trials
 
 ON_POLICY_SAMPLES = 64  # M's guided samples ranked per episode with settings.on_policy_from
 
@@ -66,7 +73,7 @@ def sampler_frame(scenario: str, X: np.ndarray) -> np.ndarray:
 class ActiveSampler:
     """The ``active`` training sampler with its GPs kept between calls (hyperparameters are
     re-optimised every ``settings.refit_every`` episodes, otherwise reused). Default settings:
-    :func:`reasoning.acquire.default_settings` of the action's kind (straddle after 5 random
+    :func:`execplain.reasoning.acquire.default_settings` of the action's kind (straddle after 5 random
     episodes for the handle grasps; for pulling ucb after 2, ranked in :func:`sampler_frame`,
     ``settings.frame`` ``sampler``)."""
 

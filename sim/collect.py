@@ -4,7 +4,7 @@ A sampler turns (scenario, seed, episodes, model) into trials; SAMPLERS maps nam
 acquisition strategies plug in by name (``random``: the training sampler of Algorithm 1, the
 same episodes as ``experiment``'s training phase for the same seed; ``model``: one ``guided``
 sample of a learned model per scene). Sequential samplers choose each episode from the ones
-before it (``active``: :mod:`sim.active`), so their episodes run one at a time. Trials run on any
+before it (``active``: :mod:`execplain.sim.active`), so their episodes run one at a time. Trials run on any
 sim.runners runner; episodes are seeded by (seed, phase, index), so the local pool and Ray give
 the same experiences.
 """
@@ -15,15 +15,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from reasoning.sample import check_seed
-from rules.errors import InputError
-from sim.active import run_active_training
-from sim.protocol import Trial, make_trial
-from sim.runners import check_executor
-from sim.scenarios import DEFAULT_WORLD
-from sim.scenarios import scenario as get_scenario
-from sim.scenarios import world as get_world
-from sim.trials import check_counts, run_trials, sampled_trials, start_episode_runner
+from execplain.reasoning.sample import check_seed
+from execplain.rules.errors import InputError
+from execplain.sim.active import run_active_training
+from execplain.sim.protocol import Trial, make_trial
+from execplain.sim.runners import check_executor
+from execplain.sim.scenarios import DEFAULT_WORLD
+from execplain.sim.scenarios import scenario as get_scenario
+from execplain.sim.scenarios import world as get_world
+from execplain.sim.trials import check_counts, run_trials, sampled_trials, start_episode_runner
 
 __all__ = ["collect", "Collected", "SAMPLERS", "SEQUENTIAL_SAMPLERS", "SAMPLER_NAMES", "Sampler", "random_trials", "model_trials"]
 

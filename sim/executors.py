@@ -14,12 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from sim.gripper import ORIENTATIONS, SIM_HZ, Gripper
-from sim.perception import grasp_point_estimate
-from sim.render import snapshot as save_snapshot
-from sim.scenes import HandleScene, PullScene, build_handle_scene, build_pull_scene
-from sim.teacher import Teacher
-from sim.world import process_client, reset_world
+from execplain.sim.gripper import ORIENTATIONS, SIM_HZ, Gripper
+from execplain.sim.perception import grasp_point_estimate
+from execplain.sim.render import snapshot as save_snapshot
+from execplain.sim.scenes import HandleScene, PullScene, build_handle_scene, build_pull_scene
+from execplain.sim.teacher import Teacher
+from execplain.sim.world import process_client, reset_world
 
 __all__ = [
     "Episode",

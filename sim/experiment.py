@@ -17,20 +17,20 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from reasoning.model import ExecutionModel, learn_model
-from reasoning.sample import check_seed
-from rules.errors import InputError
-from rules.spec import paper_action
-from sim.active import learning_curve, run_active_training
-from sim.curve_plot import plot_learning_curves
-from sim.executors import Episode
-from sim.plots import plot_success_map, plot_training
-from sim.protocol import ACQUISITIONS, Trial, make_trial
-from sim.runners import check_executor
-from sim.scenarios import DEFAULT_WORLD
-from sim.scenarios import scenario as get_scenario
-from sim.scenarios import world as get_world
-from sim.trials import check_counts, count_outcomes, run_trials, sampled_trials, start_episode_runner
+from execplain.reasoning.model import ExecutionModel, learn_model
+from execplain.reasoning.sample import check_seed
+from execplain.rules.errors import InputError
+from execplain.rules.spec import paper_action
+from execplain.sim.active import learning_curve, run_active_training
+from execplain.sim.curve_plot import plot_learning_curves
+from execplain.sim.executors import Episode
+from execplain.sim.plots import plot_success_map, plot_training
+from execplain.sim.protocol import ACQUISITIONS, Trial, make_trial
+from execplain.sim.runners import check_executor
+from execplain.sim.scenarios import DEFAULT_WORLD
+from execplain.sim.scenarios import scenario as get_scenario
+from execplain.sim.scenarios import world as get_world
+from execplain.sim.trials import check_counts, count_outcomes, run_trials, sampled_trials, start_episode_runner
 
 __all__ = [
     "ExperimentResult",
@@ -112,13 +112,13 @@ def run_experiment(
     ``on_progress(done, total)`` is called after every episode (e.g. to update a job record);
     ``noise`` None learns F's noise term from the data (the library default), a number fixes it.
     ``acquisition`` picks the training executions: ``random`` (the paper's) or ``active``
-    (:mod:`sim.active`, tuned by ``acquisition_settings``); ``curve_block`` adds the learning curve (guided after every block of
+    (:mod:`execplain.sim.active`, tuned by ``acquisition_settings``); ``curve_block`` adds the learning curve (guided after every block of
     training episodes, on the first ``curve_eval`` evaluation scenes, default all).
     ``executor`` ``ray`` runs the episodes as Ray tasks (at ``address``, or on a local Ray with
     ``workers`` CPUs); the results are the same as with the local pool. ``world``: a name of
     sim.scenarios.WORLDS. ``algorithm2_f``: the F the r_minus and r_plus columns sample with,
-    ``paper`` (the authors' regressor, :func:`reasoning.success.fit_paper_success_model`, on the
-    same training experiences and the paper's own features, :func:`rules.spec.paper_action`: the
+    ``paper`` (the authors' regressor, :func:`execplain.reasoning.success.fit_paper_success_model`, on the
+    same training experiences and the paper's own features, :func:`execplain.rules.spec.paper_action`: the
     published method as published) or ``execplain`` (the learned F
     guided uses). Bad arguments are InputErrors naming the argument."""
     entry = get_scenario(scenario)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.urdf import GripperGeometry, gripper_urdf, write_urdf
+from execplain.sim.urdf import GripperGeometry, gripper_urdf, write_urdf
 
 __all__ = ["Gripper", "ORIENTATIONS", "SIM_HZ"]
 

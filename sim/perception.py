@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.scenes import HandleScene, PullScene
+from execplain.sim.scenes import HandleScene, PullScene
 
 __all__ = ["HandlePerception", "PullPerception", "estimate_handle", "estimate_pull", "grasp_point_estimate"]
 

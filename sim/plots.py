@@ -8,9 +8,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from reasoning.plots import save_figure, success_map_figure, training_points_figure
-from rules.spec import load_action
-from sim.scenarios import scenario as get_scenario
+from execplain.reasoning.plots import save_figure, success_map_figure, training_points_figure
+from execplain.rules.spec import load_action
+from execplain.sim.scenarios import scenario as get_scenario
 
 __all__ = ["plot_training", "plot_success_map"]
 

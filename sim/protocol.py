@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from sim.executors import Episode
-from sim.scenarios import DEFAULT_WORLD
-from sim.scenarios import scenario as get_scenario
-from sim.scenarios import world as get_world
-from sim.scenes import SceneSpec
+from execplain.sim.executors import Episode
+from execplain.sim.scenarios import DEFAULT_WORLD
+from execplain.sim.scenarios import scenario as get_scenario
+from execplain.sim.scenarios import world as get_world
+from execplain.sim.scenes import SceneSpec
 
 __all__ = [
     "PHASES",

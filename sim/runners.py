@@ -2,7 +2,7 @@
 
 Every runner has ``map(fn, items, chunksize)`` yielding results in item order and ``shutdown()``;
 each worker process runs ``initializer`` once (the simulation opens its PyBullet DIRECT client
-there, :func:`sim.trials.start_episode_runner`), and every episode is seeded by (seed, phase,
+there, :func:`execplain.sim.trials.start_episode_runner`), and every episode is seeded by (seed, phase,
 index), so the runner never changes a result. Nothing here knows what an episode is.
 """
 
@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, Protocol
 
-from rules.errors import InputError
+from execplain.rules.errors import InputError
 
 __all__ = ["Runner", "RayRunner", "start_pool", "start_runner", "check_executor", "EXECUTORS"]
 

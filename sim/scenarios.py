@@ -22,12 +22,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from rules.errors import InputError
-from rules.spec import load_action
-from sim.executors import PULL_SPEED, Episode, execute_grasp, execute_pull
-from sim.perception import estimate_handle, estimate_pull
-from sim.scenes import HandleLayout, HandleScene, PullLayout, PullScene, SceneLayout, SceneSpec
-from sim.urdf import HandleGeometry
+from execplain.rules.errors import InputError
+from execplain.rules.spec import load_action
+from execplain.sim.executors import PULL_SPEED, Episode, execute_grasp, execute_pull
+from execplain.sim.perception import estimate_handle, estimate_pull
+from execplain.sim.scenes import HandleLayout, HandleScene, PullLayout, PullScene, SceneLayout, SceneSpec
+from execplain.sim.urdf import HandleGeometry
 
 __all__ = [
     "Scenario",
@@ -262,7 +262,7 @@ def _execute_pull(
 
 
 def _prepare_panda(scene: SceneSpec, rng: np.random.Generator) -> tuple[Any, dict[str, Any]]:
-    from sim.panda.protocol import prepare  # deferred: ~292 ms at import, needed only on this path
+    from execplain.sim.panda.protocol import prepare  # deferred: ~292 ms at import, needed only on this path
 
     return prepare(scene, rng)
 
@@ -270,7 +270,7 @@ def _prepare_panda(scene: SceneSpec, rng: np.random.Generator) -> tuple[Any, dic
 def _execute_panda(
     scene: Any, context: dict[str, Any], parameters: dict[str, float], seed: int, snapshot_path: str | Path | None
 ) -> Episode:
-    from sim.panda.protocol import execute  # deferred: ~280 ms at import, needed only on this path
+    from execplain.sim.panda.protocol import execute  # deferred: ~280 ms at import, needed only on this path
 
     return execute(scene, context, parameters, seed, snapshot_path)
 

@@ -3,7 +3,7 @@
 A scene *spec* is a frozen dataclass of true poses drawn from a numpy Generator without any
 PyBullet call, so the experiment runner can derive contexts in the main process; `build_*`
 turns a spec into bodies in a given physics client. A *layout* says how one kind of scene is
-randomised (the scenario registry, :mod:`sim.scenarios`, gives every scenario its layout).
+randomised (the scenario registry, :mod:`execplain.sim.scenarios`, gives every scenario its layout).
 Robot frame = world frame: the robot stands at the origin, x points away from it, z up.
 """
 
@@ -14,7 +14,7 @@ from typing import Literal
 
 import numpy as np
 
-from sim.urdf import HandleGeometry, cabinet_urdf, fridge_urdf, oven_urdf, write_urdf
+from execplain.sim.urdf import HandleGeometry, cabinet_urdf, fridge_urdf, oven_urdf, write_urdf
 
 __all__ = [
     "PULL_DISTANCES",

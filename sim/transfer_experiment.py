@@ -19,19 +19,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from reasoning.model import learn_model
-from reasoning.samplers import Guided
-from reasoning.transfer import transfer_model
-from rules.errors import InputError
-from rules.ontology import load_ontology
-from rules.relative import relative_experiences, to_metric
-from rules.spec import load_action
-from sim.executors import Episode
-from sim.experiment import ExperimentResult, run_experiment, write_outputs
-from sim.protocol import episode_seed, make_trial, run_trial
-from sim.scenarios import DEFAULT_WORLD, Scenario
-from sim.scenarios import scenario as get_scenario
-from sim.trials import NO_SAMPLE, count_outcomes, run_trials
+from execplain.reasoning.model import learn_model
+from execplain.reasoning.samplers import Guided
+from execplain.reasoning.transfer import transfer_model
+from execplain.rules.errors import InputError
+from execplain.rules.ontology import load_ontology
+from execplain.rules.relative import relative_experiences, to_metric
+from execplain.rules.spec import load_action
+from execplain.sim.executors import Episode
+from execplain.sim.experiment import ExperimentResult, run_experiment, write_outputs
+from execplain.sim.protocol import episode_seed, make_trial, run_trial
+from execplain.sim.scenarios import DEFAULT_WORLD, Scenario
+from execplain.sim.scenarios import scenario as get_scenario
+from execplain.sim.trials import NO_SAMPLE, count_outcomes, run_trials
 
 __all__ = [
     "TransferResult",

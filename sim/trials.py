@@ -6,13 +6,13 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
-from reasoning.samplers import sampler_for
-from rules.errors import InputError, ModeNotLearnedError, SamplingError
-from sim.executors import Episode
-from sim.protocol import Trial, episode_seed, make_trial, run_trial
-from sim.runners import Runner, start_runner
-from sim.scenarios import DEFAULT_WORLD
-from sim.world import process_client
+from execplain.reasoning.samplers import sampler_for
+from execplain.rules.errors import InputError, ModeNotLearnedError, SamplingError
+from execplain.sim.executors import Episode
+from execplain.sim.protocol import Trial, episode_seed, make_trial, run_trial
+from execplain.sim.runners import Runner, start_runner
+from execplain.sim.scenarios import DEFAULT_WORLD
+from execplain.sim.world import process_client
 
 __all__ = ["NO_SAMPLE", "start_episode_runner", "run_trials", "count_outcomes", "sampled_trials", "check_counts"]
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 
-from sim.gripper import DT
+from execplain.sim.gripper import DT
 
 __all__ = ["connect", "process_client", "reset_world", "SOLVER_ITERATIONS"]
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 from threadpoolctl import threadpool_limits
 
-from reasoning.model import ExecutionModel, learn_model
-from rules.spec import load_action, paper_action
+from execplain.reasoning.model import ExecutionModel, learn_model
+from execplain.rules.spec import load_action, paper_action
 from tests.synthetic import grasp_experiences, pull_experiences
 
 # one BLAS thread per test process, as the app sets for itself: pytest-xdist's two workers with two

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rules.spec import ActionSpec
+from execplain.rules.spec import ActionSpec
 
 
 def precondition_matrix(spec: ActionSpec, literals) -> tuple[np.ndarray, np.ndarray]:

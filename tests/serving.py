@@ -38,7 +38,7 @@ def running_server(db: Path, log: Path, port: int | None = None, args: tuple[str
         environ.pop("EXECPLAIN_API_KEY", None)
     with open(log, "a") as out:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "service.cli", "serve", "--port", str(port), *args],
+            [sys.executable, "-m", "execplain.service.cli", "serve", "--port", str(port), *args],
             cwd=db.parent,
             env=environ,
             stdout=out,

@@ -14,7 +14,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from rules.errors import ExecplainError, LearningError, ModeNotLearnedError, SamplingError
+from execplain.rules.errors import ExecplainError, LearningError, ModeNotLearnedError, SamplingError
 
 from ..limits import LimitReached
 from ..schemas.common import CORE_ERROR

@@ -1,7 +1,7 @@
 """The ``Idempotency-Key`` header on writes: a request carrying a key already answered gets the
 stored answer again (header ``Idempotent-Replayed: true``) and writes nothing; the same key with
 a different query or body is refused (422). Answers are kept in the database
-(:mod:`service.store.idempotency`), committed with the write they answer."""
+(:mod:`execplain.service.store.idempotency`), committed with the write they answer."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from typing import Annotated, Any
 from fastapi import Depends, FastAPI, Request
 from starlette.concurrency import run_in_threadpool
 
-from rules.errors import InputError
+from execplain.rules.errors import InputError
 
 from ..store.idempotency import IdempotentRequest, KeyTaken, fingerprint, legacy_fingerprint, lookup
 from .errors import error_body

@@ -1,6 +1,6 @@
 """A typed Python client of the execplain REST service, for robots and scripts.
 
-    from service.client import Client
+    from execplain.client import Client
 
     with Client("http://127.0.0.1:8000", api_key=None) as c:
         result = c.sample(1, {"handle_min": [0.78, -0.12, 0.55], "handle_max": [0.80, 0.12, 0.57]}, count=3, seed=0)
@@ -8,8 +8,8 @@
             print(s.parameters, s.success_mean)
         print(c.explain(1, context, result.samples[0].parameters).text)
 
-Answers are frozen dataclasses (:mod:`service.client._types`); errors are the project's
-(:class:`rules.errors.InputError` with the server's ``field``, :class:`~rules.errors.SamplingError`, ...)
+Answers are frozen dataclasses (:mod:`execplain.client._types`); errors are the project's
+(:class:`execplain.rules.errors.InputError` with the server's ``field``, :class:`~execplain.rules.errors.SamplingError`, ...)
 or the client's own (:class:`NotFoundError`, :class:`AuthError`, :class:`ServiceError`).
 """
 

@@ -18,7 +18,7 @@ from typing import Any, Generic, TypeVar
 import httpx
 import orjson
 
-from rules.errors import ExecplainError, InputError, LearningError, ModeNotLearnedError, SamplingError
+from execplain.rules.errors import ExecplainError, InputError, LearningError, ModeNotLearnedError, SamplingError
 
 from ._types import Diagnosis, ExperienceIds, Explanation, Model, Page, Prediction, SampleResult, SampleWhy, decode
 

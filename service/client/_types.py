@@ -1,5 +1,5 @@
 """The answers of the REST service as frozen dataclasses, field for field the JSON of
-:mod:`service.schemas` (which is what the core's ``to_json`` writes). Decoding is tolerant:
+:mod:`execplain.service.schemas` (which is what the core's ``to_json`` writes). Decoding is tolerant:
 fields a newer server adds are kept in ``extra`` and otherwise ignored, fields an older server
 leaves out take their defaults."""
 

@@ -9,15 +9,15 @@ import re
 import sys
 from typing import TYPE_CHECKING, Any
 
-from rules.errors import ExperienceError
-from rules.experiences import read_jsonl_lines
-from rules.learn import DEFAULT_ENTROPY_THRESHOLD
-from rules.spec import load_action
+from execplain.rules.errors import ExperienceError
+from execplain.rules.experiences import read_jsonl_lines
+from execplain.rules.learn import DEFAULT_ENTROPY_THRESHOLD
+from execplain.rules.spec import load_action
 
 from ..cli import CliError, flag_names, json_argument
 
 if TYPE_CHECKING:
-    from reasoning.model import ExecutionModel
+    from execplain.reasoning.model import ExecutionModel
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -96,7 +96,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def load_model(path: str) -> ExecutionModel:
     """Read MODEL.json into an ExecutionModel with one clear error on failure."""
-    from reasoning.model import ExecutionModel  # deferred: keeps `execplain` start-up light (~286 ms)
+    from execplain.reasoning.model import ExecutionModel  # deferred: keeps `execplain` start-up light (~286 ms)
 
     return ExecutionModel.load(path)
 
@@ -108,7 +108,7 @@ def _finite(value: float, name: str) -> float:
 
 
 def cmd_learn(args: argparse.Namespace) -> int:
-    from reasoning.model import learn_model  # deferred: keeps `execplain` start-up light (~381 ms)
+    from execplain.reasoning.model import learn_model  # deferred: keeps `execplain` start-up light (~381 ms)
 
     spec = load_action(args.action)
     # a file may hold several actions (the seed data does): keep this one's, and records without a valid action name,
@@ -120,7 +120,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
     records = [rec for _, rec in numbered]
     settings: dict[str, Any] = {}  # only what was given: the library keeps its own defaults
     if args.noise is not None:
-        from reasoning.success import NOISE_MIN  # deferred: keeps `execplain` start-up light (~354 ms)
+        from execplain.reasoning.success import NOISE_MIN  # deferred: keeps `execplain` start-up light (~354 ms)
 
         if _finite(args.noise, "--noise") < NOISE_MIN:
             raise CliError(
@@ -169,8 +169,8 @@ def cmd_rules(args: argparse.Namespace) -> int:
 
 def cmd_sample(args: argparse.Namespace) -> int:
     # deferred: keeps `execplain` start-up light (~372 ms)
-    from reasoning.sample import sample_parameters
-    from reasoning.samplers import sampler_for
+    from execplain.reasoning.sample import sample_parameters
+    from execplain.reasoning.samplers import sampler_for
 
     model = load_model(args.model)
     context = json_argument(args.context, "--context")

@@ -8,9 +8,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from sim.protocol import ACQUISITIONS
-from sim.runners import EXECUTORS
-from sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
+from execplain.sim.protocol import ACQUISITIONS
+from execplain.sim.runners import EXECUTORS
+from execplain.sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
 
 from ..cli import flag_names
 
@@ -76,8 +76,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     # imported here: the learner (scipy, scikit-learn) loads only when an experiment runs, so the CLI starts fast
-    from sim.experiment import format_table, run_experiment
-    from sim.transfer_experiment import format_transfer, run_transfer_experiment  # deferred: keeps `execplain` start-up light (~330 ms)
+    from execplain.sim.experiment import format_table, run_experiment
+    from execplain.sim.transfer_experiment import (  # deferred: keeps `execplain` start-up light (~330 ms)
+        format_transfer,
+        run_transfer_experiment,
+    )
 
     out = Path(args.out) if args.out else Path("runs") / f"{args.scenario}-{args.seed}"
     kwargs = {} if args.noise is None else {"noise": args.noise}

@@ -8,9 +8,9 @@ import json
 import sys
 from pathlib import Path
 
-from rules.experiences import read_jsonl_lines
-from sim.runners import EXECUTORS
-from sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
+from execplain.rules.experiences import read_jsonl_lines
+from execplain.sim.runners import EXECUTORS
+from execplain.sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
 
 from ..cli import CliError, flag_names
 from .core import load_model
@@ -51,7 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_update(args: argparse.Namespace) -> int:
-    from reasoning.update import update_model  # deferred: keeps `execplain` start-up light (~334 ms)
+    from execplain.reasoning.update import update_model  # deferred: keeps `execplain` start-up light (~334 ms)
 
     model = load_model(args.model)
     records = [rec for _, rec in read_jsonl_lines(args.experiences)]
@@ -92,7 +92,7 @@ def cmd_collect(args: argparse.Namespace) -> int:
     if args.sampler == "model" and args.model is None:
         raise CliError("--sampler model needs --model MODEL.json", field="--model")
     # imported here: the learner (scipy, scikit-learn) loads only when experiences are collected, so the CLI starts fast
-    from sim.collect import collect
+    from execplain.sim.collect import collect
 
     model = None
     if args.model is not None:

@@ -53,7 +53,7 @@ def available_cores() -> int:
 
 
 def configure_logging(level: str) -> None:
-    """execplain's loggers to stderr through the buffered writer of :mod:`service.logs`."""
+    """execplain's loggers to stderr through the buffered writer of :mod:`execplain.service.logs`."""
 
     configure(level)
 
@@ -125,7 +125,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         "serving on http://%s:%d with %d worker(s) (database %s)", args.host, args.port, workers, _redact(settings.database_url)
     )
     if workers > 1:
-        run_uvicorn("service.commands.serve:worker_app", args.host, args.port, workers)
+        run_uvicorn("execplain.service.commands.serve:worker_app", args.host, args.port, workers)
     else:
         import uvicorn  # deferred: keeps `execplain` start-up light (~48 ms)
 

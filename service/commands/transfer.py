@@ -7,7 +7,7 @@ import argparse
 import json
 from pathlib import Path
 
-from rules.spec import load_action
+from execplain.rules.spec import load_action
 
 from ..cli import CliError, json_argument
 from .core import load_model
@@ -38,8 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_transfer(args: argparse.Namespace) -> int:
     # deferred: keeps `execplain` start-up light (~340 ms)
-    from reasoning.transfer import DEFAULT_MIN_SIMILARITY, transfer_model
-    from rules.ontology import load_ontology
+    from execplain.reasoning.transfer import DEFAULT_MIN_SIMILARITY, transfer_model
+    from execplain.rules.ontology import load_ontology
 
     load_action(args.action)  # an unknown action is named as such, before any model is read
     folder = Path(args.models)

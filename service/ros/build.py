@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy
 
-from rules.errors import ExecplainError
+from execplain.rules.errors import ExecplainError
 
 __all__ = ["SOURCE", "PACKAGE", "SetupError", "SetupReport", "setup_interfaces", "patch_exports", "source_digest"]
 

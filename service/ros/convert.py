@@ -8,9 +8,8 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from rules.errors import InputError
-
-from ..client._types import Cause, LiteralExplanation, Model, Value
+from execplain.client._types import Cause, LiteralExplanation, Model, Value
+from execplain.rules.errors import InputError
 
 __all__ = [
     "context_of",

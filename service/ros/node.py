@@ -1,6 +1,6 @@
 """The ROS 2 node ``execplain``: services ``/execplain/sample``, ``/execplain/explain``,
 ``/execplain/diagnose``, ``/execplain/record`` and ``/execplain/learn`` (``execplain_interfaces``),
-each answered through :class:`service.client.Client`, so a fleet of robots shares one REST
+each answered through :class:`execplain.client.Client`, so a fleet of robots shares one REST
 service and its store.
 
 ROS parameters (read at start): ``server_url``, ``api_key``, ``timeout_s`` (per HTTP attempt),
@@ -21,9 +21,9 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 
-from rules.errors import ExecplainError, InputError
+from execplain.client import Client
+from execplain.rules.errors import ExecplainError, InputError
 
-from ..client import Client
 from .convert import cause_message, context_of, literal_message, model_id_of, named_values, optional, parameters_of, preconditions_text
 
 __all__ = ["ExecplainNode", "main", "NODE_NAME", "DEFAULTS"]

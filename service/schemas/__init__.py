@@ -1,7 +1,7 @@
 """Request and response bodies of the REST API (pydantic), one module per area.
 
 Error bodies are always ``{"detail": {"field": str | null, "message": str, "code": str, ...}}``;
-see :class:`service.schemas.common.ErrorResponse`.
+see :class:`execplain.service.schemas.common.ErrorResponse`.
 """
 
 from .actions import ActionPublic, ActionsPublic

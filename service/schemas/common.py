@@ -8,8 +8,8 @@ from typing import Annotated, Any
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 from pydantic_core import PydanticCustomError
 
-from rules.errors import ExecplainError
-from rules.names import NAME_MAX_CHARS, NAME_PATTERN, check_name
+from execplain.rules.errors import ExecplainError
+from execplain.rules.names import NAME_MAX_CHARS, NAME_PATTERN, check_name
 
 __all__ = [
     "ErrorDetail",

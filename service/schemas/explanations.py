@@ -1,5 +1,5 @@
-"""Response bodies mirroring the core's types (:mod:`rules.vocabulary`, :class:`reasoning.Explanation`,
-:class:`reasoning.Diagnosis`): what ``to_json`` writes, field by field, so /openapi.json documents
+"""Response bodies mirroring the core's types (:mod:`execplain.rules.vocabulary`, :class:`execplain.reasoning.Explanation`,
+:class:`execplain.reasoning.Diagnosis`): what ``to_json`` writes, field by field, so /openapi.json documents
 every literal, margin and fix. A value is a JSON boolean for a boolean relation and the value's
 name for an ordinal one."""
 

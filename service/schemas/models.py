@@ -7,8 +7,8 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, Field
 
-from reasoning.success import NOISE_MIN
-from rules.learn import DEFAULT_ENTROPY_THRESHOLD
+from execplain.reasoning.success import NOISE_MIN
+from execplain.rules.learn import DEFAULT_ENTROPY_THRESHOLD
 
 from .common import Name, Strict
 

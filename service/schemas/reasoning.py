@@ -7,9 +7,9 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field, model_validator
 
-from reasoning.diagnose import check_outcome
-from reasoning.sample import MAX_SEED
-from reasoning.samplers import ROBUST_STEP, ROBUST_STEP_BOUNDS, TAU_BOUNDS, Method
+from execplain.reasoning.diagnose import check_outcome
+from execplain.reasoning.sample import MAX_SEED
+from execplain.reasoning.samplers import ROBUST_STEP, ROBUST_STEP_BOUNDS, TAU_BOUNDS, Method
 
 from .common import Context, Parameters, Strict, core_checked
 from .explanations import DiagnosisPublic, DriverPublic, ExplanationPublic, Violation

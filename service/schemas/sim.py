@@ -7,8 +7,8 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 
-from sim.protocol import ACQUISITIONS
-from sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
+from execplain.sim.protocol import ACQUISITIONS
+from execplain.sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
 
 from .common import Id, Parameters, Strict
 

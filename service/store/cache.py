@@ -10,16 +10,16 @@ import threading
 from collections import OrderedDict
 from typing import TYPE_CHECKING, Any
 
-from reasoning.model import ExecutionModel
-from rules.errors import UnknownActionError
-from rules.spec import action_origin, list_actions, load_action, spec_from_dict
+from execplain.reasoning.model import ExecutionModel
+from execplain.rules.errors import UnknownActionError
+from execplain.rules.spec import action_origin, list_actions, load_action, spec_from_dict
 
 from . import crud
 from .db import Database
 
 if TYPE_CHECKING:
-    from reasoning.model import ExecutionModel
-    from rules.spec import ActionSpec
+    from execplain.reasoning.model import ExecutionModel
+    from execplain.rules.spec import ActionSpec
 
     from .tables import ModelRow
 

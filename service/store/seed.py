@@ -14,7 +14,7 @@ from typing import Any
 
 from sqlalchemy.exc import IntegrityError
 
-from sim.scenarios import PAPER_SCENARIOS
+from execplain.sim.scenarios import PAPER_SCENARIOS
 
 from . import crud
 from .db import Database
@@ -28,7 +28,7 @@ SEED_JOB_ID = "seed"
 
 
 def default_seed_dir() -> Path:
-    return Path(str(resources.files("service") / "seed_data"))
+    return Path(str(resources.files("execplain.service") / "seed_data"))
 
 
 def load_seed_data(db: Database, seed_dir: str | Path | None = None) -> tuple[int, int]:
@@ -90,7 +90,7 @@ def generate_seed_data(
 
     The experiments run in the floating world (the paper's setting), whatever the simulator's
     default: the shipped seed data and every figure measured on it were made there."""
-    from sim.experiment import METHODS, run_experiment  # deferred: the server starts without the simulator (~16 ms)
+    from execplain.sim.experiment import METHODS, run_experiment  # deferred: the server starts without the simulator (~16 ms)
 
     folder = Path(out_dir) if out_dir else default_seed_dir()
     (folder / "models").mkdir(parents=True, exist_ok=True)

@@ -19,15 +19,15 @@ import numpy as np
 import pybullet as p
 from scipy.spatial.transform import Rotation
 
-from sim.executors import PULL_SPEED, Episode, object_name
-from sim.executors import _experience as floating_experience
-from sim.gripper import DT, SIM_HZ
-from sim.panda.arm import FINGER_JOINTS, HAND_HALF_THICKNESS, HAND_ORIENTATIONS, HOME, MAX_HALF_GAP, Plan
-from sim.panda.perception import ObservedScene
-from sim.panda.world import PandaWorld, handle_axis_from_scene
-from sim.render import snapshot as save_snapshot
-from sim.scenes import HandleScene, PullScene
-from sim.teacher import Label, Teacher
+from execplain.sim.executors import PULL_SPEED, Episode, object_name
+from execplain.sim.executors import _experience as floating_experience
+from execplain.sim.gripper import DT, SIM_HZ
+from execplain.sim.panda.arm import FINGER_JOINTS, HAND_HALF_THICKNESS, HAND_ORIENTATIONS, HOME, MAX_HALF_GAP, Plan
+from execplain.sim.panda.perception import ObservedScene
+from execplain.sim.panda.world import PandaWorld, handle_axis_from_scene
+from execplain.sim.render import snapshot as save_snapshot
+from execplain.sim.scenes import HandleScene, PullScene
+from execplain.sim.teacher import Label, Teacher
 
 __all__ = ["PandaGraspSettings", "PandaPullSettings", "execute_panda", "execute_panda_grasp", "execute_panda_pull"]
 

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from sim.panda.arm import PARK
-from sim.panda.camera import (
+from execplain.sim.panda.arm import PARK
+from execplain.sim.panda.camera import (
     CameraIntrinsics,
     DepthNoise,
     back_project,
@@ -24,9 +24,9 @@ from sim.panda.camera import (
     render_frame,
     segment_id,
 )
-from sim.panda.world import PandaScene, PandaWorld
-from sim.perception import estimate_pull
-from sim.scenes import HandleScene, PullScene
+from execplain.sim.panda.world import PandaScene, PandaWorld
+from execplain.sim.perception import estimate_pull
+from execplain.sim.scenes import HandleScene, PullScene
 
 __all__ = ["Observation", "ObservedScene", "estimate_box", "observe"]
 

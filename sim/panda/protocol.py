@@ -15,11 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from sim.executors import Episode
-from sim.panda.episodes import execute_panda
-from sim.panda.perception import Observation, ObservedScene, observe
-from sim.panda.world import PandaScene, panda_scene
-from sim.scenes import SceneSpec
+from execplain.sim.executors import Episode
+from execplain.sim.panda.episodes import execute_panda
+from execplain.sim.panda.perception import Observation, ObservedScene, observe
+from execplain.sim.panda.world import PandaScene, panda_scene
+from execplain.sim.scenes import SceneSpec
 
 __all__ = ["execute", "observe_cached", "prepare"]
 
@@ -42,7 +42,7 @@ def execute(
 ) -> Episode:
     """Execute in this process's panda world; `context` must be what `prepare` perceived."""
     if context != observed.observation.context:
-        from rules.errors import InputError  # deferred: ~25 ms at import, needed only on this path
+        from execplain.rules.errors import InputError  # deferred: ~25 ms at import, needed only on this path
 
         raise InputError("a panda-world trial's context must be the one its camera perceived", field="context")
     return execute_panda(observed, parameters, seed, snapshot_path)

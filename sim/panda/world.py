@@ -17,10 +17,10 @@ from typing import ClassVar
 import numpy as np
 import pybullet as p
 
-from sim.gripper import DT
-from sim.panda.arm import HOME, PandaArm
-from sim.panda.camera import CameraPose
-from sim.scenes import (
+from execplain.sim.gripper import DT
+from execplain.sim.panda.arm import HOME, PandaArm
+from execplain.sim.panda.camera import CameraPose
+from execplain.sim.scenes import (
     BuiltHandleScene,
     BuiltPullScene,
     HandleScene,
@@ -29,8 +29,8 @@ from sim.scenes import (
     build_handle_scene,
     build_pull_scene,
 )
-from sim.urdf import FRIDGE_DOOR_WIDTH, FRIDGE_HANDLE_EDGE, OVEN_DOOR_HEIGHT, OVEN_HANDLE_TOP
-from sim.world import SOLVER_ITERATIONS, connect
+from execplain.sim.urdf import FRIDGE_DOOR_WIDTH, FRIDGE_HANDLE_EDGE, OVEN_DOOR_HEIGHT, OVEN_HANDLE_TOP
+from execplain.sim.world import SOLVER_ITERATIONS, connect
 
 __all__ = ["BasePose", "PandaScene", "PandaWorld", "handle_axis_from_scene", "panda_scene", "sample_base"]
 

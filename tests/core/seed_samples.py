@@ -15,8 +15,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from reasoning.model import ExecutionModel
-from reasoning.samplers import sampler_for
+from execplain.reasoning.model import ExecutionModel
+from execplain.reasoning.samplers import sampler_for
 
 ROOT = Path(__file__).resolve().parents[2]
 MODELS = ROOT / "service" / "seed_data" / "models"

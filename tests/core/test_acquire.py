@@ -12,8 +12,8 @@ from hypothesis.extra.numpy import arrays
 from scipy.stats import norm
 
 from bench.active_variants import RESEARCH_FIELDS, ResearchSettings
-from reasoning import learn_model
-from reasoning.acquire import (
+from execplain.reasoning import learn_model
+from execplain.reasoning.acquire import (
     AcquisitionSettings,
     Scores,
     cap_length_scales,
@@ -28,13 +28,13 @@ from reasoning.acquire import (
     select_batch,
     why,
 )
-from reasoning.success import fit_success_model
-from reasoning.suggest import local_candidates, suggest_parameters
-from rules.errors import InputError
-from rules.spec import load_action
-from sim.active import sampler_frame
-from sim.executors import PULL_SPEED
-from sim.scenarios import PullTraining
+from execplain.reasoning.success import fit_success_model
+from execplain.reasoning.suggest import local_candidates, suggest_parameters
+from execplain.rules.errors import InputError
+from execplain.rules.spec import load_action
+from execplain.sim.active import sampler_frame
+from execplain.sim.executors import PULL_SPEED
+from execplain.sim.scenarios import PullTraining
 from tests.synthetic import grasp_experiences
 
 

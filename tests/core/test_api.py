@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -14,11 +15,12 @@ from pathlib import Path
 
 import pytest
 
-import reasoning
-import rules
-from reasoning import ExecutionModel, diagnose, explain, export, learn_model, sample_parameters
-from service.cli import main
+from execplain import reasoning, rules
+from execplain.reasoning import ExecutionModel, diagnose, explain, export, learn_model, sample_parameters
+from execplain.service.cli import main
 from tests.conftest import drawer_context
+
+PACKAGE_DIRS = {"rules": "rules", "reasoning": "reasoning", "sim": "sim", "service": "service", "client": "service/client"}
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -203,9 +205,18 @@ def test_a_package_imports_only_the_layers_below_it(package):
 @pytest.mark.slow  # mypy over every package (minutes without its cache)
 def test_mypy_is_clean_on_every_package():
     pytest.importorskip("mypy")
+    # mypy cannot follow the editable install's import hook, so it reads the installed layout from
+    # a tree of links (execplain/rules -> rules/, ..., execplain/client -> service/client/).
+    farm = ROOT / ".mypy_cache" / "layout"
+    (farm / "execplain").mkdir(parents=True, exist_ok=True)
+    for name, target in PACKAGE_DIRS.items():
+        link = farm / "execplain" / name
+        if not link.is_symlink():
+            link.symlink_to(ROOT / target, target_is_directory=True)
     out = subprocess.run(
-        [sys.executable, "-m", "mypy", "--cache-dir", str(ROOT / ".mypy_cache"), "rules", "reasoning", "service", "sim"],
+        [sys.executable, "-m", "mypy", "--cache-dir", str(ROOT / ".mypy_cache"), "--exclude", "execplain/service/client/|/interfaces/", "-p", "execplain"],
         cwd=ROOT,
+        env={**os.environ, "MYPYPATH": str(farm)},
         capture_output=True,
         text=True,
         timeout=300,

@@ -8,11 +8,11 @@ import sys
 
 import pytest
 
-from reasoning.model import ExecutionModel
-from reasoning.sample import sample_parameters
-from reasoning.samplers import sampler_for
-from service.cli import main
-from service.store.seed import default_seed_dir
+from execplain.reasoning.model import ExecutionModel
+from execplain.reasoning.sample import sample_parameters
+from execplain.reasoning.samplers import sampler_for
+from execplain.service.cli import main
+from execplain.service.store.seed import default_seed_dir
 from tests.conftest import drawer_context
 from tests.synthetic import grasp_experiences, pull_experiences
 
@@ -181,7 +181,7 @@ def test_console_script_runs(drawer_file):
         [
             sys.executable,
             "-m",
-            "service.cli",
+            "execplain.service.cli",
             "check",
             drawer_file,
             "--context",

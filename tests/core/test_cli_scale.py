@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from service.cli import main
+from execplain.service.cli import main
 from tests.synthetic import grasp_experiences
 
 

@@ -11,11 +11,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from reasoning.counterfactual import counterfactual
-from reasoning.feasible import default_margin, holding_intervals
-from reasoning.model import ExecutionModel, learn_model
-from rules.learn import Literal, ModePreconditions
-from rules.spec import spec_from_dict
+from execplain.reasoning.counterfactual import counterfactual
+from execplain.reasoning.feasible import default_margin, holding_intervals
+from execplain.reasoning.model import ExecutionModel, learn_model
+from execplain.rules.learn import Literal, ModePreconditions
+from execplain.rules.spec import spec_from_dict
 
 OPS = {
     "<": operator.lt,

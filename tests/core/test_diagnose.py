@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.diagnose import diagnose
-from service.cli import main
+from execplain.reasoning.diagnose import diagnose
+from execplain.service.cli import main
 from tests.conftest import drawer_context, pull_context
 
 

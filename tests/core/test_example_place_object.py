@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from reasoning.model import learn_model
-from rules.spec import load_action
-from service.cli import main
+from execplain.reasoning.model import learn_model
+from execplain.rules.spec import load_action
+from execplain.service.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "docs" / "examples" / "place_object"
@@ -100,7 +100,10 @@ def test_readme_commands_run_as_written(tmp_path):
     """The example README's bash block, in a scratch directory, with `execplain` and `python` the test's."""
     bindir = tmp_path / "bin"
     bindir.mkdir()
-    for name, body in (("execplain", f'exec "{sys.executable}" -m service.cli "$@"'), ("python", f'exec "{sys.executable}" "$@"')):
+    for name, body in (
+        ("execplain", f'exec "{sys.executable}" -m execplain.service.cli "$@"'),
+        ("python", f'exec "{sys.executable}" "$@"'),
+    ):
         path = bindir / name
         path.write_text(f"#!/bin/sh\n{body}\n")
         path.chmod(path.stat().st_mode | stat.S_IEXEC)
@@ -116,7 +119,7 @@ def test_readme_commands_run_as_written(tmp_path):
 @pytest.mark.slow  # a subprocess
 def test_a_closed_pipe_ends_the_cli_quietly_with_status_0(place_model):
     proc = subprocess.Popen(
-        [sys.executable, "-m", "service.cli", "rules", place_model], stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT
+        [sys.executable, "-m", "execplain.service.cli", "rules", place_model], stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT
     )
     proc.stdout.close()  # the reader is gone before anything is written (as `| head` after its lines)
     err = proc.stderr.read()

@@ -12,13 +12,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pddl import parse_domain
 
-from reasoning import learn_model, verify
-from reasoning.explain import explain, format_change, format_quantity
-from reasoning.export import export
-from reasoning.ranking import data_range
-from reasoning.sample import sample_parameters
-from rules.spec import load_action
-from service.cli import main
+from execplain.reasoning import learn_model, verify
+from execplain.reasoning.explain import explain, format_change, format_quantity
+from execplain.reasoning.export import export
+from execplain.reasoning.ranking import data_range
+from execplain.reasoning.sample import sample_parameters
+from execplain.rules.spec import load_action
+from execplain.service.cli import main
 from tests.conftest import drawer_context, pull_context
 from tests.synthetic import grasp_experiences
 

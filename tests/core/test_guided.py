@@ -10,14 +10,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.explain import explain
-from reasoning.model import learn_model
-from reasoning.sample import F_BELOW_TAU, OUTRANKED, proposal_spread, sample_parameters
-from reasoning.samplers import sampler_for
-from reasoning.success import NOISE_BOUNDS, SuccessModel, fit_success_model
-from rules.errors import InputError, SamplingError
-from rules.experiences import parse_context
-from rules.relations import environment, features, ground
+from execplain.reasoning.explain import explain
+from execplain.reasoning.model import learn_model
+from execplain.reasoning.sample import F_BELOW_TAU, OUTRANKED, proposal_spread, sample_parameters
+from execplain.reasoning.samplers import sampler_for
+from execplain.reasoning.success import NOISE_BOUNDS, SuccessModel, fit_success_model
+from execplain.rules.errors import InputError, SamplingError
+from execplain.rules.experiences import parse_context
+from execplain.rules.relations import environment, features, ground
 from tests.conftest import drawer_context, pull_context
 from tests.oracle import oracle_accepts
 from tests.synthetic import grasp_experiences

@@ -18,15 +18,15 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pddl.parser.domain import DomainParser
 
-from reasoning import ExecutionModel
-from reasoning.verify import Checker
-from rules.asp import model_program
-from rules.errors import ExperienceError, InputError, ModelFormatError, SpecError
-from rules.experiences import parse_experiences
-from rules.names import NAME_MAX_CHARS, is_name
-from rules.pddl import pddl_domain
-from rules.spec import action_origin, load_action, spec_from_dict
-from rules.words import describe_preconditions
+from execplain.reasoning import ExecutionModel
+from execplain.reasoning.verify import Checker
+from execplain.rules.asp import model_program
+from execplain.rules.errors import ExperienceError, InputError, ModelFormatError, SpecError
+from execplain.rules.experiences import parse_experiences
+from execplain.rules.names import NAME_MAX_CHARS, is_name
+from execplain.rules.pddl import pddl_domain
+from execplain.rules.spec import action_origin, load_action, spec_from_dict
+from execplain.rules.words import describe_preconditions
 
 ROOT = Path(__file__).resolve().parents[2]
 MODELS = ROOT / "service" / "seed_data" / "models"

@@ -12,16 +12,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.diagnose import check_outcome, diagnose
-from reasoning.explain import explain
-from reasoning.model import learn_model
-from reasoning.sample import check_tau, sample_parameters
-from reasoning.samplers import sampler_for
-from reasoning.suggest import suggest_parameters
-from rules.errors import ExperienceError, InputError
-from rules.experiences import SEVERITIES, box_fields, parse_context, parse_experiences, read_experiences
-from rules.spec import spec_from_dict
-from service.cli import main
+from execplain.reasoning.diagnose import check_outcome, diagnose
+from execplain.reasoning.explain import explain
+from execplain.reasoning.model import learn_model
+from execplain.reasoning.sample import check_tau, sample_parameters
+from execplain.reasoning.samplers import sampler_for
+from execplain.reasoning.suggest import suggest_parameters
+from execplain.rules.errors import ExperienceError, InputError
+from execplain.rules.experiences import SEVERITIES, box_fields, parse_context, parse_experiences, read_experiences
+from execplain.rules.spec import spec_from_dict
+from execplain.service.cli import main
 from tests.conftest import drawer_context
 from tests.synthetic import grasp_experiences, pull_experiences
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reasoning.model import learn_model
-from rules.errors import LearningError
-from rules.learn import learn_preconditions
+from execplain.reasoning.model import learn_model
+from execplain.rules.errors import LearningError
+from execplain.rules.learn import learn_preconditions
 from tests.synthetic import grasp_experiences, pull_experiences
 
 PAPER_DRAWER = {

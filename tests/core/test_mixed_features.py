@@ -12,15 +12,15 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from reasoning import ExecutionModel, Guided, learn_model, sample_parameters
-from reasoning.features import features_at, invert_features, jacobian_at, parameter_drivers, parameter_gradient
-from reasoning.plots import success_map_png
-from reasoning.success import SuccessModel
-from reasoning.suggest import suggest_parameters
-from reasoning.update import update_model
-from rules.errors import ModelFormatError, SamplingError, SpecError
-from rules.experiences import parse_context
-from rules.spec import load_action, paper_action, spec_from_dict
+from execplain.reasoning import ExecutionModel, Guided, learn_model, sample_parameters
+from execplain.reasoning.features import features_at, invert_features, jacobian_at, parameter_drivers, parameter_gradient
+from execplain.reasoning.plots import success_map_png
+from execplain.reasoning.success import SuccessModel
+from execplain.reasoning.suggest import suggest_parameters
+from execplain.reasoning.update import update_model
+from execplain.rules.errors import ModelFormatError, SamplingError, SpecError
+from execplain.rules.experiences import parse_context
+from execplain.rules.spec import load_action, paper_action, spec_from_dict
 from tests.synthetic import pull_experiences
 
 DATA = Path(__file__).parent / "data"  # old_pull_cup.json: the shipped pull model before features mixed parameters and context

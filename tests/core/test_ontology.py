@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rules.ontology import THING, Ontology, OntologyError, class_name_of, load_ontology
+from execplain.rules.ontology import THING, Ontology, OntologyError, class_name_of, load_ontology
 
 SHIPPED = load_ontology(include_default=True)
 CLASSES = sorted(SHIPPED.parents)

@@ -13,12 +13,12 @@ import pytest
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
-from reasoning import ExecutionModel, learn_model
-from rules import read_experiences
-from rules.errors import InputError
-from rules.experiences import parse_experiences
-from rules.relations import environment, features
-from rules.spec import paper_action
+from execplain.reasoning import ExecutionModel, learn_model
+from execplain.rules import read_experiences
+from execplain.rules.errors import InputError
+from execplain.rules.experiences import parse_experiences
+from execplain.rules.relations import environment, features
+from execplain.rules.spec import paper_action
 from tests.serving import ROOT
 
 SEED = ROOT / "service" / "seed_data" / "experiences.jsonl"
@@ -66,7 +66,20 @@ def test_execplains_f_is_recorded_as_such_and_options_do_not_mix(case):
 def test_learn_paper_gp_on_the_command_line(tmp_path):
     out = tmp_path / "m.json"
     run = subprocess.run(
-        [sys.executable, "-m", "service.cli", "learn", str(SEED), "--action", "pull", "--object", "cup", "--out", str(out), "--paper-gp"],
+        [
+            sys.executable,
+            "-m",
+            "execplain.service.cli",
+            "learn",
+            str(SEED),
+            "--action",
+            "pull",
+            "--object",
+            "cup",
+            "--out",
+            str(out),
+            "--paper-gp",
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,
@@ -75,7 +88,20 @@ def test_learn_paper_gp_on_the_command_line(tmp_path):
     assert run.returncode == 0, run.stderr
     assert json.loads(out.read_text())["metadata"]["success_model"]["fit"] == "paper"
     bad = subprocess.run(
-        [sys.executable, "-m", "service.cli", "learn", str(SEED), "--action", "pull", "--out", str(out), "--paper-gp", "--noise", "0.01"],
+        [
+            sys.executable,
+            "-m",
+            "execplain.service.cli",
+            "learn",
+            str(SEED),
+            "--action",
+            "pull",
+            "--out",
+            str(out),
+            "--paper-gp",
+            "--noise",
+            "0.01",
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,

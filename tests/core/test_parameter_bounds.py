@@ -13,13 +13,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.model import learn_model
-from rules.errors import ExperienceError, InputError
-from rules.experiences import CONTEXT_LIMIT, parse_context, parse_experiences, parse_parameters, read_experiences
-from rules.spec import load_action
-from service.cli import main
-from sim.protocol import prepare_scene, training_parameters
-from sim.scenarios import SCENARIOS
+from execplain.reasoning.model import learn_model
+from execplain.rules.errors import ExperienceError, InputError
+from execplain.rules.experiences import CONTEXT_LIMIT, parse_context, parse_experiences, parse_parameters, read_experiences
+from execplain.rules.spec import load_action
+from execplain.service.cli import main
+from execplain.sim.protocol import prepare_scene, training_parameters
+from execplain.sim.scenarios import SCENARIOS
 from tests.conftest import drawer_context
 from tests.synthetic import grasp_experiences, pull_experiences
 

@@ -9,10 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rules.errors import SpecError
-from rules.relations import environment, ground
-from rules.relative import from_metric, is_relative, parameter_scale, relative_experiences, to_metric
-from rules.spec import load_action, spec_from_dict
+from execplain.rules.errors import SpecError
+from execplain.rules.relations import environment, ground
+from execplain.rules.relative import from_metric, is_relative, parameter_scale, relative_experiences, to_metric
+from execplain.rules.spec import load_action, spec_from_dict
 
 RELATIVE = load_action("grasp_handle_relative")
 METRIC = load_action("grasp_handle")

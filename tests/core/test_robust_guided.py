@@ -14,18 +14,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import reasoning.ranking as sample_module
-from reasoning.diagnose import diagnose
-from reasoning.explain import explain
-from reasoning.model import ExecutionModel, learn_model
-from reasoning.ranking import ROBUST_STEP, data_range, robust_score, robust_steps
-from reasoning.ranking import best_of_groups as _best_of_groups
-from reasoning.sample import BEYOND_DATA, F_BELOW_TAU, OUTRANKED, sample_parameters
-from reasoning.samplers import sampler_for
-from reasoning.sparse import SparseSuccessModel, fit_sparse_success_model, success_model_from_json
-from rules.errors import InputError, SamplingError
-from rules.experiences import parse_context
-from rules.relations import environment, features
+import execplain.reasoning.ranking as sample_module
+from execplain.reasoning.diagnose import diagnose
+from execplain.reasoning.explain import explain
+from execplain.reasoning.model import ExecutionModel, learn_model
+from execplain.reasoning.ranking import ROBUST_STEP, data_range, robust_score, robust_steps
+from execplain.reasoning.ranking import best_of_groups as _best_of_groups
+from execplain.reasoning.sample import BEYOND_DATA, F_BELOW_TAU, OUTRANKED, sample_parameters
+from execplain.reasoning.samplers import sampler_for
+from execplain.reasoning.sparse import SparseSuccessModel, fit_sparse_success_model, success_model_from_json
+from execplain.rules.errors import InputError, SamplingError
+from execplain.rules.experiences import parse_context
+from execplain.rules.relations import environment, features
 from tests.conftest import drawer_context, pull_context
 from tests.synthetic import grasp_experiences
 

@@ -7,12 +7,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.model import learn_model
-from reasoning.sample import sample_parameters
-from reasoning.samplers import sampler_for
-from rules.errors import InputError, ModeNotLearnedError, SamplingError
-from rules.experiences import parse_context
-from rules.relations import environment, features, ground
+from execplain.reasoning.model import learn_model
+from execplain.reasoning.sample import sample_parameters
+from execplain.reasoning.samplers import sampler_for
+from execplain.rules.errors import InputError, ModeNotLearnedError, SamplingError
+from execplain.rules.experiences import parse_context
+from execplain.rules.relations import environment, features, ground
 from tests.conftest import drawer_context, pull_context
 from tests.oracle import oracle_accepts
 from tests.synthetic import grasp_experiences, pull_experiences

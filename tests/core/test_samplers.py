@@ -12,17 +12,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import reasoning.verify as verify
-from reasoning import Algorithm2, Guided, Sampler, sample_parameters, sampler_for
-from reasoning.compiled import compile_grounding
-from reasoning.model import ExecutionModel
-from reasoning.plan import Plan
-from reasoning.samplers import _REGISTRY, F_BELOW_TAU, METHODS, Proposal
-from rules.errors import InputError, SamplingError
-from rules.experiences import parse_context
-from rules.relations import environment, features, ground
-from rules.spec import spec_from_dict
-from service.cli import main
+import execplain.reasoning.verify as verify
+from execplain.reasoning import Algorithm2, Guided, Sampler, sample_parameters, sampler_for
+from execplain.reasoning.compiled import compile_grounding
+from execplain.reasoning.model import ExecutionModel
+from execplain.reasoning.plan import Plan
+from execplain.reasoning.samplers import _REGISTRY, F_BELOW_TAU, METHODS, Proposal
+from execplain.rules.errors import InputError, SamplingError
+from execplain.rules.experiences import parse_context
+from execplain.rules.relations import environment, features, ground
+from execplain.rules.spec import spec_from_dict
+from execplain.service.cli import main
 from tests.conftest import drawer_context, pull_context
 from tests.oracle import oracle_accepts
 

@@ -10,16 +10,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning import ExecutionModel, learn_model, update_model
-from reasoning.samplers import sampler_for
-from reasoning.sparse import N_INDUCING, SparseSuccessModel, accumulate, fit_sparse_success_model, success_model_from_json
-from reasoning.success import SuccessModel
-from rules.counts import RelationCounts
-from rules.errors import ModelFormatError
-from rules.experiences import parse_experiences
-from rules.learn import learn_preconditions
-from rules.relations import environment, ground, ground_mode
-from rules.spec import load_action
+from execplain.reasoning import ExecutionModel, learn_model, update_model
+from execplain.reasoning.samplers import sampler_for
+from execplain.reasoning.sparse import N_INDUCING, SparseSuccessModel, accumulate, fit_sparse_success_model, success_model_from_json
+from execplain.reasoning.success import SuccessModel
+from execplain.rules.counts import RelationCounts
+from execplain.rules.errors import ModelFormatError
+from execplain.rules.experiences import parse_experiences
+from execplain.rules.learn import learn_preconditions
+from execplain.rules.relations import environment, ground, ground_mode
+from execplain.rules.spec import load_action
 from tests.synthetic import grasp_experiences, pull_experiences
 
 from .seed_samples import seed_samples

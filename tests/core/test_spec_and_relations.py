@@ -8,10 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from rules.errors import SpecError, UnknownActionError
-from rules.experiences import parse_context
-from rules.relations import environment, ground, ground_mode, quantities
-from rules.spec import list_actions, load_action, spec_from_dict
+from execplain.rules.errors import SpecError, UnknownActionError
+from execplain.rules.experiences import parse_context
+from execplain.rules.relations import environment, ground, ground_mode, quantities
+from execplain.rules.spec import list_actions, load_action, spec_from_dict
 
 
 def test_shipped_actions(grasp_spec, pull_spec):

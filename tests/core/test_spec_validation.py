@@ -13,12 +13,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rules.errors import SpecError
-from rules.expressions import FUNCTIONS
-from rules.relations import environment, quantities
-from rules.spec import load_action, spec_from_dict
-from rules.spec_keys import RELATION_OPERATORS, SPEC_KEYS, TYPES
-from service.cli import main
+from execplain.rules.errors import SpecError
+from execplain.rules.expressions import FUNCTIONS
+from execplain.rules.relations import environment, quantities
+from execplain.rules.spec import load_action, spec_from_dict
+from execplain.rules.spec_keys import RELATION_OPERATORS, SPEC_KEYS, TYPES
+from execplain.service.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "docs" / "examples" / "place_object" / "place_object.json"

@@ -9,9 +9,9 @@ import pytest
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
-from reasoning.model import ExecutionModel
-from reasoning.success import SuccessModel, fit_success_model
-from rules.errors import ModelFormatError
+from execplain.reasoning.model import ExecutionModel
+from execplain.reasoning.success import SuccessModel, fit_success_model
+from execplain.rules.errors import ModelFormatError
 from tests.conftest import drawer_context, pull_context
 
 

@@ -14,16 +14,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning import TransferError, score_candidates, transfer_model
-from reasoning.model import ExecutionModel
-from reasoning.transfer import own_model, transfer_section
-from rules.ontology import load_ontology
-from service.cli import main
-from service.store.seed import default_seed_dir
+from execplain.reasoning import TransferError, score_candidates, transfer_model
+from execplain.reasoning.model import ExecutionModel
+from execplain.reasoning.transfer import own_model, transfer_section
+from execplain.rules.ontology import load_ontology
+from execplain.service.cli import main
+from execplain.service.store.seed import default_seed_dir
 from tests.synthetic import grasp_experiences
 
 ONTO = load_ontology()
-SEED_MODELS = Path(str(resources.files("service") / "seed_data" / "models"))
+SEED_MODELS = Path(str(resources.files("execplain.service") / "seed_data" / "models"))
 SOURCES = {"drawer_handle": "d1", "fridge_handle": "f1", "cup": "c1"}
 OVEN_CONTEXT = {"handle_min": [0.72, -0.27, 0.45], "handle_max": [0.90, 0.27, 0.56]}
 

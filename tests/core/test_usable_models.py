@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 import sklearn.gaussian_process
 
-import reasoning.model as model_module
-from reasoning.model import ExecutionModel, learn_model
-from reasoning.success import NOISE_MIN, fit_success_model
-from rules import spec_check
-from rules.errors import InputError, LearningError, SpecError
-from rules.expressions import compile_expression
-from rules.spec import load_action, spec_from_dict
+import execplain.reasoning.model as model_module
+from execplain.reasoning.model import ExecutionModel, learn_model
+from execplain.reasoning.success import NOISE_MIN, fit_success_model
+from execplain.rules import spec_check
+from execplain.rules.errors import InputError, LearningError, SpecError
+from execplain.rules.expressions import compile_expression
+from execplain.rules.spec import load_action, spec_from_dict
 from tests.synthetic import grasp_experiences, pull_experiences
 
 PULL_SPEC = json.loads(json.dumps(load_action("pull").source))

@@ -10,10 +10,10 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.model import learn_model
-from reasoning.sample import sample_parameters
-from rules.asp import state_facts
-from rules.relations import environment, ground, ground_mode
+from execplain.reasoning.model import learn_model
+from execplain.reasoning.sample import sample_parameters
+from execplain.rules.asp import state_facts
+from execplain.rules.relations import environment, ground, ground_mode
 from tests.conftest import drawer_context
 from tests.oracle import oracle_accepts, oracle_violations
 from tests.synthetic import pull_experiences

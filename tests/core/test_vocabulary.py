@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from rules.vocabulary import Condition, Verdict, Violation, literal_key, value_from_asp, value_to_asp
-from service.cli import main
+from execplain.rules.vocabulary import Condition, Verdict, Violation, literal_key, value_from_asp, value_to_asp
+from execplain.service.cli import main
 from tests.conftest import drawer_context
 
 names = st.from_regex(r"[a-z][a-z0-9_]{0,12}", fullmatch=True)

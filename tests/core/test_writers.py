@@ -17,12 +17,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pddl import parse_domain
 
-from reasoning import ExecutionModel, export
-from rules.asp import AspWriter, model_program
-from rules.errors import ExportError, SpecError
-from rules.learn import Literal, ModePreconditions
-from rules.pddl import PDDL_KEYWORDS, PddlWriter
-from rules.spec import spec_from_dict
+from execplain.reasoning import ExecutionModel, export
+from execplain.rules.asp import AspWriter, model_program
+from execplain.rules.errors import ExportError, SpecError
+from execplain.rules.learn import Literal, ModePreconditions
+from execplain.rules.pddl import PDDL_KEYWORDS, PddlWriter
+from execplain.rules.spec import spec_from_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN = ROOT / "tests" / "golden"

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy
 
-from service.ros.build import SOURCE, patch_exports, source_digest
+from execplain.service.ros.build import SOURCE, patch_exports, source_digest
 
 WHEEL_EXPORT = """set_target_properties(std_msgs::std_msgs__rosidl_generator_py PROPERTIES
   INTERFACE_INCLUDE_DIRECTORIES "/opt/python/cp311-cp311/include/python3.11;/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include"

@@ -90,7 +90,7 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, subp
         env = dict(os.environ, PYTHONPATH=str(ROOT), **ROS_ENV)
         with open(tmp / "node.log", "ab") as log:
             node = subprocess.Popen(
-                [sys.executable, "-m", "service.cli", "ros", "node", "--server", url, "--ros-args", "-p", "retries:=2"],
+                [sys.executable, "-m", "execplain.service.cli", "ros", "node", "--server", url, "--ros-args", "-p", "retries:=2"],
                 env=env,
                 stdout=log,
                 stderr=subprocess.STDOUT,

@@ -10,9 +10,9 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
-from service.api.fast_routes import _ShortPath
-from service.app import create_app
-from service.settings import Settings
+from execplain.service.api.fast_routes import _ShortPath
+from execplain.service.app import create_app
+from execplain.service.settings import Settings
 from tests.synthetic import grasp_experiences, pull_experiences
 
 warnings.filterwarnings("ignore", message=".*httpx.*", category=DeprecationWarning)

@@ -1,4 +1,4 @@
-"""service.client.Client against a real ``execplain serve``: typed answers for every verb, the
+"""execplain.client.Client against a real ``execplain serve``: typed answers for every verb, the
 project's errors with the server's field, retries that store nothing twice (a lost answer, a
 server killed with SIGKILL mid-write and restarted), and the retry policy on a mock transport."""
 
@@ -16,8 +16,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from rules.errors import InputError, LearningError, ModeNotLearnedError, SamplingError
-from service.client import (
+from execplain.client import (
     AuthError,
     Client,
     Diagnosis,
@@ -30,6 +29,7 @@ from service.client import (
     SampleWhy,
     ServiceError,
 )
+from execplain.rules.errors import InputError, LearningError, ModeNotLearnedError, SamplingError
 from tests.serving import ROOT, free_port, running_server
 from tests.synthetic import grasp_experiences
 
@@ -138,7 +138,7 @@ def _serve(db: Path, port: int, log: Path) -> subprocess.Popen[bytes]:
     env.pop("EXECPLAIN_API_KEY", None)
     with open(log, "a") as out:
         return subprocess.Popen(
-            [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", "1"],
+            [sys.executable, "-m", "execplain.service.cli", "serve", "--port", str(port), "--workers", "1"],
             cwd=db.parent,
             env=env,
             stdout=out,

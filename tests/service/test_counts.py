@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import threading
 
-from service.store import counts as counts_module
-from service.store import crud
-from service.store.counts import RowCounts
-from service.store.db import Database
-from service.store.tables import ExperienceRow
+from execplain.service.store import counts as counts_module
+from execplain.service.store import crud
+from execplain.service.store.counts import RowCounts
+from execplain.service.store.db import Database
+from execplain.service.store.tables import ExperienceRow
 from tests.synthetic import grasp_experiences
 
 

@@ -34,7 +34,7 @@ def start_server(db: Path, port: int, log: Path) -> subprocess.Popen[bytes]:
     env.pop("EXECPLAIN_API_KEY", None)
     with open(log, "a") as out:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "service.cli", "serve", "--port", str(port), "--workers", "2"],
+            [sys.executable, "-m", "execplain.service.cli", "serve", "--port", str(port), "--workers", "2"],
             cwd=db.parent,
             env=env,
             stdout=out,

@@ -69,7 +69,7 @@ def test_serve_with_an_unusable_database_exits_2_naming_the_setting(tmp_path):
         [
             sys.executable,
             "-m",
-            "service.cli",
+            "execplain.service.cli",
             "serve",
             "--port",
             str(free_port()),

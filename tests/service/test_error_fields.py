@@ -12,9 +12,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from reasoning.diagnose import check_outcome
-from rules.errors import InputError
-from rules.spec_keys import SPEC_KEYS
+from execplain.reasoning.diagnose import check_outcome
+from execplain.rules.errors import InputError
+from execplain.rules.spec_keys import SPEC_KEYS
 
 from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP, make_client, make_settings
 

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from service.api.fast_routes import FAST_POSTS, _ShortPath
+from execplain.service.api.fast_routes import FAST_POSTS, _ShortPath
 
 from .conftest import DRAWER_CONTEXT
 

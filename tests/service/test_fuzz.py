@@ -32,7 +32,7 @@ from hypothesis import HealthCheck, Phase, settings
 from hypothesis.stateful import run_state_machine_as_test
 from schemathesis import GenerationMode
 
-from service.app import openapi_document
+from execplain.service.app import openapi_document
 
 from .conftest import make_client, make_settings
 from .fuzzing import LogCapture, answer_problems, budget, report

@@ -10,7 +10,7 @@ from .conftest import make_client, make_settings
 
 
 def _custom_spec(name: str = "poke") -> dict:
-    spec = json.loads((resources.files("rules") / "specs" / "grasp_handle.json").read_text())
+    spec = json.loads((resources.files("execplain.rules") / "specs" / "grasp_handle.json").read_text())
     spec["name"] = name
     return spec
 

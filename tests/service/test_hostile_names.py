@@ -10,8 +10,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rules.experiences import read_experiences
-from service.store import crud
+from execplain.rules.experiences import read_experiences
+from execplain.service.store import crud
 
 from .conftest import DRAWER_CONTEXT
 

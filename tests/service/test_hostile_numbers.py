@@ -11,9 +11,9 @@ import json
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rules.spec import load_action
-from service.store import crud
-from service.store.idempotency import fingerprint
+from execplain.rules.spec import load_action
+from execplain.service.store import crud
+from execplain.service.store.idempotency import fingerprint
 from tests.synthetic import pull_experiences
 
 from .conftest import DRAWER_CONTEXT, GOOD_GRASP, make_client, make_settings, seeded_model_id

@@ -12,8 +12,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sqlalchemy import update
 
-from service.store.idempotency import fingerprint, legacy_fingerprint
-from service.store.tables import IdempotencyRow
+from execplain.service.store.idempotency import fingerprint, legacy_fingerprint
+from execplain.service.store.tables import IdempotencyRow
 
 from .conftest import DRAWER_CONTEXT, make_client, make_settings
 
@@ -123,7 +123,7 @@ def test_a_retried_learn_answers_the_same_version(tmp_path, drawer_records):
 
 
 def test_a_retried_registration_answers_the_first(tmp_path):
-    spec = json.loads((resources.files("rules") / "specs" / "grasp_handle.json").read_text())
+    spec = json.loads((resources.files("execplain.rules") / "specs" / "grasp_handle.json").read_text())
     spec["name"] = "poke_once"
     with make_client(make_settings(tmp_path)) as c:
         key = _key()

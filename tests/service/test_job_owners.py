@@ -11,10 +11,10 @@ import sys
 import httpx
 import pytest
 
-from service.jobs import JobManager, process_started
-from service.store import crud
-from service.store.db import Database
-from service.store.tables import JobOwnerRow, JobRow
+from execplain.service.jobs import JobManager, process_started
+from execplain.service.store import crud
+from execplain.service.store.db import Database
+from execplain.service.store.tables import JobOwnerRow, JobRow
 from tests.serving import ROOT, free_port, running_server
 
 pytestmark = pytest.mark.slow  # real servers: the full lane runs these (docs/contributing.md)
@@ -64,7 +64,7 @@ def test_a_second_server_neither_steals_the_port_nor_fails_the_first_one_s_jobs(
         _open_job(db, "busy", (socket.gethostname(), server_pid, process_started(server_pid)))
         env = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db_path}", PYTHONPATH=str(ROOT))
         same_port = subprocess.run(
-            [sys.executable, "-m", "service.cli", "serve", "--port", str(port)],
+            [sys.executable, "-m", "execplain.service.cli", "serve", "--port", str(port)],
             cwd=tmp_path,
             env=env,
             capture_output=True,

@@ -8,7 +8,7 @@ from typing import Any
 
 import pytest
 
-from service.store import crud
+from execplain.service.store import crud
 
 from .conftest import make_client, make_settings
 

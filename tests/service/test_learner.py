@@ -6,10 +6,10 @@ import time
 
 import pytest
 
-from service.learner import BackgroundLearner, LearnPolicy
-from service.store import crud
-from service.store.db import Database
-from service.store.seed import load_seed_data
+from execplain.service.learner import BackgroundLearner, LearnPolicy
+from execplain.service.store import crud
+from execplain.service.store.db import Database
+from execplain.service.store.seed import load_seed_data
 from tests.synthetic import grasp_experiences
 
 from .conftest import make_client, make_settings

@@ -13,14 +13,14 @@ from typing import Any
 import pytest
 from sqlalchemy import func, select
 
-from rules.errors import SpecError
-from rules.spec import load_action, spec_from_dict
-from rules.spec_check import SPEC_LIMITS
-from service.api.middleware import BodyGuard
-from service.limits import json_depth
-from service.settings import Settings
-from service.store import crud
-from service.store.learn_queue import LearnTicketRow
+from execplain.rules.errors import SpecError
+from execplain.rules.spec import load_action, spec_from_dict
+from execplain.rules.spec_check import SPEC_LIMITS
+from execplain.service.api.middleware import BodyGuard
+from execplain.service.limits import json_depth
+from execplain.service.settings import Settings
+from execplain.service.store import crud
+from execplain.service.store.learn_queue import LearnTicketRow
 
 from .conftest import make_client, make_settings
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 
-from reasoning.model import ExecutionModel
+from execplain.reasoning.model import ExecutionModel
 
 from .conftest import seeded_model_id
 

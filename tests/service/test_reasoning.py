@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from reasoning.model import ExecutionModel
-from reasoning.sample import sample_parameters
-from reasoning.samplers import Algorithm2, Guided, sampler_for
+from execplain.reasoning.model import ExecutionModel
+from execplain.reasoning.sample import sample_parameters
+from execplain.reasoning.samplers import Algorithm2, Guided, sampler_for
 
 from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP, seeded_model_id
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import json
 
-from reasoning import ExecutionModel, diagnose, explain
-from service.app import openapi_document
-from service.cli import main
-from service.schemas import DiagnosisPublic, ExplanationPublic, PredictResponse, SampleResponse, SampleWhy
+from execplain.reasoning import ExecutionModel, diagnose, explain
+from execplain.service.app import openapi_document
+from execplain.service.cli import main
+from execplain.service.schemas import DiagnosisPublic, ExplanationPublic, PredictResponse, SampleResponse, SampleWhy
 
 from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP, make_settings, seeded_model_id
 

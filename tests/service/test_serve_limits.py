@@ -14,7 +14,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from service.commands.serve import is_loopback
+from execplain.service.commands.serve import is_loopback
 from tests.serving import ROOT, free_port, running_server
 
 pytestmark = pytest.mark.slow  # real servers: the full lane runs these (docs/contributing.md)
@@ -25,7 +25,7 @@ def _serve(tmp_path: Path, *args: str, **env: str) -> subprocess.CompletedProces
     if "EXECPLAIN_API_KEY" not in env:
         environ.pop("EXECPLAIN_API_KEY", None)
     return subprocess.run(
-        [sys.executable, "-m", "service.cli", "serve", "--port", str(free_port()), *args],
+        [sys.executable, "-m", "execplain.service.cli", "serve", "--port", str(free_port()), *args],
         cwd=tmp_path,
         env=environ,
         capture_output=True,
@@ -89,7 +89,7 @@ def test_open_writes_with_consent_or_a_key_start(tmp_path):
         if not env:
             environ.pop("EXECPLAIN_API_KEY", None)
         proc = subprocess.Popen(
-            [sys.executable, "-m", "service.cli", "serve", "--host", "0.0.0.0", "--port", str(port), "--workers", "1", *args],
+            [sys.executable, "-m", "execplain.service.cli", "serve", "--host", "0.0.0.0", "--port", str(port), "--workers", "1", *args],
             cwd=tmp_path,
             env=environ,
             stdout=subprocess.PIPE,

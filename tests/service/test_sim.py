@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from sim.scenarios import SCENARIO_NAMES, SCENARIOS
+from execplain.sim.scenarios import SCENARIO_NAMES, SCENARIOS
 
 from .conftest import seeded_model_id
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import pytest
 
-from sim.scenarios import DEFAULT_WORLD
+from execplain.sim.scenarios import DEFAULT_WORLD
 
 
 def test_an_unknown_world_is_422_naming_world(shared_client: Any) -> None:

@@ -15,10 +15,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sqlalchemy import insert, select, text
 
-from service.store import writer as writer_module
-from service.store.db import Database, add_missing_columns
-from service.store.tables import ModelRow, SampleRow
-from service.store.writer import SampleWriter, insert_sqlite
+from execplain.service.store import writer as writer_module
+from execplain.service.store.db import Database, add_missing_columns
+from execplain.service.store.tables import ModelRow, SampleRow
+from execplain.service.store.writer import SampleWriter, insert_sqlite
 
 FLOATS = st.floats(allow_nan=False, allow_infinity=False, width=64)
 NAMES = st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), min_size=1, max_size=8)

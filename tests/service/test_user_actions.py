@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from reasoning.model import ExecutionModel, learn_model
-from rules.spec import load_action
-from service.cli import main
+from execplain.reasoning.model import ExecutionModel, learn_model
+from execplain.rules.spec import load_action
+from execplain.service.cli import main
 
 from .conftest import make_client, make_settings
 
@@ -87,7 +87,7 @@ def test_a_user_spec_is_replaced_at_run_time_and_old_models_keep_theirs(user_cli
     new = user_client.get(f"/v1/models/{second['id']}/document").json()
     assert old["spec"]["relations"][1]["threshold"] == 0.02 and new["spec"]["relations"][1]["threshold"] == 0.04
     # each model grounds with its own spec: dy = -0.055 leaves 2.5 cm, enough for 2 cm, not for 4 cm
-    from rules.experiences import parse_context, parse_parameters
+    from execplain.rules.experiences import parse_context, parse_parameters
 
     def inside_y(document):
         model = ExecutionModel.from_json(document)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.perception import estimate_handle
-from sim.scenarios import scenario
-from sim.scenes import HandleScene
+from execplain.sim.perception import estimate_handle
+from execplain.sim.scenarios import scenario
+from execplain.sim.scenes import HandleScene
 
 
 def handle_case(kind: str, seed: int = 3) -> tuple[HandleScene, dict]:

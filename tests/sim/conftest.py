@@ -5,7 +5,7 @@ from __future__ import annotations
 import pybullet as p
 import pytest
 
-from sim.world import connect
+from execplain.sim.world import connect
 
 
 @pytest.fixture(scope="session")

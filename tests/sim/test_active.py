@@ -10,14 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reasoning.acquire import AcquisitionSettings
-from reasoning.model import learn_model
-from rules.spec import load_action
-from service.cli import main
-from sim.active import ActiveSampler, active_parameters, run_active_training, training_candidates
-from sim.collect import SAMPLER_NAMES, collect
-from sim.experiment import run_experiment
-from sim.protocol import prepare_scene, training_parameters
+from execplain.reasoning.acquire import AcquisitionSettings
+from execplain.reasoning.model import learn_model
+from execplain.rules.spec import load_action
+from execplain.service.cli import main
+from execplain.sim.active import ActiveSampler, active_parameters, run_active_training, training_candidates
+from execplain.sim.collect import SAMPLER_NAMES, collect
+from execplain.sim.experiment import run_experiment
+from execplain.sim.protocol import prepare_scene, training_parameters
 
 
 @pytest.mark.parametrize("scenario", ["drawer_handle", "fridge_handle", "pull_cup"])

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rules.errors import InputError
-from sim.experiment import run_experiment
+from execplain.rules.errors import InputError
+from execplain.sim.experiment import run_experiment
 
 
 def _distance_to_training(result, method: str) -> np.ndarray:

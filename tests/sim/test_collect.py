@@ -6,10 +6,10 @@ import json
 
 import pytest
 
-from reasoning import learn_model
-from rules.spec import load_action
-from sim.collect import SAMPLERS, collect
-from sim.experiment import run_experiment
+from execplain.reasoning import learn_model
+from execplain.rules.spec import load_action
+from execplain.sim.collect import SAMPLERS, collect
+from execplain.sim.experiment import run_experiment
 from tests.synthetic import grasp_experiences
 
 ray = pytest.importorskip("ray")

@@ -7,13 +7,13 @@ import json
 
 import pytest
 
-from reasoning import learn_model
-from reasoning.model import ExecutionModel
-from rules.errors import InputError, ModeNotLearnedError, SamplingError
-from rules.spec import load_action, paper_action
-from service.cli import main
-from sim.collect import collect
-from sim.protocol import episode_seed, make_trial
+from execplain.reasoning import learn_model
+from execplain.reasoning.model import ExecutionModel
+from execplain.rules.errors import InputError, ModeNotLearnedError, SamplingError
+from execplain.rules.spec import load_action, paper_action
+from execplain.service.cli import main
+from execplain.sim.collect import collect
+from execplain.sim.protocol import episode_seed, make_trial
 from tests.serving import ROOT
 from tests.synthetic import grasp_experiences, pull_experiences
 

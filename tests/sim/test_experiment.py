@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pytest
 
-from reasoning.model import ExecutionModel
-from rules.errors import InputError
-from service.cli import main
-from sim.experiment import run_experiment
-from sim.scenarios import PAPER_SCENARIOS
+from execplain.reasoning.model import ExecutionModel
+from execplain.rules.errors import InputError
+from execplain.service.cli import main
+from execplain.sim.experiment import run_experiment
+from execplain.sim.scenarios import PAPER_SCENARIOS
 
 
 def _comparable(result):  # type: ignore[no-untyped-def]

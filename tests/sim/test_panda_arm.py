@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.panda.arm import HAND_ORIENTATIONS, HOME, PandaArm
-from sim.world import connect
+from execplain.sim.panda.arm import HAND_ORIENTATIONS, HOME, PandaArm
+from execplain.sim.world import connect
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from sim.panda.camera import (
+from execplain.sim.panda.camera import (
     NOISE_FREE,
     CameraIntrinsics,
     CameraPose,
@@ -16,8 +16,8 @@ from sim.panda.camera import (
     render_frame,
     segment_id,
 )
-from sim.panda.perception import estimate_box
-from sim.world import connect
+from execplain.sim.panda.perception import estimate_box
+from execplain.sim.world import connect
 
 HALF = np.array([0.01, 0.15, 0.01])  # a 2 x 30 x 2 cm bar, like the drawer handle
 CENTER = np.array([0.80, 0.0, 0.75])

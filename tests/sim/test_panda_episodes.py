@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.panda.episodes import execute_panda
-from sim.panda.perception import ObservedScene, observe
-from sim.panda.world import PandaWorld, panda_scene
-from sim.scenarios import scenario as get_scenario
-from sim.scenes import HandleScene, PullScene
+from execplain.sim.panda.episodes import execute_panda
+from execplain.sim.panda.perception import ObservedScene, observe
+from execplain.sim.panda.world import PandaWorld, panda_scene
+from execplain.sim.scenarios import scenario as get_scenario
+from execplain.sim.scenes import HandleScene, PullScene
 
 
 def observed(scenario: str, index: int = 0) -> ObservedScene:

@@ -8,13 +8,13 @@ from pathlib import Path
 
 import pytest
 
-from rules.errors import InputError
-from service.cli import build_parser, main
-from service.schemas import ExecuteRequest, ExperimentRequest
-from sim.collect import collect
-from sim.experiment import run_experiment
-from sim.protocol import make_trial, run_trial
-from sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES, WORLDS
+from execplain.rules.errors import InputError
+from execplain.service.cli import build_parser, main
+from execplain.service.schemas import ExecuteRequest, ExperimentRequest
+from execplain.sim.collect import collect
+from execplain.sim.experiment import run_experiment
+from execplain.sim.protocol import make_trial, run_trial
+from execplain.sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES, WORLDS
 
 
 def _comparable(result):  # type: ignore[no-untyped-def]

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from sim.executors import PULL_SPEED, execute_grasp, execute_pull
-from sim.perception import estimate_pull
-from sim.scenes import PullScene
+from execplain.sim.executors import PULL_SPEED, execute_grasp, execute_pull
+from execplain.sim.perception import estimate_pull
+from execplain.sim.scenes import PullScene
 
 from .cases import handle_case, offset_parameters
 

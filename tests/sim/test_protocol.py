@@ -7,12 +7,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rules.errors import InputError
-from rules.spec import load_action
-from sim.protocol import episode_seed, make_trial, prepare_scene, training_parameters
-from sim.scenarios import SCENARIO_NAMES as SCENARIOS
-from sim.scenarios import scenario as scenario_entry
-from sim.scenes import PULL_DISTANCES, HandleScene, PullScene
+from execplain.rules.errors import InputError
+from execplain.rules.spec import load_action
+from execplain.sim.protocol import episode_seed, make_trial, prepare_scene, training_parameters
+from execplain.sim.scenarios import SCENARIO_NAMES as SCENARIOS
+from execplain.sim.scenarios import scenario as scenario_entry
+from execplain.sim.scenes import PULL_DISTANCES, HandleScene, PullScene
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)

@@ -10,20 +10,21 @@ from types import MappingProxyType
 import numpy as np
 import pytest
 
-import sim.scenarios
-from reasoning.acquire import AcquisitionSettings
-from reasoning.model import learn_model
-from rules.errors import InputError
-from rules.relations import environment, features
-from service.cli import build_parser, main
-from service.schemas import ExecuteRequest, ExperimentRequest
-from sim.active import run_active_training, sampler_frame
-from sim.collect import SAMPLER_NAMES, collect
-from sim.experiment import run_experiment
-from sim.protocol import make_trial, prepare_scene, run_trial
-from sim.scenarios import SCENARIO_NAMES, SCENARIOS, WORLD_NAMES, PullTraining, Scenario, ScenarioPlots, scenario, world
-from sim.scenes import PullLayout
-from sim.transfer_experiment import learn_sources, run_transfer_trials
+from execplain import sim
+from execplain.reasoning.acquire import AcquisitionSettings
+from execplain.reasoning.model import learn_model
+from execplain.rules.errors import InputError
+from execplain.rules.relations import environment, features
+from execplain.service.cli import build_parser, main
+from execplain.service.schemas import ExecuteRequest, ExperimentRequest
+from execplain.sim import scenarios as sim_scenarios
+from execplain.sim.active import run_active_training, sampler_frame
+from execplain.sim.collect import SAMPLER_NAMES, collect
+from execplain.sim.experiment import run_experiment
+from execplain.sim.protocol import make_trial, prepare_scene, run_trial
+from execplain.sim.scenarios import SCENARIO_NAMES, SCENARIOS, WORLD_NAMES, PullTraining, Scenario, ScenarioPlots, scenario, world
+from execplain.sim.scenes import PullLayout
+from execplain.sim.transfer_experiment import learn_sources, run_transfer_trials
 from tests.synthetic import grasp_experiences, pull_experiences
 
 TINY = AcquisitionSettings(bootstrap=2, candidates=32)  # active from the third episode on
@@ -157,7 +158,7 @@ def test_a_new_scenario_is_one_entry(monkeypatch: pytest.MonkeyPatch) -> None:
         ScenarioPlots.pull("glass"),
         sources=("pull_cup",),
     )
-    monkeypatch.setattr(sim.scenarios, "SCENARIOS", MappingProxyType({**SCENARIOS, "pull_glass": glass}))
+    monkeypatch.setattr(sim_scenarios, "SCENARIOS", MappingProxyType({**SCENARIOS, "pull_glass": glass}))
     scene, context = prepare_scene("pull_glass", 0, "train", 1, world="floating")
     assert scene.object == "glass" and set(context) == {"object_position", "goal_position", "edge_distance"}
     episodes = run_active_training("pull_glass", 0, 3, settings=TINY, world="floating")
@@ -167,11 +168,11 @@ def test_a_new_scenario_is_one_entry(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def test_a_world_that_cannot_execute_an_action_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
     grasp_only = replace(
-        sim.scenarios.WORLDS["floating"],
+        sim_scenarios.WORLDS["floating"],
         name="grasp_only",
-        execute={"grasp_handle": sim.scenarios.WORLDS["floating"].execute["grasp_handle"]},
+        execute={"grasp_handle": sim_scenarios.WORLDS["floating"].execute["grasp_handle"]},
     )
-    monkeypatch.setattr(sim.scenarios, "WORLDS", MappingProxyType({**sim.scenarios.WORLDS, "grasp_only": grasp_only}))
+    monkeypatch.setattr(sim_scenarios, "WORLDS", MappingProxyType({**sim_scenarios.WORLDS, "grasp_only": grasp_only}))
     with pytest.raises(InputError, match="cannot execute action 'pull'") as err:
         prepare_scene("pull_cup", 0, "train", 0, world="grasp_only")
     assert err.value.field == "world"

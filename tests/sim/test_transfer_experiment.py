@@ -10,12 +10,12 @@ from types import MappingProxyType
 import numpy as np
 import pytest
 
-import sim.scenarios
-from service.cli import main
-from sim.executors import execute_grasp, execute_pull
-from sim.perception import estimate_pull
-from sim.protocol import make_trial, run_trial
-from sim.scenarios import NEW_SCENARIOS, scenario
+from execplain.service.cli import main
+from execplain.sim import scenarios as sim_scenarios
+from execplain.sim.executors import execute_grasp, execute_pull
+from execplain.sim.perception import estimate_pull
+from execplain.sim.protocol import make_trial, run_trial
+from execplain.sim.scenarios import NEW_SCENARIOS, scenario
 
 from .cases import handle_case, offset_parameters
 
@@ -95,7 +95,7 @@ def test_experiment_transfer_writes_the_transfer_counts(tmp_path: Path, capsys: 
 
 
 def test_transfer_needs_a_scenario_with_sources(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    lonely = replace(sim.scenarios.SCENARIOS["drawer_handle"], sources=())
-    monkeypatch.setattr(sim.scenarios, "SCENARIOS", MappingProxyType({**sim.scenarios.SCENARIOS, "drawer_handle": lonely}))
+    lonely = replace(sim_scenarios.SCENARIOS["drawer_handle"], sources=())
+    monkeypatch.setattr(sim_scenarios, "SCENARIOS", MappingProxyType({**sim_scenarios.SCENARIOS, "drawer_handle": lonely}))
     assert main(["experiment", "drawer_handle", "--transfer", "--no-progress"]) == 2
     assert "error: SCENARIO: scenario 'drawer_handle' names no transfer sources" in capsys.readouterr().err

@@ -8,7 +8,7 @@ from typing import Any
 
 import pytest
 
-from sim.scenarios import SCENARIOS
+from execplain.sim.scenarios import SCENARIOS
 
 from .conftest import open_page, serve
 from .helpers import fill_parameters, form_context, model_id, open_try, pick_world, show_all_rejected

@@ -11,10 +11,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reasoning.plots import training_points
-from rules.spec import load_action
-from service.api.routes.plots import PngCache
-from service.ui import ASSETS
+from execplain.reasoning.plots import training_points
+from execplain.rules.spec import load_action
+from execplain.service.api.routes.plots import PngCache
+from execplain.service.ui import ASSETS
 from tests.service.conftest import make_client, make_settings, seeded_model_id, shared_client  # noqa: F401 (fixture)
 from tests.synthetic import grasp_experiences, pull_experiences
 

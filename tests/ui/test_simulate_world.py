@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sim.scenarios import DEFAULT_WORLD, WORLD_NAMES
+from execplain.sim.scenarios import DEFAULT_WORLD, WORLD_NAMES
 
 from .helpers import model_id
 

@@ -6,8 +6,8 @@ python docs/examples/ros2/client_example.py http://127.0.0.1:8000
 
 import sys
 
-from rules.errors import InputError
-from service.client import Client
+from execplain.client import Client
+from execplain.rules.errors import InputError
 
 url = sys.argv[1] if len(sys.argv) > 1 else "http://127.0.0.1:8000"
 context = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}

@@ -1,7 +1,7 @@
 """What the routes do, between the HTTP layer and the core, one module per route area (the
 routes stay thin: parse, call one of these, answer). Blocking (called from FastAPI's threadpool
 or, for sub-millisecond work, the event loop); no HTTP types here. Every name is re-exported so
-``from service.api import operations as ops; ops.learn(...)`` keeps working."""
+``from execplain.service.api import operations as ops; ops.learn(...)`` keeps working."""
 
 from ..errors import Conflict, NotFound
 from .actions import action_public, register_action

@@ -7,8 +7,8 @@ from typing import Any
 
 from sqlalchemy.exc import IntegrityError
 
-from rules.errors import InputError
-from rules.spec import action_origin, spec_from_dict
+from execplain.rules.errors import InputError
+from execplain.rules.spec import action_origin, spec_from_dict
 
 from ...limits import LimitReached
 from ...store import crud

@@ -6,8 +6,8 @@ import re
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from rules.errors import ExperienceError
-from rules.experiences import parse_experiences
+from execplain.rules.errors import ExperienceError
+from execplain.rules.experiences import parse_experiences
 
 from ...limits import check_free_json
 from ...schemas.common import MAX_ID

@@ -6,9 +6,9 @@ import re
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from reasoning.export import export as export_
-from reasoning.model import learn_model
-from rules.errors import ExperienceError, LearningError
+from execplain.reasoning.export import export as export_
+from execplain.reasoning.model import learn_model
+from execplain.rules.errors import ExperienceError, LearningError
 
 from ...limits import LimitReached
 from ...store import crud
@@ -19,7 +19,7 @@ from ..deps import Services
 from ..errors import NotFound
 
 if TYPE_CHECKING:
-    from reasoning.model import ExecutionModel
+    from execplain.reasoning.model import ExecutionModel
 
 __all__ = ["model_public", "learn", "model_entry", "export"]
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from rules.errors import InputError
-from rules.experiences import check_bounds, parse_parameters
+from execplain.rules.errors import InputError
+from execplain.rules.experiences import check_bounds, parse_parameters
 
 __all__ = ["check_parameters"]
 

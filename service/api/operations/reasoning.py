@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from reasoning.diagnose import diagnose as diagnose_
-from reasoning.explain import explain as explain_
+from execplain.reasoning.diagnose import diagnose as diagnose_
+from execplain.reasoning.explain import explain as explain_
 
 from ..deps import Services
 from .models import model_entry

@@ -8,9 +8,9 @@ from collections.abc import Sequence
 from concurrent.futures import Future
 from typing import TYPE_CHECKING, Any
 
-from reasoning.explain import explain
-from reasoning.sample import sample_parameters
-from reasoning.samplers import sampler_for
+from execplain.reasoning.explain import explain
+from execplain.reasoning.sample import sample_parameters
+from execplain.reasoning.samplers import sampler_for
 
 from ...store import crud
 from ...store.idempotency import IdempotentRequest
@@ -20,7 +20,7 @@ from ..errors import NotFound
 from .models import model_entry
 
 if TYPE_CHECKING:
-    from reasoning.samplers import Sampler
+    from execplain.reasoning.samplers import Sampler
 
 __all__ = ["Drawn", "sampler_of", "draw", "sample_response", "store_drawn", "sample", "get_sample", "why"]
 
@@ -58,7 +58,7 @@ def _finite(doc: dict[str, Any]) -> dict[str, Any]:
 
 def sampler_of(body: Any) -> "Sampler":
     """The sampler a request names: ``method``, else the older ``verify`` flag, else guided, with
-    tau and guided's options (:func:`reasoning.sampler_for`; contradictions are 422s naming the field)."""
+    tau and guided's options (:func:`execplain.reasoning.sampler_for`; contradictions are 422s naming the field)."""
 
     return sampler_for(
         body.method,

@@ -7,9 +7,9 @@ from typing import Any
 
 from sqlalchemy import func, select
 
-from reasoning.model import ExecutionModel
-from reasoning.transfer import TransferError, own_model, transfer_model
-from rules.ontology import load_ontology
+from execplain.reasoning.model import ExecutionModel
+from execplain.reasoning.transfer import TransferError, own_model, transfer_model
+from execplain.rules.ontology import load_ontology
 
 from ...store import crud
 from ...store.tables import ExperienceRow, ModelRow

@@ -6,7 +6,7 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Path, Query, Response
 
-from rules.errors import SpecError, UnknownActionError
+from execplain.rules.errors import SpecError, UnknownActionError
 
 from ...schemas import ActionPublic, ActionsPublic
 from ...schemas.common import ERRORS, ErrorResponse, Name

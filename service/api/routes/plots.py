@@ -13,7 +13,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Path, Request
 from fastapi.responses import Response
 
-from reasoning.plots import SuccessMapUnavailable, success_map_png, training_points_png
+from execplain.reasoning.plots import SuccessMapUnavailable, success_map_png, training_points_png
 
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from ...store import crud

@@ -9,11 +9,11 @@ from typing import Any
 from fastapi import APIRouter
 from starlette.concurrency import run_in_threadpool
 
-from rules.errors import InputError
-from rules.spec import load_action
-from sim.protocol import prepare_scene
-from sim.scenarios import SCENARIOS, WORLDS
-from sim.scenarios import scenario as get_scenario
+from execplain.rules.errors import InputError
+from execplain.rules.spec import load_action
+from execplain.sim.protocol import prepare_scene
+from execplain.sim.scenarios import SCENARIOS, WORLDS
+from execplain.sim.scenarios import scenario as get_scenario
 
 from ...limits import LimitReached
 from ...schemas import ExecuteRequest, ExecuteResponse, ExperimentRequest, JobCreated, ScenarioPublic, WorldPublic

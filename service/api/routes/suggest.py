@@ -8,8 +8,8 @@ import numpy as np
 from fastapi import APIRouter, Path
 from sqlalchemy import select
 
-from reasoning.acquire import DEFAULT_CRITERION, AcquisitionSettings
-from rules.errors import InputError
+from execplain.reasoning.acquire import DEFAULT_CRITERION, AcquisitionSettings
+from execplain.rules.errors import InputError
 
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from ...schemas.suggest import SuggestRequest, SuggestResponse
@@ -39,7 +39,7 @@ def severe_labels(services: Any, row: Any, n: int) -> np.ndarray | None:
 
 
 def _suggest(services: Any, model_id: int, body: SuggestRequest) -> dict[str, Any]:
-    from reasoning.suggest import suggest_parameters  # deferred: the server starts without it (~8 ms)
+    from execplain.reasoning.suggest import suggest_parameters  # deferred: the server starts without it (~8 ms)
 
     row, model = ops.model_entry(services, model_id)
     severe = severe_labels(services, row, int(model.success_model.X.shape[0]))
