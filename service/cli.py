@@ -57,14 +57,64 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        module = importlib.import_module(f"execplain.service.commands.{info.name}")
+        try:
+            module = importlib.import_module(f"execplain.service.commands.{info.name}")
+        except ModuleNotFoundError as exc:
+            if not _needs_full_install(exc):
+                raise
+            parser.set_defaults(light_install=True)  # the light install (client and ROS 2 node) lacks this command
+            continue
         if hasattr(module, "register"):
             module.register(sub)
     return parser
 
 
+# What `execplain[full]` adds to the light install (the REST client and the ROS 2 node).
+FULL_INSTALL_ONLY = frozenset(
+    {
+        "clingo",
+        "numpy",
+        "scipy",
+        "sklearn",
+        "threadpoolctl",
+        "pybullet",
+        "pybullet_data",
+        "fastapi",
+        "fastapi_offline",
+        "uvicorn",
+        "starlette",
+        "sqlalchemy",
+        "psycopg",
+        "pydantic",
+        "pydantic_settings",
+        "tqdm",
+        "matplotlib",
+        "orjson",
+        "rdflib",
+    }
+)
+FULL_INSTALL_HINT = "this command needs the full install: pip install 'execplain[full]' (this one has the light client and the ROS 2 node)"
+
+
+def _needs_full_install(exc: ModuleNotFoundError) -> bool:
+    return (exc.name or "").split(".")[0] in FULL_INSTALL_ONLY
+
+
+def _missing_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> str | None:
+    """The command named on the line when this install (the light one) does not have it."""
+    known = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    words = [a for a in argv if not a.startswith("-")]
+    if parser.get_default("light_install") and words and words[0] not in known:
+        return words[0]
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    missing = _missing_command(parser, sys.argv[1:] if argv is None else argv)
+    if missing is not None:
+        print(f"execplain: error: {missing}: {FULL_INSTALL_HINT}", file=sys.stderr)
+        return 2
     args = parser.parse_args(argv)
     try:
         code = int(args.func(args) or 0)
@@ -83,6 +133,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+    except ModuleNotFoundError as exc:
+        if not _needs_full_install(exc):
+            raise
+        print(f"execplain: error: {FULL_INSTALL_HINT} (no module {exc.name!r})", file=sys.stderr)
+        return 2
 
 
 def _silence_stdout() -> None:

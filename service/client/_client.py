@@ -8,6 +8,8 @@ Connection errors, timeouts, 5xx, 408 and 429 are retried with bounded exponenti
 
 from __future__ import annotations
 
+import json
+import math
 import random
 import time
 import uuid
@@ -16,7 +18,6 @@ from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
 
 import httpx
-import orjson
 
 from execplain.rules.errors import ExecplainError, InputError, LearningError, ModeNotLearnedError, SamplingError
 
@@ -67,8 +68,33 @@ class _Call(Generic[T]):
     idempotency_key: str | None = None
 
 
+def _plain(value: Any) -> Any:
+    """Arrays and numpy scalars (anything with ``tolist``) as JSON lists and numbers."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def _non_finite_path(value: Any, path: str = "") -> str | None:
+    """The JSON path of the first NaN or infinity in ``value`` (None if every number is finite)."""
+    if isinstance(value, float):
+        return None if math.isfinite(value) else path
+    items = value.items() if isinstance(value, Mapping) else enumerate(value) if isinstance(value, list | tuple) else ()
+    for key, item in items:
+        found = _non_finite_path(item, f"{path}[{key}]" if isinstance(key, int) else f"{path}.{key}" if path else str(key))
+        if found is not None:
+            return found
+    return None
+
+
 def _json_bytes(body: Any) -> bytes:
-    return orjson.dumps(body, option=orjson.OPT_SERIALIZE_NUMPY)
+    """The request body as UTF-8 JSON; a NaN or infinity is refused here, naming its field."""
+    try:
+        return json.dumps(body, allow_nan=False, default=_plain, separators=(",", ":")).encode()
+    except ValueError:
+        plain = json.loads(json.dumps(body, default=_plain))
+        field = _non_finite_path(plain) or "body"
+        raise InputError("not a finite number (NaN and infinity cannot be sent as JSON)", field=field) from None
 
 
 def error_from_response(response: httpx.Response, conflict: type[ExecplainError] = ConflictError) -> ExecplainError:
