@@ -93,24 +93,23 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
     path = Path(args.out) / name
     if path.exists() and not args.fresh:
         return json.loads(path.read_text())
-    from execplain.sim.experiment import run_experiment  # deferred: `--help` starts without it (~14 ms)
+    from execplain.sim.experiment import ExperimentSettings, run_experiment  # deferred: `--help` starts without it
 
     started = time.perf_counter()
     n_train = args.active_train if acq == "active" else args.train
     error = None
     try:
-        r = run_experiment(
-            scenario,
+        experiment = ExperimentSettings(
             n_train=n_train,
             n_eval=args.eval,
             seed=seed,
             workers=args.workers,
-            snapshots=False,
             acquisition=acq,
             curve_block=args.block,
             acquisition_settings=settings,
             world=args.world,
         )
+        r = run_experiment(scenario, experiment, snapshots=False)
         train, curve = [(e.success, e.severity) for e in r.train], r.learning_curve
     except LearningError as exc:  # no success in training: no model, no curve
         error, curve = str(exc), []

@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread, write_results  # noqa: E402
-from execplain.sim.experiment import METHODS, MODEL_METHODS, run_experiment  # noqa: E402
+from execplain.sim.experiment import METHODS, MODEL_METHODS, ExperimentSettings, run_experiment  # noqa: E402
 from execplain.sim.scenarios import DEFAULT_WORLD, WORLD_NAMES  # noqa: E402
 
 PAPER = {  # Tables I and II of the paper (successes out of 50); the paper has no guided column
@@ -48,7 +48,7 @@ def main() -> None:
     results: dict[str, list] = {}
     for scenario, seed in tqdm(jobs, desc="experiments", unit="run"):
         results.setdefault(scenario, []).append(
-            run_experiment(scenario, seed=seed, workers=args.workers, snapshots=False, world=args.world)
+            run_experiment(scenario, ExperimentSettings(seed=seed, workers=args.workers, world=args.world), snapshots=False)
         )
     print(
         f"\n{args.world} world, seeds {seeds[0]}-{seeds[-1]}, median [range] of successes / severe failures out of 50; "

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from execplain.sim.experiment import run_experiment
+from execplain.sim.experiment import ExperimentSettings, run_experiment
 from execplain.sim.protocol import make_trial, run_trial
 from execplain.sim.scenarios import SCENARIO_NAMES as SCENARIOS
 from execplain.sim.scenarios import WORLD_NAMES
@@ -50,7 +50,7 @@ def main() -> None:
             if not args.no_experiments:
                 for workers in (1, 2):
                     start = time.perf_counter()
-                    result = run_experiment(scenario, seed=args.seed, workers=workers, snapshots=False, world=world)
+                    result = run_experiment(scenario, ExperimentSettings(seed=args.seed, workers=workers, world=world), snapshots=False)
                     walls.append(time.perf_counter() - start)
                 guided = f"{result.counts['guided']['successes']}/50"
             wall_text = "".join(f"{w:>{k}.2f}" for w, k in zip(walls, (14, 15))) if walls else f"{'-':>14}{'-':>15}"

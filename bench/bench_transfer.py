@@ -21,7 +21,7 @@ sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread  # noqa: E402
 from execplain.rules.errors import LearningError  # noqa: E402
-from execplain.sim.experiment import run_experiment  # noqa: E402
+from execplain.sim.experiment import ExperimentSettings, run_experiment  # noqa: E402
 from execplain.sim.scenarios import DEFAULT_WORLD, NEW_SCENARIOS, WORLD_NAMES  # noqa: E402
 from execplain.sim.scenarios import scenario as get_scenario
 from execplain.sim.transfer_experiment import learn_sources, run_transfer_trials  # noqa: E402
@@ -42,12 +42,13 @@ def main() -> None:
         for seed in seeds:
             t0 = time.perf_counter()
             try:
-                own = run_experiment(scenario, seed=seed, snapshots=False, world=args.world)
-                models, _ = learn_sources(scenario, seed, world=args.world)
+                settings = ExperimentSettings(seed=seed, world=args.world)
+                own = run_experiment(scenario, settings, snapshots=False)
+                models, _ = learn_sources(scenario, settings)
             except LearningError as exc:  # no training success, in the scenario or in a source: nothing to compare
                 print(f"{scenario} seed {seed}: not measured ({exc}; {time.perf_counter() - t0:.0f} s)", flush=True)
                 continue
-            transfer = run_transfer_trials(scenario, models, seed, world=args.world)
+            transfer = run_transfer_trials(scenario, models, settings)
             row = {
                 "seed": seed,
                 "before": own.counts["before"]["successes"],
@@ -62,9 +63,9 @@ def main() -> None:
             sources = get_scenario(scenario).sources
             if len(sources) > 1:
                 forced = {
-                    get_scenario(s).object: run_transfer_trials(
-                        scenario, models, seed, force=get_scenario(s).object, world=args.world
-                    ).counts["successes"]
+                    get_scenario(s).object: run_transfer_trials(scenario, models, settings, force=get_scenario(s).object).counts[
+                        "successes"
+                    ]
                     for s in sources
                 }
                 ranked = sorted(forced, key=lambda o: -forced[o])

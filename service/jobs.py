@@ -37,6 +37,7 @@ __all__ = ["JobManager", "run_episode", "run_experiment_job"]
 
 log = logging.getLogger("execplain.jobs")
 _POLL_S = 0.2  # how often a job's thread looks for a cancellation while it waits or runs
+NOT_SETTINGS = ("scenario", "record")  # the fields of an experiment request that are no ExperimentSettings
 JOB_RETRY_AFTER_S = 30  # Retry-After when the job limit is reached (an experiment takes about a minute)
 
 
@@ -66,11 +67,11 @@ def _progress_path(job_id: str) -> str:
     return os.path.join(folder, f"{job_id}.progress")
 
 
-def run_experiment_job(
-    scenario: str, n_train: int, n_eval: int, seed: int, job_id: str | None = None, acquisition: str = "random", world: str = DEFAULT_WORLD
-) -> dict[str, Any]:
-    """The paper's experiment (Algorithm 1 + evaluation, training by ``acquisition``) in this worker; returns JSON only."""
-    from execplain.sim.experiment import format_table, run_experiment  # deferred: only worker processes load the simulator
+def run_experiment_job(scenario: str, settings: dict[str, Any], job_id: str | None = None) -> dict[str, Any]:
+    """The paper's experiment as a request's ``settings`` say (fields of
+    :class:`execplain.sim.settings.ExperimentSettings`) in this worker; returns JSON only."""
+    # deferred: only worker processes load the simulator
+    from execplain.sim.experiment import ExperimentSettings, format_table, run_experiment
 
     def report(done: int, total: int) -> None:
         if job_id is None:
@@ -80,19 +81,7 @@ def run_experiment_job(
             fh.write(f"{done / total:.4f}")
         os.replace(path + ".tmp", path)  # readers never see a half-written file
 
-    result = run_experiment(
-        scenario,
-        n_train=n_train,
-        n_eval=n_eval,
-        seed=seed,
-        workers=1,
-        out=None,
-        progress=False,
-        snapshots=False,
-        on_progress=report,
-        acquisition=acquisition,
-        world=world,
-    )
+    result = run_experiment(scenario, ExperimentSettings.from_json(settings), snapshots=False, on_progress=report)
     return {
         "summary": result.to_json(),
         "table": format_table(result),
@@ -105,15 +94,8 @@ def _experiment_process(conn: Any, request: dict[str, Any], job_id: str) -> None
     """The process of one experiment job: ("ok", result) or ("error", why) down ``conn``."""
     try:
         _init_worker()
-        result = run_experiment_job(
-            request["scenario"],
-            request["n_train"],
-            request["n_eval"],
-            request["seed"],
-            job_id,
-            request.get("acquisition", "random"),
-            request.get("world", DEFAULT_WORLD),
-        )
+        settings = {k: v for k, v in request.items() if k not in NOT_SETTINGS}
+        result = run_experiment_job(request["scenario"], settings, job_id)
         conn.send(("ok", result))
     except Exception as exc:
         conn.send(("error", f"{type(exc).__name__}: {exc}"))

@@ -17,6 +17,7 @@ _EXPORTS = {
     "execplain.sim.protocol": ("Trial", "episode_seed", "make_trial", "prepare_scene", "run_trial", "training_parameters"),
     "execplain.sim.scenarios": ("SCENARIOS", "SCENARIO_NAMES", "WORLDS", "WORLD_NAMES", "Scenario", "World", "scenario", "world"),
     "execplain.sim.scenes": ("HandleScene", "PullScene"),
+    "execplain.sim.settings": ("ExperimentSettings",),
     "execplain.sim.teacher": ("Label", "Teacher"),
     "execplain.sim.trials": ("run_trials",),
     "execplain.sim.world": ("connect", "reset_world"),
@@ -55,6 +56,7 @@ __all__ = [
     "world",
     "HandleScene",
     "PullScene",
+    "ExperimentSettings",
     "Label",
     "Teacher",
     "run_trials",
@@ -69,6 +71,7 @@ if TYPE_CHECKING:
     from execplain.sim.protocol import Trial, episode_seed, make_trial, prepare_scene, run_trial, training_parameters
     from execplain.sim.scenarios import SCENARIO_NAMES, SCENARIOS, WORLD_NAMES, WORLDS, Scenario, World, scenario, world
     from execplain.sim.scenes import HandleScene, PullScene
+    from execplain.sim.settings import ExperimentSettings
     from execplain.sim.teacher import Label, Teacher
     from execplain.sim.trials import run_trials
     from execplain.sim.world import connect, reset_world

@@ -18,22 +18,21 @@ from pathlib import Path
 from typing import Any
 
 from execplain.reasoning.model import ExecutionModel, learn_model
-from execplain.reasoning.sample import check_seed
 from execplain.rules.errors import InputError
 from execplain.rules.spec import paper_action
 from execplain.sim.active import learning_curve, run_active_training
 from execplain.sim.curve_plot import plot_learning_curves
 from execplain.sim.executors import Episode
 from execplain.sim.plots import plot_success_map, plot_training
-from execplain.sim.protocol import ACQUISITIONS, Trial, make_trial
-from execplain.sim.runners import check_executor
+from execplain.sim.protocol import Trial, make_trial
 from execplain.sim.scenarios import DEFAULT_WORLD
 from execplain.sim.scenarios import scenario as get_scenario
-from execplain.sim.scenarios import world as get_world
-from execplain.sim.trials import check_counts, count_outcomes, run_trials, sampled_trials, start_episode_runner
+from execplain.sim.settings import ALGORITHM2_F, ExperimentSettings
+from execplain.sim.trials import count_outcomes, run_trials, sampled_trials, start_episode_runner
 
 __all__ = [
     "ExperimentResult",
+    "ExperimentSettings",
     "run_experiment",
     "write_outputs",
     "format_table",
@@ -45,7 +44,6 @@ __all__ = [
 
 METHODS: tuple[str, ...] = ("before", "r_minus", "r_plus", "guided")
 MODEL_METHODS: tuple[str, ...] = ("r_minus", "r_plus", "guided")  # the sampling methods of reasoning.sample
-ALGORITHM2_F = ("paper", "execplain")  # the F of the r_minus and r_plus columns
 METHOD_TITLES = {"before": "Before learning", "r_minus": "R- opt", "r_plus": "R+ opt", "guided": "guided"}
 
 
@@ -88,48 +86,23 @@ class ExperimentResult:
 
 def run_experiment(
     scenario: str,
-    n_train: int = 50,
-    n_eval: int = 50,
-    seed: int = 0,
-    workers: int = 1,
+    settings: ExperimentSettings | None = None,
+    *,
     out: str | Path | None = None,
-    progress: bool = False,
     snapshots: bool = True,
-    noise: float | None = None,
-    tau: float = 0.5,
+    progress: bool = False,
     on_progress: Callable[[int, int], None] | None = None,
-    acquisition: str = "random",
-    curve_block: int | None = None,
-    curve_eval: int | None = None,
-    acquisition_settings: Any = None,
-    executor: str = "local",
-    address: str | None = None,
-    world: str = DEFAULT_WORLD,
-    algorithm2_f: str = "paper",
 ) -> ExperimentResult:
-    """Algorithm 1 with the simulated teacher, then the three evaluations; see the module doc.
+    """Algorithm 1 with the simulated teacher, then the evaluations, as ``settings`` say (default
+    :class:`ExperimentSettings`); see the module doc.
 
-    ``on_progress(done, total)`` is called after every episode (e.g. to update a job record);
-    ``noise`` None learns F's noise term from the data (the library default), a number fixes it.
-    ``acquisition`` picks the training executions: ``random`` (the paper's) or ``active``
-    (:mod:`execplain.sim.active`, tuned by ``acquisition_settings``); ``curve_block`` adds the learning curve (guided after every block of
-    training episodes, on the first ``curve_eval`` evaluation scenes, default all).
-    ``executor`` ``ray`` runs the episodes as Ray tasks (at ``address``, or on a local Ray with
-    ``workers`` CPUs); the results are the same as with the local pool. ``world``: a name of
-    sim.scenarios.WORLDS. ``algorithm2_f``: the F the r_minus and r_plus columns sample with,
-    ``paper`` (the authors' regressor, :func:`execplain.reasoning.success.fit_paper_success_model`, on the
-    same training experiences and the paper's own features, :func:`execplain.rules.spec.paper_action`: the
-    published method as published) or ``execplain`` (the learned F
-    guided uses). Bad arguments are InputErrors naming the argument."""
+    ``out``: the folder for :func:`write_outputs` (with a snapshot of each phase's first episode
+    where ``snapshots``); ``progress`` draws a terminal bar; ``on_progress(done, total)`` is called
+    after every episode (e.g. to update a job record). A scenario not in the registry is an
+    InputError naming ``scenario``."""
+    s = settings if settings is not None else ExperimentSettings()
     entry = get_scenario(scenario)
-    get_world(world)
-    if acquisition not in ACQUISITIONS:
-        raise InputError(f"acquisition must be one of {', '.join(ACQUISITIONS)}, got {acquisition!r}", field="acquisition")
-    check_seed(seed, optional=False, upper=2**32 - 1)  # the scenes' and episodes' seed (REST: the same bound)
-    check_counts(n_train=(n_train, 1), n_eval=(n_eval, 0), curve_block=(curve_block, 0), curve_eval=(curve_eval, 1))
-    check_executor(executor, workers, address)
-    if algorithm2_f not in ALGORITHM2_F:
-        raise InputError(f"algorithm2_f must be one of {', '.join(ALGORITHM2_F)}, got {algorithm2_f!r}", field="algorithm2_f")
+    n_train, n_eval, seed, tau, noise, world = s.n_train, s.n_eval, s.seed, s.tau, s.noise, s.world
     started = time.perf_counter()
     out_dir = Path(out) if out is not None else None
     snap_dir = out_dir / "snapshots" if (out_dir is not None and snapshots) else None
@@ -139,7 +112,7 @@ def run_experiment(
     def snap(phase: str, i: int) -> Path | None:
         return snap_dir / f"{phase}-{i:03d}.png" if snap_dir is not None and i == 0 else None
 
-    pool = start_episode_runner(executor, workers, address)
+    pool = start_episode_runner(s.executor, s.workers, s.address)
     bar = None
     if progress:
         from tqdm import tqdm  # imported here: only a terminal run draws a bar
@@ -157,15 +130,15 @@ def run_experiment(
             on_progress(done_count, total)
 
     try:
-        if acquisition == "random":
+        if s.acquisition == "random":
             train_trials = [make_trial(scenario, seed, "train", i, snapshot=snap("train", i), world=world) for i in range(n_train)]
             train = run_trials(train_trials, pool, tick)
         else:
-            train = run_active_training(scenario, seed, n_train, pool, tick, snap, acquisition_settings, world=world)
+            train = run_active_training(scenario, seed, n_train, pool, tick, snap, s.acquisition_settings, world=world)
         experiences = [e.experience for e in train]
         model = learn_model(entry.spec(), experiences, object_name=entry.object, noise=noise)
         algorithm2 = model
-        if algorithm2_f == "paper":
+        if s.algorithm2_f == "paper":
             try:  # the same R (learned from the same experiences), the authors' F
                 algorithm2 = learn_model(paper_action(entry.action), experiences, object_name=entry.object, paper_gp=True)
             except InputError:  # their alpha cannot factor these experiences: the column says which F it used
@@ -197,13 +170,13 @@ def run_experiment(
         flat = [t for m in METHODS for t in planned[m]]
         done = run_trials(flat, pool, tick)
         curve = []
-        if curve_block:
+        if s.curve_block:
             curve = learning_curve(
                 scenario,
                 seed,
                 experiences,
-                curve_block,
-                min(n_eval, curve_eval or n_eval),
+                s.curve_block,
+                min(n_eval, s.curve_eval or n_eval),
                 tau=tau,
                 noise=noise,
                 pool=pool,
@@ -231,8 +204,8 @@ def run_experiment(
         evaluation=evaluation,
         model_json=model.to_json(),
         fallbacks=fallbacks,
-        workers=workers,
-        acquisition=acquisition,
+        workers=s.workers,
+        acquisition=s.acquisition,
         learning_curve=curve,
         success_models=success_models,
         world=world,

@@ -29,8 +29,9 @@ from execplain.rules.spec import load_action
 from execplain.sim.executors import Episode
 from execplain.sim.experiment import ExperimentResult, run_experiment, write_outputs
 from execplain.sim.protocol import episode_seed, make_trial, run_trial
-from execplain.sim.scenarios import DEFAULT_WORLD, Scenario
+from execplain.sim.scenarios import Scenario
 from execplain.sim.scenarios import scenario as get_scenario
+from execplain.sim.settings import ExperimentSettings
 from execplain.sim.trials import NO_SAMPLE, count_outcomes, run_trials
 
 __all__ = [
@@ -89,18 +90,21 @@ class TransferResult:
 
 
 def learn_sources(
-    scenario: str, seed: int, n_train: int = 50, noise: float | None = None, pool: Any = None, world: str = DEFAULT_WORLD
+    scenario: str, settings: ExperimentSettings | None = None, pool: Any = None
 ) -> tuple[dict[str, Any], dict[str, dict[str, int]]]:
     """The source models of ``scenario`` learned from the paper's scenarios (same seed), in the
-    transfer's units; returns {object: model} and the training counts per source scenario."""
+    transfer's units (``settings``' counts, seed, noise and world); returns {object: model} and the
+    training counts per source scenario."""
+    s = settings if settings is not None else ExperimentSettings()
+    seed, world = s.seed, s.world
     entry = check_transfer(scenario)
     spec = load_action(TRANSFER_ACTIONS[entry.action])
     models, training = {}, {}
     for source in entry.sources:
-        episodes = run_trials([make_trial(source, seed, "train", i, world=world) for i in range(n_train)], pool)
+        episodes = run_trials([make_trial(source, seed, "train", i, world=world) for i in range(s.n_train)], pool)
         experiences = relative_experiences(spec, [e.experience for e in episodes])
         obj = get_scenario(source).object
-        models[obj] = learn_model(spec, experiences, object_name=obj, noise=noise, metadata={"scenario": source, "seed": seed})
+        models[obj] = learn_model(spec, experiences, object_name=obj, noise=s.noise, metadata={"scenario": source, "seed": seed})
         training[source] = count_outcomes(episodes)
     return models, training
 
@@ -108,16 +112,16 @@ def learn_sources(
 def run_transfer_trials(
     scenario: str,
     models: dict[str, Any],
-    seed: int,
-    n_eval: int = 50,
-    tau: float = 0.5,
+    settings: ExperimentSettings | None = None,
+    *,
     force: str | None = None,
     ontology: Any = None,
-    world: str = DEFAULT_WORLD,
 ) -> TransferResult:
     """``n_eval`` episodes on the evaluation scenes, each with the currently best-scoring source
     (or always ``force``), updating that source's Beta counts with the outcome. Sequential: each
-    choice depends on the outcomes before it."""
+    choice depends on the outcomes before it. ``settings``: n_eval, seed, tau and world."""
+    s = settings if settings is not None else ExperimentSettings()
+    seed, n_eval, tau, world = s.seed, s.n_eval, s.tau, s.world
     entry = get_scenario(scenario)
     onto = ontology or load_ontology()
     target = entry.object
@@ -149,35 +153,18 @@ def run_transfer_trials(
 
 def run_transfer_experiment(
     scenario: str,
-    n_train: int = 50,
-    n_eval: int = 50,
-    seed: int = 0,
-    workers: int = 1,
+    settings: ExperimentSettings | None = None,
+    *,
     out: str | Path | None = None,
-    progress: bool = False,
     snapshots: bool = True,
-    noise: float | None = None,
-    tau: float = 0.5,
-    world: str = DEFAULT_WORLD,
+    progress: bool = False,
 ) -> tuple[ExperimentResult, TransferResult]:
-    """The scenario's experiment plus the transfer evaluation; ``results.json`` gains ``"transfer"``."""
+    """The scenario's experiment plus the transfer evaluation, as ``settings`` say; ``results.json`` gains ``"transfer"``."""
     check_transfer(scenario)
     started = time.perf_counter()
-    result = run_experiment(
-        scenario,
-        n_train=n_train,
-        n_eval=n_eval,
-        seed=seed,
-        workers=workers,
-        out=None,
-        progress=progress,
-        snapshots=snapshots,
-        noise=noise,
-        tau=tau,
-        world=world,
-    )
-    models, training = learn_sources(scenario, seed, n_train, noise, world=world)
-    transfer = run_transfer_trials(scenario, models, seed, n_eval, tau, world=world)
+    result = run_experiment(scenario, settings, snapshots=snapshots, progress=progress)
+    models, training = learn_sources(scenario, settings)
+    transfer = run_transfer_trials(scenario, models, settings)
     transfer.source_training = training
     result.seconds = time.perf_counter() - started
     if out is not None:

@@ -69,59 +69,45 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--transfer",
         action="store_true",
-        help="also evaluate the model transferred from the scenario's transfer sources (learned in this run)",
+        help="also evaluate the model transferred from the scenario's transfer sources (learned in this run; no learning curve)",
     )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     # imported here: the learner (scipy, scikit-learn) loads only when an experiment runs, so the CLI starts fast
-    from execplain.sim.experiment import format_table, run_experiment
-    from execplain.sim.transfer_experiment import (  # deferred: keeps `execplain` start-up light (~330 ms)
+    from execplain.sim.experiment import ExperimentSettings, format_table, run_experiment
+    from execplain.sim.transfer_experiment import (
         format_transfer,
         run_transfer_experiment,
     )
 
     out = Path(args.out) if args.out else Path("runs") / f"{args.scenario}-{args.seed}"
-    kwargs = {} if args.noise is None else {"noise": args.noise}
-    if args.transfer:
-        with flag_names(**FLAGS):
-            result, transferred = run_transfer_experiment(
-                args.scenario,
-                n_train=args.train,
-                n_eval=args.eval,
-                seed=args.seed,
-                workers=args.workers,
-                out=out,
-                progress=not args.no_progress,
-                world=args.world,
-                **kwargs,
-            )
-        print(format_table(result))
-        print()
-        print(format_transfer(result, transferred))
-        print(f'\nwrote {out}/results.json (with "transfer"), model.json, transfer_model.json, transfer.jsonl and the others')
-        sys.stdout.flush()
-        return 0
     with flag_names(**FLAGS):
-        result = run_experiment(
-            args.scenario,
+        settings = ExperimentSettings(
             n_train=args.train,
             n_eval=args.eval,
             seed=args.seed,
-            workers=args.workers,
-            out=out,
-            progress=not args.no_progress,
+            noise=args.noise,
             acquisition=args.acquisition,
-            curve_block=args.curve_every or None,
+            curve_block=None if args.transfer else args.curve_every or None,  # a transfer run draws no curve
             curve_eval=args.curve_eval,
-            executor=args.executor,
-            address=args.address,
             world=args.world,
             algorithm2_f=args.algorithm2_f,
-            **kwargs,
+            executor=args.executor,
+            workers=args.workers,
+            address=args.address,
         )
+        if args.transfer:
+            result, transferred = run_transfer_experiment(args.scenario, settings, out=out, progress=not args.no_progress)
+        else:
+            result = run_experiment(args.scenario, settings, out=out, progress=not args.no_progress)
     print(format_table(result))
-    print(f"\nwrote {out}/results.json, model.json, experiences.jsonl, evaluation.jsonl, episodes.jsonl and plots")
+    if args.transfer:
+        print()
+        print(format_transfer(result, transferred))
+        print(f'\nwrote {out}/results.json (with "transfer"), model.json, transfer_model.json, transfer.jsonl and the others')
+    else:
+        print(f"\nwrote {out}/results.json, model.json, experiences.jsonl, evaluation.jsonl, episodes.jsonl and plots")
     sys.stdout.flush()
     return 0

@@ -90,23 +90,14 @@ def generate_seed_data(
 
     The experiments run in the floating world (the paper's setting), whatever the simulator's
     default: the shipped seed data and every figure measured on it were made there."""
-    from execplain.sim.experiment import METHODS, run_experiment  # deferred: the server starts without the simulator (~16 ms)
+    from execplain.sim.experiment import METHODS, ExperimentSettings, run_experiment  # deferred: the server starts without the simulator
 
     folder = Path(out_dir) if out_dir else default_seed_dir()
     (folder / "models").mkdir(parents=True, exist_ok=True)
+    settings = ExperimentSettings(n_train=n_train, n_eval=n_eval, seed=seed, workers=workers, world="floating")
     lines, summary = [], {}
     for scenario in SEED_SCENARIOS:
-        result = run_experiment(
-            scenario,
-            n_train=n_train,
-            n_eval=n_eval,
-            seed=seed,
-            workers=workers,
-            out=None,
-            progress=False,
-            snapshots=False,
-            world="floating",
-        )
+        result = run_experiment(scenario, settings, snapshots=False)
         model = dict(result.model_json)
         model["metadata"] = {
             **model.get("metadata", {}),

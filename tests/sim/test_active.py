@@ -16,7 +16,7 @@ from execplain.rules.spec import load_action
 from execplain.service.cli import main
 from execplain.sim.active import ActiveSampler, active_parameters, run_active_training, training_candidates
 from execplain.sim.collect import SAMPLER_NAMES, collect
-from execplain.sim.experiment import run_experiment
+from execplain.sim.experiment import ExperimentSettings, run_experiment
 from execplain.sim.protocol import prepare_scene, training_parameters
 
 
@@ -115,17 +115,19 @@ def test_an_active_experiment_records_acquisition_and_curve(tmp_path: Path):
     out = tmp_path / "run"
     r = run_experiment(
         "drawer_handle",
-        n_train=12,
-        n_eval=4,
-        seed=1,
+        ExperimentSettings(
+            n_train=12,
+            n_eval=4,
+            seed=1,
+            acquisition="active",
+            curve_block=6,
+            acquisition_settings=AcquisitionSettings(bootstrap=4),
+            world="floating",
+        ),
         snapshots=False,
-        acquisition="active",
-        curve_block=6,
         out=out,
-        acquisition_settings=AcquisitionSettings(bootstrap=4),
-        world="floating",
     )
-    rnd = run_experiment("drawer_handle", n_train=12, n_eval=4, seed=1, snapshots=False, world="floating")
+    rnd = run_experiment("drawer_handle", ExperimentSettings(n_train=12, n_eval=4, seed=1, world="floating"), snapshots=False)
     doc = json.loads((out / "results.json").read_text())
     assert doc["acquisition"] == "active" and doc["train"]["trials"] == 12
     assert [p["episodes"] for p in doc["learning_curve"]] == [6, 12]

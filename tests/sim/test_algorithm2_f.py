@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from execplain.rules.errors import InputError
-from execplain.sim.experiment import run_experiment
+from execplain.sim.experiment import ExperimentSettings, run_experiment
 
 
 def _distance_to_training(result, method: str) -> np.ndarray:
@@ -18,8 +18,10 @@ def _distance_to_training(result, method: str) -> np.ndarray:
 
 @pytest.mark.slow
 def test_the_algorithm2_columns_use_the_papers_f_and_say_so():
-    paper = run_experiment("drawer_handle", n_train=30, n_eval=6, seed=0, snapshots=False, world="floating")
-    ours = run_experiment("drawer_handle", n_train=30, n_eval=6, seed=0, snapshots=False, algorithm2_f="execplain", world="floating")
+    paper = run_experiment("drawer_handle", ExperimentSettings(n_train=30, n_eval=6, seed=0, world="floating"), snapshots=False)
+    ours = run_experiment(
+        "drawer_handle", ExperimentSettings(n_train=30, n_eval=6, seed=0, algorithm2_f="execplain", world="floating"), snapshots=False
+    )
     assert paper.to_json()["success_models"] == {"r_minus": "paper", "r_plus": "paper", "guided": "execplain"}
     assert ours.to_json()["success_models"] == {"r_minus": "execplain", "r_plus": "execplain", "guided": "execplain"}
     assert (_distance_to_training(paper, "r_minus") < 1e-3).all()  # the published spread: none to speak of
@@ -29,5 +31,5 @@ def test_the_algorithm2_columns_use_the_papers_f_and_say_so():
 
 def test_an_unknown_algorithm2_f_is_refused_naming_it():
     with pytest.raises(InputError) as err:
-        run_experiment("drawer_handle", n_train=1, n_eval=0, algorithm2_f="sklearn")
+        run_experiment("drawer_handle", ExperimentSettings(n_train=1, n_eval=0, algorithm2_f="sklearn"))
     assert err.value.field == "algorithm2_f"

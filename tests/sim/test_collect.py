@@ -9,7 +9,7 @@ import pytest
 from execplain.reasoning import learn_model
 from execplain.rules.spec import load_action
 from execplain.sim.collect import SAMPLERS, collect
-from execplain.sim.experiment import run_experiment
+from execplain.sim.experiment import ExperimentSettings, run_experiment
 from tests.synthetic import grasp_experiences
 
 ray = pytest.importorskip("ray")
@@ -41,7 +41,7 @@ def test_model_sampler_on_ray_equals_in_process():
 
 @pytest.mark.slow
 def test_experiment_on_ray_equals_the_local_pool():
-    a = run_experiment("pull_cup", n_train=20, n_eval=3, seed=0, workers=2, snapshots=False, world="floating")
-    b = run_experiment("pull_cup", n_train=20, n_eval=3, seed=0, executor="ray", snapshots=False, world="floating")
+    a = run_experiment("pull_cup", ExperimentSettings(n_train=20, n_eval=3, seed=0, workers=2, world="floating"), snapshots=False)
+    b = run_experiment("pull_cup", ExperimentSettings(n_train=20, n_eval=3, seed=0, executor="ray", world="floating"), snapshots=False)
     assert a.counts == b.counts and a.preconditions == b.preconditions
     assert [e.experience for e in a.train] == [e.experience for e in b.train]

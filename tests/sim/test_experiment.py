@@ -10,7 +10,7 @@ import pytest
 from execplain.reasoning.model import ExecutionModel
 from execplain.rules.errors import InputError
 from execplain.service.cli import main
-from execplain.sim.experiment import run_experiment
+from execplain.sim.experiment import ExperimentSettings, run_experiment
 from execplain.sim.scenarios import PAPER_SCENARIOS
 
 
@@ -26,8 +26,8 @@ def _comparable(result):  # type: ignore[no-untyped-def]
 
 @pytest.mark.slow
 def test_results_do_not_depend_on_the_number_of_workers() -> None:
-    one = run_experiment("drawer_handle", n_train=20, n_eval=6, seed=3, workers=1, snapshots=False, world="floating")
-    two = run_experiment("drawer_handle", n_train=20, n_eval=6, seed=3, workers=2, snapshots=False, world="floating")
+    one = run_experiment("drawer_handle", ExperimentSettings(n_train=20, n_eval=6, seed=3, workers=1, world="floating"), snapshots=False)
+    two = run_experiment("drawer_handle", ExperimentSettings(n_train=20, n_eval=6, seed=3, workers=2, world="floating"), snapshots=False)
     assert _comparable(one) == _comparable(two)
 
 
@@ -107,7 +107,7 @@ PAPER_PRECONDITIONS["pull_cup"] = {
 def test_the_default_seeds_training_learns_the_papers_preconditions(scenario: str) -> None:
     """Sec. IV's learned models from the protocol's 50 training episodes of seed 0. (The methods'
     ranking over seeds is a measurement, not an invariant: bench/bench_methods.py.)"""
-    result = run_experiment(scenario, n_train=50, n_eval=0, seed=0, snapshots=False, world="floating")
+    result = run_experiment(scenario, ExperimentSettings(n_train=50, n_eval=0, seed=0, world="floating"), snapshots=False)
     learned = {mode: {lit["relation"]: lit["value"] for lit in lits} for mode, lits in result.preconditions.items()}
     assert learned == PAPER_PRECONDITIONS[scenario]
 
@@ -117,7 +117,7 @@ def test_the_default_seeds_training_learns_the_papers_preconditions(scenario: st
 def test_r_plus_differs_from_r_minus_only_where_verification_rejected(scenario: str) -> None:
     """Common random numbers: R- and R+ draw the same candidates (the "sample" stream), so R+ keeps
     R-'s parameters unless R rejects them; every R+ and guided sample satisfies R."""
-    result = run_experiment(scenario, n_train=20, n_eval=8, seed=3, snapshots=False, world="floating")
+    result = run_experiment(scenario, ExperimentSettings(n_train=20, n_eval=8, seed=3, world="floating"), snapshots=False)
     model = ExecutionModel.from_json(result.model_json)
     for minus, plus, guided in zip(*(result.evaluation[m] for m in ("r_minus", "r_plus", "guided"))):
         context = plus.experience["context"]
@@ -145,7 +145,7 @@ def test_bad_arguments_are_input_errors_naming_the_argument() -> None:
     ]
     for kwargs, field in bad:
         with pytest.raises(InputError) as err:
-            run_experiment("drawer_handle", **{"n_train": 2, "n_eval": 1, **kwargs})  # type: ignore[arg-type]
+            ExperimentSettings(**{"n_train": 2, "n_eval": 1, **kwargs})  # type: ignore[arg-type]
         assert err.value.field == field, kwargs
     with pytest.raises(InputError) as err:
         run_experiment("sofa")
@@ -172,6 +172,9 @@ def test_the_cli_names_the_flag_of_a_bad_argument(argv: list[str], flag: str, tm
 def test_progress_callback_counts_every_episode():
     seen = []
     run_experiment(
-        "drawer_handle", n_train=6, n_eval=2, seed=5, snapshots=False, on_progress=lambda d, t: seen.append((d, t)), world="floating"
+        "drawer_handle",
+        ExperimentSettings(n_train=6, n_eval=2, seed=5, world="floating"),
+        snapshots=False,
+        on_progress=lambda d, t: seen.append((d, t)),
     )
     assert seen[-1] == (14, 14) and [d for d, _ in seen] == list(range(1, 15))  # 6 training + 4 methods x 2

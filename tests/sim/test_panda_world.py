@@ -12,7 +12,7 @@ from execplain.rules.errors import InputError
 from execplain.service.cli import build_parser, main
 from execplain.service.schemas import ExecuteRequest, ExperimentRequest
 from execplain.sim.collect import collect
-from execplain.sim.experiment import run_experiment
+from execplain.sim.experiment import ExperimentSettings, run_experiment
 from execplain.sim.protocol import make_trial, run_trial
 from execplain.sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES, WORLDS
 
@@ -39,7 +39,8 @@ def test_the_panda_is_the_default_world_of_the_cli_the_rest_schemas_and_the_libr
     assert parser.parse_args(["collect", "drawer_handle", "--episodes", "1", "--out", "x.jsonl"]).world == "panda"
     assert parser.parse_args(["experiment", "drawer_handle", "--world", "floating"]).world == "floating"
     assert ExecuteRequest(scenario="pull_cup").world == ExperimentRequest(scenario="pull_cup").world == "panda"
-    for function in (run_experiment, collect, make_trial):
+    assert ExperimentSettings().world == "panda"
+    for function in (collect, make_trial):
         assert inspect.signature(function).parameters["world"].default == "panda", function.__name__
 
 
@@ -63,8 +64,8 @@ def test_the_panda_context_is_the_cameras_not_the_floating_estimate() -> None:
 
 @pytest.mark.slow
 def test_panda_results_do_not_depend_on_the_number_of_workers() -> None:
-    one = run_experiment("drawer_handle", n_train=10, n_eval=3, seed=1, workers=1, snapshots=False, world="panda")
-    two = run_experiment("drawer_handle", n_train=10, n_eval=3, seed=1, workers=2, snapshots=False, world="panda")
+    one = run_experiment("drawer_handle", ExperimentSettings(n_train=10, n_eval=3, seed=1, workers=1, world="panda"), snapshots=False)
+    two = run_experiment("drawer_handle", ExperimentSettings(n_train=10, n_eval=3, seed=1, workers=2, world="panda"), snapshots=False)
     assert _comparable(one) == _comparable(two)
     assert one.to_json()["world"] == "panda"
 

@@ -20,7 +20,7 @@ from execplain.service.schemas import ExecuteRequest, ExperimentRequest
 from execplain.sim import scenarios as sim_scenarios
 from execplain.sim.active import run_active_training, sampler_frame
 from execplain.sim.collect import SAMPLER_NAMES, collect
-from execplain.sim.experiment import run_experiment
+from execplain.sim.experiment import ExperimentSettings, run_experiment
 from execplain.sim.protocol import make_trial, prepare_scene, run_trial
 from execplain.sim.scenarios import SCENARIO_NAMES, SCENARIOS, WORLD_NAMES, PullTraining, Scenario, ScenarioPlots, scenario, world
 from execplain.sim.scenes import PullLayout
@@ -68,15 +68,10 @@ def test_every_pull_is_ranked_in_the_offset_from_the_nominal_pull_time(name: str
 def test_active_acquisition_runs_for_every_scenario(name: str) -> None:
     result = run_experiment(
         name,
-        n_train=10,
-        n_eval=1,
-        seed=3,
+        ExperimentSettings(
+            n_train=10, n_eval=1, seed=3, acquisition="active", acquisition_settings=TINY, curve_block=5, curve_eval=1, world="floating"
+        ),
         snapshots=False,
-        acquisition="active",
-        acquisition_settings=TINY,
-        curve_block=5,
-        curve_eval=1,
-        world="floating",
     )
     assert result.acquisition == "active" and len(result.train) == 10 and len(result.learning_curve) == 2
     assert all(e.experience["object"] == scenario(name).object for e in result.train)
@@ -130,9 +125,10 @@ def test_collect_runs_every_sampler_for_every_scenario(name: str, synthetic_mode
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
 def test_transfer_runs_for_every_scenario(name: str) -> None:
-    models, training = learn_sources(name, seed=2, n_train=12, world="floating")
+    settings = ExperimentSettings(seed=2, n_train=12, n_eval=2, world="floating")
+    models, training = learn_sources(name, settings)
     assert set(training) == set(scenario(name).sources)
-    result = run_transfer_trials(name, models, seed=2, n_eval=2, world="floating")
+    result = run_transfer_trials(name, models, settings)
     assert len(result.episodes) == 2 and set(result.chosen) <= {scenario(s).object for s in scenario(name).sources}
 
 
