@@ -29,6 +29,20 @@ def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool 
     return None
 
 
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption(
+        "--remake-golden",
+        action="store_true",
+        help="re-make the golden pins (tests marked golden) from this checkout before comparing; review the diff",
+    )
+
+
+@pytest.fixture(scope="session")
+def remake_golden(request: pytest.FixtureRequest) -> bool:
+    """Whether this run re-makes the golden pins (``pytest -m golden --remake-golden``)."""
+    return bool(request.config.getoption("--remake-golden"))
+
+
 @pytest.fixture(scope="session")
 def grasp_spec():
     return load_action("grasp_handle")

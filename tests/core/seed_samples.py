@@ -1,17 +1,16 @@
-"""The samples of the shipped seed models, as bytes: a regression pin (no change at the paper's scale).
+"""The samples of the shipped seed models: a regression pin (no change at the paper's scale).
 
-``python -m tests.core.seed_samples OUT.json`` writes them; the file in tests/core/data was
-written by the code before sparse F and incremental updates existed (commit 232b5da). Its "guided"
-entries are the first guided's (``robust_step=0, within_data=False``, still reproducible);
-"guided_robust" (today's default guided) was added when the robust ranking came. The pull_cup
-entries were rewritten when the shipped pull's F took the duration's offset from the nominal pull
-time as its feature (the handles' entries are unchanged; the pull model before that is pinned in
-tests/core/test_mixed_features.py)."""
+The pin in tests/core/data/seed_samples.json was first written by the code before sparse F and
+incremental updates existed (commit 232b5da). Its "guided" entries are the first guided's
+(``robust_step=0, within_data=False``, still reproducible); "guided_robust" (today's default
+guided) was added when the robust ranking came. The pull_cup entries were rewritten when the
+shipped pull's F took the duration's offset from the nominal pull time as its feature (the pull
+model before that is pinned in tests/core/test_mixed_features.py). Re-made by
+``pytest -m golden --remake-golden`` (tests/golden_pins.py)."""
 
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +25,8 @@ FIRST_GUIDED = {"robust_step": 0.0, "within_data": False}  # guided before the r
 
 
 def seed_samples() -> dict[str, Any]:
-    """Per shipped model and method: 25 samples (seed 0) in the first seed context of its object, as hex float64."""
+    """Per shipped model and method: 25 samples (seed 0) in the first seed context of its object,
+    each as [parameters, F's mean, F's std]."""
 
     records = [json.loads(line) for line in EXPERIENCES.read_text().splitlines() if line.strip()]
     out: dict[str, Any] = {}
@@ -36,9 +36,5 @@ def seed_samples() -> dict[str, Any]:
         runs = [(method, method, FIRST_GUIDED if method == "guided" else {}) for method in METHODS] + [("guided_robust", "guided", {})]
         for key, method, options in runs:
             result = model.sample(context, sampler_for(method, **options), count=25, seed=0)
-            out[f"{path.stem}/{key}"] = [bytes.hex(json.dumps([s.parameters, s.success_mean, s.success_std]).encode()) for s in result]
+            out[f"{path.stem}/{key}"] = [[s.parameters, s.success_mean, s.success_std] for s in result]
     return out
-
-
-if __name__ == "__main__":
-    Path(sys.argv[1]).write_text(json.dumps(seed_samples(), indent=1, sort_keys=True) + "\n")

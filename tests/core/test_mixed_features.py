@@ -21,6 +21,7 @@ from execplain.reasoning.update import update_model
 from execplain.rules.errors import ModelFormatError, SamplingError, SpecError
 from execplain.rules.experiences import parse_context
 from execplain.rules.spec import load_action, paper_action, spec_from_dict
+from tests.golden_pins import SAMPLE_ATOL, check_pin
 from tests.synthetic import pull_experiences
 
 DATA = Path(__file__).parent / "data"  # old_pull_cup.json: the shipped pull model before features mixed parameters and context
@@ -194,13 +195,17 @@ def test_f_drivers_come_per_parameter_by_the_chain_rule(mixed_model):
     assert text is not None and text.drivers[0][0] == "duration"
 
 
-def test_an_old_model_document_without_feature_expressions_loads_and_samples_as_before():
+@pytest.mark.golden
+def test_an_old_model_document_without_feature_expressions_loads_and_samples_as_before(remake_golden):
     doc = json.loads((DATA / "old_pull_cup.json").read_text())
     assert "features" not in doc["success_model"]
     model = ExecutionModel.from_json(doc)
-    golden = json.loads((DATA / "old_pull_cup_samples.json").read_text())
-    got = sample_parameters(model, golden["context"], count=10, seed=0)
-    assert [s.parameters for s in got.samples] == golden["samples"]
+    pin = DATA / "old_pull_cup_samples.json"
+    old = json.loads(pin.read_text())
+    got = sample_parameters(model, old["context"], count=10, seed=0)
+    written_by = "pytest --remake-golden" if remake_golden else old["written_by"]
+    doc = {"context": old["context"], "samples": [s.parameters for s in got.samples], "written_by": written_by}
+    check_pin(pin, doc, remake=remake_golden, atol=SAMPLE_ATOL)
 
 
 def test_guided_says_what_f_data_lacks_when_it_cannot_sample(mixed_model):

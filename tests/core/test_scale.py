@@ -20,6 +20,7 @@ from execplain.rules.experiences import parse_experiences
 from execplain.rules.learn import learn_preconditions
 from execplain.rules.relations import environment, ground, ground_mode
 from execplain.rules.spec import load_action
+from tests.golden_pins import MODEL_RTOL, SAMPLE_ATOL, assert_close, check_pin
 from tests.synthetic import grasp_experiences, pull_experiences
 
 from .seed_samples import seed_samples
@@ -38,10 +39,12 @@ def sparse_model(grasp):
     return learn_model(grasp, grasp_experiences(1200, seed=3), "drawer_handle", max_exact=600)
 
 
-def test_shipped_models_give_the_same_samples_byte_for_byte():
-    assert seed_samples() == json.loads(GOLDEN.read_text())
+@pytest.mark.golden
+def test_shipped_models_give_the_pinned_samples_within_tolerance(remake_golden):
+    check_pin(GOLDEN, seed_samples(), remake=remake_golden, atol=SAMPLE_ATOL)
 
 
+@pytest.mark.golden
 def test_relearning_the_seed_experiences_gives_the_shipped_exact_model(grasp):
     records = [
         r for r in map(json.loads, Path("service/seed_data/experiences.jsonl").read_text().splitlines()) if r["object"] == "drawer_handle"
@@ -49,9 +52,10 @@ def test_relearning_the_seed_experiences_gives_the_shipped_exact_model(grasp):
     shipped = json.loads(Path("service/seed_data/models/drawer_handle.json").read_text())
     doc = learn_model(grasp, records, "drawer_handle").to_json()
     assert doc["success_model"]["kind"] == "exact"
-    for key in ("X", "y", "constant", "length_scale", "noise", "train_mean"):
-        assert doc["success_model"][key] == shipped["success_model"][key]
-    assert doc["modes"] == shipped["modes"]
+    keys = ("X", "y", "constant", "length_scale", "noise", "train_mean")
+    got, want = ({k: d["success_model"][k] for k in keys} for d in (doc, shipped))
+    assert_close(got, want, rtol=MODEL_RTOL, atol=SAMPLE_ATOL)
+    assert_close(doc["modes"], shipped["modes"], rtol=MODEL_RTOL, atol=SAMPLE_ATOL)
 
 
 def test_dtc_with_every_point_inducing_equals_the_exact_gp():

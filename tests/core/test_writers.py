@@ -2,13 +2,12 @@
 renaming and clash checks, names gringo cannot read refused.
 
 Regenerate the golden files after an intended change of the output with
-``EXECPLAIN_UPDATE_GOLDEN=1 .venv/bin/python -m pytest tests/core/test_writers.py`` and review the diff.
+``.venv/bin/python -m pytest -m golden --remake-golden`` (every pin) and review the diff.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import os
 from pathlib import Path
 
 import clingo
@@ -30,17 +29,19 @@ SHIPPED = ("drawer_handle", "fridge_handle", "pull_cup")
 FORMATS = {"asp": "lp", "pddl": "pddl", "text": "txt"}
 
 
+@pytest.mark.golden
 @pytest.mark.parametrize("fmt", sorted(FORMATS))
 @pytest.mark.parametrize("name", SHIPPED)
-def test_shipped_models_match_their_golden_files(name, fmt):
+def test_shipped_models_match_their_golden_files(name, fmt, remake_golden):
     model = ExecutionModel.load(ROOT / "service" / "seed_data" / "models" / f"{name}.json")
     text = export(model, fmt)
     path = GOLDEN / f"{name}.{FORMATS[fmt]}"
-    if os.environ.get("EXECPLAIN_UPDATE_GOLDEN"):
+    if remake_golden:
         path.write_text(text, encoding="utf-8")
     assert text == path.read_text(encoding="utf-8"), f"{path.name} differs; see this module's docstring to regenerate"
 
 
+@pytest.mark.golden
 @pytest.mark.parametrize("name", SHIPPED)
 def test_golden_programs_ground_and_golden_domains_parse(name, tmp_path):
     ctl = clingo.Control(["--warn=none"])
