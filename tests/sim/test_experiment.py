@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -10,6 +11,8 @@ import pytest
 from execplain.reasoning.model import ExecutionModel
 from execplain.rules.errors import InputError
 from execplain.service.cli import main
+from execplain.service.jobs import NOT_SETTINGS
+from execplain.service.schemas import ExperimentRequest
 from execplain.sim.experiment import ExperimentSettings, run_experiment
 from execplain.sim.scenarios import PAPER_SCENARIOS
 
@@ -178,3 +181,26 @@ def test_progress_callback_counts_every_episode():
         on_progress=lambda d, t: seen.append((d, t)),
     )
     assert seen[-1] == (14, 14) and [d for d, _ in seen] == list(range(1, 15))  # 6 training + 4 methods x 2
+
+
+def test_experiment_settings_are_frozen_and_round_trip_through_json() -> None:
+    settings = ExperimentSettings(n_train=7, seed=4, noise=0.01, world="floating", workers=2)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        settings.seed = 5  # type: ignore[misc]
+    assert ExperimentSettings.from_json(settings.to_json()) == settings
+    assert settings.but(seed=5).seed == 5 and settings.seed == 4
+    with pytest.raises(InputError) as err:
+        settings.but(n_eval=-1)
+    assert err.value.field == "n_eval"
+    with pytest.raises(InputError) as err:
+        ExperimentSettings.from_json({"n_train": 3, "episodes": 3})
+    assert err.value.field == "episodes"
+
+
+def test_the_rest_experiment_request_is_experiment_settings_plus_scenario_and_record() -> None:
+    """The REST job passes every other field of its request on as a setting, with the same default."""
+    request = ExperimentRequest.model_fields
+    defaults = ExperimentSettings()
+    assert set(request) - set(NOT_SETTINGS) <= {f.name for f in dataclasses.fields(ExperimentSettings)}
+    for name in set(request) - set(NOT_SETTINGS):
+        assert request[name].default == getattr(defaults, name), name
