@@ -1,53 +1,23 @@
 """The ``execplain`` command line. Subcommands live in :mod:`execplain.service.commands` (one module per
-area, each with ``register(subparsers)``); heavy imports happen inside the commands so start-up
-stays lean. Every user error exits with status 2 and one line on stderr."""
+area, each with ``register(subparsers)``, listed in ``COMMANDS``); heavy imports happen inside the
+commands so start-up stays lean. Every user error exits with status 2 and one line on stderr."""
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import json
 import os
-import pkgutil
 import sys
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
-from typing import Any
+from collections.abc import Sequence
 
-import execplain.service.commands as commands
 from execplain.rules.errors import ExecplainError
+
+from .commands import core, experiment, explain, ros, scale, serve, transfer
+from .commands._args import SHARED_FLAGS, CliError, flag_names, json_argument
 
 __all__ = ["main", "build_parser", "json_argument", "flag_names", "CliError"]
 
 
-class CliError(ExecplainError):
-    """A bad command-line argument."""
-
-
-def json_argument(text: str, name: str) -> Any:
-    """Parse a JSON command-line argument, rejecting NaN/Infinity, with a clear error."""
-
-    def reject(const: str) -> float:
-        raise ValueError(f"{const} is not a finite number")
-
-    try:
-        return json.loads(text, parse_constant=reject)
-    except (json.JSONDecodeError, ValueError) as exc:
-        raise CliError(f"invalid JSON: {exc}", field=name) from None
-
-
-SHARED_FLAGS = {"seed": "--seed"}  # a core error's field -> the flag, for arguments every command names alike
-
-
-@contextmanager
-def flag_names(**flags: str) -> Iterator[None]:
-    """Core errors name the argument (``tau``); on the command line the error names its flag (``--tau``)."""
-    try:
-        yield
-    except ExecplainError as exc:
-        if exc.field in flags:
-            exc.field = flags[exc.field]
-        raise
+COMMANDS = (core, experiment, explain, ros, scale, serve, transfer)  # each adds its subcommands, in this order
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -56,10 +26,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        module = importlib.import_module(f"execplain.service.commands.{info.name}")
-        if hasattr(module, "register"):
-            module.register(sub)
+    for module in COMMANDS:
+        module.register(sub)
     return parser
 
 

@@ -28,6 +28,7 @@ from execplain.sim.scenarios import DEFAULT_WORLD
 from execplain.sim.world import process_client
 
 from .limits import LimitReached
+from .store.liveness import process_started
 
 if TYPE_CHECKING:
     from .store.db import Database
@@ -110,26 +111,6 @@ class _Job:
         self.id, self.request, self.on_done = job_id, request, on_done
         self.cancel = threading.Event()
         self.checked = time.monotonic()
-
-
-def process_started(pid: int) -> str | None:
-    """An identity of the live process ``pid``: its start time in clock ticks since boot (Linux),
-    or "alive" where /proc is absent; None if no such process runs."""
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().rsplit(")", 1)[1].split()[19]  # field 22: starttime
-    except FileNotFoundError:
-        if os.path.isdir("/proc/self"):
-            return None
-    except (OSError, IndexError):
-        return None
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return None
-    except PermissionError:
-        pass
-    return "alive"
 
 
 def _jsonable(value: Any) -> Any:

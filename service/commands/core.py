@@ -14,7 +14,7 @@ from execplain.rules.experiences import read_jsonl_lines
 from execplain.rules.learn import DEFAULT_ENTROPY_THRESHOLD
 from execplain.rules.spec import load_action
 
-from ..cli import CliError, flag_names, json_argument
+from ._args import CliError, flag_names, json_argument
 
 if TYPE_CHECKING:
     from execplain.reasoning.model import ExecutionModel

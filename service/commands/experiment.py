@@ -12,7 +12,7 @@ from execplain.sim.protocol import ACQUISITIONS
 from execplain.sim.runners import EXECUTORS
 from execplain.sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
 
-from ..cli import flag_names
+from ._args import flag_names
 
 # the simulation's argument names -> this command's flags
 FLAGS = {

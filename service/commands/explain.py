@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from ..cli import CliError, flag_names, json_argument
+from ._args import CliError, flag_names, json_argument
 from .core import load_model
 
 

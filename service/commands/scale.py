@@ -12,7 +12,7 @@ from execplain.rules.experiences import read_jsonl_lines
 from execplain.sim.runners import EXECUTORS
 from execplain.sim.scenarios import DEFAULT_WORLD, SCENARIO_NAMES, WORLD_NAMES
 
-from ..cli import CliError, flag_names
+from ._args import CliError, flag_names
 from .core import load_model
 
 

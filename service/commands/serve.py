@@ -11,8 +11,8 @@ import os
 import socket
 from typing import Any
 
-from ..cli import CliError
 from ..logs import configure_logging as configure
+from ._args import CliError
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from execplain.rules.spec import load_action
 
-from ..cli import CliError, json_argument
+from ._args import CliError, json_argument
 from .core import load_model
 
 

@@ -21,8 +21,8 @@ from datetime import datetime, timedelta
 from sqlalchemy import Integer, String, delete, func, select
 from sqlalchemy.orm import Mapped, Session, mapped_column
 
-from ..jobs import process_started
 from .db import Database
+from .liveness import process_started
 from .tables import Base, UTCDateTime, utcnow
 
 __all__ = ["LearnTicketRow", "LearnQueue", "LearnQueueFull"]

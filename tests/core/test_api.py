@@ -137,12 +137,17 @@ def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
                 base = ".".join(here.split(".")[: len(here.split(".")) - (node.level - 1)])
                 target = f"{base}.{node.module}" if node.module else base
             else:
-                target = node.module or ""
+                target = _unrooted(node.module or "")
             for alias in node.names:  # `from package import module` imports the module, else a name of the package
                 out.add(f"{target}.{alias.name}" if f"{target}.{alias.name}" in modules else target)
         elif isinstance(node, ast.Import):
-            out.update(a.name for a in node.names)
+            out.update(_unrooted(a.name) for a in node.names)
     return out & set(modules)
+
+
+def _unrooted(name: str) -> str:
+    """``execplain.sim.trials`` -> ``sim.trials``: the installed name of a module in this repository's layout."""
+    return name.removeprefix("execplain.") if name.startswith("execplain.") else name
 
 
 def test_no_import_cycles_in_the_house():

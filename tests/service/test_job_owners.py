@@ -11,9 +11,10 @@ import sys
 import httpx
 import pytest
 
-from execplain.service.jobs import JobManager, process_started
+from execplain.service.jobs import JobManager
 from execplain.service.store import crud
 from execplain.service.store.db import Database
+from execplain.service.store.liveness import process_started
 from execplain.service.store.tables import JobOwnerRow, JobRow
 from tests.serving import ROOT, free_port, running_server
 
