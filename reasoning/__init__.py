@@ -13,7 +13,7 @@ from .explain import Explanation, LiteralExplanation, explain
 from .export import FORMATS, export
 from .grounding import Evaluation, Grounding, ModelView
 from .model import MODEL_FORMAT, MODEL_SCHEMA_VERSION, CheckResult, ExecutionModel, learn_model
-from .plan import Plan
+from .plan import SamplingPlan
 from .sample import Rejection, Sample, SampleResult, sample_parameters
 from .samplers import METHODS, Algorithm2, Guided, Sampler, sampler_for
 from .sparse import SparseSuccessModel
@@ -26,7 +26,7 @@ __all__ = [
     "Algorithm2",
     "Guided",
     "METHODS",
-    "Plan",
+    "SamplingPlan",
     "Sampler",
     "sampler_for",
     "BatchVerdict",

@@ -116,7 +116,7 @@ def literals_hold(
 ) -> np.ndarray:
     """(n,) bool: whether every literal holds at each parameter row (n, p), one vectorised grounding
     (``grounding``: the context's compiled one for exactly the literals' relations in their order,
-    :meth:`execplain.reasoning.plan.Plan.grounding`, the same codes)."""
+    :meth:`execplain.reasoning.plan.SamplingPlan.grounding`, the same codes)."""
     n = rows.shape[0]
     ok = np.ones(n, dtype=bool)
     if not literals:

@@ -20,7 +20,7 @@ from .success import SuccessModel
 from .verify import Checker
 
 if TYPE_CHECKING:
-    from .plan import Plan
+    from .plan import SamplingPlan
 
 __all__ = ["Grounding", "Evaluation", "ModelView"]
 
@@ -61,7 +61,7 @@ class ModelView(Protocol):
     def program(self) -> str: ...
 
     @property
-    def plan(self) -> "Plan": ...
+    def plan(self) -> "SamplingPlan": ...
 
     def checker(self) -> Checker: ...
 

@@ -39,7 +39,7 @@ from .explain import Explanation, explain
 from .export import export
 from .features import feature_table
 from .grounding import Evaluation, Grounding
-from .plan import Plan
+from .plan import SamplingPlan
 from .repair import Repairer
 from .sample import Sample, sample_parameters
 from .samplers import Sampler, sampler_for
@@ -106,9 +106,9 @@ class ExecutionModel:
         return model_program(self.spec, self.preconditions, object_name=self.object_name, entropy_threshold=self.entropy_threshold)
 
     @cached_property
-    def plan(self) -> Plan:
+    def plan(self) -> SamplingPlan:
         """What sampling needs of this model that does not depend on the context, built on first use."""
-        return Plan(self)
+        return SamplingPlan(self)
 
     def checker(self) -> Checker:
         """This thread's grounded clingo checker (clingo Controls are not shared between threads)."""

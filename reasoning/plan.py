@@ -1,6 +1,6 @@
 """What sampling needs of a model that does not depend on the context, computed once per model.
 
-A :class:`Plan` holds F's training data and statistics, the parameters' bounds and dimensions,
+A :class:`SamplingPlan` holds F's training data and statistics, the parameters' bounds and dimensions,
 guided's per-training-point proposal spread, F's data range and robust steps, and the
 candidate centres per (mode, tau) of a free action; one decision then reads arrays from it. It
 is built on first use (:attr:`execplain.reasoning.model.ExecutionModel.plan`), so a model loaded only to
@@ -22,15 +22,17 @@ from .compiled import ContextGrounding, compile_grounding
 from .features import invert_features, jacobian_at, parameter_length_scales
 from .ranking import data_range, robust_steps
 
-__all__ = ["Plan", "SPREAD_MIN", "SPREAD_MAX"]
+__all__ = ["SamplingPlan", "SPREAD_MIN", "SPREAD_MAX"]
 
 SPREAD_MIN, SPREAD_MAX = 0.25, 1.0  # guided spread in length scales: certain F -> 1/4, uncertain F -> 1
 
 
-class Plan:
+class SamplingPlan:
     """One model's context-free sampling data (see the module docstring)."""
 
-    def __init__(self, model: Any, *, compiled: bool = True) -> None:  # model: a reasoning.grounding.ModelView (which refers to Plan)
+    def __init__(
+        self, model: Any, *, compiled: bool = True
+    ) -> None:  # model: a reasoning.grounding.ModelView (which refers to SamplingPlan)
         spec = model.spec
         sm = self.success_model = model.success_model
         self.spec = spec
@@ -149,4 +151,4 @@ class Plan:
         return eligible[np.argsort(d, kind="stable")[: min(k, eligible.size)]]
 
     def __repr__(self) -> str:
-        return f"Plan({self.spec.name!r}, n_train={self.n_train})"
+        return f"SamplingPlan({self.spec.name!r}, n_train={self.n_train})"

@@ -27,7 +27,7 @@ from .plan import SPREAD_MAX, SPREAD_MIN
 from .ranking import ROBUST_STEP, best_of_groups
 
 if TYPE_CHECKING:
-    from .plan import Plan
+    from .plan import SamplingPlan
 
 __all__ = [
     "Sampler",
@@ -130,21 +130,21 @@ class Sampler(ABC):
         return True
 
     @abstractmethod
-    def proposal(self, plan: "Plan", centres: np.ndarray) -> Proposal:
+    def proposal(self, plan: "SamplingPlan", centres: np.ndarray) -> Proposal:
         """The proposal around the training points ``centres`` (indices) for one context."""
 
-    def parameter_proposal(self, plan: "Plan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
+    def parameter_proposal(self, plan: "SamplingPlan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
         """The proposal in parameter space (mixed features): around P_hat (m, p), the parameters
         whose features in this context equal the centres', with the Jacobian J (m, w, p) and F's
         length scale per parameter ``ls`` (m, p) there. A sampler without one cannot sample such specs."""
         raise InputError(f"sampler {self.method} cannot sample an action whose features mix parameters and context", field="sampler")
 
-    def data_range(self, plan: "Plan") -> tuple[np.ndarray, np.ndarray] | None:
+    def data_range(self, plan: "SamplingPlan") -> tuple[np.ndarray, np.ndarray] | None:
         """The range of the free parameters candidates must keep to beside their bounds (None: none)."""
         return None
 
     def select(
-        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
+        self, plan: "SamplingPlan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         """(chosen, below_tau, outranked) among candidates x (n, w) that R and the bounds accept
         (``ok``), in ``groups`` groups of ``group``; the two F masks are None where F does not select.
@@ -192,11 +192,11 @@ class Algorithm2(Sampler):
     def verifying(self) -> bool:
         return self.verify
 
-    def proposal(self, plan: "Plan", centres: np.ndarray) -> Proposal:
+    def proposal(self, plan: "SamplingPlan", centres: np.ndarray) -> Proposal:
         X_hat = plan.X[centres]
         return Proposal(X_hat, np.repeat(plan.train_std[centres, None], X_hat.shape[1], axis=1))  # sampleGP(F, x_hat) as published
 
-    def parameter_proposal(self, plan: "Plan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
+    def parameter_proposal(self, plan: "SamplingPlan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
         return Proposal(P_hat, np.repeat(plan.train_std[centres, None], P_hat.shape[1], axis=1), in_parameters=True)
 
 
@@ -248,14 +248,14 @@ class Guided(Sampler):
             return self.group_size
         return min(max(GROUP_KERNEL_BUDGET // max(n_train, 1), 3), GROUP_SIZE)  # np.clip: 10 us on scalars
 
-    def proposal(self, plan: "Plan", centres: np.ndarray) -> Proposal:
+    def proposal(self, plan: "SamplingPlan", centres: np.ndarray) -> Proposal:
         X_hat = plan.X[centres]
         spread = np.zeros_like(X_hat)
         spread[:, plan.pdims] = plan.proposal_spread(centres)
         group = self.group(plan.n_train)
         return Proposal(X_hat, spread, group, group // 2 if plan.cdims else 0)  # search the free parameters directly given c
 
-    def parameter_proposal(self, plan: "Plan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
+    def parameter_proposal(self, plan: "SamplingPlan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
         quarter = plan.width[None, :] / 4.0
         spread = np.minimum(plan.relative_spread[centres, None] * ls, quarter)  # l_j per parameter by the chain rule
         J_mid = J.mean(axis=0)  # (w, p): the stencil's moves through the features, at the centres' mean
@@ -265,11 +265,11 @@ class Guided(Sampler):
         group = self.group(plan.n_train)
         return Proposal(P_hat, spread, group, group // 2 if plan.cdims else 0, in_parameters=True, steps=steps)
 
-    def data_range(self, plan: "Plan") -> tuple[np.ndarray, np.ndarray] | None:
+    def data_range(self, plan: "SamplingPlan") -> tuple[np.ndarray, np.ndarray] | None:
         return plan.data_range if self.within_data else None
 
     def select(
-        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
+        self, plan: "SamplingPlan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         steps = plan.robust_steps(self.robust_step) if steps is None else steps
         return best_of_groups(plan.success_model, x, ok, self.tau, groups, group, steps)

@@ -28,7 +28,7 @@ __all__ = [
     "HAND_ABOVE_GRASP",
     "PARK",
     "PandaArm",
-    "Plan",
+    "JointPath",
     "ReachFailure",
 ]
 
@@ -81,7 +81,7 @@ class ReachFailure:
 
 
 @dataclass(frozen=True)
-class Plan:
+class JointPath:
     """Joint configurations for a Cartesian path; `failure` is None when every waypoint is reached."""
 
     configurations: tuple[tuple[float, ...], ...]
@@ -196,7 +196,7 @@ class PandaArm:
 
     def plan(
         self, waypoints: Sequence[np.ndarray], orientations: Sequence[Sequence[float]], start_q: np.ndarray, symmetric: bool = True
-    ) -> Plan:
+    ) -> JointPath:
         """IK along `waypoints` (each seeded from the last), checking residuals and joint limits.
 
         With `symmetric`, the hand may also be turned half a turn about its approach axis (a
@@ -213,7 +213,7 @@ class PandaArm:
             return turned
         return plan
 
-    def _plan(self, waypoints: Sequence[np.ndarray], orientations: Sequence[Sequence[float]], start_q: np.ndarray) -> Plan:
+    def _plan(self, waypoints: Sequence[np.ndarray], orientations: Sequence[Sequence[float]], start_q: np.ndarray) -> JointPath:
         configs: list[tuple[float, ...]] = []
         worst = 0.0
         q = np.asarray(start_q, dtype=float)
@@ -249,7 +249,7 @@ class PandaArm:
                 break
             configs.append(tuple(float(v) for v in q))
         self._set(np.asarray(start_q))
-        return Plan(tuple(configs), round(worst, 6), failure)
+        return JointPath(tuple(configs), round(worst, 6), failure)
 
     def _outside(self, q: np.ndarray) -> bool:
         return bool(((q < self.lower - self.limit_margin) | (q > self.upper + self.limit_margin)).any())

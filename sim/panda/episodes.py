@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation
 from execplain.sim.executors import PULL_SPEED, Episode, object_name
 from execplain.sim.executors import _experience as floating_experience
 from execplain.sim.gripper import DT, SIM_HZ
-from execplain.sim.panda.arm import FINGER_JOINTS, HAND_HALF_THICKNESS, HAND_ORIENTATIONS, HOME, MAX_HALF_GAP, Plan
+from execplain.sim.panda.arm import FINGER_JOINTS, HAND_HALF_THICKNESS, HAND_ORIENTATIONS, HOME, MAX_HALF_GAP, JointPath
 from execplain.sim.panda.perception import ObservedScene
 from execplain.sim.panda.world import PandaWorld, handle_axis_from_scene
 from execplain.sim.render import snapshot as save_snapshot
@@ -113,7 +113,7 @@ def _experience(action: str, obj: str, context: dict[str, Any], parameters: dict
     return floating_experience(action, obj, context, parameters, label, seed)
 
 
-def _unreachable(plan: Plan) -> Label:
+def _unreachable(plan: JointPath) -> Label:
     f = plan.failure
     assert f is not None
     what = "IK residual" if f.reason == "ik_residual" else "joint limits"

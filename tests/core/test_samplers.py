@@ -16,7 +16,7 @@ import execplain.reasoning.verify as verify
 from execplain.reasoning import Algorithm2, Guided, Sampler, sample_parameters, sampler_for
 from execplain.reasoning.compiled import compile_grounding
 from execplain.reasoning.model import ExecutionModel
-from execplain.reasoning.plan import Plan
+from execplain.reasoning.plan import SamplingPlan
 from execplain.reasoning.samplers import _REGISTRY, F_BELOW_TAU, METHODS, Proposal
 from execplain.rules.errors import InputError, SamplingError
 from execplain.rules.experiences import parse_context
@@ -181,7 +181,7 @@ def _plain_copy(model):
     """The same model with the plain path's plan (no compiled grounding): the oracle of the plan."""
 
     twin = ExecutionModel.from_json(model.to_json())
-    twin.__dict__["plan"] = Plan(twin, compiled=False)
+    twin.__dict__["plan"] = SamplingPlan(twin, compiled=False)
     return twin
 
 
