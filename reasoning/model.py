@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import threading
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -42,12 +41,10 @@ from .grounding import Evaluation, Grounding
 from .plan import SamplingPlan
 from .repair import Repairer
 from .sample import Sample, sample_parameters
-from .samplers import Sampler, sampler_for
+from .samplers import Sampler
 from .sparse import EXACT_MAX, SparseSuccessModel, fit_success, success_model_from_json
 from .success import DEFAULT_NOISE, PAPER_F, SuccessModel, fit_paper_success_model
 from .verify import Checker
-
-_EDGE_SPELLINGS = ("method", "tau", "verify", "robust_step", "within_data", "group_size")
 
 __all__ = ["ExecutionModel", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION", "MODEL_FORMAT"]
 
@@ -180,19 +177,7 @@ class ExecutionModel:
     # ---- the verbs, as methods (see the functions for the options) ----------------------------
     def sample(self, context: Mapping[str, Any], sampler: Sampler | None = None, count: int = 1, **kwargs: Any) -> list[Sample]:
         """Accepted samples by ``sampler`` (default :class:`execplain.reasoning.Guided`); :func:`execplain.reasoning.sample_parameters`
-        also gives the rejections. Deprecated: the edge spellings ``method``, ``tau``, ``verify``,
-        ``robust_step``, ``within_data`` as keywords (mapped by :func:`execplain.reasoning.sampler_for`)."""
-        legacy = {k: kwargs.pop(k) for k in _EDGE_SPELLINGS if k in kwargs}
-        if legacy:
-            if sampler is not None:
-                raise InputError(f"give either a sampler or {', '.join(sorted(legacy))}, not both", field=sorted(legacy)[0])
-            warnings.warn(
-                "ExecutionModel.sample(method=..., tau=..., ...) is deprecated; pass a sampler "
-                "(execplain.reasoning.Guided, execplain.reasoning.Algorithm2 or execplain.reasoning.sampler_for(...))",
-                DeprecationWarning,
-                stacklevel=2,
-            )
-            sampler = sampler_for(legacy.pop("method", None), **legacy)
+        also gives the rejections."""
         return sample_parameters(self, context, sampler, count=count, **kwargs).samples
 
     def explain(self, context: Mapping[str, Any], parameters: Mapping[str, Any], **kwargs: Any) -> Explanation:

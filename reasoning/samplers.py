@@ -6,7 +6,7 @@ field), and owns what differs between the methods: its proposal (where candidate
 how far they spread), its selection (which verified candidates become samples), the texts that
 say why, and its JSON summary. :func:`execplain.reasoning.sample_parameters` runs any of them; a new
 sampler is one new class with those methods. :func:`sampler_for` is the one place where the
-edges' spellings (``method``, the older ``verify`` flag, guided's options) become a strategy:
+edges' spellings (``method``, guided's options) become a strategy:
 the CLI, REST, the simulator and the dashboard (a REST client) all go through it. A sampler
 class registers the method names it answers (``methods``) and the edge options it takes
 (``options``); ``Method`` (the names the request schema enumerates) must list them.
@@ -287,32 +287,25 @@ class Guided(Sampler):
 def sampler_for(
     method: str | None = None,
     *,
-    verify: bool | None = None,
     tau: float = 0.5,
     robust_step: float | None = None,
     within_data: bool | None = None,
     group_size: int | None = None,
 ) -> Sampler:
     """The strategy the edges' spellings name: ``method`` (``guided``, ``r_plus``, ``r_minus``;
-    default guided), else the older ``verify`` flag (true: r_plus, false: r_minus), with tau and
-    guided's options (None: the defaults). A ``verify`` that contradicts ``method``, or an option
-    the method's strategy does not take, is an InputError naming it."""
+    default guided) with tau and guided's options (None: the defaults). An option the method's
+    strategy does not take is an InputError naming it."""
     if method is not None and method not in _REGISTRY:
         raise InputError(f"must be one of {', '.join(METHODS)}, got {method!r}", field="method")
-    if verify is not None:
-        verify = _check_bool(verify, "verify")
     if method is None:
-        method = DEFAULT_METHOD if verify is None else ("r_plus" if verify else "r_minus")
+        method = DEFAULT_METHOD
     cls = _REGISTRY[method]
     given = {k: v for k, v in (("robust_step", robust_step), ("within_data", within_data), ("group_size", group_size)) if v is not None}
     for name in given:
         if name not in cls.options:
             takers = [m for m, c in _REGISTRY.items() if name in c.options]
             raise InputError(f"applies to method {' or '.join(takers)} only, not {method}", field=name)
-    sampler = cls.from_edge(method, tau, given)
-    if verify is not None and verify != sampler.verifying:
-        raise InputError(f"verify={str(verify).lower()} contradicts method {method!r}", field="verify")
-    return sampler
+    return cls.from_edge(method, tau, given)
 
 
 if set(METHODS) != set(_REGISTRY):  # the Literal the schemas enumerate names the registered samplers

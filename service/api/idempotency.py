@@ -13,7 +13,7 @@ from starlette.concurrency import run_in_threadpool
 
 from execplain.rules.errors import InputError
 
-from ..store.idempotency import IdempotentRequest, KeyTaken, fingerprint, legacy_fingerprint, lookup
+from ..store.idempotency import IdempotentRequest, KeyTaken, fingerprint, lookup
 from .errors import error_body
 from .responses import OrjsonResponse
 
@@ -50,7 +50,7 @@ async def idempotency_key(request: Request) -> IdempotentRequest | None:
         raise InputError("must be 1 to 255 visible ASCII characters (e.g. a UUID)", field=HEADER)
     body = await request.body()
     query = request.scope.get("query_string", b"")
-    idem = IdempotentRequest(f"{request.method} {request.scope['path']}", key, fingerprint(query, body), legacy_fingerprint(query, body))
+    idem = IdempotentRequest(f"{request.method} {request.scope['path']}", key, fingerprint(query, body))
     answer = await run_in_threadpool(lookup, request.app.state.services.db, idem)
     if answer is not None:
         raise KeyTaken(idem, answer)

@@ -65,7 +65,6 @@ def register(sub: argparse._SubParsersAction) -> None:
         "or r_minus (Algorithm 2 without verification)",
     )
     p.add_argument("--tau", type=float, default=0.5, help="minimum predicted success of x_hat and, for guided, of the sample (default 0.5)")
-    p.add_argument("--no-verify", action="store_true", help="the same as --method r_minus (the paper's R- variant)")
     p.add_argument(
         "--robust-step",
         type=float,
@@ -174,12 +173,9 @@ def cmd_sample(args: argparse.Namespace) -> int:
 
     model = load_model(args.model)
     context = json_argument(args.context, "--context")
-    with flag_names(
-        tau="--tau", count="--count", method="--method", verify="--no-verify", robust_step="--robust-step", within_data="--beyond-data"
-    ):
+    with flag_names(tau="--tau", count="--count", method="--method", robust_step="--robust-step", within_data="--beyond-data"):
         sampler = sampler_for(
             args.method,
-            verify=False if args.no_verify else None,
             tau=args.tau,
             robust_step=args.robust_step,
             within_data=False if args.beyond_data else None,

@@ -52,7 +52,6 @@ class SampleRequest(Strict):
             description="minimum predicted success of x_hat and, for guided, of the sample",
         ),
     ] = 0.5
-    verify: bool | None = Field(None, description="older spelling: true is r_plus, false r_minus (use method)")
     robust_step: Annotated[float, Field(ge=ROBUST_STEP_BOUNDS[0], le=ROBUST_STEP_BOUNDS[1], allow_inf_nan=False)] | None = Field(
         None,
         description="guided only: rank candidates by F's worst mean within this many length scales along each parameter "

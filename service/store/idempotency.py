@@ -28,7 +28,6 @@ __all__ = [
     "StoredAnswer",
     "KeyTaken",
     "fingerprint",
-    "legacy_fingerprint",
     "find",
     "lookup",
     "save",
@@ -45,12 +44,10 @@ class IdempotentRequest:
     endpoint: str
     key: str
     fingerprint: str
-    legacy_fingerprint: str = ""  # the raw-bytes hash that versions before canonical fingerprints stored
 
     def same_as(self, stored: str) -> bool:
-        """Whether a stored fingerprint is this request's (the canonical one, or a key stored by an
-        older version under the raw-bytes hash of the same bytes)."""
-        return stored == self.fingerprint or (bool(self.legacy_fingerprint) and stored == self.legacy_fingerprint)
+        """Whether a stored fingerprint is this request's."""
+        return stored == self.fingerprint
 
 
 @dataclass(frozen=True)
@@ -87,11 +84,6 @@ def fingerprint(query: bytes, body: bytes) -> str:
     except (orjson.JSONDecodeError, orjson.JSONEncodeError, UnicodeDecodeError, ValueError, RecursionError):
         canonical = b"raw:" + body
     return hashlib.sha256(query + b"\n" + canonical).hexdigest()
-
-
-def legacy_fingerprint(query: bytes, body: bytes) -> str:
-    """The raw-bytes fingerprint earlier versions stored (so their keys still replay)."""
-    return hashlib.sha256(query + b"\n" + body).hexdigest()
 
 
 def find(conn: Connection, request: IdempotentRequest) -> StoredAnswer | None:

@@ -60,7 +60,9 @@ def test_sample_prints_json_lines(drawer_file, capsys):
         and lines[0]["method"] == "guided"
     )
     assert set(lines[0]["parameters"]) == {"dx", "dy", "dz"} and lines[0]["mode"] == "default"
-    assert main(["sample", drawer_file, "--context", json.dumps(drawer_context()), "--count", "4", "--seed", "2", "--no-verify"]) == 0
+    assert (
+        main(["sample", drawer_file, "--context", json.dumps(drawer_context()), "--count", "4", "--seed", "2", "--method", "r_minus"]) == 0
+    )
 
 
 def test_sample_trace_file_lists_rejections(drawer_file, tmp_path, capsys):
@@ -95,12 +97,13 @@ def test_the_guided_ranking_flags_give_the_python_apis_samples(drawer_file, caps
     assert "--beyond-data" in capsys.readouterr().err
 
 
-def test_sample_method_flag_and_its_contradictions(drawer_file, capsys):
+def test_sample_method_flag_and_its_bad_values(drawer_file, capsys):
     ctx = json.dumps(drawer_context())
     assert main(["sample", drawer_file, "--context", ctx, "--method", "r_plus", "--count", "2"]) == 0
     assert all(json.loads(l)["method"] == "r_plus" for l in capsys.readouterr().out.splitlines())
-    assert main(["sample", drawer_file, "--context", ctx, "--method", "guided", "--no-verify"]) == 2
-    assert "--no-verify" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # the older --no-verify spelling is gone
+        main(["sample", drawer_file, "--context", ctx, "--method", "guided", "--no-verify"])
+    capsys.readouterr()
     assert main(["sample", drawer_file, "--context", ctx, "--method", "best"]) == 2
     assert "method" in capsys.readouterr().err
 

@@ -95,7 +95,7 @@ def test_samples_report_mode_and_predicted_success(pull_model):
 
 def test_r_minus_accepts_without_verification(drawer_model):
     rplus = sample_parameters(drawer_model, drawer_context(), count=300, seed=4)
-    rminus = sample_parameters(drawer_model, drawer_context(), sampler_for(verify=False), count=300, seed=4)
+    rminus = sample_parameters(drawer_model, drawer_context(), sampler_for("r_minus"), count=300, seed=4)
     states, _ = grounded(drawer_model, drawer_context(), rminus.samples)
     assert rplus.rejected > 0
     assert all("bound" in k for k in rminus.by_literal)  # R- rejects only out-of-bounds parameters

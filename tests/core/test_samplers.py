@@ -90,8 +90,6 @@ def test_strategies_are_immutable_values_that_name_their_method():
         (lambda: Algorithm2(tau=-0.1), "tau"),
         (lambda: Algorithm2(verify=1), "verify"),
         (lambda: sampler_for("r_plusplus"), "method"),
-        (lambda: sampler_for("r_plus", verify=False), "verify"),
-        (lambda: sampler_for("guided", verify=False), "verify"),
         (lambda: sampler_for("r_plus", robust_step=0.0), "robust_step"),
         (lambda: sampler_for("r_minus", within_data=False), "within_data"),
         (lambda: sampler_for("r_plus", group_size=4), "group_size"),
@@ -111,8 +109,7 @@ def test_a_sampler_that_is_not_a_strategy_is_an_input_error(drawer_model):
 
 def test_sampler_for_maps_every_edge_spelling_to_one_strategy():
     assert sampler_for() == Guided() and sampler_for("guided", tau=0.7) == Guided(tau=0.7)
-    assert sampler_for(verify=True) == sampler_for("r_plus") == sampler_for("r_plus", verify=True) == Algorithm2()
-    assert sampler_for(verify=False) == sampler_for("r_minus") == Algorithm2(verify=False)
+    assert sampler_for("r_plus") == Algorithm2() and sampler_for("r_minus") == Algorithm2(verify=False)
     assert sampler_for(robust_step=0, within_data=False) == Guided(robust_step=0.0, within_data=False)
     assert isinstance(sampler_for(), Sampler)
 
@@ -123,19 +120,17 @@ def test_the_sampler_may_be_given_positionally_or_by_keyword(drawer_model):
     assert a.parameters.tolist() == b.parameters.tolist() and a.tau == 0.9
 
 
-def test_the_model_method_keeps_the_older_keywords_as_a_deprecated_spelling(drawer_model):
-    with pytest.warns(DeprecationWarning):
-        old = drawer_model.sample(drawer_context(), count=4, seed=2, method="r_plus", tau=0.6)
-    new = drawer_model.sample(drawer_context(), Algorithm2(tau=0.6), count=4, seed=2)
-    assert [s.parameters for s in old] == [s.parameters for s in new]
-    with pytest.raises(InputError):
-        drawer_model.sample(drawer_context(), Guided(), method="guided")
+def test_the_model_method_takes_a_strategy_and_no_method_keywords(drawer_model):
+    method = drawer_model.sample(drawer_context(), Algorithm2(tau=0.6), count=4, seed=2)
+    verb = sample_parameters(drawer_model, drawer_context(), Algorithm2(tau=0.6), count=4, seed=2)
+    assert [s.parameters for s in method] == [s.parameters for s in verb.samples]
+    with pytest.raises(TypeError):
+        drawer_model.sample(drawer_context(), count=4, seed=2, method="r_plus")
 
 
 CASES = [
     ({"method": "r_plus"}, Algorithm2()),
     ({"method": "r_minus"}, Algorithm2(verify=False)),
-    ({"verify": False}, Algorithm2(verify=False)),
     ({}, Guided()),
     ({"method": "guided", "tau": 0.8, "robust_step": 0.0, "within_data": False}, Guided(0.8, 0.0, False)),
 ]
@@ -145,8 +140,6 @@ def _flags(options):
     out = []
     if "method" in options:
         out += ["--method", options["method"]]
-    if options.get("verify") is False:
-        out += ["--no-verify"]
     if "tau" in options:
         out += ["--tau", str(options["tau"])]
     if "robust_step" in options:

@@ -10,10 +10,8 @@ from importlib import resources
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from sqlalchemy import update
 
-from execplain.service.store.idempotency import fingerprint, legacy_fingerprint
-from execplain.service.store.tables import IdempotencyRow
+from execplain.service.store.idempotency import fingerprint
 
 from .conftest import DRAWER_CONTEXT, make_client, make_settings
 
@@ -89,19 +87,6 @@ def test_a_retry_that_rebuilds_the_body_is_the_same_request(shared_client):
     other = dict(body, count=3)  # a different request under the same key is still refused
     r = shared_client.post("/v1/models/1/sample", json=other, headers={HEADER: key})
     assert r.status_code == 422 and r.json()["detail"]["code"] == "idempotency_key_reused"
-
-
-def test_a_key_stored_by_an_older_version_still_replays(shared_client):
-    key, raw = _key(), json.dumps({"context": DRAWER_CONTEXT, "count": 1, "seed": 5}).encode()
-    headers = {HEADER: key, "content-type": "application/json"}
-    first = shared_client.post("/v1/models/1/sample", content=raw, headers=headers)
-    db = shared_client.app.state.services.db
-    with db.write() as session:  # as a version before canonical fingerprints stored it
-        session.execute(update(IdempotencyRow).where(IdempotencyRow.key == key).values(fingerprint=legacy_fingerprint(b"", raw)))
-    again = shared_client.post("/v1/models/1/sample", content=raw, headers=headers)
-    assert again.status_code == 200 and again.headers.get("idempotent-replayed") == "true" and again.json() == first.json()
-    other = shared_client.post("/v1/models/1/sample", json={"context": DRAWER_CONTEXT, "count": 2, "seed": 5}, headers={HEADER: key})
-    assert other.status_code == 422
 
 
 def test_fingerprints_ignore_json_layout_and_query_order_but_not_values():

@@ -84,7 +84,7 @@ def test_a_sample_request_stores_one_row_per_returned_sample_unless_it_asks_for_
 
 def test_unverified_sampling_is_the_r_minus_variant(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
-    body = _sample(shared_client, mid, verify=False, seed=2).json()
+    body = _sample(shared_client, mid, method="r_minus", seed=2).json()
     assert body["summary"]["verified"] is False and body["samples"][0]["explanation"] is None
     assert body["summary"]["method"] == "r_minus"
 
@@ -144,10 +144,10 @@ def test_the_first_guided_over_rest_equals_the_python_api(shared_client):
         assert r.status_code == 422 and field in r.text, (bad, r.text)
 
 
-def test_contradicting_method_and_verify_is_422(shared_client):
+def test_the_older_verify_flag_and_an_unknown_method_are_422(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     r = _sample(shared_client, mid, method="guided", verify=False)
-    assert r.status_code == 422 and r.json()["detail"]["field"] == "verify"
+    assert r.status_code == 422 and "verify" in r.text
     r = _sample(shared_client, mid, method="best")
     assert r.status_code == 422 and "method" in r.text
 
@@ -253,7 +253,7 @@ def test_strategy_objects_equal_the_method_strings_through_rest(shared_client):
     model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
     cases = [
         ({"method": "r_plus"}, Algorithm2()),
-        ({"verify": False}, Algorithm2(verify=False)),
+        ({"method": "r_minus"}, Algorithm2(verify=False)),
         ({}, Guided()),
         ({"method": "guided", "tau": 0.8, "robust_step": 1.0}, Guided(tau=0.8, robust_step=1.0)),
     ]

@@ -35,7 +35,7 @@ def test_sample_and_why_answers_are_their_models(shared_client):
     for sid in (body["samples"][0]["id"], body["rejected"][0]["id"]):
         exactly(SampleWhy, shared_client.get(f"/v1/samples/{sid}/why").json())
     r_minus = shared_client.post(
-        f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 2, "seed": 1, "verify": False}
+        f"/v1/models/{mid}/sample", json={"context": DRAWER_CONTEXT, "count": 2, "seed": 1, "method": "r_minus"}
     ).json()
     assert exactly(SampleResponse, r_minus)["samples"][0]["explanation"] is None
 

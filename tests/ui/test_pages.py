@@ -107,11 +107,10 @@ def test_sample_lists_rejected_candidates_with_their_reasons(page, api):
 
 @pytest.mark.parametrize("method", ["r_minus", "r_plus", "guided"])
 def test_every_sampling_method_can_be_chosen(page, api, method):
-    """The form sends the method alone (no contradicting verify flag), and the page shows the
-    server's answer for exactly that request."""
+    """The form sends the chosen method, and the page shows the server's answer for exactly that
+    request."""
     mid = model_id(api, "drawer_handle")
     open_try(page, mid)
-    assert page.locator("input[name=verify]").count() == 0  # this server has `method`
     context = form_context(page)
     page.select_option("select[name=method]", method)
     page.fill("input[name=count]", "3")

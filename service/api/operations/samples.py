@@ -57,12 +57,10 @@ def _finite(doc: dict[str, Any]) -> dict[str, Any]:
 
 
 def sampler_of(body: Any) -> "Sampler":
-    """The sampler a request names: ``method``, else the older ``verify`` flag, else guided, with
-    tau and guided's options (:func:`execplain.reasoning.sampler_for`; contradictions are 422s naming the field)."""
+    """The sampler a request names: ``method``, else guided, with tau and guided's options (:func:`execplain.reasoning.sampler_for`; contradictions are 422s naming the field)."""
 
     return sampler_for(
         body.method,
-        verify=body.verify,
         tau=body.tau,
         robust_step=getattr(body, "robust_step", None),
         within_data=getattr(body, "within_data", None),

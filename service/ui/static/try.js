@@ -125,9 +125,6 @@ export async function renderTry(el, m) {
   const count = h("input", { type: "number", name: "count", min: 1, max: 1000, value: 5, "aria-label": "count" });
   const seed = h("input", { type: "number", name: "seed", min: 0, value: 1, placeholder: "random", "aria-label": "seed" });  // empty: the server draws one
   const method = methods.options.length ? h("select", { name: "method" }, methods.options.map((o) => h("option", { value: o, selected: o === methods.fallback }, o))) : null;
-  // a server with `method` names the verification in it (r_plus verifies, r_minus does not): the
-  // older `verify` flag only where there is no method, so the two never contradict each other
-  const verify = method ? null : h("input", { type: "checkbox", name: "verify", checked: true });
   const outcome = h("select", { name: "outcome", "aria-label": "outcome" }, h("option", { value: "failure" }, "failure"), h("option", { value: "severe" }, "severe failure"));  // diagnosis explains failures
 
   const form = h("form", { testid: "explain-form", class: "form", novalidate: true },
@@ -136,7 +133,7 @@ export async function renderTry(el, m) {
     h("fieldset", {}, h("legend", {}, "parameters"), parameterInputs(spec)),
     h("div", { class: "buttons" }, h("button", { type: "submit", testid: "explain-submit", class: "primary" }, "Explain")),
     h("fieldset", {}, h("legend", {}, "sample (guided, or Algorithm 2's R+ / R-)"),
-      h("div", { class: "inline" }, h("label", {}, "count ", count), h("label", {}, "seed ", seed), verify ? h("label", {}, verify, " verify with R (R+)") : null, method ? h("label", {}, "method ", method) : null),
+      h("div", { class: "inline" }, h("label", {}, "count ", count), h("label", {}, "seed ", seed), method ? h("label", {}, "method ", method) : null),
       h("button", { type: "button", testid: "sample-submit" }, "Sample")),
     h("fieldset", {}, h("legend", {}, "diagnose an execution of these parameters"),
       h("div", { class: "inline" }, h("label", {}, "outcome ", outcome)),
@@ -163,7 +160,6 @@ export async function renderTry(el, m) {
       const body = { context, count: more.count, include_rejected: true };
       if (more.seed !== null) body.seed = more.seed;
       if (method) body.method = method.value;
-      else body.verify = verify.checked;
       const out = await busy(ev.target, api(`/v1/models/${m.id}/sample`, { method: "POST", body }));
       replace(sampleOut, sampleView(out, u, form));
     } catch (err) { replace(sampleOut, errorBox(err)); }
