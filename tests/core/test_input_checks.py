@@ -27,7 +27,7 @@ from tests.synthetic import grasp_experiences, pull_experiences
 
 ROOT = Path(__file__).resolve().parents[2]
 GOOD = {"dx": -0.12, "dy": 0.0, "dz": 0.0}
-SWAPPED = {"handle_min": [0.89, 0.18, 0.69], "handle_max": [0.71, -0.21, 0.58]}  # the reviewer's box: min and max exchanged
+SWAPPED = {"handle_min": [0.89, 0.18, 0.69], "handle_max": [0.71, -0.21, 0.58]}  # a box with min and max exchanged
 
 
 def write_jsonl(path: Path, records: list[dict]) -> str:

@@ -169,7 +169,7 @@ def test_reference_page_documents_exactly_the_validators_keys_types_and_defaults
 
 def test_a_bad_user_spec_file_is_one_cli_line_naming_file_and_entry(tmp_path, monkeypatch, capsys):
     doc = place_doc()
-    doc["definitions"]["cx"] = "(region_min[2] + region_max[0]) / 2"  # the out-of-range index
+    doc["definitions"]["cx"] = "(region_min[2] + region_max[0]) / 2"  # an index past the end of a 3-vector
     (tmp_path / "place_object.json").write_text(json.dumps(doc))
     (tmp_path / "e.jsonl").write_text("")
     monkeypatch.setenv("EXECPLAIN_ACTIONS_PATH", str(tmp_path))

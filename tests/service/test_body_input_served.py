@@ -1,4 +1,5 @@
-"""The reviewer's requests, as raw bytes to the real ``execplain serve`` (uvicorn): each a 4xx
+"""Hostile request bodies (lone surrogates, bad UTF-8, gzip, deep nesting, wrong content types,
+a missing model), as raw bytes to the real ``execplain serve`` (uvicorn): each a 4xx
 naming the field, none a 500, and nothing stored."""
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ CASES = [  # (path, body bytes, headers, status, field)
 
 
 @pytest.mark.slow
-def test_the_reviewer_s_requests_are_4xx_naming_the_field_on_a_real_server(tmp_path):
+def test_hostile_bodies_are_4xx_naming_the_field_on_a_real_server(tmp_path):
     with running_server(tmp_path / "served.db", tmp_path / "server.log") as url, httpx.Client(base_url=url, timeout=60) as c:
         spec = dict(c.get("/v1/actions/grasp_handle").json()["spec"], name="grasp_noted", description="\ud800")
         spec_body = json.dumps(spec).encode()  # the lone surrogate as its \u escape

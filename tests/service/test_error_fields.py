@@ -46,7 +46,7 @@ def test_a_diagnosis_outcome_answers_as_the_core_checks_it(shared_client, outcom
         ({"severity": "bad"}, "outcome.severity", 'expected one of none, failure, severe, got "bad"'),
     ],
 )
-def test_the_reviewer_s_outcomes_get_the_cli_s_words(shared_client, outcome, field, message):
+def test_a_misspelt_outcome_key_or_unknown_severity_gets_the_cli_s_words(shared_client, outcome, field, message):
     r = shared_client.post("/v1/models/1/diagnose", json={"context": DRAWER_CONTEXT, "parameters": BAD_GRASP, "outcome": outcome})
     assert r.status_code == 422 and r.json()["detail"] == {"field": field, "message": message, "code": "invalid"}
 
