@@ -133,10 +133,10 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
 def training_experiences(scenario: str, acq: str, seed: int, n: int, settings: AcquisitionSettings, args: argparse.Namespace) -> list[dict]:
     """The experiment's training experiences of ``acq`` alone (what run_experiment runs first)."""
     if acq == "active":
-        from execplain.sim.active import run_active_training  # deferred: `--help` starts without it (~9 ms)
+        from execplain.sim.active import run_active_training  # deferred: `--help` starts without it
 
         return [e.experience for e in run_active_training(scenario, seed, n, settings=settings, world=args.world)]
-    from execplain.sim.collect import collect  # deferred: `--help` starts without it (~10 ms)
+    from execplain.sim.collect import collect  # deferred: `--help` starts without it
 
     return collect(scenario, n, sampler="random", seed=seed, workers=args.workers, world=args.world).experiences
 

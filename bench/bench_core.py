@@ -33,7 +33,7 @@ CONTEXT = {"handle_min": [0.70, -0.15, 0.69], "handle_max": [0.72, 0.15, 0.71]}
 
 def paper_loop(model, context, count, tau=0.5, seed=0):
     """The paper's Algorithm 2 as published: per draw one sklearn GP predict at x_hat and one check."""
-    # deferred: `--help` starts without it (~851 ms)
+    # deferred: `--help` starts without it
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 

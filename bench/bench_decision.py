@@ -41,7 +41,7 @@ def per_call_us(fn: Callable[[int], Any], calls: int, rounds: int) -> float:
 
 
 def one_point_predict(model: Any) -> Callable[[int], Any]:
-    # deferred: `--help` starts without it (~1112 ms)
+    # deferred: `--help` starts without it
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF
     from sklearn.gaussian_process.kernels import ConstantKernel as C
@@ -57,7 +57,7 @@ def one_point_predict(model: Any) -> Callable[[int], Any]:
 
 def samplers() -> tuple[Callable[..., Any], dict[str, Any]]:
     """(sample(model, count, seed, trace), kwargs for bulk) on this tree's API."""
-    from execplain import reasoning  # deferred: `--help` starts without it (~346 ms)
+    from execplain import reasoning  # deferred: `--help` starts without it
 
     if hasattr(reasoning, "Guided"):
         guided = reasoning.Guided()
@@ -73,7 +73,7 @@ def main() -> None:
     ap.add_argument("--calls", type=int, default=2000)
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
-    # deferred: `--help` starts without it (~347 ms)
+    # deferred: `--help` starts without it
     from execplain.reasoning import explain, learn_model
     from execplain.rules.spec import load_action
 

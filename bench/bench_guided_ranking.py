@@ -38,7 +38,7 @@ def training(scenario: str, seed: int, acq: str, n: int, workers: int, out: Path
     path = out / (name if world == "floating" else f"{world}-{name}")  # the floating world's caches keep their names
     if path.exists():
         return json.loads(path.read_text())
-    from execplain.sim.collect import collect  # deferred: `--help` starts without it (~615 ms)
+    from execplain.sim.collect import collect  # deferred: `--help` starts without it
 
     experiences = collect(scenario, n, sampler=acq, seed=seed, workers=workers, world=world).experiences
     path.write_text(json.dumps(experiences) + "\n")
@@ -53,9 +53,9 @@ def main() -> None:
     ap.add_argument("--world", default=DEFAULT_WORLD, choices=WORLD_NAMES, help=f"the simulated world (default {DEFAULT_WORLD})")
     ap.add_argument("--out", default="runs/bench_guided_ranking")
     args = ap.parse_args()
-    from tqdm import tqdm  # deferred: `--help` starts without it (~50 ms)
+    from tqdm import tqdm  # deferred: `--help` starts without it
 
-    # deferred: `--help` starts without it (~546 ms)
+    # deferred: `--help` starts without it
     from execplain.reasoning.model import learn_model
     from execplain.rules.spec import load_action
     from execplain.sim.scenarios import scenario as get_scenario

@@ -40,7 +40,7 @@ def main() -> None:
     ap.add_argument("--results", help="write every run's counts to this JSON file (docs/results/: the pages' tables come from it)")
     args = ap.parse_args()
     seeds = seeds_of(args.seeds)
-    from tqdm import tqdm  # deferred: `--help` starts without it (~10 ms)
+    from tqdm import tqdm  # deferred: `--help` starts without it
 
     rows = []
     started = time.perf_counter()

@@ -32,7 +32,7 @@ def durations(design: str, optimal: np.ndarray, rng: np.random.Generator) -> np.
 
 
 def main() -> None:
-    # deferred: `--help` starts without them (~750 ms)
+    # deferred: `--help` starts without them
     from execplain.reasoning.model import learn_model
     from execplain.rules.errors import ExecplainError
     from execplain.rules.spec import load_action

@@ -82,7 +82,7 @@ async def per_call_us(fn: Callable[[], Awaitable[Any]], calls: int, rounds: int)
 
 
 async def measure(calls: int, rounds: int) -> list[tuple[str, float, float | None]]:
-    # deferred: `--help` starts without it (~1299 ms)
+    # deferred: `--help` starts without it
     from bench.echo_app import create_echo_app
     from execplain.reasoning.explain import explain
     from execplain.reasoning.sample import sample_parameters

@@ -37,7 +37,7 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=30, help="untimed calls of each kind first (default 30)")
     args = parser.parse_args()
 
-    import httpx  # deferred: `--help` starts without it (~129 ms)
+    import httpx  # deferred: `--help` starts without it
 
     # optional: needs the ros extra (rclpy) and the built interface package
     import rclpy
@@ -46,7 +46,7 @@ def main() -> None:
     from execplain_interfaces.msg import NamedValues
     from execplain_interfaces.srv import SampleParameters
 
-    from tests.serving import running_server  # deferred: `--help` starts without it (~119 ms)
+    from tests.serving import running_server  # deferred: `--help` starts without it
 
     ros_env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_DOMAIN_ID": str(20 + os.getpid() % 150)}
     os.environ.update(ros_env)

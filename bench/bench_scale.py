@@ -41,7 +41,7 @@ def child(argv: list[str]) -> None:
     """One measurement in this (fresh) process; prints a JSON line."""
     what = argv[0]
     if what == "learn":
-        from execplain.service.cli import main  # deferred: `--help` starts without it (~134 ms)
+        from execplain.service.cli import main  # deferred: `--help` starts without it
 
         t = time.perf_counter()
         args = [argv[1], "--action", "grasp_handle", "--object", "drawer_handle", "--out", argv[2]]
@@ -53,7 +53,7 @@ def child(argv: list[str]) -> None:
         print(json.dumps({"seconds": time.perf_counter() - t, "peak_mb": peak_mb(), "rc": rc}))
     elif what == "load":
         t = time.perf_counter()
-        from execplain.service.commands.core import load_model  # deferred: `--help` starts without it (~138 ms)
+        from execplain.service.commands.core import load_model  # deferred: `--help` starts without it
 
         model = load_model(argv[1])
         accepted = model.check(CONTEXT, GOOD).accepted
@@ -90,7 +90,7 @@ def main() -> None:
         child(args.child)
         return
 
-    # deferred: `--help` starts without it (~385 ms)
+    # deferred: `--help` starts without it
     from execplain.reasoning.model import ExecutionModel
     from execplain.reasoning.sparse import brier_score
     from execplain.reasoning.update import update_model

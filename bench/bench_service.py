@@ -122,7 +122,7 @@ def lua_post(folder: Path, name: str, body: dict[str, Any] | list[dict[str, Any]
 def varied(n: int, seed: int = 0) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """``n`` sample and explain bodies over different handle boxes and grasp offsets (seeded): the
     same work per request as a robot's stream of scenes, not one request repeated."""
-    import numpy as np  # deferred: `--help` starts without it (~99 ms)
+    import numpy as np  # deferred: `--help` starts without it
 
     rng = np.random.default_rng(seed)
     samples, explains = [], []

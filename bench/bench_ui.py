@@ -169,7 +169,7 @@ def main() -> int:
     ap.add_argument("--no-shots", action="store_true", help="skip the screenshots")
     ap.add_argument("--chromium", default="/usr/bin/chromium")
     args = ap.parse_args()
-    from playwright.sync_api import sync_playwright  # deferred: `--help` starts without it (~90 ms)
+    from playwright.sync_api import sync_playwright  # deferred: `--help` starts without it
 
     load0 = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:

@@ -301,7 +301,7 @@ def score_candidates(models: AcquisitionModels, Xc: np.ndarray, settings: Acquis
 def expected_improvement(mean: np.ndarray, std: np.ndarray, best: float) -> np.ndarray:
     """E[max(f - best, 0)] for f ~ N(mean, std^2) (m,): how much the success probability may rise
     above ``best`` (the incumbent, e.g. F's best mean for this context)."""
-    from scipy.special import ndtr  # deferred: scipy.special (~32 ms) loads only for this criterion
+    from scipy.special import ndtr  # deferred: scipy.special loads only for this criterion
 
     s = np.maximum(std, 1e-12)
     z = (mean - best) / s

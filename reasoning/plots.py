@@ -40,7 +40,7 @@ class SuccessMapUnavailable(ValueError):
 
 
 def _figure(width_in: float, height_in: float) -> Any:
-    # deferred: matplotlib (~300 ms) loads only when a plot is drawn
+    # deferred: matplotlib loads only when a plot is drawn
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

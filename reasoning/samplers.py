@@ -246,7 +246,7 @@ class Guided(Sampler):
         """Candidates per sample: ``group_size``, by default 16 up to GROUP_KERNEL_BUDGET kernel terms per sample (at least 3)."""
         if self.group_size is not None:
             return self.group_size
-        return min(max(GROUP_KERNEL_BUDGET // max(n_train, 1), 3), GROUP_SIZE)  # np.clip: 10 us on scalars
+        return min(max(GROUP_KERNEL_BUDGET // max(n_train, 1), 3), GROUP_SIZE)  # not np.clip: its array machinery dominates on scalars
 
     def proposal(self, plan: "SamplingPlan", centres: np.ndarray) -> Proposal:
         X_hat = plan.X[centres]

@@ -276,7 +276,7 @@ def fit_paper_success_model(X: np.ndarray, y: np.ndarray) -> SuccessModel:
     features, constant in [0.1, 100], length scale in [0.01, 100], alpha 1e-10 and one optimiser
     start, so Algorithm 2's spread std_GP(x_hat) is almost zero at a training point, as published.
     execplain's own F (:func:`fit_success_model`) is what ``guided`` uses."""
-    # deferred: scikit-learn (~600 ms) loads only when F is fitted
+    # deferred: scikit-learn loads only when F is fitted
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
@@ -319,7 +319,7 @@ def fit_success_model(
     variance is learned within NOISE_BOUNDS unless ``noise`` fixes it. ``restarts`` (default 2
     up to 500 points, else 0) reruns the optimiser from starts drawn with ``random_state``.
     """
-    # deferred: scikit-learn (~600 ms) loads only when F is fitted
+    # deferred: scikit-learn loads only when F is fitted
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 

@@ -133,7 +133,7 @@ def default_ontology_paths() -> list[Path]:
 
 def _parse(path: Path) -> tuple[dict[str, set[str]], dict[str, str]]:
     """Classes with their named parents, and labels, of one Turtle file."""
-    # deferred: rdflib (~60 ms) loads only when an ontology is read
+    # deferred: rdflib loads only when an ontology is read
     import rdflib
     from rdflib.namespace import OWL, RDF, RDFS
 

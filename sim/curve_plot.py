@@ -21,10 +21,10 @@ def plot_learning_curves(
 
     ``curves[scenario][acquisition]`` is a list (one per seed) of learning-curve points
     ``{"episodes", "trials", "successes", ...}`` with the same episode counts."""
-    import matplotlib  # deferred: ~119 ms at import, needed only on this path
+    import matplotlib  # deferred: needed only on this path
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # deferred: ~395 ms at import, needed only on this path
+    import matplotlib.pyplot as plt  # deferred: needed only on this path
 
     fig, axes = plt.subplots(1, len(curves), figsize=(4.2 * len(curves), 3.6), squeeze=False, sharey=True)
     for ax, (scenario, by_acq) in zip(axes[0], curves.items()):

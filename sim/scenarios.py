@@ -262,7 +262,7 @@ def _execute_pull(
 
 
 def _prepare_panda(scene: SceneSpec, rng: np.random.Generator) -> tuple[Any, dict[str, Any]]:
-    from execplain.sim.panda.protocol import prepare  # deferred: ~292 ms at import, needed only on this path
+    from execplain.sim.panda.protocol import prepare  # deferred: needed only on this path
 
     return prepare(scene, rng)
 
@@ -270,7 +270,7 @@ def _prepare_panda(scene: SceneSpec, rng: np.random.Generator) -> tuple[Any, dic
 def _execute_panda(
     scene: Any, context: dict[str, Any], parameters: dict[str, float], seed: int, snapshot_path: str | Path | None
 ) -> Episode:
-    from execplain.sim.panda.protocol import execute  # deferred: ~280 ms at import, needed only on this path
+    from execplain.sim.panda.protocol import execute  # deferred: needed only on this path
 
     return execute(scene, context, parameters, seed, snapshot_path)
 

@@ -13,7 +13,7 @@ from execplain.rules.spec import load_action, paper_action
 from tests.synthetic import grasp_experiences, pull_experiences
 
 # one BLAS thread per test process, as the app sets for itself: pytest-xdist's two workers with two
-# threads each oversubscribe two cores (the fast lane took 65 s on -n 2 instead of 32 s)
+# threads each oversubscribe two cores (the fast lane took twice as long on -n 2)
 threadpool_limits(limits=1)
 
 _SLOW_MODULE = re.compile(r"^pytestmark = pytest\.mark\.slow\b", re.M)

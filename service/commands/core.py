@@ -95,7 +95,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def load_model(path: str) -> ExecutionModel:
     """Read MODEL.json into an ExecutionModel with one clear error on failure."""
-    from execplain.reasoning.model import ExecutionModel  # deferred: keeps `execplain` start-up light (~286 ms)
+    from execplain.reasoning.model import ExecutionModel  # deferred: keeps `execplain` start-up light
 
     return ExecutionModel.load(path)
 
@@ -107,7 +107,7 @@ def _finite(value: float, name: str) -> float:
 
 
 def cmd_learn(args: argparse.Namespace) -> int:
-    from execplain.reasoning.model import learn_model  # deferred: keeps `execplain` start-up light (~381 ms)
+    from execplain.reasoning.model import learn_model  # deferred: keeps `execplain` start-up light
 
     spec = load_action(args.action)
     # a file may hold several actions (the seed data does): keep this one's, and records without a valid action name,
@@ -119,7 +119,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
     records = [rec for _, rec in numbered]
     settings: dict[str, Any] = {}  # only what was given: the library keeps its own defaults
     if args.noise is not None:
-        from execplain.reasoning.success import NOISE_MIN  # deferred: keeps `execplain` start-up light (~354 ms)
+        from execplain.reasoning.success import NOISE_MIN  # deferred: keeps `execplain` start-up light
 
         if _finite(args.noise, "--noise") < NOISE_MIN:
             raise CliError(
@@ -167,7 +167,7 @@ def cmd_rules(args: argparse.Namespace) -> int:
 
 
 def cmd_sample(args: argparse.Namespace) -> int:
-    # deferred: keeps `execplain` start-up light (~372 ms)
+    # deferred: keeps `execplain` start-up light
     from execplain.reasoning.sample import sample_parameters
     from execplain.reasoning.samplers import sampler_for
 

@@ -39,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_explain(args: argparse.Namespace) -> int:
-    from execplain.reasoning.explain import explain  # deferred: keeps `execplain` start-up light (~365 ms)
+    from execplain.reasoning.explain import explain  # deferred: keeps `execplain` start-up light
 
     model = load_model(args.model)
     with flag_names(tau="--tau"):
@@ -49,7 +49,7 @@ def cmd_explain(args: argparse.Namespace) -> int:
 
 
 def cmd_diagnose(args: argparse.Namespace) -> int:
-    from execplain.reasoning.diagnose import diagnose  # deferred: keeps `execplain` start-up light (~349 ms)
+    from execplain.reasoning.diagnose import diagnose  # deferred: keeps `execplain` start-up light
 
     model = load_model(args.model)
     outcome = None if args.outcome is None else json_argument(args.outcome, "--outcome")
@@ -63,7 +63,7 @@ def cmd_diagnose(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from execplain.reasoning.export import export  # deferred: keeps `execplain` start-up light (~321 ms)
+    from execplain.reasoning.export import export  # deferred: keeps `execplain` start-up light
 
     sys.stdout.write(export(load_model(args.model), args.format))
     return 0

@@ -35,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_setup(args: argparse.Namespace) -> int:
-    from ..ros.build import setup_interfaces  # deferred: keeps `execplain` start-up light (~21 ms)
+    from ..ros.build import setup_interfaces  # deferred: keeps `execplain` start-up light
 
     report = setup_interfaces(force=args.force, jobs=args.jobs, say=lambda line: print(f"execplain ros setup: {line}", flush=True))
     print(f"execplain ros setup: done in {report.seconds:.1f} s ({'built' if report.built else 'nothing to build'})")

@@ -51,7 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_update(args: argparse.Namespace) -> int:
-    from execplain.reasoning.update import update_model  # deferred: keeps `execplain` start-up light (~334 ms)
+    from execplain.reasoning.update import update_model  # deferred: keeps `execplain` start-up light
 
     model = load_model(args.model)
     records = [rec for _, rec in read_jsonl_lines(args.experiences)]

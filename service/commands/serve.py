@@ -65,7 +65,7 @@ def uvicorn_options(host: str, port: int) -> dict[str, Any]:
 
 def run_uvicorn(factory: str, host: str, port: int, workers: int) -> None:
     """Serve the app made by ``factory`` ("module:function") in ``workers`` processes."""
-    import uvicorn  # deferred: keeps `execplain` start-up light (~56 ms)
+    import uvicorn  # deferred: keeps `execplain` start-up light
 
     uvicorn.run(factory, factory=True, workers=workers, **uvicorn_options(host, port))
 
@@ -85,9 +85,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
     # triangular solve of F's std took 40% of a sampling worker's CPU with two workers)
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
-    from pydantic import ValidationError  # deferred: keeps `execplain` start-up light (~26 ms)
+    from pydantic import ValidationError  # deferred: keeps `execplain` start-up light
 
-    from ..settings import Settings  # deferred: keeps `execplain` start-up light (~162 ms)
+    from ..settings import Settings  # deferred: keeps `execplain` start-up light
 
     try:
         settings = Settings()
@@ -112,7 +112,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     # tables, interrupted jobs and seed data once, here: workers (and restarted workers) skip it
     from sqlalchemy.exc import SQLAlchemyError
 
-    from ..app import prepare_database  # deferred: keeps `execplain` start-up light (~1164 ms)
+    from ..app import prepare_database  # deferred: keeps `execplain` start-up light
 
     try:
         prepare_database(settings)
@@ -127,9 +127,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
     if workers > 1:
         run_uvicorn("execplain.service.commands.serve:worker_app", args.host, args.port, workers)
     else:
-        import uvicorn  # deferred: keeps `execplain` start-up light (~48 ms)
+        import uvicorn  # deferred: keeps `execplain` start-up light
 
-        from ..app import create_app  # deferred: keeps `execplain` start-up light (~778 ms)
+        from ..app import create_app  # deferred: keeps `execplain` start-up light
 
         uvicorn.run(create_app(settings.model_copy(update={"prepare_on_start": False})), **uvicorn_options(args.host, args.port))
     return 0
@@ -163,7 +163,7 @@ def _check_port_free(host: str, port: int) -> None:
 
 def worker_app() -> object:
     """The app factory of each uvicorn worker process (``--workers N``)."""
-    # deferred: keeps `execplain` start-up light (~743 ms)
+    # deferred: keeps `execplain` start-up light
     from ..app import create_app
     from ..settings import Settings
 
@@ -184,7 +184,7 @@ def _redact(url: str) -> str:
 def cmd_seed(args: argparse.Namespace) -> int:
     if args.train < 1 or args.eval < 0 or args.workers < 1:
         raise CliError("need --train >= 1, --eval >= 0, --workers >= 1", field="--train")
-    from ..store.seed import default_seed_dir, generate_seed_data  # deferred: keeps `execplain` start-up light (~255 ms)
+    from ..store.seed import default_seed_dir, generate_seed_data  # deferred: keeps `execplain` start-up light
 
     summary = generate_seed_data(args.out, seed=args.seed, n_train=args.train, n_eval=args.eval, workers=args.workers)
     for scenario, doc in summary.items():

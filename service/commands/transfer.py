@@ -37,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_transfer(args: argparse.Namespace) -> int:
-    # deferred: keeps `execplain` start-up light (~340 ms)
+    # deferred: keeps `execplain` start-up light
     from execplain.reasoning.transfer import DEFAULT_MIN_SIMILARITY, transfer_model
     from execplain.rules.ontology import load_ontology
 

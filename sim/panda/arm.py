@@ -288,7 +288,7 @@ class PandaArm:
         """Track the joint path: targets interpolated linearly between waypoints, one per tick,
         each step limited to the joints' speed limits. Returns the number of simulation steps."""
 
-        from execplain.sim.gripper import DT  # deferred: ~18 ms at import, needed only on this path
+        from execplain.sim.gripper import DT  # deferred: needed only on this path
 
         current = self.joint_positions()
         steps = 0

@@ -174,7 +174,7 @@ def grazing_cosine(points: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 def calibration_error(rng: np.random.Generator, noise: DepthNoise) -> np.ndarray:
     """A seeded 4x4 error transform (camera frame): small rotation, small translation."""
-    from scipy.spatial.transform import Rotation  # deferred: ~324 ms at import, needed only on this path
+    from scipy.spatial.transform import Rotation  # deferred: needed only on this path
 
     E = np.eye(4)
     E[:3, :3] = Rotation.from_rotvec(rng.normal(0.0, noise.calibration_rotation_rad, 3)).as_matrix()

@@ -42,7 +42,7 @@ def execute(
 ) -> Episode:
     """Execute in this process's panda world; `context` must be what `prepare` perceived."""
     if context != observed.observation.context:
-        from execplain.rules.errors import InputError  # deferred: ~25 ms at import, needed only on this path
+        from execplain.rules.errors import InputError  # deferred: needed only on this path
 
         raise InputError("a panda-world trial's context must be the one its camera perceived", field="context")
     return execute_panda(observed, parameters, seed, snapshot_path)

@@ -217,7 +217,9 @@ def clean_domain(pull):
 
 
 @pytest.mark.slow
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])  # a parse takes ~0.2 s
+@settings(
+    max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)  # each example parses a program: few examples
 @given(s=hostile)
 def test_every_pddl_domain_parses_whatever_the_object_name(pull, clean_domain, s):
     assert DomainParser()(pddl_domain(pull.spec, pull.preconditions, s)) == clean_domain

@@ -26,7 +26,7 @@ __all__ = ["Drawn", "sampler_of", "draw", "sample_response", "store_drawn", "sam
 
 
 # fresh seeds for requests without one: a process-local generator seeded once from the OS (an OS
-# entropy read per request is a system call, which costs ~0.3 ms in a sandboxed server)
+# entropy read per request is a system call, which is costly in a sandboxed server)
 _SEEDS = random.Random(secrets.randbits(128))
 
 

@@ -39,7 +39,7 @@ def severe_labels(services: Any, row: Any, n: int) -> np.ndarray | None:
 
 
 def _suggest(services: Any, model_id: int, body: SuggestRequest) -> dict[str, Any]:
-    from execplain.reasoning.suggest import suggest_parameters  # deferred: the server starts without it (~8 ms)
+    from execplain.reasoning.suggest import suggest_parameters  # deferred: the server starts without it
 
     row, model = ops.model_entry(services, model_id)
     severe = severe_labels(services, row, int(model.success_model.X.shape[0]))
