@@ -19,8 +19,10 @@ __all__ = [
     "Counterfactual",
     "Driver",
     "SuccessCheck",
+    "OutsideData",
     "Explanation",
     "Sample",
+    "RejectionSuccess",
     "Rejected",
     "SampleSummary",
     "SampleResult",
@@ -67,7 +69,7 @@ class LiteralExplanation:
     expected: Value
     actual: Value
     holds: bool
-    quantity: Quantity | None
+    quantity: Quantity
     margin: float
     text: str
 
@@ -99,6 +101,16 @@ class SuccessCheck:
 
 
 @dataclass(frozen=True)
+class OutsideData:
+    """A parameter within its bounds but outside the range of F's training data."""
+
+    parameter: str
+    value: float
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
 class Explanation:
     """Why clingo accepts or rejects a parameterisation (the service's view of reasoning.Explanation)."""
 
@@ -108,12 +120,13 @@ class Explanation:
     violated: tuple[Violation, ...]
     counterfactual: Counterfactual | None
     text: str
-    success_mean: float | None = None
-    success_std: float | None = None
+    success_mean: float
+    success_std: float
     counterfactual_note: str = ""
     mode_quantity: Quantity | None = None
     success_check: SuccessCheck | None = None
     f_doubts: bool = False
+    outside_data: tuple[OutsideData, ...] = ()
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
 
@@ -130,11 +143,21 @@ class Sample:
 
 
 @dataclass(frozen=True)
+class RejectionSuccess:
+    """F at a candidate that F rejected (below tau, or outranked within its group)."""
+
+    mean: float
+    std: float
+    drivers: tuple[Driver, ...] = ()
+
+
+@dataclass(frozen=True)
 class Rejected:
     id: int | None
     parameters: dict[str, float]
     reasons: tuple[str, ...]
     violated: tuple[Violation, ...]
+    success: RejectionSuccess | None = None
 
 
 @dataclass(frozen=True)
@@ -146,6 +169,10 @@ class SampleSummary:
     method: str
     verified: bool
     by_literal: dict[str, int] = field(default_factory=dict)
+    stored_rejected: int = 0
+    tau: float | None = None
+    robust_step: float | None = None
+    within_data: bool | None = None
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
 
@@ -160,6 +187,7 @@ class SampleResult:
 class SampleWhy:
     id: int
     accepted: bool
+    status: str  # accepted | rejected
     reasons: tuple[str, ...]
     explanation: Explanation
 
