@@ -93,24 +93,23 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
     path = Path(args.out) / name
     if path.exists() and not args.fresh:
         return json.loads(path.read_text())
-    from execplain.sim.experiment import run_experiment  # deferred: `--help` starts without it (~14 ms)
+    from execplain.sim.experiment import ExperimentSettings, run_experiment  # deferred: `--help` starts without it
 
     started = time.perf_counter()
     n_train = args.active_train if acq == "active" else args.train
     error = None
     try:
-        r = run_experiment(
-            scenario,
+        experiment = ExperimentSettings(
             n_train=n_train,
             n_eval=args.eval,
             seed=seed,
             workers=args.workers,
-            snapshots=False,
             acquisition=acq,
             curve_block=args.block,
             acquisition_settings=settings,
             world=args.world,
         )
+        r = run_experiment(scenario, experiment, snapshots=False)
         train, curve = [(e.success, e.severity) for e in r.train], r.learning_curve
     except LearningError as exc:  # no success in training: no model, no curve
         error, curve = str(exc), []
@@ -134,10 +133,10 @@ def run_one(scenario: str, acq: str, seed: int, args: argparse.Namespace) -> dic
 def training_experiences(scenario: str, acq: str, seed: int, n: int, settings: AcquisitionSettings, args: argparse.Namespace) -> list[dict]:
     """The experiment's training experiences of ``acq`` alone (what run_experiment runs first)."""
     if acq == "active":
-        from execplain.sim.active import run_active_training  # deferred: `--help` starts without it (~9 ms)
+        from execplain.sim.active import run_active_training  # deferred: `--help` starts without it
 
         return [e.experience for e in run_active_training(scenario, seed, n, settings=settings, world=args.world)]
-    from execplain.sim.collect import collect  # deferred: `--help` starts without it (~10 ms)
+    from execplain.sim.collect import collect  # deferred: `--help` starts without it
 
     return collect(scenario, n, sampler="random", seed=seed, workers=args.workers, world=args.world).experiences
 

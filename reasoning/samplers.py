@@ -6,7 +6,7 @@ field), and owns what differs between the methods: its proposal (where candidate
 how far they spread), its selection (which verified candidates become samples), the texts that
 say why, and its JSON summary. :func:`execplain.reasoning.sample_parameters` runs any of them; a new
 sampler is one new class with those methods. :func:`sampler_for` is the one place where the
-edges' spellings (``method``, the older ``verify`` flag, guided's options) become a strategy:
+edges' spellings (``method``, guided's options) become a strategy:
 the CLI, REST, the simulator and the dashboard (a REST client) all go through it. A sampler
 class registers the method names it answers (``methods``) and the edge options it takes
 (``options``); ``Method`` (the names the request schema enumerates) must list them.
@@ -27,7 +27,7 @@ from .plan import SPREAD_MAX, SPREAD_MIN
 from .ranking import ROBUST_STEP, best_of_groups
 
 if TYPE_CHECKING:
-    from .plan import Plan
+    from .plan import SamplingPlan
 
 __all__ = [
     "Sampler",
@@ -130,21 +130,21 @@ class Sampler(ABC):
         return True
 
     @abstractmethod
-    def proposal(self, plan: "Plan", centres: np.ndarray) -> Proposal:
+    def proposal(self, plan: "SamplingPlan", centres: np.ndarray) -> Proposal:
         """The proposal around the training points ``centres`` (indices) for one context."""
 
-    def parameter_proposal(self, plan: "Plan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
+    def parameter_proposal(self, plan: "SamplingPlan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
         """The proposal in parameter space (mixed features): around P_hat (m, p), the parameters
         whose features in this context equal the centres', with the Jacobian J (m, w, p) and F's
         length scale per parameter ``ls`` (m, p) there. A sampler without one cannot sample such specs."""
         raise InputError(f"sampler {self.method} cannot sample an action whose features mix parameters and context", field="sampler")
 
-    def data_range(self, plan: "Plan") -> tuple[np.ndarray, np.ndarray] | None:
+    def data_range(self, plan: "SamplingPlan") -> tuple[np.ndarray, np.ndarray] | None:
         """The range of the free parameters candidates must keep to beside their bounds (None: none)."""
         return None
 
     def select(
-        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
+        self, plan: "SamplingPlan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         """(chosen, below_tau, outranked) among candidates x (n, w) that R and the bounds accept
         (``ok``), in ``groups`` groups of ``group``; the two F masks are None where F does not select.
@@ -192,11 +192,11 @@ class Algorithm2(Sampler):
     def verifying(self) -> bool:
         return self.verify
 
-    def proposal(self, plan: "Plan", centres: np.ndarray) -> Proposal:
+    def proposal(self, plan: "SamplingPlan", centres: np.ndarray) -> Proposal:
         X_hat = plan.X[centres]
         return Proposal(X_hat, np.repeat(plan.train_std[centres, None], X_hat.shape[1], axis=1))  # sampleGP(F, x_hat) as published
 
-    def parameter_proposal(self, plan: "Plan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
+    def parameter_proposal(self, plan: "SamplingPlan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
         return Proposal(P_hat, np.repeat(plan.train_std[centres, None], P_hat.shape[1], axis=1), in_parameters=True)
 
 
@@ -246,16 +246,16 @@ class Guided(Sampler):
         """Candidates per sample: ``group_size``, by default 16 up to GROUP_KERNEL_BUDGET kernel terms per sample (at least 3)."""
         if self.group_size is not None:
             return self.group_size
-        return min(max(GROUP_KERNEL_BUDGET // max(n_train, 1), 3), GROUP_SIZE)  # np.clip: 10 us on scalars
+        return min(max(GROUP_KERNEL_BUDGET // max(n_train, 1), 3), GROUP_SIZE)  # not np.clip: its array machinery dominates on scalars
 
-    def proposal(self, plan: "Plan", centres: np.ndarray) -> Proposal:
+    def proposal(self, plan: "SamplingPlan", centres: np.ndarray) -> Proposal:
         X_hat = plan.X[centres]
         spread = np.zeros_like(X_hat)
         spread[:, plan.pdims] = plan.proposal_spread(centres)
         group = self.group(plan.n_train)
         return Proposal(X_hat, spread, group, group // 2 if plan.cdims else 0)  # search the free parameters directly given c
 
-    def parameter_proposal(self, plan: "Plan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
+    def parameter_proposal(self, plan: "SamplingPlan", centres: np.ndarray, P_hat: np.ndarray, J: np.ndarray, ls: np.ndarray) -> Proposal:
         quarter = plan.width[None, :] / 4.0
         spread = np.minimum(plan.relative_spread[centres, None] * ls, quarter)  # l_j per parameter by the chain rule
         J_mid = J.mean(axis=0)  # (w, p): the stencil's moves through the features, at the centres' mean
@@ -265,11 +265,11 @@ class Guided(Sampler):
         group = self.group(plan.n_train)
         return Proposal(P_hat, spread, group, group // 2 if plan.cdims else 0, in_parameters=True, steps=steps)
 
-    def data_range(self, plan: "Plan") -> tuple[np.ndarray, np.ndarray] | None:
+    def data_range(self, plan: "SamplingPlan") -> tuple[np.ndarray, np.ndarray] | None:
         return plan.data_range if self.within_data else None
 
     def select(
-        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
+        self, plan: "SamplingPlan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         steps = plan.robust_steps(self.robust_step) if steps is None else steps
         return best_of_groups(plan.success_model, x, ok, self.tau, groups, group, steps)
@@ -287,32 +287,25 @@ class Guided(Sampler):
 def sampler_for(
     method: str | None = None,
     *,
-    verify: bool | None = None,
     tau: float = 0.5,
     robust_step: float | None = None,
     within_data: bool | None = None,
     group_size: int | None = None,
 ) -> Sampler:
     """The strategy the edges' spellings name: ``method`` (``guided``, ``r_plus``, ``r_minus``;
-    default guided), else the older ``verify`` flag (true: r_plus, false: r_minus), with tau and
-    guided's options (None: the defaults). A ``verify`` that contradicts ``method``, or an option
-    the method's strategy does not take, is an InputError naming it."""
+    default guided) with tau and guided's options (None: the defaults). An option the method's
+    strategy does not take is an InputError naming it."""
     if method is not None and method not in _REGISTRY:
         raise InputError(f"must be one of {', '.join(METHODS)}, got {method!r}", field="method")
-    if verify is not None:
-        verify = _check_bool(verify, "verify")
     if method is None:
-        method = DEFAULT_METHOD if verify is None else ("r_plus" if verify else "r_minus")
+        method = DEFAULT_METHOD
     cls = _REGISTRY[method]
     given = {k: v for k, v in (("robust_step", robust_step), ("within_data", within_data), ("group_size", group_size)) if v is not None}
     for name in given:
         if name not in cls.options:
             takers = [m for m, c in _REGISTRY.items() if name in c.options]
             raise InputError(f"applies to method {' or '.join(takers)} only, not {method}", field=name)
-    sampler = cls.from_edge(method, tau, given)
-    if verify is not None and verify != sampler.verifying:
-        raise InputError(f"verify={str(verify).lower()} contradicts method {method!r}", field="verify")
-    return sampler
+    return cls.from_edge(method, tau, given)
 
 
 if set(METHODS) != set(_REGISTRY):  # the Literal the schemas enumerate names the registered samplers

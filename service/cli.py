@@ -1,73 +1,21 @@
 """The ``execplain`` command line. Subcommands live in :mod:`execplain.service.commands` (one module per
-area, each with ``register(subparsers)``); heavy imports happen inside the commands so start-up
-stays lean. Every user error exits with status 2 and one line on stderr."""
+area, each with ``register(subparsers)``, listed in ``COMMANDS``); heavy imports happen inside the
+commands so start-up stays lean. Every user error exits with status 2 and one line on stderr."""
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import json
 import os
-import pkgutil
 import sys
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
-from typing import Any
+from collections.abc import Sequence
+from types import ModuleType
 
-import execplain.service.commands as commands
 from execplain.rules.errors import ExecplainError
 
+from .commands import ros
+from .commands._args import SHARED_FLAGS, CliError, flag_names, json_argument
+
 __all__ = ["main", "build_parser", "json_argument", "flag_names", "CliError"]
-
-
-class CliError(ExecplainError):
-    """A bad command-line argument."""
-
-
-def json_argument(text: str, name: str) -> Any:
-    """Parse a JSON command-line argument, rejecting NaN/Infinity, with a clear error."""
-
-    def reject(const: str) -> float:
-        raise ValueError(f"{const} is not a finite number")
-
-    try:
-        return json.loads(text, parse_constant=reject)
-    except (json.JSONDecodeError, ValueError) as exc:
-        raise CliError(f"invalid JSON: {exc}", field=name) from None
-
-
-SHARED_FLAGS = {"seed": "--seed"}  # a core error's field -> the flag, for arguments every command names alike
-
-
-@contextmanager
-def flag_names(**flags: str) -> Iterator[None]:
-    """Core errors name the argument (``tau``); on the command line the error names its flag (``--tau``)."""
-    try:
-        yield
-    except ExecplainError as exc:
-        if exc.field in flags:
-            exc.field = flags[exc.field]
-        raise
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="execplain", description="Explainable execution models for robot actions (Mitrevski et al., IROS 2020)."
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        try:
-            module = importlib.import_module(f"execplain.service.commands.{info.name}")
-        except ModuleNotFoundError as exc:
-            if not _needs_full_install(exc):
-                raise
-            parser.set_defaults(light_install=True)  # the light install (client and ROS 2 node) lacks this command
-            continue
-        if hasattr(module, "register"):
-            module.register(sub)
-    return parser
-
 
 # What `execplain[full]` adds to the light install (the REST client and the ROS 2 node).
 FULL_INSTALL_ONLY = frozenset(
@@ -100,20 +48,37 @@ def _needs_full_install(exc: ModuleNotFoundError) -> bool:
     return (exc.name or "").split(".")[0] in FULL_INSTALL_ONLY
 
 
-def _missing_command(parser: argparse.ArgumentParser, argv: Sequence[str]) -> str | None:
-    """The command named on the line when this install (the light one) does not have it."""
-    known = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
-    words = [a for a in argv if not a.startswith("-")]
-    if parser.get_default("light_install") and words and words[0] not in known:
-        return words[0]
-    return None
+try:
+    from .commands import core, experiment, explain, scale, serve, transfer
+
+    COMMANDS: tuple[ModuleType, ...] = (core, experiment, explain, ros, scale, serve, transfer)  # each adds its subcommands, in this order
+    LIGHT_INSTALL = False
+except ModuleNotFoundError as exc:  # the light install: only the ROS 2 node's commands are there
+    if not _needs_full_install(exc):
+        raise
+    COMMANDS, LIGHT_INSTALL = (ros,), True
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="execplain", description="Explainable execution models for robot actions (Mitrevski et al., IROS 2020)."
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    for module in COMMANDS:
+        module.register(sub)
+    return parser
+
+
+def _command_names(parser: argparse.ArgumentParser) -> set[str]:
+    return {name for action in parser._actions if isinstance(action, argparse._SubParsersAction) for name in action.choices}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    missing = _missing_command(parser, sys.argv[1:] if argv is None else argv)
-    if missing is not None:
-        print(f"execplain: error: {missing}: {FULL_INSTALL_HINT}", file=sys.stderr)
+    words = [a for a in (sys.argv[1:] if argv is None else argv) if not a.startswith("-")]
+    if LIGHT_INSTALL and words and words[0] not in _command_names(parser):
+        print(f"execplain: error: {words[0]}: {FULL_INSTALL_HINT}", file=sys.stderr)
         return 2
     args = parser.parse_args(argv)
     try:

@@ -13,7 +13,7 @@ from execplain.rules.spec import load_action, paper_action
 from tests.synthetic import grasp_experiences, pull_experiences
 
 # one BLAS thread per test process, as the app sets for itself: pytest-xdist's two workers with two
-# threads each oversubscribe two cores (the fast lane took 65 s on -n 2 instead of 32 s)
+# threads each oversubscribe two cores (the fast lane took twice as long on -n 2)
 threadpool_limits(limits=1)
 
 _SLOW_MODULE = re.compile(r"^pytestmark = pytest\.mark\.slow\b", re.M)
@@ -27,6 +27,20 @@ def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool 
         if _SLOW_MODULE.search(collection_path.read_text(encoding="utf-8")):
             return True
     return None
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption(
+        "--remake-golden",
+        action="store_true",
+        help="re-make the golden pins (tests marked golden) from this checkout before comparing; review the diff",
+    )
+
+
+@pytest.fixture(scope="session")
+def remake_golden(request: pytest.FixtureRequest) -> bool:
+    """Whether this run re-makes the golden pins (``pytest -m golden --remake-golden``)."""
+    return bool(request.config.getoption("--remake-golden"))
 
 
 @pytest.fixture(scope="session")

@@ -14,7 +14,7 @@ from execplain.rules.experiences import read_jsonl_lines
 from execplain.rules.learn import DEFAULT_ENTROPY_THRESHOLD
 from execplain.rules.spec import load_action
 
-from ..cli import CliError, flag_names, json_argument
+from ._args import CliError, flag_names, json_argument
 
 if TYPE_CHECKING:
     from execplain.reasoning.model import ExecutionModel
@@ -65,7 +65,6 @@ def register(sub: argparse._SubParsersAction) -> None:
         "or r_minus (Algorithm 2 without verification)",
     )
     p.add_argument("--tau", type=float, default=0.5, help="minimum predicted success of x_hat and, for guided, of the sample (default 0.5)")
-    p.add_argument("--no-verify", action="store_true", help="the same as --method r_minus (the paper's R- variant)")
     p.add_argument(
         "--robust-step",
         type=float,
@@ -96,7 +95,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def load_model(path: str) -> ExecutionModel:
     """Read MODEL.json into an ExecutionModel with one clear error on failure."""
-    from execplain.reasoning.model import ExecutionModel  # deferred: keeps `execplain` start-up light (~286 ms)
+    from execplain.reasoning.model import ExecutionModel  # deferred: keeps `execplain` start-up light
 
     return ExecutionModel.load(path)
 
@@ -108,7 +107,7 @@ def _finite(value: float, name: str) -> float:
 
 
 def cmd_learn(args: argparse.Namespace) -> int:
-    from execplain.reasoning.model import learn_model  # deferred: keeps `execplain` start-up light (~381 ms)
+    from execplain.reasoning.model import learn_model  # deferred: keeps `execplain` start-up light
 
     spec = load_action(args.action)
     # a file may hold several actions (the seed data does): keep this one's, and records without a valid action name,
@@ -120,7 +119,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
     records = [rec for _, rec in numbered]
     settings: dict[str, Any] = {}  # only what was given: the library keeps its own defaults
     if args.noise is not None:
-        from execplain.reasoning.success import NOISE_MIN  # deferred: keeps `execplain` start-up light (~354 ms)
+        from execplain.reasoning.success import NOISE_MIN  # deferred: keeps `execplain` start-up light
 
         if _finite(args.noise, "--noise") < NOISE_MIN:
             raise CliError(
@@ -168,18 +167,15 @@ def cmd_rules(args: argparse.Namespace) -> int:
 
 
 def cmd_sample(args: argparse.Namespace) -> int:
-    # deferred: keeps `execplain` start-up light (~372 ms)
+    # deferred: keeps `execplain` start-up light
     from execplain.reasoning.sample import sample_parameters
     from execplain.reasoning.samplers import sampler_for
 
     model = load_model(args.model)
     context = json_argument(args.context, "--context")
-    with flag_names(
-        tau="--tau", count="--count", method="--method", verify="--no-verify", robust_step="--robust-step", within_data="--beyond-data"
-    ):
+    with flag_names(tau="--tau", count="--count", method="--method", robust_step="--robust-step", within_data="--beyond-data"):
         sampler = sampler_for(
             args.method,
-            verify=False if args.no_verify else None,
             tau=args.tau,
             robust_step=args.robust_step,
             within_data=False if args.beyond_data else None,

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from execplain.rules.spec import load_action
 
-from ..cli import CliError, json_argument
+from ._args import CliError, json_argument
 from .core import load_model
 
 
@@ -37,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_transfer(args: argparse.Namespace) -> int:
-    # deferred: keeps `execplain` start-up light (~340 ms)
+    # deferred: keeps `execplain` start-up light
     from execplain.reasoning.transfer import DEFAULT_MIN_SIMILARITY, transfer_model
     from execplain.rules.ontology import load_ontology
 

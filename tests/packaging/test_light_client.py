@@ -49,7 +49,11 @@ def test_every_distribution_of_the_full_extra_is_recognised_as_missing():
 
 
 def test_request_bodies_carry_arrays_as_lists():
-    assert json.loads(_json_bytes({"a": np.array([0.5, 1.0]), "b": np.float64(2.0), "c": [1, 2]})) == {"a": [0.5, 1.0], "b": 2.0, "c": [1, 2]}
+    assert json.loads(_json_bytes({"a": np.array([0.5, 1.0]), "b": np.float64(2.0), "c": [1, 2]})) == {
+        "a": [0.5, 1.0],
+        "b": 2.0,
+        "c": [1, 2],
+    }
 
 
 @pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf"), np.float64("nan")])

@@ -26,7 +26,7 @@ __all__ = ["Drawn", "sampler_of", "draw", "sample_response", "store_drawn", "sam
 
 
 # fresh seeds for requests without one: a process-local generator seeded once from the OS (an OS
-# entropy read per request is a system call, which costs ~0.3 ms in a sandboxed server)
+# entropy read per request is a system call, which is costly in a sandboxed server)
 _SEEDS = random.Random(secrets.randbits(128))
 
 
@@ -57,12 +57,10 @@ def _finite(doc: dict[str, Any]) -> dict[str, Any]:
 
 
 def sampler_of(body: Any) -> "Sampler":
-    """The sampler a request names: ``method``, else the older ``verify`` flag, else guided, with
-    tau and guided's options (:func:`execplain.reasoning.sampler_for`; contradictions are 422s naming the field)."""
+    """The sampler a request names: ``method``, else guided, with tau and guided's options (:func:`execplain.reasoning.sampler_for`; contradictions are 422s naming the field)."""
 
     return sampler_for(
         body.method,
-        verify=body.verify,
         tau=body.tau,
         robust_step=getattr(body, "robust_step", None),
         within_data=getattr(body, "within_data", None),
