@@ -39,7 +39,7 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 
 @pytest.fixture(scope="session")
 def remake_golden(request: pytest.FixtureRequest) -> bool:
-    """Whether this run re-makes the golden pins (``pytest -m golden --remake-golden``)."""
+    """Whether this run re-makes the golden pins (``pytest -m golden --remake-golden tests/core``)."""
     return bool(request.config.getoption("--remake-golden"))
 
 

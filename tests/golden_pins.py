@@ -3,7 +3,7 @@
 The last bits of a float depend on the CPU's vector units, the BLAS kernel and thread count and
 the numpy / scipy / scikit-learn versions; a pin compares every float at ``atol + rtol * |want|``
 and everything else (strings, integers, booleans, keys, lengths) exactly, so a different winner
-among candidates still fails. ``pytest -m golden --remake-golden`` re-makes every pin.
+among candidates still fails. ``pytest -m golden --remake-golden tests/core`` re-makes every pin.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ incremental updates existed (commit 232b5da). Its "guided" entries are the first
 guided) was added when the robust ranking came. The pull_cup entries were rewritten when the
 shipped pull's F took the duration's offset from the nominal pull time as its feature (the pull
 model before that is pinned in tests/core/test_mixed_features.py). Re-made by
-``pytest -m golden --remake-golden`` (tests/golden_pins.py)."""
+``pytest -m golden --remake-golden tests/core`` (tests/golden_pins.py)."""
 
 from __future__ import annotations
 

@@ -45,6 +45,7 @@ def test_shipped_models_give_the_pinned_samples_within_tolerance(remake_golden):
 
 
 @pytest.mark.golden
+@pytest.mark.slow  # refits F on the seed experiences
 def test_relearning_the_seed_experiences_gives_the_shipped_exact_model(grasp):
     records = [
         r for r in map(json.loads, Path("service/seed_data/experiences.jsonl").read_text().splitlines()) if r["object"] == "drawer_handle"

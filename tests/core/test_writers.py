@@ -2,7 +2,7 @@
 renaming and clash checks, names gringo cannot read refused.
 
 Regenerate the golden files after an intended change of the output with
-``.venv/bin/python -m pytest -m golden --remake-golden`` (every pin) and review the diff.
+``.venv/bin/python -m pytest -m golden --remake-golden tests/core`` (every pin) and review the diff.
 """
 
 from __future__ import annotations
