@@ -21,6 +21,7 @@ from execplain.rules.relations import environment, ground
 from .compiled import ContextGrounding, compile_grounding
 from .features import invert_features, jacobian_at, parameter_length_scales
 from .ranking import data_range, robust_steps
+from .resolution import stable_order
 
 __all__ = ["SamplingPlan", "SPREAD_MIN", "SPREAD_MAX"]
 
@@ -148,7 +149,7 @@ class SamplingPlan:
             return eligible
         k = k or max(3, int(round(0.1 * self.n_train)))  # the authors used 10% of the training set
         d = np.linalg.norm(self.X[eligible][:, self.cdims] - np.asarray(constraint)[None, :], axis=1)
-        return eligible[np.argsort(d, kind="stable")[: min(k, eligible.size)]]
+        return eligible[stable_order(d)[: min(k, eligible.size)]]  # equal distances (a grid of constraints) in index order
 
     def __repr__(self) -> str:
         return f"SamplingPlan({self.spec.name!r}, n_train={self.n_train})"
