@@ -6,6 +6,7 @@ import re
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 from threadpoolctl import threadpool_limits
 
 from execplain.reasoning.model import ExecutionModel, learn_model
@@ -17,6 +18,12 @@ from tests.synthetic import grasp_experiences, pull_experiences
 threadpool_limits(limits=1)
 
 _SLOW_MODULE = re.compile(r"^pytestmark = pytest\.mark\.slow\b", re.M)
+
+
+# Property tests draw the same examples on every run and machine (no example database), so a
+# failure in CI is the failure a developer reproduces; a test's own @settings still apply on top.
+settings.register_profile("execplain", derandomize=True, database=None)
+settings.load_profile("execplain")
 
 
 def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from execplain.rules.errors import InputError
 from execplain.rules.spec import load_action
+from execplain.sim.perception import HandlePerception
 from execplain.sim.protocol import episode_seed, make_trial, prepare_scene, training_parameters
 from execplain.sim.scenarios import SCENARIO_NAMES as SCENARIOS
 from execplain.sim.scenarios import scenario as scenario_entry
@@ -41,7 +42,10 @@ def test_the_handle_estimate_lies_deeper_than_the_true_handle(seed: int, index: 
     assert isinstance(scene, HandleScene)
     lo, hi = np.asarray(ctx["handle_min"]), np.asarray(ctx["handle_max"])
     true_lo, true_hi = (np.asarray(v) for v in scene.handle_box())
-    assert 0.09 < (lo + hi)[0] / 2 - (true_lo + true_hi)[0] / 2 < 0.15  # depth bias
+    detector = HandlePerception()
+    bias = (lo + hi)[0] / 2 - (true_lo + true_hi)[0] / 2
+    # the detector's depth bias, within five standard deviations of its centre noise
+    assert detector.depth_bias_low - 5 * detector.center_noise < bias < detector.depth_bias_high + 5 * detector.center_noise
     assert np.all(lo[1:] < true_lo[1:]) and np.all(hi[1:] > true_hi[1:])  # a loose box
 
 
