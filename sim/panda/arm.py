@@ -18,8 +18,11 @@ import pybullet_data
 from scipy.spatial.transform import Rotation
 
 __all__ = [
+    "ARM_CONTACT_DAMPING",
+    "ARM_CONTACT_STIFFNESS",
     "ARM_JOINTS",
     "FINGER_JOINTS",
+    "FINGER_PAD_DEPTH",
     "GRASP_LINK",
     "HAND_ORIENTATIONS",
     "HOME",
@@ -36,8 +39,14 @@ ARM_JOINTS = (0, 1, 2, 3, 4, 5, 6)
 FINGER_JOINTS = (9, 10)
 GRASP_LINK = 11  # panda_grasptarget: between the finger pads, z out of the hand, fingers along y
 MAX_HALF_GAP = 0.04  # m, each finger (the Panda hand opens 8 cm)
+FINGER_PAD_DEPTH = 0.004  # m: the pads' inner faces stand this far inside each finger joint (open pads 7.2 cm apart)
 HAND_HALF_THICKNESS = 0.036  # m: the hand body across its fingers' travel, from the grasp frame
 HAND_ABOVE_GRASP = 0.035  # m: the hand body's underside above the grasp frame
+# The arm's links (not the fingers, which must hold a bar) meet the world through a compliant
+# contact: the Panda's joint-level compliance at the hand, about 10 kN/m, lumped into the contact;
+# a perfectly rigid position-controlled arm would report impacts of hundreds of newtons.
+ARM_CONTACT_STIFFNESS = 1.0e4  # N/m
+ARM_CONTACT_DAMPING = 30.0  # N s/m
 # A tucked-in home configuration: elbow up, hand high and back, out of the head camera's view of the work space.
 HOME = (0.0, -1.2, 0.0, -2.6, 0.0, 1.6, 0.785)
 # A second IK seed for targets low and far in front of the base.
@@ -67,7 +76,8 @@ HAND_ORIENTATIONS: dict[str, tuple[float, float, float, float]] = {k: _quat_from
 
 WRIST_TURNS = (0.0, np.pi / 2, -np.pi / 2)
 
-StepHook = Callable[[], None]
+# Called after every physics step; True stops the motion there (the arm's reflex).
+StepHook = Callable[[], bool]
 
 
 @dataclass(frozen=True)
@@ -119,6 +129,8 @@ class PandaArm:
             p.changeDynamics(body, j, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
         for j in FINGER_JOINTS:
             p.changeDynamics(body, j, lateralFriction=1.5, physicsClientId=client)
+        for j in range(-1, min(FINGER_JOINTS)):
+            p.changeDynamics(body, j, contactStiffness=ARM_CONTACT_STIFFNESS, contactDamping=ARM_CONTACT_DAMPING, physicsClientId=client)
         arm = cls(client, body)
         arm.reset(position, orientation)
         return arm
@@ -286,7 +298,8 @@ class PandaArm:
 
     def follow(self, configurations: Sequence[Sequence[float]], steps_per_waypoint: Sequence[int], hook: StepHook | None = None) -> int:
         """Track the joint path: targets interpolated linearly between waypoints, one per tick,
-        each step limited to the joints' speed limits. Returns the number of simulation steps."""
+        each step limited to the joints' speed limits; a ``hook`` returning True halts the arm
+        there. Returns the number of simulation steps."""
 
         from execplain.sim.gripper import DT  # deferred: ~18 ms at import, needed only on this path
 
@@ -300,13 +313,21 @@ class PandaArm:
                 self.command(current + (goal - current) * (i / n))
                 p.stepSimulation(physicsClientId=self.client)
                 steps += 1
-                if hook is not None:
-                    hook()
+                if hook is not None and hook():
+                    self.halt()
+                    return steps
             current = goal
         return steps
 
-    def hold(self, steps: int, hook: StepHook | None = None) -> None:
-        for _ in range(steps):
+    def hold(self, steps: int, hook: StepHook | None = None) -> int:
+        """Step ``steps`` times with the targets as they are (fewer where ``hook`` stops it); the steps taken."""
+        for k in range(1, steps + 1):
             p.stepSimulation(physicsClientId=self.client)
-            if hook is not None:
-                hook()
+            if hook is not None and hook():
+                self.halt()
+                return k
+        return steps
+
+    def halt(self) -> None:
+        """Stop where the arm is: its joints held at their present positions (a reflex's brakes)."""
+        self.command(self.joint_positions())

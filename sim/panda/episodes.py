@@ -22,14 +22,23 @@ from scipy.spatial.transform import Rotation
 from execplain.sim.executors import PULL_SPEED, Episode, object_name
 from execplain.sim.executors import _experience as floating_experience
 from execplain.sim.gripper import DT, SIM_HZ
-from execplain.sim.panda.arm import FINGER_JOINTS, HAND_HALF_THICKNESS, HAND_ORIENTATIONS, HOME, MAX_HALF_GAP, Plan
+from execplain.sim.panda.arm import (
+    FINGER_JOINTS,
+    FINGER_PAD_DEPTH,
+    HAND_ABOVE_GRASP,
+    HAND_HALF_THICKNESS,
+    HAND_ORIENTATIONS,
+    HOME,
+    MAX_HALF_GAP,
+    Plan,
+)
 from execplain.sim.panda.perception import ObservedScene
 from execplain.sim.panda.world import PandaWorld, handle_axis_from_scene
 from execplain.sim.render import snapshot as save_snapshot
-from execplain.sim.scenes import HandleScene, PullScene
+from execplain.sim.scenes import BuiltPullScene, HandleScene, PullScene
 from execplain.sim.teacher import Label, Teacher
 
-__all__ = ["PandaGraspSettings", "PandaPullSettings", "execute_panda", "execute_panda_grasp", "execute_panda_pull"]
+__all__ = ["PandaGraspSettings", "PandaPullSettings", "execute_panda", "execute_panda_grasp", "execute_panda_pull", "fits_open_hand"]
 
 
 @dataclass(frozen=True)
@@ -56,12 +65,16 @@ class PandaPullSettings:
 
     approach_height: float = 0.12
     approach_speed: float = 0.25
-    grasp_height: float = 0.015
+    grasp_height: float = 0.015  # grasp frame above the detected centre, unless the palm would then touch the top
+    palm_clearance: float = 0.01  # the hand's underside this far above the detected top
     grip_force: float = 20.0
     close_s: float = 0.40
     release_s: float = 0.20
     lift: float = 0.10
     settle_s: float = 0.50
+    top_grasp_clearance: float = 0.01  # m a side between the open pads and the object: the detection's error
+    back_off: float = 0.02  # m away from the object before a hook lifts
+    back_off_speed: float = 0.05
     hook_clearance: float = HAND_HALF_THICKNESS + 0.01  # fingers behind the far side: the hand's body clears the rim
     hook_height: float = 0.035  # above the table top
     step_m: float = 0.01
@@ -69,15 +82,22 @@ class PandaPullSettings:
 
 
 class _Contacts:
-    """Peak contact force (N) per robot link against the given bodies, step by step."""
+    """Peak contact force (N) per robot link against the given bodies, step by step, and the
+    arm's reflex: the first step whose external force on the arm passes `reflex_force_n` stops it
+    (as a Franka's collision behaviour does); the step returns True from then on."""
 
-    def __init__(self, client: int, robot: int, others: list[int], names: dict[int, str]) -> None:
+    def __init__(self, client: int, robot: int, others: list[int], names: dict[int, str], reflex_force_n: float) -> None:
         self.client, self.robot, self.others, self.names = client, robot, others, names
+        self.reflex_force_n = reflex_force_n
         self.peak: dict[int, float] = {}
         self.peak_total = 0.0
+        self.last_total = 0.0
         self.ignore: set[tuple[int, int, int]] = set()  # (robot link, body, body link): the grasp itself
+        self.reflex: dict[str, Any] | None = None
+        self.step = 0
 
-    def __call__(self) -> None:
+    def __call__(self) -> bool:
+        self.step += 1
         per_link: dict[int, float] = {}
         for body in self.others:
             for c in p.getContactPoints(self.robot, body, physicsClientId=self.client):
@@ -86,8 +106,23 @@ class _Contacts:
                 per_link[c[3]] = per_link.get(c[3], 0.0) + c[9]
         for link, force in per_link.items():
             self.peak[link] = max(self.peak.get(link, 0.0), force)
-        if per_link:
-            self.peak_total = max(self.peak_total, sum(per_link.values()))
+        total = sum(per_link.values())
+        self.peak_total = max(self.peak_total, total)
+        if self.reflex is None and total > self.reflex_force_n:
+            link = max(per_link, key=per_link.__getitem__)
+            self.reflex = {
+                "link": self.names.get(link, str(link)),
+                "force_n": round(total, 3),
+                "force_before_n": round(self.last_total, 3),
+                "threshold_n": self.reflex_force_n,
+                "step": self.step,
+            }
+        self.last_total = total
+        return self.reflex is not None
+
+    @property
+    def tripped(self) -> bool:
+        return self.reflex is not None
 
     def report(self) -> list[dict[str, Any]]:
         return [{"link": self.names.get(k, str(k)), "peak_force_n": round(v, 3)} for k, v in sorted(self.peak.items()) if v > 0]
@@ -121,10 +156,22 @@ def _unreachable(plan: Plan) -> Label:
 
 
 def _hold(arm: Any, seconds: float, contacts: _Contacts) -> int:
-    """Hold the arm where it is for ``seconds`` (whole physics steps), recording contacts; the steps taken."""
-    n = int(seconds * SIM_HZ)
-    arm.hold(n, contacts)
-    return n
+    """Hold the arm where it is for ``seconds`` (whole physics steps), recording contacts; the steps
+    taken (none once the reflex has stopped the arm)."""
+    return 0 if contacts.tripped else int(arm.hold(int(seconds * SIM_HZ), contacts))
+
+
+def _follow(arm: Any, configurations: Any, steps_per_waypoint: list[int], contacts: _Contacts) -> int:
+    """Track a joint path recording contacts; nothing once the reflex has stopped the arm."""
+    return 0 if contacts.tripped else int(arm.follow(configurations, steps_per_waypoint, contacts))
+
+
+def _reflex_label(contacts: _Contacts, what: str) -> Label:
+    r = contacts.reflex
+    assert r is not None
+    return Label(
+        False, "severe", f"reflex stop: the arm pressed {what} with {r['force_n']:.1f} N ({r['link']}; threshold {r['threshold_n']:.0f} N)"
+    )
 
 
 def _diagnostics(
@@ -139,6 +186,7 @@ def _diagnostics(
         "estimate_points": observed.observation.points,
         "contacts": contacts.report(),
         "max_contact_force": round(contacts.peak_total, 3),
+        "reflex": contacts.reflex,
         **action,
         "base": [*observed.scene.base.position, observed.scene.base.yaw],
         "steps": steps,
@@ -193,32 +241,34 @@ def execute_panda_grasp(
     waypoints = [pre, *fast, *slow, *[w for w, _ in pulled]]
     orientations = [orn] * (1 + len(fast) + len(slow)) + [o for _, o in pulled]
     plan = arm.plan(waypoints, orientations, np.asarray(HOME))
-    contacts = _Contacts(client, arm.body, [built.furniture], _link_names(client, arm.body))  # type: ignore[union-attr]
+    names = _link_names(client, arm.body)
+    contacts = _Contacts(client, arm.body, [built.furniture], names, teacher.severe_force_n)  # type: ignore[union-attr]
     travel, steps = 0.0, 0
     if plan.failure is not None:
         label = _unreachable(plan)
     else:
         q = plan.configurations
-        steps += arm.follow([q[0]], [_transit_steps(world, np.asarray(HOME), q[0], settings.transit_speed_fraction)], contacts)
-        steps += arm.follow(q[1 : 1 + len(fast)], [_steps(settings.step_m, settings.approach_speed)] * len(fast), contacts)
-        steps += arm.follow(
-            q[1 + len(fast) : 1 + len(fast) + len(slow)], [_steps(settings.step_m, settings.slow_speed)] * len(slow), contacts
-        )
+        n_fast, n_slow = len(fast), len(slow)
+        steps += _follow(arm, [q[0]], [_transit_steps(world, np.asarray(HOME), q[0], settings.transit_speed_fraction)], contacts)
+        steps += _follow(arm, q[1 : 1 + n_fast], [_steps(settings.step_m, settings.approach_speed)] * n_fast, contacts)
+        steps += _follow(arm, q[1 + n_fast : 1 + n_fast + n_slow], [_steps(settings.step_m, settings.slow_speed)] * n_slow, contacts)
         steps += _hold(arm, settings.dwell_s, contacts)
-        handle_before = np.asarray(p.getLinkState(built.furniture, built.handle_link, physicsClientId=client)[0])  # type: ignore[union-attr]
-        if contacts.peak_total <= teacher.severe_force_n:
+        if not contacts.tripped:
+            handle_before = np.asarray(p.getLinkState(built.furniture, built.handle_link, physicsClientId=client)[0])  # type: ignore[union-attr]
             # the fingers closing on the handle are the grasp, not a collision
             contacts.ignore = {(f, built.furniture, built.handle_link) for f in FINGER_JOINTS}  # type: ignore[union-attr]
             arm.set_fingers(0.0, settings.grip_force)
             steps += _hold(arm, settings.close_s, contacts)
-            steps += arm.follow(q[1 + len(fast) + len(slow) :], [_steps(settings.step_m, settings.pull_speed)] * len(pulled), contacts)
+            steps += _follow(arm, q[1 + n_fast + n_slow :], [_steps(settings.step_m, settings.pull_speed)] * len(pulled), contacts)
             steps += _hold(arm, 0.1, contacts)
             handle_after = np.asarray(p.getLinkState(built.furniture, built.handle_link, physicsClientId=client)[0])  # type: ignore[union-attr]
             travel = float(handle_before[0] - handle_after[0])
             arm.set_fingers(MAX_HALF_GAP, settings.grip_force)
-        label = teacher.label_grasp(contacts.peak_total, travel, settings.pull_distance)
-        if label.severity == "severe":
-            label = Label(False, "severe", label.reason.replace("gripper", "the arm"))
+        label = (
+            _reflex_label(contacts, "the furniture")
+            if contacts.tripped
+            else teacher.label_grasp(contacts.peak_total, travel, settings.pull_distance)
+        )
     if snapshot_path is not None:
         save_snapshot(client, snapshot_path, tuple(float(v) for v in (np.asarray(scene.handle_center) - np.array([0.25, 0.0, 0.0]))))  # type: ignore[arg-type]
     hand = arm.grasp_pose()[0]
@@ -233,6 +283,16 @@ def execute_panda_grasp(
     return Episode(_experience("grasp_handle", object_name(scene), context, parameters, label, seed), diagnostics)
 
 
+def fits_open_hand(radius: float, clearance: float) -> bool:
+    """Whether an object of `radius` (m) fits between the open fingers' pads with `clearance` (m)
+    to spare on each side: the detected centre's error must not put a finger on the rim."""
+    return 2 * radius <= 2 * (MAX_HALF_GAP - FINGER_PAD_DEPTH - clearance)
+
+
+def _object_position(client: int, body: int) -> np.ndarray:
+    return np.asarray(p.getBasePositionAndOrientation(body, physicsClientId=client)[0], dtype=float)
+
+
 def execute_panda_pull(
     observed: ObservedScene,
     parameters: dict[str, float],
@@ -242,11 +302,13 @@ def execute_panda_pull(
     snapshot_path: str | Path | None = None,
     world: PandaWorld | None = None,
 ) -> Episode:
-    """Grasp the object from above at its detected centre (hook behind it when it is wider than
-    the open hand), pull towards the robot for `duration` s at PULL_SPEED, release, lift.
+    """Grasp the object from above at its detected centre when it fits the open hand with room for
+    the detection's error (otherwise hook it from behind with the closed fingers), pull towards the
+    robot for `duration` s at PULL_SPEED, let go (open the fingers; a hook first backs off the
+    object), lift.
 
     Success: the object rests in the goal region. Severe: it left the table, or a robot link
-    pressed on the table with more than `teacher.severe_force_n`."""
+    pressed on the table with more than `teacher.severe_force_n` (the reflex stops the arm there)."""
 
     started = time.process_time()
     world = PandaWorld.for_process() if world is None else world
@@ -254,55 +316,77 @@ def execute_panda_pull(
     assert isinstance(scene, PullScene)
     context = observed.observation.context
     built = world.stage(observed.scene)
+    assert isinstance(built, BuiltPullScene)
     arm, client = world.arm, world.client
     assert observed.observation.grasp_point is not None
     gx, gy, gz = observed.observation.grasp_point
     duration = max(0.0, float(parameters["duration"]))
-    hook = 2 * scene.cup_radius > 2 * MAX_HALF_GAP - 0.01
+    hook = not fits_open_hand(scene.cup_radius, settings.top_grasp_clearance)
     orn = HAND_ORIENTATIONS["top_down_across" if hook else "top_down"]
     if hook:  # closed fingers down behind the object's far side, the hand's thin side towards it
         target = np.array([gx + scene.cup_radius + settings.hook_clearance, gy, scene.table_top + settings.hook_height])
     else:
-        target = np.array([gx, gy, gz + settings.grasp_height])
+        # the palm pressing on the rim would tilt the object and wedge it between palm and fingers
+        top = observed.observation.object_top
+        gz_top = np.inf if top is None else top - HAND_ABOVE_GRASP - settings.palm_clearance
+        target = np.array([gx, gy, min(gz + settings.grasp_height, gz_top)])
     above = target + np.array([0.0, 0.0, settings.approach_height])
     down = _line(above, target, settings.step_m)
     end = target - np.array([PULL_SPEED * duration, 0.0, 0.0])
     pull = _line(target, end, settings.step_m) if duration > 0 else []
-    lift = _line(end, end + np.array([0.0, 0.0, settings.lift]), settings.step_m)
-    waypoints = [above, *down, *pull, *lift]
+    # a hook backs off the object before it lifts: lifting while it presses on the rim would drag the object up
+    away = end + np.array([settings.back_off if hook else 0.0, 0.0, 0.0])
+    back = _line(end, away, settings.step_m) if hook else []
+    lift = _line(away, away + np.array([0.0, 0.0, settings.lift]), settings.step_m)
+    waypoints = [above, *down, *pull, *back, *lift]
     plan = arm.plan(waypoints, [orn] * len(waypoints), np.asarray(HOME))
-    contacts = _Contacts(client, arm.body, [built.table], _link_names(client, arm.body))  # type: ignore[union-attr]
+    contacts = _Contacts(client, arm.body, [built.table], _link_names(client, arm.body), teacher.severe_force_n)
     steps = 0
+    initial = np.asarray(scene.object_position, dtype=float)
+    after_pull = initial
     if plan.failure is not None:
         label = _unreachable(plan)
-        final = scene.object_position
+        final = initial
     else:
         q = plan.configurations
+        i_pull, i_back = 1 + len(down), 1 + len(down) + len(pull)
+        i_lift = i_back + len(back)
         if hook:
             arm.set_fingers(0.0, settings.grip_force)
-        steps += arm.follow([q[0]], [_transit_steps(world, np.asarray(HOME), q[0], settings.transit_speed_fraction)], contacts)
-        steps += arm.follow(q[1 : 1 + len(down)], [_steps(settings.step_m, settings.approach_speed)] * len(down), contacts)
-        if not hook:
+        steps += _follow(arm, [q[0]], [_transit_steps(world, np.asarray(HOME), q[0], settings.transit_speed_fraction)], contacts)
+        steps += _follow(arm, q[1:i_pull], [_steps(settings.step_m, settings.approach_speed)] * len(down), contacts)
+        if not hook and not contacts.tripped:
             arm.set_fingers(0.0, settings.grip_force)
             steps += _hold(arm, settings.close_s, contacts)
         if pull:  # the last segment may be shorter than a step: keep PULL_SPEED exact
             lengths = [float(np.linalg.norm(b - a)) for a, b in zip([target, *pull[:-1]], pull)]
-            steps += arm.follow(q[1 + len(down) : 1 + len(down) + len(pull)], [_steps(d, PULL_SPEED) for d in lengths], contacts)
-        arm.set_fingers(MAX_HALF_GAP, settings.grip_force)
+            steps += _follow(arm, q[i_pull:i_back], [_steps(d, PULL_SPEED) for d in lengths], contacts)
+        after_pull = _object_position(client, built.cup)
+        if not contacts.tripped:
+            arm.set_fingers(MAX_HALF_GAP, settings.grip_force)
         steps += _hold(arm, settings.release_s, contacts)
-        steps += arm.follow(q[1 + len(down) + len(pull) :], [_steps(settings.step_m, settings.approach_speed)] * len(lift), contacts)
-        steps += _hold(arm, settings.settle_s, contacts)
-        fx, fy, fz = (float(v) for v in p.getBasePositionAndOrientation(built.cup, physicsClientId=client)[0])  # type: ignore[union-attr]
-        final = (fx, fy, fz)
-        label = teacher.label_pull(final, scene.goal_xy, scene.goal_half_size, scene.edge_x, scene.object_position[2])
-        if label.severity != "severe" and contacts.peak_total > teacher.severe_force_n:
-            label = Label(False, "severe", f"the arm hit the table with {contacts.peak_total:.1f} N")
+        steps += _follow(arm, q[i_back:i_lift], [_steps(settings.step_m, settings.back_off_speed)] * len(back), contacts)
+        steps += _follow(arm, q[i_lift:], [_steps(settings.step_m, settings.approach_speed)] * len(lift), contacts)
+        settle = int(settings.settle_s * SIM_HZ)
+        # the object settles whether or not the reflex stopped the arm; contacts after a stop are not the controller's
+        steps += settle if contacts.tripped else 0
+        if contacts.tripped:
+            arm.hold(settle)
+        else:
+            steps += _hold(arm, settings.settle_s, contacts)
+        final = _object_position(client, built.cup)
+        label = teacher.label_pull(tuple(final), scene.goal_xy, scene.goal_half_size, scene.edge_x, scene.object_position[2])  # type: ignore[arg-type]
+        if label.severity != "severe" and contacts.tripped:
+            label = _reflex_label(contacts, "the table")
     if snapshot_path is not None:
         save_snapshot(client, snapshot_path, (scene.edge_x, scene.goal_xy[1], scene.table_top))
     action = {
         "grasp": "hook" if hook else "top",
-        "object_initial": [round(v, 5) for v in scene.object_position],
+        "object_initial": [round(float(v), 5) for v in initial],
+        "object_after_pull": [round(float(v), 5) for v in after_pull],
         "object_final": [round(float(v), 5) for v in final],
+        "pull_displacement_m": [round(float(v), 5) for v in after_pull - initial],
+        "release_displacement_m": [round(float(v), 5) for v in final - after_pull],
         "goal": [round(v, 5) for v in scene.goal_position],
         "optimal_duration": round(scene.distance / PULL_SPEED, 4),
         "grasp_point": [round(v, 5) for v in (gx, gy, gz)],

@@ -41,6 +41,7 @@ class Observation:
     estimate_error_m: tuple[float, float, float]  # estimated box centre minus the true bar (or object) centre
     points: int
     grasp_point: tuple[float, float, float] | None = None  # pull: the detected object centre
+    object_top: float | None = None  # pull: the detected object's top (m), which the hand's palm must clear
 
 
 def estimate_box(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -80,7 +81,7 @@ def observe(
         context: dict[str, Any] = {"handle_min": [round(float(v), 5) for v in lo], "handle_max": [round(float(v), 5) for v in hi]}
         return Observation(context, err, len(points))  # type: ignore[arg-type]
     grasp = (float(center[0]), float(center[1]), float(center[2]))
-    return Observation(estimate_pull(scene), err, len(points), grasp)  # type: ignore[arg-type]
+    return Observation(estimate_pull(scene), err, len(points), grasp, float(hi[2]))  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
