@@ -43,11 +43,11 @@ __all__ = ["training_candidates", "experience_arrays", "ActiveSampler", "active_
 
 
 def training_candidates(
-    scenario: str, context: Mapping[str, Any], rng: np.random.Generator, n: int, front_margin: float = 0.0
+    scenario: str, context: Mapping[str, Any], rng: np.random.Generator, n: int, front_margin: float = 0.0, world: str = DEFAULT_WORLD
 ) -> np.ndarray:
-    """n draws (n, p) of the scenario's training sampler's distribution for one context, at once;
-    ``front_margin`` (m) widens a grasp's dx range towards the robot (0: the sampler's own support)."""
-    return get_scenario(scenario).training.candidates(context, rng, n, front_margin)
+    """n draws (n, p) of the scenario's training sampler's distribution in `world` for one context,
+    at once; ``front_margin`` (m) widens a grasp's dx range towards the robot (0: the sampler's own support)."""
+    return get_scenario(scenario).training_in(world).candidates(context, rng, n, front_margin)
 
 
 def experience_arrays(spec: Any, experiences: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -77,9 +77,10 @@ class ActiveSampler:
     episodes for the handle grasps; for pulling ucb after 2, ranked in :func:`sampler_frame`,
     ``settings.frame`` ``sampler``)."""
 
-    def __init__(self, scenario: str, settings: AcquisitionSettings | None = None) -> None:
+    def __init__(self, scenario: str, settings: AcquisitionSettings | None = None, world: str = DEFAULT_WORLD) -> None:
         self.scenario = scenario
         self.entry = get_scenario(scenario)
+        self.training = self.entry.training_in(world)
         self.spec = self.entry.spec()
         self.settings = settings or default_settings(self.spec.kind)
         self._models: AcquisitionModels | None = None
@@ -118,9 +119,9 @@ class ActiveSampler:
     def __call__(self, experiences: Sequence[Mapping[str, Any]], context: Mapping[str, Any], rng: np.random.Generator) -> dict[str, float]:
         """The next execution's parameters for ``context`` given the experiences so far."""
         if len(experiences) < self.settings.bootstrap:
-            return self.entry.training.parameters(context, rng)
+            return self.training.parameters(context, rng)
         models = self.models(experiences)
-        params = self.entry.training.candidates(context, rng, self.settings.candidates, self.settings.front_margin)
+        params = self.training.candidates(context, rng, self.settings.candidates, self.settings.front_margin)
         policy = self.on_policy_candidates(experiences, context, rng)
         drawn = params.shape[0]
         if policy is not None:  # ranked beside the sampler's draws (their range sets the length-scale cap), chosen among M's
@@ -138,9 +139,10 @@ def active_parameters(
     context: Mapping[str, Any],
     rng: np.random.Generator,
     settings: AcquisitionSettings | None = None,
+    world: str = DEFAULT_WORLD,
 ) -> dict[str, float]:
     """The ``active`` choice for one episode from scratch (the sampler signature of ``collect``)."""
-    return ActiveSampler(scenario, settings)(experiences, context, rng)
+    return ActiveSampler(scenario, settings, world)(experiences, context, rng)
 
 
 def run_active_training(
@@ -155,7 +157,7 @@ def run_active_training(
 ) -> list[Episode]:
     """Algorithm 1's training loop with ``active`` acquisition: one episode at a time, each chosen
     from the experiences before it, on the random protocol's training scenes."""
-    sampler = ActiveSampler(scenario, settings)
+    sampler = ActiveSampler(scenario, settings, world)
     episodes: list[Episode] = []
     for i in range(n_train):
         _, context = prepare_scene(scenario, seed, "train", i, world)

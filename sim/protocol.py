@@ -72,9 +72,12 @@ def prepare_scene(scenario: str, seed: int, phase: str, index: int, world: str =
     return get_world(world).prepare_scene(entry.action, scene, rng)
 
 
-def training_parameters(scenario: str, context: dict[str, Any], rng: np.random.Generator) -> dict[str, float]:
-    """selectExecutionParameters() of Algorithm 1 before any learning: the scenario's training sampler."""
-    return get_scenario(scenario).training.parameters(context, rng)
+def training_parameters(
+    scenario: str, context: dict[str, Any], rng: np.random.Generator, world: str = DEFAULT_WORLD
+) -> dict[str, float]:
+    """selectExecutionParameters() of Algorithm 1 before any learning: the scenario's training
+    sampler in `world` (a world may bring its own, e.g. the panda world's grasp teacher)."""
+    return get_scenario(scenario).training_in(world).parameters(context, rng)
 
 
 def make_trial(
@@ -92,7 +95,7 @@ def make_trial(
     scene, context = prepare_scene(scenario, seed, scene_phase or phase, index, world)
     if parameters is None:
         rng = np.random.default_rng(np.random.SeedSequence([int(seed), PHASES[phase], int(index), 1]))
-        parameters = training_parameters(scenario, context, rng)
+        parameters = training_parameters(scenario, context, rng, world)
     # The episode seed (executor noise) follows the scene, so the methods meet identical worlds.
     return Trial(
         scenario,

@@ -34,6 +34,7 @@ __all__ = [
     "ScenarioPlots",
     "TrainingSampler",
     "GraspTraining",
+    "GraspWithinAndAround",
     "PullTraining",
     "World",
     "SCENARIOS",
@@ -89,6 +90,38 @@ class GraspTraining:
         """``front_margin`` (m) widens dx's range towards the robot (0: the sampler's own support)."""
         half = self._half(context)
         dx = rng.uniform(-half[0] - self.front_reach - front_margin, 0.0, n)
+        dyz = np.clip(rng.normal(0.0, 1.0, (n, 2)) * (self.spread * half[1:]), -(half[1:] + 0.05), half[1:] + 0.05)
+        return np.column_stack([dx, dyz])
+
+    def frame(self, feature_names: Sequence[str], X: np.ndarray) -> np.ndarray:
+        return X
+
+
+@dataclass(frozen=True)
+class GraspWithinAndAround:
+    """Grasp points "within and around the bounding box of the detected handle" (paper) along every
+    axis: x from `front_reach` m in front of the box, through it and its centre, to `back_reach` m
+    past its back face (where the hand meets the furniture: going too far happens, as it did on the
+    paper's robot); y and z as GraspTraining's. The sampler of a world whose box is measured by a
+    camera (within 1-2 cm of the bar), where working grasps may lie behind the estimated centre.
+
+    The offsets are already relative to the box, so the sampler's frame is the features' own."""
+
+    front_reach: float = 0.13
+    back_reach: float = 0.03
+    spread: float = 0.6
+
+    def _half(self, context: Mapping[str, Any]) -> np.ndarray:
+        return (np.asarray(context["handle_max"], dtype=float) - np.asarray(context["handle_min"], dtype=float)) / 2
+
+    def parameters(self, context: Mapping[str, Any], rng: np.random.Generator) -> dict[str, float]:
+        dx, dy, dz = self.candidates(context, rng, 1)[0]
+        return {"dx": round(float(dx), 5), "dy": round(float(dy), 5), "dz": round(float(dz), 5)}
+
+    def candidates(self, context: Mapping[str, Any], rng: np.random.Generator, n: int, front_margin: float = 0.0) -> np.ndarray:
+        """``front_margin`` (m) widens dx's range towards the robot (0: the sampler's own support)."""
+        half = self._half(context)
+        dx = rng.uniform(-half[0] - self.front_reach - front_margin, half[0] + self.back_reach, n)
         dyz = np.clip(rng.normal(0.0, 1.0, (n, 2)) * (self.spread * half[1:]), -(half[1:] + 0.05), half[1:] + 0.05)
         return np.column_stack([dx, dyz])
 
@@ -173,6 +206,10 @@ class Scenario:
         """Features X = g(E) (n, w) in the training sampler's frame (see TrainingSampler.frame)."""
         return self.training.frame([f.name for f in self.spec().features], X)
 
+    def training_in(self, world_name: str) -> TrainingSampler:
+        """The teacher's sampler of this scenario in ``world_name``: the world's own for the action, if it has one."""
+        return world(world_name).training.get(self.action, self.training)
+
     def to_json(self) -> dict[str, Any]:
         return {
             "name": self.name,
@@ -203,6 +240,8 @@ class World:
     execute: Mapping[str, Execute] = field(default_factory=dict)
 
     prepare: Mapping[str, Prepare] = field(default_factory=dict)
+    # per action, the teacher's sampler where this world's perception needs its own (else the scenario's)
+    training: Mapping[str, TrainingSampler] = field(default_factory=dict)
 
     def perceive_scene(self, action: str, scene: SceneSpec, rng: np.random.Generator) -> dict[str, Any]:
         return self.prepare_scene(action, scene, rng)[1]
@@ -295,6 +334,7 @@ WORLDS: Mapping[str, World] = _registry(
             "see (the handle box from its back-projected, noisy points)",
             prepare={"grasp_handle": _prepare_panda, "pull": _prepare_panda},
             execute={"grasp_handle": _execute_panda, "pull": _execute_panda},
+            training={"grasp_handle": GraspWithinAndAround()},
         ),
     ]
 )

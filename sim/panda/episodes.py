@@ -32,6 +32,7 @@ from execplain.sim.panda.arm import (
     MAX_HALF_GAP,
     Plan,
 )
+from execplain.sim.panda.compliance import Compliance, compliant_pull
 from execplain.sim.panda.perception import ObservedScene
 from execplain.sim.panda.world import PandaWorld, handle_axis_from_scene
 from execplain.sim.render import snapshot as save_snapshot
@@ -79,6 +80,7 @@ class PandaPullSettings:
     hook_height: float = 0.035  # above the table top
     step_m: float = 0.01
     transit_speed_fraction: float = 0.5
+    compliance: Compliance = Compliance()  # the hand's spring while a hook pulls
 
 
 class _Contacts:
@@ -358,13 +360,20 @@ def execute_panda_pull(
         if not hook and not contacts.tripped:
             arm.set_fingers(0.0, settings.grip_force)
             steps += _hold(arm, settings.close_s, contacts)
-        if pull:  # the last segment may be shorter than a step: keep PULL_SPEED exact
-            lengths = [float(np.linalg.norm(b - a)) for a, b in zip([target, *pull[:-1]], pull)]
-            steps += _follow(arm, q[i_pull:i_back], [_steps(d, PULL_SPEED) for d in lengths], contacts)
-        after_pull = _object_position(client, built.cup)
-        if not contacts.tripped:
-            arm.set_fingers(MAX_HALF_GAP, settings.grip_force)
-        steps += _hold(arm, settings.release_s, contacts)
+        release = int(settings.release_s * SIM_HZ)
+        if hook and pull and not contacts.tripped:
+            # the hook pulls through the hand's spring, which holds on through the release's wait
+            path = [q[i_pull - 1], *q[i_pull:i_back]]
+            steps += compliant_pull(arm, path, PULL_SPEED * duration, PULL_SPEED, release, built.cup, settings.compliance, contacts)
+            after_pull = _object_position(client, built.cup)
+        else:
+            if pull:  # _line's segments are equal: PULL_SPEED exact
+                lengths = [float(np.linalg.norm(b - a)) for a, b in zip([target, *pull[:-1]], pull)]
+                steps += _follow(arm, q[i_pull:i_back], [_steps(d, PULL_SPEED) for d in lengths], contacts)
+            after_pull = _object_position(client, built.cup)
+            if not contacts.tripped:
+                arm.set_fingers(MAX_HALF_GAP, settings.grip_force)
+            steps += _hold(arm, settings.release_s, contacts)
         steps += _follow(arm, q[i_back:i_lift], [_steps(settings.step_m, settings.back_off_speed)] * len(back), contacts)
         steps += _follow(arm, q[i_lift:], [_steps(settings.step_m, settings.approach_speed)] * len(lift), contacts)
         settle = int(settings.settle_s * SIM_HZ)
@@ -375,7 +384,7 @@ def execute_panda_pull(
         else:
             steps += _hold(arm, settings.settle_s, contacts)
         final = _object_position(client, built.cup)
-        label = teacher.label_pull(tuple(final), scene.goal_xy, scene.goal_half_size, scene.edge_x, scene.object_position[2])  # type: ignore[arg-type]
+        label = teacher.label_pull(tuple(final), scene.goal_xy, scene.goal_half_size, scene.edge_x, scene.object_position[2])
         if label.severity != "severe" and contacts.tripped:
             label = _reflex_label(contacts, "the table")
     if snapshot_path is not None:

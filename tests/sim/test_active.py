@@ -34,8 +34,8 @@ def test_candidates_have_the_training_samplers_support_and_moments(scenario):
 @pytest.mark.parametrize("margin", [0.0, 0.04])
 def test_a_front_margin_only_widens_dx_towards_the_robot(margin):
     _, context = prepare_scene("drawer_handle", 0, "train", 3, world="floating")
-    base = training_candidates("drawer_handle", context, np.random.default_rng(4), 3000)
-    wide = training_candidates("drawer_handle", context, np.random.default_rng(4), 3000, front_margin=margin)
+    base = training_candidates("drawer_handle", context, np.random.default_rng(4), 3000, world="floating")
+    wide = training_candidates("drawer_handle", context, np.random.default_rng(4), 3000, front_margin=margin, world="floating")
     np.testing.assert_array_equal(wide[:, 1:], base[:, 1:])  # dy, dz: the same draws
     assert wide[:, 0].max() <= 0.0 and wide[:, 0].min() <= base[:, 0].min() - 0.8 * margin
     if margin == 0.0:
