@@ -72,9 +72,7 @@ def prepare_scene(scenario: str, seed: int, phase: str, index: int, world: str =
     return get_world(world).prepare_scene(entry.action, scene, rng)
 
 
-def training_parameters(
-    scenario: str, context: dict[str, Any], rng: np.random.Generator, world: str = DEFAULT_WORLD
-) -> dict[str, float]:
+def training_parameters(scenario: str, context: dict[str, Any], rng: np.random.Generator, world: str = DEFAULT_WORLD) -> dict[str, float]:
     """selectExecutionParameters() of Algorithm 1 before any learning: the scenario's training
     sampler in `world` (a world may bring its own, e.g. the panda world's grasp teacher)."""
     return get_scenario(scenario).training_in(world).parameters(context, rng)
