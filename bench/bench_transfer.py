@@ -6,6 +6,10 @@ models exist, which one is better for the new object (each forced on the same 50
 after how many executions the suitability updates settled on it (target: within 20).
 
     python bench/bench_transfer.py [--seeds 0-4] [--scenarios oven_handle,cabinet_door_handle,pull_mug,pull_bowl]
+        [--world panda] [--sources pull_mug]
+
+``--sources`` learns the source models from these scenarios instead of each scenario's registered
+ones: a transfer between objects the registry does not pair (the mug to the bowl and back).
 """
 
 from __future__ import annotations
@@ -24,9 +28,28 @@ from execplain.rules.errors import LearningError  # noqa: E402
 from execplain.sim.experiment import run_experiment  # noqa: E402
 from execplain.sim.scenarios import DEFAULT_WORLD, NEW_SCENARIOS, WORLD_NAMES  # noqa: E402
 from execplain.sim.scenarios import scenario as get_scenario
-from execplain.sim.transfer_experiment import learn_sources, run_transfer_trials  # noqa: E402
+from execplain.sim.transfer_experiment import TRANSFER_ACTIONS, learn_sources, run_transfer_trials  # noqa: E402
 
 TIE = 5
+
+
+def learn_from(sources: list[str], scenario: str, seed: int, world: str) -> tuple[dict, dict]:
+    """learn_sources with the given source scenarios (the registry's transfer units and seeds)."""
+    from execplain.reasoning.model import learn_model
+    from execplain.rules.relative import relative_experiences
+    from execplain.rules.spec import load_action
+    from execplain.sim.protocol import make_trial
+    from execplain.sim.trials import count_outcomes, run_trials
+
+    spec = load_action(TRANSFER_ACTIONS[get_scenario(scenario).action])
+    models, training = {}, {}
+    for source in sources:
+        episodes = run_trials([make_trial(source, seed, "train", i, world=world) for i in range(50)])
+        obj = get_scenario(source).object
+        experiences = relative_experiences(spec, [e.experience for e in episodes])
+        models[obj] = learn_model(spec, experiences, object_name=obj, metadata={"scenario": source, "seed": seed})
+        training[source] = count_outcomes(episodes)
+    return models, training
 
 
 def main() -> None:
@@ -34,6 +57,7 @@ def main() -> None:
     ap.add_argument("--seeds", default="0-4")
     ap.add_argument("--scenarios", default=",".join(NEW_SCENARIOS))
     ap.add_argument("--world", default=DEFAULT_WORLD, choices=WORLD_NAMES, help=f"the simulated world (default {DEFAULT_WORLD})")
+    ap.add_argument("--sources", default=None, help="source scenarios, comma-separated, instead of each scenario's registered ones")
     args = ap.parse_args()
     seeds = seeds_of(args.seeds)
     started = time.perf_counter()
@@ -43,7 +67,10 @@ def main() -> None:
             t0 = time.perf_counter()
             try:
                 own = run_experiment(scenario, seed=seed, snapshots=False, world=args.world)
-                models, _ = learn_sources(scenario, seed, world=args.world)
+                if args.sources:
+                    models, _ = learn_from(args.sources.split(","), scenario, seed, args.world)
+                else:
+                    models, _ = learn_sources(scenario, seed, world=args.world)
             except LearningError as exc:  # no training success, in the scenario or in a source: nothing to compare
                 print(f"{scenario} seed {seed}: not measured ({exc}; {time.perf_counter() - t0:.0f} s)", flush=True)
                 continue
@@ -59,7 +86,7 @@ def main() -> None:
                 "fallbacks": transfer.fallbacks,
                 "own_fallbacks": own.fallbacks.get("guided", 0),
             }
-            sources = get_scenario(scenario).sources
+            sources = tuple(args.sources.split(",")) if args.sources else get_scenario(scenario).sources
             if len(sources) > 1:
                 forced = {
                     get_scenario(s).object: run_transfer_trials(

@@ -163,7 +163,7 @@ def run_experiment(
         else:
             train = run_active_training(scenario, seed, n_train, pool, tick, snap, acquisition_settings, world=world)
         experiences = [e.experience for e in train]
-        model = learn_model(entry.spec(), experiences, object_name=entry.object, noise=noise)
+        model = learn_model(entry.spec(), experiences, object_name=entry.object, noise=noise, metadata={"world": world})
         algorithm2 = model
         if algorithm2_f == "paper":
             try:  # the same R (learned from the same experiences), the authors' F

@@ -38,7 +38,11 @@ WORLD_FIELD = Field(DEFAULT_WORLD, description="the simulated world (sim.scenari
 
 class ExecuteRequest(Strict):
     scenario: Scenario
-    world: World = WORLD_FIELD
+    world: World | None = Field(
+        None,
+        description="the simulated world (sim.scenarios.WORLDS); default: the world model_id's experiences came from "
+        "(its metadata's `world`), else the default world",
+    )
     parameters: Parameters | None = Field(None, description="default: sampled from model_id, else the training sampler")
     model_id: Id | None = None
     seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
@@ -54,6 +58,9 @@ class ExecuteResponse(BaseModel):
     sample_id: int | None = Field(None, description="the stored sample, when parameters came from the model")
     snapshot_png_base64: str | None = None
     diagnostics: dict[str, Any] = Field(default_factory=dict)
+    world: str = Field(DEFAULT_WORLD, description="the world the episode ran in")
+    model_world: str | None = Field(None, description="the world model_id's experiences came from, where the model records one")
+    note: str | None = Field(None, description="set when the model was learned in another world than the episode's")
 
 
 class ExperimentRequest(Strict):

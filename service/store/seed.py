@@ -14,16 +14,17 @@ from typing import Any
 
 from sqlalchemy.exc import IntegrityError
 
-from execplain.sim.scenarios import PAPER_SCENARIOS
+from execplain.sim.scenarios import DEFAULT_WORLD, PAPER_SCENARIOS
 
 from . import crud
 from .db import Database
 from .tables import ExperienceRow, ModelRow
 
-__all__ = ["default_seed_dir", "load_seed_data", "generate_seed_data", "SEED_SCENARIOS"]
+__all__ = ["default_seed_dir", "load_seed_data", "generate_seed_data", "SEED_SCENARIOS", "FLOATING_WORLD"]
 
 log = logging.getLogger("execplain.seed")
 SEED_SCENARIOS = PAPER_SCENARIOS  # the shipped models: one per paper scenario
+FLOATING_WORLD = "floating"  # the paper's setting: its seed data are kept beside the default world's
 SEED_JOB_ID = "seed"
 
 
@@ -88,11 +89,22 @@ def generate_seed_data(
 ) -> dict[str, Any]:
     """Run the experiment of every scenario and write experiences.jsonl and models/<scenario>.json.
 
-    The experiments run in the floating world (the paper's setting), whatever the simulator's
-    default: the shipped seed data and every figure measured on it were made there."""
+    The shipped data come from the default world (what a user's first episode runs in); the
+    floating world's (the paper's setting) are written beside them, in ``floating/`` (load them
+    with ``execplain serve --seed-dir .../seed_data/floating``). Every model records its world and
+    its source in its metadata."""
+    root = Path(out_dir) if out_dir else default_seed_dir()
+    summary: dict[str, Any] = {}
+    for world in dict.fromkeys((DEFAULT_WORLD, FLOATING_WORLD)):
+        folder = root if world == DEFAULT_WORLD else root / world
+        for scenario, doc in _generate_world(folder, world, seed, n_train, n_eval, workers).items():
+            summary[scenario if world == DEFAULT_WORLD else f"{world}/{scenario}"] = doc
+    return summary
+
+
+def _generate_world(folder: Path, world: str, seed: int, n_train: int, n_eval: int, workers: int) -> dict[str, Any]:
     from execplain.sim.experiment import METHODS, run_experiment  # deferred: the server starts without the simulator (~16 ms)
 
-    folder = Path(out_dir) if out_dir else default_seed_dir()
     (folder / "models").mkdir(parents=True, exist_ok=True)
     lines, summary = [], {}
     for scenario in SEED_SCENARIOS:
@@ -105,12 +117,13 @@ def generate_seed_data(
             out=None,
             progress=False,
             snapshots=False,
-            world="floating",
+            world=world,
         )
         model = dict(result.model_json)
         model["metadata"] = {
             **model.get("metadata", {}),
             "source": "execplain seed",
+            "world": world,
             "scenario": scenario,
             "seed": seed,
             "evaluation": {k: result.counts[k] for k in METHODS},

@@ -22,15 +22,18 @@ def _snapshot_png(page: Any) -> bytes:
     return base64.b64decode(src.split(",", 1)[1])
 
 
-def test_the_simulate_tab_offers_the_registrys_worlds_default_first(page: Any, api: Any) -> None:
-    page.goto(f"/ui#/models/{model_id(api, 'drawer_handle')}/simulate")
+def test_the_simulate_tab_offers_the_registrys_worlds_the_models_own_first(page: Any, api: Any) -> None:
+    mid = model_id(api, "drawer_handle")
+    own = api.get(f"/v1/models/{mid}").json()["metadata"]["world"]
+    assert own == DEFAULT_WORLD == "panda"  # the shipped models were learned in the default world
+    page.goto(f"/ui#/models/{mid}/simulate")
     page.wait_for_selector("[data-testid=sim-run]")
     menus = page.locator("select[name=world]")
     assert menus.count() == 2  # the episode's and the experiment's
     for i in range(2):
         offered = menus.nth(i).locator("option").all_text_contents()
-        assert offered[0] == DEFAULT_WORLD == "panda" and sorted(offered) == sorted(WORLD_NAMES)
-        assert menus.nth(i).input_value() == "panda"  # preselected
+        assert offered[0] == own and sorted(offered) == sorted(WORLD_NAMES)
+        assert menus.nth(i).input_value() == own  # preselected
 
 
 def test_an_episode_in_the_panda_world_shows_the_arm(page: Any, api: Any) -> None:
@@ -44,6 +47,7 @@ def test_an_episode_in_the_panda_world_shows_the_arm(page: Any, api: Any) -> Non
     page.locator("select[name=world]").first.select_option("floating")
     page.click("[data-testid=sim-run]")
     page.wait_for_function("() => document.querySelector('[data-testid=sim-reason]')?.textContent.startsWith('floating')", timeout=90_000)
+    assert "was learned in the panda world" in page.locator("[data-testid=sim-world]").text_content()
     floating = _snapshot_png(page)
 
     # the Panda's shaded white-and-grey links fill far more of the picture than the floating gripper's

@@ -12,7 +12,7 @@ from starlette.concurrency import run_in_threadpool
 from execplain.rules.errors import InputError
 from execplain.rules.spec import load_action
 from execplain.sim.protocol import prepare_scene
-from execplain.sim.scenarios import SCENARIOS, WORLDS
+from execplain.sim.scenarios import DEFAULT_WORLD, SCENARIOS, WORLDS
 from execplain.sim.scenarios import scenario as get_scenario
 
 from ...limits import LimitReached
@@ -28,9 +28,16 @@ from ..responses import OrjsonResponse
 router = APIRouter(prefix="/v1/sim", tags=["simulation"])
 
 
-def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float] | None, int | None]:
+def _model_world(model: Any) -> str | None:
+    """The registered world a model's metadata names as its experiences' world, if any."""
+    world = model.metadata.get("world") if model is not None else None
+    return world if isinstance(world, str) and world in WORLDS else None
+
+
+def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float] | None, int | None, str, str | None]:
     """The episode's parameters: given (checked against the spec), sampled from the model, or
-    None for the training sampler; plus the stored sample id when sampled."""
+    None for the training sampler; the stored sample id when sampled; the world it runs in (the
+    request's, else the model's own, else the default) and the model's own world."""
     entry = get_scenario(body.scenario)
     action = entry.action
     model = None
@@ -47,16 +54,18 @@ def _prepare(services: Services, body: ExecuteRequest) -> tuple[dict[str, float]
                 f"{body.scenario!r} is of object {obj!r} (run it without record to try the model there)",
                 field="model_id",
             )
+    model_world = _model_world(model)
+    world = body.world or model_world or DEFAULT_WORLD
     if body.parameters is not None:
         spec = model.spec if model is not None else load_action(action)
         ops.check_parameters(spec, body.parameters, bounded=True)
-        return {k: float(v) for k, v in body.parameters.items()}, None
+        return {k: float(v) for k, v in body.parameters.items()}, None, world, model_world
     if model is None:
-        return None, None
-    _, context = prepare_scene(body.scenario, body.seed, "eval", 0, body.world)
+        return None, None, world, model_world
+    _, context = prepare_scene(body.scenario, body.seed, "eval", 0, world)
     out = ops.sample(services, body.model_id, SampleRequest(context=context, count=1, seed=body.seed))  # type: ignore[arg-type]
     s = out["samples"][0]
-    return {k: float(v) for k, v in s["parameters"].items()}, s["id"]
+    return {k: float(v) for k, v in s["parameters"].items()}, s["id"], world, model_world
 
 
 @router.get("/scenarios", response_model=list[ScenarioPublic], responses=ERRORS)
@@ -73,10 +82,14 @@ def list_worlds() -> Any:
 
 @router.post("/execute", response_model=ExecuteResponse, dependencies=[WriteAccess], openapi_extra=IDEMPOTENT, responses=ERRORS)
 async def execute(body: ExecuteRequest, services: ServicesDep, idem: IdempotencyDep) -> Any:
-    """Run one PyBullet episode (in a worker process) on the scene drawn from the seed."""
-    parameters, sample_id = await run_in_threadpool(_prepare, services, body)
+    """Run one PyBullet episode (in a worker process) on the scene drawn from the seed, in the
+    request's world, else the model's own world (the one its experiences came from), else the default."""
+    parameters, sample_id, world, model_world = await run_in_threadpool(_prepare, services, body)
+    note = None
+    if model_world is not None and world != model_world:
+        note = f"model {body.model_id} was learned in the {model_world} world; this episode ran in the {world} world"
     try:
-        out = await asyncio.wrap_future(services.jobs.submit_episode(body.scenario, body.seed, parameters, body.snapshot, body.world))
+        out = await asyncio.wrap_future(services.jobs.submit_episode(body.scenario, body.seed, parameters, body.snapshot, world))
     except BrokenProcessPool:  # the episode's worker died (not the request's fault): a fresh pool for the retry
         services.jobs.discard_pool()
         raise LimitReached(
@@ -101,6 +114,9 @@ async def execute(body: ExecuteRequest, services: ServicesDep, idem: Idempotency
                 "sample_id": sample_id,
                 "snapshot_png_base64": out["snapshot_png_base64"],
                 "diagnostics": out["diagnostics"],
+                "world": world,
+                "model_world": model_world,
+                "note": note,
             },
         )
 

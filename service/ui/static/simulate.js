@@ -16,11 +16,19 @@ async function scenariosFor(m) {
   return own ? [own.name, ...all.filter((s) => s !== own).map((s) => s.name)] : all.map((s) => s.name);
 }
 
-// The registry's worlds (GET /v1/sim/worlds), the default first.
+// The registry's worlds (GET /v1/sim/worlds): the model's own world first (the one its experiences
+// came from, metadata.world), else the default first.
 let worldRegistry;
-async function worlds() {
+async function worlds(m) {
   worldRegistry = worldRegistry || await api("/v1/sim/worlds");
-  return [...worldRegistry.filter((w) => w.default), ...worldRegistry.filter((w) => !w.default)].map((w) => w.name);
+  const own = worldRegistry.find((w) => w.name === (m.metadata || {}).world) || worldRegistry.find((w) => w.default);
+  return own ? [own.name, ...worldRegistry.filter((w) => w !== own).map((w) => w.name)] : worldRegistry.map((w) => w.name);
+}
+
+// What the outcome says of the world: the model's own, or another (the server's note).
+function worldWords(r, m) {
+  if (r.note) return r.note;
+  return r.model_world ? `${r.world} world (model #${m.id}'s own)` : `${r.world} world`;
 }
 
 function outcomeWords(success, severity) {
@@ -54,7 +62,8 @@ function episodeCard(m, scenarios, worldNames, u) {
       replace(outcome,
         h("p", { class: "headline" }, "Teacher's outcome: ", h("span", { class: r.success ? "verdict accepted" : "verdict rejected" }, outcomeWords(r.success, r.severity))),
         h("p", {}, `parameters sampled from model #${m.id}: ${params(r.experience.parameters, u)}`),
-        h("p", { testid: "sim-reason" }, `${body.world} world: ${r.diagnostics.reason || ""}`),
+        h("p", { testid: "sim-reason" }, `${r.world || body.world} world: ${r.diagnostics.reason || ""}`),
+        h("p", { testid: "sim-world", class: r.note ? "" : "muted" }, worldWords(r, m)),
         h("p", { class: "muted" }, r.sample_id ? `sample #${r.sample_id}` : "", r.experience_id ? ` · recorded as experience #${r.experience_id}` : " · not recorded"));
     } catch (err) { replace(outcome, errorBox(err)); }
   });
@@ -133,7 +142,7 @@ export async function renderSimulate(el, m) {
   const scenarios = await scenariosFor(m);
   if (!scenarios.length) { el.append(card("Simulate", h("p", { class: "muted" }, `No simulated scenario runs action ${m.action}.`))); return; }
   const u = units(await action(m.action));
-  const worldNames = await worlds();
+  const worldNames = await worlds(m);
   el.append(episodeCard(m, scenarios, worldNames, u), experimentCard(scenarios, worldNames));
   el.addEventListener("input", (ev) => { ev.target.removeAttribute("aria-invalid"); ev.target.classList.remove("invalid"); });
 }
