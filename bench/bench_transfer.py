@@ -24,23 +24,22 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.common import seeds_of, spread  # noqa: E402
+from execplain.reasoning.model import learn_model  # noqa: E402
 from execplain.rules.errors import LearningError  # noqa: E402
+from execplain.rules.relative import relative_experiences  # noqa: E402
+from execplain.rules.spec import load_action  # noqa: E402
 from execplain.sim.experiment import run_experiment  # noqa: E402
+from execplain.sim.protocol import make_trial  # noqa: E402
 from execplain.sim.scenarios import DEFAULT_WORLD, NEW_SCENARIOS, WORLD_NAMES  # noqa: E402
 from execplain.sim.scenarios import scenario as get_scenario
 from execplain.sim.transfer_experiment import TRANSFER_ACTIONS, learn_sources, run_transfer_trials  # noqa: E402
+from execplain.sim.trials import count_outcomes, run_trials  # noqa: E402
 
 TIE = 5
 
 
 def learn_from(sources: list[str], scenario: str, seed: int, world: str) -> tuple[dict, dict]:
     """learn_sources with the given source scenarios (the registry's transfer units and seeds)."""
-    from execplain.reasoning.model import learn_model
-    from execplain.rules.relative import relative_experiences
-    from execplain.rules.spec import load_action
-    from execplain.sim.protocol import make_trial
-    from execplain.sim.trials import count_outcomes, run_trials
-
     spec = load_action(TRANSFER_ACTIONS[get_scenario(scenario).action])
     models, training = {}, {}
     for source in sources:

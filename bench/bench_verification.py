@@ -17,7 +17,7 @@ import json
 import os
 import statistics
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -49,8 +49,6 @@ class ShiftedPullLayout:
     the marked spots the training scenes use: evaluation scenes the training never saw."""
 
     def sample(self, scene: PullScene, rng: np.random.Generator) -> PullScene:
-        from dataclasses import replace
-
         return replace(scene, distance=round(float(rng.uniform(0.0, 0.30)), 4))
 
 

@@ -243,7 +243,8 @@ def test_the_bounded_ranking_picks_the_winners_of_scoring_every_candidate(drawer
 
 
 def test_fixes_and_corrections_outside_fs_data_say_so():
-    model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
+    # the floating world's shipped drawer model: its R fixes dz alone where dx lies in front of F's data
+    model = ExecutionModel.from_json(json.loads(Path("service/seed_data/floating/models/drawer_handle.json").read_text()))
     ctx = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}
     lo, hi = data_range(model.success_model, [0, 1, 2], widths(model))
     executed = {"dx": float(lo[0]) - 0.006, "dy": 0.0, "dz": -0.07}  # dx just in front of every training grasp, dz below the handle

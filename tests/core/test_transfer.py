@@ -176,7 +176,7 @@ def test_the_cli_writes_a_model_document_with_a_transfer_section(
     assert main(["explain", str(out), "--context", ctx, "--parameters", json.dumps(params)]) == 0
     assert capsys.readouterr().out.startswith("Accepted in mode default")
     assert main(["diagnose", str(out), "--context", ctx, "--parameters", json.dumps({"dx": 0.3, "dy": 0.0, "dz": 0.0})]) == 0
-    assert "in_front_of_x" in capsys.readouterr().out
+    assert "violated" in (text := capsys.readouterr().out) and "behind_x" in text  # 30 cm past the box: behind it
 
 
 @pytest.mark.parametrize(

@@ -11,16 +11,14 @@ relation(below). value(below,false). value(below,true).
 relation(centered_x). value(centered_x,false). value(centered_x,true).
 relation(centered_y). value(centered_y,false). value(centered_y,true).
 relation(centered_z). value(centered_z,false). value(centered_z,true).
-% mode default: 8 preconditions from 15 successes of 50 experiences
+% mode default: 6 preconditions from 12 successes of 50 experiences
 learned(default).
-pre(default,in_front_of_x,true).  % P=1.000 H=0.000 support=15/15
-pre(default,in_front_of_y,false).  % P=1.000 H=0.000 support=15/15
-pre(default,behind_x,false).  % P=1.000 H=0.000 support=15/15
-pre(default,behind_y,false).  % P=1.000 H=0.000 support=15/15
-pre(default,above,false).  % P=1.000 H=0.000 support=15/15
-pre(default,below,false).  % P=1.000 H=0.000 support=15/15
-pre(default,centered_x,false).  % P=1.000 H=0.000 support=15/15
-pre(default,centered_z,true).  % P=1.000 H=0.000 support=15/15
+pre(default,in_front_of_x,false).  % P=1.000 H=0.000 support=12/12
+pre(default,in_front_of_y,false).  % P=1.000 H=0.000 support=12/12
+pre(default,behind_x,false).  % P=1.000 H=0.000 support=12/12
+pre(default,behind_y,false).  % P=1.000 H=0.000 support=12/12
+pre(default,centered_x,true).  % P=1.000 H=0.000 support=12/12
+pre(default,centered_z,true).  % P=1.000 H=0.000 support=12/12
 axiom_group(1,at_most_one). axiom(1,in_front_of_x,true). axiom(1,behind_x,true).
 axiom_group(2,at_most_one). axiom(2,in_front_of_y,true). axiom(2,behind_y,true).
 axiom_group(3,at_most_one). axiom(3,above,true). axiom(3,below,true).

@@ -5,6 +5,6 @@
   (:predicates (in-front-of-x) (in-front-of-y) (behind-x) (behind-y) (above) (below) (centered-x) (centered-y) (centered-z) (mode-default))
   (:action grasp-handle
     :parameters ()
-    :precondition (and (mode-default) (in-front-of-x) (not (in-front-of-y)) (not (behind-x)) (not (behind-y)) (not (above)) (not (below)) (not (centered-x)) (centered-y))
+    :precondition (and (mode-default) (not (in-front-of-x)) (not (in-front-of-y)) (not (behind-y)) (not (above)) (not (below)) (centered-x) (centered-y))
     :effect (and))
 )

@@ -13,28 +13,28 @@ relation(centered_x). value(centered_x,false). value(centered_x,true).
 relation(centered_y). value(centered_y,false). value(centered_y,true).
 relation(centered_z). value(centered_z,false). value(centered_z,true).
 relation(duration). value(duration,short). value(duration,long).
-% mode short: 8 preconditions from 13 successes of 32 experiences
+% mode short: 8 preconditions from 19 successes of 32 experiences
 learned(short).
-pre(short,in_front_of_x,false).  % P=1.000 H=0.000 support=13/13
-pre(short,in_front_of_y,false).  % P=1.000 H=0.000 support=13/13
-pre(short,behind_y,false).  % P=1.000 H=0.000 support=13/13
-pre(short,above,false).  % P=1.000 H=0.000 support=13/13
-pre(short,below,false).  % P=1.000 H=0.000 support=13/13
-pre(short,centered_y,true).  % P=1.000 H=0.000 support=13/13
-pre(short,centered_z,true).  % P=1.000 H=0.000 support=13/13
-pre(short,duration,short).  % P=1.000 H=0.000 support=13/13
-% mode long: 10 preconditions from 5 successes of 18 experiences
+pre(short,in_front_of_x,false).  % P=1.000 H=0.000 support=19/19
+pre(short,in_front_of_y,false).  % P=1.000 H=0.000 support=19/19
+pre(short,behind_y,false).  % P=1.000 H=0.000 support=19/19
+pre(short,above,false).  % P=1.000 H=0.000 support=19/19
+pre(short,below,false).  % P=1.000 H=0.000 support=19/19
+pre(short,centered_y,true).  % P=1.000 H=0.000 support=19/19
+pre(short,centered_z,true).  % P=1.000 H=0.000 support=19/19
+pre(short,duration,short).  % P=1.000 H=0.000 support=19/19
+% mode long: 10 preconditions from 8 successes of 18 experiences
 learned(long).
-pre(long,in_front_of_x,false).  % P=1.000 H=0.000 support=5/5
-pre(long,in_front_of_y,false).  % P=1.000 H=0.000 support=5/5
-pre(long,behind_x,true).  % P=1.000 H=0.000 support=5/5
-pre(long,behind_y,false).  % P=1.000 H=0.000 support=5/5
-pre(long,above,false).  % P=1.000 H=0.000 support=5/5
-pre(long,below,false).  % P=1.000 H=0.000 support=5/5
-pre(long,centered_x,false).  % P=1.000 H=0.000 support=5/5
-pre(long,centered_y,true).  % P=1.000 H=0.000 support=5/5
-pre(long,centered_z,true).  % P=1.000 H=0.000 support=5/5
-pre(long,duration,long).  % P=1.000 H=0.000 support=5/5
+pre(long,in_front_of_x,false).  % P=1.000 H=0.000 support=8/8
+pre(long,in_front_of_y,false).  % P=1.000 H=0.000 support=8/8
+pre(long,behind_x,true).  % P=1.000 H=0.000 support=8/8
+pre(long,behind_y,false).  % P=1.000 H=0.000 support=8/8
+pre(long,above,false).  % P=1.000 H=0.000 support=8/8
+pre(long,below,false).  % P=1.000 H=0.000 support=8/8
+pre(long,centered_x,false).  % P=1.000 H=0.000 support=8/8
+pre(long,centered_y,true).  % P=1.000 H=0.000 support=8/8
+pre(long,centered_z,true).  % P=1.000 H=0.000 support=8/8
+pre(long,duration,long).  % P=1.000 H=0.000 support=8/8
 axiom_group(1,at_most_one). axiom(1,in_front_of_x,true). axiom(1,behind_x,true).
 axiom_group(2,at_most_one). axiom(2,in_front_of_y,true). axiom(2,behind_y,true).
 axiom_group(3,at_most_one). axiom(3,above,true). axiom(3,below,true).

@@ -7,9 +7,10 @@ from typing import Any
 
 import pytest
 
+from execplain.service.store.seed import default_seed_dir
 from execplain.sim.scenarios import DEFAULT_WORLD
 
-from .conftest import seeded_model_id
+from .conftest import make_client, make_settings, seeded_model_id
 
 
 def test_an_unknown_world_is_422_naming_world(shared_client: Any) -> None:
@@ -36,10 +37,6 @@ def test_the_world_defaults_to_the_registrys_the_panda(shared_client: Any) -> No
 
 
 def test_a_models_episode_runs_in_the_models_own_world_and_says_when_it_does_not(tmp_path: Any) -> None:
-    from execplain.service.store.seed import default_seed_dir
-
-    from .conftest import make_client, make_settings
-
     # an app seeded with the floating world's shipped models: their metadata name that world
     with make_client(make_settings(tmp_path, seed_dir=str(default_seed_dir() / "floating"))) as client:
         mid = seeded_model_id(client, "cup")
