@@ -13,17 +13,30 @@ from fastapi.testclient import TestClient
 from execplain.service.api.fast_routes import _ShortPath
 from execplain.service.app import create_app
 from execplain.service.settings import Settings
+from execplain.service.store.seed import default_seed_dir
 from tests.synthetic import grasp_experiences, pull_experiences
 
 warnings.filterwarnings("ignore", message=".*httpx.*", category=DeprecationWarning)
 
-DRAWER_CONTEXT = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}  # as the simulated robot estimates a drawer handle
+# The service's tests seed the floating world's shipped models (seed_data/floating): these numbers
+# are theirs (the floating robot's estimated drawer box, 12-14 cm too deep, and grasps in front of it).
+FLOATING_SEED = default_seed_dir() / "floating"
+DRAWER_CONTEXT = {
+    "handle_min": [0.71, -0.21, 0.58],
+    "handle_max": [0.89, 0.18, 0.69],
+}  # as the floating world's robot estimates a drawer handle
 GOOD_GRASP = {"dx": -0.12, "dy": 0.0, "dz": 0.0}
 BAD_GRASP = {"dx": 0.3, "dy": 0.0, "dz": 0.0}
 
 
 def make_settings(tmp_path: Path, **overrides: Any) -> Settings:
-    values: dict[str, Any] = {"database_url": f"sqlite:///{tmp_path / 'execplain.db'}", "api_key": None, "seed_on_start": True}
+    """An app on a temporary SQLite file, seeded with the floating world's models (``seed_dir=None``: the default world's)."""
+    values: dict[str, Any] = {
+        "database_url": f"sqlite:///{tmp_path / 'execplain.db'}",
+        "api_key": None,
+        "seed_on_start": True,
+        "seed_dir": str(FLOATING_SEED),
+    }
     values.update(overrides)
     return Settings(**values)
 

@@ -12,14 +12,14 @@ from execplain.service.store.db import Database
 from execplain.service.store.seed import load_seed_data
 from tests.synthetic import grasp_experiences
 
-from .conftest import make_client, make_settings
+from .conftest import FLOATING_SEED, make_client, make_settings
 
 
 @pytest.fixture
 def db(tmp_path):
     database = Database(f"sqlite:///{tmp_path / 'l.db'}")
     database.create_all()
-    load_seed_data(database)
+    load_seed_data(database, FLOATING_SEED)
     yield database
     database.dispose()
 

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 from execplain.reasoning.model import ExecutionModel
 from execplain.reasoning.sample import sample_parameters
 from execplain.reasoning.samplers import Algorithm2, Guided, sampler_for
 
-from .conftest import BAD_GRASP, DRAWER_CONTEXT, GOOD_GRASP, seeded_model_id
+from .conftest import BAD_GRASP, DRAWER_CONTEXT, FLOATING_SEED, GOOD_GRASP, seeded_model_id
 
 
 def _sample(client, mid, **body):
@@ -124,7 +123,7 @@ def test_candidates_beyond_fs_training_data_are_named_and_explained(shared_clien
 
 def test_the_first_guided_over_rest_equals_the_python_api(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")  # the shipped seed model
-    model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
+    model = ExecutionModel.from_json(json.loads((FLOATING_SEED / "models" / "drawer_handle.json").read_text()))
     for options in ({"robust_step": 0, "within_data": False}, {}):
         body = _sample(shared_client, mid, count=4, seed=7, **options).json()
         want = sample_parameters(model, DRAWER_CONTEXT, sampler_for(**options), count=4, seed=7)
@@ -250,7 +249,7 @@ def test_why_judges_f_against_the_tau_of_the_request(shared_client):
 
 def test_strategy_objects_equal_the_method_strings_through_rest(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
-    model = ExecutionModel.from_json(json.loads(Path("service/seed_data/models/drawer_handle.json").read_text()))
+    model = ExecutionModel.from_json(json.loads((FLOATING_SEED / "models" / "drawer_handle.json").read_text()))
     cases = [
         ({"method": "r_plus"}, Algorithm2()),
         ({"verify": False}, Algorithm2(verify=False)),

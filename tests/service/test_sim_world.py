@@ -7,7 +7,6 @@ from typing import Any
 
 import pytest
 
-from execplain.service.store.seed import default_seed_dir
 from execplain.sim.scenarios import DEFAULT_WORLD
 
 from .conftest import make_client, make_settings, seeded_model_id
@@ -36,22 +35,22 @@ def test_the_world_defaults_to_the_registrys_the_panda(shared_client: Any) -> No
     assert [w["name"] for w in shared_client.get("/v1/sim/worlds").json() if w["default"]] == ["panda"]
 
 
-def test_a_models_episode_runs_in_the_models_own_world_and_says_when_it_does_not(tmp_path: Any) -> None:
-    # an app seeded with the floating world's shipped models: their metadata name that world
-    with make_client(make_settings(tmp_path, seed_dir=str(default_seed_dir() / "floating"))) as client:
-        mid = seeded_model_id(client, "cup")
-        assert client.get(f"/v1/models/{mid}").json()["metadata"]["world"] == "floating"
-        own = client.post("/v1/sim/execute", json={"scenario": "pull_cup", "model_id": mid, "parameters": {"duration": 0.4}}).json()
-        assert own["world"] == own["model_world"] == own["diagnostics"].get("world", "floating") == "floating"
-        assert own["note"] is None
-        other = client.post(
-            "/v1/sim/execute", json={"scenario": "pull_cup", "model_id": mid, "parameters": {"duration": 0.4}, "world": "panda"}
-        ).json()
-        assert other["world"] == other["diagnostics"]["world"] == "panda" and other["model_world"] == "floating"
-        assert other["note"] == f"model {mid} was learned in the floating world; this episode ran in the panda world"
+def test_a_models_episode_runs_in_the_models_own_world_and_says_when_it_does_not(shared_client: Any) -> None:
+    client = shared_client  # seeded with the floating world's shipped models: their metadata name that world
+    mid = seeded_model_id(client, "cup")
+    assert client.get(f"/v1/models/{mid}").json()["metadata"]["world"] == "floating"
+    own = client.post("/v1/sim/execute", json={"scenario": "pull_cup", "model_id": mid, "parameters": {"duration": 0.4}}).json()
+    assert own["world"] == own["model_world"] == own["diagnostics"].get("world", "floating") == "floating"
+    assert own["note"] is None
+    other = client.post(
+        "/v1/sim/execute", json={"scenario": "pull_cup", "model_id": mid, "parameters": {"duration": 0.4}, "world": "panda"}
+    ).json()
+    assert other["world"] == other["diagnostics"]["world"] == "panda" and other["model_world"] == "floating"
+    assert other["note"] == f"model {mid} was learned in the floating world; this episode ran in the panda world"
 
 
-def test_the_shipped_models_record_the_default_world(shared_client: Any) -> None:
-    for obj in ("drawer_handle", "fridge_handle", "cup"):
-        model = shared_client.get(f"/v1/models/{seeded_model_id(shared_client, obj)}").json()
-        assert model["metadata"]["world"] == DEFAULT_WORLD and model["metadata"]["source"] == "execplain seed"
+def test_the_shipped_models_record_the_default_world(tmp_path: Any) -> None:
+    with make_client(make_settings(tmp_path, seed_dir=None)) as client:  # the packaged seed data
+        for obj in ("drawer_handle", "fridge_handle", "cup"):
+            model = client.get(f"/v1/models/{seeded_model_id(client, obj)}").json()
+            assert model["metadata"]["world"] == DEFAULT_WORLD and model["metadata"]["source"] == "execplain seed"
