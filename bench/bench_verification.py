@@ -16,12 +16,15 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from execplain.reasoning.model import learn_model
 from execplain.reasoning.samplers import sampler_for
@@ -81,6 +84,35 @@ def r_minus_report(model: Any, contexts: list[dict[str, Any]], successes: np.nda
         "gap_to_nearest_success_median": round(statistics.median(gaps), 6) if gaps else None,
         "_samples": samples,
     }
+
+
+def page_table(runs: list[dict[str, Any]]) -> str:
+    """docs/panda_world.md's table: per world and paper scenario, R-'s samples that violate R on the
+    protocol's evaluation scenes per seed, how far they lie from a training success, and for pulls
+    on shifted scenes the violations and R-'s and R+'s executed successes per seed."""
+    groups: dict[tuple[str, str], dict[str, list[dict[str, Any]]]] = {}
+    for r in runs:
+        if "error" in r:
+            continue
+        groups.setdefault((r["world"], r["scenario"]), {}).setdefault(r["kind"], []).append(r)
+    lines = [
+        "| world | scenario | R- samples violating R, per seed (of 50) | to the nearest training success, median |"
+        " shifted scenes: violating / R- / R+ successes, per seed |",
+        "|---|---|---|---:|---|",
+    ]
+    for (world, name), kinds in groups.items():
+        protocol = kinds.get("protocol", [])
+        gap = statistics.median(r["gap_to_nearest_success_median"] for r in protocol)
+        shifted = kinds.get("shifted scenes", [])
+        shifted_text = (
+            ", ".join(
+                f"{r['violate_R']} / {r['executed']['r_minus']['successes']} / {r['executed']['r_plus']['successes']}" for r in shifted
+            )
+            if shifted
+            else "-"
+        )
+        lines.append(f"| {world} | {name} | {' '.join(str(r['violate_R']) for r in protocol)} | {gap:.1e} | {shifted_text} |")
+    return "\n".join(lines)
 
 
 def main() -> None:

@@ -22,11 +22,15 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from bench.common import spread, write_results
 from execplain.sim.executors import PULL_SPEED
 from execplain.sim.protocol import make_trial, run_trial
 from execplain.sim.scenarios import SCENARIO_NAMES, SCENARIOS
@@ -100,56 +104,81 @@ def compare(a: Sequence[tuple[Any, Any]], b: Sequence[tuple[Any, Any]]) -> dict[
     return {"episodes": len(a), "outcomes_differ": differ, "final_x_gap_mm_median": round(1000 * statistics.median(gaps), 2)}
 
 
+def _section(runs: list[dict[str, Any]], name: str) -> list[dict[str, Any]]:
+    return [r for r in runs if r["section"] == name]
+
+
+def page_tables(runs: list[dict[str, Any]]) -> str:
+    """docs/panda_world.md's tables: the teacher's episodes and before learning per scenario; the
+    pulls that left the table per object; mug against bowl per seed."""
+    teacher: dict[str, list[dict[str, Any]]] = {}
+    for r in _section(runs, "teacher"):
+        teacher.setdefault(r["scenario"], []).append(r)
+    before: dict[str, list[dict[str, Any]]] = {}
+    for r in _section(runs, "before_learning"):
+        before.setdefault(r["scenario"], []).append(r)
+    lines = [
+        "| scenario | training successes per seed | training severe per seed | before learning | severe before learning |",
+        "|---|---|---|---:|---:|",
+    ]
+    for name in before:
+        t, b = teacher.get(name, []), before[name]
+        seeds_text = f"{t[0]['seed']}-{t[-1]['seed']}" if t else "-"
+        lines.append(
+            f"| {name} | {' '.join(str(r['successes']) for r in t)} (seeds {seeds_text}) | {' '.join(str(r['severe']) for r in t)} |"
+            f" {spread([r['successes'] for r in b])} | {spread([r['severe'] for r in b])} |"
+        )
+    pulls = [
+        "| object | pull episodes | left the table | of them put 2 cm or more inside the edge by the pull | by the pull's travel | "
+        "displacement after the pull, median (mm) |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for r in _section(runs, "pulls"):
+        pulls.append(
+            f"| {r['scenario']} | {r['episodes']} | {r['left_the_table']} | {r['left_although_the_pull_ended_2cm_inside']} |"
+            f" {r['left_although_the_pulls_travel_ended_2cm_inside']} |"
+            f" {1000 * r['release_displacement_m_median']:.2f} |"
+        )
+    pairs = ["| seed | outcomes that differ, mug vs bowl (of 50) | final x apart, median (mm) |", "|---:|---:|---:|"]
+    for r in _section(runs, "mug_vs_bowl"):
+        pairs.append(f"| {r['seed']} | {r['outcomes_differ']} | {r['final_x_gap_mm_median']:.2f} |")
+    return "\n\n".join("\n".join(t) for t in (lines, pulls, pairs))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="0-4", help="seeds of the pulls, before learning and mug vs bowl")
-    parser.add_argument("--grasp-seeds", default="0-9", help="seeds of the grasp teacher's training episodes")
+    parser.add_argument("--grasp-seeds", default="0-9", help="seeds of the drawer's and the fridge's training episodes")
     parser.add_argument("--episodes", type=int, default=50)
-    parser.add_argument("--results", default=None, help="write the figures to this JSON file")
+    parser.add_argument("--results", default=None, help="write the figures to this JSON file (docs/results/panda_world.json)")
     args = parser.parse_args()
     started, cpu = time.perf_counter(), time.process_time()
     n = args.episodes
-    out: dict[str, Any] = {
-        "world": "panda",
-        "episodes_per_run": n,
-        "command": "python bench/bench_world.py "
-        + " ".join(f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items() if v is not None and k != "results"),
-    }
+    runs: list[dict[str, Any]] = []
+
+    def add(row: dict[str, Any]) -> None:
+        runs.append(row)
+        print(json.dumps(row), "load", load(), flush=True)
 
     train = {name: {s: episodes(name, s, "train", n) for s in seeds(args.seeds)} for name in PULLS}
-    out["pulls"] = [pull_report(name, runs) for name, runs in train.items()]
-    for row in out["pulls"]:
-        print("pulls", json.dumps(row), "load", load(), flush=True)
-
-    out["mug_vs_bowl"] = []
+    for name, by_seed in train.items():
+        add({"section": "pulls", **pull_report(name, by_seed)})
     for s in seeds(args.seeds):
-        row = {"seed": s, **compare(train["pull_mug"][s], train["pull_bowl"][s])}
-        out["mug_vs_bowl"].append(row)
-        print("mug vs bowl", json.dumps(row), "load", load(), flush=True)
-
-    out["teacher"] = []
+        add({"section": "mug_vs_bowl", "seed": s, **compare(train["pull_mug"][s], train["pull_bowl"][s])})
     for name in GRASPS:
         for s in seeds(args.grasp_seeds if name in ("drawer_handle", "fridge_handle") else args.seeds):
-            row = {"scenario": name, "seed": s, **counts(episodes(name, s, "train", n))}
-            out["teacher"].append(row)
-            print("teacher", json.dumps(row), "load", load(), flush=True)
+            add({"section": "teacher", "scenario": name, "seed": s, **counts(episodes(name, s, "train", n))})
     for name in PULLS:
         for s, eps in train[name].items():
-            out["teacher"].append({"scenario": name, "seed": s, **counts(eps)})
-
-    out["before_learning"] = []
+            add({"section": "teacher", "scenario": name, "seed": s, **counts(eps)})
     for name in SCENARIO_NAMES:
         for s in seeds(args.seeds):
-            row = {"scenario": name, "seed": s, **counts(episodes(name, s, "before", n))}
-            out["before_learning"].append(row)
-            print("before", json.dumps(row), "load", load(), flush=True)
-
-    out["wall_s"] = round(time.perf_counter() - started, 1)
-    out["cpu_s"] = round(time.process_time() - cpu, 1)
-    out["load_at_end"] = load()
-    print(f"{out['wall_s']} s wall, {out['cpu_s']} s CPU, load {out['load_at_end']}")
+            add({"section": "before_learning", "scenario": name, "seed": s, **counts(episodes(name, s, "before", n))})
+    wall, cpu_s = round(time.perf_counter() - started, 1), round(time.process_time() - cpu, 1)
+    print(page_tables(runs))
+    print(f"{wall} s wall, {cpu_s} s CPU, load {load()}")
     if args.results:
-        Path(args.results).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+        write_results(args.results, "world", runs, seeds=args.seeds, grasp_seeds=args.grasp_seeds, episodes=n, wall_s=wall, cpu_s=cpu_s)
 
 
 if __name__ == "__main__":

@@ -44,7 +44,11 @@ def test_the_manuals_python_session_is_the_readmes():
     assert block.findall(readme)[0] in block.findall((DOCS / "python.md").read_text(encoding="utf-8"))
 
 
-RENDERERS = {"methods": ("bench.bench_methods", "page_table")}  # a results file's kind -> the function that renders its table
+RENDERERS = {
+    "methods": ("bench.bench_methods", "page_table"),
+    "world": ("bench.bench_world", "page_tables"),
+    "verification": ("bench.bench_verification", "page_table"),
+}  # a results file's kind -> the function that renders its table
 
 
 def test_results_pages_show_the_tables_their_results_files_give():
