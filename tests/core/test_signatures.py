@@ -42,7 +42,7 @@ def test_no_function_in_the_packages_takes_more_than_twelve_parameters() -> None
 
 def test_the_experiments_and_their_callers_take_at_most_six_parameters() -> None:
     checked = [(where, fn) for where, fn in _functions() if fn.name in EXPERIMENT_ENTRIES or _calls(fn, EXPERIMENT_ENTRIES)]
-    assert {fn.name for _, fn in checked} >= EXPERIMENT_ENTRIES | {"run_experiment_job", "generate_seed_data"}
+    assert {fn.name for _, fn in checked} >= EXPERIMENT_ENTRIES | {"run_experiment_job", "_generate_world"}
     over = [f"{where} ({_parameters(fn)})" for where, fn in checked if _parameters(fn) > MAX_EXPERIMENT_PARAMETERS]
     assert not over, over
 
