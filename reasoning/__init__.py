@@ -1,4 +1,4 @@
-"""The execution model M = (R, F) as a library: learn it from experiences, sample parameters by
+"""The execution model M = (R, F, S) as a library: learn it from experiences, sample parameters by
 Algorithm 2, explain clingo's verdicts, diagnose failures, export the rules.
 
     from execplain.reasoning import ExecutionModel, learn_model, sample_parameters, explain, diagnose, export
@@ -16,6 +16,7 @@ from .model import MODEL_FORMAT, MODEL_SCHEMA_VERSION, CheckResult, ExecutionMod
 from .plan import Plan
 from .sample import Rejection, Sample, SampleResult, sample_parameters
 from .samplers import METHODS, Algorithm2, Guided, Sampler, sampler_for
+from .severity import DEFAULT_MAX_SEVERE_RISK, fit_severity_model, severe_risk
 from .sparse import SparseSuccessModel
 from .success import DEFAULT_NOISE, SuccessModel, fit_success_model
 from .transfer import TransferError, score_candidates, transfer_model
@@ -24,6 +25,9 @@ from .verify import BatchVerdict, Checker, Verdict
 
 __all__ = [
     "Algorithm2",
+    "DEFAULT_MAX_SEVERE_RISK",
+    "fit_severity_model",
+    "severe_risk",
     "Guided",
     "METHODS",
     "Plan",

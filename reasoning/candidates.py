@@ -18,6 +18,7 @@ import numpy as np
 from execplain.rules.vocabulary import Violation
 
 from .samplers import BEYOND_DATA, F_BELOW_TAU, OUTRANKED, f_rejection_reason
+from .severity import SEVERE_RISK, risk_reason
 from .verify import BatchVerdict
 
 if TYPE_CHECKING:
@@ -26,7 +27,7 @@ if TYPE_CHECKING:
 __all__ = ["Candidates", "Rejection", "count_reasons", "side_words", "trace_rejections", "f_drivers", "BOUND_WORDS", "DATA_WORDS"]
 
 BOUND_WORDS = ("its lower bound", "its upper bound")  # "dx below its lower bound"
-DATA_WORDS = (BEYOND_DATA, BEYOND_DATA)  # "dx below F's training data"
+DATA_WORDS = (BEYOND_DATA, BEYOND_DATA)  # "dz above the range the robot tried"
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,9 @@ class Candidates:
     f_low: np.ndarray | None
     outranked: np.ndarray | None
     chosen: np.ndarray
+    risky: np.ndarray | None = None  # refused by the severe-risk bound (None: no bound applied)
+    risk: np.ndarray | None = None  # S's risk where it was asked (0 elsewhere)
+    bound: float | None = None
 
 
 def _side_reasons(names: tuple[str, ...], low: np.ndarray, high: np.ndarray, below: str, above: str) -> list[str]:
@@ -115,6 +119,8 @@ def count_reasons(
     for word, cnt in zip(words, np.count_nonzero(np.concatenate(sides, axis=1), axis=0).tolist()):
         if cnt:
             counter[word] += cnt
+    if c.risky is not None and (cnt := int(np.count_nonzero(c.risky[rej]))):
+        counter[SEVERE_RISK] += cnt
     if c.f_low is not None and (cnt := int(np.count_nonzero(c.f_low[rej]))):
         counter[F_BELOW_TAU] += cnt
     if c.outranked is not None and (cnt := int(np.count_nonzero(c.outranked[rej]))):
@@ -180,6 +186,8 @@ def trace_rejections(
             v = verdict.verdict(i)
             reasons += list(v.reasons)
             violated = v.violated
+        elif c.risky is not None and c.risk is not None and c.bound is not None and c.risky[i]:
+            reasons.append(risk_reason(float(c.risk[i]), c.bound, None))
         elif i in f_info:
             m, s, drivers = f_info[i]
             reasons.append(f_rejection_reason(m, s, tau, drivers) if f_low[i] else f"{OUTRANKED} (F = {m:.2f} ± {s:.2f})")

@@ -229,8 +229,8 @@ def _data_note(spec: Any, outside: list[dict[str, Any]]) -> str:
     ``guided`` by default (``within_data``) does not sample there."""
     units = {q.name: q.unit for q in spec.parameters} | {f.name: f.unit for f in spec.features if f.is_mixed}
     return "".join(
-        f"\nNote: {o['parameter']} = {format_quantity(o['value'], units[o['parameter']]).lstrip('+')} is outside the range of F's "
-        f"training data [{format_quantity(o['low'], units[o['parameter']]).lstrip('+')}, "
+        f"\nNote: {o['parameter']} = {format_quantity(o['value'], units[o['parameter']]).lstrip('+')} is outside the range the "
+        f"robot tried [{format_quantity(o['low'], units[o['parameter']]).lstrip('+')}, "
         f"{format_quantity(o['high'], units[o['parameter']]).lstrip('+')}]: F's value there is extrapolated, and guided by "
         "default does not sample there."
         for o in outside
@@ -238,8 +238,12 @@ def _data_note(spec: Any, outside: list[dict[str, Any]]) -> str:
 
 
 def beyond_data_words(outside: list[dict[str, Any]]) -> str:
-    """'; outside F's training data (dx): guided would not sample it' for a fix or correction, or ''."""
-    return "" if not outside else f"; outside F's training data ({', '.join(o['parameter'] for o in outside)}): guided would not sample it"
+    """'; outside the range the robot tried (dx): guided would not sample it' for a fix or correction, or ''."""
+    return (
+        ""
+        if not outside
+        else f"; outside the range the robot tried ({', '.join(o['parameter'] for o in outside)}): guided would not sample it"
+    )
 
 
 def _summary(

@@ -54,6 +54,7 @@ class ModelView(Protocol):
     spec: ActionSpec
     preconditions: dict[str, ModePreconditions]
     success_model: SuccessModel | SparseSuccessModel
+    severity_model: SuccessModel | SparseSuccessModel | None
     train_modes: np.ndarray
     object_name: str | None
 

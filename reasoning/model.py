@@ -1,7 +1,8 @@
-"""The execution model M = (R, F) of paper Definition 2: learning (Alg. 1, lines 10-14) and the model.
+"""The execution model M = (R, F, S): paper Definition 2's (R, F) and a severity model S;
+learning (Alg. 1, lines 10-14) and the model.
 
-``learn_model`` grounds the experiences (r(E), g(E)), learns R per mode by the entropy rule and
-fits F. An :class:`ExecutionModel` is data (spec, R, F) plus its ASP program and a per-thread
+``learn_model`` grounds the experiences (r(E), g(E)), learns R per mode by the entropy rule,
+fits F and, where some experience failed severely, S (:mod:`execplain.reasoning.severity`). An :class:`ExecutionModel` is data (spec, R, F) plus its ASP program and a per-thread
 clingo checker; the verbs (:func:`execplain.reasoning.sample_parameters`, :func:`execplain.reasoning.explain`,
 :func:`execplain.reasoning.diagnose`, :func:`execplain.reasoning.export`) are functions over it, with thin methods
 of the same names; its JSON document and files are :mod:`execplain.reasoning.documents`'s (never pickle).
@@ -43,11 +44,12 @@ from .plan import Plan
 from .repair import Repairer
 from .sample import Sample, sample_parameters
 from .samplers import Sampler, sampler_for
+from .severity import fit_severity_model
 from .sparse import EXACT_MAX, SparseSuccessModel, fit_success, success_model_from_json
 from .success import DEFAULT_NOISE, PAPER_F, SuccessModel, fit_paper_success_model
 from .verify import Checker
 
-_EDGE_SPELLINGS = ("method", "tau", "verify", "robust_step", "within_data", "group_size")
+_EDGE_SPELLINGS = ("method", "tau", "verify", "robust_step", "within_data", "group_size", "max_severe_risk")
 
 __all__ = ["ExecutionModel", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION", "MODEL_FORMAT"]
 
@@ -71,7 +73,8 @@ class CheckResult:
 
 
 class ExecutionModel:
-    """M = (R, F) for one action (and optionally one object), with its clingo program."""
+    """M = (R, F, S) for one action (and optionally one object), with its clingo program; S, the
+    severity model, is None for a model that never saw a severe failure (and in older documents)."""
 
     def __init__(
         self,
@@ -84,6 +87,7 @@ class ExecutionModel:
         train_modes: np.ndarray | None = None,
         metadata: Mapping[str, Any] | None = None,
         relation_counts: RelationCounts | None = None,
+        severity_model: SuccessModel | SparseSuccessModel | None = None,
     ) -> None:
         self.spec = spec
         n = success_model.X.shape[0]
@@ -92,6 +96,9 @@ class ExecutionModel:
             raise ModelFormatError("train_modes must give one valid mode index per training point", field="train_modes")
         self.preconditions = dict(preconditions)
         self.success_model = success_model
+        if severity_model is not None and severity_model.X.shape[1] != success_model.X.shape[1]:
+            raise ModelFormatError("severity_model dimension does not match the success model's features", field="severity_model.X")
+        self.severity_model = severity_model
         self.object_name = None if object_name is None else check_name(object_name, "object")
         self.entropy_threshold = float(entropy_threshold)
         self.metadata = dict(metadata or {})
@@ -221,6 +228,8 @@ class ExecutionModel:
             "feature_names": list(self.spec.feature_names),
             "modes": documents.preconditions_to_json(self.spec, self.preconditions),
             "success_model": {**self.success_model.to_json(), "features": feature_table(self.spec)},
+            # S only where there is one: a model without severe failures writes the same document as before S existed
+            **({} if self.severity_model is None else {"severity_model": self.severity_model.to_json()}),
             "train_modes": self.train_modes.tolist(),
             "relation_counts": self.relation_counts.to_json(self.spec),
             "metadata": self.metadata,
@@ -238,6 +247,14 @@ class ExecutionModel:
             counts = RelationCounts.from_json(spec, doc["relation_counts"]) if doc.get("relation_counts") is not None else None
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFormatError(f"invalid model document: missing or bad {exc}") from None
+        severity = None
+        if doc.get("severity_model") is not None:  # absent: a model without severe failures, or a document from before S
+            try:
+                severity = success_model_from_json(doc["severity_model"])
+            except ModelFormatError as exc:
+                raise ModelFormatError(exc.message.replace("success_model", "severity_model"), field="severity_model") from None
+            if severity.X.shape[1] != len(spec.features):
+                raise ModelFormatError("severity_model dimension does not match the spec's features", field="severity_model.X")
         if success.X.shape[1] != len(spec.features):
             raise ModelFormatError("success_model dimension does not match the spec's features", field="success_model.X")
         listed = doc["success_model"].get("features")  # absent in documents written before F listed its features
@@ -267,6 +284,7 @@ class ExecutionModel:
             train_modes=train_modes,
             metadata=doc.get("metadata") or {},
             relation_counts=counts,
+            severity_model=severity,
         )
 
     @classmethod
@@ -301,7 +319,8 @@ def learn_model(
     ``random_state`` seeds the GP optimiser's restarts: the same experiences and seed give the
     same model. F is the exact GP up to ``max_exact`` experiences and a sparse GP
     (reasoning.sparse) above; R comes from per-mode counts (rules.counts), kept in the model for
-    incremental updates.
+    incremental updates. S is fitted to the severe labels where some experience has one (the
+    same features X; None otherwise).
     """
     if isinstance(random_state, bool) or not isinstance(random_state, int) or not 0 <= random_state < 2**32:
         raise InputError(f"random_state must be an integer in [0, 2**32), got {random_state!r}", field="random_state")
@@ -326,6 +345,7 @@ def learn_model(
         centres = np.arange(len(data))
     else:
         success, centres = fit_success(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state, max_exact=max_exact)
+    severity = fit_severity_model(X, np.asarray([s == "severe" for s in data.severity]), random_state=random_state, max_exact=max_exact)
     meta = {**dict(metadata or {}), "success_model": {"fit": "paper", **PAPER_F} if paper_gp else {"fit": "execplain"}}
     model = ExecutionModel(
         spec,
@@ -336,6 +356,7 @@ def learn_model(
         train_modes=modes[centres],
         metadata=meta,
         relation_counts=counts,
+        severity_model=severity,
     )
     check_usable(model, noise_fixed=noise is not None or paper_gp)
     return model

@@ -33,6 +33,7 @@ class Plan:
     def __init__(self, model: Any, *, compiled: bool = True) -> None:  # model: a reasoning.grounding.ModelView (which refers to Plan)
         spec = model.spec
         sm = self.success_model = model.success_model
+        self.severity_model = getattr(model, "severity_model", None)  # S (None: the model saw no severe failure)
         self.spec = spec
         self.X = sm.X
         self.n_train = int(sm.X.shape[0])

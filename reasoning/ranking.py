@@ -6,9 +6,10 @@ worst of them, less F's std bound at the candidate. Next to the edge of a succes
 off within half a length scale, so a candidate there (where a small execution error fails) loses
 to one inside. The first guided ranked by min(F(x), 1) - std alone (``robust_step=0``).
 
-Candidates outside the range of F's training data (per parameter) do not compete: there F's mean
-is extrapolation over its length scale, not experience. A parameter the data hardly varied has
-no range to keep to and is not checked.
+Candidates outside the range the robot tried (per parameter, or per parameter-driven feature) do
+not compete: there F's mean is extrapolation over its length scale, not experience. A parameter
+the data hardly varied is held to the little it was tried over: absence of evidence is never
+permission (exploring beyond the data is active acquisition's job, under its risk bound).
 
 Pure numpy over candidate arrays; F is screened in float32 (``screen``), whose values can differ
 in the last bit with the batch a row is screened in, as for the first guided's ranking.
@@ -87,19 +88,16 @@ def robust_score(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> tuple[
     return mean, _robust(np.minimum(mean, 1.0), stencil_worst(sm, x, steps), std_ub)
 
 
-def data_range(sm: "SuccessModel", dims: list[int], width: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Per free parameter in ``dims``, the range candidates must keep to: the lowest and highest
-    value among every experience F conditions on (:meth:`data_bounds`), or (-inf, inf) where the
-    data spread less than :data:`ROBUST_STEP` length scales (at most a quarter of ``width``, the
-    parameter's bounds): a parameter the robot never varied says nothing about a range. None
-    where the model does not know its data's range (a sparse F saved before it was recorded)."""
+def data_range(sm: "SuccessModel", dims: list[int], width: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """Per free parameter (or parameter-driven feature) in ``dims``, the range candidates must keep
+    to: the lowest and highest value among every experience F conditions on (:meth:`data_bounds`),
+    however narrow (a parameter the robot barely varied is held to what it tried). None where the
+    model does not know its data's range (a sparse F saved before it was recorded). ``width`` is
+    accepted for older callers and not used."""
     bounds = sm.data_bounds()
     if bounds is None:
         return None
-    low, high = bounds[0][dims].astype(float), bounds[1][dims].astype(float)
-    narrow = high - low < np.minimum(ROBUST_STEP * sm.length_scale[dims], width / 4.0)
-    low[narrow], high[narrow] = -np.inf, np.inf
-    return low, high
+    return bounds[0][dims].astype(float), bounds[1][dims].astype(float)
 
 
 def outside_data(spec: Any, sm: "SuccessModel", values: Sequence[float]) -> list[dict[str, Any]]:
@@ -107,7 +105,7 @@ def outside_data(spec: Any, sm: "SuccessModel", values: Sequence[float]) -> list
     :func:`data_range`: ``{"parameter", "value", "low", "high"}`` each, where guided would not
     sample them (explanations, fixes and corrections say so). A spec without mixed features: with
     them the range is over features, which need the context (:func:`execplain.reasoning.explain.outside_model_data`)."""
-    return outside_range(spec, values, data_range(sm, list(spec.parameter_dims), np.asarray([q.high - q.low for q in spec.parameters])))
+    return outside_range(spec, values, data_range(sm, list(spec.parameter_dims)))
 
 
 def outside_range(spec: Any, values: Sequence[float], rng: tuple[np.ndarray, np.ndarray] | None) -> list[dict[str, Any]]:

@@ -10,8 +10,8 @@ training points to the constraint c and the constrained dimensions of x are fixe
 candidates that clingo verifies and whose F reaches tau. "Best" is robust (:mod:`execplain.reasoning.ranking`):
 F's worst mean at the candidate and half a length scale away along each free parameter, less
 F's std, so that a grasp at the edge of the success region (where a small execution error fails)
-loses to one inside it; and only candidates within the range of F's training data compete
-(beyond it F's mean is extrapolation, not experience). ``robust_step=0`` and
+loses to one inside it; and only candidates within the range the robot tried compete, per
+parameter however narrow (beyond it F's mean is extrapolation, not experience). ``robust_step=0`` and
 ``within_data=False`` give the first ``guided`` (F's mean less its std at the candidate alone).
 The proposal spread is in the parameters' own units (:func:`proposal_spread`); for a constrained
 action part of every group searches the free parameters directly given c (uniform within their
@@ -56,6 +56,7 @@ from .samplers import (
     f_rejection_reason,
     sampler_for,
 )
+from .severity import SEVERE_RISK, severe_risk
 
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
@@ -78,6 +79,7 @@ __all__ = [
     "F_BELOW_TAU",
     "OUTRANKED",
     "BEYOND_DATA",
+    "SEVERE_RISK",
     "ROBUST_STEP",
     "f_drivers",
     "f_rejection_reason",
@@ -96,13 +98,15 @@ MAX_SEED = 2**63 - 1  # seeds are stored with samples (a 64-bit integer column)
 
 @dataclass(frozen=True)
 class Sample:
-    """An accepted parameterisation with its mode and F's predicted success."""
+    """An accepted parameterisation with its mode, F's predicted success and S's predicted severe
+    risk (None where the model has no severity model S)."""
 
     id: int
     parameters: dict[str, float]
     mode: str
     success_mean: float
     success_std: float
+    severe_risk: float | None = None
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -111,6 +115,7 @@ class Sample:
             "mode": self.mode,
             "success_mean": self.success_mean,
             "success_std": self.success_std,
+            "severe_risk": self.severe_risk,
         }
 
 
@@ -129,6 +134,7 @@ class SampleResult:
     candidates: int
     by_literal: dict[str, int]
     rejections: list[Rejection] = field(default_factory=list)
+    severe_risk: np.ndarray | None = None  # S's risk at each sample (None: the model has no S)
 
     @property
     def rejected(self) -> int:
@@ -179,9 +185,10 @@ class SampleResult:
         nan = np.full(self.parameters.shape[0], np.nan)
         mean = nan if self.success_mean is None else self.success_mean
         std = nan if self.success_std is None else self.success_std
+        risk: list[float | None] = [None] * self.parameters.shape[0] if self.severe_risk is None else self.severe_risk.tolist()
         return [
-            Sample(i, dict(zip(self.parameter_names, row)), self.mode, m, s)
-            for i, (row, m, s) in enumerate(zip(self.parameters.tolist(), mean.tolist(), std.tolist()))
+            Sample(i, dict(zip(self.parameter_names, row)), self.mode, m, s, r)
+            for i, (row, m, s, r) in enumerate(zip(self.parameters.tolist(), mean.tolist(), std.tolist(), risk))
         ]
 
 
@@ -323,7 +330,12 @@ def sample_parameters(
     low, high = plan.low, plan.high
     rng = sampler.data_range(plan)
     data_low, data_high = rng if rng is not None else (None, None)
+    ulow, uhigh = low, high  # the uniform search given c: within the bounds, and the range the robot tried where kept to
+    if data_low is not None and not mixed:
+        ulow, uhigh = np.maximum(low, data_low), np.minimum(high, data_high)
     sm = plan.success_model
+    severity = plan.severity_model
+    bound = sampler.max_severe_risk if severity is not None else None  # S bounds the risk where the model has one
     streams = _Streams(seed)
     # The steady batch holds twice the candidates ``count`` needs, at least 256 (fewer where F is
     # large: a sparse F's 500 inducing points make 16k kernel terms a few groups, and batches then
@@ -357,7 +369,7 @@ def sample_parameters(
         x = local.reshape(per_round, group - n_uniform, w)
         if n_uniform:
             uni = np.empty((per_round, n_uniform, w))
-            uni[..., slice(None) if mixed else pdims] = low + streams.uniform.random((per_round, n_uniform, p)) * (high - low)
+            uni[..., slice(None) if mixed else pdims] = ulow + streams.uniform.random((per_round, n_uniform, p)) * (uhigh - ulow)
             x = np.concatenate([x, uni], axis=1)
         x = x.reshape(n, w)
         if mixed:  # parameters drawn: F's input is g(c, P)
@@ -384,8 +396,15 @@ def sample_parameters(
         if checker is not None and grounding is not None:
             verdict = checker.check(grounding(params), np.full(n, mode, dtype=spec.code_dtype))
             ok &= verdict.accepted
+        risky = risk = None
+        if bound is not None and severity is not None:  # S asked where everything else accepts (float64: the reported risk)
+            risk = np.zeros(n)
+            idx = np.flatnonzero(ok)
+            risk[idx] = severe_risk(severity, x[idx])
+            risky = risk > bound
+            ok &= ~risky
         chosen, f_low, outranked = sampler.select(plan, x, ok, per_round, group, proposal.steps)
-        cands = Candidates(x, params, out_low, out_high, beyond_low, beyond_high, verdict, f_low, outranked, chosen)
+        cands = Candidates(x, params, out_low, out_high, beyond_low, beyond_high, verdict, f_low, outranked, chosen, risky, risk, bound)
         # examine candidates in draw order (groups for guided) only up to the count-th accepted one
         pos = np.flatnonzero(chosen)
         need = count - n_accepted
@@ -416,6 +435,7 @@ def sample_parameters(
         )
     X = np.concatenate(accepted_rows)[:count]
     mean, std = sm.predict(X) if predict else (None, None)
+    risk_at = None if severity is None else severe_risk(severity, X)
     return SampleResult(
         sampler=sampler,
         parameter_names=spec.parameter_names,
@@ -426,4 +446,5 @@ def sample_parameters(
         candidates=examined,
         by_literal=dict(by_literal),
         rejections=rejections,
+        severe_risk=risk_at,
     )

@@ -25,6 +25,7 @@ from execplain.rules.experiences import is_number
 
 from .plan import SPREAD_MAX, SPREAD_MIN
 from .ranking import ROBUST_STEP, best_of_groups
+from .severity import DEFAULT_MAX_SEVERE_RISK, check_max_severe_risk
 
 if TYPE_CHECKING:
     from .plan import Plan
@@ -62,7 +63,7 @@ GROUP_SIZE = 16  # guided: candidates per returned sample (best of GROUP_SIZE by
 GROUP_KERNEL_BUDGET = 3_000  # ... at most this many kernel terms per sample: best of 16 up to 187 training points, of 3 at 1,000
 F_BELOW_TAU = "F below tau"
 OUTRANKED = "outranked by a candidate F ranks higher"  # guided's ranking (reasoning.ranking): its robust score by default
-BEYOND_DATA = "F's training data"  # guided: "dx below F's training data" (a parameter outside the range F was trained on)
+BEYOND_DATA = "the range the robot tried"  # guided: "dz above the range the robot tried" (outside every experience F learned from)
 
 
 def check_tau(tau: Any) -> float:
@@ -106,6 +107,7 @@ class Sampler(ABC):
     takes (``options``); :func:`sampler_for` builds it by :meth:`from_edge`."""
 
     tau: float
+    max_severe_risk: float | None = None  # refuse candidates whose predicted severe risk exceeds this (where the model has S)
     methods: ClassVar[tuple[str, ...]] = ()
     options: ClassVar[tuple[str, ...]] = ()
 
@@ -156,8 +158,8 @@ class Sampler(ABC):
         return ()
 
     def to_json(self) -> dict[str, Any]:
-        """The strategy as the summaries give it: method, tau and guided's options (null otherwise)."""
-        return {"method": self.method, "tau": self.tau, "robust_step": None, "within_data": None}
+        """The strategy as the summaries give it: method, tau, the severe-risk bound and guided's options (null otherwise)."""
+        return {"method": self.method, "tau": self.tau, "robust_step": None, "within_data": None, "max_severe_risk": self.max_severe_risk}
 
 
 def _check_bool(value: Any, name: str) -> bool:
@@ -174,11 +176,14 @@ class Algorithm2(Sampler):
 
     tau: float = 0.5
     verify: bool = True
+    max_severe_risk: float | None = None  # as published: no severity bound unless asked for
     methods: ClassVar[tuple[str, ...]] = ("r_plus", "r_minus")
+    options: ClassVar[tuple[str, ...]] = ("max_severe_risk",)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "tau", check_tau(self.tau))
         object.__setattr__(self, "verify", _check_bool(self.verify, "verify"))
+        object.__setattr__(self, "max_severe_risk", check_max_severe_risk(self.max_severe_risk))
 
     @classmethod
     def from_edge(cls, method: str, tau: float, options: dict[str, Any]) -> "Sampler":
@@ -206,19 +211,23 @@ class Guided(Sampler):
     (default 16, fewer down to 3 where F has so many training points that evaluating it
     dominates), the one F ranks best by its worst mean within ``robust_step`` length scales
     (:func:`execplain.reasoning.ranking.robust_score`; 0: F at the candidate alone), if F >= tau there.
-    ``within_data`` keeps candidates to the range of F's training data. The proposal spread is
-    in the parameters' own units; for a constrained action half of each group searches the
-    free parameters uniformly given c."""
+    ``max_severe_risk`` (default 0.25; None: no bound) refuses candidates whose severe risk under
+    the model's S exceeds it. ``within_data`` keeps candidates to the range the robot tried (per parameter, however narrow;
+    the proposal spread is at most half that range, and a constrained action's uniform search
+    stays inside it). The proposal spread is in the parameters' own units; for a constrained
+    action half of each group searches the free parameters uniformly given c."""
 
     tau: float = 0.5
     robust_step: float = ROBUST_STEP
     within_data: bool = True
     group_size: int | None = None
+    max_severe_risk: float | None = DEFAULT_MAX_SEVERE_RISK
     methods: ClassVar[tuple[str, ...]] = ("guided",)
-    options: ClassVar[tuple[str, ...]] = ("robust_step", "within_data", "group_size")
+    options: ClassVar[tuple[str, ...]] = ("robust_step", "within_data", "group_size", "max_severe_risk")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "tau", check_tau(self.tau))
+        object.__setattr__(self, "max_severe_risk", check_max_severe_risk(self.max_severe_risk))
         lo, hi = ROBUST_STEP_BOUNDS
         if not is_number(self.robust_step) or not lo <= float(self.robust_step) <= hi:
             raise InputError(
@@ -251,7 +260,11 @@ class Guided(Sampler):
     def proposal(self, plan: "Plan", centres: np.ndarray) -> Proposal:
         X_hat = plan.X[centres]
         spread = np.zeros_like(X_hat)
-        spread[:, plan.pdims] = plan.proposal_spread(centres)
+        sd = plan.proposal_spread(centres)
+        rng = self.data_range(plan)
+        if rng is not None:  # draws that mostly land inside the range the robot tried (half its width at most)
+            sd = np.minimum(sd, (rng[1] - rng[0])[None, :] / 2.0)
+        spread[:, plan.pdims] = sd
         group = self.group(plan.n_train)
         return Proposal(X_hat, spread, group, group // 2 if plan.cdims else 0)  # search the free parameters directly given c
 
@@ -277,11 +290,17 @@ class Guided(Sampler):
     def accepted_reasons(self, mode: str) -> tuple[str, ...]:
         step = self.robust_step
         ranking = f"F's worst mean within {step:g} length scales" if step else "F at the candidate"
-        data = " within F's data range" if self.within_data else ""
+        data = " within the range the robot tried" if self.within_data else ""
         return (f"guided: clingo verified mode {mode} and F >= tau {self.tau:g} at the sample, the best of its group{data} by {ranking}",)
 
     def to_json(self) -> dict[str, Any]:
-        return {"method": "guided", "tau": self.tau, "robust_step": self.robust_step, "within_data": self.within_data}
+        return {
+            "method": "guided",
+            "tau": self.tau,
+            "robust_step": self.robust_step,
+            "within_data": self.within_data,
+            "max_severe_risk": self.max_severe_risk,
+        }
 
 
 def sampler_for(
@@ -292,10 +311,12 @@ def sampler_for(
     robust_step: float | None = None,
     within_data: bool | None = None,
     group_size: int | None = None,
+    max_severe_risk: float | None = None,
 ) -> Sampler:
     """The strategy the edges' spellings name: ``method`` (``guided``, ``r_plus``, ``r_minus``;
     default guided), else the older ``verify`` flag (true: r_plus, false: r_minus), with tau and
-    guided's options (None: the defaults). A ``verify`` that contradicts ``method``, or an option
+    guided's options and ``max_severe_risk`` (None: the method's default, guided's 0.25, none for
+    Algorithm 2). A ``verify`` that contradicts ``method``, or an option
     the method's strategy does not take, is an InputError naming it."""
     if method is not None and method not in _REGISTRY:
         raise InputError(f"must be one of {', '.join(METHODS)}, got {method!r}", field="method")
@@ -304,7 +325,16 @@ def sampler_for(
     if method is None:
         method = DEFAULT_METHOD if verify is None else ("r_plus" if verify else "r_minus")
     cls = _REGISTRY[method]
-    given = {k: v for k, v in (("robust_step", robust_step), ("within_data", within_data), ("group_size", group_size)) if v is not None}
+    given = {
+        k: v
+        for k, v in (
+            ("robust_step", robust_step),
+            ("within_data", within_data),
+            ("group_size", group_size),
+            ("max_severe_risk", max_severe_risk),
+        )
+        if v is not None
+    }
     for name in given:
         if name not in cls.options:
             takers = [m for m, c in _REGISTRY.items() if name in c.options]

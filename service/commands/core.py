@@ -76,7 +76,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--beyond-data",
         action="store_true",
-        help="guided: let candidates outside the range of F's training data compete (with --robust-step 0: the first guided)",
+        help="guided: let candidates outside the range the robot tried compete (with --robust-step 0: the first guided)",
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(

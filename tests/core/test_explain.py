@@ -208,4 +208,4 @@ def test_parameters_outside_their_bounds_are_named_in_the_explanation(drawer_mod
     )
     assert ("is outside its bounds" in e.text) == (not par.low <= dx <= par.high)
     lo, hi = data_range(drawer_model.success_model, [0], np.asarray([par.high - par.low]))
-    assert ("outside the range of F's training data" in e.text) == (par.low <= dx <= par.high and not lo[0] <= dx <= hi[0])
+    assert ("outside the range the robot tried" in e.text) == (par.low <= dx <= par.high and not lo[0] <= dx <= hi[0])

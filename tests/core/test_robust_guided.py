@@ -127,15 +127,27 @@ def test_the_first_guided_is_one_call_away_and_draws_the_same_candidates(drawer_
     assert len(shared) > 100 and all(a[i] == b[i] for i in shared)
 
 
-def test_a_parameter_the_data_never_varied_is_not_range_checked(grasp_spec):
+def test_a_parameter_the_data_never_varied_is_held_to_the_value_the_robot_tried(grasp_spec):
     records = grasp_experiences(60, seed=4)
     for r in records:
         r["parameters"]["dz"] = 0.0  # the robot never varied dz
     model = learn_model(grasp_spec, records, "drawer_handle")
     lo, hi = data_range(model.success_model, list(model.spec.parameter_dims), widths(model))
-    assert np.isinf(lo[2]) and np.isinf(hi[2]) and np.isfinite(lo[:2]).all()
+    assert lo[2] == 0.0 and hi[2] == 0.0 and np.isfinite(lo).all() and np.isfinite(hi).all()
     res = sample_parameters(model, drawer_context(), count=5, seed=0, trace=True)
-    assert res.parameters.shape == (5, 3) and not any(k.startswith("dz") and k.endswith(BEYOND_DATA) for k in res.by_literal)
+    assert res.parameters.shape == (5, 3) and np.all(res.parameters[:, 2] == 0.0)
+
+
+def test_a_parameter_the_data_varied_little_is_held_to_its_narrow_range(grasp_spec):
+    records = grasp_experiences(60, seed=4)
+    rng = np.random.default_rng(1)
+    for r in records:
+        r["parameters"]["dz"] = float(rng.uniform(-0.016, 0.017))  # the panda teacher's narrow dz
+    model = learn_model(grasp_spec, records, "drawer_handle")
+    lo, hi = data_range(model.success_model, list(model.spec.parameter_dims))
+    res = sample_parameters(model, drawer_context(), count=40, seed=0, trace=True)
+    assert ((res.parameters >= lo - 1e-12) & (res.parameters <= hi + 1e-12)).all()
+    assert hi[2] - lo[2] < 0.034
 
 
 def test_a_sparse_fs_data_range_covers_every_experience_and_grows_with_updates(grasp_spec):
@@ -205,12 +217,12 @@ def test_explain_notes_parameters_beyond_fs_training_data(drawer_model):
     lo, hi = data_range(drawer_model.success_model, list(drawer_model.spec.parameter_dims), widths(drawer_model))
     spec = drawer_model.spec
     inside = {n: float((a + b) / 2) for n, a, b in zip(spec.parameter_names, lo, hi)}
-    assert "F's training data" not in explain(drawer_model, drawer_context(), inside).text
+    assert "the range the robot tried" not in explain(drawer_model, drawer_context(), inside).text
     name, low = spec.parameter_names[0], spec.parameters[0].low
     if lo[0] - 0.01 < low:
         pytest.skip("the data reach the lower bound")
     text = explain(drawer_model, drawer_context(), {**inside, name: float(lo[0] - 0.01)}).text
-    assert f"{name} = " in text and "outside the range of F's training data" in text and "guided by default does not sample there" in text
+    assert f"{name} = " in text and "outside the range the robot tried" in text and "guided by default does not sample there" in text
 
 
 @pytest.mark.parametrize("bound_from", [0, 10**12])  # the bounded path, and one stencil for every candidate
@@ -251,9 +263,9 @@ def test_fixes_and_corrections_outside_fs_data_say_so():
     assert [o["parameter"] for o in e.to_json()["outside_data"]][:1] == ["dx"]
     fix = next(line for line in e.text.splitlines() if line.startswith("Fix:"))
     assert e.counterfactual is not None and e.counterfactual.parameters["dx"] == executed["dx"]  # R's fix moves dz only
-    assert "outside F's training data (dx): guided would not sample it" in fix
+    assert "outside the range the robot tried (dx): guided would not sample it" in fix
     d = diagnose(model, ctx, executed, outcome={"success": False, "severity": "failure"})
     line = next(line for line in d.text.splitlines() if line.startswith("Correction:"))
-    assert d.correction is not None and ("outside F's training data (dx)" in line) == (d.correction.parameters["dx"] < lo[0])
+    assert d.correction is not None and ("outside the range the robot tried (dx)" in line) == (d.correction.parameters["dx"] < lo[0])
     inside = explain(model, ctx, {"dx": float((lo[0] + hi[0]) / 2), "dy": 0.0, "dz": 0.0})
-    assert inside.to_json()["outside_data"] == [] and "F's training data" not in inside.text
+    assert inside.to_json()["outside_data"] == [] and "the range the robot tried" not in inside.text

@@ -115,11 +115,11 @@ def test_rejections_by_f_are_named_in_the_summary_and_why(shared_client):
 def test_candidates_beyond_fs_training_data_are_named_and_explained(shared_client):
     mid = seeded_model_id(shared_client, "drawer_handle")
     body = _sample(shared_client, mid, count=10, seed=4, include_rejected=True).json()
-    beyond = [r for r in body["rejected"] if any(x.endswith("F's training data") for x in r["reasons"])]
-    assert beyond and any(k.endswith("F's training data") for k in body["summary"]["by_literal"])
+    beyond = [r for r in body["rejected"] if any(x.endswith("the range the robot tried") for x in r["reasons"])]
+    assert beyond and any(k.endswith("the range the robot tried") for k in body["summary"]["by_literal"])
     why = shared_client.get(f"/v1/samples/{beyond[0]['id']}/why").json()
-    assert why["status"] == "rejected" and any(x.endswith("F's training data") for x in why["reasons"])
-    assert "outside the range of F's training data" in why["explanation"]["text"]
+    assert why["status"] == "rejected" and any(x.endswith("the range the robot tried") for x in why["reasons"])
+    assert "outside the range the robot tried" in why["explanation"]["text"]
 
 
 def test_the_first_guided_over_rest_equals_the_python_api(shared_client):

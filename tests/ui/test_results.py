@@ -20,7 +20,7 @@ METHODS = ("before", "r_minus", "r_plus", "guided")
 
 
 def is_bound(reason: str) -> bool:
-    return reason.endswith(("below its lower bound", "above its upper bound", "F's training data"))  # bounds, or guided's data range
+    return reason.endswith(("below its lower bound", "above its upper bound", "the range the robot tried"))  # bounds, or guided's data range
 
 
 def is_f(reason: str) -> bool:
@@ -166,7 +166,7 @@ def test_why_on_a_candidate_f_rejected_shows_fs_verdict(page, api):
 
 def test_why_on_a_candidate_outside_fs_data_names_the_range_not_no_fix(page, api):
     mid, context = open_drawer_try(page, api)
-    only_range = lambda r: r["reasons"] and all(t.endswith("F's training data") for t in r["reasons"])  # noqa: E731
+    only_range = lambda r: r["reasons"] and all(t.endswith("the range the robot tried") for t in r["reasons"])  # noqa: E731
     expected = first_seed(api, mid, context, lambda o: any(only_range(r) for r in o["rejected"]))
     sample_in_page(page, 8, expected["summary"]["seed"])
     show_all_rejected(page)

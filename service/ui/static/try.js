@@ -185,11 +185,11 @@ export async function renderTry(el, m) {
 }
 
 // The sampler's rejection reasons (reasoning/sample.py): F's two, and the parameter bounds (with
-// guided's range of F's training data: "dx below F's training data").
+// guided's range of F's training data: "dz above the range the robot tried").
 const F_BELOW_TAU = "F below tau";
 const OUTRANKED = "outranked by a candidate F ranks higher";
 const OUTRANKED_PREFIX = "outranked by a candidate";  // also the wording of rows stored before the robust ranking
-const isBound = (reason) => /((below its lower|above its upper) bound|(below|above) F's training data)$/.test(reason);
+const isBound = (reason) => /((below its lower|above its upper) bound|(below|above) the range the robot tried)$/.test(reason);
 const isF = (reason) => reason.startsWith(F_BELOW_TAU) || reason.startsWith(OUTRANKED_PREFIX);
 
 // Rejected candidates by who rejected them. by_literal counts F's reasons once per candidate but
