@@ -1,6 +1,11 @@
 """Why accepted / why rejected: per literal the expected and observed value (from clingo's
 model), the quantity behind it in the action's units, its margin, a sentence, and for a
-rejection the verified counterfactual fix."""
+rejection the verified counterfactual fix.
+
+Accepted means executable: R holds, every parameter lies within its bounds, every quantity and
+F's value are finite numbers and, where the model has a severity model S, the predicted severe
+risk is within ``max_severe_risk``; each refusal beyond R's literals is a sentence in
+``refusals``. A literal whose quantity is not finite is violated (its value null, margin 0)."""
 
 from __future__ import annotations
 
@@ -14,12 +19,14 @@ from execplain.rules.relations import feature_jacobian
 from execplain.rules.vocabulary import Value, Violation
 from execplain.rules.words import literal_text
 
+from .admissible import bounds_reasons, finite_predict, nonfinite_reason
 from .counterfactual import Counterfactual, counterfactual
 from .feasible import margin_of
 from .features import features_at, parameter_drivers
 from .grounding import ModelView
 from .ranking import outside_features, outside_range
 from .sample import check_tau, f_drivers, f_rejection_reason
+from .severity import DEFAULT_MAX_SEVERE_RISK, check_max_severe_risk, risk_reason, severe_neighbours, severe_risk
 
 __all__ = ["LiteralExplanation", "Explanation", "SuccessCheck", "explain", "success_check", "format_quantity", "format_change"]
 
@@ -53,6 +60,7 @@ class LiteralExplanation:
     quantity: dict[str, Any]
     margin: float
     text: str
+    finite: bool = True  # False: the quantity is not a finite number here (value null, margin 0, the literal violated)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -62,6 +70,7 @@ class LiteralExplanation:
             "holds": self.holds,
             "quantity": self.quantity,
             "margin": self.margin,
+            "finite": self.finite,
             "text": self.text,
         }
 
@@ -103,6 +112,9 @@ class Explanation:
     mode_quantity: dict[str, Any] | None = None
     success: SuccessCheck | None = None
     outside_data: tuple[dict[str, Any], ...] = ()  # parameters outside F's data range (guided would not sample them)
+    refusals: tuple[str, ...] = ()  # why not accepted beyond R's literals: bounds, non-finite numbers, severe risk
+    severe_risk: float | None = None  # S's predicted severe risk (None: the model has no S, or the parameters are out of the spec)
+    max_severe_risk: float | None = None  # the bound the risk was judged against (None: none)
 
     @property
     def f_doubts(self) -> bool:
@@ -123,6 +135,9 @@ class Explanation:
             "success_check": self.success.to_json() if self.success else None,
             "f_doubts": self.f_doubts,
             "outside_data": list(self.outside_data),
+            "refusals": list(self.refusals),
+            "severe_risk": self.severe_risk,
+            "max_severe_risk": self.max_severe_risk,
             "text": self.text,
         }
 
@@ -137,9 +152,12 @@ def _sentence(spec: Any, rel: Any, expected: bool | str, actual: bool | str, q: 
 
 def success_check(model: ModelView, features: np.ndarray, tau: float, jacobian: np.ndarray | None = None) -> SuccessCheck:
     """F's mean, std and drivers at one feature vector (1, w), against tau; ``jacobian`` (1, w, p)
-    dX/dP there, which a spec with mixed features needs (drivers per parameter by the chain rule)."""
+    dX/dP there, which a spec with mixed features needs (drivers per parameter by the chain rule).
+    Where F's value is not finite: F's prior and no drivers (:func:`execplain.reasoning.admissible.finite_predict`)."""
     sm, spec = model.success_model, model.spec
-    mean, std = sm.predict(features)
+    mean, std, fine = finite_predict(sm, features)
+    if not fine[0]:
+        return SuccessCheck(float(mean[0]), float(std[0]), float(tau), ())
     if spec.mixed:
         if jacobian is None:
             raise ValueError("success_check needs dX/dP for a spec with mixed features")
@@ -150,36 +168,67 @@ def success_check(model: ModelView, features: np.ndarray, tau: float, jacobian: 
 
 
 def explain(
-    model: ModelView, context: Mapping[str, Any], parameters: Mapping[str, Any], *, with_counterfactual: bool = True, tau: float = 0.5
+    model: ModelView,
+    context: Mapping[str, Any],
+    parameters: Mapping[str, Any],
+    *,
+    with_counterfactual: bool = True,
+    tau: float = 0.5,
+    max_severe_risk: float | None = DEFAULT_MAX_SEVERE_RISK,
 ) -> Explanation:
     """Explain clingo's verdict on one (context, parameters) under ``model``, and F's beside it
-    (``tau``: the success F must predict for ``guided`` to return these parameters)."""
+    (``tau``: the success F must predict for ``guided`` to return these parameters); where the
+    model has a severity model S, parameters whose severe risk exceeds ``max_severe_risk``
+    (default guided's 0.25; None: no bound) are not accepted, and the explanation says why."""
     tau = check_tau(tau)
+    bound = check_max_severe_risk(max_severe_risk)
     spec = model.spec
     ev = model.evaluate(context, parameters)
     vector, g, mode, verdict = ev.vector, ev.grounding, ev.mode, ev.verdict
-    check = success_check(model, g.features, tau, feature_jacobian(spec, g.env) if spec.mixed else None)
+    with np.errstate(all="ignore"):  # a user's expression may overflow here; non-finite values are reasons below
+        jac = feature_jacobian(spec, g.env) if spec.mixed else None
+    check = success_check(model, g.features, tau, jac)
     satisfied = {r for r, _ in verdict.satisfied}
     literals = []
+    violated = list(verdict.violated)
     for lit in model.literals(mode):
         j = spec.relation_index(lit.relation)
         rel = spec.relations[j]
         actual = verdict.observed[rel.name]  # the observed value as clingo's model has it
-        holds = rel.name in satisfied
         q = float(g.quantities[0, j])
-        margin = margin_of(rel, rel.code_of(lit.value), q)
+        finite = bool(np.isfinite(q))
+        holds = rel.name in satisfied and finite
+        if finite:
+            margin = margin_of(rel, rel.code_of(lit.value), q)
+            text = _sentence(spec, rel, lit.value, actual, q, holds, margin)
+        else:  # no comparison holds for a non-finite number: the literal is violated, whatever clingo read into the state
+            margin = 0.0
+            text = f"{rel.quantity} is not a finite number here; the model requires that {literal_text(spec, rel.name, lit.value)}"
+            if rel.name in satisfied:
+                violated.append(Violation(rel.name, lit.value, actual))
         literals.append(
             LiteralExplanation(
                 rel.name,
                 lit.value,
                 actual,
                 holds,
-                {"name": rel.quantity, "value": q, "unit": rel.unit},
+                {"name": rel.quantity, "value": q if finite else None, "unit": rel.unit},
                 margin,
-                _sentence(spec, rel, lit.value, actual, q, holds, margin),
+                text,
+                finite,
             )
         )
-    violated = verdict.violated
+    r_accepts = verdict.accepted and all(l.finite for l in literals)
+    refusals = bounds_reasons(spec, vector)
+    if not finite_predict(model.success_model, g.features)[2][0]:  # a feature, or F's value there, is not a finite number
+        refusals.append(nonfinite_reason(spec, g.features[0]))
+    risk = None
+    S = getattr(model, "severity_model", None)
+    if S is not None and not refusals:  # out of the spec: already refused, and S's value there says nothing
+        risk = float(severe_risk(S, g.features)[0])
+        if bound is not None and risk > bound:
+            refusals.append(risk_reason(risk, bound, severe_neighbours(S, g.features[0])))
+    accepted = r_accepts and not refusals
     cf = counterfactual(model, g, vector, mode) if (with_counterfactual and not verdict.accepted) else None
     mq = None
     if spec.mode is not None and g.mode_quantity is not None:
@@ -190,12 +239,25 @@ def explain(
         if cf is None or cf.parameters is None
         else outside_model_data(model, ev.context, [float(cf.parameters[n]) for n in spec.parameter_names])
     )
-    text = (
-        _summary(spec, verdict.accepted, mode, literals, cf, check, mq, fix_outside)
-        + _bounds_note(spec, vector)
-        + _data_note(spec, outside)
+    text = _summary(spec, r_accepts, mode, literals, cf, check, mq, fix_outside, refusals) + _data_note(spec, outside)
+    if risk is not None:
+        text += f"\nS predicts severe risk {risk:.2f}" + ("." if bound is None else f" (max_severe_risk {bound:g}).")
+    return Explanation(
+        accepted,
+        mode,
+        tuple(literals),
+        tuple(violated),
+        cf,
+        check.mean,
+        check.std,
+        text,
+        mq,
+        check,
+        tuple(outside),
+        tuple(refusals),
+        risk,
+        bound,
     )
-    return Explanation(verdict.accepted, mode, tuple(literals), violated, cf, check.mean, check.std, text, mq, check, tuple(outside))
 
 
 def outside_model_data(model: ModelView, context: Mapping[str, np.ndarray], values: list[float]) -> list[dict[str, Any]]:
@@ -208,19 +270,6 @@ def outside_model_data(model: ModelView, context: Mapping[str, np.ndarray], valu
     if not all(q.low <= v <= q.high for q, v in zip(spec.parameters, values)):
         return []
     return outside_features(spec, features_at(spec, context, np.asarray([values]))[0], plan.fdims, plan.data_range)
-
-
-def _bounds_note(spec: Any, vector: np.ndarray) -> str:
-    """A line per parameter outside its bounds (R's relations say nothing about bounds; the
-    samplers never propose such parameters and no training execution had them)."""
-    out = [
-        f"\nNote: {p.name} = {format_quantity(float(v), p.unit).lstrip('+')} is outside its bounds "
-        f"[{format_quantity(p.low, p.unit).lstrip('+')}, {format_quantity(p.high, p.unit).lstrip('+')}]: no sampler proposes it "
-        "and the model saw no execution there."
-        for p, v in zip(spec.parameters, vector.tolist())
-        if not p.low <= v <= p.high
-    ]
-    return "".join(out)
 
 
 def _data_note(spec: Any, outside: list[dict[str, Any]]) -> str:
@@ -255,11 +304,16 @@ def _summary(
     check: SuccessCheck,
     mq: dict[str, Any] | None,
     fix_outside: list[dict[str, Any]] | None = None,
+    refusals: list[str] | None = None,
 ) -> str:
     mean, std = check.mean, check.std
     where = f"mode {mode}" + (f" ({spec.mode.name} {format_quantity(mq['value'], mq['unit']).lstrip('+')})" if mq else "")
     lines = []
-    if accepted:
+    if accepted and refusals:  # R holds, but the parameters are out of the spec, not finite or too risky
+        lines.append(
+            f"Rejected in {where}: all {len(literals)} preconditions hold, but {'; '.join(refusals)}; F predicts success {mean:.2f} ± {std:.2f}."
+        )
+    elif accepted:
         lines.append(f"Accepted in {where}: all {len(literals)} preconditions hold; F predicts success {mean:.2f} ± {std:.2f}.")
         tight = min(literals, key=lambda l: l.margin, default=None)
         if tight is not None and np.isfinite(tight.margin):
@@ -274,7 +328,7 @@ def _summary(
         lines.append(
             f"Rejected in {where}: {len(bad)} of {len(literals)} preconditions violated; F predicts success {mean:.2f} ± {std:.2f}."
         )
-        lines += [f"- {l.text}." for l in bad]
+        lines += [f"- {l.text}." for l in bad] + [f"- {r}." for r in refusals or []]
         if cf is not None:
             if cf.parameters is not None:
                 change = ", ".join(

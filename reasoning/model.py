@@ -34,6 +34,7 @@ from execplain.rules.vocabulary import Verdict
 from execplain.rules.words import describe_preconditions
 
 from . import documents
+from .admissible import bounds_reasons, finite_predict, nonfinite_reason
 from .diagnose import Diagnosis, diagnose
 from .documents import MODEL_FORMAT, MODEL_SCHEMA_VERSION
 from .explain import Explanation, explain
@@ -44,14 +45,14 @@ from .plan import Plan
 from .repair import Repairer
 from .sample import Sample, sample_parameters
 from .samplers import Sampler, sampler_for
-from .severity import fit_severity_model
+from .severity import fit_severity_model, severe_risk
 from .sparse import EXACT_MAX, SparseSuccessModel, fit_success, success_model_from_json
 from .success import DEFAULT_NOISE, PAPER_F, SuccessModel, fit_paper_success_model
 from .verify import Checker
 
 _EDGE_SPELLINGS = ("method", "tau", "verify", "robust_step", "within_data", "group_size", "max_severe_risk")
 
-__all__ = ["ExecutionModel", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION", "MODEL_FORMAT"]
+__all__ = ["ExecutionModel", "Assessment", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION", "MODEL_FORMAT"]
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,22 @@ class CheckResult:
             "violated": [v.to_json() for v in self.verdict.violated],
             "out_of_bounds": list(self.out_of_bounds),
         }
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """F and S at parameter sets of one context: F's mean and std (m,) (F's prior where not
+    finite), S's severe risk (m,) (None: no S), and per set the reasons it is inadmissible
+    (outside its bounds, not finite; empty: admissible)."""
+
+    mean: np.ndarray
+    std: np.ndarray
+    severe_risk: np.ndarray | None
+    reasons: tuple[tuple[str, ...], ...]
+
+    @property
+    def admissible(self) -> list[bool]:
+        return [not r for r in self.reasons]
 
 
 class ExecutionModel:
@@ -173,16 +190,31 @@ class ExecutionModel:
         """Verify one parameterisation in one context by clingo."""
         ev = self.evaluate(context, parameters)
         outside = tuple(p.name for p, v in zip(self.spec.parameters, ev.vector.tolist()) if not p.low <= v <= p.high)
-        return CheckResult(ev.verdict.accepted, ev.mode, ev.verdict, outside)
+        finite = bool(np.isfinite(ev.grounding.quantities).all())  # a non-finite quantity satisfies no literal
+        return CheckResult(ev.verdict.accepted and not outside and finite, ev.mode, ev.verdict, outside)
 
     def predict(self, context: Mapping[str, Any], parameters: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
-        """F's mean and std for parameter sets in one context."""
+        """F's mean and std for parameter sets in one context (F's prior where its value is not finite)."""
+        a = self.assess(context, parameters)
+        return a.mean, a.std
+
+    def assess(self, context: Mapping[str, Any], parameters: Sequence[Mapping[str, Any]]) -> Assessment:
+        """F's mean and std, S's severe risk and whether each parameter set is admissible (within
+        its bounds, finite features and F), with the reasons where not (:class:`Assessment`)."""
         if not parameters:
             raise InputError("expected at least one parameter set", field="parameters")
         ctx = parse_context(self.spec, context)
         rows = np.stack([parse_parameters(self.spec, p, f"parameters[{i}]") for i, p in enumerate(parameters)])
-        g = self.ground(ctx, rows)
-        return self.success_model.predict(g.features)
+        with np.errstate(all="ignore"):  # non-finite values become reasons below
+            g = self.ground(ctx, rows)
+        mean, std, fine = finite_predict(self.success_model, g.features)
+        reasons = [
+            bounds_reasons(self.spec, row) + ([] if ok else [nonfinite_reason(self.spec, x)]) for row, x, ok in zip(rows, g.features, fine)
+        ]
+        risk = None
+        if self.severity_model is not None:
+            risk = severe_risk(self.severity_model, g.features)
+        return Assessment(mean, std, risk, tuple(tuple(r) for r in reasons))
 
     # ---- the verbs, as methods (see the functions for the options) ----------------------------
     def sample(self, context: Mapping[str, Any], sampler: Sampler | None = None, count: int = 1, **kwargs: Any) -> list[Sample]:

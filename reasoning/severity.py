@@ -17,6 +17,8 @@ import numpy as np
 from execplain.rules.errors import InputError
 from execplain.rules.experiences import is_number
 
+from .sparse import EXACT_MAX, fit_success
+
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel
 
@@ -41,8 +43,6 @@ def fit_severity_model(
 ) -> "AnySuccessModel | None":
     """S = GP(X, severe) on F's features X (n, w) and 0/1 severe labels (n,), or None where no
     experience failed severely (there is nothing to learn; the model then has no S)."""
-    from .sparse import EXACT_MAX, fit_success
-
     severe = np.asarray(severe, dtype=float)
     if not severe.any():
         return None
@@ -79,7 +79,8 @@ def severe_neighbours(model: "AnySuccessModel", x: np.ndarray, k: int = NEIGHBOU
     y = getattr(model, "y", None)
     if not isinstance(y, np.ndarray) or y.shape != (model.X.shape[0],) or not np.isfinite(x).all():
         return None
-    d = np.sum(((model.X - np.asarray(x, dtype=float)[None, :]) / model.length_scale[None, :]) ** 2, axis=1)
+    with np.errstate(all="ignore"):
+        d = np.sum(((model.X - np.asarray(x, dtype=float)[None, :]) / model.length_scale[None, :]) ** 2, axis=1)
     near = np.argsort(d, kind="stable")[: min(k, d.size)]
     return int(np.count_nonzero(y[near] > 0.5)), int(near.size)
 

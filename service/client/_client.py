@@ -171,6 +171,7 @@ class Client:
         include_rejected: bool = False,
         robust_step: float | None = None,
         within_data: bool | None = None,
+        max_severe_risk: float | None = None,
         idempotency_key: str | None = None,
     ) -> SampleResult:
         """Sample execution parameters (guided, or Algorithm 2): the returned samples are stored
@@ -178,7 +179,7 @@ class Client:
         body = {
             "context": context,
             "count": count,
-            **_given(method=method, tau=tau, seed=seed, robust_step=robust_step, within_data=within_data),
+            **_given(method=method, tau=tau, seed=seed, robust_step=robust_step, within_data=within_data, max_severe_risk=max_severe_risk),
         }
         if explain:
             body["explain"] = True
@@ -199,9 +200,18 @@ class Client:
         """Why a stored sample was accepted or rejected."""
         return self._run(_Call("GET", f"/v1/samples/{int(sample_id)}/why", lambda d: decode(SampleWhy, d)))
 
-    def explain(self, model_id: int, context: Mapping[str, Any], parameters: Mapping[str, Any], *, tau: float | None = None) -> Explanation:
-        """Why the model's preconditions accept or reject ``parameters`` in ``context``."""
-        body = {"context": context, "parameters": parameters, **_given(tau=tau)}
+    def explain(
+        self,
+        model_id: int,
+        context: Mapping[str, Any],
+        parameters: Mapping[str, Any],
+        *,
+        tau: float | None = None,
+        max_severe_risk: float | None = None,
+    ) -> Explanation:
+        """Why the model's preconditions accept or reject ``parameters`` in ``context`` (and, where
+        the model has a severity model, whether the severe risk stays within ``max_severe_risk``)."""
+        body = {"context": context, "parameters": parameters, **_given(tau=tau, max_severe_risk=max_severe_risk)}
         return self._run(_Call("POST", f"/v1/models/{int(model_id)}/explain", lambda d: decode(Explanation, d), body))
 
     def diagnose(

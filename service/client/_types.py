@@ -55,7 +55,7 @@ class Violation:
 @dataclass(frozen=True)
 class Quantity:
     name: str
-    value: float
+    value: float | None  # None where the quantity is not a finite number (the literal is violated)
     unit: str
 
 
@@ -70,6 +70,7 @@ class LiteralExplanation:
     quantity: Quantity | None
     margin: float
     text: str
+    finite: bool = True
 
 
 @dataclass(frozen=True)
@@ -114,6 +115,9 @@ class Explanation:
     mode_quantity: Quantity | None = None
     success_check: SuccessCheck | None = None
     f_doubts: bool = False
+    refusals: tuple[str, ...] = ()  # why not accepted beyond R's literals (bounds, non-finite values, severe risk)
+    severe_risk: float | None = None  # the severity model's predicted risk (None: the model has none)
+    max_severe_risk: float | None = None
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
 
@@ -127,6 +131,7 @@ class Sample:
     success_mean: float | None
     success_std: float | None
     explanation: Explanation | None = None
+    severe_risk: float | None = None  # the severity model's predicted risk (None: the model has none)
 
 
 @dataclass(frozen=True)
@@ -169,6 +174,9 @@ class Prediction:
     parameters: dict[str, float]
     success_mean: float
     success_std: float
+    severe_risk: float | None = None
+    accepted: bool = True  # False: outside the bounds or not finite (reasons say which)
+    reasons: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -78,6 +78,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="guided: let candidates outside the range the robot tried compete (with --robust-step 0: the first guided)",
     )
+    p.add_argument(
+        "--max-severe-risk",
+        type=float,
+        default=None,
+        help="refuse candidates whose severe risk under the model's severity model exceeds this "
+        "(default: guided 0.25, r_plus/r_minus none; 1: no bound)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
         "--trace",
@@ -175,7 +182,13 @@ def cmd_sample(args: argparse.Namespace) -> int:
     model = load_model(args.model)
     context = json_argument(args.context, "--context")
     with flag_names(
-        tau="--tau", count="--count", method="--method", verify="--no-verify", robust_step="--robust-step", within_data="--beyond-data"
+        tau="--tau",
+        count="--count",
+        method="--method",
+        verify="--no-verify",
+        robust_step="--robust-step",
+        within_data="--beyond-data",
+        max_severe_risk="--max-severe-risk",
     ):
         sampler = sampler_for(
             args.method,
@@ -183,6 +196,7 @@ def cmd_sample(args: argparse.Namespace) -> int:
             tau=args.tau,
             robust_step=args.robust_step,
             within_data=False if args.beyond_data else None,
+            max_severe_risk=args.max_severe_risk,
         )
         result = sample_parameters(model, context, sampler, count=args.count, seed=args.seed, trace=args.trace is not None)
     if args.trace is not None:
@@ -202,6 +216,7 @@ def cmd_sample(args: argparse.Namespace) -> int:
                     "mode": s.mode,
                     "success_mean": s.success_mean,
                     "success_std": s.success_std,
+                    "severe_risk": s.severe_risk,
                     "method": result.method,
                 }
             )

@@ -16,6 +16,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--context", required=True)
     p.add_argument("--parameters", required=True)
     p.add_argument("--tau", type=float, default=0.5, help="the success F must predict for guided sampling (default 0.5)")
+    p.add_argument(
+        "--max-severe-risk",
+        type=float,
+        default=0.25,
+        help="not accepted where the severity model's risk exceeds this (default guided's 0.25; 1: no bound)",
+    )
     p.add_argument("--json", action="store_true", help="print the explanation object as JSON")
     p.set_defaults(func=cmd_explain)
 
@@ -42,8 +48,14 @@ def cmd_explain(args: argparse.Namespace) -> int:
     from execplain.reasoning.explain import explain  # deferred: keeps `execplain` start-up light (~365 ms)
 
     model = load_model(args.model)
-    with flag_names(tau="--tau"):
-        e = explain(model, json_argument(args.context, "--context"), json_argument(args.parameters, "--parameters"), tau=args.tau)
+    with flag_names(tau="--tau", max_severe_risk="--max-severe-risk"):
+        e = explain(
+            model,
+            json_argument(args.context, "--context"),
+            json_argument(args.parameters, "--parameters"),
+            tau=args.tau,
+            max_severe_risk=args.max_severe_risk,
+        )
     print(json.dumps(e.to_json()) if args.json else e.text)
     return 0
 

@@ -51,7 +51,7 @@ class Quantity(BaseModel):
     """The number behind a relation, in the relation's unit."""
 
     name: str = Field(description="the quantity, e.g. p_x - min(B_x)")
-    value: float
+    value: float | None = Field(description="null where the quantity is not a finite number here (the literal is then violated)")
     unit: str
 
 
@@ -63,7 +63,8 @@ class LiteralExplanationPublic(BaseModel):
     actual: Value = Field(description="the value in clingo's model of the grounded state")
     holds: bool
     quantity: Quantity
-    margin: float = Field(description="signed distance of the quantity to the literal's region: positive inside")
+    margin: float = Field(description="signed distance of the quantity to the literal's region: positive inside (0 where not finite)")
+    finite: bool = Field(True, description="false where the quantity is not a finite number here: the literal is violated")
     text: str
 
 
@@ -95,12 +96,12 @@ class SuccessCheckPublic(BaseModel):
 
 
 class OutsideDataPublic(BaseModel):
-    """A parameter outside the range of F's training data (reasoning.ranking.outside_data)."""
+    """A parameter outside the range the robot tried (reasoning.ranking.outside_data)."""
 
     parameter: str
     value: float
-    low: float = Field(description="the lowest value among F's training data")
-    high: float = Field(description="the highest value among F's training data")
+    low: float = Field(description="the lowest value among the experiences F learned from")
+    high: float = Field(description="the highest value among the experiences F learned from")
 
 
 class ExplanationPublic(BaseModel):
@@ -120,10 +121,19 @@ class ExplanationPublic(BaseModel):
     outside_data: list[OutsideDataPublic] = Field(
         default_factory=list,
         description=(
-            "parameters within their bounds but outside the range of F's training data: F's value there is "
+            "parameters within their bounds but outside the range the robot tried: F's value there is "
             "extrapolated, and guided by default does not sample there"
         ),
     )
+    refusals: list[str] = Field(
+        default_factory=list,
+        description="why the parameters are not accepted beyond R's literals: a parameter outside its bounds, a value "
+        "that is not finite, a severe risk above max_severe_risk",
+    )
+    severe_risk: float | None = Field(
+        None, description="the severity model S's predicted severe risk (null: the model has no S, or the parameters are out of the spec)"
+    )
+    max_severe_risk: float | None = Field(None, description="the bound severe_risk was judged against (null: none)")
     text: str
 
 

@@ -10,6 +10,7 @@ from pydantic import BaseModel, Field, model_validator
 from execplain.reasoning.diagnose import check_outcome
 from execplain.reasoning.sample import MAX_SEED
 from execplain.reasoning.samplers import ROBUST_STEP, ROBUST_STEP_BOUNDS, TAU_BOUNDS, Method
+from execplain.reasoning.severity import DEFAULT_MAX_SEVERE_RISK
 
 from .common import Context, Parameters, Strict, core_checked
 from .explanations import DiagnosisPublic, DriverPublic, ExplanationPublic, Violation
@@ -33,6 +34,7 @@ __all__ = [
 ]
 
 MAX_SAMPLE_COUNT = 1000
+SevereRiskBound = Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)]
 
 
 class SampleRequest(Strict):
@@ -63,6 +65,11 @@ class SampleRequest(Strict):
         description="guided only: reject candidates outside the range of F's training data "
         "(default true; false with robust_step 0 is the first guided)",
     )
+    max_severe_risk: SevereRiskBound | None = Field(
+        None,
+        description="refuse candidates whose severe risk under the model's severity model S exceeds this "
+        f"(default: guided {DEFAULT_MAX_SEVERE_RISK:g}, r_plus/r_minus none; 1 lets every risk through; no effect without S)",
+    )
     seed: Annotated[int, Field(ge=0, le=MAX_SEED)] | None = Field(None, description="default: a fresh random seed, returned in the summary")
     include_rejected: bool = Field(
         False,
@@ -81,6 +88,7 @@ class SamplePublic(BaseModel):
     mode: str
     success_mean: float | None
     success_std: float | None
+    severe_risk: float | None = Field(None, description="the severity model S's predicted severe risk here (null: the model has no S)")
     explanation: ExplanationPublic | None = Field(
         description='why it was accepted (see POST /v1/models/{id}/explain); null unless the request asked "explain": true (and for r_minus)'
     )
@@ -118,7 +126,8 @@ class SampleSummary(BaseModel):
     robust_step: float | None = Field(
         None, description="guided's ranking step in length scales (0: F at the candidate alone); null for r_plus/r_minus"
     )
-    within_data: bool | None = Field(None, description="whether guided kept to F's data range; null for r_plus/r_minus")
+    within_data: bool | None = Field(None, description="whether guided kept to the range the robot tried; null for r_plus/r_minus")
+    max_severe_risk: float | None = Field(None, description="the severe-risk bound the sampler applied where the model has S (null: none)")
 
 
 class SampleResponse(BaseModel):
@@ -134,8 +143,13 @@ class PredictRequest(Strict):
 
 class Prediction(BaseModel):
     parameters: dict[str, float]
-    success_mean: float
+    success_mean: float = Field(description="F's mean (F's prior 0 where its value is not a finite number)")
     success_std: float
+    severe_risk: float | None = Field(None, description="the severity model S's predicted severe risk (null: the model has no S)")
+    accepted: bool = Field(
+        True, description="false where the parameters are outside their bounds or F's value is not finite (reasons say which)"
+    )
+    reasons: list[str] = Field(default_factory=list, description="why the parameters are not admissible (empty when accepted)")
 
 
 class PredictResponse(BaseModel):
@@ -154,6 +168,11 @@ class ExplainRequest(Strict):
             description="the success F must predict for guided sampling to return these parameters",
         ),
     ] = 0.5
+    max_severe_risk: SevereRiskBound | None = Field(
+        DEFAULT_MAX_SEVERE_RISK,
+        description="parameters whose severe risk under the model's severity model S exceeds this are not accepted "
+        f"(default guided's {DEFAULT_MAX_SEVERE_RISK:g}; null: no bound; no effect without S)",
+    )
 
 
 class Outcome(Strict):

@@ -56,7 +56,7 @@ def test_sample_prints_json_lines(drawer_file, capsys):
     lines = [json.loads(l) for l in capsys.readouterr().out.splitlines()]
     assert (
         len(lines) == 4
-        and set(lines[0]) == {"parameters", "mode", "success_mean", "success_std", "method"}
+        and set(lines[0]) == {"parameters", "mode", "success_mean", "success_std", "severe_risk", "method"}
         and lines[0]["method"] == "guided"
     )
     assert set(lines[0]["parameters"]) == {"dx", "dy", "dz"} and lines[0]["mode"] == "default"

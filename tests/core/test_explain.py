@@ -145,7 +145,7 @@ def test_cli_explain_json_contract(tmp_path, capsys, drawer_model):
     )
     doc = json.loads(capsys.readouterr().out)
     assert {"accepted", "mode", "literals", "violated", "counterfactual", "text"} <= set(doc)
-    assert set(doc["literals"][0]) == {"relation", "expected", "actual", "holds", "quantity", "margin", "text"}
+    assert set(doc["literals"][0]) == {"relation", "expected", "actual", "holds", "quantity", "margin", "finite", "text"}
     assert doc["counterfactual"]["verified"] is True and "success_mean" in doc["counterfactual"]
     assert (
         main(["explain", str(path), "--context", json.dumps(drawer_context()), "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0.05}']) == 0

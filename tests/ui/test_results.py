@@ -20,7 +20,9 @@ METHODS = ("before", "r_minus", "r_plus", "guided")
 
 
 def is_bound(reason: str) -> bool:
-    return reason.endswith(("below its lower bound", "above its upper bound", "the range the robot tried"))  # bounds, or guided's data range
+    return reason.endswith(
+        ("below its lower bound", "above its upper bound", "the range the robot tried")
+    )  # bounds, or guided's data range
 
 
 def is_f(reason: str) -> bool:

@@ -14,13 +14,21 @@ __all__ = ["predict", "explain", "diagnose"]
 
 
 def predict(services: Services, model_id: int, body: Any) -> dict[str, Any]:
-    """F's mean and std for each parameter set in the context."""
+    """F's mean and std, S's severe risk and admissibility for each parameter set in the context."""
     _, model = model_entry(services, model_id)
-    mean, std = model.predict(body.context, body.parameters)
+    a = model.assess(body.context, body.parameters)
+    risk = [None] * len(body.parameters) if a.severe_risk is None else a.severe_risk.tolist()
     return {
         "predictions": [
-            {"parameters": p, "success_mean": float(m), "success_std": float(s)}
-            for p, m, s in zip(body.parameters, mean.tolist(), std.tolist())
+            {
+                "parameters": p,
+                "success_mean": float(m),
+                "success_std": float(s),
+                "severe_risk": r,
+                "accepted": not why,
+                "reasons": list(why),
+            }
+            for p, m, s, r, why in zip(body.parameters, a.mean.tolist(), a.std.tolist(), risk, a.reasons)
         ]
     }
 
@@ -29,7 +37,7 @@ def explain(services: Services, model_id: int, body: Any) -> dict[str, Any]:
     """Why the model's preconditions accept or reject the parameters (reasoning.explain)."""
 
     _, model = model_entry(services, model_id)
-    return explain_(model, body.context, body.parameters, tau=body.tau).to_json()
+    return explain_(model, body.context, body.parameters, tau=body.tau, max_severe_risk=body.max_severe_risk).to_json()
 
 
 def diagnose(services: Services, model_id: int, body: Any) -> dict[str, Any]:

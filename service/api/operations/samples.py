@@ -66,6 +66,7 @@ def sampler_of(body: Any) -> "Sampler":
         tau=body.tau,
         robust_step=getattr(body, "robust_step", None),
         within_data=getattr(body, "within_data", None),
+        max_severe_risk=getattr(body, "max_severe_risk", None),
     )
 
 
@@ -81,12 +82,14 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     result = sample_parameters(model, body.context, sampler, count=body.count, seed=seed, trace=cap > 0)
     rejections = result.rejections[:cap]
     wanted = result.verified and getattr(body, "explain", False)
-    explanations = [explain(model, body.context, s.parameters, tau=body.tau).to_json() if wanted else None for s in result.samples]
+    bound = {"max_severe_risk": sampler.max_severe_risk}  # explained against the bound the sampler applied
+    explanations = [explain(model, body.context, s.parameters, tau=body.tau, **bound).to_json() if wanted else None for s in result.samples]
     accepted_by = list(sampler.accepted_reasons(result.mode))
     common = {"model_id": model_id, "context": body.context, "verified": result.verified, "seed": seed, "tau": body.tau}
     accepted, rejected = [], []
     for s, e in zip(result.samples, explanations):
         doc = _finite(s.to_json())
+        doc.pop("severe_risk")  # in the answer, not a stored column: /why recomputes it from the model
         accepted.append(dict(common, candidate=doc.pop("id"), **doc, accepted=True, reasons=accepted_by, violated=[], explanation=e))
     for r in rejections:  # the rows' columns directly (F's mean and std in their own; drivers are not stored)
         rejected.append(
