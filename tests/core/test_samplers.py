@@ -74,7 +74,13 @@ def test_strategies_are_immutable_values_that_name_their_method():
     with pytest.raises(dataclasses.FrozenInstanceError):
         Guided().tau = 0.7  # type: ignore[misc]
     assert Guided().to_json() == {"method": "guided", "tau": 0.5, "robust_step": 0.5, "within_data": True, "max_severe_risk": 0.25}
-    assert Algorithm2(verify=False).to_json() == {"method": "r_minus", "tau": 0.5, "robust_step": None, "within_data": None, "max_severe_risk": None}
+    assert Algorithm2(verify=False).to_json() == {
+        "method": "r_minus",
+        "tau": 0.5,
+        "robust_step": None,
+        "within_data": None,
+        "max_severe_risk": None,
+    }
 
 
 @pytest.mark.parametrize(

@@ -131,7 +131,9 @@ def test_the_first_guided_over_rest_equals_the_python_api(shared_client):
         assert [s["parameters"] for s in body["samples"]] == [s.parameters for s in want.samples]
         stored = shared_client.get(f"/v1/samples/{body['samples'][0]['id']}/why").json()
         assert stored["reasons"][0].endswith(
-            "group by F at the candidate" if options else "group within F's data range by F's worst mean within 0.5 length scales"
+            "group by F at the candidate"
+            if options
+            else "group within the range the robot tried by F's worst mean within 0.5 length scales"
         )
         assert (body["summary"]["robust_step"], body["summary"]["within_data"]) == ((0.0, False) if options else (0.5, True))
     for bad, field in (
