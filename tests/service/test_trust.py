@@ -81,7 +81,7 @@ def test_diagnose_and_explain_of_a_risky_grasp_say_risk_is_the_reason(shared_cli
 
 
 def test_non_finite_parameters_are_a_422_naming_the_parameter(shared_client, severe_model):
-    raw = json.dumps({"context": DRAWER_CONTEXT, "parameters": {"dx": 0.5, "dy": 0.0, "dz": 0.0}}).replace("0.5", "NaN")
+    raw = json.dumps({"context": DRAWER_CONTEXT, "parameters": {"dx": 0.123456, "dy": 0.0, "dz": 0.0}}).replace("0.123456", "NaN")
     for path in ("explain", "diagnose"):
         r = shared_client.post(f"/v1/models/{severe_model}/{path}", content=raw, headers={"Content-Type": "application/json"})
         assert 400 <= r.status_code < 500, r.text
