@@ -7,7 +7,10 @@
   grows until preconditions start to fail, over several seeded repetitions; literals seen in
   more than a confidence fraction of repetitions are the likely diagnoses.
 - Correction: parameters moved away from the failure along the diagnosed parameters, accepted
-  by clingo, with the highest success predicted by F.
+  by clingo, with the highest success predicted by F, and (where the model has a severity model
+  S) a severe risk within guided's bound.
+- Severity: where the model has S, its predicted severe risk at the executed parameters, and
+  whether the failure lay where the robot's severe failures were (the nearest executions).
 """
 
 from __future__ import annotations
@@ -26,11 +29,13 @@ from execplain.rules.relations import environment, features, ground
 from execplain.rules.vocabulary import Condition
 from execplain.rules.words import literal_text
 
+from .admissible import bounds_reasons, finite_predict, nonfinite_reason
 from .counterfactual import parameter_regions, shrink
 from .explain import beyond_data_words, format_change, outside_model_data
 from .feasible import default_margin
 from .grounding import ModelView
 from .sample import check_seed
+from .severity import DEFAULT_MAX_SEVERE_RISK, risk_reason, severe_neighbours, severe_risk
 
 F_DOUBT = 0.5  # below this F success (sample's default tau) a correction is flagged as one F expects to fail
 
@@ -69,6 +74,7 @@ class Correction:
     success_std: float
     changed: dict[str, float]
     verified: bool
+    severe_risk: float | None = None  # S's risk at the correction (None: the model has no S)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -77,6 +83,7 @@ class Correction:
             "success_std": self.success_std,
             "changed": self.changed,
             "verified": self.verified,
+            "severe_risk": self.severe_risk,
         }
 
 
@@ -91,6 +98,8 @@ class Diagnosis:
     correction: Correction | None
     text: str
     seconds: float
+    severe_risk: float | None = None  # S's risk at the executed parameters (None: no S, or out of the spec)
+    refusals: tuple[str, ...] = ()  # the executed parameters outside the spec (bounds, non-finite values)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -98,6 +107,8 @@ class Diagnosis:
             "mode": self.mode,
             "diagnoses": [d.to_json() for d in self.diagnoses],
             "correction": self.correction.to_json() if self.correction else None,
+            "severe_risk": self.severe_risk,
+            "refusals": list(self.refusals),
             "text": self.text,
             "seconds": self.seconds,
         }
@@ -164,7 +175,20 @@ def diagnose(
     correction = _correct(model, ctx, vector, g, mode, diagnoses, rng)
     outside = [] if correction is None else outside_model_data(model, ctx, [correction.parameters[n] for n in spec.parameter_names])
     text = _text(spec, method, mode, verdict, diagnoses, correction, outcome, outside)
-    return Diagnosis(method, mode, tuple(diagnoses), correction, text, time.perf_counter() - t0)
+    refusals = bounds_reasons(spec, vector)
+    if not finite_predict(model.success_model, g.features)[2][0]:
+        refusals.append(nonfinite_reason(spec, g.features[0]))
+    S, risk = getattr(model, "severity_model", None), None
+    if S is not None and not refusals:
+        risk = float(severe_risk(S, g.features)[0])
+        near = severe_neighbours(S, g.features[0])
+        if risk > DEFAULT_MAX_SEVERE_RISK:
+            text += f"\nThe severity model foresaw it: {risk_reason(risk, DEFAULT_MAX_SEVERE_RISK, near)}; guided would not execute these parameters."
+        else:
+            text += f"\nThe severity model predicted severe risk {risk:.2f} here (within max_severe_risk {DEFAULT_MAX_SEVERE_RISK:g})."
+    if refusals:
+        text += "\nThe executed parameters are outside the spec: " + "; ".join(refusals) + "."
+    return Diagnosis(method, mode, tuple(diagnoses), correction, text, time.perf_counter() - t0, risk, tuple(refusals))
 
 
 def _drivers(spec: Any, relations: list[str]) -> tuple[str, ...]:
@@ -301,12 +325,26 @@ def _correct(
     if ok.size == 0:
         return None
     X = features(spec, env)[ok]
-    mean, std = model.success_model.predict(X)
+    mean, std, fine = finite_predict(model.success_model, X)
+    S = getattr(model, "severity_model", None)
+    risk = None if S is None else severe_risk(S, X)
+    keep = fine if risk is None else fine & (risk <= DEFAULT_MAX_SEVERE_RISK)  # no correction the severity model calls too risky
+    if not keep.any():
+        return None
+    ok, X, mean, std = ok[keep], X[keep], mean[keep], std[keep]
+    risk = None if risk is None else risk[keep]
     move = np.abs(cand[ok] - vector[None, :]).sum(axis=1)
     best = int(np.lexsort((move, -mean.round(6)))[0])
     row = cand[ok[best]]
     changed = {spec.parameter_names[i]: float(row[i] - vector[i]) for i in range(vector.size) if row[i] != vector[i]}
-    return Correction({n_: float(v) for n_, v in zip(spec.parameter_names, row)}, float(mean[best]), float(std[best]), changed, True)
+    return Correction(
+        {n_: float(v) for n_, v in zip(spec.parameter_names, row)},
+        float(mean[best]),
+        float(std[best]),
+        changed,
+        True,
+        None if risk is None else float(risk[best]),
+    )
 
 
 def _text(

@@ -203,6 +203,7 @@ class Correction:
     success_std: float
     changed: dict[str, float]
     verified: bool
+    severe_risk: float | None = None
 
 
 @dataclass(frozen=True)
@@ -213,6 +214,8 @@ class Diagnosis:
     correction: Correction | None
     text: str
     seconds: float = 0.0
+    severe_risk: float | None = None  # the severity model's risk at the executed parameters
+    refusals: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

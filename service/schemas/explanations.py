@@ -155,6 +155,7 @@ class CorrectionPublic(BaseModel):
     success_std: float
     changed: dict[str, float]
     verified: bool
+    severe_risk: float | None = Field(None, description="the severity model's predicted risk at the correction (null: no severity model)")
 
 
 class DiagnosisPublic(BaseModel):
@@ -164,5 +165,11 @@ class DiagnosisPublic(BaseModel):
     mode: str
     diagnoses: list[CausePublic]
     correction: CorrectionPublic | None
+    severe_risk: float | None = Field(
+        None, description="the severity model's predicted risk at the executed parameters (null: no severity model, or out of the spec)"
+    )
+    refusals: list[str] = Field(
+        default_factory=list, description="how the executed parameters lie outside the spec (bounds, non-finite values)"
+    )
     text: str
     seconds: float = Field(description="time taken (reported only: the search is bounded by counts)")
