@@ -64,12 +64,19 @@ class Plan:
             self._spread = np.minimum(rel[:, None] * sm.length_scale[self.pdims][None, :], self.width[None, :] / 4.0)
             self.data_range = data_range(sm, self.pdims, self.width)
             self.data_names = spec.parameter_names
+        # the same range per feature of F (unbounded elsewhere): guided's stencil counts F's prior beyond it
+        dims = self.fdims if self.mixed else self.pdims
+        self.data_box: tuple[np.ndarray, np.ndarray] | None = None
+        if self.data_range is not None:
+            lo, hi = np.full(sm.X.shape[1], -np.inf), np.full(sm.X.shape[1], np.inf)
+            lo[dims], hi[dims] = self.data_range
+            self.data_box = (lo, hi)
         # the relation grounding as one function per context (reasoning.compiled; None: the plain path)
         self._compiled = compiled
         self._bind = compile_grounding(spec) if compiled else None
         self._binds: dict[tuple[int, ...], Any] = {}
         self.context_free = spec.mode is None and not self.cdims and not self.mixed  # one mode, nothing fixed by the context
-        self._steps: dict[float, np.ndarray] = {}
+        self._steps: dict[tuple[float, bool], np.ndarray] = {}
         self._centres: dict[tuple[int, float], np.ndarray] = {}
         self._proposals: dict[tuple[Any, int], Any] = {}
 
@@ -120,11 +127,16 @@ class Plan:
         J = jacobian_at(self.spec, context, P_hat)
         return sampler.parameter_proposal(self, centres, P_hat, J, parameter_length_scales(self.success_model.length_scale, J))
 
-    def robust_steps(self, step: float) -> np.ndarray:
-        """:func:`execplain.reasoning.ranking.robust_steps` for this model, per step (computed once)."""
-        out = self._steps.get(step)
+    def robust_steps(self, step: float, within_data: bool = True) -> np.ndarray:
+        """:func:`execplain.reasoning.ranking.robust_steps` for this model, per step (computed once);
+        ``within_data``: each step at most a quarter of the range the robot tried."""
+        key = (step, within_data)
+        out = self._steps.get(key)
         if out is None:
-            out = self._steps[step] = robust_steps(self.success_model, self.width, self.pdims, step)
+            rng = self.data_range if within_data and not self.mixed else None
+            out = self._steps[key] = robust_steps(
+                self.success_model, self.width, self.pdims, step, None if rng is None else rng[1] - rng[0]
+            )
         return out
 
     def centres(self, mode: int, constraint: np.ndarray | None, tau: float, k: int | None = None) -> np.ndarray:

@@ -6,6 +6,11 @@ worst of them, less F's std bound at the candidate. Next to the edge of a succes
 off within half a length scale, so a candidate there (where a small execution error fails) loses
 to one inside. The first guided ranked by min(F(x), 1) - std alone (``robust_step=0``).
 
+Where guided keeps to the range the robot tried, a stencil point beyond that range counts F's
+prior there (0: no evidence of success), and each step is at most a quarter of the range: a
+candidate at the edge of what was tried loses to one inside it, as one at the edge of F's
+success region does.
+
 Candidates outside the range the robot tried (per parameter, or per parameter-driven feature) do
 not compete: there F's mean is extrapolation over its length scale, not experience. A parameter
 the data hardly varied is held to the little it was tried over: absence of evidence is never
@@ -36,34 +41,51 @@ __all__ = [
     "outside_range",
     "outside_features",
     "best_of_groups",
+    "Box",
 ]
 
 ROBUST_STEP = 0.5  # guided ranks by F's worst mean within this many length scales along each free parameter
 BOUND_KERNEL_TERMS = 50_000  # from this many candidate x training-point terms per batch, score the stencil only where it can win
 
 
-def robust_steps(sm: "SuccessModel", width: np.ndarray, dims: list[int], step: float) -> np.ndarray:
+def robust_steps(sm: "SuccessModel", width: np.ndarray, dims: list[int], step: float, data_width: np.ndarray | None = None) -> np.ndarray:
     """Per feature (w,), how far :func:`robust_score` looks along it: ``step`` of F's length scale
     for the free parameters ``dims`` (capped at a quarter of their range ``width``, like the
-    proposal; a flat dimension's length scale can be 60 m), 0 elsewhere (constraints are given,
-    not executed)."""
+    proposal; a flat dimension's length scale can be 60 m, and at a quarter of ``data_width``,
+    the range the robot tried, where given), 0 elsewhere (constraints are given, not executed)."""
     steps = np.zeros(sm.X.shape[1])
     steps[dims] = np.minimum(step * sm.length_scale[dims], width / 4.0)
+    if data_width is not None:
+        steps[dims] = np.minimum(steps[dims], np.asarray(data_width, dtype=float) / 4.0)
     return steps
 
 
-def stencil_worst(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> np.ndarray:
+Box = tuple[np.ndarray, np.ndarray]  # per feature (w,) the lowest and highest value the robot tried (-inf/inf: unbounded)
+
+
+def _beyond(points: np.ndarray, box: Box | None) -> np.ndarray | None:
+    """Rows of ``points`` (m, w) outside ``box`` (None: no box)."""
+    if box is None:
+        return None
+    return ((points < box[0]) | (points > box[1])).any(axis=1)
+
+
+def stencil_worst(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray, box: Box | None = None) -> np.ndarray:
     """min over x +- steps_j (each feature with a non-zero step) of F's screened mean clipped to 1,
     per candidate (m,); +inf without steps. One screen call for the whole stencil. ``steps`` (d, w)
-    gives the moves as rows (mixed features: one parameter's step moves several features)."""
+    gives the moves as rows (mixed features: one parameter's step moves several features). A
+    stencil point outside ``box`` (the range the robot tried) counts 0, F's prior."""
     m = x.shape[0]
     if steps.ndim == 2:
         moves = steps[np.flatnonzero(np.abs(steps).sum(axis=1) > 0)]
         if moves.shape[0] == 0 or m == 0:
             return np.full(m, np.inf)
         both = np.concatenate([-moves, moves])  # (2d, w)
-        mean_all = sm.screen_mean((x[None] + both[:, None, :]).reshape(-1, x.shape[1]))
-        return np.minimum(mean_all.reshape(-1, m), 1.0).min(axis=0)
+        pts = (x[None] + both[:, None, :]).reshape(-1, x.shape[1])
+        mean_all = np.minimum(sm.screen_mean(pts), 1.0)
+        if (out := _beyond(pts, box)) is not None:
+            mean_all = np.where(out, 0.0, mean_all)
+        return mean_all.reshape(-1, m).min(axis=0)
     moved = np.flatnonzero(steps)
     if moved.size == 0 or m == 0:
         return np.full(m, np.inf)
@@ -71,8 +93,11 @@ def stencil_worst(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> np.nd
     k = np.arange(moved.size)
     stencil[2 * k, :, moved] -= steps[moved][:, None]
     stencil[2 * k + 1, :, moved] += steps[moved][:, None]
-    mean_all = sm.screen_mean(stencil.reshape(-1, x.shape[1]))
-    return np.minimum(mean_all.reshape(-1, m), 1.0).min(axis=0)
+    pts = stencil.reshape(-1, x.shape[1])
+    mean_all = np.minimum(sm.screen_mean(pts), 1.0)
+    if (out := _beyond(pts, box)) is not None:
+        mean_all = np.where(out, 0.0, mean_all)
+    return mean_all.reshape(-1, m).min(axis=0)
 
 
 def _robust(top: np.ndarray, worst: np.ndarray, std: np.ndarray) -> np.ndarray:
@@ -80,12 +105,12 @@ def _robust(top: np.ndarray, worst: np.ndarray, std: np.ndarray) -> np.ndarray:
     return np.minimum(top, worst) - std
 
 
-def robust_score(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def robust_score(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray, box: "Box | None" = None) -> tuple[np.ndarray, np.ndarray]:
     """(F's screened mean at x, guided's ranking score) for candidates x (m, w): the worst of F's
-    clipped means at x and on its stencil, less F's std bound at x (all steps 0: the first
-    guided's min(F(x), 1) - std)."""
+    clipped means at x and on its stencil (0 beyond ``box``), less F's std bound at x (all steps
+    0: the first guided's min(F(x), 1) - std)."""
     mean, std_ub = sm.screen(x)
-    return mean, _robust(np.minimum(mean, 1.0), stencil_worst(sm, x, steps), std_ub)
+    return mean, _robust(np.minimum(mean, 1.0), stencil_worst(sm, x, steps, box), std_ub)
 
 
 def data_range(sm: "SuccessModel", dims: list[int], width: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
@@ -142,6 +167,7 @@ def _contest(
     steps: np.ndarray,
     groups: int,
     size: int,
+    box: Box | None = None,
 ) -> np.ndarray:
     """Robust scores where they can change a group's winner, plain ones elsewhere: the robust
     score is at most the plain one (min(mean, 1) - std), so after each group's plain leader only
@@ -155,24 +181,25 @@ def _contest(
     if lead.size == 0:
         return out
     bound = np.full(groups, np.inf)
-    bound[lead // size] = _robust(top[lead], stencil_worst(sm, x[lead], steps), std[lead])
+    bound[lead // size] = _robust(top[lead], stencil_worst(sm, x[lead], steps, box), std[lead])
     out[lead] = bound[lead // size]
     rivals = np.flatnonzero(reach & (plain >= np.repeat(bound, size)))
     rivals = rivals[~np.isin(rivals, lead)]
     if rivals.size:
-        out[rivals] = _robust(top[rivals], stencil_worst(sm, x[rivals], steps), std[rivals])
+        out[rivals] = _robust(top[rivals], stencil_worst(sm, x[rivals], steps, box), std[rivals])
     return out
 
 
 def best_of_groups(
-    sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: float, groups: int, size: int, steps: np.ndarray
+    sm: "SuccessModel", x: np.ndarray, ok: np.ndarray, tau: float, groups: int, size: int, steps: np.ndarray, box: Box | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """guided: per group of ``size`` candidates the one R accepts (``ok``) with the best robust
     score, if F's exact mean there reaches tau.
 
     F is screened on ``ok`` candidates only (float32 means, an upper bound of the std); a group
     where no candidate's screened mean reaches tau offers its highest mean, which then fails the
-    exact (float64) check. Returns (chosen, below_tau, outranked)."""
+    exact (float64) check. ``box``: the range the robot tried, per feature (the stencil counts F's
+    prior beyond it). Returns (chosen, below_tau, outranked)."""
     n = x.shape[0]
     f, score = np.full((2, n), -np.inf)
     idx = np.flatnonzero(ok)
@@ -188,9 +215,9 @@ def best_of_groups(
                 reach[idx] = on
                 std = np.zeros(n)
                 std[idx] = std_ub
-                score = _contest(sm, x, score, reach, np.minimum(f, 1.0), std, steps, groups, size)
+                score = _contest(sm, x, score, reach, np.minimum(f, 1.0), std, steps, groups, size, box)
             elif on.any():  # few: one stencil call for all (fewer numpy calls; the same winners)
-                score[idx[on]] = _robust(top[on], stencil_worst(sm, x[idx[on]], steps), std_ub[on])
+                score[idx[on]] = _robust(top[on], stencil_worst(sm, x[idx[on]], steps, box), std_ub[on])
     best = np.argmax(score.reshape(groups, size), axis=1)
     rows = np.arange(groups) * size + best
     cand = rows[np.isfinite(f[rows])]

@@ -35,7 +35,7 @@ import numpy as np
 
 from execplain.rules.errors import InputError, SamplingError
 from execplain.rules.experiences import parse_context
-from execplain.rules.relations import environment, features, ground_mode
+from execplain.rules.relations import environment, features, ground_mode, quantities
 
 from .candidates import Candidates, Rejection, count_reasons, f_drivers, trace_rejections
 from .features import features_at, jacobian_at, parameter_drivers
@@ -80,6 +80,7 @@ __all__ = [
     "OUTRANKED",
     "BEYOND_DATA",
     "SEVERE_RISK",
+    "NONFINITE",
     "ROBUST_STEP",
     "f_drivers",
     "f_rejection_reason",
@@ -94,6 +95,7 @@ MAX_TRACE = 10_000
 FIRST_BATCH = 16  # candidates in the first batch at least (one group of guided's 16) ...
 MAX_BATCH = 16_384  # ... and at most in any batch
 MAX_SEED = 2**63 - 1  # seeds are stored with samples (a 64-bit integer column)
+NONFINITE = "a relation's quantity is not a finite number"  # by_literal: candidates refused for it
 
 
 @dataclass(frozen=True)
@@ -404,6 +406,15 @@ def sample_parameters(
             risky = risk > bound
             ok &= ~risky
         chosen, f_low, outranked = sampler.select(plan, x, ok, per_round, group, proposal.steps)
+        nonfinite = None
+        if chosen.any():  # a user's relation can be NaN or infinite where its expression is undefined: never a sample
+            rows = np.flatnonzero(chosen)
+            with np.errstate(all="ignore"):
+                bad = ~np.isfinite(quantities(spec, environment(spec, ctx, params[rows]))).all(axis=1)
+            if bad.any():
+                chosen[rows[bad]] = False
+                nonfinite = np.zeros(n, dtype=bool)
+                nonfinite[rows[bad]] = True
         cands = Candidates(x, params, out_low, out_high, beyond_low, beyond_high, verdict, f_low, outranked, chosen, risky, risk, bound)
         # examine candidates in draw order (groups for guided) only up to the count-th accepted one
         pos = np.flatnonzero(chosen)
@@ -415,6 +426,8 @@ def sample_parameters(
         n_accepted += take.size
         rej = np.flatnonzero(~chosen[:stop])
         count_reasons(by_literal, cands, rej, spec.parameter_names, data_names)
+        if nonfinite is not None and (cnt := int(np.count_nonzero(nonfinite[rej]))):
+            by_literal[NONFINITE] += cnt
         if trace and len(rejections) < MAX_TRACE:
             rejections += trace_rejections(
                 sm, examined, cands, rej[: MAX_TRACE - len(rejections)], sampler.tau, spec.parameter_names, pdims, data_names, drivers_of

@@ -284,8 +284,9 @@ class Guided(Sampler):
     def select(
         self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-        steps = plan.robust_steps(self.robust_step) if steps is None else steps
-        return best_of_groups(plan.success_model, x, ok, self.tau, groups, group, steps)
+        steps = plan.robust_steps(self.robust_step, self.within_data) if steps is None else steps
+        box = plan.data_box if self.within_data else None
+        return best_of_groups(plan.success_model, x, ok, self.tau, groups, group, steps, box)
 
     def accepted_reasons(self, mode: str) -> tuple[str, ...]:
         step = self.robust_step

@@ -73,7 +73,7 @@ def test_robust_steps_are_half_a_length_scale_capped_at_a_quarter_of_the_range(d
 @given(seed=st.integers(0, 2**31), tau=st.floats(0.3, 0.9))
 def test_each_chosen_candidate_has_the_best_robust_score_of_its_group(drawer_model, seed, tau):
     sm = drawer_model.success_model
-    steps = robust_steps(sm, widths(drawer_model), list(drawer_model.spec.parameter_dims), ROBUST_STEP)
+    steps, box = drawer_model.plan.robust_steps(ROBUST_STEP), drawer_model.plan.data_box  # kept to the range the robot tried
     res = sample_parameters(drawer_model, drawer_context(), sampler_for(tau=tau, group_size=16), count=6, seed=seed, trace=True)
     rejected = {r.id: r for r in res.rejections}
     chosen = sorted(set(range(res.candidates)) - set(rejected))
@@ -84,7 +84,7 @@ def test_each_chosen_candidate_has_the_best_robust_score_of_its_group(drawer_mod
         if not rivals:
             continue
         x = feature_rows(drawer_model, drawer_context(), np.vstack([row] + [list(r.parameters.values()) for r in rivals]))
-        _, score = robust_score(sm, x, steps)
+        _, score = robust_score(sm, x, steps, box)
         assert score[0] >= score[1:].max() - 1e-6
 
 
@@ -232,16 +232,16 @@ def test_the_bounded_ranking_picks_the_winners_of_scoring_every_candidate(drawer
     sample_module.BOUND_KERNEL_TERMS, saved = bound_from, sample_module.BOUND_KERNEL_TERMS
 
     sm = drawer_model.success_model
-    steps = robust_steps(sm, widths(drawer_model), list(drawer_model.spec.parameter_dims), ROBUST_STEP)
+    steps, box = drawer_model.plan.robust_steps(ROBUST_STEP), drawer_model.plan.data_box
     rng = np.random.default_rng(seed)
     groups = 12
     x = sm.X[rng.integers(0, sm.X.shape[0], groups * size)] + rng.normal(0, spread, (groups * size, sm.X.shape[1]))
     ok = rng.random(groups * size) < 0.8
     try:
-        chosen, below, outranked = _best_of_groups(sm, x, ok, tau, groups, size, steps)
+        chosen, below, outranked = _best_of_groups(sm, x, ok, tau, groups, size, steps, box)
     finally:
         sample_module.BOUND_KERNEL_TERMS = saved
-    mean, score = robust_score(sm, x, steps)  # the reference: every candidate scored
+    mean, score = robust_score(sm, x, steps, box)  # the reference: every candidate scored
     full = np.where(ok, np.where(mean >= tau, score, -1e9 + mean), -np.inf).reshape(groups, size)
     for g in range(groups):
         rows = np.arange(g * size, (g + 1) * size)
