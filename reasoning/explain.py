@@ -158,12 +158,14 @@ def success_check(model: ModelView, features: np.ndarray, tau: float, jacobian: 
     mean, std, fine = finite_predict(sm, features)
     if not fine[0]:
         return SuccessCheck(float(mean[0]), float(std[0]), float(tau), ())
-    if spec.mixed:
-        if jacobian is None:
-            raise ValueError("success_check needs dX/dP for a spec with mixed features")
-        drivers = parameter_drivers(sm, features, jacobian, spec.parameter_names)[0]
-    else:
-        drivers = f_drivers(sm, features, list(spec.parameter_dims), spec.parameter_names)[0]
+    with np.errstate(all="ignore"):  # far from F's data the gradient can overflow: such drivers are dropped
+        if spec.mixed:
+            if jacobian is None:
+                raise ValueError("success_check needs dX/dP for a spec with mixed features")
+            drivers = parameter_drivers(sm, features, jacobian, spec.parameter_names)[0]
+        else:
+            drivers = f_drivers(sm, features, list(spec.parameter_dims), spec.parameter_names)[0]
+    drivers = tuple((n, g) for n, g in drivers if np.isfinite(g))
     return SuccessCheck(float(mean[0]), float(std[0]), float(tau), drivers)
 
 

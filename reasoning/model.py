@@ -162,11 +162,12 @@ class ExecutionModel:
     def ground(self, context: Mapping[str, np.ndarray], parameters: np.ndarray) -> Grounding:
         """Ground one parsed context (:func:`execplain.rules.experiences.parse_context`) with parameter rows (n, p)."""
         params = np.atleast_2d(np.asarray(parameters, dtype=float))
-        env = environment(self.spec, context, params)
-        q = quantities(self.spec, env)
-        mode = int(ground_mode(self.spec, env)[0])
-        mq = relations_mode_quantity(self.spec, env)
-        return Grounding(env, q, ground(self.spec, env, q), mode, features(self.spec, env), None if mq is None else float(mq[0]))
+        with np.errstate(all="ignore"):  # a user's expression may be undefined here: the verbs read non-finite values as reasons
+            env = environment(self.spec, context, params)
+            q = quantities(self.spec, env)
+            mode = int(ground_mode(self.spec, env)[0])
+            mq = relations_mode_quantity(self.spec, env)
+            return Grounding(env, q, ground(self.spec, env, q), mode, features(self.spec, env), None if mq is None else float(mq[0]))
 
     def require_learned(self, mode: int) -> str:
         name = self.spec.modes[mode]
@@ -361,9 +362,10 @@ def learn_model(
         raise LearningError(
             f"none of the {len(experiences)} experiences of action {spec.name!r} is of object {object_name!r}", field="object"
         )
-    env = environment(spec, data.context, data.parameters)
-    states = ground(spec, env)
-    modes = ground_mode(spec, env)
+    with np.errstate(all="ignore"):  # a user's relation undefined at an experience reads as false (no comparison holds)
+        env = environment(spec, data.context, data.parameters)
+        states = ground(spec, env)
+        modes = ground_mode(spec, env)
     pre = learn_preconditions(spec, states, modes, data.success, entropy_threshold)
     counts = RelationCounts.of(spec, states, modes, data.success)
     X = features(spec, env)

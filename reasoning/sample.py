@@ -396,7 +396,9 @@ def sample_parameters(
             ok &= ~(beyond_low | beyond_high).any(axis=1)
         verdict = None
         if checker is not None and grounding is not None:
-            verdict = checker.check(grounding(params), np.full(n, mode, dtype=spec.code_dtype))
+            with np.errstate(all="ignore"):  # a user's relation undefined here: no literal holds, and the sample is refused below
+                codes = grounding(params)
+            verdict = checker.check(codes, np.full(n, mode, dtype=spec.code_dtype))
             ok &= verdict.accepted
         risky = risk = None
         if bound is not None and severity is not None:  # S asked where everything else accepts (float64: the reported risk)
