@@ -8,7 +8,9 @@ worse than the model's reference (held-out check for sparse F, leave-one-out for
 reported as hyperparameter drift, and with ``refit="auto"`` an exact F (which holds its data) is
 refitted; a sparse F cannot be (the old experiences are not in it), so the report asks for a
 full ``learn``, as the service's scheduled refit does. Versions never change: a new one names its
-parent and what it learned from in ``metadata["lineage"]``.
+parent and what it learned from in ``metadata["lineage"]``. The severity model S takes the new
+points as F does (at its hyperparameters); a parent without S that meets its first severe
+failures gets an S fitted to the new experiences (the parent's own labels are not in it).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from execplain.rules.experiences import parse_experiences
 from execplain.rules.relations import environment, features, ground, ground_mode
 
 from .model import ExecutionModel
+from .severity import fit_severity_model
 from .sparse import EXACT_MAX, SparseSuccessModel, brier_score, fit_sparse_success_model, sparse_at
 from .success import SuccessModel, fit_success_model, lower_solve
 
@@ -131,6 +134,13 @@ def update_model(
         success, train_modes = old.add(X_new, y_new), model.train_modes
     if refitted:
         n_at_fit = n_total
+    severe_new = np.asarray([s == "severe" for s in data.severity], dtype=float)
+    severity, severity_note = model.severity_model, "unchanged"
+    if severity is not None:
+        severity, severity_note = severity.add(X_new, severe_new), "conditioned on the new experiences"
+    elif severe_new.any():
+        severity = fit_severity_model(X_new, severe_new, random_state=random_state, max_exact=max_exact)
+        severity_note = "fitted to the new experiences (the parent had no severity model)"
     update = {
         **drift,
         "new_experiences": len(data),
@@ -140,6 +150,7 @@ def update_model(
         "refit_needed": bool(drift["drift"] and not refitted),
         "refit_due": bool(not refitted and n_total >= growth_factor * n_at_fit),
         "n_at_hyperparameter_fit": n_at_fit,
+        "severity_model": severity_note,
     }
     lineage = {
         "parent": parent,
@@ -159,4 +170,5 @@ def update_model(
         train_modes=train_modes,
         metadata=metadata,
         relation_counts=counts,
+        severity_model=severity,
     )

@@ -207,3 +207,14 @@ def test_sampling_never_returns_a_candidate_whose_relation_is_not_finite():
             assert NONFINITE in exc.by_literal or exc.by_literal
             continue
         assert (res.parameters[:, 0] <= 1.0).all()
+
+
+def test_an_update_carries_s_forward_and_a_first_severe_failure_brings_one(grasp_spec, drawer_experiences):
+    from execplain.reasoning import update_model
+
+    with_s = learn_model(grasp_spec, drawer_experiences[:60], "drawer_handle")
+    newer = update_model(with_s, drawer_experiences[60:])
+    assert newer.severity_model is not None and newer.severity_model.n_train == len(drawer_experiences)
+    calm = [r for r in drawer_experiences[:60] if r["severity"] != "severe"]
+    first = update_model(learn_model(grasp_spec, calm, "drawer_handle"), drawer_experiences[60:])
+    assert first.severity_model is not None and "parent had no severity model" in first.metadata["update"]["severity_model"]
