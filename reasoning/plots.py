@@ -19,10 +19,13 @@ import numpy as np
 from execplain.rules.experiences import parse_context, parse_experiences
 from execplain.rules.relations import environment, features, ground, ground_mode
 
+from .severity import DEFAULT_MAX_SEVERE_RISK
+
 __all__ = [
     "training_points",
     "training_points_figure",
     "success_map_figure",
+    "severe_map_png",
     "figure_png",
     "save_figure",
     "training_points_png",
@@ -144,12 +147,15 @@ def _success_mean(success_model: Any, x: np.ndarray) -> np.ndarray:
     return success_model.predict(x)[0]
 
 
-def success_map_figure(model: Any, experiences: Sequence[Mapping[str, Any]], title: str, grid: int = GRID) -> Any:
+def success_map_figure(model: Any, experiences: Sequence[Mapping[str, Any]], title: str, grid: int = GRID, severe: bool = False) -> Any:
     """F's predicted success over two feature dimensions, with R's accepted region (clingo's
     verdict on the same grid) outlined: grasps over (dx, dz) and (dx, dy) at the median context,
-    pulls over (object-goal x, duration) on the goal's line."""
+    pulls over (object-goal x, duration) on the goal's line. ``severe``: the severity model S's
+    predicted severe risk on the same grid instead, with guided's bound outlined (dashed)."""
 
     spec = model.spec
+    if severe and getattr(model, "severity_model", None) is None:
+        raise SuccessMapUnavailable("the model has no severity model: none of its experiences failed severely")
     unit = np.linspace(-1.0, 1.0, grid)
     if spec.name == "pull":
         panels = [("object - goal x [m]", "duration [s]", np.linspace(0.0, 0.35, grid), np.linspace(0.0, 4.0, grid))]
@@ -167,11 +173,13 @@ def success_map_figure(model: Any, experiences: Sequence[Mapping[str, Any]], tit
         gx, gy = np.meshgrid(xs, ys)
         ctx, params = _panel_inputs(spec, contexts, median, gx, gy, yl.startswith("dz"))
         env = environment(spec, ctx, params)
-        mean = _success_mean(model.success_model, features(spec, env))
+        mean = _success_mean(model.severity_model if severe else model.success_model, features(spec, env))
         accepted = model.checker().check(ground(spec, env), ground_mode(spec, env)).accepted
+        if severe and 0.0 < DEFAULT_MAX_SEVERE_RISK < mean.max():
+            ax.contour(gx, gy, mean.reshape(gx.shape), levels=[DEFAULT_MAX_SEVERE_RISK], colors="k", linewidths=1.0, linestyles="dashed")
         im = ax.imshow(
             mean.reshape(gx.shape),
-            cmap="RdYlGn",
+            cmap="Reds" if severe else "RdYlGn",
             vmin=0,
             vmax=1,
             origin="lower",
@@ -182,11 +190,18 @@ def success_map_figure(model: Any, experiences: Sequence[Mapping[str, Any]], tit
         ax.contour(gx, gy, accepted.reshape(gx.shape).astype(float), levels=[0.5], colors="k", linewidths=1.2)
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
-    fig.suptitle(title + " (black: R's accepted region)")
+    fig.suptitle(
+        title
+        + (f" (black: R's accepted region; dashed: severe risk {DEFAULT_MAX_SEVERE_RISK:g})" if severe else " (black: R's accepted region)")
+    )
     right = 1.0 - 0.22 / len(panels)
     fig.subplots_adjust(left=0.15 / len(panels), right=right, bottom=0.12, top=0.89, wspace=0.25)
     # one colour bar on an axes placed by hand: matplotlib's automatic placement costs more than the map
-    fig.colorbar(im, cax=fig.add_axes((right + 0.03 / len(panels), 0.12, 0.03 / len(panels), 0.77)), label="F: predicted success")
+    fig.colorbar(
+        im,
+        cax=fig.add_axes((right + 0.03 / len(panels), 0.12, 0.03 / len(panels), 0.77)),
+        label="S: predicted severe risk" if severe else "F: predicted success",
+    )
     return fig
 
 
@@ -210,3 +225,9 @@ def training_points_png(spec: Any, experiences: Sequence[Mapping[str, Any]], tit
 def success_map_png(model: Any, experiences: Sequence[Mapping[str, Any]], title: str, dpi: int = 100) -> bytes:
     """F's success map with R's accepted region as PNG bytes."""
     return figure_png(success_map_figure(model, experiences, title), dpi)
+
+
+def severe_map_png(model: Any, experiences: Sequence[Mapping[str, Any]], title: str, dpi: int = 100) -> bytes:
+    """The severity model's risk map with R's accepted region and guided's bound as PNG bytes
+    (SuccessMapUnavailable for a model without one)."""
+    return figure_png(success_map_figure(model, experiences, title, severe=True), dpi)

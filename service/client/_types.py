@@ -249,6 +249,7 @@ class Model:
     created_at: str
     experience_ids: tuple[int, ...] | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
+    severity_model: bool = False  # whether it carries a severity model S
 
 
 @dataclass(frozen=True)

@@ -57,6 +57,9 @@ class ModelPublic(BaseModel):
     n_experiences: int
     entropy_threshold: float
     modes: dict[str, ModePublic]
+    severity_model: bool = Field(
+        False, description="whether the model carries a severity model S (learned where some experience failed severely)"
+    )
     created_at: datetime
     experience_ids: list[int] | None = Field(None, description="the experiences it was learned from (single-model reads only)")
     metadata: dict[str, Any] = Field(default_factory=dict)

@@ -86,3 +86,12 @@ def test_non_finite_parameters_are_a_422_naming_the_parameter(shared_client, sev
         r = shared_client.post(f"/v1/models/{severe_model}/{path}", content=raw, headers={"Content-Type": "application/json"})
         assert 400 <= r.status_code < 500, r.text
         assert "dx" in json.dumps(r.json()["detail"])
+
+
+def test_the_severe_map_is_drawn_for_a_model_with_s_and_refused_without(shared_client, severe_model):
+    assert shared_client.get(f"/v1/models/{severe_model}").json()["severity_model"] is True
+    r = shared_client.get(f"/v1/models/{severe_model}/plots/severe_map.png")
+    assert r.status_code == 200 and r.content[:4] == b"\x89PNG"
+    seeded = next(m for m in shared_client.get("/v1/models").json()["models"] if not m["severity_model"])
+    r = shared_client.get(f"/v1/models/{seeded['id']}/plots/severe_map.png")
+    assert r.status_code == 409 and r.json()["detail"]["field"] == "model_id"

@@ -37,6 +37,7 @@ def model_public(row: ModelRow, with_ids: bool = False) -> dict[str, Any]:
         "n_experiences": row.n_experiences,
         "entropy_threshold": row.entropy_threshold,
         "modes": modes,
+        "severity_model": doc.get("severity_model") is not None,
         "created_at": row.created_at,
         "experience_ids": list(row.experience_ids) if with_ids else None,
         "metadata": doc.get("metadata") or {},

@@ -13,7 +13,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Path, Request
 from fastapi.responses import Response
 
-from execplain.reasoning.plots import SuccessMapUnavailable, success_map_png, training_points_png
+from execplain.reasoning.plots import SuccessMapUnavailable, severe_map_png, success_map_png, training_points_png
 
 from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
 from ...store import crud
@@ -86,6 +86,8 @@ def _png(request: Request, services: Services, model_id: int, picture: str) -> R
         experiences = _training(services, row)
         if picture == "success_map":
             png = success_map_png(model, experiences, _title(row))
+        elif picture == "severe_map":
+            png = severe_map_png(model, experiences, _title(row))
         else:
             png = training_points_png(model.spec, experiences, f"model {row.id} v{row.version}: training experiences")
         timing.append(f"render;dur={(time.perf_counter() - wall) * 1e3:.1f}, cpu;dur={(time.thread_time() - cpu) * 1e3:.1f}")
@@ -104,6 +106,13 @@ def success_map(model_id: ModelId, request: Request, services: ServicesDep) -> R
     """F's predicted success over two parameter dimensions with R's accepted region outlined
     (grasps: dx-dz and dx-dy at the median training context; pulls: object-goal x by duration)."""
     return _png(request, services, model_id, "success_map")
+
+
+@router.get("/severe_map.png", response_class=Response, responses=PNG)
+def severe_map(model_id: ModelId, request: Request, services: ServicesDep) -> Response:
+    """The severity model S's predicted severe risk over the success map's grid, with R's accepted
+    region outlined and guided's bound dashed (409 for a model without S: no severe failure seen)."""
+    return _png(request, services, model_id, "severe_map")
 
 
 @router.get("/training_points.png", response_class=Response, responses=PNG)

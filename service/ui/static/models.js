@@ -78,8 +78,14 @@ export async function renderModel(el, m) {
         h("p", { class: "muted", testid: "learned-from" }, `entropy threshold ${m.entropy_threshold}; `, learnedFrom(m))),
       card("Training experiences (as in Fig. 3 / Fig. 4)",
         figure("training-points", `/v1/models/${m.id}/plots/training_points.png`, "green: success, red: failure, x: severe failure"))),
-    card("Success model F and R's accepted region",
-      figure("success-map", `/v1/models/${m.id}/plots/success_map.png`, "F's predicted success over two parameters at the median training context; black outline: where clingo accepts the preconditions")),
+    h("div", { class: "columns" },
+      card("Success model F and R's accepted region",
+        figure("success-map", `/v1/models/${m.id}/plots/success_map.png`, "F's predicted success over two parameters at the median training context; black outline: where clingo accepts the preconditions")),
+      m.severity_model
+        ? card("Severity model S (severe failures)",
+          figure("severe-map", `/v1/models/${m.id}/plots/severe_map.png`, "S's predicted severe risk on the same grid; dashed: guided's bound max_severe_risk (samples beyond it are refused)"))
+        : card("Severity model S (severe failures)",
+          h("p", { class: "muted", testid: "no-severe-map" }, "No severity model: none of this model's experiences failed severely."))),
     h("div", { class: "columns" },
       card("ASP program (what clingo verifies against)", h("pre", { testid: "asp-program", class: "code" }, program)),
       card("PDDL export", h("pre", { testid: "pddl-export", class: "code wrap" }, pddl))));
