@@ -106,11 +106,11 @@ class Plan:
         """``sampler``'s :class:`execplain.reasoning.samplers.Proposal` for a context in ``mode`` (with
         constraint c), built once per (sampler, mode) where the context does not change it."""
         if not self.context_free:
-            return sampler.proposal(self, self.centres(mode, constraint, sampler.tau))
+            return sampler.proposal(self, self.centres(mode, constraint, sampler.centre_tau(self)))
         key = (sampler, mode)
         out = self._proposals.get(key)
         if out is None:
-            out = sampler.proposal(self, self.centres(mode, None, sampler.tau))
+            out = sampler.proposal(self, self.centres(mode, None, sampler.centre_tau(self)))
             for a in (out.centres, out.spread):  # shared by every call: read-only
                 a.flags.writeable = False
             if len(self._proposals) < 64:
@@ -122,7 +122,7 @@ class Plan:
         features: each centre x_hat becomes the parameters whose features in this context equal
         x_hat's (:func:`execplain.reasoning.features.invert_features`), with F's length scale per
         parameter from the chain rule (:func:`execplain.reasoning.features.parameter_length_scales`)."""
-        centres = self.centres(mode, constraint, sampler.tau)
+        centres = self.centres(mode, constraint, sampler.centre_tau(self))
         P_hat = invert_features(self.spec, context, self.X[centres], self.low, self.high)
         J = jacobian_at(self.spec, context, P_hat)
         return sampler.parameter_proposal(self, centres, P_hat, J, parameter_length_scales(self.success_model.length_scale, J))

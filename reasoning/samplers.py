@@ -145,6 +145,10 @@ class Sampler(ABC):
         """The range of the free parameters candidates must keep to beside their bounds (None: none)."""
         return None
 
+    def centre_tau(self, plan: "Plan") -> float:
+        """The success F must exceed at a training point for it to be a centre x_hat (tau)."""
+        return self.tau
+
     def select(
         self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
@@ -281,12 +285,23 @@ class Guided(Sampler):
     def data_range(self, plan: "Plan") -> tuple[np.ndarray, np.ndarray] | None:
         return plan.data_range if self.within_data else None
 
+    def centre_tau(self, plan: "Plan") -> float:
+        """tau, or where F reaches tau at none of the robot's own executions (a smooth F over a few
+        successes), just below F's best there: a sample need not promise more than the robot's
+        best execution did (:meth:`selection_tau`)."""
+        best = float(plan.train_mean.max()) if plan.n_train else 0.0
+        return self.tau if best > self.tau or best <= 0.0 else float(np.nextafter(best, -np.inf))
+
+    def selection_tau(self, plan: "Plan") -> float:
+        """The F a sample must reach: tau, or F's best at a training point where that is lower."""
+        return min(self.tau, self.centre_tau(plan))
+
     def select(
         self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         steps = plan.robust_steps(self.robust_step, self.within_data) if steps is None else steps
         box = plan.data_box if self.within_data else None
-        return best_of_groups(plan.success_model, x, ok, self.tau, groups, group, steps, box)
+        return best_of_groups(plan.success_model, x, ok, self.selection_tau(plan), groups, group, steps, box)
 
     def accepted_reasons(self, mode: str) -> tuple[str, ...]:
         step = self.robust_step

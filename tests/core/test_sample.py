@@ -124,7 +124,14 @@ def test_tau_above_all_predictions_is_a_clear_error(grasp_spec):
     top = float(model.success_model.train_mean.max())
     assert top < 0.99
     with pytest.raises(SamplingError, match=f"above tau=0.99 .highest is {top:.3f}"):
-        sample_parameters(model, drawer_context(), sampler_for(tau=0.99))
+        sample_parameters(model, drawer_context(), sampler_for("r_plus", tau=0.99))
+
+
+def test_guided_asks_no_more_of_a_sample_than_f_grants_the_robots_best_execution(grasp_spec):
+    model = learn_model(grasp_spec, grasp_experiences(40, seed=11), "drawer_handle", noise=1.0)  # a noisy F stays below 1
+    top = float(model.success_model.train_mean.max())
+    res = sample_parameters(model, drawer_context(), sampler_for(tau=0.99), count=5, seed=0)
+    assert res.success_mean is not None and (res.success_mean >= top - 1e-6).all()
 
 
 def test_bad_count_and_context(drawer_model):
