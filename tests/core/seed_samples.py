@@ -6,7 +6,9 @@ entries are the first guided's (``robust_step=0, within_data=False``, still repr
 "guided_robust" (today's default guided) was added when the robust ranking came. The pull_cup
 entries were rewritten when the shipped pull's F took the duration's offset from the nominal pull
 time as its feature (the handles' entries are unchanged; the pull model before that is pinned in
-tests/core/test_mixed_features.py)."""
+tests/core/test_mixed_features.py). The handles' "guided_robust" entries were rewritten (through
+this module, on the development machine) when guided came to hold every parameter to the range
+the robot tried; every other entry, the paper's samplers and the first guided, is unchanged."""
 
 from __future__ import annotations
 
