@@ -67,7 +67,7 @@ def _beyond(points: np.ndarray, box: Box | None) -> np.ndarray | None:
     """Rows of ``points`` (m, w) outside ``box`` (None: no box)."""
     if box is None:
         return None
-    return ((points < box[0]) | (points > box[1])).any(axis=1)
+    return np.asarray(((points < box[0]) | (points > box[1])).any(axis=1))
 
 
 def stencil_worst(sm: "SuccessModel", x: np.ndarray, steps: np.ndarray, box: Box | None = None) -> np.ndarray:

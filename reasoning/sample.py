@@ -333,8 +333,8 @@ def sample_parameters(
     rng = sampler.data_range(plan)
     data_low, data_high = rng if rng is not None else (None, None)
     ulow, uhigh = low, high  # the uniform search given c: within the bounds, and the range the robot tried where kept to
-    if data_low is not None and not mixed:
-        ulow, uhigh = np.maximum(low, data_low), np.minimum(high, data_high)
+    if rng is not None and not mixed:
+        ulow, uhigh = np.maximum(low, rng[0]), np.minimum(high, rng[1])
     sm = plan.success_model
     severity = plan.severity_model
     bound = sampler.max_severe_risk if severity is not None else None  # S bounds the risk where the model has one

@@ -82,8 +82,11 @@ def draw(services: Services, model_id: int, body: Any) -> Drawn:
     result = sample_parameters(model, body.context, sampler, count=body.count, seed=seed, trace=cap > 0)
     rejections = result.rejections[:cap]
     wanted = result.verified and getattr(body, "explain", False)
-    bound = {"max_severe_risk": sampler.max_severe_risk}  # explained against the bound the sampler applied
-    explanations = [explain(model, body.context, s.parameters, tau=body.tau, **bound).to_json() if wanted else None for s in result.samples]
+    bound = sampler.max_severe_risk  # explained against the bound the sampler applied
+    explanations = [
+        explain(model, body.context, s.parameters, tau=body.tau, max_severe_risk=bound).to_json() if wanted else None
+        for s in result.samples
+    ]
     accepted_by = list(sampler.accepted_reasons(result.mode))
     common = {"model_id": model_id, "context": body.context, "verified": result.verified, "seed": seed, "tau": body.tau}
     accepted, rejected = [], []
