@@ -218,3 +218,36 @@ def test_an_update_carries_s_forward_and_a_first_severe_failure_brings_one(grasp
     calm = [r for r in drawer_experiences[:60] if r["severity"] != "severe"]
     first = update_model(learn_model(grasp_spec, calm, "drawer_handle"), drawer_experiences[60:])
     assert first.severity_model is not None and "parent had no severity model" in first.metadata["update"]["severity_model"]
+
+
+@pytest.fixture(scope="module")
+def severe_file(tmp_path_factory, grasp_spec, drawer_experiences) -> str:
+    path = tmp_path_factory.mktemp("trust") / "drawer.json"
+    learn_model(grasp_spec, drawer_experiences, "drawer_handle").save(path)
+    return str(path)
+
+
+def test_the_cli_samples_within_max_severe_risk_and_reports_each_risk(severe_file, capsys):
+    from execplain.service.cli import main
+
+    ctx = json.dumps(drawer_context())
+    assert main(["sample", severe_file, "--context", ctx, "--count", "4", "--max-severe-risk", "0.1"]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert len(rows) == 4 and all(0.0 <= r["severe_risk"] <= 0.1 for r in rows)
+    for bad in ("1.5", "nan"):
+        assert main(["sample", severe_file, "--context", ctx, "--max-severe-risk", bad]) == 2
+        assert "--max-severe-risk" in capsys.readouterr().err
+
+
+def test_the_cli_never_accepts_out_of_bounds_parameters(severe_file, capsys):
+    from execplain.service.cli import main
+
+    ctx = json.dumps(drawer_context())
+    assert main(["explain", severe_file, "--context", ctx, "--parameters", '{"dx": -1e308, "dy": 0, "dz": 0}', "--json"]) == 0
+    out = capsys.readouterr().out
+    e = json.loads(out)
+    assert e["accepted"] is False and e["refusals"][0].startswith("dx = ") and "nan" not in out.lower()
+    assert main(["check", severe_file, "--context", ctx, "--parameters", '{"dx": -5, "dy": 0, "dz": 0}']) == 0
+    assert json.loads(capsys.readouterr().out)["accepted"] is False
+    assert main(["explain", severe_file, "--context", ctx, "--parameters", '{"dx": -0.1, "dy": 0, "dz": 0}', "--max-severe-risk", "2"]) == 2
+    assert "--max-severe-risk" in capsys.readouterr().err
