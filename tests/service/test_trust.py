@@ -95,3 +95,35 @@ def test_the_severe_map_is_drawn_for_a_model_with_s_and_refused_without(shared_c
     seeded = next(m for m in shared_client.get("/v1/models").json()["models"] if not m["severity_model"])
     r = shared_client.get(f"/v1/models/{seeded['id']}/plots/severe_map.png")
     assert r.status_code == 409 and r.json()["detail"]["field"] == "model_id"
+
+
+ROOT_ACTION = {
+    "name": "toy_root",
+    "kind": "free",
+    "context": [{"name": "c", "size": 1}],
+    "parameters": [{"name": "a", "low": -2.0, "high": 2.0}],
+    "features": [{"name": "a", "expr": "a"}],
+    "relations": [{"name": "shallow", "expr": "sqrt(c - a)", "op": "<", "threshold": 0.5}],
+}
+
+
+def test_why_answers_for_every_stored_sample_of_a_model_whose_relation_can_be_undefined(client):
+    """sqrt(c - a) is not a number for a > c: such a literal is violated with a reason, never a 500."""
+    import numpy as np
+
+    assert client.post("/v1/actions", json=ROOT_ACTION).status_code == 201
+    a = np.random.default_rng(0).uniform(-2.0, 2.0, 60)
+    records = [{"action": "toy_root", "context": {"c": 1.0}, "parameters": {"a": float(v)}, "success": bool(v < 0.5)} for v in a]
+    assert client.post("/v1/experiences", json={"experiences": records}).status_code == 201
+    mid = client.post("/v1/models", json={"action": "toy_root"}).json()["id"]
+    r = client.post(f"/v1/models/{mid}/sample", json={"context": {"c": 1.0}, "count": 3, "seed": 0, "include_rejected": True})
+    assert r.status_code == 200, r.text
+    ids = [s["id"] for s in r.json()["samples"]] + [x["id"] for x in r.json()["rejected"] if x["id"] is not None]
+    for i in ids:
+        why = client.get(f"/v1/samples/{i}/why")
+        assert why.status_code == 200, why.text
+        _no_nan(why.text)
+    e = client.post(f"/v1/models/{mid}/explain", json={"context": {"c": 1.0}, "parameters": {"a": 1.5}})
+    assert e.status_code == 200 and not e.json()["accepted"]
+    lit = next(x for x in e.json()["literals"] if x["relation"] == "shallow")
+    assert lit["finite"] is False and lit["quantity"]["value"] is None
