@@ -14,12 +14,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from execplain.reasoning import ExecutionModel, Guided, diagnose, explain, learn_model, sample_parameters, sampler_for
+from execplain.reasoning import ExecutionModel, Guided, diagnose, explain, learn_model, sample_parameters, sampler_for, update_model
 from execplain.reasoning.sample import NONFINITE
 from execplain.reasoning.severity import DEFAULT_MAX_SEVERE_RISK, SEVERE_RISK, severe_risk
 from execplain.reasoning.success import SuccessModel
 from execplain.rules.errors import InputError, ModelFormatError, SamplingError
 from execplain.rules.spec import spec_from_dict
+from execplain.service.cli import main
 from tests.conftest import drawer_context
 
 SEED_MODEL = Path("service/seed_data/models/drawer_handle.json")
@@ -210,8 +211,6 @@ def test_sampling_never_returns_a_candidate_whose_relation_is_not_finite():
 
 
 def test_an_update_carries_s_forward_and_a_first_severe_failure_brings_one(grasp_spec, drawer_experiences):
-    from execplain.reasoning import update_model
-
     with_s = learn_model(grasp_spec, drawer_experiences[:60], "drawer_handle")
     newer = update_model(with_s, drawer_experiences[60:])
     assert newer.severity_model is not None and newer.severity_model.n_train == len(drawer_experiences)
@@ -228,8 +227,6 @@ def severe_file(tmp_path_factory, grasp_spec, drawer_experiences) -> str:
 
 
 def test_the_cli_samples_within_max_severe_risk_and_reports_each_risk(severe_file, capsys):
-    from execplain.service.cli import main
-
     ctx = json.dumps(drawer_context())
     assert main(["sample", severe_file, "--context", ctx, "--count", "4", "--max-severe-risk", "0.1"]) == 0
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
@@ -240,8 +237,6 @@ def test_the_cli_samples_within_max_severe_risk_and_reports_each_risk(severe_fil
 
 
 def test_the_cli_never_accepts_out_of_bounds_parameters(severe_file, capsys):
-    from execplain.service.cli import main
-
     ctx = json.dumps(drawer_context())
     assert main(["explain", severe_file, "--context", ctx, "--parameters", '{"dx": -1e308, "dy": 0, "dz": 0}', "--json"]) == 0
     out = capsys.readouterr().out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from .conftest import DRAWER_CONTEXT, GOOD_GRASP
@@ -109,8 +110,6 @@ ROOT_ACTION = {
 
 def test_why_answers_for_every_stored_sample_of_a_model_whose_relation_can_be_undefined(client):
     """sqrt(c - a) is not a number for a > c: such a literal is violated with a reason, never a 500."""
-    import numpy as np
-
     assert client.post("/v1/actions", json=ROOT_ACTION).status_code == 201
     a = np.random.default_rng(0).uniform(-2.0, 2.0, 60)
     records = [{"action": "toy_root", "context": {"c": 1.0}, "parameters": {"a": float(v)}, "success": bool(v < 0.5)} for v in a]
