@@ -85,7 +85,7 @@ def main() -> None:
         succ = [spread([r.counts[m]["successes"] for r in runs]) for m in METHODS]
         sev = [spread([r.counts[m]["severe"] for r in runs]) for m in METHODS]
         fb = ", ".join(str(sum(r.fallbacks.get(m, 0) for r in runs)) for m in MODEL_METHODS)
-        paper = ", ".join(str(PAPER[scenario][m]) for m in ("before", "r_minus", "r_plus"))
+        paper = ", ".join(str(PAPER[scenario][m]) for m in ("before", "r_minus", "r_plus")) if scenario in PAPER else "-"
         rows.append(f"| {scenario} | " + " | ".join(succ) + " | " + " | ".join(sev) + f" | {fb} | {paper} |")
     print("\n".join(rows))
     runs = [run_record(r) for rs in results.values() for r in rs]
