@@ -11,6 +11,7 @@ threads (its caches are filled with values that do not depend on who fills them)
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -19,7 +20,7 @@ from execplain.rules.errors import SamplingError
 from execplain.rules.relations import environment, ground
 
 from .compiled import ContextGrounding, compile_grounding
-from .features import invert_features, jacobian_at, parameter_length_scales
+from .features import features_at, invert_features, jacobian_at, parameter_length_scales
 from .ranking import data_range, robust_steps
 
 __all__ = ["Plan", "SPREAD_MIN", "SPREAD_MAX"]
@@ -106,7 +107,13 @@ class Plan:
         """``sampler``'s :class:`execplain.reasoning.samplers.Proposal` for a context in ``mode`` (with
         constraint c), built once per (sampler, mode) where the context does not change it."""
         if not self.context_free:
-            return sampler.proposal(self, self.centres(mode, constraint, sampler.centre_tau(self)))
+            centres = self.centres(mode, constraint, sampler.centre_tau(self))
+            out = sampler.proposal(self, centres)
+            if sampler.local_tau and constraint is not None and self.cdims:  # the nearest executions replayed in this context
+                X = self.X[centres].copy()
+                X[:, self.cdims] = constraint
+                out = self._with_local_tau(sampler, out, X)
+            return out
         key = (sampler, mode)
         out = self._proposals.get(key)
         if out is None:
@@ -125,7 +132,23 @@ class Plan:
         centres = self.centres(mode, constraint, sampler.centre_tau(self))
         P_hat = invert_features(self.spec, context, self.X[centres], self.low, self.high)
         J = jacobian_at(self.spec, context, P_hat)
-        return sampler.parameter_proposal(self, centres, P_hat, J, parameter_length_scales(self.success_model.length_scale, J))
+        out = sampler.parameter_proposal(self, centres, P_hat, J, parameter_length_scales(self.success_model.length_scale, J))
+        if sampler.local_tau:
+            with np.errstate(all="ignore"):
+                out = self._with_local_tau(sampler, out, features_at(self.spec, context, P_hat))
+        return out
+
+    def _with_local_tau(self, sampler: Any, proposal: Any, X: np.ndarray) -> Any:
+        """``proposal`` with its F bound for one context: where F grants the robot's nearest
+        executions, replayed in this context (features X), less than tau, just below the best of
+        them (a sample need not promise more than the robot's best execution here would)."""
+        fine = np.isfinite(X).all(axis=1)
+        if not fine.any():
+            return proposal
+        best = float(np.clip(self.success_model.predict_mean(X[fine]), 0.0, 1.0).max())
+        if best >= sampler.tau or best <= 0.0:
+            return proposal
+        return replace(proposal, tau=float(np.nextafter(best, -np.inf)))
 
     def robust_steps(self, step: float, within_data: bool = True) -> np.ndarray:
         """:func:`execplain.reasoning.ranking.robust_steps` for this model, per step (computed once);

@@ -407,7 +407,7 @@ def sample_parameters(
             risk[idx] = severe_risk(severity, x[idx])
             risky = risk > bound
             ok &= ~risky
-        chosen, f_low, outranked = sampler.select(plan, x, ok, per_round, group, proposal.steps)
+        chosen, f_low, outranked = sampler.select(plan, x, ok, per_round, group, proposal.steps, proposal.tau)
         nonfinite = None
         if chosen.any():  # a user's relation can be NaN or infinite where its expression is undefined: never a sample
             rows = np.flatnonzero(chosen)

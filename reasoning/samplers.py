@@ -95,6 +95,7 @@ class Proposal:
     uniform: int = 0
     in_parameters: bool = False
     steps: np.ndarray | None = None
+    tau: float | None = None  # guided: F's bound in this context, where replaying the robot's nearest executions here scores below tau
 
 
 _REGISTRY: dict[str, type["Sampler"]] = {}  # method name -> the strategy class that answers it at the edges
@@ -108,6 +109,7 @@ class Sampler(ABC):
 
     tau: float
     max_severe_risk: float | None = None  # refuse candidates whose predicted severe risk exceeds this (where the model has S)
+    local_tau: ClassVar[bool] = False  # whether the plan gives this sampler a context's own F bound (Proposal.tau)
     methods: ClassVar[tuple[str, ...]] = ()
     options: ClassVar[tuple[str, ...]] = ()
 
@@ -150,11 +152,19 @@ class Sampler(ABC):
         return self.tau
 
     def select(
-        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
+        self,
+        plan: "Plan",
+        x: np.ndarray,
+        ok: np.ndarray,
+        groups: int,
+        group: int,
+        steps: np.ndarray | None = None,
+        tau: float | None = None,
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         """(chosen, below_tau, outranked) among candidates x (n, w) that R and the bounds accept
         (``ok``), in ``groups`` groups of ``group``; the two F masks are None where F does not select.
-        ``steps``: the context's robust stencil (mixed features; None: the plan's)."""
+        ``steps``: the context's robust stencil (mixed features; None: the plan's); ``tau``: the
+        context's own F bound (:attr:`Proposal.tau`; None: the sampler's)."""
         return ok, None, None
 
     def accepted_reasons(self, mode: str) -> tuple[str, ...]:
@@ -228,6 +238,7 @@ class Guided(Sampler):
     max_severe_risk: float | None = DEFAULT_MAX_SEVERE_RISK
     methods: ClassVar[tuple[str, ...]] = ("guided",)
     options: ClassVar[tuple[str, ...]] = ("robust_step", "within_data", "group_size", "max_severe_risk")
+    local_tau: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "tau", check_tau(self.tau))
@@ -297,11 +308,19 @@ class Guided(Sampler):
         return min(self.tau, self.centre_tau(plan))
 
     def select(
-        self, plan: "Plan", x: np.ndarray, ok: np.ndarray, groups: int, group: int, steps: np.ndarray | None = None
+        self,
+        plan: "Plan",
+        x: np.ndarray,
+        ok: np.ndarray,
+        groups: int,
+        group: int,
+        steps: np.ndarray | None = None,
+        tau: float | None = None,
     ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
         steps = plan.robust_steps(self.robust_step, self.within_data) if steps is None else steps
         box = plan.data_box if self.within_data else None
-        return best_of_groups(plan.success_model, x, ok, self.selection_tau(plan), groups, group, steps, box)
+        bound = self.selection_tau(plan) if tau is None else min(self.selection_tau(plan), tau)
+        return best_of_groups(plan.success_model, x, ok, bound, groups, group, steps, box)
 
     def accepted_reasons(self, mode: str) -> tuple[str, ...]:
         step = self.robust_step
