@@ -1,7 +1,8 @@
-"""The execution model M = (R, F) of paper Definition 2: learning (Alg. 1, lines 10-14) and the model.
+"""The execution model M = (R, F, S): paper Definition 2's (R, F) and a severity model S;
+learning (Alg. 1, lines 10-14) and the model.
 
-``learn_model`` grounds the experiences (r(E), g(E)), learns R per mode by the entropy rule and
-fits F. An :class:`ExecutionModel` is data (spec, R, F) plus its ASP program and a per-thread
+``learn_model`` grounds the experiences (r(E), g(E)), learns R per mode by the entropy rule,
+fits F and, where some experience failed severely, S (:mod:`execplain.reasoning.severity`). An :class:`ExecutionModel` is data (spec, R, F) plus its ASP program and a per-thread
 clingo checker; the verbs (:func:`execplain.reasoning.sample_parameters`, :func:`execplain.reasoning.explain`,
 :func:`execplain.reasoning.diagnose`, :func:`execplain.reasoning.export`) are functions over it, with thin methods
 of the same names; its JSON document and files are :mod:`execplain.reasoning.documents`'s (never pickle).
@@ -32,6 +33,7 @@ from execplain.rules.vocabulary import Verdict
 from execplain.rules.words import describe_preconditions
 
 from . import documents
+from .admissible import bounds_reasons, finite_predict, nonfinite_reason
 from .diagnose import Diagnosis, diagnose
 from .documents import MODEL_FORMAT, MODEL_SCHEMA_VERSION
 from .explain import Explanation, explain
@@ -42,11 +44,12 @@ from .plan import SamplingPlan
 from .repair import Repairer
 from .sample import Sample, sample_parameters
 from .samplers import Sampler
+from .severity import fit_severity_model, severe_risk
 from .sparse import EXACT_MAX, SparseSuccessModel, fit_success, success_model_from_json
 from .success import DEFAULT_NOISE, PAPER_F, SuccessModel, fit_paper_success_model
 from .verify import Checker
 
-__all__ = ["ExecutionModel", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION", "MODEL_FORMAT"]
+__all__ = ["ExecutionModel", "Assessment", "Evaluation", "Grounding", "CheckResult", "learn_model", "MODEL_SCHEMA_VERSION", "MODEL_FORMAT"]
 
 
 @dataclass(frozen=True)
@@ -67,8 +70,25 @@ class CheckResult:
         }
 
 
+@dataclass(frozen=True)
+class Assessment:
+    """F and S at parameter sets of one context: F's mean and std (m,) (F's prior where not
+    finite), S's severe risk (m,) (None: no S), and per set the reasons it is inadmissible
+    (outside its bounds, not finite; empty: admissible)."""
+
+    mean: np.ndarray
+    std: np.ndarray
+    severe_risk: np.ndarray | None
+    reasons: tuple[tuple[str, ...], ...]
+
+    @property
+    def admissible(self) -> list[bool]:
+        return [not r for r in self.reasons]
+
+
 class ExecutionModel:
-    """M = (R, F) for one action (and optionally one object), with its clingo program."""
+    """M = (R, F, S) for one action (and optionally one object), with its clingo program; S, the
+    severity model, is None for a model that never saw a severe failure (and in older documents)."""
 
     def __init__(
         self,
@@ -81,6 +101,7 @@ class ExecutionModel:
         train_modes: np.ndarray | None = None,
         metadata: Mapping[str, Any] | None = None,
         relation_counts: RelationCounts | None = None,
+        severity_model: SuccessModel | SparseSuccessModel | None = None,
     ) -> None:
         self.spec = spec
         n = success_model.X.shape[0]
@@ -89,6 +110,9 @@ class ExecutionModel:
             raise ModelFormatError("train_modes must give one valid mode index per training point", field="train_modes")
         self.preconditions = dict(preconditions)
         self.success_model = success_model
+        if severity_model is not None and severity_model.X.shape[1] != success_model.X.shape[1]:
+            raise ModelFormatError("severity_model dimension does not match the success model's features", field="severity_model.X")
+        self.severity_model = severity_model
         self.object_name = None if object_name is None else check_name(object_name, "object")
         self.entropy_threshold = float(entropy_threshold)
         self.metadata = dict(metadata or {})
@@ -135,11 +159,12 @@ class ExecutionModel:
     def ground(self, context: Mapping[str, np.ndarray], parameters: np.ndarray) -> Grounding:
         """Ground one parsed context (:func:`execplain.rules.experiences.parse_context`) with parameter rows (n, p)."""
         params = np.atleast_2d(np.asarray(parameters, dtype=float))
-        env = environment(self.spec, context, params)
-        q = quantities(self.spec, env)
-        mode = int(ground_mode(self.spec, env)[0])
-        mq = relations_mode_quantity(self.spec, env)
-        return Grounding(env, q, ground(self.spec, env, q), mode, features(self.spec, env), None if mq is None else float(mq[0]))
+        with np.errstate(all="ignore"):  # a user's expression may be undefined here: the verbs read non-finite values as reasons
+            env = environment(self.spec, context, params)
+            q = quantities(self.spec, env)
+            mode = int(ground_mode(self.spec, env)[0])
+            mq = relations_mode_quantity(self.spec, env)
+            return Grounding(env, q, ground(self.spec, env, q), mode, features(self.spec, env), None if mq is None else float(mq[0]))
 
     def require_learned(self, mode: int) -> str:
         name = self.spec.modes[mode]
@@ -163,16 +188,31 @@ class ExecutionModel:
         """Verify one parameterisation in one context by clingo."""
         ev = self.evaluate(context, parameters)
         outside = tuple(p.name for p, v in zip(self.spec.parameters, ev.vector.tolist()) if not p.low <= v <= p.high)
-        return CheckResult(ev.verdict.accepted, ev.mode, ev.verdict, outside)
+        finite = bool(np.isfinite(ev.grounding.quantities).all())  # a non-finite quantity satisfies no literal
+        return CheckResult(ev.verdict.accepted and not outside and finite, ev.mode, ev.verdict, outside)
 
     def predict(self, context: Mapping[str, Any], parameters: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
-        """F's mean and std for parameter sets in one context."""
+        """F's mean and std for parameter sets in one context (F's prior where its value is not finite)."""
+        a = self.assess(context, parameters)
+        return a.mean, a.std
+
+    def assess(self, context: Mapping[str, Any], parameters: Sequence[Mapping[str, Any]]) -> Assessment:
+        """F's mean and std, S's severe risk and whether each parameter set is admissible (within
+        its bounds, finite features and F), with the reasons where not (:class:`Assessment`)."""
         if not parameters:
             raise InputError("expected at least one parameter set", field="parameters")
         ctx = parse_context(self.spec, context)
         rows = np.stack([parse_parameters(self.spec, p, f"parameters[{i}]") for i, p in enumerate(parameters)])
-        g = self.ground(ctx, rows)
-        return self.success_model.predict(g.features)
+        with np.errstate(all="ignore"):  # non-finite values become reasons below
+            g = self.ground(ctx, rows)
+        mean, std, fine = finite_predict(self.success_model, g.features)
+        reasons = [
+            bounds_reasons(self.spec, row) + ([] if ok else [nonfinite_reason(self.spec, x)]) for row, x, ok in zip(rows, g.features, fine)
+        ]
+        risk = None
+        if self.severity_model is not None:
+            risk = severe_risk(self.severity_model, g.features)
+        return Assessment(mean, std, risk, tuple(tuple(r) for r in reasons))
 
     # ---- the verbs, as methods (see the functions for the options) ----------------------------
     def sample(self, context: Mapping[str, Any], sampler: Sampler | None = None, count: int = 1, **kwargs: Any) -> list[Sample]:
@@ -206,6 +246,8 @@ class ExecutionModel:
             "feature_names": list(self.spec.feature_names),
             "modes": documents.preconditions_to_json(self.spec, self.preconditions),
             "success_model": {**self.success_model.to_json(), "features": feature_table(self.spec)},
+            # S only where there is one: a model without severe failures writes the same document as before S existed
+            **({} if self.severity_model is None else {"severity_model": self.severity_model.to_json()}),
             "train_modes": self.train_modes.tolist(),
             "relation_counts": self.relation_counts.to_json(self.spec),
             "metadata": self.metadata,
@@ -223,6 +265,14 @@ class ExecutionModel:
             counts = RelationCounts.from_json(spec, doc["relation_counts"]) if doc.get("relation_counts") is not None else None
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFormatError(f"invalid model document: missing or bad {exc}") from None
+        severity = None
+        if doc.get("severity_model") is not None:  # absent: a model without severe failures, or a document from before S
+            try:
+                severity = success_model_from_json(doc["severity_model"])
+            except ModelFormatError as exc:
+                raise ModelFormatError(exc.message.replace("success_model", "severity_model"), field="severity_model") from None
+            if severity.X.shape[1] != len(spec.features):
+                raise ModelFormatError("severity_model dimension does not match the spec's features", field="severity_model.X")
         if success.X.shape[1] != len(spec.features):
             raise ModelFormatError("success_model dimension does not match the spec's features", field="success_model.X")
         listed = doc["success_model"].get("features")  # absent in documents written before F listed its features
@@ -252,6 +302,7 @@ class ExecutionModel:
             train_modes=train_modes,
             metadata=doc.get("metadata") or {},
             relation_counts=counts,
+            severity_model=severity,
         )
 
     @classmethod
@@ -286,7 +337,8 @@ def learn_model(
     ``random_state`` seeds the GP optimiser's restarts: the same experiences and seed give the
     same model. F is the exact GP up to ``max_exact`` experiences and a sparse GP
     (reasoning.sparse) above; R comes from per-mode counts (rules.counts), kept in the model for
-    incremental updates.
+    incremental updates. S is fitted to the severe labels where some experience has one (the
+    same features X; None otherwise).
     """
     if isinstance(random_state, bool) or not isinstance(random_state, int) or not 0 <= random_state < 2**32:
         raise InputError(f"random_state must be an integer in [0, 2**32), got {random_state!r}", field="random_state")
@@ -295,9 +347,10 @@ def learn_model(
         raise LearningError(
             f"none of the {len(experiences)} experiences of action {spec.name!r} is of object {object_name!r}", field="object"
         )
-    env = environment(spec, data.context, data.parameters)
-    states = ground(spec, env)
-    modes = ground_mode(spec, env)
+    with np.errstate(all="ignore"):  # a user's relation undefined at an experience reads as false (no comparison holds)
+        env = environment(spec, data.context, data.parameters)
+        states = ground(spec, env)
+        modes = ground_mode(spec, env)
     pre = learn_preconditions(spec, states, modes, data.success, entropy_threshold)
     counts = RelationCounts.of(spec, states, modes, data.success)
     X = features(spec, env)
@@ -311,6 +364,7 @@ def learn_model(
         centres = np.arange(len(data))
     else:
         success, centres = fit_success(X, data.success.astype(float), noise=noise, ard=ard, random_state=random_state, max_exact=max_exact)
+    severity = fit_severity_model(X, np.asarray([s == "severe" for s in data.severity]), random_state=random_state, max_exact=max_exact)
     meta = {**dict(metadata or {}), "success_model": {"fit": "paper", **PAPER_F} if paper_gp else {"fit": "execplain"}}
     model = ExecutionModel(
         spec,
@@ -321,6 +375,7 @@ def learn_model(
         train_modes=modes[centres],
         metadata=meta,
         relation_counts=counts,
+        severity_model=severity,
     )
     check_usable(model, noise_fixed=noise is not None or paper_gp)
     return model

@@ -11,6 +11,7 @@ threads (its caches are filled with values that do not depend on who fills them)
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -19,7 +20,7 @@ from execplain.rules.errors import SamplingError
 from execplain.rules.relations import environment, ground
 
 from .compiled import ContextGrounding, compile_grounding
-from .features import invert_features, jacobian_at, parameter_length_scales
+from .features import features_at, invert_features, jacobian_at, parameter_length_scales
 from .ranking import data_range, robust_steps
 from .resolution import stable_order
 
@@ -36,6 +37,7 @@ class SamplingPlan:
     ) -> None:  # model: a reasoning.grounding.ModelView (which refers to SamplingPlan)
         spec = model.spec
         sm = self.success_model = model.success_model
+        self.severity_model = getattr(model, "severity_model", None)  # S (None: the model saw no severe failure)
         self.spec = spec
         self.X = sm.X
         self.n_train = int(sm.X.shape[0])
@@ -66,12 +68,19 @@ class SamplingPlan:
             self._spread = np.minimum(rel[:, None] * sm.length_scale[self.pdims][None, :], self.width[None, :] / 4.0)
             self.data_range = data_range(sm, self.pdims, self.width)
             self.data_names = spec.parameter_names
+        # the same range per feature of F (unbounded elsewhere): guided's stencil counts F's prior beyond it
+        dims = self.fdims if self.mixed else self.pdims
+        self.data_box: tuple[np.ndarray, np.ndarray] | None = None
+        if self.data_range is not None:
+            lo, hi = np.full(sm.X.shape[1], -np.inf), np.full(sm.X.shape[1], np.inf)
+            lo[dims], hi[dims] = self.data_range
+            self.data_box = (lo, hi)
         # the relation grounding as one function per context (reasoning.compiled; None: the plain path)
         self._compiled = compiled
         self._bind = compile_grounding(spec) if compiled else None
         self._binds: dict[tuple[int, ...], Any] = {}
         self.context_free = spec.mode is None and not self.cdims and not self.mixed  # one mode, nothing fixed by the context
-        self._steps: dict[float, np.ndarray] = {}
+        self._steps: dict[tuple[float, bool], np.ndarray] = {}
         self._centres: dict[tuple[int, float], np.ndarray] = {}
         self._proposals: dict[tuple[Any, int], Any] = {}
 
@@ -101,11 +110,17 @@ class SamplingPlan:
         """``sampler``'s :class:`execplain.reasoning.samplers.Proposal` for a context in ``mode`` (with
         constraint c), built once per (sampler, mode) where the context does not change it."""
         if not self.context_free:
-            return sampler.proposal(self, self.centres(mode, constraint, sampler.tau))
+            centres = self.centres(mode, constraint, sampler.centre_tau(self))
+            out = sampler.proposal(self, centres)
+            if sampler.local_tau and constraint is not None and self.cdims:  # the nearest executions replayed in this context
+                X = self.X[centres].copy()
+                X[:, self.cdims] = constraint
+                out = self._with_local_tau(sampler, out, X)
+            return out
         key = (sampler, mode)
         out = self._proposals.get(key)
         if out is None:
-            out = sampler.proposal(self, self.centres(mode, None, sampler.tau))
+            out = sampler.proposal(self, self.centres(mode, None, sampler.centre_tau(self)))
             for a in (out.centres, out.spread):  # shared by every call: read-only
                 a.flags.writeable = False
             if len(self._proposals) < 64:
@@ -117,16 +132,37 @@ class SamplingPlan:
         features: each centre x_hat becomes the parameters whose features in this context equal
         x_hat's (:func:`execplain.reasoning.features.invert_features`), with F's length scale per
         parameter from the chain rule (:func:`execplain.reasoning.features.parameter_length_scales`)."""
-        centres = self.centres(mode, constraint, sampler.tau)
+        centres = self.centres(mode, constraint, sampler.centre_tau(self))
         P_hat = invert_features(self.spec, context, self.X[centres], self.low, self.high)
         J = jacobian_at(self.spec, context, P_hat)
-        return sampler.parameter_proposal(self, centres, P_hat, J, parameter_length_scales(self.success_model.length_scale, J))
+        out = sampler.parameter_proposal(self, centres, P_hat, J, parameter_length_scales(self.success_model.length_scale, J))
+        if sampler.local_tau:
+            with np.errstate(all="ignore"):
+                out = self._with_local_tau(sampler, out, features_at(self.spec, context, P_hat))
+        return out
 
-    def robust_steps(self, step: float) -> np.ndarray:
-        """:func:`execplain.reasoning.ranking.robust_steps` for this model, per step (computed once)."""
-        out = self._steps.get(step)
+    def _with_local_tau(self, sampler: Any, proposal: Any, X: np.ndarray) -> Any:
+        """``proposal`` with its F bound for one context: where F grants the robot's nearest
+        executions, replayed in this context (features X), less than tau, just below the best of
+        them (a sample need not promise more than the robot's best execution here would)."""
+        fine = np.isfinite(X).all(axis=1)
+        if not fine.any():
+            return proposal
+        best = float(np.clip(self.success_model.predict_mean(X[fine]), 0.0, 1.0).max())
+        if best >= sampler.tau or best <= 0.0:
+            return proposal
+        return replace(proposal, tau=float(np.nextafter(best, -np.inf)))
+
+    def robust_steps(self, step: float, within_data: bool = True) -> np.ndarray:
+        """:func:`execplain.reasoning.ranking.robust_steps` for this model, per step (computed once);
+        ``within_data``: each step at most a quarter of the range the robot tried."""
+        key = (step, within_data)
+        out = self._steps.get(key)
         if out is None:
-            out = self._steps[step] = robust_steps(self.success_model, self.width, self.pdims, step)
+            rng = self.data_range if within_data and not self.mixed else None
+            out = self._steps[key] = robust_steps(
+                self.success_model, self.width, self.pdims, step, None if rng is None else rng[1] - rng[0]
+            )
         return out
 
     def centres(self, mode: int, constraint: np.ndarray | None, tau: float, k: int | None = None) -> np.ndarray:

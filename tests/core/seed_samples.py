@@ -5,7 +5,9 @@ incremental updates existed (commit 232b5da). Its "guided" entries are the first
 (``robust_step=0, within_data=False``, still reproducible); "guided_robust" (today's default
 guided) was added when the robust ranking came. The pull_cup entries were rewritten when the
 shipped pull's F took the duration's offset from the nominal pull time as its feature (the pull
-model before that is pinned in tests/core/test_mixed_features.py). Re-made by
+model before that is pinned in tests/core/test_mixed_features.py). The handles'
+"guided_robust" entries were rewritten when guided came to hold every parameter to the range the
+robot tried, and every entry when the shipped models came from the panda world. Re-made by
 ``pytest -m golden --remake-golden tests/core`` (tests/golden_pins.py)."""
 
 from __future__ import annotations
