@@ -178,6 +178,7 @@ class SampleSummary:
     tau: float | None = None
     robust_step: float | None = None
     within_data: bool | None = None
+    max_severe_risk: float | None = None  # the severe-risk bound the sampler applied (None: none)
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
 
