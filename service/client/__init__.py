@@ -13,7 +13,19 @@ Answers are frozen dataclasses (:mod:`execplain.client._types`); errors are the 
 or the client's own (:class:`NotFoundError`, :class:`AuthError`, :class:`ServiceError`).
 """
 
-from ._client import RETRY_STATUSES, AuthError, Client, ClientError, ConflictError, NotFoundError, ServiceError, error_from_response
+from ._client import (
+    DEFAULT_DEADLINE_S,
+    RETRY_STATUSES,
+    AuthError,
+    Client,
+    ClientError,
+    ConflictError,
+    DeadlineExceeded,
+    NotFoundError,
+    Retry,
+    ServiceError,
+    error_from_response,
+)
 from ._types import (
     Cause,
     Condition,
@@ -62,6 +74,9 @@ __all__ = [
     "SampleSummary",
     "SampleWhy",
     "ServiceError",
+    "DeadlineExceeded",
+    "Retry",
+    "DEFAULT_DEADLINE_S",
     "Violation",
     "error_from_response",
 ]

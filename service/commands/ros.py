@@ -19,10 +19,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--jobs", type=int, default=None, help="parallel build jobs (default: the cores this process may use)")
     s.set_defaults(func=cmd_setup)
 
-    n = ros.add_parser("node", help="run the ROS 2 node 'execplain' (services /execplain/sample, explain, diagnose, record, learn)")
+    n = ros.add_parser(
+        "node",
+        help="run the ROS 2 node 'execplain' (services execplain/sample, explain, diagnose, record, learn, under the node's namespace)",
+    )
     n.add_argument("--server", default=None, help="the REST service's base URL (ROS parameter server_url; default http://127.0.0.1:8000)")
     n.add_argument("--api-key", default=None, help="the service's API key (ROS parameter api_key)")
-    n.add_argument("--timeout", type=float, default=None, help="seconds per HTTP attempt (ROS parameter timeout_s; default 30)")
+    n.add_argument(
+        "--deadline", type=float, default=None, help="seconds a call may take, every retry included (ROS parameter deadline_s; default 10)"
+    )
+    n.add_argument("--timeout", type=float, default=None, help="seconds per HTTP attempt (ROS parameter timeout_s; default 5)")
     n.add_argument("--retries", type=int, default=None, help="retries per call (ROS parameter retries; default 4)")
     n.add_argument(
         "--ros-args",
@@ -50,5 +56,6 @@ def cmd_node(args: argparse.Namespace) -> int:
         api_key=args.api_key,
         timeout_s=args.timeout,
         retries=args.retries,
+        deadline_s=args.deadline,
         ros_args=["--ros-args", *args.ros_args] if args.ros_args is not None else [],
     )

@@ -5,10 +5,11 @@ take the message classes as arguments, so they need no rclpy to test."""
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from execplain.client._types import Cause, LiteralExplanation, Model, Value
+from execplain.client._types import Cause, LiteralExplanation, Model, Value, Violation
 from execplain.rules.errors import InputError
 
 __all__ = [
@@ -21,6 +22,10 @@ __all__ = [
     "preconditions_text",
     "model_id_of",
     "optional",
+    "violation_message",
+    "ros_field",
+    "optional_number",
+    "deadline_of",
 ]
 
 
@@ -32,7 +37,11 @@ def _named(items: Sequence[Any], field: str) -> dict[str, list[float]]:
             raise InputError("must name a context field or parameter", field=f"{field}[{i}].name")
         if name in out:
             raise InputError(f"{name!r} is given twice", field=f"{field}[{i}].name")
-        out[name] = [float(v) for v in item.values]
+        values = [float(v) for v in item.values]
+        for j, v in enumerate(values):
+            if not math.isfinite(v):
+                raise InputError(f"{name}: must be a finite number, got {v}", field=f"{field}[{i}].values[{j}]")
+        out[name] = values
     return out
 
 
@@ -64,7 +73,7 @@ def literal_message(cls: Any, literal: LiteralExplanation) -> Any:
     return cls(
         relation=literal.relation,
         expected=value_text(literal.expected),
-        observed=value_text(literal.actual),
+        actual=value_text(literal.actual),
         holds=bool(literal.holds),
         margin=float(literal.margin),
         text=literal.text,
@@ -109,3 +118,58 @@ def model_id_of(text: str, field: str = "model") -> int:
 def optional(value: float | None) -> float:
     """A missing number as NaN (messages have no null)."""
     return math.nan if value is None else float(value)
+
+
+def violation_message(cls: Any, violation: Violation) -> Any:
+    return cls(
+        relation=violation.relation,
+        expected=value_text(violation.expected),
+        actual=value_text(violation.actual),
+        atom=violation.atom or "",
+    )
+
+
+def optional_number(value: float, field: str) -> float | None:
+    """A request's number where negative spells "the server's default" (None); 0 is a value."""
+    if not math.isfinite(value):
+        raise InputError(f"must be a finite number (negative: the default), got {value}", field=field)
+    return None if value < 0 else float(value)
+
+
+def deadline_of(value: float, default: float, field: str = "deadline_s") -> float:
+    """A request's deadline in seconds (0: ``default``)."""
+    if not math.isfinite(value) or value < 0:
+        raise InputError(f"must be a positive number of seconds (0: the node's deadline_s), got {value}", field=field)
+    return float(value) or default
+
+
+# REST body paths a request's ROS fields travel under (the rest keep their names)
+_RENAMED = {"model_id": "model", "outcome": "severity", "outcome.severity": "severity", "outcome.success": "success"}
+_HEAD = re.compile(r"^experiences\[\d+\]\.")
+
+
+def ros_field(field: str | None, request: Any) -> str:
+    """The ROS request's field for the REST body path ``field`` the service named: ``model_id``
+    is ``model``, ``context.handle_min[2]`` is ``context[1].values[2]`` (the NamedValues entry of
+    that name), ``experiences[0].parameters.dx`` is ``parameters[0]``; "" where none matches."""
+    if not field:
+        return ""
+    if field.startswith(("context[", "parameters[")):
+        return field  # already the request's own (the node's checks name NamedValues entries)
+    path = _HEAD.sub("", field, count=1)
+    if path in _RENAMED:
+        return _RENAMED[path]
+    for head in ("context", "parameters"):
+        if path == head:
+            return head
+        if path.startswith(head + "."):
+            rest = path[len(head) + 1 :]
+            entries = list(getattr(request, head, ()) or ())
+            for i, entry in enumerate(entries):
+                name = str(entry.name)
+                if rest == name or rest.startswith(name + "[") or rest.startswith(name + "."):
+                    tail = rest[len(name) :]
+                    return f"{head}[{i}]" + (f".values{tail}" if tail.startswith("[") else "")
+            return head
+    name = re.split(r"[.\[]", path, maxsplit=1)[0]
+    return name if hasattr(request, name) else ""

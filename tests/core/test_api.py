@@ -214,7 +214,17 @@ def test_mypy_is_clean_on_every_package():
         if not link.is_symlink():
             link.symlink_to(ROOT / target, target_is_directory=True)
     out = subprocess.run(
-        [sys.executable, "-m", "mypy", "--cache-dir", str(ROOT / ".mypy_cache"), "--exclude", "execplain/service/client/|/interfaces/", "-p", "execplain"],
+        [
+            sys.executable,
+            "-m",
+            "mypy",
+            "--cache-dir",
+            str(ROOT / ".mypy_cache"),
+            "--exclude",
+            "execplain/service/client/|/interfaces/",
+            "-p",
+            "execplain",
+        ],
         cwd=ROOT,
         env={**os.environ, "MYPYPATH": str(farm)},
         capture_output=True,

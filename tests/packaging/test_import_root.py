@@ -14,7 +14,12 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 OLD_ROOTS = ("rules", "reasoning", "sim", "service")
-SOURCES = [p for d in ("rules", "reasoning", "sim", "service", "tests", "bench", "docs") for p in (ROOT / d).rglob("*.py") if "interfaces" not in p.parts]
+SOURCES = [
+    p
+    for d in ("rules", "reasoning", "sim", "service", "tests", "bench", "docs")
+    for p in (ROOT / d).rglob("*.py")
+    if "interfaces" not in p.parts
+]
 
 
 def _imported_roots(path: Path) -> set[str]:
@@ -67,6 +72,11 @@ def test_the_wheel_holds_one_top_level_package(tmp_path):
         names = z.namelist()
     assert {n.split("/")[0] for n in names} == {"execplain", next(n.split("/")[0] for n in names if n.endswith(".dist-info/METADATA"))}
     assert not any(n.startswith("execplain/service/client/") for n in names)  # the client is execplain.client, once
-    for data in ("execplain/rules/lp/checker_v1.lp", "execplain/rules/specs/grasp_handle.json", "execplain/rules/ontologies/objects.ttl", "execplain/client/py.typed"):
+    for data in (
+        "execplain/rules/lp/checker_v1.lp",
+        "execplain/rules/specs/grasp_handle.json",
+        "execplain/rules/ontologies/objects.ttl",
+        "execplain/client/py.typed",
+    ):
         assert data in names
     assert any(n.startswith("execplain/service/seed_data/models/") for n in names)

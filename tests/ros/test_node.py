@@ -10,14 +10,12 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 from collections.abc import Iterator
-from typing import Any
 
 import httpx
 import pytest
 
-from tests.serving import ROOT, running_server
+from tests.serving import running_server
 from tests.synthetic import grasp_experiences
 
 if os.environ.get("CI") == "true":
@@ -28,58 +26,10 @@ else:
     srv = pytest.importorskip("execplain_interfaces.srv")
 from execplain_interfaces.msg import NamedValues  # noqa: E402
 
+from tests.ros.harness import ROS_ENV, WAIT_S, Ros, named, start_node  # noqa: E402
+
 DRAWER_CONTEXT = {"handle_min": [0.71, -0.21, 0.58], "handle_max": [0.89, 0.18, 0.69]}
 BAD_GRASP = {"dx": 0.3, "dy": 0.0, "dz": 0.0}
-WAIT_S = 30.0
-ROS_ENV = {
-    "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-    "ROS_DOMAIN_ID": str(20 + os.getpid() % 150),
-    "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp",
-}
-
-
-def named(values: dict[str, Any]) -> list[Any]:
-    return [NamedValues(name=k, values=[float(x) for x in (v if isinstance(v, list) else [v])]) for k, v in values.items()]
-
-
-class Ros:
-    """A plain rclpy client node with one service client per execplain service."""
-
-    def __init__(self) -> None:
-        self.context = rclpy.context.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node("execplain_test_client", context=self.context)
-        self.clients = {
-            name: self.node.create_client(cls, f"/execplain/{name}")
-            for name, cls in (
-                ("sample", srv.SampleParameters),
-                ("explain", srv.Explain),
-                ("diagnose", srv.Diagnose),
-                ("record", srv.RecordExperience),
-                ("learn", srv.Learn),
-            )
-        }
-
-    def wait(self) -> None:
-        for name, client in self.clients.items():
-            assert client.wait_for_service(timeout_sec=WAIT_S), f"/execplain/{name} did not appear"
-
-    def call(self, name: str, **fields: Any) -> Any:
-        client = self.clients[name]
-        future = client.call_async(client.srv_type.Request(**fields))
-        rclpy.spin_until_future_complete(self.node, future, timeout_sec=WAIT_S, executor=self.executor)
-        assert future.done(), f"/execplain/{name} did not answer in {WAIT_S} s"
-        return future.result()
-
-    @property
-    def executor(self) -> Any:
-        if not hasattr(self, "_executor"):
-            self._executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
-        return self._executor
-
-    def close(self) -> None:
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
 
 
 @pytest.fixture(scope="module")
@@ -87,14 +37,7 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, subp
     os.environ.update(ROS_ENV)  # before rclpy.init: this process's client discovers on the same domain only
     tmp = tmp_path_factory.mktemp("ros")
     with running_server(tmp / "ros.db", tmp / "server.log") as url:
-        env = dict(os.environ, PYTHONPATH=str(ROOT), **ROS_ENV)
-        with open(tmp / "node.log", "ab") as log:
-            node = subprocess.Popen(
-                [sys.executable, "-m", "execplain.service.cli", "ros", "node", "--server", url, "--ros-args", "-p", "retries:=2"],
-                env=env,
-                stdout=log,
-                stderr=subprocess.STDOUT,
-            )
+        node = start_node(url, tmp / "node.log", "-p", "retries:=2")
         ros = Ros()
         try:
             ros.wait()
@@ -122,7 +65,9 @@ def test_explain_says_why_parameters_are_rejected_with_literals_and_a_fix(served
     assert res.ok, res.error
     assert not res.accepted and res.text
     assert any(not lit.holds for lit in res.literals) and all(lit.expected in ("true", "false") for lit in res.literals)
-    assert {v.name for v in res.fix} == {"dx", "dy", "dz"}
+    assert {v.name for v in res.counterfactual} == {"dx", "dy", "dz"} and res.counterfactual_verified
+    assert {v.relation for v in res.violated} == {lit.relation for lit in res.literals if not lit.holds}
+    assert all(v.atom.startswith("violated(") and v.actual != v.expected for v in res.violated)
 
 
 def test_diagnose_finds_the_violated_preconditions_of_a_failure(served) -> None:
@@ -162,27 +107,49 @@ def test_recorded_experiences_learn_a_model_the_node_samples_from(served) -> Non
     ("name", "fields", "field"),
     [
         ("sample", {"model": "abc", "context": named(DRAWER_CONTEXT)}, "model"),
-        ("sample", {"model": "1", "context": named({"handle_min": [0.7, 0.1], "handle_max": [0.9, 0.2, 0.7]})}, "context.handle_min"),
+        ("sample", {"model": "1", "context": named({"handle_max": [0.9, 0.2, 0.7], "handle_min": [0.7, 0.1]})}, "context[1]"),
+        (
+            "sample",
+            {"model": "1", "context": named({"handle_min": [0.7, float("nan"), 0.5], "handle_max": [0.9, 0.2, 0.7]})},
+            "context[0].values[1]",
+        ),
+        ("sample", {"model": "1", "context": named(DRAWER_CONTEXT), "tau": float("inf")}, "tau"),
         ("sample", {"model": "1", "context": named(DRAWER_CONTEXT), "method": "best"}, "method"),
-        ("explain", {"model": "999999", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP)}, "model_id"),
+        ("sample", {"model": "1", "context": named(DRAWER_CONTEXT), "deadline_s": -1.0}, "deadline_s"),
+        ("explain", {"model": "999999", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP)}, "model"),
         (
             "explain",
             {
                 "model": "1",
                 "context": named(DRAWER_CONTEXT),
-                "parameters": [NamedValues(name="dx", values=[0.1, 0.2]), *named({"dy": 0.0, "dz": 0.0})],
+                "parameters": [*named({"dy": 0.0}), NamedValues(name="dx", values=[0.1, 0.2]), *named({"dz": 0.0})],
             },
-            "parameters.dx",
+            "parameters[1]",
         ),
-        ("record", {"action": "no_such_action", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP)}, "experiences[0].action"),
+        (
+            "explain",
+            {"model": "1", "context": named(DRAWER_CONTEXT), "parameters": named({**BAD_GRASP, "dz": float("-inf")})},
+            "parameters[2].values[0]",
+        ),
+        ("diagnose", {"model": "1", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP), "severity": "awful"}, "severity"),
+        ("record", {"action": "no_such_action", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP)}, "action"),
         ("learn", {"action": ""}, "action"),
     ],
 )
 def test_bad_requests_answer_ok_false_naming_the_field_and_the_node_lives_on(served, name, fields, field) -> None:
     _, node, ros = served
     res = ros.call(name, **fields)
-    assert not res.ok and res.error and res.field.startswith(field), (res.error, res.field)
+    assert not res.ok and res.error and res.field == field, (res.error, res.field)
     assert node.poll() is None
+
+
+def test_tau_zero_is_requested_as_zero_and_a_negative_tau_is_the_default(served) -> None:
+    url, _, ros = served
+    zero = ros.call("sample", model="1", context=named(DRAWER_CONTEXT), count=2, seed=3, tau=0.0)
+    default = ros.call("sample", model="1", context=named(DRAWER_CONTEXT), count=2, seed=3)
+    assert zero.ok and default.ok, (zero.error, default.error)
+    rest = httpx.post(f"{url}/v1/models/1/sample", json={"context": DRAWER_CONTEXT, "count": 2, "seed": 3, "tau": 0.0}).json()
+    assert [s.success_mean for s in zero.samples] == pytest.approx([s["success_mean"] for s in rest["samples"]], abs=1e-9)
 
 
 def test_impossible_learning_answers_an_error(served) -> None:

@@ -155,7 +155,7 @@ def test_server_killed_and_restarted_mid_write_stores_nothing_twice(tmp_path: Pa
     failures: list[BaseException] = []
 
     def write() -> None:  # a robot recording batches; its client waits out the restart
-        with Client(f"http://127.0.0.1:{port}", timeout=10, retries=120, backoff_s=0.05, max_backoff_s=0.5) as c:
+        with Client(f"http://127.0.0.1:{port}", timeout=10, deadline_s=None, retries=120, backoff_s=0.05, max_backoff_s=0.5) as c:
             n = 0
             while not stop.is_set():
                 records = grasp_experiences(100, seed=n)

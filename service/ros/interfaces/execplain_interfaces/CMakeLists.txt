@@ -9,6 +9,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Sample.msg"
   "msg/Literal.msg"
   "msg/Cause.msg"
+  "msg/Violation.msg"
   "srv/SampleParameters.srv"
   "srv/Explain.srv"
   "srv/Diagnose.srv"
