@@ -12,6 +12,7 @@ from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
 from threadpoolctl import threadpool_limits
 
+from .api.connection import HeadAsGet, HeaderGuard, KeepConnectionOn500
 from .api.deps import Services
 from .api.docs import install_docs
 from .api.errors import install_error_handlers
@@ -130,5 +131,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["*"], allow_headers=["*"])
     app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
-    app.add_middleware(AccessLog)
+    app.add_middleware(HeadAsGet)
+    app.add_middleware(HeaderGuard, max_count=settings.max_header_count)
+    app.add_middleware(KeepConnectionOn500)
+    app.add_middleware(AccessLog)  # outermost: every answer is logged, a 500 and a refused header too
     return app

@@ -67,6 +67,14 @@ class Settings(BaseSettings):
     body_timeout_s: float = Field(
         15.0, gt=0, description="a request body must arrive in full within this many seconds (else 408 and the connection closes)"
     )
+    max_header_count: int = Field(100, ge=1, description="header fields a request may have (else 431)")
+    max_header_bytes: int = Field(
+        16 * 1024, ge=1024, description="bytes of a request's line and headers together (else 400 and the connection closes)"
+    )
+    header_timeout_s: float = Field(
+        10.0, gt=0, description="a request's line and headers must arrive in full within this many seconds (else the connection closes)"
+    )
+    keep_alive_s: int = Field(5, ge=1, description="an idle keep-alive connection closes after this many seconds")
     max_waiting_learns: int = Field(
         4,
         ge=0,

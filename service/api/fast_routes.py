@@ -62,8 +62,8 @@ class _ShortPath:
 def _model_id(text: str) -> int:
     """A path's model id: ASCII digits, at most 19 (MAX_ID has 19); ValueError otherwise. Starlette's
     ``int`` convertor would call int() on any run of digits, which raises past 4,300 of them
-    outside the handler (a 500), and int() alone takes "1_0", " 1" or non-ASCII digits."""
-    if not (0 < len(text) <= 19 and text.isascii() and text.isdigit()):
+    outside the handler (a 500), and int() alone takes "1_0", " 1", "01" or non-ASCII digits."""
+    if not (0 < len(text) <= 19 and text.isascii() and text.isdigit() and text[0] != "0"):
         raise ValueError(text[:20])
     return int(text)
 

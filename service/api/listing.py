@@ -12,9 +12,11 @@ from typing import Annotated, Any, Generic, TypeVar
 
 import orjson
 from fastapi import Query
+from pydantic import AfterValidator
+from pydantic_core import PydanticCustomError
 from starlette.responses import Response
 
-from ..schemas.common import Name
+from ..schemas.common import MAX_ID, Name
 
 __all__ = ["Page", "paginate", "encode_row", "page_response", "CURSOR_QUERY", "ActionFilter", "ObjectFilter", "Limit", "Offset", "IdCursor"]
 
@@ -26,7 +28,16 @@ ActionFilter = Annotated[Name | None, Query(description="only rows of this actio
 ObjectFilter = Annotated[Name | None, Query(description="only rows of this object")]
 Limit = Annotated[int, Query(ge=1, le=1000)]
 Offset = Annotated[int, Query(ge=0, le=2**62)]
-IdCursor = Annotated[str | None, Query(pattern=r"^[0-9]{1,19}$", description=CURSOR_QUERY)]
+
+
+def _cursor(value: str | None) -> str | None:
+    if value is not None and int(value) > MAX_ID:  # the pattern admits 19 digits: up to 10**19 - 1
+        raise PydanticCustomError("cursor", "must be a row id, at most 2**63 - 1 = {max}, got {got}", {"max": MAX_ID, "got": value})
+    return value
+
+
+# a row id (0: from the start) in one spelling, within the 64-bit ids the store holds
+IdCursor = Annotated[str | None, AfterValidator(_cursor), Query(pattern=r"^(0|[1-9][0-9]{0,18})$", description=CURSOR_QUERY)]
 
 
 @dataclass(frozen=True)

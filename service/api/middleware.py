@@ -1,4 +1,4 @@
-"""Pure ASGI middleware: the body guard (size limit, JSON only, UTF-8, JSON that Python's parser
+"""Pure ASGI middleware: the body guard (size limit, JSON only, UTF-8 and no other charset, JSON that Python's parser
 would accept but JSON or the store does not) and the access log (one structured line per request
 with its latency)."""
 
@@ -121,14 +121,31 @@ def _error(message: str, field: str | None, code: str) -> dict[str, Any]:
     return {"detail": {"field": field, "message": message, "code": code}}
 
 
+def _charset(params: bytes) -> bytes | None:
+    """The charset parameter of a Content-Type's parameters (lower case, unquoted), or None."""
+    for param in params.split(b";"):
+        key, _, value = param.partition(b"=")
+        if key.strip().lower() == b"charset":
+            return value.strip().strip(b'"').lower()
+    return None
+
+
 def _refusal(body: bytes, content_type: bytes | None) -> tuple[int, dict[str, Any]] | None:
     """Why a non-empty request body is refused (status, error body), or None: every body of the
     API is a JSON document in UTF-8 that the store can hold."""
-    ctype = (content_type or b"").split(b";")[0].strip().lower()
+    media, _, params = (content_type or b"").partition(b";")
+    ctype = media.strip().lower()
     if not _is_json(ctype):
         got = f"got {ctype.decode('latin-1')}" if ctype else "none given"
         return 415, _error(
             f"expected application/json ({got}); send the body as JSON with that Content-Type", "content-type", "unsupported_media_type"
+        )
+    charset = _charset(params)
+    if charset is not None and charset not in (b"utf-8", b"utf8"):
+        return 415, _error(
+            f"charset {charset.decode('latin-1')} is not supported: send the body as UTF-8 (charset=utf-8, or no charset)",
+            "content-type",
+            "unsupported_media_type",
         )
     if not body.isascii():
         try:
@@ -179,6 +196,19 @@ class BodyGuard:
                     "content-encoding",
                     "unsupported_media_type",
                 ),
+            )
+            return
+        coding = headers.get(b"transfer-encoding")
+        if coding is not None and coding.strip().lower() != b"chunked":
+            await _send_json(
+                send,
+                415,
+                _error(
+                    f"Transfer-Encoding {coding.decode('latin-1')} is not supported; send the body as is or chunked",
+                    "transfer-encoding",
+                    "unsupported_media_type",
+                ),
+                close=True,
             )
             return
         length = headers.get(b"content-length")

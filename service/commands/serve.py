@@ -58,16 +58,29 @@ def configure_logging(level: str) -> None:
     configure(level)
 
 
-def uvicorn_options(host: str, port: int) -> dict[str, Any]:
-    """The uvicorn settings of ``execplain serve`` (bench/bench_service.py serves its echo baseline with the same)."""
-    return {"host": host, "port": port, "access_log": False, "log_level": "warning", "lifespan": "on"}
+def uvicorn_options(host: str, port: int, max_header_bytes: int = 16 * 1024, keep_alive_s: int = 5) -> dict[str, Any]:
+    """The uvicorn settings of ``execplain serve`` (bench/bench_service.py serves its echo baseline
+    with the same): h11 with a bound on the request head (httptools has none), a short keep-alive,
+    and the request head's deadline (service.http_protocol)."""
+    from ..http_protocol import GuardedH11Protocol  # deferred: imports uvicorn and h11
+
+    return {
+        "host": host,
+        "port": port,
+        "access_log": False,
+        "log_level": "warning",
+        "lifespan": "on",
+        "http": GuardedH11Protocol,
+        "h11_max_incomplete_event_size": max_header_bytes,
+        "timeout_keep_alive": keep_alive_s,
+    }
 
 
-def run_uvicorn(factory: str, host: str, port: int, workers: int) -> None:
+def run_uvicorn(factory: str, host: str, port: int, workers: int, **options: Any) -> None:
     """Serve the app made by ``factory`` ("module:function") in ``workers`` processes."""
     import uvicorn  # deferred: keeps `execplain` start-up light (~56 ms)
 
-    uvicorn.run(factory, factory=True, workers=workers, **uvicorn_options(host, port))
+    uvicorn.run(factory, factory=True, workers=workers, **uvicorn_options(host, port, **options))
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
@@ -124,14 +137,19 @@ def cmd_serve(args: argparse.Namespace) -> int:
     logging.getLogger("execplain.app").info(
         "serving on http://%s:%d with %d worker(s) (database %s)", args.host, args.port, workers, _redact(settings.database_url)
     )
+    limits = {"max_header_bytes": settings.max_header_bytes, "keep_alive_s": settings.keep_alive_s}
     if workers > 1:
-        run_uvicorn("execplain.service.commands.serve:worker_app", args.host, args.port, workers)
+        run_uvicorn("execplain.service.commands.serve:worker_app", args.host, args.port, workers, **limits)
     else:
         import uvicorn  # deferred: keeps `execplain` start-up light (~48 ms)
 
         from ..app import create_app  # deferred: keeps `execplain` start-up light (~778 ms)
 
-        uvicorn.run(create_app(settings.model_copy(update={"prepare_on_start": False})), **uvicorn_options(args.host, args.port))
+        config = uvicorn.Config(
+            create_app(settings.model_copy(update={"prepare_on_start": False})), **uvicorn_options(args.host, args.port, **limits)
+        )
+        configure_logging(settings.log_level)  # again: uvicorn's Config configured logging after ours
+        uvicorn.Server(config).run()
     return 0
 
 

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
+from datetime import datetime
 from typing import Annotated, Any
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
 from pydantic_core import PydanticCustomError
 
 from execplain.rules.errors import ExecplainError
@@ -26,6 +28,10 @@ __all__ = [
     "CORE_ERROR",
     "core_checked",
     "Name",
+    "PathId",
+    "Timestamp",
+    "canonical_id",
+    "MAX_TIME_CHARS",
 ]
 
 CORE_ERROR = "execplain"  # the type of a validation error that carries a core check's field and words
@@ -33,6 +39,51 @@ CORE_ERROR = "execplain"  # the type of a validation error that carries a core c
 MAX_ID = 2**63 - 1
 Id = Annotated[int, Field(ge=1, le=MAX_ID)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
+_CANONICAL_ID = re.compile(r"[1-9][0-9]{0,18}")
+MAX_TIME_CHARS = 40  # the longest ISO 8601 timestamp: 2026-01-01T00:00:00.000000+00:00 and room for a zone
+
+
+def canonical_id(value: Any) -> Any:
+    """An id from a path as its one spelling: ASCII digits without sign, leading zero, separator
+    or space (int() would also read "1_0" as 10, "+1", "01" or " 1" as 1: another spelling of
+    another resource, or of the same one under another Idempotency-Key endpoint)."""
+    if isinstance(value, str) and not _CANONICAL_ID.fullmatch(value):
+        raise PydanticCustomError(
+            "canonical_id",
+            "must be a positive integer written in digits only (no sign, leading zero, separator or space), got {got}",
+            {"got": repr(value[:24])},
+        )
+    return value
+
+
+PathId = Annotated[int, BeforeValidator(canonical_id)]
+
+
+def _timestamp(value: str) -> str:
+    if len(value) > MAX_TIME_CHARS or not value.isascii() or not value.isprintable():
+        raise PydanticCustomError(
+            "timestamp", "must be an ISO 8601 timestamp of at most {n} printable ASCII characters", {"n": MAX_TIME_CHARS}
+        )
+    try:
+        datetime.fromisoformat(value)
+    except ValueError:
+        raise PydanticCustomError(
+            "timestamp", "must be an ISO 8601 timestamp, e.g. 2026-01-01T12:00:00Z, got {got}", {"got": repr(value[:MAX_TIME_CHARS])}
+        ) from None
+    return value
+
+
+# when an experience happened, as ISO 8601 (what datetime.fromisoformat reads: dates, times,
+# fractions, offsets and Z); anything else would be stored and shown verbatim
+Timestamp = Annotated[
+    str,
+    AfterValidator(_timestamp),
+    Field(
+        description="ISO 8601, e.g. 2026-01-01T12:00:00Z (at most 40 characters)",
+        examples=["2026-01-01T12:00:00Z"],
+        json_schema_extra={"maxLength": MAX_TIME_CHARS},
+    ),
+]
 Context = Annotated[
     dict[str, Any],
     Field(

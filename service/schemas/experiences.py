@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, ValidationInfo, field_validator
+from pydantic_core import PydanticCustomError
 
-from .common import Context, Name, Parameters, Strict
+from .common import Context, Name, Parameters, Strict, Timestamp
 
 __all__ = ["ExperienceRecord", "ExperiencesCreate", "ExperienceIds", "ExperiencesPublic"]
 
@@ -45,9 +46,23 @@ class ExperienceRecord(Strict):
         description="the model that proposed the parameters: a stored model's id (it must "
         "exist and be of the action and object), or a name kept elsewhere",
     )
-    time: float | str | None = None
+    time: Timestamp | None = None
     id: Any = Field(None, description="ignored: the server assigns ids")
     diagnostics: dict[str, Any] | None = None
+
+    @field_validator("severity")
+    @classmethod
+    def _severity_matches_success(cls, severity: str | None, info: ValidationInfo) -> str | None:
+        """A success has severity none, a failure failure or severe: one contradicting the other is refused."""
+        success = info.data.get("success")
+        if severity is not None and isinstance(success, bool) and (severity == "none") != success:
+            want = "none (or omitted)" if success else "failure or severe (or omitted)"
+            raise PydanticCustomError(
+                "severity",
+                "{got} contradicts success {success}: it must be {want}",
+                {"got": repr(severity), "success": str(success).lower(), "want": want},
+            )
+        return severity
 
 
 class ExperiencesCreate(Strict):

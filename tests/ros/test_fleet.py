@@ -112,43 +112,37 @@ def stalled(tmp_path: Path) -> Iterator[tuple[Ros, Path]]:
         listener.close()
 
 
-def _log_text(log: Path, needle: str) -> str:
+def _log_text(log: Path, needle: str, count: int = 1) -> str:
     end = time.monotonic() + 5  # the node's log reaches the file a moment after its answer
-    while needle not in (text := log.read_text()) and time.monotonic() < end:
+    while (text := log.read_text()).count(needle) < count and time.monotonic() < end:
         time.sleep(0.05)
     return text
 
 
 def test_a_stalled_server_answers_ok_false_within_the_deadline_with_warnings(stalled) -> None:
     ros, log = stalled
-    start = time.monotonic()
     res = ros.call("sample", model="1", context=named(DRAWER_CONTEXT))
-    took = time.monotonic() - start
-    assert not res.ok and res.field == "deadline_s" and "deadline" in res.error
-    assert took < 2.0 + 1.5, took  # the deadline, plus ROS's own round trip
+    assert not res.ok and res.field == "deadline_s" and "within the deadline of 2 s" in res.error
     text = _log_text(log, "deadline missed")
     assert "WARN" in text and "retrying" in text and "deadline missed" in text
 
 
 def test_six_calls_to_a_stalled_server_all_answer_without_queueing(stalled) -> None:
-    ros, _ = stalled
+    """Each ends at its own deadline (bench/bench_ros.py --stalled measures when)."""
+    ros, log = stalled
     futures = [
         ros.call_async("explain", model="1", context=named(DRAWER_CONTEXT), parameters=named({"dx": 0.0, "dy": 0.0, "dz": 0.0}))
         for _ in range(6)
     ]
-    start = time.monotonic()
-    end = start + WAIT_S
+    end = time.monotonic() + WAIT_S
     while not all(f.done() for f in futures) and time.monotonic() < end:
         rclpy.spin_once(ros.node, executor=ros.executor, timeout_sec=0.05)
-    took = time.monotonic() - start
     assert all(f.done() for f in futures)
-    assert all(not f.result().ok for f in futures)
-    assert took < 2 * 2.0 + 1.5, took
+    assert all(not f.result().ok and f.result().field == "deadline_s" for f in futures)
+    assert _log_text(log, "explain: deadline missed", 6).count("explain: deadline missed") == 6
 
 
 def test_a_request_deadline_overrides_the_nodes(stalled) -> None:
     ros, _ = stalled
-    start = time.monotonic()
     res = ros.call("learn", action="grasp_handle", deadline_s=0.5)
-    assert not res.ok and res.field == "deadline_s"
-    assert time.monotonic() - start < 0.5 + 1.5
+    assert not res.ok and res.field == "deadline_s" and "within the deadline of 0.5 s" in res.error

@@ -8,7 +8,7 @@ from fastapi import APIRouter, Path
 from fastapi.responses import PlainTextResponse
 
 from ...schemas import ModelCreate, ModelPublic, ModelsPublic
-from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
+from ...schemas.common import ERRORS, MAX_ID, ErrorResponse, PathId
 from ...store import crud
 from ...store.tables import ModelRow
 from .. import operations as ops
@@ -19,7 +19,7 @@ from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models", tags=["models"])
 
-ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
+ModelId = Annotated[PathId, Path(ge=1, le=MAX_ID, description="model id")]
 
 
 @router.post(

@@ -15,7 +15,7 @@ from fastapi.responses import Response
 
 from execplain.reasoning.plots import SuccessMapUnavailable, success_map_png, training_points_png
 
-from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
+from ...schemas.common import ERRORS, MAX_ID, ErrorResponse, PathId
 from ...store import crud
 from .. import operations as ops
 from ..deps import Services, ServicesDep
@@ -23,7 +23,7 @@ from ..errors import Conflict
 
 router = APIRouter(prefix="/v1/models/{model_id}/plots", tags=["models"])
 
-ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
+ModelId = Annotated[PathId, Path(ge=1, le=MAX_ID, description="model id")]
 PNG: dict[int | str, dict[str, Any]] = {
     200: {"content": {"image/png": {}}, "description": "a PNG image"},
     409: {"model": ErrorResponse, "description": "no such picture for this action"},

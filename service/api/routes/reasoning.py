@@ -24,7 +24,7 @@ from ...schemas import (
     SampleRequest,
     SampleResponse,
 )
-from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
+from ...schemas.common import ERRORS, MAX_ID, ErrorResponse, PathId
 from .. import operations as ops
 from ..deps import ServicesDep, guards_writes_inline, require_write_key
 from ..idempotency import IDEMPOTENT, idempotency_key
@@ -32,7 +32,7 @@ from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models/{model_id}", tags=["reasoning"])
 
-ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
+ModelId = Annotated[PathId, Path(ge=1, le=MAX_ID, description="model id")]
 CONFLICT: dict[int | str, dict[str, Any]] = {
     409: {
         "model": ErrorResponse,

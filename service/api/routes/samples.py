@@ -6,14 +6,14 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Path
 
-from ...schemas.common import ERRORS, MAX_ID
+from ...schemas.common import ERRORS, MAX_ID, PathId
 from ...schemas.reasoning import SampleWhy, StoredSample
 from .. import operations as ops
 from ..deps import ServicesDep
 
 router = APIRouter(prefix="/v1/samples", tags=["samples"])
 
-SampleId = Annotated[int, Path(ge=1, le=MAX_ID, description="sample id")]
+SampleId = Annotated[PathId, Path(ge=1, le=MAX_ID, description="sample id")]
 
 
 @router.get("/{sample_id}", response_model=StoredSample, responses=ERRORS)

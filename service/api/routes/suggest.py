@@ -11,7 +11,7 @@ from sqlalchemy import select
 from execplain.reasoning.acquire import DEFAULT_CRITERION, AcquisitionSettings
 from execplain.rules.errors import InputError
 
-from ...schemas.common import ERRORS, MAX_ID, ErrorResponse
+from ...schemas.common import ERRORS, MAX_ID, ErrorResponse, PathId
 from ...schemas.suggest import SuggestRequest, SuggestResponse
 from ...store.tables import ExperienceRow
 from .. import operations as ops
@@ -19,7 +19,7 @@ from ..deps import ServicesDep
 
 router = APIRouter(prefix="/v1/models/{model_id}", tags=["reasoning"])
 
-ModelId = Annotated[int, Path(ge=1, le=MAX_ID, description="model id")]
+ModelId = Annotated[PathId, Path(ge=1, le=MAX_ID, description="model id")]
 CONFLICT: dict[int | str, dict[str, Any]] = {
     409: {"model": ErrorResponse, "description": "the context is in a mode the model has not learned"}
 }
