@@ -10,6 +10,7 @@ from __future__ import annotations
 import ast
 import functools
 import math
+import unicodedata
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -62,6 +63,7 @@ class Expression:
     _fn: _Eval
     subscripts: frozenset[tuple[str, int]] = field(default=frozenset())  # (name, index) pairs read as name[index]
     _dual: _Dual | None = field(default=None, repr=False, compare=False)
+    size: int = field(default=1, compare=False)  # syntax-tree nodes: what one evaluation costs, in steps
 
     def __call__(self, env: Env) -> np.ndarray:
         """Evaluate on an environment of arrays (scalars shaped (n,), vectors (n, d))."""
@@ -76,10 +78,29 @@ class Expression:
             return self._dual(env, tangents)[1]
 
 
+def _foreign_character(source: str) -> tuple[int, str] | None:
+    """The first character of ``source`` outside printable ASCII (position, character), or None."""
+    for i, ch in enumerate(source):
+        if not " " <= ch <= "~":
+            return i, ch
+    return None
+
+
 def compile_expression(source: str, where: str) -> Expression:
-    """Parse ``source``; ``where`` names the spec field for error messages."""
+    """Parse ``source``; ``where`` names the spec field for error messages. An expression is
+    printable ASCII: Python's parser would fold compatibility characters into other names
+    (a full-width letter into its ASCII one) and control characters would reach explanations."""
     if len(source) > MAX_SOURCE:
         raise SpecError(f"expression longer than {MAX_SOURCE} characters", field=where)
+    foreign = _foreign_character(source)
+    if foreign is not None:
+        i, ch = foreign
+        name = unicodedata.name(ch, "a control character" if unicodedata.category(ch).startswith("C") else "unnamed")
+        raise SpecError(
+            f"character U+{ord(ch):04X} ({name}) at position {i}: an expression is written in printable ASCII "
+            "(letters, digits, spaces, + - * / ** ( ) [ ] ,)",
+            field=where,
+        )
     try:
         tree = ast.parse(source, mode="eval")
     except SyntaxError as exc:
@@ -89,7 +110,8 @@ def compile_expression(source: str, where: str) -> Expression:
     names: set[str] = set()
     subscripts: set[tuple[str, int]] = set()
     fn = _compile(tree.body, names, subscripts, source, where)
-    return Expression(source, frozenset(names), fn, frozenset(subscripts), _compile_dual(tree.body))
+    size = sum(1 for _ in ast.walk(tree.body))
+    return Expression(source, frozenset(names), fn, frozenset(subscripts), _compile_dual(tree.body), size)
 
 
 def _literal(node: ast.Constant, source: str, where: str) -> float:

@@ -35,6 +35,10 @@ SPEC_LIMITS: dict[str, int] = {
     "axioms": 256,
     "relation_values": 16,  # values of one ordinal relation (cuts + 1)
     "mode_values": 16,  # values of the mode relation
+    # syntax-tree nodes of all the spec's expressions together (definitions, features,
+    # relations): each is evaluated for every grounded candidate, so this bounds what one
+    # explanation, sample or learn costs per row; the shipped specs use about 200
+    "expression_nodes": 4096,
 }
 
 
@@ -113,6 +117,7 @@ class _Scope:
         self.params = frozenset(p.name for p in parameters)
         self.depends: dict[str, frozenset[str]] = {n: frozenset([n]) for n in self.sizes}
         self.probe: dict[str, np.ndarray] = {}
+        self.nodes = 0  # syntax-tree nodes compiled so far (SPEC_LIMITS["expression_nodes"])
         # a row count unlike any vector size, so numpy cannot broadcast a vector against a column
         sizes = {c.size for c in context}
         self.rows = next(n for n in range(2, len(sizes) + 3) if n not in sizes)
@@ -126,6 +131,13 @@ class _Scope:
         if not isinstance(src, str):
             raise entry_type_error(where, "an expression string", src)
         expr = compile_expression(src, where)
+        self.nodes += expr.size
+        if self.nodes > SPEC_LIMITS["expression_nodes"]:
+            raise SpecError(
+                f"the spec's expressions hold {self.nodes} syntax-tree nodes in all by this one; at most "
+                f"{SPEC_LIMITS['expression_nodes']} (spec limit: each is evaluated for every candidate)",
+                field=where,
+            )
         for name in sorted(expr.names):
             if name not in self.sizes:
                 raise SpecError(f"unknown name {name!r} in {src!r}{suggest(name, self.sizes)}", field=where)

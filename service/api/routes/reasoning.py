@@ -12,7 +12,6 @@ import asyncio
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Path, Request
-from starlette.concurrency import run_in_threadpool
 
 from ...schemas import (
     DiagnoseRequest,
@@ -28,6 +27,7 @@ from ...schemas.common import ERRORS, MAX_ID, ErrorResponse, PathId
 from .. import operations as ops
 from ..deps import ServicesDep, guards_writes_inline, require_write_key
 from ..idempotency import IDEMPOTENT, idempotency_key
+from ..inline import InlineBudget
 from ..responses import OrjsonResponse
 
 router = APIRouter(prefix="/v1/models/{model_id}", tags=["reasoning"])
@@ -43,8 +43,7 @@ INLINE_SAMPLES = 16
 INLINE_PREDICTIONS = 256
 
 
-async def _run(inline: bool, fn: Any, *args: Any) -> Any:
-    return fn(*args) if inline else await run_in_threadpool(fn, *args)
+INLINE = InlineBudget()  # per process: which model's calls are cheap enough for the event loop
 
 
 @router.post("/sample", response_model=SampleResponse, openapi_extra=IDEMPOTENT, responses={**ERRORS, **CONFLICT})
@@ -56,7 +55,8 @@ async def sample(model_id: ModelId, body: SampleRequest, request: Request) -> An
     the same transaction as the stored answer)."""
     await require_write_key(request)
     services, idem = request.app.state.services, await idempotency_key(request)
-    drawn = await _run(body.count <= INLINE_SAMPLES and services.models.cached(model_id), ops.draw, services, model_id, body)
+    inline = body.count <= INLINE_SAMPLES and services.models.cached(model_id)
+    drawn = await INLINE.run(("sample", model_id), inline, ops.draw, services, model_id, body)
     return OrjsonResponse(await asyncio.wrap_future(ops.store_drawn(services, drawn, idem)))
 
 
@@ -65,14 +65,15 @@ async def predict(model_id: ModelId, body: PredictRequest, request: Request) -> 
     """F's predicted success (mean and std) for each parameter set in the context."""
     services = request.app.state.services
     inline = len(body.parameters) <= INLINE_PREDICTIONS and services.models.cached(model_id)
-    return OrjsonResponse(await _run(inline, ops.predict, services, model_id, body))
+    return OrjsonResponse(await INLINE.run(("predict", model_id), inline, ops.predict, services, model_id, body))
 
 
 @router.post("/explain", response_model=ExplanationPublic, responses={**ERRORS, **CONFLICT})
 async def explain(model_id: ModelId, body: ExplainRequest, request: Request) -> Any:
     """Why the preconditions accept or reject these parameters: literals, margins, counterfactual."""
     services = request.app.state.services
-    return OrjsonResponse(await _run(services.models.cached(model_id), ops.explain, services, model_id, body))
+    inline = services.models.cached(model_id)
+    return OrjsonResponse(await INLINE.run(("explain", model_id), inline, ops.explain, services, model_id, body))
 
 
 @router.post("/diagnose", response_model=DiagnosisPublic, responses={**ERRORS, **CONFLICT})
