@@ -39,6 +39,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     n.set_defaults(func=cmd_node)
 
+    d = ros.add_parser(
+        "demo",
+        help="a fleet's closed loop over ROS 2: simulated robots, each with a node in its own namespace, "
+        "sample, execute, record and relearn one shared model; success reported per robot and per round",
+    )
+    d.add_argument("--robots", type=int, default=2, help="simulated robots, /robot1 .. /robotN (default 2)")
+    d.add_argument("--episodes", type=int, default=5, help="episodes per robot with the shared model (default 5)")
+    d.add_argument(
+        "--explore", type=int, default=10, help="rounds of the training sampler before the first model, as in Algorithm 1 (default 10)"
+    )
+    d.add_argument("--scenario", default="drawer_handle", help="the scenario executed (default drawer_handle)")
+    d.add_argument("--world", default="panda", help="the simulated world (default panda)")
+    d.add_argument("--seed", type=int, default=0, help="scene seed (default 0)")
+    d.add_argument("--learn-every", type=int, default=1, help="rounds between new model versions (default 1)")
+    d.add_argument("--server", default=None, help="an execplain service's URL (default: start one on a temporary database)")
+    d.add_argument("--json", default=None, help="also write the summary, every episode included, to this file")
+    d.set_defaults(func=cmd_demo)
+
 
 def cmd_setup(args: argparse.Namespace) -> int:
     from ..ros.build import setup_interfaces  # deferred: keeps `execplain` start-up light (~21 ms)
@@ -59,3 +77,27 @@ def cmd_node(args: argparse.Namespace) -> int:
         deadline_s=args.deadline,
         ros_args=["--ros-args", *args.ros_args] if args.ros_args is not None else [],
     )
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    import json
+
+    from ..ros.demo import DemoSettings, run_demo  # optional: needs the ros extra and the built interface package
+    from ..ros.fleet import format_summary
+
+    settings = DemoSettings(
+        robots=args.robots,
+        episodes=args.episodes,
+        explore=args.explore,
+        scenario=args.scenario,
+        world=args.world,
+        seed=args.seed,
+        server=args.server,
+        learn_every=args.learn_every,
+    )
+    summary = run_demo(settings, say=lambda line: print(f"execplain ros demo: {line}", flush=True))
+    print(format_summary(summary))
+    if args.json:
+        with open(args.json, "w") as out:
+            json.dump(summary, out, indent=2)
+    return 0
