@@ -241,6 +241,7 @@ class Client:
         include_rejected: bool = False,
         robust_step: float | None = None,
         within_data: bool | None = None,
+        max_severe_risk: float | None = None,
         idempotency_key: str | None = None,
         deadline_s: float | None = None,
     ) -> SampleResult:
@@ -249,7 +250,7 @@ class Client:
         body = {
             "context": context,
             "count": count,
-            **_given(method=method, tau=tau, seed=seed, robust_step=robust_step, within_data=within_data),
+            **_given(method=method, tau=tau, seed=seed, robust_step=robust_step, within_data=within_data, max_severe_risk=max_severe_risk),
         }
         if explain:
             body["explain"] = True
@@ -278,10 +279,12 @@ class Client:
         parameters: Mapping[str, Any],
         *,
         tau: float | None = None,
+        max_severe_risk: float | None = None,
         deadline_s: float | None = None,
     ) -> Explanation:
-        """Why the model's preconditions accept or reject ``parameters`` in ``context``."""
-        body = {"context": context, "parameters": parameters, **_given(tau=tau)}
+        """Why the model's preconditions accept or reject ``parameters`` in ``context`` (and, where
+        the model has a severity model, whether the severe risk stays within ``max_severe_risk``)."""
+        body = {"context": context, "parameters": parameters, **_given(tau=tau, max_severe_risk=max_severe_risk)}
         return self._run(
             _Call("POST", f"/v1/models/{int(model_id)}/explain", lambda d: decode(Explanation, d), body, deadline_s=deadline_s)
         )

@@ -146,6 +146,7 @@ class ExecplainNode(Node):
             count=int(req.count) or 1,
             method=req.method or None,
             tau=optional_number(float(req.tau), "tau"),
+            max_severe_risk=optional_number(float(req.max_severe_risk), "max_severe_risk"),
             seed=_seed(req.seed),
             deadline_s=self._deadline(req),
         )
@@ -154,12 +155,14 @@ class ExecplainNode(Node):
                 parameters=named_values(NamedValues, s.parameters),
                 success_mean=optional(s.success_mean),
                 success_std=optional(s.success_std),
+                severe_risk=optional(s.severe_risk),
                 mode=s.mode,
                 sample_id=s.id,
             )
             for s in result.samples
         ]
         res.seed = int(result.summary.seed)
+        res.max_severe_risk = optional(_number(result.summary.extra.get("max_severe_risk")))
 
     def _explain(self, req: Any, res: Any) -> None:
         e = self.client.explain(
@@ -167,6 +170,7 @@ class ExecplainNode(Node):
             context_of(req.context),
             parameters_of(req.parameters),
             tau=optional_number(float(req.tau), "tau"),
+            max_severe_risk=optional_number(float(req.max_severe_risk), "max_severe_risk"),
             deadline_s=self._deadline(req),
         )
         res.accepted, res.mode, res.text = bool(e.accepted), e.mode, e.text
@@ -177,6 +181,8 @@ class ExecplainNode(Node):
             res.counterfactual_verified = bool(e.counterfactual.verified)
         res.counterfactual_note = e.counterfactual_note
         res.success_mean, res.success_std = optional(e.success_mean), optional(e.success_std)
+        res.severe_risk, res.max_severe_risk = optional(e.severe_risk), optional(e.max_severe_risk)
+        res.refusals = list(e.refusals)
 
     def _diagnose(self, req: Any, res: Any) -> None:
         d = self.client.diagnose(
@@ -191,6 +197,8 @@ class ExecplainNode(Node):
         res.diagnoses = [cause_message(Cause, c) for c in d.diagnoses]
         res.correction = named_values(NamedValues, d.correction.parameters) if d.correction is not None else []
         res.correction_success_mean = d.correction.success_mean if d.correction is not None else math.nan
+        res.correction_severe_risk = optional(d.correction.severe_risk if d.correction is not None else None)
+        res.severe_risk, res.refusals = optional(d.severe_risk), list(d.refusals)
 
     def _record(self, req: Any, res: Any) -> None:
         record: dict[str, Any] = {
@@ -218,6 +226,10 @@ class ExecplainNode(Node):
         )
         res.model_id, res.version, res.n_experiences = model.id, model.version, model.n_experiences
         res.text = preconditions_text(model)
+
+
+def _number(value: Any) -> float | None:
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
 
 
 def _seed(value: int) -> int | None:

@@ -145,7 +145,7 @@ def test_cli_explain_json_contract(tmp_path, capsys, drawer_model):
     )
     doc = json.loads(capsys.readouterr().out)
     assert {"accepted", "mode", "literals", "violated", "counterfactual", "text"} <= set(doc)
-    assert set(doc["literals"][0]) == {"relation", "expected", "actual", "holds", "quantity", "margin", "text"}
+    assert set(doc["literals"][0]) == {"relation", "expected", "actual", "holds", "quantity", "margin", "finite", "text"}
     assert doc["counterfactual"]["verified"] is True and "success_mean" in doc["counterfactual"]
     assert (
         main(["explain", str(path), "--context", json.dumps(drawer_context()), "--parameters", '{"dx": -0.12, "dy": 0, "dz": 0.05}']) == 0
@@ -208,4 +208,4 @@ def test_parameters_outside_their_bounds_are_named_in_the_explanation(drawer_mod
     )
     assert ("is outside its bounds" in e.text) == (not par.low <= dx <= par.high)
     lo, hi = data_range(drawer_model.success_model, [0], np.asarray([par.high - par.low]))
-    assert ("outside the range of F's training data" in e.text) == (par.low <= dx <= par.high and not lo[0] <= dx <= hi[0])
+    assert ("outside the range the robot tried" in e.text) == (par.low <= dx <= par.high and not lo[0] <= dx <= hi[0])

@@ -7,6 +7,7 @@ where CI installs them and a missing rclpy fails."""
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -150,6 +151,21 @@ def test_tau_zero_is_requested_as_zero_and_a_negative_tau_is_the_default(served)
     assert zero.ok and default.ok, (zero.error, default.error)
     rest = httpx.post(f"{url}/v1/models/1/sample", json={"context": DRAWER_CONTEXT, "count": 2, "seed": 3, "tau": 0.0}).json()
     assert [s.success_mean for s in zero.samples] == pytest.approx([s["success_mean"] for s in rest["samples"]], abs=1e-9)
+
+
+def test_the_severe_risk_bound_is_requested_and_answered_as_over_rest(served) -> None:
+    url, _, ros = served
+    res = ros.call("sample", model="1", context=named(DRAWER_CONTEXT), count=2, seed=5, max_severe_risk=0.5)
+    assert res.ok, res.error
+    rest = httpx.post(f"{url}/v1/models/1/sample", json={"context": DRAWER_CONTEXT, "count": 2, "seed": 5, "max_severe_risk": 0.5}).json()
+    for got, want in zip(res.samples, rest["samples"], strict=True):
+        assert (math.isnan(got.severe_risk) and want.get("severe_risk") is None) or got.severe_risk == pytest.approx(want["severe_risk"])
+    bound = rest["summary"].get("max_severe_risk")
+    assert (math.isnan(res.max_severe_risk) and bound is None) or res.max_severe_risk == pytest.approx(bound)
+    explained = ros.call("explain", model="1", context=named(DRAWER_CONTEXT), parameters=named(BAD_GRASP), max_severe_risk=0.5)
+    assert explained.ok and isinstance(list(explained.refusals), list)
+    refused = ros.call("sample", model="1", context=named(DRAWER_CONTEXT), max_severe_risk=2.0)
+    assert not refused.ok and refused.field == "max_severe_risk", (refused.error, refused.field)
 
 
 def test_impossible_learning_answers_an_error(served) -> None:
