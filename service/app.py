@@ -132,7 +132,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins, allow_methods=["*"], allow_headers=["*"])
     app.add_middleware(BodyGuard, max_bytes=settings.max_body_bytes, timeout_s=settings.body_timeout_s)
     app.add_middleware(HeadAsGet)
-    app.add_middleware(HeaderGuard, max_count=settings.max_header_count)
+    app.add_middleware(HeaderGuard, max_count=settings.max_header_count, max_bytes=settings.max_header_bytes)
     app.add_middleware(KeepConnectionOn500)
     app.add_middleware(AccessLog)  # outermost: every answer is logged, a 500 and a refused header too
     return app

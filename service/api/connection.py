@@ -36,11 +36,11 @@ async def _send_error(send: Any, status: int, message: str, field: str | None, c
 
 
 class HeaderGuard:
-    """431 for more than ``max_count`` header fields; 422 naming the header for a second copy of
-    one of SINGLE_HEADERS (the size of all headers together is bounded by the HTTP parser)."""
+    """431 for more than ``max_count`` header fields or a request line and headers over
+    ``max_bytes``; 422 naming the header for a second copy of one of SINGLE_HEADERS."""
 
-    def __init__(self, app: Any, max_count: int = 100) -> None:
-        self.app, self.max_count = app, max_count
+    def __init__(self, app: Any, max_count: int = 100, max_bytes: int = 16 * 1024) -> None:
+        self.app, self.max_count, self.max_bytes = app, max_count, max_bytes
 
     async def __call__(self, scope: Scope, receive: Any, send: Any) -> None:
         if scope["type"] == "http":
@@ -53,6 +53,12 @@ class HeaderGuard:
                     "headers",
                     "too_many_headers",
                 )
+                return
+            # the parser stops buffering a head past the limit, but takes one that arrived in a single read whole
+            size = len(scope.get("raw_path") or b"") + len(scope.get("query_string") or b"") + sum(len(n) + len(v) + 4 for n, v in headers)
+            if size > self.max_bytes:
+                message = f"the request line and headers take {size} bytes; at most {self.max_bytes} (EXECPLAIN_MAX_HEADER_BYTES)"
+                await _send_error(send, 431, message, "headers", "headers_too_large")
                 return
             counts: dict[bytes, int] = {}
             for name, _ in headers:
