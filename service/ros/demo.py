@@ -120,9 +120,9 @@ class _Robot:
         self.executor = rclpy.executors.SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         # relative names: resolved under the robot's namespace, as its execplain node serves them
-        self.sample = self.node.create_client(SampleParameters, "execplain/sample")
-        self.record = self.node.create_client(RecordExperience, "execplain/record")
-        self.learn = self.node.create_client(Learn, "execplain/learn")
+        self.sample: Any = self.node.create_client(SampleParameters, "execplain/sample")
+        self.record: Any = self.node.create_client(RecordExperience, "execplain/record")
+        self.learn: Any = self.node.create_client(Learn, "execplain/learn")
 
     def wait(self, seconds: float) -> None:
         for client in (self.sample, self.record, self.learn):
