@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import socket
 import statistics
 import subprocess
 import sys
@@ -104,11 +105,8 @@ def main() -> None:
 
 def stalled(concurrent: int = 6) -> None:
     """One call, then ``concurrent`` at once, to a node whose server accepts and never answers."""
-    import socket
-
-    import rclpy
-
     # optional: needs the ros extra (rclpy) and the built interface package
+    import rclpy
     from execplain_interfaces.msg import NamedValues
     from execplain_interfaces.srv import SampleParameters
 

@@ -96,7 +96,7 @@ def big_header_loop(port: int, stop_at: float, counts: list[int]) -> None:
 
 
 def explain_loop(url: str, model_id: int, stop_at: float, counts: list[float]) -> None:
-    import httpx
+    import httpx  # deferred: `--help` starts without it
 
     body = {"context": CONTEXT, "parameters": {"dx": 0.3, "dy": 0.0, "dz": 0.0}}
     with httpx.Client(base_url=url, timeout=60) as http:
@@ -108,7 +108,7 @@ def explain_loop(url: str, model_id: int, stop_at: float, counts: list[float]) -
 
 
 def refusals(url: str, port: int, repeat: int) -> list[tuple[str, int, float, float]]:
-    import httpx
+    import httpx  # deferred: `--help` starts without it
 
     grasp = {"action": "grasp_handle", "object": "drawer_handle", "context": CONTEXT, "parameters": {"dx": -0.1, "dy": 0.0, "dz": 0.0}}
     over = json.loads((ROOT / "rules" / "specs" / "grasp_handle.json").read_text())
@@ -187,9 +187,10 @@ def main() -> None:
     args = parser.parse_args()
     if shutil.which("wrk") is None:
         raise SystemExit("needs wrk (apt-get install wrk)")
-    import httpx  # deferred: `--help` starts without it
+    # deferred: `--help` starts without them
+    import httpx
 
-    from execplain.rules.spec_check import SPEC_LIMITS
+    from execplain.rules.spec_check import SPEC_LIMITS  # deferred with httpx
 
     with tempfile.TemporaryDirectory() as tmp:
         port = free_port()

@@ -4,6 +4,7 @@ environment) and ``execplain ros node`` (the ROS 2 node, a client of the REST se
 from __future__ import annotations
 
 import argparse
+import json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -80,9 +81,8 @@ def cmd_node(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    import json
-
-    from ..ros.demo import DemoSettings, run_demo  # optional: needs the ros extra and the built interface package
+    # optional: needs the ros extra and the built interface package
+    from ..ros.demo import DemoSettings, run_demo
     from ..ros.fleet import format_summary
 
     settings = DemoSettings(
