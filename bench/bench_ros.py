@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import socket
 import statistics
 import subprocess
@@ -39,6 +40,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=300, help="calls of each kind (default 300)")
     parser.add_argument("--warmup", type=int, default=30, help="untimed calls of each kind first (default 30)")
+    parser.add_argument(
+        "--node-args", default="", help="ROS arguments for the node in one string, e.g. '-p max_in_flight:=2' (default none)"
+    )
     parser.add_argument("--stalled", action="store_true", help="measure the deadline against a server that never answers")
     args = parser.parse_args()
     if args.stalled:
@@ -61,7 +65,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp, running_server(Path(tmp) / "bench.db", Path(tmp) / "server.log") as url:
         with open(Path(tmp) / "node.log", "ab") as log:
             node_proc = subprocess.Popen(
-                [sys.executable, "-m", "execplain.service.cli", "ros", "node", "--server", url],
+                [sys.executable, "-m", "execplain.service.cli", "ros", "node", "--server", url, "--ros-args", *shlex.split(args.node_args)],
                 env=dict(os.environ, PYTHONPATH=str(ROOT)),
                 stdout=log,
                 stderr=subprocess.STDOUT,
