@@ -109,6 +109,16 @@ def definition_order(exprs: Mapping[str, Expression]) -> list[str]:
     return order
 
 
+def _check_budget(nodes: int, where: str) -> None:
+    """SpecError naming ``where`` once the expressions so far hold more nodes than the spec limit."""
+    if nodes > SPEC_LIMITS["expression_nodes"]:
+        raise SpecError(
+            f"the spec's expressions hold {nodes} syntax-tree nodes in all by this one; at most "
+            f"{SPEC_LIMITS['expression_nodes']} (spec limit: each is evaluated for every candidate)",
+            field=where,
+        )
+
+
 class _Scope:
     """Names known to expressions with their sizes, and which parameters each depends on."""
 
@@ -132,12 +142,7 @@ class _Scope:
             raise entry_type_error(where, "an expression string", src)
         expr = compile_expression(src, where)
         self.nodes += expr.size
-        if self.nodes > SPEC_LIMITS["expression_nodes"]:
-            raise SpecError(
-                f"the spec's expressions hold {self.nodes} syntax-tree nodes in all by this one; at most "
-                f"{SPEC_LIMITS['expression_nodes']} (spec limit: each is evaluated for every candidate)",
-                field=where,
-            )
+        _check_budget(self.nodes, where)
         for name in sorted(expr.names):
             if name not in self.sizes:
                 raise SpecError(f"unknown name {name!r} in {src!r}{suggest(name, self.sizes)}", field=where)
@@ -245,6 +250,7 @@ def _definitions(raw: Any, scope: _Scope) -> list[tuple[str, Expression]]:
         if not isinstance(src, str):
             raise entry_type_error(w, "an expression string", src)
         exprs[dname] = compile_expression(src, w)
+        _check_budget(sum(e.size for e in exprs.values()), w)  # before any shape is probed: an over-budget spec is refused cheaply
     for dname, expr in exprs.items():  # names first, so a typo is reported before any cycle
         for name in sorted(expr.names):
             if name not in scope.sizes and name not in exprs:
