@@ -208,7 +208,12 @@ class ExecplainNode(Node):
             "success": bool(req.success),
             "source": "robot",
         }
-        for key, value in (("object", req.object), ("severity", req.severity), ("robot_id", req.robot_id or self.robot_id)):
+        for key, value in (
+            ("object", req.object),
+            ("severity", req.severity),
+            ("robot_id", req.robot_id or self.robot_id),
+            ("time", req.time),
+        ):
             if value:
                 record[key] = value
         if req.model:

@@ -134,6 +134,22 @@ def test_recorded_experiences_learn_a_model_the_node_samples_from(served) -> Non
         ),
         ("diagnose", {"model": "1", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP), "severity": "awful"}, "severity"),
         ("record", {"action": "no_such_action", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP)}, "action"),
+        (
+            "record",
+            {"action": "grasp_handle", "context": named(DRAWER_CONTEXT), "parameters": named(BAD_GRASP), "time": "yesterday"},
+            "time",
+        ),
+        (
+            "record",
+            {
+                "action": "grasp_handle",
+                "context": named(DRAWER_CONTEXT),
+                "parameters": named(BAD_GRASP),
+                "success": True,
+                "severity": "severe",
+            },
+            "severity",
+        ),
         ("learn", {"action": ""}, "action"),
     ],
 )
