@@ -82,15 +82,14 @@ def test_two_namespaced_nodes_store_each_record_once_under_its_robot(fleet) -> N
     assert sorted(e["robot_id"] for e in stored) == sorted(r for r in ROBOTS for _ in range(per_robot))
 
 
-def test_a_sample_through_one_namespace_makes_one_rest_sample(fleet) -> None:
+def test_a_sample_through_one_namespace_stores_one_sample(fleet) -> None:
     url, clients, _ = fleet
-    before = httpx.get(f"{url}/health").json()
+    body = {"context": DRAWER_CONTEXT, "count": 1}
+    before = httpx.post(f"{url}/v1/models/1/sample", json={**body, "seed": 10}).json()["samples"][0]["id"]
     res = clients["robot2"].call("sample", model="1", context=named(DRAWER_CONTEXT), count=1, seed=11)
+    after = httpx.post(f"{url}/v1/models/1/sample", json={**body, "seed": 12}).json()["samples"][0]["id"]
     assert res.ok, res.error
-    sample = httpx.get(f"{url}/v1/samples/{res.samples[0].sample_id}/why")
-    assert sample.status_code == 200
-    assert res.samples[0].sample_id == max(s.sample_id for s in res.samples)
-    assert before["status"] == "ok"
+    assert (before, res.samples[0].sample_id, after) == (before, before + 1, before + 2)  # one row, not one per node
 
 
 @pytest.fixture
