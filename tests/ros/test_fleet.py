@@ -5,6 +5,7 @@ warning for every retry and missed deadline, however many calls wait."""
 from __future__ import annotations
 
 import os
+import re
 import socket
 import subprocess
 import time
@@ -145,3 +146,12 @@ def test_a_request_deadline_overrides_the_nodes(stalled) -> None:
     ros, _ = stalled
     res = ros.call("learn", action="grasp_handle", deadline_s=0.5)
     assert not res.ok and res.field == "deadline_s" and "within the deadline of 0.5 s" in res.error
+
+
+def test_the_docs_launch_example_runs_two_robots_as_this_module_starts_them() -> None:
+    """The nodes above are started with the launch example's arguments (ros2 launch itself is not installed)."""
+    text = (Path(__file__).parents[2] / "docs" / "ros2.md").read_text(encoding="utf-8")
+    launch = next(b for b in re.findall(r"```python\n(.*?)```", text, re.S) if "generate_launch_description" in b)
+    compile(launch, "execplain.launch.py", "exec")
+    assert '"-r", f"__ns:=/{robot}"' in launch and 'node("robot1")' in launch and 'node("robot2")' in launch
+    assert '"execplain", "ros", "node", "--server"' in launch and '"execplain", "serve"' in launch
