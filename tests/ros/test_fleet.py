@@ -153,5 +153,6 @@ def test_the_docs_launch_example_runs_two_robots_as_this_module_starts_them() ->
     text = (Path(__file__).parents[2] / "docs" / "ros2.md").read_text(encoding="utf-8")
     launch = next(b for b in re.findall(r"```python\n(.*?)```", text, re.S) if "generate_launch_description" in b)
     compile(launch, "execplain.launch.py", "exec")
+    launch = " ".join(launch.replace("[", "[ ").split()).replace("[ ", "[")  # one line, as the checks spell it
     assert '"-r", f"__ns:=/{robot}"' in launch and 'node("robot1")' in launch and 'node("robot2")' in launch
     assert '"execplain", "ros", "node", "--server"' in launch and '"execplain", "serve"' in launch
