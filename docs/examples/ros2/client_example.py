@@ -21,7 +21,7 @@ with Client(url, api_key=None, timeout=10.0) as c:
     why = c.explain(drawer.id, context, {"dx": 0.3, "dy": 0.0, "dz": 0.0})
     print(why.text)
     if why.counterfactual is not None:
-        print("fix:", why.counterfactual.changed)
+        print("counterfactual:", why.counterfactual.changed)
 
     best = result.samples[0]
     (eid,) = c.record(
