@@ -253,7 +253,7 @@ def main(
 ) -> int:
     """Run the node until SIGINT (or a ROS shutdown); ``ros_args`` are ``--ros-args ...`` to rclpy."""
     rclpy.init(args=["execplain", *ros_args])
-    node = None
+    node, executor = None, None
     try:
         node = ExecplainNode(server_url=server, api_key=api_key, timeout_s=timeout_s, retries=retries, deadline_s=deadline_s)
         # a thread beyond max_in_flight is always free to refuse a call at once: none queues behind a stalled one
@@ -265,7 +265,14 @@ def main(
     except ExecplainError as exc:
         print(f"execplain ros node: {exc.field}: {exc.message}", flush=True)
         return 2
+    except Exception:
+        # SIGINT or SIGTERM can shut the context down while the executor is between two waits:
+        # rclpy then raises RCLError ("the given context is not valid"), not ExternalShutdownException
+        if rclpy.ok():
+            raise
     finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
