@@ -259,7 +259,8 @@ def main(
         # a thread beyond max_in_flight is always free to refuse a call at once: none queues behind a stalled one
         executor = MultiThreadedExecutor(num_threads=threads or node.max_in_flight + 2)
         executor.add_node(node)
-        executor.spin()
+        while rclpy.ok():  # not spin(): a shutdown racing the wait-set's creation can leave spin() waiting for ever
+            executor.spin_once(timeout_sec=0.5)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ExecplainError as exc:
