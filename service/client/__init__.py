@@ -23,6 +23,7 @@ from ._client import (
     DeadlineExceeded,
     NotFoundError,
     Retry,
+    SamplerOptions,
     ServiceError,
     error_from_response,
 )
@@ -49,6 +50,7 @@ from ._types import (
 )
 
 __all__ = [
+    "SamplerOptions",
     "AuthError",
     "Cause",
     "Client",

@@ -10,6 +10,7 @@ non-finite number is refused before anything is sent, naming its field.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import random
@@ -27,6 +28,7 @@ from ._types import Diagnosis, ExperienceIds, Explanation, Model, Page, Predicti
 
 __all__ = [
     "Client",
+    "SamplerOptions",
     "ClientError",
     "NotFoundError",
     "AuthError",
@@ -181,6 +183,22 @@ def _check_deadline(value: float | None, field: str) -> float | None:
     return value
 
 
+@dataclass(frozen=True)
+class SamplerOptions:
+    """How the server samples: ``method`` (``guided``, ``r_plus``, ``r_minus``) with tau, guided's
+    ranking options and the severe-risk bound (None: the server's default), the REST body's names."""
+
+    method: str | None = None
+    tau: float | None = None
+    robust_step: float | None = None
+    within_data: bool | None = None
+    max_severe_risk: float | None = None
+
+    def body(self) -> dict[str, Any]:
+        """The request body's fields that were given."""
+        return _given(**dataclasses.asdict(self))
+
+
 def _given(**values: Any) -> dict[str, Any]:
     """The keyword arguments that were given (None: the server's default)."""
     return {k: v for k, v in values.items() if v is not None}
@@ -246,24 +264,16 @@ class Client:
         context: Mapping[str, Any],
         count: int = 1,
         *,
-        method: str | None = None,
-        tau: float | None = None,
+        sampler: SamplerOptions | None = None,
         seed: int | None = None,
         explain: bool = False,
         include_rejected: bool = False,
-        robust_step: float | None = None,
-        within_data: bool | None = None,
-        max_severe_risk: float | None = None,
         idempotency_key: str | None = None,
         deadline_s: float | None = None,
     ) -> SampleResult:
-        """Sample execution parameters (guided, or Algorithm 2): the returned samples are stored
-        server-side, the rejected candidates too with ``include_rejected``."""
-        body = {
-            "context": context,
-            "count": count,
-            **_given(method=method, tau=tau, seed=seed, robust_step=robust_step, within_data=within_data, max_severe_risk=max_severe_risk),
-        }
+        """Sample execution parameters by ``sampler`` (default: the server's guided): the returned
+        samples are stored server-side, the rejected candidates too with ``include_rejected``."""
+        body = {"context": context, "count": count, **_given(seed=seed), **(sampler or SamplerOptions()).body()}
         if explain:
             body["explain"] = True
         if include_rejected:

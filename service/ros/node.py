@@ -27,7 +27,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 
-from execplain.client import Client, DeadlineExceeded, Retry
+from execplain.client import Client, DeadlineExceeded, Retry, SamplerOptions
 from execplain.rules.errors import ExecplainError, InputError
 
 from .convert import (
@@ -144,9 +144,11 @@ class ExecplainNode(Node):
             model_id_of(req.model),
             context_of(req.context),
             count=int(req.count) or 1,
-            method=req.method or None,
-            tau=optional_number(float(req.tau), "tau"),
-            max_severe_risk=optional_number(float(req.max_severe_risk), "max_severe_risk"),
+            sampler=SamplerOptions(
+                method=req.method or None,
+                tau=optional_number(float(req.tau), "tau"),
+                max_severe_risk=optional_number(float(req.max_severe_risk), "max_severe_risk"),
+            ),
             seed=_seed(req.seed),
             deadline_s=self._deadline(req),
         )
