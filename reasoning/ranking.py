@@ -27,6 +27,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .resolution import SCORE_RESOLUTION, decision_keys, first_best
+
 if TYPE_CHECKING:
     from .sparse import AnySuccessModel as SuccessModel
 
@@ -176,14 +178,15 @@ def _contest(
     ``reach``: candidates whose F reaches tau; ``top``: F's clipped mean; ``std``: its bound."""
     out = score.copy()
     plain = np.where(reach, score, -np.inf)
-    lead = np.arange(groups) * size + np.argmax(plain.reshape(groups, size), axis=1)
+    lead = np.arange(groups) * size + first_best(plain, groups, size, SCORE_RESOLUTION)
     lead = lead[reach[lead]]
     if lead.size == 0:
         return out
     bound = np.full(groups, np.inf)
     bound[lead // size] = _robust(top[lead], stencil_worst(sm, x[lead], steps, box), std[lead])
     out[lead] = bound[lead // size]
-    rivals = np.flatnonzero(reach & (plain >= np.repeat(bound, size)))
+    # a rival's plain key reaches the leader's robust key; any other's robust key lies below it
+    rivals = np.flatnonzero(reach & (decision_keys(plain, SCORE_RESOLUTION) >= decision_keys(np.repeat(bound, size), SCORE_RESOLUTION)))
     rivals = rivals[~np.isin(rivals, lead)]
     if rivals.size:
         out[rivals] = _robust(top[rivals], stencil_worst(sm, x[rivals], steps, box), std[rivals])
@@ -218,7 +221,7 @@ def best_of_groups(
                 score = _contest(sm, x, score, reach, np.minimum(f, 1.0), std, steps, groups, size, box)
             elif on.any():  # few: one stencil call for all (fewer numpy calls; the same winners)
                 score[idx[on]] = _robust(top[on], stencil_worst(sm, x[idx[on]], steps, box), std_ub[on])
-    best = np.argmax(score.reshape(groups, size), axis=1)
+    best = first_best(score, groups, size, SCORE_RESOLUTION)  # ties within the resolution: the group's first
     rows = np.arange(groups) * size + best
     cand = rows[np.isfinite(f[rows])]
     chosen = np.zeros(n, dtype=bool)

@@ -11,9 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["DECISION_RESOLUTION", "decision_keys", "stable_order", "first_best"]
+__all__ = ["DECISION_RESOLUTION", "SCORE_RESOLUTION", "decision_keys", "stable_order", "first_best"]
 
 DECISION_RESOLUTION = 1e-9  # far below any distance (m, s) or success probability a choice means to tell apart
+# guided's scores are success probabilities screened in float32 (about 6e-8 apart near 1): scores
+# within 1e-6 of each other are a tie, which the first candidate of its group wins
+SCORE_RESOLUTION = 1e-6
 
 
 def decision_keys(values: np.ndarray, resolution: float = DECISION_RESOLUTION) -> np.ndarray:
@@ -28,7 +31,7 @@ def stable_order(values: np.ndarray) -> np.ndarray:
     return np.argsort(decision_keys(values), kind="stable")
 
 
-def first_best(scores: np.ndarray, groups: int, size: int) -> np.ndarray:
+def first_best(scores: np.ndarray, groups: int, size: int, resolution: float = DECISION_RESOLUTION) -> np.ndarray:
     """Per group of ``size`` consecutive scores, the index within the group of the highest decision
     key (the first of equals)."""
-    return np.argmax(decision_keys(scores).reshape(groups, size), axis=1)
+    return np.argmax(decision_keys(scores, resolution).reshape(groups, size), axis=1)
