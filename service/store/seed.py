@@ -91,7 +91,7 @@ def generate_seed_data(
 
     The shipped data come from the default world (what a user's first episode runs in); the
     floating world's (the paper's setting) are written beside them, in ``floating/`` (load them
-    with ``execplain serve --seed-dir .../seed_data/floating``). Every model records its world and
+    with ``EXECPLAIN_SEED_DIR=.../seed_data/floating``). Every model records its world and
     its source in its metadata."""
     root = Path(out_dir) if out_dir else default_seed_dir()
     summary: dict[str, Any] = {}
