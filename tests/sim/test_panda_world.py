@@ -38,7 +38,8 @@ def test_the_panda_is_the_default_world_of_the_cli_the_rest_schemas_and_the_libr
     assert parser.parse_args(["experiment", "drawer_handle"]).world == "panda"
     assert parser.parse_args(["collect", "drawer_handle", "--episodes", "1", "--out", "x.jsonl"]).world == "panda"
     assert parser.parse_args(["experiment", "drawer_handle", "--world", "floating"]).world == "floating"
-    assert ExecuteRequest(scenario="pull_cup").world == ExperimentRequest(scenario="pull_cup").world == "panda"
+    assert ExperimentRequest(scenario="pull_cup").world == "panda"
+    assert ExecuteRequest(scenario="pull_cup").world is None  # an episode runs in its model's world, else the default
     for function in (run_experiment, collect, make_trial):
         assert inspect.signature(function).parameters["world"].default == "panda", function.__name__
 

@@ -38,7 +38,9 @@ def test_the_cli_and_the_rest_schema_offer_the_registrys_scenarios() -> None:
     for schema in (ExecuteRequest, ExperimentRequest):
         properties = schema.model_json_schema()["properties"]
         assert tuple(properties["scenario"]["enum"]) == SCENARIO_NAMES
-        assert tuple(properties["world"].get("enum", [properties["world"].get("const")])) == WORLD_NAMES  # one name: a const
+        # an episode's world may be left out (null: the model's own world); one name is a const
+        world = next(w for w in properties["world"].get("anyOf", [properties["world"]]) if w.get("type") != "null")
+        assert tuple(world.get("enum", [world.get("const")])) == WORLD_NAMES
     (world_flag,) = [a for a in commands["experiment"]._actions if a.dest == "world"]
     assert tuple(world_flag.choices) == WORLD_NAMES
 
