@@ -26,14 +26,18 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+FLOATING_SEED = ROOT / "service" / "seed_data" / "floating"
+
+
 @contextmanager
 def running_server(db: Path, log: Path, port: int | None = None, args: tuple[str, ...] = (), **env: str) -> Iterator[str]:
     """``execplain serve`` over the SQLite file ``db`` (its folder the working directory) on
     ``port`` (default: a free one), with the extra command-line ``args`` (e.g. ``("--workers", "2")``),
     output appended to ``log``; yields the base URL once /health answers. The API key is off
-    unless ``env`` sets EXECPLAIN_API_KEY."""
+    unless ``env`` sets EXECPLAIN_API_KEY; the seed data are the floating world's (the numbers
+    the tests' contexts and grasps are) unless ``env`` sets EXECPLAIN_SEED_DIR."""
     port = free_port() if port is None else port
-    environ = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", PYTHONPATH=str(ROOT), **env)
+    environ = dict(os.environ, EXECPLAIN_DATABASE_URL=f"sqlite:///{db}", PYTHONPATH=str(ROOT), EXECPLAIN_SEED_DIR=str(FLOATING_SEED), **env)
     if "EXECPLAIN_API_KEY" not in env:
         environ.pop("EXECPLAIN_API_KEY", None)
     with open(log, "a") as out:

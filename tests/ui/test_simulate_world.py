@@ -25,7 +25,7 @@ def _snapshot_png(page: Any) -> bytes:
 def test_the_simulate_tab_offers_the_registrys_worlds_the_models_own_first(page: Any, api: Any) -> None:
     mid = model_id(api, "drawer_handle")
     own = api.get(f"/v1/models/{mid}").json()["metadata"]["world"]
-    assert own == DEFAULT_WORLD == "panda"  # the shipped models were learned in the default world
+    assert own == "floating" != DEFAULT_WORLD  # the tests' server is seeded with the floating world's models
     page.goto(f"/ui#/models/{mid}/simulate")
     page.wait_for_selector("[data-testid=sim-run]")
     menus = page.locator("select[name=world]")
@@ -43,11 +43,14 @@ def test_an_episode_in_the_panda_world_shows_the_arm(page: Any, api: Any) -> Non
     page.click("[data-testid=sim-run]")
     page.wait_for_function("() => document.querySelector('[data-testid=sim-snapshot]').naturalWidth > 0", timeout=90_000)
     assert page.locator("[data-testid=sim-reason]").text_content().startswith("panda world: ")
+    assert (
+        "was learned in the floating world; this episode ran in the panda world" in page.locator("[data-testid=sim-world]").text_content()
+    )
     panda = _snapshot_png(page)
     page.locator("select[name=world]").first.select_option("floating")
     page.click("[data-testid=sim-run]")
     page.wait_for_function("() => document.querySelector('[data-testid=sim-reason]')?.textContent.startsWith('floating')", timeout=90_000)
-    assert "was learned in the panda world" in page.locator("[data-testid=sim-world]").text_content()
+    assert "'s own)" in page.locator("[data-testid=sim-world]").text_content()
     floating = _snapshot_png(page)
 
     # the Panda's shaded white-and-grey links fill far more of the picture than the floating gripper's
