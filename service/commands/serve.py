@@ -184,9 +184,14 @@ def _redact(url: str) -> str:
 def cmd_seed(args: argparse.Namespace) -> int:
     if args.train < 1 or args.eval < 0 or args.workers < 1:
         raise CliError("need --train >= 1, --eval >= 0, --workers >= 1", field="--train")
+    import scipy.linalg  # noqa: F401  (deferred, as the app does: loaded first, so that the limit reaches its BLAS)
+    from threadpoolctl import threadpool_limits  # deferred: keeps `execplain` start-up light
+
     from ..store.seed import default_seed_dir, generate_seed_data  # deferred: keeps `execplain` start-up light (~255 ms)
 
-    summary = generate_seed_data(args.out, seed=args.seed, n_train=args.train, n_eval=args.eval, workers=args.workers)
+    # one BLAS thread, as the app and the tests run: F relearned there from the shipped experiences gives the same bits
+    with threadpool_limits(limits=1):
+        summary = generate_seed_data(args.out, seed=args.seed, n_train=args.train, n_eval=args.eval, workers=args.workers)
     for scenario, doc in summary.items():
         print(json.dumps({"scenario": scenario, "train": doc["train"], "r_plus": doc["r_plus"]}))
     print(f"seed data written to {args.out or default_seed_dir()}")

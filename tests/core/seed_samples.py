@@ -41,4 +41,8 @@ def seed_samples() -> dict[str, Any]:
 
 
 if __name__ == "__main__":
+    import scipy.linalg  # noqa: F401  (loaded first, so that the limit below reaches its BLAS)
+    from threadpoolctl import threadpool_limits  # as tests/conftest.py: one BLAS thread, the bits the test compares
+
+    threadpool_limits(limits=1)
     Path(sys.argv[1]).write_text(json.dumps(seed_samples(), indent=1, sort_keys=True) + "\n")
