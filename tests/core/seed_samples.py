@@ -6,7 +6,9 @@ entries are the first guided's (``robust_step=0, within_data=False``, still repr
 "guided_robust" (today's default guided) was added when the robust ranking came. The pull_cup
 entries were rewritten when the shipped pull's F took the duration's offset from the nominal pull
 time as its feature (the handles' entries are unchanged; the pull model before that is pinned in
-tests/core/test_mixed_features.py)."""
+tests/core/test_mixed_features.py). All entries were re-made when the shipped models came to be
+learned in the default (panda) world, with one BLAS thread as the tests run (the floating world's
+models, kept in service/seed_data/floating, are the earlier ones)."""
 
 from __future__ import annotations
 
