@@ -376,13 +376,8 @@ def execute_panda_pull(
             steps += _hold(arm, settings.release_s, contacts)
         steps += _follow(arm, q[i_back:i_lift], [_steps(settings.step_m, settings.back_off_speed)] * len(back), contacts)
         steps += _follow(arm, q[i_lift:], [_steps(settings.step_m, settings.approach_speed)] * len(lift), contacts)
-        settle = int(settings.settle_s * SIM_HZ)
         # the object settles whether or not the reflex stopped the arm; contacts after a stop are not the controller's
-        steps += settle if contacts.tripped else 0
-        if contacts.tripped:
-            arm.hold(settle)
-        else:
-            steps += _hold(arm, settings.settle_s, contacts)
+        steps += arm.hold(int(settings.settle_s * SIM_HZ)) if contacts.tripped else _hold(arm, settings.settle_s, contacts)
         final = _object_position(client, built.cup)
         label = teacher.label_pull(tuple(final), scene.goal_xy, scene.goal_half_size, scene.edge_x, scene.object_position[2])
         if label.severity != "severe" and contacts.tripped:
