@@ -26,6 +26,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from bench.common import write_results
 from execplain.reasoning.model import learn_model
 from execplain.reasoning.samplers import sampler_for
 from execplain.rules.spec import paper_action
@@ -177,15 +178,11 @@ def main() -> None:
                 row = {"world": world, "scenario": name, "seed": seed, "kind": "shifted scenes", **report, "executed": counts}
                 rows.append(row)
                 print(json.dumps(row), "load", load(), flush=True)
-    out = {
-        "command": "python bench/bench_verification.py",
-        "rows": rows,
-        "wall_s": round(time.perf_counter() - started, 1),
-        "load_at_end": load(),
-    }
-    print(f"{out['wall_s']} s wall, load {out['load_at_end']}")
+    wall = round(time.perf_counter() - started, 1)
+    print(page_table(rows))
+    print(f"{wall} s wall, load {load()}")
     if args.results:
-        Path(args.results).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+        write_results(args.results, "verification", rows, worlds=args.worlds, seeds=args.seeds, scenarios=args.scenarios, wall_s=wall)
 
 
 if __name__ == "__main__":
