@@ -7,7 +7,9 @@ guided) was added when the robust ranking came. The pull_cup entries were rewrit
 shipped pull's F took the duration's offset from the nominal pull time as its feature (the pull
 model before that is pinned in tests/core/test_mixed_features.py). The handles'
 "guided_robust" entries were rewritten when guided came to hold every parameter to the range the
-robot tried, and every entry when the shipped models came from the panda world. Re-made by
+robot tried, and every entry when the shipped models came to be learned in the default (panda) world, with one
+BLAS thread as the tests run (the floating world's models, kept in service/seed_data/floating, are
+the earlier ones). Re-made by
 ``pytest -m golden --remake-golden tests/core`` (tests/golden_pins.py)."""
 
 from __future__ import annotations
