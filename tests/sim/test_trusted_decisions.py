@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from execplain.sim.experiment import run_experiment
+from execplain.sim.experiment import ExperimentSettings, run_experiment
 
 
 def outside_training_range(train, episodes) -> list[dict[str, float]]:
@@ -19,7 +19,7 @@ def outside_training_range(train, episodes) -> list[dict[str, float]]:
 
 @pytest.fixture(scope="module")
 def main_job():
-    return run_experiment("drawer_handle", seed=0, snapshots=False)
+    return run_experiment("drawer_handle", ExperimentSettings(seed=0), snapshots=False)
 
 
 @pytest.mark.slow  # a whole experiment: 250 simulated episodes
