@@ -126,10 +126,10 @@ def test_r_plus_differs_from_r_minus_only_where_verification_rejected(scenario: 
         context = plus.experience["context"]
         assert minus.experience["context"] == context == guided.experience["context"]  # the same scene
         if plus.experience["parameters"] != minus.experience["parameters"]:
-            assert not model.explain(context, minus.experience["parameters"]).accepted
-    for method in ("r_plus", "guided"):
+            assert not model.check(context, minus.experience["parameters"]).accepted
+    for method in ("r_plus", "guided"):  # R's verdict (clingo's): explain also weighs F and the severe risk
         fallbacks = result.fallbacks[method]
-        accepted = [model.explain(e.experience["context"], e.experience["parameters"]).accepted for e in result.evaluation[method]]
+        accepted = [model.check(e.experience["context"], e.experience["parameters"]).accepted for e in result.evaluation[method]]
         assert sum(accepted) >= len(accepted) - fallbacks, method
 
 
