@@ -164,7 +164,7 @@ class ExecplainNode(Node):
             for s in result.samples
         ]
         res.seed = int(result.summary.seed)
-        res.max_severe_risk = optional(_number(result.summary.extra.get("max_severe_risk")))
+        res.max_severe_risk = optional(result.summary.max_severe_risk)
 
     def _explain(self, req: Any, res: Any) -> None:
         e = self.client.explain(
@@ -233,10 +233,6 @@ class ExecplainNode(Node):
         )
         res.model_id, res.version, res.n_experiences = model.id, model.version, model.n_experiences
         res.text = preconditions_text(model)
-
-
-def _number(value: Any) -> float | None:
-    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
 
 
 def _seed(value: int) -> int | None:

@@ -8,13 +8,11 @@ import json
 import pytest
 
 from execplain.reasoning import learn_model
-from execplain.reasoning.model import ExecutionModel
 from execplain.rules.errors import InputError, ModeNotLearnedError, SamplingError
 from execplain.rules.spec import load_action, paper_action
 from execplain.service.cli import main
 from execplain.sim.collect import collect
 from execplain.sim.protocol import episode_seed, make_trial
-from tests.serving import ROOT
 from tests.synthetic import grasp_experiences, pull_experiences
 
 
@@ -34,19 +32,12 @@ def test_a_model_of_another_action_is_refused(grasp_model, tmp_path, capsys):
     assert "--model" in capsys.readouterr().err and not out.exists()
 
 
-@pytest.mark.slow  # two models sampled in every scene
-@pytest.mark.parametrize("source", ["shipped", "synthetic"])
-def test_scenes_without_a_sample_are_reported_as_fallbacks(source, tmp_path, capsys):
+@pytest.mark.slow  # a model sampled in every scene
+def test_scenes_without_a_sample_are_reported_as_fallbacks(tmp_path, capsys):
     """Where the model finds no sample, the episode uses the training sampler and collect says
-    which. Models with the paper's pull features find none in some scenes: the previously shipped
-    pull model (its document kept in tests/core/data), and one learned from synthetic pulls, whose
-    contexts are unlike the simulator's. (The shipped model, whose F sees the duration offset,
-    samples in all twelve.)"""
-
-    if source == "shipped":
-        model = ExecutionModel.load(ROOT / "tests" / "core" / "data" / "old_pull_cup.json")
-    else:
-        model = learn_model(paper_action("pull"), pull_experiences(60, seed=2))
+    which: a model learned from synthetic pulls, whose contexts are unlike the simulator's, finds
+    none in some scenes."""
+    model = learn_model(paper_action("pull"), pull_experiences(60, seed=2))
     got = collect("pull_cup", 12, sampler="model", model=model, seed=0, world="floating")
     assert len(got.experiences) == 12
     assert got.fallbacks == sorted(set(got.fallbacks)) and got.fallbacks
@@ -60,7 +51,6 @@ def test_scenes_without_a_sample_are_reported_as_fallbacks(source, tmp_path, cap
         except (ModeNotLearnedError, SamplingError):
             expected.append(i)
     assert got.fallbacks == expected
-    assert source == "synthetic" or len(expected) < 12  # the old shipped model samples in most scenes
     path = tmp_path / "pull.json"
     model.save(path)
     out = tmp_path / "c.jsonl"
