@@ -150,12 +150,19 @@ def _sentence(spec: Any, rel: Any, expected: bool | str, actual: bool | str, q: 
     return f"{observed} ({qty}); the model requires that {literal_text(spec, rel.name, expected)}"
 
 
-def success_check(model: ModelView, features: np.ndarray, tau: float, jacobian: np.ndarray | None = None) -> SuccessCheck:
+def success_check(
+    model: ModelView,
+    features: np.ndarray,
+    tau: float,
+    jacobian: np.ndarray | None = None,
+    prediction: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> SuccessCheck:
     """F's mean, std and drivers at one feature vector (1, w), against tau; ``jacobian`` (1, w, p)
     dX/dP there, which a spec with mixed features needs (drivers per parameter by the chain rule).
-    Where F's value is not finite: F's prior and no drivers (:func:`execplain.reasoning.admissible.finite_predict`)."""
+    Where F's value is not finite: F's prior and no drivers (:func:`execplain.reasoning.admissible.finite_predict`;
+    ``prediction``: its answer, where the caller has it)."""
     sm, spec = model.success_model, model.spec
-    mean, std, fine = finite_predict(sm, features)
+    mean, std, fine = finite_predict(sm, features) if prediction is None else prediction
     if not fine[0]:
         return SuccessCheck(float(mean[0]), float(std[0]), float(tau), ())
     with np.errstate(all="ignore"):  # far from F's data the gradient can overflow: such drivers are dropped
@@ -189,7 +196,8 @@ def explain(
     vector, g, mode, verdict = ev.vector, ev.grounding, ev.mode, ev.verdict
     with np.errstate(all="ignore"):  # a user's expression may overflow here; non-finite values are reasons below
         jac = feature_jacobian(spec, g.env) if spec.mixed else None
-    check = success_check(model, g.features, tau, jac)
+    prediction = finite_predict(model.success_model, g.features)
+    check = success_check(model, g.features, tau, jac, prediction)
     satisfied = {r for r, _ in verdict.satisfied}
     literals = []
     violated = list(verdict.violated)
@@ -222,7 +230,7 @@ def explain(
         )
     r_accepts = verdict.accepted and all(l.finite for l in literals)
     refusals = bounds_reasons(spec, vector)
-    if not finite_predict(model.success_model, g.features)[2][0]:  # a feature, or F's value there, is not a finite number
+    if not prediction[2][0]:  # a feature, or F's value there, is not a finite number
         refusals.append(nonfinite_reason(spec, g.features[0]))
     risk = None
     S = getattr(model, "severity_model", None)

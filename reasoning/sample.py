@@ -96,6 +96,7 @@ FIRST_BATCH = 16  # candidates in the first batch at least (one group of guided'
 MAX_BATCH = 16_384  # ... and at most in any batch
 MAX_SEED = 2**63 - 1  # seeds are stored with samples (a 64-bit integer column)
 NONFINITE = "a relation's quantity is not a finite number"  # by_literal: candidates refused for it
+RISK_SCREEN_MARGIN = 1e-4  # S's float32 screen decides the risk bound farther than this from it (its error is ~1e-5)
 
 
 @dataclass(frozen=True)
@@ -395,21 +396,33 @@ def sample_parameters(
                 beyond_low, beyond_high = (params < data_low) & ~out_low, (params > data_high) & ~out_high
             ok &= ~(beyond_low | beyond_high).any(axis=1)
         verdict = None
+        flagged = True  # whether some relation's quantity may be non-finite (unverified: not known)
         if checker is not None and grounding is not None:
-            with np.errstate(all="ignore"):  # a user's relation undefined here: no literal holds, and the sample is refused below
-                codes = grounding(params)
+            try:  # every non-finite value from finite inputs raises one of these: a clean grounding needs no check below
+                with np.errstate(invalid="raise", divide="raise", over="raise", under="ignore"):
+                    codes = grounding(params)
+                flagged = False
+            except FloatingPointError:
+                with np.errstate(all="ignore"):  # a user's relation undefined here: no literal holds, and the sample is refused below
+                    codes = grounding(params)
             verdict = checker.check(codes, np.full(n, mode, dtype=spec.code_dtype))
             ok &= verdict.accepted
         risky = risk = None
-        if bound is not None and severity is not None:  # S asked where everything else accepts (float64: the reported risk)
+        if bound is not None and severity is not None:  # S asked where everything else accepts
             risk = np.zeros(n)
             idx = np.flatnonzero(ok)
-            risk[idx] = severe_risk(severity, x[idx])
+            if idx.size:
+                with np.errstate(all="ignore"):
+                    r = np.clip(severity.screen_mean(x[idx]), 0.0, 1.0)  # float32, within 1e-4 of S's mean ...
+                near = ~np.isfinite(r) | (np.abs(r - bound) <= RISK_SCREEN_MARGIN)
+                if near.any():  # ... and S's exact mean where that could decide
+                    r[near] = severe_risk(severity, x[idx[near]])
+                risk[idx] = r
             risky = risk > bound
             ok &= ~risky
         chosen, f_low, outranked = sampler.select(plan, x, ok, per_round, group, proposal.steps, proposal.tau)
         nonfinite = None
-        if chosen.any():  # a user's relation can be NaN or infinite where its expression is undefined: never a sample
+        if flagged and chosen.any():  # a user's relation can be NaN or infinite where its expression is undefined: never a sample
             rows = np.flatnonzero(chosen)
             with np.errstate(all="ignore"):
                 bad = ~np.isfinite(quantities(spec, environment(spec, ctx, params[rows]))).all(axis=1)
