@@ -411,9 +411,8 @@ def sample_parameters(
         if bound is not None and severity is not None:  # S asked where everything else accepts
             risk = np.zeros(n)
             idx = np.flatnonzero(ok)
-            if idx.size:
-                with np.errstate(all="ignore"):
-                    r = np.clip(severity.screen_mean(x[idx]), 0.0, 1.0)  # float32, within 1e-4 of S's mean ...
+            if idx.size:  # (ok rows are finite and within their bounds)
+                r = np.clip(severity.screen_mean(x[idx]), 0.0, 1.0)  # float32, within 1e-4 of S's mean ...
                 near = ~np.isfinite(r) | (np.abs(r - bound) <= RISK_SCREEN_MARGIN)
                 if near.any():  # ... and S's exact mean where that could decide
                     r[near] = severe_risk(severity, x[idx[near]])

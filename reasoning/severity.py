@@ -56,6 +56,9 @@ def severe_risk(model: "AnySuccessModel", X: np.ndarray) -> np.ndarray:
     X = np.atleast_2d(np.asarray(X, dtype=float))
     out = np.ones(X.shape[0])
     finite = np.isfinite(X).all(axis=1)
+    if finite.all() and np.abs(X).max(initial=0.0) < 1e100:  # the common case: nothing can overflow
+        mean = model.predict_mean(X)
+        return np.where(np.isfinite(mean), np.clip(mean, 0.0, 1.0), 1.0)
     if finite.any():
         with np.errstate(all="ignore"):
             mean = model.predict_mean(X[finite])
