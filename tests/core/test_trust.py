@@ -108,7 +108,7 @@ def test_a_bad_severity_bound_names_max_severe_risk(bad):
 
 def test_an_old_document_without_a_severity_model_loads_writes_and_samples_as_before():
     doc = json.loads(SEED_MODEL.read_text())
-    assert "severity_model" not in doc
+    doc.pop("severity_model")  # a document of before the severity model: the shipped one without S
     model = ExecutionModel.from_json(doc)
     written = model.to_json()
     assert model.severity_model is None and written.keys() == doc.keys()  # no severity_model written where there is none

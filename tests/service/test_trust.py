@@ -8,6 +8,8 @@ import math
 import numpy as np
 import pytest
 
+from tests.synthetic import grasp_experiences
+
 from .conftest import DRAWER_CONTEXT, GOOD_GRASP
 
 
@@ -93,8 +95,12 @@ def test_the_severe_map_is_drawn_for_a_model_with_s_and_refused_without(shared_c
     assert shared_client.get(f"/v1/models/{severe_model}").json()["severity_model"] is True
     r = shared_client.get(f"/v1/models/{severe_model}/plots/severe_map.png")
     assert r.status_code == 200 and r.content[:4] == b"\x89PNG"
-    seeded = next(m for m in shared_client.get("/v1/models").json()["models"] if not m["severity_model"])
-    r = shared_client.get(f"/v1/models/{seeded['id']}/plots/severe_map.png")
+    gentle = [e for e in grasp_experiences(40, seed=8) if e["severity"] != "severe"]  # no severe failure: no S
+    gentle = [{**e, "object": "gentle_handle"} for e in gentle]
+    assert shared_client.post("/v1/experiences", json={"experiences": gentle}).status_code == 201
+    learned = shared_client.post("/v1/models", json={"action": "grasp_handle", "object": "gentle_handle"})
+    assert learned.status_code == 201 and learned.json()["severity_model"] is False, learned.text
+    r = shared_client.get(f"/v1/models/{learned.json()['id']}/plots/severe_map.png")
     assert r.status_code == 409 and r.json()["detail"]["field"] == "model_id"
 
 
